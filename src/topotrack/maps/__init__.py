@@ -1,0 +1,22 @@
+"""Topological maps: model, file formats (TOML/YAML, Nav2 GeoJSON), checks and the painted track."""
+
+from .geojson import dumps_geojson, map_to_geojson
+from .io import (
+    builtin_maps,
+    check_map_file,
+    dumps_toml,
+    dumps_yaml,
+    load_map,
+    map_from_dict,
+    map_to_dict,
+    save_map,
+)
+from .model import Correction, Edge, Node, TopoMap, weight_from_difficulty
+from .track import EdgeTrack, TrackNetwork
+from .validate import Problem, check_map_data
+
+__all__ = [
+    "Correction", "Edge", "Node", "TopoMap", "weight_from_difficulty", "EdgeTrack", "TrackNetwork",
+    "Problem", "check_map_data", "builtin_maps", "check_map_file", "dumps_toml", "dumps_yaml",
+    "dumps_geojson", "map_to_geojson", "load_map", "map_from_dict", "map_to_dict", "save_map",
+]

@@ -1,0 +1,296 @@
+"""The Nav2 Route Server graph format (GeoJSON), both ways.
+
+A map is written as a ``FeatureCollection``: one ``Point`` feature per node (integer ``id``,
+our node name in ``metadata.name``) and one directed ``LineString`` feature per direction
+of travel (``id``, ``startid``, ``endid``, ``cost``) whose coordinates are the track's
+control points in that direction; ``metadata`` carries our edge name, the direction and both
+weights, so that export then import gives back an equal map. Map-level data (description,
+corrections) travel in a foreign member ``"topotrack"``, which Nav2 ignores.
+
+Graphs written by Nav2's own tools import as well:
+
+- nodes with no ``metadata.name`` are named by their id (``"0"``, ``"1"``, ...);
+- an edge feature a→b is paired with a feature b→a over the reversed geometry into one
+  two-way edge named by the first feature's id; a feature with no partner is a one-way edge
+  (not traversable backwards);
+- an edge with no coordinates runs straight between its nodes;
+- ``cost`` 0 or absent means "the track length";
+- ``frame``, ``metadata``, ``operations`` and any other property are kept per node and per
+  direction (and ids that differ from the positional ones), and written back on export.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+from ..errors import MapValidationError
+from .model import TopoMap
+from .validate import Problem
+
+__all__ = ["map_to_geojson", "dumps_geojson", "geojson_to_dict"]
+
+_DEFAULT_FRAME = "map"
+_OUR_EDGE_META = ("name", "direction", "forward_weight", "backward_weight")
+
+
+def _node_props(name: str, node_id: int, kept: dict[str, Any]) -> dict[str, Any]:
+    props: dict[str, Any] = {"id": node_id, "frame": kept.get("frame", _DEFAULT_FRAME)}
+    meta = dict(kept.get("metadata", {}))
+    if name != str(node_id):
+        meta["name"] = name
+    if meta:
+        props["metadata"] = meta
+    for k, v in kept.items():
+        if k not in ("frame", "metadata"):
+            props[k] = v
+    return props
+
+
+def map_to_geojson(m: TopoMap) -> dict[str, Any]:
+    """The map as a Nav2 Route Server GeoJSON graph (a dict ready for ``json.dump``)."""
+    features: list[dict[str, Any]] = []
+    node_ids: dict[str, int] = {}
+    for k, n in enumerate(m.nodes):
+        nid = int(n.extra.get("nav2_id", k))
+        node_ids[n.name] = nid
+        features.append({
+            "type": "Feature",
+            "geometry": {"type": "Point", "coordinates": [n.x, n.y]},
+            "properties": _node_props(n.name, nid, dict(n.extra.get("nav2", {}))),
+        })
+    next_id = len(m.nodes)
+    for e in m.edges:
+        kept = dict(e.extra.get("nav2", {}))
+        ids = list(e.extra.get("nav2_ids", []))
+        directions = [("forward", False)] + ([("backward", True)] if e.backward_weight is not None else [])
+        for k, (direction, rev) in enumerate(directions):
+            fid = int(ids[k]) if k < len(ids) else next_id
+            next_id += 1
+            own = dict(kept.get(direction, {}))
+            a, b = (e.end, e.start) if rev else (e.start, e.end)
+            meta = dict(own.pop("metadata", {}))
+            meta.update({"name": e.id, "direction": direction, "forward_weight": e.forward_weight,
+                         "backward_weight": e.backward_weight})
+            props = {"id": fid, "startid": node_ids[a], "endid": node_ids[b], "cost": e.weight(rev),
+                     "metadata": meta, **own}
+            features.append({
+                "type": "Feature",
+                "geometry": {"type": "LineString", "coordinates": [list(p) for p in e.directed_points(rev)]},
+                "properties": props,
+            })
+    out: dict[str, Any] = {"type": "FeatureCollection", "name": m.name}
+    out.update(dict(m.extra.get("geojson", {})))
+    info: dict[str, Any] = {"format": 1}
+    if m.description:
+        info["description"] = m.description
+    if m.source:
+        info["source"] = m.source
+    if m.corrections:
+        info["corrections"] = [vars(c) for c in m.corrections]
+    rest = {k: v for k, v in m.extra.items() if k != "geojson"}
+    if rest:
+        info["extra"] = rest
+    out["topotrack"] = info
+    out["features"] = features
+    return out
+
+
+def dumps_geojson(m: TopoMap) -> str:
+    """The map as Nav2 GeoJSON text."""
+    return json.dumps(map_to_geojson(m), indent=1, allow_nan=False) + "\n"
+
+
+def _coords(geom: dict[str, Any]) -> list[Any] | None:
+    """The coordinate list of a LineString, or of a MultiLineString joined end to end."""
+    coords = geom.get("coordinates")
+    if coords is None or coords == []:
+        return None
+    if geom.get("type") == "MultiLineString":
+        flat: list[Any] = []
+        for line in coords if isinstance(coords, list) else []:
+            for p in line if isinstance(line, list) else []:
+                if not flat or flat[-1] != p:
+                    flat.append(p)
+        return flat
+    return coords if isinstance(coords, list) else [coords]
+
+
+def _length(points: list[Any]) -> float:
+    try:
+        return sum(math.dist(points[i], points[i + 1]) for i in range(len(points) - 1))
+    except (TypeError, ValueError):
+        return float("nan")
+
+
+def geojson_to_dict(data: Any, source: str) -> dict[str, Any]:
+    """Convert a Nav2 GeoJSON graph to the human-format data that ``map_from_dict`` checks.
+
+    Raises ``MapValidationError`` listing every structural problem of the GeoJSON itself.
+    """
+    problems: list[Problem] = []
+
+    def err(item: str, msg: str) -> None:
+        problems.append(Problem("error", source, item, msg))
+
+    if not isinstance(data, dict) or data.get("type") != "FeatureCollection":
+        got = data.get("type") if isinstance(data, dict) else type(data).__name__
+        err("file", f"a Nav2 route graph is a GeoJSON FeatureCollection [got {got!r}]")
+        raise MapValidationError(source, problems)
+    features = data.get("features")
+    if not isinstance(features, list):
+        err("file", "'features' must be a list")
+        raise MapValidationError(source, problems)
+    info = data.get("topotrack", {}) if isinstance(data.get("topotrack"), dict) else {}
+    nodes: list[dict[str, Any]] = []
+    raw_edges: list[tuple[int, dict[str, Any], list[Any] | None]] = []
+    id_to_name: dict[int, str] = {}
+    for k, f in enumerate(features, start=1):
+        geom = f.get("geometry") if isinstance(f, dict) else None
+        props = f.get("properties") if isinstance(f, dict) else None
+        gtype = geom.get("type") if isinstance(geom, dict) else None
+        if not isinstance(props, dict):
+            err(f"feature #{k}", "has no 'properties' table")
+            continue
+        fid = props.get("id")
+        if isinstance(fid, bool) or not isinstance(fid, int):
+            err(f"feature #{k}", f"'id' must be an integer [got {fid!r}]")
+            continue
+        if gtype == "Point":
+            c = geom.get("coordinates")
+            item = f"node feature id {fid}"
+            if not (isinstance(c, list) and len(c) >= 2 and all(isinstance(v, (int, float)) and
+                                                               not isinstance(v, bool) for v in c[:2])):
+                err(item, f"Point coordinates must be [x, y] numbers [got {c!r}]")
+                continue
+            if fid in id_to_name:
+                err(item, f"duplicate node id {fid}")
+                continue
+            meta = dict(props.get("metadata", {})) if isinstance(props.get("metadata"), dict) else {}
+            name = meta.pop("name") if isinstance(meta.get("name"), str) else str(fid)
+            kept = {k2: v for k2, v in props.items() if k2 not in ("id", "metadata")}
+            if kept.get("frame") == _DEFAULT_FRAME:
+                del kept["frame"]
+            if meta:
+                kept["metadata"] = meta
+            extra: dict[str, Any] = {}
+            if kept:
+                extra["nav2"] = kept
+            if fid != len(nodes):
+                extra["nav2_id"] = fid
+            id_to_name[fid] = name
+            nodes.append({"name": name, "x": c[0], "y": c[1]} | ({"extra": extra} if extra else {}))
+        elif gtype in ("LineString", "MultiLineString"):
+            raw_edges.append((k, props, _coords(geom)))
+        else:
+            err(f"feature #{k}", f"geometry must be Point, LineString or MultiLineString [got {gtype!r}]")
+
+    positions = {n["name"]: (n["x"], n["y"]) for n in nodes}
+    directed = []
+    for pos, (k, props, coords) in enumerate(raw_edges):
+        fid = props["id"]
+        item = f"edge feature id {fid}"
+        ends = []
+        for key in ("startid", "endid"):
+            v = props.get(key)
+            if isinstance(v, bool) or not isinstance(v, int) or v not in id_to_name:
+                err(item, f"{key} {v!r} is not the id of a node feature")
+                ends.append(None)
+            else:
+                ends.append(id_to_name[v])
+        if None in ends:
+            continue
+        a, b = ends
+        pts = coords if coords is not None else [list(positions[a]), list(positions[b])]
+        cost = props.get("cost")
+        if cost is not None and (isinstance(cost, bool) or not isinstance(cost, (int, float))):
+            err(item, f"cost must be a number [got {cost!r}]")
+            continue
+        meta = props.get("metadata") if isinstance(props.get("metadata"), dict) else {}
+        ours = isinstance(meta.get("name"), str) and meta.get("direction") in ("forward", "backward")
+        kept = {k2: v for k2, v in props.items() if k2 not in ("id", "startid", "endid", "cost", "metadata")}
+        other_meta = {k2: v for k2, v in meta.items() if not ours or k2 not in _OUR_EDGE_META}
+        if other_meta:
+            kept["metadata"] = other_meta
+        directed.append({"fid": fid, "pos": len(nodes) + pos, "a": a, "b": b, "points": pts, "cost": cost,
+                         "meta": meta if ours else None, "kept": kept, "used": False})
+    if problems:
+        raise MapValidationError(source, problems)
+
+    edges: list[dict[str, Any]] = []
+    by_name: dict[str, list[dict[str, Any]]] = {}
+    for d in directed:
+        if d["meta"] is not None:
+            by_name.setdefault(d["meta"]["name"], []).append(d)
+    for d in directed:
+        if d["used"]:
+            continue
+        d["used"] = True
+        if d["meta"] is not None:
+            group = by_name[d["meta"]["name"]]
+            fwd = next((g for g in group if g["meta"]["direction"] == "forward"), None)
+            bwd = next((g for g in group if g["meta"]["direction"] == "backward"), None)
+            for g in group:
+                g["used"] = True
+            first = fwd or bwd
+            start, end = (first["a"], first["b"]) if first is fwd else (first["b"], first["a"])
+            points = fwd["points"] if fwd else list(reversed(bwd["points"]))
+            meta = first["meta"]
+            edge = {"id": meta["name"], "start": start, "end": end, "points": points}
+            wf, wb = meta.get("forward_weight"), meta.get("backward_weight")
+            if wf is None and fwd is None and bwd is not None:  # only the backward direction exists
+                edge.update({"start": bwd["a"], "end": bwd["b"], "points": bwd["points"]})
+                wf, wb, fwd, bwd = wb, None, bwd, None
+            edge["forward_weight"] = wf
+            if wb is None or bwd is None:
+                edge["one_way"] = True
+            else:
+                edge["backward_weight"] = wb
+            parts = [fwd, bwd]
+        else:
+            partner = next(
+                (g for g in directed if not g["used"] and g["meta"] is None and g["a"] == d["b"]
+                 and g["b"] == d["a"] and g["points"] == list(reversed(d["points"]))),
+                None,
+            )
+            parts = [d, partner]
+
+            def cost_of(g: dict[str, Any]) -> float:
+                return g["cost"] if g["cost"] else _length(g["points"])
+
+            edge = {"id": str(d["fid"]), "start": d["a"], "end": d["b"], "points": d["points"],
+                    "forward_weight": cost_of(d)}
+            if partner is None:
+                edge["one_way"] = True
+            else:
+                partner["used"] = True
+                edge["backward_weight"] = cost_of(partner)
+        extra: dict[str, Any] = {}
+        kept = {name: g["kept"] for name, g in zip(("forward", "backward"), parts) if g is not None and g["kept"]}
+        if kept:
+            extra["nav2"] = kept
+        live = [g for g in parts if g is not None]
+        positional = len(nodes) + sum(1 + (e.get("backward_weight") is not None) for e in edges)
+        ids = [g["fid"] for g in live]
+        if ids != list(range(positional, positional + len(ids))):
+            extra["nav2_ids"] = ids
+        if extra:
+            edge["extra"] = extra
+        edges.append(edge)
+
+    top = {k: v for k, v in data.items() if k not in ("type", "features", "name", "topotrack")}
+    map_extra = dict(info.get("extra", {}))
+    if top:
+        map_extra["geojson"] = top
+    out: dict[str, Any] = {
+        "name": data.get("name") if isinstance(data.get("name"), str) and data.get("name") else source,
+        "nodes": nodes,
+        "edges": edges,
+    }
+    for key in ("description", "source", "corrections"):
+        if key in info:
+            out[key] = info[key]
+    if map_extra:
+        out["extra"] = map_extra
+    return out

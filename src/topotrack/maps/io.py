@@ -1,0 +1,234 @@
+"""Reading and writing maps: the human-editable TOML/YAML format and dispatch by file type.
+
+The human format mirrors the thesis' annex E tables: a node list (table E.1: name, x, y),
+and an edge list (tables E.2–E.3: id, start, end, forward and backward weight, control
+points), plus the corrections made to the printed source. See ``topotrack/data/maps/``.
+
+>>> m = load_map("factory")
+>>> len(m.nodes), len(m.edges)
+(13, 16)
+"""
+
+from __future__ import annotations
+
+import json
+import tomllib
+import warnings
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+import yaml
+
+from ..errors import MapFileError, MapValidationError, MapWarning
+from .model import Correction, Edge, Node, TopoMap
+from .validate import Problem, check_map_data
+
+__all__ = [
+    "load_map",
+    "read_map_file",
+    "check_map_file",
+    "map_from_dict",
+    "map_to_dict",
+    "save_map",
+    "builtin_maps",
+    "dumps_toml",
+    "dumps_yaml",
+]
+
+_SUFFIXES = {".toml": "toml", ".yaml": "yaml", ".yml": "yaml", ".geojson": "geojson", ".json": "geojson"}
+
+
+def builtin_maps() -> list[str]:
+    """Names of the maps shipped with topotrack (the thesis' three environments)."""
+    folder = resources.files("topotrack") / "data" / "maps"
+    return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """YAML loader that refuses duplicate keys instead of silently keeping the last one."""
+
+
+def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    mapping: dict[Any, Any] = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in mapping:
+            raise yaml.constructor.ConstructorError(
+                "while reading a table", node.start_mark, f"found duplicate key {key!r}", key_node.start_mark
+            )
+        mapping[key] = loader.construct_object(value_node, deep=deep)
+    return mapping
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def _parse(text: str, kind: str, source: str) -> Any:
+    try:
+        if kind == "toml":
+            return tomllib.loads(text)
+        if kind == "yaml":
+            return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a safe loader subclass
+        return json.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise MapFileError(f"{source}: not valid TOML: {err}") from err
+    except yaml.YAMLError as err:
+        raise MapFileError(f"{source}: not valid YAML: {err}") from err
+    except json.JSONDecodeError as err:
+        raise MapFileError(f"{source}: not valid JSON: {err.msg} (line {err.lineno}, column {err.colno})") from err
+
+
+def read_map_file(path: str | Path) -> tuple[str, Any, str]:
+    """Read and parse a map file; returns ``(kind, data, source)`` without checking the map."""
+    path = Path(path)
+    kind = _SUFFIXES.get(path.suffix.lower())
+    if kind is None:
+        raise MapFileError(
+            f"{path}: unknown map file type {path.suffix!r} (use .toml, .yaml/.yml, or .geojson/.json for Nav2 graphs)"
+        )
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError as err:
+        raise MapFileError(f"{path}: no such map file") from err
+    except (OSError, UnicodeDecodeError) as err:
+        raise MapFileError(f"{path}: cannot read map file: {err}") from err
+    return kind, _parse(text, kind, str(path)), str(path)
+
+
+def _resolve(name_or_path: str | Path) -> tuple[str, Any, str]:
+    p = Path(name_or_path)
+    if isinstance(name_or_path, str) and p.suffix == "" and not p.exists():
+        known = builtin_maps()
+        if name_or_path not in known:
+            import difflib
+
+            close = difflib.get_close_matches(name_or_path, known, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise MapFileError(
+                f"{name_or_path!r} is neither a built-in map ({', '.join(known)}) nor a map file{hint}"
+            )
+        text = (resources.files("topotrack") / "data" / "maps" / f"{name_or_path}.toml").read_text("utf-8")
+        source = f"built-in map {name_or_path}"
+        return "toml", _parse(text, "toml", source), source
+    return read_map_file(p)
+
+
+def check_map_file(name_or_path: str | Path) -> list[Problem]:
+    """Every problem of a map file (errors and warnings); a file that cannot be parsed raises ``MapFileError``."""
+    kind, data, source = _resolve(name_or_path)
+    if kind == "geojson":
+        from .geojson import geojson_to_dict
+
+        try:
+            data = geojson_to_dict(data, source)
+        except MapValidationError as err:
+            return list(err.problems)
+    problems, _ = check_map_data(data, source)
+    return problems
+
+
+def map_from_dict(data: Any, source: str = "map") -> TopoMap:
+    """Build a map from plain data (the human format); raises ``MapValidationError`` listing every error.
+
+    Warnings (such as a node no edge reaches) are issued as :class:`~topotrack.errors.MapWarning`.
+    """
+    problems, norm = check_map_data(data, source)
+    if norm is None:
+        raise MapValidationError(source, problems)
+    for p in problems:
+        warnings.warn(str(p), MapWarning, stacklevel=3)
+    return TopoMap(
+        name=norm["name"],
+        description=norm["description"],
+        source=norm["source"],
+        corrections=tuple(Correction(**c) for c in norm["corrections"]),
+        nodes=tuple(Node(n["name"], n["x"], n["y"], n["extra"]) for n in norm["nodes"]),
+        edges=tuple(
+            Edge(e["id"], e["start"], e["end"], e["forward_weight"], e["backward_weight"],
+                 tuple(e["points"]), e["extra"])
+            for e in norm["edges"]
+        ),
+        extra=norm["extra"],
+    )
+
+
+def load_map(name_or_path: str | Path) -> TopoMap:
+    """Load a built-in map by name (``factory``, ``office``, ``piping``) or a map file.
+
+    The file type is chosen by suffix: ``.toml``, ``.yaml``/``.yml`` (human format) or
+    ``.geojson``/``.json`` (Nav2 Route Server graph).
+
+    Raises:
+        MapFileError: the file is missing, of unknown type, or does not parse.
+        MapValidationError: the map breaks a rule; ``err.problems`` lists them all.
+    """
+    kind, data, source = _resolve(name_or_path)
+    if kind == "geojson":
+        from .geojson import geojson_to_dict
+
+        data = geojson_to_dict(data, source)
+    return map_from_dict(data, source)
+
+
+def map_to_dict(m: TopoMap) -> dict[str, Any]:
+    """The human-format data of a map (what ``save_map`` writes as TOML or YAML)."""
+    out: dict[str, Any] = {"name": m.name}
+    if m.description:
+        out["description"] = m.description
+    if m.source:
+        out["source"] = m.source
+    if m.extra:
+        out["extra"] = dict(m.extra)
+    if m.corrections:
+        out["corrections"] = [
+            {k: v for k, v in vars(c).items() if v != "" or k != "table"} for c in m.corrections
+        ]
+    out["nodes"] = [
+        {"name": n.name, "x": n.x, "y": n.y} | ({"extra": dict(n.extra)} if n.extra else {}) for n in m.nodes
+    ]
+    edges = []
+    for e in m.edges:
+        d: dict[str, Any] = {"id": e.id, "start": e.start, "end": e.end, "forward_weight": e.forward_weight}
+        if e.backward_weight is None:
+            d["one_way"] = True
+        else:
+            d["backward_weight"] = e.backward_weight
+        d["points"] = [list(p) for p in e.points]
+        if e.extra:
+            d["extra"] = dict(e.extra)
+        edges.append(d)
+    out["edges"] = edges
+    return out
+
+
+def dumps_toml(m: TopoMap) -> str:
+    """The map as TOML text in the human format."""
+    return tomli_w.dumps(map_to_dict(m))
+
+
+def dumps_yaml(m: TopoMap) -> str:
+    """The map as YAML text in the human format."""
+    return yaml.safe_dump(map_to_dict(m), sort_keys=False, allow_unicode=True, default_flow_style=None)
+
+
+def save_map(m: TopoMap, path: str | Path) -> Path:
+    """Write ``m`` to ``path``; the format follows the suffix (.toml, .yaml/.yml, .geojson/.json)."""
+    path = Path(path)
+    kind = _SUFFIXES.get(path.suffix.lower())
+    if kind == "toml":
+        text = dumps_toml(m)
+    elif kind == "yaml":
+        text = dumps_yaml(m)
+    elif kind == "geojson":
+        from .geojson import dumps_geojson
+
+        text = dumps_geojson(m)
+    else:
+        raise MapFileError(f"{path}: unknown map file type {path.suffix!r} (use .toml, .yaml, .yml, .geojson or .json)")
+    try:
+        path.write_text(text, encoding="utf-8")
+    except OSError as err:
+        raise MapFileError(f"{path}: cannot write map file: {err.strerror or err}") from err
+    return path

@@ -1,0 +1,313 @@
+"""Checks of a map as read from a file, before it becomes a :class:`~topotrack.maps.model.TopoMap`.
+
+Every problem is collected (not only the first) and names the file, the item and the value,
+so that ``topotrack map validate FILE`` can print them all. Nothing is repaired here: a map
+that breaks a rule is refused, and a map author fixes the file (recording the fix in its
+``corrections`` list, as the built-in maps do).
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = [
+    "Problem",
+    "check_map_data",
+    "END_TOLERANCE_M",
+    "MAX_TURN_AT_CONTROL_POINT_DEG",
+    "MAX_DIFFICULTY",
+]
+
+#: A track's first/last control point may lie this far from its node [m] (printed-table rounding).
+END_TOLERANCE_M = 1e-3
+#: A smooth track turns less than this between consecutive control-point chords [deg];
+#: more means points out of order, a mistyped point, or a corner that needs a node.
+MAX_TURN_AT_CONTROL_POINT_DEG = 60.0
+#: Largest difficulty φ of eq. 3.2 (thesis: φ ∈ [0, 0.5]); above it is a warning.
+MAX_DIFFICULTY = 0.5
+
+_MAP_KEYS = ("name", "description", "source", "corrections", "nodes", "edges", "extra")
+_NODE_KEYS = ("name", "x", "y", "extra")
+_EDGE_KEYS = (
+    "id", "start", "end", "forward_weight", "backward_weight", "difficulty", "preferred",
+    "one_way", "points", "extra",
+)
+_CORRECTION_KEYS = ("item", "table", "printed", "used", "why")
+_PREFERRED = ("forward", "backward", "none")
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One thing wrong with a map: ``severity`` is ``"error"`` or ``"warning"``."""
+
+    severity: str
+    source: str
+    item: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.severity}: {self.source}: {self.item}: {self.message}"
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _fmt(p: tuple[float, float]) -> str:
+    return f"({p[0]:g}, {p[1]:g})"
+
+
+class _Collector:
+    def __init__(self, source: str):
+        self.source = source
+        self.problems: list[Problem] = []
+
+    def error(self, item: str, message: str) -> None:
+        self.problems.append(Problem("error", self.source, item, message))
+
+    def warning(self, item: str, message: str) -> None:
+        self.problems.append(Problem("warning", self.source, item, message))
+
+    def unknown_keys(self, item: str, table: Mapping[str, Any], known: tuple[str, ...]) -> None:
+        for key in table:
+            if key not in known:
+                close = difflib.get_close_matches(str(key), known, n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else f" (known: {', '.join(known)})"
+                self.error(item, f"unknown key {key!r}{hint}")
+
+
+def _number(c: _Collector, item: str, table: Mapping[str, Any], key: str, *, nonneg: bool = False) -> float | None:
+    v = table.get(key)
+    if v is None:
+        c.error(item, f"missing {key!r}")
+        return None
+    if not _is_number(v):
+        c.error(item, f"{key} must be a number [got {v!r}]")
+        return None
+    if not math.isfinite(v):
+        c.error(item, f"{key} must be finite [got {v!r}]")
+        return None
+    if nonneg and v < 0:
+        c.error(item, f"{key} must not be negative [got {v!r}]")
+        return None
+    return float(v)
+
+
+def _points(c: _Collector, item: str, raw: Any) -> list[tuple[float, float]] | None:
+    if not isinstance(raw, list):
+        c.error(item, f"points must be a list of [x, y] pairs [got {type(raw).__name__}]")
+        return None
+    pts: list[tuple[float, float]] = []
+    ok = True
+    for k, p in enumerate(raw, start=1):
+        if not (isinstance(p, (list, tuple)) and len(p) == 2 and all(_is_number(v) for v in p)):
+            c.error(f"{item} point {k}", f"must be an [x, y] pair of numbers [got {p!r}]")
+            ok = False
+        elif not all(math.isfinite(v) for v in p):
+            c.error(f"{item} point {k}", f"coordinates must be finite [got {p!r}]")
+            ok = False
+        else:
+            pts.append((float(p[0]), float(p[1])))
+    if not ok:
+        return None
+    if len(pts) < 2:
+        c.error(item, f"a track needs at least two control points [got {len(pts)}]")
+        return None
+    return pts
+
+
+def _check_track_shape(c: _Collector, item: str, pts: list[tuple[float, float]]) -> None:
+    headings: list[float | None] = []
+    for k in range(len(pts) - 1):
+        dx, dy = pts[k + 1][0] - pts[k][0], pts[k + 1][1] - pts[k][1]
+        if math.hypot(dx, dy) == 0.0:
+            c.error(f"{item} point {k + 2}", f"repeats point {k + 1} {_fmt(pts[k])} (zero-length step)")
+            headings.append(None)
+        else:
+            headings.append(math.atan2(dy, dx))
+    for k in range(1, len(headings)):
+        h0, h1 = headings[k - 1], headings[k]
+        if h0 is None or h1 is None:
+            continue
+        turn = math.degrees((h1 - h0 + math.pi) % (2 * math.pi) - math.pi)
+        if abs(turn) > MAX_TURN_AT_CONTROL_POINT_DEG:
+            what = (
+                "the track goes back on itself: points out of order or mistyped"
+                if abs(turn) > 90
+                else "a kink: a mistyped point, or a corner that should be a node"
+            )
+            c.error(
+                f"{item} point {k + 1}",
+                f"the track turns {turn:+.1f}° at {_fmt(pts[k])} (more than "
+                f"{MAX_TURN_AT_CONTROL_POINT_DEG:g}° between control points): {what}",
+            )
+
+
+def check_map_data(data: Any, source: str) -> tuple[list[Problem], dict[str, Any] | None]:
+    """Check a map given as plain data (as read from TOML, YAML or JSON).
+
+    Returns every problem found and, when there is no error, the normalised data
+    (weights computed from ``difficulty`` where given, points as float pairs).
+    """
+    c = _Collector(source)
+    if not isinstance(data, Mapping):
+        c.error("map", f"must be a table of name, nodes and edges [got {type(data).__name__}]")
+        return c.problems, None
+    c.unknown_keys("map", data, _MAP_KEYS)
+    name = data.get("name")
+    if not isinstance(name, str) or not name.strip():
+        c.error("map", f"needs a non-empty 'name' [got {name!r}]")
+    out: dict[str, Any] = {
+        "name": name,
+        "description": data.get("description", ""),
+        "source": data.get("source", ""),
+        "extra": dict(data.get("extra", {})),
+        "corrections": [],
+        "nodes": [],
+        "edges": [],
+    }
+    for key in ("description", "source"):
+        if not isinstance(out[key], str):
+            c.error("map", f"{key} must be text [got {out[key]!r}]")
+
+    corrections = data.get("corrections", [])
+    if not isinstance(corrections, list):
+        c.error("corrections", "must be a list of tables")
+        corrections = []
+    for k, corr in enumerate(corrections, start=1):
+        item = f"correction {k}"
+        if not isinstance(corr, Mapping):
+            c.error(item, f"must be a table [got {corr!r}]")
+            continue
+        c.unknown_keys(item, corr, _CORRECTION_KEYS)
+        for key in ("item", "printed", "used", "why"):
+            if not isinstance(corr.get(key), str):
+                c.error(item, f"needs text {key!r} [got {corr.get(key)!r}]")
+        out["corrections"].append({k2: corr.get(k2, "") for k2 in _CORRECTION_KEYS})
+
+    nodes_raw = data.get("nodes")
+    if not isinstance(nodes_raw, list) or not nodes_raw:
+        c.error("map", "needs a non-empty list 'nodes'")
+        nodes_raw = []
+    positions: dict[str, tuple[float, float] | None] = {}
+    for k, node in enumerate(nodes_raw, start=1):
+        if not isinstance(node, Mapping):
+            c.error(f"node #{k}", f"must be a table with name, x, y [got {node!r}]")
+            continue
+        nname = node.get("name")
+        item = f"node {nname!r}" if isinstance(nname, str) else f"node #{k}"
+        c.unknown_keys(item, node, _NODE_KEYS)
+        if not isinstance(nname, str) or not nname:
+            c.error(item, f"needs a non-empty text 'name' [got {nname!r}]")
+            continue
+        x, y = _number(c, item, node, "x"), _number(c, item, node, "y")
+        if nname in positions:
+            c.error(item, f"duplicate node name {nname!r} (node #{k})")
+            continue
+        positions[nname] = (x, y) if x is not None and y is not None else None
+        out["nodes"].append({"name": nname, "x": x, "y": y, "extra": dict(node.get("extra", {}))})
+
+    edges_raw = data.get("edges")
+    if not isinstance(edges_raw, list):
+        c.error("map", "needs a list 'edges'")
+        edges_raw = []
+    seen_edges: set[str] = set()
+    used_nodes: set[str] = set()
+    for k, edge in enumerate(edges_raw, start=1):
+        if not isinstance(edge, Mapping):
+            c.error(f"edge #{k}", f"must be a table [got {edge!r}]")
+            continue
+        eid = edge.get("id")
+        item = f"edge {eid}" if isinstance(eid, str) and eid else f"edge #{k}"
+        c.unknown_keys(item, edge, _EDGE_KEYS)
+        if not isinstance(eid, str) or not eid:
+            c.error(item, f"needs a non-empty text 'id' [got {eid!r}]")
+            continue
+        if eid in seen_edges:
+            c.error(item, f"duplicate edge id {eid!r} (edge #{k})")
+            continue
+        seen_edges.add(eid)
+        ends: list[tuple[float, float] | None] = []
+        for key in ("start", "end"):
+            nref = edge.get(key)
+            if not isinstance(nref, str):
+                c.error(item, f"needs a node name {key!r} [got {nref!r}]")
+                ends.append(None)
+            elif nref not in positions:
+                close = difflib.get_close_matches(nref, list(positions), n=3, cutoff=0.5)
+                hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
+                c.error(item, f"{key} node {nref!r} is not in the node list{hint}")
+                ends.append(None)
+            else:
+                used_nodes.add(nref)
+                ends.append(positions[nref])
+        p_start, p_end = ends
+
+        one_way = edge.get("one_way", False)
+        if not isinstance(one_way, bool):
+            c.error(item, f"one_way must be true or false [got {one_way!r}]")
+            one_way = False
+        has_w = "forward_weight" in edge or "backward_weight" in edge
+        has_phi = "difficulty" in edge or "preferred" in edge
+        wf = wb = None
+        if has_w and has_phi:
+            c.error(item, "give either forward_weight/backward_weight or difficulty/preferred, not both")
+        elif has_w:
+            wf = _number(c, item, edge, "forward_weight", nonneg=True)
+            if one_way:
+                if "backward_weight" in edge:
+                    c.error(item, "a one_way edge has no backward_weight")
+            else:
+                wb = _number(c, item, edge, "backward_weight", nonneg=True)
+        elif has_phi:
+            phi = _number(c, item, edge, "difficulty", nonneg=True)
+            preferred = edge.get("preferred", "forward")
+            if preferred not in _PREFERRED:
+                c.error(item, f"preferred must be one of {', '.join(_PREFERRED)} [got {preferred!r}]")
+            elif phi is not None and p_start is not None and p_end is not None:
+                if phi > MAX_DIFFICULTY:
+                    c.warning(item, f"difficulty {phi:g} is above the thesis' range [0, {MAX_DIFFICULTY:g}]")
+                d = math.dist(p_start, p_end)
+                nu_f = 0.5 if preferred == "backward" else 0.0
+                nu_b = 0.5 if preferred == "forward" else 0.0
+                wf = d * (phi + nu_f)
+                wb = None if one_way else d * (phi + nu_b)
+        else:
+            c.error(item, "needs forward_weight and backward_weight (or difficulty and preferred)")
+
+        if "points" in edge:
+            pts = _points(c, item, edge["points"])
+        elif p_start is not None and p_end is not None:
+            pts = [p_start, p_end]  # no control points given: the track is the straight line
+        else:
+            pts = None
+        if pts is not None:
+            _check_track_shape(c, item, pts)
+            for label, node_key, p_node, p_track in (
+                ("starts", "start", p_start, pts[0]),
+                ("ends", "end", p_end, pts[-1]),
+            ):
+                if p_node is None:
+                    continue
+                gap = math.dist(p_node, p_track)
+                if gap > END_TOLERANCE_M:
+                    c.error(
+                        item,
+                        f"track {label} {gap * 1000:.1f} mm from its {node_key} node {edge[node_key]!r}: "
+                        f"point {_fmt(p_track)}, node {_fmt(p_node)} (tolerance {END_TOLERANCE_M * 1000:g} mm)",
+                    )
+        out["edges"].append(
+            {"id": eid, "start": edge.get("start"), "end": edge.get("end"), "forward_weight": wf,
+             "backward_weight": wb, "points": pts, "extra": dict(edge.get("extra", {}))}
+        )
+
+    for nname in positions:
+        if nname not in used_nodes:
+            c.warning(f"node {nname!r}", "no edge reaches this node")
+    if any(p.severity == "error" for p in c.problems):
+        return c.problems, None
+    return c.problems, out

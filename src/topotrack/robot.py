@@ -1,0 +1,133 @@
+"""Robot profiles: the physical parameters of a differential-drive robot, from a TOML file.
+
+A profile is data, not code: a user adds a robot by writing a file shaped like the
+built-in ``asuro`` profile (``topotrack/data/robots/asuro.toml``) and passing its path.
+
+>>> asuro = load_profile("asuro")
+>>> asuro.wheel_base_m, asuro.max_speed_m_s
+(0.1, 0.3)
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from .errors import ProfileError
+
+__all__ = ["RobotProfile", "load_profile", "builtin_profiles"]
+
+
+@dataclass(frozen=True)
+class RobotProfile:
+    """Parameters of a differential-drive line follower (SI units).
+
+    Attributes:
+        name: profile name.
+        wheel_radius_m: driving wheel radius r [m].
+        wheel_base_m: distance between the wheels l [m].
+        line_width_m: width of the painted line w [m].
+        max_speed_m_s: highest wheel speed [m/s].
+        dead_band_m_s: wheel speed below which the motors do not turn [m/s].
+        description: free text.
+        source: where the values come from.
+        published: the maker's published figures, kept for reference only.
+    """
+
+    name: str
+    wheel_radius_m: float
+    wheel_base_m: float
+    line_width_m: float
+    max_speed_m_s: float
+    dead_band_m_s: float
+    description: str = ""
+    source: str = ""
+    published: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
+
+    def __post_init__(self) -> None:
+        for attr in ("wheel_radius_m", "wheel_base_m", "line_width_m", "max_speed_m_s"):
+            value = getattr(self, attr)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ProfileError(f"profile {self.name!r}: {attr} must be a positive number [got {value!r}]")
+        if not (math.isfinite(self.dead_band_m_s) and 0 <= self.dead_band_m_s < self.max_speed_m_s):
+            raise ProfileError(
+                f"profile {self.name!r}: dead_band_m_s must be in [0, max_speed_m_s) [got {self.dead_band_m_s!r}]"
+            )
+
+
+_SCHEMA: dict[str, tuple[str, ...]] = {
+    "profile": ("name", "description", "source"),
+    "geometry": ("wheel_radius_m", "wheel_base_m", "line_width_m"),
+    "motion": ("max_speed_m_s", "dead_band_m_s"),
+}
+_OPTIONAL_SECTIONS = ("published",)
+
+
+def builtin_profiles() -> list[str]:
+    """Names of the profiles shipped with topotrack."""
+    folder = resources.files("topotrack") / "data" / "robots"
+    return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def _read(name_or_path: str | Path) -> tuple[str, dict[str, Any]]:
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        source = str(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as err:
+            raise ProfileError(f"{source}: cannot read robot profile: {err.strerror or err}") from err
+    else:
+        known = builtin_profiles()
+        if str(name_or_path) not in known:
+            raise ProfileError(
+                f"no built-in robot profile {str(name_or_path)!r} (built-in: {', '.join(known)}); "
+                "pass the path of a .toml profile file to use another robot"
+            )
+        source = f"built-in profile {name_or_path}"
+        text = (resources.files("topotrack") / "data" / "robots" / f"{name_or_path}.toml").read_text("utf-8")
+    try:
+        return source, tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ProfileError(f"{source}: not valid TOML: {err}") from err
+
+
+def load_profile(name_or_path: str | Path = "asuro") -> RobotProfile:
+    """Load a robot profile by built-in name (``"asuro"``) or from a TOML file path.
+
+    Raises:
+        ProfileError: the file is missing or unreadable, a section or key is unknown or
+            missing, or a value is out of range; the message names the file and the key.
+    """
+    source, data = _read(name_or_path)
+    values: dict[str, Any] = {}
+    for section in data:
+        if section not in _SCHEMA and section not in _OPTIONAL_SECTIONS:
+            raise ProfileError(
+                f"{source}: unknown section [{section}] (known: {', '.join([*_SCHEMA, *_OPTIONAL_SECTIONS])})"
+            )
+    for section, keys in _SCHEMA.items():
+        table = data.get(section)
+        if not isinstance(table, dict):
+            raise ProfileError(f"{source}: missing section [{section}]")
+        for key in table:
+            if key not in keys:
+                raise ProfileError(f"{source}: [{section}] has unknown key {key!r} (known: {', '.join(keys)})")
+        for key in keys:
+            if key in table:
+                values[key] = table[key]
+            elif section != "profile" or key == "name":
+                raise ProfileError(f"{source}: [{section}] is missing {key!r}")
+    for key in ("wheel_radius_m", "wheel_base_m", "line_width_m", "max_speed_m_s", "dead_band_m_s"):
+        v = values[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ProfileError(f"{source}: {key} must be a number [got {v!r}]")
+        values[key] = float(v)
+    try:
+        return RobotProfile(**values, published=dict(data.get("published", {})))
+    except ProfileError as err:
+        raise ProfileError(f"{source}: {err}") from err
