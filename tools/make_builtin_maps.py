@@ -112,7 +112,8 @@ def correct(printed: dict[str, dict]) -> dict[str, dict]:
     j["y"] = 1.763
     record(o, "node J", "E.5", "y = 1.736", "y = 1.763",
            "T9 (G→J) ends at (5.286, 1.763), 27 mm from the printed node; the node is taken from the "
-           "track's end point (transposed digits).")
+           "track's end point (transposed digits). T9's printed backward weight 0.8797 is 0.5 × the distance "
+           "to the printed J; it is kept as printed.")
     for eid, node, sign in (("T1", "A", 1.0), ("T2", "B", -1.0)):
         e = _edge(o, eid)
         assert e["points"][3] == [0.0401, sign * 0.1994]

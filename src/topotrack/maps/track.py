@@ -1,21 +1,28 @@
 """The painted track: a smooth line through every edge's control points.
 
-Interpolation: per edge, a parametric cubic spline x(u), y(u) through the control points,
-with u the cumulative chord length (so that u is close to arc length and the spline does not
-overshoot between unevenly spaced points), C² inside an edge. Its end tangents are clamped:
+Interpolation: per edge, a piecewise cubic Hermite curve through the control points
+(parameter: cumulative chord length), with the tangent at each control point chosen
+geometrically:
 
-- where the track runs on through a node (two edge ends whose own end directions differ by
-  less than :data:`JOIN_MAX_DEG`, each the other's best match, or a fork of several such
-  ends), all of them share one tangent, so the track has no kink there (C¹ across nodes);
-  a straight edge (control points collinear within 1°) keeps its own direction and a curved
-  edge that continues it adopts that direction — an arc leaving a straight line is tangent
-  to it, which is how such tracks are painted;
-- elsewhere (a corner, a dead end) an end keeps its own direction: the chord for a straight
-  edge, the not-a-knot spline's end derivative otherwise.
+- where a straight run starts or ends (the next two chords, or the previous two, are
+  collinear), the run's direction — so straights stay exactly straight and an arc meets
+  them tangentially, as painted tracks are laid out;
+- elsewhere, the tangent of the circle through the point and its two neighbours — so
+  points sampled from a circular arc give that arc (within 0.6 mm for the thesis' 30°
+  spacing on a 1 m radius); at an edge's ends, the circle through its first (last) three
+  points.
 
-Why not a single global spline or Catmull-Rom: edges are planned and driven one at a time
-and a map can cross itself (the factory's rose at node M), so each edge must be its own
-curve; Catmull-Rom is only C¹ inside an edge, and the line follower feels curvature jumps.
+The curve is C¹ (no kinks) and passes through every control point. Component-wise cubic
+splines (C²) were tried first and rejected: they overshoot where an arc meets a straight,
+by 17–21 mm on the piping map — as wide as the painted line. Edges are separate curves
+because a map can cross itself (the factory's rose at node M).
+
+At nodes, edge ends that continue each other share one tangent, so the track has no kink
+across a node either: two ends join when each is the other's best match and their own end
+directions differ by less than :data:`JOIN_MAX_DEG` (curved–curved) or
+:data:`JOIN_STRAIGHT_MAX_DEG` (one straight: the curved edge adopts the straight's
+direction); two straight edges meeting at an angle are a real corner and are left alone.
+A fork (one end continued by several) shares one tangent among all of them.
 
 >>> from topotrack.maps import load_map
 >>> t = load_map("piping").tracks["T1"]
@@ -30,15 +37,17 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicHermiteSpline
 
 if TYPE_CHECKING:
     from .model import Edge, TopoMap
 
-__all__ = ["EdgeTrack", "TrackNetwork", "JOIN_MAX_DEG", "STRAIGHT_TOL_DEG"]
+__all__ = ["EdgeTrack", "TrackNetwork", "JOIN_MAX_DEG", "JOIN_STRAIGHT_MAX_DEG", "STRAIGHT_TOL_DEG"]
 
-#: Largest turn between two edge ends at a node for the track to run on smoothly through it [deg].
+#: Largest turn between two curved edge ends at a node for the track to run on through it [deg].
 JOIN_MAX_DEG = 25.0
+#: Largest turn between a straight and a curved edge end for the curve to adopt the straight's direction [deg].
+JOIN_STRAIGHT_MAX_DEG = 10.0
 #: An edge whose chords all head within this of its end-to-end chord is straight [deg].
 STRAIGHT_TOL_DEG = 1.0
 _DENSE_SPACING_M = 0.002
@@ -60,13 +69,45 @@ def _is_straight(p: np.ndarray) -> bool:
     return bool(np.all(np.abs(dev) <= math.radians(STRAIGHT_TOL_DEG)))
 
 
-def _own_tangents(p: np.ndarray, straight: bool) -> tuple[np.ndarray, np.ndarray]:
-    if straight or len(p) == 2:
-        t = _unit(p[-1] - p[0])
-        return t, t
-    spline = CubicSpline(_chord_params(p), p, bc_type="not-a-knot")
-    u = _chord_params(p)
-    return _unit(spline(u[0], 1)), _unit(spline(u[-1], 1))
+def _circle_tangent(a: np.ndarray, b: np.ndarray, c: np.ndarray, at: int) -> np.ndarray:
+    """Unit tangent, in the direction a→b→c, of the circle through a, b, c at point ``at`` (0, 1 or 2)."""
+    ab, ac = b - a, c - a
+    cross = ab[0] * ac[1] - ab[1] * ac[0]
+    if abs(cross) <= 1e-12 * float(np.dot(ab, ab) + np.dot(ac, ac)):
+        return _unit(c - a)
+    d = 2.0 * cross
+    ab2, ac2 = float(np.dot(ab, ab)), float(np.dot(ac, ac))
+    centre = a + np.array([ac[1] * ab2 - ab[1] * ac2, ab[0] * ac2 - ac[0] * ab2]) / d
+    r = (a, b, c)[at] - centre
+    t = np.array([-r[1], r[0]]) if cross > 0 else np.array([r[1], -r[0]])  # counter-clockwise if turning left
+    return _unit(t)
+
+
+def _collinear(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> bool:
+    h1 = math.atan2(b[1] - a[1], b[0] - a[0])
+    h2 = math.atan2(c[1] - b[1], c[0] - b[0])
+    return abs((h2 - h1 + math.pi) % (2 * math.pi) - math.pi) <= math.radians(0.5 * STRAIGHT_TOL_DEG)
+
+
+def _knot_tangents(p: np.ndarray) -> np.ndarray:
+    """The geometric tangent at every control point (see the module docstring)."""
+    n = len(p)
+    if n == 2:
+        t = _unit(p[1] - p[0])
+        return np.array([t, t])
+    out = np.empty_like(p)
+    out[0] = _unit(p[1] - p[0]) if _collinear(p[0], p[1], p[2]) else _circle_tangent(p[0], p[1], p[2], 0)
+    out[-1] = _unit(p[-1] - p[-2]) if _collinear(p[-3], p[-2], p[-1]) else _circle_tangent(p[-3], p[-2], p[-1], 2)
+    for i in range(1, n - 1):
+        back = i >= 2 and _collinear(p[i - 2], p[i - 1], p[i])
+        fwd = i <= n - 3 and _collinear(p[i], p[i + 1], p[i + 2])
+        if fwd and not back:
+            out[i] = _unit(p[i + 1] - p[i])
+        elif back and not fwd:
+            out[i] = _unit(p[i] - p[i - 1])
+        else:
+            out[i] = _circle_tangent(p[i - 1], p[i], p[i + 1], 1)
+    return out
 
 
 @dataclass(frozen=True)
@@ -84,14 +125,14 @@ class EdgeTrack:
     ``reversed=True`` (driving the edge end→start).
     """
 
-    def __init__(self, edge: Edge, t_start: np.ndarray, t_end: np.ndarray, straight: bool):
+    def __init__(self, edge: Edge, tangents: np.ndarray, straight: bool):
         self.edge_id = edge.id
         self.straight = straight
         p = np.asarray(edge.points, dtype=float)
         u = _chord_params(p)
-        self._spline = CubicSpline(u, p, bc_type=((1, t_start), (1, t_end)))
-        self.start_tangent = t_start
-        self.end_tangent = t_end
+        self._spline = CubicHermiteSpline(u, p, tangents)
+        self.start_tangent = tangents[0]
+        self.end_tangent = tangents[-1]
         n = max(int(math.ceil(u[-1] / _DENSE_SPACING_M)), 8 * (len(p) - 1))
         uu = np.unique(np.concatenate([np.linspace(0.0, u[-1], n + 1), u]))
         xy = self._spline(uu)
@@ -132,8 +173,8 @@ class TrackNetwork:
         self._index = {e.id: k for k, e in enumerate(topomap.edges)}
         pts = [np.asarray(e.points, dtype=float) for e in topomap.edges]
         straight = [_is_straight(p) for p in pts]
-        own = [_own_tangents(p, s) for p, s in zip(pts, straight)]
-        tangents = [[t0.copy(), t1.copy()] for t0, t1 in own]
+        tangents = [_knot_tangents(p) for p in pts]
+        own = [(t[0].copy(), t[-1].copy()) for t in tangents]
         ends_at: dict[str, list[_End]] = {}
         for k, e in enumerate(topomap.edges):
             ends_at.setdefault(e.start, []).append(_End(k, True, own[k][0], straight[k]))
@@ -150,11 +191,11 @@ class TrackNetwork:
                     if g.at_start:
                         tangents[g.edge][0] = out
                     else:
-                        tangents[g.edge][1] = -out
+                        tangents[g.edge][-1] = -out
                 names = tuple((topomap.edges[g.edge].id, "start" if g.at_start else "end") for g in group)
                 self.joins.append((node, names))
         self._tracks = [
-            EdgeTrack(e, tangents[k][0], tangents[k][1], straight[k]) for k, e in enumerate(topomap.edges)
+            EdgeTrack(e, tangents[k], straight[k]) for k, e in enumerate(topomap.edges)
         ]
 
     @staticmethod
@@ -178,10 +219,10 @@ class TrackNetwork:
                 continue
             best = min(t for t, _ in turns)
             for t, j in turns:
-                if t > best + 1e-6 or t >= JOIN_MAX_DEG:
-                    continue
-                if ends[i].straight and ends[j].straight and t > STRAIGHT_TOL_DEG:
-                    continue  # two straight lines meeting at an angle: a real corner
+                n_straight = ends[i].straight + ends[j].straight
+                limit = (JOIN_MAX_DEG, JOIN_STRAIGHT_MAX_DEG, STRAIGHT_TOL_DEG)[n_straight]
+                if t > best + 1e-6 or t >= limit:
+                    continue  # not the best match, or a real corner
                 parent[find(i)] = find(j)
         groups: dict[int, list[_End]] = {}
         for i in range(n):

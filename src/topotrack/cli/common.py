@@ -1,0 +1,49 @@
+"""Helpers shared by the command modules: error reporting and stdout/stderr discipline."""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+from functools import wraps
+from typing import Any, TypeVar
+
+import typer
+from rich.console import Console
+
+from ..errors import TopotrackError
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+#: Logs, tables meant for people and progress go to stderr; stdout carries results only.
+err_console = Console(stderr=True, highlight=False)
+out_console = Console(highlight=False, soft_wrap=True)
+
+
+def fail(message: str, code: int = 1) -> typer.Exit:
+    err_console.print(f"[bold red]error:[/] {message}", markup=True, highlight=False)
+    return typer.Exit(code)
+
+
+def reports_errors(func: F) -> F:
+    """Turn topotrack's own exceptions into one clear line on stderr and exit status 1."""
+
+    @wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return func(*args, **kwargs)
+        except TopotrackError as err:
+            raise fail(str(err)) from None
+        except ValueError as err:  # bad option values that reached the library
+            raise fail(str(err)) from None
+
+    return wrapper  # type: ignore[return-value]
+
+
+def print_json(obj: Any) -> None:
+    """Exactly one JSON object on stdout."""
+    sys.stdout.write(json.dumps(obj, allow_nan=False) + "\n")
+
+
+def split_list(value: str | None) -> list[str]:
+    return [v.strip() for v in value.split(",") if v.strip()] if value else []

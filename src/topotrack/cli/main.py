@@ -1,0 +1,48 @@
+"""The ``topotrack`` command: each sub-command parses, calls one library function and writes the result.
+
+Results go to stdout (``--json``: exactly one object); logs and progress go to stderr.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from .maps import map_app, maps_command
+from .plan import memory_app, plan_command
+
+app = typer.Typer(
+    name="topotrack",
+    help="Plan and simulate line-following robots on topological maps of painted tracks.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        from .. import __version__
+
+        typer.echo(f"topotrack {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
+    ] = False,
+) -> None:
+    """Plan and simulate line-following robots on topological maps of painted tracks."""
+
+
+app.command("maps")(maps_command)
+app.add_typer(map_app, name="map")
+app.command("plan")(plan_command)
+app.add_typer(memory_app, name="memory")
+
+
+def main() -> None:
+    app()

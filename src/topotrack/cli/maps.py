@@ -1,0 +1,100 @@
+"""``topotrack maps`` and ``topotrack map show|validate|export``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from .common import err_console, out_console, print_json, reports_errors
+
+map_app = typer.Typer(help="Show, check and convert topological maps.", no_args_is_help=True)
+
+MapArg = Annotated[str, typer.Argument(help="A built-in map (factory, office, piping) or a map file path.")]
+
+
+@reports_errors
+def maps_command(
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object instead of a table.")] = False,
+) -> None:
+    """List the built-in maps with their node and edge counts."""
+    from ..maps import builtin_maps, load_map
+
+    rows = []
+    for name in builtin_maps():
+        m = load_map(name)
+        rows.append({"name": name, "nodes": len(m.nodes), "edges": len(m.edges), "description": m.description,
+                     "corrections": len(m.corrections)})
+    if json_out:
+        print_json({"maps": rows})
+        return
+    table = Table("map", "nodes", "edges", "corrections", "description")
+    for r in rows:
+        table.add_row(r["name"], str(r["nodes"]), str(r["edges"]), str(r["corrections"]), r["description"])
+    out_console.print(table)
+
+
+@map_app.command("show")
+@reports_errors
+def show(
+    map_: MapArg,
+    png: Annotated[Path | None, typer.Option("--png", help="Write the drawing here (default: MAP.png).")] = None,
+    no_weights: Annotated[bool, typer.Option("--no-weights", help="Label edges with their names only.")] = False,
+) -> None:
+    """Draw a map: nodes, the smooth track, control points, edge names and weights, preferred directions."""
+    from ..maps import load_map
+    from ..plotting.maps import draw_map, save_map_png
+
+    m = load_map(map_)
+    path = save_map_png(draw_map(m, weights=not no_weights), png or Path(f"{m.name}.png"))
+    err_console.print(f"{m.name}: {len(m.nodes)} nodes, {len(m.edges)} edges -> {path}")
+    out_console.print(str(path))
+
+
+@map_app.command("validate")
+@reports_errors
+def validate(
+    file: Annotated[str, typer.Argument(help="Map file (.toml, .yaml/.yml, .geojson/.json) or built-in name.")],
+) -> None:
+    """Check a map file and print every problem; exit status 1 if any is an error."""
+    from ..maps import check_map_file
+
+    problems = check_map_file(file)
+    errors = [p for p in problems if p.severity == "error"]
+    for p in problems:
+        out_console.print(str(p), markup=False)
+    summary = f"{file}: {len(errors)} error(s), {len(problems) - len(errors)} warning(s)"
+    if errors:
+        err_console.print(summary)
+        raise typer.Exit(1)
+    err_console.print(summary + " — ok")
+
+
+@map_app.command("export")
+@reports_errors
+def export(
+    map_: MapArg,
+    geojson: Annotated[Path | None, typer.Option("--geojson", help="Write a Nav2 Route Server GeoJSON graph.")] = None,
+    yaml: Annotated[Path | None, typer.Option("--yaml", help="Write the human format as YAML.")] = None,
+    toml: Annotated[Path | None, typer.Option("--toml", help="Write the human format as TOML.")] = None,
+) -> None:
+    """Write a map in other formats (any combination of --geojson, --yaml, --toml)."""
+    from ..maps import dumps_geojson, dumps_toml, dumps_yaml, load_map
+
+    targets = [(p, f) for p, f in ((geojson, dumps_geojson), (yaml, dumps_yaml), (toml, dumps_toml)) if p]
+    if not targets:
+        from .common import fail
+
+        raise fail("give at least one of --geojson FILE, --yaml FILE, --toml FILE", 2)
+    m = load_map(map_)
+    for path, dump in targets:
+        from ..errors import MapFileError
+
+        try:
+            path.write_text(dump(m), encoding="utf-8")
+        except OSError as err:
+            raise MapFileError(f"{path}: cannot write: {err.strerror or err}") from err
+        err_console.print(f"{m.name} -> {path}")
+        out_console.print(str(path))

@@ -1,0 +1,81 @@
+"""``topotrack plan`` and ``topotrack memory``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from .common import err_console, out_console, print_json, reports_errors, split_list
+
+memory_app = typer.Typer(help="Inspect the route memory (the thesis' table of most used routes).",
+                         no_args_is_help=True)
+
+MemoryOpt = Annotated[
+    Path | None,
+    typer.Option("--memory", help="Route memory file (default: $TOPOTRACK_MEMORY or the user data folder)."),
+]
+
+
+
+
+@reports_errors
+def plan_command(
+    map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
+    start: Annotated[str, typer.Argument(help="Start node.")],
+    goal: Annotated[str, typer.Argument(help="Goal node.")],
+    avoid: Annotated[str | None, typer.Option("--avoid", help="Blocked edges, comma separated (e.g. T5,T9).")] = None,
+    tie_break: Annotated[
+        str, typer.Option("--tie-break", help="Rule among equal-cost routes: default or thesis (annex F.1).")
+    ] = "default",
+    memory: MemoryOpt = None,
+    no_memory: Annotated[bool, typer.Option("--no-memory", help="Do not read or update the route memory.")] = False,
+    json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
+) -> None:
+    """Plan a route with Dijkstra over the directed weights (the route memory first, unless --no-memory)."""
+    from ..maps import load_map
+    from ..planning.memory import RouteMemory, plan
+    from ..planning.routes import TIE_BREAKS
+
+    if tie_break not in TIE_BREAKS:
+        raise typer.BadParameter(f"{tie_break!r} is not one of {', '.join(TIE_BREAKS)}", param_hint="--tie-break")
+    m = load_map(map_)
+    blocked = split_list(avoid)
+    if no_memory:
+        route = plan(m, start, goal, blocked=blocked, tie_break=tie_break)
+    else:
+        with RouteMemory(memory) as mem:
+            route = plan(m, start, goal, blocked=blocked, tie_break=tie_break, memory=mem)
+    if json_out:
+        print_json(route.to_dict())
+        return
+    src = "route memory" if route.from_memory else "Dijkstra"
+    out_console.print(f"{m.name}: {start} -> {goal}  cost {route.cost:.6g}  ({src})")
+    out_console.print("nodes: " + " - ".join(route.nodes))
+    out_console.print("edges: " + " ".join(str(e) for e in route.edges) + ("" if route.edges else "(none)"))
+
+
+@memory_app.command("show")
+@reports_errors
+def memory_show(
+    map_: Annotated[str | None, typer.Argument(metavar="[MAP]", help="Only this map's routes.")] = None,
+    memory: MemoryOpt = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
+) -> None:
+    """List the stored routes: the table (10 most used) and this week's candidates."""
+    from ..planning.memory import RouteMemory
+
+    with RouteMemory(memory) as mem:
+        rows = mem.table(map_)
+        path = mem.path
+    if json_out:
+        print_json({"memory": str(path), "routes": rows})
+        return
+    err_console.print(f"route memory: {path}")
+    table = Table("map", "trip", "route", "in table", "weekly uses", "this week", "total")
+    for r in rows:
+        table.add_row(r["map"], f"{r['start']}→{r['goal']}", "-".join(r["nodes"]), "yes" if r["in_table"] else
+                      "candidate", str(r["weekly_uses"]), str(r["week_uses"]), str(r["total_uses"]))
+    out_console.print(table)

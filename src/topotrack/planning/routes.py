@@ -1,0 +1,272 @@
+"""Route planning on a topological map: Dijkstra over the directed edge weights.
+
+Thesis section 3.3 and annex F.1. An edge used start→end costs its forward weight, used
+end→start its backward weight (a reversed edge is written ``-id`` in the thesis and walks its
+control points last to first). Zero weights are legal (the office map is full of them).
+
+Tie-break (routes of equal cost are common on these maps), two documented rules:
+
+``"default"``
+    Least cost; among routes whose costs agree to 1e-9 (relative), the one with the
+    fewest edges; among those, the first found when equal labels are expanded in map
+    order (node listed first in the node table first, edges in edge-table order). It does
+    not depend on floating-point summation order, so symmetric routes really tie.
+``"thesis"``
+    The thesis' MATLAB code (annex F.1) exactly: exact float comparisons; among unvisited
+    nodes of equal tentative distance the one listed *last* in the node table is expanded
+    first; a parent is replaced only on a strictly smaller distance, edges scanned in table
+    order, each edge's forward direction before its backward one.
+
+>>> from topotrack.maps import load_map
+>>> r = plan_route(load_map("piping"), "Q", "H")
+>>> r.nodes, [str(e) for e in r.edges]
+(('Q', 'O', 'M', 'N', 'F', 'H'), ['T20', 'T17', 'T14', 'T13', 'T8'])
+>>> plan_route(load_map("piping"), "Q", "H", tie_break="thesis").nodes  # same cost, the thesis' pick
+('Q', 'O', 'P', 'N', 'F', 'H')
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import TYPE_CHECKING
+
+from ..errors import NoRouteError, UnknownEdgeError
+
+if TYPE_CHECKING:
+    from ..maps.model import Edge, TopoMap
+
+__all__ = ["RouteEdge", "Route", "plan_route", "route_cost", "shortest_costs", "TIE_BREAKS", "WeightFunction"]
+
+#: ``weight(edge, reversed) -> cost or None``; ``None`` hides that direction of the edge.
+WeightFunction = Callable[["Edge", bool], "float | None"]
+TIE_BREAKS = ("default", "thesis")
+_REL_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class RouteEdge:
+    """An edge of a route with its direction of travel (``reversed`` = driven end→start)."""
+
+    id: str
+    reversed: bool = False
+
+    def __str__(self) -> str:
+        return f"-{self.id}" if self.reversed else self.id
+
+
+@dataclass(frozen=True)
+class Route:
+    """A planned route: node names in order, the edges between them with direction, its cost."""
+
+    map_name: str
+    nodes: tuple[str, ...]
+    edges: tuple[RouteEdge, ...]
+    cost: float
+    from_memory: bool = False
+    blocked: tuple[str, ...] = field(default=())
+
+    @property
+    def start(self) -> str:
+        return self.nodes[0]
+
+    @property
+    def goal(self) -> str:
+        return self.nodes[-1]
+
+    def to_dict(self) -> dict:
+        """The ``topotrack plan --json`` object."""
+        return {
+            "map": self.map_name,
+            "start": self.start,
+            "goal": self.goal,
+            "nodes": list(self.nodes),
+            "edges": [{"id": e.id, "reversed": e.reversed} for e in self.edges],
+            "cost": self.cost,
+            "from_memory": self.from_memory,
+        }
+
+
+class _Graph:
+    """Adjacency of a map by node index: per node, (neighbour, edge index, reversed) in edge-table order."""
+
+    def __init__(self, m: TopoMap):
+        self.names = [n.name for n in m.nodes]
+        index = {n: i for i, n in enumerate(self.names)}
+        self.adj: list[list[tuple[int, int, bool]]] = [[] for _ in self.names]
+        for k, e in enumerate(m.edges):
+            a, b = index[e.start], index[e.end]
+            self.adj[a].append((b, k, False))
+            self.adj[b].append((a, k, True))
+        self.index = index
+
+
+@lru_cache(maxsize=64)
+def _graph(m: TopoMap) -> _Graph:
+    return _Graph(m)
+
+
+def _weights(
+    m: TopoMap, weight: WeightFunction | None, blocked: frozenset[str]
+) -> list[tuple[float | None, float | None]]:
+    out: list[tuple[float | None, float | None]] = []
+    for e in m.edges:
+        if e.id in blocked:
+            out.append((None, None))
+        elif weight is None:
+            out.append((e.forward_weight, e.backward_weight))
+        else:
+            pair = []
+            for rev in (False, True):
+                w = weight(e, rev) if e.weight(rev) is not None else None
+                if w is not None and (not math.isfinite(w) or w < 0):
+                    raise ValueError(f"weight function gave {w!r} for edge {e.id} (reversed={rev}); "
+                                     "weights must be finite and non-negative, or None to hide the edge")
+                pair.append(w)
+            out.append((pair[0], pair[1]))
+    return out
+
+
+def _dijkstra_default(g: _Graph, w: list, source: int, target: int | None):
+    inf = math.inf
+    n = len(g.names)
+    dist = [inf] * n
+    hops = [0] * n
+    parent: list[tuple[int, int, bool] | None] = [None] * n
+    done = [False] * n
+    dist[source] = 0.0
+    heap = [(0.0, 0, source)]  # (cost, hops, node index): the index orders equal labels by map order
+    while heap:
+        d, h, u = heapq.heappop(heap)
+        if done[u] or d > dist[u] or (d == dist[u] and h > hops[u]):
+            continue
+        done[u] = True
+        if u == target:
+            break
+        for v, k, rev in g.adj[u]:
+            wk = w[k][1] if rev else w[k][0]
+            if wk is None or done[v]:
+                continue
+            nd, nh = d + wk, h + 1
+            dv = dist[v]
+            tol = _REL_TOL * max(abs(nd), abs(dv) if dv < inf else 0.0)
+            if nd < dv - tol or (abs(nd - dv) <= tol and nh < hops[v]):
+                dist[v], hops[v], parent[v] = nd, nh, (u, k, rev)
+                heapq.heappush(heap, (nd, nh, v))
+    return dist, parent
+
+
+def _dijkstra_thesis(g: _Graph, w: list, source: int, target: int | None):
+    n = len(g.names)
+    dist = [math.inf] * n
+    parent: list[tuple[int, int, bool] | None] = [None] * n
+    done = [False] * n
+    dist[source] = 0.0
+    heap = [(0.0, -source, source)]  # equal distance: the node listed last is expanded first
+    while heap:
+        d, _, u = heapq.heappop(heap)
+        if done[u] or d != dist[u]:
+            continue
+        done[u] = True
+        if u == target:
+            break
+        for v, k, rev in g.adj[u]:
+            wk = w[k][1] if rev else w[k][0]
+            if wk is None:
+                continue
+            nd = d + wk
+            if dist[v] > nd:  # strict: never replace a parent on an equal cost
+                dist[v], parent[v] = nd, (u, k, rev)
+                heapq.heappush(heap, (nd, -v, v))
+    return dist, parent
+
+
+_ENGINES = {"default": _dijkstra_default, "thesis": _dijkstra_thesis}
+
+
+def _check_tie_break(tie_break: str) -> Callable:
+    try:
+        return _ENGINES[tie_break]
+    except KeyError:
+        raise ValueError(f"unknown tie_break {tie_break!r}; choose one of {', '.join(TIE_BREAKS)}") from None
+
+
+def _blocked_set(m: TopoMap, blocked: Iterable[str]) -> frozenset[str]:
+    out = frozenset(blocked)
+    for b in out:
+        if not m.has_edge(b):
+            raise UnknownEdgeError(m.name, b, [e.id for e in m.edges])
+    return out
+
+
+def plan_route(
+    m: TopoMap,
+    start: str,
+    goal: str,
+    *,
+    blocked: Iterable[str] = (),
+    weight: WeightFunction | None = None,
+    tie_break: str = "default",
+) -> Route:
+    """The least-cost route from ``start`` to ``goal``.
+
+    Parameters:
+        m: the map.
+        start, goal: node names.
+        blocked: edge ids that cannot be used (in either direction), e.g. for re-planning.
+        weight: optional ``weight(edge, reversed) -> float | None`` replacing the map's
+            directed weights; returning ``None`` hides that direction of the edge. A direction
+            the map closes (a one-way edge) stays closed.
+        tie_break: ``"default"`` or ``"thesis"`` (see the module docstring).
+
+    Returns:
+        a :class:`Route`; ``start == goal`` gives a route of one node and no edge.
+
+    Raises:
+        UnknownNodeError: ``start`` or ``goal`` is not a node (the message suggests close names).
+        UnknownEdgeError: a ``blocked`` id is not an edge.
+        NoRouteError: the goal cannot be reached; names start, goal and the blocked edges.
+    """
+    engine = _check_tie_break(tie_break)
+    s, t = m.node_index(start), m.node_index(goal)
+    blocked_set = _blocked_set(m, blocked)
+    g = _graph(m)
+    dist, parent = engine(g, _weights(m, weight, blocked_set), s, t)
+    if math.isinf(dist[t]):
+        raise NoRouteError(m.name, start, goal, blocked_set)
+    nodes = [t]
+    edges: list[RouteEdge] = []
+    while nodes[-1] != s:
+        u, k, rev = parent[nodes[-1]]  # type: ignore[misc]
+        edges.append(RouteEdge(m.edges[k].id, rev))
+        nodes.append(u)
+    return Route(
+        map_name=m.name,
+        nodes=tuple(g.names[i] for i in reversed(nodes)),
+        edges=tuple(reversed(edges)),
+        cost=float(dist[t]),
+        blocked=tuple(sorted(blocked_set)),
+    )
+
+
+def shortest_costs(
+    m: TopoMap, source: str, *, blocked: Iterable[str] = (), weight: WeightFunction | None = None
+) -> dict[str, float]:
+    """Least cost from ``source`` to every node it reaches (unreachable nodes are left out)."""
+    g = _graph(m)
+    dist, _ = _dijkstra_default(g, _weights(m, weight, _blocked_set(m, blocked)), m.node_index(source), None)
+    return {g.names[i]: d for i, d in enumerate(dist) if not math.isinf(d)}
+
+
+def route_cost(m: TopoMap, edges: Iterable[RouteEdge]) -> float:
+    """The cost of driving ``edges`` in their directions; ``math.inf`` if a direction is closed."""
+    total = 0.0
+    for re_ in edges:
+        w = m.edge(re_.id).weight(re_.reversed)
+        if w is None:
+            return math.inf
+        total += w
+    return total

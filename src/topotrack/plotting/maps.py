@@ -1,0 +1,116 @@
+"""Drawing a topological map: the smooth track, nodes, control points, edge names and weights.
+
+Matplotlib lives only in this layer. Figures are made with the object API (no pyplot state),
+so drawing is safe headless and in threads.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+from matplotlib.figure import Figure
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from ..maps.model import TopoMap
+    from ..planning.routes import Route
+    from ..planning.waypoints import Waypoints
+
+__all__ = ["draw_map", "save_map_png"]
+
+TRACK_COLOUR = "#3a3a3a"
+ROUTE_COLOUR = "#d62728"
+
+
+def _figure_for(m: TopoMap) -> tuple[Figure, Axes]:
+    xy = np.array([p for e in m.edges for p in e.points] + [n.xy for n in m.nodes])
+    span = np.ptp(xy, axis=0) + 1.0
+    scale = min(14.0 / span[0], 11.0 / span[1])
+    fig = Figure(figsize=(max(6.0, span[0] * scale), max(4.5, span[1] * scale + 0.6)), layout="constrained")
+    return fig, fig.add_subplot()
+
+
+def draw_map(
+    m: TopoMap,
+    ax: Axes | None = None,
+    *,
+    weights: bool = True,
+    control_points: bool = True,
+    route: Route | None = None,
+    waypoints: Waypoints | None = None,
+    title: str | None = None,
+) -> Figure:
+    """Draw ``m`` (optionally a route over it and its waypoints); returns the figure."""
+    if ax is None:
+        fig, ax = _figure_for(m)
+    else:
+        fig = ax.figure
+    span = float(np.max(np.ptp(np.array([n.xy for n in m.nodes]), axis=0))) or 1.0
+    fs = 7 if len(m.nodes) > 25 else 8
+    for tr, e in zip(m.tracks, m.edges):
+        pts = tr.sample(0.01)
+        ax.plot(pts[:, 0], pts[:, 1], color=TRACK_COLOUR, lw=2.2, solid_capstyle="round", zorder=1)
+        if control_points and len(e.points) > 2:
+            cp = np.array(e.points[1:-1])
+            ax.plot(cp[:, 0], cp[:, 1], "D", ms=3.2, mfc="#ffd700", mec="#8a7400", mew=0.5, zorder=3)
+        mid = tr.length_m / 2
+        x, y = tr.point_at(mid)
+        h = tr.heading_at(mid)
+        wf, wb = e.forward_weight, e.backward_weight
+        if wb is None or (wf is not None and wf < wb):
+            arrow_h = h
+        elif wf is None or wb < wf:
+            arrow_h = h + math.pi
+        else:
+            arrow_h = None
+        if arrow_h is not None:
+            d = 0.018 * span
+            ax.annotate("", xy=(x + d * math.cos(arrow_h), y + d * math.sin(arrow_h)),
+                        xytext=(x - d * math.cos(arrow_h), y - d * math.sin(arrow_h)),
+                        arrowprops={"arrowstyle": "-|>", "color": "#1f77b4", "lw": 1.2, "mutation_scale": 9},
+                        zorder=4)
+        if weights:
+            wtxt = "/".join("—" if w is None else f"{w:.3g}" for w in (wf, wb))
+            label = f"{e.id}\n{wtxt}"
+        else:
+            label = e.id
+        off = 0.03 * span
+        nx, ny = -math.sin(h), math.cos(h)
+        ax.text(x + off * nx, y + off * ny, label, fontsize=fs - 1, ha="center", va="center", color="#444",
+                linespacing=0.9, zorder=5)
+    if route is not None:
+        for re_ in route.edges:
+            pts = m.tracks[re_.id].sample(0.01, reversed=re_.reversed)
+            ax.plot(pts[:, 0], pts[:, 1], color=ROUTE_COLOUR, lw=4.5, alpha=0.45, zorder=2)
+    if waypoints is not None:
+        w = waypoints.xy
+        ax.plot(w[:, 0], w[:, 1], ":", color=ROUTE_COLOUR, lw=0.8, zorder=6)
+        aid = np.array([k == "aid" for k in waypoints.kind])
+        ax.plot(w[~aid, 0], w[~aid, 1], "o", ms=2.5, color=ROUTE_COLOUR, zorder=6)
+        if aid.any():
+            ax.plot(w[aid, 0], w[aid, 1], "s", ms=4.5, mfc="#ff4040", mec="k", mew=0.5, zorder=7,
+                    label="aid points")
+    for n in m.nodes:
+        ax.plot(n.x, n.y, "o", ms=9, mfc="#4a90d9", mec="#1b3f66", mew=0.8, zorder=8)
+        ax.text(n.x, n.y, n.name, fontsize=fs - 1.5, ha="center", va="center", color="white", weight="bold",
+                zorder=9)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, lw=0.3, alpha=0.5)
+    ax.set_title(title or f"{m.name}: {len(m.nodes)} nodes, {len(m.edges)} edges"
+                 + ("  (label: edge, forward/backward weight; arrow: preferred direction)" if weights else ""),
+                 fontsize=9)
+    return fig
+
+
+def save_map_png(fig: Figure, path: str | Path, dpi: int = 150) -> Path:
+    """Write a figure to ``path`` as PNG."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    return path

@@ -1,0 +1,26 @@
+import os
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, settings
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+settings.register_profile(
+    "default", deadline=None, max_examples=150, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.register_profile("ci", parent=settings.get_profile("default"), derandomize=True)
+settings.load_profile("ci" if os.environ.get("CI") else "default")
+
+DATA = Path(__file__).parent / "data"
+
+
+@pytest.fixture(autouse=True)
+def _private_route_memory(tmp_path, monkeypatch):
+    """No test touches the user's real route memory."""
+    monkeypatch.setenv("TOPOTRACK_MEMORY", str(tmp_path / "route_memory.sqlite3"))
+
+
+@pytest.fixture
+def data_dir() -> Path:
+    return DATA
