@@ -57,9 +57,14 @@ class ProfileError(TopotrackError, ValueError):
 def _suggest(name: str, known: Iterable[str]) -> str:
     import difflib
 
-    close = difflib.get_close_matches(name, list(known), n=3, cutoff=0.5)
-    if not close:
-        close = [k for k in known if k.lower() == name.lower()]
+    by_lower: dict[str, str] = {}
+    for k in known:
+        by_lower.setdefault(k.lower(), k)
+    matches = difflib.get_close_matches(name.lower(), list(by_lower), n=3, cutoff=0.5)
+    if name.lower() in by_lower and name.lower() in matches:  # a case slip first
+        matches.remove(name.lower())
+        matches.insert(0, name.lower())
+    close = [by_lower[c] for c in matches]
     return f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
 
 

@@ -12,7 +12,6 @@ from .io import (
     save_map,
 )
 from .model import Correction, Edge, Node, TopoMap, weight_from_difficulty
-from .track import EdgeTrack, TrackNetwork
 from .validate import Problem, check_map_data
 
 __all__ = [
@@ -20,3 +19,12 @@ __all__ = [
     "Problem", "check_map_data", "builtin_maps", "check_map_file", "dumps_toml", "dumps_yaml",
     "dumps_geojson", "map_to_geojson", "load_map", "map_from_dict", "map_to_dict", "save_map",
 ]
+
+
+def __getattr__(name: str):
+    # The track geometry pulls in scipy.interpolate (~0.5 s); load it only when asked for.
+    if name in ("EdgeTrack", "TrackNetwork"):
+        from . import track
+
+        return getattr(track, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

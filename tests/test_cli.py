@@ -1,0 +1,101 @@
+"""The installed ``topotrack`` command, run as a user runs it."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from topotrack.maps import load_map
+
+EXE = Path(sys.executable).parent / "topotrack"
+
+
+def run(*args, check_rc=0, env=None):
+    p = subprocess.run([str(EXE), *map(str, args)], capture_output=True, text=True, timeout=120,
+                       env={**os.environ, **(env or {})})
+    assert p.returncode == check_rc, (p.returncode, p.stdout, p.stderr)
+    assert "Traceback" not in p.stderr
+    return p
+
+
+def test_console_script_is_installed():
+    assert EXE.exists()
+    assert run("--version").stdout.startswith("topotrack ")
+
+
+def test_maps_json():
+    out = json.loads(run("maps", "--json").stdout)
+    assert [(m["name"], m["nodes"], m["edges"]) for m in out["maps"]] == [
+        ("factory", 13, 16), ("office", 47, 50), ("piping", 21, 25)]
+
+
+def test_plan_json_contract(tmp_path):
+    p = run("plan", "factory", "B", "K", "--json", "--memory", tmp_path / "m.sqlite3")
+    out = json.loads(p.stdout)
+    assert list(out) == ["map", "start", "goal", "nodes", "edges", "cost", "from_memory"]
+    assert out == {
+        "map": "factory", "start": "B", "goal": "K", "nodes": ["B", "C", "M", "J", "K"],
+        "edges": [{"id": "T2", "reversed": False}, {"id": "T3", "reversed": False},
+                  {"id": "T13", "reversed": False}, {"id": "T14", "reversed": False}],
+        "cost": pytest.approx(4.25485), "from_memory": False,
+    }
+    again = json.loads(run("plan", "factory", "B", "K", "--json", "--memory", tmp_path / "m.sqlite3").stdout)
+    assert again["from_memory"] is True and again["nodes"] == out["nodes"]
+    shown = json.loads(run("memory", "show", "factory", "--json", "--memory", tmp_path / "m.sqlite3").stdout)
+    assert shown["routes"][0]["total_uses"] == 2
+
+
+def test_plan_avoid_tie_break_and_no_memory(tmp_path):
+    out = json.loads(run("plan", "piping", "Q", "H", "--tie-break", "thesis", "--no-memory", "--json").stdout)
+    assert out["nodes"] == ["Q", "O", "P", "N", "F", "H"]
+    out = json.loads(run("plan", "factory", "B", "K", "--avoid", "T13", "--no-memory", "--json").stdout)
+    assert "T13" not in [e["id"] for e in out["edges"]]
+    assert not (tmp_path / "route_memory.sqlite3").exists()
+
+
+def test_plan_errors_are_one_clear_line():
+    p = run("plan", "office", "B", "A6", "--no-memory", check_rc=1)
+    assert "map 'office' has no node 'A6'; did you mean" in p.stderr and p.stdout == ""
+    p = run("plan", "factory", "B", "K", "--avoid", "T13,T16", "--no-memory", check_rc=1)
+    assert "no route from 'B' to 'K' with edges T13, T16 blocked" in p.stderr
+    p = run("plan", "factory", "B", "K", "--tie-break", "first", check_rc=2)
+    assert "--tie-break" in p.stderr
+    p = run("plan", "nowhere.toml", "B", "K", check_rc=1)
+    assert "nowhere.toml: no such map file" in p.stderr
+
+
+def test_validate_prints_every_problem_and_exits_1(data_dir):
+    p = run("map", "validate", data_dir / "printed" / "piping.toml", check_rc=1)
+    lines = p.stdout.strip().splitlines()
+    assert len(lines) == 7 and all(line.startswith("error: ") for line in lines)
+    assert "7 error(s)" in p.stderr
+    ok = run("map", "validate", "factory")
+    assert ok.stdout == "" and "0 error(s), 0 warning(s)" in ok.stderr
+
+
+def test_validate_shows_warnings_but_exits_0(tmp_path):
+    f = tmp_path / "m.yaml"
+    f.write_text("name: m\nnodes:\n- {name: A, x: 0, y: 0}\n- {name: B, x: 1, y: 0}\n- {name: C, x: 5, y: 5}\n"
+                 "edges:\n- {id: T1, start: A, end: B, forward_weight: 1, backward_weight: 1}\n")
+    p = run("map", "validate", f)
+    assert p.stdout.strip() == f"warning: {f}: node 'C': no edge reaches this node"
+
+
+def test_show_writes_a_png(tmp_path):
+    out = tmp_path / "f.png"
+    p = run("map", "show", "factory", "--png", out)
+    assert p.stdout.strip() == str(out)
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_export_every_format_and_load_back(tmp_path):
+    g, y, t = tmp_path / "f.geojson", tmp_path / "f.yaml", tmp_path / "f.toml"
+    run("map", "export", "office", "--geojson", g, "--yaml", y, "--toml", t)
+    office = load_map("office")
+    for f in (g, y, t):
+        assert load_map(f) == office, f
+    run("plan", g, "M'", "B", "--no-memory", "--json")
+    run("map", "export", "office", check_rc=2)
