@@ -141,7 +141,7 @@ def _dijkstra_default(g: _Graph, w: list, source: int, target: int | None):
     heap = [(0.0, 0, source)]  # (cost, hops, node index): the index orders equal labels by map order
     while heap:
         d, h, u = heapq.heappop(heap)
-        if done[u] or d > dist[u] or (d == dist[u] and h > hops[u]):
+        if done[u] or d != dist[u] or h != hops[u]:  # a stale entry: u was relabelled since
             continue
         done[u] = True
         if u == target:
