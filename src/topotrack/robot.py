@@ -19,7 +19,64 @@ from typing import Any
 
 from .errors import ProfileError
 
-__all__ = ["RobotProfile", "load_profile", "builtin_profiles"]
+__all__ = ["RobotProfile", "LineSensors", "Encoders", "Motors", "SpeedControl", "load_profile", "builtin_profiles"]
+
+
+@dataclass(frozen=True)
+class LineSensors:
+    """The two line phototransistors (see ``asuro.toml`` for sources). Readings 0…255."""
+
+    forward_m: float
+    half_spacing_m: float
+    spot_sigma_m: float
+    floor_left: float
+    floor_right: float
+    contrast_left: float
+    contrast_right: float
+    mark_contrast_ratio: float
+    mark_width_m: float
+    mark_length_m: float
+    noise_std: float
+
+
+@dataclass(frozen=True)
+class Encoders:
+    """Wheel encoders: ``ticks_per_turn`` of the wheel."""
+
+    ticks_per_turn: int
+
+
+@dataclass(frozen=True)
+class Motors:
+    """PMDC motor, driver and gearbox of each wheel (SI units; duty 0…``duty_max``)."""
+
+    supply_v: float
+    resistance_ohm: float
+    inductance_h: float
+    back_emf_v_s_per_rad: float
+    torque_n_m_per_a: float
+    rotor_inertia_kg_m2: float
+    viscous_n_m_s_per_rad: float
+    coulomb_n_m: float
+    gear_ratio: float
+    gear_efficiency: float
+    robot_mass_kg: float
+    duty_max: int
+
+
+@dataclass(frozen=True)
+class SpeedControl:
+    """The wheel-speed loops ("dual PID") on encoder feedback."""
+
+    period_s: float
+    window_s: float
+    kp_duty_s_per_m: float
+    ki_duty_per_m: float
+    kd_duty_s2_per_m: float
+    feedforward: bool
+
+
+_SECTIONS = {"line_sensors": LineSensors, "encoders": Encoders, "motors": Motors, "speed_control": SpeedControl}
 
 
 @dataclass(frozen=True)
@@ -47,6 +104,17 @@ class RobotProfile:
     description: str = ""
     source: str = ""
     published: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
+    line_sensors: LineSensors | None = None
+    encoders: Encoders | None = None
+    motors: Motors | None = None
+    speed_control: SpeedControl | None = None
+
+    def require(self, section: str) -> Any:
+        """The optional section ``section`` (e.g. ``"motors"``), or ``ProfileError`` if the profile lacks it."""
+        value = getattr(self, section)
+        if value is None:
+            raise ProfileError(f"profile {self.name!r} has no [{section}] section, which this simulation needs")
+        return value
 
     def __post_init__(self) -> None:
         for attr in ("wheel_radius_m", "wheel_base_m", "line_width_m", "max_speed_m_s"):
@@ -64,7 +132,7 @@ _SCHEMA: dict[str, tuple[str, ...]] = {
     "geometry": ("wheel_radius_m", "wheel_base_m", "line_width_m"),
     "motion": ("max_speed_m_s", "dead_band_m_s"),
 }
-_OPTIONAL_SECTIONS = ("published",)
+_OPTIONAL_SECTIONS = ("published", *_SECTIONS)
 
 
 def builtin_profiles() -> list[str]:
@@ -94,6 +162,35 @@ def _read(name_or_path: str | Path) -> tuple[str, dict[str, Any]]:
         return source, tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ProfileError(f"{source}: not valid TOML: {err}") from err
+
+
+def _section(source: str, name: str, table: Any, cls: type) -> Any:
+    import dataclasses
+
+    fields = {f.name: f.type for f in dataclasses.fields(cls)}
+    if not isinstance(table, dict):
+        raise ProfileError(f"{source}: [{name}] must be a table")
+    for key in table:
+        if key not in fields:
+            raise ProfileError(f"{source}: [{name}] has unknown key {key!r} (known: {', '.join(fields)})")
+    out: dict[str, Any] = {}
+    for key, typ in fields.items():
+        if key not in table:
+            raise ProfileError(f"{source}: [{name}] is missing {key!r}")
+        v = table[key]
+        if typ == "bool":
+            if not isinstance(v, bool):
+                raise ProfileError(f"{source}: [{name}] {key} must be true or false [got {v!r}]")
+        elif isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+            raise ProfileError(f"{source}: [{name}] {key} must be a non-negative number [got {v!r}]")
+        elif typ == "int":
+            if v != int(v) or v <= 0:
+                raise ProfileError(f"{source}: [{name}] {key} must be a positive whole number [got {v!r}]")
+            v = int(v)
+        else:
+            v = float(v)
+        out[key] = v
+    return cls(**out)
 
 
 def load_profile(name_or_path: str | Path = "asuro") -> RobotProfile:
@@ -127,7 +224,11 @@ def load_profile(name_or_path: str | Path = "asuro") -> RobotProfile:
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise ProfileError(f"{source}: {key} must be a number [got {v!r}]")
         values[key] = float(v)
+    sections: dict[str, Any] = {}
+    for name, cls in _SECTIONS.items():
+        if name in data:
+            sections[name] = _section(source, name, data[name], cls)
     try:
-        return RobotProfile(**values, published=dict(data.get("published", {})))
+        return RobotProfile(**values, published=dict(data.get("published", {})), **sections)
     except ProfileError as err:
         raise ProfileError(f"{source}: {err}") from err

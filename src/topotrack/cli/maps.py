@@ -19,20 +19,23 @@ MapArg = Annotated[str, typer.Argument(help="A built-in map (factory, office, pi
 def maps_command(
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object instead of a table.")] = False,
 ) -> None:
-    """List the built-in maps with their node and edge counts."""
+    """List the built-in maps (the thesis' environments and test tracks) with their node and edge counts."""
     from ..maps import builtin_maps, load_map
+    from ..maps.io import TEST_TRACKS
 
     rows = []
     for name in builtin_maps():
         m = load_map(name)
-        rows.append({"name": name, "nodes": len(m.nodes), "edges": len(m.edges), "description": m.description,
-                     "corrections": len(m.corrections)})
+        rows.append({"name": name, "kind": "test track" if name in TEST_TRACKS else "environment",
+                     "nodes": len(m.nodes), "edges": len(m.edges), "corrections": len(m.corrections),
+                     "description": m.description})
     if json_out:
         print_json({"maps": rows})
         return
-    table = Table("map", "nodes", "edges", "corrections", "description")
+    table = Table("map", "kind", "nodes", "edges", "corrections", "description")
     for r in rows:
-        table.add_row(r["name"], str(r["nodes"]), str(r["edges"]), str(r["corrections"]), r["description"])
+        table.add_row(r["name"], r["kind"], str(r["nodes"]), str(r["edges"]), str(r["corrections"]),
+                      r["description"])
     out_console.print(table)
 
 

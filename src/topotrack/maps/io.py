@@ -40,10 +40,17 @@ __all__ = [
 _SUFFIXES = {".toml": "toml", ".yaml": "yaml", ".yml": "yaml", ".geojson": "geojson", ".json": "geojson"}
 
 
+#: The thesis' three environments (annex E); the other built-in maps are its test tracks (section 4.6).
+ENVIRONMENTS = ("factory", "office", "piping")
+TEST_TRACKS = ("straight", "curve", "composite")
+
+
 def builtin_maps() -> list[str]:
-    """Names of the maps shipped with topotrack (the thesis' three environments)."""
+    """Names of the maps shipped with topotrack: the three environments, then the test tracks."""
     folder = resources.files("topotrack") / "data" / "maps"
-    return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
+    names = {p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")}
+    return [n for n in (*ENVIRONMENTS, *TEST_TRACKS) if n in names] + sorted(
+        names - set(ENVIRONMENTS) - set(TEST_TRACKS))
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):

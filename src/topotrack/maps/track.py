@@ -237,3 +237,114 @@ class TrackNetwork:
 
     def __len__(self) -> int:
         return len(self._tracks)
+
+
+class TrackPath:
+    """The track along a sequence of directed edges, sampled densely: what a robot drives.
+
+    Attributes:
+        xy: points every ``spacing_m`` or less, shape (n, 2) [m].
+        s: arc length at each point [m], from 0 to ``length_m``.
+        node_s: arc length of each node passed, start and end included [m].
+        nodes: the node names at ``node_s``.
+        stretches: ``(edge_id, reversed, s_start, s_end)`` per edge driven.
+
+    :meth:`locate` finds the signed lateral offset (left of the direction of travel positive)
+    and progress of a point; given the progress it had a moment ago (``hint_s``) it searches
+    only nearby, so at a crossing (the factory's rose at M) it stays with the stretch being
+    driven instead of jumping to the crossing one.
+    """
+
+    def __init__(self, xy: np.ndarray, node_s: np.ndarray, nodes: tuple[str, ...],
+                 stretches: tuple[tuple[str, bool, float, float], ...]):
+        self.xy = np.ascontiguousarray(xy, dtype=float)
+        seg = np.hypot(*np.diff(self.xy, axis=0).T)
+        self.s = np.concatenate([[0.0], np.cumsum(seg)])
+        self.length_m = float(self.s[-1])
+        self.node_s = np.asarray(node_s, dtype=float)
+        self.nodes = nodes
+        self.stretches = stretches
+        for a in (self.xy, self.s, self.node_s):
+            a.setflags(write=False)
+
+    @classmethod
+    def along(cls, topomap: TopoMap, start: str, edges, spacing_m: float = 0.002) -> TrackPath:
+        """The path from node ``start`` along ``edges`` (``RouteEdge``-like: ``.id``, ``.reversed``)."""
+        parts = []
+        node_s = [0.0]
+        names = [start]
+        stretches = []
+        s0 = 0.0
+        here = start
+        for re_ in edges:
+            e = topomap.edge(re_.id)
+            frm, to = (e.end, e.start) if re_.reversed else (e.start, e.end)
+            if frm != here:
+                raise ValueError(f"map {topomap.name!r}: edge {'-' if re_.reversed else ''}{re_.id} starts at "
+                                 f"{frm!r}, not at {here!r} where the path has got to")
+            tr = topomap.tracks[re_.id]
+            n = max(2, int(math.ceil(tr.length_m / spacing_m)) + 1)
+            s = np.linspace(0.0, tr.length_m, n)
+            pts = np.array([tr.point_at(float(v), reversed=re_.reversed) for v in s]) if n < 64 else \
+                tr._spline(tr._u_at(s, re_.reversed))
+            parts.append(pts if not parts else pts[1:])
+            s0_next = s0 + tr.length_m
+            stretches.append((re_.id, bool(re_.reversed), s0, s0_next))
+            s0 = s0_next
+            here = to
+            node_s.append(s0)
+            names.append(to)
+        xy = np.concatenate(parts) if parts else np.array([topomap.node(start).xy, topomap.node(start).xy])
+        path = cls(xy, np.array(node_s), tuple(names), tuple(stretches))
+        # the sampled polyline is a hair shorter than the curve: put the marks on the polyline's scale
+        if stretches:
+            scale = path.length_m / s0
+            path.node_s.setflags(write=True)
+            path.node_s[:] = np.array(node_s) * scale
+            path.node_s.setflags(write=False)
+            path.stretches = tuple((i, r, a * scale, b * scale) for i, r, a, b in stretches)
+        return path
+
+    @classmethod
+    def from_route(cls, topomap: TopoMap, route, spacing_m: float = 0.002) -> TrackPath:
+        """The path of a planned :class:`~topotrack.planning.routes.Route`."""
+        return cls.along(topomap, route.nodes[0], route.edges, spacing_m)
+
+    def point_at(self, s_m: float) -> tuple[float, float]:
+        """The point at arc length ``s_m`` [m] (clamped to the path)."""
+        return (float(np.interp(s_m, self.s, self.xy[:, 0])), float(np.interp(s_m, self.s, self.xy[:, 1])))
+
+    def heading_at(self, s_m: float) -> float:
+        """Heading of the path [rad] at arc length ``s_m``."""
+        k = int(np.clip(np.searchsorted(self.s, s_m, side="right") - 1, 0, len(self.s) - 2))
+        d = self.xy[k + 1] - self.xy[k]
+        return math.atan2(d[1], d[0])
+
+    def locate(self, x: float, y: float, hint_s: float | None = None, window_m: float = 0.25) -> tuple[float, float]:
+        """``(progress s [m], signed lateral offset [m])`` of the point (x, y).
+
+        The offset is positive when the point is left of the direction of travel. With
+        ``hint_s`` only the stretch within ``window_m`` of it is searched.
+        """
+        if hint_s is None:
+            lo, hi = 0, len(self.s) - 1
+        else:
+            lo = max(0, int(np.searchsorted(self.s, hint_s - window_m)) - 1)
+            hi = min(len(self.s) - 1, int(np.searchsorted(self.s, hint_s + window_m)) + 1)
+        a = self.xy[lo:hi]
+        d = self.xy[lo + 1:hi + 1] - a
+        L2 = np.einsum("ij,ij->i", d, d)
+        p = np.array([x, y])
+        t = np.clip(np.einsum("ij,ij->i", p - a, d) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
+        q = a + t[:, None] * d
+        dist2 = np.einsum("ij,ij->i", p - q, p - q)
+        k = int(np.argmin(dist2))
+        cross = d[k, 0] * (y - a[k, 1]) - d[k, 1] * (x - a[k, 0])
+        seg_len = math.sqrt(float(L2[k]))
+        t_raw = float(np.dot(p - a[k], d[k])) / float(L2[k]) if L2[k] > 0 else 0.0
+        if L2[k] > 0 and ((lo + k == 0 and t_raw < 0) or (lo + k == len(self.s) - 2 and t_raw > 1)):
+            # before the start or past the end: the offset from the path's end line, not from its end point
+            return float(self.s[lo + k] + t_raw * seg_len), float(cross) / seg_len
+        off = math.sqrt(float(dist2[k]))
+        s = float(self.s[lo + k] + t[k] * seg_len)
+        return s, (off if cross >= 0 else -off)

@@ -1,0 +1,274 @@
+"""Run a batch of simulated robots: pack the inputs into arrays, call the compiled kernel.
+
+>>> from topotrack.maps import load_map
+>>> from topotrack.maps.track import TrackPath
+>>> from topotrack.planning.routes import plan_route
+>>> from topotrack.planning.trajectory import plan_trajectory
+>>> from topotrack.planning.waypoints import route_waypoints
+>>> m = load_map("straight")
+>>> route = plan_route(m, "S", "E")
+>>> plan = plan_trajectory(route_waypoints(m, route), start_heading=1.5707963267948966)
+>>> res = simulate(plan, TrackPath.from_route(m, route), seeds=[1, 2])
+>>> res.outcome.tolist(), bool(res.max_error_m.max() < 0.001)  # Table 4.6 weights, line sensors
+(['done', 'done'], True)
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..execution.perception import LineCalibration, default_calibration
+from ..execution.schemas import TABLE_4_6, SchemaWeights
+from . import layout as L
+from .params import FaultModel, SimConfig, fault_model
+from .result import SimResult
+
+if TYPE_CHECKING:
+    from ..maps.track import TrackPath
+    from ..planning.trajectory import TrajectoryPlan
+    from ..robot import RobotProfile
+
+__all__ = ["simulate", "compile_kernel", "motor_discretisation"]
+
+
+def motor_discretisation(profile: RobotProfile, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold matrices of the PMDC motor with its reflected load.
+
+    State (current [A], motor speed [rad/s]); inputs (armature voltage [V], load torque [N·m]):
+    L di/dt = V − R i − k_e ω,  J dω/dt = k_t i − b ω − τ.
+    J adds half the robot's mass at the wheel, reflected through the gearbox (÷ G² η).
+    """
+    from scipy.linalg import expm
+
+    mo = profile.require("motors")
+    r = profile.wheel_radius_m
+    j = mo.rotor_inertia_kg_m2 + 0.5 * mo.robot_mass_kg * r * r / (mo.gear_ratio**2 * mo.gear_efficiency)
+    a = np.array([[-mo.resistance_ohm / mo.inductance_h, -mo.back_emf_v_s_per_rad / mo.inductance_h],
+                  [mo.torque_n_m_per_a / j, -mo.viscous_n_m_s_per_rad / j]])
+    b = np.array([[1.0 / mo.inductance_h, 0.0], [0.0, -1.0 / j]])
+    big = np.zeros((4, 4))
+    big[:2, :2] = a * dt_s
+    big[:2, 2:] = b * dt_s
+    e = expm(big)
+    return e[:2, :2], e[:2, 2:]
+
+
+def _broadcast(name: str, value: Any, n: int) -> list:
+    if isinstance(value, (str, FaultModel, SchemaWeights)) or np.ndim(value) == 0:
+        return [value] * n
+    seq = list(value)
+    if len(seq) != n:
+        raise ValueError(f"{name} has {len(seq)} values for a batch of {n} robots")
+    return seq
+
+
+def _shared_params(profile: RobotProfile, cfg: SimConfig, plan_duration: float, cal: LineCalibration) -> np.ndarray:
+    sp = np.zeros(L.N_SP)
+    sp[L.DT] = cfg.dt_s
+    sp[L.WHEEL_BASE] = profile.wheel_base_m
+    sp[L.WHEEL_RADIUS] = profile.wheel_radius_m
+    sp[L.V_MAX] = profile.max_speed_m_s
+    sp[L.DEAD_BAND] = profile.dead_band_m_s
+    sp[L.LINE_HALF_WIDTH] = profile.line_width_m / 2
+    sp[L.GAIN_WIDTH] = cfg.gain_width_m if cfg.gain_width_m is not None else profile.line_width_m
+    sp[L.MODE] = ("kinematic", "dynamic").index(cfg.mode)
+    sp[L.SCHEDULE] = ("time", "odometry").index(cfg.schedule)
+    sp[L.OFFSET_SOURCE] = ("sensors", "cdrt-axle", "cdrt-sensor").index(cfg.offset_source)
+    ls = profile.line_sensors
+    if ls is None:
+        if cfg.offset_source == "sensors":
+            profile.require("line_sensors")
+        sp[L.SENS_HALF] = 0.005
+        sp[L.SENS_SIGMA] = 0.002
+        sp[L.CONTRAST_L] = sp[L.CONTRAST_R] = 50.0
+        sp[L.FLOOR_L] = sp[L.FLOOR_R] = 180.0
+        sp[L.MARK_RATIO] = 0.5
+    else:
+        sp[L.SENS_FORWARD] = ls.forward_m
+        sp[L.SENS_HALF] = ls.half_spacing_m
+        sp[L.SENS_SIGMA] = ls.spot_sigma_m
+        sp[L.FLOOR_L] = ls.floor_left
+        sp[L.FLOOR_R] = ls.floor_right
+        sp[L.CONTRAST_L] = ls.contrast_left
+        sp[L.CONTRAST_R] = ls.contrast_right
+        sp[L.MARK_RATIO] = ls.mark_contrast_ratio
+        sp[L.MARK_HALF_WIDTH] = ls.mark_width_m / 2
+        sp[L.MARK_HALF_LENGTH] = ls.mark_length_m / 2
+        sp[L.READ_NOISE] = ls.noise_std
+    enc = profile.encoders
+    ticks = enc.ticks_per_turn if enc is not None else 40
+    sp[L.TICK_LENGTH] = 2 * math.pi * profile.wheel_radius_m / ticks
+    if cfg.mode == "dynamic":
+        mo = profile.require("motors")
+        sc = profile.require("speed_control")
+        profile.require("encoders")
+        ad, bd = motor_discretisation(profile, cfg.dt_s)
+        sp[[L.AD00, L.AD01, L.AD10, L.AD11]] = ad.ravel()
+        sp[[L.BD00, L.BD01, L.BD10, L.BD11]] = bd.ravel()
+        sp[L.SUPPLY_V] = mo.supply_v
+        sp[L.GEAR] = mo.gear_ratio
+        sp[L.WHEEL_PER_MOTOR] = profile.wheel_radius_m / mo.gear_ratio
+        sp[L.COULOMB] = mo.coulomb_n_m
+        sp[L.KT] = mo.torque_n_m_per_a
+        sp[L.PID_PERIOD_STEPS] = max(1, round(sc.period_s / cfg.dt_s))
+        sp[L.PID_WINDOW] = max(1, round(sc.window_s / sc.period_s))
+        sp[L.KP] = sc.kp_duty_s_per_m
+        sp[L.KI] = sc.ki_duty_per_m
+        sp[L.KD] = sc.kd_duty_s2_per_m
+        v_noload = mo.supply_v / mo.back_emf_v_s_per_rad * profile.wheel_radius_m / mo.gear_ratio
+        sp[L.FF_GAIN] = mo.duty_max / v_noload if sc.feedforward else 0.0
+        sp[L.DUTY_MAX] = mo.duty_max
+    else:
+        sp[L.PID_PERIOD_STEPS] = 1
+        sp[L.PID_WINDOW] = 1
+        sp[L.DUTY_MAX] = 255
+    max_time = cfg.max_time_s if cfg.max_time_s is not None else 1.5 * plan_duration + 10.0
+    sp[L.N_STEPS] = int(math.ceil(max_time / cfg.dt_s))
+    every = cfg.record_every_s if cfg.record_every_s else max_time
+    sp[L.RECORD_EVERY] = max(1, round(every / cfg.dt_s))
+    sp[L.OBSTACLE_RADIUS] = cfg.obstacle_radius_m
+    sp[L.FRONT] = cfg.bumper_m
+    sp[L.LOCATE_WINDOW] = 200
+    sp[L.END_TOLERANCE] = 0.05
+    sp[L.POLY_DEGREE] = cal.degree
+    sp[L.FLOOR_SEEN] = cfg.floor_fraction
+    sp[L.POLY_DM_MIN] = cal.dm_min
+    sp[L.POLY_DM_MAX] = cal.dm_max
+    return sp
+
+
+def simulate(
+    plan: TrajectoryPlan,
+    path: TrackPath,
+    *,
+    seeds: Sequence[int] | int = (0,),
+    k_r: float | Sequence[float] = 10.0,
+    weights: SchemaWeights | Sequence[SchemaWeights] = TABLE_4_6,
+    faults: str | FaultModel | Sequence[str | FaultModel] = "none",
+    config: SimConfig | None = None,
+    profile: RobotProfile | None = None,
+    start_pose: tuple[float, float, float] | None = None,
+    obstacles_s: Sequence[float] = (),
+    calibration: LineCalibration | None = None,
+) -> SimResult:
+    """Simulate a batch of robots driving ``plan`` on ``path``.
+
+    The batch has one robot per seed; ``k_r``, ``weights`` and ``faults`` are one value for all
+    or one per robot. Each robot's random stream is drawn from
+    ``numpy.random.default_rng(seed)``: the same seed and inputs give the same run, whatever
+    else is in the batch.
+
+    Parameters:
+        plan: planned segments (their wheel speeds are the follow-goal behaviour).
+        path: the track being driven (the lateral error is measured against it).
+        seeds: an int (one robot) or one per robot.
+        k_r: the follow-line gain K_R.
+        weights: the schema controller's weight table (default Table 4.6).
+        faults: ``"none"``, ``"light"``, ``"severe"`` or a :class:`FaultModel`.
+        config: time step, mode, schedule, offset source, recording (see :class:`SimConfig`).
+        profile: the robot; default ``asuro``.
+        start_pose: default the plan's start pose.
+        obstacles_s: arc lengths along ``path`` where obstacles stand [m].
+        calibration: ΔM→ΔS calibration of the line sensors; default fitted to Table 4.1.
+    """
+    from .kernel import run_batch
+
+    if profile is None:
+        from ..robot import load_profile
+
+        profile = load_profile("asuro")
+    cfg = config or SimConfig()
+    cal = calibration or default_calibration()
+    seeds_list = [seeds] if np.ndim(seeds) == 0 else list(seeds)
+    n = len(seeds_list)
+    if n == 0:
+        raise ValueError("simulate needs at least one robot (one seed)")
+    krs = [float(v) for v in _broadcast("k_r", k_r, n)]
+    ws = _broadcast("weights", weights, n)
+    fs = [fault_model(f) for f in _broadcast("faults", faults, n)]
+
+    a = plan.arrays()
+    seg_t_end = np.cumsum(a["duration_s"]) if len(a["duration_s"]) else np.zeros(0)
+    seg_travel_end = np.cumsum(a["wheel_travel_m"]) if len(a["duration_s"]) else np.zeros(0)
+    sp = _shared_params(profile, cfg, plan.duration_s, cal)
+    x0, y0, th0 = start_pose if start_pose is not None else plan.start_pose
+
+    rp = np.zeros((n, L.N_RP))
+    rp[:, L.X0], rp[:, L.Y0], rp[:, L.TH0] = x0, y0, th0
+    rp[:, L.KR] = krs
+    for k, (w, f) in enumerate(zip(ws, fs)):
+        rp[k, [L.W_FREE_GOAL, L.W_FREE_LINE, L.W_OBST_GOAL, L.W_OBST_LINE, L.W_LOST_GOAL, L.W_LOST_LINE]] = (
+            w.free.goal, w.free.line, w.obstructed.goal, w.obstructed.line, w.lost.goal, w.lost.line)
+        rp[k, L.NOISE_AMP] = f.noise_amp_m_s
+        rp[k, L.HOLD_STEPS] = max(1, round(f.noise_hold_s / cfg.dt_s))
+        rp[k, L.BIAS_L], rp[k, L.BIAS_R] = f.bias_left_m_s, f.bias_right_m_s
+        rp[k, L.SLIP_L], rp[k, L.SLIP_R] = f.slip_left, f.slip_right
+        rp[k, L.STUCK_SIDE] = ("none", "left", "right").index(f.stuck)
+        rp[k, L.STUCK_STEP] = round(f.stuck_after_s / cfg.dt_s)
+    rp[:, L.LOST_STEPS] = max(1, round(cfg.lost_after_s / cfg.dt_s))
+    rp[:, L.STOP_ON_ALERT] = 1.0 if cfg.stop_on_alert else 0.0
+
+    seeds_u = np.array([np.random.default_rng(s).integers(0, 2**63, dtype=np.uint64) for s in seeds_list],
+                       dtype=np.uint64)
+    s0, _ = path.locate(x0, y0)
+    s1, _ = path.locate(x0 + sp[L.SENS_FORWARD] * math.cos(th0), y0 + sp[L.SENS_FORWARD] * math.sin(th0),
+                        hint_s=s0, window_m=0.2)
+    last = len(path.s) - 2
+    k_init = np.empty((n, 2), dtype=np.int64)
+    k_init[:, 0] = min(last, max(0, int(np.searchsorted(path.s, s0)) - 1))
+    k_init[:, 1] = min(last, max(0, int(np.searchsorted(path.s, s1)) - 1))
+
+    n_rec = 0 if cfg.record_every_s is None else int(sp[L.N_STEPS] // sp[L.RECORD_EVERY]) + 2
+    out = np.zeros((n, L.N_OUT))
+    rec = np.zeros((n, n_rec, L.N_REC))
+    written = np.zeros(n, dtype=np.int64)
+    px = np.ascontiguousarray(path.xy[:, 0])
+    py = np.ascontiguousarray(path.xy[:, 1])
+    t0 = time.perf_counter()
+    run_batch(sp, rp, seeds_u, k_init, px, py, np.asarray(path.s), np.asarray(path.node_s, dtype=float),
+              np.sort(np.asarray(obstacles_s, dtype=float)), seg_t_end, seg_travel_end,
+              np.ascontiguousarray(a["v_left"]), np.ascontiguousarray(a["v_right"]),
+              np.array(cal.coefficients, dtype=float), out, rec, written)
+    wall = time.perf_counter() - t0
+
+    n_err = np.maximum(out[:, L.N_ERR], 2)
+    outcome = np.array([L.OUTCOMES[int(o)] for o in out[:, L.OUTCOME]])
+    max_err = out[:, L.MAX_ERR]
+    return SimResult(
+        max_error_m=max_err,
+        rms_error_m=np.sqrt(out[:, L.SUM_SQ_ERR] / (n_err * (n_err - 1))),
+        left_track=max_err > profile.line_width_m / 2,
+        outcome=outcome,
+        completed=(outcome == "done") & (out[:, L.GOAL_DIST] < 0.05),
+        time_s=out[:, L.T_END],
+        distance_m=out[:, L.DISTANCE],
+        goal_distance_m=out[:, L.GOAL_DIST],
+        final_pose=out[:, [L.X_END, L.Y_END, L.TH_END]],
+        estimated_final_pose=out[:, [L.XE_END, L.YE_END, L.TH_E_END]],
+        stop_progress_m=out[:, L.STOP_S],
+        series=rec,
+        n_records=written,
+        params={"seed": np.array(seeds_list), "k_r": np.array(krs),
+                "noise_amp_m_s": rp[:, L.NOISE_AMP], "bias_right_m_s": rp[:, L.BIAS_R],
+                "p_goal": rp[:, L.W_FREE_GOAL], "p_line": rp[:, L.W_FREE_LINE]},
+        wall_s=wall,
+    )
+
+
+def compile_kernel() -> float:
+    """Compile (or load from the on-disk cache) the kernel; returns the seconds it took."""
+    t0 = time.perf_counter()
+    from ..maps.model import TopoMap
+    from ..maps.track import TrackPath
+    from ..planning.routes import plan_route
+    from ..planning.trajectory import plan_trajectory
+
+    m = TopoMap.build("warm-up", [("A", 0.0, 0.0), ("B", 0.2, 0.0)], [("T1", "A", "B", 1.0, 1.0, [(0, 0), (0.2, 0)])])
+    r = plan_route(m, "A", "B")
+    simulate(plan_trajectory([(0.0, 0.0), (0.2, 0.0)]), TrackPath.from_route(m, r), config=SimConfig(max_time_s=0.01))
+    return time.perf_counter() - t0

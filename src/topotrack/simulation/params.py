@@ -1,0 +1,126 @@
+"""Simulation parameters: the run configuration and the fault models (frozen, SI units)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["SimConfig", "FaultModel", "FAULTS", "fault_model", "MODES", "SCHEDULES", "OFFSET_SOURCES"]
+
+MODES = ("kinematic", "dynamic")
+SCHEDULES = ("time", "odometry")
+OFFSET_SOURCES = ("sensors", "cdrt-axle", "cdrt-sensor")
+
+
+def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(choices)} [got {value!r}]")
+
+
+def _check_nonneg(obj: object, *names: str) -> None:
+    for name in names:
+        v = getattr(obj, name)
+        if v is not None and not (math.isfinite(v) and v >= 0):
+            raise ValueError(f"{type(obj).__name__}.{name} must be a non-negative number [got {v!r}]")
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """How a run is simulated.
+
+    Attributes:
+        dt_s: fixed time step [s]. 1 ms: the motors' mechanical time constant is ~25 ms and
+            the speed loop runs at 100 Hz; at 0.3 m/s the robot moves 0.3 mm a step, 1/60 of
+            the line's half width; the pose update is exact for the step's wheel speeds and the
+            motor's linear dynamics are integrated exactly, so the step limits only how often
+            the sensors are read and the controller acts.
+        mode: ``"kinematic"`` (wheels do what is commanded) or ``"dynamic"`` (dead band,
+            PID on encoder speed, PWM, PMDC motor, gearbox).
+        schedule: which planned segment follow-goal runs: by elapsed ``"time"`` (open loop) or
+            by ``"odometry"`` (wheel travel counted by the encoders, as the thesis' robot does).
+        offset_source: what the follow-line behaviour is fed: ``"sensors"`` (the two
+            phototransistors through the ΔM→ΔS calibration), ``"cdrt-axle"`` (the true
+            offset at the wheel axle, the thesis' CDRT block) or ``"cdrt-sensor"`` (the true
+            offset at the sensors' position).
+        record_every_s: period of the recorded time series [s]; ``None`` records metrics only.
+        max_time_s: time limit [s]; default 1.5 × the plan's duration + 10 s.
+        lost_after_s: line out of sight of both sensors this long [s] → robot lost.
+        stop_on_alert: end the run when the robot is obstructed or lost.
+        obstacle_radius_m: half the length of an obstacle along the track [m].
+        bumper_m: distance from the axle to the bump switches [m].
+        gain_width_m: w in eq. 3.15–3.16 [m]; ``None``: the profile's line width.
+        floor_fraction: a reading above floor − this × contrast counts as "floor".
+    """
+
+    dt_s: float = 0.001
+    mode: str = "kinematic"
+    schedule: str = "time"
+    offset_source: str = "sensors"
+    record_every_s: float | None = 0.01
+    max_time_s: float | None = None
+    lost_after_s: float = 0.5
+    stop_on_alert: bool = True
+    obstacle_radius_m: float = 0.02
+    bumper_m: float = 0.06
+    gain_width_m: float | None = None
+    floor_fraction: float = 0.15
+
+    def __post_init__(self) -> None:
+        _check_choice("mode", self.mode, MODES)
+        _check_choice("schedule", self.schedule, SCHEDULES)
+        _check_choice("offset_source", self.offset_source, OFFSET_SOURCES)
+        _check_nonneg(self, "dt_s", "record_every_s", "max_time_s", "lost_after_s", "obstacle_radius_m",
+                      "bumper_m", "gain_width_m", "floor_fraction")
+        if self.dt_s <= 0 or self.dt_s > 0.01:
+            raise ValueError(f"dt_s must be in (0, 0.01] s [got {self.dt_s!r}]")
+
+
+@dataclass(frozen=True)
+class FaultModel:
+    """Motor faults (thesis section 4.6) and user-defined ones.
+
+    Attributes:
+        noise_amp_m_s: uniform noise in ±amp added to each motor's output [m/s], a new value
+            every ``noise_hold_s``; it is seen by the encoders.
+        noise_hold_s: how long a noise value is held [s] (the thesis does not say: chosen).
+        bias_left_m_s, bias_right_m_s: constant speed added to a wheel's ground speed [m/s]
+            (unequal wheels: not seen by the encoders).
+        slip_left, slip_right: fraction of the wheel's speed lost to slip (0…1).
+        stuck: ``"none"``, ``"left"`` or ``"right"``: that wheel blocks at ``stuck_after_s``.
+    """
+
+    noise_amp_m_s: float = 0.0
+    noise_hold_s: float = 0.05
+    bias_left_m_s: float = 0.0
+    bias_right_m_s: float = 0.0
+    slip_left: float = 0.0
+    slip_right: float = 0.0
+    stuck: str = "none"
+    stuck_after_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        _check_nonneg(self, "noise_amp_m_s", "noise_hold_s", "slip_left", "slip_right", "stuck_after_s")
+        _check_choice("stuck", self.stuck, ("none", "left", "right"))
+        for name in ("bias_left_m_s", "bias_right_m_s"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"FaultModel.{name} must be finite")
+        if self.slip_left >= 1 or self.slip_right >= 1:
+            raise ValueError("slip must be below 1")
+
+
+#: The thesis' faults: light = ±0.001 m/s noise; severe = ±0.01 m/s noise and +0.005 m/s on one wheel (the right).
+FAULTS = {
+    "none": FaultModel(),
+    "light": FaultModel(noise_amp_m_s=0.001),
+    "severe": FaultModel(noise_amp_m_s=0.01, bias_right_m_s=0.005),
+}
+
+
+def fault_model(name_or_model: str | FaultModel) -> FaultModel:
+    """A preset by name (``none``, ``light``, ``severe``) or the model itself."""
+    if isinstance(name_or_model, FaultModel):
+        return name_or_model
+    try:
+        return FAULTS[name_or_model]
+    except KeyError:
+        raise ValueError(f"unknown fault preset {name_or_model!r}; choose one of {', '.join(FAULTS)}") from None

@@ -1,0 +1,78 @@
+"""The result of a simulated batch: per-robot metrics and (optionally) time series."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import layout as L
+
+__all__ = ["SimResult"]
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """What a batch of N robots did.
+
+    Attributes (arrays of length N unless noted):
+        max_error_m: largest |lateral offset| of the axle from the track.
+        rms_error_m: eq. 4.1, Δx = sqrt(Σ e_i² / (n (n − 1))) over every step.
+        left_track: max error above half the line width (the thesis' "left the track").
+        outcome: ``"done"``, ``"obstructed"``, ``"lost"`` or ``"timeout"``.
+        completed: done and within 5 cm of the end of the path.
+        time_s, distance_m: time until the run ended, distance the centre travelled.
+        goal_distance_m: distance from the final position to the end of the path.
+        final_pose, estimated_final_pose: (N, 3) true and dead-reckoned x, y, θ.
+        stop_progress_m: progress along the path where the run ended.
+        series: (N, K, len(REC_NAMES)) recorded columns (K = 0 without recording); rows past
+            ``n_records[i]`` are unused.
+        params: the per-robot inputs (seed, gain, weights, faults) for reporting.
+    """
+
+    max_error_m: np.ndarray
+    rms_error_m: np.ndarray
+    left_track: np.ndarray
+    outcome: np.ndarray
+    completed: np.ndarray
+    time_s: np.ndarray
+    distance_m: np.ndarray
+    goal_distance_m: np.ndarray
+    final_pose: np.ndarray
+    estimated_final_pose: np.ndarray
+    stop_progress_m: np.ndarray
+    series: np.ndarray
+    n_records: np.ndarray
+    params: dict[str, np.ndarray] = field(default_factory=dict)
+    wall_s: float = 0.0
+
+    def __len__(self) -> int:
+        return len(self.max_error_m)
+
+    def columns(self, i: int = 0) -> dict[str, np.ndarray]:
+        """Robot ``i``'s recorded time series by column name (see ``layout.REC_NAMES``)."""
+        n = int(self.n_records[i])
+        return {name: self.series[i, :n, k] for k, name in enumerate(L.REC_NAMES)}
+
+    def to_dataframe(self, i: int | None = None) -> Any:
+        """A pandas DataFrame: robot ``i``'s time series, or with ``i=None`` one row of metrics per robot."""
+        try:
+            import pandas as pd
+        except ImportError as err:  # optional dependency
+            raise ImportError("to_dataframe needs pandas: pip install pandas") from err
+        if i is not None:
+            return pd.DataFrame(self.columns(i))
+        return pd.DataFrame(self.metrics() | {k: v for k, v in self.params.items()})
+
+    def metrics(self) -> dict[str, np.ndarray]:
+        """The per-robot metrics as named arrays."""
+        return {
+            "max_error_m": self.max_error_m, "rms_error_m": self.rms_error_m, "left_track": self.left_track,
+            "outcome": self.outcome, "completed": self.completed, "time_s": self.time_s,
+            "distance_m": self.distance_m, "goal_distance_m": self.goal_distance_m,
+        }
+
+    def summary(self, i: int = 0) -> dict[str, Any]:
+        """Robot ``i``'s metrics as plain Python values."""
+        return {k: (v[i].item() if hasattr(v[i], "item") else v[i]) for k, v in self.metrics().items()}
