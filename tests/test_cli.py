@@ -100,3 +100,33 @@ def test_export_every_format_and_load_back(tmp_path):
         assert load_map(f) == office, f
     run("plan", g, "M'", "B", "--no-memory", "--json")
     run("map", "export", "office", check_rc=2)
+
+
+def test_trajectory_json_lands_on_every_waypoint(tmp_path):
+    import math
+
+    png = tmp_path / "t.png"
+    out = json.loads(run("trajectory", "factory", "B", "K", "--precision", "high", "--png", png, "--json").stdout)
+    assert list(out) == ["wheel_base_m", "start_pose", "waypoints", "segments", "length_m", "duration_s"]
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    x, y, th = out["start_pose"]
+    l = out["wheel_base_m"]
+    reached = [out["waypoints"][0]]
+    for s in out["segments"]:  # the unicycle model integrated exactly, as a user of this output would
+        v, w, T = (s["v_left"] + s["v_right"]) / 2, (s["v_right"] - s["v_left"]) / l, s["duration_s"]
+        if s["radius_m"] is None:
+            x, y = x + v * T * math.cos(th), y + v * T * math.sin(th)
+        elif abs(w) > 0 and s["radius_m"] != 0.0:
+            R = v / w
+            x, y = x + R * (math.sin(th + w * T) - math.sin(th)), y - R * (math.cos(th + w * T) - math.cos(th))
+        th += w * T
+        if s["radius_m"] != 0.0:
+            reached.append([x, y])
+    for (ax, ay), (wx, wy) in zip(reached, out["waypoints"]):
+        assert math.hypot(ax - wx, ay - wy) < 1e-6
+
+
+def test_trajectory_text_and_rotate(tmp_path):
+    p = run("trajectory", "factory", "C", "J", "--rotate")
+    assert "rotate" in p.stdout and "C -> J via C - M - J" in p.stdout
+    run("trajectory", "factory", "C", "J", "--precision", "fine", check_rc=2)

@@ -11,6 +11,7 @@ import typer
 
 from .maps import map_app, maps_command
 from .plan import memory_app, plan_command
+from .trajectory import trajectory_command
 
 app = typer.Typer(
     name="topotrack",
@@ -42,6 +43,7 @@ app.command("maps")(maps_command)
 app.add_typer(map_app, name="map")
 app.command("plan")(plan_command)
 app.add_typer(memory_app, name="memory")
+app.command("trajectory")(trajectory_command)
 
 
 def main() -> None:

@@ -251,6 +251,8 @@ def simulate(
         final_pose=out[:, [L.X_END, L.Y_END, L.TH_END]],
         estimated_final_pose=out[:, [L.XE_END, L.YE_END, L.TH_E_END]],
         stop_progress_m=out[:, L.STOP_S],
+        left_at_m=np.where(out[:, L.LEFT_S] >= 0, out[:, L.LEFT_S], np.nan),
+        left_at_s=np.where(out[:, L.LEFT_T] >= 0, out[:, L.LEFT_T], np.nan),
         series=rec,
         n_records=written,
         params={"seed": np.array(seeds_list), "k_r": np.array(krs),

@@ -32,7 +32,7 @@ from .layout import (
     READ_NOISE, RECORD_EVERY, SCHEDULE, SENS_FORWARD, SENS_HALF, SENS_SIGMA, SLIP_L, SLIP_R, STOP_ON_ALERT,
     STOP_S, STUCK_SIDE, STUCK_STEP, SUM_SQ_ERR, SUPPLY_V, T_END, TH0, TH_E_END, TH_END, TICK_LENGTH, V_MAX,
     W_FREE_GOAL, W_FREE_LINE, W_LOST_GOAL, W_LOST_LINE, W_OBST_GOAL, W_OBST_LINE, WHEEL_BASE, WHEEL_PER_MOTOR,
-    X0, X_END, XE_END, Y0, Y_END, YE_END, POLY_DM_MIN, POLY_DM_MAX,
+    X0, X_END, XE_END, Y0, Y_END, YE_END, POLY_DM_MIN, POLY_DM_MAX, LEFT_S, LEFT_T,
 )
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -237,6 +237,8 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
     vr_act = 0.0
     k_rec = 0
     stop_s = -1.0
+    left_s = -1.0
+    left_t = -1.0
 
     for step in range(n_steps):
         # ---- perception --------------------------------------------------------------------------
@@ -452,6 +454,9 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
         ae = abs(e_a)
         if ae > max_err:
             max_err = ae
+            if left_s < 0.0 and ae > sp[LINE_HALF_WIDTH]:
+                left_s = s_a
+                left_t = t
         sum_sq += e_a * e_a
         n_err += 1
 
@@ -470,6 +475,8 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
     out[i, YE_END] = ye
     out[i, TH_E_END] = the
     out[i, STOP_S] = stop_s if stop_s >= 0.0 else s_a
+    out[i, LEFT_S] = left_s
+    out[i, LEFT_T] = left_t
     if n_rec > 0 and k_rec < n_rec:
         # the final state, so that a recording always ends where the run did
         r = rec[i, k_rec]

@@ -98,7 +98,9 @@ XE_END = 11
 YE_END = 12
 TH_E_END = 13
 STOP_S = 14             # progress where the run stopped [m]
-N_OUT = 15
+LEFT_S = 15             # progress where |lateral error| first exceeded half the line width [m] (-1: never)
+LEFT_T = 16             # time of that [s] (-1: never)
+N_OUT = 17
 
 OUTCOMES = ("done", "obstructed", "lost", "timeout")
 

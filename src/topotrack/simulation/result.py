@@ -26,6 +26,8 @@ class SimResult:
         goal_distance_m: distance from the final position to the end of the path.
         final_pose, estimated_final_pose: (N, 3) true and dead-reckoned x, y, θ.
         stop_progress_m: progress along the path where the run ended.
+        left_at_m, left_at_s: progress and time where the error first exceeded half the line
+            width (NaN if it never did).
         series: (N, K, len(REC_NAMES)) recorded columns (K = 0 without recording); rows past
             ``n_records[i]`` are unused.
         params: the per-robot inputs (seed, gain, weights, faults) for reporting.
@@ -42,6 +44,8 @@ class SimResult:
     final_pose: np.ndarray
     estimated_final_pose: np.ndarray
     stop_progress_m: np.ndarray
+    left_at_m: np.ndarray
+    left_at_s: np.ndarray
     series: np.ndarray
     n_records: np.ndarray
     params: dict[str, np.ndarray] = field(default_factory=dict)
@@ -71,6 +75,7 @@ class SimResult:
             "max_error_m": self.max_error_m, "rms_error_m": self.rms_error_m, "left_track": self.left_track,
             "outcome": self.outcome, "completed": self.completed, "time_s": self.time_s,
             "distance_m": self.distance_m, "goal_distance_m": self.goal_distance_m,
+            "left_at_m": self.left_at_m, "left_at_s": self.left_at_s,
         }
 
     def summary(self, i: int = 0) -> dict[str, Any]:
