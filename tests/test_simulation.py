@@ -112,15 +112,19 @@ def test_follow_line_alone_keeps_the_straight_with_severe_faults_follow_goal_alo
 
 
 def test_line_sensor_readings_follow_table_4_1():
-    m, path, _ = straight()
-    plan = plan_trajectory([(0.0, 1.0)], start_heading=math.pi / 2)
-    cfg = SimConfig(max_time_s=0.05, record_every_s=0.001)
+    m, path, moving = straight()
+    # stand still for 0.1 s (one segment of zero wheel speeds) and average the readings
+    seg = moving.segments[0]
+    still = type(moving)((type(seg)(**{**vars(seg), "v_left": 0.0, "v_right": 0.0, "duration_s": 0.1}),),
+                         moving.waypoints, moving.start_pose, moving.wheel_base_m)
+    cfg = SimConfig(record_every_s=0.001)
     got = []
     for ds in TABLE_4_1_DS_M:
         # Table 4.1's ΔS > 0: the robot's centre left of the line; heading north, left is −x
-        res = simulate(plan, path, start_pose=(-ds, 1.0, math.pi / 2), seeds=[3], weights=OPEN_LOOP, config=cfg)
+        res = simulate(still, path, start_pose=(-ds, 1.0, math.pi / 2), seeds=[3], weights=OPEN_LOOP, config=cfg)
         c = res.columns(0)
-        got.append(np.mean(c["reading_left"][:-1] - c["reading_right"][:-1]))
+        assert len(c["t_s"]) > 90
+        got.append(np.mean(c["reading_left"] - c["reading_right"]))
     assert np.abs(np.array(got) - TABLE_4_1_DM).max() < 4.0
     assert np.sqrt(np.mean((np.array(got) - TABLE_4_1_DM) ** 2)) < 2.0
 
@@ -144,6 +148,29 @@ def test_an_obstacle_closes_the_bump_switches():
     res = simulate(plan, path, seeds=[1], weights=TABLE_4_6, obstacles_s=[2.0])
     assert res.outcome[0] == "obstructed"
     assert res.stop_progress_m[0] == pytest.approx(2.0 - 0.02 - 0.06, abs=0.002)
+    c = res.columns(0)
+    pressed = c["bump_switches"][c["state"] == 1]
+    assert int(pressed[0]) == 0b011110  # a 4 cm obstacle dead ahead presses the middle four of six 1.67 cm switches
+
+
+def test_the_kernel_stays_on_the_stretch_driven_at_the_rose_crossing():
+    m, route = factory_tour()
+    path = TrackPath.from_route(m, route)
+    e0 = route.edges[0]
+    h0 = m.tracks[e0.id].heading_at(0.0, reversed=e0.reversed)
+    plan = plan_trajectory(route_waypoints(m, route, precision="dense"), start_heading=h0)
+    res = simulate(plan, path, weights=OPEN_LOOP, config=SimConfig(stop_on_alert=False, record_every_s=0.01))
+    s = res.columns(0)["progress_m"]
+    assert np.all(np.diff(s) > -0.01)  # progress never jumps back to an earlier pass through M
+    assert s[-1] == pytest.approx(path.length_m, abs=0.02)
+
+
+def test_to_dataframe():
+    m, path, plan = straight()
+    res = simulate(plan, path, seeds=[1, 2])
+    df = res.to_dataframe(0)
+    assert {"t_s", "x_m", "lateral_error_m", "reading_left"} <= set(df.columns) and len(df) == res.n_records[0]
+    assert list(res.to_dataframe()["seed"]) == [1, 2]
 
 
 def test_faults_stuck_wheel_and_slip():

@@ -82,3 +82,21 @@ def test_reversed_queries():
     assert abs((h - h0 - math.pi + math.pi) % (2 * math.pi) - math.pi) == pytest.approx(0.0, abs=1e-12)
     s = t.sample(0.05, reversed=True)
     assert tuple(s[0]) == pytest.approx((10.0, 3.55)) and tuple(s[-1]) == pytest.approx((8.0, 0.0))
+
+
+def test_offset_stays_with_the_stretch_being_driven_at_a_crossing():
+    from topotrack.maps.track import TrackPath
+    from topotrack.planning.routes import Route, RouteEdge
+
+    m = load_map("factory")
+    r = Route("factory", ("C", "M", "J", "K", "L", "M", "G"),
+              tuple(RouteEdge(e) for e in ("T3", "T13", "T14", "T15", "T16", "T9")), 0.0)
+    p = TrackPath.from_route(m, r)
+    first_m, second_m = p.node_s[1], p.node_s[5]
+    # a point just beside M: with a hint on the first pass it belongs to C→M→J, on the second to L→M→G
+    s1, off1 = p.locate(8.0, 0.005, hint_s=first_m - 0.02)
+    s2, off2 = p.locate(8.0, 0.005, hint_s=second_m - 0.02)
+    assert abs(s1 - first_m) < 0.02 and abs(s2 - second_m) < 0.02
+    h1, h2 = p.heading_at(s1), p.heading_at(s2)
+    assert abs(math.degrees(h1 - h2)) > 20  # two different stretches
+    assert abs(off1) < 0.006 and abs(off2) < 0.006

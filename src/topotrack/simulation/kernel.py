@@ -270,10 +270,18 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
                       and read_r > sp[FLOOR_R] - sp[FLOOR_SEEN] * sp[CONTRAST_R])
         n_lost = n_lost + 1 if floor_seen else 0
         bump = False
+        switches = 0
         while jo < n_obst and obstacles[jo] < s_a - sp[OBSTACLE_RADIUS]:
             jo += 1
         if jo < n_obst and s_a + sp[FRONT] >= obstacles[jo] - sp[OBSTACLE_RADIUS] and abs(e_a) < 0.06:
             bump = True
+            # six switches across the 10 cm front, left (bit 0) to right (bit 5); the obstacle stands on
+            # the line, -e_a to the left of the robot's centre line, and is 2 × radius wide
+            for b in range(6):
+                lo_b = 0.05 - (b + 1) * (0.1 / 6.0)
+                hi_b = lo_b + 0.1 / 6.0
+                if -e_a + sp[OBSTACLE_RADIUS] > lo_b and -e_a - sp[OBSTACLE_RADIUS] < hi_b:
+                    switches |= 1 << b
         if bump:
             state = 1
         elif lost_steps > 0 and n_lost >= lost_steps:
@@ -307,7 +315,9 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
             pl = rp[i, W_LOST_LINE]
         vc_l, vc_r = _command(seg, n_seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl)
 
-        if n_rec > 0 and step % rec_every == 0 and k_rec < n_rec:
+        stopping = state != 0 and rp[i, STOP_ON_ALERT] > 0.0
+        finishing = done and (mode == 0 or (abs(w_l) + abs(w_r) == 0.0))
+        if n_rec > 0 and (step % rec_every == 0 or stopping or finishing) and k_rec < n_rec:
             r = rec[i, k_rec]
             r[R_T] = t
             r[R_X] = x
@@ -327,17 +337,17 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
             r[R_READ_R] = read_r
             r[R_DS] = ds
             r[R_STATE] = state
-            r[R_BUMP] = 1.0 if bump else 0.0
+            r[R_BUMP] = float(switches)
             r[R_MARK] = 1.0 if on_mark else 0.0
             r[R_DUTY_L] = duty_l
             r[R_DUTY_R] = duty_r
             k_rec += 1
 
-        if state != 0 and rp[i, STOP_ON_ALERT] > 0.0:
+        if stopping:
             outcome = state
             stop_s = s_a
             break
-        if done and (mode == 0 or (abs(w_l) + abs(w_r) == 0.0)):
+        if finishing:
             outcome = 0
             break
 
@@ -477,8 +487,8 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
     out[i, STOP_S] = stop_s if stop_s >= 0.0 else s_a
     out[i, LEFT_S] = left_s
     out[i, LEFT_T] = left_t
-    if n_rec > 0 and k_rec < n_rec:
-        # the final state, so that a recording always ends where the run did
+    if n_rec > 0 and k_rec < n_rec and outcome == 3:
+        # timed out: the final state, so that a recording always ends where the run did
         r = rec[i, k_rec]
         r[R_T] = t
         r[R_X] = x

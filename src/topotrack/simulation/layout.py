@@ -123,12 +123,13 @@ R_READ_L = 14
 R_READ_R = 15
 R_DS = 16               # offset the line behaviour used (ΔS, line left of the robot positive)
 R_STATE = 17            # 0 free, 1 obstructed, 2 lost
-R_BUMP = 18
+R_BUMP = 18             # closed bump switches as a bit mask (bit 0 = leftmost of six)
 R_MARK = 19
 R_DUTY_L = 20
 R_DUTY_R = 21
 N_REC = 22
 REC_NAMES = ("t_s", "x_m", "y_m", "theta_rad", "x_est_m", "y_est_m", "theta_est_rad", "v_cmd_left_m_s",
              "v_cmd_right_m_s", "v_left_m_s", "v_right_m_s", "lateral_error_m", "progress_m",
-             "sensor_lateral_error_m", "reading_left", "reading_right", "delta_s_m", "state", "bump",
+             "sensor_lateral_error_m", "reading_left", "reading_right", "delta_s_m", "state", "bump_switches",
              "on_mark", "duty_left", "duty_right")
+#: recorded "bump" values are bit masks of the six front switches, bit 0 the leftmost
