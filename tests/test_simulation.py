@@ -140,7 +140,7 @@ def test_node_marks_are_seen_and_a_robot_off_the_line_is_lost():
     assert np.all(c["reading_left"][on] > 150) and np.all(c["reading_left"][on] < 175)
     off = simulate(plan, path, start_pose=(0.05, 0.5, math.pi / 2), seeds=[1], weights=TABLE_4_6)
     assert off.outcome[0] == "lost"
-    assert off.time_s[0] == pytest.approx(0.5, abs=0.01)
+    assert off.time_s[0] == pytest.approx(2.0, abs=0.01)  # SimConfig.lost_after_s
 
 
 def test_an_obstacle_closes_the_bump_switches():

@@ -9,8 +9,7 @@ Precision:
 ``"dense"``
     points every ``spacing_m`` along the smooth track (the thesis' inspection runs).
 
-Corners: at a node where the route turns by more than ``max_turn_deg`` (45° in the thesis,
-the one-arc planner's limit), either
+Corners: at a node where the route turns by more than ``max_turn_deg``, either
 
 ``"aid-points"``
     the node is replaced by two aid points *on the track*, at arc length ``tau_m`` before
@@ -24,6 +23,14 @@ the one-arc planner's limit), either
 The turn at a node is measured between the chords node→node at low precision (that is
 what the robot will drive) and between the smooth track's tangents otherwise (a node
 where the track runs on smoothly has no corner, whatever the control-point spacing).
+
+``max_turn_deg`` is 45° by default — the thesis' rule, the one-arc planner's admissible
+limit. At high and dense precision a smaller value (the missions use 5°) treats every kink of
+the painted track as a corner: closely spaced arcs take a kink badly, because the one-arc
+planner mirrors a heading error from waypoint to waypoint instead of damping it — after the
+27.5° kink at the factory's M the arcs shrink to R ≈ l/2 at the lowest speed for the rest of
+the edge, which a robot with a motor dead band cannot drive. Aid points there cost accuracy
+(they cut the kink: 12.6 mm instead of 6 mm on the open-loop factory tour).
 
 >>> from topotrack.maps import load_map
 >>> from topotrack.planning.routes import plan_route
@@ -112,7 +119,7 @@ def route_waypoints(
 
             profile = load_profile("asuro")
         tau_m = profile.wheel_base_m
-    for name, v in (("tau_m", tau_m), ("spacing_m", spacing_m)):
+    for name, v in (("tau_m", tau_m), ("spacing_m", spacing_m), ("max_turn_deg", max_turn_deg)):
         if not (math.isfinite(v) and v > 0):
             raise ValueError(f"{name} must be a positive distance [m] [got {v!r}]")
 

@@ -139,6 +139,7 @@ def _shared_params(profile: RobotProfile, cfg: SimConfig, plan_duration: float, 
     sp[L.FLOOR_SEEN] = cfg.floor_fraction
     sp[L.POLY_DM_MIN] = cal.dm_min
     sp[L.POLY_DM_MAX] = cal.dm_max
+    sp[L.STALL_STEPS] = 0 if cfg.stall_after_s is None else max(1, round(cfg.stall_after_s / cfg.dt_s))
     return sp
 
 
@@ -152,7 +153,7 @@ def simulate(
     faults: str | FaultModel | Sequence[str | FaultModel] = "none",
     config: SimConfig | None = None,
     profile: RobotProfile | None = None,
-    start_pose: tuple[float, float, float] | None = None,
+    start_pose: tuple[float, float, float] | Sequence[tuple[float, float, float]] | None = None,
     obstacles_s: Sequence[float] = (),
     calibration: LineCalibration | None = None,
 ) -> SimResult:
@@ -172,7 +173,7 @@ def simulate(
         faults: ``"none"``, ``"light"``, ``"severe"`` or a :class:`FaultModel`.
         config: time step, mode, schedule, offset source, recording (see :class:`SimConfig`).
         profile: the robot; default ``asuro``.
-        start_pose: default the plan's start pose.
+        start_pose: default the plan's start pose; one (x, y, θ) for all or one per robot.
         obstacles_s: arc lengths along ``path`` where obstacles stand [m].
         calibration: ΔM→ΔS calibration of the line sensors; default fitted to Table 4.1.
     """
@@ -196,10 +197,14 @@ def simulate(
     seg_t_end = np.cumsum(a["duration_s"]) if len(a["duration_s"]) else np.zeros(0)
     seg_travel_end = np.cumsum(a["wheel_travel_m"]) if len(a["duration_s"]) else np.zeros(0)
     sp = _shared_params(profile, cfg, plan.duration_s, cal)
-    x0, y0, th0 = start_pose if start_pose is not None else plan.start_pose
+    poses = np.array([plan.start_pose if start_pose is None else start_pose], dtype=float).reshape(-1, 3)
+    if len(poses) == 1:
+        poses = np.repeat(poses, n, axis=0)
+    elif len(poses) != n:
+        raise ValueError(f"start_pose has {len(poses)} poses for a batch of {n} robots")
 
     rp = np.zeros((n, L.N_RP))
-    rp[:, L.X0], rp[:, L.Y0], rp[:, L.TH0] = x0, y0, th0
+    rp[:, L.X0], rp[:, L.Y0], rp[:, L.TH0] = poses[:, 0], poses[:, 1], poses[:, 2]
     rp[:, L.KR] = krs
     for k, (w, f) in enumerate(zip(ws, fs)):
         rp[k, [L.W_FREE_GOAL, L.W_FREE_LINE, L.W_OBST_GOAL, L.W_OBST_LINE, L.W_LOST_GOAL, L.W_LOST_LINE]] = (
@@ -215,13 +220,18 @@ def simulate(
 
     seeds_u = np.array([np.random.default_rng(s).integers(0, 2**63, dtype=np.uint64) for s in seeds_list],
                        dtype=np.uint64)
-    s0, _ = path.locate(x0, y0)
-    s1, _ = path.locate(x0 + sp[L.SENS_FORWARD] * math.cos(th0), y0 + sp[L.SENS_FORWARD] * math.sin(th0),
-                        hint_s=s0, window_m=0.2)
     last = len(path.s) - 2
     k_init = np.empty((n, 2), dtype=np.int64)
-    k_init[:, 0] = min(last, max(0, int(np.searchsorted(path.s, s0)) - 1))
-    k_init[:, 1] = min(last, max(0, int(np.searchsorted(path.s, s1)) - 1))
+    found: dict[tuple[float, float, float], tuple[int, int]] = {}
+    for k, (x0, y0, th0) in enumerate(poses):
+        key = (float(x0), float(y0), float(th0))
+        if key not in found:
+            s0, _ = path.locate(x0, y0)
+            s1, _ = path.locate(x0 + sp[L.SENS_FORWARD] * math.cos(th0), y0 + sp[L.SENS_FORWARD] * math.sin(th0),
+                                hint_s=s0, window_m=0.2)
+            found[key] = (min(last, max(0, int(np.searchsorted(path.s, s0)) - 1)),
+                          min(last, max(0, int(np.searchsorted(path.s, s1)) - 1)))
+        k_init[k] = found[key]
 
     n_rec = 0 if cfg.record_every_s is None else int(sp[L.N_STEPS] // sp[L.RECORD_EVERY]) + 2
     out = np.zeros((n, L.N_OUT))
@@ -242,6 +252,8 @@ def simulate(
     return SimResult(
         max_error_m=max_err,
         rms_error_m=np.sqrt(out[:, L.SUM_SQ_ERR] / (n_err * (n_err - 1))),
+        sum_sq_error_m2=out[:, L.SUM_SQ_ERR].copy(),
+        n_samples=out[:, L.N_ERR].astype(np.int64),
         left_track=max_err > profile.line_width_m / 2,
         outcome=outcome,
         completed=(outcome == "done") & (out[:, L.GOAL_DIST] < 0.05),

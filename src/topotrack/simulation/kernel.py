@@ -32,7 +32,7 @@ from .layout import (
     READ_NOISE, RECORD_EVERY, SCHEDULE, SENS_FORWARD, SENS_HALF, SENS_SIGMA, SLIP_L, SLIP_R, STOP_ON_ALERT,
     STOP_S, STUCK_SIDE, STUCK_STEP, SUM_SQ_ERR, SUPPLY_V, T_END, TH0, TH_E_END, TH_END, TICK_LENGTH, V_MAX,
     W_FREE_GOAL, W_FREE_LINE, W_LOST_GOAL, W_LOST_LINE, W_OBST_GOAL, W_OBST_LINE, WHEEL_BASE, WHEEL_PER_MOTOR,
-    X0, X_END, XE_END, Y0, Y_END, YE_END, POLY_DM_MIN, POLY_DM_MAX, LEFT_S, LEFT_T,
+    X0, X_END, XE_END, Y0, Y_END, YE_END, POLY_DM_MIN, POLY_DM_MAX, LEFT_S, LEFT_T, STALL_STEPS,
 )
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -154,15 +154,31 @@ def _motor_step(sp, cur, w, volt, stuck):
 
 
 @njit(cache=True, inline="always")
-def _command(seg, n_seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl):
+def _keep_turning(v, planned, dead_band):
+    """A wheel the plan drives (|planned| ≥ dead band) is not commanded into the dead band."""
+    if abs(planned) >= dead_band and abs(v) < dead_band:
+        return math.copysign(dead_band, planned)
+    return v
+
+
+@njit(cache=True, inline="always")
+def _command(seg, n_seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl, dead_band):
     """Weighted sum of follow-goal (segment ``seg``'s planned speeds) and follow-line (eq. 3.15-3.16)."""
     if seg >= n_seg:
         return 0.0, 0.0
     g_l = seg_vl[seg]
     g_r = seg_vr[seg]
+    if g_l * g_r < 0.0:
+        # a rotation in place: eq. 3.15-3.16 assume driving along the line; follow the plan
+        return (pg + pl) * g_l, (pg + pl) * g_r
     line_l = min(max(g_l - kr * ds * g_l * gain, -vmax), vmax)
     line_r = min(max(g_r + kr * ds * g_r * gain, -vmax), vmax)
-    return pg * g_l + pl * line_l, pg * g_r + pl * line_r
+    v_l = pg * g_l + pl * line_l
+    v_r = pg * g_r + pl * line_r
+    if pg + pl > 0.0:
+        v_l = _keep_turning(v_l, g_l, dead_band)
+        v_r = _keep_turning(v_r, g_r, dead_band)
+    return v_l, v_r
 
 
 @njit(cache=True)
@@ -239,6 +255,8 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
     stop_s = -1.0
     left_s = -1.0
     left_t = -1.0
+    still_steps = 0
+    stall_steps = int(sp[STALL_STEPS])
 
     for step in range(n_steps):
         # ---- perception --------------------------------------------------------------------------
@@ -310,11 +328,14 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
         elif state == 1:
             pg = rp[i, W_OBST_GOAL]
             pl = rp[i, W_OBST_LINE]
-        else:
+        else:  # lost (or stalled)
             pg = rp[i, W_LOST_GOAL]
             pl = rp[i, W_LOST_LINE]
-        vc_l, vc_r = _command(seg, n_seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl)
+        vc_l, vc_r = _command(seg, n_seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl, sp[DEAD_BAND])
 
+        if stall_steps > 0 and not done and state == 0:
+            if still_steps >= stall_steps:
+                state = 3  # commanded to move, not moving: stalled
         stopping = state != 0 and rp[i, STOP_ON_ALERT] > 0.0
         finishing = done and (mode == 0 or (abs(w_l) + abs(w_r) == 0.0))
         if n_rec > 0 and (step % rec_every == 0 or stopping or finishing) and k_rec < n_rec:
@@ -344,7 +365,7 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
             k_rec += 1
 
         if stopping:
-            outcome = state
+            outcome = 4 if state == 3 else state
             stop_s = s_a
             break
         if finishing:
@@ -388,7 +409,7 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
                     if rem <= 1e-15 * dt:
                         break
                     seg += 1
-                    vc_l, vc_r = _command(seg, n_seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl)
+                    vc_l, vc_r = _command(seg, n_seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl, sp[DEAD_BAND])
                     wheel_l = vc_l + noise_l
                     wheel_r = vc_r + noise_r
                 vl_act = ul
@@ -457,6 +478,10 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
         tick_l = new_l
         tick_r = new_r
         odo += abs(dl) + abs(dr)
+        if abs(vl_act) + abs(vr_act) < 1e-9:
+            still_steps += 1
+        else:
+            still_steps = 0
         if dl != 0.0 or dr != 0.0:
             xe, ye, the = _arc(xe, ye, the, dl, dr, 1.0, l)
         t += dt

@@ -57,7 +57,8 @@ POLY_DEGREE = 48        # ΔM → ΔS calibration polynomial degree; coefficient
 FLOOR_SEEN = 49         # both readings within this fraction of the contrast of the floor: line lost
 POLY_DM_MIN = 50        # ΔM is clamped to the calibration's range before the polynomial
 POLY_DM_MAX = 51
-N_SP = 52
+STALL_STEPS = 52        # commanded but not moving this many steps: stalled (0: never)
+N_SP = 53
 
 # --- per-robot parameters: rp[i, ...] ----------------------------------------------------
 X0 = 0
@@ -88,7 +89,7 @@ SUM_SQ_ERR = 1
 N_ERR = 2
 T_END = 3
 DISTANCE = 4
-OUTCOME = 5             # 0 done, 1 obstructed, 2 lost, 3 time out
+OUTCOME = 5             # 0 done, 1 obstructed, 2 lost, 3 time out, 4 stalled
 FINAL_S = 6
 GOAL_DIST = 7
 X_END = 8
@@ -102,7 +103,7 @@ LEFT_S = 15             # progress where |lateral error| first exceeded half the
 LEFT_T = 16             # time of that [s] (-1: never)
 N_OUT = 17
 
-OUTCOMES = ("done", "obstructed", "lost", "timeout")
+OUTCOMES = ("done", "obstructed", "lost", "timeout", "stalled")
 
 # --- recorded time series: rec[i, k, ...] -------------------------------------------------
 R_T = 0
@@ -122,7 +123,7 @@ R_ERR_SENSOR = 13
 R_READ_L = 14
 R_READ_R = 15
 R_DS = 16               # offset the line behaviour used (ΔS, line left of the robot positive)
-R_STATE = 17            # 0 free, 1 obstructed, 2 lost
+R_STATE = 17            # 0 free, 1 obstructed, 2 lost, 3 stalled
 R_BUMP = 18             # closed bump switches as a bit mask (bit 0 = leftmost of six)
 R_MARK = 19
 R_DUTY_L = 20

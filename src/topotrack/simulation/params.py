@@ -44,7 +44,9 @@ class SimConfig:
             offset at the sensors' position).
         record_every_s: period of the recorded time series [s]; ``None`` records metrics only.
         max_time_s: time limit [s]; default 1.5 × the plan's duration + 10 s.
-        lost_after_s: line out of sight of both sensors this long [s] → robot lost.
+        lost_after_s: line out of sight of both sensors this long [s] → robot lost. 2 s: an
+            aid-point arc cuts a 90° corner by ~3 cm and slowly, and must not count as lost.
+        stall_after_s: commanded to move but not moving this long [s] → stalled (``None``: never).
         stop_on_alert: end the run when the robot is obstructed or lost.
         obstacle_radius_m: half the length of an obstacle along the track [m].
         bumper_m: distance from the axle to the bump switches [m].
@@ -58,7 +60,8 @@ class SimConfig:
     offset_source: str = "sensors"
     record_every_s: float | None = 0.01
     max_time_s: float | None = None
-    lost_after_s: float = 0.5
+    lost_after_s: float = 2.0
+    stall_after_s: float | None = 2.0
     stop_on_alert: bool = True
     obstacle_radius_m: float = 0.02
     bumper_m: float = 0.06
@@ -69,7 +72,7 @@ class SimConfig:
         _check_choice("mode", self.mode, MODES)
         _check_choice("schedule", self.schedule, SCHEDULES)
         _check_choice("offset_source", self.offset_source, OFFSET_SOURCES)
-        _check_nonneg(self, "dt_s", "record_every_s", "max_time_s", "lost_after_s", "obstacle_radius_m",
+        _check_nonneg(self, "dt_s", "record_every_s", "max_time_s", "lost_after_s", "stall_after_s", "obstacle_radius_m",
                       "bumper_m", "gain_width_m", "floor_fraction")
         if self.dt_s <= 0 or self.dt_s > 0.01:
             raise ValueError(f"dt_s must be in (0, 0.01] s [got {self.dt_s!r}]")

@@ -19,8 +19,10 @@ class SimResult:
     Attributes (arrays of length N unless noted):
         max_error_m: largest |lateral offset| of the axle from the track.
         rms_error_m: eq. 4.1, Δx = sqrt(Σ e_i² / (n (n − 1))) over every step.
+        sum_sq_error_m2, n_samples: Σ e_i² and n, to combine eq. 4.1 over several runs.
         left_track: max error above half the line width (the thesis' "left the track").
-        outcome: ``"done"``, ``"obstructed"``, ``"lost"`` or ``"timeout"``.
+        outcome: ``"done"``, ``"obstructed"``, ``"lost"``, ``"timeout"`` or ``"stalled"`` (commanded
+            to move but not moving, e.g. wheels in the dead band).
         completed: done and within 5 cm of the end of the path.
         time_s, distance_m: time until the run ended, distance the centre travelled.
         goal_distance_m: distance from the final position to the end of the path.
@@ -35,6 +37,8 @@ class SimResult:
 
     max_error_m: np.ndarray
     rms_error_m: np.ndarray
+    sum_sq_error_m2: np.ndarray
+    n_samples: np.ndarray
     left_track: np.ndarray
     outcome: np.ndarray
     completed: np.ndarray
