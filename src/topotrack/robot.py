@@ -19,7 +19,8 @@ from typing import Any
 
 from .errors import ProfileError
 
-__all__ = ["RobotProfile", "LineSensors", "Encoders", "Motors", "SpeedControl", "load_profile", "builtin_profiles"]
+__all__ = ["RobotProfile", "LineSensors", "Encoders", "Motors", "SpeedControl", "LineCalibrationData", "load_profile",
+           "builtin_profiles", "profile_text"]
 
 
 @dataclass(frozen=True)
@@ -76,6 +77,18 @@ class SpeedControl:
     feedforward: bool
 
 
+@dataclass(frozen=True)
+class LineCalibrationData:
+    """A fitted ΔM → ΔS polynomial (``topotrack calibrate``): ΔS [m] = poly(ΔM), highest power first."""
+
+    degree: int
+    coefficients: tuple[float, ...]
+    dm_min: float
+    dm_max: float
+    rms_residual_m: float
+    source: str = ""
+
+
 _SECTIONS = {"line_sensors": LineSensors, "encoders": Encoders, "motors": Motors, "speed_control": SpeedControl}
 
 
@@ -108,6 +121,7 @@ class RobotProfile:
     encoders: Encoders | None = None
     motors: Motors | None = None
     speed_control: SpeedControl | None = None
+    line_calibration: LineCalibrationData | None = None
 
     def require(self, section: str) -> Any:
         """The optional section ``section`` (e.g. ``"motors"``), or ``ProfileError`` if the profile lacks it."""
@@ -132,7 +146,7 @@ _SCHEMA: dict[str, tuple[str, ...]] = {
     "geometry": ("wheel_radius_m", "wheel_base_m", "line_width_m"),
     "motion": ("max_speed_m_s", "dead_band_m_s"),
 }
-_OPTIONAL_SECTIONS = ("published", *_SECTIONS)
+_OPTIONAL_SECTIONS = ("published", "line_calibration", *_SECTIONS)
 
 
 def builtin_profiles() -> list[str]:
@@ -193,6 +207,42 @@ def _section(source: str, name: str, table: Any, cls: type) -> Any:
     return cls(**out)
 
 
+def _calibration(source: str, t: Any) -> LineCalibrationData:
+    where = f"{source}: [line_calibration]"
+    if not isinstance(t, dict):
+        raise ProfileError(f"{where} must be a table")
+    known = ("degree", "coefficients", "dm_min", "dm_max", "rms_residual_m", "source")
+    for key in t:
+        if key not in known:
+            raise ProfileError(f"{where} has unknown key {key!r} (known: {', '.join(known)})")
+    coeffs = t.get("coefficients")
+    degree = t.get("degree")
+    if not isinstance(degree, int) or isinstance(degree, bool) or degree < 1:
+        raise ProfileError(f"{where} degree must be a whole number ≥ 1 [got {degree!r}]")
+    if not (isinstance(coeffs, list) and len(coeffs) == degree + 1 and all(
+            isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in coeffs)):
+        raise ProfileError(f"{where} coefficients must be {degree + 1} finite numbers [got {coeffs!r}]")
+    vals = {}
+    for key in ("dm_min", "dm_max", "rms_residual_m"):
+        v = t.get(key)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ProfileError(f"{where} {key} must be a finite number [got {v!r}]")
+        vals[key] = float(v)
+    if vals["dm_min"] >= vals["dm_max"]:
+        raise ProfileError(f"{where} dm_min must be below dm_max")
+    return LineCalibrationData(degree, tuple(float(c) for c in coeffs), vals["dm_min"], vals["dm_max"],
+                               vals["rms_residual_m"], str(t.get("source", "")))
+
+
+def profile_text(name_or_path: str | Path) -> str:
+    """The TOML text of a profile (built-in name or file)."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        return path.read_text(encoding="utf-8")
+    load_profile(name_or_path)  # a clear error for an unknown name
+    return (resources.files("topotrack") / "data" / "robots" / f"{name_or_path}.toml").read_text("utf-8")
+
+
 def load_profile(name_or_path: str | Path = "asuro") -> RobotProfile:
     """Load a robot profile by built-in name (``"asuro"``) or from a TOML file path.
 
@@ -228,6 +278,8 @@ def load_profile(name_or_path: str | Path = "asuro") -> RobotProfile:
     for name, cls in _SECTIONS.items():
         if name in data:
             sections[name] = _section(source, name, data[name], cls)
+    if "line_calibration" in data:
+        sections["line_calibration"] = _calibration(source, data["line_calibration"])
     try:
         return RobotProfile(**values, published=dict(data.get("published", {})), **sections)
     except ProfileError as err:

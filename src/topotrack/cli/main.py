@@ -12,6 +12,8 @@ import typer
 from .maps import map_app, maps_command
 from .plan import memory_app, plan_command
 from .trajectory import trajectory_command
+from .missions import inspect_command, run_command
+from .calibrate import calibrate_command
 
 app = typer.Typer(
     name="topotrack",
@@ -44,6 +46,9 @@ app.add_typer(map_app, name="map")
 app.command("plan")(plan_command)
 app.add_typer(memory_app, name="memory")
 app.command("trajectory")(trajectory_command)
+app.command("run")(run_command)
+app.command("inspect")(inspect_command)
+app.command("calibrate")(calibrate_command)
 
 
 def main() -> None:

@@ -175,7 +175,8 @@ def simulate(
         profile: the robot; default ``asuro``.
         start_pose: default the plan's start pose; one (x, y, θ) for all or one per robot.
         obstacles_s: arc lengths along ``path`` where obstacles stand [m].
-        calibration: ΔM→ΔS calibration of the line sensors; default fitted to Table 4.1.
+        calibration: ΔM→ΔS calibration of the line sensors; default the profile's
+            ``[line_calibration]`` if it has one, else the fit to Table 4.1.
     """
     from .kernel import run_batch
 
@@ -184,6 +185,9 @@ def simulate(
 
         profile = load_profile("asuro")
     cfg = config or SimConfig()
+    if calibration is None and profile.line_calibration is not None:
+        lc = profile.line_calibration
+        calibration = LineCalibration(lc.coefficients, lc.degree, lc.dm_min, lc.dm_max, lc.rms_residual_m, {})
     cal = calibration or default_calibration()
     seeds_list = [seeds] if np.ndim(seeds) == 0 else list(seeds)
     n = len(seeds_list)

@@ -40,6 +40,7 @@ _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
 _MIX2 = np.uint64(0x94D049BB133111EB)
 _INV53 = 1.0 / 9007199254740992.0
 _SQRT2 = math.sqrt(2.0)
+_LOOKAHEAD = 25  # path segments (2 mm each) searched past a local minimum: 5 cm
 
 
 @njit(cache=True, inline="always")
@@ -83,15 +84,36 @@ def locate(px, py, ps, k, x, y, window):
     """
     last = px.shape[0] - 2
     best, bt = _seg_dist2(px, py, k, x, y)
-    for direction in (1, -1):
-        steps = 0
-        while steps < window:
-            j = k + direction
-            if j < 0 or j > last:
-                break
+    # forward through ties: past a corner the incoming straight is a plateau of equal distances,
+    # and the robot drives forward along its path; backward only on a strict improvement
+    start = k
+    steps = 0
+    kk, bb, tt = k, best, bt
+    while steps < window and kk < last:
+        d, t = _seg_dist2(px, py, kk + 1, x, y)
+        if d <= bb:
+            kk, bb, tt = kk + 1, d, t
+            steps += 1
+            continue
+        # a small bump before a corner (the robot a little outside it): look a few segments further
+        jump = -1
+        for j in range(kk + 2, min(kk + 2 + _LOOKAHEAD, last + 1)):
             d, t = _seg_dist2(px, py, j, x, y)
+            if d < bb:
+                jump, bb, tt = j, d, t
+                break
+        if jump < 0:
+            break
+        steps += jump - kk
+        kk = jump
+    if bb < best or kk != start:
+        k, best, bt = kk, bb, tt
+    if k == start:
+        steps = 0
+        while steps < window and k > 0:
+            d, t = _seg_dist2(px, py, k - 1, x, y)
             if d < best:
-                best, bt, k = d, t, j
+                best, bt, k = d, t, k - 1
                 steps += 1
             else:
                 break
@@ -315,9 +337,15 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
             while seg < n_seg and odo >= seg_travel_end[seg]:
                 seg += 1
         done = seg >= n_seg
+        # a node mark as the sensors perceive it: both readings in the mark's grey band
+        seen_mark = (abs(read_l - (sp[FLOOR_L] - sp[MARK_RATIO] * sp[CONTRAST_L])) < 0.2 * sp[CONTRAST_L]
+                     and abs(read_r - (sp[FLOOR_R] - sp[MARK_RATIO] * sp[CONTRAST_R])) < 0.2 * sp[CONTRAST_R])
         if source == 0:
-            dm = min(max(read_l - read_r, sp[POLY_DM_MIN]), sp[POLY_DM_MAX])
-            ds = -_polyval(poly, int(sp[POLY_DEGREE]), dm)  # Table 4.1's ΔS: robot left of line > 0
+            if floor_seen or seen_mark:
+                ds = 0.0  # no line in sight (or a mark under both sensors): the line schema has nothing to say
+            else:
+                dm = min(max(read_l - read_r, sp[POLY_DM_MIN]), sp[POLY_DM_MAX])
+                ds = -_polyval(poly, int(sp[POLY_DEGREE]), dm)  # Table 4.1's ΔS: robot left of line > 0
         elif source == 1:
             ds = -e_a
         else:

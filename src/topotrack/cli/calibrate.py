@@ -1,0 +1,80 @@
+"""``topotrack calibrate``: fit the line sensors' ΔM → ΔS polynomial from a user's measurements."""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..errors import ProfileError
+from .common import err_console, out_console, print_json, reports_errors
+
+
+def read_calibration_csv(path: Path) -> tuple[list[float], list[float]]:
+    """Columns ``delta_s_mm`` and ``delta_m`` (Table 4.1: ΔS in mm, robot left of the line positive; ΔM = left − right)."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as err:
+        raise ProfileError(f"{path}: cannot read: {err.strerror or err}") from err
+    rows = list(csv.DictReader(text.splitlines()))
+    if not rows or not {"delta_s_mm", "delta_m"} <= set(rows[0]):
+        raise ProfileError(f"{path}: needs a header with columns delta_s_mm,delta_m (Table 4.1's ΔS [mm] and ΔM)")
+    ds, dm = [], []
+    for k, row in enumerate(rows, start=2):
+        for key, out in (("delta_s_mm", ds), ("delta_m", dm)):
+            try:
+                v = float(row[key])
+            except (TypeError, ValueError):
+                raise ProfileError(f"{path}: line {k}: {key} is not a number [got {row.get(key)!r}]") from None
+            if not math.isfinite(v):
+                raise ProfileError(f"{path}: line {k}: {key} must be finite [got {v!r}]")
+            out.append(v)
+    return ds, dm
+
+
+@reports_errors
+def calibrate_command(
+    file: Annotated[Path, typer.Argument(help="CSV with columns delta_s_mm,delta_m (as Table 4.1).")],
+    robot: Annotated[str, typer.Option("--robot", help="Profile to start from (name or .toml).")] = "asuro",
+    degree: Annotated[int | None, typer.Option("--degree", help="Polynomial degree (default: by cross-validation).")] = None,
+    out: Annotated[Path | None, typer.Option("--out", help="Profile to write (default: ROBOT-calibrated.toml).")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
+) -> None:
+    """Fit ΔS = poly(ΔM) to your own sensor measurements and write it into a robot profile."""
+    from ..execution.perception import fit_line_calibration
+    from ..robot import load_profile, profile_text
+
+    ds_mm, dm = read_calibration_csv(file)
+    import numpy as np
+
+    cal = fit_line_calibration(np.array(ds_mm) / 1000.0, np.array(dm), degree=degree)
+    base = load_profile(robot)
+    text = profile_text(robot)
+    text = re.sub(r"(?ms)^\[line_calibration\].*?(?=^\[|\Z)", "", text).rstrip() + "\n"
+    coeffs = ", ".join(repr(c) for c in cal.coefficients)
+    text += (f"\n[line_calibration]\n# fitted by `topotrack calibrate {file.name}`: ΔS [m] = poly(ΔM), highest power "
+             f"first\ndegree = {cal.degree}\ncoefficients = [{coeffs}]\ndm_min = {cal.dm_min!r}\n"
+             f"dm_max = {cal.dm_max!r}\nrms_residual_m = {cal.rms_residual_m!r}\nsource = \"{file.name}\"\n")
+    target = out or Path(f"{base.name}-calibrated.toml")
+    try:
+        target.write_text(text, encoding="utf-8")
+    except OSError as err:
+        raise ProfileError(f"{target}: cannot write: {err.strerror or err}") from err
+    load_profile(target)  # what we wrote must load
+    residuals = (np.polyval(cal.coefficients, np.array(dm)) - np.array(ds_mm) / 1000.0) * 1000.0
+    if json_out:
+        print_json({"profile": str(target), "degree": cal.degree, "coefficients": list(cal.coefficients),
+                    "rms_residual_mm": cal.rms_residual_m * 1000, "cv_rms_mm": {str(k): v * 1000 for k, v in
+                                                                                cal.cv_rms_m.items()},
+                    "residuals_mm": residuals.tolist()})
+        return
+    chosen = "given" if degree is not None else "chosen by leave-one-out cross-validation"
+    out_console.print(f"{len(dm)} points, degree {cal.degree} ({chosen}), rms residual {cal.rms_residual_m * 1000:.3f} mm")
+    for k, v in sorted(cal.cv_rms_m.items()):
+        out_console.print(f"  degree {k:2d}: cross-validation rms {v * 1000:.3f} mm")
+    out_console.print(f"largest residual {np.abs(residuals).max():.3f} mm")
+    err_console.print(f"profile -> {target}")

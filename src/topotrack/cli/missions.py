@@ -1,0 +1,127 @@
+"""``topotrack run`` (transport) and ``topotrack inspect`` (inspection tour)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .common import err_console, out_console, print_json, reports_errors, split_list
+
+Faults = Annotated[str, typer.Option("--faults", help="Motor faults: none, light or severe (thesis 4.6).")]
+Seed = Annotated[int, typer.Option("--seed", help="Random seed of the run.")]
+Mode = Annotated[str, typer.Option("--mode", help="kinematic or dynamic (motors, PID, dead band).")]
+Kr = Annotated[float, typer.Option("--kr", help="Follow-line gain K_R.")]
+Weights = Annotated[str, typer.Option("--weights", help="Free-path weights P_goal,P_line (Table 4.6: 0.8,0.2).")]
+Obstacle = Annotated[list[str] | None, typer.Option("--obstacle", help="An obstacle EDGE@FRACTION, e.g. T5@0.5 "
+                                                                      "(repeatable).")]
+Precision = Annotated[str, typer.Option("--precision", help="Waypoints: low, high or dense.")]
+Corners = Annotated[str, typer.Option("--corners", help="At corners: aid-points or rotate.")]
+Offset = Annotated[str, typer.Option("--offset", help="What follow-line sees: sensors, cdrt-axle or cdrt-sensor.")]
+Png = Annotated[Path | None, typer.Option("--png", help="Draw the driven path over the map.")]
+Gif = Annotated[Path | None, typer.Option("--gif", help="Animate the robot with its sensor readings and state.")]
+Json = Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")]
+Robot = Annotated[str, typer.Option("--robot", help="Robot profile name or .toml file.")]
+
+
+def _options(faults, mode, kr, weights, precision, corners, offset, record):
+    from ..execution.schemas import SchemaWeights
+    from ..planning.waypoints import CORNER_MODES, PRECISIONS
+    from ..simulation.missions import MissionOptions
+    from ..simulation.params import FAULTS, MODES, OFFSET_SOURCES
+
+    for name, value, choices in (("--faults", faults, tuple(FAULTS)), ("--mode", mode, MODES),
+                                 ("--precision", precision, PRECISIONS), ("--corners", corners, CORNER_MODES),
+                                 ("--offset", offset, OFFSET_SOURCES)):
+        if value not in choices:
+            raise typer.BadParameter(f"{value!r} is not one of {', '.join(choices)}", param_hint=name)
+    try:
+        pg, pl = (float(v) for v in weights.split(","))
+    except ValueError:
+        raise typer.BadParameter(f"{weights!r} is not two numbers P_goal,P_line", param_hint="--weights") from None
+    return MissionOptions(precision=precision, corners=corners, mode=mode, offset_source=offset, faults=faults,
+                          k_r=kr, weights=SchemaWeights.free_path(pg, pl), record_every_s=record)
+
+
+def _report(m, result, obstacles, png, gif, json_out) -> None:
+    if png is not None:
+        from ..plotting.maps import save_map_png
+        from ..plotting.missions import draw_mission
+
+        save_map_png(draw_mission(m, result, obstacles), png)
+        err_console.print(f"drawing -> {png}")
+    if gif is not None:
+        from ..plotting.missions import animate_mission
+
+        with err_console.status("rendering the animation …"):
+            animate_mission(m, result, gif, obstacles=obstacles)
+        err_console.print(f"animation -> {gif}")
+    d = result.to_dict()
+    if json_out:
+        print_json(d)
+        return
+    out_console.print(f"{m.name}: {d['outcome']}{' — goal reached' if d['reached'] else ''}")
+    out_console.print(f"route driven: {' - '.join(d['route'])}")
+    out_console.print(f"time {d['time_s']:.2f} s, distance {d['distance_m']:.2f} m, max error "
+                      f"{d['max_error_m'] * 1000:.2f} mm, rms (eq. 4.1) {d['rms_error_m'] * 1000:.4f} mm")
+    if d["replans"] or d["blocked"]:
+        out_console.print(f"re-plans {d['replans']}, blocked: {', '.join(d['blocked']) or '-'}")
+    for ev in result.events:
+        out_console.print("  " + ", ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}"
+                                           for k, v in ev.items()))
+
+
+@reports_errors
+def run_command(
+    map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
+    start: Annotated[str, typer.Argument(help="Start node.")],
+    goal: Annotated[str, typer.Argument(help="Goal node.")],
+    faults: Faults = "none", seed: Seed = 0, mode: Mode = "kinematic", kr: Kr = 10.0, weights: Weights = "0.8,0.2",
+    obstacle: Obstacle = None, precision: Precision = "dense", corners: Corners = "rotate",
+    offset: Offset = "sensors", robot: Robot = "asuro",
+    memory: Annotated[Path | None, typer.Option("--memory", help="Route memory file.")] = None,
+    no_memory: Annotated[bool, typer.Option("--no-memory", help="Do not use the route memory.")] = False,
+    png: Png = None, gif: Gif = None, json_out: Json = False,
+) -> None:
+    """Transport: plan START→GOAL, drive it with the schema controller, re-plan around obstacles."""
+    from ..maps import load_map
+    from ..planning.memory import RouteMemory
+    from ..robot import load_profile
+    from ..simulation.missions import parse_obstacles, run_transport
+
+    m = load_map(map_)
+    profile = load_profile(robot)
+    opts = _options(faults, mode, kr, weights, precision, corners, offset, 0.02 if (png or gif) else 0.05)
+    obstacles = parse_obstacles(m, obstacle or [])
+    with err_console.status(f"simulating {m.name} {start} → {goal} …"):
+        if no_memory:
+            (result,) = run_transport(m, start, goal, seeds=[seed], obstacles=obstacles, options=opts, profile=profile)
+        else:
+            with RouteMemory(memory) as mem:
+                (result,) = run_transport(m, start, goal, seeds=[seed], obstacles=obstacles, options=opts,
+                                          profile=profile, memory=mem)
+    _report(m, result, obstacles, png, gif, json_out)
+
+
+@reports_errors
+def inspect_command(
+    map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
+    tour: Annotated[str, typer.Option("--tour", help="Nodes of the tour, comma separated (B,C,M,J,...).")],
+    faults: Faults = "none", seed: Seed = 0, mode: Mode = "kinematic", kr: Kr = 10.0, weights: Weights = "0.8,0.2",
+    obstacle: Obstacle = None, precision: Precision = "dense", corners: Corners = "rotate",
+    offset: Offset = "sensors", robot: Robot = "asuro", png: Png = None, gif: Gif = None, json_out: Json = False,
+) -> None:
+    """Inspection: drive a given tour on dense control points (an obstructed edge is detoured)."""
+    from ..maps import load_map
+    from ..robot import load_profile
+    from ..simulation.missions import parse_obstacles, run_inspection
+
+    m = load_map(map_)
+    profile = load_profile(robot)
+    opts = _options(faults, mode, kr, weights, precision, corners, offset, 0.02 if (png or gif) else 0.05)
+    obstacles = parse_obstacles(m, obstacle or [])
+    nodes = split_list(tour)
+    with err_console.status(f"simulating the {m.name} tour ({len(nodes)} nodes) …"):
+        (result,) = run_inspection(m, nodes, seeds=[seed], obstacles=obstacles, options=opts, profile=profile)
+    _report(m, result, obstacles, png, gif, json_out)
