@@ -18,14 +18,17 @@ $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	@touch $@ $(VENV)/.installed-run
 
-# The main job on the built-in factory map: draw it, plan a transport, show the route memory.
+# The main job on the built-in factory map: draw it, plan a transport (Dijkstra, then the route
+# memory), its trajectory, then drive the transport (around an obstacle) and the thesis' tour.
 run: $(VENV)/.installed-run
 	@mkdir -p $(OUT)
 	$(BIN)/topotrack maps
 	$(BIN)/topotrack map show factory --png $(OUT)/factory.png
 	$(BIN)/topotrack plan factory B K --memory $(OUT)/route_memory.sqlite3
 	$(BIN)/topotrack plan factory B K --memory $(OUT)/route_memory.sqlite3 --json
-	$(BIN)/topotrack memory show factory --memory $(OUT)/route_memory.sqlite3
+	$(BIN)/topotrack trajectory factory B K --precision high --png $(OUT)/trajectory_B_K.png --json > $(OUT)/trajectory_B_K.json
+	$(BIN)/topotrack run factory B K --memory $(OUT)/route_memory.sqlite3 --mode dynamic --faults light --obstacle T13@0.5 --png $(OUT)/transport_B_K.png --gif $(OUT)/transport_B_K.gif
+	$(BIN)/topotrack inspect factory --tour B,C,M,J,K,L,M,G,H,I,M,D,E,F,M,A,B --mode dynamic --faults light --png $(OUT)/tour.png --json
 
 test: $(VENV)/.installed-test
 	$(BIN)/python -m pytest

@@ -130,3 +130,38 @@ def test_trajectory_text_and_rotate(tmp_path):
     p = run("trajectory", "factory", "C", "J", "--rotate")
     assert "rotate" in p.stdout and "C -> J via C - M - J" in p.stdout
     run("trajectory", "factory", "C", "J", "--precision", "fine", check_rc=2)
+
+
+def test_run_json_contract_and_obstacles(tmp_path):
+    out = json.loads(run("run", "factory", "B", "K", "--no-memory", "--json", "--obstacle", "T13@0.5").stdout)
+    assert list(out) == ["reached", "outcome", "route", "replans", "blocked", "time_s", "distance_m",
+                         "max_error_m", "rms_error_m"]
+    assert out["reached"] is True and out["blocked"] == ["T13"] and out["replans"] == 1
+    out = json.loads(run("run", "factory", "B", "K", "--no-memory", "--json", "--obstacle", "T13@0.5",
+                         "--obstacle", "T16@0.5").stdout)
+    assert out["outcome"] == "no_route" and sorted(out["blocked"]) == ["T13", "T16"]
+    p = run("run", "factory", "B", "K", "--obstacle", "T99@0.5", "--no-memory", check_rc=1)
+    assert "no edge 'T99'" in p.stderr
+
+
+def test_inspect_with_png_and_gif(tmp_path):
+    png, gif = tmp_path / "t.png", tmp_path / "t.gif"
+    out = json.loads(run("inspect", "straight", "--tour", "S,E", "--png", png, "--gif", gif, "--json").stdout)
+    assert out["reached"] and png.read_bytes()[:4] == b"\x89PNG" and gif.read_bytes()[:6] == b"GIF89a"
+
+
+def test_calibrate_writes_a_profile_that_runs(tmp_path):
+    from topotrack.execution.perception import TABLE_4_1_DM, TABLE_4_1_DS_M
+
+    csv_file = tmp_path / "mine.csv"
+    csv_file.write_text("delta_s_mm,delta_m\n" + "".join(f"{s * 1000:g},{m:g}\n" for s, m in
+                                                       zip(TABLE_4_1_DS_M, TABLE_4_1_DM)))
+    prof = tmp_path / "asuro-mine.toml"
+    out = json.loads(run("calibrate", csv_file, "--degree", "3", "--out", prof, "--json").stdout)
+    assert out["degree"] == 3 and len(out["coefficients"]) == 4 and out["rms_residual_mm"] < 1.0
+    assert "[line_calibration]" in prof.read_text()
+    run("run", "straight", "S", "E", "--robot", prof, "--no-memory", "--json")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("delta_s_mm,delta_m\n1,x\n")
+    p = run("calibrate", bad, check_rc=1)
+    assert "bad.csv: line 2: delta_m is not a number" in p.stderr

@@ -277,11 +277,12 @@ def _run(m: TopoMap, robots: list[_Robot], options: MissionOptions, profile: Rob
                 _account(r, res, k, "drive", route)
                 out = str(res.outcome[k])
                 s_stop = float(res.stop_progress_m[k])
+                arrived = out == "done" and bool(res.completed[k])
                 passed = [j for j, ns in enumerate(path.node_s) if ns <= s_stop + 1e-9]
-                last = passed[-1] if passed else 0
+                last = len(route.nodes) - 1 if arrived else (passed[-1] if passed else 0)
                 driven = list(route.nodes[: last + 1])
                 r.result.route += driven if not r.result.route else driven[1:]
-                if out == "done" and bool(res.completed[k]):
+                if arrived:
                     r.targets.pop(0)
                     r.node = route.goal
                     if not r.targets:
