@@ -14,6 +14,7 @@ from .plan import memory_app, plan_command
 from .trajectory import trajectory_command
 from .missions import inspect_command, run_command
 from .calibrate import calibrate_command
+from .bench import bench_command
 
 app = typer.Typer(
     name="topotrack",
@@ -49,6 +50,7 @@ app.command("trajectory")(trajectory_command)
 app.command("run")(run_command)
 app.command("inspect")(inspect_command)
 app.command("calibrate")(calibrate_command)
+app.command("bench")(bench_command)
 
 
 def main() -> None:

@@ -29,10 +29,11 @@ from __future__ import annotations
 
 import heapq
 import math
+
+import numpy as np
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from functools import lru_cache
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ..errors import NoRouteError, UnknownEdgeError
 
@@ -45,6 +46,8 @@ __all__ = ["RouteEdge", "Route", "plan_route", "route_cost", "shortest_costs", "
 WeightFunction = Callable[["Edge", bool], "float | None"]
 TIE_BREAKS = ("default", "thesis")
 _REL_TOL = 1e-9
+#: Maps with more nodes than this are planned with scipy.sparse.csgraph (compiled Dijkstra).
+LARGE_MAP_NODES = 20_000
 
 
 @dataclass(frozen=True)
@@ -102,11 +105,19 @@ class _Graph:
             self.adj[a].append((b, k, False))
             self.adj[b].append((a, k, True))
         self.index = index
+        self.default_weights = [(e.forward_weight, e.backward_weight) for e in m.edges]
 
 
-@lru_cache(maxsize=64)
+def _cached(m: TopoMap, key: str, build: Callable) -> Any:
+    # on the map instance itself: an lru_cache would hash the whole (frozen) map on every call
+    cache = m.__dict__.setdefault("_planner_cache", {})
+    if key not in cache:
+        cache[key] = build(m)
+    return cache[key]
+
+
 def _graph(m: TopoMap) -> _Graph:
-    return _Graph(m)
+    return _cached(m, "graph", _Graph)
 
 
 def _weights(
@@ -233,8 +244,11 @@ def plan_route(
     engine = _check_tie_break(tie_break)
     s, t = m.node_index(start), m.node_index(goal)
     blocked_set = _blocked_set(m, blocked)
+    if len(m.nodes) > LARGE_MAP_NODES and tie_break == "default":
+        return _plan_large(m, s, t, start, goal, weight, blocked_set)
     g = _graph(m)
-    dist, parent = engine(g, _weights(m, weight, blocked_set), s, t)
+    w = g.default_weights if weight is None and not blocked_set else _weights(m, weight, blocked_set)
+    dist, parent = engine(g, w, s, t)
     if math.isinf(dist[t]):
         raise NoRouteError(m.name, start, goal, blocked_set)
     nodes = [t]
@@ -250,6 +264,77 @@ def plan_route(
         cost=float(dist[t]),
         blocked=tuple(sorted(blocked_set)),
     )
+
+
+class _Sparse:
+    """A map as a CSR matrix of directed weights (parallel edges: the cheapest kept)."""
+
+    def __init__(self, m: TopoMap, weight: WeightFunction | None, blocked: frozenset[str]):
+        from scipy.sparse import csr_matrix
+
+        index = m._node_index
+        n = len(m.nodes)
+        w = _weights(m, weight, blocked)
+        size = sum((wf is not None) + (wb is not None) for wf, wb in w)
+        rows = np.empty(size, dtype=np.int64)
+        cols = np.empty(size, dtype=np.int64)
+        vals = np.empty(size)
+        eid = np.empty(size, dtype=np.int64)
+        rev = np.empty(size, dtype=np.bool_)
+        j = 0
+        for k, (e, (wf, wb)) in enumerate(zip(m.edges, w)):
+            a, b = index[e.start], index[e.end]
+            if wf is not None:
+                rows[j], cols[j], vals[j], eid[j], rev[j] = a, b, wf, k, False
+                j += 1
+            if wb is not None:
+                rows[j], cols[j], vals[j], eid[j], rev[j] = b, a, wb, k, True
+                j += 1
+        positive = vals[vals > 0]
+        eps = 1e-9 * (float(positive.min()) if len(positive) else 1.0)
+        # csgraph treats explicit zeros as missing edges: every edge gets at least eps (the hop tie-break)
+        order = np.lexsort((vals, cols, rows))
+        rows, cols, vals, eid, rev = rows[order], cols[order], vals[order], eid[order], rev[order]
+        keep = np.ones(size, dtype=bool)
+        keep[1:] = (rows[1:] != rows[:-1]) | (cols[1:] != cols[:-1])  # cheapest of parallel edges
+        rows, cols, vals, self.eid, self.rev = rows[keep], cols[keep], vals[keep], eid[keep], rev[keep]
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        np.add.at(indptr, rows + 1, 1)
+        np.cumsum(indptr, out=indptr)
+        # rows are sorted and, within a row, columns are sorted: the arrays are CSR already
+        self.matrix = csr_matrix((vals + eps, cols, indptr), shape=(n, n))
+        self.cols = cols
+        self.indptr = indptr
+
+    def edge(self, a: int, b: int) -> tuple[int, bool]:
+        lo, hi = self.indptr[a], self.indptr[a + 1]
+        j = lo + int(np.searchsorted(self.cols[lo:hi], b))
+        return int(self.eid[j]), bool(self.rev[j])
+
+
+def _sparse(m: TopoMap) -> _Sparse:
+    return _cached(m, "sparse", lambda mm: _Sparse(mm, None, frozenset()))
+
+
+def _plan_large(m: TopoMap, s: int, t: int, start: str, goal: str, weight: WeightFunction | None,
+                blocked: frozenset[str]) -> Route:
+    from scipy.sparse.csgraph import dijkstra
+
+    sp = _sparse(m) if weight is None and not blocked else _Sparse(m, weight, blocked)
+    dist, pred = dijkstra(sp.matrix, directed=True, indices=s, return_predecessors=True)
+    if not np.isfinite(dist[t]):
+        raise NoRouteError(m.name, start, goal, blocked)
+    nodes = [t]
+    while nodes[-1] != s:
+        nodes.append(int(pred[nodes[-1]]))
+    nodes.reverse()
+    edges = []
+    cost = 0.0
+    for a, b in zip(nodes, nodes[1:]):
+        k, rev = sp.edge(a, b)
+        edges.append(RouteEdge(m.edges[k].id, rev))
+        cost += m.edges[k].weight(rev)  # type: ignore[operator]
+    return Route(m.name, tuple(m.nodes[i].name for i in nodes), tuple(edges), cost, blocked=tuple(sorted(blocked)))
 
 
 def shortest_costs(

@@ -143,6 +143,21 @@ def _shared_params(profile: RobotProfile, cfg: SimConfig, plan_duration: float, 
     return sp
 
 
+def _turn_ahead(path: TrackPath, lookahead: int = 25, min_turn_deg: float = 5.0) -> np.ndarray:
+    """Per path segment: does the path turn by more than ``min_turn_deg`` within ``lookahead`` segments?"""
+    d = np.diff(path.xy, axis=0)
+    h = np.arctan2(d[:, 1], d[:, 0])
+    turn = np.abs((np.diff(h) + np.pi) % (2 * np.pi) - np.pi) > math.radians(min_turn_deg)
+    # also a sharp change accumulated over a few segments (a tight arc is many small turns)
+    acc = np.abs((h[np.minimum(np.arange(len(h)) + 5, len(h) - 1)] - h + np.pi) % (2 * np.pi) - np.pi)
+    flag = np.concatenate([turn, [False]]) | (acc > math.radians(min_turn_deg))
+    out = np.zeros(len(h), dtype=np.bool_)
+    idx = np.flatnonzero(flag)
+    for j in idx:  # mark the segments that have this vertex within their look-ahead
+        out[max(0, j - lookahead - 1): j + 1] = True
+    return out
+
+
 def simulate(
     plan: TrajectoryPlan,
     path: TrackPath,
@@ -244,7 +259,7 @@ def simulate(
     px = np.ascontiguousarray(path.xy[:, 0])
     py = np.ascontiguousarray(path.xy[:, 1])
     t0 = time.perf_counter()
-    run_batch(sp, rp, seeds_u, k_init, px, py, np.asarray(path.s), np.asarray(path.node_s, dtype=float),
+    run_batch(sp, rp, seeds_u, k_init, px, py, np.asarray(path.s), _turn_ahead(path), np.asarray(path.node_s, dtype=float),
               np.sort(np.asarray(obstacles_s, dtype=float)), seg_t_end, seg_travel_end,
               np.ascontiguousarray(a["v_left"]), np.ascontiguousarray(a["v_right"]),
               np.array(cal.coefficients, dtype=float), out, rec, written)

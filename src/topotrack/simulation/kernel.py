@@ -55,10 +55,13 @@ def _uniform(state):
 
 
 @njit(cache=True, inline="always")
-def _normal(state):
+def _normal_pair(state):
+    """Two independent standard normals (Box–Muller)."""
     state, u1 = _uniform(state)
     state, u2 = _uniform(state)
-    return state, math.sqrt(-2.0 * math.log(1.0 - u1)) * math.cos(2.0 * math.pi * u2)
+    r = math.sqrt(-2.0 * math.log(1.0 - u1))
+    a = 2.0 * math.pi * u2
+    return state, r * math.cos(a), r * math.sin(a)
 
 
 @njit(cache=True)
@@ -76,11 +79,13 @@ def _seg_dist2(px, py, k, x, y):
 
 
 @njit(cache=True)
-def locate(px, py, ps, k, x, y, window):
+def locate(px, py, ps, turn_ahead, k, x, y, window):
     """Nearest path segment to (x, y) found by walking from segment ``k`` (at most ``window`` steps).
 
     Returns (segment, progress s [m], signed offset [m, left positive], path heading [rad]).
     Walking locally is what keeps the match on the stretch being driven at a crossing.
+    ``turn_ahead[k]`` marks segments with a corner within the look-ahead: only there can a
+    small rise in distance hide a closer stretch just past the corner.
     """
     last = px.shape[0] - 2
     best, bt = _seg_dist2(px, py, k, x, y)
@@ -96,6 +101,8 @@ def locate(px, py, ps, k, x, y, window):
             steps += 1
             continue
         # a small bump before a corner (the robot a little outside it): look a few segments further
+        if not turn_ahead[kk]:
+            break
         jump = -1
         for j in range(kk + 2, min(kk + 2 + _LOOKAHEAD, last + 1)):
             d, t = _seg_dist2(px, py, j, x, y)
@@ -204,7 +211,7 @@ def _command(seg, n_seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl, dead_band):
 
 
 @njit(cache=True)
-def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_end, seg_travel_end, seg_vl,
+def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, obstacles, seg_t_end, seg_travel_end, seg_vl,
                   seg_vr, poly, out, rec):
     dt = sp[DT]
     l = sp[WHEEL_BASE]
@@ -239,7 +246,7 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
     xe, ye, the = x, y, th
     ka = k_init[0]
     ks = k_init[1]
-    ka, s_a, e_a, h_a = locate(px, py, ps, ka, x, y, window)
+    ka, s_a, e_a, h_a = locate(px, py, ps, turn_ahead, ka, x, y, window)
     jm = 0
     jo = 0
     seg = 0
@@ -286,7 +293,7 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
         sth = math.sin(th)
         sx = x + sp[SENS_FORWARD] * cth
         sy = y + sp[SENS_FORWARD] * sth
-        ks, s_s, e_s, h_s = locate(px, py, ps, ks, sx, sy, window)
+        ks, s_s, e_s, h_s = locate(px, py, ps, turn_ahead, ks, sx, sy, window)
         psi = th - h_s
         lat = sp[SENS_HALF] * math.cos(psi)
         while jm < n_marks - 1 and node_s[jm] < s_s - sp[MARK_HALF_LENGTH]:
@@ -300,8 +307,7 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
             ratio = 1.0
         cov_l = _coverage(e_s + lat, half_w, sp[SENS_SIGMA])
         cov_r = _coverage(e_s - lat, half_w, sp[SENS_SIGMA])
-        rs, n1 = _normal(rs)
-        rs, n2 = _normal(rs)
+        rs, n1, n2 = _normal_pair(rs)
         read_l = float(round(sp[FLOOR_L] - ratio * sp[CONTRAST_L] * cov_l + sp[READ_NOISE] * n1))
         read_r = float(round(sp[FLOOR_R] - ratio * sp[CONTRAST_R] * cov_r + sp[READ_NOISE] * n2))
         read_l = min(max(read_l, 0.0), 255.0)
@@ -513,7 +519,7 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
         if dl != 0.0 or dr != 0.0:
             xe, ye, the = _arc(xe, ye, the, dl, dr, 1.0, l)
         t += dt
-        ka, s_a, e_a, h_a = locate(px, py, ps, ka, x, y, window)
+        ka, s_a, e_a, h_a = locate(px, py, ps, turn_ahead, ka, x, y, window)
         ae = abs(e_a)
         if ae > max_err:
             max_err = ae
@@ -558,9 +564,9 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, node_s, obstacles, seg_t_
 
 
 @njit(cache=True, parallel=True)
-def run_batch(sp, rp, seeds, k_init, px, py, ps, node_s, obstacles, seg_t_end, seg_travel_end, seg_vl, seg_vr,
+def run_batch(sp, rp, seeds, k_init, px, py, ps, turn_ahead, node_s, obstacles, seg_t_end, seg_travel_end, seg_vl, seg_vr,
               poly, out, rec, n_written):
     """Simulate every robot of the batch (rows of ``rp``); results into ``out``, ``rec`` and ``n_written``."""
     for i in prange(rp.shape[0]):
-        n_written[i] = _simulate_one(i, sp, rp, seeds[i], k_init[i], px, py, ps, node_s, obstacles, seg_t_end,
+        n_written[i] = _simulate_one(i, sp, rp, seeds[i], k_init[i], px, py, ps, turn_ahead, node_s, obstacles, seg_t_end,
                                      seg_travel_end, seg_vl, seg_vr, poly, out, rec)

@@ -1,0 +1,1 @@
+"""Experiments and benchmarks built on the whole system (the top layer)."""

@@ -1,0 +1,290 @@
+"""``topotrack bench``: the performance figures of the performance issue, measured on this machine.
+
+Every figure is a ratio against a baseline measured in the same run (plain Python, rustworkx,
+networkx, scipy.sparse.csgraph), never a stored number. ``--quick`` shrinks the problem sizes
+(seconds simulated, graph size) so that the whole run takes under a minute.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["run_bench", "write_results_md"]
+
+
+def _median_time(fn, repeat: int = 7, number: int = 1) -> float:
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        for _ in range(number):
+            fn()
+        times.append((time.perf_counter() - t) / number)
+    return statistics.median(times)
+
+
+def _subprocess_json(code: str, env: dict[str, str]) -> dict:
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={**os.environ, **env},
+                       timeout=900)
+    if p.returncode != 0:
+        raise RuntimeError(f"benchmark subprocess failed: {p.stderr[-2000:]}")
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def _compile_times() -> dict[str, float]:
+    code = ("import json,time; t=time.perf_counter(); from topotrack.simulation.engine import compile_kernel; "
+            "c=compile_kernel(); print(json.dumps({'s': time.perf_counter()-t}))")
+    with tempfile.TemporaryDirectory() as cache:
+        env = {"NUMBA_CACHE_DIR": cache}
+        cold = _subprocess_json(code, env)["s"]
+        warm = _subprocess_json(code, env)["s"]
+    return {"compile_s": cold, "cached_load_s": warm}
+
+
+def _closed_loop(quick: bool) -> dict[str, float]:
+    from .reference import closed_loop_case
+
+    seconds_fast = 20.0
+    closed_loop_case(0.01, None)  # compile or load
+    fast = min(closed_loop_case(seconds_fast, None).wall_s for _ in range(3))
+    fast_steps = round(seconds_fast / 0.001)
+    ref_seconds = 0.3 if quick else 2.0
+    ref = _subprocess_json(f"import os, sys; os.environ['NUMBA_DISABLE_JIT'] = '1'; "
+                           f"sys.argv = ['x', '--seconds', '{ref_seconds}', '--json']; "
+                           "from topotrack.experiments.reference import main; main()", {})
+    return {"closed_loop_single_steps_per_s": fast_steps / fast, "python_reference_steps_per_s": ref["steps_per_s"],
+            "closed_loop_single_speedup_vs_python": (fast_steps / fast) / ref["steps_per_s"]}
+
+
+def _tour() -> dict[str, float]:
+    from ..maps import load_map
+    from ..maps.track import TrackPath
+    from ..planning.trajectory import plan_trajectory
+    from ..planning.waypoints import route_waypoints
+    from ..simulation import SimConfig, simulate
+    from ..simulation.missions import tour_route
+
+    m = load_map("factory")
+    route = tour_route(m, "B C M J K L M G H I M D E F M A B".split())
+    path = TrackPath.from_route(m, route)
+    e0 = route.edges[0]
+    plan = plan_trajectory(route_waypoints(m, route, precision="dense", corners="rotate", max_turn_deg=5.0),
+                           start_heading=m.tracks[e0.id].heading_at(0.0, reversed=e0.reversed))
+    cfg = SimConfig(mode="dynamic", schedule="odometry", record_every_s=None)
+    walls = []
+    for _ in range(3):
+        t = time.perf_counter()
+        res = simulate(plan, path, seeds=[0], faults="light", config=cfg)
+        walls.append(time.perf_counter() - t)
+    return {"tour_wall_s": min(walls), "tour_simulated_s": float(res.time_s[0]), "tour_steps": int(res.n_samples[0])}
+
+
+def _batch(quick: bool) -> dict[str, Any]:
+    from .reference import closed_loop_case  # noqa: F401  (same run family)
+    from ..maps import load_map
+    from ..maps.track import TrackPath
+    from ..planning.routes import plan_route
+    from ..planning.trajectory import plan_trajectory
+    from ..planning.waypoints import route_waypoints
+    from ..simulation import SimConfig, simulate
+
+    m = load_map("straight")
+    r = plan_route(m, "S", "E")
+    path = TrackPath.from_route(m, r)
+    plan = plan_trajectory(route_waypoints(m, r, precision="high"), start_heading=math.pi / 2)
+    sizes = (1, 10, 100, 1000, 10_000) if quick else (1, 10, 100, 1000, 10_000, 100_000)
+    budget = 1e7 if quick else 2e8  # robot-steps per size
+    rates = {}
+    for n in sizes:
+        seconds = min(16.0, max(0.2, budget / n * 0.001))
+        cfg = SimConfig(mode="kinematic", schedule="odometry", record_every_s=None, max_time_s=seconds)
+        simulate(plan, path, seeds=range(min(n, 10)), faults="light", config=cfg)
+        t = time.perf_counter()
+        res = simulate(plan, path, seeds=range(n), faults="light", config=cfg)
+        rates[n] = float(res.n_samples.sum()) / (time.perf_counter() - t)
+    cost = {n: 1.0 / v for n, v in rates.items()}
+    return {"batch_robot_steps_per_s": {str(k): v for k, v in rates.items()},
+            "batch_robot_steps_per_s_N10000": rates[10_000],
+            "batch_cost_flatness": max(cost.values()) / min(cost.values())}
+
+
+def _grid_map(n: int):
+    import warnings
+
+    from ..maps import map_from_dict
+
+    rng = np.random.default_rng(0)
+    nodes = [{"name": f"{i}_{j}", "x": float(i), "y": float(j)} for i in range(n) for j in range(n)]
+    edges = []
+    w = rng.uniform(0.5, 1.5, size=4 * n * n)
+    k = 0
+    for i in range(n):
+        for j in range(n):
+            for a, b in (((i, j), (i + 1, j)), ((i, j), (i, j + 1))):
+                if b[0] < n and b[1] < n:
+                    edges.append({"id": f"E{k}", "start": f"{a[0]}_{a[1]}", "end": f"{b[0]}_{b[1]}",
+                                  "forward_weight": float(w[2 * k]), "backward_weight": float(w[2 * k + 1])})
+                    k += 1
+    t = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        m = map_from_dict({"name": f"grid{n}x{n}", "nodes": nodes, "edges": edges})
+    return m, time.perf_counter() - t, edges
+
+
+def _planner(quick: bool) -> dict[str, Any]:
+    import networkx as nx
+    import rustworkx as rx
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    from ..maps import load_map
+    from ..planning.routes import plan_route
+
+    out: dict[str, Any] = {}
+    m = load_map("office")
+    names = [nd.name for nd in m.nodes]
+    rng = np.random.default_rng(1)
+    pairs = [tuple(rng.choice(names, 2, replace=False)) for _ in range(50)]
+    g_rx = rx.PyDiGraph()
+    idx = {nm: g_rx.add_node(nm) for nm in names}
+    g_nx = nx.DiGraph()
+    for e in m.edges:
+        for a, b, w in ((e.start, e.end, e.forward_weight), (e.end, e.start, e.backward_weight)):
+            if w is not None:
+                g_rx.add_edge(idx[a], idx[b], w)
+                g_nx.add_edge(a, b, weight=w)
+    plan_route(m, *pairs[0])
+
+    def ours():
+        for a, b in pairs:
+            plan_route(m, a, b)
+
+    def rust():
+        for a, b in pairs:
+            rx.dijkstra_shortest_paths(g_rx, idx[a], idx[b], weight_fn=float)
+
+    def netx():
+        for a, b in pairs:
+            nx.dijkstra_path(g_nx, a, b)
+
+    t_ours, t_rx, t_nx = (_median_time(f) / len(pairs) for f in (ours, rust, netx))
+    out.update({"planner_small_query_s": t_ours, "rustworkx_small_query_s": t_rx, "networkx_small_query_s": t_nx,
+                "planner_small_vs_rustworkx": t_ours / t_rx, "planner_small_vs_networkx": t_ours / t_nx})
+
+    n = 250 if quick else 1000
+    big, load_s, edges = _grid_map(n)
+    src, dst = "0_0", f"{n - 1}_{n - 1}"
+    tracemalloc.start()
+    t = time.perf_counter()
+    plan_route(big, src, dst)  # builds the CSR once (kept on the map)
+    first = time.perf_counter() - t
+    _, peak_ours = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    t_ours = _median_time(lambda: plan_route(big, src, dst), repeat=5)
+    index = {nd.name: k for k, nd in enumerate(big.nodes)}
+    rows = [index[e["start"]] for e in edges] + [index[e["end"]] for e in edges]
+    cols = [index[e["end"]] for e in edges] + [index[e["start"]] for e in edges]
+    vals = [e["forward_weight"] for e in edges] + [e["backward_weight"] for e in edges]
+    tracemalloc.start()
+    t = time.perf_counter()
+    csr = coo_matrix((vals, (rows, cols)), shape=(n * n, n * n)).tocsr()
+    build_scipy = time.perf_counter() - t
+    dijkstra(csr, directed=True, indices=index[src], return_predecessors=True)
+    _, peak_scipy = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    t_scipy = _median_time(lambda: dijkstra(csr, directed=True, indices=index[src], return_predecessors=True), 5)
+    out.update({"graph_nodes": n * n, "graph_directed_edges": 2 * len(edges), "map_load_s": load_s,
+                "planner_large_first_query_s": first, "planner_large_query_s": t_ours,
+                "scipy_csr_build_s": build_scipy, "scipy_query_s": t_scipy,
+                "planner_1m_vs_scipy": t_ours / t_scipy,
+                "planner_memory_vs_scipy": peak_ours / max(peak_scipy, 1)})
+    return out
+
+
+def _machine() -> dict[str, Any]:
+    import numba
+    import scipy
+
+    commit = "unknown"
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                                cwd=Path(__file__).resolve().parent, timeout=10).stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        pass
+    from .. import __version__
+
+    return {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "python": platform.python_version(),
+            "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, {platform.system()}",
+            "numpy": np.__version__, "numba": numba.__version__, "scipy": scipy.__version__,
+            "numba_threads": numba.get_num_threads(), "topotrack": __version__, "commit": commit}
+
+
+def run_bench(quick: bool = False, progress=None) -> dict[str, Any]:
+    """Run every benchmark; returns one flat dict of figures (ratios as ours/theirs time, speedups as ×)."""
+    out: dict[str, Any] = {"quick": quick, **_machine()}
+    steps = [("compile", _compile_times), ("closed loop vs plain Python", lambda: _closed_loop(quick)),
+             ("factory tour", _tour), ("batch sizes", lambda: _batch(quick)), ("planner", lambda: _planner(quick))]
+    for name, fn in steps:
+        if progress:
+            progress(name)
+        out.update(fn())
+    out["reproduce_wall_s"] = None  # `topotrack reproduce` does not exist yet
+    out["reproduce_quick_wall_s"] = None
+    return out
+
+
+ROWS = [
+    ("compile_s", "kernel compile, cold cache [s]", None),
+    ("cached_load_s", "second process: import + load cached kernel [s]", None),
+    ("closed_loop_single_speedup_vs_python", "closed loop, 1 robot: compiled ÷ plain Python [×]", "≥ 20"),
+    ("closed_loop_single_steps_per_s", "closed loop, 1 robot [steps/s]", None),
+    ("python_reference_steps_per_s", "plain-Python reference [steps/s]", None),
+    ("tour_wall_s", "factory tour, dynamic, 1 ms steps [s wall]", "< 1"),
+    ("batch_robot_steps_per_s_N10000", "batch N = 10 000 [robot-steps/s]", "≥ 1e7"),
+    ("batch_cost_flatness", "cost per robot-step, max ÷ min over N [×]", "≤ 2"),
+    ("planner_small_vs_rustworkx", "path query, office map: ours ÷ rustworkx [×]", "≤ 2"),
+    ("planner_small_vs_networkx", "path query, office map: ours ÷ networkx [×]", "≤ 0.5"),
+    ("planner_1m_vs_scipy", "path query, grid graph: ours ÷ scipy.csgraph [×]", "≤ 1.5"),
+    ("planner_memory_vs_scipy", "its peak memory: ours ÷ scipy [×]", "≤ 2"),
+    ("map_load_s", "loading that graph as a map [s]", None),
+    ("planner_large_first_query_s", "first query on it (builds the CSR) [s]", None),
+]
+
+
+def table_rows(r: dict[str, Any]) -> list[tuple[str, str, str]]:
+    out = []
+    for key, label, target in ROWS:
+        v = r.get(key)
+        text = "—" if v is None else (f"{v:.3g}" if isinstance(v, float) else str(v))
+        out.append((label, text, target or ""))
+    return out
+
+
+def write_results_md(r: dict[str, Any], path: Path) -> Path:
+    lines = ["# Benchmark results", "",
+             "Written by `topotrack bench` (full run); rerun it to refresh. Ratios are measured side by side "
+             "in the same run.", "",
+             f"- date: {r['date']}", f"- machine: {r['machine']}, numba threads {r['numba_threads']}",
+             f"- software: topotrack {r['topotrack']} (commit {r['commit']}), Python {r['python']}, "
+             f"numpy {r['numpy']}, numba {r['numba']}, scipy {r['scipy']}",
+             f"- grid graph: {r['graph_nodes']} nodes, {r['graph_directed_edges']} directed edges", "",
+             "| figure | measured | target |", "| --- | --- | --- |"]
+    lines += [f"| {a} | {b} | {c} |" for a, b, c in table_rows(r)]
+    sizes = r.get("batch_robot_steps_per_s", {})
+    if sizes:
+        lines += ["", "Batch throughput by N (robot-steps/s): " + ", ".join(f"N={k}: {v:.3g}" for k, v in sizes.items())]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path

@@ -1,0 +1,35 @@
+"""The benchmark runs (timings are not asserted), and the plain-Python reference matches the kernel."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+EXE = Path(sys.executable).parent / "topotrack"
+
+
+def test_plain_python_reference_and_compiled_kernel_drive_the_same_trajectory():
+    from topotrack.experiments.reference import closed_loop_case
+
+    p = subprocess.run([sys.executable, "-m", "topotrack.experiments.reference", "--seconds", "0.3", "--json"],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    ref = json.loads(p.stdout)
+    fast = closed_loop_case(0.3).columns(0)
+    assert ref["steps"] == 300
+    for key, col in (("x", "x_m"), ("y", "y_m"), ("theta", "theta_rad")):
+        np.testing.assert_allclose(np.array(ref[key]), fast[col], rtol=0, atol=1e-12)
+
+
+def test_bench_quick_runs_and_reports_every_figure(tmp_path):
+    p = subprocess.run([str(EXE), "bench", "--quick", "--json"], capture_output=True, text=True, timeout=600,
+                       cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    for key in ("closed_loop_single_speedup_vs_python", "tour_wall_s", "batch_robot_steps_per_s_N10000",
+                "batch_cost_flatness", "planner_small_vs_rustworkx", "planner_small_vs_networkx",
+                "planner_1m_vs_scipy", "compile_s"):
+        assert isinstance(out[key], float) and out[key] > 0, key
+    assert not (tmp_path / "bench").exists()  # --quick never rewrites RESULTS.md
