@@ -84,3 +84,4 @@ def test_bad_obstacles_and_tours():
         parse_obstacles(FACTORY, ["T5@1.5"])
     with pytest.raises(MapError, match="no edge joins them"):
         tour_route(FACTORY, ["B", "K"])
+

@@ -140,7 +140,45 @@ def _shared_params(profile: RobotProfile, cfg: SimConfig, plan_duration: float, 
     sp[L.POLY_DM_MIN] = cal.dm_min
     sp[L.POLY_DM_MAX] = cal.dm_max
     sp[L.STALL_STEPS] = 0 if cfg.stall_after_s is None else max(1, round(cfg.stall_after_s / cfg.dt_s))
+    sp[L.REANCHOR] = 1.0 if cfg.reanchor_at_marks else 0.0
     return sp
+
+
+def _node_odometry(plan: TrajectoryPlan, node_xy: np.ndarray) -> np.ndarray:
+    """Planned wheel travel (|left| + |right|, as the odometry schedule counts it) when the axle
+    reaches each node, in path order; -1 where the plan does not pass within 2 cm."""
+    out = -np.ones(len(node_xy))
+    if not plan.segments:
+        return out
+    a = plan.arrays()
+    poses = plan.integrate()
+    travel = np.concatenate([[0.0], np.cumsum(a["wheel_travel_m"])])
+    # sample each segment finely so that a node inside a long segment is found too
+    xs, ts = [], []
+    from ..kinematics import diff_drive_step
+
+    for k, sgm in enumerate(plan.segments):
+        n = max(1, int(math.ceil((sgm.length_m or 0.0) / 0.005)))
+        x, y, th = poses[k]
+        for q in range(n + 1):
+            f = q / n
+            if q:
+                x, y, th = diff_drive_step(*poses[k], sgm.v_left, sgm.v_right, sgm.duration_s * f,
+                                           plan.wheel_base_m)
+            xs.append((x, y))
+            ts.append(travel[k] + f * (travel[k + 1] - travel[k]))
+    xs_a = np.array(xs)
+    ts_a = np.array(ts)
+    start = 0
+    for j, p in enumerate(node_xy):
+        d = np.hypot(*(xs_a[start:] - p).T)
+        if len(d) == 0:
+            break
+        k = int(np.argmin(d))
+        if d[k] < 0.02:
+            out[j] = ts_a[start + k]
+            start += k
+    return out
 
 
 def _turn_ahead(path: TrackPath, lookahead: int = 25, min_turn_deg: float = 5.0) -> np.ndarray:
@@ -259,7 +297,10 @@ def simulate(
     px = np.ascontiguousarray(path.xy[:, 0])
     py = np.ascontiguousarray(path.xy[:, 1])
     t0 = time.perf_counter()
-    run_batch(sp, rp, seeds_u, k_init, px, py, np.asarray(path.s), _turn_ahead(path), np.asarray(path.node_s, dtype=float),
+    node_s = np.asarray(path.node_s, dtype=float)
+    node_xy = np.array([path.point_at(v) for v in node_s]).reshape(-1, 2)
+    run_batch(sp, rp, seeds_u, k_init, px, py, np.asarray(path.s), _turn_ahead(path), node_s,
+              np.ascontiguousarray(node_xy[:, 0]), np.ascontiguousarray(node_xy[:, 1]), _node_odometry(plan, node_xy),
               np.sort(np.asarray(obstacles_s, dtype=float)), seg_t_end, seg_travel_end,
               np.ascontiguousarray(a["v_left"]), np.ascontiguousarray(a["v_right"]),
               np.array(cal.coefficients, dtype=float), out, rec, written)

@@ -32,7 +32,7 @@ from .layout import (
     READ_NOISE, RECORD_EVERY, SCHEDULE, SENS_FORWARD, SENS_HALF, SENS_SIGMA, SLIP_L, SLIP_R, STOP_ON_ALERT,
     STOP_S, STUCK_SIDE, STUCK_STEP, SUM_SQ_ERR, SUPPLY_V, T_END, TH0, TH_E_END, TH_END, TICK_LENGTH, V_MAX,
     W_FREE_GOAL, W_FREE_LINE, W_LOST_GOAL, W_LOST_LINE, W_OBST_GOAL, W_OBST_LINE, WHEEL_BASE, WHEEL_PER_MOTOR,
-    X0, X_END, XE_END, Y0, Y_END, YE_END, POLY_DM_MIN, POLY_DM_MAX, LEFT_S, LEFT_T, STALL_STEPS,
+    X0, X_END, XE_END, Y0, Y_END, YE_END, POLY_DM_MIN, POLY_DM_MAX, LEFT_S, LEFT_T, STALL_STEPS, REANCHOR,
 )
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -211,8 +211,8 @@ def _command(seg, n_seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl, dead_band):
 
 
 @njit(cache=True)
-def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, obstacles, seg_t_end, seg_travel_end, seg_vl,
-                  seg_vr, poly, out, rec):
+def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_x, node_y, node_odo, obstacles,
+                  seg_t_end, seg_travel_end, seg_vl, seg_vr, poly, out, rec):
     dt = sp[DT]
     l = sp[WHEEL_BASE]
     vmax = sp[V_MAX]
@@ -286,6 +286,10 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, obsta
     left_t = -1.0
     still_steps = 0
     stall_steps = int(sp[STALL_STEPS])
+    was_mark = False
+    next_node = 1
+    reanchor = sp[REANCHOR] > 0.0
+    fwd = sp[SENS_FORWARD]
 
     for step in range(n_steps):
         # ---- perception --------------------------------------------------------------------------
@@ -346,6 +350,27 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, obsta
         # a node mark as the sensors perceive it: both readings in the mark's grey band
         seen_mark = (abs(read_l - (sp[FLOOR_L] - sp[MARK_RATIO] * sp[CONTRAST_L])) < 0.2 * sp[CONTRAST_L]
                      and abs(read_r - (sp[FLOOR_R] - sp[MARK_RATIO] * sp[CONTRAST_R])) < 0.2 * sp[CONTRAST_R])
+        if reanchor and seen_mark and not was_mark and next_node < n_marks:
+            # localisation at a node mark (thesis 3.2): which of the next nodes is it? the one nearest
+            # to where the robot believes its sensors are
+            ex = xe + fwd * math.cos(the)
+            ey = ye + fwd * math.sin(the)
+            best_j = -1
+            best_d = 0.3
+            for j in range(next_node, min(next_node + 3, n_marks)):
+                d = math.hypot(node_x[j] - ex, node_y[j] - ey)
+                if d < best_d:
+                    best_d = d
+                    best_j = j
+            if best_j >= 0:
+                xe = node_x[best_j] - fwd * math.cos(the)
+                ye = node_y[best_j] - fwd * math.sin(the)
+                if node_odo[best_j] >= 0.0:
+                    # the axle is one sensor lead short of the node; odometry only moves forward
+                    # (moving it back would run part of a segment, e.g. a rotation, twice)
+                    odo = max(odo, node_odo[best_j] - 2.0 * fwd)
+                next_node = best_j + 1
+        was_mark = seen_mark
         if source == 0:
             if floor_seen or seen_mark:
                 ds = 0.0  # no line in sight (or a mark under both sensors): the line schema has nothing to say
@@ -564,9 +589,9 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, obsta
 
 
 @njit(cache=True, parallel=True)
-def run_batch(sp, rp, seeds, k_init, px, py, ps, turn_ahead, node_s, obstacles, seg_t_end, seg_travel_end, seg_vl, seg_vr,
-              poly, out, rec, n_written):
+def run_batch(sp, rp, seeds, k_init, px, py, ps, turn_ahead, node_s, node_x, node_y, node_odo, obstacles, seg_t_end,
+              seg_travel_end, seg_vl, seg_vr, poly, out, rec, n_written):
     """Simulate every robot of the batch (rows of ``rp``); results into ``out``, ``rec`` and ``n_written``."""
     for i in prange(rp.shape[0]):
-        n_written[i] = _simulate_one(i, sp, rp, seeds[i], k_init[i], px, py, ps, turn_ahead, node_s, obstacles, seg_t_end,
-                                     seg_travel_end, seg_vl, seg_vr, poly, out, rec)
+        n_written[i] = _simulate_one(i, sp, rp, seeds[i], k_init[i], px, py, ps, turn_ahead, node_s, node_x, node_y,
+                                     node_odo, obstacles, seg_t_end, seg_travel_end, seg_vl, seg_vr, poly, out, rec)

@@ -58,7 +58,8 @@ FLOOR_SEEN = 49         # both readings within this fraction of the contrast of 
 POLY_DM_MIN = 50        # ΔM is clamped to the calibration's range before the polynomial
 POLY_DM_MAX = 51
 STALL_STEPS = 52        # commanded but not moving this many steps: stalled (0: never)
-N_SP = 53
+REANCHOR = 53           # 1: re-anchor odometry and the estimated pose at node marks
+N_SP = 54
 
 # --- per-robot parameters: rp[i, ...] ----------------------------------------------------
 X0 = 0

@@ -63,6 +63,7 @@ class MissionOptions:
         max_replans: re-plans after obstructions before the mission gives up (``obstructed``).
         rotation_speed_m_s: wheel speed of rotations in place (eq. 3.11 at R = 0 gives 0.05 m/s,
             the motors' dead-band edge).
+        reanchor_at_marks: localise at node marks (experimental, off; see :class:`SimConfig`).
         record_every_s: recording period of the time series (for drawings and animations).
     """
 
@@ -84,11 +85,13 @@ class MissionOptions:
     max_replans: int = 5
     record_every_s: float | None = 0.02
     rotation_speed_m_s: float = 0.05
+    reanchor_at_marks: bool = False
 
     def sim_config(self) -> SimConfig:
         return SimConfig(dt_s=self.dt_s, mode=self.mode, schedule=self.schedule, offset_source=self.offset_source,
                          record_every_s=self.record_every_s, lost_after_s=self.lost_after_s,
-                         gain_width_m=self.gain_width_m, stop_on_alert=True)
+                         gain_width_m=self.gain_width_m, stop_on_alert=True,
+                         reanchor_at_marks=self.reanchor_at_marks)
 
 
 @dataclass

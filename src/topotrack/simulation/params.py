@@ -52,6 +52,12 @@ class SimConfig:
         bumper_m: distance from the axle to the bump switches [m].
         gain_width_m: w in eq. 3.15–3.16 [m]; ``None``: the profile's line width.
         floor_fraction: a reading above floor − this × contrast counts as "floor".
+        reanchor_at_marks: EXPERIMENTAL, off by default. When the sensors perceive a node's
+            mark (both readings in its grey band), re-anchor the estimated pose and (forward only)
+            the odometry to that node — the thesis' localisation, section 3.2. It halves the
+            dead-reckoning error on the factory tour, but in this version it also makes that tour
+            end "lost" without any fault (the odometry correction interferes with rotations in
+            place); not yet fit for use.
     """
 
     dt_s: float = 0.001
@@ -67,6 +73,7 @@ class SimConfig:
     bumper_m: float = 0.06
     gain_width_m: float | None = None
     floor_fraction: float = 0.15
+    reanchor_at_marks: bool = False
 
     def __post_init__(self) -> None:
         _check_choice("mode", self.mode, MODES)
