@@ -210,6 +210,34 @@ def _command(seg, n_seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl, dead_band):
     return v_l, v_r
 
 
+@njit(cache=True, inline="always")
+def _record(r, t, x, y, th, xe, ye, the, vc_l, vc_r, vl, vr, e_a, s_a, e_s, read_l, read_r, ds, state, switches,
+            on_mark, duty_l, duty_r):
+    """Write one row of the recorded time series (columns: ``layout.REC_NAMES``)."""
+    r[R_T] = t
+    r[R_X] = x
+    r[R_Y] = y
+    r[R_TH] = th
+    r[R_XE] = xe
+    r[R_YE] = ye
+    r[R_THE] = the
+    r[R_VCL] = vc_l
+    r[R_VCR] = vc_r
+    r[R_VL] = vl
+    r[R_VR] = vr
+    r[R_ERR] = e_a
+    r[R_S] = s_a
+    r[R_ERR_SENSOR] = e_s
+    r[R_READ_L] = read_l
+    r[R_READ_R] = read_r
+    r[R_DS] = ds
+    r[R_STATE] = state
+    r[R_BUMP] = float(switches)
+    r[R_MARK] = 1.0 if on_mark else 0.0
+    r[R_DUTY_L] = duty_l
+    r[R_DUTY_R] = duty_r
+
+
 @njit(cache=True)
 def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_x, node_y, node_odo, obstacles,
                   seg_t_end, seg_travel_end, seg_vl, seg_vr, poly, out, rec):
@@ -284,6 +312,12 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
     stop_s = -1.0
     left_s = -1.0
     left_t = -1.0
+    vc_l = vc_r = 0.0
+    e_s = 0.0
+    read_l = read_r = 0.0
+    ds = 0.0
+    switches = 0
+    on_mark = False
     still_steps = 0
     stall_steps = int(sp[STALL_STEPS])
     was_mark = False
@@ -398,29 +432,8 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
         stopping = state != 0 and rp[i, STOP_ON_ALERT] > 0.0
         finishing = done and (mode == 0 or (abs(w_l) + abs(w_r) == 0.0))
         if n_rec > 0 and (step % rec_every == 0 or stopping or finishing) and k_rec < n_rec:
-            r = rec[i, k_rec]
-            r[R_T] = t
-            r[R_X] = x
-            r[R_Y] = y
-            r[R_TH] = th
-            r[R_XE] = xe
-            r[R_YE] = ye
-            r[R_THE] = the
-            r[R_VCL] = vc_l
-            r[R_VCR] = vc_r
-            r[R_VL] = vl_act
-            r[R_VR] = vr_act
-            r[R_ERR] = e_a
-            r[R_S] = s_a
-            r[R_ERR_SENSOR] = e_s
-            r[R_READ_L] = read_l
-            r[R_READ_R] = read_r
-            r[R_DS] = ds
-            r[R_STATE] = state
-            r[R_BUMP] = float(switches)
-            r[R_MARK] = 1.0 if on_mark else 0.0
-            r[R_DUTY_L] = duty_l
-            r[R_DUTY_R] = duty_r
+            _record(rec[i, k_rec], t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l,
+                    read_r, ds, state, switches, on_mark, duty_l, duty_r)
             k_rec += 1
 
         if stopping:
@@ -573,17 +586,8 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
     out[i, LEFT_T] = left_t
     if n_rec > 0 and k_rec < n_rec and outcome == 3:
         # timed out: the final state, so that a recording always ends where the run did
-        r = rec[i, k_rec]
-        r[R_T] = t
-        r[R_X] = x
-        r[R_Y] = y
-        r[R_TH] = th
-        r[R_XE] = xe
-        r[R_YE] = ye
-        r[R_THE] = the
-        r[R_ERR] = e_a
-        r[R_S] = s_a
-        r[R_STATE] = state
+        _record(rec[i, k_rec], t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l, read_r,
+                ds, state, switches, on_mark, duty_l, duty_r)
         k_rec += 1
     return k_rec  # number of records written
 
