@@ -92,7 +92,6 @@ def _tour() -> dict[str, float]:
 
 
 def _batch(quick: bool) -> dict[str, Any]:
-    from .reference import closed_loop_case  # noqa: F401  (same run family)
     from ..maps import load_map
     from ..maps.track import TrackPath
     from ..planning.routes import plan_route

@@ -111,7 +111,6 @@ def _shared_params(profile: RobotProfile, cfg: SimConfig, plan_duration: float, 
         sp[[L.AD00, L.AD01, L.AD10, L.AD11]] = ad.ravel()
         sp[[L.BD00, L.BD01, L.BD10, L.BD11]] = bd.ravel()
         sp[L.SUPPLY_V] = mo.supply_v
-        sp[L.GEAR] = mo.gear_ratio
         sp[L.WHEEL_PER_MOTOR] = profile.wheel_radius_m / mo.gear_ratio
         sp[L.COULOMB] = mo.coulomb_n_m
         sp[L.KT] = mo.torque_n_m_per_a
@@ -134,7 +133,6 @@ def _shared_params(profile: RobotProfile, cfg: SimConfig, plan_duration: float, 
     sp[L.OBSTACLE_RADIUS] = cfg.obstacle_radius_m
     sp[L.FRONT] = cfg.bumper_m
     sp[L.LOCATE_WINDOW] = 200
-    sp[L.END_TOLERANCE] = 0.05
     sp[L.POLY_DEGREE] = cal.degree
     sp[L.FLOOR_SEEN] = cfg.floor_fraction
     sp[L.POLY_DM_MIN] = cal.dm_min
@@ -300,7 +298,8 @@ def simulate(
     node_s = np.asarray(path.node_s, dtype=float)
     node_xy = np.array([path.point_at(v) for v in node_s]).reshape(-1, 2)
     run_batch(sp, rp, seeds_u, k_init, px, py, np.asarray(path.s), _turn_ahead(path), node_s,
-              np.ascontiguousarray(node_xy[:, 0]), np.ascontiguousarray(node_xy[:, 1]), _node_odometry(plan, node_xy),
+              np.ascontiguousarray(node_xy[:, 0]), np.ascontiguousarray(node_xy[:, 1]),
+              _node_odometry(plan, node_xy) if cfg.reanchor_at_marks else -np.ones(len(node_s)),
               np.sort(np.asarray(obstacles_s, dtype=float)), seg_t_end, seg_travel_end,
               np.ascontiguousarray(a["v_left"]), np.ascontiguousarray(a["v_right"]),
               np.array(cal.coefficients, dtype=float), out, rec, written)

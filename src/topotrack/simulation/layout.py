@@ -28,7 +28,6 @@ MARK_HALF_LENGTH = 19
 READ_NOISE = 20
 TICK_LENGTH = 21        # wheel travel per encoder tick [m]
 SUPPLY_V = 22
-GEAR = 23
 WHEEL_PER_MOTOR = 24    # wheel ground speed per motor speed [m/s per rad/s] = r / G
 COULOMB = 25
 KT = 26
@@ -52,7 +51,6 @@ RECORD_EVERY = 43
 OBSTACLE_RADIUS = 44
 FRONT = 45              # bumper ahead of the axle [m]
 LOCATE_WINDOW = 46      # path points searched either side of the last match
-END_TOLERANCE = 47
 POLY_DEGREE = 48        # ΔM → ΔS calibration polynomial degree; coefficients in `poly`
 FLOOR_SEEN = 49         # both readings within this fraction of the contrast of the floor: line lost
 POLY_DM_MIN = 50        # ΔM is clamped to the calibration's range before the polynomial

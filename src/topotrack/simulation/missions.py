@@ -40,9 +40,6 @@ if TYPE_CHECKING:
 
 __all__ = ["MissionOptions", "MissionResult", "run_transport", "run_inspection", "parse_obstacles", "tour_route"]
 
-MISSION_OUTCOMES = ("done", "obstructed", "lost", "no_route")
-
-
 @dataclass(frozen=True)
 class MissionOptions:
     """How the robot plans and drives (defaults: dense points, rotation in place at kinks over 5°, Table 4.6).
@@ -193,7 +190,6 @@ def _flip(plan: TrajectoryPlan) -> TrajectoryPlan:
 
 @dataclass
 class _Robot:
-    index: int
     seed: int
     node: str
     pose: tuple[float, float, float]
@@ -348,7 +344,7 @@ def run_transport(
             r.reached, r.outcome, r.route = True, "done", [start]
         return results
     n0 = m.node(start)
-    robots = [_Robot(k, s, start, (n0.x, n0.y, 0.0), [route], [], results[k]) for k, s in enumerate(seeds)]
+    robots = [_Robot(s, start, (n0.x, n0.y, 0.0), [route], [], results[k]) for k, s in enumerate(seeds)]
     return _run(m, robots, options, profile, obstacles, lambda r: goal)
 
 
@@ -379,5 +375,5 @@ def run_inspection(
             r.targets.insert(1, tail)
         return nxt
 
-    robots = [_Robot(k, s, tour[0], (n0.x, n0.y, 0.0), [route], [], results[k]) for k, s in enumerate(seeds)]
+    robots = [_Robot(s, tour[0], (n0.x, n0.y, 0.0), [route], [], results[k]) for k, s in enumerate(seeds)]
     return _run(m, robots, options, profile, obstacles, goal_of)
