@@ -15,6 +15,7 @@ from .trajectory import trajectory_command
 from .missions import inspect_command, run_command
 from .calibrate import calibrate_command
 from .bench import bench_command
+from .reproduce import reproduce_command
 
 app = typer.Typer(
     name="topotrack",
@@ -51,6 +52,7 @@ app.command("run")(run_command)
 app.command("inspect")(inspect_command)
 app.command("calibrate")(calibrate_command)
 app.command("bench")(bench_command)
+app.command("reproduce")(reproduce_command)
 
 
 def main() -> None:

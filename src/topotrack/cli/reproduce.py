@@ -1,0 +1,100 @@
+"""``topotrack reproduce``: run the thesis' experiments, draw their figures, write the report."""
+
+from __future__ import annotations
+
+import multiprocessing
+import platform
+import shlex
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from .common import err_console, fail, out_console, reports_errors, split_list
+
+#: rough relative cost, to hand the long experiments to the workers first
+_COST = {"gain-sweep": 9, "weight-sweep": 9, "sensitivity": 8, "rose": 7, "inspection": 5, "transport": 4,
+         "aid-points": 1, "routes": 1, "calibration": 0}
+
+
+def _job(name: str, cfg: Any, out: Path) -> tuple[dict[str, Any], list[tuple[str, str]]]:
+    """Run one experiment and draw its figures (in a worker process or in this one)."""
+    from ..experiments.reproduce import run_experiment
+    from ..plotting.reproduce import draw_figures
+
+    r = run_experiment(name, cfg)
+    figs = draw_figures(r, out)
+    r.pop("series", None)
+    return r, figs
+
+
+@reports_errors
+def reproduce_command(
+    out: Annotated[Path, typer.Option("--out", help="Folder for report.md, results.json, the PNGs and CSVs.")] =
+    Path("reproduce"),
+    seeds: Annotated[int | None, typer.Option("--seeds", min=1, help="Trials per case (seeds 1…N); default 20, "
+                                                                     "4 with --quick.")] = None,
+    only: Annotated[str | None, typer.Option("--only", help="Experiments to run, comma separated (default all): "
+                                                            "calibration, aid-points, routes, transport, inspection, "
+                                                            "gain-sweep, weight-sweep, rose, sensitivity.")] = None,
+    quick: Annotated[bool, typer.Option("--quick", help="Few seeds, coarser sweeps, fewer cases (well under a "
+                                                        "minute).")] = False,
+    workers: Annotated[int, typer.Option("--workers", min=1, help="Processes to spread the experiments over "
+                                                                  "(each simulation already uses every core).")] = 1,
+    noise_hold: Annotated[float, typer.Option("--noise-hold", help="How long a fault noise value is held [s] "
+                                                                   "(the thesis does not say).")] = 0.05,
+) -> None:
+    """Rerun the thesis' experiments with many seeds; write a report comparing them with the thesis."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from .. import __version__
+    from ..experiments.report import write_outputs
+    from ..experiments.reproduce import EXPERIMENTS, ReproduceConfig, config_dict
+
+    names = split_list(only) or list(EXPERIMENTS)
+    unknown = [n for n in names if n not in EXPERIMENTS]
+    if unknown:
+        raise fail(f"--only: unknown experiment(s) {', '.join(unknown)}; choose from {', '.join(EXPERIMENTS)}")
+    names = [n for n in EXPERIMENTS if n in names]  # report order, no repeats
+    n_seeds = seeds if seeds is not None else (4 if quick else 20)
+    cfg = ReproduceConfig(seeds=tuple(range(1, n_seeds + 1)), quick=quick, noise_hold_s=noise_hold)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    done: dict[str, tuple[dict[str, Any], list[tuple[str, str]]]] = {}
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+    with Progress(*columns, console=err_console, transient=False) as progress:
+        task = progress.add_task("reproduce", total=len(names))
+        if workers == 1 or len(names) == 1:
+            for name in names:
+                progress.update(task, description=f"reproduce: {name}")
+                done[name] = _job(name, cfg, out)
+                progress.advance(task)
+        else:
+            order = sorted(names, key=lambda n: -_COST.get(n, 5))
+            ctx = multiprocessing.get_context("spawn")  # numba's threads and fork do not mix
+            with ProcessPoolExecutor(max_workers=min(workers, len(names)), mp_context=ctx) as pool:
+                futures = {pool.submit(_job, n, cfg, out): n for n in order}
+                progress.update(task, description=f"reproduce: {len(names)} experiments on {workers} workers")
+                for fut in as_completed(futures):
+                    done[futures[fut]] = fut.result()
+                    progress.update(task, description=f"reproduce: {futures[fut]} done")
+                    progress.advance(task)
+    total = time.perf_counter() - t0
+    import numpy
+    import scipy
+
+    meta = {
+        "software": {"name": "topotrack", "version": __version__, "python": platform.python_version(),
+                     "numpy": numpy.__version__, "scipy": scipy.__version__},
+        "config": config_dict(cfg) | {"workers": workers, "experiments": names},
+        "timing": {"total_s": total},
+        "command": "topotrack reproduce " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if
+        Path(sys.argv[0]).name == "topotrack" else "topotrack reproduce",
+    }
+    written = write_outputs([done[n][0] for n in names], {n: done[n][1] for n in names}, out, meta)
+    n_figs = sum(len(done[n][1]) for n in names)
+    err_console.print(f"reproduce: {len(names)} experiment(s), {n_figs} figure(s) in {total:.0f} s")
+    out_console.print(str(written["report"]))

@@ -1,0 +1,233 @@
+"""Figures of ``topotrack reproduce``, redrawn in the thesis' style (one PNG per figure group).
+
+Each ``draw_<experiment>`` takes the experiment's dict (see
+:mod:`topotrack.experiments.reproduce`) and an output folder, and returns ``[(file name, caption)]``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from .maps import TRACK_COLOUR, draw_map
+
+__all__ = ["FIGURES", "draw_figures"]
+
+LIGHT, SEVERE = "#1f77b4", "#d62728"
+STRAIGHT, CURVE = "#1f77b4", "#d62728"
+RUN_COLOURS = ("#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b")
+
+
+def _save(fig: Figure, out: Path, name: str, caption: str) -> tuple[str, str]:
+    fig.savefig(out / name, dpi=110)
+    return name, caption
+
+
+def _band(ax, x, per: dict[str, Any], metric: str, colour: str, style: str, label: str) -> None:
+    keys = [f"{v:g}" for v in x]
+    med = np.array([per[k][metric]["mean"] for k in keys])
+    lo = np.array([per[k][metric]["p10"] for k in keys])
+    hi = np.array([per[k][metric]["p90"] for k in keys])
+    ax.plot(x, med, style, color=colour, lw=1.6, marker="o", ms=3, label=label)
+    ax.fill_between(x, lo, hi, color=colour, alpha=0.15, lw=0)
+
+
+def draw_calibration(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
+    s = r["series"]
+    fig = Figure(figsize=(10, 4), layout="constrained")
+    a, b = fig.subplots(1, 2)
+    a.plot(s["dm"], np.array(s["ds"]) * 1000, "o", color="k", ms=4, label="Table 4.1")
+    a.plot(s["grid_dm"], np.array(s["grid_ds"]) * 1000, color=SEVERE, label=f"degree {s['degree']} (cross-validated)")
+    a.plot(s["grid_dm"], np.array(s["grid_ds_linear"]) * 1000, "--", color=LIGHT, label="straight line")
+    a.set(xlabel="ΔM = left − right reading", ylabel="ΔS [mm] (robot left of the line > 0)",
+          title="ΔS × ΔM (Fig. 4.3)")
+    a.grid(alpha=0.3)
+    a.legend(fontsize=8)
+    b.bar(s["dm"], np.array(s["residual"]) * 1000, width=1.5, color=SEVERE)
+    b.axhline(0, color="k", lw=0.8)
+    b.set(xlabel="ΔM", ylabel="residual [mm]", title=f"fit residuals (rms {r['results']['rms_residual_m'] * 1000:.2f} mm)")
+    b.grid(alpha=0.3)
+    return [_save(fig, out, "calibration.png", "Table 4.1 and the fitted calibration curve; residuals.")]
+
+
+def draw_aid_points(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
+    fig = Figure(figsize=(11, 5), layout="constrained")
+    axes = fig.subplots(1, 2)
+    for ax, (turn, s) in zip(axes, r["series"].items()):
+        tr = s["track"]
+        ax.plot(tr["x"], tr["y"], color=TRACK_COLOUR, lw=6, alpha=0.35, solid_capstyle="round", label="track (2 cm)")
+        for (label, run), c in zip(s["runs"].items(), RUN_COLOURS):
+            e = r["results"][f"{turn}deg/{label}"]["idealised"]["max_error_m"]
+            ax.plot(run["x"], run["y"], color=c, lw=1.3, label=f"{label.replace('tau', 'τ')}: max {e * 1000:.1f} mm")
+        bx = 1.0
+        ax.set(xlim=(bx - 0.45, bx + 0.3), ylim=(-0.15, 0.5), aspect="equal", xlabel="x [m]", ylabel="y [m]",
+               title=f"{turn}° corner (Fig. 4.{7 if turn == '90' else 8}), idealised, open loop")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper left")
+    return [_save(fig, out, "aid_points.png", "Aid points at τ = l, 2l, 3l and rotation in place at a 90° and a 60° "
+                                              "corner (idealised mode, open loop).")]
+
+
+def draw_routes(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
+    from ..maps.io import load_map
+    from ..planning.routes import plan_route
+
+    m = load_map("piping")
+    fig = Figure(figsize=(13, 10), layout="constrained")
+    axes = fig.subplots(2, 2).ravel()
+    for ax, (key, edges), letter in zip(axes, r["series"]["routes"].items(), "abcd"):
+        a, b = key.split("-")
+        route = plan_route(m, a, b, tie_break="thesis")
+        cost = r["results"]["fig_4_9"][key]["cost"]
+        draw_map(m, ax, weights=False, control_points=False, route=route,
+                 title=f"({letter}) {a} → {b}: {' '.join(edges)}  (cost {cost:.4g})")
+    return [_save(fig, out, "routes.png", "Fig. 4.9 redrawn: the four routes on the piping map (annex F.1 tie-break).")]
+
+
+def _missions(r: dict[str, Any], out: Path, name: str, caption: str) -> list[tuple[str, str]]:
+    series = r["series"]
+    n = len(series)
+    cols = 4 if n > 4 else n
+    rows = math.ceil(n / cols)
+    fig = Figure(figsize=(4.2 * cols, 3.8 * rows), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows, cols)).ravel()
+    for ax, (key, s) in zip(axes, series.items()):
+        tr = s["track"]
+        ax.plot(tr["x"], tr["y"], color=TRACK_COLOUR, lw=4, alpha=0.35, solid_capstyle="round")
+        for (v, run), c in zip(s["runs"].items(), RUN_COLOURS):
+            rec = r["results"][key][v]
+            ax.plot(run["x"], run["y"], color=c, lw=1.0,
+                    label=f"{v}: {rec['points']} pts, max {rec['idealised']['max_error_m'] * 1000:.0f} mm")
+        ax.set(aspect="equal", title=key.replace("/", ": ").replace("-", " → "))
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    return [_save(fig, out, name, caption)]
+
+
+def draw_transport(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
+    return _missions(r, out, "transport.png", "Transport (Fig. 4.10–4.12): idealised open-loop runs on low "
+                                              "(nodes) and high (control points) precision waypoints.")
+
+
+def draw_inspection(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
+    return _missions(r, out, "inspection.png", "Inspection (Fig. 4.13–4.15): idealised open-loop runs on dense "
+                                               "points.")
+
+
+def _sweep_figure(r: dict[str, Any], mode: str, rows: list[tuple[str, str]], lines: list[tuple[str, str, str, str]],
+                  x: list[float], xlabel: str, xticks: list[str] | None, title: str) -> Figure:
+    """rows: (key part, row title); lines: (key part, fault, colour, label)."""
+    fig = Figure(figsize=(11, 3.6 * len(rows)), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(len(rows), 2))
+    for (row_key, row_title), ax_row in zip(rows, axes):
+        for metric, ax in zip(("rms_error_m", "max_error_m"), ax_row):
+            for track, fault, colour, label in lines:
+                if track is None:
+                    track = row_key
+                if fault is None:
+                    fault = row_key
+                res = r["results"].get(f"{mode}/{track}", {}).get(fault)
+                if res is None:
+                    continue
+                _band(ax, x, res["values"], metric, colour, "--" if colour == LIGHT else "-", label)
+            if metric == "max_error_m":
+                ax.axhline(0.01, color="k", lw=0.8, ls=":", label="0.01 m: left the track")
+            ax.set_yscale("log")
+            ax.set(xlabel=xlabel, ylabel=("eq. 4.1 error [m]" if metric == "rms_error_m" else "max error [m]"),
+                   title=f"{row_title} — {'(a) quadratic' if metric == 'rms_error_m' else '(b) maximum'} error")
+            if xticks:
+                ax.set_xticks(x, xticks, rotation=45, fontsize=7)
+            ax.grid(alpha=0.3, which="both")
+            ax.legend(fontsize=7)
+    fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def draw_gain_sweep(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
+    x = r["series"]["k_r"]
+    figs = []
+    for mode in ("idealised", "realistic"):
+        fig = _sweep_figure(r, mode, [("straight", "5 m straight (Fig. 4.19)"), ("curve", "R = 2 m curve (Fig. 4.20)")],
+                            [(None, "light", LIGHT, "light faults"), (None, "severe", SEVERE, "severe faults")],
+                            x, "K_R", None, f"K_R sweep, reactive only, {mode} mode: mean over seeds, band p10–p90")
+        figs.append(_save(fig, out, f"gain_sweep_{mode}.png",
+                          f"K_R sweep ({mode} mode): mean over seeds with the p10–p90 band."))
+    return figs
+
+
+def draw_weight_sweep(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
+    p = r["series"]["p_goal"]
+    ticks = [f"({v:g};{1 - v:.1g})" for v in p]
+    figs = []
+    for mode in ("idealised", "realistic"):
+        fig = _sweep_figure(r, mode, [("light", "light faults (Fig. 4.21)"), ("severe", "severe faults (Fig. 4.22)")],
+                            [("straight", None, LIGHT, "straight, K_R = 5"), ("curve", None, SEVERE, "curve, K_R = 12")],
+                            p, "(P_goal; P_line)", ticks, f"weight sweep, {mode} mode: mean over seeds, band p10–p90")
+        figs.append(_save(fig, out, f"weight_sweep_{mode}.png",
+                          f"(P_goal; P_line) sweep on the straight and the curve ({mode} mode)."))
+    fig = Figure(figsize=(15, 4.6), layout="constrained")
+    a, b, c = fig.subplots(1, 3)
+    for mode, colour in (("idealised", LIGHT), ("realistic", SEVERE)):
+        res = r["results"][f"{mode}/composite"]["severe"]["values"]
+        for metric, ax in (("rms_error_m", a), ("max_error_m", b)):
+            _band(ax, p, res, metric, colour, "--" if colour == LIGHT else "-", mode)
+    b.axhline(0.01, color="k", lw=0.8, ls=":", label="0.01 m")
+    for ax, t in ((a, "(a) quadratic error"), (b, "(b) maximum error")):
+        ax.set_yscale("log")
+        ax.set_xticks(p, ticks, rotation=45, fontsize=7)
+        ax.set(title=f"{t} (Fig. 4.25)", xlabel="(P_goal; P_line)")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+    tr = r["series"]["composite_track"]
+    c.plot(tr["x"], tr["y"], color=TRACK_COLOUR, lw=6, alpha=0.35, solid_capstyle="round", label="track")
+    for mode, colour in (("idealised", LIGHT), ("realistic", SEVERE)):
+        run = r["series"]["composite_runs"][mode]
+        c.plot(run["x"], run["y"], color=colour, lw=1.1, label=f"{mode}, (0,8;0,2)")
+    c.set(aspect="equal", title="(c) (0,8;0,2), first seed (Fig. 4.26)", xlabel="x [m]",
+          ylabel="y [m]")
+    c.grid(alpha=0.3)
+    c.legend(fontsize=7)
+    fig.suptitle("composite track, severe faults, K_R = 10: mean over seeds, band p10–p90", fontsize=10)
+    figs.append(_save(fig, out, "weight_composite.png", "The composite track with severe faults and K_R = 10: error "
+                                                        "per weight pair (both modes) and a (0,8;0,2) trajectory."))
+    return figs
+
+
+def draw_rose(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
+    s = r["series"]
+    fig = Figure(figsize=(15, 8.5), layout="constrained")
+    axes = fig.subplots(2, 3).ravel()
+    for ax, (label, run), c in zip(axes, s["runs"].items(), RUN_COLOURS):
+        tr, pts = s["track"], s["points"][label]
+        rec = r["results"][label]["idealised"]
+        ax.plot(tr["x"], tr["y"], color=TRACK_COLOUR, lw=4, alpha=0.35, solid_capstyle="round")
+        ax.plot(run["x"], run["y"], color=c, lw=1.0)
+        ax.plot(pts["x"], pts["y"], ".", color="k", ms=3)
+        ax.set(aspect="equal", title=f"{label}: {r['results'][label]['points']} pts, max {rec['max_error_m'] * 1000:.0f} mm, "
+                                     f"{rec['time_s']:.0f} s")
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+    fig.suptitle("Annex G: the rose tour (our factory map), idealised mode, open loop; dots: control points", fontsize=10)
+    return [_save(fig, out, "rose.png", "Annex G's rose with 17, 41 and 124 control points and aid points 0.1, 0.2, "
+                                        "0.3 m from the centre, or rotation at the centre (idealised, open loop).")]
+
+
+FIGURES: dict[str, Callable[[dict[str, Any], Path], list[tuple[str, str]]]] = {
+    "calibration": draw_calibration, "aid-points": draw_aid_points, "routes": draw_routes,
+    "transport": draw_transport, "inspection": draw_inspection, "gain-sweep": draw_gain_sweep,
+    "weight-sweep": draw_weight_sweep, "rose": draw_rose,
+}
+
+
+def draw_figures(r: dict[str, Any], out: str | Path) -> list[tuple[str, str]]:
+    """Draw the figures of experiment ``r`` into ``out``; returns (file name, caption) pairs."""
+    fn = FIGURES.get(r["name"])
+    return fn(r, Path(out)) if fn else []
