@@ -32,4 +32,5 @@ def test_bench_quick_runs_and_reports_every_figure(tmp_path):
                 "batch_cost_flatness", "planner_small_vs_rustworkx", "planner_small_vs_networkx",
                 "planner_1m_vs_scipy", "compile_s"):
         assert isinstance(out[key], float) and out[key] > 0, key
+    assert out["reproduce_quick_wall_s"] > 0 and out["reproduce_wall_s"] is None  # the full run only in full
     assert not (tmp_path / "bench").exists()  # --quick never rewrites RESULTS.md

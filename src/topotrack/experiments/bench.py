@@ -240,9 +240,28 @@ def run_bench(quick: bool = False, progress=None) -> dict[str, Any]:
         if progress:
             progress(name)
         out.update(fn())
-    out["reproduce_wall_s"] = None  # `topotrack reproduce` does not exist yet
-    out["reproduce_quick_wall_s"] = None
+    if progress:
+        progress("reproduce")
+    out.update(_reproduce(quick))
     return out
+
+
+def _reproduce(quick: bool) -> dict[str, float | None]:
+    """Wall time of ``topotrack reproduce --quick`` (and of the full run unless ``quick``), in a fresh process."""
+    code = ("import sys; from topotrack.cli.main import app; sys.argv = ['topotrack', 'reproduce', *sys.argv[1:]]; "
+            "app()")
+    times: dict[str, float | None] = {"reproduce_quick_wall_s": None, "reproduce_wall_s": None}
+    for key, extra in (("reproduce_quick_wall_s", ["--quick"]), ("reproduce_wall_s", [])):
+        if quick and not extra:
+            continue
+        with tempfile.TemporaryDirectory() as out:
+            t0 = time.perf_counter()
+            p = subprocess.run([sys.executable, "-c", code, *extra, "--out", out], capture_output=True, text=True,
+                               timeout=1800)
+            if p.returncode != 0:
+                raise RuntimeError(f"topotrack reproduce failed: {p.stderr[-2000:]}")
+            times[key] = time.perf_counter() - t0
+    return times
 
 
 ROWS = [
@@ -260,6 +279,8 @@ ROWS = [
     ("planner_memory_vs_scipy", "its peak memory: ours ÷ scipy [×]", "≤ 2"),
     ("map_load_s", "loading that graph as a map [s]", None),
     ("planner_large_first_query_s", "first query on it (builds the CSR) [s]", None),
+    ("reproduce_quick_wall_s", "topotrack reproduce --quick [s wall]", "< 60"),
+    ("reproduce_wall_s", "topotrack reproduce, 20 seeds [s wall]", "< 600"),
 ]
 
 

@@ -370,7 +370,7 @@ def _ideal_run(m: TopoMap, route, w: Waypoints, seed: int, record: float | None 
     heading = m.tracks[e0.id].heading_at(0.0, reversed=e0.reversed)
     path = TrackPath.from_route(m, route)
     plan = plan_trajectory(w, start_heading=heading)
-    return simulate(plan, path, seeds=[seed], weights=OPEN_LOOP, config=idealised_config(record)), path
+    return simulate(plan, path, seeds=[seed], weights=OPEN_LOOP, config=idealised_config(record)), plan
 
 
 def _mission_summary(results) -> dict[str, Any]:
@@ -401,18 +401,24 @@ def _transport_like(cfg: ReproduceConfig, inspection: bool) -> dict[str, Any]:
         series[key] = {"map": mapname, "track": _track_xy(TrackPath.from_route(m, route), 10), "runs": {}}
         for vname, kw in variants.items():
             w = route_waypoints(m, route, **kw)
-            ideal, _ = _ideal_run(m, route, w, seeds[0])
-            opts = MissionOptions(mode="dynamic", faults=cfg.fault("light"), record_every_s=None, **kw)
+            ideal, plan = _ideal_run(m, route, w, seeds[0])
+            opts = MissionOptions(mode="dynamic", faults=cfg.fault("light"), record_every_s=0.1, **kw)
             if inspection or a == "tour":
                 real = run_inspection(m, route.nodes, seeds=seeds, options=opts)
             else:
                 real = run_transport(m, a, b, seeds=seeds, options=opts)
-            rec[vname] = {"points": len(w),
+            arcs = [abs(math.degrees(sg.turn_rad)) for sg in plan.segments if sg.kind == "arc"]
+            rec[vname] = {"points": len(w), "arc_turn_deg": _stats(arcs),
                           "idealised": {"max_error_m": float(ideal.max_error_m[0]),
                                         "rms_error_m": float(ideal.rms_error_m[0]), "time_s": float(ideal.time_s[0])},
                           "realistic": _mission_summary(real)}
-            series[key]["runs"][vname] = _trace(ideal)
             rr = rec[vname]["realistic"]
+            series[key]["runs"][vname] = _trace(ideal) | {
+                "label": f"{vname}, idealised: {len(w)} pts, max {_mm(float(ideal.max_error_m[0]))}", "style": "-"}
+            tr = real[0].trace()
+            series[key]["runs"][f"{vname} realistic"] = {
+                "x": tr[:, 1].tolist(), "y": tr[:, 2].tolist(), "style": "--",
+                "label": f"{vname}, realistic seed {seeds[0]}: {real[0].outcome}, max {_mm(real[0].max_error_m)}"}
             rows.append({"map": mapname, "case": key, "waypoints": vname, "points": len(w),
                          "thesis_points": rec["thesis_points"],
                          "ideal_max_error_m": float(ideal.max_error_m[0]), "ideal_time_s": float(ideal.time_s[0]),
@@ -451,8 +457,12 @@ def exp_transport(cfg: ReproduceConfig) -> dict[str, Any]:
                      f"{_mm(min(hi_ideal))}–{_mm(max(hi_ideal))}); low precision (nodes only): "
                      f"{_mm(min(lo_ideal))}–{_mm(max(lo_ideal))}",
                      "yes" if n_ok_hi == len(hi_ideal) else ("partly" if n_ok_hi else "no"),
-                     "open loop drifts: a chord between control points cuts the curve, and the error adds up "
-                     "over long routes"),
+                     "one arc per point ends at heading θ + 2φ: a heading error e at one point becomes −e at the "
+                     "next (exactly so on a circle), it never decays, so on a curve the heading swings about each chord "
+                     "(median |γ| per arc "
+                     + ", ".join(f"{v['high']['arc_turn_deg']['median']:.0f}°" for v in out.values())
+                     + ") and each arc bulges off the line by centimetres; aid points at τ = l cut a 90° corner by "
+                       "~3 cm by construction"),
             _finding("(realistic) the same few points with the hybrid controller",
                      f"reached the goal in {_pct(reached)} of route × seed runs; "
                      + ", ".join(f"{k.split('/')[1]} {_pct(h['reached'])}" for k, h in zip(out, hi_real)),
@@ -533,7 +543,13 @@ def _sweep(cfg: ReproduceConfig, track: str, mode: str, values: list, kind: str,
         block = res.rms_error_m[fi * len(values) * n:(fi + 1) * len(values) * n].reshape(len(values), n)
         best_per_seed = np.asarray(values)[np.argmin(block, axis=0)]
         means = block.mean(axis=1)
-        out[f] = {"values": per, "best": float(values[int(np.argmin(means))]),
+        b = int(np.argmin(means))
+        # values not significantly worse than the best: paired over seeds (same seed, same noise
+        # stream), mean difference under two standard errors
+        diff = block - block[b]
+        se = diff.std(axis=1, ddof=1) / math.sqrt(n) if n > 1 else np.zeros(len(values))
+        equivalent = [float(values[k]) for k in range(len(values)) if k == b or diff[k].mean() < 2 * se[k]]
+        out[f] = {"values": per, "best": float(values[b]), "equivalent": equivalent,
                   "best_per_seed": _stats(best_per_seed), "rank": [float(values[k]) for k in np.argsort(means)]}
     return {"by_fault": out, "rows": rows, "wall_s": res.wall_s, "robots": len(grid)}
 
@@ -552,23 +568,30 @@ def exp_gain_sweep(cfg: ReproduceConfig) -> dict[str, Any]:
             bf = out[f"{mode}/{track}"]
             best = {f: bf[f]["best"] for f in ("light", "severe")}
             sp = {f: bf[f]["best_per_seed"] for f in ("light", "severe")}
-            ok = [abs(best[f] - thesis_best) <= 2 for f in best]
+            eq = {f: bf[f]["equivalent"] for f in ("light", "severe")}
+            ok = [thesis_best in eq[f] for f in best]
             findings.append(_finding(
                 f"best K_R on the {'5 m straight' if track == 'straight' else '2 m radius curve'}: {thesis_best:g} "
                 "(Fig. 4.19–4.20)",
-                f"{mode}: " + "; ".join(f"{f} faults {best[f]:g} (per seed median {sp[f]['median']:g}, p10–p90 "
+                f"{mode}: " + "; ".join(f"{f} faults {best[f]:g}, not significantly worse: {_ranges(eq[f])} "
+                                        f"(each seed's own best: median {sp[f]['median']:g}, p10–p90 "
                                         f"{sp[f]['p10']:g}–{sp[f]['p90']:g})" for f in best),
                 "yes" if all(ok) else ("partly" if any(ok) else "no"),
                 "" if all(ok) else _gain_why(mode, track)))
-    ten = []
+    ten = {}
     for key, bf in out.items():
         for f in ("light", "severe"):
             v = bf[f]["values"]
-            ten.append(v["10"]["rms_error_m"]["mean"] / v[f"{bf[f]['best']:g}"]["rms_error_m"]["mean"])
-    findings.append(_finding("K_R = 10 is good in all four cases (5 and 12 excellent in two, poor in the others)",
-                             "mean eq. 4.1 error at K_R = 10 over the best K_R's, per mode × track × faults: "
-                             + ", ".join(f"{x:.2f}" for x in ten),
-                             "yes" if max(ten) < 1.5 else "partly"))
+            ten[f"{key}/{f}"] = v["10"]["rms_error_m"]["mean"] / v[f"{bf[f]['best']:g}"]["rms_error_m"]["mean"]
+    for mode in ("idealised", "realistic"):
+        sub = {k.split("/", 1)[1]: x for k, x in ten.items() if k.startswith(mode)}
+        findings.append(_finding(
+            "K_R = 10 is good in all four cases (5 and 12 excellent in two, poor in the others)",
+            f"{mode}: mean eq. 4.1 error at K_R = 10 ÷ at the best K_R — "
+            + ", ".join(f"{k.replace('/', ' ')} {x:.2f}" for k, x in sub.items()),
+            "yes" if max(sub.values()) < 1.5 else ("partly" if min(sub.values()) < 1.5 else "no"),
+            "" if max(sub.values()) < 1.5 else "K_R = 10 is within 1.5× of the best in "
+            f"{sum(x < 1.5 for x in sub.values())} of 4 cases"))
     prog = {g: out["realistic/straight"]["light"]["values"][f"{g:g}"]["progress_share"]["median"] for g in gains}
     prog_i = {g: out["idealised/straight"]["light"]["values"][f"{g:g}"]["progress_share"]["median"] for g in gains}
     findings.append(_finding(
@@ -592,12 +615,29 @@ def exp_gain_sweep(cfg: ReproduceConfig) -> dict[str, Any]:
     }
 
 
+def _ranges(values: list[float]) -> str:
+    """[3, 4, 5, 8] → '3–5, 8' (integer runs)."""
+    vs = sorted(values)
+    parts, start = [], 0
+    for k in range(1, len(vs) + 1):
+        if k == len(vs) or vs[k] != vs[k - 1] + 1:
+            parts.append(f"{vs[start]:g}" if k - 1 == start else f"{vs[start]:g}–{vs[k - 1]:g}")
+            start = k
+    return ", ".join(parts)
+
+
 def _gain_why(mode: str, track: str) -> str:
+    return ("gains in the 'not significantly worse' set cannot be told apart with these seeds, and a single run "
+            "(as in the thesis) may pick any of them. " + _gain_mode_why(mode))
+
+
+def _gain_mode_why(mode: str) -> str:
     if mode == "idealised":
         return ("the CDRT offset at the axle leaves the proportional law undamped: larger K_R oscillates "
                 "faster, and which gain 'wins' depends on the noise realisation (see the per-seed spread)")
-    return ("the sensors 3 cm ahead of the axle damp the loop and saturate at ±7 mm, so a higher gain keeps "
-            "helping until the wheels saturate")
+    return ("the PI speed loop rejects the motor noise (the encoders see it), so only the unseen bias is left "
+            "to correct, and a higher gain mostly adds the line sensors' quantisation limit cycle: the lowest "
+            "gain wins under severe faults; all errors stay below 1.5 mm")
 
 
 # --------------------------------------------------------------------------- 6 weight sweep
@@ -700,7 +740,7 @@ def _weight_findings(out: dict, mode: str, pairs: list[float]) -> list[dict[str,
     rows.append(_finding("composite track, severe faults, K_R = 10: only (0,8;0,2) and (0,9;0,1) keep the maximum "
                          "error under 0.01 m",
                          f"{mode}: share of seeds within 0.01 m — {share}",
-                         agree, "" if agree == "yes" else _composite_why(mode)))
+                         agree, "" if agree == "yes" else _composite_why(mode, keep, pairs)))
     return rows
 
 
@@ -710,13 +750,18 @@ def _overlap_verdict(got_a, want_a, got_b=None, want_b=None) -> str:
     return "yes" if hits >= size - 1 else ("partly" if hits else "no")
 
 
-def _composite_why(mode: str) -> str:
+def _composite_why(mode: str, keep: list[float], pairs: list[float]) -> str:
+    lost = [p for p in pairs if p not in keep]
+    text = (f"held by {', '.join(_pair_name(p) for p in keep) or 'no pair'}; not by "
+            f"{', '.join(_pair_name(p) for p in lost) or 'none'}. ")
     if mode == "idealised":
-        return ("at the axle the proportional law is undamped; the composite's R = 0.1 m turns need follow-goal "
-                "to lead, so the deliberative-heavy pairs win, but the bias of the severe fault is only "
-                "corrected by the line term")
-    return ("our sensors see the line 3 cm ahead of the axle (damped) and our motors have a dead band; the "
-            "outcome depends on these, which the thesis' Simulink model did not have")
+        return text + ("The severe fault's constant bias on one wheel is corrected only by the line term "
+                       "(P_line·K_R); with the true offset at the axle and no damping, the more weight on "
+                       "follow-goal, the further the bias pushes the robot. The outcome depends strongly on the "
+                       "noise hold time (see the sensitivity section).")
+    return text + ("Our robot's PI speed loop rejects the motor noise (the encoders see it), leaving the unseen "
+                   "bias, which any line weight of 0.2 or more corrects; the sensors 3 cm ahead of the axle damp "
+                   "the loop. The thesis' Simulink model had neither.")
 
 
 # --------------------------------------------------------------------------- 7 rose (annex G)

@@ -99,10 +99,8 @@ def _missions(r: dict[str, Any], out: Path, name: str, caption: str) -> list[tup
     for ax, (key, s) in zip(axes, series.items()):
         tr = s["track"]
         ax.plot(tr["x"], tr["y"], color=TRACK_COLOUR, lw=4, alpha=0.35, solid_capstyle="round")
-        for (v, run), c in zip(s["runs"].items(), RUN_COLOURS):
-            rec = r["results"][key][v]
-            ax.plot(run["x"], run["y"], color=c, lw=1.0,
-                    label=f"{v}: {rec['points']} pts, max {rec['idealised']['max_error_m'] * 1000:.0f} mm")
+        for run, c in zip(s["runs"].values(), RUN_COLOURS):
+            ax.plot(run["x"], run["y"], run["style"], color=c, lw=1.0, label=run["label"])
         ax.set(aspect="equal", title=key.replace("/", ": ").replace("-", " → "))
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
@@ -114,12 +112,13 @@ def _missions(r: dict[str, Any], out: Path, name: str, caption: str) -> list[tup
 
 def draw_transport(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
     return _missions(r, out, "transport.png", "Transport (Fig. 4.10–4.12): idealised open-loop runs on low "
-                                              "(nodes) and high (control points) precision waypoints.")
+                                              "(nodes) and high (control points) precision waypoints (solid), "
+                                              "and the realistic mission of the first seed (dashed).")
 
 
 def draw_inspection(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
     return _missions(r, out, "inspection.png", "Inspection (Fig. 4.13–4.15): idealised open-loop runs on dense "
-                                               "points.")
+                                               "points (solid) and the realistic mission of the first seed (dashed).")
 
 
 def _sweep_figure(r: dict[str, Any], mode: str, rows: list[tuple[str, str]], lines: list[tuple[str, str, str, str]],
