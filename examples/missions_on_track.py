@@ -29,9 +29,10 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--corners", default="rotate")
     ap.add_argument("--rotation-speed", type=float, default=0.05)
+    ap.add_argument("--reanchor", action="store_true", help="localise at node marks")
     args = ap.parse_args()
     opts = MissionOptions(mode=args.mode, faults=args.faults, corners=args.corners, record_every_s=None,
-                          rotation_speed_m_s=args.rotation_speed)
+                          rotation_speed_m_s=args.rotation_speed, reanchor_at_marks=args.reanchor)
     seeds = range(args.seeds)
     print(f"mode={args.mode} faults={args.faults} corners={args.corners} rotation speed {args.rotation_speed} m/s "
           f"seeds={args.seeds}")

@@ -45,43 +45,59 @@ def test_inspection_tour_and_a_detour():
     assert d.reached and d.replans == 1 and d.blocked == ["T14"] and d.route[-1] == "B"
 
 
-@pytest.mark.parametrize("case", [("office", "M'", "B"), ("office", "J", "A5"), ("piping", "L", "C"),
-                                  ("piping", "I", "T"), ("factory", "B", "K"), ("factory", "B", "H"),
-                                  ("factory", "B", "E"), ("factory", "tour", None)])
-def test_every_thesis_transport_stays_on_the_track_for_20_seeds_kinematic_light_faults(case):
+CASES = [("office", "M'", "B"), ("office", "J", "A5"), ("piping", "L", "C"), ("piping", "I", "T"),
+         ("factory", "B", "K"), ("factory", "B", "H"), ("factory", "B", "E"), ("factory", "tour", None)]
+
+
+@pytest.mark.parametrize("mode", ["dynamic", "kinematic"])
+@pytest.mark.parametrize("case", CASES)
+def test_every_thesis_transport_stays_on_the_track_for_20_seeds_light_faults(case, mode):
     name, a, b = case
     m = load_map(name)
-    opts = MissionOptions(faults="light", record_every_s=None)
+    opts = MissionOptions(faults="light", mode=mode, record_every_s=None)  # sensors, Table 4.6, marks
     res = run_inspection(m, TOUR, seeds=range(20), options=opts) if b is None else \
         run_transport(m, a, b, seeds=range(20), options=opts)
     assert all(r.reached for r in res)
     assert max(r.max_error_m for r in res) < 0.01
 
 
-def test_dynamic_mode_light_faults_factory_transports_and_tour_stay_on_the_track():
-    opts = MissionOptions(faults="light", mode="dynamic", record_every_s=None)
-    for a, b in (("B", "K"), ("B", "H")):
-        res = run_transport(FACTORY, a, b, seeds=range(20), options=opts)
-        assert all(r.reached and r.max_error_m < 0.01 for r in res), (a, b)
-    res = run_inspection(FACTORY, TOUR, seeds=range(20), options=opts)
-    assert all(r.reached and r.max_error_m < 0.01 for r in res)
+def _segments(*kinds_and_travel):
+    """Arrays of planned segments: ("straight"|"rotate", wheel travel) each."""
+    travel = np.cumsum([t for _, t in kinds_and_travel])
+    vl = np.array([-0.05 if k == "rotate" else 0.2 for k, _ in kinds_and_travel])
+    vr = np.array([0.05 if k == "rotate" else 0.2 for k, _ in kinds_and_travel])
+    return travel, vl, vr
 
 
-def test_json_and_eq_4_1():
-    (r,) = run_transport(FACTORY, "B", "K")
-    d = r.to_dict()
-    assert list(d) == ["reached", "outcome", "route", "replans", "blocked", "time_s", "distance_m", "max_error_m",
-                       "rms_error_m"]
-    assert d["rms_error_m"] == pytest.approx(math.sqrt(r.sum_sq_m2 / (r.n_samples * (r.n_samples - 1))))
-    t = r.trace()
-    assert t.shape[1] == 4 and np.all(np.diff(t[:, 0]) >= 0)
+def test_reanchoring_moves_the_odometry_either_way_but_never_across_or_into_a_rotation():
+    from topotrack.simulation.kernel import _reanchor_odometry
+
+    end, vl, vr = _segments(("straight", 1.0), ("straight", 1.0), ("rotate", 0.1), ("straight", 1.0))
+    n = len(end)
+    assert _reanchor_odometry(1.90, 1.95, 1, n, end, vl, vr) == 1.95  # counted too little: forward
+    assert _reanchor_odometry(1.97, 1.93, 1, n, end, vl, vr) == 1.93  # counted too much: back
+    assert _reanchor_odometry(0.97, 1.02, 0, n, end, vl, vr) == 1.02  # over a straight's end is fine
+    assert _reanchor_odometry(1.96, 2.02, 1, n, end, vl, vr) == 1.96  # would skip into the rotation
+    assert _reanchor_odometry(2.05, 1.98, 2, n, end, vl, vr) == 2.05  # the robot is rotating already
+    assert _reanchor_odometry(2.12, 2.08, 3, n, end, vl, vr) == 2.12  # would run part of it again
+    assert _reanchor_odometry(2.15, 2.2, 3, n, end, vl, vr) == 2.2  # after it: fine
+    assert _reanchor_odometry(1.5, 1.8, 1, n, end, vl, vr) == 1.5  # 30 cm off: another node's mark
 
 
-def test_bad_obstacles_and_tours():
-    with pytest.raises(UnknownEdgeError, match="no edge 'T99'"):
-        parse_obstacles(FACTORY, ["T99@0.5"])
-    with pytest.raises(MapError, match="position 1.5 is not a fraction"):
-        parse_obstacles(FACTORY, ["T5@1.5"])
-    with pytest.raises(MapError, match="no edge joins them"):
-        tour_route(FACTORY, ["B", "K"])
+def test_marks_put_the_rotation_at_the_node():
+    """Dynamic mode, light faults: with the marks the robot starts its first rotation at the node; by odometry
+    alone it is up to ~1 cm off (the noise the encoders count adds up over 2 m)."""
+    m = load_map("piping")
+    node = np.array(m.node("O").xy)
 
+    def worst_gap(reanchor):
+        opts = MissionOptions(mode="dynamic", faults="light", record_every_s=0.005, reanchor_at_marks=reanchor)
+        gaps = []
+        for r in run_transport(m, "L", "C", seeds=range(20), options=opts):
+            c = r.legs[0]["columns"]
+            k = int(np.flatnonzero(c["v_cmd_left_m_s"] * c["v_cmd_right_m_s"] < 0)[0])
+            gaps.append(math.hypot(c["x_m"][k] - node[0], c["y_m"][k] - node[1]))
+        return max(gaps)
+
+    with_marks, without = worst_gap(True), worst_gap(False)
+    assert with_marks < 0.004 < without

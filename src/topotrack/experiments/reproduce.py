@@ -86,13 +86,14 @@ def idealised_config(record_every_s: float | None = None) -> SimConfig:
 
 def realistic_config(record_every_s: float | None = None) -> SimConfig:
     """Our robot: dynamic motors, odometry schedule, line sensors; stops and alerts when lost."""
-    return SimConfig(mode="dynamic", schedule="odometry", offset_source="sensors", record_every_s=record_every_s)
+    return SimConfig(mode="dynamic", schedule="odometry", offset_source="sensors", record_every_s=record_every_s,
+                     reanchor_at_marks=True)
 
 
 MODES_TEXT = {
     "idealised": "idealised (thesis): kinematic robot, plan by time, follow-line fed the true offset at the axle",
-    "realistic": "realistic (ours): PMDC motors + PI speed loop + dead band, plan by odometry, follow-line fed "
-                 "by the two line sensors, stop and alert when the line is lost for 2 s",
+    "realistic": "realistic (ours): PMDC motors + PI speed loop + dead band, plan by odometry re-anchored at "
+                 "node marks, follow-line fed by the two line sensors, stop and alert when the line is lost for 2 s",
 }
 
 

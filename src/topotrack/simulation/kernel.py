@@ -239,6 +239,36 @@ def _record(r, t, x, y, th, xe, ye, the, vc_l, vc_r, vl, vr, e_a, s_a, e_s, read
 
 
 @njit(cache=True)
+def _is_rotation(k, seg_vl, seg_vr):
+    return seg_vl[k] * seg_vr[k] < 0.0 and abs(seg_vl[k] + seg_vr[k]) < 1e-12
+
+
+@njit(cache=True)
+def _reanchor_odometry(odo, target, seg, n_seg, seg_travel_end, seg_vl, seg_vr):
+    """The odometry re-anchored at a node mark: ``target``, unless that moves it across or into a
+    rotation in place (which would skip part of it or run it twice) or by more than 10 cm of wheel
+    travel (a mark mistaken for another node's)."""
+    if abs(target - odo) > 0.1 or n_seg == 0:
+        return odo
+    lo = min(odo, target)
+    hi = max(odo, target)
+    k = min(seg, n_seg - 1)
+    while k >= 0:  # the current segment and those before it that reach into (lo, hi)
+        start = seg_travel_end[k - 1] if k > 0 else 0.0
+        if seg_travel_end[k] <= lo:
+            break
+        if start < hi and _is_rotation(k, seg_vl, seg_vr):
+            return odo
+        k -= 1
+    k = min(seg, n_seg - 1) + 1
+    while k < n_seg and seg_travel_end[k - 1] < hi:  # the segments after it that begin before hi
+        if _is_rotation(k, seg_vl, seg_vr):
+            return odo
+        k += 1
+    return target
+
+
+@njit(cache=True)
 def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_x, node_y, node_odo, obstacles,
                   seg_t_end, seg_travel_end, seg_vl, seg_vr, poly, out, rec):
     dt = sp[DT]
@@ -397,12 +427,13 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
                     best_d = d
                     best_j = j
             if best_j >= 0:
-                xe = node_x[best_j] - fwd * math.cos(the)
-                ye = node_y[best_j] - fwd * math.sin(the)
+                # the sensors meet the mark's near edge: the axle is a sensor lead plus half a mark short
+                lead = fwd + sp[MARK_HALF_LENGTH]
+                xe = node_x[best_j] - lead * math.cos(the)
+                ye = node_y[best_j] - lead * math.sin(the)
                 if node_odo[best_j] >= 0.0:
-                    # the axle is one sensor lead short of the node; odometry only moves forward
-                    # (moving it back would run part of a segment, e.g. a rotation, twice)
-                    odo = max(odo, node_odo[best_j] - 2.0 * fwd)
+                    odo = _reanchor_odometry(odo, node_odo[best_j] - 2.0 * lead, seg, n_seg, seg_travel_end,
+                                             seg_vl, seg_vr)
                 next_node = best_j + 1
         was_mark = seen_mark
         if source == 0:

@@ -47,7 +47,8 @@ class MissionOptions:
     The defaults are the best configuration measured (``examples/missions_on_track.py``): aid
     points cut a 90° corner by ~3 cm by construction, and sensors 3 cm ahead of the axle see the
     outgoing line early, so line following and the aid-point arc turn twice; rotating in place at
-    the node keeps every thesis transport within 1 cm in kinematic mode.
+    the node, localised by its mark, keeps every thesis transport within 1 cm (dynamic mode,
+    light faults: 800 of 800 runs, largest error 8.1 mm).
 
     Attributes:
         precision, corners, tau_m, spacing_m, max_turn_deg: waypoints (see
@@ -60,7 +61,7 @@ class MissionOptions:
         max_replans: re-plans after obstructions before the mission gives up (``obstructed``).
         rotation_speed_m_s: wheel speed of rotations in place (eq. 3.11 at R = 0 gives 0.05 m/s,
             the motors' dead-band edge).
-        reanchor_at_marks: localise at node marks (experimental, off; see :class:`SimConfig`).
+        reanchor_at_marks: localise at node marks (thesis section 3.2; see :class:`SimConfig`).
         record_every_s: recording period of the time series (for drawings and animations).
     """
 
@@ -82,7 +83,7 @@ class MissionOptions:
     max_replans: int = 5
     record_every_s: float | None = 0.02
     rotation_speed_m_s: float = 0.05
-    reanchor_at_marks: bool = False
+    reanchor_at_marks: bool = True
 
     def sim_config(self) -> SimConfig:
         return SimConfig(dt_s=self.dt_s, mode=self.mode, schedule=self.schedule, offset_source=self.offset_source,

@@ -52,12 +52,14 @@ class SimConfig:
         bumper_m: distance from the axle to the bump switches [m].
         gain_width_m: w in eq. 3.15–3.16 [m]; ``None``: the profile's line width.
         floor_fraction: a reading above floor − this × contrast counts as "floor".
-        reanchor_at_marks: EXPERIMENTAL, off by default. When the sensors perceive a node's
-            mark (both readings in its grey band), re-anchor the estimated pose and (forward only)
-            the odometry to that node — the thesis' localisation, section 3.2. It halves the
-            dead-reckoning error on the factory tour, but in this version it also makes that tour
-            end "lost" without any fault (the odometry correction interferes with rotations in
-            place); not yet fit for use.
+        reanchor_at_marks: localise at node marks, the thesis' section 3.2 (off here, on in
+            missions). When the sensors meet a node's mark (both readings in its grey band), the
+            estimated pose is set to the node less the sensors' lead plus half a mark, and the
+            odometry to the planned travel at that point — forwards or backwards, but never across a
+            rotation in place and never by more than 10 cm of wheel travel. It removes the
+            along-track dead-reckoning error before each corner, which a 90° rotation would
+            otherwise turn into lateral error (1 cm short over 2 m puts the robot 1 cm beside
+            the outgoing line).
     """
 
     dt_s: float = 0.001
