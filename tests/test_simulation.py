@@ -201,3 +201,24 @@ def test_bad_inputs():
         simulate(plan, path, seeds=[1, 2, 3], k_r=[1.0, 2.0])
     with pytest.raises(ValueError, match="unknown fault preset 'heavy'"):
         simulate(plan, path, faults="heavy")
+
+
+def test_progress_is_reported_from_zero_to_one_without_changing_the_run():
+    from topotrack.maps import load_map
+    from topotrack.maps.track import TrackPath
+    from topotrack.planning.routes import plan_route
+    from topotrack.planning.trajectory import plan_trajectory
+    from topotrack.planning.waypoints import route_waypoints
+    from topotrack.simulation import SimConfig, simulate
+
+    m = load_map("straight")
+    route = plan_route(m, "S", "E")
+    plan = plan_trajectory(route_waypoints(m, route), start_heading=1.5707963267948966)
+    path = TrackPath.from_route(m, route)
+    cfg = SimConfig(mode="dynamic", record_every_s=None)
+    seen = []
+    watched = simulate(plan, path, seeds=range(64), faults="light", config=cfg, progress=seen.append)
+    plain = simulate(plan, path, seeds=range(64), faults="light", config=cfg)
+    assert seen[-1] == 1.0 and all(0.0 <= f <= 1.0 for f in seen)
+    assert seen == sorted(seen)
+    assert np.array_equal(watched.final_pose, plain.final_pose)

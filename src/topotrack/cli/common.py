@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from functools import wraps
 from typing import Any, TypeVar
 
@@ -43,6 +44,23 @@ def reports_errors(func: F) -> F:
 def print_json(obj: Any) -> None:
     """Exactly one JSON object on stdout."""
     sys.stdout.write(json.dumps(obj, allow_nan=False) + "\n")
+
+
+@contextmanager
+def leg_progress(title: str) -> Iterator[Callable[[str, float], None]]:
+    """A progress bar on stderr for a mission: yields the ``progress(leg, fraction)`` callback."""
+    from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
+
+    with Progress(TextColumn("{task.description}"), BarColumn(), TaskProgressColumn(), TimeElapsedColumn(),
+                  console=err_console, transient=True) as bar:
+        tasks: dict[str, Any] = {}
+
+        def update(leg: str, fraction: float) -> None:
+            if leg not in tasks:
+                tasks[leg] = bar.add_task(f"{title}: {leg}", total=1.0)
+            bar.update(tasks[leg], completed=fraction)
+
+        yield update
 
 
 def split_list(value: str | None) -> list[str]:

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from .common import err_console, out_console, print_json, reports_errors, split_list
+from .common import err_console, leg_progress, out_console, print_json, reports_errors, split_list
 
 Faults = Annotated[str, typer.Option("--faults", help="Motor faults: none, light or severe (thesis 4.6).")]
 Seed = Annotated[int, typer.Option("--seed", help="Random seed of the run.")]
@@ -94,13 +94,14 @@ def run_command(
     profile = load_profile(robot)
     opts = _options(faults, mode, kr, weights, precision, corners, offset, 0.02 if (png or gif) else 0.05)
     obstacles = parse_obstacles(m, obstacle or [])
-    with err_console.status(f"simulating {m.name} {start} → {goal} …"):
+    with leg_progress(f"simulating {m.name}") as progress:
         if no_memory:
-            (result,) = run_transport(m, start, goal, seeds=[seed], obstacles=obstacles, options=opts, profile=profile)
+            (result,) = run_transport(m, start, goal, seeds=[seed], obstacles=obstacles, options=opts, profile=profile,
+                                      progress=progress)
         else:
             with RouteMemory(memory) as mem:
                 (result,) = run_transport(m, start, goal, seeds=[seed], obstacles=obstacles, options=opts,
-                                          profile=profile, memory=mem)
+                                          profile=profile, memory=mem, progress=progress)
     _report(m, result, obstacles, png, gif, json_out)
 
 
@@ -122,6 +123,7 @@ def inspect_command(
     opts = _options(faults, mode, kr, weights, precision, corners, offset, 0.02 if (png or gif) else 0.05)
     obstacles = parse_obstacles(m, obstacle or [])
     nodes = split_list(tour)
-    with err_console.status(f"simulating the {m.name} tour ({len(nodes)} nodes) …"):
-        (result,) = run_inspection(m, nodes, seeds=[seed], obstacles=obstacles, options=opts, profile=profile)
+    with leg_progress(f"simulating the {m.name} tour") as progress:
+        (result,) = run_inspection(m, nodes, seeds=[seed], obstacles=obstacles, options=opts, profile=profile,
+                                   progress=progress)
     _report(m, result, obstacles, png, gif, json_out)

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -194,6 +194,27 @@ def _turn_ahead(path: TrackPath, lookahead: int = 25, min_turn_deg: float = 5.0)
     return out
 
 
+def _run_watched(kernel: Callable, args: tuple, out: np.ndarray, duration_s: float,
+                 progress: Callable[[float], None]) -> None:
+    """Run the kernel (it releases the GIL) while a helper thread reports its progress."""
+    import threading
+
+    stop = threading.Event()
+
+    def watch() -> None:
+        while not stop.wait(0.1):
+            progress(float(np.mean(np.minimum(out[:, L.T_END] / duration_s, 1.0))))
+
+    watcher = threading.Thread(target=watch, name="topotrack-progress", daemon=True)
+    watcher.start()
+    try:
+        kernel(*args)
+    finally:
+        stop.set()
+        watcher.join()
+    progress(1.0)
+
+
 def simulate(
     plan: TrajectoryPlan,
     path: TrackPath,
@@ -207,6 +228,7 @@ def simulate(
     start_pose: tuple[float, float, float] | Sequence[tuple[float, float, float]] | None = None,
     obstacles_s: Sequence[float] = (),
     calibration: LineCalibration | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> SimResult:
     """Simulate a batch of robots driving ``plan`` on ``path``.
 
@@ -228,6 +250,9 @@ def simulate(
         obstacles_s: arc lengths along ``path`` where obstacles stand [m].
         calibration: ΔM→ΔS calibration of the line sensors; default the profile's
             ``[line_calibration]`` if it has one, else the fit to Table 4.1.
+        progress: called about ten times a second from a helper thread with the fraction done
+            (simulated time over the plan's duration, averaged over the batch, 0…1), and with 1.0
+            at the end.
     """
     from .kernel import run_batch
 
@@ -297,12 +322,16 @@ def simulate(
     t0 = time.perf_counter()
     node_s = np.asarray(path.node_s, dtype=float)
     node_xy = np.array([path.point_at(v) for v in node_s]).reshape(-1, 2)
-    run_batch(sp, rp, seeds_u, k_init, px, py, np.asarray(path.s), _turn_ahead(path), node_s,
-              np.ascontiguousarray(node_xy[:, 0]), np.ascontiguousarray(node_xy[:, 1]),
-              _node_odometry(plan, node_xy) if cfg.reanchor_at_marks else -np.ones(len(node_s)),
-              np.sort(np.asarray(obstacles_s, dtype=float)), seg_t_end, seg_travel_end,
-              np.ascontiguousarray(a["v_left"]), np.ascontiguousarray(a["v_right"]),
-              np.array(cal.coefficients, dtype=float), out, rec, written)
+    args = (sp, rp, seeds_u, k_init, px, py, np.asarray(path.s), _turn_ahead(path), node_s,
+            np.ascontiguousarray(node_xy[:, 0]), np.ascontiguousarray(node_xy[:, 1]),
+            _node_odometry(plan, node_xy) if cfg.reanchor_at_marks else -np.ones(len(node_s)),
+            np.sort(np.asarray(obstacles_s, dtype=float)), seg_t_end, seg_travel_end,
+            np.ascontiguousarray(a["v_left"]), np.ascontiguousarray(a["v_right"]),
+            np.array(cal.coefficients, dtype=float), out, rec, written)
+    if progress is None:
+        run_batch(*args)
+    else:
+        _run_watched(run_batch, args, out, max(plan.duration_s, cfg.dt_s), progress)
     wall = time.perf_counter() - t0
 
     n_err = np.maximum(out[:, L.N_ERR], 2)

@@ -356,6 +356,8 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
     fwd = sp[SENS_FORWARD]
 
     for step in range(n_steps):
+        if (step & 1023) == 0:
+            out[i, T_END] = t  # progress, for a caller watching from another thread (final value below)
         # ---- perception --------------------------------------------------------------------------
         cth = math.cos(th)
         sth = math.sin(th)
@@ -623,7 +625,7 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
     return k_rec  # number of records written
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, nogil=True)
 def run_batch(sp, rp, seeds, k_init, px, py, ps, turn_ahead, node_s, node_x, node_y, node_odo, obstacles, seg_t_end,
               seg_travel_end, seg_vl, seg_vr, poly, out, rec, n_written):
     """Simulate every robot of the batch (rows of ``rp``); results into ``out``, ``rec`` and ``n_written``."""

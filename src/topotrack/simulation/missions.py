@@ -17,7 +17,7 @@ edges); only robots whose missions diverge are simulated in separate groups.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
@@ -37,6 +37,9 @@ if TYPE_CHECKING:
     from ..planning.memory import RouteMemory
     from ..robot import RobotProfile
     from .result import SimResult
+
+#: A progress callback: (leg being driven, e.g. "B → K", fraction of it simulated 0…1).
+Progress = Callable[[str, float], None]
 
 __all__ = ["MissionOptions", "MissionResult", "run_transport", "run_inspection", "parse_obstacles", "tour_route"]
 
@@ -206,7 +209,7 @@ def _leg_seed(seed: int, leg: int) -> int:
 
 
 def _drive(m: TopoMap, robots: list[_Robot], route: Route, options: MissionOptions, profile: RobotProfile | None,
-           obstacles: dict[str, list[float]], first_heading: float | None
+           obstacles: dict[str, list[float]], first_heading: float | None, progress: Progress | None = None
            ) -> tuple[SimResult, TrackPath, list[tuple[float, str]]]:
     path = TrackPath.from_route(m, route)
     w = route_waypoints(m, route, precision=options.precision, corners=options.corners, tau_m=options.tau_m,
@@ -217,7 +220,9 @@ def _drive(m: TopoMap, robots: list[_Robot], route: Route, options: MissionOptio
     obs = _obstacles_on(path, obstacles)
     res = simulate(plan, path, seeds=[_leg_seed(r.seed, r.leg) for r in robots], k_r=options.k_r,
                    weights=options.weights, faults=options.faults, config=options.sim_config(), profile=profile,
-                   start_pose=[r.pose for r in robots], obstacles_s=[s for s, _ in obs])
+                   start_pose=[r.pose for r in robots], obstacles_s=[s for s, _ in obs],
+                   progress=None if progress is None else
+                   (lambda f: progress(f"{route.nodes[0]} → {route.nodes[-1]}", f)))
     return res, path, obs
 
 
@@ -254,7 +259,7 @@ def _account(r: _Robot, res: SimResult, k: int, kind: str, route: Route | None) 
 
 
 def _run(m: TopoMap, robots: list[_Robot], options: MissionOptions, profile: RobotProfile | None,
-         obstacles: dict[str, list[float]], goal_of: Any) -> list[MissionResult]:
+         obstacles: dict[str, list[float]], goal_of: Any, progress: Progress | None = None) -> list[MissionResult]:
     first = True
     while True:
         active = [r for r in robots if not r.done]
@@ -272,7 +277,7 @@ def _run(m: TopoMap, robots: list[_Robot], options: MissionOptions, profile: Rob
                 heading = m.tracks[e0.id].heading_at(0.0, reversed=e0.reversed)  # starts on the line
                 for r in group:
                     r.pose = (r.pose[0], r.pose[1], heading)
-            res, path, obs = _drive(m, group, route, options, profile, obstacles, heading)
+            res, path, obs = _drive(m, group, route, options, profile, obstacles, heading, progress)
             for k, r in enumerate(group):
                 _account(r, res, k, "drive", route)
                 out = str(res.outcome[k])
@@ -332,8 +337,11 @@ def run_transport(
     options: MissionOptions | None = None,
     profile: RobotProfile | None = None,
     memory: RouteMemory | None = None,
+    progress: Progress | None = None,
 ) -> list[MissionResult]:
-    """Plan START→GOAL (route memory first, if given), drive it, escalate failures; one result per seed."""
+    """Plan START→GOAL (route memory first, if given), drive it, escalate failures; one result per seed.
+
+    ``progress(leg, fraction)`` is called while each leg is simulated (see :func:`simulate`)."""
     from ..planning.memory import plan as plan_with_memory
 
     options = options or MissionOptions()
@@ -346,7 +354,7 @@ def run_transport(
         return results
     n0 = m.node(start)
     robots = [_Robot(s, start, (n0.x, n0.y, 0.0), [route], [], results[k]) for k, s in enumerate(seeds)]
-    return _run(m, robots, options, profile, obstacles, lambda r: goal)
+    return _run(m, robots, options, profile, obstacles, lambda r: goal, progress)
 
 
 def run_inspection(
@@ -357,8 +365,11 @@ def run_inspection(
     obstacles: dict[str, list[float]] | None = None,
     options: MissionOptions | None = None,
     profile: RobotProfile | None = None,
+    progress: Progress | None = None,
 ) -> list[MissionResult]:
-    """Drive the tour (node list) on dense points; an obstructed edge is detoured to the tour's next node."""
+    """Drive the tour (node list) on dense points; an obstructed edge is detoured to the tour's next node.
+
+    ``progress(leg, fraction)`` is called while each leg is simulated."""
     options = options or MissionOptions()
     obstacles = obstacles or {}
     route = tour_route(m, tour)
@@ -377,4 +388,4 @@ def run_inspection(
         return nxt
 
     robots = [_Robot(s, tour[0], (n0.x, n0.y, 0.0), [route], [], results[k]) for k, s in enumerate(seeds)]
-    return _run(m, robots, options, profile, obstacles, goal_of)
+    return _run(m, robots, options, profile, obstacles, goal_of, progress)
