@@ -17,6 +17,12 @@ Tie-break (routes of equal cost are common on these maps), two documented rules:
     first; a parent is replaced only on a strictly smaller distance, edges scanned in table
     order, each edge's forward direction before its backward one.
 
+Engines: the first queries on a map run in pure Python (``heapq``); from the
+``COMPILED_AFTER``-th on — or at once if numba is imported already, e.g. by the simulator —
+a numba-compiled Dijkstra with the same rules and the same results takes over (about 20 µs a
+query on the office map instead of 60). Maps over ``LARGE_MAP_NODES`` nodes are planned with
+scipy.sparse.csgraph (default rule: least cost, then fewer edges through a 1e-9 per-edge bias).
+
 >>> from topotrack.maps import load_map
 >>> r = plan_route(load_map("piping"), "Q", "H")
 >>> r.nodes, [str(e) for e in r.edges]
@@ -29,6 +35,7 @@ from __future__ import annotations
 
 import heapq
 import math
+import sys
 
 import numpy as np
 from collections.abc import Callable, Iterable
@@ -94,7 +101,10 @@ class Route:
 
 
 class _Graph:
-    """Adjacency of a map by node index: per node, (neighbour, edge index, reversed) in edge-table order."""
+    """Adjacency of a map by node index: per node, (neighbour, edge index, reversed) in edge-table order.
+
+    Also as CSR arrays (``indptr``, ``nbr``, ``edge``, ``rev``; per entry its default ``weight``,
+    −1 for a closed direction) for the compiled engine."""
 
     def __init__(self, m: TopoMap):
         self.names = [n.name for n in m.nodes]
@@ -106,6 +116,22 @@ class _Graph:
             self.adj[b].append((a, k, True))
         self.index = index
         self.default_weights = [(e.forward_weight, e.backward_weight) for e in m.edges]
+        flat = [entry for row in self.adj for entry in row]
+        self.indptr = np.cumsum([0] + [len(row) for row in self.adj], dtype=np.int64)
+        self.nbr = np.array([v for v, _, _ in flat], dtype=np.int64)
+        self.edge = np.array([k for _, k, _ in flat], dtype=np.int64)
+        self.rev = np.array([r for _, _, r in flat], dtype=np.bool_)
+        self.weight = self.entry_weights(self.default_weights)
+        n, e = len(self.names), len(flat)
+        self.packed = np.concatenate([[n, e], self.indptr, self.nbr, 2 * self.edge + self.rev]).astype(np.int64)
+        ids = [ed.id for ed in m.edges]
+        self.route_edges = [RouteEdge(ids[c >> 1], bool(c & 1)) for c in range(2 * len(ids))]
+        self.queries = 0
+
+    def entry_weights(self, w: list[tuple[float | None, float | None]]) -> np.ndarray:
+        """Per CSR entry, its weight from per-edge (forward, backward) pairs (−1: closed)."""
+        pairs = np.array([(-1.0 if f is None else f, -1.0 if b is None else b) for f, b in w], dtype=float)
+        return pairs[self.edge, self.rev.astype(np.int64)] if len(self.edge) else np.zeros(0)
 
 
 def _cached(m: TopoMap, key: str, build: Callable) -> Any:
@@ -196,6 +222,42 @@ def _dijkstra_thesis(g: _Graph, w: list, source: int, target: int | None):
 
 
 _ENGINES = {"default": _dijkstra_default, "thesis": _dijkstra_thesis}
+#: Queries on one map answered in pure Python before the compiled engine takes over (unless numba
+#: is imported already): a single query from the command line does not pay numba's import.
+COMPILED_AFTER = 8
+
+
+def _compiled(g: _Graph, weight: np.ndarray, source: int, target: int | None, tie_break: str):
+    from ._compiled import dijkstra
+
+    dist, pnode, pedge, prev = dijkstra(g.indptr, g.nbr, weight, g.edge, g.rev, source,
+                                        -1 if target is None else target, tie_break == "thesis", _REL_TOL)
+    parent = [None if p < 0 else (p, k, r) for p, k, r in zip(pnode.tolist(), pedge.tolist(), prev.tolist())]
+    return dist.tolist(), parent
+
+
+def _use_compiled(g: _Graph) -> bool:
+    g.queries += 1
+    return g.queries > COMPILED_AFTER or "numba" in sys.modules
+
+
+_COMPILED_ROUTE: list[Callable] = []  # the compiled query, imported on first use
+
+
+def _compiled_route() -> Callable:
+    if not _COMPILED_ROUTE:
+        from ._compiled import route
+
+        _COMPILED_ROUTE.append(route)
+    return _COMPILED_ROUTE[0]
+
+
+def _solve(g: _Graph, w: list | None, source: int, target: int | None, tie_break: str):
+    """Dijkstra (the whole tree, or up to ``target``) by the rule ``tie_break``; ``w`` = per-edge
+    weight pairs (``None``: the map's)."""
+    if _use_compiled(g):
+        return _compiled(g, g.weight if w is None else g.entry_weights(w), source, target, tie_break)
+    return _ENGINES[tie_break](g, g.default_weights if w is None else w, source, target)
 
 
 def _check_tie_break(tie_break: str) -> Callable:
@@ -241,14 +303,25 @@ def plan_route(
         UnknownEdgeError: a ``blocked`` id is not an edge.
         NoRouteError: the goal cannot be reached; names start, goal and the blocked edges.
     """
-    engine = _check_tie_break(tie_break)
+    _check_tie_break(tie_break)
     s, t = m.node_index(start), m.node_index(goal)
     blocked_set = _blocked_set(m, blocked)
     if len(m.nodes) > LARGE_MAP_NODES and tie_break == "default":
         return _plan_large(m, s, t, start, goal, weight, blocked_set)
     g = _graph(m)
-    w = g.default_weights if weight is None and not blocked_set else _weights(m, weight, blocked_set)
-    dist, parent = engine(g, w, s, t)
+    w = None if weight is None and not blocked_set else _weights(m, weight, blocked_set)
+    blocked_ids = tuple(sorted(blocked_set))
+    if _use_compiled(g):
+        cost, path = _compiled_route()(g.packed, g.weight if w is None else g.entry_weights(w), s, t, tie_break == "thesis",
+                           _REL_TOL)
+        if not path.shape[0]:
+            raise NoRouteError(m.name, start, goal, blocked_set)
+        k = (path.shape[0] + 1) // 2
+        p = path.tolist()
+        names, redges = g.names, g.route_edges
+        return Route(m.name, tuple([names[i] for i in p[:k]]), tuple([redges[c] for c in p[k:]]), cost,
+                     blocked=blocked_ids)
+    dist, parent = _ENGINES[tie_break](g, g.default_weights if w is None else w, s, t)
     if math.isinf(dist[t]):
         raise NoRouteError(m.name, start, goal, blocked_set)
     nodes = [t]
@@ -262,7 +335,7 @@ def plan_route(
         nodes=tuple(g.names[i] for i in reversed(nodes)),
         edges=tuple(reversed(edges)),
         cost=float(dist[t]),
-        blocked=tuple(sorted(blocked_set)),
+        blocked=blocked_ids,
     )
 
 
@@ -274,35 +347,57 @@ class _Sparse:
 
         index = m._node_index
         n = len(m.nodes)
-        w = _weights(m, weight, blocked)
-        size = sum((wf is not None) + (wb is not None) for wf, wb in w)
-        rows = np.empty(size, dtype=np.int64)
-        cols = np.empty(size, dtype=np.int64)
-        vals = np.empty(size)
-        eid = np.empty(size, dtype=np.int64)
-        rev = np.empty(size, dtype=np.bool_)
-        j = 0
-        for k, (e, (wf, wb)) in enumerate(zip(m.edges, w)):
-            a, b = index[e.start], index[e.end]
-            if wf is not None:
-                rows[j], cols[j], vals[j], eid[j], rev[j] = a, b, wf, k, False
-                j += 1
-            if wb is not None:
-                rows[j], cols[j], vals[j], eid[j], rev[j] = b, a, wb, k, True
-                j += 1
+        edges = m.edges
+        count = len(edges)
+        # int32 indices, as csgraph uses them (int64 ones would be copied on every query)
+        itype = np.int32 if max(n, count) < 2**31 - 1 else np.int64
+        a = np.fromiter((index[e.start] for e in edges), dtype=itype, count=count)
+        b = np.fromiter((index[e.end] for e in edges), dtype=itype, count=count)
+        if weight is None:
+            nan = math.nan
+            wf = np.fromiter((nan if e.forward_weight is None else e.forward_weight for e in edges), float, count)
+            wb = np.fromiter((nan if e.backward_weight is None else e.backward_weight for e in edges), float, count)
+            if blocked:
+                hide = np.fromiter((e.id in blocked for e in edges), dtype=np.bool_, count=count)
+                wf[hide] = wb[hide] = nan
+        else:
+            pairs = _weights(m, weight, blocked)
+            wf = np.array([math.nan if f is None else f for f, _ in pairs], dtype=float)
+            wb = np.array([math.nan if r is None else r for _, r in pairs], dtype=float)
+        k = np.arange(count, dtype=itype)
+        okf, okb = ~np.isnan(wf), ~np.isnan(wb)
+        rows = np.concatenate([a[okf], b[okb]])
+        cols = np.concatenate([b[okf], a[okb]])
+        del a, b
+        vals = np.concatenate([wf[okf], wb[okb]])
+        del wf, wb
+        eid = np.concatenate([k[okf], k[okb]])
+        rev = np.concatenate([np.zeros(int(okf.sum()), dtype=np.bool_), np.ones(int(okb.sum()), dtype=np.bool_)])
+        del k, okf, okb
+        size = len(rows)
         positive = vals[vals > 0]
         eps = 1e-9 * (float(positive.min()) if len(positive) else 1.0)
+        del positive
         # csgraph treats explicit zeros as missing edges: every edge gets at least eps (the hop tie-break)
-        order = np.lexsort((vals, cols, rows))
-        rows, cols, vals, eid, rev = rows[order], cols[order], vals[order], eid[order], rev[order]
+        order = np.lexsort((rev, eid, vals, cols, rows))  # equal cost: the first in edge-table order
+        rows = rows[order]  # one array at a time: the peak memory holds one copy, not five
+        cols = cols[order]
+        vals = vals[order]
+        eid = eid[order]
+        rev = rev[order]
+        del order
         keep = np.ones(size, dtype=bool)
         keep[1:] = (rows[1:] != rows[:-1]) | (cols[1:] != cols[:-1])  # cheapest of parallel edges
-        rows, cols, vals, self.eid, self.rev = rows[keep], cols[keep], vals[keep], eid[keep], rev[keep]
-        indptr = np.zeros(n + 1, dtype=np.int64)
-        np.add.at(indptr, rows + 1, 1)
-        np.cumsum(indptr, out=indptr)
+        if not keep.all():
+            rows, cols, vals, eid, rev = rows[keep], cols[keep], vals[keep], eid[keep], rev[keep]
+        del keep
+        self.eid, self.rev = eid, rev
+        indptr = np.zeros(n + 1, dtype=itype)
+        np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+        del rows
         # rows are sorted and, within a row, columns are sorted: the arrays are CSR already
-        self.matrix = csr_matrix((vals + eps, cols, indptr), shape=(n, n))
+        vals += eps
+        self.matrix = csr_matrix((vals, cols, indptr), shape=(n, n), copy=False)
         self.cols = cols
         self.indptr = indptr
 
@@ -342,7 +437,7 @@ def shortest_costs(
 ) -> dict[str, float]:
     """Least cost from ``source`` to every node it reaches (unreachable nodes are left out)."""
     g = _graph(m)
-    dist, _ = _dijkstra_default(g, _weights(m, weight, _blocked_set(m, blocked)), m.node_index(source), None)
+    dist, _ = _solve(g, _weights(m, weight, _blocked_set(m, blocked)), m.node_index(source), None, "default")
     return {g.names[i]: d for i, d in enumerate(dist) if not math.isinf(d)}
 
 
