@@ -82,7 +82,8 @@ def _seg_dist2(px, py, k, x, y):
 def locate(px, py, ps, turn_ahead, k, x, y, window):
     """Nearest path segment to (x, y) found by walking from segment ``k`` (at most ``window`` steps).
 
-    Returns (segment, progress s [m], signed offset [m, left positive], path heading [rad]).
+    Returns (segment, progress s [m], signed offset [m, left positive]); the path's heading
+    there is :func:`_heading` of the segment.
     Walking locally is what keeps the match on the stretch being driven at a crossing.
     ``turn_ahead[k]`` marks segments with a corner within the look-ahead: only there can a
     small rise in distance hide a closer stretch just past the corner.
@@ -131,11 +132,16 @@ def locate(px, py, ps, turn_ahead, k, x, y, window):
     t_raw = ((x - px[k]) * dx + (y - py[k]) * dy) / l2 if l2 > 0.0 else 0.0
     if l2 > 0.0 and ((k == 0 and t_raw < 0.0) or (k == last and t_raw > 1.0)):
         # before the start or past the end: the offset from the path's end line, not from its end point
-        return k, ps[k] + t_raw * (ps[k + 1] - ps[k]), cross / math.sqrt(l2), math.atan2(dy, dx)
+        return k, ps[k] + t_raw * (ps[k + 1] - ps[k]), cross / math.sqrt(l2)
     off = math.sqrt(best)
     if cross < 0.0:
         off = -off
-    return k, ps[k] + bt * (ps[k + 1] - ps[k]), off, math.atan2(dy, dx)
+    return k, ps[k] + bt * (ps[k + 1] - ps[k]), off
+
+
+@njit(cache=True, inline="always")
+def _heading(px, py, k):
+    return math.atan2(py[k + 1] - py[k], px[k + 1] - px[k])
 
 
 @njit(cache=True, inline="always")
@@ -150,7 +156,9 @@ def _arc(x, y, th, vl, vr, dt, l):
     v = 0.5 * (vl + vr)
     dth = (vr - vl) / l * dt
     h = 0.5 * dth
-    f = 1.0 - h * h / 6.0 if abs(h) < 1e-4 else math.sin(h) / h
+    h2 = h * h
+    # sin(h)/h; the series' first omitted term, h⁶/5040, is below 2e-16 for |h| < 0.01
+    f = 1.0 - h2 / 6.0 * (1.0 - h2 / 20.0) if abs(h) < 0.01 else math.sin(h) / h
     c = v * dt * f
     m = th + h
     return x + c * math.cos(m), y + c * math.sin(m), th + dth
@@ -304,7 +312,7 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
     xe, ye, the = x, y, th
     ka = k_init[0]
     ks = k_init[1]
-    ka, s_a, e_a, h_a = locate(px, py, ps, turn_ahead, ka, x, y, window)
+    ka, s_a, e_a = locate(px, py, ps, turn_ahead, ka, x, y, window)
     jm = 0
     jo = 0
     seg = 0
@@ -363,8 +371,8 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
         sth = math.sin(th)
         sx = x + sp[SENS_FORWARD] * cth
         sy = y + sp[SENS_FORWARD] * sth
-        ks, s_s, e_s, h_s = locate(px, py, ps, turn_ahead, ks, sx, sy, window)
-        psi = th - h_s
+        ks, s_s, e_s = locate(px, py, ps, turn_ahead, ks, sx, sy, window)
+        psi = th - _heading(px, py, ks)
         lat = sp[SENS_HALF] * math.cos(psi)
         while jm < n_marks - 1 and node_s[jm] < s_s - sp[MARK_HALF_LENGTH]:
             jm += 1
@@ -590,7 +598,7 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
         if dl != 0.0 or dr != 0.0:
             xe, ye, the = _arc(xe, ye, the, dl, dr, 1.0, l)
         t += dt
-        ka, s_a, e_a, h_a = locate(px, py, ps, turn_ahead, ka, x, y, window)
+        ka, s_a, e_a = locate(px, py, ps, turn_ahead, ka, x, y, window)
         ae = abs(e_a)
         if ae > max_err:
             max_err = ae
