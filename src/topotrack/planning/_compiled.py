@@ -66,21 +66,34 @@ def _pop(k1, k2, k3, size):
 
 
 @njit(cache=True)
+def _labels(n, source):
+    """Tentative distance, edge count and parent (node, edge, reversed) of every node; settled flags."""
+    dist = np.full(n, np.inf)
+    dist[source] = 0.0
+    return (dist, np.zeros(n, dtype=np.int64), np.full(n, -1, dtype=np.int64), np.full(n, -1, dtype=np.int64),
+            np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_))
+
+
+@njit(cache=True, inline="always")
+def _improves(thesis, nd, nh, dv, hv, settled, rel_tol):
+    """Does the label (nd, nh) replace (dv, hv)? Thesis: strictly cheaper. Default: cheaper beyond the
+    relative tolerance, or as cheap within it with fewer edges; settled nodes keep theirs."""
+    if thesis:
+        return dv > nd
+    if settled:
+        return False
+    tol = rel_tol * max(abs(nd), abs(dv) if dv < np.inf else 0.0)
+    return nd < dv - tol or (abs(nd - dv) <= tol and nh < hv)
+
+
+@njit(cache=True)
 def dijkstra(indptr, nbr, weight, edge, rev, source, target, thesis, rel_tol):
     """Distances and the tree of parents (node, edge, reversed) from ``source``; stops at ``target`` (−1: none)."""
-    n = indptr.shape[0] - 1
-    inf = np.inf
-    dist = np.full(n, inf)
-    hops = np.zeros(n, dtype=np.int64)
-    pnode = np.full(n, -1, dtype=np.int64)
-    pedge = np.full(n, -1, dtype=np.int64)
-    prev = np.zeros(n, dtype=np.bool_)
-    done = np.zeros(n, dtype=np.bool_)
+    dist, hops, pnode, pedge, prev, done = _labels(indptr.shape[0] - 1, source)
     cap = nbr.shape[0] + 1
     k1 = np.empty(cap)
     k2 = np.empty(cap, dtype=np.int64)
     k3 = np.empty(cap, dtype=np.int64)
-    dist[source] = 0.0
     size = _push(k1, k2, k3, 0, 0.0, -source if thesis else 0, source)
     while size > 0:
         d, h, u = k1[0], k2[0], k3[0]
@@ -90,27 +103,16 @@ def dijkstra(indptr, nbr, weight, edge, rev, source, target, thesis, rel_tol):
         done[u] = True
         if u == target:
             break
+        nh = hops[u] + 1
         for j in range(indptr[u], indptr[u + 1]):
-            w = weight[j]
             v = nbr[j]
-            if w < 0.0:
+            if weight[j] < 0.0:
                 continue
-            nd = d + w
-            if thesis:
-                if dist[v] > nd:
-                    dist[v] = nd
-                    pnode[v], pedge[v], prev[v] = u, edge[j], rev[j]
-                    size = _push(k1, k2, k3, size, nd, -v, v)
-            else:
-                if done[v]:
-                    continue
-                nh = h + 1
-                dv = dist[v]
-                tol = rel_tol * max(abs(nd), abs(dv) if dv < inf else 0.0)
-                if nd < dv - tol or (abs(nd - dv) <= tol and nh < hops[v]):
-                    dist[v], hops[v] = nd, nh
-                    pnode[v], pedge[v], prev[v] = u, edge[j], rev[j]
-                    size = _push(k1, k2, k3, size, nd, nh, v)
+            nd = d + weight[j]
+            if _improves(thesis, nd, nh, dist[v], hops[v], done[v], rel_tol):
+                dist[v], hops[v] = nd, nh
+                pnode[v], pedge[v], prev[v] = u, edge[j], rev[j]
+                size = _push(k1, k2, k3, size, nd, -v if thesis else nh, v)
     return dist, pnode, pedge, prev
 
 
@@ -123,21 +125,14 @@ def dijkstra_scan(indptr, nbr, weight, edge, rev, source, target, thesis, rel_to
     """:func:`dijkstra` for small graphs: the next node is found by scanning the reached, unsettled
     nodes, not by a heap. The node a heap would pop (the least live label) is the one the scan picks."""
     n = indptr.shape[0] - 1
-    inf = np.inf
-    dist = np.full(n, inf)
-    hops = np.zeros(n, dtype=np.int64)
-    pnode = np.full(n, -1, dtype=np.int64)
-    pedge = np.full(n, -1, dtype=np.int64)
-    prev = np.zeros(n, dtype=np.bool_)
-    done = np.zeros(n, dtype=np.bool_)
+    dist, hops, pnode, pedge, prev, done = _labels(n, source)
     front = np.empty(n, dtype=np.int64)  # the reached, unsettled nodes (the heap's live labels)
     size = 1
     front[0] = source
-    dist[source] = 0.0
     while size > 0:
         u = -1
         at = 0
-        bd = inf
+        bd = np.inf
         bh = 0
         for q in range(size):
             v = front[q]
@@ -150,33 +145,18 @@ def dijkstra_scan(indptr, nbr, weight, edge, rev, source, target, thesis, rel_to
         done[u] = True
         if u == target:
             break
-        d = bd
-        h = hops[u]
+        nh = hops[u] + 1
         for j in range(indptr[u], indptr[u + 1]):
-            w = weight[j]
             v = nbr[j]
-            if w < 0.0:
+            if weight[j] < 0.0:
                 continue
-            nd = d + w
-            dv = dist[v]
-            if thesis:
-                if dv > nd:
-                    if not dv < inf:
-                        front[size] = v
-                        size += 1
-                    dist[v] = nd
-                    pnode[v], pedge[v], prev[v] = u, edge[j], rev[j]
-            else:
-                if done[v]:
-                    continue
-                nh = h + 1
-                tol = rel_tol * max(abs(nd), abs(dv) if dv < inf else 0.0)
-                if nd < dv - tol or (abs(nd - dv) <= tol and nh < hops[v]):
-                    if not dv < inf:
-                        front[size] = v
-                        size += 1
-                    dist[v], hops[v] = nd, nh
-                    pnode[v], pedge[v], prev[v] = u, edge[j], rev[j]
+            nd = bd + weight[j]
+            if _improves(thesis, nd, nh, dist[v], hops[v], done[v], rel_tol):
+                if not dist[v] < np.inf:
+                    front[size] = v
+                    size += 1
+                dist[v], hops[v] = nd, nh
+                pnode[v], pedge[v], prev[v] = u, edge[j], rev[j]
     return dist, pnode, pedge, prev
 
 
