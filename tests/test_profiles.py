@@ -63,3 +63,14 @@ def test_bad_profiles_name_the_file_and_key(tmp_path, change, message):
 def test_unknown_builtin_profile():
     with pytest.raises(ProfileError, match="no built-in robot profile 'asur'"):
         load_profile("asur")
+
+
+def test_built_in_profiles_are_read_once_files_every_time(tmp_path):
+    from topotrack.robot import load_profile, profile_text
+
+    assert load_profile("asuro") is load_profile("asuro")
+    f = tmp_path / "mine.toml"
+    f.write_text(profile_text("asuro"))
+    first = load_profile(f)
+    f.write_text(profile_text("asuro").replace("max_speed_m_s = 0.30", "max_speed_m_s = 0.25"))
+    assert load_profile(f).max_speed_m_s == 0.25 and first.max_speed_m_s == 0.30

@@ -243,13 +243,29 @@ def profile_text(name_or_path: str | Path) -> str:
     return (resources.files("topotrack") / "data" / "robots" / f"{name_or_path}.toml").read_text("utf-8")
 
 
+_BUILTIN_LOADED: dict[str, RobotProfile] = {}
+
+
 def load_profile(name_or_path: str | Path = "asuro") -> RobotProfile:
     """Load a robot profile by built-in name (``"asuro"``) or from a TOML file path.
+
+    A built-in profile is read once per process (profiles are immutable); files are read on
+    every call.
 
     Raises:
         ProfileError: the file is missing or unreadable, a section or key is unknown or
             missing, or a value is out of range; the message names the file and the key.
     """
+    key = str(name_or_path)
+    if key in _BUILTIN_LOADED and not Path(key).exists():
+        return _BUILTIN_LOADED[key]
+    profile = _load_profile(name_or_path)
+    if not (Path(key).suffix == ".toml" or Path(key).exists()):
+        _BUILTIN_LOADED[key] = profile
+    return profile
+
+
+def _load_profile(name_or_path: str | Path) -> RobotProfile:
     source, data = _read(name_or_path)
     values: dict[str, Any] = {}
     for section in data:

@@ -179,7 +179,15 @@ def _node_odometry(plan: TrajectoryPlan, node_xy: np.ndarray) -> np.ndarray:
     return out
 
 
-def _turn_ahead(path: TrackPath, lookahead: int = 25, min_turn_deg: float = 5.0) -> np.ndarray:
+def _turn_ahead(path: TrackPath) -> np.ndarray:
+    """:func:`_compute_turn_ahead`, kept on the path (paths do not change)."""
+    cached = path.__dict__.get("_turn_ahead")
+    if cached is None:
+        cached = path.__dict__["_turn_ahead"] = _compute_turn_ahead(path)
+    return cached
+
+
+def _compute_turn_ahead(path: TrackPath, lookahead: int = 25, min_turn_deg: float = 5.0) -> np.ndarray:
     """Per path segment: does the path turn by more than ``min_turn_deg`` within ``lookahead`` segments?"""
     d = np.diff(path.xy, axis=0)
     h = np.arctan2(d[:, 1], d[:, 0])
@@ -286,20 +294,24 @@ def simulate(
     rp = np.zeros((n, L.N_RP))
     rp[:, L.X0], rp[:, L.Y0], rp[:, L.TH0] = poses[:, 0], poses[:, 1], poses[:, 2]
     rp[:, L.KR] = krs
-    for k, (w, f) in enumerate(zip(ws, fs)):
-        rp[k, [L.W_FREE_GOAL, L.W_FREE_LINE, L.W_OBST_GOAL, L.W_OBST_LINE, L.W_LOST_GOAL, L.W_LOST_LINE]] = (
-            w.free.goal, w.free.line, w.obstructed.goal, w.obstructed.line, w.lost.goal, w.lost.line)
-        rp[k, L.NOISE_AMP] = f.noise_amp_m_s
-        rp[k, L.HOLD_STEPS] = max(1, round(f.noise_hold_s / cfg.dt_s))
-        rp[k, L.BIAS_L], rp[k, L.BIAS_R] = f.bias_left_m_s, f.bias_right_m_s
-        rp[k, L.SLIP_L], rp[k, L.SLIP_R] = f.slip_left, f.slip_right
-        rp[k, L.STUCK_SIDE] = ("none", "left", "right").index(f.stuck)
-        rp[k, L.STUCK_STEP] = round(f.stuck_after_s / cfg.dt_s)
+    # one row of values per distinct weight table and fault model (a batch has few), then gathered
+    w_cols = [L.W_FREE_GOAL, L.W_FREE_LINE, L.W_OBST_GOAL, L.W_OBST_LINE, L.W_LOST_GOAL, L.W_LOST_LINE]
+    f_cols = [L.NOISE_AMP, L.HOLD_STEPS, L.BIAS_L, L.BIAS_R, L.SLIP_L, L.SLIP_R, L.STUCK_SIDE, L.STUCK_STEP]
+    for items, cols, row in (
+        (ws, w_cols, lambda w: (w.free.goal, w.free.line, w.obstructed.goal, w.obstructed.line, w.lost.goal,
+                                w.lost.line)),
+        (fs, f_cols, lambda f: (f.noise_amp_m_s, max(1, round(f.noise_hold_s / cfg.dt_s)), f.bias_left_m_s,
+                                f.bias_right_m_s, f.slip_left, f.slip_right, ("none", "left", "right").index(f.stuck),
+                                round(f.stuck_after_s / cfg.dt_s))),
+    ):
+        distinct: dict[Any, int] = {}
+        which = np.fromiter((distinct.setdefault(v, len(distinct)) for v in items), dtype=np.int64, count=n)
+        rp[:, cols] = np.array([row(v) for v in distinct], dtype=float).reshape(len(distinct), len(cols))[which]
     rp[:, L.LOST_STEPS] = max(1, round(cfg.lost_after_s / cfg.dt_s))
     rp[:, L.STOP_ON_ALERT] = 1.0 if cfg.stop_on_alert else 0.0
 
-    seeds_u = np.array([np.random.default_rng(s).integers(0, 2**63, dtype=np.uint64) for s in seeds_list],
-                       dtype=np.uint64)
+    seeds_u = np.fromiter((np.random.default_rng(s).integers(0, 2**63, dtype=np.uint64) for s in seeds_list),
+                          dtype=np.uint64, count=n)
     last = len(path.s) - 2
     k_init = np.empty((n, 2), dtype=np.int64)
     found: dict[tuple[float, float, float], tuple[int, int]] = {}
