@@ -467,8 +467,9 @@ def exp_transport(cfg: ReproduceConfig) -> dict[str, Any]:
             _finding("(realistic) the same few points with the hybrid controller",
                      f"reached the goal in {_pct(reached)} of route × seed runs; "
                      + ", ".join(f"{k.split('/')[1]} {_pct(h['reached'])}" for k, h in zip(out, hi_real)),
-                     "n/a", "sensors ahead of the axle see the outgoing line at aid-point corners; see the missions "
-                            "issue for the recommended configuration (dense points, rotate at kinks)"),
+                     "n/a", "the zig-zag of the sparse one-arc plan swings the sensors off the 2 cm line for longer "
+                            "than the 2 s that count as lost; P_line = 0.2 cannot pull the robot back in time. The "
+                            "same routes on dense points (the inspection experiment) are held in every run"),
         ],
         "tables": {"transport": r["rows"]}, "series": r["series"],
     }
