@@ -165,3 +165,11 @@ def test_calibrate_writes_a_profile_that_runs(tmp_path):
     bad.write_text("delta_s_mm,delta_m\n1,x\n")
     p = run("calibrate", bad, check_rc=1)
     assert "bad.csv: line 2: delta_m is not a number" in p.stderr
+
+
+def test_error_messages_and_help_print_brackets_as_written():
+    p = run("run", "factory", "B", "K", "--kr", "-1", "--no-memory", check_rc=1)
+    assert "K_R must be a non-negative number [got -1.0]" in p.stderr and "Traceback" not in p.stderr
+    p = run("reproduce", "--only", "calibration", "--noise-hold", "0", "--out", "unused", check_rc=1)
+    assert "positive number of seconds [got 0.0]" in p.stderr
+    assert "Dense waypoint spacing [m]" in run("trajectory", "--help").stdout

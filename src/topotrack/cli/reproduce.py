@@ -44,7 +44,7 @@ def reproduce_command(
                                                         "minute).")] = False,
     workers: Annotated[int, typer.Option("--workers", min=1, help="Processes to spread the experiments over "
                                                                   "(each simulation already uses every core).")] = 1,
-    noise_hold: Annotated[float, typer.Option("--noise-hold", help="How long a fault noise value is held [s] "
+    noise_hold: Annotated[float, typer.Option("--noise-hold", help="How long a fault noise value is held, in seconds "
                                                                    "(the thesis does not say).")] = 0.05,
 ) -> None:
     """Rerun the thesis' experiments with many seeds; write a report comparing them with the thesis."""

@@ -73,6 +73,8 @@ class ReproduceConfig:
             raise ValueError("reproduce needs at least one seed")
         if len(set(self.seeds)) != len(self.seeds):
             raise ValueError(f"seeds must be distinct [got {list(self.seeds)}]")
+        if not (math.isfinite(self.noise_hold_s) and self.noise_hold_s > 0):
+            raise ValueError(f"the fault noise hold time must be a positive number of seconds [got {self.noise_hold_s!r}]")
 
     def fault(self, name: str):
         return replace(FAULTS[name], noise_hold_s=self.noise_hold_s)

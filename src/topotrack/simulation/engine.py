@@ -278,6 +278,9 @@ def simulate(
     if n == 0:
         raise ValueError("simulate needs at least one robot (one seed)")
     krs = [float(v) for v in _broadcast("k_r", k_r, n)]
+    bad = next((v for v in krs if not (math.isfinite(v) and v >= 0)), None)
+    if bad is not None:
+        raise ValueError(f"the follow-line gain K_R must be a non-negative number [got {bad!r}]")
     ws = _broadcast("weights", weights, n)
     fs = [fault_model(f) for f in _broadcast("faults", faults, n)]
 
