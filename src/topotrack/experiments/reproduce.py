@@ -513,7 +513,8 @@ def _gains(cfg: ReproduceConfig) -> list[float]:
 
 
 def _sweep(cfg: ReproduceConfig, track: str, mode: str, values: list, kind: str,
-           faults: Sequence[str], k_r: float | None = None, gain_width_m: float | None = None) -> dict[str, Any]:
+           faults: Sequence[str], k_r: float | None = None, gain_width_m: float | None = None,
+           profile: Any = None) -> dict[str, Any]:
     """One batched simulation: every value × fault × seed on ``track``; returns per-(fault, value) stats."""
     _, path, plan = _test_track(track)
     seeds = list(cfg.seeds)
@@ -526,7 +527,7 @@ def _sweep(cfg: ReproduceConfig, track: str, mode: str, values: list, kind: str,
         ws = [SchemaWeights.free_path(round(v, 10), round(1 - v, 10)) for _, v, _ in grid]
     conf = replace(idealised_config() if mode == "idealised" else realistic_config(), gain_width_m=gain_width_m)
     res = simulate(plan, path, seeds=[s for *_, s in grid], k_r=krs, weights=ws,
-                   faults=[cfg.fault(f) for f, _, _ in grid], config=conf)
+                   faults=[cfg.fault(f) for f, _, _ in grid], config=conf, profile=profile)
     n = len(seeds)
     out: dict[str, Any] = {}
     rows = []
@@ -913,26 +914,50 @@ def exp_sensitivity(cfg: ReproduceConfig) -> dict[str, Any]:
             r = _sweep(cfg, "composite", mode, pairs, "p_goal", ("severe",), k_r=10.0, gain_width_m=w)
             w_out[f"w={w:g}/{mode}"] = {f"{p:g}": r["by_fault"]["severe"]["values"][f"{p:g}"]["on_track"] for p in pairs}
     out["gain_width"] = w_out
+    # the sensors' lead ahead of the axle (chosen: 3 cm); realistic mode only (idealised uses the axle)
+    from ..robot import load_profile
+
+    base = load_profile("asuro")
+    leads = [0.0, 0.015, 0.03, 0.05] if not cfg.quick else [0.0, 0.03]
+    lead_out = {}
+    for lead in leads:
+        prof = replace(base, line_sensors=replace(base.line_sensors, forward_m=lead))
+        v = _sweep(cfg, "composite", "realistic", [0.8], "p_goal", ("severe",), k_r=10.0,
+                   profile=prof)["by_fault"]["severe"]["values"]["0.8"]
+        lead_out[f"{lead:g}"] = v
+        rows.append({"sensor_lead_m": lead, "mode": "realistic", "composite_on_track_share": v["on_track"],
+                     "composite_max_error_median_m": v["max_error_m"]["median"]})
+    out["sensor_lead"] = lead_out
+    lead_line = "; ".join(f"{float(k) * 100:g} cm: on track {_pct(v['on_track'])}, max {_mm(v['max_error_m']['median'])}"
+                          for k, v in lead_out.items())
 
     def keep(key):
         return ", ".join(_pair_name(float(p)) for p, v in w_out[key].items() if v == 1.0) or "none"
 
     line = "; ".join(f"{r['noise_hold_s'] * 1000:g} ms: composite on track {_pct(r['composite_on_track_share'])}, "
-                     f"max {_mm(r['composite_max_error_median_m'])}" for r in rows if r["mode"] == "realistic")
+                     f"max {_mm(r['composite_max_error_median_m'])}"
+                     for r in rows if r["mode"] == "realistic" and "noise_hold_s" in r)
     line_i = "; ".join(f"{r['noise_hold_s'] * 1000:g} ms: {_pct(r['composite_on_track_share'])}, "
-                       f"max {_mm(r['composite_max_error_median_m'])}" for r in rows if r["mode"] == "idealised")
+                       f"max {_mm(r['composite_max_error_median_m'])}"
+                       for r in rows if r["mode"] == "idealised" and "noise_hold_s" in r)
     return {
         "title": "Sensitivity to our own choices",
         "protocol": "The thesis says the fault noise is uniform in ±0.001 / ±0.01 m/s but not how often it changes. "
                     "We hold each value for 50 ms by default; here the composite track (severe faults, K_R = 10, "
                     "(0,8;0,2)) and the straight (light faults, reactive only, K_R = 5) are rerun with hold times "
-                    + ", ".join(f"{h * 1000:g} ms" for h in holds) + ".",
+                    + ", ".join(f"{h * 1000:g} ms" for h in holds) + ". Then eq. 3.15's w (text vs code), and "
+                    "the sensors' lead ahead of the axle: " + ", ".join(f"{v * 100:g} cm" for v in leads) + ".",
         "modes": "both modes",
-        "parameters": {"noise_hold_s": holds, "gain_width_m": [0.02, 0.2], "p_goal": pairs},
+        "parameters": {"noise_hold_s": holds, "gain_width_m": [0.02, 0.2], "p_goal": pairs, "sensor_lead_m": leads},
         "results": out,
         "findings": [_finding("(our choice) fault noise hold time", f"realistic — {line}; idealised — {line_i}", "n/a",
                               "a longer hold lets the noise integrate into heading drift; the thesis' choice is "
                               "unknown"),
+                     _finding("(our choice) the line sensors 3 cm ahead of the axle (the thesis gives no "
+                              "position): composite, severe faults, (0,8;0,2), K_R = 10, realistic",
+                              lead_line, "n/a",
+                              "a lead turns the offset the sensors see into offset plus heading, which damps the "
+                              "proportional law; at the axle (0 cm) it is undamped, as in the thesis' CDRT"),
                      _finding("(erratum) w in eq. 3.15: 0.02 m in the text, 0.2 m in annex F.3's code; could the "
                               "code's value explain the composite result ((0,8;0,2) and (0,9;0,1) only)?",
                               "pairs on track in every seed, composite, severe: "
