@@ -137,14 +137,19 @@ def _track_xy(path: TrackPath, step: int = 5) -> dict[str, list[float]]:
     return {"x": path.xy[::step, 0].tolist(), "y": path.xy[::step, 1].tolist()}
 
 
+def _start_heading(m: TopoMap, route) -> float:
+    """The track's heading where ``route`` starts: the robot starts on the line, facing along it."""
+    e0 = route.edges[0]
+    return m.tracks[e0.id].heading_at(0.0, reversed=e0.reversed)
+
+
 def _test_track(name: str) -> tuple[TopoMap, TrackPath, TrajectoryPlan]:
     """A built-in test track driven end to end on its control points (one arc each)."""
     m = load_map(name)
     route = plan_route(m, m.nodes[0].name, m.nodes[-1].name)
     path = TrackPath.from_route(m, route)
-    e0 = route.edges[0]
-    heading = m.tracks[e0.id].heading_at(0.0, reversed=e0.reversed)
-    plan = plan_trajectory(route_waypoints(m, route, precision="high", corners="none"), start_heading=heading)
+    plan = plan_trajectory(route_waypoints(m, route, precision="high", corners="none"),
+                           start_heading=_start_heading(m, route))
     return m, path, plan
 
 
@@ -293,8 +298,8 @@ def exp_routes(cfg: ReproduceConfig) -> dict[str, Any]:
     from scipy.sparse.csgraph import dijkstra
 
     fig = {}
+    m = load_map("piping")
     for a, b in FIG_4_9:
-        m = load_map("piping")
         rt = plan_route(m, a, b, tie_break="thesis")
         rd = plan_route(m, a, b)
         fig[f"{a}-{b}"] = {"edges": [str(e) for e in rt.edges], "nodes": list(rt.nodes), "cost": rt.cost,
@@ -368,11 +373,8 @@ def _route_of(m: TopoMap, a: str, b: str):
     return tour_route(m, FACTORY_TOUR) if a == "tour" else plan_route(m, a, b)
 
 
-def _ideal_run(m: TopoMap, route, w: Waypoints, seed: int, record: float | None = 0.05):
-    e0 = route.edges[0]
-    heading = m.tracks[e0.id].heading_at(0.0, reversed=e0.reversed)
-    path = TrackPath.from_route(m, route)
-    plan = plan_trajectory(w, start_heading=heading)
+def _ideal_run(m: TopoMap, route, path: TrackPath, w: Waypoints, seed: int, record: float | None = 0.05):
+    plan = plan_trajectory(w, start_heading=_start_heading(m, route))
     return simulate(plan, path, seeds=[seed], weights=OPEN_LOOP, config=idealised_config(record)), plan
 
 
@@ -401,10 +403,11 @@ def _transport_like(cfg: ReproduceConfig, inspection: bool) -> dict[str, Any]:
         else:
             variants = {"low": dict(precision="low", corners="aid-points", max_turn_deg=45.0),
                         "high": dict(precision="high", corners="aid-points", max_turn_deg=45.0)}
-        series[key] = {"map": mapname, "track": _track_xy(TrackPath.from_route(m, route), 10), "runs": {}}
+        path = TrackPath.from_route(m, route)
+        series[key] = {"map": mapname, "track": _track_xy(path, 10), "runs": {}}
         for vname, kw in variants.items():
             w = route_waypoints(m, route, **kw)
-            ideal, plan = _ideal_run(m, route, w, seeds[0])
+            ideal, plan = _ideal_run(m, route, path, w, seeds[0])
             opts = MissionOptions(mode="dynamic", faults=cfg.fault("light"), record_every_s=0.1, **kw)
             if inspection or a == "tour":
                 real = run_inspection(m, route.nodes, seeds=seeds, options=opts)
@@ -823,8 +826,7 @@ def exp_rose(cfg: ReproduceConfig) -> dict[str, Any]:
     m = load_map("factory")
     route = tour_route(m, FACTORY_TOUR)
     path = TrackPath.from_route(m, route)
-    e0 = route.edges[0]
-    heading = m.tracks[e0.id].heading_at(0.0, reversed=e0.reversed)
+    heading = _start_heading(m, route)
     seeds = list(cfg.seeds)
     cases = [("17 points, through C", 17, None, False), ("41 points, aid 0.1", 41, 0.1, False),
              ("124 points, aid 0.1", 124, 0.1, False), ("124 points, aid 0.2", 124, 0.2, False),

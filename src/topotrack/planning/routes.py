@@ -303,7 +303,7 @@ def plan_route(
         UnknownEdgeError: a ``blocked`` id is not an edge.
         NoRouteError: the goal cannot be reached; names start, goal and the blocked edges.
     """
-    _check_tie_break(tie_break)
+    engine = _check_tie_break(tie_break)
     s, t = m.node_index(start), m.node_index(goal)
     blocked_set = _blocked_set(m, blocked)
     if len(m.nodes) > LARGE_MAP_NODES and tie_break == "default":
@@ -321,7 +321,7 @@ def plan_route(
         names, redges = g.names, g.route_edges
         return Route(m.name, tuple([names[i] for i in p[:k]]), tuple([redges[c] for c in p[k:]]), cost,
                      blocked=blocked_ids)
-    dist, parent = _ENGINES[tie_break](g, g.default_weights if w is None else w, s, t)
+    dist, parent = engine(g, g.default_weights if w is None else w, s, t)
     if math.isinf(dist[t]):
         raise NoRouteError(m.name, start, goal, blocked_set)
     nodes = [t]
