@@ -33,7 +33,7 @@ if TYPE_CHECKING:
     from ..planning.trajectory import TrajectoryPlan
     from ..robot import RobotProfile
 
-__all__ = ["simulate", "compile_kernel", "motor_discretisation"]
+__all__ = ["simulate", "compile_kernel", "motor_discretisation", "seed_states"]
 
 
 def motor_discretisation(profile: RobotProfile, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -179,11 +179,36 @@ def _node_odometry(plan: TrajectoryPlan, node_xy: np.ndarray) -> np.ndarray:
     return out
 
 
-def _turn_ahead(path: TrackPath) -> np.ndarray:
-    """:func:`_compute_turn_ahead`, kept on the path (paths do not change)."""
-    cached = path.__dict__.get("_turn_ahead")
+def _segment_flags(path: TrackPath) -> np.ndarray:
+    """The kernel's per-segment flags (``kernel.TURN_AHEAD``, ``kernel.STRAIGHT``), kept on the path."""
+    cached = path.__dict__.get("_segment_flags")
     if cached is None:
-        cached = path.__dict__["_turn_ahead"] = _compute_turn_ahead(path)
+        from .kernel import STRAIGHT, TURN_AHEAD
+
+        turn = _compute_turn_ahead(path)
+        d = np.diff(np.asarray(path.xy, dtype=float), axis=0)
+        ln = np.hypot(d[:, 0], d[:, 1])
+        u = d / np.where(ln > 0, ln, 1.0)[:, None]
+        # consecutive segments on one line: same direction to within 1e-9 rad (and neither of zero length)
+        same = (np.abs(u[:-1, 0] * u[1:, 1] - u[:-1, 1] * u[1:, 0]) < 1e-9) & (np.einsum("ij,ij->i", u[:-1], u[1:]) > 0)
+        same &= (ln[:-1] > 0) & (ln[1:] > 0)
+        straight = np.ones(len(d), dtype=bool)
+        straight[1:] &= same
+        straight[:-1] &= same
+        cached = np.where(turn, TURN_AHEAD, 0).astype(np.uint8)
+        cached |= np.where(straight & ~turn, STRAIGHT, 0).astype(np.uint8)
+        path.__dict__["_segment_flags"] = cached
+    return cached
+
+
+def _geometry(path: TrackPath) -> np.ndarray:
+    """The kernel's per-point geometry rows (:func:`kernel.path_geometry`), kept on the path."""
+    cached = path.__dict__.get("_kernel_geometry")
+    if cached is None:
+        from .kernel import path_geometry
+
+        cached = path.__dict__["_kernel_geometry"] = path_geometry(np.asarray(path.xy, dtype=float),
+                                                                   np.asarray(path.s, dtype=float))
     return cached
 
 
@@ -200,6 +225,43 @@ def _compute_turn_ahead(path: TrackPath, lookahead: int = 25, min_turn_deg: floa
     for j in idx:  # mark the segments that have this vertex within their look-ahead
         out[max(0, j - lookahead - 1): j + 1] = True
     return out
+
+
+def _start_segments(path: TrackPath, pose: tuple[float, float, float], forward_m: float) -> tuple[int, int]:
+    """The path segments nearest the axle and the sensors at a start pose (kept on the path)."""
+    cache = path.__dict__.setdefault("_start_segments", {})
+    key = (pose, forward_m)
+    if key not in cache:
+        x0, y0, th0 = pose
+        last = len(path.s) - 2
+        s0, _ = path.locate(x0, y0)
+        s1, _ = path.locate(x0 + forward_m * math.cos(th0), y0 + forward_m * math.sin(th0), hint_s=s0, window_m=0.2)
+        cache[key] = (min(last, max(0, int(np.searchsorted(path.s, s0)) - 1)),
+                      min(last, max(0, int(np.searchsorted(path.s, s1)) - 1)))
+    return cache[key]
+
+
+def seed_states(seeds: Sequence[int]) -> np.ndarray:
+    """Each robot's random-stream state (uint64) from its seed: splitmix64's output function applied
+    twice to the seed, so that neighbouring seeds start far apart in the stream.
+
+    >>> seed_states([0, 1, 2]).dtype, len(set(seed_states(range(1000)).tolist()))
+    (dtype('uint64'), 1000)
+    """
+    arr = np.asarray(seeds)
+    if arr.ndim != 1 or (arr.size and arr.dtype.kind not in "iuO"):
+        raise ValueError(f"seeds must be whole numbers from 0 to 2**64 - 1 [got {seeds!r}]")
+    bad = next((v for v in arr.tolist() if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < 2**64),
+               None) if arr.dtype.kind in "iO" else None
+    if bad is not None:
+        raise ValueError(f"seeds must be whole numbers from 0 to 2**64 - 1 [got {bad!r}]")
+    z = arr.astype(np.uint64)
+    for _ in range(2):
+        z = z + np.uint64(0x9E3779B97F4A7C15)
+        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+        z = z ^ (z >> np.uint64(31))
+    return z
 
 
 def _run_watched(kernel: Callable, args: tuple, out: np.ndarray, duration_s: float,
@@ -241,9 +303,8 @@ def simulate(
     """Simulate a batch of robots driving ``plan`` on ``path``.
 
     The batch has one robot per seed; ``k_r``, ``weights`` and ``faults`` are one value for all
-    or one per robot. Each robot's random stream is drawn from
-    ``numpy.random.default_rng(seed)``: the same seed and inputs give the same run, whatever
-    else is in the batch.
+    or one per robot. Each robot's random stream starts from its seed (:func:`seed_states`): the
+    same seed and inputs give the same run, whatever else is in the batch.
 
     Parameters:
         plan: planned segments (their wheel speeds are the follow-goal behaviour).
@@ -262,7 +323,7 @@ def simulate(
             (simulated time over the plan's duration, averaged over the batch, 0…1), and with 1.0
             at the end.
     """
-    from .kernel import run_batch
+    from .kernel import coverage_table, run_batch
 
     if profile is None:
         from ..robot import load_profile
@@ -313,36 +374,30 @@ def simulate(
     rp[:, L.LOST_STEPS] = max(1, round(cfg.lost_after_s / cfg.dt_s))
     rp[:, L.STOP_ON_ALERT] = 1.0 if cfg.stop_on_alert else 0.0
 
-    seeds_u = np.fromiter((np.random.default_rng(s).integers(0, 2**63, dtype=np.uint64) for s in seeds_list),
-                          dtype=np.uint64, count=n)
-    last = len(path.s) - 2
+    seeds_u = seed_states(seeds_list)
     k_init = np.empty((n, 2), dtype=np.int64)
-    found: dict[tuple[float, float, float], tuple[int, int]] = {}
-    for k, (x0, y0, th0) in enumerate(poses):
-        key = (float(x0), float(y0), float(th0))
-        if key not in found:
-            s0, _ = path.locate(x0, y0)
-            s1, _ = path.locate(x0 + sp[L.SENS_FORWARD] * math.cos(th0), y0 + sp[L.SENS_FORWARD] * math.sin(th0),
-                                hint_s=s0, window_m=0.2)
-            found[key] = (min(last, max(0, int(np.searchsorted(path.s, s0)) - 1)),
-                          min(last, max(0, int(np.searchsorted(path.s, s1)) - 1)))
-        k_init[k] = found[key]
+    if (poses == poses[0]).all():  # the usual case: one start pose for the whole batch
+        distinct_poses, which_pose = poses[:1], np.zeros(n, dtype=np.int64)
+    else:
+        distinct_poses, which_pose = np.unique(poses, axis=0, return_inverse=True)
+    k_init[:] = np.array([_start_segments(path, tuple(float(v) for v in p), float(sp[L.SENS_FORWARD]))
+                          for p in distinct_poses], dtype=np.int64).reshape(-1, 2)[which_pose.ravel()]
 
     n_rec = 0 if cfg.record_every_s is None else int(sp[L.N_STEPS] // sp[L.RECORD_EVERY]) + 2
     out = np.zeros((n, L.N_OUT))
     rec = np.zeros((n, n_rec, L.N_REC))
     written = np.zeros(n, dtype=np.int64)
-    px = np.ascontiguousarray(path.xy[:, 0])
-    py = np.ascontiguousarray(path.xy[:, 1])
+    cov_table, sp[L.COV_P0], sp[L.COV_INV_STEP] = coverage_table(float(sp[L.LINE_HALF_WIDTH]),
+                                                                 float(sp[L.MARK_HALF_WIDTH]), float(sp[L.SENS_SIGMA]))
     t0 = time.perf_counter()
     node_s = np.asarray(path.node_s, dtype=float)
     node_xy = np.array([path.point_at(v) for v in node_s]).reshape(-1, 2)
-    args = (sp, rp, seeds_u, k_init, px, py, np.asarray(path.s), _turn_ahead(path), node_s,
+    args = (sp, rp, seeds_u, k_init, _geometry(path), _segment_flags(path), node_s,
             np.ascontiguousarray(node_xy[:, 0]), np.ascontiguousarray(node_xy[:, 1]),
             _node_odometry(plan, node_xy) if cfg.reanchor_at_marks else -np.ones(len(node_s)),
             np.sort(np.asarray(obstacles_s, dtype=float)), seg_t_end, seg_travel_end,
             np.ascontiguousarray(a["v_left"]), np.ascontiguousarray(a["v_right"]),
-            np.array(cal.coefficients, dtype=float), out, rec, written)
+            np.array(cal.coefficients, dtype=float), cov_table, out, rec, written)
     if progress is None:
         run_batch(*args)
     else:

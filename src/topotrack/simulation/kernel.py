@@ -17,6 +17,7 @@ pose and of the dead-reckoning estimate from encoder ticks.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -26,87 +27,199 @@ from .layout import (
     AD00, AD01, AD10, AD11, BD00, BD01, BD10, BD11, BIAS_L, BIAS_R, CONTRAST_L, CONTRAST_R, COULOMB, DEAD_BAND,
     DISTANCE, DT, DUTY_MAX, FF_GAIN, FINAL_S, FLOOR_L, FLOOR_R, FLOOR_SEEN, FRONT, GAIN_WIDTH,
     GOAL_DIST, HOLD_STEPS, KD, KI, KP, KR, KT, LINE_HALF_WIDTH, LOCATE_WINDOW, LOST_STEPS, MARK_HALF_LENGTH,
-    MARK_HALF_WIDTH, MARK_RATIO, MAX_ERR, MODE, N_ERR, N_STEPS, NOISE_AMP, OBSTACLE_RADIUS, OFFSET_SOURCE, OUTCOME,
+    MARK_RATIO, MAX_ERR, MODE, N_ERR, N_STEPS, NOISE_AMP, OBSTACLE_RADIUS, OFFSET_SOURCE, OUTCOME,
     PID_PERIOD_STEPS, PID_WINDOW, POLY_DEGREE, R_BUMP, R_DS, R_DUTY_L, R_DUTY_R, R_ERR, R_ERR_SENSOR, R_MARK,
     R_READ_L, R_READ_R, R_S, R_STATE, R_T, R_TH, R_THE, R_VCL, R_VCR, R_VL, R_VR, R_X, R_XE, R_Y, R_YE,
-    READ_NOISE, RECORD_EVERY, SCHEDULE, SENS_FORWARD, SENS_HALF, SENS_SIGMA, SLIP_L, SLIP_R, STOP_ON_ALERT,
+    READ_NOISE, RECORD_EVERY, SCHEDULE, SENS_FORWARD, SENS_HALF, SLIP_L, SLIP_R, STOP_ON_ALERT,
     STOP_S, STUCK_SIDE, STUCK_STEP, SUM_SQ_ERR, SUPPLY_V, T_END, TH0, TH_E_END, TH_END, TICK_LENGTH, V_MAX,
     W_FREE_GOAL, W_FREE_LINE, W_LOST_GOAL, W_LOST_LINE, W_OBST_GOAL, W_OBST_LINE, WHEEL_BASE, WHEEL_PER_MOTOR,
-    X0, X_END, XE_END, Y0, Y_END, YE_END, POLY_DM_MIN, POLY_DM_MAX, LEFT_S, LEFT_T, STALL_STEPS, REANCHOR,
+    X0, X_END, XE_END, Y0, Y_END, YE_END, POLY_DM_MIN, POLY_DM_MAX, LEFT_S, LEFT_T, STALL_STEPS, REANCHOR, COV_P0,
+    COV_INV_STEP,
 )
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
 _MIX2 = np.uint64(0x94D049BB133111EB)
 _INV53 = 1.0 / 9007199254740992.0
-_SQRT2 = math.sqrt(2.0)
 _LOOKAHEAD = 25  # path segments (2 mm each) searched past a local minimum: 5 cm
 
 
 @njit(cache=True, inline="always")
-def _uniform(state):
-    """splitmix64: returns (new state, uniform in [0, 1))."""
+def _bits(state):
+    """splitmix64: returns (new state, 64 random bits)."""
     z = state + _GOLDEN
     s = z
     z = (z ^ (z >> np.uint64(30))) * _MIX1
     z = (z ^ (z >> np.uint64(27))) * _MIX2
-    z = z ^ (z >> np.uint64(31))
-    return s, float(z >> np.uint64(11)) * _INV53
+    return s, z ^ (z >> np.uint64(31))
 
 
 @njit(cache=True, inline="always")
-def _normal_pair(state):
-    """Two independent standard normals (Box–Muller)."""
-    state, u1 = _uniform(state)
-    state, u2 = _uniform(state)
-    r = math.sqrt(-2.0 * math.log(1.0 - u1))
-    a = 2.0 * math.pi * u2
-    return state, r * math.cos(a), r * math.sin(a)
+def _uniform(state):
+    """Returns (new state, uniform in [0, 1)) from the top 53 of 64 random bits."""
+    state, z = _bits(state)
+    return state, float(np.int64(z >> np.uint64(11))) * _INV53
+
+
+def _ziggurat_tables(layers: int = 256, r: float = 3.6541528853610088, v: float = 0.00492867323399):
+    """Marsaglia & Tsang's (2000) ziggurat for the standard normal: 256 layers of equal area ``v``,
+    the base layer reaching to ``r``; the layout of numpy's tables (52-bit magnitudes)."""
+    m = 2.0**52
+    k = np.zeros(layers, dtype=np.uint64)
+    w = np.zeros(layers)
+    f = np.zeros(layers)
+    dn = tn = r
+    q = v / math.exp(-0.5 * dn * dn)
+    k[0] = np.uint64(dn / q * m)
+    w[0] = q / m
+    w[-1] = dn / m
+    f[0] = 1.0
+    f[-1] = math.exp(-0.5 * dn * dn)
+    for i in range(layers - 2, 0, -1):
+        dn = math.sqrt(-2.0 * math.log(v / dn + math.exp(-0.5 * dn * dn)))
+        k[i + 1] = np.uint64(dn / tn * m)
+        tn = dn
+        f[i] = math.exp(-0.5 * dn * dn)
+        w[i] = dn / m
+    return k, w, f
+
+
+_ZIG_K, _ZIG_W, _ZIG_F = _ziggurat_tables()
+_ZIG_R = 3.6541528853610088
+_MASK52 = np.uint64(0x000FFFFFFFFFFFFF)
 
 
 @njit(cache=True)
-def _seg_dist2(px, py, k, x, y):
-    dx = px[k + 1] - px[k]
-    dy = py[k + 1] - py[k]
-    l2 = dx * dx + dy * dy
-    t = 0.0
-    if l2 > 0.0:
-        t = ((x - px[k]) * dx + (y - py[k]) * dy) / l2
-        t = min(max(t, 0.0), 1.0)
-    qx = px[k] + t * dx - x
-    qy = py[k] + t * dy - y
+def _normal_slow(state, idx, x):
+    """The ziggurat's rare branch (< 1.3 % of draws): the wedge of layer ``idx`` or the tail."""
+    while True:
+        if idx == 0:
+            # the tail beyond r (Marsaglia 1964)
+            while True:
+                state, u1 = _uniform(state)
+                state, u2 = _uniform(state)
+                xx = -math.log1p(-u1) / _ZIG_R
+                yy = -math.log1p(-u2)
+                if yy + yy > xx * xx:
+                    return state, (_ZIG_R + xx) if x >= 0.0 else -(_ZIG_R + xx)
+        state, u = _uniform(state)
+        if (_ZIG_F[idx - 1] - _ZIG_F[idx]) * u + _ZIG_F[idx] < math.exp(-0.5 * x * x):
+            return state, x
+        # rejected: a fresh draw
+        state, z = _bits(state)
+        idx = int(z & np.uint64(0xFF))
+        z = z >> np.uint64(8)
+        mag = (z >> np.uint64(1)) & _MASK52
+        x = float(np.int64(mag)) * _ZIG_W[idx]
+        if z & np.uint64(1):
+            x = -x
+        if mag < _ZIG_K[idx]:
+            return state, x
+
+
+@njit(cache=True, inline="always")
+def _normal(state):
+    """Returns (new state, a standard normal): the ziggurat, one 64-bit draw in 98.8 % of calls."""
+    state, z = _bits(state)
+    idx = int(z & np.uint64(0xFF))
+    z = z >> np.uint64(8)
+    mag = (z >> np.uint64(1)) & _MASK52
+    x = float(np.int64(mag)) * _ZIG_W[idx]
+    if z & np.uint64(1):
+        x = -x
+    if mag < _ZIG_K[idx]:
+        return state, x
+    return _normal_slow(state, idx, x)
+
+
+@njit(cache=True)
+def standard_normals(seed, n):
+    """``n`` standard normals from the kernel's stream seeded with ``seed`` (uint64), for tests."""
+    out = np.empty(n)
+    state = np.uint64(seed)
+    for j in range(n):
+        state, out[j] = _normal(state)
+    return out
+
+
+# columns of the path geometry ``geo`` (one row of 8 float64 per path point: a cache line);
+# the segment columns describe segment k = point k → point k + 1 (zero on the last row)
+G_X, G_Y, G_S, G_DX, G_DY, G_INV_L2, G_UX, G_UY = range(8)
+
+
+def path_geometry(xy: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """The kernel's ``geo`` array for a polyline ``xy`` (n × 2) with arc lengths ``s``."""
+    n = len(xy)
+    geo = np.zeros((n, 8))
+    geo[:, G_X] = xy[:, 0]
+    geo[:, G_Y] = xy[:, 1]
+    geo[:, G_S] = s
+    d = np.diff(xy, axis=0)
+    l2 = np.einsum("ij,ij->i", d, d)
+    geo[:-1, G_DX] = d[:, 0]
+    geo[:-1, G_DY] = d[:, 1]
+    ok = l2 > 0.0
+    geo[:-1, G_INV_L2] = np.divide(1.0, l2, out=np.zeros_like(l2), where=ok)
+    ln = np.sqrt(l2)
+    geo[:-1, G_UX] = np.divide(d[:, 0], ln, out=np.ones_like(ln), where=ok)
+    geo[:-1, G_UY] = np.divide(d[:, 1], ln, out=np.zeros_like(ln), where=ok)
+    return geo
+
+
+@njit(cache=True, inline="always")
+def _seg_dist2(geo, k, x, y):
+    dx = geo[k, G_DX]
+    dy = geo[k, G_DY]
+    rx = x - geo[k, G_X]
+    ry = y - geo[k, G_Y]
+    t = min(max((rx * dx + ry * dy) * geo[k, G_INV_L2], 0.0), 1.0)
+    qx = t * dx - rx
+    qy = t * dy - ry
     return qx * qx + qy * qy, t
 
 
+#: bits of ``seg_flags``: a corner within the look-ahead; the segment and its neighbours on one line
+TURN_AHEAD = 1
+STRAIGHT = 2
+
+
 @njit(cache=True)
-def locate(px, py, ps, turn_ahead, k, x, y, window):
+def locate(geo, seg_flags, k, x, y, window):
     """Nearest path segment to (x, y) found by walking from segment ``k`` (at most ``window`` steps).
 
-    Returns (segment, progress s [m], signed offset [m, left positive]); the path's heading
-    there is :func:`_heading` of the segment.
+    Returns (segment, progress s [m], signed offset [m, left positive]); the path's unit tangent
+    there is ``geo[segment, G_UX:G_UY + 1]``.
     Walking locally is what keeps the match on the stretch being driven at a crossing.
-    ``turn_ahead[k]`` marks segments with a corner within the look-ahead: only there can a
-    small rise in distance hide a closer stretch just past the corner.
+    ``seg_flags[k] & TURN_AHEAD`` marks segments with a corner within the look-ahead: only there
+    can a small rise in distance hide a closer stretch just past the corner.
     """
-    last = px.shape[0] - 2
-    best, bt = _seg_dist2(px, py, k, x, y)
+    rx = x - geo[k, G_X]
+    ry = y - geo[k, G_Y]
+    t0 = (rx * geo[k, G_DX] + ry * geo[k, G_DY]) * geo[k, G_INV_L2]
+    if 0.01 < t0 < 0.99 and seg_flags[k] & STRAIGHT:
+        # the common case, decided without the walk: on a straight, a point projecting inside segment k
+        # (by more than 1 % of it) is strictly closer to k than to its neighbours on the same line,
+        # by far more than their deviation from it (< 1e-9 rad)
+        return k, geo[k, G_S] + t0 * (geo[k + 1, G_S] - geo[k, G_S]), geo[k, G_UX] * ry - geo[k, G_UY] * rx
+    last = geo.shape[0] - 2
+    best, bt = _seg_dist2(geo, k, x, y)
     # forward through ties: past a corner the incoming straight is a plateau of equal distances,
     # and the robot drives forward along its path; backward only on a strict improvement
     start = k
     steps = 0
     kk, bb, tt = k, best, bt
     while steps < window and kk < last:
-        d, t = _seg_dist2(px, py, kk + 1, x, y)
+        d, t = _seg_dist2(geo, kk + 1, x, y)
         if d <= bb:
             kk, bb, tt = kk + 1, d, t
             steps += 1
             continue
         # a small bump before a corner (the robot a little outside it): look a few segments further
-        if not turn_ahead[kk]:
+        if not seg_flags[kk] & TURN_AHEAD:
             break
         jump = -1
         for j in range(kk + 2, min(kk + 2 + _LOOKAHEAD, last + 1)):
-            d, t = _seg_dist2(px, py, j, x, y)
+            d, t = _seg_dist2(geo, j, x, y)
             if d < bb:
                 jump, bb, tt = j, d, t
                 break
@@ -119,49 +232,124 @@ def locate(px, py, ps, turn_ahead, k, x, y, window):
     if k == start:
         steps = 0
         while steps < window and k > 0:
-            d, t = _seg_dist2(px, py, k - 1, x, y)
+            d, t = _seg_dist2(geo, k - 1, x, y)
             if d < best:
                 best, bt, k = d, t, k - 1
                 steps += 1
             else:
                 break
-    dx = px[k + 1] - px[k]
-    dy = py[k + 1] - py[k]
-    cross = dx * (y - py[k]) - dy * (x - px[k])
-    l2 = dx * dx + dy * dy
-    t_raw = ((x - px[k]) * dx + (y - py[k]) * dy) / l2 if l2 > 0.0 else 0.0
-    if l2 > 0.0 and ((k == 0 and t_raw < 0.0) or (k == last and t_raw > 1.0)):
-        # before the start or past the end: the offset from the path's end line, not from its end point
-        return k, ps[k] + t_raw * (ps[k + 1] - ps[k]), cross / math.sqrt(l2)
+    dx = geo[k, G_DX]
+    dy = geo[k, G_DY]
+    rx = x - geo[k, G_X]
+    ry = y - geo[k, G_Y]
+    cross = dx * ry - dy * rx
+    ds = geo[k + 1, G_S] - geo[k, G_S]
+    inv_l2 = geo[k, G_INV_L2]
+    if inv_l2 > 0.0 and (k == 0 or k == last):
+        t_raw = (rx * dx + ry * dy) * inv_l2
+        if (k == 0 and t_raw < 0.0) or (k == last and t_raw > 1.0):
+            # before the start or past the end: the offset from the path's end line, not from its end point
+            return k, geo[k, G_S] + t_raw * ds, cross * math.sqrt(inv_l2)
     off = math.sqrt(best)
     if cross < 0.0:
         off = -off
-    return k, ps[k] + bt * (ps[k + 1] - ps[k]), off
+    return k, geo[k, G_S] + bt * ds, off
+
+
+#: coverage-table points per unit of p / (σ √2): cubic Hermite interpolation then errs by < 2e-9
+#: (tested), which moves a sensor reading (≈ 50 units of contrast) by < 1e-7 of a unit
+COVERAGE_PER_UNIT = 64
+
+
+@functools.lru_cache(maxsize=32)
+def coverage_table(line_half_width_m: float, mark_half_width_m: float, sigma_m: float
+                   ) -> tuple[np.ndarray, float, float]:
+    """The fraction of a Gaussian sensor spot (σ = ``sigma_m``) on the line and on a node mark, by
+    the spot's lateral position p [m] from the stripe's centre, tabulated for the kernel.
+
+    Coverage is ½ (erf((w − p)/(σ√2)) − erf((−w − p)/(σ√2))) for a stripe of half width w. The
+    kernel reads it from this table (a cubic Hermite interpolation of value and slope) instead of
+    two ``erf`` calls per sensor and step, which were a quarter of the step's cost.
+    Returns (table [stripe (0 line, 1 mark), point, (value, slope × step)], first p [m],
+    points per metre); beyond the table the coverage is 0 to within 1e-17.
+    """
+    a = 1.0 / (sigma_m * math.sqrt(2.0))
+    step = 1.0 / (COVERAGE_PER_UNIT * a)
+    reach = max(line_half_width_m, mark_half_width_m) + 6.5 / a
+    n = 2 * int(math.ceil(reach / step)) + 1
+    p0 = -(n // 2) * step
+    p = p0 + step * np.arange(n)
+    table = np.zeros((2, n, 2))
+    for j, w in enumerate((line_half_width_m, mark_half_width_m)):
+        table[j, :, 0] = [0.5 * (math.erf((w - q) * a) - math.erf((-w - q) * a)) for q in p]
+        table[j, :, 1] = (a / math.sqrt(math.pi) * (np.exp(-(((w + p) * a) ** 2)) - np.exp(-(((w - p) * a) ** 2)))
+                          * step)
+    table.setflags(write=False)
+    return table, p0, 1.0 / step
 
 
 @njit(cache=True, inline="always")
-def _heading(px, py, k):
-    return math.atan2(py[k + 1] - py[k], px[k + 1] - px[k])
+def _coverage(table, stripe, p0, inv_step, p):
+    """The fraction of a sensor spot at lateral position p [m] on the stripe (:func:`coverage_table`)."""
+    u = (p - p0) * inv_step
+    if not (0.0 <= u < table.shape[1] - 1):
+        return 0.0
+    k = int(u)
+    t = u - k
+    s = 1.0 - t
+    y0 = table[stripe, k, 0]
+    y1 = table[stripe, k + 1, 0]
+    # cubic Hermite basis: (1 + 2t)s², t s², t²(3 − 2t), −t² s
+    return (y0 + t * (2.0 * y0 + table[stripe, k, 1])) * s * s + t * t * (y1 * (3.0 - 2.0 * t)
+                                                                         - table[stripe, k + 1, 1] * s)
 
 
 @njit(cache=True, inline="always")
-def _coverage(p, half_width, sigma):
-    """Fraction of a Gaussian sensor spot at lateral position p that falls on a stripe of this half width."""
-    a = 1.0 / (sigma * _SQRT2)
-    return 0.5 * (math.erf((half_width - p) * a) - math.erf((-half_width - p) * a))
+def _arc_cs(x, y, th, cth, sth, vl, vr, dt, l):
+    """The exact arc of a step at constant wheel speeds from (x, y, θ), given cth = cos θ, sth = sin θ.
 
-
-@njit(cache=True, inline="always")
-def _arc(x, y, th, vl, vr, dt, l):
+    Returns (x, y, θ, cos θ, sin θ) at the end: the new cosine and sine by rotating the old ones
+    by Δθ, so that a step needs no trigonometric call (|Δθ| < 0.02 rad, nearly always)."""
     v = 0.5 * (vl + vr)
     dth = (vr - vl) / l * dt
     h = 0.5 * dth
     h2 = h * h
-    # sin(h)/h; the series' first omitted term, h⁶/5040, is below 2e-16 for |h| < 0.01
-    f = 1.0 - h2 / 6.0 * (1.0 - h2 / 20.0) if abs(h) < 0.01 else math.sin(h) / h
+    th2 = th + dth
+    if abs(h) < 0.01:
+        # series of sin(h)/h and cos(h); the first omitted terms (h⁶/5040, h⁸/40320) are below 2e-16
+        f = 1.0 - h2 / 6.0 * (1.0 - h2 / 20.0)
+        ch = 1.0 - 0.5 * h2 * (1.0 - h2 / 12.0 * (1.0 - h2 / 30.0))
+        sh = h * f
+        c2 = 1.0 - 2.0 * sh * sh  # cos 2h, sin 2h
+        s2 = 2.0 * sh * ch
+        cth2 = cth * c2 - sth * s2
+        sth2 = sth * c2 + cth * s2
+    else:
+        sh = math.sin(h)
+        ch = math.cos(h)
+        f = sh / h
+        cth2 = math.cos(th2)
+        sth2 = math.sin(th2)
     c = v * dt * f
-    m = th + h
-    return x + c * math.cos(m), y + c * math.sin(m), th + dth
+    return x + c * (cth * ch - sth * sh), y + c * (sth * ch + cth * sh), th2, cth2, sth2
+
+
+@njit(cache=True, inline="always")
+def _arc(x, y, th, vl, vr, dt, l):
+    x, y, th, _, _ = _arc_cs(x, y, th, math.cos(th), math.sin(th), vl, vr, dt, l)
+    return x, y, th
+
+
+@njit(cache=True)
+def _delta_s_table(poly, degree, dm_min, dm_max):
+    """ΔS for every ΔM a pair of 8-bit readings can give (−255 … 255, index ΔM + 255): the
+    calibration polynomial of ΔM clamped to its range, negated (robot left of the line > 0).
+    Readings are whole numbers, so the table is exact, and one load replaces a degree-9 Horner
+    evaluation each step."""
+    out = np.empty(511)
+    for k in range(511):
+        out[k] = -_polyval(poly, degree, min(max(float(k - 255), dm_min), dm_max))
+    return out
 
 
 @njit(cache=True)
@@ -277,42 +465,85 @@ def _reanchor_odometry(odo, target, seg, n_seg, seg_travel_end, seg_vl, seg_vr):
 
 
 @njit(cache=True)
-def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_x, node_y, node_odo, obstacles,
-                  seg_t_end, seg_travel_end, seg_vl, seg_vr, poly, out, rec):
+def _simulate_one(i, sp, rp, seed, k_init, geo, seg_flags, node_s, node_x, node_y, node_odo, obstacles,
+                  seg_t_end, seg_travel_end, seg_vl, seg_vr, ds_table, cov_table, out, rec):
+    # every parameter read once into a local: the loop's stores to out/rec could alias sp/rp
     dt = sp[DT]
     l = sp[WHEEL_BASE]
     vmax = sp[V_MAX]
+    dead_band = sp[DEAD_BAND]
+    line_half_width = sp[LINE_HALF_WIDTH]
     mode = int(sp[MODE])
     schedule = int(sp[SCHEDULE])
     source = int(sp[OFFSET_SOURCE])
     window = int(sp[LOCATE_WINDOW])
     n_steps = int(sp[N_STEPS])
     rec_every = int(sp[RECORD_EVERY])
+    fwd = sp[SENS_FORWARD]
+    sens_half = sp[SENS_HALF]
+    cov_p0 = sp[COV_P0]
+    cov_inv_step = sp[COV_INV_STEP]
+    floor_l = sp[FLOOR_L]
+    floor_r = sp[FLOOR_R]
+    contrast_l = sp[CONTRAST_L]
+    contrast_r = sp[CONTRAST_R]
+    mark_ratio = sp[MARK_RATIO]
+    mark_half_len = sp[MARK_HALF_LENGTH]
+    read_noise = sp[READ_NOISE]
+    floor_seen_l = floor_l - sp[FLOOR_SEEN] * contrast_l
+    floor_seen_r = floor_r - sp[FLOOR_SEEN] * contrast_r
+    mark_read_l = floor_l - mark_ratio * contrast_l
+    mark_read_r = floor_r - mark_ratio * contrast_r
+    obst_radius = sp[OBSTACLE_RADIUS]
+    front = sp[FRONT]
+    tick = sp[TICK_LENGTH]
+    period = int(sp[PID_PERIOD_STEPS])
+    n_win = int(sp[PID_WINDOW])
+    ff_gain = sp[FF_GAIN]
+    kp = sp[KP]
+    ki = sp[KI]
+    kd = sp[KD]
+    duty_max = sp[DUTY_MAX]
+    volt_per_duty = sp[SUPPLY_V] / duty_max
+    wheel_per_motor = sp[WHEEL_PER_MOTOR]
+    stall_steps = int(sp[STALL_STEPS])
+    reanchor = sp[REANCHOR] > 0.0
+    gain = 2.0 / sp[GAIN_WIDTH]
     n_rec = rec.shape[1]
     n_seg = seg_vl.shape[0]
     n_marks = node_s.shape[0]
     n_obst = obstacles.shape[0]
-    path_end_x = px[px.shape[0] - 1]
-    path_end_y = py[py.shape[0] - 1]
-    tick = sp[TICK_LENGTH]
-    period = int(sp[PID_PERIOD_STEPS])
-    n_win = int(sp[PID_WINDOW])
+    path_end_x = geo[geo.shape[0] - 1, G_X]
+    path_end_y = geo[geo.shape[0] - 1, G_Y]
+
     hold = max(1, int(rp[i, HOLD_STEPS]))
     lost_steps = int(rp[i, LOST_STEPS])
     stuck_side = int(rp[i, STUCK_SIDE])
     stuck_step = int(rp[i, STUCK_STEP])
     noise_amp = rp[i, NOISE_AMP]
     kr = rp[i, KR]
-    gain = 2.0 / sp[GAIN_WIDTH]
+    bias_l = rp[i, BIAS_L]
+    bias_r = rp[i, BIAS_R]
+    grip_l = 1.0 - rp[i, SLIP_L]
+    grip_r = 1.0 - rp[i, SLIP_R]
+    stop_on_alert = rp[i, STOP_ON_ALERT] > 0.0
+    w_free_goal = rp[i, W_FREE_GOAL]
+    w_free_line = rp[i, W_FREE_LINE]
+    w_obst_goal = rp[i, W_OBST_GOAL]
+    w_obst_line = rp[i, W_OBST_LINE]
+    w_lost_goal = rp[i, W_LOST_GOAL]
+    w_lost_line = rp[i, W_LOST_LINE]
 
     rs = seed
     x = rp[i, X0]
     y = rp[i, Y0]
     th = rp[i, TH0]
     xe, ye, the = x, y, th
+    cth = math.cos(th)
+    sth = math.sin(th)
     ka = k_init[0]
     ks = k_init[1]
-    ka, s_a, e_a = locate(px, py, ps, turn_ahead, ka, x, y, window)
+    ka, s_a, e_a = locate(geo, seg_flags, ka, x, y, window)
     jm = 0
     jo = 0
     seg = 0
@@ -357,54 +588,56 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
     switches = 0
     on_mark = False
     still_steps = 0
-    stall_steps = int(sp[STALL_STEPS])
     was_mark = False
     next_node = 1
-    reanchor = sp[REANCHOR] > 0.0
-    fwd = sp[SENS_FORWARD]
+    hold_left = 0  # steps until the wheel noise is drawn again (each `hold` steps from step 0)
+    pid_left = 0  # steps until the speed controller runs again (each `period` steps from step 0)
 
     for step in range(n_steps):
         if (step & 1023) == 0:
             out[i, T_END] = t  # progress, for a caller watching from another thread (final value below)
         # ---- perception --------------------------------------------------------------------------
-        cth = math.cos(th)
-        sth = math.sin(th)
-        sx = x + sp[SENS_FORWARD] * cth
-        sy = y + sp[SENS_FORWARD] * sth
-        ks, s_s, e_s = locate(px, py, ps, turn_ahead, ks, sx, sy, window)
-        psi = th - _heading(px, py, ks)
-        lat = sp[SENS_HALF] * math.cos(psi)
-        while jm < n_marks - 1 and node_s[jm] < s_s - sp[MARK_HALF_LENGTH]:
+        if (step & 1023) == 0:
+            # cos θ and sin θ are carried from step to step by rotation (_arc_cs); recomputed here
+            # every 1024 steps, their rounding error never exceeds 1e-13
+            cth = math.cos(th)
+            sth = math.sin(th)
+        sx = x + fwd * cth
+        sy = y + fwd * sth
+        ks, s_s, e_s = locate(geo, seg_flags, ks, sx, sy, window)
+        # half the sensor spacing across the line: cos(θ − path heading) from the unit tangent
+        lat = sens_half * (cth * geo[ks, G_UX] + sth * geo[ks, G_UY])
+        while jm < n_marks - 1 and node_s[jm] < s_s - mark_half_len:
             jm += 1
-        on_mark = n_marks > 0 and abs(node_s[jm] - s_s) <= sp[MARK_HALF_LENGTH]
+        on_mark = n_marks > 0 and abs(node_s[jm] - s_s) <= mark_half_len
         if on_mark:
-            half_w = sp[MARK_HALF_WIDTH]
-            ratio = sp[MARK_RATIO]
+            stripe = 1
+            ratio = mark_ratio
         else:
-            half_w = sp[LINE_HALF_WIDTH]
+            stripe = 0
             ratio = 1.0
-        cov_l = _coverage(e_s + lat, half_w, sp[SENS_SIGMA])
-        cov_r = _coverage(e_s - lat, half_w, sp[SENS_SIGMA])
-        rs, n1, n2 = _normal_pair(rs)
-        read_l = float(round(sp[FLOOR_L] - ratio * sp[CONTRAST_L] * cov_l + sp[READ_NOISE] * n1))
-        read_r = float(round(sp[FLOOR_R] - ratio * sp[CONTRAST_R] * cov_r + sp[READ_NOISE] * n2))
+        cov_l = _coverage(cov_table, stripe, cov_p0, cov_inv_step, e_s + lat)
+        cov_r = _coverage(cov_table, stripe, cov_p0, cov_inv_step, e_s - lat)
+        rs, n1 = _normal(rs)
+        rs, n2 = _normal(rs)
+        read_l = float(round(floor_l - ratio * contrast_l * cov_l + read_noise * n1))
+        read_r = float(round(floor_r - ratio * contrast_r * cov_r + read_noise * n2))
         read_l = min(max(read_l, 0.0), 255.0)
         read_r = min(max(read_r, 0.0), 255.0)
-        floor_seen = (read_l > sp[FLOOR_L] - sp[FLOOR_SEEN] * sp[CONTRAST_L]
-                      and read_r > sp[FLOOR_R] - sp[FLOOR_SEEN] * sp[CONTRAST_R])
+        floor_seen = read_l > floor_seen_l and read_r > floor_seen_r
         n_lost = n_lost + 1 if floor_seen else 0
         bump = False
         switches = 0
-        while jo < n_obst and obstacles[jo] < s_a - sp[OBSTACLE_RADIUS]:
+        while jo < n_obst and obstacles[jo] < s_a - obst_radius:
             jo += 1
-        if jo < n_obst and s_a + sp[FRONT] >= obstacles[jo] - sp[OBSTACLE_RADIUS] and abs(e_a) < 0.06:
+        if jo < n_obst and s_a + front >= obstacles[jo] - obst_radius and abs(e_a) < 0.06:
             bump = True
             # six switches across the 10 cm front, left (bit 0) to right (bit 5); the obstacle stands on
             # the line, -e_a to the left of the robot's centre line, and is 2 × radius wide
             for b in range(6):
                 lo_b = 0.05 - (b + 1) * (0.1 / 6.0)
                 hi_b = lo_b + 0.1 / 6.0
-                if -e_a + sp[OBSTACLE_RADIUS] > lo_b and -e_a - sp[OBSTACLE_RADIUS] < hi_b:
+                if -e_a + obst_radius > lo_b and -e_a - obst_radius < hi_b:
                     switches |= 1 << b
         if bump:
             state = 1
@@ -422,8 +655,7 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
                 seg += 1
         done = seg >= n_seg
         # a node mark as the sensors perceive it: both readings in the mark's grey band
-        seen_mark = (abs(read_l - (sp[FLOOR_L] - sp[MARK_RATIO] * sp[CONTRAST_L])) < 0.2 * sp[CONTRAST_L]
-                     and abs(read_r - (sp[FLOOR_R] - sp[MARK_RATIO] * sp[CONTRAST_R])) < 0.2 * sp[CONTRAST_R])
+        seen_mark = (abs(read_l - mark_read_l) < 0.2 * contrast_l and abs(read_r - mark_read_r) < 0.2 * contrast_r)
         if reanchor and seen_mark and not was_mark and next_node < n_marks:
             # localisation at a node mark (thesis 3.2): which of the next nodes is it? the one nearest
             # to where the robot believes its sensors are
@@ -438,7 +670,7 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
                     best_j = j
             if best_j >= 0:
                 # the sensors meet the mark's near edge: the axle is a sensor lead plus half a mark short
-                lead = fwd + sp[MARK_HALF_LENGTH]
+                lead = fwd + mark_half_len
                 xe = node_x[best_j] - lead * math.cos(the)
                 ye = node_y[best_j] - lead * math.sin(the)
                 if node_odo[best_j] >= 0.0:
@@ -450,27 +682,26 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
             if floor_seen or seen_mark:
                 ds = 0.0  # no line in sight (or a mark under both sensors): the line schema has nothing to say
             else:
-                dm = min(max(read_l - read_r, sp[POLY_DM_MIN]), sp[POLY_DM_MAX])
-                ds = -_polyval(poly, int(sp[POLY_DEGREE]), dm)  # Table 4.1's ΔS: robot left of line > 0
+                ds = ds_table[int(read_l - read_r) + 255]  # Table 4.1's ΔS: robot left of line > 0
         elif source == 1:
             ds = -e_a
         else:
             ds = -e_s
         if state == 0:
-            pg = rp[i, W_FREE_GOAL]
-            pl = rp[i, W_FREE_LINE]
+            pg = w_free_goal
+            pl = w_free_line
         elif state == 1:
-            pg = rp[i, W_OBST_GOAL]
-            pl = rp[i, W_OBST_LINE]
+            pg = w_obst_goal
+            pl = w_obst_line
         else:  # lost (or stalled)
-            pg = rp[i, W_LOST_GOAL]
-            pl = rp[i, W_LOST_LINE]
-        vc_l, vc_r = _command(seg, n_seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl, sp[DEAD_BAND])
+            pg = w_lost_goal
+            pl = w_lost_line
+        vc_l, vc_r = _command(seg, n_seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl, dead_band)
 
         if stall_steps > 0 and not done and state == 0:
             if still_steps >= stall_steps:
                 state = 3  # commanded to move, not moving: stalled
-        stopping = state != 0 and rp[i, STOP_ON_ALERT] > 0.0
+        stopping = state != 0 and stop_on_alert
         finishing = done and (mode == 0 or (abs(w_l) + abs(w_r) == 0.0))
         if n_rec > 0 and (step % rec_every == 0 or stopping or finishing) and k_rec < n_rec:
             _record(rec[i, k_rec], t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l,
@@ -486,13 +717,17 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
             break
 
         # ---- actuation ---------------------------------------------------------------------------
-        if step % hold == 0 and noise_amp > 0.0:
-            rs, u1 = _uniform(rs)
-            rs, u2 = _uniform(rs)
-            noise_l = noise_amp * (2.0 * u1 - 1.0)
-            noise_r = noise_amp * (2.0 * u2 - 1.0)
+        if hold_left == 0:
+            hold_left = hold
+            if noise_amp > 0.0:
+                rs, u1 = _uniform(rs)
+                rs, u2 = _uniform(rs)
+                noise_l = noise_amp * (2.0 * u1 - 1.0)
+                noise_r = noise_amp * (2.0 * u2 - 1.0)
+        hold_left -= 1
         stuck_l = stuck_side == 1 and step >= stuck_step
         stuck_r = stuck_side == 2 and step >= stuck_step
+        moved = False
         if mode == 0:
             wheel_l = vc_l + noise_l
             wheel_r = vc_r + noise_r
@@ -506,8 +741,8 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
                     piece = rem
                     if seg < n_seg and seg_t_end[seg] - tc < rem:
                         piece = max(seg_t_end[seg] - tc, 0.0)
-                    ul = (wheel_l + rp[i, BIAS_L]) * (1.0 - rp[i, SLIP_L])
-                    ur = (wheel_r + rp[i, BIAS_R]) * (1.0 - rp[i, SLIP_R])
+                    ul = (wheel_l + bias_l) * grip_l
+                    ur = (wheel_r + bias_r) * grip_r
                     if stuck_l:
                         ul = 0.0
                     if stuck_r:
@@ -522,17 +757,17 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
                     if rem <= 1e-15 * dt:
                         break
                     seg += 1
-                    vc_l, vc_r = _command(seg, n_seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl, sp[DEAD_BAND])
+                    vc_l, vc_r = _command(seg, n_seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl, dead_band)
                     wheel_l = vc_l + noise_l
                     wheel_r = vc_r + noise_r
                 vl_act = ul
                 vr_act = ur
                 moved = True
-            else:
-                moved = False
+                cth = math.cos(th)
+                sth = math.sin(th)
         else:
-            moved = False
-            if step % period == 0:
+            if pid_left == 0:
+                pid_left = period
                 hist_pos = (hist_pos + 1) % (n_win + 1)
                 hist_l[hist_pos] = tick_l
                 hist_r[hist_pos] = tick_r
@@ -546,16 +781,16 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
                     meas = meas_l if side == 0 else meas_r
                     integ = integ_l if side == 0 else integ_r
                     prev = prev_err_l if side == 0 else prev_err_r
-                    if abs(ref) < sp[DEAD_BAND]:
+                    if abs(ref) < dead_band:
                         duty = 0.0
                         integ = 0.0
                         err = 0.0
                     else:
                         err = ref - meas
                         integ_new = integ + err * ctl_dt
-                        duty = sp[FF_GAIN] * ref + sp[KP] * err + sp[KI] * integ_new + sp[KD] * (err - prev) / ctl_dt
-                        if abs(duty) > sp[DUTY_MAX]:
-                            duty = math.copysign(sp[DUTY_MAX], duty)  # saturated: hold the integrator
+                        duty = ff_gain * ref + kp * err + ki * integ_new + kd * (err - prev) / ctl_dt
+                        if abs(duty) > duty_max:
+                            duty = math.copysign(duty_max, duty)  # saturated: hold the integrator
                         else:
                             integ = integ_new
                         duty = float(round(duty))
@@ -563,46 +798,46 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
                         duty_l, integ_l, prev_err_l = duty, integ, err
                     else:
                         duty_r, integ_r, prev_err_r = duty, integ, err
-            cur_l, w_l = _motor_step(sp, cur_l, w_l, duty_l / sp[DUTY_MAX] * sp[SUPPLY_V], stuck_l)
-            cur_r, w_r = _motor_step(sp, cur_r, w_r, duty_r / sp[DUTY_MAX] * sp[SUPPLY_V], stuck_r)
-            wheel_l = w_l * sp[WHEEL_PER_MOTOR] + noise_l
-            wheel_r = w_r * sp[WHEEL_PER_MOTOR] + noise_r
+            pid_left -= 1
+            cur_l, w_l = _motor_step(sp, cur_l, w_l, duty_l * volt_per_duty, stuck_l)
+            cur_r, w_r = _motor_step(sp, cur_r, w_r, duty_r * volt_per_duty, stuck_r)
+            wheel_l = w_l * wheel_per_motor + noise_l
+            wheel_r = w_r * wheel_per_motor + noise_r
         if stuck_l:
             wheel_l = 0.0
         if stuck_r:
             wheel_r = 0.0
-        if not moved:
-            vl_act = (wheel_l + rp[i, BIAS_L]) * (1.0 - rp[i, SLIP_L])
-            vr_act = (wheel_r + rp[i, BIAS_R]) * (1.0 - rp[i, SLIP_R])
 
         # ---- motion, encoders, dead reckoning ----------------------------------------------------
         if moved:
             enc_l += dl_sum
             enc_r += dr_sum
         else:
-            x, y, th = _arc(x, y, th, vl_act, vr_act, dt, l)
+            vl_act = (wheel_l + bias_l) * grip_l
+            vr_act = (wheel_r + bias_r) * grip_r
+            x, y, th, cth, sth = _arc_cs(x, y, th, cth, sth, vl_act, vr_act, dt, l)
             dist += abs(0.5 * (vl_act + vr_act)) * dt
             enc_l += wheel_l * dt
             enc_r += wheel_r * dt
         new_l = int(math.floor(enc_l / tick))
         new_r = int(math.floor(enc_r / tick))
-        dl = (new_l - tick_l) * tick
-        dr = (new_r - tick_r) * tick
-        tick_l = new_l
-        tick_r = new_r
-        odo += abs(dl) + abs(dr)
+        if new_l != tick_l or new_r != tick_r:
+            dl = (new_l - tick_l) * tick
+            dr = (new_r - tick_r) * tick
+            tick_l = new_l
+            tick_r = new_r
+            odo += abs(dl) + abs(dr)
+            xe, ye, the = _arc(xe, ye, the, dl, dr, 1.0, l)
         if abs(vl_act) + abs(vr_act) < 1e-9:
             still_steps += 1
         else:
             still_steps = 0
-        if dl != 0.0 or dr != 0.0:
-            xe, ye, the = _arc(xe, ye, the, dl, dr, 1.0, l)
         t += dt
-        ka, s_a, e_a = locate(px, py, ps, turn_ahead, ka, x, y, window)
+        ka, s_a, e_a = locate(geo, seg_flags, ka, x, y, window)
         ae = abs(e_a)
         if ae > max_err:
             max_err = ae
-            if left_s < 0.0 and ae > sp[LINE_HALF_WIDTH]:
+            if left_s < 0.0 and ae > line_half_width:
                 left_s = s_a
                 left_t = t
         sum_sq += e_a * e_a
@@ -634,9 +869,11 @@ def _simulate_one(i, sp, rp, seed, k_init, px, py, ps, turn_ahead, node_s, node_
 
 
 @njit(cache=True, parallel=True, nogil=True)
-def run_batch(sp, rp, seeds, k_init, px, py, ps, turn_ahead, node_s, node_x, node_y, node_odo, obstacles, seg_t_end,
-              seg_travel_end, seg_vl, seg_vr, poly, out, rec, n_written):
+def run_batch(sp, rp, seeds, k_init, geo, seg_flags, node_s, node_x, node_y, node_odo, obstacles, seg_t_end,
+              seg_travel_end, seg_vl, seg_vr, poly, cov_table, out, rec, n_written):
     """Simulate every robot of the batch (rows of ``rp``); results into ``out``, ``rec`` and ``n_written``."""
+    ds_table = _delta_s_table(poly, int(sp[POLY_DEGREE]), sp[POLY_DM_MIN], sp[POLY_DM_MAX])
     for i in prange(rp.shape[0]):
-        n_written[i] = _simulate_one(i, sp, rp, seeds[i], k_init[i], px, py, ps, turn_ahead, node_s, node_x, node_y,
-                                     node_odo, obstacles, seg_t_end, seg_travel_end, seg_vl, seg_vr, poly, out, rec)
+        n_written[i] = _simulate_one(i, sp, rp, seeds[i], k_init[i], geo, seg_flags, node_s, node_x, node_y,
+                                     node_odo, obstacles, seg_t_end, seg_travel_end, seg_vl, seg_vr, ds_table, cov_table, out,
+                                     rec)

@@ -57,7 +57,9 @@ POLY_DM_MIN = 50        # ΔM is clamped to the calibration's range before the p
 POLY_DM_MAX = 51
 STALL_STEPS = 52        # commanded but not moving this many steps: stalled (0: never)
 REANCHOR = 53           # 1: re-anchor odometry and the estimated pose at node marks
-N_SP = 54
+COV_P0 = 54             # the coverage tables' first lateral position [m] (see kernel.coverage_table)
+COV_INV_STEP = 55       # and their points per metre
+N_SP = 56
 
 # --- per-robot parameters: rp[i, ...] ----------------------------------------------------
 X0 = 0
