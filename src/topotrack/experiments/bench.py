@@ -104,15 +104,18 @@ def _batch(quick: bool) -> dict[str, Any]:
     path = TrackPath.from_route(m, r)
     plan = plan_trajectory(route_waypoints(m, r, precision="high"), start_heading=math.pi / 2)
     sizes = (1, 10, 100, 1000, 10_000) if quick else (1, 10, 100, 1000, 10_000, 100_000)
-    budget = 1e7 if quick else 2e8  # robot-steps per size
+    budget = 1e7 if quick else 5e7  # robot-steps per timed call
     rates = {}
     for n in sizes:
         seconds = min(16.0, max(0.2, budget / n * 0.001))
         cfg = SimConfig(mode="kinematic", schedule="odometry", record_every_s=None, max_time_s=seconds)
         simulate(plan, path, seeds=range(min(n, 10)), faults="light", config=cfg)
-        t = time.perf_counter()
-        res = simulate(plan, path, seeds=range(n), faults="light", config=cfg)
-        rates[n] = float(res.n_samples.sum()) / (time.perf_counter() - t)
+        best = math.inf
+        for _ in range(7 if n <= 100 else 3):  # the whole call, Python set-up included; best of a few
+            t = time.perf_counter()
+            res = simulate(plan, path, seeds=range(n), faults="light", config=cfg)
+            best = min(best, (time.perf_counter() - t) / float(res.n_samples.sum()))
+        rates[n] = 1.0 / best
     cost = {n: 1.0 / v for n, v in rates.items()}
     return {"batch_robot_steps_per_s": {str(k): v for k, v in rates.items()},
             "batch_robot_steps_per_s_N10000": rates[10_000],

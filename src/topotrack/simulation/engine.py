@@ -15,6 +15,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -179,6 +180,37 @@ def _node_odometry(plan: TrajectoryPlan, node_xy: np.ndarray) -> np.ndarray:
     return out
 
 
+@functools.cache
+def _default_profile() -> RobotProfile:
+    from ..robot import load_profile
+
+    return load_profile("asuro")
+
+
+def _plan_columns(plan: TrajectoryPlan) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The kernel's plan arrays (segment end times, wheel travel at segment ends, wheel speeds), kept
+    on the plan (plans do not change)."""
+    cached = plan.__dict__.get("_kernel_columns")
+    if cached is None:
+        a = plan.arrays()
+        n = len(a["duration_s"])
+        cached = (np.cumsum(a["duration_s"]) if n else np.zeros(0), np.cumsum(a["wheel_travel_m"]) if n else np.zeros(0),
+                  np.ascontiguousarray(a["v_left"]), np.ascontiguousarray(a["v_right"]))
+        plan.__dict__["_kernel_columns"] = cached
+    return cached
+
+
+def _node_points(path: TrackPath) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Arc lengths and x, y of the path's node marks, kept on the path."""
+    cached = path.__dict__.get("_kernel_nodes")
+    if cached is None:
+        node_s = np.asarray(path.node_s, dtype=float)
+        node_xy = np.array([path.point_at(v) for v in node_s]).reshape(-1, 2)
+        cached = (node_s, np.ascontiguousarray(node_xy[:, 0]), np.ascontiguousarray(node_xy[:, 1]))
+        path.__dict__["_kernel_nodes"] = cached
+    return cached
+
+
 def _segment_flags(path: TrackPath) -> np.ndarray:
     """The kernel's per-segment flags (``kernel.TURN_AHEAD``, ``kernel.STRAIGHT``), kept on the path."""
     cached = path.__dict__.get("_segment_flags")
@@ -255,13 +287,9 @@ def seed_states(seeds: Sequence[int]) -> np.ndarray:
                None) if arr.dtype.kind in "iO" else None
     if bad is not None:
         raise ValueError(f"seeds must be whole numbers from 0 to 2**64 - 1 [got {bad!r}]")
-    z = arr.astype(np.uint64)
-    for _ in range(2):
-        z = z + np.uint64(0x9E3779B97F4A7C15)
-        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-        z = z ^ (z >> np.uint64(31))
-    return z
+    from .kernel import mix_seeds
+
+    return mix_seeds(arr.astype(np.uint64))
 
 
 def _run_watched(kernel: Callable, args: tuple, out: np.ndarray, duration_s: float,
@@ -326,9 +354,7 @@ def simulate(
     from .kernel import coverage_table, run_batch
 
     if profile is None:
-        from ..robot import load_profile
-
-        profile = load_profile("asuro")
+        profile = _default_profile()
     cfg = config or SimConfig()
     if calibration is None and profile.line_calibration is not None:
         lc = profile.line_calibration
@@ -345,9 +371,7 @@ def simulate(
     ws = _broadcast("weights", weights, n)
     fs = [fault_model(f) for f in _broadcast("faults", faults, n)]
 
-    a = plan.arrays()
-    seg_t_end = np.cumsum(a["duration_s"]) if len(a["duration_s"]) else np.zeros(0)
-    seg_travel_end = np.cumsum(a["wheel_travel_m"]) if len(a["duration_s"]) else np.zeros(0)
+    seg_t_end, seg_travel_end, seg_vl, seg_vr = _plan_columns(plan)
     sp = _shared_params(profile, cfg, plan.duration_s, cal)
     poses = np.array([plan.start_pose if start_pose is None else start_pose], dtype=float).reshape(-1, 3)
     if len(poses) == 1:
@@ -390,13 +414,10 @@ def simulate(
     cov_table, sp[L.COV_P0], sp[L.COV_INV_STEP] = coverage_table(float(sp[L.LINE_HALF_WIDTH]),
                                                                  float(sp[L.MARK_HALF_WIDTH]), float(sp[L.SENS_SIGMA]))
     t0 = time.perf_counter()
-    node_s = np.asarray(path.node_s, dtype=float)
-    node_xy = np.array([path.point_at(v) for v in node_s]).reshape(-1, 2)
-    args = (sp, rp, seeds_u, k_init, _geometry(path), _segment_flags(path), node_s,
-            np.ascontiguousarray(node_xy[:, 0]), np.ascontiguousarray(node_xy[:, 1]),
-            _node_odometry(plan, node_xy) if cfg.reanchor_at_marks else -np.ones(len(node_s)),
-            np.sort(np.asarray(obstacles_s, dtype=float)), seg_t_end, seg_travel_end,
-            np.ascontiguousarray(a["v_left"]), np.ascontiguousarray(a["v_right"]),
+    node_s, node_x, node_y = _node_points(path)
+    args = (sp, rp, seeds_u, k_init, _geometry(path), _segment_flags(path), node_s, node_x, node_y,
+            _node_odometry(plan, np.column_stack([node_x, node_y])) if cfg.reanchor_at_marks else -np.ones(len(node_s)),
+            np.sort(np.asarray(obstacles_s, dtype=float)), seg_t_end, seg_travel_end, seg_vl, seg_vr,
             np.array(cal.coefficients, dtype=float), cov_table, out, rec, written)
     if progress is None:
         run_batch(*args)

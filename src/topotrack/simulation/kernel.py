@@ -133,6 +133,16 @@ def _normal(state):
 
 
 @njit(cache=True)
+def mix_seeds(seeds):
+    """Each robot's stream state from its seed (uint64 array): splitmix64's output function, twice."""
+    out = np.empty_like(seeds)
+    for j in range(seeds.shape[0]):
+        _, z = _bits(seeds[j])
+        _, out[j] = _bits(z)
+    return out
+
+
+@njit(cache=True)
 def standard_normals(seed, n):
     """``n`` standard normals from the kernel's stream seeded with ``seed`` (uint64), for tests."""
     out = np.empty(n)
@@ -183,7 +193,7 @@ TURN_AHEAD = 1
 STRAIGHT = 2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def locate(geo, seg_flags, k, x, y, window):
     """Nearest path segment to (x, y) found by walking from segment ``k`` (at most ``window`` steps).
 
@@ -360,7 +370,7 @@ def _polyval(poly, degree, x):
     return acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _motor_step(sp, cur, w, volt, stuck):
     """One exact (zero-order-hold) step of the PMDC motor with dry friction; returns (current, speed)."""
     if stuck:
@@ -407,31 +417,32 @@ def _command(seg, n_seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl, dead_band):
 
 
 @njit(cache=True, inline="always")
-def _record(r, t, x, y, th, xe, ye, the, vc_l, vc_r, vl, vr, e_a, s_a, e_s, read_l, read_r, ds, state, switches,
+def _record(rec, i, k, t, x, y, th, xe, ye, the, vc_l, vc_r, vl, vr, e_a, s_a, e_s, read_l, read_r, ds, state, switches,
             on_mark, duty_l, duty_r):
-    """Write one row of the recorded time series (columns: ``layout.REC_NAMES``)."""
-    r[R_T] = t
-    r[R_X] = x
-    r[R_Y] = y
-    r[R_TH] = th
-    r[R_XE] = xe
-    r[R_YE] = ye
-    r[R_THE] = the
-    r[R_VCL] = vc_l
-    r[R_VCR] = vc_r
-    r[R_VL] = vl
-    r[R_VR] = vr
-    r[R_ERR] = e_a
-    r[R_S] = s_a
-    r[R_ERR_SENSOR] = e_s
-    r[R_READ_L] = read_l
-    r[R_READ_R] = read_r
-    r[R_DS] = ds
-    r[R_STATE] = state
-    r[R_BUMP] = float(switches)
-    r[R_MARK] = 1.0 if on_mark else 0.0
-    r[R_DUTY_L] = duty_l
-    r[R_DUTY_R] = duty_r
+    """Write row ``k`` of robot ``i``'s recorded time series (columns: ``layout.REC_NAMES``); element by
+    element, as a row view would cost a reference count each time."""
+    rec[i, k, R_T] = t
+    rec[i, k, R_X] = x
+    rec[i, k, R_Y] = y
+    rec[i, k, R_TH] = th
+    rec[i, k, R_XE] = xe
+    rec[i, k, R_YE] = ye
+    rec[i, k, R_THE] = the
+    rec[i, k, R_VCL] = vc_l
+    rec[i, k, R_VCR] = vc_r
+    rec[i, k, R_VL] = vl
+    rec[i, k, R_VR] = vr
+    rec[i, k, R_ERR] = e_a
+    rec[i, k, R_S] = s_a
+    rec[i, k, R_ERR_SENSOR] = e_s
+    rec[i, k, R_READ_L] = read_l
+    rec[i, k, R_READ_R] = read_r
+    rec[i, k, R_DS] = ds
+    rec[i, k, R_STATE] = state
+    rec[i, k, R_BUMP] = float(switches)
+    rec[i, k, R_MARK] = 1.0 if on_mark else 0.0
+    rec[i, k, R_DUTY_L] = duty_l
+    rec[i, k, R_DUTY_R] = duty_r
 
 
 @njit(cache=True)
@@ -704,7 +715,7 @@ def _simulate_one(i, sp, rp, seed, k_init, geo, seg_flags, node_s, node_x, node_
         stopping = state != 0 and stop_on_alert
         finishing = done and (mode == 0 or (abs(w_l) + abs(w_r) == 0.0))
         if n_rec > 0 and (step % rec_every == 0 or stopping or finishing) and k_rec < n_rec:
-            _record(rec[i, k_rec], t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l,
+            _record(rec, i, k_rec, t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l,
                     read_r, ds, state, switches, on_mark, duty_l, duty_r)
             k_rec += 1
 
@@ -862,7 +873,7 @@ def _simulate_one(i, sp, rp, seed, k_init, geo, seg_flags, node_s, node_x, node_
     out[i, LEFT_T] = left_t
     if n_rec > 0 and k_rec < n_rec and outcome == 3:
         # timed out: the final state, so that a recording always ends where the run did
-        _record(rec[i, k_rec], t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l, read_r,
+        _record(rec, i, k_rec, t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l, read_r,
                 ds, state, switches, on_mark, duty_l, duty_r)
         k_rec += 1
     return k_rec  # number of records written
