@@ -105,21 +105,30 @@ def _batch(quick: bool) -> dict[str, Any]:
     plan = plan_trajectory(route_waypoints(m, r, precision="high"), start_heading=math.pi / 2)
     sizes = (1, 10, 100, 1000, 10_000) if quick else (1, 10, 100, 1000, 10_000, 100_000)
     budget = 1e7 if quick else 5e7  # robot-steps per timed call
-    rates = {}
+    configs = {n: SimConfig(mode="kinematic", schedule="odometry", record_every_s=None,
+                            max_time_s=min(16.0, max(0.2, budget / n * 0.001))) for n in sizes}
     for n in sizes:
-        seconds = min(16.0, max(0.2, budget / n * 0.001))
-        cfg = SimConfig(mode="kinematic", schedule="odometry", record_every_s=None, max_time_s=seconds)
-        simulate(plan, path, seeds=range(min(n, 10)), faults="light", config=cfg)
-        best = math.inf
-        for _ in range(7 if n <= 100 else 3):  # the whole call, Python set-up included; best of a few
-            t = time.perf_counter()
-            res = simulate(plan, path, seeds=range(n), faults="light", config=cfg)
-            best = min(best, (time.perf_counter() - t) / float(res.n_samples.sum()))
-        rates[n] = 1.0 / best
+        simulate(plan, path, seeds=range(min(n, 10)), faults="light", config=configs[n])
+    # round robin over the sizes, the best call of each: a slow spell of a shared machine then
+    # touches every size alike instead of the one being timed
+    best = dict.fromkeys(sizes, math.inf)
+    for _ in range(3):
+        for n in sizes:
+            for _ in range(5 if n <= 100 else 1):
+                t = time.perf_counter()  # the whole call, Python set-up included
+                res = simulate(plan, path, seeds=range(n), faults="light", config=configs[n])
+                best[n] = min(best[n], (time.perf_counter() - t) / float(res.n_samples.sum()))
+    rates = {n: 1.0 / best[n] for n in sizes}
     cost = {n: 1.0 / v for n, v in rates.items()}
+    # a robot's steps run one after another on one thread: below N = threads, cores stand idle
+    import numba
+
+    threads = numba.get_num_threads()
+    thread_cost = {n: c * min(n, threads) for n, c in cost.items()}
     return {"batch_robot_steps_per_s": {str(k): v for k, v in rates.items()},
             "batch_robot_steps_per_s_N10000": rates[10_000],
-            "batch_cost_flatness": max(cost.values()) / min(cost.values())}
+            "batch_cost_flatness": max(cost.values()) / min(cost.values()),
+            "batch_thread_cost_flatness": max(thread_cost.values()) / min(thread_cost.values())}
 
 
 def _grid_map(n: int):
@@ -276,6 +285,7 @@ ROWS = [
     ("tour_wall_s", "factory tour, dynamic, 1 ms steps [s wall]", "< 1"),
     ("batch_robot_steps_per_s_N10000", "batch N = 10 000 [robot-steps/s]", "≥ 1e7"),
     ("batch_cost_flatness", "cost per robot-step, max ÷ min over N [×]", "≤ 2"),
+    ("batch_thread_cost_flatness", "the same per thread in use (N = 1 uses one) [×]", None),
     ("planner_small_vs_rustworkx", "path query, office map: ours ÷ rustworkx [×]", "≤ 2"),
     ("planner_small_vs_networkx", "path query, office map: ours ÷ networkx [×]", "≤ 0.5"),
     ("planner_1m_vs_scipy", "path query, grid graph: ours ÷ scipy.csgraph [×]", "≤ 1.5"),
