@@ -30,13 +30,26 @@ MAX_TURN_AT_CONTROL_POINT_DEG = 60.0
 #: Largest difficulty φ of eq. 3.2 (thesis: φ ∈ [0, 0.5]); above it is a warning.
 MAX_DIFFICULTY = 0.5
 
-_MAP_KEYS = ("name", "description", "source", "corrections", "nodes", "edges", "extra")
-_NODE_KEYS = ("name", "x", "y", "extra")
-_EDGE_KEYS = (
+
+
+class _Keys(tuple):
+    """The keys a table may have, in order, and as a set (``.set``) for a quick check."""
+
+    set: frozenset[str]
+
+    def __new__(cls, *keys: str) -> _Keys:
+        self = super().__new__(cls, keys)
+        self.set = frozenset(keys)
+        return self
+
+
+_MAP_KEYS = _Keys("name", "description", "source", "corrections", "nodes", "edges", "extra")
+_NODE_KEYS = _Keys("name", "x", "y", "extra")
+_EDGE_KEYS = _Keys(
     "id", "start", "end", "forward_weight", "backward_weight", "difficulty", "preferred",
     "one_way", "points", "extra",
 )
-_CORRECTION_KEYS = ("item", "table", "printed", "used", "why")
+_CORRECTION_KEYS = _Keys("item", "table", "printed", "used", "why")
 _PREFERRED = ("forward", "backward", "none")
 
 
@@ -54,7 +67,12 @@ class Problem:
 
 
 def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
+    t = type(v)
+    return t is float or t is int or (isinstance(v, (int, float)) and not isinstance(v, bool))
+
+
+def _is_table(v: Any) -> bool:
+    return type(v) is dict or isinstance(v, Mapping)
 
 
 def _fmt(p: tuple[float, float]) -> str:
@@ -72,7 +90,9 @@ class _Collector:
     def warning(self, item: str, message: str) -> None:
         self.problems.append(Problem("warning", self.source, item, message))
 
-    def unknown_keys(self, item: str, table: Mapping[str, Any], known: tuple[str, ...]) -> None:
+    def unknown_keys(self, item: str, table: Mapping[str, Any], known: _Keys) -> None:
+        if known.set.issuperset(table):
+            return
         for key in table:
             if key not in known:
                 close = difflib.get_close_matches(str(key), known, n=1)
@@ -82,6 +102,8 @@ class _Collector:
 
 def _number(c: _Collector, item: str, table: Mapping[str, Any], key: str, *, nonneg: bool = False) -> float | None:
     v = table.get(key)
+    if (type(v) is float or type(v) is int) and math.isfinite(v) and not (nonneg and v < 0):
+        return float(v)  # the common case, decided at once
     if v is None:
         c.error(item, f"missing {key!r}")
         return None
@@ -121,6 +143,8 @@ def _points(c: _Collector, item: str, raw: Any) -> list[tuple[float, float]] | N
 
 
 def _check_track_shape(c: _Collector, item: str, pts: list[tuple[float, float]]) -> None:
+    if len(pts) == 2 and pts[0] != pts[1]:
+        return  # one chord: nothing can turn
     headings: list[float | None] = []
     for k in range(len(pts) - 1):
         dx, dy = pts[k + 1][0] - pts[k][0], pts[k + 1][1] - pts[k][1]
@@ -154,7 +178,7 @@ def check_map_data(data: Any, source: str) -> tuple[list[Problem], dict[str, Any
     (weights computed from ``difficulty`` where given, points as float pairs).
     """
     c = _Collector(source)
-    if not isinstance(data, Mapping):
+    if not _is_table(data):
         c.error("map", f"must be a table of name, nodes and edges [got {type(data).__name__}]")
         return c.problems, None
     c.unknown_keys("map", data, _MAP_KEYS)
@@ -180,7 +204,7 @@ def check_map_data(data: Any, source: str) -> tuple[list[Problem], dict[str, Any
         corrections = []
     for k, corr in enumerate(corrections, start=1):
         item = f"correction {k}"
-        if not isinstance(corr, Mapping):
+        if not _is_table(corr):
             c.error(item, f"must be a table [got {corr!r}]")
             continue
         c.unknown_keys(item, corr, _CORRECTION_KEYS)
@@ -195,7 +219,7 @@ def check_map_data(data: Any, source: str) -> tuple[list[Problem], dict[str, Any
         nodes_raw = []
     positions: dict[str, tuple[float, float] | None] = {}
     for k, node in enumerate(nodes_raw, start=1):
-        if not isinstance(node, Mapping):
+        if not _is_table(node):
             c.error(f"node #{k}", f"must be a table with name, x, y [got {node!r}]")
             continue
         nname = node.get("name")
@@ -218,7 +242,7 @@ def check_map_data(data: Any, source: str) -> tuple[list[Problem], dict[str, Any
     seen_edges: set[str] = set()
     used_nodes: set[str] = set()
     for k, edge in enumerate(edges_raw, start=1):
-        if not isinstance(edge, Mapping):
+        if not _is_table(edge):
             c.error(f"edge #{k}", f"must be a table [got {edge!r}]")
             continue
         eid = edge.get("id")
