@@ -4,8 +4,16 @@ One call simulates a batch: every robot drives the same planned segments on the 
 path, each with its own parameters (gain, weights, faults) and its own random stream. N = 1
 is the same code. The loop is compiled by numba and cached on disk (``cache=True``), so a
 second process does not compile again. Randomness comes from a per-robot splitmix64 stream
-seeded by the engine from ``numpy.random.Generator``: no global random state, and a robot's
-results do not depend on which other robots share its batch.
+whose state the engine mixes from the robot's seed (:func:`mix_seeds`); normals by the
+ziggurat method. No global random state, and a robot's results do not depend on which other
+robots share its batch.
+
+What a step costs was measured (in-process A/B runs, alternating variants): the path geometry
+is one cache line per point, every parameter is read once before the loop, erf and the ΔM→ΔS
+polynomial are table look-ups, cos θ and sin θ are carried by rotation, and :func:`locate`
+decides the common case on a straight without walking. On 2 cores that is about 90 ns of
+wall time per robot-step in a batch (11 M robot-steps/s; ``topotrack bench``), where it was
+about 200 ns (4.8 M/s).
 
 Per step, for each robot: perception (true offsets at the axle and at the sensors, the two
 phototransistor readings of the painted line and node marks, bump switches, line lost),
