@@ -68,6 +68,24 @@ def _broadcast(name: str, value: Any, n: int) -> list:
     return seq
 
 
+def _rows_by_identity(items: list, row: Callable[[Any], tuple], width: int) -> np.ndarray:
+    """``row(v)`` for every item as an (n, width) array, computed once per distinct object (a batch
+    has few; hashing a frozen dataclass per robot cost more than the rest of the set-up)."""
+    first = items[0]
+    if all(v is first for v in items):
+        return np.broadcast_to(np.array(row(first), dtype=float), (len(items), width))
+    index: dict[int, int] = {}
+    rows: list[tuple] = []
+    which = np.empty(len(items), dtype=np.int64)
+    for k, v in enumerate(items):
+        j = index.get(id(v))
+        if j is None:
+            j = index[id(v)] = len(rows)
+            rows.append(row(v))
+        which[k] = j
+    return np.array(rows, dtype=float).reshape(len(rows), width)[which]
+
+
 def _shared_params(profile: RobotProfile, cfg: SimConfig, plan_duration: float, cal: LineCalibration) -> np.ndarray:
     sp = np.zeros(L.N_SP)
     sp[L.DT] = cfg.dt_s
@@ -281,10 +299,17 @@ def seed_states(seeds: Sequence[int]) -> np.ndarray:
     (dtype('uint64'), 1000)
     """
     arr = np.asarray(seeds)
-    if arr.ndim != 1 or (arr.size and arr.dtype.kind not in "iuO"):
-        raise ValueError(f"seeds must be whole numbers from 0 to 2**64 - 1 [got {seeds!r}]")
-    bad = next((v for v in arr.tolist() if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < 2**64),
-               None) if arr.dtype.kind in "iO" else None
+    if arr.ndim != 1:
+        raise ValueError(f"seeds must be a sequence of whole numbers from 0 to 2**64 - 1 [got {seeds!r}]")
+    if arr.size and arr.dtype.kind not in "iuO":
+        bad = arr[0].item()
+    elif arr.dtype.kind == "i":
+        bad = int(arr[arr < 0][0]) if (arr < 0).any() else None
+    elif arr.dtype.kind == "O":
+        bad = next((v for v in arr.tolist() if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < 2**64),
+                   None)
+    else:
+        bad = None
     if bad is not None:
         raise ValueError(f"seeds must be whole numbers from 0 to 2**64 - 1 [got {bad!r}]")
     from .kernel import mix_seeds
@@ -364,12 +389,17 @@ def simulate(
     n = len(seeds_list)
     if n == 0:
         raise ValueError("simulate needs at least one robot (one seed)")
-    krs = [float(v) for v in _broadcast("k_r", k_r, n)]
-    bad = next((v for v in krs if not (math.isfinite(v) and v >= 0)), None)
-    if bad is not None:
-        raise ValueError(f"the follow-line gain K_R must be a non-negative number [got {bad!r}]")
+    krs = np.asarray(_broadcast("k_r", k_r, n), dtype=float) if np.ndim(k_r) else np.full(n, float(k_r))
+    bad = ~(np.isfinite(krs) & (krs >= 0))
+    if bad.any():
+        raise ValueError(f"the follow-line gain K_R must be a non-negative number [got {krs[bad][0]!r}]")
     ws = _broadcast("weights", weights, n)
-    fs = [fault_model(f) for f in _broadcast("faults", faults, n)]
+    if isinstance(faults, (str, FaultModel)):
+        fs = [fault_model(faults)] * n
+    else:
+        models: dict[int, FaultModel] = {}  # one fault_model call per distinct object (a batch has few)
+        fs = [models[id(f)] if id(f) in models else models.setdefault(id(f), fault_model(f))
+              for f in _broadcast("faults", faults, n)]
 
     seg_t_end, seg_travel_end, seg_vl, seg_vr = _plan_columns(plan)
     sp = _shared_params(profile, cfg, plan.duration_s, cal)
@@ -392,9 +422,7 @@ def simulate(
                                 f.bias_right_m_s, f.slip_left, f.slip_right, ("none", "left", "right").index(f.stuck),
                                 round(f.stuck_after_s / cfg.dt_s))),
     ):
-        distinct: dict[Any, int] = {}
-        which = np.fromiter((distinct.setdefault(v, len(distinct)) for v in items), dtype=np.int64, count=n)
-        rp[:, cols] = np.array([row(v) for v in distinct], dtype=float).reshape(len(distinct), len(cols))[which]
+        rp[:, cols] = _rows_by_identity(items, row, len(cols))
     rp[:, L.LOST_STEPS] = max(1, round(cfg.lost_after_s / cfg.dt_s))
     rp[:, L.STOP_ON_ALERT] = 1.0 if cfg.stop_on_alert else 0.0
 
@@ -426,7 +454,7 @@ def simulate(
     wall = time.perf_counter() - t0
 
     n_err = np.maximum(out[:, L.N_ERR], 2)
-    outcome = np.array([L.OUTCOMES[int(o)] for o in out[:, L.OUTCOME]])
+    outcome = np.array(L.OUTCOMES)[out[:, L.OUTCOME].astype(np.int64)]
     max_err = out[:, L.MAX_ERR]
     return SimResult(
         max_error_m=max_err,
@@ -446,7 +474,7 @@ def simulate(
         left_at_s=np.where(out[:, L.LEFT_T] >= 0, out[:, L.LEFT_T], np.nan),
         series=rec,
         n_records=written,
-        params={"seed": np.array(seeds_list), "k_r": np.array(krs),
+        params={"seed": np.array(seeds_list), "k_r": krs,
                 "noise_amp_m_s": rp[:, L.NOISE_AMP], "bias_right_m_s": rp[:, L.BIAS_R],
                 "p_goal": rp[:, L.W_FREE_GOAL], "p_line": rp[:, L.W_FREE_LINE]},
         wall_s=wall,
