@@ -104,7 +104,7 @@ def _batch(quick: bool) -> dict[str, Any]:
     path = TrackPath.from_route(m, r)
     plan = plan_trajectory(route_waypoints(m, r, precision="high"), start_heading=math.pi / 2)
     sizes = (1, 10, 100, 1000, 10_000) if quick else (1, 10, 100, 1000, 10_000, 100_000)
-    budget = 3e6 if quick else 5e7  # robot-steps per timed call
+    budget = 3e6 if quick else 2e7  # robot-steps per timed call (2 s at most on 2 cores)
     configs = {n: SimConfig(mode="kinematic", schedule="odometry", record_every_s=None,
                             max_time_s=min(16.0, max(0.2, budget / n * 0.001))) for n in sizes}
     for n in sizes:
@@ -112,9 +112,9 @@ def _batch(quick: bool) -> dict[str, Any]:
     # round robin over the sizes, the best call of each: a slow spell of a shared machine then
     # touches every size alike instead of the one being timed
     best = dict.fromkeys(sizes, math.inf)
-    for _ in range(2 if quick else 3):
+    for _ in range(2 if quick else 5):
         for n in sizes:
-            for _ in range((3 if quick else 5) if n <= 100 else 1):
+            for _ in range(3 if n <= 100 else 1):
                 t = time.perf_counter()  # the whole call, Python set-up included
                 res = simulate(plan, path, seeds=range(n), faults="light", config=configs[n])
                 best[n] = min(best[n], (time.perf_counter() - t) / float(res.n_samples.sum()))
