@@ -392,7 +392,7 @@ def simulate(
     krs = np.asarray(_broadcast("k_r", k_r, n), dtype=float) if np.ndim(k_r) else np.full(n, float(k_r))
     bad = ~(np.isfinite(krs) & (krs >= 0))
     if bad.any():
-        raise ValueError(f"the follow-line gain K_R must be a non-negative number [got {krs[bad][0]!r}]")
+        raise ValueError(f"the follow-line gain K_R must be a non-negative number [got {float(krs[bad][0])!r}]")
     ws = _broadcast("weights", weights, n)
     if isinstance(faults, (str, FaultModel)):
         fs = [fault_model(faults)] * n
