@@ -31,7 +31,6 @@ MAX_TURN_AT_CONTROL_POINT_DEG = 60.0
 MAX_DIFFICULTY = 0.5
 
 
-
 class _Keys(tuple):
     """The keys a table may have, in order, and as a set (``.set``) for a quick check."""
 

@@ -86,6 +86,20 @@ def _rows_by_identity(items: list, row: Callable[[Any], tuple], width: int) -> n
     return np.array(rows, dtype=float).reshape(len(rows), width)[which]
 
 
+def _fault_row(f: FaultModel, dt_s: float) -> tuple:
+    """A fault model's values in the kernel's ``rp`` columns NOISE_AMP … STUCK_STEP (times in steps)."""
+    return (f.noise_amp_m_s, max(1, round(f.noise_hold_s / dt_s)), f.bias_left_m_s, f.bias_right_m_s, f.slip_left,
+            f.slip_right, ("none", "left", "right").index(f.stuck), round(f.stuck_after_s / dt_s))
+
+
+def _kept(obj: Any, name: str, build: Callable[[], Any]) -> Any:
+    """``build()``, computed once and kept on ``obj`` (a frozen path or plan: they do not change)."""
+    cached = obj.__dict__.get(name)
+    if cached is None:
+        cached = obj.__dict__[name] = build()
+    return cached
+
+
 def _shared_params(profile: RobotProfile, cfg: SimConfig, plan_duration: float, cal: LineCalibration) -> np.ndarray:
     sp = np.zeros(L.N_SP)
     sp[L.DT] = cfg.dt_s
@@ -207,32 +221,29 @@ def _default_profile() -> RobotProfile:
 
 def _plan_columns(plan: TrajectoryPlan) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The kernel's plan arrays (segment end times, wheel travel at segment ends, wheel speeds), kept
-    on the plan (plans do not change)."""
-    cached = plan.__dict__.get("_kernel_columns")
-    if cached is None:
+    on the plan."""
+    def build() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         a = plan.arrays()
         n = len(a["duration_s"])
-        cached = (np.cumsum(a["duration_s"]) if n else np.zeros(0), np.cumsum(a["wheel_travel_m"]) if n else np.zeros(0),
-                  np.ascontiguousarray(a["v_left"]), np.ascontiguousarray(a["v_right"]))
-        plan.__dict__["_kernel_columns"] = cached
-    return cached
+        return (np.cumsum(a["duration_s"]) if n else np.zeros(0), np.cumsum(a["wheel_travel_m"]) if n else np.zeros(0),
+                np.ascontiguousarray(a["v_left"]), np.ascontiguousarray(a["v_right"]))
+
+    return _kept(plan, "_kernel_columns", build)
 
 
 def _node_points(path: TrackPath) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Arc lengths and x, y of the path's node marks, kept on the path."""
-    cached = path.__dict__.get("_kernel_nodes")
-    if cached is None:
+    def build() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         node_s = np.asarray(path.node_s, dtype=float)
         node_xy = np.array([path.point_at(v) for v in node_s]).reshape(-1, 2)
-        cached = (node_s, np.ascontiguousarray(node_xy[:, 0]), np.ascontiguousarray(node_xy[:, 1]))
-        path.__dict__["_kernel_nodes"] = cached
-    return cached
+        return node_s, np.ascontiguousarray(node_xy[:, 0]), np.ascontiguousarray(node_xy[:, 1])
+
+    return _kept(path, "_kernel_nodes", build)
 
 
 def _segment_flags(path: TrackPath) -> np.ndarray:
     """The kernel's per-segment flags (``kernel.TURN_AHEAD``, ``kernel.STRAIGHT``), kept on the path."""
-    cached = path.__dict__.get("_segment_flags")
-    if cached is None:
+    def build() -> np.ndarray:
         from .kernel import STRAIGHT, TURN_AHEAD
 
         turn = _compute_turn_ahead(path)
@@ -245,21 +256,17 @@ def _segment_flags(path: TrackPath) -> np.ndarray:
         straight = np.ones(len(d), dtype=bool)
         straight[1:] &= same
         straight[:-1] &= same
-        cached = np.where(turn, TURN_AHEAD, 0).astype(np.uint8)
-        cached |= np.where(straight & ~turn, STRAIGHT, 0).astype(np.uint8)
-        path.__dict__["_segment_flags"] = cached
-    return cached
+        return np.where(turn, TURN_AHEAD, 0).astype(np.uint8) | np.where(straight & ~turn, STRAIGHT, 0).astype(np.uint8)
+
+    return _kept(path, "_segment_flags", build)
 
 
 def _geometry(path: TrackPath) -> np.ndarray:
     """The kernel's per-point geometry rows (:func:`kernel.path_geometry`), kept on the path."""
-    cached = path.__dict__.get("_kernel_geometry")
-    if cached is None:
-        from .kernel import path_geometry
+    from .kernel import path_geometry
 
-        cached = path.__dict__["_kernel_geometry"] = path_geometry(np.asarray(path.xy, dtype=float),
-                                                                   np.asarray(path.s, dtype=float))
-    return cached
+    return _kept(path, "_kernel_geometry",
+                 lambda: path_geometry(np.asarray(path.xy, dtype=float), np.asarray(path.s, dtype=float)))
 
 
 def _compute_turn_ahead(path: TrackPath, lookahead: int = 25, min_turn_deg: float = 5.0) -> np.ndarray:
@@ -279,7 +286,7 @@ def _compute_turn_ahead(path: TrackPath, lookahead: int = 25, min_turn_deg: floa
 
 def _start_segments(path: TrackPath, pose: tuple[float, float, float], forward_m: float) -> tuple[int, int]:
     """The path segments nearest the axle and the sensors at a start pose (kept on the path)."""
-    cache = path.__dict__.setdefault("_start_segments", {})
+    cache = _kept(path, "_start_segments", dict)
     key = (pose, forward_m)
     if key not in cache:
         x0, y0, th0 = pose
@@ -394,12 +401,7 @@ def simulate(
     if bad.any():
         raise ValueError(f"the follow-line gain K_R must be a non-negative number [got {float(krs[bad][0])!r}]")
     ws = _broadcast("weights", weights, n)
-    if isinstance(faults, (str, FaultModel)):
-        fs = [fault_model(faults)] * n
-    else:
-        models: dict[int, FaultModel] = {}  # one fault_model call per distinct object (a batch has few)
-        fs = [models[id(f)] if id(f) in models else models.setdefault(id(f), fault_model(f))
-              for f in _broadcast("faults", faults, n)]
+    fs = _broadcast("faults", faults, n)  # names or models: fault_model() once per distinct object, below
 
     seg_t_end, seg_travel_end, seg_vl, seg_vr = _plan_columns(plan)
     sp = _shared_params(profile, cfg, plan.duration_s, cal)
@@ -418,9 +420,7 @@ def simulate(
     for items, cols, row in (
         (ws, w_cols, lambda w: (w.free.goal, w.free.line, w.obstructed.goal, w.obstructed.line, w.lost.goal,
                                 w.lost.line)),
-        (fs, f_cols, lambda f: (f.noise_amp_m_s, max(1, round(f.noise_hold_s / cfg.dt_s)), f.bias_left_m_s,
-                                f.bias_right_m_s, f.slip_left, f.slip_right, ("none", "left", "right").index(f.stuck),
-                                round(f.stuck_after_s / cfg.dt_s))),
+        (fs, f_cols, lambda f: _fault_row(fault_model(f), cfg.dt_s)),
     ):
         rp[:, cols] = _rows_by_identity(items, row, len(cols))
     rp[:, L.LOST_STEPS] = max(1, round(cfg.lost_after_s / cfg.dt_s))

@@ -97,6 +97,19 @@ _ZIG_R = 3.6541528853610088
 _MASK52 = np.uint64(0x000FFFFFFFFFFFFF)
 
 
+@njit(cache=True, inline="always")
+def _ziggurat_draw(state):
+    """One 64-bit draw: (new state, layer, candidate x, whether x is accepted at once)."""
+    state, z = _bits(state)
+    idx = int(z & np.uint64(0xFF))
+    z = z >> np.uint64(8)
+    mag = (z >> np.uint64(1)) & _MASK52
+    x = float(np.int64(mag)) * _ZIG_W[idx]
+    if z & np.uint64(1):
+        x = -x
+    return state, idx, x, mag < _ZIG_K[idx]
+
+
 @njit(cache=True)
 def _normal_slow(state, idx, x):
     """The ziggurat's rare branch (< 1.3 % of draws): the wedge of layer ``idx`` or the tail."""
@@ -113,29 +126,16 @@ def _normal_slow(state, idx, x):
         state, u = _uniform(state)
         if (_ZIG_F[idx - 1] - _ZIG_F[idx]) * u + _ZIG_F[idx] < math.exp(-0.5 * x * x):
             return state, x
-        # rejected: a fresh draw
-        state, z = _bits(state)
-        idx = int(z & np.uint64(0xFF))
-        z = z >> np.uint64(8)
-        mag = (z >> np.uint64(1)) & _MASK52
-        x = float(np.int64(mag)) * _ZIG_W[idx]
-        if z & np.uint64(1):
-            x = -x
-        if mag < _ZIG_K[idx]:
+        state, idx, x, accepted = _ziggurat_draw(state)  # rejected: a fresh draw
+        if accepted:
             return state, x
 
 
 @njit(cache=True, inline="always")
 def _normal(state):
     """Returns (new state, a standard normal): the ziggurat, one 64-bit draw in 98.8 % of calls."""
-    state, z = _bits(state)
-    idx = int(z & np.uint64(0xFF))
-    z = z >> np.uint64(8)
-    mag = (z >> np.uint64(1)) & _MASK52
-    x = float(np.int64(mag)) * _ZIG_W[idx]
-    if z & np.uint64(1):
-        x = -x
-    if mag < _ZIG_K[idx]:
+    state, idx, x, accepted = _ziggurat_draw(state)
+    if accepted:
         return state, x
     return _normal_slow(state, idx, x)
 
