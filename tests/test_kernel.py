@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from scipy import stats
 
 from topotrack.simulation import kernel as K
-from topotrack.simulation.engine import _geometry, _segment_flags, seed_states
+from topotrack.simulation.engine import seed_states
 
 
 def test_ziggurat_normals_are_standard_normal_in_the_bulk_and_the_tails():
@@ -18,7 +18,7 @@ def test_ziggurat_normals_are_standard_normal_in_the_bulk_and_the_tails():
     assert abs(x.var() - 1.0) < 5 * math.sqrt(2 / len(x))
     assert stats.kstest(x, "norm").pvalue > 1e-3
     # the rare branches: the wedges (all layers) and the tail past r = 3.654
-    for c in (1.0, 2.0, 3.0, K._ZIG_R, 4.0):
+    for c in (1.0, 2.0, 3.0, K.rng.ZIG_R, 4.0):
         expected = 2 * stats.norm.sf(c) * len(x)
         assert abs((np.abs(x) > c).sum() - expected) < 5 * math.sqrt(expected), c
     # streams from different seeds are independent
@@ -44,14 +44,14 @@ def test_coverage_table_matches_erf(half_width, sigma):
     for stripe, w in enumerate((half_width, 2 * half_width)):
         for p in np.linspace(-(w + 8 * sigma), w + 8 * sigma, 3001):
             exact = 0.5 * (math.erf((w - p) * a) - math.erf((-w - p) * a))
-            assert abs(K._coverage(table, stripe, p0, inv_step, p) - exact) < 2e-9
+            assert abs(K.line_sensors.coverage(table, stripe, p0, inv_step, p) - exact) < 2e-9
 
 
 def test_delta_s_table_is_the_calibration_polynomial_at_every_whole_reading_difference():
     poly = np.array([1e-7, -2e-5, 3e-4, 0.001])
-    table = K._delta_s_table(poly, 3, -40.5, 60.0)
+    table = K.perception.delta_s_table(poly, 3, -40.5, 60.0)
     for dm in range(-255, 256):
-        assert table[dm + 255] == -K._polyval(poly, 3, min(max(float(dm), -40.5), 60.0))
+        assert table[dm + 255] == -K.perception.polyval(poly, 3, min(max(float(dm), -40.5), 60.0))
 
 
 def test_cosine_and_sine_carried_by_rotation_stay_exact():
@@ -60,14 +60,14 @@ def test_cosine_and_sine_carried_by_rotation_stay_exact():
     rng = np.random.default_rng(0)
     for _ in range(1024):  # the kernel recomputes them every 1024 steps
         vl, vr = rng.uniform(-0.3, 0.3, 2)
-        xe, ye, the = K._arc(x, y, th, vl, vr, 0.001, 0.1)
-        x, y, th, c, s = K._arc_cs(x, y, th, c, s, vl, vr, 0.001, 0.1)
+        xe, ye, the = K.motion.arc(x, y, th, vl, vr, 0.001, 0.1)
+        x, y, th, c, s = K.motion.arc_cs(x, y, th, c, s, vl, vr, 0.001, 0.1)
         assert abs(x - xe) < 1e-15 and abs(y - ye) < 1e-15 and th == the
     assert abs(c - math.cos(th)) < 1e-13 and abs(s - math.sin(th)) < 1e-13
 
 
 class _Path:
-    """Just what the engine's geometry caches read from a TrackPath."""
+    """A polyline and its arc lengths, as a TrackPath has them."""
 
     def __init__(self, xy):
         self.xy = np.asarray(xy, dtype=float)
@@ -84,8 +84,8 @@ def _polyline():
 
 
 _PATH = _polyline()
-_GEO = _geometry(_PATH)
-_FLAGS = _segment_flags(_PATH)
+_GEO = K.path_geometry(_PATH.xy, _PATH.s)
+_FLAGS = K.segment_flags(_PATH.xy)
 
 
 @settings(max_examples=300, deadline=None)

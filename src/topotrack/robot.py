@@ -19,7 +19,7 @@ from typing import Any
 
 from .errors import ProfileError
 
-__all__ = ["RobotProfile", "LineSensors", "Encoders", "Motors", "SpeedControl", "LineCalibrationData", "load_profile",
+__all__ = ["RobotProfile", "LineSensors", "Encoders", "Bumpers", "Motors", "SpeedControl", "LineCalibrationData", "load_profile",
            "builtin_profiles", "profile_text"]
 
 
@@ -89,7 +89,18 @@ class LineCalibrationData:
     source: str = ""
 
 
-_SECTIONS = {"line_sensors": LineSensors, "encoders": Encoders, "motors": Motors, "speed_control": SpeedControl}
+@dataclass(frozen=True)
+class Bumpers:
+    """The front bump switches: ``switches`` side by side over ``width_m`` across the front,
+    ``lead_m`` ahead of the wheel axle [m]."""
+
+    lead_m: float
+    width_m: float
+    switches: int
+
+
+_SECTIONS = {"line_sensors": LineSensors, "encoders": Encoders, "motors": Motors, "speed_control": SpeedControl,
+             "bumpers": Bumpers}
 
 
 @dataclass(frozen=True)
@@ -121,13 +132,14 @@ class RobotProfile:
     encoders: Encoders | None = None
     motors: Motors | None = None
     speed_control: SpeedControl | None = None
+    bumpers: Bumpers | None = None
     line_calibration: LineCalibrationData | None = None
 
     def require(self, section: str) -> Any:
         """The optional section ``section`` (e.g. ``"motors"``), or ``ProfileError`` if the profile lacks it."""
         value = getattr(self, section)
         if value is None:
-            raise ProfileError(f"profile {self.name!r} has no [{section}] section, which this simulation needs")
+            raise ProfileError(f"profile {self.name!r} has no [{section}] section, which the simulator needs")
         return value
 
     def __post_init__(self) -> None:

@@ -49,7 +49,6 @@ class SimConfig:
         stall_after_s: commanded to move but not moving this long [s] → stalled (``None``: never).
         stop_on_alert: end the run when the robot is obstructed or lost.
         obstacle_radius_m: half the length of an obstacle along the track [m].
-        bumper_m: distance from the axle to the bump switches [m].
         gain_width_m: w in eq. 3.15–3.16 [m]; ``None``: the profile's line width.
         floor_fraction: a reading above floor − this × contrast counts as "floor".
         reanchor_at_marks: localise at node marks, the thesis' section 3.2 (off here, on in
@@ -72,7 +71,6 @@ class SimConfig:
     stall_after_s: float | None = 2.0
     stop_on_alert: bool = True
     obstacle_radius_m: float = 0.02
-    bumper_m: float = 0.06
     gain_width_m: float | None = None
     floor_fraction: float = 0.15
     reanchor_at_marks: bool = False
@@ -82,7 +80,7 @@ class SimConfig:
         _check_choice("schedule", self.schedule, SCHEDULES)
         _check_choice("offset_source", self.offset_source, OFFSET_SOURCES)
         _check_nonneg(self, "dt_s", "record_every_s", "max_time_s", "lost_after_s", "stall_after_s", "obstacle_radius_m",
-                      "bumper_m", "gain_width_m", "floor_fraction")
+                      "gain_width_m", "floor_fraction")
         if self.dt_s <= 0 or self.dt_s > 0.01:
             raise ValueError(f"dt_s must be in (0, 0.01] s [got {self.dt_s!r}]")
 

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from . import layout as L
+from .kernel.layout import REC_NAMES
 
 __all__ = ["SimResult"]
 
@@ -59,9 +59,9 @@ class SimResult:
         return len(self.max_error_m)
 
     def columns(self, i: int = 0) -> dict[str, np.ndarray]:
-        """Robot ``i``'s recorded time series by column name (see ``layout.REC_NAMES``)."""
+        """Robot ``i``'s recorded time series by column name (see ``kernel.layout.REC_NAMES``)."""
         n = int(self.n_records[i])
-        return {name: self.series[i, :n, k] for k, name in enumerate(L.REC_NAMES)}
+        return {name: self.series[i, :n, k] for k, name in enumerate(REC_NAMES)}
 
     def to_dataframe(self, i: int | None = None) -> Any:
         """A pandas DataFrame: robot ``i``'s time series, or with ``i=None`` one row of metrics per robot."""

@@ -1,0 +1,72 @@
+"""Odometry: encoder ticks, the travelled distance (eq. 3.14) and dead reckoning.
+
+Each wheel's encoder counts whole ticks of ``tick_length_m`` of wheel travel (the encoder sees
+the wheel's own rotation: a bias or slip of the wheel on the floor is not seen). The
+perceptual schema "odometry" of the thesis measures the travelled distance
+DesR = (ODOM_R + ODOM_L)/2 (eq. 3.14); the follow-goal schedule here counts the wheel travel
+|ΔODOM_L| + |ΔODOM_R| (twice DesR on a straight, and not zero during a rotation in place, so
+that rotations advance the plan too). The estimated pose is the exact arc (eq. 2.6–2.13) of
+each tick's wheel travel.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .motion import arc
+
+__all__ = ["count_ticks", "reanchor_odometry", "is_rotation", "REANCHOR_MAX_M"]
+
+#: the most wheel travel [m] a node mark may move the odometry (more: a mark mistaken for another node's)
+REANCHOR_MAX_M = 0.1
+
+
+@njit(cache=True, inline="always")
+def count_ticks(enc_l, enc_r, tick_l, tick_r, tick_m, odo, xe, ye, the, l):
+    """Whole ticks of the wheel travels ``enc_l``, ``enc_r`` [m]; on a new tick, the odometry ``odo``
+    [m] grows by the travel of the new ticks and the estimated pose (xe, ye, θe) moves along their
+    arc (wheel base ``l`` [m]). Returns (tick_l, tick_r, odo, xe, ye, θe)."""
+    new_l = int(math.floor(enc_l / tick_m))
+    new_r = int(math.floor(enc_r / tick_m))
+    if new_l != tick_l or new_r != tick_r:
+        dl = (new_l - tick_l) * tick_m
+        dr = (new_r - tick_r) * tick_m
+        odo += abs(dl) + abs(dr)
+        xe, ye, the = arc(xe, ye, the, dl, dr, 1.0, l)
+        return new_l, new_r, odo, xe, ye, the
+    return tick_l, tick_r, odo, xe, ye, the
+
+
+@njit(cache=True, _nrt=False)
+def is_rotation(k, seg_vl, seg_vr):
+    """Is planned segment ``k`` a rotation in place (wheels opposite and equal)?"""
+    return seg_vl[k] * seg_vr[k] < 0.0 and abs(seg_vl[k] + seg_vr[k]) < 1e-12
+
+
+@njit(cache=True, _nrt=False)
+def reanchor_odometry(odo, target, seg, seg_travel_end, seg_vl, seg_vr):
+    """The odometry [m] re-anchored at a node mark: ``target``, unless that moves it across or into a
+    rotation in place (which would skip part of it or run it twice) or by more than
+    ``REANCHOR_MAX_M`` of wheel travel. ``seg`` is the current planned segment and
+    ``seg_travel_end`` the planned wheel travel at each segment's end [m]."""
+    n_seg = seg_travel_end.shape[0]
+    if abs(target - odo) > REANCHOR_MAX_M or n_seg == 0:
+        return odo
+    lo = min(odo, target)
+    hi = max(odo, target)
+    k = min(seg, n_seg - 1)
+    while k >= 0:  # the current segment and those before it that reach into (lo, hi)
+        start = seg_travel_end[k - 1] if k > 0 else 0.0
+        if seg_travel_end[k] <= lo:
+            break
+        if start < hi and is_rotation(k, seg_vl, seg_vr):
+            return odo
+        k -= 1
+    k = min(seg, n_seg - 1) + 1
+    while k < n_seg and seg_travel_end[k - 1] < hi:  # the segments after it that begin before hi
+        if is_rotation(k, seg_vl, seg_vr):
+            return odo
+        k += 1
+    return target

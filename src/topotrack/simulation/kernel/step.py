@@ -1,0 +1,280 @@
+"""The time loop: N robots stepped independently (``prange`` over robots), one call per phase.
+
+Each step of each robot:
+
+1. perception — the sensors' point on the track, the two readings of the line and the node
+   marks (``line_sensors``), the bump switches (``bumpers``), the state free / obstructed /
+   lost (``perception``);
+2. the schema controller — the planned segment, localisation at a node mark, the line offset
+   ΔS, follow-goal + follow-line weighted by the state's weights (``schemas``);
+3. actuation — the faults' wheel noise (``faults``); kinematic: the wheels do as commanded;
+   dynamic: the PI wheel-speed loops (``speed_control``) drive the PMDC motors (``motor``);
+4. motion — the exact arc of the true pose (``motion``), the encoders and the dead-reckoned
+   pose (``odometry``), the lateral error against the track (``geometry``).
+
+Every robot's randomness comes from its own stream (``rng``); a run does not depend on which
+other robots share its batch. Times [s], lengths [m], speeds [m/s], angles [rad].
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from . import bumpers, faults, line_sensors, motor, perception, schemas, speed_control
+from .faults import ground_speed
+from .geometry import G_UX, G_UY, G_X, G_Y, LOCATE_WINDOW, locate
+from .motion import arc, arc_cs
+from .odometry import count_ticks
+from .recording import record
+
+__all__ = ["run_batch"]
+
+_KINEMATIC = 0
+_TIMEOUT = 3
+#: cos θ and sin θ are carried from step to step by rotation (motion.arc_cs) and recomputed every
+#: this many steps (a power of two), so that their rounding error never exceeds 1e-13
+_REFRESH_MASK = 1023
+
+
+@njit(cache=True)
+def _kinematic_timed(x, y, th, seg, t, dist, noise_l, noise_r, vc_l, vc_r, stuck_l, stuck_r, fp, seg_t_end, seg_vl,
+                     seg_vr, ds, kr, gain, vmax, pg, pl, dead_band, dt, l):
+    """A kinematic step on the time schedule, split where planned segments end so that each segment
+    runs exactly its duration. Returns (x, y, θ, segment, distance, left and right wheel travel
+    the encoders see, left and right ground speed, left and right command)."""
+    n_seg = seg_t_end.shape[0]
+    wheel_l = vc_l + noise_l
+    wheel_r = vc_r + noise_r
+    rem = dt
+    tc = t
+    dl_sum = 0.0
+    dr_sum = 0.0
+    while True:
+        piece = rem
+        if seg < n_seg and seg_t_end[seg] - tc < rem:
+            piece = max(seg_t_end[seg] - tc, 0.0)
+        ul = ground_speed(wheel_l, fp.bias_left_m_s, fp.grip_left)
+        ur = ground_speed(wheel_r, fp.bias_right_m_s, fp.grip_right)
+        if stuck_l:
+            ul = 0.0
+        if stuck_r:
+            ur = 0.0
+        if piece > 0.0:
+            x, y, th = arc(x, y, th, ul, ur, piece, l)
+            dist += abs(0.5 * (ul + ur)) * piece
+            dl_sum += (0.0 if stuck_l else wheel_l) * piece
+            dr_sum += (0.0 if stuck_r else wheel_r) * piece
+        rem -= piece
+        tc += piece
+        if rem <= 1e-15 * dt:
+            break
+        seg += 1
+        vc_l, vc_r = schemas.command(seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl, dead_band)
+        wheel_l = vc_l + noise_l
+        wheel_r = vc_r + noise_r
+    return x, y, th, seg, dist, dl_sum, dr_sum, ul, ur, vc_l, vc_r
+
+
+@njit(cache=True, _nrt=False)
+def _dynamic_wheels(sc, mp, pid_left, hist, hist_pos, tick_l, tick_r, tick_m, vc_l, vc_r, pi_l, pi_r, mot_l, mot_r,
+                    stuck_l, stuck_r):
+    """The dynamic robot's step: every control period the PI loops set each wheel's duty from its
+    encoder speed; each motor then steps at duty × volts per duty. ``pi_*`` = (duty, integrator,
+    error), ``mot_*`` = (current [A], speed [rad/s]). Returns (steps to the next control period,
+    ring position, pi_l, pi_r, mot_l, mot_r)."""
+    if pid_left == 0:
+        pid_left = sc.period_steps
+        hist_pos, meas_l, meas_r = speed_control.window_speeds(sc, hist, hist_pos, tick_l, tick_r, tick_m)
+        pi_l = speed_control.pi_duty(sc, vc_l, meas_l, pi_l[1], pi_l[2])
+        pi_r = speed_control.pi_duty(sc, vc_r, meas_r, pi_r[1], pi_r[2])
+    mot_l = motor.motor_step(mp, mot_l[0], mot_l[1], pi_l[0] * mp.volt_per_duty, stuck_l)
+    mot_r = motor.motor_step(mp, mot_r[0], mot_r[1], pi_r[0] * mp.volt_per_duty, stuck_r)
+    return pid_left - 1, hist_pos, pi_l, pi_r, mot_l, mot_r
+
+
+@njit(cache=True)
+def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_table, out, rec):
+    """Robot ``i`` of the batch from start to stop; returns the number of records written."""
+    geo, seg_flags, node_s, node_x, node_y, node_odo = path
+    seg_t_end, seg_travel_end, seg_vl, seg_vr = plan
+    p = sp[0]
+    r = rp[i]
+    # every parameter read once, into locals and named tuples: the loop's stores to out/rec could alias sp/rp
+    dt = p["dt_s"]
+    l = p["wheel_base_m"]
+    vmax = p["max_speed_m_s"]
+    dead_band = p["dead_band_m_s"]
+    mode = p["mode"]
+    by_odometry = p["schedule"] == 1
+    source = p["offset_source"]
+    n_steps = p["n_steps"]
+    rec_every = p["record_every_steps"]
+    line_half_width = p["line_half_width_m"]
+    tick_m = p["tick_length_m"]
+    stall_steps = p["stall_steps"]
+    reanchor = p["reanchor_at_marks"]
+    gain = 2.0 / p["gain_width_m"]
+    ls = line_sensors.params(p)
+    mk = perception.params(p)
+    bp = bumpers.params(p)
+    mp = motor.params(p)
+    sc = speed_control.params(p)
+    fp = faults.params(r)
+    wt = schemas.weights(r)
+    kr = r["k_r"]
+    lost_steps = r["lost_steps"]
+    stop_on_alert = r["stop_on_alert"]
+    n_rec = rec.shape[1]
+    n_seg = seg_vl.shape[0]
+    n_marks = node_s.shape[0]
+
+    rs = seed
+    x, y, th = r["x0_m"], r["y0_m"], r["theta0_rad"]
+    xe, ye, the = x, y, th
+    cth, sth = math.cos(th), math.sin(th)
+    ks = k_init[1]
+    ka, s_a, e_a = locate(geo, seg_flags, k_init[0], x, y, LOCATE_WINDOW)
+    t = odo = enc_l = enc_r = dist = max_err = sum_sq = 0.0
+    jm = jo = seg = tick_l = tick_r = n_err = n_lost = still_steps = k_rec = hist_pos = 0
+    hold_left = 0  # steps until the wheel noise is drawn again (each `hold` steps from step 0)
+    pid_left = 0  # steps until the speed controller runs again (each `period` steps from step 0)
+    pi_l = pi_r = (0.0, 0.0, 0.0)
+    mot_l = mot_r = (0.0, 0.0)
+    hist = np.zeros((2, sc.window_periods + 1), dtype=np.int64)
+    noise_l = noise_r = vl_act = vr_act = vc_l = vc_r = e_s = read_l = read_r = ds = 0.0
+    outcome = _TIMEOUT
+    state = switches = 0
+    stop_s = left_s = left_t = -1.0
+    on_mark = was_mark = False
+    next_node = 1
+
+    for step in range(n_steps):
+        if (step & _REFRESH_MASK) == 0:
+            out[i]["t_end_s"] = t  # progress, for a caller watching from another thread (final value below)
+            cth = math.cos(th)
+            sth = math.sin(th)
+        # ---- perception --------------------------------------------------------------------------
+        sx, sy = line_sensors.sensor_point(ls, x, y, cth, sth)
+        ks, s_s, e_s = locate(geo, seg_flags, ks, sx, sy, LOCATE_WINDOW)
+        lat = line_sensors.lateral_half_spacing(ls, cth, sth, geo[ks, G_UX], geo[ks, G_UY])
+        jm, on_mark = perception.mark_under(node_s, jm, s_s, mk.half_length_m)
+        rs, read_l, read_r = line_sensors.readings(ls, cov_table, rs, e_s, lat, on_mark)
+        floor = line_sensors.floor_seen(ls, read_l, read_r)
+        n_lost = n_lost + 1 if floor else 0
+        jo, bump, switches = bumpers.bump_switches(bp, obstacles, jo, s_a, e_a)
+        state = perception.robot_state(bump, n_lost, lost_steps)
+
+        # ---- schema controller -------------------------------------------------------------------
+        seg = schemas.current_segment(seg, by_odometry, t, odo, seg_t_end, seg_travel_end)
+        done = seg >= n_seg
+        seen_mark = perception.mark_seen(mk, read_l, read_r)
+        if reanchor and seen_mark and not was_mark and next_node < n_marks:
+            xe, ye, odo, next_node = perception.localise_at_mark(mk, ls.lead_m, xe, ye, the, odo, next_node, seg,
+                                                                 node_x, node_y, node_odo, seg_travel_end, seg_vl,
+                                                                 seg_vr)
+        was_mark = seen_mark
+        ds = perception.line_offset(source, ds_table, read_l, read_r, floor, seen_mark, e_a, e_s)
+        pg, pl = schemas.state_weights(wt, state)
+        vc_l, vc_r = schemas.command(seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl, dead_band)
+        if stall_steps > 0 and not done and state == perception.FREE and still_steps >= stall_steps:
+            state = perception.STALLED  # commanded to move, not moving
+        stopping = state != perception.FREE and stop_on_alert
+        finishing = done and (mode == _KINEMATIC or (abs(mot_l[1]) + abs(mot_r[1]) == 0.0))
+        if n_rec > 0 and (step % rec_every == 0 or stopping or finishing) and k_rec < n_rec:
+            record(rec, i, k_rec, t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l, read_r,
+                   ds, state, switches, on_mark, pi_l[0], pi_r[0])
+            k_rec += 1
+        if stopping:
+            outcome = 4 if state == perception.STALLED else state
+            stop_s = s_a
+            break
+        if finishing:
+            outcome = 0
+            break
+
+        # ---- faults and actuation ----------------------------------------------------------------
+        if hold_left == 0:
+            hold_left = fp.hold_steps
+            rs, noise_l, noise_r = faults.draw_noise(fp, rs, noise_l, noise_r)
+        hold_left -= 1
+        stuck_l, stuck_r = faults.stuck_wheels(fp, step)
+        if mode == _KINEMATIC and not by_odometry:
+            x, y, th, seg, dist, dl, dr, vl_act, vr_act, vc_l, vc_r = _kinematic_timed(
+                x, y, th, seg, t, dist, noise_l, noise_r, vc_l, vc_r, stuck_l, stuck_r, fp, seg_t_end, seg_vl,
+                seg_vr, ds, kr, gain, vmax, pg, pl, dead_band, dt, l)
+            cth = math.cos(th)
+            sth = math.sin(th)
+            enc_l += dl
+            enc_r += dr
+        else:
+            if mode == _KINEMATIC:
+                wheel_l = vc_l + noise_l
+                wheel_r = vc_r + noise_r
+            else:
+                pid_left, hist_pos, pi_l, pi_r, mot_l, mot_r = _dynamic_wheels(
+                    sc, mp, pid_left, hist, hist_pos, tick_l, tick_r, tick_m, vc_l, vc_r, pi_l, pi_r, mot_l, mot_r,
+                    stuck_l, stuck_r)
+                wheel_l = mot_l[1] * mp.wheel_per_motor_m_per_rad + noise_l
+                wheel_r = mot_r[1] * mp.wheel_per_motor_m_per_rad + noise_r
+            if stuck_l:
+                wheel_l = 0.0
+            if stuck_r:
+                wheel_r = 0.0
+            # ---- motion ----------------------------------------------------------------------------
+            vl_act = ground_speed(wheel_l, fp.bias_left_m_s, fp.grip_left)
+            vr_act = ground_speed(wheel_r, fp.bias_right_m_s, fp.grip_right)
+            x, y, th, cth, sth = arc_cs(x, y, th, cth, sth, vl_act, vr_act, dt, l)
+            dist += abs(0.5 * (vl_act + vr_act)) * dt
+            enc_l += wheel_l * dt
+            enc_r += wheel_r * dt
+        # ---- encoders, dead reckoning, the error against the track --------------------------------
+        tick_l, tick_r, odo, xe, ye, the = count_ticks(enc_l, enc_r, tick_l, tick_r, tick_m, odo, xe, ye, the, l)
+        still_steps = still_steps + 1 if abs(vl_act) + abs(vr_act) < 1e-9 else 0
+        t += dt
+        ka, s_a, e_a = locate(geo, seg_flags, ka, x, y, LOCATE_WINDOW)
+        ae = abs(e_a)
+        if ae > max_err:
+            max_err = ae
+            if left_s < 0.0 and ae > line_half_width:
+                left_s = s_a
+                left_t = t
+        sum_sq += e_a * e_a
+        n_err += 1
+
+    o = out[i]
+    o["max_error_m"], o["sum_sq_error_m2"], o["n_samples"], o["t_end_s"] = max_err, sum_sq, n_err, t
+    o["distance_m"], o["outcome"], o["final_progress_m"] = dist, outcome, s_a
+    o["goal_distance_m"] = math.hypot(x - geo[geo.shape[0] - 1, G_X], y - geo[geo.shape[0] - 1, G_Y])
+    o["x_end_m"], o["y_end_m"], o["theta_end_rad"] = x, y, th
+    o["x_est_end_m"], o["y_est_end_m"], o["theta_est_end_rad"] = xe, ye, the
+    o["stop_progress_m"] = stop_s if stop_s >= 0.0 else s_a
+    o["left_progress_m"], o["left_time_s"] = left_s, left_t
+    if n_rec > 0 and k_rec < n_rec and outcome == _TIMEOUT:
+        # timed out: the final state, so that a recording always ends where the run did
+        record(rec, i, k_rec, t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l, read_r,
+               ds, state, switches, on_mark, pi_l[0], pi_r[0])
+        k_rec += 1
+    return k_rec
+
+
+@njit(cache=True, parallel=True, nogil=True)
+def run_batch(sp, rp, seeds, k_init, path, plan, obstacles, poly, cov_table, out, rec, n_written):
+    """Simulate every robot of the batch (records of ``rp``).
+
+    ``sp`` is one ``layout.SHARED`` record, ``rp`` and ``out`` one ``layout.ROBOT`` and
+    ``layout.RESULT`` record per robot, ``rec`` (N, K) ``layout.RECORD`` rows; ``seeds`` the robots'
+    stream states; ``k_init`` (N, 2) the path segments nearest the axle and the sensors at the start;
+    ``path`` = (geometry rows, segment flags, node marks' arc lengths, x, y, planned odometry at each);
+    ``plan`` = (segment end times, wheel travel at segment ends, left and right wheel speeds);
+    ``obstacles`` their sorted arc lengths; ``poly`` the ΔM → ΔS polynomial; ``cov_table`` the
+    sensors' coverage tables. Writes ``out``, ``rec`` and the rows written per robot ``n_written``.
+    """
+    p = sp[0]
+    ds_table = perception.delta_s_table(poly, p["calibration_degree"], p["calibration_dm_min"],
+                                        p["calibration_dm_max"])
+    for i in prange(rp.shape[0]):
+        n_written[i] = _simulate_one(i, sp, rp, seeds[i], k_init[i], path, plan, obstacles, ds_table, cov_table, out,
+                                     rec)
