@@ -13,7 +13,7 @@ import numpy as np
 
 from topotrack.execution.schemas import OPEN_LOOP
 from topotrack.maps import load_map
-from topotrack.maps.track import TrackPath
+from topotrack.maps.track import TrackPath, track_network
 from topotrack.planning.routes import Route, RouteEdge
 from topotrack.planning.trajectory import plan_trajectory
 from topotrack.planning.waypoints import route_waypoints
@@ -35,7 +35,7 @@ def main() -> None:
     route = tour_route(m)
     path = TrackPath.from_route(m, route)
     e0 = route.edges[0]
-    heading = m.tracks[e0.id].heading_at(0.0, reversed=e0.reversed)
+    heading = track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)
     cfg = SimConfig(mode="kinematic", stop_on_alert=False, record_every_s=None)
     print(f"factory tour, {path.length_m:.2f} m of track, open loop, kinematic mode")
     print(f"{'precision':10s} {'waypoints':>9s} {'plan s':>7s} {'max error, no faults':>20s}   severe faults, 20 seeds")

@@ -5,7 +5,7 @@ import warnings
 
 import pytest
 
-from topotrack.maps import builtin_maps, check_map_file, load_map
+from topotrack.maps import builtin_maps, check_map_file, load_map, track_network
 
 COUNTS = {"factory": (13, 16), "office": (47, 50), "piping": (21, 25)}
 
@@ -29,14 +29,14 @@ def test_builtin_list():
 def test_test_tracks_are_the_thesis_lines_and_arcs():
     import numpy as np
 
-    s = load_map("straight").tracks["T1"]
+    s = track_network(load_map("straight"))["T1"]
     assert s.length_m == pytest.approx(5.0) and s.point_at(2.5) == pytest.approx((0.0, 2.5))
-    c = load_map("curve").tracks["T1"].sample(0.002)
+    c = track_network(load_map("curve"))["T1"].sample(0.002)
     assert np.abs(np.hypot(c[:, 0] - 2, c[:, 1]) - 2).max() < 1e-5
     comp = load_map("composite")
-    assert [round(t.length_m, 4) for t in comp.tracks] == [1.9, round(math.pi * 0.1 / 2, 4), 1.9,
+    assert [round(t.length_m, 4) for t in track_network(comp)] == [1.9, round(math.pi * 0.1 / 2, 4), 1.9,
                                                            round(math.pi / 2, 4), 2.0]
-    assert len(comp.tracks.joins) == 4  # smooth at every phase boundary
+    assert len(track_network(comp).joins) == 4  # smooth at every phase boundary
 
 
 def test_office_coordinates_follow_the_control_points():

@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from topotrack.errors import MapWarning, NoRouteError, UnknownEdgeError, UnknownNodeError
-from topotrack.maps import TopoMap, load_map
+from topotrack.maps import TopoMap, build_map, load_map
 from topotrack.planning.routes import RouteEdge, plan_route, route_cost, shortest_costs
 
 
@@ -115,7 +115,7 @@ def random_maps(draw, weights=st.sampled_from([0.0, 0.1, 0.5, 1.0, 2.0, 3.0])):
             edges.append((f"T{j}", names[a], names[b], wf, wb, [(float(a), 0.0), (float(b), 0.0)]))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", MapWarning)  # isolated nodes are fine here
-        return TopoMap.build("rand", [(nm, float(i), 0.0) for i, nm in enumerate(names)], edges)
+        return build_map("rand", [(nm, float(i), 0.0) for i, nm in enumerate(names)], edges)
 
 
 @given(m=random_maps(), data=st.data())
@@ -273,7 +273,7 @@ def test_the_large_map_engine_plans_least_cost_routes_too(m, data):
     blocked = data.draw(st.lists(st.sampled_from([e.id for e in m.edges]), max_size=2)) if m.edges else []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", MapWarning)  # nodes left isolated
-        g = to_nx(TopoMap.build("rest", [(n.name, n.x, n.y) for n in m.nodes],
+        g = to_nx(build_map("rest", [(n.name, n.x, n.y) for n in m.nodes],
                                 [(e.id, e.start, e.end, e.forward_weight, e.backward_weight, e.points)
                                  for e in m.edges if e.id not in blocked])) if blocked else to_nx(m)
     original = routes.LARGE_MAP_NODES

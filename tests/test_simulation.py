@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 
 from topotrack.execution.perception import TABLE_4_1_DM, TABLE_4_1_DS_M
 from topotrack.execution.schemas import OPEN_LOOP, REACTIVE_ONLY, TABLE_4_6
-from topotrack.maps import TopoMap, load_map
-from topotrack.maps.track import TrackPath
+from topotrack.maps import build_map, load_map
+from topotrack.maps.track import TrackPath, track_network
 from topotrack.planning.routes import Route, RouteEdge, plan_route
 from topotrack.planning.trajectory import plan_trajectory
 from topotrack.planning.waypoints import route_waypoints
@@ -46,7 +46,7 @@ def test_kinematic_run_lands_where_the_plan_does_at_any_time_step(pts, dt):
     if np.any((steps < 0.05) & (steps > 0)):
         return
     plan = plan_trajectory(pts, start_heading=0.3)
-    m = TopoMap.build("p", [("A", 0.0, 0.0), ("B", 5.0, 0.0)], [("T1", "A", "B", 1.0, 1.0, [(0, 0), (5, 0)])])
+    m = build_map("p", [("A", 0.0, 0.0), ("B", 5.0, 0.0)], [("T1", "A", "B", 1.0, 1.0, [(0, 0), (5, 0)])])
     path = TrackPath.from_route(m, plan_route(m, "A", "B"))
     res = simulate(plan, path, weights=OPEN_LOOP, config=SimConfig(dt_s=dt, stop_on_alert=False, record_every_s=None))
     end = plan.integrate()[-1]
@@ -92,7 +92,7 @@ def test_dense_points_keep_the_open_loop_tour_on_the_track_without_faults():
     m, route = factory_tour()
     path = TrackPath.from_route(m, route)
     e0 = route.edges[0]
-    h0 = m.tracks[e0.id].heading_at(0.0, reversed=e0.reversed)
+    h0 = track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)
     plan = plan_trajectory(route_waypoints(m, route, precision="dense"), start_heading=h0)
     res = simulate(plan, path, weights=OPEN_LOOP, config=SimConfig(stop_on_alert=False, record_every_s=None))
     assert res.max_error_m[0] < 0.01
@@ -157,7 +157,7 @@ def test_the_kernel_stays_on_the_stretch_driven_at_the_rose_crossing():
     m, route = factory_tour()
     path = TrackPath.from_route(m, route)
     e0 = route.edges[0]
-    h0 = m.tracks[e0.id].heading_at(0.0, reversed=e0.reversed)
+    h0 = track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)
     plan = plan_trajectory(route_waypoints(m, route, precision="dense"), start_heading=h0)
     res = simulate(plan, path, weights=OPEN_LOOP, config=SimConfig(stop_on_alert=False, record_every_s=0.01))
     s = res.columns(0)["progress_m"]

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from topotrack.maps import TopoMap, load_map
+from topotrack.maps import build_map, load_map, track_network
 
 MAPS = ["factory", "office", "piping"]
 
@@ -16,7 +16,7 @@ MAPS = ["factory", "office", "piping"]
 def test_track_passes_through_every_control_point(name):
     m = load_map(name)
     for e in m.edges:
-        t = m.tracks[e.id]
+        t = track_network(m)[e.id]
         for s, p in zip(t.knot_arc_m, e.points):
             assert t.point_at(s) == pytest.approx(p, abs=1e-9)
         assert t.length_m >= e.chord_length_m - 1e-9
@@ -25,10 +25,10 @@ def test_track_passes_through_every_control_point(name):
 @pytest.mark.parametrize("name", MAPS)
 def test_no_kink_where_the_track_runs_on_through_a_node(name):
     m = load_map(name)
-    for node, ends in m.tracks.joins:
+    for node, ends in track_network(m).joins:
         headings = []
         for eid, end in ends:
-            t = m.tracks[eid]
+            t = track_network(m)[eid]
             h = t.heading_at(0.0) if end == "start" else t.heading_at(t.length_m) + math.pi
             headings.append(h)  # outward from the node
         ref = headings[0]
@@ -38,21 +38,21 @@ def test_no_kink_where_the_track_runs_on_through_a_node(name):
 
 
 def test_expected_joins_and_corners():
-    f = load_map("factory").tracks.joins
+    f = track_network(load_map("factory")).joins
     at_m = sorted(tuple(sorted(e for e, _ in ends)) for node, ends in f if node == "M")
     assert at_m == [("T12", "T3"), ("T13", "T8"), ("T16", "T5"), ("T4", "T9")]  # the rose's two crossings
-    p = load_map("piping").tracks.joins
+    p = track_network(load_map("piping")).joins
     assert not any(node == "S" and {"T22", "T24"} <= {e for e, _ in ends} for node, ends in p)  # a real corner
     assert any(node == "G" and {e for e, _ in ends} == {"T6", "T7"} for node, ends in p)  # arc leaves G tangent to T7
 
 
 def test_straights_stay_straight_and_arcs_stay_circular():
     m = load_map("piping")
-    t24 = m.tracks["T24"].sample(0.002)
+    t24 = track_network(m)["T24"].sample(0.002)
     arc, straight = t24[t24[:, 0] < 8], t24[t24[:, 0] >= 8]
     assert np.abs(np.hypot(arc[:, 0] - 8, arc[:, 1] - 1) - 1).max() < 1e-3
     assert np.abs(straight[:, 1]).max() < 1e-12
-    t1 = m.tracks["T1"].sample(0.01)
+    t1 = track_network(m)["T1"].sample(0.01)
     assert np.abs(t1[:, 1] - 6.0).max() == 0.0
 
 
@@ -67,15 +67,15 @@ def test_points_sampled_from_a_circle_give_that_circle(r, span_deg, step_deg, ro
     k = max(2, math.ceil(span_deg / step_deg))
     ang = np.linspace(0.0, math.radians(span_deg), k + 1) * (1 if left else -1) + rot
     pts = [(r * math.cos(a), r * math.sin(a)) for a in ang]
-    m = TopoMap.build("arc", [("A", *pts[0]), ("B", *pts[-1])], [("T1", "A", "B", 1.0, 1.0, pts)])
-    s = m.tracks["T1"].sample(0.002)
+    m = build_map("arc", [("A", *pts[0]), ("B", *pts[-1])], [("T1", "A", "B", 1.0, 1.0, pts)])
+    s = track_network(m)["T1"].sample(0.002)
     dev = np.abs(np.hypot(s[:, 0], s[:, 1]) - r).max()
     assert dev <= 7e-4 * r * (step_deg / 30.0) ** 3 + 1e-9
-    assert m.tracks["T1"].length_m == pytest.approx(r * math.radians(span_deg), rel=1e-3)
+    assert track_network(m)["T1"].length_m == pytest.approx(r * math.radians(span_deg), rel=1e-3)
 
 
 def test_reversed_queries():
-    t = load_map("factory").tracks["T5"]
+    t = track_network(load_map("factory"))["T5"]
     assert t.point_at(0.3, reversed=True) == pytest.approx(t.point_at(t.length_m - 0.3))
     h = t.heading_at(0.3, reversed=True)
     h0 = t.heading_at(t.length_m - 0.3)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from topotrack.errors import WaypointError
-from topotrack.maps import load_map
+from topotrack.maps import load_map, track_network
 from topotrack.planning.routes import Route, RouteEdge, plan_route
 from topotrack.planning.waypoints import route_waypoints
 
@@ -26,7 +26,7 @@ def test_thesis_example_c_m_j_gets_aid_points_at_m():
     w = route_waypoints(FACTORY, r, precision="low")
     assert w.kind == ("node", "aid", "aid", "node")
     assert abs(w.turn_deg[1]) > 45
-    t3, t13 = FACTORY.tracks["T3"], FACTORY.tracks["T13"]
+    t3, t13 = track_network(FACTORY)["T3"], track_network(FACTORY)["T13"]
     assert tuple(w.xy[1]) == pytest.approx(t3.point_at(t3.length_m - 0.10))  # τ = l = 0.10 m along the track
     assert tuple(w.xy[2]) == pytest.approx(t13.point_at(0.10))
     assert 0.099 < math.dist(w.xy[1], FACTORY.node("M").xy) <= 0.10

@@ -30,6 +30,7 @@ def trajectory_command(
 ) -> None:
     """Plan START→GOAL and turn its waypoints into one circular arc each, with wheel speeds."""
     from ..maps import load_map
+    from ..maps.track import track_network
     from ..planning.routes import plan_route
     from ..planning.trajectory import plan_trajectory
     from ..planning.waypoints import PRECISIONS, route_waypoints
@@ -46,7 +47,7 @@ def trajectory_command(
     heading = None
     if route.edges:
         e0 = route.edges[0]
-        heading = m.tracks[e0.id].heading_at(0.0, reversed=e0.reversed)  # the robot sits on the line
+        heading = track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)  # the robot sits on the line
     plan = plan_trajectory(w, start_heading=heading, profile=profile)
     if png is not None:
         from ..plotting.maps import save_map_png

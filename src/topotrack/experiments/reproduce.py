@@ -36,9 +36,9 @@ import numpy as np
 
 from ..execution.perception import TABLE_4_1_DM, TABLE_4_1_DS_M, fit_line_calibration
 from ..execution.schemas import OPEN_LOOP, REACTIVE_ONLY, TABLE_4_6, SchemaWeights
-from ..maps.io import load_map
+from ..maps.io import build_map, load_map
 from ..maps.model import TopoMap
-from ..maps.track import TrackPath
+from ..maps.track import TrackPath, track_network
 from ..planning.routes import plan_route
 from ..planning.trajectory import TrajectoryPlan, plan_trajectory
 from ..planning.waypoints import Waypoints, route_waypoints
@@ -140,7 +140,7 @@ def _track_xy(path: TrackPath, step: int = 5) -> dict[str, list[float]]:
 def _start_heading(m: TopoMap, route) -> float:
     """The track's heading where ``route`` starts: the robot starts on the line, facing along it."""
     e0 = route.edges[0]
-    return m.tracks[e0.id].heading_at(0.0, reversed=e0.reversed)
+    return track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)
 
 
 def _test_track(name: str) -> tuple[TopoMap, TrackPath, TrajectoryPlan]:
@@ -204,7 +204,7 @@ def corner_map(turn_deg: float, leg_m: float = 1.0) -> TopoMap:
         return [(x0 + (x1 - x0) * k / (n - 1), y0 + (y1 - y0) * k / (n - 1)) for k in range(n)]
 
     w = leg_m / 0.3  # eq. 3.1-like weight, unused here
-    return TopoMap.build(f"corner-{turn_deg:g}", [("A", 0.0, 0.0), ("B", bx, by), ("C", cx, cy)],
+    return build_map(f"corner-{turn_deg:g}", [("A", 0.0, 0.0), ("B", bx, by), ("C", cx, cy)],
                          [("T1", "A", "B", w, w, line(0.0, 0.0, bx, by)), ("T2", "B", "C", w, w, line(bx, by, cx, cy))])
 
 

@@ -2,6 +2,7 @@
 
 from .geojson import dumps_geojson, map_to_geojson
 from .io import (
+    build_map,
     builtin_maps,
     check_map_file,
     dumps_toml,
@@ -16,14 +17,14 @@ from .validate import Problem, check_map_data
 
 __all__ = [
     "Correction", "Edge", "Node", "TopoMap", "weight_from_difficulty", "EdgeTrack", "TrackNetwork",
-    "Problem", "check_map_data", "builtin_maps", "check_map_file", "dumps_toml", "dumps_yaml",
+    "track_network", "build_map", "Problem", "check_map_data", "builtin_maps", "check_map_file", "dumps_toml", "dumps_yaml",
     "dumps_geojson", "map_to_geojson", "load_map", "map_from_dict", "map_to_dict", "save_map",
 ]
 
 
 def __getattr__(name: str):
     # The track geometry pulls in scipy.interpolate (~0.5 s); load it only when asked for.
-    if name in ("EdgeTrack", "TrackNetwork"):
+    if name in ("EdgeTrack", "TrackNetwork", "track_network"):
         from . import track
 
         return getattr(track, name)

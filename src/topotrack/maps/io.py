@@ -16,6 +16,7 @@ import tomllib
 import warnings
 from importlib import resources
 from pathlib import Path
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 import tomli_w
@@ -134,6 +135,28 @@ def check_map_file(name_or_path: str | Path) -> list[Problem]:
             return list(err.problems)
     problems, _ = check_map_data(data, source)
     return problems
+
+
+def build_map(
+    name: str,
+    nodes: Iterable[tuple[str, float, float]],
+    edges: Iterable[tuple[str, str, str, float | None, float | None, Sequence[tuple[float, float]]]],
+    **kwargs: Any,
+) -> TopoMap:
+    """A map from plain tuples — nodes (name, x, y) [m], edges (id, start, end, forward weight,
+    backward weight or ``None`` for one-way, control points) — checked like a map file
+    (raises ``MapValidationError``); ``kwargs`` are further map keys (description, ...)."""
+    data = {
+        "name": name,
+        "nodes": [{"name": n, "x": x, "y": y} for n, x, y in nodes],
+        "edges": [
+            {"id": i, "start": s, "end": e, "forward_weight": wf, "points": [list(p) for p in pts]}
+            | ({"one_way": True} if wb is None else {"backward_weight": wb})
+            for i, s, e, wf, wb, pts in edges
+        ],
+        **kwargs,
+    }
+    return map_from_dict(data, source=f"map {name!r}")
 
 
 def map_from_dict(data: Any, source: str = "map") -> TopoMap:

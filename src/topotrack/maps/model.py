@@ -1,9 +1,11 @@
 """The topological map: nodes, two-way weighted edges and the control points of their tracks.
 
-Thesis section 3.2 and annex E. A map is immutable; build one with :func:`TopoMap.build`
-or load one with :func:`topotrack.maps.load_map`.
+Thesis section 3.2 and annex E. A map is immutable; build one with
+:func:`topotrack.maps.build_map` or load one with :func:`topotrack.maps.load_map`. This module
+imports nothing from the formats or the track: they are built from a map, not inside it.
 
->>> m = TopoMap.build("demo",
+>>> from topotrack.maps import build_map
+>>> m = build_map("demo",
 ...     nodes=[("A", 0.0, 0.0), ("B", 1.0, 0.0)],
 ...     edges=[("T1", "A", "B", 1.0, 1.5, [(0.0, 0.0), (0.5, 0.0), (1.0, 0.0)])])
 >>> m.edge("T1").weight(reversed=True)
@@ -15,15 +17,12 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ..errors import UnknownEdgeError, UnknownNodeError
-
-if TYPE_CHECKING:
-    from .track import TrackNetwork
 
 __all__ = ["Node", "Edge", "Correction", "TopoMap", "weight_from_difficulty"]
 
@@ -122,33 +121,6 @@ class TopoMap:
     corrections: tuple[Correction, ...] = ()
     extra: Mapping[str, Any] = field(default_factory=dict, compare=True, hash=False)
 
-    @classmethod
-    def build(
-        cls,
-        name: str,
-        nodes: Iterable[tuple[str, float, float]],
-        edges: Iterable[tuple[str, str, str, float | None, float | None, Sequence[Point]]],
-        **kwargs: Any,
-    ) -> TopoMap:
-        """Build a map from plain tuples, checking it like a map file (raises ``MapValidationError``)."""
-        from .io import map_from_dict
-
-        data = {
-            "name": name,
-            "nodes": [{"name": n, "x": x, "y": y} for n, x, y in nodes],
-            "edges": [
-                {"id": i, "start": s, "end": e, "forward_weight": wf, "backward_weight": wb,
-                 "points": [list(p) for p in pts]}
-                | ({"one_way": True} if wb is None else {})
-                for i, s, e, wf, wb, pts in edges
-            ],
-            **kwargs,
-        }
-        for edge in data["edges"]:
-            if edge["backward_weight"] is None:
-                del edge["backward_weight"]
-        return map_from_dict(data, source=f"map {name!r}")
-
     @cached_property
     def _node_index(self) -> dict[str, int]:
         return {n.name: i for i, n in enumerate(self.nodes)}
@@ -184,13 +156,6 @@ class TopoMap:
     def edges_at(self, node: str) -> list[Edge]:
         """Edges with an end on ``node``, in map order."""
         return [e for e in self.edges if node in (e.start, e.end)]
-
-    @cached_property
-    def tracks(self) -> TrackNetwork:
-        """The smooth painted track of every edge (built on first use)."""
-        from .track import TrackNetwork
-
-        return TrackNetwork(self)
 
     @cached_property
     def fingerprint(self) -> str:

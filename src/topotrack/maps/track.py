@@ -25,7 +25,7 @@ direction); two straight edges meeting at an angle are a real corner and are lef
 A fork (one end continued by several) shares one tangent among all of them.
 
 >>> from topotrack.maps import load_map
->>> t = load_map("piping").tracks["T1"]
+>>> t = track_network(load_map("piping"))["T1"]
 >>> round(t.length_m, 9), t.point_at(2.5)
 (5.0, (0.5, 6.0))
 """
@@ -42,7 +42,7 @@ from scipy.interpolate import CubicHermiteSpline
 if TYPE_CHECKING:
     from .model import Edge, TopoMap
 
-__all__ = ["EdgeTrack", "TrackNetwork", "JOIN_MAX_DEG", "JOIN_STRAIGHT_MAX_DEG", "STRAIGHT_TOL_DEG"]
+__all__ = ["EdgeTrack", "TrackNetwork", "track_network", "JOIN_MAX_DEG", "JOIN_STRAIGHT_MAX_DEG", "STRAIGHT_TOL_DEG"]
 
 #: Largest turn between two curved edge ends at a node for the track to run on through it [deg].
 JOIN_MAX_DEG = 25.0
@@ -166,6 +166,14 @@ class EdgeTrack:
         return pts[::-1].copy() if reversed else pts
 
 
+def track_network(topomap: TopoMap) -> TrackNetwork:
+    """The smooth painted track of every edge of ``topomap``, built on first use and kept on the map."""
+    net = topomap.__dict__.get("_track_network")
+    if net is None:
+        net = topomap.__dict__["_track_network"] = TrackNetwork(topomap)
+    return net
+
+
 class TrackNetwork:
     """The smooth tracks of every edge of a map, with their tangents shared across nodes."""
 
@@ -282,7 +290,7 @@ class TrackPath:
             if frm != here:
                 raise ValueError(f"map {topomap.name!r}: edge {'-' if re_.reversed else ''}{re_.id} starts at "
                                  f"{frm!r}, not at {here!r} where the path has got to")
-            tr = topomap.tracks[re_.id]
+            tr = track_network(topomap)[re_.id]
             n = max(2, int(math.ceil(tr.length_m / spacing_m)) + 1)
             s = np.linspace(0.0, tr.length_m, n)
             pts = np.array([tr.point_at(float(v), reversed=re_.reversed) for v in s]) if n < 64 else \

@@ -49,6 +49,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import WaypointError
+from ..maps.track import track_network
 
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
@@ -123,7 +124,7 @@ def route_waypoints(
         if not (math.isfinite(v) and v > 0):
             raise ValueError(f"{name} must be a positive distance [m] [got {v!r}]")
 
-    tracks = m.tracks
+    tracks = track_network(m)
     nodes = route.nodes
     legs = [(e, tracks[e.id]) for e in route.edges]
 

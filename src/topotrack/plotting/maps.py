@@ -13,6 +13,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
+from ..maps.track import track_network
+
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
@@ -51,7 +53,7 @@ def draw_map(
         fig = ax.figure
     span = float(np.max(np.ptp(np.array([n.xy for n in m.nodes]), axis=0))) or 1.0
     fs = 7 if len(m.nodes) > 25 else 8
-    for tr, e in zip(m.tracks, m.edges):
+    for tr, e in zip(track_network(m), m.edges):
         pts = tr.sample(0.01)
         ax.plot(pts[:, 0], pts[:, 1], color=TRACK_COLOUR, lw=2.2, solid_capstyle="round", zorder=1)
         if control_points and len(e.points) > 2:
@@ -84,7 +86,7 @@ def draw_map(
                 linespacing=0.9, zorder=5)
     if route is not None:
         for re_ in route.edges:
-            pts = m.tracks[re_.id].sample(0.01, reversed=re_.reversed)
+            pts = track_network(m)[re_.id].sample(0.01, reversed=re_.reversed)
             ax.plot(pts[:, 0], pts[:, 1], color=ROUTE_COLOUR, lw=4.5, alpha=0.45, zorder=2)
     if waypoints is not None:
         w = waypoints.xy

@@ -11,6 +11,8 @@ from matplotlib.figure import Figure
 
 from .maps import draw_map
 
+from ..maps.track import track_network
+
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
     from ..simulation.missions import MissionResult
@@ -49,7 +51,7 @@ def draw_mission(m: TopoMap, result: MissionResult, obstacles: dict[str, list[fl
             style = "--" if leg["kind"] == "back-off" else "-"
             ax.plot(c["x_m"], c["y_m"], style, lw=1.4, zorder=7, label=f"{leg['kind']} {'-'.join(leg['route'])}")
     for eid, fracs in (obstacles or {}).items():
-        tr = m.tracks[eid]
+        tr = track_network(m)[eid]
         for f in fracs:
             x, y = tr.point_at(f * tr.length_m)
             ax.plot(x, y, "X", ms=11, color="#d62728", mec="k", zorder=9)

@@ -241,12 +241,12 @@ def _result(out: np.ndarray, rec: np.ndarray, written: np.ndarray, rp: np.ndarra
 def compile_kernel() -> float:
     """Compile (or load from the on-disk cache) the kernel; returns the seconds it took."""
     t0 = time.perf_counter()
-    from ..maps.model import TopoMap
+    from ..maps.io import build_map
     from ..maps.track import TrackPath
     from ..planning.routes import plan_route
     from ..planning.trajectory import plan_trajectory
 
-    m = TopoMap.build("warm-up", [("A", 0.0, 0.0), ("B", 0.2, 0.0)], [("T1", "A", "B", 1.0, 1.0, [(0, 0), (0.2, 0)])])
+    m = build_map("warm-up", [("A", 0.0, 0.0), ("B", 0.2, 0.0)], [("T1", "A", "B", 1.0, 1.0, [(0, 0), (0.2, 0)])])
     r = plan_route(m, "A", "B")
     simulate(plan_trajectory([(0.0, 0.0), (0.2, 0.0)]), TrackPath.from_route(m, r), config=SimConfig(max_time_s=0.01))
     return time.perf_counter() - t0

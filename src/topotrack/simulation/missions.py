@@ -25,7 +25,7 @@ import numpy as np
 
 from ..errors import MapError, NoRouteError
 from ..execution.schemas import OPEN_LOOP, TABLE_4_6, SchemaWeights
-from ..maps.track import TrackPath
+from ..maps.track import TrackPath, track_network
 from ..planning.routes import Route, RouteEdge, plan_route
 from ..planning.trajectory import TrajectoryParams, TrajectoryPlan, plan_trajectory
 from ..planning.waypoints import route_waypoints
@@ -274,7 +274,7 @@ def _run(m: TopoMap, robots: list[_Robot], options: MissionOptions, profile: Rob
             heading = None
             if first and route.edges:
                 e0 = route.edges[0]
-                heading = m.tracks[e0.id].heading_at(0.0, reversed=e0.reversed)  # starts on the line
+                heading = track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)  # starts on the line
                 for r in group:
                     r.pose = (r.pose[0], r.pose[1], heading)
             res, path, obs = _drive(m, group, route, options, profile, obstacles, heading, progress)

@@ -1,0 +1,82 @@
+"""The kernel's on-disk cache follows its sources: an edit to any kernel module is compiled afresh.
+
+numba's own cache checks only the file of the function it loads (numba issue 1833), so a
+cached caller would keep running an edited callee's old code; the kernel caches in a directory
+keyed by a hash of all its sources instead (``topotrack.simulation.kernel._cache``).
+"""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import topotrack
+from topotrack.simulation import kernel
+from topotrack.simulation.kernel._cache import cache_dir, sources_hash
+
+_KERNEL_DIR = Path(kernel.__file__).parent
+
+
+def _run(code: str, pythonpath: Path, cache: Path) -> dict:
+    env = {**os.environ, "PYTHONPATH": str(pythonpath), "TOPOTRACK_CACHE_DIR": str(cache)}
+    env.pop("NUMBA_CACHE_DIR", None)
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
+    assert p.returncode == 0, p.stderr[-3000:]
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def test_every_kernel_function_caches_under_the_hash_of_the_kernel_sources():
+    assert kernel.CACHE_DIR == cache_dir(_KERNEL_DIR)
+    assert kernel.CACHE_DIR.name == f"kernel-{sources_hash(_KERNEL_DIR)}"
+    for fn in (kernel.run_batch, kernel.step._simulate_one, kernel.motor.motor_step, kernel.faults.ground_speed,
+               kernel.locate, kernel.mix_seeds):
+        assert Path(fn._cache._cache_path).is_relative_to(kernel.CACHE_DIR), fn
+
+
+def test_the_hash_changes_with_any_module(tmp_path):
+    pkg = tmp_path / "kernel"
+    shutil.copytree(_KERNEL_DIR, pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    before = sources_hash(pkg)
+    assert before == sources_hash(_KERNEL_DIR)
+    motor = pkg / "motor.py"
+    motor.write_text(motor.read_text() + "\n# an edit\n")
+    assert sources_hash(pkg) != before
+
+
+_DRIVE = textwrap.dedent("""
+    import json, time
+    from topotrack.maps import build_map
+    from topotrack.maps.track import TrackPath
+    from topotrack.planning.routes import plan_route
+    from topotrack.planning.trajectory import plan_trajectory
+    from topotrack.simulation import SimConfig, simulate
+    import topotrack.simulation.kernel as K
+    m = build_map("line", [("A", 0.0, 0.0), ("B", 1.0, 0.0)], [("T1", "A", "B", 1.0, 1.0, [(0, 0), (1, 0)])])
+    t = time.perf_counter()
+    r = simulate(plan_trajectory([(0.0, 0.0), (1.0, 0.0)]), TrackPath.from_route(m, plan_route(m, "A", "B")),
+                 config=SimConfig(max_time_s=1.0, record_every_s=None, stall_after_s=None), k_r=0.0)
+    print(json.dumps({"distance_m": float(r.distance_m[0]), "s": time.perf_counter() - t,
+                      "cache": str(K.CACHE_DIR), "file": K.__file__}))
+""")
+
+
+def test_an_edit_to_a_callee_module_reaches_the_cached_time_loop(tmp_path):
+    """Drive 1 s, edit ``faults.ground_speed`` (which ``step.py`` calls) in a copy of the package to
+    halve every wheel's speed, drive again: the cached time loop must not serve the old code."""
+    src = tmp_path / "src"
+    shutil.copytree(Path(topotrack.__file__).parent, src / "topotrack", ignore=shutil.ignore_patterns("__pycache__"))
+    cache = tmp_path / "cache"
+    first = _run(_DRIVE, src, cache)
+    assert first["file"].startswith(str(src))
+    again = _run(_DRIVE, src, cache)  # loaded from the cache
+    assert again["distance_m"] == first["distance_m"] and again["cache"] == first["cache"]
+    faults = src / "topotrack" / "simulation" / "kernel" / "faults.py"
+    text = faults.read_text()
+    assert "    return (wheel + bias) * grip\n" in text
+    faults.write_text(text.replace("    return (wheel + bias) * grip\n", "    return 0.5 * (wheel + bias) * grip\n"))
+    edited = _run(_DRIVE, src, cache)
+    assert edited["cache"] != first["cache"]
+    assert abs(edited["distance_m"] - 0.5 * first["distance_m"]) < 1e-9, (first, edited)
