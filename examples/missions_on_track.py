@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
 
 import numpy as np
 
 from topotrack.maps import load_map
-from topotrack.simulation.missions import MissionOptions, run_inspection, run_transport
+from topotrack.missions import MISSION_SIM, MissionOptions, run_inspection, run_transport
 
 TRANSPORTS = [("office", "M'", "B"), ("office", "J", "A5"), ("piping", "L", "C"), ("piping", "I", "T"),
               ("factory", "B", "K"), ("factory", "B", "H"), ("factory", "B", "E")]
@@ -31,8 +32,8 @@ def main() -> None:
     ap.add_argument("--rotation-speed", type=float, default=0.05)
     ap.add_argument("--reanchor", action="store_true", help="localise at node marks")
     args = ap.parse_args()
-    opts = MissionOptions(mode=args.mode, faults=args.faults, corners=args.corners, record_every_s=None,
-                          rotation_speed_m_s=args.rotation_speed, reanchor_at_marks=args.reanchor)
+    opts = MissionOptions(sim=replace(MISSION_SIM, mode=args.mode, record_every_s=None, reanchor_at_marks=args.reanchor),
+                          faults=args.faults, corners=args.corners, rotation_speed_m_s=args.rotation_speed)
     seeds = range(args.seeds)
     print(f"mode={args.mode} faults={args.faults} corners={args.corners} rotation speed {args.rotation_speed} m/s "
           f"seeds={args.seeds}")

@@ -1,13 +1,14 @@
 """Missions: transport and inspection with obstacles, re-planning, no route, lost; the 20-seed bar."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from topotrack.errors import MapError, UnknownEdgeError
 from topotrack.maps import load_map
-from topotrack.simulation.missions import MissionOptions, parse_obstacles, run_inspection, run_transport, tour_route
+from topotrack.missions import MISSION_SIM, MissionOptions, parse_obstacles, run_inspection, run_transport, tour_route
 
 FACTORY = load_map("factory")
 TOUR = "B C M J K L M G H I M D E F M A B".split()
@@ -54,7 +55,7 @@ CASES = [("office", "M'", "B"), ("office", "J", "A5"), ("piping", "L", "C"), ("p
 def test_every_thesis_transport_stays_on_the_track_for_20_seeds_light_faults(case, mode):
     name, a, b = case
     m = load_map(name)
-    opts = MissionOptions(faults="light", mode=mode, record_every_s=None)  # sensors, Table 4.6, marks
+    opts = MissionOptions(faults="light", sim=replace(MISSION_SIM, mode=mode, record_every_s=None))  # sensors, Table 4.6, marks
     res = run_inspection(m, TOUR, seeds=range(20), options=opts) if b is None else \
         run_transport(m, a, b, seeds=range(20), options=opts)
     assert all(r.reached for r in res)
@@ -90,7 +91,8 @@ def test_marks_put_the_rotation_at_the_node():
     node = np.array(m.node("O").xy)
 
     def worst_gap(reanchor):
-        opts = MissionOptions(mode="dynamic", faults="light", record_every_s=0.005, reanchor_at_marks=reanchor)
+        opts = MissionOptions(faults="light", sim=replace(MISSION_SIM, mode="dynamic", record_every_s=0.005,
+                                                          reanchor_at_marks=reanchor))
         gaps = []
         for r in run_transport(m, "L", "C", seeds=range(20), options=opts):
             c = r.legs[0]["columns"]

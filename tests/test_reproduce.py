@@ -17,7 +17,7 @@ from topotrack.experiments.reproduce import (FACTORY_TOUR, ReproduceConfig, _all
                                              rose_waypoints)
 from topotrack.maps import load_map
 from topotrack.maps.track import TrackPath
-from topotrack.simulation.missions import tour_route
+from topotrack.missions import tour_route
 
 EXE = Path(sys.executable).parent / "topotrack"
 REQUIRED = ("calibration", "aid-points", "routes", "transport", "inspection", "gain-sweep", "weight-sweep", "rose")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Annotated
 
@@ -28,7 +29,7 @@ Robot = Annotated[str, typer.Option("--robot", help="Robot profile name or .toml
 def _options(faults, mode, kr, weights, precision, corners, offset, record):
     from ..execution.schemas import SchemaWeights
     from ..planning.waypoints import CORNER_MODES, PRECISIONS
-    from ..simulation.missions import MissionOptions
+    from ..missions import MISSION_SIM, MissionOptions
     from ..simulation.params import FAULTS, MODES, OFFSET_SOURCES
 
     for name, value, choices in (("--faults", faults, tuple(FAULTS)), ("--mode", mode, MODES),
@@ -40,8 +41,9 @@ def _options(faults, mode, kr, weights, precision, corners, offset, record):
         pg, pl = (float(v) for v in weights.split(","))
     except ValueError:
         raise typer.BadParameter(f"{weights!r} is not two numbers P_goal,P_line", param_hint="--weights") from None
-    return MissionOptions(precision=precision, corners=corners, mode=mode, offset_source=offset, faults=faults,
-                          k_r=kr, weights=SchemaWeights.free_path(pg, pl), record_every_s=record)
+    return MissionOptions(precision=precision, corners=corners, faults=faults, k_r=kr,
+                          weights=SchemaWeights.free_path(pg, pl),
+                          sim=replace(MISSION_SIM, mode=mode, offset_source=offset, record_every_s=record))
 
 
 def _report(m, result, obstacles, png, gif, json_out) -> None:
@@ -88,7 +90,7 @@ def run_command(
     from ..maps import load_map
     from ..planning.memory import RouteMemory
     from ..robot import load_profile
-    from ..simulation.missions import parse_obstacles, run_transport
+    from ..missions import parse_obstacles, run_transport
 
     m = load_map(map_)
     profile = load_profile(robot)
@@ -116,7 +118,7 @@ def inspect_command(
     """Inspection: drive a given tour on dense control points (an obstructed edge is detoured)."""
     from ..maps import load_map
     from ..robot import load_profile
-    from ..simulation.missions import parse_obstacles, run_inspection
+    from ..missions import parse_obstacles, run_inspection
 
     m = load_map(map_)
     profile = load_profile(robot)

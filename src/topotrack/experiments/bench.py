@@ -74,7 +74,7 @@ def _tour() -> dict[str, float]:
     from ..planning.trajectory import plan_trajectory
     from ..planning.waypoints import route_waypoints
     from ..simulation import SimConfig, simulate
-    from ..simulation.missions import tour_route
+    from ..missions import tour_route
 
     m = load_map("factory")
     route = tour_route(m, "B C M J K L M G H I M D E F M A B".split())

@@ -43,7 +43,7 @@ from ..planning.routes import plan_route
 from ..planning.trajectory import TrajectoryPlan, plan_trajectory
 from ..planning.waypoints import Waypoints, route_waypoints
 from ..simulation.engine import simulate
-from ..simulation.missions import MissionOptions, run_inspection, run_transport, tour_route
+from ..missions import MISSION_SIM, MissionOptions, run_inspection, run_transport, tour_route
 from ..simulation.params import FAULTS, SimConfig
 
 __all__ = ["ReproduceConfig", "EXPERIMENTS", "run_experiment", "LEFT_TRACK_M", "FACTORY_TOUR"]
@@ -408,7 +408,7 @@ def _transport_like(cfg: ReproduceConfig, inspection: bool) -> dict[str, Any]:
         for vname, kw in variants.items():
             w = route_waypoints(m, route, **kw)
             ideal, plan = _ideal_run(m, route, path, w, seeds[0])
-            opts = MissionOptions(mode="dynamic", faults=cfg.fault("light"), record_every_s=0.1, **kw)
+            opts = MissionOptions(sim=replace(MISSION_SIM, mode="dynamic", record_every_s=0.1), faults=cfg.fault("light"), **kw)
             if inspection or a == "tour":
                 real = run_inspection(m, route.nodes, seeds=seeds, options=opts)
             else:

@@ -15,7 +15,7 @@ from ..maps.track import track_network
 
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
-    from ..simulation.missions import MissionResult
+    from ..missions import MissionResult
 
 __all__ = ["draw_mission", "animate_mission"]
 

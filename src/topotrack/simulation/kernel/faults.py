@@ -16,7 +16,7 @@ from numba import njit
 
 from .rng import uniform
 
-__all__ = ["FaultParams", "params", "draw_noise", "stuck_wheels", "ground_speed"]
+__all__ = ["FaultParams", "params", "draw_noise", "wheel_noise", "stuck_wheels", "ground_speed"]
 
 FaultParams = namedtuple("FaultParams", ["noise_amp_m_s", "hold_steps", "bias_left_m_s", "bias_right_m_s",
                                          "grip_left", "grip_right", "stuck_side", "stuck_step"])
@@ -38,6 +38,16 @@ def draw_noise(fp, rs, noise_l, noise_r):
         rs, u2 = uniform(rs)
         return rs, fp.noise_amp_m_s * (2.0 * u1 - 1.0), fp.noise_amp_m_s * (2.0 * u2 - 1.0)
     return rs, noise_l, noise_r
+
+
+@njit(cache=True, inline="always")
+def wheel_noise(fp, rs, hold_left, noise_l, noise_r):
+    """The wheel noise [m/s] for this step: drawn anew when ``hold_left`` (steps until the next draw)
+    reaches 0. Returns (rs, hold_left for the next step, noise left, noise right)."""
+    if hold_left == 0:
+        hold_left = fp.hold_steps
+        rs, noise_l, noise_r = draw_noise(fp, rs, noise_l, noise_r)
+    return rs, hold_left - 1, noise_l, noise_r
 
 
 @njit(cache=True, inline="always")

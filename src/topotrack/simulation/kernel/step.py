@@ -19,6 +19,7 @@ other robots share its batch. Times [s], lengths [m], speeds [m/s], angles [rad]
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit, prange
@@ -95,28 +96,75 @@ def _dynamic_wheels(sc, mp, pid_left, hist, hist_pos, tick_l, tick_r, tick_m, vc
     return pid_left - 1, hist_pos, pi_l, pi_r, mot_l, mot_r
 
 
+RunParams = namedtuple("RunParams", [
+    "dt", "l", "vmax", "dead_band", "mode", "by_odometry", "source", "n_steps", "rec_every", "line_half_width",
+    "tick_m", "stall_steps", "reanchor", "gain", "kr", "lost_steps", "stop_on_alert"])
+
+
+@njit(cache=True)
+def _run_params(p, r):
+    """The run's own fields of the shared record ``p`` and robot record ``r``; ``gain`` is 2/w of eq. 3.15."""
+    return RunParams(p["dt_s"], p["wheel_base_m"], p["max_speed_m_s"], p["dead_band_m_s"], p["mode"],
+                     p["schedule"] == 1, p["offset_source"], p["n_steps"], p["record_every_steps"],
+                     p["line_half_width_m"], p["tick_length_m"], p["stall_steps"], p["reanchor_at_marks"],
+                     2.0 / p["gain_width_m"], r["k_r"], r["lost_steps"], r["stop_on_alert"])
+
+
+@njit(cache=True, _nrt=False)
+def _wheels_and_arc(rn, sc, mp, fp, x, y, th, cth, sth, dist, enc_l, enc_r, vc_l, vc_r, noise_l, noise_r, stuck_l,
+                    stuck_r, pid_left, hist, hist_pos, tick_l, tick_r, pi_l, pi_r, mot_l, mot_r):
+    """A step at constant wheel speeds: kinematic (the commands) or dynamic (:func:`_dynamic_wheels`),
+    with the faults' noise, a stuck wheel, bias and slip; the exact arc of the true pose and the
+    wheel travel the encoders see. Returns the updated pose, distance, encoder travels, ground
+    speeds and the dynamic robot's state."""
+    if rn.mode == _KINEMATIC:
+        wheel_l = vc_l + noise_l
+        wheel_r = vc_r + noise_r
+    else:
+        pid_left, hist_pos, pi_l, pi_r, mot_l, mot_r = _dynamic_wheels(
+            sc, mp, pid_left, hist, hist_pos, tick_l, tick_r, rn.tick_m, vc_l, vc_r, pi_l, pi_r, mot_l, mot_r,
+            stuck_l, stuck_r)
+        wheel_l = mot_l[1] * mp.wheel_per_motor_m_per_rad + noise_l
+        wheel_r = mot_r[1] * mp.wheel_per_motor_m_per_rad + noise_r
+    if stuck_l:
+        wheel_l = 0.0
+    if stuck_r:
+        wheel_r = 0.0
+    vl_act = ground_speed(wheel_l, fp.bias_left_m_s, fp.grip_left)
+    vr_act = ground_speed(wheel_r, fp.bias_right_m_s, fp.grip_right)
+    x, y, th, cth, sth = arc_cs(x, y, th, cth, sth, vl_act, vr_act, rn.dt, rn.l)
+    dist += abs(0.5 * (vl_act + vr_act)) * rn.dt
+    return (x, y, th, cth, sth, dist, enc_l + wheel_l * rn.dt, enc_r + wheel_r * rn.dt, vl_act, vr_act, pid_left,
+            hist_pos, pi_l, pi_r, mot_l, mot_r)
+
+
+@njit(cache=True, _nrt=False)
+def _perceive(ls, mk, bp, rs, x, y, cth, sth, ks, jm, jo, n_lost, lost_steps, s_a, e_a, geo, seg_flags, node_s,
+              obstacles, cov_table):
+    """The perceptual step: the sensors' point on the track, their readings of the line and the marks,
+    the bump switches and the state. Returns (sensors' path segment, their offset [m], next mark,
+    on a mark, rs, readings left and right, bare floor, steps on bare floor, next obstacle,
+    closed switches, state)."""
+    sx, sy = line_sensors.sensor_point(ls, x, y, cth, sth)
+    ks, s_s, e_s = locate(geo, seg_flags, ks, sx, sy, LOCATE_WINDOW)
+    lat = line_sensors.lateral_half_spacing(ls, cth, sth, geo[ks, G_UX], geo[ks, G_UY])
+    jm, on_mark = perception.mark_under(node_s, jm, s_s, mk.half_length_m)
+    rs, read_l, read_r = line_sensors.readings(ls, cov_table, rs, e_s, lat, on_mark)
+    floor = line_sensors.floor_seen(ls, read_l, read_r)
+    n_lost = n_lost + 1 if floor else 0
+    jo, bump, switches = bumpers.bump_switches(bp, obstacles, jo, s_a, e_a)
+    return ks, e_s, jm, on_mark, rs, read_l, read_r, floor, n_lost, jo, switches, perception.robot_state(
+        bump, n_lost, lost_steps)
+
+
 @njit(cache=True)
 def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_table, out, rec):
     """Robot ``i`` of the batch from start to stop; returns the number of records written."""
     geo, seg_flags, node_s, node_x, node_y, node_odo = path
     seg_t_end, seg_travel_end, seg_vl, seg_vr = plan
-    p = sp[0]
-    r = rp[i]
-    # every parameter read once, into locals and named tuples: the loop's stores to out/rec could alias sp/rp
-    dt = p["dt_s"]
-    l = p["wheel_base_m"]
-    vmax = p["max_speed_m_s"]
-    dead_band = p["dead_band_m_s"]
-    mode = p["mode"]
-    by_odometry = p["schedule"] == 1
-    source = p["offset_source"]
-    n_steps = p["n_steps"]
-    rec_every = p["record_every_steps"]
-    line_half_width = p["line_half_width_m"]
-    tick_m = p["tick_length_m"]
-    stall_steps = p["stall_steps"]
-    reanchor = p["reanchor_at_marks"]
-    gain = 2.0 / p["gain_width_m"]
+    p, r = sp[0], rp[i]
+    # every parameter read once, into named tuples: the loop's stores to out/rec could alias sp/rp
+    rn = _run_params(p, r)
     ls = line_sensors.params(p)
     mk = perception.params(p)
     bp = bumpers.params(p)
@@ -124,12 +172,7 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
     sc = speed_control.params(p)
     fp = faults.params(r)
     wt = schemas.weights(r)
-    kr = r["k_r"]
-    lost_steps = r["lost_steps"]
-    stop_on_alert = r["stop_on_alert"]
     n_rec = rec.shape[1]
-    n_seg = seg_vl.shape[0]
-    n_marks = node_s.shape[0]
 
     rs = seed
     x, y, th = r["x0_m"], r["y0_m"], r["theta0_rad"]
@@ -145,45 +188,36 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
     mot_l = mot_r = (0.0, 0.0)
     hist = np.zeros((2, sc.window_periods + 1), dtype=np.int64)
     noise_l = noise_r = vl_act = vr_act = vc_l = vc_r = e_s = read_l = read_r = ds = 0.0
-    outcome = _TIMEOUT
-    state = switches = 0
+    outcome, state, switches = _TIMEOUT, 0, 0
     stop_s = left_s = left_t = -1.0
     on_mark = was_mark = False
     next_node = 1
 
-    for step in range(n_steps):
+    for step in range(rn.n_steps):
         if (step & _REFRESH_MASK) == 0:
             out[i]["t_end_s"] = t  # progress, for a caller watching from another thread (final value below)
-            cth = math.cos(th)
-            sth = math.sin(th)
+            cth, sth = math.cos(th), math.sin(th)
         # ---- perception --------------------------------------------------------------------------
-        sx, sy = line_sensors.sensor_point(ls, x, y, cth, sth)
-        ks, s_s, e_s = locate(geo, seg_flags, ks, sx, sy, LOCATE_WINDOW)
-        lat = line_sensors.lateral_half_spacing(ls, cth, sth, geo[ks, G_UX], geo[ks, G_UY])
-        jm, on_mark = perception.mark_under(node_s, jm, s_s, mk.half_length_m)
-        rs, read_l, read_r = line_sensors.readings(ls, cov_table, rs, e_s, lat, on_mark)
-        floor = line_sensors.floor_seen(ls, read_l, read_r)
-        n_lost = n_lost + 1 if floor else 0
-        jo, bump, switches = bumpers.bump_switches(bp, obstacles, jo, s_a, e_a)
-        state = perception.robot_state(bump, n_lost, lost_steps)
-
+        ks, e_s, jm, on_mark, rs, read_l, read_r, floor, n_lost, jo, switches, state = _perceive(
+            ls, mk, bp, rs, x, y, cth, sth, ks, jm, jo, n_lost, rn.lost_steps, s_a, e_a, geo, seg_flags, node_s, obstacles,
+            cov_table)
         # ---- schema controller -------------------------------------------------------------------
-        seg = schemas.current_segment(seg, by_odometry, t, odo, seg_t_end, seg_travel_end)
-        done = seg >= n_seg
+        seg = schemas.current_segment(seg, rn.by_odometry, t, odo, seg_t_end, seg_travel_end)
+        done = seg >= seg_vl.shape[0]
         seen_mark = perception.mark_seen(mk, read_l, read_r)
-        if reanchor and seen_mark and not was_mark and next_node < n_marks:
+        if rn.reanchor and seen_mark and not was_mark and next_node < node_s.shape[0]:
             xe, ye, odo, next_node = perception.localise_at_mark(mk, ls.lead_m, xe, ye, the, odo, next_node, seg,
                                                                  node_x, node_y, node_odo, seg_travel_end, seg_vl,
                                                                  seg_vr)
         was_mark = seen_mark
-        ds = perception.line_offset(source, ds_table, read_l, read_r, floor, seen_mark, e_a, e_s)
+        ds = perception.line_offset(rn.source, ds_table, read_l, read_r, floor, seen_mark, e_a, e_s)
         pg, pl = schemas.state_weights(wt, state)
-        vc_l, vc_r = schemas.command(seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl, dead_band)
-        if stall_steps > 0 and not done and state == perception.FREE and still_steps >= stall_steps:
+        vc_l, vc_r = schemas.command(seg, seg_vl, seg_vr, ds, rn.kr, rn.gain, rn.vmax, pg, pl, rn.dead_band)
+        if rn.stall_steps > 0 and not done and state == perception.FREE and still_steps >= rn.stall_steps:
             state = perception.STALLED  # commanded to move, not moving
-        stopping = state != perception.FREE and stop_on_alert
-        finishing = done and (mode == _KINEMATIC or (abs(mot_l[1]) + abs(mot_r[1]) == 0.0))
-        if n_rec > 0 and (step % rec_every == 0 or stopping or finishing) and k_rec < n_rec:
+        stopping = state != perception.FREE and rn.stop_on_alert
+        finishing = done and (rn.mode == _KINEMATIC or (abs(mot_l[1]) + abs(mot_r[1]) == 0.0))
+        if n_rec > 0 and (step % rn.rec_every == 0 or stopping or finishing) and k_rec < n_rec:
             record(rec, i, k_rec, t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l, read_r,
                    ds, state, switches, on_mark, pi_l[0], pi_r[0])
             k_rec += 1
@@ -194,57 +228,52 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
         if finishing:
             outcome = 0
             break
-
         # ---- faults and actuation ----------------------------------------------------------------
-        if hold_left == 0:
-            hold_left = fp.hold_steps
-            rs, noise_l, noise_r = faults.draw_noise(fp, rs, noise_l, noise_r)
-        hold_left -= 1
+        rs, hold_left, noise_l, noise_r = faults.wheel_noise(fp, rs, hold_left, noise_l, noise_r)
         stuck_l, stuck_r = faults.stuck_wheels(fp, step)
-        if mode == _KINEMATIC and not by_odometry:
+        if rn.mode == _KINEMATIC and not rn.by_odometry:
             x, y, th, seg, dist, dl, dr, vl_act, vr_act, vc_l, vc_r = _kinematic_timed(
                 x, y, th, seg, t, dist, noise_l, noise_r, vc_l, vc_r, stuck_l, stuck_r, fp, seg_t_end, seg_vl,
-                seg_vr, ds, kr, gain, vmax, pg, pl, dead_band, dt, l)
-            cth = math.cos(th)
-            sth = math.sin(th)
-            enc_l += dl
-            enc_r += dr
+                seg_vr, ds, rn.kr, rn.gain, rn.vmax, pg, pl, rn.dead_band, rn.dt, rn.l)
+            cth, sth = math.cos(th), math.sin(th)
+            enc_l, enc_r = enc_l + dl, enc_r + dr
         else:
-            if mode == _KINEMATIC:
-                wheel_l = vc_l + noise_l
-                wheel_r = vc_r + noise_r
-            else:
-                pid_left, hist_pos, pi_l, pi_r, mot_l, mot_r = _dynamic_wheels(
-                    sc, mp, pid_left, hist, hist_pos, tick_l, tick_r, tick_m, vc_l, vc_r, pi_l, pi_r, mot_l, mot_r,
-                    stuck_l, stuck_r)
-                wheel_l = mot_l[1] * mp.wheel_per_motor_m_per_rad + noise_l
-                wheel_r = mot_r[1] * mp.wheel_per_motor_m_per_rad + noise_r
-            if stuck_l:
-                wheel_l = 0.0
-            if stuck_r:
-                wheel_r = 0.0
-            # ---- motion ----------------------------------------------------------------------------
-            vl_act = ground_speed(wheel_l, fp.bias_left_m_s, fp.grip_left)
-            vr_act = ground_speed(wheel_r, fp.bias_right_m_s, fp.grip_right)
-            x, y, th, cth, sth = arc_cs(x, y, th, cth, sth, vl_act, vr_act, dt, l)
-            dist += abs(0.5 * (vl_act + vr_act)) * dt
-            enc_l += wheel_l * dt
-            enc_r += wheel_r * dt
+            (x, y, th, cth, sth, dist, enc_l, enc_r, vl_act, vr_act, pid_left, hist_pos, pi_l, pi_r, mot_l,
+             mot_r) = _wheels_and_arc(rn, sc, mp, fp, x, y, th, cth, sth, dist, enc_l, enc_r, vc_l, vc_r, noise_l,
+                                      noise_r, stuck_l, stuck_r, pid_left, hist, hist_pos, tick_l, tick_r, pi_l, pi_r,
+                                      mot_l, mot_r)
         # ---- encoders, dead reckoning, the error against the track --------------------------------
-        tick_l, tick_r, odo, xe, ye, the = count_ticks(enc_l, enc_r, tick_l, tick_r, tick_m, odo, xe, ye, the, l)
+        tick_l, tick_r, odo, xe, ye, the = count_ticks(enc_l, enc_r, tick_l, tick_r, rn.tick_m, odo, xe, ye, the, rn.l)
         still_steps = still_steps + 1 if abs(vl_act) + abs(vr_act) < 1e-9 else 0
-        t += dt
+        t += rn.dt
         ka, s_a, e_a = locate(geo, seg_flags, ka, x, y, LOCATE_WINDOW)
-        ae = abs(e_a)
-        if ae > max_err:
-            max_err = ae
-            if left_s < 0.0 and ae > line_half_width:
-                left_s = s_a
-                left_t = t
+        max_err, left_s, left_t = _worst_error(e_a, s_a, t, max_err, left_s, left_t, rn.line_half_width)
         sum_sq += e_a * e_a
         n_err += 1
 
-    o = out[i]
+    _finish(out[i], geo, max_err, sum_sq, n_err, t, dist, outcome, s_a, x, y, th, xe, ye, the, stop_s, left_s, left_t)
+    if n_rec > 0 and k_rec < n_rec and outcome == _TIMEOUT:
+        # timed out: the final state, so that a recording always ends where the run did
+        record(rec, i, k_rec, t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l, read_r,
+               ds, state, switches, on_mark, pi_l[0], pi_r[0])
+        k_rec += 1
+    return k_rec
+
+
+@njit(cache=True, inline="always")
+def _worst_error(e_a, s_a, t, max_err, left_s, left_t, line_half_width):
+    """The largest |lateral error| [m] so far, and where and when it first exceeded half the line width."""
+    ae = abs(e_a)
+    if ae > max_err:
+        max_err = ae
+        if left_s < 0.0 and ae > line_half_width:
+            return ae, s_a, t
+    return max_err, left_s, left_t
+
+
+@njit(cache=True, _nrt=False)
+def _finish(o, geo, max_err, sum_sq, n_err, t, dist, outcome, s_a, x, y, th, xe, ye, the, stop_s, left_s, left_t):
+    """Write a robot's ``layout.RESULT`` record ``o``."""
     o["max_error_m"], o["sum_sq_error_m2"], o["n_samples"], o["t_end_s"] = max_err, sum_sq, n_err, t
     o["distance_m"], o["outcome"], o["final_progress_m"] = dist, outcome, s_a
     o["goal_distance_m"] = math.hypot(x - geo[geo.shape[0] - 1, G_X], y - geo[geo.shape[0] - 1, G_Y])
@@ -252,12 +281,6 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
     o["x_est_end_m"], o["y_est_end_m"], o["theta_est_end_rad"] = xe, ye, the
     o["stop_progress_m"] = stop_s if stop_s >= 0.0 else s_a
     o["left_progress_m"], o["left_time_s"] = left_s, left_t
-    if n_rec > 0 and k_rec < n_rec and outcome == _TIMEOUT:
-        # timed out: the final state, so that a recording always ends where the run did
-        record(rec, i, k_rec, t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l, read_r,
-               ds, state, switches, on_mark, pi_l[0], pi_r[0])
-        k_rec += 1
-    return k_rec
 
 
 @njit(cache=True, parallel=True, nogil=True)

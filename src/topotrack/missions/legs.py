@@ -1,0 +1,137 @@
+"""Driving one leg of a mission for a group of robots: plan the leg's trajectory, simulate it, account.
+
+A leg is one batched simulation of the robots that are in the same situation (same route from
+the same node with the same blocked edges); robots whose missions diverge are driven in
+separate groups.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import MapError
+from ..execution.schemas import OPEN_LOOP
+from ..maps.track import TrackPath
+from ..planning.routes import Route
+from ..planning.trajectory import TrajectoryParams, TrajectoryPlan, plan_trajectory
+from ..planning.waypoints import route_waypoints
+from ..simulation.engine import simulate
+from .options import MissionOptions, MissionResult, Progress
+
+if TYPE_CHECKING:
+    from ..maps.model import TopoMap
+    from ..robot import RobotProfile
+    from ..simulation.result import SimResult
+
+__all__ = ["Robot", "parse_obstacles", "drive", "back_off", "account"]
+
+
+def parse_obstacles(m: TopoMap, specs: Sequence[str]) -> dict[str, list[float]]:
+    """``["T5@0.5", ...]`` → ``{"T5": [0.5]}``: fraction of the edge from its start node (0…1).
+
+    Raises ``MapError`` naming the spec when the edge is unknown or the fraction is not in [0, 1].
+    """
+    out: dict[str, list[float]] = {}
+    for spec in specs:
+        eid, sep, frac = spec.partition("@")
+        try:
+            f = float(frac) if sep else 0.5
+        except ValueError:
+            raise MapError(f"obstacle {spec!r}: the position after '@' must be a fraction 0…1 of the edge") from None
+        if not 0.0 <= f <= 1.0 or not math.isfinite(f):
+            raise MapError(f"obstacle {spec!r}: position {f:g} is not a fraction 0…1 of the edge")
+        m.edge(eid)  # UnknownEdgeError with close names
+        out.setdefault(eid, []).append(f)
+    return out
+
+
+@dataclass
+class Robot:
+    """One robot's mission while it runs."""
+
+    seed: int
+    node: str
+    pose: tuple[float, float, float]
+    targets: list[Route]  # what is left to drive: the planned route(s), consumed in order
+    blocked: list[str]
+    result: MissionResult
+    done: bool = False
+    leg: int = 0
+
+
+def _leg_seed(seed: int, leg: int) -> int:
+    return int(np.random.SeedSequence([seed, leg]).generate_state(1)[0])
+
+
+def _obstacles_on(path: TrackPath, obstacles: dict[str, list[float]]) -> list[tuple[float, str]]:
+    out = []
+    for eid, rev, s0, s1 in path.stretches:
+        for f in obstacles.get(eid, []):
+            out.append((s0 + ((1.0 - f) if rev else f) * (s1 - s0), eid))
+    return sorted(out)
+
+
+def _flip(plan: TrajectoryPlan) -> TrajectoryPlan:
+    """A plan for a robot facing the other way, driven backwards: same motion, wheels swapped and negated."""
+    segs = tuple(replace(s, v_left=-s.v_right, v_right=-s.v_left) for s in plan.segments)
+    x, y, th = plan.start_pose
+    return TrajectoryPlan(segs, plan.waypoints, (x, y, th - math.pi), plan.wheel_base_m, plan.params)
+
+
+def drive(m: TopoMap, robots: list[Robot], route: Route, options: MissionOptions, profile: RobotProfile | None,
+          obstacles: dict[str, list[float]], first_heading: float | None, progress: Progress | None = None
+          ) -> tuple[SimResult, TrackPath, list[tuple[float, str]]]:
+    """Drive ``route`` with every robot of the group; returns the batch's result, the leg's path and
+    its obstacles (arc length along the path, edge)."""
+    path = TrackPath.from_route(m, route)
+    w = route_waypoints(m, route, precision=options.precision, corners=options.corners, tau_m=options.tau_m,
+                        spacing_m=options.spacing_m, max_turn_deg=options.max_turn_deg, profile=profile)
+    heading = robots[0].pose[2] if first_heading is None else first_heading
+    plan = plan_trajectory(w, start_heading=heading, profile=profile,
+                           params=TrajectoryParams(rotation_speed_m_s=options.rotation_speed_m_s))
+    obs = _obstacles_on(path, obstacles)
+    res = simulate(plan, path, seeds=[_leg_seed(r.seed, r.leg) for r in robots], k_r=options.k_r,
+                   weights=options.weights, faults=options.faults, config=options.sim_config(), profile=profile,
+                   start_pose=[r.pose for r in robots], obstacles_s=[s for s, _ in obs],
+                   progress=None if progress is None else
+                   (lambda f: progress(f"{route.nodes[0]} → {route.nodes[-1]}", f)))
+    return res, path, obs
+
+
+def back_off(robots: list[Robot], path: TrackPath, stop_s: float, node_s: float, options: MissionOptions,
+             profile: RobotProfile | None) -> SimResult | None:
+    """Drive backwards along the stretch from ``stop_s`` to the node at ``node_s`` [m along ``path``],
+    by the plan alone (the plan sequencer's new configuration, annex A.4)."""
+    if stop_s - node_s < 0.01:
+        return None
+    n = max(2, int(math.ceil((stop_s - node_s) / options.spacing_m)) + 1)
+    s = np.linspace(stop_s, node_s, n)
+    pts = np.array([path.point_at(v) for v in s])
+    back = TrackPath(pts, np.array([0.0, float(np.hypot(*np.diff(pts, axis=0).T).sum())]), ("stop", "node"),
+                     ())
+    heading = robots[0].pose[2]
+    plan = _flip(plan_trajectory(pts, start_heading=heading + math.pi, profile=profile))
+    cfg = replace(options.sim_config(), lost_after_s=1e9)
+    return simulate(plan, back, seeds=[_leg_seed(r.seed, r.leg) for r in robots], weights=OPEN_LOOP,
+                    faults=options.faults, config=cfg, profile=profile, start_pose=[r.pose for r in robots])
+
+
+def account(r: Robot, res: SimResult, k: int, kind: str, route: Route | None) -> None:
+    """Add robot ``k`` of a leg's batch result to robot ``r``'s mission."""
+    mr = r.result
+    mr.time_s += float(res.time_s[k])
+    mr.distance_m += float(res.distance_m[k])
+    if kind == "drive":
+        mr.max_error_m = max(mr.max_error_m, float(res.max_error_m[k]))
+        mr.sum_sq_m2 += float(res.sum_sq_error_m2[k])
+        mr.n_samples += int(res.n_samples[k])
+    mr.legs.append({"kind": kind, "route": list(route.nodes) if route else [], "time_s": float(res.time_s[k]),
+                    "outcome": str(res.outcome[k]), "columns": res.columns(k) if res.series.shape[1] else
+                    {"t_s": np.zeros(0)}})
+    r.pose = tuple(float(v) for v in res.final_pose[k])  # type: ignore[assignment]
+    r.leg += 1
