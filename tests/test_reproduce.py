@@ -13,11 +13,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from topotrack.experiments.report import json_ready
-from topotrack.experiments.reproduce import (FACTORY_TOUR, ReproduceConfig, _allocate, corner_map,
-                                             rose_waypoints)
+from topotrack.experiments.reproduce import FACTORY_TOUR, ReproduceConfig
 from topotrack.maps import load_map
+from topotrack.maps.shapes import corner_map
 from topotrack.maps.track import TrackPath
 from topotrack.missions import tour_route
+from topotrack.planning.spread import allocate, rose_waypoints
 
 EXE = Path(sys.executable).parent / "topotrack"
 REQUIRED = ("calibration", "aid-points", "routes", "transport", "inspection", "gain-sweep", "weight-sweep", "rose")
@@ -132,7 +133,7 @@ def test_config_refuses_no_seeds_or_repeats():
 
 @given(st.integers(0, 500), st.lists(st.floats(0.01, 10.0), min_size=1, max_size=20))
 def test_allocate_splits_the_total_by_length(total, lengths):
-    k = _allocate(total, np.array(lengths))
+    k = allocate(total, np.array(lengths))
     assert k.sum() == total and (k >= 0).all()
     share = total * np.array(lengths) / sum(lengths)
     assert np.all(np.abs(k - share) < 1 + 1e-9)

@@ -1,0 +1,77 @@
+"""Batched sweeps: one simulation of every gain or weight pair × fault × seed on a test track.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from ..execution.schemas import REACTIVE_ONLY, SchemaWeights
+from ..simulation.engine import simulate
+from .protocol import LEFT_TRACK_M, ReproduceConfig, idealised_config, realistic_config, test_track
+from .stats import summary_stats
+
+__all__ = ["gain_values", "sweep", "weight_pairs", "pair_name"]
+
+
+def gain_values(cfg: ReproduceConfig) -> list[float]:
+    return [1.0, 3.0, 5.0, 8.0, 10.0, 12.0, 15.0] if cfg.quick else [float(k) for k in range(1, 16)]
+
+
+def sweep(cfg: ReproduceConfig, track: str, mode: str, values: list, kind: str,
+           faults: Sequence[str], k_r: float | None = None, gain_width_m: float | None = None,
+           profile: Any = None) -> dict[str, Any]:
+    """One batched simulation: every value × fault × seed on ``track``; returns per-(fault, value) stats."""
+    _, path, plan = test_track(track)
+    seeds = list(cfg.seeds)
+    grid = [(f, v, s) for f in faults for v in values for s in seeds]
+    if kind == "k_r":
+        krs = [v for _, v, _ in grid]
+        ws: Any = REACTIVE_ONLY
+    else:
+        krs = [k_r] * len(grid)
+        ws = [SchemaWeights.free_path(round(v, 10), round(1 - v, 10)) for _, v, _ in grid]
+    conf = replace(idealised_config() if mode == "idealised" else realistic_config(), gain_width_m=gain_width_m)
+    res = simulate(plan, path, seeds=[s for *_, s in grid], k_r=krs, weights=ws,
+                   faults=[cfg.fault(f) for f, _, _ in grid], config=conf, profile=profile)
+    n = len(seeds)
+    out: dict[str, Any] = {}
+    rows = []
+    for fi, f in enumerate(faults):
+        per = {}
+        for vi, v in enumerate(values):
+            sl = slice((fi * len(values) + vi) * n, (fi * len(values) + vi + 1) * n)
+            mx, rms = res.max_error_m[sl], res.rms_error_m[sl]
+            per[f"{v:g}"] = {"rms_error_m": summary_stats(rms), "max_error_m": summary_stats(mx),
+                             "on_track": float(np.mean(mx <= LEFT_TRACK_M)),
+                             "completed": float(np.mean(res.completed[sl])),
+                             "progress_share": summary_stats(res.stop_progress_m[sl] / path.s[-1]),
+                             "time_s": summary_stats(res.time_s[sl])}
+            for s, a, b, c, g in zip(seeds, rms, mx, res.completed[sl], res.stop_progress_m[sl]):
+                rows.append({"track": track, "mode": mode, "faults": f, kind: v, "seed": s, "rms_error_m": float(a),
+                             "max_error_m": float(b), "completed": bool(c), "progress_m": float(g)})
+        # best value per seed (lowest eq. 4.1 error): its spread over seeds
+        block = res.rms_error_m[fi * len(values) * n:(fi + 1) * len(values) * n].reshape(len(values), n)
+        best_per_seed = np.asarray(values)[np.argmin(block, axis=0)]
+        means = block.mean(axis=1)
+        b = int(np.argmin(means))
+        # values not significantly worse than the best: paired over seeds (same seed, same noise
+        # stream), mean difference under two standard errors
+        diff = block - block[b]
+        se = diff.std(axis=1, ddof=1) / math.sqrt(n) if n > 1 else np.zeros(len(values))
+        equivalent = [float(values[k]) for k in range(len(values)) if k == b or diff[k].mean() < 2 * se[k]]
+        out[f] = {"values": per, "best": float(values[b]), "equivalent": equivalent,
+                  "best_per_seed": summary_stats(best_per_seed), "rank": [float(values[k]) for k in np.argsort(means)]}
+    return {"by_fault": out, "rows": rows, "wall_s": res.wall_s, "robots": len(grid)}
+
+
+def weight_pairs(cfg: ReproduceConfig) -> list[float]:
+    return [0.0, 0.2, 0.4, 0.6, 0.8, 0.9, 1.0] if cfg.quick else [round(0.1 * k, 1) for k in range(11)]
+
+
+def pair_name(p_goal: float) -> str:
+    return f"({p_goal:g};{1 - p_goal:.1f})".replace("1.0)", "1)").replace("0.0)", "0)")
