@@ -205,59 +205,52 @@ def test_unknown_tie_break():
         plan_route(load_map("factory"), "B", "K", tie_break="first")
 
 
-def _both_engines(monkeypatch, m, *args, **kw):
-    from topotrack.planning import routes
-
+def _both_engines(m, *args, **kw):
     out = []
-    for compiled in (False, True):
-        monkeypatch.setattr(routes, "_use_compiled", lambda g, c=compiled: c)
+    for engine in ("python", "compiled"):
         try:
-            out.append(plan_route(m, *args, **kw))
+            out.append(plan_route(m, *args, engine=engine, **kw))
         except NoRouteError as err:
             out.append(str(err))
     return out
 
 
 @pytest.mark.parametrize("name", ["factory", "office", "piping"])
-def test_compiled_and_pure_python_engines_plan_the_same_routes(name, monkeypatch):
+def test_compiled_and_pure_python_engines_plan_the_same_routes(name):
     m = load_map(name)
     for a, b in itertools.product([n.name for n in m.nodes], repeat=2):
         for tb in ("default", "thesis"):
-            py, nb = _both_engines(monkeypatch, m, a, b, tie_break=tb)
+            py, nb = _both_engines(m, a, b, tie_break=tb)
             assert py == nb, (a, b, tb)
+    for a in [n.name for n in m.nodes]:
+        assert shortest_costs(m, a, engine="python") == shortest_costs(m, a, engine="compiled")
 
 
 @given(m=random_maps(), data=st.data())
 def test_compiled_engine_matches_pure_python_on_random_graphs(m, data):
-    from topotrack.planning import routes
-
     names = [n.name for n in m.nodes]
     a, b = data.draw(st.sampled_from(names)), data.draw(st.sampled_from(names))
     blocked = data.draw(st.lists(st.sampled_from([e.id for e in m.edges]), max_size=3)) if m.edges else []
     tb = data.draw(st.sampled_from(["default", "thesis"]))
-    results = []
-    original = routes._use_compiled
-    try:
-        for compiled in (False, True):
-            routes._use_compiled = lambda g, c=compiled: c
-            try:
-                results.append(plan_route(m, a, b, blocked=blocked, tie_break=tb))
-            except NoRouteError as err:
-                results.append(str(err))
-            results.append(shortest_costs(m, a, blocked=blocked))
-    finally:
-        routes._use_compiled = original
-    assert results[0] == results[2] and results[1] == results[3]
+    py, nb = _both_engines(m, a, b, blocked=blocked, tie_break=tb)
+    assert py == nb
+    assert shortest_costs(m, a, blocked=blocked, engine="python") == shortest_costs(m, a, blocked=blocked,
+                                                                                    engine="compiled")
 
 
-def test_a_single_query_does_not_import_numba_but_many_use_the_compiled_engine():
+def test_unknown_engine():
+    with pytest.raises(ValueError, match="unknown engine 'fast'"):
+        plan_route(load_map("factory"), "B", "K", engine="fast")
+
+
+def test_a_single_query_does_not_import_numba_and_auto_compiles_once_numba_is_loaded():
     import subprocess
     import sys
 
-    code = ("import sys; from topotrack.maps import load_map; from topotrack.planning.routes import plan_route, "
-            "COMPILED_AFTER; m = load_map('office'); r1 = plan_route(m, 'A', 'A5'); a = 'numba' in sys.modules; "
-            "rs = [plan_route(m, 'A', 'A5') for _ in range(COMPILED_AFTER + 1)]; "
-            "print(a, 'numba' in sys.modules, all(r == r1 for r in rs))")
+    code = ("import sys; from topotrack.maps import load_map; from topotrack.planning.routes import plan_route; "
+            "m = load_map('office'); r1 = plan_route(m, 'A', 'A5'); a = 'numba' in sys.modules; "
+            "import numba; r2 = plan_route(m, 'A', 'A5'); "
+            "print(a, 'topotrack.planning._compiled' in sys.modules, r1 == r2)")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     assert p.stdout.split() == ["False", "True", "True"]
@@ -266,7 +259,7 @@ def test_a_single_query_does_not_import_numba_but_many_use_the_compiled_engine()
 @given(m=random_maps(), data=st.data())
 def test_the_large_map_engine_plans_least_cost_routes_too(m, data):
     """Maps over LARGE_MAP_NODES go through scipy.sparse.csgraph; forced here on small random maps."""
-    from topotrack.planning import routes
+    from topotrack.planning import large
 
     names = [n.name for n in m.nodes]
     a, b = data.draw(st.sampled_from(names)), data.draw(st.sampled_from(names))
@@ -276,8 +269,8 @@ def test_the_large_map_engine_plans_least_cost_routes_too(m, data):
         g = to_nx(build_map("rest", [(n.name, n.x, n.y) for n in m.nodes],
                                 [(e.id, e.start, e.end, e.forward_weight, e.backward_weight, e.points)
                                  for e in m.edges if e.id not in blocked])) if blocked else to_nx(m)
-    original = routes.LARGE_MAP_NODES
-    routes.LARGE_MAP_NODES = 0
+    original = large.LARGE_MAP_NODES
+    large.LARGE_MAP_NODES = 0
     try:
         try:
             expected = nx.dijkstra_path_length(g, a, b)
@@ -287,7 +280,7 @@ def test_the_large_map_engine_plans_least_cost_routes_too(m, data):
             return
         r = plan_route(m, a, b, blocked=blocked)
     finally:
-        routes.LARGE_MAP_NODES = original
+        large.LARGE_MAP_NODES = original
     assert_valid(m, r, a, b)
     assert not set(str(e).lstrip("-") for e in r.edges) & set(blocked)
     assert r.cost == pytest.approx(expected, abs=1e-9)

@@ -179,9 +179,9 @@ def _planner(quick: bool) -> dict[str, Any]:
                 g_nx.add_edge(a, b, weight=w)
     plan_route(m, *pairs[0])
 
-    def ours():
+    def ours(engine: str = "compiled"):
         for a, b in pairs:
-            plan_route(m, a, b)
+            plan_route(m, a, b, engine=engine)
 
     def rust():
         for a, b in pairs:
@@ -192,7 +192,10 @@ def _planner(quick: bool) -> dict[str, Any]:
             nx.dijkstra_path(g_nx, a, b)
 
     t_ours, t_rx, t_nx = (_median_time(f) / len(pairs) for f in (ours, rust, netx))
-    out.update({"planner_small_query_s": t_ours, "rustworkx_small_query_s": t_rx, "networkx_small_query_s": t_nx,
+    t_py = _median_time(lambda: ours("python")) / len(pairs)
+    out.update({"planner_small_query_s": t_ours, "planner_small_python_query_s": t_py,
+                "planner_compiled_speedup_vs_python": t_py / t_ours,
+                "rustworkx_small_query_s": t_rx, "networkx_small_query_s": t_nx,
                 "planner_small_vs_rustworkx": t_ours / t_rx, "planner_small_vs_networkx": t_ours / t_nx})
 
     n = 200 if quick else 1000
