@@ -20,7 +20,7 @@ from typing import Any
 from .errors import ProfileError
 
 __all__ = ["RobotProfile", "LineSensors", "Encoders", "Bumpers", "Motors", "SpeedControl", "LineCalibrationData", "load_profile",
-           "builtin_profiles", "profile_text"]
+           "builtin_profiles", "profile_text", "DEFAULT_PROFILE"]
 
 
 @dataclass(frozen=True)
@@ -255,10 +255,13 @@ def profile_text(name_or_path: str | Path) -> str:
     return (resources.files("topotrack") / "data" / "robots" / f"{name_or_path}.toml").read_text("utf-8")
 
 
+#: the robot every simulation and plan uses unless told otherwise
+DEFAULT_PROFILE = "asuro"
+
 _BUILTIN_LOADED: dict[str, RobotProfile] = {}
 
 
-def load_profile(name_or_path: str | Path = "asuro") -> RobotProfile:
+def load_profile(name_or_path: str | Path = DEFAULT_PROFILE) -> RobotProfile:
     """Load a robot profile by built-in name (``"asuro"``) or from a TOML file path.
 
     A built-in profile is read once per process (profiles are immutable); files are read on

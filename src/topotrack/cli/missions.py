@@ -8,7 +8,15 @@ from typing import Annotated
 
 import typer
 
+from ..missions.options import MissionOptions
+from ..robot import DEFAULT_PROFILE
 from .common import err_console, leg_progress, out_console, print_json, reports_errors, split_list
+
+# the defaults are the library's (MissionOptions, its SimConfig and weight table), not repeated here
+_D = MissionOptions()
+_WEIGHTS = f"{_D.weights.free.goal:g},{_D.weights.free.line:g}"
+#: recording period [s] of a run that is drawn or animated, and of one that is not
+_RECORD_DRAWN_S, _RECORD_PLAIN_S = _D.sim.record_every_s, 0.05
 
 Faults = Annotated[str, typer.Option("--faults", help="Motor faults: none, light or severe (thesis 4.6).")]
 Seed = Annotated[int, typer.Option("--seed", help="Random seed of the run.")]
@@ -29,7 +37,7 @@ Robot = Annotated[str, typer.Option("--robot", help="Robot profile name or .toml
 def _options(faults, mode, kr, weights, precision, corners, offset, record):
     from ..execution.schemas import SchemaWeights
     from ..planning.waypoints import CORNER_MODES, PRECISIONS
-    from ..missions import MISSION_SIM, MissionOptions
+    from ..missions import MISSION_SIM
     from ..simulation.params import FAULTS, MODES, OFFSET_SOURCES
 
     for name, value, choices in (("--faults", faults, tuple(FAULTS)), ("--mode", mode, MODES),
@@ -79,9 +87,9 @@ def run_command(
     map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
     start: Annotated[str, typer.Argument(help="Start node.")],
     goal: Annotated[str, typer.Argument(help="Goal node.")],
-    faults: Faults = "none", seed: Seed = 0, mode: Mode = "kinematic", kr: Kr = 10.0, weights: Weights = "0.8,0.2",
-    obstacle: Obstacle = None, precision: Precision = "dense", corners: Corners = "rotate",
-    offset: Offset = "sensors", robot: Robot = "asuro",
+    faults: Faults = str(_D.faults), seed: Seed = 0, mode: Mode = _D.sim.mode, kr: Kr = _D.k_r,
+    weights: Weights = _WEIGHTS, obstacle: Obstacle = None, precision: Precision = _D.precision,
+    corners: Corners = _D.corners, offset: Offset = _D.sim.offset_source, robot: Robot = DEFAULT_PROFILE,
     memory: Annotated[Path | None, typer.Option("--memory", help="Route memory file.")] = None,
     no_memory: Annotated[bool, typer.Option("--no-memory", help="Do not use the route memory.")] = False,
     png: Png = None, gif: Gif = None, json_out: Json = False,
@@ -94,7 +102,8 @@ def run_command(
 
     m = load_map(map_)
     profile = load_profile(robot)
-    opts = _options(faults, mode, kr, weights, precision, corners, offset, 0.02 if (png or gif) else 0.05)
+    record = _RECORD_DRAWN_S if (png or gif) else _RECORD_PLAIN_S
+    opts = _options(faults, mode, kr, weights, precision, corners, offset, record)
     obstacles = parse_obstacles(m, obstacle or [])
     with leg_progress(f"simulating {m.name}") as progress:
         if no_memory:
@@ -111,9 +120,10 @@ def run_command(
 def inspect_command(
     map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
     tour: Annotated[str, typer.Option("--tour", help="Nodes of the tour, comma separated (B,C,M,J,...).")],
-    faults: Faults = "none", seed: Seed = 0, mode: Mode = "kinematic", kr: Kr = 10.0, weights: Weights = "0.8,0.2",
-    obstacle: Obstacle = None, precision: Precision = "dense", corners: Corners = "rotate",
-    offset: Offset = "sensors", robot: Robot = "asuro", png: Png = None, gif: Gif = None, json_out: Json = False,
+    faults: Faults = str(_D.faults), seed: Seed = 0, mode: Mode = _D.sim.mode, kr: Kr = _D.k_r,
+    weights: Weights = _WEIGHTS, obstacle: Obstacle = None, precision: Precision = _D.precision,
+    corners: Corners = _D.corners, offset: Offset = _D.sim.offset_source, robot: Robot = DEFAULT_PROFILE,
+    png: Png = None, gif: Gif = None, json_out: Json = False,
 ) -> None:
     """Inspection: drive a given tour on dense control points (an obstructed edge is detoured)."""
     from ..maps import load_map
@@ -122,7 +132,8 @@ def inspect_command(
 
     m = load_map(map_)
     profile = load_profile(robot)
-    opts = _options(faults, mode, kr, weights, precision, corners, offset, 0.02 if (png or gif) else 0.05)
+    record = _RECORD_DRAWN_S if (png or gif) else _RECORD_PLAIN_S
+    opts = _options(faults, mode, kr, weights, precision, corners, offset, record)
     obstacles = parse_obstacles(m, obstacle or [])
     nodes = split_list(tour)
     with leg_progress(f"simulating the {m.name} tour") as progress:

@@ -40,7 +40,7 @@ def _corner_cases(cfg: ReproduceConfig, l_m: float) -> list[tuple[str, dict[str,
 def exp_aid_points(cfg: ReproduceConfig) -> dict[str, Any]:
     from ..robot import load_profile
 
-    l_m = load_profile("asuro").wheel_base_m
+    l_m = load_profile().wheel_base_m
     tp = TrajectoryParams()
     seeds = list(cfg.seeds)
     out: dict[str, Any] = {}

@@ -40,7 +40,7 @@ def exp_sensitivity(cfg: ReproduceConfig) -> dict[str, Any]:
     # the sensors' lead ahead of the axle (the profile's choice); realistic mode only (idealised uses the axle)
     from ..robot import load_profile
 
-    base = load_profile("asuro")
+    base = load_profile()
     leads = [0.0, 0.015, 0.03, 0.05] if not cfg.quick else [0.0, 0.03]
     lead_out = {}
     for lead in leads:

@@ -12,12 +12,24 @@ AuRA failure escalation of the thesis' annex A.4 (:mod:`topotrack.execution.esca
 A batch of robots (one per seed) runs together: every leg is one batched simulation of the
 robots that are in the same situation; only robots whose missions diverge are simulated in
 separate groups.
+
+The options load without the simulator; the mission functions load it on first use.
 """
 
-from .inspection import run_inspection, tour_route
-from .legs import parse_obstacles
 from .options import MISSION_SIM, MissionOptions, MissionResult, Progress
-from .transport import run_transport
 
 __all__ = ["MissionOptions", "MissionResult", "MISSION_SIM", "Progress", "run_transport", "run_inspection",
            "parse_obstacles", "tour_route"]
+
+
+_LAZY = {"run_transport": "transport", "run_inspection": "inspection", "tour_route": "inspection",
+         "parse_obstacles": "legs"}
+
+
+def __getattr__(name: str):
+    # the mission functions pull in the simulator (numba); the options alone do not
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -252,7 +252,7 @@ def plan_trajectory(
     if profile is None:
         from ..robot import load_profile
 
-        profile = load_profile("asuro")
+        profile = load_profile()
     params = params or TrajectoryParams()
     if isinstance(waypoints, Waypoints):
         pts, rotate = np.asarray(waypoints.xy, dtype=float), waypoints.rotate

@@ -118,7 +118,7 @@ def route_waypoints(
         if profile is None:
             from ..robot import load_profile
 
-            profile = load_profile("asuro")
+            profile = load_profile()
         tau_m = profile.wheel_base_m
     for name, v in (("tau_m", tau_m), ("spacing_m", spacing_m), ("max_turn_deg", max_turn_deg)):
         if not (math.isfinite(v) and v > 0):

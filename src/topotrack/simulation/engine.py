@@ -89,7 +89,7 @@ def _run_watched(kernel: Callable, args: tuple, out: np.ndarray, duration_s: flo
 def _default_profile() -> RobotProfile:
     from ..robot import load_profile
 
-    return load_profile("asuro")
+    return load_profile()
 
 
 def _broadcast(name: str, value: Any, n: int) -> list:

@@ -199,8 +199,8 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
             cth, sth = math.cos(th), math.sin(th)
         # ---- perception --------------------------------------------------------------------------
         ks, e_s, jm, on_mark, rs, read_l, read_r, floor, n_lost, jo, switches, state = _perceive(
-            ls, mk, bp, rs, x, y, cth, sth, ks, jm, jo, n_lost, rn.lost_steps, s_a, e_a, geo, seg_flags, node_s, obstacles,
-            cov_table)
+            ls, mk, bp, rs, x, y, cth, sth, ks, jm, jo, n_lost, rn.lost_steps, s_a, e_a, geo, seg_flags, node_s,
+            obstacles, cov_table)
         # ---- schema controller -------------------------------------------------------------------
         seg = schemas.current_segment(seg, rn.by_odometry, t, odo, seg_t_end, seg_travel_end)
         done = seg >= seg_vl.shape[0]
