@@ -142,7 +142,44 @@ def geojson_to_dict(data: Any, source: str) -> dict[str, Any]:
     if not isinstance(features, list):
         err("file", "'features' must be a list")
         raise MapValidationError(source, problems)
-    info = data.get("topotrack", {}) if isinstance(data.get("topotrack"), dict) else {}
+    nodes, raw_edges, id_to_name = _read_features(features, err)
+    directed = _directed_edges(raw_edges, nodes, id_to_name, err)
+    if problems:
+        raise MapValidationError(source, problems)
+    return _map_data(data, source, nodes, _pair_edges(directed, len(nodes)))
+
+
+def _node_of(fid: int, props: dict[str, Any], geom: dict[str, Any], id_to_name: dict[int, str],
+             n_nodes: int, err: Any) -> dict[str, Any] | None:
+    """A Point feature as a node (name from ``metadata.name``, else the id); ``None`` if it is wrong."""
+    c = geom.get("coordinates")
+    item = f"node feature id {fid}"
+    if not (isinstance(c, list) and len(c) >= 2 and all(isinstance(v, (int, float)) and
+                                                       not isinstance(v, bool) for v in c[:2])):
+        err(item, f"Point coordinates must be [x, y] numbers [got {c!r}]")
+        return None
+    if fid in id_to_name:
+        err(item, f"duplicate node id {fid}")
+        return None
+    meta = dict(props.get("metadata", {})) if isinstance(props.get("metadata"), dict) else {}
+    name = meta.pop("name") if isinstance(meta.get("name"), str) else str(fid)
+    kept = {k2: v for k2, v in props.items() if k2 not in ("id", "metadata")}
+    if kept.get("frame") == _DEFAULT_FRAME:
+        del kept["frame"]
+    if meta:
+        kept["metadata"] = meta
+    extra: dict[str, Any] = {}
+    if kept:
+        extra["nav2"] = kept
+    if fid != n_nodes:
+        extra["nav2_id"] = fid
+    id_to_name[fid] = name
+    return {"name": name, "x": c[0], "y": c[1]} | ({"extra": extra} if extra else {})
+
+
+def _read_features(features: list[Any], err: Any
+                   ) -> tuple[list[dict[str, Any]], list[tuple[int, dict[str, Any], list[Any] | None]], dict[int, str]]:
+    """The node features as nodes, the edge features as they are, and node names by feature id."""
     nodes: list[dict[str, Any]] = []
     raw_edges: list[tuple[int, dict[str, Any], list[Any] | None]] = []
     id_to_name: dict[int, str] = {}
@@ -158,34 +195,20 @@ def geojson_to_dict(data: Any, source: str) -> dict[str, Any]:
             err(f"feature #{k}", f"'id' must be an integer [got {fid!r}]")
             continue
         if gtype == "Point":
-            c = geom.get("coordinates")
-            item = f"node feature id {fid}"
-            if not (isinstance(c, list) and len(c) >= 2 and all(isinstance(v, (int, float)) and
-                                                               not isinstance(v, bool) for v in c[:2])):
-                err(item, f"Point coordinates must be [x, y] numbers [got {c!r}]")
-                continue
-            if fid in id_to_name:
-                err(item, f"duplicate node id {fid}")
-                continue
-            meta = dict(props.get("metadata", {})) if isinstance(props.get("metadata"), dict) else {}
-            name = meta.pop("name") if isinstance(meta.get("name"), str) else str(fid)
-            kept = {k2: v for k2, v in props.items() if k2 not in ("id", "metadata")}
-            if kept.get("frame") == _DEFAULT_FRAME:
-                del kept["frame"]
-            if meta:
-                kept["metadata"] = meta
-            extra: dict[str, Any] = {}
-            if kept:
-                extra["nav2"] = kept
-            if fid != len(nodes):
-                extra["nav2_id"] = fid
-            id_to_name[fid] = name
-            nodes.append({"name": name, "x": c[0], "y": c[1]} | ({"extra": extra} if extra else {}))
+            node = _node_of(fid, props, geom, id_to_name, len(nodes), err)  # type: ignore[arg-type]
+            if node is not None:
+                nodes.append(node)
         elif gtype in ("LineString", "MultiLineString"):
             raw_edges.append((k, props, _coords(geom)))
         else:
             err(f"feature #{k}", f"geometry must be Point, LineString or MultiLineString [got {gtype!r}]")
+    return nodes, raw_edges, id_to_name
 
+
+def _directed_edges(raw_edges: list[tuple[int, dict[str, Any], list[Any] | None]], nodes: list[dict[str, Any]],
+                    id_to_name: dict[int, str], err: Any) -> list[dict[str, Any]]:
+    """Each LineString feature as one directed edge between named nodes (straight where it has no
+    coordinates), with its cost and the properties to keep."""
     positions = {n["name"]: (n["x"], n["y"]) for n in nodes}
     directed = []
     for pos, (k, props, coords) in enumerate(raw_edges):
@@ -215,9 +238,54 @@ def geojson_to_dict(data: Any, source: str) -> dict[str, Any]:
             kept["metadata"] = other_meta
         directed.append({"fid": fid, "pos": len(nodes) + pos, "a": a, "b": b, "points": pts, "cost": cost,
                          "meta": meta if ours else None, "kept": kept, "used": False})
-    if problems:
-        raise MapValidationError(source, problems)
+    return directed
 
+
+def _our_edge(d: dict[str, Any], group: list[dict[str, Any]]) -> tuple[dict[str, Any], list[Any]]:
+    """An edge topotrack wrote (named, with its directions in ``metadata``) from its directed features."""
+    fwd = next((g for g in group if g["meta"]["direction"] == "forward"), None)
+    bwd = next((g for g in group if g["meta"]["direction"] == "backward"), None)
+    for g in group:
+        g["used"] = True
+    first = fwd or bwd
+    start, end = (first["a"], first["b"]) if first is fwd else (first["b"], first["a"])
+    points = fwd["points"] if fwd else list(reversed(bwd["points"]))
+    meta = first["meta"]
+    edge = {"id": meta["name"], "start": start, "end": end, "points": points}
+    wf, wb = meta.get("forward_weight"), meta.get("backward_weight")
+    if wf is None and fwd is None and bwd is not None:  # only the backward direction exists
+        edge.update({"start": bwd["a"], "end": bwd["b"], "points": bwd["points"]})
+        wf, wb, fwd, bwd = wb, None, bwd, None
+    edge["forward_weight"] = wf
+    if wb is None or bwd is None:
+        edge["one_way"] = True
+    else:
+        edge["backward_weight"] = wb
+    return edge, [fwd, bwd]
+
+
+def _nav2_edge(d: dict[str, Any], directed: list[dict[str, Any]]) -> tuple[dict[str, Any], list[Any]]:
+    """An edge from Nav2's own tools: a→b, paired with an unused b→a over the reversed geometry."""
+    partner = next(
+        (g for g in directed if not g["used"] and g["meta"] is None and g["a"] == d["b"]
+         and g["b"] == d["a"] and g["points"] == list(reversed(d["points"]))),
+        None,
+    )
+
+    def cost_of(g: dict[str, Any]) -> float:
+        return g["cost"] if g["cost"] else _length(g["points"])
+
+    edge = {"id": str(d["fid"]), "start": d["a"], "end": d["b"], "points": d["points"], "forward_weight": cost_of(d)}
+    if partner is None:
+        edge["one_way"] = True
+    else:
+        partner["used"] = True
+        edge["backward_weight"] = cost_of(partner)
+    return edge, [d, partner]
+
+
+def _pair_edges(directed: list[dict[str, Any]], n_nodes: int) -> list[dict[str, Any]]:
+    """The directed features paired into two-way edges, keeping what must be written back."""
     edges: list[dict[str, Any]] = []
     by_name: dict[str, list[dict[str, Any]]] = {}
     for d in directed:
@@ -227,58 +295,26 @@ def geojson_to_dict(data: Any, source: str) -> dict[str, Any]:
         if d["used"]:
             continue
         d["used"] = True
-        if d["meta"] is not None:
-            group = by_name[d["meta"]["name"]]
-            fwd = next((g for g in group if g["meta"]["direction"] == "forward"), None)
-            bwd = next((g for g in group if g["meta"]["direction"] == "backward"), None)
-            for g in group:
-                g["used"] = True
-            first = fwd or bwd
-            start, end = (first["a"], first["b"]) if first is fwd else (first["b"], first["a"])
-            points = fwd["points"] if fwd else list(reversed(bwd["points"]))
-            meta = first["meta"]
-            edge = {"id": meta["name"], "start": start, "end": end, "points": points}
-            wf, wb = meta.get("forward_weight"), meta.get("backward_weight")
-            if wf is None and fwd is None and bwd is not None:  # only the backward direction exists
-                edge.update({"start": bwd["a"], "end": bwd["b"], "points": bwd["points"]})
-                wf, wb, fwd, bwd = wb, None, bwd, None
-            edge["forward_weight"] = wf
-            if wb is None or bwd is None:
-                edge["one_way"] = True
-            else:
-                edge["backward_weight"] = wb
-            parts = [fwd, bwd]
-        else:
-            partner = next(
-                (g for g in directed if not g["used"] and g["meta"] is None and g["a"] == d["b"]
-                 and g["b"] == d["a"] and g["points"] == list(reversed(d["points"]))),
-                None,
-            )
-            parts = [d, partner]
-
-            def cost_of(g: dict[str, Any]) -> float:
-                return g["cost"] if g["cost"] else _length(g["points"])
-
-            edge = {"id": str(d["fid"]), "start": d["a"], "end": d["b"], "points": d["points"],
-                    "forward_weight": cost_of(d)}
-            if partner is None:
-                edge["one_way"] = True
-            else:
-                partner["used"] = True
-                edge["backward_weight"] = cost_of(partner)
+        edge, parts = _our_edge(d, by_name[d["meta"]["name"]]) if d["meta"] is not None else _nav2_edge(d, directed)
         extra: dict[str, Any] = {}
         kept = {name: g["kept"] for name, g in zip(("forward", "backward"), parts) if g is not None and g["kept"]}
         if kept:
             extra["nav2"] = kept
         live = [g for g in parts if g is not None]
-        positional = len(nodes) + sum(1 + (e.get("backward_weight") is not None) for e in edges)
+        positional = n_nodes + sum(1 + (e.get("backward_weight") is not None) for e in edges)
         ids = [g["fid"] for g in live]
         if ids != list(range(positional, positional + len(ids))):
             extra["nav2_ids"] = ids
         if extra:
             edge["extra"] = extra
         edges.append(edge)
+    return edges
 
+
+def _map_data(data: dict[str, Any], source: str, nodes: list[dict[str, Any]], edges: list[dict[str, Any]]
+              ) -> dict[str, Any]:
+    """The human-format map: name, nodes, edges, and what the file carried besides (kept in ``extra``)."""
+    info = data.get("topotrack", {}) if isinstance(data.get("topotrack"), dict) else {}
     top = {k: v for k, v in data.items() if k not in ("type", "features", "name", "topotrack")}
     map_extra = dict(info.get("extra", {}))
     if top:

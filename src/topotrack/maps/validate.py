@@ -180,6 +180,29 @@ def check_map_data(data: Any, source: str) -> tuple[list[Problem], dict[str, Any
     if not _is_table(data):
         c.error("map", f"must be a table of name, nodes and edges [got {type(data).__name__}]")
         return c.problems, None
+    out = _check_header(c, data)
+    out["corrections"] = _check_corrections(c, data.get("corrections", []))
+    positions = _check_nodes(c, data.get("nodes"), out["nodes"])
+    edges_raw = data.get("edges")
+    if not isinstance(edges_raw, list):
+        c.error("map", "needs a list 'edges'")
+        edges_raw = []
+    seen_edges: set[str] = set()
+    used_nodes: set[str] = set()
+    for k, edge in enumerate(edges_raw, start=1):
+        checked = _check_edge(c, k, edge, positions, seen_edges, used_nodes)
+        if checked is not None:
+            out["edges"].append(checked)
+    for nname in positions:
+        if nname not in used_nodes:
+            c.warning(f"node {nname!r}", "no edge reaches this node")
+    if any(p.severity == "error" for p in c.problems):
+        return c.problems, None
+    return c.problems, out
+
+
+def _check_header(c: _Collector, data: Mapping[str, Any]) -> dict[str, Any]:
+    """The map's own keys: name, description, source, extra; the normalised map without its items."""
     c.unknown_keys("map", data, _MAP_KEYS)
     name = data.get("name")
     if not isinstance(name, str) or not name.strip():
@@ -196,11 +219,15 @@ def check_map_data(data: Any, source: str) -> tuple[list[Problem], dict[str, Any
     for key in ("description", "source"):
         if not isinstance(out[key], str):
             c.error("map", f"{key} must be text [got {out[key]!r}]")
+    return out
 
-    corrections = data.get("corrections", [])
+
+def _check_corrections(c: _Collector, corrections: Any) -> list[dict[str, Any]]:
+    """The ``[[corrections]]`` list (item, table, printed, used, why), normalised."""
+    out: list[dict[str, Any]] = []
     if not isinstance(corrections, list):
         c.error("corrections", "must be a list of tables")
-        corrections = []
+        return out
     for k, corr in enumerate(corrections, start=1):
         item = f"correction {k}"
         if not _is_table(corr):
@@ -210,9 +237,13 @@ def check_map_data(data: Any, source: str) -> tuple[list[Problem], dict[str, Any
         for key in ("item", "printed", "used", "why"):
             if not isinstance(corr.get(key), str):
                 c.error(item, f"needs text {key!r} [got {corr.get(key)!r}]")
-        out["corrections"].append({k2: corr.get(k2, "") for k2 in _CORRECTION_KEYS})
+        out.append({k2: corr.get(k2, "") for k2 in _CORRECTION_KEYS})
+    return out
 
-    nodes_raw = data.get("nodes")
+
+def _check_nodes(c: _Collector, nodes_raw: Any, out: list[dict[str, Any]]) -> dict[str, tuple[float, float] | None]:
+    """The node list; appends the normalised nodes to ``out`` and returns each name's position
+    (``None`` where a coordinate is wrong)."""
     if not isinstance(nodes_raw, list) or not nodes_raw:
         c.error("map", "needs a non-empty list 'nodes'")
         nodes_raw = []
@@ -232,105 +263,112 @@ def check_map_data(data: Any, source: str) -> tuple[list[Problem], dict[str, Any
             c.error(item, f"duplicate node name {nname!r} (node #{k})")
             continue
         positions[nname] = (x, y) if x is not None and y is not None else None
-        out["nodes"].append({"name": nname, "x": x, "y": y, "extra": dict(node.get("extra", {}))})
+        out.append({"name": nname, "x": x, "y": y, "extra": dict(node.get("extra", {}))})
+    return positions
 
-    edges_raw = data.get("edges")
-    if not isinstance(edges_raw, list):
-        c.error("map", "needs a list 'edges'")
-        edges_raw = []
-    seen_edges: set[str] = set()
-    used_nodes: set[str] = set()
-    for k, edge in enumerate(edges_raw, start=1):
-        if not _is_table(edge):
-            c.error(f"edge #{k}", f"must be a table [got {edge!r}]")
-            continue
-        eid = edge.get("id")
-        item = f"edge {eid}" if isinstance(eid, str) and eid else f"edge #{k}"
-        c.unknown_keys(item, edge, _EDGE_KEYS)
-        if not isinstance(eid, str) or not eid:
-            c.error(item, f"needs a non-empty text 'id' [got {eid!r}]")
-            continue
-        if eid in seen_edges:
-            c.error(item, f"duplicate edge id {eid!r} (edge #{k})")
-            continue
-        seen_edges.add(eid)
-        ends: list[tuple[float, float] | None] = []
-        for key in ("start", "end"):
-            nref = edge.get(key)
-            if not isinstance(nref, str):
-                c.error(item, f"needs a node name {key!r} [got {nref!r}]")
-                ends.append(None)
-            elif nref not in positions:
-                close = difflib.get_close_matches(nref, list(positions), n=3, cutoff=0.5)
-                hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
-                c.error(item, f"{key} node {nref!r} is not in the node list{hint}")
-                ends.append(None)
-            else:
-                used_nodes.add(nref)
-                ends.append(positions[nref])
-        p_start, p_end = ends
 
-        one_way = edge.get("one_way", False)
-        if not isinstance(one_way, bool):
-            c.error(item, f"one_way must be true or false [got {one_way!r}]")
-            one_way = False
-        has_w = "forward_weight" in edge or "backward_weight" in edge
-        has_phi = "difficulty" in edge or "preferred" in edge
-        wf = wb = None
-        if has_w and has_phi:
-            c.error(item, "give either forward_weight/backward_weight or difficulty/preferred, not both")
-        elif has_w:
-            wf = _number(c, item, edge, "forward_weight", nonneg=True)
-            if one_way:
-                if "backward_weight" in edge:
-                    c.error(item, "a one_way edge has no backward_weight")
-            else:
-                wb = _number(c, item, edge, "backward_weight", nonneg=True)
-        elif has_phi:
-            phi = _number(c, item, edge, "difficulty", nonneg=True)
-            preferred = edge.get("preferred", "forward")
-            if preferred not in _PREFERRED:
-                c.error(item, f"preferred must be one of {', '.join(_PREFERRED)} [got {preferred!r}]")
-            elif phi is not None and p_start is not None and p_end is not None:
-                if phi > MAX_DIFFICULTY:
-                    c.warning(item, f"difficulty {phi:g} is above the thesis' range [0, {MAX_DIFFICULTY:g}]")
-                d = math.dist(p_start, p_end)
-                nu_f = 0.5 if preferred == "backward" else 0.0
-                nu_b = 0.5 if preferred == "forward" else 0.0
-                wf = d * (phi + nu_f)
-                wb = None if one_way else d * (phi + nu_b)
+def _edge_ends(c: _Collector, item: str, edge: Mapping[str, Any], positions: dict[str, tuple[float, float] | None],
+               used_nodes: set[str]) -> list[tuple[float, float] | None]:
+    """The positions of an edge's start and end nodes (``None`` where unknown, with close names suggested)."""
+    ends: list[tuple[float, float] | None] = []
+    for key in ("start", "end"):
+        nref = edge.get(key)
+        if not isinstance(nref, str):
+            c.error(item, f"needs a node name {key!r} [got {nref!r}]")
+            ends.append(None)
+        elif nref not in positions:
+            close = difflib.get_close_matches(nref, list(positions), n=3, cutoff=0.5)
+            hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
+            c.error(item, f"{key} node {nref!r} is not in the node list{hint}")
+            ends.append(None)
         else:
-            c.error(item, "needs forward_weight and backward_weight (or difficulty and preferred)")
+            used_nodes.add(nref)
+            ends.append(positions[nref])
+    return ends
 
-        if "points" in edge:
-            pts = _points(c, item, edge["points"])
-        elif p_start is not None and p_end is not None:
-            pts = [p_start, p_end]  # no control points given: the track is the straight line
+
+def _edge_weights(c: _Collector, item: str, edge: Mapping[str, Any], p_start: tuple[float, float] | None,
+                  p_end: tuple[float, float] | None, one_way: bool) -> tuple[float | None, float | None]:
+    """The directed weights (ψ_if, ψ_fi): given, or from difficulty φ and the preferred direction
+    (eq. 3.1–3.3: ψ = d (φ + ν), ν = 0.5 against the preferred direction)."""
+    has_w = "forward_weight" in edge or "backward_weight" in edge
+    has_phi = "difficulty" in edge or "preferred" in edge
+    wf = wb = None
+    if has_w and has_phi:
+        c.error(item, "give either forward_weight/backward_weight or difficulty/preferred, not both")
+    elif has_w:
+        wf = _number(c, item, edge, "forward_weight", nonneg=True)
+        if one_way:
+            if "backward_weight" in edge:
+                c.error(item, "a one_way edge has no backward_weight")
         else:
-            pts = None
-        if pts is not None:
-            _check_track_shape(c, item, pts)
-            for label, node_key, p_node, p_track in (
-                ("starts", "start", p_start, pts[0]),
-                ("ends", "end", p_end, pts[-1]),
-            ):
-                if p_node is None:
-                    continue
-                gap = math.dist(p_node, p_track)
-                if gap > END_TOLERANCE_M:
-                    c.error(
-                        item,
-                        f"track {label} {gap * 1000:.1f} mm from its {node_key} node {edge[node_key]!r}: "
-                        f"point {_fmt(p_track)}, node {_fmt(p_node)} (tolerance {END_TOLERANCE_M * 1000:g} mm)",
-                    )
-        out["edges"].append(
-            {"id": eid, "start": edge.get("start"), "end": edge.get("end"), "forward_weight": wf,
-             "backward_weight": wb, "points": pts, "extra": dict(edge.get("extra", {}))}
-        )
+            wb = _number(c, item, edge, "backward_weight", nonneg=True)
+    elif has_phi:
+        phi = _number(c, item, edge, "difficulty", nonneg=True)
+        preferred = edge.get("preferred", "forward")
+        if preferred not in _PREFERRED:
+            c.error(item, f"preferred must be one of {', '.join(_PREFERRED)} [got {preferred!r}]")
+        elif phi is not None and p_start is not None and p_end is not None:
+            if phi > MAX_DIFFICULTY:
+                c.warning(item, f"difficulty {phi:g} is above the thesis' range [0, {MAX_DIFFICULTY:g}]")
+            d = math.dist(p_start, p_end)
+            nu_f = 0.5 if preferred == "backward" else 0.0
+            nu_b = 0.5 if preferred == "forward" else 0.0
+            wf = d * (phi + nu_f)
+            wb = None if one_way else d * (phi + nu_b)
+    else:
+        c.error(item, "needs forward_weight and backward_weight (or difficulty and preferred)")
+    return wf, wb
 
-    for nname in positions:
-        if nname not in used_nodes:
-            c.warning(f"node {nname!r}", "no edge reaches this node")
-    if any(p.severity == "error" for p in c.problems):
-        return c.problems, None
-    return c.problems, out
+
+def _edge_points(c: _Collector, item: str, edge: Mapping[str, Any], p_start: tuple[float, float] | None,
+                 p_end: tuple[float, float] | None) -> list[tuple[float, float]] | None:
+    """The track's control points (the straight line between the nodes if none are given), checked
+    for shape and for starting and ending on the edge's nodes."""
+    if "points" in edge:
+        pts = _points(c, item, edge["points"])
+    elif p_start is not None and p_end is not None:
+        pts = [p_start, p_end]  # no control points given: the track is the straight line
+    else:
+        pts = None
+    if pts is None:
+        return None
+    _check_track_shape(c, item, pts)
+    for label, node_key, p_node, p_track in (("starts", "start", p_start, pts[0]), ("ends", "end", p_end, pts[-1])):
+        if p_node is None:
+            continue
+        gap = math.dist(p_node, p_track)
+        if gap > END_TOLERANCE_M:
+            c.error(
+                item,
+                f"track {label} {gap * 1000:.1f} mm from its {node_key} node {edge[node_key]!r}: "
+                f"point {_fmt(p_track)}, node {_fmt(p_node)} (tolerance {END_TOLERANCE_M * 1000:g} mm)",
+            )
+    return pts
+
+
+def _check_edge(c: _Collector, k: int, edge: Any, positions: dict[str, tuple[float, float] | None],
+                seen_edges: set[str], used_nodes: set[str]) -> dict[str, Any] | None:
+    """Edge #``k``, normalised (``None`` if it cannot be read at all)."""
+    if not _is_table(edge):
+        c.error(f"edge #{k}", f"must be a table [got {edge!r}]")
+        return None
+    eid = edge.get("id")
+    item = f"edge {eid}" if isinstance(eid, str) and eid else f"edge #{k}"
+    c.unknown_keys(item, edge, _EDGE_KEYS)
+    if not isinstance(eid, str) or not eid:
+        c.error(item, f"needs a non-empty text 'id' [got {eid!r}]")
+        return None
+    if eid in seen_edges:
+        c.error(item, f"duplicate edge id {eid!r} (edge #{k})")
+        return None
+    seen_edges.add(eid)
+    p_start, p_end = _edge_ends(c, item, edge, positions, used_nodes)
+    one_way = edge.get("one_way", False)
+    if not isinstance(one_way, bool):
+        c.error(item, f"one_way must be true or false [got {one_way!r}]")
+        one_way = False
+    wf, wb = _edge_weights(c, item, edge, p_start, p_end, one_way)
+    pts = _edge_points(c, item, edge, p_start, p_end)
+    return {"id": eid, "start": edge.get("start"), "end": edge.get("end"), "forward_weight": wf,
+            "backward_weight": wb, "points": pts, "extra": dict(edge.get("extra", {}))}
