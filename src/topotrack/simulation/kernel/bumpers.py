@@ -14,9 +14,6 @@ from numba import njit
 
 __all__ = ["BumperParams", "params", "bump_switches"]
 
-#: an obstacle is touched only by a robot within this distance [m] of the line it stands on
-_REACH_M = 0.06
-
 BumperParams = namedtuple("BumperParams", ["lead_m", "half_width_m", "switch_width_m", "switches",
                                            "obstacle_radius_m"])
 
@@ -40,7 +37,8 @@ def bump_switches(bp, obstacles, jo, s_m, e_m):
     while jo < n_obst and obstacles[jo] < s_m - r:
         jo += 1
     switches = 0
-    if not (jo < n_obst and s_m + bp.lead_m >= obstacles[jo] - r and abs(e_m) < _REACH_M):
+    # reached along the track, and across it: the obstacle (±r about the line) overlaps the front
+    if not (jo < n_obst and s_m + bp.lead_m >= obstacles[jo] - r and abs(e_m) < bp.half_width_m + r):
         return jo, False, switches
     # the obstacle stands on the line, -e_m to the left of the robot's centre line
     for b in range(bp.switches):
