@@ -74,3 +74,54 @@ def test_built_in_profiles_are_read_once_files_every_time(tmp_path):
     first = load_profile(f)
     f.write_text(profile_text("asuro").replace("max_speed_m_s = 0.30", "max_speed_m_s = 0.25"))
     assert load_profile(f).max_speed_m_s == 0.25 and first.max_speed_m_s == 0.30
+
+
+def _table_4_1_readings(half_spacing, sigma, floor_diff, contrast_l, contrast_r, half_width=0.01):
+    """ΔM = left − right reading over Table 4.1's ΔS with a Gaussian spot over the line (the kernel's model)."""
+    import math
+
+    import numpy as np
+
+    from topotrack.execution.perception import TABLE_4_1_DS_M
+
+    a = 1 / (sigma * math.sqrt(2))
+
+    def cov(q):
+        return 0.5 * (math.erf((half_width - q) * a) - math.erf((-half_width - q) * a))
+
+    return np.array([floor_diff - contrast_l * cov(s + half_spacing) + contrast_r * cov(s - half_spacing)
+                     for s in TABLE_4_1_DS_M])
+
+
+def test_asuro_line_sensors_are_the_least_squares_fit_to_table_4_1():
+    """asuro.toml says its sensor values are fitted to Table 4.1 to 1.4 units rms: check both claims."""
+    import numpy as np
+    from scipy.optimize import least_squares
+
+    from topotrack.execution.perception import TABLE_4_1_DM
+
+    ls = load_profile("asuro").line_sensors
+    x0 = [ls.half_spacing_m, ls.spot_sigma_m, ls.floor_left - ls.floor_right, ls.contrast_left, ls.contrast_right]
+    rms = float(np.sqrt(np.mean((_table_4_1_readings(*x0) - TABLE_4_1_DM) ** 2)))
+    assert 1.35 < rms < 1.45
+    best = least_squares(lambda x: _table_4_1_readings(*x) - TABLE_4_1_DM, x0, x_scale=[1e-3, 1e-3, 1, 10, 10])
+    assert float(np.sqrt(np.mean(best.fun**2))) > 0.98 * rms  # a refit gains almost nothing: it is the fit
+
+
+def test_a_profile_without_what_the_simulator_needs_is_refused_naming_the_section(tmp_path):
+    from dataclasses import replace
+
+    from topotrack.maps import load_map
+    from topotrack.maps.track import TrackPath
+    from topotrack.planning.routes import plan_route
+    from topotrack.planning.trajectory import plan_trajectory
+    from topotrack.planning.waypoints import route_waypoints
+    from topotrack.simulation import simulate
+
+    m = load_map("straight")
+    route = plan_route(m, "S", "E")
+    plan = plan_trajectory(route_waypoints(m, route), start_heading=1.5707963267948966)
+    for section in ("line_sensors", "bumpers", "encoders"):
+        bare = replace(load_profile("asuro"), **{section: None})
+        with pytest.raises(ProfileError, match=rf"has no \[{section}\] section"):
+            simulate(plan, TrackPath.from_route(m, route), profile=bare)

@@ -194,12 +194,13 @@ def simulate(
     out = np.zeros(n, dtype=layout.RESULT)
     rec = np.zeros((n, n_rec), dtype=layout.RECORD)
     written = np.zeros(n, dtype=np.int64)
+    hists = np.zeros((n, 2, int(sp["control_window_periods"][0]) + 1), dtype=np.int64)
     ls = profile.require("line_sensors")
     cov_table, _, _ = coverage_table(profile.line_width_m / 2, ls.mark_width_m / 2, ls.spot_sigma_m)
     t0 = time.perf_counter()
     args = (sp, rp, seeds_u, k_init, packing.path_arrays(path, plan, cfg.reanchor_at_marks), packing.plan_columns(plan),
-            np.sort(np.asarray(obstacles_s, dtype=float)), np.array(cal.coefficients, dtype=float), cov_table, out,
-            rec, written)
+            np.sort(np.asarray(obstacles_s, dtype=float)), np.array(cal.coefficients, dtype=float), cov_table, hists,
+            out, rec, written)
     if progress is None:
         run_batch(*args)
     else:

@@ -99,7 +99,7 @@ def lateral_half_spacing(ls, cth, sth, ux, uy):
     return ls.half_spacing_m * (cth * ux + sth * uy)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always")
 def readings(ls, table, rs, offset_m, lat_m, on_mark):
     """The two readings (left, right) [0…255] for the sensors' centre ``offset_m`` from the stripe's
     centre (left positive) and ``lat_m`` of half-spacing across it; draws two normals from the

@@ -64,7 +64,7 @@ def delta_s_table(poly, degree, dm_min, dm_max):
     return out
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always")
 def mark_under(node_s, jm, s_m, half_length_m):
     """Is the point at progress ``s_m`` [m] on a node mark? Returns (index of the next mark, on it),
     advancing ``jm`` past the marks behind."""
@@ -80,7 +80,7 @@ def mark_seen(mk, read_l, read_r):
     return abs(read_l - mk.read_left) < mk.band_left and abs(read_r - mk.read_right) < mk.band_right
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always")
 def line_offset(source, ds_table, read_l, read_r, floor, seen_mark, e_axle, e_sensor):
     """ΔS [m], the line's offset from the robot (left positive), that follow-line is fed."""
     if source == SENSORS:

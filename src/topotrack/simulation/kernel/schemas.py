@@ -47,7 +47,7 @@ def state_weights(wt, state):
     return wt.lost_goal, wt.lost_line
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always")
 def current_segment(seg, by_odometry, t_s, odo_m, seg_t_end, seg_travel_end):
     """The planned segment follow-goal runs: the first not yet ended by time ``t_s`` [s] or by wheel
     travel ``odo_m`` [m]; ``len(seg_t_end)`` when the plan is done."""
@@ -76,7 +76,7 @@ def keep_turning(v, planned, dead_band):
     return v
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always")
 def command(seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl, dead_band):
     """The controller's wheel speeds (V_L, V_R) [m/s]: eq. 3.17–3.19, the weighted sum of follow-goal
     (segment ``seg``'s planned speeds) and follow-line; (0, 0) when the plan is done."""

@@ -46,7 +46,7 @@ def window_speeds(sc, hist, pos, tick_l, tick_r, tick_m):
     return pos, (tick_l - hist[0, old]) * tick_m / sc.window_s, (tick_r - hist[1, old]) * tick_m / sc.window_s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def pi_duty(sc, ref, meas, integ, prev_err):
     """One wheel's duty for reference ``ref`` and measured speed ``meas`` [m/s], from the integrator
     ``integ`` [m] and the previous error ``prev_err`` [m/s]. Returns (duty, integrator, error)."""

@@ -40,7 +40,7 @@ _TIMEOUT = 3
 _REFRESH_MASK = 1023
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _kinematic_timed(x, y, th, seg, t, dist, noise_l, noise_r, vc_l, vc_r, stuck_l, stuck_r, fp, seg_t_end, seg_vl,
                      seg_vr, ds, kr, gain, vmax, pg, pl, dead_band, dt, l):
     """A kinematic step on the time schedule, split where planned segments end so that each segment
@@ -79,7 +79,7 @@ def _kinematic_timed(x, y, th, seg, t, dist, noise_l, noise_r, vc_l, vc_r, stuck
     return x, y, th, seg, dist, dl_sum, dr_sum, ul, ur, vc_l, vc_r
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always")
 def _dynamic_wheels(sc, mp, pid_left, hist, hist_pos, tick_l, tick_r, tick_m, vc_l, vc_r, pi_l, pi_r, mot_l, mot_r,
                     stuck_l, stuck_r):
     """The dynamic robot's step: every control period the PI loops set each wheel's duty from its
@@ -110,7 +110,7 @@ def _run_params(p, r):
                      2.0 / p["gain_width_m"], r["k_r"], r["lost_steps"], r["stop_on_alert"])
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always")
 def _wheels_and_arc(rn, sc, mp, fp, x, y, th, cth, sth, dist, enc_l, enc_r, vc_l, vc_r, noise_l, noise_r, stuck_l,
                     stuck_r, pid_left, hist, hist_pos, tick_l, tick_r, pi_l, pi_r, mot_l, mot_r):
     """A step at constant wheel speeds: kinematic (the commands) or dynamic (:func:`_dynamic_wheels`),
@@ -138,7 +138,7 @@ def _wheels_and_arc(rn, sc, mp, fp, x, y, th, cth, sth, dist, enc_l, enc_r, vc_l
             hist_pos, pi_l, pi_r, mot_l, mot_r)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always")
 def _perceive(ls, mk, bp, rs, x, y, cth, sth, ks, jm, jo, n_lost, lost_steps, s_a, e_a, geo, seg_flags, node_s,
               obstacles, cov_table):
     """The perceptual step: the sensors' point on the track, their readings of the line and the marks,
@@ -157,9 +157,14 @@ def _perceive(ls, mk, bp, rs, x, y, cth, sth, ks, jm, jo, n_lost, lost_steps, s_
         bump, n_lost, lost_steps)
 
 
-@njit(cache=True)
-def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_table, out, rec):
-    """Robot ``i`` of the batch from start to stop; returns the number of records written."""
+# The time loop and everything it calls per step are compiled without numba's reference counting
+# (``_nrt=False``; they allocate nothing): otherwise every call that passes an array increments and
+# decrements its shared counter atomically, which was 15 % of a step on one thread, and the
+# counters bounce between the cores with two.
+@njit(cache=True, _nrt=False)
+def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_table, hists, out, rec):
+    """Robot ``i`` of the batch from start to stop (``hists[i]``: its speed loops' encoder counts, zeros);
+    returns the number of records written."""
     geo, seg_flags, node_s, node_x, node_y, node_odo = path
     seg_t_end, seg_travel_end, seg_vl, seg_vr = plan
     p, r = sp[0], rp[i]
@@ -174,7 +179,7 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
     wt = schemas.weights(r)
     n_rec = rec.shape[1]
 
-    rs = seed
+    rs, hist = seed, hists[i]
     x, y, th = r["x0_m"], r["y0_m"], r["theta0_rad"]
     xe, ye, the = x, y, th
     cth, sth = math.cos(th), math.sin(th)
@@ -186,7 +191,6 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
     pid_left = 0  # steps until the speed controller runs again (each `period` steps from step 0)
     pi_l = pi_r = (0.0, 0.0, 0.0)
     mot_l = mot_r = (0.0, 0.0)
-    hist = np.zeros((2, sc.window_periods + 1), dtype=np.int64)
     noise_l = noise_r = vl_act = vr_act = vc_l = vc_r = e_s = read_l = read_r = ds = 0.0
     outcome, state, switches = _TIMEOUT, 0, 0
     stop_s = left_s = left_t = -1.0
@@ -284,7 +288,7 @@ def _finish(o, geo, max_err, sum_sq, n_err, t, dist, outcome, s_a, x, y, th, xe,
 
 
 @njit(cache=True, parallel=True, nogil=True)
-def run_batch(sp, rp, seeds, k_init, path, plan, obstacles, poly, cov_table, out, rec, n_written):
+def run_batch(sp, rp, seeds, k_init, path, plan, obstacles, poly, cov_table, hists, out, rec, n_written):
     """Simulate every robot of the batch (records of ``rp``).
 
     ``sp`` is one ``layout.SHARED`` record, ``rp`` and ``out`` one ``layout.ROBOT`` and
@@ -293,11 +297,12 @@ def run_batch(sp, rp, seeds, k_init, path, plan, obstacles, poly, cov_table, out
     ``path`` = (geometry rows, segment flags, node marks' arc lengths, x, y, planned odometry at each);
     ``plan`` = (segment end times, wheel travel at segment ends, left and right wheel speeds);
     ``obstacles`` their sorted arc lengths; ``poly`` the ΔM → ΔS polynomial; ``cov_table`` the
-    sensors' coverage tables. Writes ``out``, ``rec`` and the rows written per robot ``n_written``.
+    sensors' coverage tables; ``hists`` (N, 2, control window + 1) zeros, the speed loops' encoder counts.
+    Writes ``out``, ``rec`` and the rows written per robot ``n_written``.
     """
     p = sp[0]
     ds_table = perception.delta_s_table(poly, p["calibration_degree"], p["calibration_dm_min"],
                                         p["calibration_dm_max"])
     for i in prange(rp.shape[0]):
-        n_written[i] = _simulate_one(i, sp, rp, seeds[i], k_init[i], path, plan, obstacles, ds_table, cov_table, out,
-                                     rec)
+        n_written[i] = _simulate_one(i, sp, rp, seeds[i], k_init[i], path, plan, obstacles, ds_table, cov_table,
+                                     hists, out, rec)
