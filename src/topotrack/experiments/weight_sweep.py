@@ -9,18 +9,8 @@ from typing import Any
 from ..execution.schemas import SchemaWeights
 from ..simulation.engine import simulate
 from ..simulation.params import FAULTS
-from .protocol import (
-    LEFT_TRACK_M,
-    MODES_TEXT,
-    ReproduceConfig,
-    finding,
-    idealised_config,
-    realistic_config,
-    sensor_lead_text,
-    test_track,
-    trace,
-    track_xy,
-)
+from .protocol import (LEFT_TRACK_M, MODES_TEXT, ReproduceConfig, finding, idealised_config, realistic_config,
+                       sensor_lead_text, test_track, trace, track_xy)
 from .stats import mm, pct
 from .sweeps import pair_name, sweep, weight_pairs
 
@@ -97,7 +87,8 @@ def _weight_findings(out: dict, mode: str, pairs: list[float]) -> list[dict[str,
                          f"{mode}: (1;0) max error median {mm(mx_open)} on the straight "
                          f"(on track in {pct(on('straight', 'severe')[1.0])} of seeds)",
                          "partly" if mx_open > LEFT_TRACK_M else "no",
-                         f"with the severe fault as the SPEC reads it (+{FAULTS['severe'].bias_right_m_s:g} m/s on one wheel, "
+                         "with the severe fault as the SPEC reads it "
+                         f"(+{FAULTS['severe'].bias_right_m_s:g} m/s on one wheel, "
                          f"±{FAULTS['severe'].noise_amp_m_s:g} m/s noise) open "
                          "loop drifts far beyond the line's edge, not 'close to' it; the thesis' units or hold time "
                          "may differ" if mx_open > 0.05 else ""))

@@ -20,7 +20,8 @@ def _filled_array(n, value):
     return lambda n, value: np.full(n, value)
 
 
-for _helper in (_engine._less, _engine._push, _engine._pop, _engine._improves, _engine.dijkstra):
+for _helper in (_engine._less, _engine._swap, _engine._push, _engine._pop, _engine._scan_pop, _engine._improves,
+                _engine.dijkstra):
     register_jitable(_helper)
 route = njit(cache=True)(_engine.route)
 tree = njit(cache=True)(_engine.tree)

@@ -27,12 +27,14 @@ import math
 
 import numpy as np
 
-__all__ = ["RULES", "DEFAULT", "THESIS", "REL_TOL", "dijkstra", "route", "tree"]
+__all__ = ["RULES", "DEFAULT", "THESIS", "REL_TOL", "SCAN_MAX_NODES", "dijkstra", "route", "tree"]
 
 DEFAULT, THESIS = 0, 1
 RULES = {"default": DEFAULT, "thesis": THESIS}
 #: costs closer than this (relative) are equal under the default rule
 REL_TOL = 1e-9
+#: up to this many nodes a linear scan for the next node to settle beats a heap
+SCAN_MAX_NODES = 512
 
 
 def _improves(rule, nd, nh, dv, hv, settled, rel_tol):
@@ -59,6 +61,13 @@ def _less(a1, a2, a3, b1, b2, b3):
     return a3 < b3
 
 
+def _swap(k1, k2, k3, i, j):
+    """Swap heap entries ``i`` and ``j``."""
+    k1[i], k1[j] = k1[j], k1[i]
+    k2[i], k2[j] = k2[j], k2[i]
+    k3[i], k3[j] = k3[j], k3[i]
+
+
 def _push(k1, k2, k3, size, x1, x2, x3):
     """Push (x1, x2, x3) on the binary heap held in k1, k2, k3 (``size`` entries); returns the new size."""
     i = size
@@ -69,9 +78,7 @@ def _push(k1, k2, k3, size, x1, x2, x3):
         p = (i - 1) >> 1
         if not _less(k1[i], k2[i], k3[i], k1[p], k2[p], k3[p]):
             break
-        k1[i], k1[p] = k1[p], k1[i]
-        k2[i], k2[p] = k2[p], k2[i]
-        k3[i], k3[p] = k3[p], k3[i]
+        _swap(k1, k2, k3, i, p)
         i = p
     return size + 1
 
@@ -89,16 +96,34 @@ def _pop(k1, k2, k3, size):
             c += 1
         if not _less(k1[c], k2[c], k3[c], k1[i], k2[i], k3[i]):
             break
-        k1[i], k1[c] = k1[c], k1[i]
-        k2[i], k2[c] = k2[c], k2[i]
-        k3[i], k3[c] = k3[c], k3[i]
+        _swap(k1, k2, k3, i, c)
         i = c
     return size
 
 
+def _scan_pop(front, size, dist, hops, rule):
+    """Remove the least label (cost, key, node) of the reached, unsettled nodes ``front[:size]`` — the
+    label a heap of them would pop. Returns (node, cost, new size)."""
+    at = 0
+    u = front[0]
+    bd = dist[u]
+    bk = -u if rule == THESIS else hops[u]
+    for q in range(1, size):
+        v = front[q]
+        dv = dist[v]
+        kv = -v if rule == THESIS else hops[v]
+        if dv < bd or (dv == bd and (kv < bk or (kv == bk and v < u))):
+            u, bd, bk, at = v, dv, kv, q
+    front[at] = front[size - 1]
+    return u, bd, size - 1
+
+
 def dijkstra(indptr, nbr, weight, code, source, target, rule, rel_tol):
     """Costs from ``source``, stopping once ``target`` is settled (−1: never), with each reached node's
-    parent node and the code of the edge it was reached by (−1 for the source and unreached nodes)."""
+    parent node and the code of the edge it was reached by (−1 for the source and unreached nodes).
+
+    The next node to settle is the least label: on graphs of up to ``SCAN_MAX_NODES`` nodes found by
+    scanning the reached, unsettled nodes (faster there), on larger ones popped from a binary heap."""
     n = len(indptr) - 1
     dist = _filled(n, math.inf)
     hops = _filled(n, 0)
@@ -106,16 +131,21 @@ def dijkstra(indptr, nbr, weight, code, source, target, rule, rel_tol):
     via = _filled(n, -1)
     done = _filled(n, False)
     dist[source] = 0.0
-    cap = len(nbr) + 1  # every entry pushes at most once, the source once
+    scan = n <= SCAN_MAX_NODES
+    front = _filled(n if scan else 1, source)
+    cap = 1 if scan else len(nbr) + 1  # every entry pushes at most once, the source once
     k1 = _filled(cap, 0.0)
     k2 = _filled(cap, 0)
     k3 = _filled(cap, 0)
-    size = _push(k1, k2, k3, 0, 0.0, -source if rule == THESIS else 0, source)
+    size = 1 if scan else _push(k1, k2, k3, 0, 0.0, -source if rule == THESIS else 0, source)
     while size > 0:
-        d, u = k1[0], k3[0]
-        size = _pop(k1, k2, k3, size)
-        if done[u] or d != dist[u]:
-            continue  # a stale entry: u was relabelled since
+        if scan:
+            u, d, size = _scan_pop(front, size, dist, hops, rule)
+        else:
+            d, u = k1[0], k3[0]
+            size = _pop(k1, k2, k3, size)
+            if done[u] or d != dist[u]:
+                continue  # a stale entry: u was relabelled since
         done[u] = True
         if u == target:
             break
@@ -127,11 +157,15 @@ def dijkstra(indptr, nbr, weight, code, source, target, rule, rel_tol):
             v = nbr[j]
             nd = d + w
             if _improves(rule, nd, nh, dist[v], hops[v], done[v], rel_tol):
+                if scan and not dist[v] < math.inf:
+                    front[size] = v  # reached for the first time: onto the frontier
+                    size += 1
                 dist[v] = nd
                 hops[v] = nh
                 parent[v] = u
                 via[v] = code[j]
-                size = _push(k1, k2, k3, size, nd, -v if rule == THESIS else nh, v)
+                if not scan:
+                    size = _push(k1, k2, k3, size, nd, -v if rule == THESIS else nh, v)
     return dist, parent, via
 
 

@@ -184,9 +184,13 @@ def plan_route(
         k = (path.shape[0] + 1) // 2
         p = path.tolist()
         nodes, codes = p[:k], p[k:]
-    mn, redges = m.nodes, _route_edges(m)
-    return Route(m.name, tuple([mn[i].name for i in nodes]), tuple([redges[c] for c in codes]), float(cost),
-                 blocked=tuple(sorted(blocked_ids)))
+    mn, me = m.nodes, m.edges
+    if len(mn) > large.LARGE_MAP_NODES:  # a large map's edges are not all made up front, only the route's
+        edges = tuple([RouteEdge(me[c >> 1].id, bool(c & 1)) for c in codes])
+    else:
+        redges = _route_edges(m)
+        edges = tuple([redges[c] for c in codes])
+    return Route(m.name, tuple([mn[i].name for i in nodes]), edges, float(cost), blocked=tuple(sorted(blocked_ids)))
 
 
 def shortest_costs(
