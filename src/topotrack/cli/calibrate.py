@@ -11,6 +11,7 @@ from typing import Annotated
 import typer
 
 from ..errors import ProfileError
+from ..robot import DEFAULT_PROFILE
 from .common import err_console, out_console, print_json, reports_errors
 
 
@@ -39,7 +40,7 @@ def read_calibration_csv(path: Path) -> tuple[list[float], list[float]]:
 @reports_errors
 def calibrate_command(
     file: Annotated[Path, typer.Argument(help="CSV with columns delta_s_mm,delta_m (as Table 4.1).")],
-    robot: Annotated[str, typer.Option("--robot", help="Profile to start from (name or .toml).")] = "asuro",
+    robot: Annotated[str, typer.Option("--robot", help="Profile to start from (name or .toml).")] = DEFAULT_PROFILE,
     degree: Annotated[int | None, typer.Option("--degree", help="Polynomial degree (default: by cross-validation).")] = None,
     out: Annotated[Path | None, typer.Option("--out", help="Profile to write (default: ROBOT-calibrated.toml).")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,

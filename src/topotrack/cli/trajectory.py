@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from ..robot import DEFAULT_PROFILE
 from .common import err_console, out_console, print_json, reports_errors
 
 
@@ -24,7 +25,7 @@ def trajectory_command(
                                                             "(default: the wheel base).")] = None,
     spacing: Annotated[float, typer.Option("--spacing", help="Dense waypoint spacing [m].")] = 0.05,
     avoid: Annotated[str | None, typer.Option("--avoid", help="Blocked edges, comma separated.")] = None,
-    robot: Annotated[str, typer.Option("--robot", help="Robot profile name or .toml file.")] = "asuro",
+    robot: Annotated[str, typer.Option("--robot", help="Robot profile name or .toml file.")] = DEFAULT_PROFILE,
     png: Annotated[Path | None, typer.Option("--png", help="Draw the planned arcs over the track.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
 ) -> None:
