@@ -10,7 +10,8 @@ Each step of each robot:
 3. actuation — the faults' wheel noise (``faults``); kinematic: the wheels do as commanded;
    dynamic: the PI wheel-speed loops (``speed_control``) drive the PMDC motors (``motor``);
 4. motion — the exact arc of the true pose (``motion``), the encoders and the dead-reckoned
-   pose (``odometry``), the lateral error against the track (``geometry``).
+   pose (``odometry``), the lateral error against the track (``geometry``), summed for eq. 4.1's
+   Δx = sqrt(Σ e² / (n (n − 1))) and its maximum (the thesis' "left the track" above half the line).
 
 Every robot's randomness comes from its own stream (``rng``); a run does not depend on which
 other robots share its batch. Times [s], lengths [m], speeds [m/s], angles [rad].
