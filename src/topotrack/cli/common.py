@@ -18,8 +18,8 @@ from ..errors import TopotrackError
 F = TypeVar("F", bound=Callable[..., Any])
 
 #: Logs, tables meant for people and progress go to stderr; stdout carries results only.
-err_console = Console(stderr=True, highlight=False, soft_wrap=True)
-out_console = Console(highlight=False, soft_wrap=True)
+err_console = Console(stderr=True, highlight=False, soft_wrap=True, markup=False)
+out_console = Console(highlight=False, soft_wrap=True, markup=False)
 
 
 def fail(message: str, code: int = 1) -> typer.Exit:

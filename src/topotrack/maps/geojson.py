@@ -120,7 +120,7 @@ def _coords(geom: dict[str, Any]) -> list[Any] | None:
 def _length(points: list[Any]) -> float:
     try:
         return sum(math.dist(points[i], points[i + 1]) for i in range(len(points) - 1))
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # bad points: the map checks name them
         return float("nan")
 
 

@@ -55,7 +55,15 @@ def builtin_maps() -> list[str]:
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """YAML loader that refuses duplicate keys instead of silently keeping the last one."""
+    """YAML loader that refuses duplicate keys instead of silently keeping the last one, and counts
+    the aliases it meets (an alias repeats a value without repeating its text)."""
+
+    aliases = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.AliasEvent):
+            self.aliases += 1
+        return super().compose_node(parent, index)
 
 
 def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
@@ -73,19 +81,57 @@ def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bo
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
+#: how deeply a map document may nest (a map is four levels deep: map, edges, edge, points, point)
+MAX_DEPTH = 32
+
+
+def _check_shape(data: Any, text: str, source: str) -> None:
+    """Refuse a YAML document with aliases that is nested deeper than ``MAX_DEPTH`` or holds more items
+    than its text could spell out (an alias repeats a value without repeating its text: a few hundred
+    bytes can hold billions of items). Walks without recursion and stops at the first excess; TOML
+    and JSON spell every item out, so their size is bounded by their text already."""
+    budget = 2 * len(text) + 64
+    stack = [(data, 1)]
+    while stack:
+        v, depth = stack.pop()
+        if isinstance(v, dict):
+            children = list(v.values())
+        elif isinstance(v, list):
+            children = v
+        else:
+            continue
+        if depth > MAX_DEPTH:
+            raise MapFileError(f"{source}: nested more than {MAX_DEPTH} levels deep; a map is a few levels deep")
+        budget -= len(children)
+        if budget < 0:
+            raise MapFileError(f"{source}: holds far more items than its text spells out (YAML aliases "
+                               "repeating a value?); write the values out")
+        stack.extend((c, depth + 1) for c in children)
+
+
 def _parse(text: str, kind: str, source: str) -> Any:
     try:
         if kind == "toml":
-            return tomllib.loads(text)
-        if kind == "yaml":
-            return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a safe loader subclass
-        return json.loads(text)
+            data = tomllib.loads(text)
+        elif kind == "yaml":
+            loader = _UniqueKeyLoader(text)  # a safe loader subclass
+            try:
+                data = loader.get_single_data()
+            finally:
+                loader.dispose()
+            if loader.aliases:
+                _check_shape(data, text, source)
+        else:
+            data = json.loads(text)
+    except RecursionError:
+        raise MapFileError(f"{source}: nested too deeply to read; a map is a few levels deep") from None
     except tomllib.TOMLDecodeError as err:
         raise MapFileError(f"{source}: not valid TOML: {err}") from err
     except yaml.YAMLError as err:
         raise MapFileError(f"{source}: not valid YAML: {err}") from err
     except json.JSONDecodeError as err:
         raise MapFileError(f"{source}: not valid JSON: {err.msg} (line {err.lineno}, column {err.colno})") from err
+    return data
 
 
 def read_map_file(path: str | Path) -> tuple[str, Any, str]:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import reprlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -74,6 +75,34 @@ def _is_table(v: Any) -> bool:
     return type(v) is dict or isinstance(v, Mapping)
 
 
+def _finite(v: Any) -> bool:
+    """A number that is a finite float (an integer beyond float range is not)."""
+    try:
+        return math.isfinite(v)
+    except OverflowError:
+        return False
+
+
+_SHOWN = reprlib.Repr()
+_SHOWN.maxstring, _SHOWN.maxother, _SHOWN.maxlist, _SHOWN.maxdict, _SHOWN.maxlevel = 80, 80, 6, 6, 3
+_SHOWN.maxlong = 40
+
+
+def shown(v: Any) -> str:
+    """A value as an error message quotes it: its repr, cut short (a file can hold huge or deeply
+    nested values, e.g. a YAML alias bomb, whose full repr would not fit in memory)."""
+    return _SHOWN.repr(v)
+
+
+def _extra(c: _Collector, item: str, table: Mapping[str, Any]) -> dict[str, Any]:
+    """A table's free-form ``extra`` table (``{}`` if absent; an error if it is not a table)."""
+    extra = table.get("extra", {})
+    if not _is_table(extra):
+        c.error(item, f"extra must be a table [got {shown(extra)}]")
+        return {}
+    return dict(extra)
+
+
 def _fmt(p: tuple[float, float]) -> str:
     return f"({p[0]:g}, {p[1]:g})"
 
@@ -101,19 +130,20 @@ class _Collector:
 
 def _number(c: _Collector, item: str, table: Mapping[str, Any], key: str, *, nonneg: bool = False) -> float | None:
     v = table.get(key)
-    if (type(v) is float or type(v) is int) and math.isfinite(v) and not (nonneg and v < 0):
+    if (type(v) is float or type(v) is int) and _finite(v) and not (nonneg and v < 0):
         return float(v)  # the common case, decided at once
     if v is None:
         c.error(item, f"missing {key!r}")
         return None
     if not _is_number(v):
-        c.error(item, f"{key} must be a number [got {v!r}]")
+        c.error(item, f"{key} must be a number [got {shown(v)}]")
         return None
-    if not math.isfinite(v):
-        c.error(item, f"{key} must be finite [got {v!r}]")
+    if not _finite(v):
+        c.error(item, f"{key} must be finite [got {shown(v)}]" if isinstance(v, float) else
+                f"{key} must be within float range, about ±1.8e308 [got {shown(v)}]")
         return None
     if nonneg and v < 0:
-        c.error(item, f"{key} must not be negative [got {v!r}]")
+        c.error(item, f"{key} must not be negative [got {shown(v)}]")
         return None
     return float(v)
 
@@ -126,10 +156,10 @@ def _points(c: _Collector, item: str, raw: Any) -> list[tuple[float, float]] | N
     ok = True
     for k, p in enumerate(raw, start=1):
         if not (isinstance(p, (list, tuple)) and len(p) == 2 and all(_is_number(v) for v in p)):
-            c.error(f"{item} point {k}", f"must be an [x, y] pair of numbers [got {p!r}]")
+            c.error(f"{item} point {k}", f"must be an [x, y] pair of numbers [got {shown(p)}]")
             ok = False
-        elif not all(math.isfinite(v) for v in p):
-            c.error(f"{item} point {k}", f"coordinates must be finite [got {p!r}]")
+        elif not all(_finite(v) for v in p):
+            c.error(f"{item} point {k}", f"coordinates must be finite and within float range [got {shown(p)}]")
             ok = False
         else:
             pts.append((float(p[0]), float(p[1])))
@@ -206,19 +236,19 @@ def _check_header(c: _Collector, data: Mapping[str, Any]) -> dict[str, Any]:
     c.unknown_keys("map", data, _MAP_KEYS)
     name = data.get("name")
     if not isinstance(name, str) or not name.strip():
-        c.error("map", f"needs a non-empty 'name' [got {name!r}]")
+        c.error("map", f"needs a non-empty 'name' [got {shown(name)}]")
     out: dict[str, Any] = {
         "name": name,
         "description": data.get("description", ""),
         "source": data.get("source", ""),
-        "extra": dict(data.get("extra", {})),
+        "extra": _extra(c, "map", data),
         "corrections": [],
         "nodes": [],
         "edges": [],
     }
     for key in ("description", "source"):
         if not isinstance(out[key], str):
-            c.error("map", f"{key} must be text [got {out[key]!r}]")
+            c.error("map", f"{key} must be text [got {shown(out[key])}]")
     return out
 
 
@@ -231,12 +261,12 @@ def _check_corrections(c: _Collector, corrections: Any) -> list[dict[str, Any]]:
     for k, corr in enumerate(corrections, start=1):
         item = f"correction {k}"
         if not _is_table(corr):
-            c.error(item, f"must be a table [got {corr!r}]")
+            c.error(item, f"must be a table [got {shown(corr)}]")
             continue
         c.unknown_keys(item, corr, _CORRECTION_KEYS)
         for key in ("item", "printed", "used", "why"):
             if not isinstance(corr.get(key), str):
-                c.error(item, f"needs text {key!r} [got {corr.get(key)!r}]")
+                c.error(item, f"needs text {key!r} [got {shown(corr.get(key))}]")
         out.append({k2: corr.get(k2, "") for k2 in _CORRECTION_KEYS})
     return out
 
@@ -250,20 +280,20 @@ def _check_nodes(c: _Collector, nodes_raw: Any, out: list[dict[str, Any]]) -> di
     positions: dict[str, tuple[float, float] | None] = {}
     for k, node in enumerate(nodes_raw, start=1):
         if not _is_table(node):
-            c.error(f"node #{k}", f"must be a table with name, x, y [got {node!r}]")
+            c.error(f"node #{k}", f"must be a table with name, x, y [got {shown(node)}]")
             continue
         nname = node.get("name")
         item = f"node {nname!r}" if isinstance(nname, str) else f"node #{k}"
         c.unknown_keys(item, node, _NODE_KEYS)
         if not isinstance(nname, str) or not nname:
-            c.error(item, f"needs a non-empty text 'name' [got {nname!r}]")
+            c.error(item, f"needs a non-empty text 'name' [got {shown(nname)}]")
             continue
         x, y = _number(c, item, node, "x"), _number(c, item, node, "y")
         if nname in positions:
             c.error(item, f"duplicate node name {nname!r} (node #{k})")
             continue
         positions[nname] = (x, y) if x is not None and y is not None else None
-        out.append({"name": nname, "x": x, "y": y, "extra": dict(node.get("extra", {}))})
+        out.append({"name": nname, "x": x, "y": y, "extra": _extra(c, item, node)})
     return positions
 
 
@@ -274,7 +304,7 @@ def _edge_ends(c: _Collector, item: str, edge: Mapping[str, Any], positions: dic
     for key in ("start", "end"):
         nref = edge.get(key)
         if not isinstance(nref, str):
-            c.error(item, f"needs a node name {key!r} [got {nref!r}]")
+            c.error(item, f"needs a node name {key!r} [got {shown(nref)}]")
             ends.append(None)
         elif nref not in positions:
             close = difflib.get_close_matches(nref, list(positions), n=3, cutoff=0.5)
@@ -307,7 +337,7 @@ def _edge_weights(c: _Collector, item: str, edge: Mapping[str, Any], p_start: tu
         phi = _number(c, item, edge, "difficulty", nonneg=True)
         preferred = edge.get("preferred", "forward")
         if preferred not in _PREFERRED:
-            c.error(item, f"preferred must be one of {', '.join(_PREFERRED)} [got {preferred!r}]")
+            c.error(item, f"preferred must be one of {', '.join(_PREFERRED)} [got {shown(preferred)}]")
         elif phi is not None and p_start is not None and p_end is not None:
             if phi > MAX_DIFFICULTY:
                 c.warning(item, f"difficulty {phi:g} is above the thesis' range [0, {MAX_DIFFICULTY:g}]")
@@ -351,13 +381,13 @@ def _check_edge(c: _Collector, k: int, edge: Any, positions: dict[str, tuple[flo
                 seen_edges: set[str], used_nodes: set[str]) -> dict[str, Any] | None:
     """Edge #``k``, normalised (``None`` if it cannot be read at all)."""
     if not _is_table(edge):
-        c.error(f"edge #{k}", f"must be a table [got {edge!r}]")
+        c.error(f"edge #{k}", f"must be a table [got {shown(edge)}]")
         return None
     eid = edge.get("id")
     item = f"edge {eid}" if isinstance(eid, str) and eid else f"edge #{k}"
     c.unknown_keys(item, edge, _EDGE_KEYS)
     if not isinstance(eid, str) or not eid:
-        c.error(item, f"needs a non-empty text 'id' [got {eid!r}]")
+        c.error(item, f"needs a non-empty text 'id' [got {shown(eid)}]")
         return None
     if eid in seen_edges:
         c.error(item, f"duplicate edge id {eid!r} (edge #{k})")
@@ -366,9 +396,9 @@ def _check_edge(c: _Collector, k: int, edge: Any, positions: dict[str, tuple[flo
     p_start, p_end = _edge_ends(c, item, edge, positions, used_nodes)
     one_way = edge.get("one_way", False)
     if not isinstance(one_way, bool):
-        c.error(item, f"one_way must be true or false [got {one_way!r}]")
+        c.error(item, f"one_way must be true or false [got {shown(one_way)}]")
         one_way = False
     wf, wb = _edge_weights(c, item, edge, p_start, p_end, one_way)
     pts = _edge_points(c, item, edge, p_start, p_end)
     return {"id": eid, "start": edge.get("start"), "end": edge.get("end"), "forward_weight": wf,
-            "backward_weight": wb, "points": pts, "extra": dict(edge.get("extra", {}))}
+            "backward_weight": wb, "points": pts, "extra": _extra(c, item, edge)}

@@ -1,0 +1,111 @@
+"""Hostile map files give one clear error line and exit 1 — never a traceback, a hang or markup.
+
+Regression tests for the crashes listed in issue #14 (deep nesting, integers beyond float range,
+an ``extra`` that is not a table, a YAML alias bomb, names with rich markup).
+"""
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from topotrack.errors import MapFileError, MapValidationError
+from topotrack.maps import load_map
+
+EXE = Path(sys.executable).parent / "topotrack"
+
+TWO_NODES = """name = "{name}"
+{extra}nodes = [ {{ name = "{a}", x = 0.0, y = 0.0 }}, {{ name = "K", x = {x}, y = 0.0 }} ]
+[[edges]]
+id = "T1"
+start = "{a}"
+end = "K"
+forward_weight = {w}
+backward_weight = 1.0
+"""
+
+
+def _toml(tmp_path, name="m", a="B", x="1.0", w="1.0", extra=""):
+    f = tmp_path / "m.toml"
+    f.write_text(TWO_NODES.format(name=name, a=a, x=x, w=w, extra=extra))
+    return f
+
+
+def _cli(*args, timeout=60):
+    t0 = time.perf_counter()
+    p = subprocess.run([str(EXE), *map(str, args)], capture_output=True, text=True, timeout=timeout,
+                       env={**os.environ, "TOPOTRACK_MEMORY": os.devnull})
+    return p, time.perf_counter() - t0
+
+
+@pytest.mark.parametrize("suffix", [".json", ".toml", ".yaml"])
+def test_nesting_deeper_than_the_parser_can_go_is_a_clear_error(tmp_path, suffix):
+    f = tmp_path / f"deep{suffix}"
+    deep = "[" * 100_000 + "]" * 100_000
+    f.write_text(deep if suffix == ".json" else f"name = 1\nnodes = {deep}\n" if suffix == ".toml"
+                 else f"name: d\nnodes: {deep}\n")
+    with pytest.raises(MapFileError, match="nested too deeply"):
+        load_map(f)
+    p, _ = _cli("map", "validate", f)
+    assert p.returncode == 1 and "Traceback" not in p.stderr
+    assert p.stderr.strip().splitlines() == [f"error: {f}: nested too deeply to read; a map is a few levels deep"]
+
+
+def test_integers_beyond_float_range_are_refused_by_name(tmp_path):
+    huge = "1" + "0" * 400
+    with pytest.raises(MapValidationError) as err:
+        load_map(_toml(tmp_path, x=huge, w=huge))
+    text = "\n".join(str(p) for p in err.value.problems)
+    assert "node 'K': x must be within float range" in text
+    assert "edge T1: forward_weight must be within float range" in text
+    assert len(text) < 2000  # the 400-digit value is shown cut short
+
+
+@pytest.mark.parametrize("where", ["map", "node", "edge"])
+def test_an_extra_that_is_not_a_table_is_refused(tmp_path, where):
+    f = tmp_path / "m.yaml"
+    data = {"name": "m", "nodes": [{"name": "B", "x": 0.0, "y": 0.0}, {"name": "K", "x": 1.0, "y": 0.0}],
+            "edges": [{"id": "T1", "start": "B", "end": "K", "forward_weight": 1.0, "backward_weight": 1.0}]}
+    target = {"map": data, "node": data["nodes"][1], "edge": data["edges"][0]}[where]
+    target["extra"] = 5
+    f.write_text(json.dumps(data))  # JSON is YAML
+    with pytest.raises(MapValidationError, match=r"extra must be a table \[got 5\]"):
+        load_map(f)
+
+
+def test_a_yaml_alias_bomb_is_refused_at_once(tmp_path):
+    lines = ['a: &a ["x","x","x","x","x","x","x","x","x"]']
+    for prev, k in zip("abcdefgh", "bcdefghi"):
+        lines.append(f"{k}: &{k} [" + ",".join([f"*{prev}"] * 9) + "]")
+    lines += ["name: *i", "nodes: []", "edges: []"]
+    f = tmp_path / "bomb.yaml"
+    f.write_text("\n".join(lines) + "\n")
+    assert f.stat().st_size < 400  # 9**9 strings in all
+    p, wall = _cli("map", "validate", f)
+    assert p.returncode == 1 and "Traceback" not in p.stderr
+    assert "holds far more items than its text spells out" in p.stderr
+    assert wall < 20
+
+
+def test_yaml_anchors_without_blow_up_still_load(tmp_path):
+    f = tmp_path / "anchors.yaml"
+    f.write_text("name: anchors\nnodes:\n  - &a {name: A, x: 0.0, y: 0.0}\n  - {name: B, x: 1.0, y: 0.0}\n"
+                 "edges:\n  - {id: T1, start: A, end: B, forward_weight: 1.0, backward_weight: 1.0}\n")
+    assert load_map(f).node("A").x == 0.0
+
+
+@pytest.mark.parametrize("command", [("plan", "{f}", "[bold]B", "K", "--no-memory"),
+                                     ("trajectory", "{f}", "[bold]B", "K"),
+                                     ("map", "show", "{f}")])
+def test_names_with_markup_print_as_written(tmp_path, command):
+    f = _toml(tmp_path, name="[/x]", a="[bold]B")
+    p, _ = _cli(*[c.format(f=f) for c in command])
+    assert p.returncode == 0, p.stderr
+    assert "Traceback" not in p.stderr
+    assert "[/x]" in p.stdout + p.stderr
+    if command[0] != "map":
+        assert "[bold]B" in p.stdout
