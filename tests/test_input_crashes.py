@@ -109,3 +109,28 @@ def test_names_with_markup_print_as_written(tmp_path, command):
     assert "[/x]" in p.stdout + p.stderr
     if command[0] != "map":
         assert "[bold]B" in p.stdout
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (("map", "show", "factory", "--png", "{tmp}"), "is a folder; give a file name"),
+    (("map", "show", "factory", "--png", "{tmp}/missing/x.png"), "folder {tmp}/missing does not exist"),
+    (("map", "show", "factory", "--png", "{tmp}/afile/x.png"), "{tmp}/afile is a file, not a folder"),
+    (("map", "export", "factory", "--toml", "{tmp}"), "is a folder; give a file name"),
+    (("trajectory", "factory", "B", "K", "--png", "{tmp}/missing/x.png"), "does not exist"),
+    (("reproduce", "--quick", "--only", "calibration", "--out", "{tmp}/afile"), "is a file, not a folder"),
+    (("reproduce", "--quick", "--noise-hold", "1e308", "--out", "{tmp}/r"), "noise_hold_s must be at most"),
+])
+def test_outputs_that_cannot_be_written_are_refused_before_any_work(tmp_path, args, message):
+    (tmp_path / "afile").write_text("x")
+    p, _ = _cli(*[a.format(tmp=tmp_path) for a in args])
+    assert p.returncode == 1 and "Traceback" not in p.stderr, p.stderr
+    assert p.stderr.strip().splitlines()[-1].startswith("error: ")
+    assert message.format(tmp=tmp_path) in p.stderr
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["afile"]  # nothing written
+
+
+def test_a_transport_with_an_unwritable_drawing_does_not_count_the_trip(tmp_path):
+    memory = tmp_path / "memory.sqlite3"
+    p, _ = _cli("run", "factory", "B", "K", "--memory", memory, "--png", tmp_path / "missing" / "x.png")
+    assert p.returncode == 1 and "does not exist" in p.stderr
+    assert not memory.exists()

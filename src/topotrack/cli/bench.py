@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from .common import err_console, fail, out_console, print_json, reports_errors
+from .common import check_output, err_console, fail, out_console, print_json, reports_errors
 
 
 @reports_errors
@@ -19,6 +19,7 @@ def bench_command(
                                                                   "(default: bench/RESULTS.md if that folder exists).")] = None,
 ) -> None:
     """Measure the simulator and planner against baselines run side by side (plain Python, rustworkx, networkx, scipy)."""
+    check_output(results, "--results")
     try:
         import networkx  # noqa: F401
         import rustworkx  # noqa: F401

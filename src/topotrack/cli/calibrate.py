@@ -12,7 +12,7 @@ import typer
 
 from ..errors import ProfileError
 from ..robot import DEFAULT_PROFILE
-from .common import err_console, out_console, print_json, reports_errors
+from .common import check_output, err_console, out_console, print_json, reports_errors
 
 
 def read_calibration_csv(path: Path) -> tuple[list[float], list[float]]:
@@ -46,6 +46,7 @@ def calibrate_command(
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
 ) -> None:
     """Fit ΔS = poly(ΔM) to your own sensor measurements and write it into a robot profile."""
+    check_output(out, "--out")
     from ..execution.perception import fit_line_calibration
     from ..robot import load_profile, profile_text
 

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from functools import wraps
+from pathlib import Path
 from typing import Any, TypeVar
 
 import typer
@@ -39,8 +41,35 @@ def reports_errors(func: F) -> F:
             raise fail(str(err)) from None
         except ValueError as err:  # bad option values that reached the library
             raise fail(str(err)) from None
+        except OSError as err:  # a file that could not be written after all (disk full, ...)
+            raise fail(f"{err.filename or 'output'}: {err.strerror or err}") from None
 
     return wrapper  # type: ignore[return-value]
+
+
+def check_output(path: Path | None, option: str, *, folder: bool = False) -> None:
+    """Refuse an output path that cannot be written, before any work is done: a file where a folder
+    is wanted (or the reverse), a missing parent folder, a folder without write permission."""
+    if path is None:
+        return
+    if folder:
+        if path.exists() and not path.is_dir():
+            raise fail(f"{option} {path}: is a file, not a folder")
+        parent = path if path.exists() else path.parent
+    else:
+        if path.is_dir():
+            raise fail(f"{option} {path}: is a folder; give a file name")
+        parent = path.parent
+    parent = parent if str(parent) else Path(".")
+    if not parent.is_dir():
+        if folder and not parent.exists() and parent.parent.is_dir():
+            parent = parent.parent  # the folder itself will be made
+        elif parent.exists():
+            raise fail(f"{option} {path}: {parent} is a file, not a folder")
+        else:
+            raise fail(f"{option} {path}: folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise fail(f"{option} {path}: cannot write in {parent} (permission denied)")
 
 
 def print_json(obj: Any) -> None:
@@ -51,7 +80,13 @@ def print_json(obj: Any) -> None:
 @contextmanager
 def leg_progress(title: str) -> Iterator[Callable[[str, float], None]]:
     """A progress bar on stderr for a mission: yields the ``progress(leg, fraction)`` callback."""
-    from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
+    from rich.progress import (
+        BarColumn,
+        Progress,
+        TaskProgressColumn,
+        TextColumn,
+        TimeElapsedColumn,
+    )
 
     with Progress(TextColumn("{task.description}"), BarColumn(), TaskProgressColumn(), TimeElapsedColumn(),
                   console=err_console, transient=True) as bar:

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from .common import err_console, out_console, print_json, reports_errors
+from .common import check_output, err_console, out_console, print_json, reports_errors
 
 map_app = typer.Typer(help="Show, check and convert topological maps.", no_args_is_help=True)
 
@@ -50,7 +50,9 @@ def show(
     from ..maps import load_map
     from ..plotting.maps import draw_map, save_map_png
 
+    check_output(png, "--png")
     m = load_map(map_)
+    check_output(png or Path(f"{m.name}.png"), "--png")
     path = save_map_png(draw_map(m, weights=not no_weights), png or Path(f"{m.name}.png"))
     err_console.print(f"{m.name}: {len(m.nodes)} nodes, {len(m.edges)} edges -> {path}")
     out_console.print(str(path))
@@ -84,6 +86,8 @@ def export(
     toml: Annotated[Path | None, typer.Option("--toml", help="Write the human format as TOML.")] = None,
 ) -> None:
     """Write a map in other formats (any combination of --geojson, --yaml, --toml)."""
+    for path, option in ((geojson, "--geojson"), (yaml, "--yaml"), (toml, "--toml")):
+        check_output(path, option)
     from ..maps import dumps_geojson, dumps_toml, dumps_yaml, load_map
 
     targets = [(p, f) for p, f in ((geojson, dumps_geojson), (yaml, dumps_yaml), (toml, dumps_toml)) if p]

@@ -10,7 +10,7 @@ import typer
 
 from ..missions.options import MissionOptions
 from ..robot import DEFAULT_PROFILE
-from .common import err_console, leg_progress, out_console, print_json, reports_errors, split_list
+from .common import check_output, err_console, leg_progress, out_console, print_json, reports_errors, split_list
 
 # the defaults are the library's (MissionOptions, its SimConfig and weight table), not repeated here
 _D = MissionOptions()
@@ -95,6 +95,8 @@ def run_command(
     png: Png = None, gif: Gif = None, json_out: Json = False,
 ) -> None:
     """Transport: plan START→GOAL, drive it with the schema controller, re-plan around obstacles."""
+    check_output(png, "--png")
+    check_output(gif, "--gif")
     from ..maps import load_map
     from ..planning.memory import RouteMemory
     from ..robot import load_profile
@@ -126,6 +128,8 @@ def inspect_command(
     png: Png = None, gif: Gif = None, json_out: Json = False,
 ) -> None:
     """Inspection: drive a given tour on dense control points (an obstructed edge is detoured)."""
+    check_output(png, "--png")
+    check_output(gif, "--gif")
     from ..maps import load_map
     from ..robot import load_profile
     from ..missions import parse_obstacles, run_inspection

@@ -13,7 +13,7 @@ from typing import Annotated, Any
 
 import typer
 
-from .common import err_console, fail, out_console, reports_errors, split_list
+from .common import check_output, err_console, fail, out_console, reports_errors, split_list
 
 #: rough relative cost, to hand the long experiments to the workers first
 _COST = {"gain-sweep": 9, "weight-sweep": 9, "sensitivity": 8, "rose": 7, "inspection": 5, "transport": 4,
@@ -48,6 +48,7 @@ def reproduce_command(
                                                                    "(the thesis does not say).")] = 0.05,
 ) -> None:
     """Rerun the thesis' experiments with many seeds; write a report comparing them with the thesis."""
+    check_output(out, "--out", folder=True)
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from .. import __version__

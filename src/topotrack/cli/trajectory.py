@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from ..robot import DEFAULT_PROFILE
-from .common import err_console, out_console, print_json, reports_errors
+from .common import check_output, err_console, out_console, print_json, reports_errors
 
 
 @reports_errors
@@ -30,6 +30,7 @@ def trajectory_command(
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
 ) -> None:
     """Plan START→GOAL and turn its waypoints into one circular arc each, with wheel speeds."""
+    check_output(png, "--png")
     from ..maps import load_map
     from ..maps.track import track_network
     from ..planning.routes import plan_route

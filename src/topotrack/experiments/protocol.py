@@ -15,7 +15,7 @@ from ..maps.track import TrackPath, track_network
 from ..planning.routes import plan_route
 from ..planning.trajectory import TrajectoryPlan, plan_trajectory
 from ..planning.waypoints import route_waypoints
-from ..simulation.params import FAULTS, SimConfig
+from ..simulation.params import FAULTS, FaultModel, SimConfig
 
 __all__ = ["LEFT_TRACK_M", "FACTORY_TOUR", "ReproduceConfig", "idealised_config", "realistic_config", "MODES_TEXT",
            "trace", "track_xy", "start_heading", "test_track", "finding", "config_dict", "sensor_lead_text"]
@@ -57,6 +57,7 @@ class ReproduceConfig:
             raise ValueError(f"seeds must be distinct [got {list(self.seeds)}]")
         if not (math.isfinite(self.noise_hold_s) and self.noise_hold_s > 0):
             raise ValueError(f"the fault noise hold time must be a positive number of seconds [got {self.noise_hold_s!r}]")
+        FaultModel(noise_hold_s=self.noise_hold_s)  # its own bounds, before anything runs
 
     def fault(self, name: str):
         return replace(FAULTS[name], noise_hold_s=self.noise_hold_s)

@@ -85,6 +85,10 @@ class SimConfig:
             raise ValueError(f"dt_s must be in (0, 0.01] s [got {self.dt_s!r}]")
 
 
+#: the longest noise hold or time to a stuck wheel [s]: a day, longer than any run (and countable in steps)
+MAX_FAULT_TIME_S = 86_400.0
+
+
 @dataclass(frozen=True)
 class FaultModel:
     """Motor faults (thesis section 4.6) and user-defined ones.
@@ -110,6 +114,10 @@ class FaultModel:
 
     def __post_init__(self) -> None:
         _check_nonneg(self, "noise_amp_m_s", "noise_hold_s", "slip_left", "slip_right", "stuck_after_s")
+        for name in ("noise_hold_s", "stuck_after_s"):
+            if getattr(self, name) > MAX_FAULT_TIME_S:
+                raise ValueError(f"FaultModel.{name} must be at most {MAX_FAULT_TIME_S:g} s (longer than any run) "
+                                 f"[got {getattr(self, name)!r}]")
         _check_choice("stuck", self.stuck, ("none", "left", "right"))
         for name in ("bias_left_m_s", "bias_right_m_s"):
             if not math.isfinite(getattr(self, name)):
