@@ -7,9 +7,12 @@ built-in one: ``MapError`` is a ``ValueError``, ``NoRouteError`` a
 
 from __future__ import annotations
 
+import reprlib
 from collections.abc import Iterable, Sequence
+from typing import Any
 
 __all__ = [
+    "shown",
     "TopotrackError",
     "MapError",
     "MapFileError",
@@ -115,3 +118,18 @@ class WaypointError(TopotrackError, ValueError):
 
 class MapWarning(UserWarning):
     """A map is usable but something in it is probably not what the author meant."""
+
+
+_SHOWN = reprlib.Repr()
+_SHOWN.maxstring, _SHOWN.maxother, _SHOWN.maxlist, _SHOWN.maxdict, _SHOWN.maxlevel = 80, 80, 6, 6, 3
+_SHOWN.maxlong = 40
+
+
+def shown(v: Any) -> str:
+    """A value as an error message quotes it: its repr, cut short (a file can hold huge or deeply
+    nested values, e.g. a YAML alias bomb, whose full repr would not fit in memory).
+
+    >>> shown(10**100)
+    '1000000000000000...0000000000000000'
+    """
+    return _SHOWN.repr(v)

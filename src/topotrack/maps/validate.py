@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import difflib
 import math
-import reprlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
+
+from ..errors import shown
 
 __all__ = [
     "Problem",
@@ -81,17 +82,6 @@ def _finite(v: Any) -> bool:
         return math.isfinite(v)
     except OverflowError:
         return False
-
-
-_SHOWN = reprlib.Repr()
-_SHOWN.maxstring, _SHOWN.maxother, _SHOWN.maxlist, _SHOWN.maxdict, _SHOWN.maxlevel = 80, 80, 6, 6, 3
-_SHOWN.maxlong = 40
-
-
-def shown(v: Any) -> str:
-    """A value as an error message quotes it: its repr, cut short (a file can hold huge or deeply
-    nested values, e.g. a YAML alias bomb, whose full repr would not fit in memory)."""
-    return _SHOWN.repr(v)
 
 
 def _extra(c: _Collector, item: str, table: Mapping[str, Any]) -> dict[str, Any]:
