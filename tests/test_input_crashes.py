@@ -134,3 +134,12 @@ def test_a_transport_with_an_unwritable_drawing_does_not_count_the_trip(tmp_path
     p, _ = _cli("run", "factory", "B", "K", "--memory", memory, "--png", tmp_path / "missing" / "x.png")
     assert p.returncode == 1 and "does not exist" in p.stderr
     assert not memory.exists()
+
+
+def test_map_warnings_print_as_lines_like_map_validate(tmp_path):
+    f = tmp_path / "iso.toml"
+    f.write_text(TWO_NODES.format(name="iso", a="B", x="1.0", w="1.0", extra="").replace(
+        '{ name = "K", x = 1.0, y = 0.0 } ]', '{ name = "K", x = 1.0, y = 0.0 }, { name = "C", x = 5.0, y = 5.0 } ]'))
+    p, _ = _cli("plan", f, "B", "K", "--no-memory")
+    assert p.returncode == 0, p.stderr
+    assert p.stderr.strip().splitlines() == [f"warning: {f}: node 'C': no edge reaches this node"]

@@ -24,6 +24,24 @@ err_console = Console(stderr=True, highlight=False, soft_wrap=True, markup=False
 out_console = Console(highlight=False, soft_wrap=True, markup=False)
 
 
+def show_map_warnings() -> None:
+    """Print map warnings as ``warning: FILE: ITEM: message`` lines on stderr, as ``map validate``
+    does, instead of Python's warning format with a source path and a code line."""
+    import warnings
+
+    from ..errors import MapWarning
+
+    default = warnings.showwarning
+
+    def show(message: Any, category: type, filename: str, lineno: int, file: Any = None, line: Any = None) -> None:
+        if issubclass(category, MapWarning):
+            err_console.print(str(message))
+        else:
+            default(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
+
+
 def fail(message: str, code: int = 1) -> typer.Exit:
     # the message is plain text: "[got 0.2]" must print as written, not be taken for markup
     err_console.print(f"[bold red]error:[/] {escape(message)}", markup=True, highlight=False)

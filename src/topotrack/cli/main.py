@@ -9,6 +9,7 @@ from typing import Annotated
 
 import typer
 
+from .common import show_map_warnings
 from .maps import map_app, maps_command
 from .plan import memory_app, plan_command
 from .trajectory import trajectory_command
@@ -57,4 +58,5 @@ app.command("reproduce")(reproduce_command)
 
 
 def main() -> None:
+    show_map_warnings()
     app()
