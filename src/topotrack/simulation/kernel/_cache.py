@@ -6,7 +6,8 @@ function of the kernel package is therefore cached in a directory named after a 
 package's sources, so an edit to any of them compiles the whole kernel afresh.
 
 The base directory is ``$TOPOTRACK_CACHE_DIR`` if set, else ``$NUMBA_CACHE_DIR/topotrack`` if
-numba was told where to cache, else the user cache folder (``platformdirs``).
+numba was told where to cache, else the user cache folder (``platformdirs``). Where that folder
+cannot be written, numba's own cache locations apply.
 """
 
 from __future__ import annotations
@@ -49,6 +50,14 @@ def keyed_cache(package_dir: Path) -> Iterator[Path]:
     from numba.core import config
 
     path = cache_dir(package_dir)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        usable = os.access(path, os.W_OK | os.X_OK)
+    except OSError:
+        usable = False
+    if not usable:  # no writable cache folder: numba's own choice (it warns and compiles every time)
+        yield path
+        return
     old = config.CACHE_DIR
     config.CACHE_DIR = str(path)
     try:
