@@ -110,10 +110,10 @@ def test_names_with_markup_print_as_written(tmp_path, command):
 
 @pytest.mark.parametrize(("args", "message"), [
     (("map", "show", "factory", "--png", "{tmp}"), "is a folder; give a file name"),
-    (("map", "show", "factory", "--png", "{tmp}/missing/x.png"), "folder {tmp}/missing does not exist"),
+    (("map", "show", "factory", "--png", "{tmp}/afile/sub/x.png"), "{tmp}/afile is a file, not a folder"),
     (("map", "show", "factory", "--png", "{tmp}/afile/x.png"), "{tmp}/afile is a file, not a folder"),
     (("map", "export", "factory", "--toml", "{tmp}"), "is a folder; give a file name"),
-    (("trajectory", "factory", "B", "K", "--png", "{tmp}/missing/x.png"), "does not exist"),
+    (("trajectory", "factory", "B", "K", "--png", "{tmp}/afile/x.png"), "is a file, not a folder"),
     (("reproduce", "--quick", "--only", "calibration", "--out", "{tmp}/afile"), "is a file, not a folder"),
     (("reproduce", "--quick", "--noise-hold", "1e308", "--out", "{tmp}/r"), "noise_hold_s must be at most"),
 ])
@@ -128,8 +128,9 @@ def test_outputs_that_cannot_be_written_are_refused_before_any_work(tmp_path, ar
 
 def test_a_transport_with_an_unwritable_drawing_does_not_count_the_trip(tmp_path):
     memory = tmp_path / "memory.sqlite3"
-    p, _ = _cli("run", "factory", "B", "K", "--memory", memory, "--png", tmp_path / "missing" / "x.png")
-    assert p.returncode == 1 and "does not exist" in p.stderr
+    (tmp_path / "afile").write_text("x")
+    p, _ = _cli("run", "factory", "B", "K", "--memory", memory, "--png", tmp_path / "afile" / "x.png")
+    assert p.returncode == 1 and "is a file, not a folder" in p.stderr
     assert not memory.exists()
 
 
@@ -140,3 +141,26 @@ def test_map_warnings_print_as_lines_like_map_validate(tmp_path):
     p, _ = _cli("plan", f, "B", "K", "--no-memory")
     assert p.returncode == 0, p.stderr
     assert p.stderr.strip().splitlines() == [f"warning: {f}: node 'C': no edge reaches this node"]
+
+
+def test_map_show_png_names_the_file_it_wrote(tmp_path):
+    p, _ = _cli("map", "show", "factory", "--png", tmp_path / "new" / "drawing")
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == str(tmp_path / "new" / "drawing.png")
+    assert (tmp_path / "new" / "drawing.png").exists()
+
+
+def test_an_unknown_avoided_edge_is_refused_even_when_the_memory_has_the_trip(tmp_path):
+    memory = tmp_path / "memory.sqlite3"
+    for _ in range(2):
+        p, _ = _cli("plan", "factory", "B", "K", "--memory", memory)
+        assert p.returncode == 0, p.stderr
+    p, _ = _cli("plan", "factory", "B", "K", "--memory", memory, "--avoid", "T99")
+    assert p.returncode == 1 and "T99" in p.stderr and "Traceback" not in p.stderr
+
+
+@pytest.mark.parametrize("weights", ["0,0", "1e308,1e308", "nan,0.2", "-0.1,1"])
+def test_free_path_weights_outside_the_thesis_range_are_refused(weights):
+    p, _ = _cli("run", "factory", "B", "K", "--no-memory", "--weights", weights, "--json")
+    assert p.returncode == 2 and "--weights" in p.stderr and "Traceback" not in p.stderr
+    assert p.stdout == ""

@@ -67,25 +67,19 @@ def reports_errors(func: F) -> F:
 
 def check_output(path: Path | None, option: str, *, folder: bool = False) -> None:
     """Refuse an output path that cannot be written, before any work is done: a file where a folder
-    is wanted (or the reverse), a missing parent folder, a folder without write permission."""
+    is wanted (or the reverse), a file in the way of its folder, a folder without write permission.
+    Missing folders are fine: they are made when the output is written."""
     if path is None:
         return
-    if folder:
-        if path.exists() and not path.is_dir():
-            raise fail(f"{option} {path}: is a file, not a folder")
-        parent = path if path.exists() else path.parent
-    else:
-        if path.is_dir():
-            raise fail(f"{option} {path}: is a folder; give a file name")
-        parent = path.parent
-    parent = parent if str(parent) else Path(".")
+    if folder and path.exists() and not path.is_dir():
+        raise fail(f"{option} {path}: is a file, not a folder")
+    if not folder and path.is_dir():
+        raise fail(f"{option} {path}: is a folder; give a file name")
+    parent = path if folder else path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
     if not parent.is_dir():
-        if folder and not parent.exists() and parent.parent.is_dir():
-            parent = parent.parent  # the folder itself will be made
-        elif parent.exists():
-            raise fail(f"{option} {path}: {parent} is a file, not a folder")
-        else:
-            raise fail(f"{option} {path}: folder {parent} does not exist")
+        raise fail(f"{option} {path}: {parent} is a file, not a folder")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise fail(f"{option} {path}: cannot write in {parent} (permission denied)")
 

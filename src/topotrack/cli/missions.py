@@ -49,6 +49,10 @@ def _options(faults, mode, kr, weights, precision, corners, offset, record):
         pg, pl = (float(v) for v in weights.split(","))
     except ValueError:
         raise typer.BadParameter(f"{weights!r} is not two numbers P_goal,P_line", param_hint="--weights") from None
+    if not (0.0 <= pg <= 1.0 and 0.0 <= pl <= 1.0) or pg + pl == 0.0:
+        # the thesis' weights are shares in [0, 1] (Table 4.6, Fig. 4.21-4.26); both 0: the robot never moves
+        raise typer.BadParameter(f"{weights!r}: P_goal and P_line must be in [0, 1] and not both 0",
+                                 param_hint="--weights")
     return MissionOptions(precision=precision, corners=corners, faults=faults, k_r=kr,
                           weights=SchemaWeights.free_path(pg, pl),
                           sim=replace(MISSION_SIM, mode=mode, offset_source=offset, record_every_s=record))

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import RouteMemoryError
+from .graph import blocked_set
 from .routes import Route, RouteEdge, plan_route, route_cost
 
 if TYPE_CHECKING:
@@ -259,11 +260,12 @@ def plan(
 ) -> Route:
     """Plan a trip as the robot does: the route memory first, Dijkstra otherwise; the use is recorded.
 
-    With ``memory=None`` this is :func:`~topotrack.planning.routes.plan_route`. Start and goal
-    are checked against the map before the memory is consulted.
+    With ``memory=None`` this is :func:`~topotrack.planning.routes.plan_route`. Start, goal and
+    the blocked edges are checked against the map before the memory is consulted.
     """
     blocked = tuple(blocked)
     m.node(start), m.node(goal)
+    blocked_set(m, blocked)  # an unknown id is an error whether or not the memory has the trip
     route = memory.lookup(m, start, goal, blocked) if memory is not None else None
     if route is None:
         route = plan_route(m, start, goal, blocked=blocked, tie_break=tie_break)

@@ -111,8 +111,10 @@ def draw_map(
 
 
 def save_map_png(fig: Figure, path: str | Path, dpi: int = 150) -> Path:
-    """Write a figure to ``path`` as PNG."""
+    """Write a figure to ``path`` as PNG (``.png`` added to a name without a suffix); returns the path written."""
     path = Path(path)
+    if not path.suffix:
+        path = path.with_suffix(".png")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
     return path
