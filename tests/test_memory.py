@@ -175,3 +175,49 @@ def test_default_path_follows_the_environment(tmp_path, monkeypatch):
     with RouteMemory() as mem:
         assert mem.path == tmp_path / "x" / "mem.sqlite3"
     assert mem.path.exists()
+
+
+def _sqlite(path, *statements):
+    conn = sqlite3.connect(path)
+    for st in statements:
+        conn.execute(st)
+    conn.commit()
+    conn.close()
+
+
+@pytest.mark.parametrize("statements", [("CREATE VIEW v AS SELECT 1",), ("PRAGMA user_version = 7",)])
+def test_another_programs_nearly_empty_database_is_not_adopted(tmp_path, statements):
+    f = tmp_path / "other.sqlite3"
+    _sqlite(f, *statements)
+    before = f.read_bytes()
+    with pytest.raises(RouteMemoryError, match="another program's SQLite database"):
+        RouteMemory(f)
+    assert f.read_bytes() == before
+
+
+@pytest.mark.parametrize(("damage", "message"), [
+    ("DELETE FROM meta", "no 'week' entry in meta"),
+    ("ALTER TABLE routes DROP COLUMN last_used", "routes columns missing: last_used"),
+])
+def test_a_route_memory_missing_its_parts_is_called_damaged(tmp_path, damage, message):
+    f = tmp_path / "m.sqlite3"
+    RouteMemory(f).close()
+    _sqlite(f, damage)
+    with pytest.raises(RouteMemoryError, match=message):
+        RouteMemory(f)
+
+
+def test_a_locked_route_memory_says_so(tmp_path, monkeypatch):
+    from topotrack.planning import memory as mem
+
+    f = tmp_path / "m.sqlite3"
+    RouteMemory(f).close()
+    holder = sqlite3.connect(f, isolation_level=None)
+    holder.execute("BEGIN EXCLUSIVE")
+    monkeypatch.setattr(mem, "LOCK_TIMEOUT_S", 0.2)
+    try:
+        with pytest.raises(RouteMemoryError, match="is locked by another process"):
+            RouteMemory(f)
+    finally:
+        holder.execute("ROLLBACK")
+        holder.close()

@@ -43,6 +43,10 @@ __all__ = ["RouteMemory", "default_memory_path", "plan", "TABLE_SIZE", "CANDIDAT
 
 TABLE_SIZE = 10
 CANDIDATES = 3
+#: how long a process waits for another one's lock on the file [s]
+LOCK_TIMEOUT_S = 30.0
+_ROUTE_COLUMNS = {"id", "map", "fingerprint", "start", "goal", "nodes", "edges", "in_table", "weekly_uses",
+                  "week_uses", "total_uses", "last_used"}
 _APPLICATION_ID = 0x54545231  # "TTR1"
 _SCHEMA_VERSION = 1
 _SCHEMA = """
@@ -109,7 +113,7 @@ class RouteMemory:
             except OSError as err:
                 raise self._fail("cannot create its folder", err) from err
         try:
-            conn = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
+            conn = sqlite3.connect(self.path, timeout=LOCK_TIMEOUT_S, isolation_level=None)
         except sqlite3.Error as err:
             raise self._fail("cannot be opened", err) from err
         try:
@@ -123,7 +127,10 @@ class RouteMemory:
                 check = conn.execute("PRAGMA quick_check").fetchone()[0]
                 if check != "ok" or not {"meta", "routes"} <= tables:
                     raise self._fail(f"is a damaged route memory ({check})")
-            elif app_id == 0 and not tables:
+                self._check_schema(conn)
+            elif (app_id == 0 and conn.execute("PRAGMA user_version").fetchone()[0] == 0
+                  and not conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()[0]):
+                # an empty database (a new file): nothing in it, not even a view or a version mark
                 conn.execute("BEGIN IMMEDIATE")
                 if conn.execute("PRAGMA application_id").fetchone()[0] == 0:  # nobody raced us
                     for statement in _SCHEMA.split(";"):  # executescript would commit early
@@ -136,6 +143,12 @@ class RouteMemory:
             else:
                 what = "another program's SQLite database" if existed else "not a route memory"
                 raise self._fail(f"is {what}, not a topotrack route memory")
+        except sqlite3.OperationalError as err:
+            conn.close()
+            if "locked" in str(err):
+                raise self._fail(f"is locked by another process (waited {LOCK_TIMEOUT_S:g} s); try again",
+                                 err) from err
+            raise self._fail("cannot be read or written", err) from err
         except sqlite3.DatabaseError as err:
             conn.close()
             raise self._fail("is not a topotrack route memory (not an SQLite database, or damaged)", err) from err
@@ -143,6 +156,15 @@ class RouteMemory:
             conn.close()
             raise
         return conn
+
+    def _check_schema(self, conn: sqlite3.Connection) -> None:
+        """A route memory of our schema: its ``routes`` columns and the ``meta`` row of the week."""
+        columns = {r[1] for r in conn.execute("PRAGMA table_info(routes)")}
+        if columns != _ROUTE_COLUMNS:
+            missing = ", ".join(sorted(_ROUTE_COLUMNS - columns)) or "none"
+            raise self._fail(f"is a damaged route memory (routes columns missing: {missing})")
+        if conn.execute("SELECT value FROM meta WHERE key = 'week'").fetchone() is None:
+            raise self._fail("is a damaged route memory (no 'week' entry in meta)")
 
     def close(self) -> None:
         self._conn.close()
@@ -163,11 +185,15 @@ class RouteMemory:
         try:
             self._roll_over(c)
             yield c
-        except BaseException:
-            c.execute("ROLLBACK")
-            raise
-        else:
             c.execute("COMMIT")
+        except sqlite3.Error as err:  # e.g. a read-only file or folder, a full disk
+            if c.in_transaction:
+                c.execute("ROLLBACK")
+            raise self._fail("cannot be written", err) from err
+        except BaseException:
+            if c.in_transaction:
+                c.execute("ROLLBACK")
+            raise
 
     # -- the table ----------------------------------------------------------------------
     def _roll_over(self, c: sqlite3.Connection) -> None:
