@@ -164,3 +164,17 @@ def test_free_path_weights_outside_the_thesis_range_are_refused(weights):
     p, _ = _cli("run", "factory", "B", "K", "--no-memory", "--weights", weights, "--json")
     assert p.returncode == 2 and "--weights" in p.stderr and "Traceback" not in p.stderr
     assert p.stdout == ""
+
+
+@pytest.mark.parametrize(("x", "w", "message"), [
+    ("1.0", "1e308", "forward_weight must be within ±1e+09"),
+    ("1e300", "1.0", "x must be within ±1e+06 m"),
+    ("1e-300", "1.0", "a step shorter than 1 µm"),
+])
+def test_maps_out_of_the_declared_range_are_refused_by_name(tmp_path, x, w, message):
+    with pytest.raises(MapValidationError, match=message):
+        load_map(_toml(tmp_path, x=x, w=w))
+
+
+def test_a_map_at_the_edge_of_the_range_loads(tmp_path):
+    assert load_map(_toml(tmp_path, x="1e6", w="1e9")).edge("T1").forward_weight == 1e9

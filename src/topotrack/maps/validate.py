@@ -11,10 +11,12 @@ from __future__ import annotations
 import difflib
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any
 
 from ..errors import shown
+from .checks import (END_TOLERANCE_M, MAX_COORDINATE_M, MAX_DIFFICULTY, MAX_TURN_AT_CONTROL_POINT_DEG, MAX_WEIGHT,
+                     MIN_STEP_M, Collector, Keys, Problem, check_track_shape, extra_table, fmt_point, is_table, number,
+                     points)
 
 __all__ = [
     "Problem",
@@ -22,172 +24,19 @@ __all__ = [
     "END_TOLERANCE_M",
     "MAX_TURN_AT_CONTROL_POINT_DEG",
     "MAX_DIFFICULTY",
+    "MAX_COORDINATE_M",
+    "MAX_WEIGHT",
+    "MIN_STEP_M",
 ]
 
-#: A track's first/last control point may lie this far from its node [m] (printed-table rounding).
-END_TOLERANCE_M = 1e-3
-#: A smooth track turns less than this between consecutive control-point chords [deg];
-#: more means points out of order, a mistyped point, or a corner that needs a node.
-MAX_TURN_AT_CONTROL_POINT_DEG = 60.0
-#: Largest difficulty φ of eq. 3.2 (thesis: φ ∈ [0, 0.5]); above it is a warning.
-MAX_DIFFICULTY = 0.5
-
-
-class _Keys(tuple):
-    """The keys a table may have, in order, and as a set (``.set``) for a quick check."""
-
-    set: frozenset[str]
-
-    def __new__(cls, *keys: str) -> _Keys:
-        self = super().__new__(cls, keys)
-        self.set = frozenset(keys)
-        return self
-
-
-_MAP_KEYS = _Keys("name", "description", "source", "corrections", "nodes", "edges", "extra")
-_NODE_KEYS = _Keys("name", "x", "y", "extra")
-_EDGE_KEYS = _Keys(
+_MAP_KEYS = Keys("name", "description", "source", "corrections", "nodes", "edges", "extra")
+_NODE_KEYS = Keys("name", "x", "y", "extra")
+_EDGE_KEYS = Keys(
     "id", "start", "end", "forward_weight", "backward_weight", "difficulty", "preferred",
     "one_way", "points", "extra",
 )
-_CORRECTION_KEYS = _Keys("item", "table", "printed", "used", "why")
+_CORRECTION_KEYS = Keys("item", "table", "printed", "used", "why")
 _PREFERRED = ("forward", "backward", "none")
-
-
-@dataclass(frozen=True)
-class Problem:
-    """One thing wrong with a map: ``severity`` is ``"error"`` or ``"warning"``."""
-
-    severity: str
-    source: str
-    item: str
-    message: str
-
-    def __str__(self) -> str:
-        return f"{self.severity}: {self.source}: {self.item}: {self.message}"
-
-
-def _is_number(v: Any) -> bool:
-    t = type(v)
-    return t is float or t is int or (isinstance(v, (int, float)) and not isinstance(v, bool))
-
-
-def _is_table(v: Any) -> bool:
-    return type(v) is dict or isinstance(v, Mapping)
-
-
-def _finite(v: Any) -> bool:
-    """A number that is a finite float (an integer beyond float range is not)."""
-    try:
-        return math.isfinite(v)
-    except OverflowError:
-        return False
-
-
-def _extra(c: _Collector, item: str, table: Mapping[str, Any]) -> dict[str, Any]:
-    """A table's free-form ``extra`` table (``{}`` if absent; an error if it is not a table)."""
-    extra = table.get("extra", {})
-    if not _is_table(extra):
-        c.error(item, f"extra must be a table [got {shown(extra)}]")
-        return {}
-    return dict(extra)
-
-
-def _fmt(p: tuple[float, float]) -> str:
-    return f"({p[0]:g}, {p[1]:g})"
-
-
-class _Collector:
-    def __init__(self, source: str):
-        self.source = source
-        self.problems: list[Problem] = []
-
-    def error(self, item: str, message: str) -> None:
-        self.problems.append(Problem("error", self.source, item, message))
-
-    def warning(self, item: str, message: str) -> None:
-        self.problems.append(Problem("warning", self.source, item, message))
-
-    def unknown_keys(self, item: str, table: Mapping[str, Any], known: _Keys) -> None:
-        if known.set.issuperset(table):
-            return
-        for key in table:
-            if key not in known:
-                close = difflib.get_close_matches(str(key), known, n=1)
-                hint = f"; did you mean {close[0]!r}?" if close else f" (known: {', '.join(known)})"
-                self.error(item, f"unknown key {key!r}{hint}")
-
-
-def _number(c: _Collector, item: str, table: Mapping[str, Any], key: str, *, nonneg: bool = False) -> float | None:
-    v = table.get(key)
-    if (type(v) is float or type(v) is int) and _finite(v) and not (nonneg and v < 0):
-        return float(v)  # the common case, decided at once
-    if v is None:
-        c.error(item, f"missing {key!r}")
-        return None
-    if not _is_number(v):
-        c.error(item, f"{key} must be a number [got {shown(v)}]")
-        return None
-    if not _finite(v):
-        c.error(item, f"{key} must be finite [got {shown(v)}]" if isinstance(v, float) else
-                f"{key} must be within float range, about ±1.8e308 [got {shown(v)}]")
-        return None
-    if nonneg and v < 0:
-        c.error(item, f"{key} must not be negative [got {shown(v)}]")
-        return None
-    return float(v)
-
-
-def _points(c: _Collector, item: str, raw: Any) -> list[tuple[float, float]] | None:
-    if not isinstance(raw, list):
-        c.error(item, f"points must be a list of [x, y] pairs [got {type(raw).__name__}]")
-        return None
-    pts: list[tuple[float, float]] = []
-    ok = True
-    for k, p in enumerate(raw, start=1):
-        if not (isinstance(p, (list, tuple)) and len(p) == 2 and all(_is_number(v) for v in p)):
-            c.error(f"{item} point {k}", f"must be an [x, y] pair of numbers [got {shown(p)}]")
-            ok = False
-        elif not all(_finite(v) for v in p):
-            c.error(f"{item} point {k}", f"coordinates must be finite and within float range [got {shown(p)}]")
-            ok = False
-        else:
-            pts.append((float(p[0]), float(p[1])))
-    if not ok:
-        return None
-    if len(pts) < 2:
-        c.error(item, f"a track needs at least two control points [got {len(pts)}]")
-        return None
-    return pts
-
-
-def _check_track_shape(c: _Collector, item: str, pts: list[tuple[float, float]]) -> None:
-    if len(pts) == 2 and pts[0] != pts[1]:
-        return  # one chord: nothing can turn
-    headings: list[float | None] = []
-    for k in range(len(pts) - 1):
-        dx, dy = pts[k + 1][0] - pts[k][0], pts[k + 1][1] - pts[k][1]
-        if math.hypot(dx, dy) == 0.0:
-            c.error(f"{item} point {k + 2}", f"repeats point {k + 1} {_fmt(pts[k])} (zero-length step)")
-            headings.append(None)
-        else:
-            headings.append(math.atan2(dy, dx))
-    for k in range(1, len(headings)):
-        h0, h1 = headings[k - 1], headings[k]
-        if h0 is None or h1 is None:
-            continue
-        turn = math.degrees((h1 - h0 + math.pi) % (2 * math.pi) - math.pi)
-        if abs(turn) > MAX_TURN_AT_CONTROL_POINT_DEG:
-            what = (
-                "the track goes back on itself: points out of order or mistyped"
-                if abs(turn) > 90
-                else "a kink: a mistyped point, or a corner that should be a node"
-            )
-            c.error(
-                f"{item} point {k + 1}",
-                f"the track turns {turn:+.1f}° at {_fmt(pts[k])} (more than "
-                f"{MAX_TURN_AT_CONTROL_POINT_DEG:g}° between control points): {what}",
-            )
 
 
 def check_map_data(data: Any, source: str) -> tuple[list[Problem], dict[str, Any] | None]:
@@ -196,8 +45,8 @@ def check_map_data(data: Any, source: str) -> tuple[list[Problem], dict[str, Any
     Returns every problem found and, when there is no error, the normalised data
     (weights computed from ``difficulty`` where given, points as float pairs).
     """
-    c = _Collector(source)
-    if not _is_table(data):
+    c = Collector(source)
+    if not is_table(data):
         c.error("map", f"must be a table of name, nodes and edges [got {type(data).__name__}]")
         return c.problems, None
     out = _check_header(c, data)
@@ -221,7 +70,7 @@ def check_map_data(data: Any, source: str) -> tuple[list[Problem], dict[str, Any
     return c.problems, out
 
 
-def _check_header(c: _Collector, data: Mapping[str, Any]) -> dict[str, Any]:
+def _check_header(c: Collector, data: Mapping[str, Any]) -> dict[str, Any]:
     """The map's own keys: name, description, source, extra; the normalised map without its items."""
     c.unknown_keys("map", data, _MAP_KEYS)
     name = data.get("name")
@@ -231,7 +80,7 @@ def _check_header(c: _Collector, data: Mapping[str, Any]) -> dict[str, Any]:
         "name": name,
         "description": data.get("description", ""),
         "source": data.get("source", ""),
-        "extra": _extra(c, "map", data),
+        "extra": extra_table(c, "map", data),
         "corrections": [],
         "nodes": [],
         "edges": [],
@@ -242,7 +91,7 @@ def _check_header(c: _Collector, data: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _check_corrections(c: _Collector, corrections: Any) -> list[dict[str, Any]]:
+def _check_corrections(c: Collector, corrections: Any) -> list[dict[str, Any]]:
     """The ``[[corrections]]`` list (item, table, printed, used, why), normalised."""
     out: list[dict[str, Any]] = []
     if not isinstance(corrections, list):
@@ -250,7 +99,7 @@ def _check_corrections(c: _Collector, corrections: Any) -> list[dict[str, Any]]:
         return out
     for k, corr in enumerate(corrections, start=1):
         item = f"correction {k}"
-        if not _is_table(corr):
+        if not is_table(corr):
             c.error(item, f"must be a table [got {shown(corr)}]")
             continue
         c.unknown_keys(item, corr, _CORRECTION_KEYS)
@@ -261,7 +110,7 @@ def _check_corrections(c: _Collector, corrections: Any) -> list[dict[str, Any]]:
     return out
 
 
-def _check_nodes(c: _Collector, nodes_raw: Any, out: list[dict[str, Any]]) -> dict[str, tuple[float, float] | None]:
+def _check_nodes(c: Collector, nodes_raw: Any, out: list[dict[str, Any]]) -> dict[str, tuple[float, float] | None]:
     """The node list; appends the normalised nodes to ``out`` and returns each name's position
     (``None`` where a coordinate is wrong)."""
     if not isinstance(nodes_raw, list) or not nodes_raw:
@@ -269,7 +118,7 @@ def _check_nodes(c: _Collector, nodes_raw: Any, out: list[dict[str, Any]]) -> di
         nodes_raw = []
     positions: dict[str, tuple[float, float] | None] = {}
     for k, node in enumerate(nodes_raw, start=1):
-        if not _is_table(node):
+        if not is_table(node):
             c.error(f"node #{k}", f"must be a table with name, x, y [got {shown(node)}]")
             continue
         nname = node.get("name")
@@ -278,16 +127,16 @@ def _check_nodes(c: _Collector, nodes_raw: Any, out: list[dict[str, Any]]) -> di
         if not isinstance(nname, str) or not nname:
             c.error(item, f"needs a non-empty text 'name' [got {shown(nname)}]")
             continue
-        x, y = _number(c, item, node, "x"), _number(c, item, node, "y")
+        x, y = number(c, item, node, "x"), number(c, item, node, "y")
         if nname in positions:
             c.error(item, f"duplicate node name {nname!r} (node #{k})")
             continue
         positions[nname] = (x, y) if x is not None and y is not None else None
-        out.append({"name": nname, "x": x, "y": y, "extra": _extra(c, item, node)})
+        out.append({"name": nname, "x": x, "y": y, "extra": extra_table(c, item, node)})
     return positions
 
 
-def _edge_ends(c: _Collector, item: str, edge: Mapping[str, Any], positions: dict[str, tuple[float, float] | None],
+def _edge_ends(c: Collector, item: str, edge: Mapping[str, Any], positions: dict[str, tuple[float, float] | None],
                used_nodes: set[str]) -> list[tuple[float, float] | None]:
     """The positions of an edge's start and end nodes (``None`` where unknown, with close names suggested)."""
     ends: list[tuple[float, float] | None] = []
@@ -307,7 +156,7 @@ def _edge_ends(c: _Collector, item: str, edge: Mapping[str, Any], positions: dic
     return ends
 
 
-def _edge_weights(c: _Collector, item: str, edge: Mapping[str, Any], p_start: tuple[float, float] | None,
+def _edge_weights(c: Collector, item: str, edge: Mapping[str, Any], p_start: tuple[float, float] | None,
                   p_end: tuple[float, float] | None, one_way: bool) -> tuple[float | None, float | None]:
     """The directed weights (ψ_if, ψ_fi): given, or from difficulty φ and the preferred direction
     (eq. 3.1–3.3: ψ = d (φ + ν), ν = 0.5 against the preferred direction)."""
@@ -317,14 +166,14 @@ def _edge_weights(c: _Collector, item: str, edge: Mapping[str, Any], p_start: tu
     if has_w and has_phi:
         c.error(item, "give either forward_weight/backward_weight or difficulty/preferred, not both")
     elif has_w:
-        wf = _number(c, item, edge, "forward_weight", nonneg=True)
+        wf = number(c, item, edge, "forward_weight", nonneg=True, limit=MAX_WEIGHT, unit="")
         if one_way:
             if "backward_weight" in edge:
                 c.error(item, "a one_way edge has no backward_weight")
         else:
-            wb = _number(c, item, edge, "backward_weight", nonneg=True)
+            wb = number(c, item, edge, "backward_weight", nonneg=True, limit=MAX_WEIGHT, unit="")
     elif has_phi:
-        phi = _number(c, item, edge, "difficulty", nonneg=True)
+        phi = number(c, item, edge, "difficulty", nonneg=True, limit=MAX_WEIGHT, unit="")
         preferred = edge.get("preferred", "forward")
         if preferred not in _PREFERRED:
             c.error(item, f"preferred must be one of {', '.join(_PREFERRED)} [got {shown(preferred)}]")
@@ -341,19 +190,19 @@ def _edge_weights(c: _Collector, item: str, edge: Mapping[str, Any], p_start: tu
     return wf, wb
 
 
-def _edge_points(c: _Collector, item: str, edge: Mapping[str, Any], p_start: tuple[float, float] | None,
+def _edge_points(c: Collector, item: str, edge: Mapping[str, Any], p_start: tuple[float, float] | None,
                  p_end: tuple[float, float] | None) -> list[tuple[float, float]] | None:
     """The track's control points (the straight line between the nodes if none are given), checked
     for shape and for starting and ending on the edge's nodes."""
     if "points" in edge:
-        pts = _points(c, item, edge["points"])
+        pts = points(c, item, edge["points"])
     elif p_start is not None and p_end is not None:
         pts = [p_start, p_end]  # no control points given: the track is the straight line
     else:
         pts = None
     if pts is None:
         return None
-    _check_track_shape(c, item, pts)
+    check_track_shape(c, item, pts)
     for label, node_key, p_node, p_track in (("starts", "start", p_start, pts[0]), ("ends", "end", p_end, pts[-1])):
         if p_node is None:
             continue
@@ -362,15 +211,15 @@ def _edge_points(c: _Collector, item: str, edge: Mapping[str, Any], p_start: tup
             c.error(
                 item,
                 f"track {label} {gap * 1000:.1f} mm from its {node_key} node {edge[node_key]!r}: "
-                f"point {_fmt(p_track)}, node {_fmt(p_node)} (tolerance {END_TOLERANCE_M * 1000:g} mm)",
+                f"point {fmt_point(p_track)}, node {fmt_point(p_node)} (tolerance {END_TOLERANCE_M * 1000:g} mm)",
             )
     return pts
 
 
-def _check_edge(c: _Collector, k: int, edge: Any, positions: dict[str, tuple[float, float] | None],
+def _check_edge(c: Collector, k: int, edge: Any, positions: dict[str, tuple[float, float] | None],
                 seen_edges: set[str], used_nodes: set[str]) -> dict[str, Any] | None:
     """Edge #``k``, normalised (``None`` if it cannot be read at all)."""
-    if not _is_table(edge):
+    if not is_table(edge):
         c.error(f"edge #{k}", f"must be a table [got {shown(edge)}]")
         return None
     eid = edge.get("id")
@@ -391,4 +240,4 @@ def _check_edge(c: _Collector, k: int, edge: Any, positions: dict[str, tuple[flo
     wf, wb = _edge_weights(c, item, edge, p_start, p_end, one_way)
     pts = _edge_points(c, item, edge, p_start, p_end)
     return {"id": eid, "start": edge.get("start"), "end": edge.get("end"), "forward_weight": wf,
-            "backward_weight": wb, "points": pts, "extra": _extra(c, item, edge)}
+            "backward_weight": wb, "points": pts, "extra": extra_table(c, item, edge)}
