@@ -6,6 +6,7 @@ an ``extra`` that is not a table, a YAML alias bomb, names with rich markup).
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -172,7 +173,7 @@ def test_free_path_weights_outside_the_thesis_range_are_refused(weights):
     ("1e-300", "1.0", "a step shorter than 1 µm"),
 ])
 def test_maps_out_of_the_declared_range_are_refused_by_name(tmp_path, x, w, message):
-    with pytest.raises(MapValidationError, match=message):
+    with pytest.raises(MapValidationError, match=re.escape(message)):
         load_map(_toml(tmp_path, x=x, w=w))
 
 
