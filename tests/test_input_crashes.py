@@ -179,3 +179,13 @@ def test_maps_out_of_the_declared_range_are_refused_by_name(tmp_path, x, w, mess
 
 def test_a_map_at_the_edge_of_the_range_loads(tmp_path):
     assert load_map(_toml(tmp_path, x="1e6", w="1e9")).edge("T1").forward_weight == 1e9
+
+
+def test_the_work_of_a_command_is_bounded(tmp_path):
+    f = _toml(tmp_path, x="1e6")  # a 1000 km edge
+    p, _ = _cli("trajectory", f, "B", "K", "--precision", "dense")
+    assert p.returncode == 1 and "would be 2e+07 points (at most 1,000,000)" in p.stderr, p.stderr
+    p, _ = _cli("trajectory", "factory", "B", "K", "--precision", "dense", "--spacing", "1e-7")
+    assert p.returncode == 1 and "use a larger spacing" in p.stderr, p.stderr
+    p, _ = _cli("run", f, "B", "K", "--no-memory")
+    assert p.returncode == 1 and "at most 20,000,000" in p.stderr and "Traceback" not in p.stderr, p.stderr

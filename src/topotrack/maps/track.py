@@ -39,10 +39,17 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
+from ..errors import MapError
+
 if TYPE_CHECKING:
     from .model import Edge, TopoMap
 
-__all__ = ["EdgeTrack", "TrackNetwork", "track_network", "JOIN_MAX_DEG", "JOIN_STRAIGHT_MAX_DEG", "STRAIGHT_TOL_DEG"]
+#: the most samples of one edge's arc-length table (at 2 mm: edges up to 400 m are sampled in full)
+_MAX_EDGE_SAMPLES = 200_000
+#: the most samples a driven path may have (16 bytes each, and the simulator's geometry 64 more)
+MAX_PATH_POINTS = 20_000_000
+
+__all__ = ["EdgeTrack", "TrackNetwork", "track_network", "MAX_PATH_POINTS", "JOIN_MAX_DEG", "JOIN_STRAIGHT_MAX_DEG", "STRAIGHT_TOL_DEG"]
 
 #: Largest turn between two curved edge ends at a node for the track to run on through it [deg].
 JOIN_MAX_DEG = 25.0
@@ -133,7 +140,8 @@ class EdgeTrack:
         self._spline = CubicHermiteSpline(u, p, tangents)
         self.start_tangent = tangents[0]
         self.end_tangent = tangents[-1]
-        n = max(int(math.ceil(u[-1] / _DENSE_SPACING_M)), 8 * (len(p) - 1))
+        # the arc-length table, every 2 mm but bounded: a kilometre-long edge would cost millions of samples
+        n = max(min(int(math.ceil(u[-1] / _DENSE_SPACING_M)), _MAX_EDGE_SAMPLES), 8 * (len(p) - 1))
         uu = np.unique(np.concatenate([np.linspace(0.0, u[-1], n + 1), u]))
         xy = self._spline(uu)
         self._u = uu
@@ -277,7 +285,13 @@ class TrackPath:
 
     @classmethod
     def along(cls, topomap: TopoMap, start: str, edges, spacing_m: float = 0.002) -> TrackPath:
-        """The path from node ``start`` along ``edges`` (``RouteEdge``-like: ``.id``, ``.reversed``)."""
+        """The path from node ``start`` along ``edges`` (``RouteEdge``-like: ``.id``, ``.reversed``), sampled
+        every ``spacing_m``; ``MapError`` if that is more than ``MAX_PATH_POINTS`` samples."""
+        length = sum(track_network(topomap)[re_.id].length_m for re_ in edges)
+        if length / spacing_m > MAX_PATH_POINTS:
+            raise MapError(f"map {topomap.name!r}: a path of {length:.6g} m sampled every {spacing_m:g} m would be "
+                           f"{length / spacing_m:.3g} points (at most {MAX_PATH_POINTS:,}: "
+                           f"{MAX_PATH_POINTS * spacing_m / 1000:g} km at that spacing)")
         parts = []
         node_s = [0.0]
         names = [start]

@@ -51,12 +51,15 @@ import numpy as np
 from ..errors import WaypointError
 from ..maps.track import track_network
 
+#: the most waypoints a route may have at dense precision (every point becomes an arc to plan and drive)
+MAX_WAYPOINTS = 1_000_000
+
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
     from ..robot import RobotProfile
     from .routes import Route
 
-__all__ = ["Waypoints", "route_waypoints", "PRECISIONS", "CORNER_MODES"]
+__all__ = ["Waypoints", "route_waypoints", "PRECISIONS", "CORNER_MODES", "MAX_WAYPOINTS"]
 
 PRECISIONS = ("low", "high", "dense")
 CORNER_MODES = ("aid-points", "rotate", "none")
@@ -93,6 +96,13 @@ def _wrap_deg(a: float) -> float:
     return (a + 180.0) % 360.0 - 180.0
 
 
+def _check_dense_count(map_name: str, length_m: float, spacing_m: float) -> None:
+    if length_m / spacing_m > MAX_WAYPOINTS:
+        raise WaypointError(f"map {map_name!r}: dense waypoints every {spacing_m:g} m along {length_m:.6g} m of track "
+                            f"would be {length_m / spacing_m:.3g} points (at most {MAX_WAYPOINTS:,}); use a larger "
+                            "spacing")
+
+
 def route_waypoints(
     m: TopoMap,
     route: Route,
@@ -127,6 +137,8 @@ def route_waypoints(
     tracks = track_network(m)
     nodes = route.nodes
     legs = [(e, tracks[e.id]) for e in route.edges]
+    if precision == "dense":
+        _check_dense_count(m.name, sum(tr.length_m for _, tr in legs), spacing_m)
 
     # the turn at every interior node of the route
     turns = [0.0] * len(nodes)
