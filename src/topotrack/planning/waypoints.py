@@ -96,6 +96,25 @@ def _wrap_deg(a: float) -> float:
     return (a + 180.0) % 360.0 - 180.0
 
 
+def _checked_options(precision: str, corners: str, tau_m: float | None, max_turn_deg: float, spacing_m: float,
+                     profile: RobotProfile | None) -> float:
+    """Check route_waypoints' options; returns τ [m] (default: the robot's wheel base)."""
+    if precision not in PRECISIONS:
+        raise ValueError(f"unknown precision {precision!r}; choose one of {', '.join(PRECISIONS)}")
+    if corners not in CORNER_MODES:
+        raise ValueError(f"unknown corners mode {corners!r}; choose one of {', '.join(CORNER_MODES)}")
+    if tau_m is None:
+        if profile is None:
+            from ..robot import load_profile
+
+            profile = load_profile()
+        tau_m = profile.wheel_base_m
+    for name, v in (("tau_m", tau_m), ("spacing_m", spacing_m), ("max_turn_deg", max_turn_deg)):
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f"{name} must be a positive distance [m] [got {v!r}]")
+    return tau_m
+
+
 def _check_dense_count(map_name: str, length_m: float, spacing_m: float) -> None:
     if length_m / spacing_m > MAX_WAYPOINTS:
         raise WaypointError(f"map {map_name!r}: dense waypoints every {spacing_m:g} m along {length_m:.6g} m of track "
@@ -120,19 +139,7 @@ def route_waypoints(
         ValueError: an unknown ``precision`` or ``corners`` value, or a non-positive distance.
         WaypointError: an edge is too short to hold the aid points asked for.
     """
-    if precision not in PRECISIONS:
-        raise ValueError(f"unknown precision {precision!r}; choose one of {', '.join(PRECISIONS)}")
-    if corners not in CORNER_MODES:
-        raise ValueError(f"unknown corners mode {corners!r}; choose one of {', '.join(CORNER_MODES)}")
-    if tau_m is None:
-        if profile is None:
-            from ..robot import load_profile
-
-            profile = load_profile()
-        tau_m = profile.wheel_base_m
-    for name, v in (("tau_m", tau_m), ("spacing_m", spacing_m), ("max_turn_deg", max_turn_deg)):
-        if not (math.isfinite(v) and v > 0):
-            raise ValueError(f"{name} must be a positive distance [m] [got {v!r}]")
+    tau_m = _checked_options(precision, corners, tau_m, max_turn_deg, spacing_m, profile)
 
     tracks = track_network(m)
     nodes = route.nodes
