@@ -189,3 +189,42 @@ def test_the_work_of_a_command_is_bounded(tmp_path):
     assert p.returncode == 1 and "use a larger spacing" in p.stderr, p.stderr
     p, _ = _cli("run", f, "B", "K", "--no-memory")
     assert p.returncode == 1 and "at most 20,000,000" in p.stderr and "Traceback" not in p.stderr, p.stderr
+
+
+def _calibration_csv(tmp_path, rows):
+    f = tmp_path / "cal.csv"
+    f.write_text("delta_s_mm,delta_m\n" + "".join(f"{a},{b}\n" for a, b in rows))
+    return f
+
+
+TABLE = [(10 - k, v) for k, v in enumerate([49, 48, 47, 44, 37, 35, 27, 19, 7.2, 3.7, 1, -5, -8, -14, -19, -26, -34,
+                                            -39, -41, -42, -43])]
+
+
+@pytest.mark.parametrize(("rows", "extra", "message"), [
+    ([(s, 0.0) for s, _ in TABLE], (), "must vary"),
+    (TABLE, ("--degree", "15"), "monotone"),
+    ([(k * 1e-3, float(k)) for k in range(2500)], (), "at most 2000 points"),
+])
+def test_calibration_data_that_cannot_give_a_calibration_is_refused(tmp_path, rows, extra, message):
+    out = tmp_path / "bot.toml"
+    out.write_text("# the old profile\n")
+    p, _ = _cli("calibrate", _calibration_csv(tmp_path, rows), *extra, "--out", out, "--json")
+    assert p.returncode == 1 and message in p.stderr and "Traceback" not in p.stderr, p.stderr
+    assert p.stdout == ""
+    assert out.read_text() == "# the old profile\n"  # a failed run leaves --out as it was
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["bot.toml", "cal.csv"]
+
+
+def test_zig_zag_calibration_data_is_warned_about(tmp_path):
+    rows = [(s, (-1) ** k * 10.0 * k) for k, (s, _) in enumerate(TABLE)]
+    p, _ = _cli("calibrate", _calibration_csv(tmp_path, rows), "--out", tmp_path / "bot.toml", "--json")
+    assert "warning:" in p.stderr and "not monotone in ΔS" in p.stderr, p.stderr
+
+
+def test_the_thesis_table_still_calibrates(tmp_path):
+    out = tmp_path / "bot.toml"
+    p, _ = _cli("calibrate", _calibration_csv(tmp_path, TABLE), "--out", out, "--json")
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)["degree"] == 9 and "[line_calibration]" in out.read_text()
+    assert "warning" not in p.stderr

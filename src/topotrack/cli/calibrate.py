@@ -6,7 +6,7 @@ import csv
 import math
 import re
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -37,6 +37,41 @@ def read_calibration_csv(path: Path) -> tuple[list[float], list[float]]:
     return ds, dm
 
 
+def _warn_not_monotone(file: Path, ds_mm: Any, dm: Any) -> None:
+    """Warn where ΔM, in order of ΔS, turns back by more than a twentieth of its range: a sensor
+    moved across a line gives a monotone curve (Table 4.1), so this is a mistyped or zig-zag table."""
+    import numpy as np
+
+    order = np.argsort(ds_mm, kind="stable")
+    steps = np.diff(dm[order])
+    span = float(np.ptp(dm)) if len(dm) else 0.0
+    big = steps[np.abs(steps) > span / 20]
+    if span > 0 and (big > 0).any() and (big < 0).any():
+        err_console.print(f"warning: {file}: ΔM is not monotone in ΔS (it turns back by more than 5 % of its "
+                          "range): rows out of order, mistyped, or a zig-zag table")
+
+
+def _write_profile(target: Path, text: str) -> None:
+    """Write the profile through a temporary file that must load first: a failure leaves ``target`` as it was."""
+    import os
+    import tempfile
+
+    from ..robot import load_profile
+
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".toml", dir=target.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        load_profile(tmp)  # what we write must load
+        os.replace(tmp, target)
+    except OSError as err:
+        raise ProfileError(f"{target}: cannot write: {err.strerror or err}") from err
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
 @reports_errors
 def calibrate_command(
     file: Annotated[Path, typer.Argument(help="CSV with columns delta_s_mm,delta_m (as Table 4.1).")],
@@ -53,6 +88,8 @@ def calibrate_command(
     ds_mm, dm = read_calibration_csv(file)
     import numpy as np
 
+    _warn_not_monotone(file, np.array(ds_mm), np.array(dm))
+
     cal = fit_line_calibration(np.array(ds_mm) / 1000.0, np.array(dm), degree=degree)
     base = load_profile(robot)
     text = profile_text(robot)
@@ -62,11 +99,7 @@ def calibrate_command(
              f"first\ndegree = {cal.degree}\ncoefficients = [{coeffs}]\ndm_min = {cal.dm_min!r}\n"
              f"dm_max = {cal.dm_max!r}\nrms_residual_m = {cal.rms_residual_m!r}\nsource = \"{file.name}\"\n")
     target = out or Path(f"{base.name}-calibrated.toml")
-    try:
-        target.write_text(text, encoding="utf-8")
-    except OSError as err:
-        raise ProfileError(f"{target}: cannot write: {err.strerror or err}") from err
-    load_profile(target)  # what we wrote must load
+    _write_profile(target, text)
     residuals = (np.polyval(cal.coefficients, np.array(dm)) - np.array(ds_mm) / 1000.0) * 1000.0
     if json_out:
         print_json({"profile": str(target), "degree": cal.degree, "coefficients": list(cal.coefficients),

@@ -18,7 +18,11 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["TABLE_4_1_DS_M", "TABLE_4_1_DM", "LineCalibration", "fit_line_calibration", "default_calibration"]
+__all__ = ["TABLE_4_1_DS_M", "TABLE_4_1_DM", "LineCalibration", "fit_line_calibration", "default_calibration",
+           "MAX_POINTS"]
+
+#: the most measurements a calibration takes (the leave-one-out choice of degree costs n fits per degree)
+MAX_POINTS = 2000
 
 #: Table 4.1: ΔS [m] from +10 mm to −10 mm, and ΔM (left − right reading) at each.
 TABLE_4_1_DS_M = np.arange(10, -11, -1) * 1e-3
@@ -60,7 +64,8 @@ def fit_line_calibration(
     that is not cannot be trusted between its points).
 
     Raises:
-        ValueError: fewer points than the degree needs, or non-finite values.
+        ValueError: fewer points than the degree needs, more than ``MAX_POINTS``, non-finite values,
+            measurements that do not vary, or a fit that is not monotone (it could not be inverted).
     """
     ds_m = np.asarray(ds_m, dtype=float)
     dm = np.asarray(dm, dtype=float)
@@ -69,7 +74,13 @@ def fit_line_calibration(
     if not (np.all(np.isfinite(ds_m)) and np.all(np.isfinite(dm))):
         raise ValueError("calibration values must be finite")
     n = len(dm)
-    top = min(max_degree, n - 2)
+    if n > MAX_POINTS:
+        raise ValueError(f"a calibration takes at most {MAX_POINTS} points [got {n}]; Table 4.1 has 21, and the "
+                         "leave-one-out choice of degree costs n fits per degree")
+    distinct = len(np.unique(dm))
+    if distinct < 3 or len(np.unique(ds_m)) < 2:
+        raise ValueError(f"ΔM and ΔS must vary over the measurements [got {distinct} distinct ΔM value(s)]")
+    top = min(max_degree, n - 2, distinct - 1)
     if degree is not None and not 1 <= degree <= n - 1:
         raise ValueError(f"degree {degree} needs at least {degree + 1} points [got {n}]")
     if degree is None and top < 1:
@@ -91,8 +102,12 @@ def fit_line_calibration(
         dy = np.diff(np.polyval(np.polyfit(dm / scale, ds_m, d), grid))
         return bool(np.all(dy > 0) or np.all(dy < 0))
 
-    candidates = [d for d in cv if monotone(d)] or list(cv)
-    chosen = degree if degree is not None else min(candidates, key=cv.get)
+    candidates = [d for d in cv if monotone(d)]
+    chosen = degree if degree is not None else min(candidates, key=cv.get) if candidates else 0
+    if not chosen or not monotone(chosen):
+        what = f"the fit of degree {chosen} is not" if chosen else f"no fit of degree 1 to {top} is"
+        raise ValueError(f"{what} monotone over the measured ΔM [{dm.min():g}, {dm.max():g}]: a calibration must "
+                         "give one ΔS per ΔM; check the measurements (out of order, zig-zag) or the degree")
     c_scaled = np.polyfit(dm / scale, ds_m, chosen)
     coeffs = c_scaled / scale ** np.arange(chosen, -1, -1)
     res = np.polyval(coeffs, dm) - ds_m
