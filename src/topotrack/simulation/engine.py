@@ -26,7 +26,6 @@ from ..execution.perception import LineCalibration, default_calibration
 from ..execution.schemas import TABLE_4_6, SchemaWeights
 from . import packing
 from .kernel import layout
-from .kernel.line_sensors import coverage_table
 from .kernel.rng import mix_seeds
 from .kernel.step import run_batch
 from .params import FaultModel, SimConfig
@@ -195,8 +194,7 @@ def simulate(
     rec = np.zeros((n, n_rec), dtype=layout.RECORD)
     written = np.zeros(n, dtype=np.int64)
     hists = np.zeros((n, 2, int(sp["control_window_periods"][0]) + 1), dtype=np.int64)
-    ls = profile.require("line_sensors")
-    cov_table, _, _ = coverage_table(profile.line_width_m / 2, ls.mark_width_m / 2, ls.spot_sigma_m)
+    cov_table, _, _ = packing.sensor_coverage(profile)
     t0 = time.perf_counter()
     args = (sp, rp, seeds_u, k_init, packing.path_arrays(path, plan, cfg.reanchor_at_marks), packing.plan_columns(plan),
             np.sort(np.asarray(obstacles_s, dtype=float)), np.array(cal.coefficients, dtype=float), cov_table, hists,

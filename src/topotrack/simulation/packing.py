@@ -27,7 +27,13 @@ if TYPE_CHECKING:
     from ..planning.trajectory import TrajectoryPlan
     from ..robot import RobotProfile
 
-__all__ = ["shared_record", "robot_records", "plan_columns", "path_arrays", "start_segments"]
+__all__ = ["shared_record", "robot_records", "plan_columns", "path_arrays", "start_segments", "sensor_coverage"]
+
+
+def sensor_coverage(profile: RobotProfile) -> tuple[np.ndarray, float, float]:
+    """The line sensors' coverage tables for the profile's line, marks and spot (cached by value)."""
+    ls = profile.require("line_sensors")
+    return coverage_table(profile.line_width_m / 2, ls.mark_width_m / 2, ls.spot_sigma_m)
 
 
 def _hardware(sp: np.ndarray, profile: RobotProfile, cfg: SimConfig) -> None:
@@ -42,8 +48,7 @@ def _hardware(sp: np.ndarray, profile: RobotProfile, cfg: SimConfig) -> None:
     sp["mark_contrast_ratio"] = ls.mark_contrast_ratio
     sp["mark_half_length_m"] = ls.mark_length_m / 2
     sp["reading_noise_std"] = ls.noise_std
-    _, sp["coverage_p0_m"], sp["coverage_points_per_m"] = coverage_table(profile.line_width_m / 2,
-                                                                         ls.mark_width_m / 2, ls.spot_sigma_m)
+    _, sp["coverage_p0_m"], sp["coverage_points_per_m"] = sensor_coverage(profile)
     sp["bumper_lead_m"], sp["bumper_width_m"], sp["bumper_switches"] = bu.lead_m, bu.width_m, bu.switches
     sp["tick_length_m"] = 2 * math.pi * profile.wheel_radius_m / enc.ticks_per_turn
     if cfg.mode != "dynamic":

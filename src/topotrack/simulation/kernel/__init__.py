@@ -26,8 +26,21 @@ from pathlib import Path
 from ._cache import keyed_cache
 
 with keyed_cache(Path(__file__).parent) as CACHE_DIR:
-    from . import bumpers, faults, geometry, line_sensors, motion, motor, odometry, perception, recording, rng
-    from . import schemas, speed_control, step
+    from . import (
+        bumpers,
+        faults,
+        geometry,
+        line_sensors,
+        motion,
+        motor,
+        odometry,
+        perception,
+        recording,
+        rng,
+        schemas,
+        speed_control,
+        step,
+    )
     from .geometry import STRAIGHT, TURN_AHEAD, locate, path_geometry, segment_flags
     from .line_sensors import coverage_table
     from .rng import mix_seeds, standard_normals

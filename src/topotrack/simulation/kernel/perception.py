@@ -17,6 +17,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from .layout import OFFSET_SOURCES
 from .odometry import reanchor_odometry
 
 __all__ = ["MarkParams", "params", "delta_s_table", "polyval", "mark_under", "mark_seen", "line_offset",
@@ -26,7 +27,7 @@ __all__ = ["MarkParams", "params", "delta_s_table", "polyval", "mark_under", "ma
 #: robot states (``RECORD.state``)
 FREE, OBSTRUCTED, LOST, STALLED = 0, 1, 2, 3
 #: offset sources (``layout.OFFSET_SOURCES``)
-SENSORS, CDRT_AXLE, CDRT_SENSOR = 0, 1, 2
+SENSORS, CDRT_AXLE, CDRT_SENSOR = (OFFSET_SOURCES.index(k) for k in ("sensors", "cdrt-axle", "cdrt-sensor"))
 #: localisation looks this far [m] from the believed sensor position for the mark of one of the next nodes
 _MARK_SEARCH_M = 0.3
 _MARK_CANDIDATES = 3

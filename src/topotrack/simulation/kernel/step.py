@@ -22,20 +22,21 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
-import numpy as np
 from numba import njit, prange
 
 from . import bumpers, faults, line_sensors, motor, perception, schemas, speed_control
 from .faults import ground_speed
 from .geometry import G_UX, G_UY, G_X, G_Y, LOCATE_WINDOW, locate
+from .layout import MODES, OUTCOMES, SCHEDULES
 from .motion import arc, arc_cs
 from .odometry import count_ticks
 from .recording import record
 
 __all__ = ["run_batch"]
 
-_KINEMATIC = 0
-_TIMEOUT = 3
+_KINEMATIC = MODES.index("kinematic")
+_BY_ODOMETRY = SCHEDULES.index("odometry")
+_DONE, _TIMEOUT, _STALLED = (OUTCOMES.index(k) for k in ("done", "timeout", "stalled"))
 #: cos θ and sin θ are carried from step to step by rotation (motion.arc_cs) and recomputed every
 #: this many steps (a power of two), so that their rounding error never exceeds 1e-13
 _REFRESH_MASK = 1023
@@ -106,7 +107,7 @@ RunParams = namedtuple("RunParams", [
 def _run_params(p, r):
     """The run's own fields of the shared record ``p`` and robot record ``r``; ``gain`` is 2/w of eq. 3.15."""
     return RunParams(p["dt_s"], p["wheel_base_m"], p["max_speed_m_s"], p["dead_band_m_s"], p["mode"],
-                     p["schedule"] == 1, p["offset_source"], p["n_steps"], p["record_every_steps"],
+                     p["schedule"] == _BY_ODOMETRY, p["offset_source"], p["n_steps"], p["record_every_steps"],
                      p["line_half_width_m"], p["tick_length_m"], p["stall_steps"], p["reanchor_at_marks"],
                      2.0 / p["gain_width_m"], r["k_r"], r["lost_steps"], r["stop_on_alert"])
 
@@ -227,11 +228,11 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
                    ds, state, switches, on_mark, pi_l[0], pi_r[0])
             k_rec += 1
         if stopping:
-            outcome = 4 if state == perception.STALLED else state
+            outcome = _STALLED if state == perception.STALLED else state
             stop_s = s_a
             break
         if finishing:
-            outcome = 0
+            outcome = _DONE
             break
         # ---- faults and actuation ----------------------------------------------------------------
         rs, hold_left, noise_l, noise_r = faults.wheel_noise(fp, rs, hold_left, noise_l, noise_r)
