@@ -120,6 +120,12 @@ def _compiled(engine: str) -> bool:
     return engine == "compiled" or (engine == "auto" and "numba" in sys.modules)
 
 
+def _weights(m: TopoMap, g: Graph, weight: WeightFunction | None, blocked: frozenset[str]) -> np.ndarray:
+    """Per CSR entry, the query's weights: the map's own (built once) unless a weight function or
+    blocked edges change them."""
+    return g.weight if weight is None and not blocked else g.entry_weights(edge_weights(m, weight, blocked))
+
+
 @functools.cache
 def _compiled_twin() -> Any:
     from . import _compiled  # imports numba: only when the compiled engine is asked for
@@ -177,8 +183,7 @@ def plan_route(
         nodes, codes, cost = found
     else:
         g = graph_of(m)
-        w = g.weight if weight is None and not blocked_ids else g.entry_weights(edge_weights(m, weight, blocked_ids))
-        cost, path = _query(g, w, compiled, "route", s, t, rule, dijkstra.REL_TOL)
+        cost, path = _query(g, _weights(m, g, weight, blocked_ids), compiled, "route", s, t, rule, dijkstra.REL_TOL)
         if not path.shape[0]:
             raise NoRouteError(m.name, start, goal, blocked_ids)
         k = (path.shape[0] + 1) // 2
@@ -200,7 +205,7 @@ def shortest_costs(
     """Least cost from ``source`` to every node it reaches (unreachable nodes are left out)."""
     compiled = _compiled(engine)
     g = graph_of(m)
-    w = g.entry_weights(edge_weights(m, weight, blocked_set(m, blocked)))
+    w = _weights(m, g, weight, blocked_set(m, blocked))
     dist = _query(g, w, compiled, "tree", m.node_index(source), dijkstra.DEFAULT, dijkstra.REL_TOL)
     return {g.names[i]: float(d) for i, d in enumerate(dist.tolist()) if not math.isinf(d)}
 
