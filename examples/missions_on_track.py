@@ -4,7 +4,7 @@ Max lateral error < 0.01 m and goal reached, with the mission defaults (dense wa
 points at kinks, odometry schedule, Table 4.6 weights, K_R = 10, line sensors). Run:
 
     .venv/bin/python examples/missions_on_track.py [--mode dynamic|kinematic] [--faults light|none|severe]
-        [--corners rotate|aid-points] [--rotation-speed 0.05] [--seeds 20]
+        [--corners rotate|aid-points] [--rotation-speed 0.05] [--seeds 20] [--first-seed 0] [--reanchor]
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import numpy as np
 
 from topotrack.maps import load_map
 from topotrack.missions import MISSION_SIM, MissionOptions, run_inspection, run_transport
+from topotrack.simulation import fault_model
 
 TRANSPORTS = [("office", "M'", "B"), ("office", "J", "A5"), ("piping", "L", "C"), ("piping", "I", "T"),
               ("factory", "B", "K"), ("factory", "B", "H"), ("factory", "B", "E")]
@@ -28,14 +29,18 @@ def main() -> None:
     ap.add_argument("--mode", default="dynamic")
     ap.add_argument("--faults", default="light")
     ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--first-seed", type=int, default=0, help="seeds first-seed … first-seed + seeds − 1")
     ap.add_argument("--corners", default="rotate")
     ap.add_argument("--rotation-speed", type=float, default=0.05)
     ap.add_argument("--reanchor", action="store_true", help="localise at node marks")
+    ap.add_argument("--open-rotations", action="store_true", help="rotations open loop on the encoders (thesis)")
+    ap.add_argument("--fault-scale", type=float, default=1.0, help="the faults this many times as large")
     args = ap.parse_args()
-    opts = MissionOptions(sim=replace(MISSION_SIM, mode=args.mode, record_every_s=None, reanchor_at_marks=args.reanchor),
-                          faults=args.faults, corners=args.corners, rotation_speed_m_s=args.rotation_speed)
-    seeds = range(args.seeds)
-    print(f"mode={args.mode} faults={args.faults} corners={args.corners} rotation speed {args.rotation_speed} m/s "
+    opts = MissionOptions(sim=replace(MISSION_SIM, mode=args.mode, record_every_s=None, reanchor_at_marks=args.reanchor,
+                                          close_rotations=not args.open_rotations),
+                          faults=fault_model(args.faults).scaled(args.fault_scale), corners=args.corners, rotation_speed_m_s=args.rotation_speed)
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    print(f"mode={args.mode} faults={args.faults} ×{args.fault_scale:g} corners={args.corners} rotation speed {args.rotation_speed} m/s "
           f"seeds={args.seeds}")
     t0 = time.perf_counter()
     for name, a, b in TRANSPORTS + [("factory", "tour", None)]:

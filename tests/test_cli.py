@@ -134,9 +134,12 @@ def test_trajectory_text_and_rotate(tmp_path):
 
 def test_run_json_contract_and_obstacles(tmp_path):
     out = json.loads(run("run", "factory", "B", "K", "--no-memory", "--json", "--obstacle", "T13@0.5").stdout)
-    assert list(out) == ["reached", "outcome", "route", "replans", "blocked", "time_s", "distance_m",
-                         "max_error_m", "rms_error_m"]
+    # the contract's keys first, in order; fields added since come after them
+    assert list(out)[:9] == ["reached", "outcome", "route", "replans", "blocked", "time_s", "distance_m",
+                             "max_error_m", "rms_error_m"]
+    assert list(out)[9:] == ["turn_errors_deg", "max_turn_error_deg"]
     assert out["reached"] is True and out["blocked"] == ["T13"] and out["replans"] == 1
+    assert len(out["turn_errors_deg"]) >= 2 and out["max_turn_error_deg"] < 10  # C→M→J, back off, M→L→K
     out = json.loads(run("run", "factory", "B", "K", "--no-memory", "--json", "--obstacle", "T13@0.5",
                          "--obstacle", "T16@0.5").stdout)
     assert out["outcome"] == "no_route" and sorted(out["blocked"]) == ["T13", "T16"]

@@ -74,14 +74,14 @@ def test_reanchoring_moves_the_odometry_either_way_but_never_across_or_into_a_ro
     from topotrack.simulation.kernel.odometry import reanchor_odometry
 
     end, vl, vr = _segments(("straight", 1.0), ("straight", 1.0), ("rotate", 0.1), ("straight", 1.0))
-    assert reanchor_odometry(1.90, 1.95, 1, end, vl, vr) == 1.95  # counted too little: forward
-    assert reanchor_odometry(1.97, 1.93, 1, end, vl, vr) == 1.93  # counted too much: back
-    assert reanchor_odometry(0.97, 1.02, 0, end, vl, vr) == 1.02  # over a straight's end is fine
-    assert reanchor_odometry(1.96, 2.02, 1, end, vl, vr) == 1.96  # would skip into the rotation
-    assert reanchor_odometry(2.05, 1.98, 2, end, vl, vr) == 2.05  # the robot is rotating already
-    assert reanchor_odometry(2.12, 2.08, 3, end, vl, vr) == 2.12  # would run part of it again
-    assert reanchor_odometry(2.15, 2.2, 3, end, vl, vr) == 2.2  # after it: fine
-    assert reanchor_odometry(1.5, 1.8, 1, end, vl, vr) == 1.5  # 30 cm off: another node's mark
+    assert reanchor_odometry(1.90, 1.95, 0.1, 1, end, vl, vr) == 1.95  # counted too little: forward
+    assert reanchor_odometry(1.97, 1.93, 0.1, 1, end, vl, vr) == 1.93  # counted too much: back
+    assert reanchor_odometry(0.97, 1.02, 0.1, 0, end, vl, vr) == 1.02  # over a straight's end is fine
+    assert reanchor_odometry(1.96, 2.02, 0.1, 1, end, vl, vr) == 1.96  # would skip into the rotation
+    assert reanchor_odometry(2.05, 1.98, 0.1, 2, end, vl, vr) == 2.05  # the robot is rotating already
+    assert reanchor_odometry(2.12, 2.08, 0.1, 3, end, vl, vr) == 2.12  # would run part of it again
+    assert reanchor_odometry(2.15, 2.2, 0.1, 3, end, vl, vr) == 2.2  # after it: fine
+    assert reanchor_odometry(1.5, 1.8, 0.1, 1, end, vl, vr) == 1.5  # 30 cm off: another node's mark
 
 
 def test_marks_put_the_rotation_at_the_node():

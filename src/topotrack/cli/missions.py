@@ -32,9 +32,13 @@ Png = Annotated[Path | None, typer.Option("--png", help="Draw the driven path ov
 Gif = Annotated[Path | None, typer.Option("--gif", help="Animate the robot with its sensor readings and state.")]
 Json = Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")]
 Robot = Annotated[str, typer.Option("--robot", help="Robot profile name or .toml file.")]
+NoRecovery = Annotated[bool, typer.Option("--no-recovery", help="On a lost line stop and alert at once (the "
+                                                                 "thesis), without searching for it first.")]
+OpenRotations = Annotated[bool, typer.Option("--open-rotations", help="Rotate in place by the encoders alone (the "
+                                                                      "thesis), not ending on the line.")]
 
 
-def _options(faults, mode, kr, weights, precision, corners, offset, record):
+def _options(faults, mode, kr, weights, precision, corners, offset, record, recovery=True, close_rotations=True):
     from ..execution.schemas import SchemaWeights
     from ..planning.waypoints import CORNER_MODES, PRECISIONS
     from ..missions import MISSION_SIM
@@ -55,7 +59,9 @@ def _options(faults, mode, kr, weights, precision, corners, offset, record):
                                  param_hint="--weights")
     return MissionOptions(precision=precision, corners=corners, faults=faults, k_r=kr,
                           weights=SchemaWeights.free_path(pg, pl),
-                          sim=replace(MISSION_SIM, mode=mode, offset_source=offset, record_every_s=record))
+                          sim=replace(MISSION_SIM, mode=mode, offset_source=offset, record_every_s=record,
+                                      recovery=recovery and MISSION_SIM.recovery,
+                                      close_rotations=close_rotations and MISSION_SIM.close_rotations))
 
 
 def _report(m, result, obstacles, png, gif, json_out) -> None:
@@ -96,6 +102,7 @@ def run_command(
     corners: Corners = _D.corners, offset: Offset = _D.sim.offset_source, robot: Robot = DEFAULT_PROFILE,
     memory: Annotated[Path | None, typer.Option("--memory", help="Route memory file.")] = None,
     no_memory: Annotated[bool, typer.Option("--no-memory", help="Do not use the route memory.")] = False,
+    no_recovery: NoRecovery = False, open_rotations: OpenRotations = False,
     png: Png = None, gif: Gif = None, json_out: Json = False,
 ) -> None:
     """Transport: plan START→GOAL, drive it with the schema controller, re-plan around obstacles."""
@@ -109,7 +116,7 @@ def run_command(
     m = load_map(map_)
     profile = load_profile(robot)
     record = _RECORD_DRAWN_S if (png or gif) else _RECORD_PLAIN_S
-    opts = _options(faults, mode, kr, weights, precision, corners, offset, record)
+    opts = _options(faults, mode, kr, weights, precision, corners, offset, record, not no_recovery, not open_rotations)
     obstacles = parse_obstacles(m, obstacle or [])
     with leg_progress(f"simulating {m.name}") as progress:
         if no_memory:
@@ -129,6 +136,7 @@ def inspect_command(
     faults: Faults = str(_D.faults), seed: Seed = 0, mode: Mode = _D.sim.mode, kr: Kr = _D.k_r,
     weights: Weights = _WEIGHTS, obstacle: Obstacle = None, precision: Precision = _D.precision,
     corners: Corners = _D.corners, offset: Offset = _D.sim.offset_source, robot: Robot = DEFAULT_PROFILE,
+    no_recovery: NoRecovery = False, open_rotations: OpenRotations = False,
     png: Png = None, gif: Gif = None, json_out: Json = False,
 ) -> None:
     """Inspection: drive a given tour on dense control points (an obstructed edge is detoured)."""
@@ -141,7 +149,7 @@ def inspect_command(
     m = load_map(map_)
     profile = load_profile(robot)
     record = _RECORD_DRAWN_S if (png or gif) else _RECORD_PLAIN_S
-    opts = _options(faults, mode, kr, weights, precision, corners, offset, record)
+    opts = _options(faults, mode, kr, weights, precision, corners, offset, record, not no_recovery, not open_rotations)
     obstacles = parse_obstacles(m, obstacle or [])
     nodes = split_list(tour)
     with leg_progress(f"simulating the {m.name} tour") as progress:

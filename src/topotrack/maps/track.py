@@ -40,6 +40,7 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
 from ..errors import MapError
+from .junctions import junction_lines
 
 if TYPE_CHECKING:
     from .model import Edge, TopoMap
@@ -264,6 +265,8 @@ class TrackPath:
         node_s: arc length of each node passed, start and end included [m].
         nodes: the node names at ``node_s``.
         stretches: ``(edge_id, reversed, s_start, s_end)`` per edge driven.
+        junctions: the other lines at each node (:func:`~topotrack.maps.junctions.junction_lines`):
+            chords (x0, y0, x1, y1) [m] and where each node's start; none unless built from a map.
 
     :meth:`locate` finds the signed lateral offset (left of the direction of travel positive)
     and progress of a point; given the progress it had a moment ago (``hint_s``) it searches
@@ -272,7 +275,8 @@ class TrackPath:
     """
 
     def __init__(self, xy: np.ndarray, node_s: np.ndarray, nodes: tuple[str, ...],
-                 stretches: tuple[tuple[str, bool, float, float], ...]):
+                 stretches: tuple[tuple[str, bool, float, float], ...],
+                 junctions: tuple[np.ndarray, np.ndarray] | None = None):
         self.xy = np.ascontiguousarray(xy, dtype=float)
         seg = np.hypot(*np.diff(self.xy, axis=0).T)
         self.s = np.concatenate([[0.0], np.cumsum(seg)])
@@ -280,7 +284,8 @@ class TrackPath:
         self.node_s = np.asarray(node_s, dtype=float)
         self.nodes = nodes
         self.stretches = stretches
-        for a in (self.xy, self.s, self.node_s):
+        self.junctions = junctions if junctions is not None else (np.zeros((0, 4)), np.zeros(len(nodes) + 1, np.int64))
+        for a in (self.xy, self.s, self.node_s, *self.junctions):
             a.setflags(write=False)
 
     @classmethod
@@ -317,7 +322,8 @@ class TrackPath:
             node_s.append(s0)
             names.append(to)
         xy = np.concatenate(parts) if parts else np.array([topomap.node(start).xy, topomap.node(start).xy])
-        path = cls(xy, np.array(node_s), tuple(names), tuple(stretches))
+        junctions = junction_lines(topomap, track_network(topomap), names, [re_.id for re_ in edges])
+        path = cls(xy, np.array(node_s), tuple(names), tuple(stretches), junctions)
         # the sampled polyline is a hair shorter than the curve: put the marks on the polyline's scale
         if stretches:
             scale = path.length_m / s0

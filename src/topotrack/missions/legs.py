@@ -127,6 +127,7 @@ def account(r: Robot, res: SimResult, k: int, kind: str, route: Route | None) ->
     mr.time_s += float(res.time_s[k])
     mr.distance_m += float(res.distance_m[k])
     if kind == "drive":
+        mr.turn_errors_rad += [float(v) for v in res.turn_error_rad[k]]
         mr.max_error_m = max(mr.max_error_m, float(res.max_error_m[k]))
         mr.sum_sq_m2 += float(res.sum_sq_error_m2[k])
         mr.n_samples += int(res.n_samples[k])

@@ -19,8 +19,10 @@ Progress = Callable[[str, float], None]
 
 #: How missions simulate, where it differs from :class:`SimConfig`'s defaults: follow-goal runs the
 #: segment the odometry says (as the thesis' robot does), localised at node marks (thesis 3.2),
-#: recorded every 20 ms for drawings and animations; an alert ends the leg (the escalation acts).
-MISSION_SIM = SimConfig(schedule="odometry", record_every_s=0.02, reanchor_at_marks=True, stop_on_alert=True)
+#: rotations in place ended on the line, a lost line searched for before the alert, recorded every
+#: 20 ms for drawings and animations; an alert ends the leg (the escalation acts).
+MISSION_SIM = SimConfig(schedule="odometry", record_every_s=0.02, reanchor_at_marks=True, close_rotations=True,
+                        recovery=True, stop_on_alert=True)
 
 
 @dataclass(frozen=True)
@@ -82,6 +84,7 @@ class MissionResult:
     n_samples: int = 0
     events: list[dict[str, Any]] = field(default_factory=list)
     legs: list[dict[str, Any]] = field(default_factory=list)
+    turn_errors_rad: list[float] = field(default_factory=list)
 
     @property
     def rms_error_m(self) -> float:
@@ -94,6 +97,8 @@ class MissionResult:
             "reached": self.reached, "outcome": self.outcome, "route": list(self.route), "replans": self.replans,
             "blocked": list(self.blocked), "time_s": self.time_s, "distance_m": self.distance_m,
             "max_error_m": self.max_error_m, "rms_error_m": self.rms_error_m,
+            "turn_errors_deg": [round(math.degrees(v), 3) for v in self.turn_errors_rad],
+            "max_turn_error_deg": round(max((abs(math.degrees(v)) for v in self.turn_errors_rad), default=0.0), 3),
         }
 
     def trace(self) -> np.ndarray:

@@ -28,6 +28,7 @@ from . import packing
 from .kernel import layout
 from .kernel.rng import mix_seeds
 from .kernel.step import run_batch
+from .turns import closable_rotations
 from .params import FaultModel, SimConfig
 from .result import SimResult
 
@@ -195,20 +196,24 @@ def simulate(
     written = np.zeros(n, dtype=np.int64)
     hists = np.zeros((n, 2, int(sp["control_window_periods"][0]) + 1), dtype=np.int64)
     cov_table, _, _ = packing.sensor_coverage(profile)
+    turns = np.full((n, max(1, sum(sg.kind == "rotate" for sg in plan.segments))), np.nan)
     t0 = time.perf_counter()
-    args = (sp, rp, seeds_u, k_init, packing.path_arrays(path, plan, cfg.reanchor_at_marks), packing.plan_columns(plan),
+    closable = (closable_rotations(plan, path, profile, cfg.rotation_window_rad) if cfg.close_rotations
+                else np.zeros(len(plan.segments), dtype=np.bool_))
+    args = (sp, rp, seeds_u, k_init, packing.path_arrays(path, plan, cfg.reanchor_at_marks),
+            (*packing.plan_columns(plan), closable),
             np.sort(np.asarray(obstacles_s, dtype=float)), np.array(cal.coefficients, dtype=float), cov_table, hists,
-            out, rec, written)
+            out, rec, written, turns)
     if progress is None:
         run_batch(*args)
     else:
         _run_watched(run_batch, args, out, max(plan.duration_s, cfg.dt_s), progress)
     wall = time.perf_counter() - t0
-    return _result(out, rec, written, rp, seeds_list, krs, profile, wall)
+    return _result(out, rec, written, turns, rp, seeds_list, krs, profile, wall)
 
 
-def _result(out: np.ndarray, rec: np.ndarray, written: np.ndarray, rp: np.ndarray, seeds: list, krs: np.ndarray,
-            profile: RobotProfile, wall_s: float) -> SimResult:
+def _result(out: np.ndarray, rec: np.ndarray, written: np.ndarray, turns: np.ndarray, rp: np.ndarray, seeds: list,
+            krs: np.ndarray, profile: RobotProfile, wall_s: float) -> SimResult:
     n_err = np.maximum(out["n_samples"], 2).astype(float)
     outcome = np.array(layout.OUTCOMES)[out["outcome"]]
     max_err = out["max_error_m"].copy()
@@ -230,6 +235,7 @@ def _result(out: np.ndarray, rec: np.ndarray, written: np.ndarray, rp: np.ndarra
         left_at_s=np.where(out["left_time_s"] >= 0, out["left_time_s"], np.nan),
         series=rec.view(np.float64).reshape(rec.shape + (len(layout.REC_NAMES),)),
         n_records=written,
+        turn_error_rad=[turns[i, : min(int(k), turns.shape[1])].copy() for i, k in enumerate(out["turns_done"])],
         params={"seed": np.array(seeds), "k_r": krs, "noise_amp_m_s": rp["noise_amp_m_s"].copy(),
                 "bias_right_m_s": rp["bias_right_m_s"].copy(), "p_goal": rp["free_goal"].copy(),
                 "p_line": rp["free_line"].copy()},

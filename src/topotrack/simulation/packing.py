@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..kinematics import diff_drive_step
+from ..maps.junctions import JUNCTION_RADIUS_M
 from .kernel import layout
 from .kernel.geometry import path_geometry, segment_flags
 from .kernel.line_sensors import coverage_table
@@ -83,6 +84,12 @@ def shared_record(profile: RobotProfile, cfg: SimConfig, plan_duration_s: float,
     sp["offset_source"] = layout.OFFSET_SOURCES.index(cfg.offset_source)
     sp["stall_steps"] = 0 if cfg.stall_after_s is None else max(1, round(cfg.stall_after_s / cfg.dt_s))
     sp["reanchor_at_marks"] = cfg.reanchor_at_marks
+    sp["close_rotations"] = cfg.close_rotations
+    sp["rotation_window_rad"] = cfg.rotation_window_rad
+    sp["recovery"] = cfg.recovery
+    sp["search_angle_rad"], sp["search_back_margin_m"] = cfg.search_angle_rad, cfg.search_back_margin_m
+    sp["search_speed_m_s"] = (cfg.search_speed_m_s if cfg.search_speed_m_s is not None
+                              else 2.0 * profile.dead_band_m_s)
     sp["wheel_base_m"] = profile.wheel_base_m
     sp["max_speed_m_s"] = profile.max_speed_m_s
     sp["dead_band_m_s"] = profile.dead_band_m_s
@@ -190,29 +197,47 @@ def _node_odometry(plan: TrajectoryPlan, node_xy: np.ndarray) -> np.ndarray:
     start = 0
     for j, p in enumerate(node_xy):
         d = np.hypot(*(xs_a[start:] - p).T)
-        if len(d) == 0:
-            break
-        k = int(np.argmin(d))
-        if d[k] < 0.02:
-            out[j] = ts_a[start + k]
-            start += k
+        near = np.flatnonzero(d < 0.02)
+        if len(near) == 0:
+            continue
+        # the plan's first pass near the node (a tour passes the factory's M four times), and on it
+        # the closest sample: the first of a rotation in place there
+        gaps = np.flatnonzero(np.diff(near) > 1)
+        last = near[gaps[0]] if len(gaps) else near[-1]
+        k = near[0] + int(np.argmin(d[near[0]:last + 1]))
+        out[j] = ts_a[start + k]
+        start += k
     return out
 
 
 def path_arrays(path: TrackPath, plan: TrajectoryPlan, reanchor: bool) -> tuple:
-    """The kernel's path tuple: geometry rows, segment flags, node marks' arc lengths [m], x, y [m]
-    and the planned odometry at each node [m] (all -1 without re-anchoring)."""
-    def nodes() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The kernel's path tuple: geometry rows, segment flags, node marks' arc lengths [m], x, y [m],
+    the track's heading arriving at each node [rad] (leaving it at the first), the planned
+    odometry at each node [m] (all -1 without re-anchoring) and the other lines at the nodes
+    (``TrackPath.junctions``: chords [m] and where each node's start, and :func:`junction_windows`)."""
+    def nodes() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         node_s = np.asarray(path.node_s, dtype=float)
         node_xy = np.array([path.point_at(v) for v in node_s]).reshape(-1, 2)
-        return node_s, np.ascontiguousarray(node_xy[:, 0]), np.ascontiguousarray(node_xy[:, 1])
+        # 5 mm before the node: the line the sensors follow onto its mark
+        node_th = np.array([path.heading_at(max(v - 0.005, 0.0)) for v in node_s])
+        return node_s, np.ascontiguousarray(node_xy[:, 0]), np.ascontiguousarray(node_xy[:, 1]), node_th
 
     geo = _kept(path, "_kernel_geometry",
                 lambda: path_geometry(np.asarray(path.xy, dtype=float), np.asarray(path.s, dtype=float)))
     flags = _kept(path, "_segment_flags", lambda: segment_flags(path.xy))
-    node_s, node_x, node_y = _kept(path, "_kernel_nodes", nodes)
+    node_s, node_x, node_y, node_th = _kept(path, "_kernel_nodes", nodes)
     node_odo = _node_odometry(plan, np.column_stack([node_x, node_y])) if reanchor else -np.ones(len(node_s))
-    return geo, flags, node_s, node_x, node_y, node_odo
+    chords, first = path.junctions
+    windows = _kept(path, "_junction_windows", lambda: junction_windows(node_s, first))
+    return geo, flags, node_s, node_x, node_y, node_th, node_odo, chords, first, windows
+
+
+def junction_windows(node_s: np.ndarray, first: np.ndarray) -> np.ndarray:
+    """The stretches of the path within ``JUNCTION_RADIUS_M`` of a node with other lines: (from, to
+    [m], node index) rows in path order, so that the kernel looks at a junction's lines only there."""
+    rows = [(s - JUNCTION_RADIUS_M, s + JUNCTION_RADIUS_M, float(j)) for j, s in enumerate(node_s)
+            if first[j + 1] > first[j]]
+    return np.array(rows, dtype=float).reshape(-1, 3)
 
 
 def start_segments(path: TrackPath, pose: tuple[float, float, float], forward_m: float) -> tuple[int, int]:

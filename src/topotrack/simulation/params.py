@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 __all__ = ["SimConfig", "FaultModel", "FAULTS", "fault_model", "MODES", "SCHEDULES", "OFFSET_SOURCES"]
 
@@ -59,6 +59,19 @@ class SimConfig:
             along-track dead-reckoning error before each corner, which a 90° rotation would
             otherwise turn into lateral error (1 cm short over 2 m puts the robot 1 cm beside
             the outgoing line).
+        close_rotations: end each rotation in place on the line (off here, as in the thesis; on in
+            missions): with the odometry schedule, the rotation ends when the sensors find the line
+            centred within ``rotation_window_rad`` of the planned angle (as the encoders measure it
+            from the rotation's start), or gives up past that window.
+            An unseen wheel bias turns an open-loop 90° rotation by several degrees too much or too
+            little; the window keeps the robot off the other lines of a junction (45° apart at the
+            factory's M).
+        rotation_window_rad: see ``close_rotations`` [rad].
+        recovery: search for a lost line before the lost alert (off here, as in the thesis; on in
+            missions): sweep ``search_angle_rad`` either side at ``search_speed_m_s`` (default twice the
+            profile's dead band: at its edge a dynamic robot barely backs), then back the distance driven since
+            the line was last seen plus ``search_back_margin_m`` (the sensors' lead and some; see
+            ``simulation.kernel.recovery``).
     """
 
     dt_s: float = 0.001
@@ -74,13 +87,20 @@ class SimConfig:
     gain_width_m: float | None = None
     floor_fraction: float = 0.15
     reanchor_at_marks: bool = False
+    close_rotations: bool = False
+    rotation_window_rad: float = math.radians(20.0)
+    recovery: bool = False
+    search_angle_rad: float = math.radians(30.0)
+    search_speed_m_s: float | None = None
+    search_back_margin_m: float = 0.08
 
     def __post_init__(self) -> None:
         _check_choice("mode", self.mode, MODES)
         _check_choice("schedule", self.schedule, SCHEDULES)
         _check_choice("offset_source", self.offset_source, OFFSET_SOURCES)
         _check_nonneg(self, "dt_s", "record_every_s", "max_time_s", "lost_after_s", "stall_after_s", "obstacle_radius_m",
-                      "gain_width_m", "floor_fraction")
+                      "gain_width_m", "floor_fraction", "rotation_window_rad",
+                      "search_angle_rad", "search_speed_m_s", "search_back_margin_m")
         if self.dt_s <= 0 or self.dt_s > 0.01:
             raise ValueError(f"dt_s must be in (0, 0.01] s [got {self.dt_s!r}]")
 
@@ -124,6 +144,19 @@ class FaultModel:
                 raise ValueError(f"FaultModel.{name} must be finite")
         if self.slip_left >= 1 or self.slip_right >= 1:
             raise ValueError("slip must be below 1")
+
+    def scaled(self, factor: float) -> FaultModel:
+        """The same faults ``factor`` times as large (noise amplitude, biases and slips; the noise hold
+        and a stuck wheel unchanged): the axis of a fault campaign.
+
+        >>> FAULTS["severe"].scaled(2.0).bias_right_m_s
+        0.01
+        """
+        if not (math.isfinite(factor) and factor >= 0):
+            raise ValueError(f"a fault scale must be a non-negative number [got {factor!r}]")
+        return replace(self, noise_amp_m_s=self.noise_amp_m_s * factor, bias_left_m_s=self.bias_left_m_s * factor,
+                       bias_right_m_s=self.bias_right_m_s * factor, slip_left=self.slip_left * factor,
+                       slip_right=self.slip_right * factor)
 
 
 #: The thesis' faults: light = ±0.001 m/s noise; severe = ±0.01 m/s noise and +0.005 m/s on one wheel (the right).

@@ -30,6 +30,8 @@ class SimResult:
         stop_progress_m: progress along the path where the run ended.
         left_at_m, left_at_s: progress and time where the error first exceeded half the line
             width (NaN if it never did).
+        turn_error_rad: per robot, the end-heading error [rad] of each rotation in place it ended:
+            its true heading less the track's where its sensors were (left positive).
         series: (N, K, len(REC_NAMES)) recorded columns (K = 0 without recording); rows past
             ``n_records[i]`` are unused.
         params: the per-robot inputs (seed, gain, weights, faults) for reporting.
@@ -52,6 +54,7 @@ class SimResult:
     left_at_s: np.ndarray
     series: np.ndarray
     n_records: np.ndarray
+    turn_error_rad: list[np.ndarray] = field(default_factory=list)
     params: dict[str, np.ndarray] = field(default_factory=dict)
     wall_s: float = 0.0
 

@@ -33,6 +33,12 @@ SHARED = np.dtype([
     ("offset_source", "i8"),                # index in OFFSET_SOURCES: what follow-line is fed
     ("stall_steps", "i8"),                  # commanded but not moving this many steps: stalled (0: never)
     ("reanchor_at_marks", "?"),             # localise at node marks (thesis 3.2)
+    ("close_rotations", "?"),               # end rotations in place on the line (schemas.close_rotation)
+    ("rotation_window_rad", "f8"),          # ... found within this of the planned angle
+    ("recovery", "?"),                      # search for a lost line before the alert (kernel.recovery)
+    ("search_angle_rad", "f8"),             # ... sweeping this far either side
+    ("search_speed_m_s", "f8"),             # ... with the wheels at this speed
+    ("search_back_margin_m", "f8"),         # ... then backing the distance driven off the line and this
     # geometry and motion (robot profile)
     ("wheel_base_m", "f8"),                 # l
     ("max_speed_m_s", "f8"),
@@ -108,6 +114,7 @@ RESULT = np.dtype([
     ("stop_progress_m", "f8"),              # progress where the run stopped
     ("left_progress_m", "f8"),              # where |lateral error| first exceeded half the line width (-1: never)
     ("left_time_s", "f8"),                  # when (-1: never)
+    ("turns_done", "i8"),                   # rotations in place ended (their errors: run_batch's ``turns``)
 ], align=True)
 
 #: the recorded time series' columns

@@ -20,7 +20,7 @@ from numba import njit
 from .rng import normal
 
 __all__ = ["LineSensorParams", "params", "coverage_table", "coverage", "sensor_point", "lateral_half_spacing",
-           "readings", "floor_seen", "COVERAGE_PER_UNIT"]
+           "past_ends", "darkness", "with_junction", "readings", "floor_seen", "COVERAGE_PER_UNIT"]
 
 LineSensorParams = namedtuple("LineSensorParams", [
     "lead_m", "half_spacing_m", "floor_left", "floor_right", "contrast_left", "contrast_right", "mark_ratio",
@@ -100,10 +100,21 @@ def lateral_half_spacing(ls, cth, sth, ux, uy):
 
 
 @njit(cache=True, inline="always")
-def readings(ls, table, rs, offset_m, lat_m, on_mark):
-    """The two readings (left, right) [0…255] for the sensors' centre ``offset_m`` from the stripe's
-    centre (left positive) and ``lat_m`` of half-spacing across it; draws two normals from the
-    stream ``rs``. Returns (rs, reading left, reading right)."""
+def past_ends(offset_m, s_m, s_end_m):
+    """The sensors' distance [m] from the path's line, which stops at the path's ends: beyond them,
+    the distance from the end point (another edge carrying the line on is a junction line)."""
+    if s_m > s_end_m:
+        return math.hypot(offset_m, s_m - s_end_m)
+    if s_m < 0.0:
+        return math.hypot(offset_m, s_m)
+    return offset_m
+
+
+@njit(cache=True, inline="always")
+def darkness(ls, table, offset_m, lat_m, on_mark):
+    """The fraction of each sensor's spot (left, right) on the dark stripe, weighted by its contrast
+    (a node mark's is ``mark_ratio`` of the line's), for the sensors' centre ``offset_m`` from the
+    stripe's centre (left positive) and ``lat_m`` of half-spacing across it."""
     if on_mark:
         stripe = 1
         ratio = ls.mark_ratio
@@ -112,10 +123,50 @@ def readings(ls, table, rs, offset_m, lat_m, on_mark):
         ratio = 1.0
     cov_l = coverage(table, stripe, ls.coverage_p0_m, ls.coverage_points_per_m, offset_m + lat_m)
     cov_r = coverage(table, stripe, ls.coverage_p0_m, ls.coverage_points_per_m, offset_m - lat_m)
+    return ratio * cov_l, ratio * cov_r
+
+
+@njit(cache=True, inline="always")
+def _chord_dist2(chords, q, px, py):
+    """Squared distance [m²] from (px, py) to chord ``q`` (x0, y0, x1, y1)."""
+    x0 = chords[q, 0]
+    y0 = chords[q, 1]
+    dx = chords[q, 2] - x0
+    dy = chords[q, 3] - y0
+    rx = px - x0
+    ry = py - y0
+    t = min(max((rx * dx + ry * dy) / (dx * dx + dy * dy + 1e-300), 0.0), 1.0)
+    qx = rx - t * dx
+    qy = ry - t * dy
+    return qx * qx + qy * qy
+
+
+@njit(cache=True, _nrt=False)
+def with_junction(ls, table, chords, q0, q1, sx, sy, cth, sth, dark_l, dark_r):
+    """The darkness (left, right) with the other lines of a junction (chords ``q0`` … ``q1 − 1``,
+    ``maps.junctions``) under the sensors centred at (sx, sy) [m], heading (cos θ, sin θ): the
+    darker of the path's stripe and the nearest other line, for each sensor."""
+    hx = -ls.half_spacing_m * sth
+    hy = ls.half_spacing_m * cth
+    d_l = 1.0
+    d_r = 1.0
+    for q in range(q0, q1):
+        d_l = min(d_l, _chord_dist2(chords, q, sx + hx, sy + hy))
+        d_r = min(d_r, _chord_dist2(chords, q, sx - hx, sy - hy))
+    c_l = coverage(table, 0, ls.coverage_p0_m, ls.coverage_points_per_m, math.sqrt(d_l))
+    c_r = coverage(table, 0, ls.coverage_p0_m, ls.coverage_points_per_m, math.sqrt(d_r))
+    return max(dark_l, c_l), max(dark_r, c_r)
+
+
+@njit(cache=True, inline="always")
+def readings(ls, rs, dark_l, dark_r):
+    """The two readings (left, right) [0…255] for the sensors' darkness (:func:`darkness`): the floor
+    less the contrast times it, plus noise (two normals from the stream ``rs``), rounded and clipped.
+    Returns (rs, reading left, reading right)."""
     rs, n1 = normal(rs)
     rs, n2 = normal(rs)
-    read_l = float(round(ls.floor_left - ratio * ls.contrast_left * cov_l + ls.noise_std * n1))
-    read_r = float(round(ls.floor_right - ratio * ls.contrast_right * cov_r + ls.noise_std * n2))
+    read_l = float(round(ls.floor_left - ls.contrast_left * dark_l + ls.noise_std * n1))
+    read_r = float(round(ls.floor_right - ls.contrast_right * dark_r + ls.noise_std * n2))
     return rs, min(max(read_l, 0.0), 255.0), min(max(read_r, 0.0), 255.0)
 
 

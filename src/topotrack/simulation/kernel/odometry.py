@@ -17,10 +17,7 @@ from numba import njit
 
 from .motion import arc
 
-__all__ = ["count_ticks", "reanchor_odometry", "is_rotation", "REANCHOR_MAX_M"]
-
-#: the most wheel travel [m] a node mark may move the odometry (more: a mark mistaken for another node's)
-REANCHOR_MAX_M = 0.1
+__all__ = ["count_ticks", "wheels_still", "reanchor_odometry", "is_rotation"]
 
 
 @njit(cache=True, inline="always")
@@ -39,6 +36,15 @@ def count_ticks(enc_l, enc_r, tick_l, tick_r, tick_m, odo, xe, ye, the, l):
     return tick_l, tick_r, odo, xe, ye, the
 
 
+@njit(cache=True, inline="always")
+def wheels_still(still, vc_l, vc_r, same_l, same_r):
+    """Steps each wheel has been commanded (``vc_*`` ≠ 0 [m/s]) without a new encoder tick
+    (``same_*``: no tick this step): ``still`` (left, right) one step on. A stuck wheel, or one in
+    the motor's dead band, stops ticking; the encoders are all the robot has to tell (the bias and
+    slip of a wheel on the floor they do not see)."""
+    return still[0] + 1 if vc_l != 0.0 and same_l else 0, still[1] + 1 if vc_r != 0.0 and same_r else 0
+
+
 @njit(cache=True, _nrt=False)
 def is_rotation(k, seg_vl, seg_vr):
     """Is planned segment ``k`` a rotation in place (wheels opposite and equal)?"""
@@ -46,13 +52,13 @@ def is_rotation(k, seg_vl, seg_vr):
 
 
 @njit(cache=True, _nrt=False)
-def reanchor_odometry(odo, target, seg, seg_travel_end, seg_vl, seg_vr):
+def reanchor_odometry(odo, target, max_move, seg, seg_travel_end, seg_vl, seg_vr):
     """The odometry [m] re-anchored at a node mark: ``target``, unless that moves it across or into a
-    rotation in place (which would skip part of it or run it twice) or by more than
-    ``REANCHOR_MAX_M`` of wheel travel. ``seg`` is the current planned segment and
-    ``seg_travel_end`` the planned wheel travel at each segment's end [m]."""
+    rotation in place (which would skip part of it or run it twice) or by more than ``max_move``
+    [m] of wheel travel (more: the mark is another node's). ``seg`` is the current planned segment
+    and ``seg_travel_end`` the planned wheel travel at each segment's end [m]."""
     n_seg = seg_travel_end.shape[0]
-    if abs(target - odo) > REANCHOR_MAX_M or n_seg == 0:
+    if abs(target - odo) > max_move or n_seg == 0:
         return odo
     lo = min(odo, target)
     hi = max(odo, target)

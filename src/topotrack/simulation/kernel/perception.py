@@ -20,17 +20,24 @@ from numba import njit
 from .layout import OFFSET_SOURCES
 from .odometry import reanchor_odometry
 
-__all__ = ["MarkParams", "params", "delta_s_table", "polyval", "mark_under", "mark_seen", "line_offset",
-           "robot_state", "localise_at_mark", "FREE", "OBSTRUCTED", "LOST", "STALLED",
-           "SENSORS", "CDRT_AXLE", "CDRT_SENSOR"]
+__all__ = ["MarkParams", "params", "delta_s_table", "polyval", "mark_under", "junction_at", "mark_seen", "line_offset",
+           "robot_state", "localise", "localise_at_mark", "localise_at_line_end", "LINE_END_STEPS", "FREE", "OBSTRUCTED", "LOST", "STALLED",
+           "SENSORS", "CDRT_AXLE", "CDRT_SENSOR", "MARK_WINDOW_M", "MARK_WINDOW_PER_M", "MARK_SEARCH_M"]
 
 #: robot states (``RECORD.state``)
 FREE, OBSTRUCTED, LOST, STALLED = 0, 1, 2, 3
 #: offset sources (``layout.OFFSET_SOURCES``)
 SENSORS, CDRT_AXLE, CDRT_SENSOR = (OFFSET_SOURCES.index(k) for k in ("sensors", "cdrt-axle", "cdrt-sensor"))
-#: localisation looks this far [m] from the believed sensor position for the mark of one of the next nodes
-_MARK_SEARCH_M = 0.3
+#: a node mark is matched to one of the next nodes whose planned odometry is within this [m of wheel
+#: travel] plus this share of the wheel travel since the last mark (the severe fault's unseen bias
+#: makes the odometry count ~2 % short; slip faults more)
+MARK_WINDOW_M = 0.1
+MARK_WINDOW_PER_M = 0.1
+#: ... or, for a node the plan does not pass over, within this distance [m] of the estimated sensors
+MARK_SEARCH_M = 0.3
 _MARK_CANDIDATES = 3
+#: steps on bare floor [1 ms each] before the end of the line counts as seen (3 mm at 0.3 m/s)
+LINE_END_STEPS = 10
 
 MarkParams = namedtuple("MarkParams", ["half_length_m", "read_left", "read_right", "band_left", "band_right"])
 
@@ -76,6 +83,23 @@ def mark_under(node_s, jm, s_m, half_length_m):
 
 
 @njit(cache=True, inline="always")
+def junction_at(windows, jw, s_m):
+    """The junction under the sensors at progress ``s_m`` [m]: ``windows`` (K, 3) are the stretches
+    (from, to [m], node) of the path near a node with other lines, in path order, and ``jw`` the one
+    last looked at. Returns (window index, node index or -1)."""
+    n = windows.shape[0]
+    if n == 0:
+        return jw, -1
+    while jw < n - 1 and s_m > windows[jw, 1]:
+        jw += 1
+    while jw > 0 and s_m < windows[jw - 1, 1]:
+        jw -= 1
+    if windows[jw, 0] <= s_m <= windows[jw, 1]:
+        return jw, int(windows[jw, 2])
+    return jw, -1
+
+
+@njit(cache=True, inline="always")
 def mark_seen(mk, read_l, read_r):
     """A node mark as the sensors perceive it: both readings in the mark's grey band."""
     return abs(read_l - mk.read_left) < mk.band_left and abs(read_r - mk.read_right) < mk.band_right
@@ -104,28 +128,72 @@ def robot_state(bump, n_lost, lost_steps):
 
 
 @njit(cache=True, _nrt=False)
-def localise_at_mark(mk, lead_m, xe, ye, the, odo, next_node, seg, node_x, node_y, node_odo, seg_travel_end,
-                     seg_vl, seg_vr):
-    """Localisation at a node mark (thesis 3.2): which of the next nodes is it? The one nearest to where
-    the robot believes its sensors are. The estimated pose (xe, ye [m], θe [rad]) is moved to that
-    node less the sensors' lead plus half a mark (the sensors meet the mark's near edge), and the
-    odometry to the planned wheel travel there (:func:`odometry.reanchor_odometry`).
-    Returns (xe, ye, odo, next node)."""
+def localise_at_mark(mk, lead_m, xe, ye, the, odo, odo_anchor, next_node, seg, node_x, node_y, node_th, node_odo,
+                     seg_travel_end, seg_vl, seg_vr):
+    """Localisation at a node mark (thesis 3.2): which of the next nodes is it? The one whose planned
+    odometry is nearest to the robot's, within ``MARK_WINDOW_M`` plus ``MARK_WINDOW_PER_M`` of the
+    wheel travel counted since the last mark (``odo_anchor`` [m]): the odometry's error grows with
+    the distance driven, and unlike the dead-reckoned position it does not depend on the heading,
+    which follow-line's corrections of an unseen wheel bias turn by tens of degrees over a few
+    metres. Nodes the plan does not pass over (no planned odometry) are matched by the estimated
+    position, within ``MARK_SEARCH_M``.
+
+    The estimated pose is set to the node less the sensors' lead plus half a mark (the sensors meet
+    the mark's near edge) along the track's heading there, which is the robot's heading too (it is
+    following the line), and the odometry to the planned wheel travel at that point
+    (:func:`odometry.reanchor_odometry`). Returns (xe, ye, θe, odo, odo at this mark, next node)."""
     n_marks = node_x.shape[0]
+    lead = lead_m + mk.half_length_m
+    window = MARK_WINDOW_M + MARK_WINDOW_PER_M * max(odo - odo_anchor, 0.0)
     ex = xe + lead_m * math.cos(the)
     ey = ye + lead_m * math.sin(the)
     best_j = -1
-    best_d = _MARK_SEARCH_M
+    best_d = 1.0
     for j in range(next_node, min(next_node + _MARK_CANDIDATES, n_marks)):
-        d = math.hypot(node_x[j] - ex, node_y[j] - ey)
+        if node_odo[j] >= 0.0:
+            d = abs(node_odo[j] - 2.0 * lead - odo) / window
+        else:
+            d = math.hypot(node_x[j] - ex, node_y[j] - ey) / MARK_SEARCH_M
         if d < best_d:
             best_d = d
             best_j = j
     if best_j < 0:
-        return xe, ye, odo, next_node
-    lead = lead_m + mk.half_length_m
-    xe = node_x[best_j] - lead * math.cos(the)
-    ye = node_y[best_j] - lead * math.sin(the)
+        return xe, ye, the, odo, odo_anchor, next_node
+    th = node_th[best_j]
+    xe = node_x[best_j] - lead * math.cos(th)
+    ye = node_y[best_j] - lead * math.sin(th)
     if node_odo[best_j] >= 0.0:
-        odo = reanchor_odometry(odo, node_odo[best_j] - 2.0 * lead, seg, seg_travel_end, seg_vl, seg_vr)
-    return xe, ye, odo, best_j + 1
+        odo = reanchor_odometry(odo, node_odo[best_j] - 2.0 * lead, window, seg, seg_travel_end, seg_vl, seg_vr)
+    return xe, ye, th, odo, odo, best_j + 1
+
+
+@njit(cache=True, _nrt=False)
+def localise_at_line_end(mk, lead_m, odo, odo_anchor, goal_odo, seg, seg_travel_end, seg_vl, seg_vr):
+    """Localisation at the end of the line (thesis 3.2's marks, at a goal where the line ends): the
+    sensors have just lost the line with the goal, by the odometry, within the marks' window
+    (:func:`localise_at_mark`) ahead. They read the floor half a mark past the node, so the axle
+    is the sensors' lead less that before it: the odometry [m] is set there, forward only (it is
+    called once the line is out of sight, and a robot short of the end does not see it end).
+    Returns the odometry."""
+    window = MARK_WINDOW_M + MARK_WINDOW_PER_M * max(odo - odo_anchor, 0.0)
+    target = goal_odo - 2.0 * (lead_m - mk.half_length_m)
+    if goal_odo < 0.0 or target <= odo or target - odo > window:
+        return odo
+    return reanchor_odometry(odo, target, window, seg, seg_travel_end, seg_vl, seg_vr)
+
+
+@njit(cache=True, inline="always")
+def localise(mk, lead_m, new_mark, line_end, xe, ye, the, odo, odo_anchor, next_node, seg, nodes, plan):
+    """Localisation (thesis 3.2) when the sensors have just met a mark (``new_mark``,
+    :func:`localise_at_mark`) or seen the line end at the goal (``line_end``,
+    :func:`localise_at_line_end`); ``nodes`` = (x, y, track heading, planned odometry) per node,
+    ``plan`` the kernel's plan tuple. Returns (xe, ye, θe, odo, odo at the last mark, next node)."""
+    node_x, node_y, node_th, node_odo = nodes
+    _, seg_travel_end, seg_vl, seg_vr, _ = plan
+    if new_mark and next_node < node_x.shape[0]:
+        return localise_at_mark(mk, lead_m, xe, ye, the, odo, odo_anchor, next_node, seg, node_x, node_y, node_th,
+                                node_odo, seg_travel_end, seg_vl, seg_vr)
+    if line_end:
+        odo = localise_at_line_end(mk, lead_m, odo, odo_anchor, node_odo[node_odo.shape[0] - 1], seg, seg_travel_end,
+                                   seg_vl, seg_vr)
+    return xe, ye, the, odo, odo_anchor, next_node

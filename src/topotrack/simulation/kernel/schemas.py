@@ -7,6 +7,10 @@ Behaviours, each a pair of wheel speeds (V_L, V_R) [m/s]:
 - follow-line (eq. 3.15–3.16): V_R = V_M + K_R·ΔS·V_M·2/w, V_L = V_M − K_R·ΔS·V_M·2/w, with V_M
   each wheel's planned speed, ΔS the line's offset [m] (left positive) and w the width in the
   law [m], clamped to ± the maximum speed (reactive);
+- rotations closed on the line (missions; the thesis' rotations are open loop on the encoders):
+  a rotation in place ends when the line sensors find the line centred inside a window around
+  the planned angle, measured by the encoders from the rotation's start — so that at a junction
+  a line of another branch, outside the window, is never taken;
 - avoid-obstacle and alert: stop (their weights scale nothing: they are the absence of motion,
   and the alert is the state the run reports).
 
@@ -21,9 +25,14 @@ from collections import namedtuple
 
 from numba import njit
 
+from .odometry import is_rotation
 from .perception import FREE, OBSTRUCTED
 
-__all__ = ["WeightTable", "weights", "state_weights", "current_segment", "follow_line", "keep_turning", "command"]
+__all__ = ["WeightTable", "weights", "state_weights", "current_segment", "close_rotation", "next_segment", "follow_line",
+           "keep_turning", "command"]
+
+#: |ΔS| [m] on the side a rotation turns to that arms its closing on the line (:func:`close_rotation`)
+ROTATION_ARM_M = 0.001
 
 #: the robot's weights (``layout.ROBOT``): (P_goal, P_line) per state
 WeightTable = namedtuple("WeightTable", ["free_goal", "free_line", "obstructed_goal", "obstructed_line",
@@ -59,6 +68,69 @@ def current_segment(seg, by_odometry, t_s, odo_m, seg_t_end, seg_travel_end):
         while seg < n_seg and odo_m >= seg_travel_end[seg]:
             seg += 1
     return seg
+
+
+@njit(cache=True, inline="always")
+def close_rotation(window_rad, seg_new, rot_k, rot_state, tl0, tr0, tick_l, tick_r, tick_m, l, seg_travel_end,
+                   seg_vl, seg_vr, closable, line_seen, ds, odo):
+    """A rotation in place closed on the line. ``seg_new`` is the segment the odometry says; while
+    rotation ``rot_k`` is open (``rot_state`` > 0) it is held until the sensors cross the centre
+    of a line in the direction of the turn — ΔS ``ds`` [m] first beyond ``ROTATION_ARM_M`` on the
+    side the robot turns to (``rot_state`` 2, armed), then at or past zero, with the line seen
+    (``line_seen``) — with the rotated angle φ (encoder ticks since its start ``tl0``, ``tr0``,
+    ``tick_m`` [m] each, wheel base ``l`` [m]) within ``window_rad`` of the planned γ. Only a centre
+    crossing counts: between two lines of a junction, seen 3 cm from the axle, both sensors are dark
+    and ΔS is near zero too; and the line the robot stands on, centred, never arms it. Past the window the rotation gives up (the lost alert or the
+    recovery act). On closing, the odometry jumps to the rotation's planned end. A rotation not
+    ``closable`` (``simulation.turns``: its line is not told apart from the others there) is left
+    to the odometry.
+    Returns (segment, odometry [m], rot_k, rot_state (0 closed, 1 open, 2 armed), tl0, tr0)."""
+    n_seg = seg_travel_end.shape[0]
+    if seg_new < n_seg and seg_new != rot_k and is_rotation(seg_new, seg_vl, seg_vr):
+        return seg_new, odo, seg_new, 1 if closable[seg_new] else 0, tick_l, tick_r  # a new rotation starts
+    if rot_state == 0 or seg_new < rot_k:
+        return seg_new, odo, rot_k, rot_state, tl0, tr0
+    start = seg_travel_end[rot_k - 1] if rot_k > 0 else 0.0
+    gamma = math.copysign((seg_travel_end[rot_k] - start) / l, seg_vr[rot_k])
+    phi = ((tick_r - tr0) - (tick_l - tl0)) * tick_m / l
+    win = window_rad
+    turn_side = ds if gamma > 0.0 else -ds  # > 0: the line is on the side the robot turns to
+    if turn_side > ROTATION_ARM_M and line_seen:
+        rot_state = 2
+    elif rot_state == 2 and turn_side <= 0.0 and line_seen:
+        if abs(phi - gamma) <= win:
+            return max(seg_new, rot_k + 1), seg_travel_end[rot_k], rot_k, 0, tl0, tr0
+        rot_state = 1  # a line's centre outside the window: another branch
+    if (phi - gamma if gamma > 0.0 else gamma - phi) > win:
+        return max(seg_new, rot_k + 1), seg_travel_end[rot_k], rot_k, 0, tl0, tr0
+    return rot_k, odo, rot_k, rot_state, tl0, tr0
+
+
+@njit(cache=True, inline="always")
+def next_segment(rn, seg, t, odo, plan, rot, tick_l, tick_r, line_seen, ds, th, ux, uy, turns_i):
+    """The planned segment follow-goal runs (:func:`current_segment`; with rotations closed on
+    the line, :func:`close_rotation`), and each rotation's end-heading error: the true
+    heading θ [rad] less the track's (unit tangent (ux, uy) where the sensors are) when it ends,
+    into ``turns_i``. ``rot`` = (rotation held, its state (0 closed, 1 open, 2 armed), its start ticks
+    left and right, rotation being driven, rotations ended, segment at the last call). Only a change
+    of segment (or an open rotation) costs more than a comparison. Returns (segment, odometry [m], rot)."""
+    seg_t_end, seg_travel_end, seg_vl, seg_vr, closable = plan
+    rot_k, rot_state, tl0, tr0, in_rot, n_turn, last = rot
+    seg = current_segment(seg, rn.by_odometry, t, odo, seg_t_end, seg_travel_end)
+    if rn.close_rotations and rn.by_odometry and (rot_state > 0 or seg != last):
+        seg, odo, rot_k, rot_state, tl0, tr0 = close_rotation(
+            rn.rotation_window, seg, rot_k, rot_state, tl0, tr0, tick_l, tick_r, rn.tick_m, rn.l, seg_travel_end,
+            seg_vl, seg_vr, closable, line_seen, ds, odo)
+    if seg != last:
+        if in_rot >= 0:
+            if n_turn < turns_i.shape[0]:
+                turns_i[n_turn] = (th - math.atan2(uy, ux) + math.pi) % (2.0 * math.pi) - math.pi
+            n_turn += 1
+            in_rot = -1
+        if seg < seg_vl.shape[0] and is_rotation(seg, seg_vl, seg_vr):
+            in_rot = seg
+        last = seg
+    return seg, odo, (rot_k, rot_state, tl0, tr0, in_rot, n_turn, last)
 
 
 @njit(cache=True, inline="always")

@@ -24,12 +24,12 @@ from collections import namedtuple
 
 from numba import njit, prange
 
-from . import bumpers, faults, line_sensors, motor, perception, schemas, speed_control
+from . import bumpers, faults, line_sensors, motor, perception, recovery, schemas, speed_control
 from .faults import ground_speed
-from .geometry import G_UX, G_UY, G_X, G_Y, LOCATE_WINDOW, locate
+from .geometry import G_S, G_UX, G_UY, G_X, G_Y, LOCATE_WINDOW, locate
 from .layout import MODES, OUTCOMES, SCHEDULES
 from .motion import arc, arc_cs
-from .odometry import count_ticks
+from .odometry import count_ticks, wheels_still
 from .recording import record
 
 __all__ = ["run_batch"]
@@ -100,7 +100,8 @@ def _dynamic_wheels(sc, mp, pid_left, hist, hist_pos, tick_l, tick_r, tick_m, vc
 
 RunParams = namedtuple("RunParams", [
     "dt", "l", "vmax", "dead_band", "mode", "by_odometry", "source", "n_steps", "rec_every", "line_half_width",
-    "tick_m", "stall_steps", "reanchor", "gain", "kr", "lost_steps", "stop_on_alert"])
+    "tick_m", "stall_steps", "reanchor", "gain", "kr", "lost_steps", "stop_on_alert", "close_rotations",
+    "rotation_window", "recovery"])
 
 
 @njit(cache=True)
@@ -109,7 +110,8 @@ def _run_params(p, r):
     return RunParams(p["dt_s"], p["wheel_base_m"], p["max_speed_m_s"], p["dead_band_m_s"], p["mode"],
                      p["schedule"] == _BY_ODOMETRY, p["offset_source"], p["n_steps"], p["record_every_steps"],
                      p["line_half_width_m"], p["tick_length_m"], p["stall_steps"], p["reanchor_at_marks"],
-                     2.0 / p["gain_width_m"], r["k_r"], r["lost_steps"], r["stop_on_alert"])
+                     2.0 / p["gain_width_m"], r["k_r"], r["lost_steps"], r["stop_on_alert"], p["close_rotations"],
+                     p["rotation_window_rad"], p["recovery"])
 
 
 @njit(cache=True, inline="always")
@@ -141,21 +143,28 @@ def _wheels_and_arc(rn, sc, mp, fp, x, y, th, cth, sth, dist, enc_l, enc_r, vc_l
 
 
 @njit(cache=True, inline="always")
-def _perceive(ls, mk, bp, rs, x, y, cth, sth, ks, jm, jo, n_lost, lost_steps, s_a, e_a, geo, seg_flags, node_s,
-              obstacles, cov_table):
-    """The perceptual step: the sensors' point on the track, their readings of the line and the marks,
-    the bump switches and the state. Returns (sensors' path segment, their offset [m], next mark,
-    on a mark, rs, readings left and right, bare floor, steps on bare floor, next obstacle,
-    closed switches, state)."""
+def _perceive(ls, mk, bp, rs, x, y, cth, sth, ks, jm, jw, jo, n_lost, lost_steps, s_a, e_a, geo, seg_flags, node_s,
+              junctions, obstacles, cov_table):
+    """The perceptual step: the sensors' point on the track, their readings of the line, of the other
+    lines at a junction and of the marks, the bump switches and the state. Returns (sensors' path
+    segment, their offset [m], next mark, junction window, on a mark, rs, readings left and right,
+    bare floor, steps on bare floor, next obstacle, closed switches, state)."""
+    chords, first, windows = junctions
     sx, sy = line_sensors.sensor_point(ls, x, y, cth, sth)
     ks, s_s, e_s = locate(geo, seg_flags, ks, sx, sy, LOCATE_WINDOW)
     lat = line_sensors.lateral_half_spacing(ls, cth, sth, geo[ks, G_UX], geo[ks, G_UY])
     jm, on_mark = perception.mark_under(node_s, jm, s_s, mk.half_length_m)
-    rs, read_l, read_r = line_sensors.readings(ls, cov_table, rs, e_s, lat, on_mark)
+    dark_l, dark_r = line_sensors.darkness(ls, cov_table, line_sensors.past_ends(e_s, s_s, geo[geo.shape[0] - 1, G_S]),
+                                           lat, on_mark)
+    jw, jn = perception.junction_at(windows, jw, s_s)
+    if jn >= 0:
+        dark_l, dark_r = line_sensors.with_junction(ls, cov_table, chords, first[jn], first[jn + 1], sx, sy, cth, sth,
+                                                    dark_l, dark_r)
+    rs, read_l, read_r = line_sensors.readings(ls, rs, dark_l, dark_r)
     floor = line_sensors.floor_seen(ls, read_l, read_r)
     n_lost = n_lost + 1 if floor else 0
     jo, bump, switches = bumpers.bump_switches(bp, obstacles, jo, s_a, e_a)
-    return ks, e_s, jm, on_mark, rs, read_l, read_r, floor, n_lost, jo, switches, perception.robot_state(
+    return ks, e_s, jm, jw, on_mark, rs, read_l, read_r, floor, n_lost, jo, switches, perception.robot_state(
         bump, n_lost, lost_steps)
 
 
@@ -164,63 +173,61 @@ def _perceive(ls, mk, bp, rs, x, y, cth, sth, ks, jm, jo, n_lost, lost_steps, s_
 # decrements its shared counter atomically, which was 15 % of a step on one thread, and the
 # counters bounce between the cores with two.
 @njit(cache=True, _nrt=False)
-def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_table, hists, out, rec):
+def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_table, hists, out, rec, turns):
     """Robot ``i`` of the batch from start to stop (``hists[i]``: its speed loops' encoder counts, zeros);
     returns the number of records written."""
-    geo, seg_flags, node_s, node_x, node_y, node_odo = path
-    seg_t_end, seg_travel_end, seg_vl, seg_vr = plan
+    geo, seg_flags, node_s, node_x, node_y, node_th, node_odo, chords, first, windows = path
+    seg_t_end, seg_travel_end, seg_vl, seg_vr, _ = plan
     p, r = sp[0], rp[i]
     # every parameter read once, into named tuples: the loop's stores to out/rec could alias sp/rp
-    rn = _run_params(p, r)
-    ls = line_sensors.params(p)
-    mk = perception.params(p)
-    bp = bumpers.params(p)
-    mp = motor.params(p)
-    sc = speed_control.params(p)
-    fp = faults.params(r)
-    wt = schemas.weights(r)
-    n_rec = rec.shape[1]
-
-    rs, hist = seed, hists[i]
+    rn, ls, mk, bp, mp, sc = _run_params(p, r), line_sensors.params(p), perception.params(p), bumpers.params(p), \
+        motor.params(p), speed_control.params(p)
+    fp, wt, sr, n_rec = faults.params(r), schemas.weights(r), recovery.params(p), rec.shape[1]
+    line_ends = first[first.shape[0] - 1] == first[first.shape[0] - 2]  # no other line at the goal
+    rs, hist, ks, turns_i = seed, hists[i], k_init[1], turns[i]
     x, y, th = r["x0_m"], r["y0_m"], r["theta0_rad"]
     xe, ye, the = x, y, th
     cth, sth = math.cos(th), math.sin(th)
-    ks = k_init[1]
     ka, s_a, e_a = locate(geo, seg_flags, k_init[0], x, y, LOCATE_WINDOW)
-    t = odo = enc_l = enc_r = dist = max_err = sum_sq = 0.0
-    jm = jo = seg = tick_l = tick_r = n_err = n_lost = still_steps = k_rec = hist_pos = 0
-    hold_left = 0  # steps until the wheel noise is drawn again (each `hold` steps from step 0)
-    pid_left = 0  # steps until the speed controller runs again (each `period` steps from step 0)
-    pi_l = pi_r = (0.0, 0.0, 0.0)
-    mot_l = mot_r = (0.0, 0.0)
+    t = odo = odo_anchor = enc_l = enc_r = dist = max_err = sum_sq = 0.0
+    jm = jw = jo = seg = tick_l = tick_r = n_err = n_lost = k_rec = hist_pos = 0
+    still = (0, 0)  # steps each wheel has been commanded without an encoder tick
+    hold_left = pid_left = 0  # steps until the wheel noise is drawn again, until the speed loops run again
+    # PI loops (duty, integrator, error) and motors (current [A], speed [rad/s])
+    pi_l, pi_r, mot_l, mot_r = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0), (0.0, 0.0)
     noise_l = noise_r = vl_act = vr_act = vc_l = vc_r = e_s = read_l = read_r = ds = 0.0
     outcome, state, switches = _TIMEOUT, 0, 0
     stop_s = left_s = left_t = -1.0
-    on_mark = was_mark = False
-    next_node = 1
-
+    on_mark, was_mark, next_node = False, False, 1
+    srch = (recovery.IDLE, 0, 0, 0.0, 0.0, 0, 0.0, 0.0)  # the lost-line search (recovery.recover)
+    rot = (-1, 0, 0, 0, -1, 0, -1)  # rotation held (segment, state, start ticks), rotation driven, turns, segment
     for step in range(rn.n_steps):
         if (step & _REFRESH_MASK) == 0:
             out[i]["t_end_s"] = t  # progress, for a caller watching from another thread (final value below)
             cth, sth = math.cos(th), math.sin(th)
         # ---- perception --------------------------------------------------------------------------
-        ks, e_s, jm, on_mark, rs, read_l, read_r, floor, n_lost, jo, switches, state = _perceive(
-            ls, mk, bp, rs, x, y, cth, sth, ks, jm, jo, n_lost, rn.lost_steps, s_a, e_a, geo, seg_flags, node_s,
-            obstacles, cov_table)
+        ks, e_s, jm, jw, on_mark, rs, read_l, read_r, floor, n_lost, jo, switches, state = _perceive(
+            ls, mk, bp, rs, x, y, cth, sth, ks, jm, jw, jo, n_lost, rn.lost_steps, s_a, e_a, geo, seg_flags, node_s,
+            (chords, first, windows), obstacles, cov_table)
         # ---- schema controller -------------------------------------------------------------------
-        seg = schemas.current_segment(seg, rn.by_odometry, t, odo, seg_t_end, seg_travel_end)
-        done = seg >= seg_vl.shape[0]
         seen_mark = perception.mark_seen(mk, read_l, read_r)
-        if rn.reanchor and seen_mark and not was_mark and next_node < node_s.shape[0]:
-            xe, ye, odo, next_node = perception.localise_at_mark(mk, ls.lead_m, xe, ye, the, odo, next_node, seg,
-                                                                 node_x, node_y, node_odo, seg_travel_end, seg_vl,
-                                                                 seg_vr)
-        was_mark = seen_mark
         ds = perception.line_offset(rn.source, ds_table, read_l, read_r, floor, seen_mark, e_a, e_s)
+        seg, odo, rot = schemas.next_segment(rn, seg, t, odo, plan, rot, tick_l, tick_r, not (floor or seen_mark), ds, th,
+                                             geo[ks, G_UX], geo[ks, G_UY], turns_i)
+        done = seg >= seg_vl.shape[0]
+        new_mark, line_end = seen_mark and not was_mark, line_ends and n_lost == perception.LINE_END_STEPS
+        if rn.reanchor and (new_mark or line_end) and not (rot[1] > 0 and seg == rot[0]):  # not in a held rotation
+            xe, ye, the, odo, odo_anchor, next_node = perception.localise(
+                mk, ls.lead_m, new_mark, line_end, xe, ye, the, odo, odo_anchor, next_node, seg,
+                (node_x, node_y, node_th, node_odo), plan)
+        was_mark = seen_mark
         pg, pl = schemas.state_weights(wt, state)
         vc_l, vc_r = schemas.command(seg, seg_vl, seg_vr, ds, rn.kr, rn.gain, rn.vmax, pg, pl, rn.dead_band)
-        if rn.stall_steps > 0 and not done and state == perception.FREE and still_steps >= rn.stall_steps:
-            state = perception.STALLED  # commanded to move, not moving
+        if rn.recovery:
+            state, vc_l, vc_r, odo, srch = recovery.recover(sr, srch, state, done, seg, plan, odo, tick_l, tick_r, rn.tick_m,
+                                                            rn.l, not floor, ds, vc_l, vc_r)
+        if rn.stall_steps > 0 and not done and state == perception.FREE and max(still) >= rn.stall_steps:
+            state = perception.STALLED  # a wheel commanded to turn that the encoder says does not
         stopping = state != perception.FREE and rn.stop_on_alert
         finishing = done and (rn.mode == _KINEMATIC or (abs(mot_l[1]) + abs(mot_r[1]) == 0.0))
         if n_rec > 0 and (step % rn.rec_every == 0 or stopping or finishing) and k_rec < n_rec:
@@ -249,15 +256,17 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
                                       noise_r, stuck_l, stuck_r, pid_left, hist, hist_pos, tick_l, tick_r, pi_l, pi_r,
                                       mot_l, mot_r)
         # ---- encoders, dead reckoning, the error against the track --------------------------------
+        was_l, was_r = tick_l, tick_r
         tick_l, tick_r, odo, xe, ye, the = count_ticks(enc_l, enc_r, tick_l, tick_r, rn.tick_m, odo, xe, ye, the, rn.l)
-        still_steps = still_steps + 1 if abs(vl_act) + abs(vr_act) < 1e-9 else 0
+        still = wheels_still(still, vc_l, vc_r, tick_l == was_l, tick_r == was_r)
         t += rn.dt
         ka, s_a, e_a = locate(geo, seg_flags, ka, x, y, LOCATE_WINDOW)
         max_err, left_s, left_t = _worst_error(e_a, s_a, t, max_err, left_s, left_t, rn.line_half_width)
         sum_sq += e_a * e_a
         n_err += 1
 
-    _finish(out[i], geo, max_err, sum_sq, n_err, t, dist, outcome, s_a, x, y, th, xe, ye, the, stop_s, left_s, left_t)
+    _finish(out[i], geo, max_err, sum_sq, n_err, t, dist, outcome, s_a, x, y, th, xe, ye, the, stop_s, left_s, left_t,
+            rot[5])
     if n_rec > 0 and k_rec < n_rec and outcome == _TIMEOUT:
         # timed out: the final state, so that a recording always ends where the run did
         record(rec, i, k_rec, t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l, read_r,
@@ -278,8 +287,10 @@ def _worst_error(e_a, s_a, t, max_err, left_s, left_t, line_half_width):
 
 
 @njit(cache=True, _nrt=False)
-def _finish(o, geo, max_err, sum_sq, n_err, t, dist, outcome, s_a, x, y, th, xe, ye, the, stop_s, left_s, left_t):
+def _finish(o, geo, max_err, sum_sq, n_err, t, dist, outcome, s_a, x, y, th, xe, ye, the, stop_s, left_s, left_t,
+            turns_done):
     """Write a robot's ``layout.RESULT`` record ``o``."""
+    o["turns_done"] = turns_done
     o["max_error_m"], o["sum_sq_error_m2"], o["n_samples"], o["t_end_s"] = max_err, sum_sq, n_err, t
     o["distance_m"], o["outcome"], o["final_progress_m"] = dist, outcome, s_a
     o["goal_distance_m"] = math.hypot(x - geo[geo.shape[0] - 1, G_X], y - geo[geo.shape[0] - 1, G_Y])
@@ -290,21 +301,25 @@ def _finish(o, geo, max_err, sum_sq, n_err, t, dist, outcome, s_a, x, y, th, xe,
 
 
 @njit(cache=True, parallel=True, nogil=True)
-def run_batch(sp, rp, seeds, k_init, path, plan, obstacles, poly, cov_table, hists, out, rec, n_written):
+def run_batch(sp, rp, seeds, k_init, path, plan, obstacles, poly, cov_table, hists, out, rec, n_written, turns):
     """Simulate every robot of the batch (records of ``rp``).
 
     ``sp`` is one ``layout.SHARED`` record, ``rp`` and ``out`` one ``layout.ROBOT`` and
     ``layout.RESULT`` record per robot, ``rec`` (N, K) ``layout.RECORD`` rows; ``seeds`` the robots'
     stream states; ``k_init`` (N, 2) the path segments nearest the axle and the sensors at the start;
-    ``path`` = (geometry rows, segment flags, node marks' arc lengths, x, y, planned odometry at each);
-    ``plan`` = (segment end times, wheel travel at segment ends, left and right wheel speeds);
+    ``path`` = (geometry rows, segment flags, node marks' arc lengths, x, y, track heading, planned
+    odometry at each, the junctions' other lines as chords, where each node's start, and the stretches
+    of the path near them (from, to [m], node));
+    ``plan`` = (segment end times, wheel travel at segment ends, left and right wheel speeds, rotations
+    that may close on the line);
     ``obstacles`` their sorted arc lengths; ``poly`` the ΔM → ΔS polynomial; ``cov_table`` the
     sensors' coverage tables; ``hists`` (N, 2, control window + 1) zeros, the speed loops' encoder counts.
-    Writes ``out``, ``rec`` and the rows written per robot ``n_written``.
+    Writes ``out``, ``rec``, the rows written per robot ``n_written`` and ``turns`` (N, R): each
+    rotation in place's end-heading error [rad] (NaN-filled by the caller; R ≥ the plan's rotations).
     """
     p = sp[0]
     ds_table = perception.delta_s_table(poly, p["calibration_degree"], p["calibration_dm_min"],
                                         p["calibration_dm_max"])
     for i in prange(rp.shape[0]):
         n_written[i] = _simulate_one(i, sp, rp, seeds[i], k_init[i], path, plan, obstacles, ds_table, cov_table,
-                                     hists, out, rec)
+                                     hists, out, rec, turns)
