@@ -170,3 +170,36 @@ def test_the_controller_sees_only_its_sensors_the_same_commands_until_the_readin
         for col in ("v_cmd_left_m_s", "v_cmd_right_m_s"):
             assert np.array_equal(ca[col][:k], cb[col][:k])
         assert not np.array_equal(ca["x_m"][:k], cb["x_m"][:k])  # while the robots themselves differ
+
+
+def test_the_line_laws_p_is_the_thesis_pd_adds_the_rate_and_kalman_filters_the_readings():
+    from topotrack.simulation.kernel import line_laws as ll
+
+    def lp(law, td=0.05, ti=1.0):
+        return ll.LawParams(law, td, ti, 0.0005, 0.5, 0.001)
+
+    st = ll.INITIAL
+    assert ll.line_law(lp(ll.LAW_P), st, 0.003, True) == (0.003, st)  # eq. 3.15-3.16 unchanged
+    # a line drifting away at 0.1 m/s: PD leads it by T_d × the (filtered) rate
+    for law in (ll.LAW_PD, ll.LAW_KALMAN):
+        st, u = ll.INITIAL, 0.0
+        for k in range(400):
+            u, st = ll.line_law(lp(law), st, 1e-4 * k, True)
+        assert u == pytest.approx(0.0399 + 0.05 * 0.1, rel=0.05), law
+    # noisy readings of a still line: the Kalman estimate is steadier than the readings
+    rng = np.random.default_rng(1)
+    z = 0.002 + 0.0005 * rng.standard_normal(3000)
+    st, us = ll.INITIAL, []
+    for v in z:
+        u, st = ll.line_law(lp(ll.LAW_KALMAN, td=0.0), st, float(v), True)
+        us.append(u)
+    assert np.std(us[1000:]) < 0.5 * np.std(z) and abs(np.mean(us[1000:]) - 0.002) < 2e-4
+    # no line in sight: the laws hold (P passes ΔS = 0 through, as the thesis' law does)
+    u, st2 = ll.line_law(lp(ll.LAW_PID), st, 0.0, False)
+    assert u == 0.0 and st2 == st
+
+
+@pytest.mark.parametrize("law", ["pd", "pid", "kalman"])
+def test_missions_drive_with_every_line_law(law):
+    res = run_transport(PIPING, "L", "C", seeds=SEEDS[:3], options=_severe(line_law=law))
+    assert all(r.reached for r in res) and max(r.max_error_m for r in res) < 0.01

@@ -34,17 +34,22 @@ Json = Annotated[bool, typer.Option("--json", help="Print exactly one JSON objec
 Robot = Annotated[str, typer.Option("--robot", help="Robot profile name or .toml file.")]
 NoRecovery = Annotated[bool, typer.Option("--no-recovery", help="On a lost line stop and alert at once (the "
                                                                  "thesis), without searching for it first.")]
+LineLaw = Annotated[str, typer.Option("--line-law", help="Follow-line law: p (eq. 3.15-3.16, the thesis), pd, pid "
+                                                        "or kalman (its future work; see reproduce's line-laws).")]
 OpenRotations = Annotated[bool, typer.Option("--open-rotations", help="Rotate in place by the encoders alone (the "
                                                                       "thesis), not ending on the line.")]
 
 
-def _options(faults, mode, kr, weights, precision, corners, offset, record, recovery=True, close_rotations=True):
+def _options(faults, mode, kr, weights, precision, corners, offset, record, recovery=True, close_rotations=True,
+             line_law=None):
     from ..execution.schemas import SchemaWeights
     from ..planning.waypoints import CORNER_MODES, PRECISIONS
     from ..missions import MISSION_SIM
-    from ..simulation.params import FAULTS, MODES, OFFSET_SOURCES
+    from ..simulation.params import FAULTS, LINE_LAWS, MODES, OFFSET_SOURCES
 
+    line_law = line_law or MISSION_SIM.line_law
     for name, value, choices in (("--faults", faults, tuple(FAULTS)), ("--mode", mode, MODES),
+                                 ("--line-law", line_law, LINE_LAWS),
                                  ("--precision", precision, PRECISIONS), ("--corners", corners, CORNER_MODES),
                                  ("--offset", offset, OFFSET_SOURCES)):
         if value not in choices:
@@ -61,7 +66,8 @@ def _options(faults, mode, kr, weights, precision, corners, offset, record, reco
                           weights=SchemaWeights.free_path(pg, pl),
                           sim=replace(MISSION_SIM, mode=mode, offset_source=offset, record_every_s=record,
                                       recovery=recovery and MISSION_SIM.recovery,
-                                      close_rotations=close_rotations and MISSION_SIM.close_rotations))
+                                      close_rotations=close_rotations and MISSION_SIM.close_rotations,
+                                      line_law=line_law))
 
 
 def _report(m, result, obstacles, png, gif, json_out) -> None:
@@ -102,7 +108,7 @@ def run_command(
     corners: Corners = _D.corners, offset: Offset = _D.sim.offset_source, robot: Robot = DEFAULT_PROFILE,
     memory: Annotated[Path | None, typer.Option("--memory", help="Route memory file.")] = None,
     no_memory: Annotated[bool, typer.Option("--no-memory", help="Do not use the route memory.")] = False,
-    no_recovery: NoRecovery = False, open_rotations: OpenRotations = False,
+    no_recovery: NoRecovery = False, open_rotations: OpenRotations = False, line_law: LineLaw = _D.sim.line_law,
     png: Png = None, gif: Gif = None, json_out: Json = False,
 ) -> None:
     """Transport: plan START→GOAL, drive it with the schema controller, re-plan around obstacles."""
@@ -116,7 +122,8 @@ def run_command(
     m = load_map(map_)
     profile = load_profile(robot)
     record = _RECORD_DRAWN_S if (png or gif) else _RECORD_PLAIN_S
-    opts = _options(faults, mode, kr, weights, precision, corners, offset, record, not no_recovery, not open_rotations)
+    opts = _options(faults, mode, kr, weights, precision, corners, offset, record, not no_recovery, not open_rotations,
+                    line_law)
     obstacles = parse_obstacles(m, obstacle or [])
     with leg_progress(f"simulating {m.name}") as progress:
         if no_memory:
@@ -136,7 +143,7 @@ def inspect_command(
     faults: Faults = str(_D.faults), seed: Seed = 0, mode: Mode = _D.sim.mode, kr: Kr = _D.k_r,
     weights: Weights = _WEIGHTS, obstacle: Obstacle = None, precision: Precision = _D.precision,
     corners: Corners = _D.corners, offset: Offset = _D.sim.offset_source, robot: Robot = DEFAULT_PROFILE,
-    no_recovery: NoRecovery = False, open_rotations: OpenRotations = False,
+    no_recovery: NoRecovery = False, open_rotations: OpenRotations = False, line_law: LineLaw = _D.sim.line_law,
     png: Png = None, gif: Gif = None, json_out: Json = False,
 ) -> None:
     """Inspection: drive a given tour on dense control points (an obstructed edge is detoured)."""
@@ -149,7 +156,8 @@ def inspect_command(
     m = load_map(map_)
     profile = load_profile(robot)
     record = _RECORD_DRAWN_S if (png or gif) else _RECORD_PLAIN_S
-    opts = _options(faults, mode, kr, weights, precision, corners, offset, record, not no_recovery, not open_rotations)
+    opts = _options(faults, mode, kr, weights, precision, corners, offset, record, not no_recovery, not open_rotations,
+                    line_law)
     obstacles = parse_obstacles(m, obstacle or [])
     nodes = split_list(tour)
     with leg_progress(f"simulating the {m.name} tour") as progress:

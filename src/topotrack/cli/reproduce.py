@@ -16,7 +16,7 @@ import typer
 from .common import check_output, err_console, fail, out_console, reports_errors, split_list
 
 #: rough relative cost, to hand the long experiments to the workers first
-_COST = {"gain-sweep": 9, "weight-sweep": 9, "sensitivity": 8, "rose": 7, "inspection": 5, "transport": 4,
+_COST = {"line-laws": 10, "gain-sweep": 9, "weight-sweep": 9, "sensitivity": 8, "rose": 7, "inspection": 5, "transport": 4,
          "aid-points": 1, "routes": 1, "calibration": 0}
 
 
@@ -39,7 +39,7 @@ def reproduce_command(
                                                                      "4 with --quick.")] = None,
     only: Annotated[str | None, typer.Option("--only", help="Experiments to run, comma separated (default all): "
                                                             "calibration, aid-points, routes, transport, inspection, "
-                                                            "gain-sweep, weight-sweep, rose, sensitivity.")] = None,
+                                                            "gain-sweep, weight-sweep, rose, sensitivity, line-laws.")] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Few seeds, coarser sweeps, fewer cases (well under a "
                                                         "minute).")] = False,
     workers: Annotated[int, typer.Option("--workers", min=1, help="Processes to spread the experiments over "

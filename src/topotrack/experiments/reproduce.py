@@ -1,7 +1,7 @@
 """The thesis' experiments (chapter 4 and annex G), rerun with many seeds: the registry.
 
 Each experiment is one module (``calibration``, ``aid_points``, ``routes``, ``transport``,
-``gain_sweep``, ``weight_sweep``, ``rose``, ``sensitivity``) over the shared ``protocol``,
+``gain_sweep``, ``weight_sweep``, ``rose``, ``sensitivity``, and beyond the thesis ``line_laws``) over the shared ``protocol``,
 ``stats`` and ``sweeps``; each is a function of a :class:`ReproduceConfig` returning a plain dict:
 
 - ``title``, ``protocol`` (what was run, in words), ``modes`` (which simulation mode each part uses),
@@ -36,6 +36,7 @@ from typing import Any
 from .aid_points import exp_aid_points
 from .calibration import exp_calibration
 from .gain_sweep import exp_gain_sweep
+from .line_laws import exp_line_laws
 from .protocol import FACTORY_TOUR, LEFT_TRACK_M, ReproduceConfig, config_dict
 from .rose import exp_rose
 from .routes import exp_routes
@@ -57,6 +58,7 @@ EXPERIMENTS: dict[str, Callable[[ReproduceConfig], dict[str, Any]]] = {
     "weight-sweep": exp_weight_sweep,
     "rose": exp_rose,
     "sensitivity": exp_sensitivity,
+    "line-laws": exp_line_laws,
 }
 
 

@@ -219,10 +219,40 @@ def draw_rose(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
                                         "0.3 m from the centre, or rotation at the centre (idealised, open loop).")]
 
 
+def draw_line_laws(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
+    """Beyond the thesis: each law's best mean eq. 4.1 error per track × fault, and the fault campaign."""
+    ser = r["series"]
+    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    ax, bx = fig.subplots(1, 2, width_ratios=[1.6, 1])
+    cases = list(ser["tracks"])
+    laws = list(ser["tracks"][cases[0]])
+    w = 0.8 / len(laws)
+    for k, law in enumerate(laws):
+        ax.bar(np.arange(len(cases)) + (k - (len(laws) - 1) / 2) * w,
+               [ser["tracks"][c][law]["rms_mean_m"] * 1e6 for c in cases], w, label=law, color=RUN_COLOURS[k])
+    ax.set_xticks(range(len(cases)), [c.replace("/", "\n") for c in cases])
+    ax.set_ylabel("mean eq. 4.1 error [µm] at the law's best gains")
+    ax.set_title("follow-line laws, realistic mode")
+    ax.legend(fontsize=8)
+    for k, (law, c) in enumerate(ser["campaign"].items()):
+        # the curves often coincide: the first drawn widest, dashed, so that each stays visible
+        bx.plot([float(s) for s in c], [100 * v for v in c.values()], ("--", "-", ":")[k % 3], lw=(3.5, 1.6, 1.6)[k % 3],
+                marker=("s", "o", "^")[k % 3], ms=(8, 4, 5)[k % 3], color=RUN_COLOURS[k], label=law)
+    bx.set_xlabel("fault size [× the thesis' severe faults]")
+    bx.set_ylabel("missions reached on the line [%]")
+    low = min(min(c.values()) for c in ser["campaign"].values())
+    bx.set_ylim(max(0.0, math.floor(100 * low / 5) * 5 - 5), 101)
+    bx.set_title("fault campaign: 7 transports + tour, dynamic")
+    bx.grid(alpha=0.3)
+    bx.legend(fontsize=8)
+    return [_save(fig, out, "line_laws.png", "Beyond the thesis: follow-line laws (left) and missions on the line "
+                                             "versus fault size (right)")]
+
+
 FIGURES: dict[str, Callable[[dict[str, Any], Path], list[tuple[str, str]]]] = {
     "calibration": draw_calibration, "aid-points": draw_aid_points, "routes": draw_routes,
     "transport": draw_transport, "inspection": draw_inspection, "gain-sweep": draw_gain_sweep,
-    "weight-sweep": draw_weight_sweep, "rose": draw_rose,
+    "weight-sweep": draw_weight_sweep, "rose": draw_rose, "line-laws": draw_line_laws,
 }
 
 

@@ -87,6 +87,9 @@ def shared_record(profile: RobotProfile, cfg: SimConfig, plan_duration_s: float,
     sp["close_rotations"] = cfg.close_rotations
     sp["rotation_window_rad"] = cfg.rotation_window_rad
     sp["recovery"] = cfg.recovery
+    sp["line_law"] = layout.LINE_LAWS.index(cfg.line_law)
+    sp["line_td_s"], sp["line_ti_s"] = cfg.line_td_s, cfg.line_ti_s
+    sp["kalman_meas_std_m"], sp["kalman_accel_std_m_s2"] = cfg.kalman_meas_std_m, cfg.kalman_accel_std_m_s2
     sp["search_angle_rad"], sp["search_back_margin_m"] = cfg.search_angle_rad, cfg.search_back_margin_m
     sp["search_speed_m_s"] = (cfg.search_speed_m_s if cfg.search_speed_m_s is not None
                               else 2.0 * profile.dead_band_m_s)

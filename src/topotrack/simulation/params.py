@@ -5,11 +5,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-__all__ = ["SimConfig", "FaultModel", "FAULTS", "fault_model", "MODES", "SCHEDULES", "OFFSET_SOURCES"]
+__all__ = ["SimConfig", "FaultModel", "FAULTS", "fault_model", "MODES", "SCHEDULES", "OFFSET_SOURCES", "LINE_LAWS"]
 
 MODES = ("kinematic", "dynamic")
 SCHEDULES = ("time", "odometry")
 OFFSET_SOURCES = ("sensors", "cdrt-axle", "cdrt-sensor")
+#: follow-line laws (``simulation.kernel.line_laws``): the thesis' P law and three of its future work
+LINE_LAWS = ("p", "pd", "pid", "kalman")
 
 
 def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
@@ -72,6 +74,10 @@ class SimConfig:
             profile's dead band: at its edge a dynamic robot barely backs), then back the distance driven since
             the line was last seen plus ``search_back_margin_m`` (the sensors' lead and some; see
             ``simulation.kernel.recovery``).
+        line_law: what follow-line makes of ΔS: ``"p"`` (eq. 3.15–3.16, the thesis), ``"pd"``,
+            ``"pid"`` or ``"kalman"`` (``simulation.kernel.line_laws``), with the derivative time
+            ``line_td_s`` [s], the integral time ``line_ti_s`` [s], and the Kalman filter's ΔS noise
+            ``kalman_meas_std_m`` [m] and offset acceleration ``kalman_accel_std_m_s2`` [m/s²].
     """
 
     dt_s: float = 0.001
@@ -93,14 +99,21 @@ class SimConfig:
     search_angle_rad: float = math.radians(30.0)
     search_speed_m_s: float | None = None
     search_back_margin_m: float = 0.08
+    line_law: str = "p"
+    line_td_s: float = 0.05
+    line_ti_s: float = 1.0
+    kalman_meas_std_m: float = 0.0005
+    kalman_accel_std_m_s2: float = 0.5
 
     def __post_init__(self) -> None:
         _check_choice("mode", self.mode, MODES)
         _check_choice("schedule", self.schedule, SCHEDULES)
         _check_choice("offset_source", self.offset_source, OFFSET_SOURCES)
+        _check_choice("line_law", self.line_law, LINE_LAWS)
         _check_nonneg(self, "dt_s", "record_every_s", "max_time_s", "lost_after_s", "stall_after_s", "obstacle_radius_m",
                       "gain_width_m", "floor_fraction", "rotation_window_rad",
-                      "search_angle_rad", "search_speed_m_s", "search_back_margin_m")
+                      "search_angle_rad", "search_speed_m_s", "search_back_margin_m", "line_td_s", "line_ti_s",
+                      "kalman_meas_std_m", "kalman_accel_std_m_s2")
         if self.dt_s <= 0 or self.dt_s > 0.01:
             raise ValueError(f"dt_s must be in (0, 0.01] s [got {self.dt_s!r}]")
 

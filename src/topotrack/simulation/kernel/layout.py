@@ -16,9 +16,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..params import MODES, OFFSET_SOURCES, SCHEDULES
+from ..params import LINE_LAWS, MODES, OFFSET_SOURCES, SCHEDULES
 
-__all__ = ["SHARED", "ROBOT", "RESULT", "RECORD", "REC_NAMES", "OUTCOMES", "MODES", "SCHEDULES", "OFFSET_SOURCES"]
+__all__ = ["SHARED", "ROBOT", "RESULT", "RECORD", "REC_NAMES", "OUTCOMES", "MODES", "SCHEDULES", "OFFSET_SOURCES",
+           "LINE_LAWS"]
 
 #: ``RESULT.outcome`` codes (MODES, SCHEDULES and OFFSET_SOURCES, from ``params``, give the other codes)
 OUTCOMES = ("done", "obstructed", "lost", "timeout", "stalled")
@@ -45,6 +46,9 @@ SHARED = np.dtype([
     ("dead_band_m_s", "f8"),                # the motors do not turn below this speed (section 2.6)
     ("line_half_width_m", "f8"),            # beyond this |lateral error| the robot has left the track
     ("gain_width_m", "f8"),                 # w in eq. 3.15–3.16
+    ("line_law", "i8"),                     # index in LINE_LAWS: what follow-line makes of ΔS (kernel.line_laws)
+    ("line_td_s", "f8"), ("line_ti_s", "f8"),                     # PD/PID/Kalman derivative, PID integral times
+    ("kalman_meas_std_m", "f8"), ("kalman_accel_std_m_s2", "f8"),  # the Kalman law's ΔS noise and offset acceleration
     # line sensors (robot profile [line_sensors]) and their coverage tables
     ("sensor_lead_m", "f8"),                # sensors ahead of the wheel axle
     ("sensor_half_spacing_m", "f8"),        # sensors either side of the centre line

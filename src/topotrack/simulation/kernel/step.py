@@ -24,7 +24,7 @@ from collections import namedtuple
 
 from numba import njit, prange
 
-from . import bumpers, faults, line_sensors, motor, perception, recovery, schemas, speed_control
+from . import bumpers, faults, line_laws, line_sensors, motor, perception, recovery, schemas, speed_control
 from .faults import ground_speed
 from .geometry import G_S, G_UX, G_UY, G_X, G_Y, LOCATE_WINDOW, locate
 from .layout import MODES, OUTCOMES, SCHEDULES
@@ -143,6 +143,16 @@ def _wheels_and_arc(rn, sc, mp, fp, x, y, th, cth, sth, dist, enc_l, enc_r, vc_l
 
 
 @njit(cache=True, inline="always")
+def _line(rn, mk, lp, law, ds_table, read_l, read_r, floor, e_a, e_s):
+    """The line as the controller has it: a node mark seen, ΔS [m] (``perception.line_offset``) and the
+    offset the follow-line law makes of it (``line_laws``). Returns (mark seen, ΔS, u [m], law state)."""
+    seen_mark = perception.mark_seen(mk, read_l, read_r)
+    ds = perception.line_offset(rn.source, ds_table, read_l, read_r, floor, seen_mark, e_a, e_s)
+    u, law = line_laws.line_law(lp, law, ds, not (floor or seen_mark))
+    return seen_mark, ds, u, law
+
+
+@njit(cache=True, inline="always")
 def _perceive(ls, mk, bp, rs, x, y, cth, sth, ks, jm, jw, jo, n_lost, lost_steps, s_a, e_a, geo, seg_flags, node_s,
               junctions, obstacles, cov_table):
     """The perceptual step: the sensors' point on the track, their readings of the line, of the other
@@ -182,7 +192,7 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
     # every parameter read once, into named tuples: the loop's stores to out/rec could alias sp/rp
     rn, ls, mk, bp, mp, sc = _run_params(p, r), line_sensors.params(p), perception.params(p), bumpers.params(p), \
         motor.params(p), speed_control.params(p)
-    fp, wt, sr, n_rec = faults.params(r), schemas.weights(r), recovery.params(p), rec.shape[1]
+    fp, wt, sr, lp, n_rec = faults.params(r), schemas.weights(r), recovery.params(p), line_laws.params(p), rec.shape[1]
     line_ends = first[first.shape[0] - 1] == first[first.shape[0] - 2]  # no other line at the goal
     rs, hist, ks, turns_i = seed, hists[i], k_init[1], turns[i]
     x, y, th = r["x0_m"], r["y0_m"], r["theta0_rad"]
@@ -199,7 +209,7 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
     outcome, state, switches = _TIMEOUT, 0, 0
     stop_s = left_s = left_t = -1.0
     on_mark, was_mark, next_node = False, False, 1
-    srch = (recovery.IDLE, 0, 0, 0.0, 0.0, 0, 0.0, 0.0)  # the lost-line search (recovery.recover)
+    srch, law = (recovery.IDLE, 0, 0, 0.0, 0.0, 0, 0.0, 0.0), line_laws.INITIAL  # the search's and the law's states
     rot = (-1, 0, 0, 0, -1, 0, -1)  # rotation held (segment, state, start ticks), rotation driven, turns, segment
     for step in range(rn.n_steps):
         if (step & _REFRESH_MASK) == 0:
@@ -210,8 +220,7 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
             ls, mk, bp, rs, x, y, cth, sth, ks, jm, jw, jo, n_lost, rn.lost_steps, s_a, e_a, geo, seg_flags, node_s,
             (chords, first, windows), obstacles, cov_table)
         # ---- schema controller -------------------------------------------------------------------
-        seen_mark = perception.mark_seen(mk, read_l, read_r)
-        ds = perception.line_offset(rn.source, ds_table, read_l, read_r, floor, seen_mark, e_a, e_s)
+        seen_mark, ds, u, law = _line(rn, mk, lp, law, ds_table, read_l, read_r, floor, e_a, e_s)
         seg, odo, rot = schemas.next_segment(rn, seg, t, odo, plan, rot, tick_l, tick_r, not (floor or seen_mark), ds, th,
                                              geo[ks, G_UX], geo[ks, G_UY], turns_i)
         done = seg >= seg_vl.shape[0]
@@ -222,7 +231,7 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
                 (node_x, node_y, node_th, node_odo), plan)
         was_mark = seen_mark
         pg, pl = schemas.state_weights(wt, state)
-        vc_l, vc_r = schemas.command(seg, seg_vl, seg_vr, ds, rn.kr, rn.gain, rn.vmax, pg, pl, rn.dead_band)
+        vc_l, vc_r = schemas.command(seg, seg_vl, seg_vr, u, rn.kr, rn.gain, rn.vmax, pg, pl, rn.dead_band)
         if rn.recovery:
             state, vc_l, vc_r, odo, srch = recovery.recover(sr, srch, state, done, seg, plan, odo, tick_l, tick_r, rn.tick_m,
                                                             rn.l, not floor, ds, vc_l, vc_r)
@@ -247,7 +256,7 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
         if rn.mode == _KINEMATIC and not rn.by_odometry:
             x, y, th, seg, dist, dl, dr, vl_act, vr_act, vc_l, vc_r = _kinematic_timed(
                 x, y, th, seg, t, dist, noise_l, noise_r, vc_l, vc_r, stuck_l, stuck_r, fp, seg_t_end, seg_vl,
-                seg_vr, ds, rn.kr, rn.gain, rn.vmax, pg, pl, rn.dead_band, rn.dt, rn.l)
+                seg_vr, u, rn.kr, rn.gain, rn.vmax, pg, pl, rn.dead_band, rn.dt, rn.l)
             cth, sth = math.cos(th), math.sin(th)
             enc_l, enc_r = enc_l + dl, enc_r + dr
         else:
