@@ -77,13 +77,13 @@ def _track_rows(cfg: ReproduceConfig, settings: dict[str, list[tuple[str, dict[s
     return out, rows
 
 
-def _missions(cfg: ReproduceConfig, law: str, kw: dict[str, Any], scale: float, thesis: bool = False
-              ) -> dict[str, float]:
-    """The seven transports and the tour, dynamic mode, ``scale`` × severe faults: share on the line.
+def _missions(cfg: ReproduceConfig, law: str, kw: dict[str, Any], scale: float, thesis: bool = False,
+              fault: str = "severe") -> dict[str, float]:
+    """The seven transports and the tour, dynamic mode, ``scale`` × ``fault``: share on the line.
     ``thesis``: rotations by the encoders alone and no lost-line search (the thesis' controller)."""
     from ..missions import MISSION_SIM, MissionOptions, run_inspection, run_transport
 
-    faults = cfg.fault("severe").scaled(scale)
+    faults = cfg.fault(fault).scaled(scale)
     sim = replace(MISSION_SIM, mode="dynamic", record_every_s=None, line_law=law, **kw)
     if thesis:
         sim = replace(sim, close_rotations=False, recovery=False)
@@ -120,12 +120,14 @@ def exp_line_laws(cfg: ReproduceConfig) -> dict[str, Any]:
         label = min(score, key=score.get)
         chosen[law] = (label, dict(settings)[label])
     missions = {law: _missions(cfg, law, kw, 1.0) for law, (_, kw) in chosen.items()}
+    missions_light = {law: _missions(cfg, law, kw, 1.0, fault="light")["all"] for law, (_, kw) in chosen.items()}
     # the same at the chosen settings on seeds the choice did not see: the rule must hold on both
     confirm = replace(cfg, seeds=tuple(s + CONFIRM_OFFSET for s in cfg.seeds))
     best_c, _ = _track_rows(confirm, {law: [ch] for law, ch in chosen.items()})
     missions_c = {law: _missions(confirm, law, kw, 1.0) for law, (_, kw) in chosen.items()}
     wins = {law: all(b[c][law]["rms_mean_m"] < b[c]["p"]["rms_mean_m"] for b in (best, best_c) for c in b)
-            and all(m[law]["all"] >= m["p"]["all"] for m in (missions, missions_c)) for law in LAW_GAINS if law != "p"}
+            and all(m[law]["all"] >= m["p"]["all"] for m in (missions, missions_c))
+            and missions_light[law] >= missions_light["p"] for law in LAW_GAINS if law != "p"}
     new = [law for law, ok in wins.items() if ok]
     rival = max((law for law in LAW_GAINS if law != "p"),
                 key=lambda law: sum(best[c][law]["rms_mean_m"] < best[c]["p"]["rms_mean_m"] for c in best))
@@ -142,7 +144,7 @@ def exp_line_laws(cfg: ReproduceConfig) -> dict[str, Any]:
         "protocol": "Realistic mode, Table 4.6 weights, each law × setting × K_R ∈ {"
                     + ", ".join(f"{k:g}" for k in ((10.0,) if cfg.quick else K_RS)) + "} on the straight, the "
                     "curve and the composite, light and severe faults; the missions (seven transports and the factory "
-                    "tour, dynamic, severe faults) with each law at its best setting; the rule: a law becomes the "
+                    "tour, dynamic, light and severe faults) with each law at its best setting; the rule: a law becomes the "
                     "missions' default only if its best mean eq. 4.1 error is below P's on every track × fault row and "
                     "it reaches the goal on the line in at least as many mission runs — on the run's seeds, where the settings "
                     f"are chosen, and again at those settings on seeds {CONFIRM_OFFSET} higher. Fault campaign: the missions at "
@@ -152,7 +154,7 @@ def exp_line_laws(cfg: ReproduceConfig) -> dict[str, Any]:
         "parameters": {"laws": {law: [label for label, _ in s] for law, s in _settings(cfg).items()},
                        "k_r": [10.0] if cfg.quick else list(K_RS),
                        "chosen": {law: label for law, (label, _) in chosen.items()}, "fault_scales": scales},
-        "results": {"tracks": best, "missions_severe": missions, "confirmation": {"tracks": best_c,
+        "results": {"tracks": best, "missions_severe": missions, "missions_light": missions_light, "confirmation": {"tracks": best_c,
                     "missions_severe": missions_c}, "fault_campaign": campaign, "new_default": new},
         "findings": [
             finding("(future work, ch. 5) PD, PID or estimation laws might improve on eq. 3.15–3.16",
@@ -160,9 +162,10 @@ def exp_line_laws(cfg: ReproduceConfig) -> dict[str, Any]:
                     + "; ".join(f"{c} {', '.join(v) or 'none'}" for c, v in better.items()), "n/a",
                     "by the declared rule, on both seed sets, " + (f"{', '.join(new)} becomes the default" if new else
                                                "no law is better on every row, so the missions keep P")),
-            finding("(ours) missions under severe faults, each law at its best setting (confirmation seeds)",
-                    "; ".join(f"{law} ({chosen[law][0]}): {pct(v['all'])} ({pct(missions_c[law]['all'])})"
-                              for law, v in missions.items()), "n/a"),
+            finding("(ours) missions on the line, each law at its best setting: severe faults (confirmation "
+                    "seeds), light faults",
+                    "; ".join(f"{law} ({chosen[law][0]}): {pct(v['all'])} ({pct(missions_c[law]['all'])}), "
+                              f"{pct(missions_light[law])}" for law, v in missions.items()), "n/a"),
             finding("(ours) fault campaign: missions reached on the line vs fault size (× severe)",
                     "; ".join(f"{law}: " + ", ".join(f"{s}× {pct(v)}" for s, v in c.items()) for law, c in campaign.items()),
                     "n/a", "at 2× severe the misses are rotations at the factory's M, where the lines are too close "
