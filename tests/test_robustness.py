@@ -107,6 +107,19 @@ def test_the_robot_stops_on_the_goal_mark_even_when_its_wheels_run_fast():
             assert not any(r.reached for r in res)  # the thesis' robot without its marks overshoots
 
 
+def test_dynamic_robots_stop_on_the_goal_mark_not_past_it():
+    """The motors run down ~7 mm from 0.3 m/s: approached at 0.1 m/s from its mark, the robot stops on it."""
+    g = np.array(PIPING.node("C").xy)
+    for slow, limit in ((0.1, 0.007), (None, 0.02)):
+        opts = replace(_severe(approach_speed_m_s=slow), sim=replace(_severe().sim, record_every_s=1.0,
+                                                                      approach_speed_m_s=slow))
+        ends = [np.hypot(r.legs[-1]["columns"]["x_m"][-1] - g[0], r.legs[-1]["columns"]["y_m"][-1] - g[1])
+                for r in run_transport(PIPING, "L", "C", seeds=SEEDS, options=opts)]
+        assert max(ends) < limit
+        if slow is None:
+            assert np.median(ends) > 0.005  # without: past the goal by the run-down
+
+
 def test_the_line_end_moves_the_odometry_forward_only_and_within_the_window():
     from topotrack.simulation.kernel.perception import MarkParams, localise_at_line_end
 

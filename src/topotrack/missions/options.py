@@ -19,10 +19,11 @@ Progress = Callable[[str, float], None]
 
 #: How missions simulate, where it differs from :class:`SimConfig`'s defaults: follow-goal runs the
 #: segment the odometry says (as the thesis' robot does), localised at node marks (thesis 3.2),
-#: rotations in place ended on the line, a lost line searched for before the alert, recorded every
-#: 20 ms for drawings and animations; an alert ends the leg (the escalation acts).
+#: rotations in place ended on the line, the goal approached slowly from its mark, a lost line
+#: searched for before the alert, recorded every 20 ms for drawings and animations; an alert ends
+#: the leg (the escalation acts).
 MISSION_SIM = SimConfig(schedule="odometry", record_every_s=0.02, reanchor_at_marks=True, close_rotations=True,
-                        recovery=True, stop_on_alert=True)
+                        approach_speed_m_s=0.1, recovery=True, stop_on_alert=True)
 
 
 @dataclass(frozen=True)

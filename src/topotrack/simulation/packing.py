@@ -87,6 +87,7 @@ def shared_record(profile: RobotProfile, cfg: SimConfig, plan_duration_s: float,
     sp["close_rotations"] = cfg.close_rotations
     sp["rotation_window_rad"] = cfg.rotation_window_rad
     sp["recovery"] = cfg.recovery
+    sp["approach_speed_m_s"] = cfg.approach_speed_m_s or 0.0
     sp["line_law"] = layout.LINE_LAWS.index(cfg.line_law)
     sp["line_td_s"], sp["line_ti_s"] = cfg.line_td_s, cfg.line_ti_s
     sp["kalman_meas_std_m"], sp["kalman_accel_std_m_s2"] = cfg.kalman_meas_std_m, cfg.kalman_accel_std_m_s2

@@ -69,6 +69,9 @@ class SimConfig:
             little; the window keeps the robot off the other lines of a junction (45° apart at the
             factory's M).
         rotation_window_rad: see ``close_rotations`` [rad].
+        approach_speed_m_s: once the goal's mark is matched (``reanchor_at_marks``), drive the last
+            centimetres at most this fast [m/s] (``None``: as planned, the thesis; missions: 0.1), so
+            that the motors' run-down (~7 mm from 0.3 m/s) ends on the mark.
         recovery: search for a lost line before the lost alert (off here, as in the thesis; on in
             missions): sweep ``search_angle_rad`` either side at ``search_speed_m_s`` (default twice the
             profile's dead band: at its edge a dynamic robot barely backs), then back the distance driven since
@@ -95,6 +98,7 @@ class SimConfig:
     reanchor_at_marks: bool = False
     close_rotations: bool = False
     rotation_window_rad: float = math.radians(20.0)
+    approach_speed_m_s: float | None = None
     recovery: bool = False
     search_angle_rad: float = math.radians(30.0)
     search_speed_m_s: float | None = None
@@ -112,7 +116,7 @@ class SimConfig:
         _check_choice("line_law", self.line_law, LINE_LAWS)
         _check_nonneg(self, "dt_s", "record_every_s", "max_time_s", "lost_after_s", "stall_after_s", "obstacle_radius_m",
                       "gain_width_m", "floor_fraction", "rotation_window_rad",
-                      "search_angle_rad", "search_speed_m_s", "search_back_margin_m", "line_td_s", "line_ti_s",
+                      "search_angle_rad", "search_speed_m_s", "search_back_margin_m", "approach_speed_m_s", "line_td_s", "line_ti_s",
                       "kalman_meas_std_m", "kalman_accel_std_m_s2")
         if self.dt_s <= 0 or self.dt_s > 0.01:
             raise ValueError(f"dt_s must be in (0, 0.01] s [got {self.dt_s!r}]")

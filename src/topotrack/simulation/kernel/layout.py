@@ -36,6 +36,7 @@ SHARED = np.dtype([
     ("reanchor_at_marks", "?"),             # localise at node marks (thesis 3.2)
     ("close_rotations", "?"),               # end rotations in place on the line (schemas.close_rotation)
     ("rotation_window_rad", "f8"),          # ... found within this of the planned angle
+    ("approach_speed_m_s", "f8"),           # the goal's mark seen: at most this fast to the goal (0: as planned)
     ("recovery", "?"),                      # search for a lost line before the alert (kernel.recovery)
     ("search_angle_rad", "f8"),             # ... sweeping this far either side
     ("search_speed_m_s", "f8"),             # ... with the wheels at this speed

@@ -29,7 +29,7 @@ from .odometry import is_rotation
 from .perception import FREE, OBSTRUCTED
 
 __all__ = ["WeightTable", "weights", "state_weights", "current_segment", "close_rotation", "next_segment", "follow_line",
-           "keep_turning", "command"]
+           "keep_turning", "command", "approach"]
 
 #: |ΔS| [m] on the side a rotation turns to that arms its closing on the line (:func:`close_rotation`)
 ROTATION_ARM_M = 0.001
@@ -146,6 +146,18 @@ def keep_turning(v, planned, dead_band):
     if abs(planned) >= dead_band and abs(v) < dead_band:
         return math.copysign(dead_band, planned)
     return v
+
+
+@njit(cache=True, inline="always")
+def approach(v, cap):
+    """The wheel speeds ``v`` = (V_L, V_R) [m/s] slowed, both in proportion, so that neither exceeds ``cap``
+    [m/s] (0: unchanged): the last few centimetres to the goal once its mark is seen, so that a
+    robot whose motors take ~7 mm to run down from 0.3 m/s stops on the mark, not past it."""
+    v_l, v_r = v
+    top = max(abs(v_l), abs(v_r))
+    if cap <= 0.0 or top <= cap:
+        return v_l, v_r
+    return v_l * cap / top, v_r * cap / top
 
 
 @njit(cache=True, inline="always")

@@ -101,7 +101,7 @@ def _dynamic_wheels(sc, mp, pid_left, hist, hist_pos, tick_l, tick_r, tick_m, vc
 RunParams = namedtuple("RunParams", [
     "dt", "l", "vmax", "dead_band", "mode", "by_odometry", "source", "n_steps", "rec_every", "line_half_width",
     "tick_m", "stall_steps", "reanchor", "gain", "kr", "lost_steps", "stop_on_alert", "close_rotations",
-    "rotation_window", "recovery"])
+    "rotation_window", "recovery", "approach"])
 
 
 @njit(cache=True)
@@ -111,7 +111,7 @@ def _run_params(p, r):
                      p["schedule"] == _BY_ODOMETRY, p["offset_source"], p["n_steps"], p["record_every_steps"],
                      p["line_half_width_m"], p["tick_length_m"], p["stall_steps"], p["reanchor_at_marks"],
                      2.0 / p["gain_width_m"], r["k_r"], r["lost_steps"], r["stop_on_alert"], p["close_rotations"],
-                     p["rotation_window_rad"], p["recovery"])
+                     p["rotation_window_rad"], p["recovery"], p["approach_speed_m_s"])
 
 
 @njit(cache=True, inline="always")
@@ -231,7 +231,8 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
                 (node_x, node_y, node_th, node_odo), plan)
         was_mark = seen_mark
         pg, pl = schemas.state_weights(wt, state)
-        vc_l, vc_r = schemas.command(seg, seg_vl, seg_vr, u, rn.kr, rn.gain, rn.vmax, pg, pl, rn.dead_band)
+        vc_l, vc_r = schemas.approach(schemas.command(seg, seg_vl, seg_vr, u, rn.kr, rn.gain, rn.vmax, pg, pl,
+                                                      rn.dead_band), rn.approach if next_node >= node_x.shape[0] else 0.0)
         if rn.recovery:
             state, vc_l, vc_r, odo, srch = recovery.recover(sr, srch, state, done, seg, plan, odo, tick_l, tick_r, rn.tick_m,
                                                             rn.l, not floor, ds, vc_l, vc_r)
