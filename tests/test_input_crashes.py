@@ -204,7 +204,9 @@ TABLE = [(10 - k, v) for k, v in enumerate([49, 48, 47, 44, 37, 35, 27, 19, 7.2,
 @pytest.mark.parametrize(("rows", "extra", "message"), [
     ([(s, 0.0) for s, _ in TABLE], (), "must vary"),
     (TABLE, ("--degree", "15"), "monotone"),
-    ([(k * 1e-3, float(k)) for k in range(2500)], (), "at most 2000 points"),
+    ([(k * 1e-3, k / 10) for k in range(2500)], (), "at most 2000 points"),
+    ([(-10, -1e200), (0, 0.0), (10, 1e200)], ("--degree", "3"), "8-bit readings"),  # overflowed the fit's powers
+    ([(-1e5, -40), (0, 0.0), (10, 40)], (), "a line sensor can see"),
 ])
 def test_calibration_data_that_cannot_give_a_calibration_is_refused(tmp_path, rows, extra, message):
     out = tmp_path / "bot.toml"

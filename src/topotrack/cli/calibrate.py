@@ -15,8 +15,14 @@ from ..robot import DEFAULT_PROFILE
 from .common import check_output, err_console, out_console, print_json, reports_errors
 
 
+#: ΔM is the difference of two 8-bit readings; ΔS [mm] beyond this is farther than any line sensor sees
+#: (Table 4.1 spans ±10 mm): larger values are typos or other units, and overflow the fit's powers
+_LIMITS = {"delta_m": 255.0, "delta_s_mm": 1000.0}
+
+
 def read_calibration_csv(path: Path) -> tuple[list[float], list[float]]:
-    """Columns ``delta_s_mm`` and ``delta_m`` (Table 4.1: ΔS in mm, robot left of the line positive; ΔM = left − right)."""
+    """Columns ``delta_s_mm`` and ``delta_m`` (Table 4.1: ΔS in mm, robot left of the line positive; ΔM = left − right),
+    |ΔM| ≤ 255 (two 8-bit readings) and |ΔS| ≤ 1000 mm."""
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as err:
@@ -33,6 +39,9 @@ def read_calibration_csv(path: Path) -> tuple[list[float], list[float]]:
                 raise ProfileError(f"{path}: line {k}: {key} is not a number [got {row.get(key)!r}]") from None
             if not math.isfinite(v):
                 raise ProfileError(f"{path}: line {k}: {key} must be finite [got {v!r}]")
+            if abs(v) > _LIMITS[key]:
+                what = "a difference of two 8-bit readings" if key == "delta_m" else "an offset a line sensor can see"
+                raise ProfileError(f"{path}: line {k}: {key} {v:g} is not {what} (|{key}| ≤ {_LIMITS[key]:g})")
             out.append(v)
     return ds, dm
 
