@@ -230,3 +230,16 @@ def test_the_thesis_table_still_calibrates(tmp_path):
     assert p.returncode == 0, p.stderr
     assert json.loads(p.stdout)["degree"] == 9 and "[line_calibration]" in out.read_text()
     assert "warning" not in p.stderr
+
+
+def test_a_key_repeated_in_a_json_object_is_refused_not_silently_dropped(tmp_path):
+    """JSON readers keep the last of two equal keys; an edited cost written twice would be half lost."""
+    from topotrack.maps import load_map
+
+    f = tmp_path / "dup.geojson"
+    f.write_text('{"type": "FeatureCollection", "features": [{"type": "Feature", "geometry": {"type": "Point", '
+                 '"coordinates": [0, 0]}, "properties": {"id": 1, "cost": 2.0, "cost": 5.0}}]}')
+    with pytest.raises(MapFileError, match=r"key 'cost' appears twice in one JSON object \(values 2.0 and 5.0\)"):
+        load_map(f)
+    p, _ = _cli("map", "validate", f)
+    assert p.returncode == 1 and "appears twice" in p.stderr and "Traceback" not in p.stderr

@@ -109,6 +109,19 @@ def _check_shape(data: Any, text: str, source: str) -> None:
         stack.extend((c, depth + 1) for c in children)
 
 
+def _unique_pairs(pairs: list[tuple[str, Any]], source: str) -> dict[str, Any]:
+    """A JSON object whose keys are all different: JSON readers keep the last of a repeated key and drop
+    the other silently (an edited cost or name lost), so a repeated key is an error here, as in TOML and
+    YAML."""
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise MapFileError(f"{source}: key {key!r} appears twice in one JSON object (values {out[key]!r:.60} "
+                               f"and {value!r:.60}); keep one")
+        out[key] = value
+    return out
+
+
 def _parse(text: str, kind: str, source: str) -> Any:
     try:
         if kind == "toml":
@@ -122,7 +135,7 @@ def _parse(text: str, kind: str, source: str) -> Any:
             if loader.aliases:
                 _check_shape(data, text, source)
         else:
-            data = json.loads(text)
+            data = json.loads(text, object_pairs_hook=lambda pairs: _unique_pairs(pairs, source))
     except RecursionError:
         raise MapFileError(f"{source}: nested too deeply to read; a map is a few levels deep") from None
     except tomllib.TOMLDecodeError as err:
