@@ -264,11 +264,12 @@ def _our_edge(d: dict[str, Any], group: list[dict[str, Any]]) -> tuple[dict[str,
     return edge, [fwd, bwd]
 
 
-def _nav2_edge(d: dict[str, Any], directed: list[dict[str, Any]]) -> tuple[dict[str, Any], list[Any]]:
-    """An edge from Nav2's own tools: a→b, paired with an unused b→a over the reversed geometry."""
+def _nav2_edge(d: dict[str, Any], by_ends: dict[tuple[Any, Any], list[dict[str, Any]]]
+               ) -> tuple[dict[str, Any], list[Any]]:
+    """An edge from Nav2's own tools: a→b, paired with the first unused b→a over the reversed geometry
+    (``by_ends``: Nav2's features by their (start, end) nodes, in file order)."""
     partner = next(
-        (g for g in directed if not g["used"] and g["meta"] is None and g["a"] == d["b"]
-         and g["b"] == d["a"] and g["points"] == list(reversed(d["points"]))),
+        (g for g in by_ends.get((d["b"], d["a"]), ()) if not g["used"] and g["points"] == list(reversed(d["points"]))),
         None,
     )
 
@@ -288,26 +289,30 @@ def _pair_edges(directed: list[dict[str, Any]], n_nodes: int) -> list[dict[str, 
     """The directed features paired into two-way edges, keeping what must be written back."""
     edges: list[dict[str, Any]] = []
     by_name: dict[str, list[dict[str, Any]]] = {}
+    by_ends: dict[tuple[Any, Any], list[dict[str, Any]]] = {}
     for d in directed:
         if d["meta"] is not None:
             by_name.setdefault(d["meta"]["name"], []).append(d)
+        else:
+            by_ends.setdefault((d["a"], d["b"]), []).append(d)
+    positional = n_nodes  # Nav2's id of the next directed edge when ids are positional
     for d in directed:
         if d["used"]:
             continue
         d["used"] = True
-        edge, parts = _our_edge(d, by_name[d["meta"]["name"]]) if d["meta"] is not None else _nav2_edge(d, directed)
+        edge, parts = _our_edge(d, by_name[d["meta"]["name"]]) if d["meta"] is not None else _nav2_edge(d, by_ends)
         extra: dict[str, Any] = {}
         kept = {name: g["kept"] for name, g in zip(("forward", "backward"), parts) if g is not None and g["kept"]}
         if kept:
             extra["nav2"] = kept
         live = [g for g in parts if g is not None]
-        positional = n_nodes + sum(1 + (e.get("backward_weight") is not None) for e in edges)
         ids = [g["fid"] for g in live]
         if ids != list(range(positional, positional + len(ids))):
             extra["nav2_ids"] = ids
         if extra:
             edge["extra"] = extra
         edges.append(edge)
+        positional += 1 + (edge.get("backward_weight") is not None)
     return edges
 
 
