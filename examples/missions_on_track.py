@@ -38,9 +38,11 @@ def main() -> None:
     args = ap.parse_args()
     opts = MissionOptions(sim=replace(MISSION_SIM, mode=args.mode, record_every_s=None, reanchor_at_marks=args.reanchor,
                                           close_rotations=not args.open_rotations),
-                          faults=fault_model(args.faults).scaled(args.fault_scale), corners=args.corners, rotation_speed_m_s=args.rotation_speed)
+                          faults=fault_model(args.faults).scaled(args.fault_scale), corners=args.corners,
+                          rotation_speed_m_s=args.rotation_speed)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
-    print(f"mode={args.mode} faults={args.faults} ×{args.fault_scale:g} corners={args.corners} rotation speed {args.rotation_speed} m/s "
+    print(f"mode={args.mode} faults={args.faults} ×{args.fault_scale:g} corners={args.corners} "
+          f"rotation speed {args.rotation_speed} m/s "
           f"seeds={args.seeds}")
     t0 = time.perf_counter()
     for name, a, b in TRANSPORTS + [("factory", "tour", None)]:

@@ -20,7 +20,9 @@ net = T.track_network(m) if hasattr(T, "track_network") else m.tracks
 e0 = route.edges[0]
 h0 = net[e0.id].heading_at(0.0, reversed=e0.reversed)
 path = TrackPath.from_route(m, route)
-plan = plan_trajectory(route_waypoints(m, route, precision="dense", corners="rotate", max_turn_deg=5.0), start_heading=h0)
+# corners by rotation (the missions' default): the run completes in every version compared
+plan = plan_trajectory(route_waypoints(m, route, precision="dense", corners="rotate", max_turn_deg=5.0),
+                       start_heading=h0)
 res = {}
 for mode in ("kinematic", "dynamic"):
     cfg = SimConfig(mode=mode, schedule="odometry", reanchor_at_marks=True, record_every_s=None)

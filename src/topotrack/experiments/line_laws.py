@@ -32,7 +32,7 @@ __all__ = ["exp_line_laws", "LAW_GAINS"]
 LAW_GAINS = {
     "p": [("P", {})],
     "pd": [(f"PD T_d={td:g}", {"line_td_s": td}) for td in (0.02, 0.05, 0.1)],
-    "pid": [(f"PID T_d={td:g} T_i={ti:g}", {"line_td_s": td, "line_ti_s": ti}) for td in (0.05,) for ti in (0.5, 1.0, 2.0)],
+    "pid": [(f"PID T_d=0.05 T_i={ti:g}", {"line_td_s": 0.05, "line_ti_s": ti}) for ti in (0.5, 1.0, 2.0)],
     "kalman": [(f"Kalman T_d={td:g}", {"line_td_s": td}) for td in (0.0, 0.02, 0.05)],
 }
 K_RS = (5.0, 10.0, 15.0)
@@ -101,6 +101,11 @@ def _missions(cfg: ReproduceConfig, law: str, kw: dict[str, Any], scale: float, 
     return res
 
 
+def _lower_than_p(cells: dict[str, dict[str, dict[str, Any]]], law: str) -> list[str]:
+    """The track × fault rows where ``law``'s best mean eq. 4.1 error is below the P law's."""
+    return [c for c, cell in cells.items() if cell[law]["rms_mean_m"] < cell["p"]["rms_mean_m"]]
+
+
 def _row_text(case: str, cell: dict[str, dict[str, Any]]) -> str:
     """One track × fault row: the best law and every law's mean eq. 4.1 error [µm] and median max error."""
     top = min(cell, key=lambda law: cell[law]["rms_mean_m"])
@@ -125,37 +130,42 @@ def exp_line_laws(cfg: ReproduceConfig) -> dict[str, Any]:
     confirm = replace(cfg, seeds=tuple(s + CONFIRM_OFFSET for s in cfg.seeds))
     best_c, _ = _track_rows(confirm, {law: [ch] for law, ch in chosen.items()})
     missions_c = {law: _missions(confirm, law, kw, 1.0) for law, (_, kw) in chosen.items()}
-    wins = {law: all(b[c][law]["rms_mean_m"] < b[c]["p"]["rms_mean_m"] for b in (best, best_c) for c in b)
+    rivals = [law for law in LAW_GAINS if law != "p"]
+    lower = {law: _lower_than_p(best, law) for law in rivals}
+    wins = {law: len(lower[law]) == len(best) and len(_lower_than_p(best_c, law)) == len(best_c)
             and all(m[law]["all"] >= m["p"]["all"] for m in (missions, missions_c))
-            and missions_light[law] >= missions_light["p"] for law in LAW_GAINS if law != "p"}
+            and missions_light[law] >= missions_light["p"] for law in rivals}
     new = [law for law, ok in wins.items() if ok]
-    rival = max((law for law in LAW_GAINS if law != "p"),
-                key=lambda law: sum(best[c][law]["rms_mean_m"] < best[c]["p"]["rms_mean_m"] for c in best))
+    rival = max(rivals, key=lambda law: len(lower[law]))
     scales = [0.0, 0.5, 1.0, 1.5, 2.0] if not cfg.quick else [1.0, 2.0]
-    campaign = {f"{law} (missions)": {f"{s:g}": _missions(cfg, law, chosen[law][1], s)["all"] for s in scales}
+    # at 1× the severe faults the missions above are the campaign's point (same seeds, same options)
+    campaign = {f"{law} (missions)": {f"{s:g}": missions[law]["all"] if s == 1.0 else
+                                      _missions(cfg, law, chosen[law][1], s)["all"] for s in scales}
                 for law in ("p", rival)}
     campaign["p (thesis: open rotations, no search)"] = {f"{s:g}": _missions(cfg, "p", {}, s, thesis=True)["all"]
                                                          for s in scales}
-    better = {c: sorted((law for law in LAW_GAINS if law != "p" and best[c][law]["rms_mean_m"] < best[c]["p"]["rms_mean_m"]))
-              for c in best}
+    better = {c: sorted(law for law in rivals if c in lower[law]) for c in best}
     table = "; ".join(_row_text(c, best[c]) for c in best)
     return {
         "title": "Beyond the thesis: follow-line laws and the fault campaign",
         "protocol": "Realistic mode, Table 4.6 weights, each law × setting × K_R ∈ {"
                     + ", ".join(f"{k:g}" for k in ((10.0,) if cfg.quick else K_RS)) + "} on the straight, the "
                     "curve and the composite, light and severe faults; the missions (seven transports and the factory "
-                    "tour, dynamic, light and severe faults) with each law at its best setting; the rule: a law becomes the "
+                    "tour, dynamic, light and severe faults) with each law at its best setting; the rule: a law "
+                    "becomes the "
                     "missions' default only if its best mean eq. 4.1 error is below P's on every track × fault row and "
-                    "it reaches the goal on the line in at least as many mission runs — on the run's seeds, where the settings "
-                    f"are chosen, and again at those settings on seeds {CONFIRM_OFFSET} higher. Fault campaign: the missions at "
-                    + ", ".join(f"{s:g}" for s in scales) + " × the severe faults, P against " + rival + ", and P with the thesis' "
+                    "it reaches the goal on the line in at least as many mission runs — on the run's seeds, where "
+                    f"the settings are chosen, and again at those settings on seeds {CONFIRM_OFFSET} higher. Fault "
+                    "campaign: the missions at " + ", ".join(f"{s:g}" for s in scales) + " × the severe faults, P "
+                    "against " + rival + ", and P with the thesis' "
                     "rotations (by the encoders alone) and no lost-line search.",
         "modes": "realistic (tracks), missions (dynamic, closed rotations, recovery)",
         "parameters": {"laws": {law: [label for label, _ in s] for law, s in _settings(cfg).items()},
                        "k_r": [10.0] if cfg.quick else list(K_RS),
                        "chosen": {law: label for law, (label, _) in chosen.items()}, "fault_scales": scales},
-        "results": {"tracks": best, "missions_severe": missions, "missions_light": missions_light, "confirmation": {"tracks": best_c,
-                    "missions_severe": missions_c}, "fault_campaign": campaign, "new_default": new},
+        "results": {"tracks": best, "missions_severe": missions, "missions_light": missions_light,
+                    "confirmation": {"tracks": best_c, "missions_severe": missions_c}, "fault_campaign": campaign,
+                    "new_default": new},
         "findings": [
             finding("(future work, ch. 5) PD, PID or estimation laws might improve on eq. 3.15–3.16",
                     f"mean eq. 4.1 error at each law's best gains — {table}; lower than P: "
@@ -167,7 +177,8 @@ def exp_line_laws(cfg: ReproduceConfig) -> dict[str, Any]:
                     "; ".join(f"{law} ({chosen[law][0]}): {pct(v['all'])} ({pct(missions_c[law]['all'])}), "
                               f"{pct(missions_light[law])}" for law, v in missions.items()), "n/a"),
             finding("(ours) fault campaign: missions reached on the line vs fault size (× severe)",
-                    "; ".join(f"{law}: " + ", ".join(f"{s}× {pct(v)}" for s, v in c.items()) for law, c in campaign.items()),
+                    "; ".join(f"{law}: " + ", ".join(f"{s}× {pct(v)}" for s, v in c.items())
+                              for law, c in campaign.items()),
                     "n/a", "at 2× severe the misses are rotations at the factory's M, where the lines are too close "
                            "for the sensors to close the rotation on the line"),
         ],

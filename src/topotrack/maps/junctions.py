@@ -3,8 +3,9 @@
 A path is the painted track along one route; at a junction the floor has more lines than that
 (the factory's M has eight). The robot's sensors see them all, so the simulator draws, around
 every node of the path, the first few centimetres of every edge that meets the node other than
-the two the path drives there, as short chords, from the edge of the node's mark outwards. At the path's ends the line stops unless another
-edge carries it on, and then that edge is one of these lines.
+the two the path drives there, as short chords, from the edge of the node's mark outwards. At
+the path's ends the line stops unless another edge carries it on, and then that edge is one of
+these lines.
 
 >>> from topotrack.maps import load_map
 >>> from topotrack.maps.track import TrackPath

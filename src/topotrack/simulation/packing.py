@@ -16,7 +16,7 @@ import numpy as np
 from ..kinematics import diff_drive_step
 from ..maps.junctions import JUNCTION_RADIUS_M
 from .kernel import layout
-from .kernel.geometry import path_geometry, segment_flags
+from .kernel.geometry import chord_geometry, path_geometry, segment_flags
 from .kernel.line_sensors import coverage_table
 from .kernel.motor import discretise
 from .params import FaultModel, SimConfig, fault_model
@@ -218,7 +218,8 @@ def path_arrays(path: TrackPath, plan: TrajectoryPlan, reanchor: bool) -> tuple:
     """The kernel's path tuple: geometry rows, segment flags, node marks' arc lengths [m], x, y [m],
     the track's heading arriving at each node [rad] (leaving it at the first), the planned
     odometry at each node [m] (all -1 without re-anchoring) and the other lines at the nodes
-    (``TrackPath.junctions``: chords [m] and where each node's start, and :func:`junction_windows`)."""
+    (``TrackPath.junctions``: its chords as ``geometry.chord_geometry`` rows, where each node's start,
+    and :func:`junction_windows`)."""
     def nodes() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         node_s = np.asarray(path.node_s, dtype=float)
         node_xy = np.array([path.point_at(v) for v in node_s]).reshape(-1, 2)
@@ -232,8 +233,9 @@ def path_arrays(path: TrackPath, plan: TrajectoryPlan, reanchor: bool) -> tuple:
     node_s, node_x, node_y, node_th = _kept(path, "_kernel_nodes", nodes)
     node_odo = _node_odometry(plan, np.column_stack([node_x, node_y])) if reanchor else -np.ones(len(node_s))
     chords, first = path.junctions
+    rows = _kept(path, "_junction_rows", lambda: chord_geometry(chords))
     windows = _kept(path, "_junction_windows", lambda: junction_windows(node_s, first))
-    return geo, flags, node_s, node_x, node_y, node_th, node_odo, chords, first, windows
+    return geo, flags, node_s, node_x, node_y, node_th, node_odo, rows, first, windows
 
 
 def junction_windows(node_s: np.ndarray, first: np.ndarray) -> np.ndarray:

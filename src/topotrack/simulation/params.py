@@ -64,19 +64,20 @@ class SimConfig:
         close_rotations: end each rotation in place on the line (off here, as in the thesis; on in
             missions): with the odometry schedule, the rotation ends when the sensors find the line
             centred within ``rotation_window_rad`` of the planned angle (as the encoders measure it
-            from the rotation's start), or gives up past that window.
-            An unseen wheel bias turns an open-loop 90° rotation by several degrees too much or too
-            little; the window keeps the robot off the other lines of a junction (45° apart at the
-            factory's M).
+            from the rotation's start), or gives up past that window — where the map shows the
+            sensors can tell the outgoing line from the others (``simulation.turns``; not at the
+            factory's M, whose lines are 27° apart); elsewhere it stays on the encoders. An unseen
+            wheel bias turns an open-loop 90° rotation by several degrees too much or too little;
+            the window keeps the robot off the other lines of a junction.
         rotation_window_rad: see ``close_rotations`` [rad].
         approach_speed_m_s: once the goal's mark is matched (``reanchor_at_marks``), drive the last
             centimetres at most this fast [m/s] (``None``: as planned, the thesis; missions: 0.1), so
             that the motors' run-down (~7 mm from 0.3 m/s) ends on the mark.
         recovery: search for a lost line before the lost alert (off here, as in the thesis; on in
-            missions): sweep ``search_angle_rad`` either side at ``search_speed_m_s`` (default twice the
-            profile's dead band: at its edge a dynamic robot barely backs), then back the distance driven since
-            the line was last seen plus ``search_back_margin_m`` (the sensors' lead and some; see
-            ``simulation.kernel.recovery``).
+            missions): sweep ``search_angle_rad`` either side at ``search_speed_m_s`` (default twice
+            the profile's dead band: at its edge a dynamic robot barely backs), then back the distance
+            driven since the line was last seen plus ``search_back_margin_m`` (the sensors' lead and
+            some; see ``simulation.kernel.recovery``).
         line_law: what follow-line makes of ΔS: ``"p"`` (eq. 3.15–3.16, the thesis), ``"pd"``,
             ``"pid"`` or ``"kalman"`` (``simulation.kernel.line_laws``), with the derivative time
             ``line_td_s`` [s], the integral time ``line_ti_s`` [s], and the Kalman filter's ΔS noise
@@ -116,8 +117,8 @@ class SimConfig:
         _check_choice("line_law", self.line_law, LINE_LAWS)
         _check_nonneg(self, "dt_s", "record_every_s", "max_time_s", "lost_after_s", "stall_after_s", "obstacle_radius_m",
                       "gain_width_m", "floor_fraction", "rotation_window_rad",
-                      "search_angle_rad", "search_speed_m_s", "search_back_margin_m", "approach_speed_m_s", "line_td_s", "line_ti_s",
-                      "kalman_meas_std_m", "kalman_accel_std_m_s2")
+                      "search_angle_rad", "search_speed_m_s", "search_back_margin_m", "approach_speed_m_s",
+                      "line_td_s", "line_ti_s", "kalman_meas_std_m", "kalman_accel_std_m_s2")
         if self.dt_s <= 0 or self.dt_s > 0.01:
             raise ValueError(f"dt_s must be in (0, 0.01] s [got {self.dt_s!r}]")
 

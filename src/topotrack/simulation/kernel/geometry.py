@@ -13,8 +13,8 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["path_geometry", "segment_flags", "locate", "TURN_AHEAD", "STRAIGHT", "LOCATE_WINDOW",
-           "G_X", "G_Y", "G_S", "G_DX", "G_DY", "G_INV_L2", "G_UX", "G_UY"]
+__all__ = ["path_geometry", "chord_geometry", "seg_dist2", "segment_flags", "locate", "TURN_AHEAD", "STRAIGHT",
+           "LOCATE_WINDOW", "G_X", "G_Y", "G_S", "G_DX", "G_DY", "G_INV_L2", "G_UX", "G_UY"]
 
 #: columns of the path geometry ``geo`` (one row of 8 float64 per path point: a cache line);
 #: the segment columns describe segment k = point k → point k + 1 (zero on the last row)
@@ -29,6 +29,18 @@ LOCATE_WINDOW = 200
 _LOOKAHEAD = 25  # path segments (2 mm each) searched past a local minimum: 5 cm
 
 
+def _segments(geo: np.ndarray, d: np.ndarray) -> None:
+    """Fill the segment columns of the rows ``geo`` from their segments' vectors ``d`` (k × 2) [m]."""
+    l2 = np.einsum("ij,ij->i", d, d)
+    geo[:, G_DX] = d[:, 0]
+    geo[:, G_DY] = d[:, 1]
+    ok = l2 > 0.0
+    geo[:, G_INV_L2] = np.divide(1.0, l2, out=np.zeros_like(l2), where=ok)
+    ln = np.sqrt(l2)
+    geo[:, G_UX] = np.divide(d[:, 0], ln, out=np.ones_like(ln), where=ok)
+    geo[:, G_UY] = np.divide(d[:, 1], ln, out=np.zeros_like(ln), where=ok)
+
+
 def path_geometry(xy: np.ndarray, s: np.ndarray) -> np.ndarray:
     """The kernel's ``geo`` array for a polyline ``xy`` (n × 2) [m] with arc lengths ``s`` [m]."""
     n = len(xy)
@@ -36,15 +48,18 @@ def path_geometry(xy: np.ndarray, s: np.ndarray) -> np.ndarray:
     geo[:, G_X] = xy[:, 0]
     geo[:, G_Y] = xy[:, 1]
     geo[:, G_S] = s
-    d = np.diff(xy, axis=0)
-    l2 = np.einsum("ij,ij->i", d, d)
-    geo[:-1, G_DX] = d[:, 0]
-    geo[:-1, G_DY] = d[:, 1]
-    ok = l2 > 0.0
-    geo[:-1, G_INV_L2] = np.divide(1.0, l2, out=np.zeros_like(l2), where=ok)
-    ln = np.sqrt(l2)
-    geo[:-1, G_UX] = np.divide(d[:, 0], ln, out=np.ones_like(ln), where=ok)
-    geo[:-1, G_UY] = np.divide(d[:, 1], ln, out=np.zeros_like(ln), where=ok)
+    _segments(geo[:-1], np.diff(xy, axis=0))
+    return geo
+
+
+def chord_geometry(chords: np.ndarray) -> np.ndarray:
+    """``geo`` rows for separate chords (x0, y0, x1, y1) [m] (k × 4), one row each (``G_S`` unused):
+    :func:`seg_dist2` measures them as it measures the path's segments."""
+    chords = np.asarray(chords, dtype=float).reshape(-1, 4)
+    geo = np.zeros((len(chords), 8))
+    geo[:, G_X] = chords[:, 0]
+    geo[:, G_Y] = chords[:, 1]
+    _segments(geo, chords[:, 2:4] - chords[:, 0:2])
     return geo
 
 
@@ -80,7 +95,8 @@ def segment_flags(xy: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def _seg_dist2(geo, k, x, y):
+def seg_dist2(geo, k, x, y):
+    """(Squared distance [m²] from (x, y) to segment ``k`` of ``geo``, its parameter 0…1 there)."""
     dx = geo[k, G_DX]
     dy = geo[k, G_DY]
     rx = x - geo[k, G_X]
@@ -114,14 +130,14 @@ def locate(geo, seg_flags, k, x, y, window):
         # by far more than their deviation from it (< 1e-9 rad)
         return k, geo[k, G_S] + t0 * (geo[k + 1, G_S] - geo[k, G_S]), geo[k, G_UX] * ry - geo[k, G_UY] * rx
     last = geo.shape[0] - 2
-    best, bt = _seg_dist2(geo, k, x, y)
+    best, bt = seg_dist2(geo, k, x, y)
     # forward through ties: past a corner the incoming straight is a plateau of equal distances,
     # and the robot drives forward along its path; backward only on a strict improvement
     start = k
     steps = 0
     kk, bb, tt = k, best, bt
     while steps < window and kk < last:
-        d, t = _seg_dist2(geo, kk + 1, x, y)
+        d, t = seg_dist2(geo, kk + 1, x, y)
         if d <= bb:
             kk, bb, tt = kk + 1, d, t
             steps += 1
@@ -131,7 +147,7 @@ def locate(geo, seg_flags, k, x, y, window):
             break
         jump = -1
         for j in range(kk + 2, min(kk + 2 + _LOOKAHEAD, last + 1)):
-            d, t = _seg_dist2(geo, j, x, y)
+            d, t = seg_dist2(geo, j, x, y)
             if d < bb:
                 jump, bb, tt = j, d, t
                 break
@@ -144,7 +160,7 @@ def locate(geo, seg_flags, k, x, y, window):
     if k == start:
         steps = 0
         while steps < window and k > 0:
-            d, t = _seg_dist2(geo, k - 1, x, y)
+            d, t = seg_dist2(geo, k - 1, x, y)
             if d < best:
                 best, bt, k = d, t, k - 1
                 steps += 1

@@ -17,6 +17,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from .geometry import seg_dist2
 from .rng import normal
 
 __all__ = ["LineSensorParams", "params", "coverage_table", "coverage", "sensor_point", "lateral_half_spacing",
@@ -126,33 +127,19 @@ def darkness(ls, table, offset_m, lat_m, on_mark):
     return ratio * cov_l, ratio * cov_r
 
 
-@njit(cache=True, inline="always")
-def _chord_dist2(chords, q, px, py):
-    """Squared distance [m²] from (px, py) to chord ``q`` (x0, y0, x1, y1)."""
-    x0 = chords[q, 0]
-    y0 = chords[q, 1]
-    dx = chords[q, 2] - x0
-    dy = chords[q, 3] - y0
-    rx = px - x0
-    ry = py - y0
-    t = min(max((rx * dx + ry * dy) / (dx * dx + dy * dy + 1e-300), 0.0), 1.0)
-    qx = rx - t * dx
-    qy = ry - t * dy
-    return qx * qx + qy * qy
-
-
 @njit(cache=True, _nrt=False)
 def with_junction(ls, table, chords, q0, q1, sx, sy, cth, sth, dark_l, dark_r):
-    """The darkness (left, right) with the other lines of a junction (chords ``q0`` … ``q1 − 1``,
-    ``maps.junctions``) under the sensors centred at (sx, sy) [m], heading (cos θ, sin θ): the
-    darker of the path's stripe and the nearest other line, for each sensor."""
+    """The darkness (left, right) with the other lines of a junction (chords ``q0`` … ``q1 − 1`` of
+    ``maps.junctions`` as ``geometry.chord_geometry`` rows) under the sensors centred at (sx, sy)
+    [m], heading (cos θ, sin θ): the darker of the path's stripe and the nearest other line, for
+    each sensor."""
     hx = -ls.half_spacing_m * sth
     hy = ls.half_spacing_m * cth
     d_l = 1.0
     d_r = 1.0
     for q in range(q0, q1):
-        d_l = min(d_l, _chord_dist2(chords, q, sx + hx, sy + hy))
-        d_r = min(d_r, _chord_dist2(chords, q, sx - hx, sy - hy))
+        d_l = min(d_l, seg_dist2(chords, q, sx + hx, sy + hy)[0])
+        d_r = min(d_r, seg_dist2(chords, q, sx - hx, sy - hy)[0])
     c_l = coverage(table, 0, ls.coverage_p0_m, ls.coverage_points_per_m, math.sqrt(d_l))
     c_r = coverage(table, 0, ls.coverage_p0_m, ls.coverage_points_per_m, math.sqrt(d_r))
     return max(dark_l, c_l), max(dark_r, c_r)

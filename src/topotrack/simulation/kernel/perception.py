@@ -20,9 +20,10 @@ from numba import njit
 from .layout import OFFSET_SOURCES
 from .odometry import reanchor_odometry
 
-__all__ = ["MarkParams", "params", "delta_s_table", "polyval", "mark_under", "junction_at", "mark_seen", "line_offset",
-           "robot_state", "localise", "localise_at_mark", "localise_at_line_end", "LINE_END_STEPS", "FREE", "OBSTRUCTED", "LOST", "STALLED",
-           "SENSORS", "CDRT_AXLE", "CDRT_SENSOR", "MARK_WINDOW_M", "MARK_WINDOW_PER_M", "MARK_SEARCH_M"]
+__all__ = ["MarkParams", "params", "delta_s_table", "polyval", "mark_under", "junction_at", "mark_seen",
+           "line_offset", "robot_state", "localise", "localise_at_mark", "localise_at_line_end", "LINE_END_STEPS",
+           "FREE", "OBSTRUCTED", "LOST", "STALLED", "SENSORS", "CDRT_AXLE", "CDRT_SENSOR", "MARK_WINDOW_M",
+           "MARK_WINDOW_PER_M", "MARK_SEARCH_M"]
 
 #: robot states (``RECORD.state``)
 FREE, OBSTRUCTED, LOST, STALLED = 0, 1, 2, 3
@@ -127,6 +128,14 @@ def robot_state(bump, n_lost, lost_steps):
     return FREE
 
 
+@njit(cache=True, inline="always")
+def _mark_window(odo, odo_anchor):
+    """How far [m of wheel travel] the odometry ``odo`` may be from a node's planned odometry for a mark
+    seen now to be that node's: ``MARK_WINDOW_M`` and ``MARK_WINDOW_PER_M`` of the travel since the
+    last mark (``odo_anchor``)."""
+    return MARK_WINDOW_M + MARK_WINDOW_PER_M * max(odo - odo_anchor, 0.0)
+
+
 @njit(cache=True, _nrt=False)
 def localise_at_mark(mk, lead_m, xe, ye, the, odo, odo_anchor, next_node, seg, node_x, node_y, node_th, node_odo,
                      seg_travel_end, seg_vl, seg_vr):
@@ -144,7 +153,7 @@ def localise_at_mark(mk, lead_m, xe, ye, the, odo, odo_anchor, next_node, seg, n
     (:func:`odometry.reanchor_odometry`). Returns (xe, ye, θe, odo, odo at this mark, next node)."""
     n_marks = node_x.shape[0]
     lead = lead_m + mk.half_length_m
-    window = MARK_WINDOW_M + MARK_WINDOW_PER_M * max(odo - odo_anchor, 0.0)
+    window = _mark_window(odo, odo_anchor)
     ex = xe + lead_m * math.cos(the)
     ey = ye + lead_m * math.sin(the)
     best_j = -1
@@ -175,7 +184,7 @@ def localise_at_line_end(mk, lead_m, odo, odo_anchor, goal_odo, seg, seg_travel_
     is the sensors' lead less that before it: the odometry [m] is set there, forward only (it is
     called once the line is out of sight, and a robot short of the end does not see it end).
     Returns the odometry."""
-    window = MARK_WINDOW_M + MARK_WINDOW_PER_M * max(odo - odo_anchor, 0.0)
+    window = _mark_window(odo, odo_anchor)
     target = goal_odo - 2.0 * (lead_m - mk.half_length_m)
     if goal_odo < 0.0 or target <= odo or target - odo > window:
         return odo

@@ -11,8 +11,9 @@ starts a search first, measured on the encoders alone:
 
 As soon as either sensor sees the line again the robot turns on the spot towards it until the
 sensors are centred on it (at most ``ALIGN_MAX_RAD``), and the plan resumes from where the odometry
-stood when the search began (less what the robot backed); the line behaviour takes it from there. Only when the search is over without the line does the robot alert (lost).
-A run searches at most ``MAX_SEARCHES`` times.
+stood when the search began (less what the robot backed); the line behaviour takes it from there.
+Only when the search is over without the line does the robot alert (lost). A run searches at
+most ``MAX_SEARCHES`` times.
 """
 
 from __future__ import annotations
@@ -24,8 +25,8 @@ from numba import njit
 from .odometry import is_rotation
 from .perception import FREE, LOST, OBSTRUCTED
 
-__all__ = ["SearchParams", "params", "search", "recover", "IDLE", "LEFT", "FAILED", "ALIGN_LEFT", "ALIGN_RIGHT", "MAX_SEARCHES",
-           "ALIGN_MAX_RAD"]
+__all__ = ["SearchParams", "params", "search", "recover", "IDLE", "LEFT", "FAILED", "ALIGN_LEFT", "ALIGN_RIGHT",
+           "MAX_SEARCHES", "ALIGN_MAX_RAD"]
 
 #: search phases: idle, sweep left, sweep right, back to the heading, drive back, failed, turning onto
 #: the line found to its left, to its right
@@ -104,8 +105,8 @@ def recover(sr, srch, state, done, seg, plan, odo, tick_l, tick_r, tick_m, l, li
     elif state == OBSTRUCTED:
         return state, vc_l, vc_r, odo, (IDLE, tl0, tr0, odo_start, back_m, n_search, odo_seen, 0.0)
     was = phase
-    phase, v_l, v_r, backed, turned = search(sr, phase, tl0, tr0, back_m, turned_found, tick_l, tick_r,
-                                                      tick_m, l, line_seen, ds)
+    phase, v_l, v_r, backed, turned = search(sr, phase, tl0, tr0, back_m, turned_found, tick_l, tick_r, tick_m, l,
+                                             line_seen, ds)
     if (phase == ALIGN_LEFT or phase == ALIGN_RIGHT) and was != phase:
         turned_found = turned
     if phase == IDLE:

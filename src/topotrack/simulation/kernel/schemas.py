@@ -28,8 +28,8 @@ from numba import njit
 from .odometry import is_rotation
 from .perception import FREE, OBSTRUCTED
 
-__all__ = ["WeightTable", "weights", "state_weights", "current_segment", "close_rotation", "next_segment", "follow_line",
-           "keep_turning", "command", "approach"]
+__all__ = ["WeightTable", "weights", "state_weights", "current_segment", "close_rotation", "next_segment",
+           "follow_line", "keep_turning", "command", "approach"]
 
 #: |ΔS| [m] on the side a rotation turns to that arms its closing on the line (:func:`close_rotation`)
 ROTATION_ARM_M = 0.001
@@ -80,10 +80,10 @@ def close_rotation(window_rad, seg_new, rot_k, rot_state, tl0, tr0, tick_l, tick
     (``line_seen``) — with the rotated angle φ (encoder ticks since its start ``tl0``, ``tr0``,
     ``tick_m`` [m] each, wheel base ``l`` [m]) within ``window_rad`` of the planned γ. Only a centre
     crossing counts: between two lines of a junction, seen 3 cm from the axle, both sensors are dark
-    and ΔS is near zero too; and the line the robot stands on, centred, never arms it. Past the window the rotation gives up (the lost alert or the
-    recovery act). On closing, the odometry jumps to the rotation's planned end. A rotation not
-    ``closable`` (``simulation.turns``: its line is not told apart from the others there) is left
-    to the odometry.
+    and ΔS is near zero too; and the line the robot stands on, centred, never arms it. Past the
+    window the rotation gives up (the lost alert or the recovery act). On closing, the odometry
+    jumps to the rotation's planned end. A rotation not ``closable`` (``simulation.turns``: its
+    line is not told apart from the others there) is left to the odometry.
     Returns (segment, odometry [m], rot_k, rot_state (0 closed, 1 open, 2 armed), tl0, tr0)."""
     n_seg = seg_travel_end.shape[0]
     if seg_new < n_seg and seg_new != rot_k and is_rotation(seg_new, seg_vl, seg_vr):
@@ -93,15 +93,14 @@ def close_rotation(window_rad, seg_new, rot_k, rot_state, tl0, tr0, tick_l, tick
     start = seg_travel_end[rot_k - 1] if rot_k > 0 else 0.0
     gamma = math.copysign((seg_travel_end[rot_k] - start) / l, seg_vr[rot_k])
     phi = ((tick_r - tr0) - (tick_l - tl0)) * tick_m / l
-    win = window_rad
     turn_side = ds if gamma > 0.0 else -ds  # > 0: the line is on the side the robot turns to
     if turn_side > ROTATION_ARM_M and line_seen:
         rot_state = 2
     elif rot_state == 2 and turn_side <= 0.0 and line_seen:
-        if abs(phi - gamma) <= win:
+        if abs(phi - gamma) <= window_rad:
             return max(seg_new, rot_k + 1), seg_travel_end[rot_k], rot_k, 0, tl0, tr0
         rot_state = 1  # a line's centre outside the window: another branch
-    if (phi - gamma if gamma > 0.0 else gamma - phi) > win:
+    if (phi - gamma if gamma > 0.0 else gamma - phi) > window_rad:
         return max(seg_new, rot_k + 1), seg_travel_end[rot_k], rot_k, 0, tl0, tr0
     return rot_k, odo, rot_k, rot_state, tl0, tr0
 
@@ -149,13 +148,14 @@ def keep_turning(v, planned, dead_band):
 
 
 @njit(cache=True, inline="always")
-def approach(v, cap):
-    """The wheel speeds ``v`` = (V_L, V_R) [m/s] slowed, both in proportion, so that neither exceeds ``cap``
-    [m/s] (0: unchanged): the last few centimetres to the goal once its mark is seen, so that a
-    robot whose motors take ~7 mm to run down from 0.3 m/s stops on the mark, not past it."""
+def approach(v, cap, at_goal_mark):
+    """The wheel speeds ``v`` = (V_L, V_R) [m/s], once the goal's mark is matched (``at_goal_mark``),
+    slowed, both in proportion, so that neither exceeds ``cap`` [m/s] (0: unchanged): the last few
+    centimetres to the goal, so that a robot whose motors take ~7 mm to run down from 0.3 m/s stops
+    on the mark, not past it."""
     v_l, v_r = v
     top = max(abs(v_l), abs(v_r))
-    if cap <= 0.0 or top <= cap:
+    if not at_goal_mark or cap <= 0.0 or top <= cap:
         return v_l, v_r
     return v_l * cap / top, v_r * cap / top
 

@@ -164,8 +164,8 @@ def _perceive(ls, mk, bp, rs, x, y, cth, sth, ks, jm, jw, jo, n_lost, lost_steps
     ks, s_s, e_s = locate(geo, seg_flags, ks, sx, sy, LOCATE_WINDOW)
     lat = line_sensors.lateral_half_spacing(ls, cth, sth, geo[ks, G_UX], geo[ks, G_UY])
     jm, on_mark = perception.mark_under(node_s, jm, s_s, mk.half_length_m)
-    dark_l, dark_r = line_sensors.darkness(ls, cov_table, line_sensors.past_ends(e_s, s_s, geo[geo.shape[0] - 1, G_S]),
-                                           lat, on_mark)
+    e_line = line_sensors.past_ends(e_s, s_s, geo[geo.shape[0] - 1, G_S])
+    dark_l, dark_r = line_sensors.darkness(ls, cov_table, e_line, lat, on_mark)
     jw, jn = perception.junction_at(windows, jw, s_s)
     if jn >= 0:
         dark_l, dark_r = line_sensors.with_junction(ls, cov_table, chords, first[jn], first[jn + 1], sx, sy, cth, sth,
@@ -221,8 +221,8 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
             (chords, first, windows), obstacles, cov_table)
         # ---- schema controller -------------------------------------------------------------------
         seen_mark, ds, u, law = _line(rn, mk, lp, law, ds_table, read_l, read_r, floor, e_a, e_s)
-        seg, odo, rot = schemas.next_segment(rn, seg, t, odo, plan, rot, tick_l, tick_r, not (floor or seen_mark), ds, th,
-                                             geo[ks, G_UX], geo[ks, G_UY], turns_i)
+        seg, odo, rot = schemas.next_segment(rn, seg, t, odo, plan, rot, tick_l, tick_r, not (floor or seen_mark), ds,
+                                             th, geo[ks, G_UX], geo[ks, G_UY], turns_i)
         done = seg >= seg_vl.shape[0]
         new_mark, line_end = seen_mark and not was_mark, line_ends and n_lost == perception.LINE_END_STEPS
         if rn.reanchor and (new_mark or line_end) and not (rot[1] > 0 and seg == rot[0]):  # not in a held rotation
@@ -232,10 +232,10 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
         was_mark = seen_mark
         pg, pl = schemas.state_weights(wt, state)
         vc_l, vc_r = schemas.approach(schemas.command(seg, seg_vl, seg_vr, u, rn.kr, rn.gain, rn.vmax, pg, pl,
-                                                      rn.dead_band), rn.approach if next_node >= node_x.shape[0] else 0.0)
+                                                      rn.dead_band), rn.approach, next_node >= node_x.shape[0])
         if rn.recovery:
-            state, vc_l, vc_r, odo, srch = recovery.recover(sr, srch, state, done, seg, plan, odo, tick_l, tick_r, rn.tick_m,
-                                                            rn.l, not floor, ds, vc_l, vc_r)
+            state, vc_l, vc_r, odo, srch = recovery.recover(sr, srch, state, done, seg, plan, odo, tick_l, tick_r,
+                                                            rn.tick_m, rn.l, not floor, ds, vc_l, vc_r)
         if rn.stall_steps > 0 and not done and state == perception.FREE and max(still) >= rn.stall_steps:
             state = perception.STALLED  # a wheel commanded to turn that the encoder says does not
         stopping = state != perception.FREE and rn.stop_on_alert
@@ -318,7 +318,7 @@ def run_batch(sp, rp, seeds, k_init, path, plan, obstacles, poly, cov_table, his
     ``layout.RESULT`` record per robot, ``rec`` (N, K) ``layout.RECORD`` rows; ``seeds`` the robots'
     stream states; ``k_init`` (N, 2) the path segments nearest the axle and the sensors at the start;
     ``path`` = (geometry rows, segment flags, node marks' arc lengths, x, y, track heading, planned
-    odometry at each, the junctions' other lines as chords, where each node's start, and the stretches
+    odometry at each, the junctions' other lines as chord rows, where each node's start, and the stretches
     of the path near them (from, to [m], node));
     ``plan`` = (segment end times, wheel travel at segment ends, left and right wheel speeds, rotations
     that may close on the line);
