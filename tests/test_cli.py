@@ -132,6 +132,18 @@ def test_trajectory_text_and_rotate(tmp_path):
     run("trajectory", "factory", "C", "J", "--precision", "fine", check_rc=2)
 
 
+def test_trajectory_speed_law_of_the_code_rotates_slower():
+    """Annex F.2's law turns the wheels at 0.01 m/s in a rotation, the text's eq. 3.11 at 0.05 m/s."""
+    plans = {law: json.loads(run("trajectory", "office", "M'", "B", "--rotate", "--speed-law", law, "--json").stdout)
+             for law in ("text", "code")}
+    rot = {law: [s for s in p["segments"] if s["kind"] == "rotate"] for law, p in plans.items()}
+    assert rot["text"] and len(rot["text"]) == len(rot["code"])
+    assert {abs(s["v_left"]) for s in rot["code"]} == {0.01} and {abs(s["v_left"]) for s in rot["text"]} == {0.05}
+    assert plans["code"]["duration_s"] > plans["text"]["duration_s"]
+    p = run("trajectory", "office", "M'", "B", "--speed-law", "matlab", check_rc=2)
+    assert "--speed-law" in p.stderr and "text, code" in p.stderr
+
+
 def test_run_json_contract_and_obstacles(tmp_path):
     out = json.loads(run("run", "factory", "B", "K", "--no-memory", "--json", "--obstacle", "T13@0.5").stdout)
     # the contract's keys first, in order; fields added since come after them

@@ -47,13 +47,39 @@ def test_quick_run_writes_every_experiment_with_results(quick_run):
         assert exp["results"], name
         assert exp["findings"], name
         for f in exp["findings"]:
-            assert set(f) == {"thesis", "measured", "agree", "why"}
+            assert set(f) == {"thesis", "measured", "agree", "rule", "rule_summary", "why"}
             assert f["agree"] in ("yes", "partly", "no", "n/a")
-            assert f["measured"]
+            assert f["measured"] and f["rule"] and f["rule_summary"]
+            # a verdict names the parts that decided it; n/a says why there is none
+            assert f["rule"].startswith("no verdict: ") == (f["agree"] == "n/a"), f
+            if f["agree"] != "n/a":
+                assert f"→ {f['agree']}" in f["rule"] and " parts hold" in f["rule_summary"]
         assert exp["parameters"] is not None
         for fig in exp["figures"]:
             assert (out / fig).stat().st_size > 10_000, fig
     assert sum(doc["agreement"].values()) == sum(len(e["findings"]) for e in doc["experiments"].values())
+    assert doc["standard"]["alpha"] == 0.05 and doc["standard"]["on_line_m"] == 0.01 and doc["standard"]["rules"]
+
+
+def test_quick_run_has_the_thesis_settings_and_the_fault_scales(quick_run):
+    out, _ = quick_run
+    doc = json.loads((out / "results.json").read_text())["experiments"]
+    tr = doc["transport"]
+    assert tr["parameters"]["aid_tau_m"] == [0.01, 0.1]
+    for case in tr["results"].values():  # both aid-point distances, at both precisions
+        assert {"low", "high", "low@0.01", "high@0.01"} <= set(case)
+    sens = doc["sensitivity"]["results"]
+    for x in ("0.005", "0.01", "0.1", "1"):
+        entry = sens[f"fault_scale={x}"]
+        assert set(entry) == {"idealised", "realistic"}
+        assert len(entry["idealised"]["claims"]) == 5
+    # the open-loop drift scales with the faults: the fault-unit question in numbers
+    drift = [sens[f"fault_scale={x}"]["idealised"]["open_loop_straight_severe_max_error_m"]["median"]
+             for x in ("0.005", "0.1", "1")]
+    assert drift == sorted(drift) and drift[-1] > 50 * drift[0]
+    # the timing claims under both speed laws
+    aid = doc["aid-points"]["results"]["90deg/rotate"]
+    assert aid["idealised_code_speed_law"]["time_s"] > aid["idealised"]["time_s"]
 
 
 def test_quick_run_numbers_are_physical(quick_run):
@@ -85,7 +111,8 @@ def test_quick_run_report_and_csvs(quick_run):
             with (out / name).open() as f:
                 rows = list(csv.DictReader(f))
             assert rows, name
-    assert "| thesis found | we measured | agree? |" in report
+    assert "| thesis found | we measured | agree? | rule |" in report
+    assert "## How a verdict is decided" in report
     for sweep in ("gain_sweep.csv", "weight_sweep.csv"):
         with (out / sweep).open() as f:
             rows = list(csv.DictReader(f))

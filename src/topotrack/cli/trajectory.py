@@ -26,6 +26,8 @@ def trajectory_command(
     spacing: Annotated[float, typer.Option("--spacing", help="Dense waypoint spacing [m].")] = 0.05,
     avoid: Annotated[str | None, typer.Option("--avoid", help="Blocked edges, comma separated.")] = None,
     robot: Annotated[str, typer.Option("--robot", help="Robot profile name or .toml file.")] = DEFAULT_PROFILE,
+    speed_law: Annotated[str, typer.Option("--speed-law", help="text: eq. 3.11, V = 0.2|R| + 0.05 m/s; code: "
+                                                               "annex F.2, V = 0.3|R| + 0.01 m/s.")] = "text",
     png: Annotated[Path | None, typer.Option("--png", help="Draw the planned arcs over the track.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
 ) -> None:
@@ -34,13 +36,15 @@ def trajectory_command(
     from ..maps import load_map
     from ..maps.track import track_network
     from ..planning.routes import plan_route
-    from ..planning.trajectory import plan_trajectory
+    from ..planning.trajectory import SPEED_LAWS, TrajectoryParams, plan_trajectory
     from ..planning.waypoints import PRECISIONS, route_waypoints
     from ..robot import load_profile
     from .common import split_list
 
     if precision not in PRECISIONS:
         raise typer.BadParameter(f"{precision!r} is not one of {', '.join(PRECISIONS)}", param_hint="--precision")
+    if speed_law not in SPEED_LAWS:
+        raise typer.BadParameter(f"{speed_law!r} is not one of {', '.join(SPEED_LAWS)}", param_hint="--speed-law")
     m = load_map(map_)
     profile = load_profile(robot)
     route = plan_route(m, start, goal, blocked=split_list(avoid))
@@ -50,7 +54,7 @@ def trajectory_command(
     if route.edges:
         e0 = route.edges[0]
         heading = track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)  # the robot sits on the line
-    plan = plan_trajectory(w, start_heading=heading, profile=profile)
+    plan = plan_trajectory(w, start_heading=heading, profile=profile, params=TrajectoryParams.for_speed_law(speed_law))
     if png is not None:
         from ..plotting.maps import save_map_png
         from ..plotting.trajectory import draw_trajectory

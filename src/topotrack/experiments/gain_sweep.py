@@ -9,6 +9,7 @@ from typing import Any
 from .protocol import MODES_TEXT, ReproduceConfig, finding
 from .stats import mm, pct, ranges
 from .sweeps import gain_values, sweep
+from .verdicts import not_compared, part, verdict
 
 __all__ = ["exp_gain_sweep"]
 
@@ -28,29 +29,30 @@ def exp_gain_sweep(cfg: ReproduceConfig) -> dict[str, Any]:
             best = {f: bf[f]["best"] for f in ("light", "severe")}
             sp = {f: bf[f]["best_per_seed"] for f in ("light", "severe")}
             eq = {f: bf[f]["equivalent"] for f in ("light", "severe")}
-            ok = [thesis_best in eq[f] for f in best]
+            v = verdict("best", [part(f"{f} faults", thesis_best in eq[f], f"not significantly worse: {ranges(eq[f])}")
+                                 for f in best])
             findings.append(finding(
                 f"best K_R on the {'5 m straight' if track == 'straight' else '2 m radius curve'}: {thesis_best:g} "
                 "(Fig. 4.19–4.20)",
                 f"{mode}: " + "; ".join(f"{f} faults {best[f]:g}, not significantly worse: {ranges(eq[f])} "
                                         f"(each seed's own best: median {sp[f]['median']:g}, p10–p90 "
                                         f"{sp[f]['p10']:g}–{sp[f]['p90']:g})" for f in best),
-                "yes" if all(ok) else ("partly" if any(ok) else "no"),
-                "" if all(ok) else _gain_why(mode, bf)))
-    ten = {}
-    for key, bf in out.items():
-        for f in ("light", "severe"):
-            v = bf[f]["values"]
-            ten[f"{key}/{f}"] = v["10"]["rms_error_m"]["mean"] / v[f"{bf[f]['best']:g}"]["rms_error_m"]["mean"]
+                v, "" if v.agree == "yes" else _gain_why(mode, bf)))
     for mode in ("idealised", "realistic"):
-        sub = {k.split("/", 1)[1]: x for k, x in ten.items() if k.startswith(mode)}
+        cases = {f"{track} {f}": out[f"{mode}/{track}"][f] for track in ("straight", "curve") for f in ("light", "severe")}
+        ratio = {k: c["values"]["10"]["rms_error_m"]["mean"] / c["values"][f"{c['best']:g}"]["rms_error_m"]["mean"]
+                 for k, c in cases.items()}
+        worst = {g: max(c["values"][f"{g:g}"]["rms_error_m"]["mean"] / c["values"][f"{c['best']:g}"]["rms_error_m"]["mean"]
+                        for c in cases.values()) for g in gains}
+        minimax = min(worst, key=worst.get)
+        v = verdict("best", [part(k, 10.0 in c["equivalent"], f"not significantly worse: {ranges(c['equivalent'])}")
+                             for k, c in cases.items()])
         findings.append(finding(
             "K_R = 10 is good in all four cases (5 and 12 excellent in two, poor in the others)",
             f"{mode}: mean eq. 4.1 error at K_R = 10 ÷ at the best K_R — "
-            + ", ".join(f"{k.replace('/', ' ')} {x:.2f}" for k, x in sub.items()),
-            "yes" if max(sub.values()) < 1.5 else ("partly" if min(sub.values()) < 1.5 else "no"),
-            "" if max(sub.values()) < 1.5 else "K_R = 10 is within 1.5× of the best in "
-            f"{sum(x < 1.5 for x in sub.values())} of 4 cases"))
+            + ", ".join(f"{k} {x:.2f}" for k, x in ratio.items())
+            + f"; the gain closest to the best in its worst case: K_R = {minimax:g} (within {worst[minimax]:.2f}×)",
+            v, "" if v.agree == "yes" else f"K_R = {minimax:g}, not 10, is the compromise of these four cases"))
     prog = {g: out["realistic/straight"]["light"]["values"][f"{g:g}"]["progress_share"]["median"] for g in gains}
     prog_i = {g: out["idealised/straight"]["light"]["values"][f"{g:g}"]["progress_share"]["median"] for g in gains}
     findings.append(finding(
@@ -59,7 +61,7 @@ def exp_gain_sweep(cfg: ReproduceConfig) -> dict[str, Any]:
         "share of the 5 m covered in the plan's time (idealised) / before the odometry says 'done' (realistic), "
         "light faults: " + ", ".join(f"K_R {g:g}: {pct(prog_i[g])} / {pct(prog[g])}" for g in gains
                                      if g in (1.0, 5.0, 10.0, 15.0)),
-        "n/a", "a high gain turns line following into a zig-zag of one wheel stopping; the wheels' odometry "
+        not_compared("not a claim of the thesis"), "a high gain turns line following into a zig-zag of one wheel stopping; the wheels' odometry "
                "counts the zig-zag, so the robot stops short"))
     return {
         "title": "Reactive gain K_R (Fig. 4.19, 4.20)",
@@ -76,8 +78,9 @@ def exp_gain_sweep(cfg: ReproduceConfig) -> dict[str, Any]:
 
 def _gain_why(mode: str, by_fault: dict[str, Any]) -> str:
     worst = max(v["max_error_m"]["max"] for f in ("light", "severe") for v in by_fault[f]["values"].values())
-    return ("gains in the 'not significantly worse' set cannot be told apart with these seeds, and a single run "
-            "(as in the thesis) may pick any of them. " + _gain_mode_why(mode, worst))
+    wide = any(len(by_fault[f]["equivalent"]) > 1 for f in ("light", "severe"))
+    return (("gains in the 'not significantly worse' set cannot be told apart with these seeds, and a single run "
+             "(as in the thesis) may pick any of them; " if wide else "") + _gain_mode_why(mode, worst))
 
 
 def _gain_mode_why(mode: str, worst_m: float) -> str:

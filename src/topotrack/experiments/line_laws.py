@@ -25,6 +25,7 @@ from ..simulation import simulate
 from .protocol import FACTORY_TOUR, LEFT_TRACK_M, ReproduceConfig, finding, realistic_config, test_track
 from .stats import mm, pct
 from .transport import TRANSPORT_CASES
+from .verdicts import not_compared
 
 __all__ = ["exp_line_laws", "LAW_GAINS"]
 
@@ -169,17 +170,19 @@ def exp_line_laws(cfg: ReproduceConfig) -> dict[str, Any]:
         "findings": [
             finding("(future work, ch. 5) PD, PID or estimation laws might improve on eq. 3.15–3.16",
                     f"mean eq. 4.1 error at each law's best gains — {table}; lower than P: "
-                    + "; ".join(f"{c} {', '.join(v) or 'none'}" for c, v in better.items()), "n/a",
+                    + "; ".join(f"{c} {', '.join(v) or 'none'}" for c, v in better.items()),
+                    not_compared("future work of the thesis, not a result of it"),
                     "by the declared rule, on both seed sets, " + (f"{', '.join(new)} becomes the default" if new else
                                                "no law is better on every row, so the missions keep P")),
             finding("(ours) missions on the line, each law at its best setting: severe faults (confirmation "
                     "seeds), light faults",
                     "; ".join(f"{law} ({chosen[law][0]}): {pct(v['all'])} ({pct(missions_c[law]['all'])}), "
-                              f"{pct(missions_light[law])}" for law, v in missions.items()), "n/a"),
+                              f"{pct(missions_light[law])}" for law, v in missions.items()),
+                    not_compared("beyond the thesis")),
             finding("(ours) fault campaign: missions reached on the line vs fault size (× severe)",
                     "; ".join(f"{law}: " + ", ".join(f"{s}× {pct(v)}" for s, v in c.items())
                               for law, c in campaign.items()),
-                    "n/a", "at 2× severe the misses are rotations at the factory's M, where the lines are too close "
+                    not_compared("beyond the thesis"), "at 2× severe the misses are rotations at the factory's M, where the lines are too close "
                            "for the sensors to close the rotation on the line"),
         ],
         "tables": {"line_laws": rows},

@@ -16,6 +16,7 @@ from ..planning.routes import plan_route
 from ..planning.trajectory import TrajectoryPlan, plan_trajectory
 from ..planning.waypoints import route_waypoints
 from ..simulation.params import FAULTS, FaultModel, SimConfig
+from .verdicts import ON_LINE_M, Verdict
 
 __all__ = ["LEFT_TRACK_M", "FACTORY_TOUR", "ReproduceConfig", "idealised_config", "realistic_config", "MODES_TEXT",
            "trace", "track_xy", "start_heading", "test_track", "finding", "config_dict", "sensor_lead_text"]
@@ -29,7 +30,7 @@ def sensor_lead_text() -> str:
 
 
 #: The thesis' rule: a maximum error above this means the robot left the track [m].
-LEFT_TRACK_M = 0.01
+LEFT_TRACK_M = ON_LINE_M
 
 
 #: The thesis' factory tour (Fig. 4.12d), which is also annex G's rose A→F→E→D→A.
@@ -107,9 +108,11 @@ def test_track(name: str) -> tuple[TopoMap, TrackPath, TrajectoryPlan]:
     return m, path, plan
 
 
-def finding(thesis: str, measured: str, agree: str, why: str = "") -> dict[str, str]:
-    assert agree in ("yes", "partly", "no", "n/a")
-    return {"thesis": thesis, "measured": measured, "agree": agree, "why": why}
+def finding(thesis: str, measured: str, v: Verdict, why: str = "") -> dict[str, str]:
+    """A row of the report: the claim, the measurement, and the verdict with the rule that decided it."""
+    assert v.agree in ("yes", "partly", "no", "n/a")
+    return {"thesis": thesis, "measured": measured, "agree": v.agree, "rule": v.rule, "rule_summary": v.summary,
+            "why": why}
 
 
 def config_dict(cfg: ReproduceConfig) -> dict[str, Any]:

@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from .verdicts import ALPHA, EDGE_FACTOR, EXACT_M, ON_LINE_M, RULES, SAME_REL, SEED_SHARE, STANDARD
+
 __all__ = ["write_outputs", "json_ready", "AGREE_MARK"]
 
 AGREE_MARK = {"yes": "yes", "partly": "partly", "no": "**no**", "n/a": "n/a"}
@@ -75,6 +77,8 @@ def write_outputs(experiments: list[dict[str, Any]], figures: dict[str, list[tup
             "figures": [f for f, _ in figures.get(r["name"], [])], "csv": csvs,
         }
     doc["agreement"] = {k: tally.get(k, 0) for k in ("yes", "partly", "no", "n/a")}
+    doc["standard"] = {"text": STANDARD, "rules": RULES, "alpha": ALPHA, "on_line_m": ON_LINE_M,
+                       "seed_share": SEED_SHARE, "exact_m": EXACT_M, "same_rel": SAME_REL, "edge_factor": EDGE_FACTOR}
     doc["timing"] = meta["timing"] | {"experiments_s": {r["name"]: r["wall_s"] for r in experiments}}
     p = out / "results.json"
     p.write_text(json.dumps(json_ready(doc), indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
@@ -114,23 +118,33 @@ def _report(experiments: list[dict[str, Any]], figures: dict[str, list[tuple[str
         f"Agreement over all findings: {agreement['yes']} yes, {agreement['partly']} partly, {agreement['no']} no, "
         f"{agreement['n/a']} not comparable (n/a).",
         "",
+        "## How a verdict is decided",
+        "",
+        STANDARD + " Each finding's `rule` (below and in `results.json`) lists its parts and the number that "
+        "decided each." + (f" **With {len(seeds)} seeds the paired test cannot reject at α = {ALPHA:g}** (its "
+                           f"smallest one-sided p is 2^-{len(seeds)}): every value counts as not significantly "
+                           "worse than the best; run at least 5 seeds for the best-value rule to decide."
+                           if 2.0 ** -len(seeds) >= ALPHA else ""),
+        "",
         "## Summary",
         "",
-        "| experiment | thesis found | we measured | agree? |",
-        "| --- | --- | --- | --- |",
+        "| experiment | thesis found | we measured | agree? | rule |",
+        "| --- | --- | --- | --- | --- |",
     ]
     for r in experiments:
         for f in r["findings"]:
-            lines.append(f"| {r['name']} | {_cell(f['thesis'])} | {_cell(f['measured'])} | {AGREE_MARK[f['agree']]} |")
+            lines.append(f"| {r['name']} | {_cell(f['thesis'])} | {_cell(f['measured'])} | {AGREE_MARK[f['agree']]} | "
+                         f"{_cell(f['rule_summary'])} |")
     for r in experiments:
         lines += ["", f"## {r['title']}", "", f"`--only {r['name']}` — {r['wall_s']:.1f} s", "",
                   f"**Protocol.** {r['protocol']}", "", f"**Mode.** {r['modes']}", ""]
         for fname, caption in figures.get(r["name"], []):
             lines += [f"![{caption}]({fname})", "", f"*{caption}*", ""]
-        lines += ["| thesis found | we measured | agree? | likely reason / note |", "| --- | --- | --- | --- |"]
+        lines += ["| thesis found | we measured | agree? | rule | likely reason / note |",
+                  "| --- | --- | --- | --- | --- |"]
         for f in r["findings"]:
             lines.append(f"| {_cell(f['thesis'])} | {_cell(f['measured'])} | {AGREE_MARK[f['agree']]} | "
-                         f"{_cell(f['why'])} |")
+                         f"{_cell(f['rule'])} | {_cell(f['why'])} |")
         csvs = [f"`{n}.csv`" for n, rows in r.get("tables", {}).items() if rows]
         if csvs:
             lines += ["", "Data: " + ", ".join(csvs) + " (one row per case or per seed)."]
@@ -142,5 +156,11 @@ def _report(experiments: list[dict[str, Any]], figures: dict[str, list[tuple[str
               "(each value with its source or marked as chosen).",
               "- eq. 3.15's w = 0.02 m (the line width, as the text says; annex F.3's code uses 0.2).",
               "- K_R: 5 on the straight, 12 on the curve, 10 on the composite (the thesis' choices), in the weight "
-              "sweeps.", ""]
+              "sweeps.",
+              "- Speed law: eq. 3.11 of the text (V_m = 0.2|R| + 0.05 m/s) everywhere; annex F.2's code "
+              "(V_m = 0.3|R| + 0.01 m/s) is rerun for the timing claims (aid points, rose).",
+              "- Aid points of the transports: at the tables' 1 cm from the node and at the text's τ = l, both "
+              "reported; a turn is a corner above 45° between the painted track's tangents.",
+              "- Fault size: the thesis' numbers read as m/s at the wheel (1×); the sensitivity section reruns the "
+              "weight sweep at smaller scales.", ""]
     return "\n".join(lines)

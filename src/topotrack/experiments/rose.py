@@ -13,11 +13,12 @@ from ..maps.io import load_map
 from ..maps.track import TrackPath
 from ..missions import tour_route
 from ..planning.spread import rose_waypoints
-from ..planning.trajectory import plan_trajectory
+from ..planning.trajectory import TrajectoryParams, plan_trajectory
 from ..simulation.engine import simulate
 from .protocol import (FACTORY_TOUR, LEFT_TRACK_M, MODES_TEXT, ReproduceConfig, finding, idealised_config,
                        realistic_config, start_heading, trace, track_xy)
 from .stats import mm, summary_stats
+from .verdicts import ON_LINE_M, compare, part, verdict
 
 __all__ = ["exp_rose"]
 
@@ -36,6 +37,8 @@ def exp_rose(cfg: ReproduceConfig) -> dict[str, Any]:
         w = rose_waypoints(m, route, path, n, aid, rot)
         plan = plan_trajectory(w, start_heading=heading)
         ideal = simulate(plan, path, seeds=[seeds[0]], weights=OPEN_LOOP, config=idealised_config(0.05))
+        code = simulate(plan_trajectory(w, start_heading=heading, params=TrajectoryParams.for_speed_law("code")),
+                        path, seeds=[seeds[0]], weights=OPEN_LOOP, config=idealised_config())
         real = simulate(plan, path, seeds=seeds, weights=TABLE_4_6, faults=cfg.fault("light"), config=realistic_config())
         # the error near the centre node: how close the robot passes to C (M in our factory map)
         c = ideal.columns(0)
@@ -43,7 +46,9 @@ def exp_rose(cfg: ReproduceConfig) -> dict[str, Any]:
         near_c = float(np.min(np.hypot(c["x_m"] - cx, c["y_m"] - cy)))
         rec = {"points": len(w), "plan_time_s": plan.duration_s,
                "idealised": {"max_error_m": float(ideal.max_error_m[0]), "rms_error_m": float(ideal.rms_error_m[0]),
-                             "time_s": float(ideal.time_s[0]), "closest_to_centre_m": near_c},
+                             "time_s": float(ideal.time_s[0]), "closest_to_centre_m": near_c,
+                             "farthest_point_m": _farthest_point(w.xy, c["x_m"], c["y_m"])},
+               "idealised_code_speed_law": {"max_error_m": float(code.max_error_m[0]), "time_s": float(code.time_s[0])},
                "realistic": {"max_error_m": summary_stats(real.max_error_m), "time_s": summary_stats(real.time_s),
                              "completed": float(np.mean(real.completed)),
                              "on_track": float(np.mean(real.max_error_m <= LEFT_TRACK_M))}}
@@ -55,28 +60,7 @@ def exp_rose(cfg: ReproduceConfig) -> dict[str, Any]:
                      "ideal_closest_to_centre_m": near_c, "real_completed_share": rec["realistic"]["completed"],
                      "real_max_error_median_m": rec["realistic"]["max_error_m"]["median"],
                      "real_on_track_share": rec["realistic"]["on_track"]})
-    e = {k: v["idealised"]["max_error_m"] for k, v in out.items()}
-    t = {k: v["idealised"]["time_s"] for k, v in out.items()}
-    k17, k41, k124 = "17 points, through C", "41 points, aid 0.1", "124 points, aid 0.1"
-    a1, a2, a3 = (f"124 points, aid 0.{d}" for d in (1, 2, 3))
-    rot = "124 points, rotate at C"
-    findings = [
-        finding("17 points: the robot passes through all of them but leaves the path; 41 and 124 follow it; more "
-                 "points, more precision",
-                 f"idealised max error: 17 → {mm(e[k17])}, 41 → {mm(e[k41])}, 124 → {mm(e[k124])}",
-                 "yes" if e[k17] > e[k41] > e[k124] else ("partly" if e[k17] > e[k124] else "no")),
-        finding("aid points 0.2 from C are more accurate than 0.1 or 0.3; 0.3 passes far from C",
-                 f"idealised max error: 0.1 → {mm(e[a1])}, 0.2 → {mm(e[a2])}, 0.3 → {mm(e[a3])}; closest "
-                 f"approach to C: " + ", ".join(f"{d} → {mm(out[k]['idealised']['closest_to_centre_m'])}"
-                                               for d, k in (("0.1", a1), ("0.2", a2), ("0.3", a3))),
-                 "yes" if e[a2] < min(e[a1], e[a3]) and e[a3] > e[a1] else
-                 ("partly" if e[a3] > e[a2] else "no"),
-                 "" if e[a2] < min(e[a1], e[a3]) else
-                 "the aid points sit on our smooth track; a 0.1 m cut of a 45° crossing is already small"),
-        finding("rotating at C is more accurate but takes longer",
-                 f"rotate: {mm(e[rot])}, {t[rot]:.0f} s vs aid 0.1: {mm(e[a1])}, {t[a1]:.0f} s",
-                 "yes" if e[rot] < e[a1] and t[rot] > t[a1] else "partly"),
-    ]
+    findings = _rose_findings(out)
     return {
         "title": "Annex G: the four-petal rose A→F→E→D→A",
         "protocol": "The article's rose is our factory map (the thesis' Fig. 3.3): its tour B–C–M–J–K–L–M–G–H–I–M–"
@@ -85,8 +69,61 @@ def exp_rose(cfg: ReproduceConfig) -> dict[str, Any]:
                     "the four passes through the centre, the node is replaced by two aid points 0.1, 0.2 or 0.3 m "
                     "along the track before and after it, or kept and turned in place.",
         "modes": MODES_TEXT["idealised"] + " — open loop, as the article (figures); " + MODES_TEXT["realistic"]
-                 + f" — Table 4.6, light faults, {len(seeds)} seeds (table).",
+                 + f" — Table 4.6, light faults, {len(seeds)} seeds (table). The idealised runs are repeated with "
+                 "annex F.2's speed law for the timings.",
         "parameters": {"tour": list(FACTORY_TOUR), "cases": [[c[0], c[1], c[2], c[3]] for c in cases],
                        "centre": "M", "realistic_faults": "light"},
         "results": out, "findings": findings, "tables": {"rose": rows}, "series": series,
     }
+
+
+def _farthest_point(xy: np.ndarray, x: np.ndarray, y: np.ndarray) -> float:
+    """The largest distance from a waypoint to the recorded path (a polyline) [m]: 'passes through all'."""
+    a = np.stack([x[:-1], y[:-1]], axis=1)
+    d = np.stack([x[1:], y[1:]], axis=1) - a
+    worst = 0.0
+    for p in np.asarray(xy, dtype=float):
+        t = np.clip(np.einsum("ij,ij->i", p - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-18), 0.0, 1.0)
+        worst = max(worst, float(np.min(np.hypot(*(a + t[:, None] * d - p).T))))
+    return worst
+
+
+def _rose_findings(out: dict[str, Any]) -> list[dict[str, str]]:
+    e = {k: v["idealised"]["max_error_m"] for k, v in out.items()}
+    k17, k41, k124 = "17 points, through C", "41 points, aid 0.1", "124 points, aid 0.1"
+    a1, a2, a3 = (f"124 points, aid 0.{d}" for d in (1, 2, 3))
+    rot = "124 points, rotate at C"
+    near = {d: out[k]["idealised"]["closest_to_centre_m"] for d, k in (("0.1", a1), ("0.2", a2), ("0.3", a3))}
+    through = out[k17]["idealised"]["farthest_point_m"]
+    rows = [
+        finding("17 points: the robot passes through all of them but leaves the path; 41 and 124 follow it; more "
+                "points, more precision",
+                f"idealised max error: 17 → {mm(e[k17])}, 41 → {mm(e[k41])}, 124 → {mm(e[k124])}; farthest of the 17 "
+                f"points from the path driven: {mm(through)}",
+                verdict(("on-line", "compare"), [
+                    part("passes through the 17", through <= ON_LINE_M, mm(through)),
+                    part("17 leaves the path", e[k17] > ON_LINE_M, mm(e[k17])),
+                    part("41 follows it", e[k41] <= ON_LINE_M, mm(e[k41])),
+                    part("124 follows it", e[k124] <= ON_LINE_M, mm(e[k124])),
+                    part("41 more precise than 17", compare(e[k41], e[k17]) < 0),
+                    part("124 more precise than 41", compare(e[k124], e[k41]) < 0)])),
+        finding("aid points 0.2 from C are more accurate than 0.1 or 0.3; 0.3 passes far from C",
+                f"idealised max error: 0.1 → {mm(e[a1])}, 0.2 → {mm(e[a2])}, 0.3 → {mm(e[a3])}; closest approach to "
+                "C: " + ", ".join(f"{d} → {mm(x)}" for d, x in near.items()),
+                v := verdict(("compare", "on-line"), [
+                    part("0.2 more accurate than 0.1", compare(e[a2], e[a1]) < 0, f"{mm(e[a2])} vs {mm(e[a1])}"),
+                    part("0.2 more accurate than 0.3", compare(e[a2], e[a3]) < 0, f"{mm(e[a2])} vs {mm(e[a3])}"),
+                    part("0.3 passes off the line at C", near["0.3"] > ON_LINE_M, mm(near["0.3"]))]),
+                "" if v.agree == "yes" else f"the three distances move the largest error by "
+                f"{(max(e[a1], e[a2], e[a3]) - min(e[a1], e[a2], e[a3])) * 1000:.1f} mm, and every one passes within "
+                f"{mm(max(near.values()))} of C: the aid points sit on our smooth track, so cutting the crossing at "
+                "the centre costs little"),
+    ]
+    for law, key in (("text (eq. 3.11)", "idealised"), ("code (annex F.2)", "idealised_code_speed_law")):
+        t = {k: out[k][key]["time_s"] for k in (rot, a1)}
+        rows.append(finding(f"rotating at C is more accurate but takes longer — speed law of the {law}",
+                            f"rotate: {mm(e[rot])}, {t[rot]:.0f} s vs aid 0.1: {mm(e[a1])}, {t[a1]:.0f} s",
+                            verdict("compare", [part("more accurate", compare(e[rot], e[a1]) < 0),
+                                                part("takes longer", compare(t[rot], t[a1]) > 0,
+                                                     f"{t[rot]:.0f} s vs {t[a1]:.0f} s")])))
+    return rows

@@ -12,6 +12,7 @@ from ..maps.io import load_map
 from ..planning.routes import plan_route
 from .protocol import ReproduceConfig, finding
 from .stats import summary_stats
+from .verdicts import not_compared, part, verdict
 
 __all__ = ["FIG_4_9", "exp_routes"]
 
@@ -66,19 +67,21 @@ def exp_routes(cfg: ReproduceConfig) -> dict[str, Any]:
     return {
         "title": "Path planning: Dijkstra on the directed weights (Fig. 4.9)",
         "protocol": "The four routes of Fig. 4.9 on the piping map with the MATLAB tie-break of annex F.1 "
-                    "(first minimum in node order), and every ordered pair of nodes on the three maps with both "
+                    "(among nodes of equal tentative distance, the one listed last in the node table is expanded "
+                    "first), and every ordered pair of nodes on the three maps with both "
                     "tie-breaks; every cost cross-checked against scipy.sparse.csgraph's Dijkstra.",
         "modes": "no simulation",
         "parameters": {"tie_breaks": ["thesis", "default"], "fig_4_9": [list(p) for p in FIG_4_9]},
         "results": {"fig_4_9": fig, "all_pairs": maps_out},
         "findings": [
             finding("Fig. 4.9: Dijkstra finds the least-cost routes Q→H, B→U, L→J, H→K (the routes are omitted "
-                     "from our copy of the thesis)", fig_text, "n/a",
+                     "from our copy of the thesis)", fig_text, not_compared("the thesis copy omits the routes"),
                      "computed, not compared: the thesis copy omits them. Q→H has a tie: the default rule "
                      f"(fewest edges) picks {' '.join(fig['Q-H']['default_tie_break_nodes'])}"),
             finding("the planner returns least-cost routes on every map",
                      f"{total} ordered pairs on 3 maps: largest cost difference to scipy {worst:.1e}; the two "
-                     f"tie-breaks pick different routes (same cost) for {ties} pairs", "yes" if worst < 1e-9 else "no"),
+                     f"tie-breaks pick different routes (same cost) for {ties} pairs",
+                     verdict("exact", [part("least cost on every pair", worst < 1e-9, f"largest difference {worst:.1e}")])),
         ],
         "tables": {"routes": rows},
         "series": series,

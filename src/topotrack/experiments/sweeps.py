@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
@@ -14,6 +13,7 @@ from ..execution.schemas import REACTIVE_ONLY, SchemaWeights
 from ..simulation.engine import simulate
 from .protocol import LEFT_TRACK_M, ReproduceConfig, idealised_config, realistic_config, test_track
 from .stats import summary_stats
+from .verdicts import not_worse
 
 __all__ = ["gain_values", "sweep", "weight_pairs", "pair_name"]
 
@@ -24,8 +24,10 @@ def gain_values(cfg: ReproduceConfig) -> list[float]:
 
 def sweep(cfg: ReproduceConfig, track: str, mode: str, values: list, kind: str,
            faults: Sequence[str], k_r: float | None = None, gain_width_m: float | None = None,
-           profile: Any = None) -> dict[str, Any]:
-    """One batched simulation: every value × fault × seed on ``track``; returns per-(fault, value) stats."""
+           profile: Any = None, fault_scale: float = 1.0) -> dict[str, Any]:
+    """One batched simulation: every value × fault × seed on ``track``; returns per-(fault, value) stats.
+
+    ``fault_scale`` multiplies the named faults (:meth:`FaultModel.scaled`)."""
     _, path, plan = test_track(track)
     seeds = list(cfg.seeds)
     grid = [(f, v, s) for f in faults for v in values for s in seeds]
@@ -37,7 +39,7 @@ def sweep(cfg: ReproduceConfig, track: str, mode: str, values: list, kind: str,
         ws = [SchemaWeights.free_path(round(v, 10), round(1 - v, 10)) for _, v, _ in grid]
     conf = replace(idealised_config() if mode == "idealised" else realistic_config(), gain_width_m=gain_width_m)
     res = simulate(plan, path, seeds=[s for *_, s in grid], k_r=krs, weights=ws,
-                   faults=[cfg.fault(f) for f, _, _ in grid], config=conf, profile=profile)
+                   faults=[cfg.fault(f).scaled(fault_scale) for f, _, _ in grid], config=conf, profile=profile)
     n = len(seeds)
     out: dict[str, Any] = {}
     rows = []
@@ -59,11 +61,8 @@ def sweep(cfg: ReproduceConfig, track: str, mode: str, values: list, kind: str,
         best_per_seed = np.asarray(values)[np.argmin(block, axis=0)]
         means = block.mean(axis=1)
         b = int(np.argmin(means))
-        # values not significantly worse than the best: paired over seeds (same seed, same noise
-        # stream), mean difference under two standard errors
-        diff = block - block[b]
-        se = diff.std(axis=1, ddof=1) / math.sqrt(n) if n > 1 else np.zeros(len(values))
-        equivalent = [float(values[k]) for k in range(len(values)) if k == b or diff[k].mean() < 2 * se[k]]
+        # the values not significantly worse than the best, by the verdicts' paired test over seeds
+        equivalent = [float(values[k]) for k in not_worse(block)]
         out[f] = {"values": per, "best": float(values[b]), "equivalent": equivalent,
                   "best_per_seed": summary_stats(best_per_seed), "rank": [float(values[k]) for k in np.argsort(means)]}
     return {"by_fault": out, "rows": rows, "wall_s": res.wall_s, "robots": len(grid)}

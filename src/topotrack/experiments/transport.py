@@ -5,6 +5,7 @@ three maps (thesis Fig. 4.10–4.15).
 from __future__ import annotations
 
 import math
+from collections import Counter
 from dataclasses import replace
 from typing import Any
 
@@ -22,8 +23,9 @@ from ..simulation.engine import simulate
 from .protocol import (FACTORY_TOUR, LEFT_TRACK_M, MODES_TEXT, ReproduceConfig, finding, idealised_config,
                        realistic_config, start_heading, trace, track_xy)
 from .stats import mm, pct, summary_stats
+from .verdicts import ON_LINE_M, SEED_SHARE, not_compared, part, verdict
 
-__all__ = ["TRANSPORT_CASES", "INSPECTION_POINTS", "INSPECTION_SPACING_M", "route_of", "ideal_run", "mission_summary",
+__all__ = ["TRANSPORT_CASES", "INSPECTION_POINTS", "INSPECTION_SPACING_M", "TABLE_TAU_M", "aid_taus", "route_of", "ideal_run", "mission_summary",
            "exp_transport", "exp_inspection"]
 
 
@@ -38,6 +40,29 @@ INSPECTION_POINTS = {"office": 1700, "piping": 1200, "factory": 3100}
 
 #: Dense spacing [m]: the factory tour (67.2 m) in the thesis' 3100 points.
 INSPECTION_SPACING_M = 0.0217
+
+
+#: The aid points' distance from their node in the thesis' tables [m] (Table 4.5, annex E tables
+#: E.4, E.8, E.12: e.g. PAUX_CM(2) = (7.9956, 0.00902) beside M = (8, 0)); the text says τ = l.
+TABLE_TAU_M = 0.01
+
+
+def aid_taus() -> tuple[float, float]:
+    """The aid-point distances the transports run [m]: the tables' 1 cm, and the text's τ = l (the wheel base)."""
+    from ..robot import load_profile
+
+    return TABLE_TAU_M, load_profile().wheel_base_m
+
+
+def _dead_band_m_s() -> float:
+    from ..robot import load_profile
+
+    return load_profile().dead_band_m_s
+
+
+def _tau_suffix(tau: float) -> str:
+    """Variant names: ``high`` at the text's τ = l (the earlier runs' name), ``high@0.01`` otherwise."""
+    return "" if tau == aid_taus()[-1] else f"@{tau:g}"
 
 
 def route_of(m: TopoMap, a: str, b: str):
@@ -55,13 +80,15 @@ def mission_summary(results) -> dict[str, Any]:
             "max_error_m": summary_stats([r.max_error_m for r in results]),
             "rms_error_m": summary_stats([r.rms_error_m for r in results]),
             "time_s": summary_stats([r.time_s for r in results]),
-            "outcomes": {o: int(sum(r.outcome == o for r in results)) for o in sorted({r.outcome for r in results})}}
+            "outcomes": {o: int(sum(r.outcome == o for r in results)) for o in sorted({r.outcome for r in results})},
+            "events": dict(sorted(Counter(e["event"] for r in results for e in r.events).items()))}
 
 
 def _transport_like(cfg: ReproduceConfig, inspection: bool) -> dict[str, Any]:
     seeds = list(cfg.seeds)
     cases = TRANSPORT_CASES if not cfg.quick else (TRANSPORT_CASES[0], TRANSPORT_CASES[4])
     out, rows, series = {}, [], {}
+    dead_band = _dead_band_m_s()
     for mapname, a, b, n_thesis in cases:
         m = load_map(mapname)
         route = route_of(m, a, b)
@@ -72,8 +99,9 @@ def _transport_like(cfg: ReproduceConfig, inspection: bool) -> dict[str, Any]:
             variants = {"dense": dict(precision="dense", corners="rotate", spacing_m=INSPECTION_SPACING_M,
                                       max_turn_deg=5.0)}
         else:
-            variants = {"low": dict(precision="low", corners="aid-points", max_turn_deg=45.0),
-                        "high": dict(precision="high", corners="aid-points", max_turn_deg=45.0)}
+            variants = {f"{prec}{_tau_suffix(tau)}": dict(precision=prec, corners="aid-points", max_turn_deg=45.0,
+                                                           tau_m=tau)
+                        for tau in aid_taus() for prec in ("low", "high")}
         path = TrackPath.from_route(m, route)
         series[key] = {"map": mapname, "track": track_xy(path, 10), "runs": {}}
         for vname, kw in variants.items():
@@ -85,18 +113,23 @@ def _transport_like(cfg: ReproduceConfig, inspection: bool) -> dict[str, Any]:
             else:
                 real = run_transport(m, a, b, seeds=seeds, options=opts)
             arcs = [abs(math.degrees(sg.turn_rad)) for sg in plan.segments if sg.kind == "arc"]
+            slow = [sg for sg in plan.segments if sg.kind == "arc" and min(abs(sg.v_left), abs(sg.v_right)) < dead_band]
             rec[vname] = {"points": len(w), "arc_turn_deg": summary_stats(arcs),
+                          "arcs_under_dead_band": len(slow),
+                          "tightest_slow_arc_m": min((abs(sg.radius_m) for sg in slow), default=None),
                           "idealised": {"max_error_m": float(ideal.max_error_m[0]),
                                         "rms_error_m": float(ideal.rms_error_m[0]), "time_s": float(ideal.time_s[0])},
                           "realistic": mission_summary(real)}
             rr = rec[vname]["realistic"]
-            series[key]["runs"][vname] = trace(ideal) | {
-                "label": f"{vname}, idealised: {len(w)} pts, max {mm(float(ideal.max_error_m[0]))}", "style": "-"}
-            tr = real[0].trace()
-            series[key]["runs"][f"{vname} realistic"] = {
-                "x": tr[:, 1].tolist(), "y": tr[:, 2].tolist(), "style": "--",
-                "label": f"{vname}, realistic seed {seeds[0]}: {real[0].outcome}, max {mm(real[0].max_error_m)}"}
-            rows.append({"map": mapname, "case": key, "waypoints": vname, "points": len(w),
+            if vname != "low" + _tau_suffix(TABLE_TAU_M):  # the figure: nodes only at τ = l, the rest all
+                series[key]["runs"][vname] = trace(ideal) | {
+                    "label": f"{vname}, idealised: {len(w)} pts, max {mm(float(ideal.max_error_m[0]))}", "style": "-"}
+            if vname.startswith("high") or inspection:
+                tr = real[0].trace()
+                series[key]["runs"][f"{vname} realistic"] = {
+                    "x": tr[:, 1].tolist(), "y": tr[:, 2].tolist(), "style": "--",
+                    "label": f"{vname}, realistic seed {seeds[0]}: {real[0].outcome}, max {mm(real[0].max_error_m)}"}
+            rows.append({"map": mapname, "case": key, "waypoints": vname, "points": len(w), "tau_m": kw.get("tau_m"),
                          "thesis_points": rec["thesis_points"],
                          "ideal_max_error_m": float(ideal.max_error_m[0]), "ideal_time_s": float(ideal.time_s[0]),
                          "real_reached_share": rr["reached"], "real_on_track_share": rr["on_track"],
@@ -109,47 +142,90 @@ def _transport_like(cfg: ReproduceConfig, inspection: bool) -> dict[str, Any]:
 def exp_transport(cfg: ReproduceConfig) -> dict[str, Any]:
     r = _transport_like(cfg, inspection=False)
     out = r["results"]
-    hi_ideal = [v["high"]["idealised"]["max_error_m"] for v in out.values()]
-    lo_ideal = [v["low"]["idealised"]["max_error_m"] for v in out.values()]
-    hi_real = [v["high"]["realistic"] for v in out.values()]
-    reached = np.mean([h["reached"] for h in hi_real])
-    n_ok_hi = sum(e <= LEFT_TRACK_M for e in hi_ideal)
+    taus = aid_taus()
     counts = ", ".join(f"{k.split('/')[1]} {v['high']['points']} ({v['thesis_points']})" for k, v in out.items())
+    findings = [finding("points used per route (thesis count in brackets)", "high precision: " + counts,
+                        not_compared("the thesis does not say how it chose its points"),
+                        "ours are every control point of the edges")]
+    for tau in taus:
+        findings += _transport_findings(out, tau)
+    findings.append(_angle_finding())
     return {
         "title": "Transport: few points on a planned route (Fig. 4.10–4.12)",
         "protocol": "Plan the route (Dijkstra, default tie-break), take its nodes (low precision) or its edges' "
-                    "control points (high), with aid points at τ = l where the turn exceeds 45°, plan one arc per "
-                    "point and drive it: office M'→B and J→A5, piping L→C and I→T, factory B→K, B→H, B→E and the "
-                    "tour B–C–M–J–K–L–M–G–H–I–M–D–E–F–M–A–B.",
+                    "control points (high), with aid points where the turn exceeds 45°, at the tables' "
+                    f"{TABLE_TAU_M * 100:g} cm from the node and at the text's τ = l, plan one arc per point and "
+                    "drive it: office M'→B and J→A5, piping L→C and I→T, factory B→K, B→H, B→E and the tour "
+                    "B–C–M–J–K–L–M–G–H–I–M–D–E–F–M–A–B.",
         "modes": MODES_TEXT["idealised"] + " — open loop, as in section 4.5 (figures); " + MODES_TEXT["realistic"]
                  + f" — Table 4.6 weights, light faults, {len(r['seeds'])} seeds, full AuRA mission.",
         "parameters": {"cases": [list(c) for c in TRANSPORT_CASES], "corners": "aid-points", "tau": "l",
-                       "max_turn_deg": 45.0, "realistic_faults": "light"},
-        "results": out,
-        "findings": [
-            finding("points used per route (thesis count in brackets)", "high precision: " + counts, "n/a",
-                     "the thesis does not say how it chose its points; ours are every control point of the edges"),
-            finding("despite few points, the planned trajectory is precise enough to follow the line (open loop)",
-                     f"idealised, high precision: {n_ok_hi}/{len(hi_ideal)} routes within 10 mm (max error "
-                     f"{mm(min(hi_ideal))}–{mm(max(hi_ideal))}); low precision (nodes only): "
-                     f"{mm(min(lo_ideal))}–{mm(max(lo_ideal))}",
-                     "yes" if n_ok_hi == len(hi_ideal) else ("partly" if n_ok_hi else "no"),
-                     "one arc per point ends at heading θ + 2φ: a heading error e at one point becomes −e at the "
-                     "next (exactly so on a circle), it never decays, so on a curve the heading swings about each chord "
-                     "(median |γ| per arc "
-                     + ", ".join(f"{v['high']['arc_turn_deg']['median']:.0f}°" for v in out.values())
-                     + ") and each arc bulges off the line by centimetres; aid points at τ = l cut every corner by "
-                       "construction (see the aid-points experiment)"),
-            finding("(realistic) the same few points with the hybrid controller",
-                     f"reached the goal in {pct(reached)} of route × seed runs; "
-                     + ", ".join(f"{k.split('/')[1]} {pct(h['reached'])}" for k, h in zip(out, hi_real)),
-                     "n/a", "the zig-zag of the sparse one-arc plan swings the sensors off the line for longer "
-                            f"than the {realistic_config().lost_after_s:g} s that count as lost; P_line = "
-                            f"{TABLE_4_6.free.line:g} cannot pull the robot back in time. The "
-                            "same routes on dense points (the inspection experiment) are held in every run"),
-        ],
-        "tables": {"transport": r["rows"]}, "series": r["series"],
+                       "aid_tau_m": list(taus), "max_turn_deg": 45.0, "realistic_faults": "light"},
+        "results": out, "findings": findings, "tables": {"transport": r["rows"]}, "series": r["series"],
     }
+
+
+def _transport_findings(out: dict[str, Any], tau: float) -> list[dict[str, str]]:
+    hi, lo = "high" + _tau_suffix(tau), "low" + _tau_suffix(tau)
+    hi_ideal = {k.split("/")[1]: v[hi]["idealised"]["max_error_m"] for k, v in out.items()}
+    lo_ideal = [v[lo]["idealised"]["max_error_m"] for v in out.values()]
+    hi_real = {k.split("/")[1]: v[hi]["realistic"] for k, v in out.items()}
+    outcomes: Counter[str] = Counter()
+    events: Counter[str] = Counter()
+    for h in hi_real.values():
+        outcomes.update(h["outcomes"])
+        events.update(h["events"])
+    slow = sum(v[hi]["arcs_under_dead_band"] for v in out.values())
+    radii = [v[hi]["tightest_slow_arc_m"] for v in out.values() if v[hi]["tightest_slow_arc_m"] is not None]
+    label = f"aid points {tau * 100:g} cm from the node" + (" (the tables)" if tau == TABLE_TAU_M else " (τ = l)")
+    v = verdict("on-line", [part(k, e <= ON_LINE_M, mm(e)) for k, e in hi_ideal.items()])
+    n_ok = sum(e <= ON_LINE_M for e in hi_ideal.values())
+    return [
+        finding(f"despite few points, the planned trajectory is precise enough to follow the line (open loop) — "
+                f"{label}",
+                f"idealised, high precision: {n_ok}/{len(hi_ideal)} routes within {ON_LINE_M * 1000:g} mm (max error "
+                f"{mm(min(hi_ideal.values()))}–{mm(max(hi_ideal.values()))}); low precision (nodes only): "
+                f"{mm(min(lo_ideal))}–{mm(max(lo_ideal))}", v,
+                "" if v.agree == "yes" else
+                "one arc per point ends at heading θ + 2φ: a heading error e at one point becomes −e at the next "
+                "(exactly so on a circle), it never decays, so on a curve the heading swings about each chord (median "
+                "|γ| per arc " + ", ".join(f"{x[hi]['arc_turn_deg']['median']:.0f}°" for x in out.values())
+                + ") and each arc bulges off the line by centimetres" + ("; aid points at τ = l cut every corner by "
+                                                                         "construction" if tau > TABLE_TAU_M else "")),
+        finding(f"(realistic) the same few points with the hybrid controller — {label}",
+                f"reached the goal in {pct(np.mean([h['reached'] for h in hi_real.values()]))} of route × seed runs; "
+                + ", ".join(f"{k} {pct(h['reached'])}" for k, h in hi_real.items()),
+                not_compared("the thesis ran its transports in simulation as planned, not with our robot"),
+                "outcomes: " + ", ".join(f"{o} {n}" for o, n in sorted(outcomes.items())) + " (events: "
+                + ", ".join(f"{o} {n}" for o, n in sorted(events.items())) + "). "
+                + (f"{slow} arcs of these plans command a wheel under the motors' {_dead_band_m_s():g} m/s dead band "
+                   f"(the tightest R = {min(radii) * 100:.1f} cm, between the two aid points of a corner), where the "
+                   "robot can stall. " if slow and events.get("stalled") else "")
+                + "The zig-zag of the sparse one-arc plan swings the sensors off the line for longer than the "
+                f"{realistic_config().lost_after_s:g} s that count as lost; P_line = {TABLE_4_6.free.line:g} cannot "
+                "pull the robot back in time. The same routes on dense points (the inspection experiment) are held "
+                "in every run"),
+    ]
+
+
+def _angle_finding() -> dict[str, str]:
+    """How the thesis measures the C–M–J connection's angle ('maior que 45°')."""
+    m = load_map("factory")
+    route = plan_route(m, "C", "J")
+    chord, tangent = (abs(next(t for t, n in zip(w.turn_deg, w.node) if n == "M"))
+                      for w in (route_waypoints(m, route, precision=p, corners="none") for p in ("low", "high")))
+    # Table 4.5's aid points beside M = (8, 0): the track's headings into and out of M at 1 cm
+    h_in = math.atan2(0.0 - 0.00902, 8.0 - 7.9956)
+    h_out = math.atan2(-0.0058 - 0.0, 8.0081 - 8.0)
+    aid = abs(math.degrees((h_out - h_in + math.pi) % (2 * math.pi) - math.pi))
+    over = {"the chords": chord > 45.0, "the tangents": tangent > 45.0, "the aid points": aid > 45.0}
+    return finding("the C–M–J connection turns by 'more than 45°' (section 4.5): how is the angle measured?",
+                   f"between the node-to-node chords C→M and M→J: {chord:.2f}°; between the painted track's tangents "
+                   f"at M: {tangent:.1f}°; between Table 4.5's aid points PAUX_CM(2) and PAUX_MJ(1) seen from M: "
+                   f"{aid:.1f}°", not_compared("a question of method, answered by computing each measure"),
+                   "over 45° by " + (", ".join(k for k, v in over.items() if v) or "no measure")
+                   + (": the thesis measures a connection's angle between the chords of its trajectories (the "
+                      "topological map's own edges)" if list(over.values()) == [True, False, False] else ""))
 
 
 def exp_inspection(cfg: ReproduceConfig) -> dict[str, Any]:
@@ -170,13 +246,17 @@ def exp_inspection(cfg: ReproduceConfig) -> dict[str, Any]:
                        "realistic_faults": "light"},
         "results": out,
         "findings": [
-            finding("inspection used about 1700 / 1200 / 3100 points (office / piping / factory)", counts, "n/a",
-                     "the thesis' inspection tours are not given; we drive the transport routes densely"),
+            finding("inspection used about 1700 / 1200 / 3100 points (office / piping / factory)", counts,
+                    not_compared("the thesis' inspection tours are not given"),
+                    "we drive the transport routes densely"),
             finding("with dense points the robot follows the track with minimal deviation",
-                     f"idealised max error {mm(min(ideal))}–{mm(max(ideal))}; realistic: on track in "
-                     f"{pct(on)} of route × seed runs, median max error "
-                     + ", ".join(f"{k.split('/')[1]} {mm(h['max_error_m']['median'])}" for k, h in zip(out, real)),
-                     "yes" if max(ideal) <= LEFT_TRACK_M and on >= 0.9 else "partly"),
+                    f"idealised max error {mm(min(ideal))}–{mm(max(ideal))}; realistic: on track in "
+                    f"{pct(on)} of route × seed runs, median max error "
+                    + ", ".join(f"{k.split('/')[1]} {mm(h['max_error_m']['median'])}" for k, h in zip(out, real)),
+                    verdict("on-line", [part(f"{k.split('/')[1]} idealised", e <= ON_LINE_M, mm(e))
+                                        for k, e in zip(out, ideal)]
+                            + [part(f"{k.split('/')[1]} realistic", h["on_track"] >= SEED_SHARE, pct(h["on_track"]))
+                               for k, h in zip(out, real)])),
         ],
         "tables": {"inspection": r["rows"]}, "series": r["series"],
     }

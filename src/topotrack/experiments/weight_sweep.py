@@ -9,26 +9,38 @@ from typing import Any
 from ..execution.schemas import SchemaWeights
 from ..simulation.engine import simulate
 from ..simulation.params import FAULTS
-from .protocol import (LEFT_TRACK_M, MODES_TEXT, ReproduceConfig, finding, idealised_config, realistic_config,
+from .protocol import (MODES_TEXT, ReproduceConfig, finding, idealised_config, realistic_config,
                        sensor_lead_text, test_track, trace, track_xy)
 from .stats import mm, pct
 from .sweeps import pair_name, sweep, weight_pairs
+from .verdicts import EDGE_FACTOR, ON_LINE_M, SEED_SHARE, part, verdict
 
-__all__ = ["exp_weight_sweep"]
+__all__ = ["THESIS_K_R", "weight_runs", "weight_findings", "exp_weight_sweep"]
+
+
+#: The thesis' K_R per track in the weight sweeps.
+THESIS_K_R = {"straight": 5.0, "curve": 12.0, "composite": 10.0}
+
+
+def weight_runs(cfg: ReproduceConfig, mode: str, pairs: list[float], fault_scale: float = 1.0
+                ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """The weight sweep of one mode: straight and curve (light, severe), composite (severe)."""
+    out, rows = {}, []
+    for track, faults in (("straight", ("light", "severe")), ("curve", ("light", "severe")), ("composite", ("severe",))):
+        r = sweep(cfg, track, mode, pairs, "p_goal", faults, k_r=THESIS_K_R[track], fault_scale=fault_scale)
+        out[f"{mode}/{track}"] = r["by_fault"] | {"k_r": THESIS_K_R[track], "robots": r["robots"]}
+        rows += [row | {"fault_scale": fault_scale} for row in r["rows"]] if fault_scale != 1.0 else r["rows"]
+    return out, rows
 
 
 def exp_weight_sweep(cfg: ReproduceConfig) -> dict[str, Any]:
     pairs = weight_pairs(cfg)
     out, rows = {}, []
-    thesis_kr = {"straight": 5.0, "curve": 12.0, "composite": 10.0}
+    thesis_kr = THESIS_K_R
     for mode in ("idealised", "realistic"):
-        for track in ("straight", "curve"):
-            r = sweep(cfg, track, mode, pairs, "p_goal", ("light", "severe"), k_r=thesis_kr[track])
-            out[f"{mode}/{track}"] = r["by_fault"] | {"k_r": thesis_kr[track], "robots": r["robots"]}
-            rows += r["rows"]
-        r = sweep(cfg, "composite", mode, pairs, "p_goal", ("severe",), k_r=10.0)
-        out[f"{mode}/composite"] = r["by_fault"] | {"k_r": 10.0, "robots": r["robots"]}
-        rows += r["rows"]
+        o, r = weight_runs(cfg, mode, pairs)
+        out |= o
+        rows += r
     # the composite track's trajectory with (0.8, 0.2), severe faults, first seed, both modes
     _, path, plan = test_track("composite")
     traj = {}
@@ -39,7 +51,7 @@ def exp_weight_sweep(cfg: ReproduceConfig) -> dict[str, Any]:
         traj[mode] = trace(res)
     findings = []
     for mode in ("idealised", "realistic"):
-        findings += _weight_findings(out, mode, pairs)
+        findings += weight_findings(out, mode, pairs)
     return {
         "title": "Behaviour weights (P_goal, P_line) (Fig. 4.21–4.26)",
         "protocol": "(P_goal, P_line) from (0, 1) to (1, 0) — " + ", ".join(pair_name(p) for p in pairs)
@@ -57,67 +69,82 @@ def exp_weight_sweep(cfg: ReproduceConfig) -> dict[str, Any]:
     }
 
 
-def _weight_findings(out: dict, mode: str, pairs: list[float]) -> list[dict[str, str]]:
+def weight_findings(out: dict, mode: str, pairs: list[float]) -> list[dict[str, str]]:
+    """The weight sweep's five claims, each decided by its rule (:mod:`~topotrack.experiments.verdicts`)."""
+    def res(track, f):
+        return out[f"{mode}/{track}"][f]
+
     def mean_rms(track, f):
-        return {p: out[f"{mode}/{track}"][f]["values"][f"{p:g}"]["rms_error_m"]["mean"] for p in pairs}
-
-    def on(track, f):
-        return {p: out[f"{mode}/{track}"][f]["values"][f"{p:g}"]["on_track"] for p in pairs}
-
-    def top(d, k=3):
-        return [p for p in sorted(d, key=d.get)[:k]]
+        return {p: res(track, f)["values"][f"{p:g}"]["rms_error_m"]["mean"] for p in pairs}
 
     def names(ps):
         return ", ".join(pair_name(p) for p in ps)
 
+    def ranked(d):
+        return sorted(d, key=d.get)
+
+    def top_k(d, claimed, label):  # each claimed pair that was run: among the k lowest means
+        claimed = [p for p in claimed if p in d]
+        return [part(f"{pair_name(p)} top {len(claimed)} {label}", p in ranked(d)[:len(claimed)],
+                     f"rank {ranked(d).index(p) + 1}") for p in claimed]
+
+    def best(track, f, p):
+        eq = res(track, f)["equivalent"]
+        return part(f"{pair_name(p)} best on the {track}", p in eq, f"not significantly worse: {names(eq)}")
+
     rows = []
     ls, lc = mean_rms("straight", "light"), mean_rms("curve", "light")
-    ok = top(ls, 1) == [0.0] and top(lc, 1) == [1.0]
+    parts = [best("straight", "light", 0.0), best("curve", "light", 1.0)]
+    if 0.8 in ls:
+        parts += [part(f"(0,8;0,2) second best on the {t}", ranked(d).index(0.8) < 2, f"rank {ranked(d).index(0.8) + 1}")
+                  for t, d in (("straight", ls), ("curve", lc))]
+    v = verdict(("best", "top-k"), parts)
     rows.append(finding("light faults: best on the straight (0;1) purely reactive, on the curve (1;0) purely "
                          "deliberative; (0,8;0,2) second best in both",
-                         f"{mode}: straight best {names(top(ls))}; curve best {names(top(lc))}; (0,8;0,2) ranks "
-                         f"{sorted(ls, key=ls.get).index(0.8) + 1 if 0.8 in ls else '-'} and "
-                         f"{sorted(lc, key=lc.get).index(0.8) + 1 if 0.8 in lc else '-'} of {len(pairs)}",
-                         "yes" if ok else ("partly" if top(ls, 1) == [0.0] or top(lc, 1) == [1.0] else "no"),
-                         "" if ok else f"light noise (±{FAULTS['light'].noise_amp_m_s * 1000:g} mm/s) barely moves any pair "
-                                       "off the line: the ranking is decided by sub-millimetre differences"))
+                         f"{mode}: straight best {names(ranked(ls)[:3])}; curve best {names(ranked(lc)[:3])}; "
+                         f"(0,8;0,2) ranks {ranked(ls).index(0.8) + 1 if 0.8 in ls else '-'} and "
+                         f"{ranked(lc).index(0.8) + 1 if 0.8 in lc else '-'} of {len(pairs)}", v,
+                         "" if v.agree == "yes" else "light noise "
+                         f"(±{FAULTS['light'].noise_amp_m_s * 1000:g} mm/s) barely moves any pair off the line: the "
+                         "ranking is decided by sub-millimetre differences"))
     ss, sc = mean_rms("straight", "severe"), mean_rms("curve", "severe")
-    mx_open = out[f"{mode}/straight"]["severe"]["values"]["1"]["max_error_m"]["median"]
+    mx_open = res("straight", "severe")["values"]["1"]["max_error_m"]["median"]
+    v = verdict(("best", "near-edge"), [
+        part(f"(1;0) the worst on the {t}", ranked(d)[-1] == 1.0 and 1.0 not in res(t, "severe")["equivalent"],
+             f"rank {ranked(d).index(1.0) + 1} of {len(d)}") for t, d in (("straight", ss), ("curve", sc))]
+        + [part("close to the edge on the straight", ON_LINE_M / EDGE_FACTOR <= mx_open <= ON_LINE_M * EDGE_FACTOR,
+                f"median max error {mm(mx_open)}")])
     rows.append(finding("severe faults: (1;0) purely deliberative is bad, 'coming close to the edge of the track'",
-                         f"{mode}: (1;0) max error median {mm(mx_open)} on the straight "
-                         f"(on track in {pct(on('straight', 'severe')[1.0])} of seeds)",
-                         "partly" if mx_open > LEFT_TRACK_M else "no",
+                         f"{mode}: (1;0) max error median {mm(mx_open)} on the straight (on track in "
+                         f"{pct(res('straight', 'severe')['values']['1']['on_track'])} of seeds); ranks "
+                         f"{ranked(ss).index(1.0) + 1} and {ranked(sc).index(1.0) + 1} of {len(pairs)} on the "
+                         "straight and the curve", v,
                          "with the severe fault as the SPEC reads it "
                          f"(+{FAULTS['severe'].bias_right_m_s:g} m/s on one wheel, "
-                         f"±{FAULTS['severe'].noise_amp_m_s:g} m/s noise) open "
-                         "loop drifts far beyond the line's edge, not 'close to' it; the thesis' units or hold time "
-                         "may differ" if mx_open > 0.05 else ""))
+                         f"±{FAULTS['severe'].noise_amp_m_s:g} m/s noise) open loop drifts far beyond the line's edge, "
+                         "not 'close to' it; the thesis' fault unit is not stated (see the fault-scale sensitivity)"
+                         if mx_open > ON_LINE_M * EDGE_FACTOR else ""))
+    v = verdict("top-k", top_k(ss, [0.0, 0.5, 0.3, 0.2], "on the straight") + top_k(sc, [0.9, 0.6, 0.8], "on the curve"))
     rows.append(finding("severe faults, best pairs: straight (0;1), (0,5;0,5), (0,3;0,7), (0,2;0,8); curve "
                          "(0,9;0,1), (0,6;0,4), (0,8;0,2)",
-                         f"{mode}: straight {names(top(ss, 4))}; curve {names(top(sc, 3))}",
-                         _overlap_verdict(top(ss, 4), [0.0, 0.5, 0.3, 0.2], top(sc, 3), [0.9, 0.6, 0.8]),
-                         "with seeds, neighbouring pairs differ by less than their spread over seeds"))
+                         f"{mode}: straight {names(ranked(ss)[:4])}; curve {names(ranked(sc)[:3])}", v,
+                         "" if v.agree == "yes" else "with seeds, neighbouring pairs differ by less than their "
+                                                     "spread over seeds"))
     total = {p: ls[p] + lc[p] + ss[p] + sc[p] for p in pairs}
+    v = verdict("top-k", top_k(total, [0.8, 0.3, 0.5, 0.9], "summed"))
     rows.append(finding("sum over the four runs: (0,8;0,2), (0,3;0,7), (0,5;0,5), (0,9;0,1) stand out",
-                         f"{mode}: lowest summed mean error {names(top(total, 4))}",
-                         _overlap_verdict(top(total, 4), [0.8, 0.3, 0.5, 0.9]), ""))
-    oc = on("composite", "severe")
-    keep = [p for p in pairs if oc[p] == 1.0]
-    share = ", ".join(f"{pair_name(p)} {pct(oc[p])}" for p in pairs)
-    thesis_keep = [0.8, 0.9]
-    agree = "yes" if set(keep) == set(p for p in thesis_keep if p in pairs) else (
-        "partly" if set(keep) & set(thesis_keep) else "no")
+                         f"{mode}: lowest summed mean error {names(ranked(total)[:4])}", v))
+    oc = {p: res("composite", "severe")["values"][f"{p:g}"]["on_track"] for p in pairs}
+    keep = [p for p in pairs if oc[p] >= SEED_SHARE]
+    v = verdict("on-line", [part(f"{pair_name(p)} keeps it", oc[p] >= SEED_SHARE, pct(oc[p])) for p in (0.8, 0.9)
+                            if p in oc]
+                + [part("no other pair keeps it", not set(keep) - {0.8, 0.9}, f"kept by {names(keep) or 'none'}")])
     rows.append(finding("composite track, severe faults, K_R = 10: only (0,8;0,2) and (0,9;0,1) keep the maximum "
                          "error under 0.01 m",
-                         f"{mode}: share of seeds within 0.01 m — {share}",
-                         agree, "" if agree == "yes" else _composite_why(mode, keep, pairs)))
+                         f"{mode}: share of seeds within 0.01 m — " + ", ".join(f"{pair_name(p)} {pct(oc[p])}"
+                                                                              for p in pairs),
+                         v, "" if v.agree == "yes" else _composite_why(mode, keep, pairs)))
     return rows
-
-
-def _overlap_verdict(got_a, want_a, got_b=None, want_b=None) -> str:
-    hits = len(set(got_a) & set(want_a)) + (len(set(got_b) & set(want_b)) if got_b is not None else 0)
-    size = len(want_a) + (len(want_b) if want_b is not None else 0)
-    return "yes" if hits >= size - 1 else ("partly" if hits else "no")
 
 
 def _composite_why(mode: str, keep: list[float], pairs: list[float]) -> str:

@@ -39,7 +39,7 @@ if TYPE_CHECKING:
     from ..robot import RobotProfile
     from .waypoints import Waypoints
 
-__all__ = ["TrajectoryParams", "Segment", "TrajectoryPlan", "plan_trajectory"]
+__all__ = ["SPEED_LAWS", "TrajectoryParams", "Segment", "TrajectoryPlan", "plan_trajectory"]
 
 Pose = tuple[float, float, float]
 _STRAIGHT_PHI = 1e-12  # |φ| below this is a straight line (miss at B ≤ c·1e-12)
@@ -78,6 +78,26 @@ class TrajectoryParams:
             raise ValueError(f"TrajectoryParams.max_phi_deg must be in (0, 90] [got {self.max_phi_deg!r}]")
         if self.rotation_speed_m_s <= 0:
             raise ValueError("TrajectoryParams.rotation_speed_m_s must be positive")
+
+    @classmethod
+    def for_speed_law(cls, name: str, **overrides: float) -> TrajectoryParams:
+        """The parameters of one of :data:`SPEED_LAWS` (``"text"``: the defaults), with ``overrides``.
+
+        >>> TrajectoryParams.for_speed_law("code").speed_gain_per_s
+        0.3
+        """
+        if name not in SPEED_LAWS:
+            raise ValueError(f"unknown speed law {name!r}; choose one of {', '.join(SPEED_LAWS)}")
+        return cls(**(SPEED_LAWS[name] | overrides))
+
+
+#: The thesis' two speed laws V_m = k|R| + V_0: eq. 3.11 of the text (the defaults), and annex
+#: F.2's code, ``Vn = 0.3*abs(R) + 1e-2`` capped at 0.3 m/s and no other floor, so a rotation in
+#: place (R = 0) turns its wheels at 0.01 m/s.
+SPEED_LAWS: dict[str, dict[str, float]] = {
+    "text": {},
+    "code": {"speed_gain_per_s": 0.3, "speed_offset_m_s": 0.01, "min_speed_m_s": 0.01, "rotation_speed_m_s": 0.01},
+}
 
 
 @dataclass(frozen=True)

@@ -43,6 +43,8 @@ def draw_calibration(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
     a, b = fig.subplots(1, 2)
     a.plot(s["dm"], np.array(s["ds"]) * 1000, "o", color="k", ms=4, label="Table 4.1")
     a.plot(s["grid_dm"], np.array(s["grid_ds"]) * 1000, color=SEVERE, label=f"degree {s['degree']} (cross-validated)")
+    a.plot(s["grid_dm"], np.array(s["grid_ds_trend"]) * 1000, ":", color="k", lw=1.4,
+           label=f"degree {s['trend_degree']} (a spreadsheet trend line's limit)")
     a.plot(s["grid_dm"], np.array(s["grid_ds_linear"]) * 1000, "--", color=LIGHT, label="straight line")
     a.set(xlabel="ΔM = left − right reading", ylabel="ΔS [mm] (robot left of the line > 0)",
           title="ΔS × ΔM (Fig. 4.3)")
@@ -52,7 +54,8 @@ def draw_calibration(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
     b.axhline(0, color="k", lw=0.8)
     b.set(xlabel="ΔM", ylabel="residual [mm]", title=f"fit residuals (rms {r['results']['rms_residual_m'] * 1000:.2f} mm)")
     b.grid(alpha=0.3)
-    return [_save(fig, out, "calibration.png", "Table 4.1 and the fitted calibration curve; residuals.")]
+    return [_save(fig, out, "calibration.png", "Table 4.1 and the fitted calibration curves; residuals of the "
+                                               "cross-validated fit.")]
 
 
 def draw_aid_points(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
@@ -94,17 +97,20 @@ def _missions(r: dict[str, Any], out: Path, name: str, caption: str) -> list[tup
     n = len(series)
     cols = 4 if n > 4 else n
     rows = math.ceil(n / cols)
-    fig = Figure(figsize=(4.2 * cols, 3.8 * rows), layout="constrained")
+    fig = Figure(figsize=(4.6 * cols, 5.4 * rows), layout="constrained")
     axes = np.atleast_1d(fig.subplots(rows, cols)).ravel()
     for ax, (key, s) in zip(axes, series.items()):
         tr = s["track"]
         ax.plot(tr["x"], tr["y"], color=TRACK_COLOUR, lw=4, alpha=0.35, solid_capstyle="round")
         for run, c in zip(s["runs"].values(), RUN_COLOURS):
             ax.plot(run["x"], run["y"], run["style"], color=c, lw=1.0, label=run["label"])
-        ax.set(aspect="equal", title=key.replace("/", ": ").replace("-", " → "))
+        # equal scales by widening the data limits, so a long thin route keeps a full-size panel;
+        # the legend below the panel, where it covers no track
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(key.replace("/", ": ").replace("-", " → "), fontsize=10)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="best")
+        ax.legend(fontsize=6.5, loc="upper center", bbox_to_anchor=(0.5, -0.06), frameon=False)
     for ax in axes[n:]:
         ax.set_visible(False)
     return [_save(fig, out, name, caption)]

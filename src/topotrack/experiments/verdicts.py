@@ -1,0 +1,159 @@
+"""The one standard every verdict of the reproduction follows.
+
+A claim of the thesis is split into *parts* — one per case it speaks of (each track, each fault
+level) or per item it names (each weight pair of a "best pairs" list) — and each part is decided
+by the rule of its kind, applied by code to the measured numbers:
+
+``best``
+    "X is best (or good)": X is in the set of values *not significantly worse* than the value
+    with the lowest mean over seeds — a one-sided paired Wilcoxon signed-rank test over seeds
+    (the same seed gives every value the same noise stream), α = :data:`ALPHA`, each value
+    against the best, uncorrected.
+``top-k``
+    "the best k are A, B, …": each named item is among the k lowest means.
+``on-line``
+    a precision claim ("precise", "follows the line", "keeps the error under 0.01 m"): the
+    maximum lateral error of the axle is at most :data:`ON_LINE_M` — the thesis' own
+    definition of leaving the track (section 4.6: over 0.01 m the robot "saiu da pista"),
+    applied to every precision claim, as the thesis states no other. A seeded case holds it when
+    at least :data:`SEED_SHARE` of its seeds do; "not exactly" means over :data:`EXACT_M`.
+``compare``
+    "A is more precise / slower than B" on noise-free runs: A and B differ when the larger
+    exceeds the smaller by more than :data:`SAME_REL` of it; closer numbers are the same.
+``near-edge``
+    "close to the edge of the track": the median maximum error within a factor
+    :data:`EDGE_FACTOR` of the track's half-width :data:`ON_LINE_M`.
+
+The claim's verdict follows from the share of its parts that hold: all → ``yes``, at least half
+→ ``partly``, fewer than half → ``no``. Findings that are not claims of the thesis (our own
+measurements, counts the thesis does not give) get ``n/a`` and say why.
+
+>>> v = verdict("top-k", [part("(0;1)", True), part("(0,5;0,5)", False)])
+>>> v.agree
+'partly'
+>>> compare(0.0519, 0.0514)  # 1 % apart: the same
+0
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["ALPHA", "ON_LINE_M", "SEED_SHARE", "EXACT_M", "SAME_REL", "EDGE_FACTOR", "RULES", "Part", "Verdict",
+           "part", "verdict", "not_compared", "not_worse", "compare", "on_line_share", "STANDARD"]
+
+#: Significance level of the paired tests over seeds.
+ALPHA = 0.05
+#: A precision claim holds when the maximum lateral error is at most this [m]: the thesis' rule
+#: (section 4.6, "se o erro ultrapassar 0,01m significa que o robô saiu da pista").
+ON_LINE_M = 0.01
+#: A seeded case holds a precision claim when at least this share of its seeds does.
+SEED_SHARE = 0.9
+#: "Not exactly": a maximum error above this [m].
+EXACT_M = 0.001
+#: Noise-free numbers differ when the larger exceeds the smaller by more than this share of it.
+SAME_REL = 0.05
+#: "Close to the edge": within this factor of the half-width ON_LINE_M, either side.
+EDGE_FACTOR = 2.0
+
+#: Each rule in words, as the report and ``results.json`` quote it.
+RULES = {
+    "best": f"best-value rule: the value named is not significantly worse than the lowest mean (one-sided "
+            f"paired Wilcoxon signed-rank over seeds, α = {ALPHA:g})",
+    "top-k": "ranking rule: each item named is among the k lowest means (k = the number named)",
+    "on-line": f"precision rule: maximum lateral error ≤ {ON_LINE_M * 1000:g} mm (the thesis' 'left the track'), "
+               f"in ≥ {SEED_SHARE:.0%} of the seeds of a seeded case; 'not exact' = over {EXACT_M * 1000:g} mm",
+    "compare": f"comparison rule (noise-free runs): two numbers differ when they are more than {SAME_REL:.0%} apart",
+    "near-edge": f"near-edge rule: median maximum error within ×{EDGE_FACTOR:g} of the {ON_LINE_M * 1000:g} mm "
+                 "half-width",
+    "shape": "shape rule: each property named holds on Table 4.1 or its fit",
+    "exact": "exactness rule: every cost equals scipy's to 1e-9",
+}
+
+#: The standard in one paragraph, for the report.
+STANDARD = ("A claim is split into parts (one per case it speaks of, or per item it names); each part is decided "
+            "by the rule of its kind; the verdict is yes when every part holds, partly when at least half do, no "
+            "when fewer than half do. Rules: " + "; ".join(RULES.values()) + ".")
+
+
+@dataclass(frozen=True)
+class Part:
+    """One part of a claim: what it says, whether it holds, and the number that decided it."""
+
+    claim: str
+    held: bool
+    evidence: str = ""
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """``agree`` (yes / partly / no / n/a), ``rule``: the criterion that decided it, in words and numbers, and
+    ``summary``: the same in a few words (the report's summary table)."""
+
+    agree: str
+    rule: str
+    summary: str = ""
+
+
+def part(claim: str, held: bool, evidence: str = "") -> Part:
+    return Part(claim, bool(held), evidence)
+
+
+def verdict(kind: str | Sequence[str], parts: Sequence[Part]) -> Verdict:
+    """The claim's verdict from its parts: all hold → yes, at least half → partly, fewer → no."""
+    if not parts:
+        raise ValueError("a claim needs at least one part")
+    kinds = [kind] if isinstance(kind, str) else list(kind)
+    held = sum(p.held for p in parts)
+    agree = "yes" if held == len(parts) else ("partly" if 2 * held >= len(parts) else "no")
+    detail = "; ".join(f"{p.claim}: {'holds' if p.held else 'fails'}{f' ({p.evidence})' if p.evidence else ''}"
+                       for p in parts)
+    return Verdict(agree, f"{' + '.join(RULES[k] for k in kinds)}. {held} of {len(parts)} parts hold — {detail} "
+                          f"→ {agree} (all → yes, ≥ half → partly, < half → no)",
+                   f"{' + '.join(kinds)}: {held} of {len(parts)} parts hold")
+
+
+def not_compared(reason: str) -> Verdict:
+    return Verdict("n/a", f"no verdict: {reason}", "not compared")
+
+
+def not_worse(block: np.ndarray, alpha: float = ALPHA) -> list[int]:
+    """Rows of ``block`` (values × seeds, lower is better) not significantly worse than the best.
+
+    The best is the row of the lowest mean; every other row is compared with it seed by seed
+    (one-sided Wilcoxon signed-rank test, H1: the row's errors are higher).
+
+    >>> not_worse(np.array([[1.0, 2.0, 3.0, 4.0, 5.0, 6.0], [2.0, 3.0, 4.0, 5.0, 6.0, 7.0], [1.0, 2.0, 3.1, 4.0, 5.0, 6.0]]))
+    [0, 2]
+    """
+    from scipy.stats import wilcoxon
+
+    block = np.asarray(block, dtype=float)
+    best = int(np.argmin(block.mean(axis=1)))
+    keep = []
+    for k in range(block.shape[0]):
+        d = block[k] - block[best]
+        if k == best or not np.any(d != 0):
+            keep.append(k)
+            continue
+        if wilcoxon(d, alternative="greater").pvalue >= alpha:
+            keep.append(k)
+    return keep
+
+
+def compare(a: float, b: float, rel: float = SAME_REL) -> int:
+    """-1 when a < b, +1 when a > b, 0 when they are within ``rel`` of the smaller (noise-free runs)."""
+    lo, hi = min(a, b), max(a, b)
+    if not (math.isfinite(lo) and math.isfinite(hi)) or hi - lo <= rel * abs(lo):
+        return 0
+    return -1 if a < b else 1
+
+
+def on_line_share(max_error_m: Sequence[float] | np.ndarray) -> float:
+    """The share of runs whose maximum error is within :data:`ON_LINE_M`."""
+    a = np.asarray(max_error_m, dtype=float)
+    return float(np.mean(a <= ON_LINE_M)) if a.size else math.nan
