@@ -28,7 +28,9 @@ def test_obstacles_on_every_way_out_end_in_no_route_naming_the_blocked_edges():
     (r,) = run_transport(FACTORY, "B", "K", obstacles=parse_obstacles(FACTORY, ["T13@0.5", "T16@0.4"]))
     assert not r.reached and r.outcome == "no_route"
     assert sorted(r.blocked) == ["T13", "T16"]
-    assert r.events[-1] == {"event": "no_route", "from": "M", "to": "K", "blocked": ["T13", "T16"]}
+    last = dict(r.events[-1])
+    assert 0 < last.pop("t_s") <= r.time_s  # when, on the mission's clock
+    assert last == {"event": "no_route", "from": "M", "to": "K", "blocked": ["T13", "T16"]}
 
 
 def test_a_robot_pushed_off_the_line_ends_lost_and_says_where():

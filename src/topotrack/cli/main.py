@@ -17,6 +17,7 @@ from .missions import inspect_command, run_command
 from .calibrate import calibrate_command
 from .bench import bench_command
 from .reproduce import reproduce_command
+from .sweep import sweep_command
 
 app = typer.Typer(
     name="topotrack",
@@ -55,6 +56,7 @@ app.command("inspect")(inspect_command)
 app.command("calibrate")(calibrate_command)
 app.command("bench")(bench_command)
 app.command("reproduce")(reproduce_command)
+app.command("sweep")(sweep_command)
 
 
 def main() -> None:

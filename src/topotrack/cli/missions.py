@@ -15,8 +15,37 @@ from .common import check_output, err_console, leg_progress, out_console, print_
 # the defaults are the library's (MissionOptions, its SimConfig and weight table), not repeated here
 _D = MissionOptions()
 _WEIGHTS = f"{_D.weights.free.goal:g},{_D.weights.free.line:g}"
-#: recording period [s] of a run that is drawn or animated, and of one that is not
+#: recording period [s] of a run that is drawn, animated or exported (50 Hz), and of one that is not
 _RECORD_DRAWN_S, _RECORD_PLAIN_S = _D.sim.record_every_s, 0.05
+
+
+def _check_exports(mcap: Path | None, rosbag: Path | None, layout: Path | None) -> None:
+    """Before any work: the outputs can be written and their extras are installed."""
+    check_output(mcap, "--mcap")
+    check_output(rosbag, "--rosbag", folder=True)
+    check_output(layout, "--foxglove-layout")
+    from ..export import require_mcap, require_ros
+
+    if mcap is not None:
+        require_mcap()
+    if rosbag is not None:
+        require_ros()
+
+
+def _export(m, result, profile, mcap: Path | None, rosbag: Path | None, layout: Path | None, meta: dict) -> None:
+    from .. import __version__
+    from ..export import foxglove_layout, write_missions
+
+    if mcap is not None or rosbag is not None:
+        write_missions(m, [result], mcap=mcap, rosbag=rosbag, profile=profile,
+                       metadata=meta | {"seed": result.seed, "version": __version__, "profile": profile.name})
+        for kind, p in (("MCAP", mcap), ("rosbag2", rosbag)):
+            if p is not None:
+                err_console.print(f"{kind} -> {p}")
+    if layout is not None:
+        layout.parent.mkdir(parents=True, exist_ok=True)
+        layout.write_text(foxglove_layout(), encoding="utf-8")
+        err_console.print(f"Foxglove layout -> {layout}")
 
 Faults = Annotated[str, typer.Option("--faults", help="Motor faults: none, light or severe (thesis 4.6).")]
 Seed = Annotated[int, typer.Option("--seed", help="Random seed of the run.")]
@@ -31,6 +60,12 @@ Offset = Annotated[str, typer.Option("--offset", help="What follow-line sees: se
 Png = Annotated[Path | None, typer.Option("--png", help="Draw the driven path over the map.")]
 Gif = Annotated[Path | None, typer.Option("--gif", help="Animate the robot with its sensor readings and state.")]
 Json = Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")]
+Mcap = Annotated[Path | None, typer.Option("--mcap", help="Write the run as an MCAP file for Foxglove (needs "
+                                                          "topotrack[mcap]).")]
+Rosbag = Annotated[Path | None, typer.Option("--rosbag", help="Write the run as a rosbag2 folder for ros2 bag play "
+                                                              "(needs topotrack[ros]).")]
+Layout = Annotated[Path | None, typer.Option("--foxglove-layout", help="Write the Foxglove layout that shows these "
+                                                                       "outputs (3D, plots, events).")]
 Robot = Annotated[str, typer.Option("--robot", help="Robot profile name or .toml file.")]
 NoRecovery = Annotated[bool, typer.Option("--no-recovery", help="On a lost line stop and alert at once (the "
                                                                  "thesis), without searching for it first.")]
@@ -68,6 +103,16 @@ def _options(faults, mode, kr, weights, precision, corners, offset, record, reco
                                       recovery=recovery and MISSION_SIM.recovery,
                                       close_rotations=close_rotations and MISSION_SIM.close_rotations,
                                       line_law=line_law))
+
+
+def _meta(opts: MissionOptions, obstacle: list[str] | None) -> dict:
+    """The mission's options as plain values (the exports' metadata)."""
+    sim = opts.sim
+    return {"mode": sim.mode, "faults": str(opts.faults), "k_r": opts.k_r,
+            "weights": [opts.weights.free.goal, opts.weights.free.line], "precision": opts.precision,
+            "corners": opts.corners, "offset": sim.offset_source, "line_law": sim.line_law,
+            "recovery": sim.recovery, "close_rotations": sim.close_rotations, "obstacles": list(obstacle or []),
+            "record_every_s": sim.record_every_s}
 
 
 def _report(m, result, obstacles, png, gif, json_out) -> None:
@@ -109,11 +154,13 @@ def run_command(
     memory: Annotated[Path | None, typer.Option("--memory", help="Route memory file.")] = None,
     no_memory: Annotated[bool, typer.Option("--no-memory", help="Do not use the route memory.")] = False,
     no_recovery: NoRecovery = False, open_rotations: OpenRotations = False, line_law: LineLaw = _D.sim.line_law,
-    png: Png = None, gif: Gif = None, json_out: Json = False,
+    png: Png = None, gif: Gif = None, json_out: Json = False, mcap: Mcap = None, rosbag: Rosbag = None,
+    foxglove_layout: Layout = None,
 ) -> None:
     """Transport: plan START→GOAL, drive it with the schema controller, re-plan around obstacles."""
     check_output(png, "--png")
     check_output(gif, "--gif")
+    _check_exports(mcap, rosbag, foxglove_layout)
     from ..maps import load_map
     from ..planning.memory import RouteMemory
     from ..robot import load_profile
@@ -121,7 +168,7 @@ def run_command(
 
     m = load_map(map_)
     profile = load_profile(robot)
-    record = _RECORD_DRAWN_S if (png or gif) else _RECORD_PLAIN_S
+    record = _RECORD_DRAWN_S if (png or gif or mcap or rosbag) else _RECORD_PLAIN_S
     opts = _options(faults, mode, kr, weights, precision, corners, offset, record, not no_recovery, not open_rotations,
                     line_law)
     obstacles = parse_obstacles(m, obstacle or [])
@@ -133,6 +180,8 @@ def run_command(
             with RouteMemory(memory) as mem:
                 (result,) = run_transport(m, start, goal, seeds=[seed], obstacles=obstacles, options=opts,
                                           profile=profile, memory=mem, progress=progress)
+    _export(m, result, profile, mcap, rosbag, foxglove_layout,
+            {"mission": "transport", "start": start, "goal": goal, "options": _meta(opts, obstacle)})
     _report(m, result, obstacles, png, gif, json_out)
 
 
@@ -144,18 +193,20 @@ def inspect_command(
     weights: Weights = _WEIGHTS, obstacle: Obstacle = None, precision: Precision = _D.precision,
     corners: Corners = _D.corners, offset: Offset = _D.sim.offset_source, robot: Robot = DEFAULT_PROFILE,
     no_recovery: NoRecovery = False, open_rotations: OpenRotations = False, line_law: LineLaw = _D.sim.line_law,
-    png: Png = None, gif: Gif = None, json_out: Json = False,
+    png: Png = None, gif: Gif = None, json_out: Json = False, mcap: Mcap = None, rosbag: Rosbag = None,
+    foxglove_layout: Layout = None,
 ) -> None:
     """Inspection: drive a given tour on dense control points (an obstructed edge is detoured)."""
     check_output(png, "--png")
     check_output(gif, "--gif")
+    _check_exports(mcap, rosbag, foxglove_layout)
     from ..maps import load_map
     from ..robot import load_profile
     from ..missions import parse_obstacles, run_inspection
 
     m = load_map(map_)
     profile = load_profile(robot)
-    record = _RECORD_DRAWN_S if (png or gif) else _RECORD_PLAIN_S
+    record = _RECORD_DRAWN_S if (png or gif or mcap or rosbag) else _RECORD_PLAIN_S
     opts = _options(faults, mode, kr, weights, precision, corners, offset, record, not no_recovery, not open_rotations,
                     line_law)
     obstacles = parse_obstacles(m, obstacle or [])
@@ -163,4 +214,7 @@ def inspect_command(
     with leg_progress(f"simulating the {m.name} tour") as progress:
         (result,) = run_inspection(m, nodes, seeds=[seed], obstacles=obstacles, options=opts, profile=profile,
                                    progress=progress)
+    _export(m, result, profile, mcap, rosbag, foxglove_layout,
+            {"mission": "inspection", "tour": nodes, "start": nodes[0], "goal": nodes[-1],
+             "options": _meta(opts, obstacle)})
     _report(m, result, obstacles, png, gif, json_out)

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import multiprocessing
 import platform
 import shlex
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -20,12 +18,16 @@ _COST = {"line-laws": 10, "gain-sweep": 9, "weight-sweep": 9, "sensitivity": 8, 
          "aid-points": 1, "routes": 1, "calibration": 0}
 
 
-def _job(name: str, cfg: Any, out: Path) -> tuple[dict[str, Any], list[tuple[str, str]]]:
-    """Run one experiment and draw its figures (in a worker process or in this one)."""
+def _job(item: tuple[str, Any, Path | None]) -> tuple[dict[str, Any], list[tuple[str, str]]]:
+    """Run one experiment and draw its figures into ``out`` (a local worker or this process); with ``out``
+    None (a Ray worker, maybe on another machine) the figures are left to the caller."""
     from ..experiments.reproduce import run_experiment
     from ..plotting.reproduce import draw_figures
 
+    name, cfg, out = item
     r = run_experiment(name, cfg)
+    if out is None:
+        return r, []
     figs = draw_figures(r, out)
     r.pop("series", None)
     return r, figs
@@ -46,12 +48,17 @@ def reproduce_command(
                                                                   "(each simulation already uses every core).")] = 1,
     noise_hold: Annotated[float, typer.Option("--noise-hold", help="How long a fault noise value is held, in seconds "
                                                                    "(the thesis does not say).")] = 0.05,
+    backend: Annotated[str, typer.Option("--backend", help="local (processes) or ray (the sweep's machinery).")] =
+    "local",
+    address: Annotated[str | None, typer.Option("--address", help="HOST:PORT of a Ray cluster (--backend ray).")] =
+    None,
 ) -> None:
     """Rerun the thesis' experiments with many seeds; write a report comparing them with the thesis."""
     check_output(out, "--out", folder=True)
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from .. import __version__
+    from ..campaigns.backends import execute
     from ..experiments.report import write_outputs
     from ..experiments.reproduce import EXPERIMENTS, ReproduceConfig, config_dict
 
@@ -68,21 +75,25 @@ def reproduce_command(
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     with Progress(*columns, console=err_console, transient=False) as progress:
         task = progress.add_task("reproduce", total=len(names))
-        if workers == 1 or len(names) == 1:
-            for name in names:
-                progress.update(task, description=f"reproduce: {name}")
-                done[name] = _job(name, cfg, out)
-                progress.advance(task)
-        else:
-            order = sorted(names, key=lambda n: -_COST.get(n, 5))
-            ctx = multiprocessing.get_context("spawn")  # numba's threads and fork do not mix
-            with ProcessPoolExecutor(max_workers=min(workers, len(names)), mp_context=ctx) as pool:
-                futures = {pool.submit(_job, n, cfg, out): n for n in order}
-                progress.update(task, description=f"reproduce: {len(names)} experiments on {workers} workers")
-                for fut in as_completed(futures):
-                    done[futures[fut]] = fut.result()
-                    progress.update(task, description=f"reproduce: {futures[fut]} done")
-                    progress.advance(task)
+        failures: list[str] = []
+
+        def finished(item, result) -> None:
+            r, figs = result
+            if not figs and item[2] is None:  # ran on Ray: draw here
+                from ..plotting.reproduce import draw_figures
+
+                figs = draw_figures(r, out)
+                r.pop("series", None)
+            done[item[0]] = (r, figs)
+            progress.update(task, description=f"reproduce: {item[0]} done")
+            progress.advance(task)
+
+        order = sorted(names, key=lambda n: -_COST.get(n, 5))
+        progress.update(task, description=f"reproduce: {len(names)} experiment(s) on {backend}")
+        execute([(n, cfg, None if backend == "ray" else out) for n in order], backend, finished,
+                lambda item, msg: failures.append(f"{item[0]}: {msg}"), workers=workers, address=address, fn=_job)
+    if failures:
+        raise fail("reproduce: " + "; ".join(failures))
     total = time.perf_counter() - t0
     import numpy
     import scipy
@@ -90,7 +101,7 @@ def reproduce_command(
     meta = {
         "software": {"name": "topotrack", "version": __version__, "python": platform.python_version(),
                      "numpy": numpy.__version__, "scipy": scipy.__version__},
-        "config": config_dict(cfg) | {"workers": workers, "experiments": names},
+        "config": config_dict(cfg) | {"workers": workers, "backend": backend, "experiments": names},
         "timing": {"total_s": total},
         "command": "topotrack reproduce " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if
         Path(sys.argv[0]).name == "topotrack" else "topotrack reproduce",

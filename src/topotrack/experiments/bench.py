@@ -91,6 +91,43 @@ def _tour() -> dict[str, float]:
     return {"tour_wall_s": min(walls), "tour_simulated_s": float(res.time_s[0]), "tour_steps": int(res.n_samples[0])}
 
 
+def _export() -> dict[str, float | None]:
+    """Writing the factory tour's inspection (dynamic, light faults, recorded at 50 Hz) as MCAP and as a
+    rosbag2, against dumping the same samples as JSON lines (the baseline); ``None`` without the extras."""
+    from dataclasses import replace
+
+    from ..export import mission_frames, write_missions
+    from ..maps import load_map
+    from ..missions import MISSION_SIM, MissionOptions, run_inspection
+
+    from importlib.util import find_spec
+
+    if find_spec("foxglove") is None or find_spec("rosbags") is None:
+        return {"mcap_tour_write_s": None, "mcap_vs_json_lines": None, "rosbag_tour_write_s": None}
+    m = load_map("factory")
+    opts = MissionOptions(sim=replace(MISSION_SIM, mode="dynamic", record_every_s=0.02), faults="light")
+    (res,) = run_inspection(m, "B C M J K L M G H I M D E F M A B".split(), seeds=[0], options=opts)
+    (run,) = mission_frames([res])
+    with tempfile.TemporaryDirectory() as d:
+        mcap = _median_time(lambda: write_missions(m, [res], mcap=Path(d) / "tour.mcap"), repeat=3)
+        bag = _median_time(lambda: write_missions(m, [res], rosbag=Path(d) / "bag"), repeat=1)
+
+        def json_lines():
+            with (Path(d) / "tour.jsonl").open("w") as f:
+                for i, t in enumerate(run.t_s.tolist()):
+                    f.write(json.dumps({"t": t} | {k: float(v[i]) for k, v in run.columns.items()}) + "\n")
+
+        base = _median_time(json_lines, repeat=3)
+    return {"mcap_tour_write_s": mcap, "mcap_vs_json_lines": mcap / base, "rosbag_tour_write_s": bag,
+            "mcap_tour_simulated_s": res.time_s, "mcap_tour_samples": len(run.t_s)}
+
+
+def _sweep(quick: bool) -> dict[str, Any]:
+    from ..campaigns.bench import sweep_bench
+
+    return sweep_bench(quick)
+
+
 def _batch(quick: bool) -> dict[str, Any]:
     from ..maps import load_map
     from ..maps.track import TrackPath
@@ -250,7 +287,8 @@ def run_bench(quick: bool = False, progress=None) -> dict[str, Any]:
     """Run every benchmark; returns one flat dict of figures (ratios as ours/theirs time, speedups as ×)."""
     out: dict[str, Any] = {"quick": quick, **_machine()}
     steps = [("compile", _compile_times), ("closed loop vs plain Python", lambda: _closed_loop(quick)),
-             ("factory tour", _tour), ("batch sizes", lambda: _batch(quick)), ("planner", lambda: _planner(quick))]
+             ("factory tour", _tour), ("batch sizes", lambda: _batch(quick)), ("planner", lambda: _planner(quick)),
+             ("MCAP and rosbag2 export", _export), ("sweep", lambda: _sweep(quick))]
     for name, fn in steps:
         if progress:
             progress(name)
@@ -295,6 +333,15 @@ ROWS = [
     ("planner_memory_vs_scipy", "its peak memory: ours ÷ scipy [×]", "≤ 2"),
     ("map_load_s", "loading that graph as a map [s]", None),
     ("planner_large_first_query_s", "first query on it (builds the CSR) [s]", None),
+    ("mcap_tour_write_s", "factory tour at 50 Hz written as MCAP [s]", "< 1"),
+    ("mcap_vs_json_lines", "the same: MCAP ÷ JSON lines of the samples [×]", None),
+    ("rosbag_tour_write_s", "factory tour at 50 Hz written as a rosbag2 [s]", None),
+    ("sweep_runs_per_s_one_process", "sweep, kinematic campaign, one process [runs/s]", None),
+    ("sweep_runs_per_s_local", "the same, local backend, every core [runs/s]", None),
+    ("sweep_runs_per_s_ray", "the same, Ray backend (local cluster) [runs/s]", None),
+    ("sweep_overhead_per_run", "sweep per run, one process ÷ simulate on the same batches − 1", "< 0.1"),
+    ("sweep_fixed_s", "sweep's fixed cost: folder, table, summary [s]", None),
+    ("sweep_overhead_total", "sweep with its fixed cost ÷ simulate − 1", None),
     ("reproduce_quick_wall_s", "topotrack reproduce --quick [s wall]", "< 60"),
     ("reproduce_wall_s", "topotrack reproduce, 20 seeds [s wall]", "< 600"),
 ]

@@ -85,9 +85,9 @@ def _flip(plan: TrajectoryPlan) -> TrajectoryPlan:
 
 def drive(m: TopoMap, robots: list[Robot], route: Route, options: MissionOptions, profile: RobotProfile | None,
           obstacles: dict[str, list[float]], first_heading: float | None, progress: Progress | None = None
-          ) -> tuple[SimResult, TrackPath, list[tuple[float, str]]]:
-    """Drive ``route`` with every robot of the group; returns the batch's result, the leg's path and
-    its obstacles (arc length along the path, edge)."""
+          ) -> tuple[SimResult, TrackPath, list[tuple[float, str]], TrajectoryPlan]:
+    """Drive ``route`` with every robot of the group; returns the batch's result, the leg's path, its
+    obstacles (arc length along the path, edge) and the plan driven."""
     path = TrackPath.from_route(m, route)
     w = route_waypoints(m, route, precision=options.precision, corners=options.corners, tau_m=options.tau_m,
                         spacing_m=options.spacing_m, max_turn_deg=options.max_turn_deg, profile=profile)
@@ -100,7 +100,7 @@ def drive(m: TopoMap, robots: list[Robot], route: Route, options: MissionOptions
                    start_pose=[r.pose for r in robots], obstacles_s=[s for s, _ in obs],
                    progress=None if progress is None else
                    (lambda f: progress(f"{route.nodes[0]} → {route.nodes[-1]}", f)))
-    return res, path, obs
+    return res, path, obs, plan
 
 
 def back_off(robots: list[Robot], path: TrackPath, stop_s: float, node_s: float, options: MissionOptions,
@@ -121,8 +121,8 @@ def back_off(robots: list[Robot], path: TrackPath, stop_s: float, node_s: float,
                     faults=options.faults, config=cfg, profile=profile, start_pose=[r.pose for r in robots])
 
 
-def account(r: Robot, res: SimResult, k: int, kind: str, route: Route | None) -> None:
-    """Add robot ``k`` of a leg's batch result to robot ``r``'s mission."""
+def account(r: Robot, res: SimResult, k: int, kind: str, route: Route | None, plan: TrajectoryPlan | None = None) -> None:
+    """Add robot ``k`` of a leg's batch result to robot ``r``'s mission (``plan``: what the leg drove)."""
     mr = r.result
     mr.time_s += float(res.time_s[k])
     mr.distance_m += float(res.distance_m[k])
@@ -133,6 +133,6 @@ def account(r: Robot, res: SimResult, k: int, kind: str, route: Route | None) ->
         mr.n_samples += int(res.n_samples[k])
     mr.legs.append({"kind": kind, "route": list(route.nodes) if route else [], "time_s": float(res.time_s[k]),
                     "outcome": str(res.outcome[k]), "columns": res.columns(k) if res.series.shape[1] else
-                    {"t_s": np.zeros(0)}})
+                    {"t_s": np.zeros(0)}, "plan": plan})
     r.pose = tuple(float(v) for v in res.final_pose[k])  # type: ignore[assignment]
     r.leg += 1

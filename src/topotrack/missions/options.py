@@ -102,6 +102,13 @@ class MissionResult:
             "max_turn_error_deg": round(max((abs(math.degrees(v)) for v in self.turn_errors_rad), default=0.0), 3),
         }
 
+    def to_mcap(self, path: Any, m: Any, metadata: dict[str, Any] | None = None) -> Any:
+        """Write this mission on map ``m`` as an MCAP file for Foxglove (``pip install 'topotrack[mcap]'``);
+        see :mod:`topotrack.export.mcap` for its topics. Returns the path written."""
+        from ..export import write_missions
+
+        return write_missions(m, [self], mcap=path, metadata=metadata)[0]
+
     def trace(self) -> np.ndarray:
         """The recorded (t, x, y, θ) of every leg, concatenated, time running on, shape (n, 4)."""
         parts = []

@@ -21,6 +21,7 @@ from .options import MissionOptions, MissionResult, Progress
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
     from ..maps.track import TrackPath
+    from ..planning.trajectory import TrajectoryPlan
     from ..robot import RobotProfile
     from ..simulation.result import SimResult
 
@@ -48,17 +49,19 @@ def run_missions(m: TopoMap, robots: list[Robot], options: MissionOptions, profi
                 heading = track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)  # starts on the line
                 for r in group:
                     r.pose = (r.pose[0], r.pose[1], heading)
-            res, path, obs = drive(m, group, route, options, profile, obstacles, heading, progress)
+            res, path, obs, plan = drive(m, group, route, options, profile, obstacles, heading, progress)
             for k, r in enumerate(group):
-                _after_leg(m, r, res, k, route, path, obs, options, profile, goal_of)
+                _after_leg(m, r, (res, k, plan), route, path, obs, options, profile, goal_of)
         first = False
     return [r.result for r in robots]
 
 
-def _after_leg(m: TopoMap, r: Robot, res: SimResult, k: int, route: Route, path: TrackPath,
+def _after_leg(m: TopoMap, r: Robot, leg: tuple[SimResult, int, TrajectoryPlan], route: Route, path: TrackPath,
                obs: list[tuple[float, str]], options: MissionOptions, profile: RobotProfile | None,
                goal_of: Callable[[Robot], str]) -> None:
-    account(r, res, k, "drive", route)
+    """Robot ``r`` is robot ``k`` of the leg's batch ``res``, which drove ``plan``."""
+    res, k, plan = leg
+    account(r, res, k, "drive", route, plan)
     s_stop = float(res.stop_progress_m[k])
     event = event_of(str(res.outcome[k]), bool(res.completed[k]))
     passed = [j for j, ns in enumerate(path.node_s) if ns <= s_stop + 1e-9]
@@ -100,7 +103,8 @@ def _replan(m: TopoMap, r: Robot, path: TrackPath, s_stop: float, node_s: float,
     except NoRouteError:
         action = escalate(EscalationState(r.result.replans, options.max_replans, len(r.targets)), Event.NO_ROUTE)
         r.done, r.result.outcome = True, action.outcome or "no_route"
-        r.result.events.append({"event": "no_route", "from": r.node, "to": goal_of(r), "blocked": list(r.blocked)})
+        r.result.events.append({"event": "no_route", "t_s": r.result.time_s, "from": r.node, "to": goal_of(r),
+                                "blocked": list(r.blocked)})
         return
     r.targets[0] = new
-    r.result.events.append({"event": "replanned", "from": r.node, "route": list(new.nodes)})
+    r.result.events.append({"event": "replanned", "t_s": r.result.time_s, "from": r.node, "route": list(new.nodes)})

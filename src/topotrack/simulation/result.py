@@ -76,6 +76,13 @@ class SimResult:
             return pd.DataFrame(self.columns(i))
         return pd.DataFrame(self.metrics() | {k: v for k, v in self.params.items()})
 
+    def to_mcap(self, path: Any, m: Any = None, plan: Any = None, metadata: dict[str, Any] | None = None) -> Any:
+        """Write every robot's recorded run as an MCAP file for Foxglove (``pip install 'topotrack[mcap]'``),
+        over map ``m`` and the ``plan`` driven when given. Returns the path written."""
+        from ..export import write_simulation
+
+        return write_simulation(path, self, m, plan, metadata)
+
     def metrics(self) -> dict[str, np.ndarray]:
         """The per-robot metrics as named arrays."""
         return {

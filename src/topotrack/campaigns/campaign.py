@@ -1,0 +1,283 @@
+"""A campaign file: missions × a grid of options × seeds, checked as a whole before anything runs.
+
+```toml
+name = "gains"
+seeds = 20                      # seeds 1..20, or a list [7, 8, 9]
+[[missions]]                    # a transport ...
+map = "piping"
+start = "L"
+goal = "C"
+[[missions]]                    # ... or an inspection tour
+map = "factory"
+tour = ["B", "C", "M", "J", "K"]
+[grid]                          # every combination, for every mission and seed
+k_r = [5, 10]
+weights = [[0.8, 0.2], [0.5, 0.5]]
+faults = ["light", "severe"]
+mode = ["kinematic", "dynamic"]
+```
+
+Every problem is reported at once, each naming the file, the key and the value (unknown keys
+with their close names). A grid axis not given takes the missions' default
+(:class:`~topotrack.missions.MissionOptions`).
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import itertools
+import json
+import math
+import tomllib
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..errors import TopotrackError
+
+__all__ = ["CampaignError", "Mission", "Campaign", "AXES", "load_campaign", "parse_campaign"]
+
+
+class CampaignError(TopotrackError, ValueError):
+    """A campaign file that cannot be run; the message lists every problem."""
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A transport (``start`` → ``goal``) or an inspection ``tour`` on ``map`` (a built-in name or a path)."""
+
+    map: str
+    start: str
+    goal: str
+    tour: tuple[str, ...] = ()
+
+    @property
+    def label(self) -> str:
+        name = Path(self.map).stem if self.map.endswith((".toml", ".yaml", ".yml", ".json", ".geojson")) else self.map
+        return f"{name}:tour" if self.tour else f"{name}:{self.start}->{self.goal}"
+
+
+def _choice(choices: tuple[str, ...]) -> Callable[[Any], str | None]:
+    def check(v: Any) -> str | None:
+        return None if isinstance(v, str) and v in choices else f"expected one of {', '.join(choices)}"
+    return check
+
+
+def _number(lo: float, hi: float = math.inf, lo_open: bool = False) -> Callable[[Any], str | None]:
+    def check(v: Any) -> str | None:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            return "expected a finite number"
+        if v < lo or v > hi or (lo_open and v == lo):
+            return f"expected a number in {'(' if lo_open else '['}{lo:g}, {hi:g}]"
+        return None
+    return check
+
+
+def _weights(v: Any) -> str | None:
+    if (not isinstance(v, list) or len(v) != 2 or any(isinstance(x, bool) or not isinstance(x, (int, float))
+                                                      or not 0 <= x <= 1 for x in v) or v[0] + v[1] == 0):
+        return "expected [P_goal, P_line], each in [0, 1], not both 0"
+    return None
+
+
+def _flag(v: Any) -> str | None:
+    return None if isinstance(v, bool) else "expected true or false"
+
+
+def _obstacles(v: Any) -> str | None:
+    if not isinstance(v, list) or not all(isinstance(x, str) and "@" in x for x in v):
+        return 'expected a list of "EDGE@FRACTION" strings, e.g. ["T5@0.5"]'
+    return None
+
+
+def _robot(v: Any) -> str | None:
+    return None if isinstance(v, str) and v else "expected a robot profile name or .toml path"
+
+
+def _axes() -> dict[str, Callable[[Any], str | None]]:
+    from ..planning.waypoints import CORNER_MODES, PRECISIONS
+    from ..simulation.params import FAULTS, LINE_LAWS, MODES, OFFSET_SOURCES
+
+    return {"k_r": _number(0.0, lo_open=True), "weights": _weights, "faults": _choice(tuple(FAULTS)),
+            "fault_scale": _number(0.0, 1e3), "mode": _choice(MODES), "line_law": _choice(LINE_LAWS),
+            "offset": _choice(OFFSET_SOURCES), "recovery": _flag, "close_rotations": _flag,
+            "precision": _choice(PRECISIONS), "corners": _choice(CORNER_MODES), "tau_m": _number(0.0, 10.0, True),
+            "spacing_m": _number(0.001, 10.0), "max_turn_deg": _number(0.0, 180.0, True), "obstacles": _obstacles,
+            "robot": _robot}
+
+
+#: Grid axes and the check of one value; every other key of ``[grid]`` is an error.
+AXES = tuple(_axes())
+_TOP = ("name", "seeds", "missions", "grid")
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """A checked campaign: its missions, the grid's cells (axis → value, in file order) and the seeds."""
+
+    name: str
+    source: Path | None
+    missions: tuple[Mission, ...]
+    axes: tuple[str, ...]
+    cells: tuple[dict[str, Any], ...]
+    seeds: tuple[int, ...]
+    canonical: str
+
+    @property
+    def runs(self) -> int:
+        return len(self.missions) * len(self.cells) * len(self.seeds)
+
+    def digest(self) -> str:
+        """A hash of what the campaign runs (not of its file's layout or comments)."""
+        return hashlib.sha256(self.canonical.encode()).hexdigest()[:16]
+
+
+def _unknown(where: str, key: str, known: tuple[str, ...]) -> str:
+    close = difflib.get_close_matches(key, known, n=3, cutoff=0.6)
+    return f"{where}: unknown key {key!r}" + (f" (did you mean {', '.join(close)}?)" if close else
+                                               f" (known: {', '.join(known)})")
+
+
+def _seeds(v: Any, problems: list[str]) -> tuple[int, ...]:
+    if isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 1_000_000:
+        return tuple(range(1, v + 1))
+    if (isinstance(v, list) and v and all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < 2**63 for s in v)
+            and len(set(v)) == len(v)):
+        return tuple(v)
+    problems.append(f"seeds: expected a count from 1 to 1000000 or a list of distinct whole numbers ≥ 0 [got {v!r}]")
+    return ()
+
+
+def _missions(v: Any, base: Path | None, problems: list[str]) -> tuple[Mission, ...]:
+    from ..maps.io import load_map
+
+    if not isinstance(v, list) or not v or not all(isinstance(x, dict) for x in v):
+        problems.append(f"missions: expected one or more [[missions]] tables [got {v!r}]")
+        return ()
+    out = []
+    for i, t in enumerate(v, 1):
+        where = f"missions[{i}]"
+        for k in t:
+            if k not in ("map", "start", "goal", "tour"):
+                problems.append(_unknown(where, k, ("map", "start", "goal", "tour")))
+        name = t.get("map")
+        if not isinstance(name, str) or not name:
+            problems.append(f"{where}.map: expected a built-in map name or a map file [got {name!r}]")
+            continue
+        ref = str(base / name) if base is not None and (base / name).is_file() else name
+        try:
+            m = load_map(ref)
+        except TopotrackError as err:
+            problems.append(f"{where}.map: {err}")
+            continue
+        tour = t.get("tour")
+        if tour is not None and ("start" in t or "goal" in t):
+            problems.append(f"{where}: give either start and goal (a transport) or tour (an inspection), not both")
+            continue
+        nodes = {n.name for n in m.nodes}
+        if tour is not None:
+            if not isinstance(tour, list) or len(tour) < 2 or not all(isinstance(n, str) for n in tour):
+                problems.append(f"{where}.tour: expected a list of two or more node names [got {tour!r}]")
+                continue
+            bad = [n for n in tour if n not in nodes]
+            if bad:
+                problems.append(f"{where}.tour: {', '.join(map(repr, bad))} not on map {m.name!r}")
+                continue
+            out.append(Mission(ref, tour[0], tour[-1], tuple(tour)))
+            continue
+        ok = True
+        for key in ("start", "goal"):
+            n = t.get(key)
+            if not isinstance(n, str) or n not in nodes:
+                close = difflib.get_close_matches(str(n), sorted(nodes), n=3)
+                problems.append(f"{where}.{key}: node {n!r} is not on map {m.name!r}"
+                                + (f" (close: {', '.join(close)})" if close else ""))
+                ok = False
+        if ok:
+            out.append(Mission(ref, t["start"], t["goal"]))
+    return tuple(out)
+
+
+def _grid(v: Any, problems: list[str]) -> tuple[tuple[str, ...], tuple[dict[str, Any], ...]]:
+    if v is None:
+        return (), ({},)
+    if not isinstance(v, dict):
+        problems.append(f"grid: expected a table of option → list of values [got {v!r}]")
+        return (), ()
+    checks = _axes()
+    axes, values = [], []
+    for k, vals in v.items():
+        if k not in checks:
+            problems.append(_unknown("grid", k, AXES))
+            continue
+        if not isinstance(vals, list) or not vals:
+            problems.append(f"grid.{k}: expected a list of one or more values [got {vals!r}]")
+            continue
+        for j, x in enumerate(vals):
+            err = checks[k](x)
+            if err:
+                problems.append(f"grid.{k}[{j + 1}]: {err} [got {x!r}]")
+        if len({json.dumps(x) for x in vals}) != len(vals):
+            problems.append(f"grid.{k}: a value is repeated [got {vals!r}]")
+        axes.append(k)
+        values.append(vals)
+    cells = tuple(dict(zip(axes, combo)) for combo in itertools.product(*values))
+    return tuple(axes), cells
+
+
+def _cross_check(missions: tuple[Mission, ...], grid: dict[str, Any], problems: list[str]) -> None:
+    """What only the maps and profiles can tell: obstacle edges on every mission's map, robot profiles."""
+    from ..maps.io import load_map
+    from ..missions import parse_obstacles
+    from ..robot import load_profile
+
+    for j, specs in enumerate(grid.get("obstacles", [])):
+        for i, mission in enumerate(missions, 1):
+            try:
+                parse_obstacles(load_map(mission.map), specs)
+            except TopotrackError as err:
+                problems.append(f"grid.obstacles[{j + 1}] on missions[{i}]: {err}")
+    for j, name in enumerate(grid.get("robot", [])):
+        try:
+            load_profile(name)
+        except (TopotrackError, OSError) as err:
+            problems.append(f"grid.robot[{j + 1}]: {err}")
+
+
+def parse_campaign(doc: dict[str, Any], source: Path | None = None) -> Campaign:
+    """Check a parsed campaign; raises :class:`CampaignError` listing every problem."""
+    problems: list[str] = []
+    for k in doc:
+        if k not in _TOP:
+            problems.append(_unknown("campaign", k, _TOP))
+    name = doc.get("name", source.stem if source else "campaign")
+    if not isinstance(name, str) or not name:
+        problems.append(f"name: expected a non-empty string [got {name!r}]")
+    seeds = _seeds(doc.get("seeds", 1), problems)
+    base = source.parent if source is not None else None
+    missions = _missions(doc.get("missions"), base, problems)
+    axes, cells = _grid(doc.get("grid"), problems)
+    if not problems:
+        _cross_check(missions, doc.get("grid") or {}, problems)
+    if problems:
+        where = f"campaign {source}" if source else "campaign"
+        raise CampaignError(f"{where}: {len(problems)} problem(s):\n  " + "\n  ".join(problems))
+    canonical = json.dumps({"missions": [m.__dict__ for m in missions], "axes": list(axes), "cells": list(cells),
+                            "seeds": list(seeds)}, sort_keys=True, default=list)
+    return Campaign(str(name), source, missions, axes, cells, seeds, canonical)
+
+
+def load_campaign(path: str | Path) -> Campaign:
+    """Read and check a campaign TOML file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise CampaignError(f"campaign {path}: cannot be read ({err})") from None
+    try:
+        doc = tomllib.loads(text)
+    except (tomllib.TOMLDecodeError, RecursionError) as err:
+        raise CampaignError(f"campaign {path}: not valid TOML ({err})") from None
+    return parse_campaign(doc, path)

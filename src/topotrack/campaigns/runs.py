@@ -1,0 +1,112 @@
+"""A campaign's runs in batches, and the one table row each run gives.
+
+A *batch* is one mission × one grid cell × every seed: the missions engine drives all its robots
+together, one compiled ``simulate`` call per leg. A batch is the unit of work a backend ships and
+of what is written to disk, so a batch either is in the results or is run again.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, replace
+from functools import lru_cache
+from typing import Any
+
+from .campaign import Campaign, Mission
+
+__all__ = ["COLUMNS", "Batch", "batches", "mission_options", "run_batch"]
+
+#: The table's columns, in order (grid axes beyond these follow, then the batch's indices).
+COLUMNS = ("mission", "map", "k_r", "w_goal", "w_line", "faults", "mode", "seed", "reached", "outcome", "on_line",
+           "max_error_m", "rms_error_m", "time_s", "distance_m", "replans")
+#: Axes that have a column of their own in COLUMNS (weights as w_goal, w_line).
+_IN_COLUMNS = ("k_r", "weights", "faults", "mode")
+
+
+@dataclass(frozen=True)
+class Batch:
+    """Mission ``mission_index`` × grid cell ``cell_index`` × ``seeds``; ``key`` names it on disk."""
+
+    key: str
+    mission_index: int
+    cell_index: int
+    mission: Mission
+    cell: dict[str, Any]
+    seeds: tuple[int, ...]
+    axes: tuple[str, ...]
+
+
+def batches(c: Campaign) -> list[Batch]:
+    """Every batch of the campaign, missions outer, cells inner (the table's order)."""
+    out = []
+    for i, m in enumerate(c.missions):
+        for j, cell in enumerate(c.cells):
+            ident = json.dumps({"mission": m.__dict__, "cell": cell, "seeds": list(c.seeds)}, sort_keys=True,
+                               default=list)
+            key = f"m{i:03d}-c{j:05d}-" + hashlib.sha256(ident.encode()).hexdigest()[:12]
+            out.append(Batch(key, i, j, m, dict(cell), c.seeds, c.axes))
+    return out
+
+
+def mission_options(cell: dict[str, Any]):
+    """The mission options, robot profile and obstacle specs of one grid cell (missions' defaults elsewhere)."""
+    from ..execution.schemas import SchemaWeights
+    from ..missions import MISSION_SIM, MissionOptions
+    from ..robot import load_profile
+    from ..simulation.params import FAULTS
+
+    d = MissionOptions()
+    faults: Any = cell.get("faults", d.faults)
+    if "fault_scale" in cell:
+        faults = FAULTS[str(faults)].scaled(float(cell["fault_scale"]))
+    sim = replace(MISSION_SIM, record_every_s=None,  # the table needs no time series
+                  **{k: cell[a] for a, k in (("mode", "mode"), ("line_law", "line_law"), ("offset", "offset_source"),
+                                             ("recovery", "recovery"), ("close_rotations", "close_rotations"))
+                     if a in cell})
+    kw = {k: cell[k] for k in ("precision", "corners", "tau_m", "spacing_m", "max_turn_deg") if k in cell}
+    if "k_r" in cell:
+        kw["k_r"] = float(cell["k_r"])
+    if "weights" in cell:
+        kw["weights"] = SchemaWeights.free_path(float(cell["weights"][0]), float(cell["weights"][1]))
+    opts = replace(d, sim=sim, faults=faults, **kw)
+    return opts, load_profile(cell["robot"]) if "robot" in cell else None, list(cell.get("obstacles", []))
+
+
+@lru_cache(maxsize=16)
+def _map(ref: str):
+    """A worker's maps, read once: the same map object also keeps its painted track's cache."""
+    from ..maps.io import load_map
+
+    return load_map(ref)
+
+
+def run_batch(b: Batch) -> list[dict[str, Any]]:
+    """Run one batch; returns its rows (one per seed, in seed order)."""
+    from ..missions import parse_obstacles, run_inspection, run_transport
+    from ..robot import load_profile
+
+    m = _map(b.mission.map)
+    opts, profile, obstacle_specs = mission_options(b.cell)
+    obstacles = parse_obstacles(m, obstacle_specs)
+    if b.mission.tour:
+        results = run_inspection(m, b.mission.tour, seeds=list(b.seeds), obstacles=obstacles, options=opts,
+                                 profile=profile)
+    else:
+        results = run_transport(m, b.mission.start, b.mission.goal, seeds=list(b.seeds), obstacles=obstacles,
+                                options=opts, profile=profile)
+    fixed = {"mission": b.mission.label, "map": m.name, "k_r": opts.k_r, "w_goal": opts.weights.free.goal,
+             "w_line": opts.weights.free.line, "faults": str(b.cell.get("faults", opts.faults)), "mode": opts.sim.mode}
+    extra = {a: (json.dumps(b.cell[a]) if isinstance(b.cell[a], list) else b.cell[a]) for a in b.axes
+             if a not in _IN_COLUMNS}
+    # reached "on the line": never further from it than half its width (the thesis' "left the track")
+    half_width_m = (profile or load_profile()).line_width_m / 2
+    rows = []
+    for r in results:
+        d = r.to_dict()
+        rows.append(fixed | {"seed": r.seed, "reached": d["reached"], "outcome": d["outcome"],
+                             "on_line": bool(d["reached"] and d["max_error_m"] <= half_width_m),
+                             "max_error_m": d["max_error_m"], "rms_error_m": d["rms_error_m"], "time_s": d["time_s"],
+                             "distance_m": d["distance_m"], "replans": d["replans"], "line_half_width_m": half_width_m}
+                    | extra | {"mission_index": b.mission_index, "cell_index": b.cell_index})
+    return rows

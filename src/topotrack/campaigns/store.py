@@ -1,0 +1,98 @@
+"""A sweep's folder: the campaign copy, one Parquet part per finished batch, and the assembled table.
+
+A part is written to a temporary name and renamed into place (atomic on one file system), so a
+run killed at any moment — even ``kill -9`` — leaves whole parts only; a rerun skips the batches
+whose part exists and runs the rest. ``runs.parquet`` is assembled from the parts in the
+campaign's order, so it is the same whichever batches ran first, on whichever backend.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+from .campaign import Campaign, CampaignError
+from .runs import COLUMNS, Batch
+
+__all__ = ["SweepStore", "require_pyarrow"]
+
+
+def require_pyarrow():
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        raise CampaignError("topotrack sweep needs the sweep extra: pip install 'topotrack[sweep]'") from None
+    return pa, pq
+
+
+class SweepStore:
+    """The output folder ``out`` of a campaign."""
+
+    def __init__(self, out: str | Path, campaign: Campaign):
+        self.out = Path(out)
+        self.parts = self.out / "parts"
+        self.campaign = campaign
+
+    def prepare(self, force: bool) -> None:
+        """Make the folder; refuse (unless ``force``) a folder holding another campaign's results."""
+        stamp = self.out / "campaign.json"
+        if stamp.exists():
+            try:
+                old = json.loads(stamp.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                old = {}
+            if old.get("canonical") != self.campaign.canonical:
+                if not force:
+                    raise CampaignError(f"{self.out}: holds the results of a different campaign "
+                                        f"({old.get('name', '?')!r}, {old.get('runs', '?')} runs); use another --out, "
+                                        "or --force to discard them")
+                shutil.rmtree(self.parts, ignore_errors=True)
+                (self.out / "runs.parquet").unlink(missing_ok=True)
+        self.parts.mkdir(parents=True, exist_ok=True)
+        for tmp in self.parts.glob("*.tmp"):  # what a killed run was writing
+            tmp.unlink(missing_ok=True)
+        c = self.campaign
+        self._atomic_text(stamp, json.dumps({"name": c.name, "runs": c.runs, "digest": c.digest(),
+                                             "canonical": c.canonical}, indent=1))
+        if c.source is not None:
+            self._atomic_text(self.out / "campaign.toml", c.source.read_text(encoding="utf-8"))
+
+    @staticmethod
+    def _atomic_text(path: Path, text: str) -> None:
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+
+    def done(self) -> set[str]:
+        return {p.stem for p in self.parts.glob("*.parquet")}
+
+    def write_part(self, b: Batch, rows: list[dict[str, Any]]) -> None:
+        pa, pq = require_pyarrow()
+        tmp = self.parts / f"{b.key}.parquet.tmp"
+        # written whole, then renamed: a killed process leaves the part or nothing. (No fsync: it guards
+        # against a power cut, not a kill, and costs more than a small batch's simulation.)
+        columns = {k: [r[k] for r in rows] for k in rows[0]}  # by column: ~20× faster than from_pylist
+        pq.write_table(pa.Table.from_pydict(columns), tmp, compression="none")
+        os.replace(tmp, self.parts / f"{b.key}.parquet")
+
+    def assemble(self, batches: list[Batch]) -> Path | None:
+        """``runs.parquet`` from the parts of ``batches`` that exist, in campaign order; returns its path."""
+        pa, pq = require_pyarrow()
+        tables = [pq.read_table(self.parts / f"{b.key}.parquet") for b in batches
+                  if (self.parts / f"{b.key}.parquet").exists()]
+        if not tables:
+            return None
+        table = pa.concat_tables(tables, promote_options="default")
+        names = [c for c in COLUMNS if c in table.column_names]
+        names += [c for c in table.column_names if c not in names]
+        table = table.select(names).sort_by([("mission_index", "ascending"), ("cell_index", "ascending"),
+                                             ("seed", "ascending")])
+        path = self.out / "runs.parquet"
+        tmp = path.with_name("runs.parquet.tmp")
+        pq.write_table(table, tmp)
+        os.replace(tmp, path)
+        return path
