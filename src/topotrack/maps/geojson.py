@@ -17,6 +17,18 @@ Graphs written by Nav2's own tools import as well:
 - ``cost`` 0 or absent means "the track length";
 - ``frame``, ``metadata``, ``operations`` and any other property are kept per node and per
   direction (and ids that differ from the positional ones), and written back on export.
+
+Nav2 ignores edge geometry and does not check ids, so files in the wild need reading as Nav2
+reads them. Each of these is loaded with one warning naming the item and what was done:
+
+- an edge id used again: the edge is named ``<id>_2`` (``_3``, …); the way back of a two-way
+  pair may repeat its partner's id;
+- a ``LineString`` whose coordinates are nested like a ``MultiLineString``: read as one line;
+- an out-and-back self-loop (a → a): dropped — it lies on no least-cost route, and a robot
+  cannot follow a line back onto itself;
+- geometry drawn end → start: reversed;
+- geometry that does not reach its nodes (stale after the nodes moved): the track is the
+  straight line between its nodes.
 """
 
 from __future__ import annotations
@@ -27,6 +39,7 @@ from typing import Any
 
 from ..errors import MapValidationError
 from .model import TopoMap
+from .nav2_quirks import fit_to_nodes, nested, unique_name
 from .validate import Problem
 
 __all__ = ["map_to_geojson", "dumps_geojson", "geojson_to_dict"]
@@ -103,11 +116,12 @@ def dumps_geojson(m: TopoMap) -> str:
 
 
 def _coords(geom: dict[str, Any]) -> list[Any] | None:
-    """The coordinate list of a LineString, or of a MultiLineString joined end to end."""
+    """The coordinate list of a LineString, or of a MultiLineString (or a LineString nested like one)
+    joined end to end."""
     coords = geom.get("coordinates")
     if coords is None or coords == []:
         return None
-    if geom.get("type") == "MultiLineString":
+    if geom.get("type") == "MultiLineString" or nested(coords):
         flat: list[Any] = []
         for line in coords if isinstance(coords, list) else []:
             for p in line if isinstance(line, list) else []:
@@ -124,10 +138,11 @@ def _length(points: list[Any]) -> float:
         return float("nan")
 
 
-def geojson_to_dict(data: Any, source: str) -> dict[str, Any]:
+def geojson_to_dict(data: Any, source: str, notes: list[Problem] | None = None) -> dict[str, Any]:
     """Convert a Nav2 GeoJSON graph to the human-format data that ``map_from_dict`` checks.
 
-    Raises ``MapValidationError`` listing every structural problem of the GeoJSON itself.
+    Raises ``MapValidationError`` listing every structural problem of the GeoJSON itself; what had to
+    be interpreted (see the module docstring) is appended to ``notes`` as warnings.
     """
     problems: list[Problem] = []
 
@@ -142,11 +157,15 @@ def geojson_to_dict(data: Any, source: str) -> dict[str, Any]:
     if not isinstance(features, list):
         err("file", "'features' must be a list")
         raise MapValidationError(source, problems)
-    nodes, raw_edges, id_to_name = _read_features(features, err)
-    directed = _directed_edges(raw_edges, nodes, id_to_name, err)
+    def note(item: str, msg: str) -> None:
+        if notes is not None:
+            notes.append(Problem("warning", source, item, msg))
+
+    nodes, raw_edges, id_to_name = _read_features(features, err, note)
+    directed = _directed_edges(raw_edges, nodes, id_to_name, err, note)
     if problems:
         raise MapValidationError(source, problems)
-    return _map_data(data, source, nodes, _pair_edges(directed, len(nodes)))
+    return _map_data(data, source, nodes, _pair_edges(directed, len(nodes), note))
 
 
 def _node_of(fid: int, props: dict[str, Any], geom: dict[str, Any], id_to_name: dict[int, str],
@@ -177,7 +196,7 @@ def _node_of(fid: int, props: dict[str, Any], geom: dict[str, Any], id_to_name: 
     return {"name": name, "x": c[0], "y": c[1]} | ({"extra": extra} if extra else {})
 
 
-def _read_features(features: list[Any], err: Any
+def _read_features(features: list[Any], err: Any, note: Any
                    ) -> tuple[list[dict[str, Any]], list[tuple[int, dict[str, Any], list[Any] | None]], dict[int, str]]:
     """The node features as nodes, the edge features as they are, and node names by feature id."""
     nodes: list[dict[str, Any]] = []
@@ -199,6 +218,9 @@ def _read_features(features: list[Any], err: Any
             if node is not None:
                 nodes.append(node)
         elif gtype in ("LineString", "MultiLineString"):
+            if gtype == "LineString" and nested(geom.get("coordinates")):
+                note(f"edge feature id {fid}", "LineString coordinates nested like a MultiLineString; read as one "
+                                               "line")
             raw_edges.append((k, props, _coords(geom)))
         else:
             err(f"feature #{k}", f"geometry must be Point, LineString or MultiLineString [got {gtype!r}]")
@@ -206,7 +228,7 @@ def _read_features(features: list[Any], err: Any
 
 
 def _directed_edges(raw_edges: list[tuple[int, dict[str, Any], list[Any] | None]], nodes: list[dict[str, Any]],
-                    id_to_name: dict[int, str], err: Any) -> list[dict[str, Any]]:
+                    id_to_name: dict[int, str], err: Any, note: Any) -> list[dict[str, Any]]:
     """Each LineString feature as one directed edge between named nodes (straight where it has no
     coordinates), with its cost and the properties to keep."""
     positions = {n["name"]: (n["x"], n["y"]) for n in nodes}
@@ -225,13 +247,18 @@ def _directed_edges(raw_edges: list[tuple[int, dict[str, Any], list[Any] | None]
         if None in ends:
             continue
         a, b = ends
+        meta = props.get("metadata") if isinstance(props.get("metadata"), dict) else {}
+        ours = isinstance(meta.get("name"), str) and meta.get("direction") in ("forward", "backward")
+        if a == b and not ours:
+            note(item, f"an out-and-back self-loop at node {a!r}; dropped (it lies on no least-cost route)")
+            continue
         pts = coords if coords is not None else [list(positions[a]), list(positions[b])]
+        if coords is not None and not ours:
+            pts = fit_to_nodes(pts, positions[a], positions[b], item, a, b, note)
         cost = props.get("cost")
         if cost is not None and (isinstance(cost, bool) or not isinstance(cost, (int, float))):
             err(item, f"cost must be a number [got {cost!r}]")
             continue
-        meta = props.get("metadata") if isinstance(props.get("metadata"), dict) else {}
-        ours = isinstance(meta.get("name"), str) and meta.get("direction") in ("forward", "backward")
         kept = {k2: v for k2, v in props.items() if k2 not in ("id", "startid", "endid", "cost", "metadata")}
         other_meta = {k2: v for k2, v in meta.items() if not ours or k2 not in _OUR_EDGE_META}
         if other_meta:
@@ -285,9 +312,10 @@ def _nav2_edge(d: dict[str, Any], by_ends: dict[tuple[Any, Any], list[dict[str, 
     return edge, [d, partner]
 
 
-def _pair_edges(directed: list[dict[str, Any]], n_nodes: int) -> list[dict[str, Any]]:
+def _pair_edges(directed: list[dict[str, Any]], n_nodes: int, note: Any) -> list[dict[str, Any]]:
     """The directed features paired into two-way edges, keeping what must be written back."""
     edges: list[dict[str, Any]] = []
+    taken: set[str] = set()
     by_name: dict[str, list[dict[str, Any]]] = {}
     by_ends: dict[tuple[Any, Any], list[dict[str, Any]]] = {}
     for d in directed:
@@ -301,6 +329,7 @@ def _pair_edges(directed: list[dict[str, Any]], n_nodes: int) -> list[dict[str, 
             continue
         d["used"] = True
         edge, parts = _our_edge(d, by_name[d["meta"]["name"]]) if d["meta"] is not None else _nav2_edge(d, by_ends)
+        unique_name(edge, taken, note)
         extra: dict[str, Any] = {}
         kept = {name: g["kept"] for name, g in zip(("forward", "backward"), parts) if g is not None and g["kept"]}
         if kept:

@@ -190,15 +190,16 @@ def _resolve(name_or_path: str | Path) -> tuple[str, Any, str]:
 def check_map_file(name_or_path: str | Path) -> list[Problem]:
     """Every problem of a map file (errors and warnings); a file that cannot be parsed raises ``MapFileError``."""
     kind, data, source = _resolve(name_or_path)
+    notes: list[Problem] = []
     if kind == "geojson":
         from .geojson import geojson_to_dict
 
         try:
-            data = geojson_to_dict(data, source)
+            data = geojson_to_dict(data, source, notes)
         except MapValidationError as err:
-            return list(err.problems)
+            return notes + list(err.problems)
     problems, _ = check_map_data(data, source)
-    return problems
+    return notes + problems
 
 
 def build_map(
@@ -263,7 +264,10 @@ def load_map(name_or_path: str | Path) -> TopoMap:
         if kind == "geojson":
             from .geojson import geojson_to_dict
 
-            data = geojson_to_dict(data, source)
+            notes: list[Problem] = []
+            data = geojson_to_dict(data, source, notes)
+            for p in notes:  # what a Nav2 file needed interpreting, one line each
+                warnings.warn(str(p), MapWarning, stacklevel=2)
         return map_from_dict(data, source)
 
 

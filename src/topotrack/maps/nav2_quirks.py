@@ -1,0 +1,52 @@
+"""Reading Nav2 route graphs as Nav2 reads them: it ignores edge geometry and does not check ids, so
+files in the wild carry quirks a line-following track cannot take literally. Each function here
+interprets one of them and says so through ``note(item, message)`` (a warning line naming the
+item and what was done); :mod:`topotrack.maps.geojson` calls them for edges Nav2's tools wrote.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from .validate import END_TOLERANCE_M
+
+__all__ = ["nested", "fit_to_nodes", "unique_name"]
+
+
+def nested(coords: Any) -> bool:
+    """Coordinates nested one level deeper than a LineString's ([[[x, y], ...]])."""
+    return (isinstance(coords, list) and bool(coords) and all(isinstance(c, list) for c in coords)
+            and all(c and all(isinstance(p, list) for p in c) for c in coords))
+
+
+def fit_to_nodes(pts: list[Any], a_xy: tuple[float, float], b_xy: tuple[float, float], item: str, a: str, b: str,
+                  note: Any) -> list[Any]:
+    """A Nav2 edge's geometry as Nav2 reads it: drawn backwards, reversed; not reaching its nodes, the
+    straight line between them (Nav2 ignores the geometry, so the graph's costs never depended on it)."""
+    try:
+        gaps = (math.dist(pts[0][:2], a_xy), math.dist(pts[-1][:2], b_xy))
+        back = (math.dist(pts[0][:2], b_xy), math.dist(pts[-1][:2], a_xy))
+    except (TypeError, ValueError, OverflowError, IndexError):
+        return pts  # bad points: the map checks name them
+    if max(gaps) <= END_TOLERANCE_M:
+        return pts
+    if max(back) <= END_TOLERANCE_M:
+        note(item, f"geometry drawn from node {b!r} to node {a!r}; reversed")
+        return list(reversed(pts))
+    where = "starts" if gaps[0] > END_TOLERANCE_M else "ends"
+    gap, node = (gaps[0], a) if where == "starts" else (gaps[1], b)
+    note(item, f"geometry {where} {gap:.3g} m from node {node!r}; the track is the straight line between its nodes")
+    return [list(a_xy), list(b_xy)]
+
+
+def unique_name(edge: dict[str, Any], taken: set[str], note: Any) -> None:
+    """A Nav2 edge named by an id an earlier edge already has gets ``<id>_2`` (``_3``, …)."""
+    name = edge["id"]
+    if name in taken:
+        k = 2
+        while f"{name}_{k}" in taken:
+            k += 1
+        edge["id"] = f"{name}_{k}"
+        note(f"edge feature id {name}", f"the id is used again by another edge; this one is named {edge['id']!r}")
+    taken.add(edge["id"])
