@@ -142,3 +142,50 @@ def test_any_mix_of_wild_edges_loads_or_is_refused_cleanly(tmp_path_factory, spe
     for e in m.edges:  # what loaded is a map whose tracks start and end on their nodes
         pts = e.points
         assert math.dist(pts[0], m.node(e.start).xy) < 1e-3 and math.dist(pts[-1], m.node(e.end).xy) < 1e-3
+
+
+def _exported(tmp_path, edit):
+    from topotrack.maps.geojson import dumps_geojson
+
+    data = json.loads(dumps_geojson(load_map("factory")))
+    edit([f for f in data["features"] if f["geometry"]["type"] != "Point"], data)
+    path = tmp_path / "edited.geojson"
+    path.write_text(json.dumps(data))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        m = load_map(path)
+    return m, [str(w.message) for w in caught if issubclass(w.category, MapWarning)]
+
+
+def test_an_edited_cost_wins_over_our_metadata_and_says_so(tmp_path):
+    def edit(edges, _):
+        edges[0]["properties"]["cost"] = 99.0
+
+    m, said = _exported(tmp_path, edit)
+    assert m.edge("T1").forward_weight == 99.0
+    assert len(said) == 1 and "edge T1: forward cost 99.0 differs from the metadata's forward_weight" in said[0]
+
+
+def test_an_edited_backward_geometry_and_a_repeated_feature_are_reported(tmp_path):
+    def edit(edges, data):
+        back = next(f for f in edges if f["properties"]["metadata"]["direction"] == "backward"
+                    and len(f["geometry"]["coordinates"]) > 2)
+        back["geometry"]["coordinates"][1][1] += 0.05
+        data["features"].append(json.loads(json.dumps(edges[0])) | {"properties": edges[0]["properties"] | {"id": 9999}})
+
+    m, said = _exported(tmp_path, edit)
+    assert any("the backward feature's geometry is not the forward one reversed; the forward geometry is the track"
+               in s for s in said)
+    assert any("2 forward features (ids " in s and "9999); the first" in s for s in said)
+    assert len(m.edges) == len(load_map("factory").edges)
+
+
+def test_an_unedited_export_loads_without_a_word():
+    from topotrack.maps.geojson import dumps_geojson
+
+    for name in ("factory", "office", "piping"):
+        notes = []
+        from topotrack.maps.geojson import geojson_to_dict
+
+        geojson_to_dict(json.loads(dumps_geojson(load_map(name))), name, notes)
+        assert notes == []

@@ -39,7 +39,7 @@ from typing import Any
 
 from ..errors import MapValidationError
 from .model import TopoMap
-from .nav2_quirks import fit_to_nodes, nested, unique_name
+from .nav2_quirks import fit_to_nodes, nested, our_directions, unique_name
 from .validate import Problem
 
 __all__ = ["map_to_geojson", "dumps_geojson", "geojson_to_dict"]
@@ -268,10 +268,10 @@ def _directed_edges(raw_edges: list[tuple[int, dict[str, Any], list[Any] | None]
     return directed
 
 
-def _our_edge(d: dict[str, Any], group: list[dict[str, Any]]) -> tuple[dict[str, Any], list[Any]]:
-    """An edge topotrack wrote (named, with its directions in ``metadata``) from its directed features."""
-    fwd = next((g for g in group if g["meta"]["direction"] == "forward"), None)
-    bwd = next((g for g in group if g["meta"]["direction"] == "backward"), None)
+def _our_edge(d: dict[str, Any], group: list[dict[str, Any]], note: Any) -> tuple[dict[str, Any], list[Any]]:
+    """An edge topotrack wrote (named, with its directions in ``metadata``) from its directed features
+    (what wins where an edit made them disagree: :func:`~topotrack.maps.nav2_quirks.our_directions`)."""
+    fwd, bwd, wf, wb = our_directions(d["meta"]["name"], group, note)
     for g in group:
         g["used"] = True
     first = fwd or bwd
@@ -279,7 +279,6 @@ def _our_edge(d: dict[str, Any], group: list[dict[str, Any]]) -> tuple[dict[str,
     points = fwd["points"] if fwd else list(reversed(bwd["points"]))
     meta = first["meta"]
     edge = {"id": meta["name"], "start": start, "end": end, "points": points}
-    wf, wb = meta.get("forward_weight"), meta.get("backward_weight")
     if wf is None and fwd is None and bwd is not None:  # only the backward direction exists
         edge.update({"start": bwd["a"], "end": bwd["b"], "points": bwd["points"]})
         wf, wb, fwd, bwd = wb, None, bwd, None
@@ -328,7 +327,8 @@ def _pair_edges(directed: list[dict[str, Any]], n_nodes: int, note: Any) -> list
         if d["used"]:
             continue
         d["used"] = True
-        edge, parts = _our_edge(d, by_name[d["meta"]["name"]]) if d["meta"] is not None else _nav2_edge(d, by_ends)
+        edge, parts = (_our_edge(d, by_name[d["meta"]["name"]], note) if d["meta"] is not None
+                       else _nav2_edge(d, by_ends))
         unique_name(edge, taken, note)
         extra: dict[str, Any] = {}
         kept = {name: g["kept"] for name, g in zip(("forward", "backward"), parts) if g is not None and g["kept"]}

@@ -1,7 +1,8 @@
 """Reading Nav2 route graphs as Nav2 reads them: it ignores edge geometry and does not check ids, so
 files in the wild carry quirks a line-following track cannot take literally. Each function here
 interprets one of them and says so through ``note(item, message)`` (a warning line naming the
-item and what was done); :mod:`topotrack.maps.geojson` calls them for edges Nav2's tools wrote.
+item and what was done); :mod:`topotrack.maps.geojson` calls them for edges Nav2's tools wrote,
+and :func:`our_directions` for a file topotrack wrote that Nav2's tools then edited.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from typing import Any
 
 from .validate import END_TOLERANCE_M
 
-__all__ = ["nested", "fit_to_nodes", "unique_name"]
+__all__ = ["nested", "fit_to_nodes", "unique_name", "our_directions"]
 
 
 def nested(coords: Any) -> bool:
@@ -50,3 +51,41 @@ def unique_name(edge: dict[str, Any], taken: set[str], note: Any) -> None:
         edge["id"] = f"{name}_{k}"
         note(f"edge feature id {name}", f"the id is used again by another edge; this one is named {edge['id']!r}")
     taken.add(edge["id"])
+
+
+def _length(points: list[Any]) -> float:
+    try:
+        return sum(math.dist(points[i], points[i + 1]) for i in range(len(points) - 1))
+    except (TypeError, ValueError, OverflowError):
+        return math.nan
+
+
+def our_directions(name: str, group: list[dict[str, Any]], note: Any
+                   ) -> tuple[dict[str, Any] | None, dict[str, Any] | None, Any, Any]:
+    """The forward and backward features of an edge topotrack wrote, and their weights, after Nav2's tools
+    edited the file. What wins: the first feature of each direction (a second one with the same name and
+    direction is reported and left out); each feature's ``cost`` over our metadata weight (Nav2 plans with the
+    cost; 0 lets the track length decide); the forward feature's geometry over the backward one's."""
+    item = f"edge {name}"
+    picked: dict[str, Any] = {}
+    for way in ("forward", "backward"):
+        feats = [g for g in group if g["meta"]["direction"] == way]
+        if len(feats) > 1:
+            note(item, f"{len(feats)} {way} features (ids {', '.join(str(g['fid']) for g in feats)}); the first "
+                       f"(id {feats[0]['fid']}) is used")
+        picked[way] = feats[0] if feats else None
+    fwd, bwd = picked["forward"], picked["backward"]
+    meta = (fwd or bwd)["meta"]
+    weights = []
+    for g, key in ((fwd, "forward_weight"), (bwd, "backward_weight")):
+        w = meta.get(key)
+        if g is not None and g["cost"] is not None and (w is None or not math.isclose(g["cost"], w, rel_tol=1e-9)):
+            cost = g["cost"] if g["cost"] else _length(g["points"])  # Nav2's 0: the distance decides
+            note(item, f"{key.split('_')[0]} cost {g['cost']!r} differs from the metadata's {key} {w!r}; the "
+                       f"cost wins ({cost:g}: it is what Nav2 plans with)")
+            w = cost
+        weights.append(w)
+    if fwd is not None and bwd is not None and bwd["points"] != list(reversed(fwd["points"])):
+        note(item, "the backward feature's geometry is not the forward one reversed; the forward geometry is the "
+                   "track")
+    return fwd, bwd, weights[0], weights[1]
