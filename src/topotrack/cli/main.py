@@ -18,6 +18,7 @@ from .calibrate import calibrate_command
 from .bench import bench_command
 from .reproduce import reproduce_command
 from .sweep import sweep_command
+from .view import view_command
 
 app = typer.Typer(
     name="topotrack",
@@ -57,6 +58,7 @@ app.command("calibrate")(calibrate_command)
 app.command("bench")(bench_command)
 app.command("reproduce")(reproduce_command)
 app.command("sweep")(sweep_command)
+app.command("view")(view_command)
 
 
 def main() -> None:

@@ -32,6 +32,7 @@ __all__ = [
     "load_map",
     "read_map_file",
     "check_map_file",
+    "check_map_text",
     "map_from_dict",
     "map_to_dict",
     "save_map",
@@ -199,6 +200,29 @@ def check_map_file(name_or_path: str | Path) -> list[Problem]:
         except MapValidationError as err:
             return notes + list(err.problems)
     problems, _ = check_map_data(data, source)
+    return notes + problems
+
+
+def check_map_text(text: str, name: str) -> list[Problem]:
+    """Every problem of a map file's text (its type by the suffix of ``name``), as :func:`check_map_file`
+    gives for a file; a text that cannot be parsed is one error."""
+    kind = _SUFFIXES.get(Path(name).suffix.lower())
+    if kind is None:
+        return [Problem("error", name, "file", f"unknown map file type {Path(name).suffix!r} (use .toml, .yaml/.yml, "
+                                               "or .geojson/.json for Nav2 graphs)")]
+    try:
+        data = _parse(text, kind, name)
+    except MapFileError as err:
+        return [Problem("error", name, "file", str(err).removeprefix(f"{name}: "))]
+    notes: list[Problem] = []
+    if kind == "geojson":
+        from .geojson import geojson_to_dict
+
+        try:
+            data = geojson_to_dict(data, name, notes)
+        except MapValidationError as err:
+            return notes + list(err.problems)
+    problems, _ = check_map_data(data, name)
     return notes + problems
 
 

@@ -1,0 +1,1 @@
+"""A local web app: draw a map, plan by clicking, drive the robot and watch it (``topotrack view``)."""

@@ -1,0 +1,191 @@
+"""The web app's JSON API as plain functions of a request: ``handle(method, path, query, body)`` →
+``(status, payload)``. Every request is validated here; errors are ``{"error": "..."}`` with 400 for a
+bad request and 404 for an unknown map or path. The HTTP plumbing is :mod:`topotrack.web.server`.
+
+- ``GET /api/maps`` → ``[{"name", "nodes", "edges"}, ...]``
+- ``GET /api/maps/<name>`` → the map as its GeoJSON export
+- ``GET /api/maps/<name>/track`` → the painted track of every edge, for drawing
+- ``GET /api/plan?map=&start=&goal=[&avoid=T5,T9]`` → the ``topotrack plan --json --no-memory`` object
+- ``POST /api/run`` ``{"map", "start", "goal", "faults", "mode", "seed", "k_r", "weights", "obstacles"}``
+  → the ``topotrack run --json`` object plus ``trace`` (``t``, ``x``, ``y``, ``theta``,
+  ``lateral_error_m``, ``state``, every 50 ms of simulated time) and ``events``
+- ``POST /api/validate`` ``{"name", "text"}`` → ``{"problems": [{"severity", "item", "message"}], "ok"}``
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import warnings
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+from urllib.parse import unquote
+
+from ..errors import MapWarning, TopotrackError
+
+__all__ = ["MapRegistry", "handle", "MAX_BODY_BYTES"]
+
+#: The largest request body accepted [bytes] (a map file dropped on the page).
+MAX_BODY_BYTES = 5_000_000
+#: Trace sampling of /api/run [s] (the page's replay and plot).
+TRACE_EVERY_S = 0.05
+#: One simulation at a time: the server is threaded, and numba's default threading layer is not
+#: safe to enter from two threads at once.
+_SIMULATING = threading.Lock()
+_RUN_KEYS = ("map", "start", "goal", "faults", "mode", "seed", "k_r", "weights", "obstacles")
+
+
+class BadRequest(Exception):
+    def __init__(self, message: str, status: int = 400):
+        super().__init__(message)
+        self.status = status
+
+
+class MapRegistry:
+    """The maps the app offers: the built-in ones and the files given on the command line, by name."""
+
+    def __init__(self, files: list[str | Path] = ()):
+        from ..maps.io import builtin_maps, load_map
+
+        self._maps: dict[str, Any] = {}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", MapWarning)
+            for name in builtin_maps():
+                self._maps[name] = load_map(name)
+            for f in files:
+                m = load_map(f)
+                self._maps.setdefault(m.name, m)
+
+    def names(self) -> list[str]:
+        return list(self._maps)
+
+    def get(self, name: Any):
+        if not isinstance(name, str) or name not in self._maps:
+            raise BadRequest(f"unknown map {name!r}; the maps are {', '.join(self._maps)}", 404)
+        return self._maps[name]
+
+
+def _node(m, v: Any, key: str) -> str:
+    if not isinstance(v, str) or not v:
+        raise BadRequest(f"{key}: a node name is needed")
+    if v not in {n.name for n in m.nodes}:
+        raise BadRequest(f"{key}: node {v!r} is not on map {m.name!r}")
+    return v
+
+
+def _number(body: dict, key: str, default: float, lo: float, hi: float) -> float:
+    v = body.get(key, default)
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
+        raise BadRequest(f"{key}: a number from {lo:g} to {hi:g} is needed [got {v!r}]")
+    return float(v)
+
+
+def _plan(reg: MapRegistry, q: dict[str, str]) -> dict[str, Any]:
+    from ..planning.routes import plan_route
+
+    m = reg.get(q.get("map"))
+    avoid = [a for a in q.get("avoid", "").split(",") if a]
+    return plan_route(m, _node(m, q.get("start"), "start"), _node(m, q.get("goal"), "goal"), blocked=avoid).to_dict()
+
+
+def _run_options(body: dict[str, Any]):
+    from ..execution.schemas import SchemaWeights
+    from ..missions import MissionOptions
+    from ..simulation.params import FAULTS, MODES
+
+    d = MissionOptions()
+    faults = body.get("faults", str(d.faults))
+    if faults not in FAULTS:
+        raise BadRequest(f"faults: one of {', '.join(FAULTS)} [got {faults!r}]")
+    mode = body.get("mode", d.sim.mode)
+    if mode not in MODES:
+        raise BadRequest(f"mode: one of {', '.join(MODES)} [got {mode!r}]")
+    w = body.get("weights", [d.weights.free.goal, d.weights.free.line])
+    if (not isinstance(w, list) or len(w) != 2 or any(isinstance(x, bool) or not isinstance(x, (int, float))
+                                                      or not 0 <= x <= 1 for x in w) or w[0] + w[1] == 0):
+        raise BadRequest(f"weights: [P_goal, P_line], each in [0, 1], not both 0 [got {w!r}]")
+    return replace(d, faults=faults, k_r=_number(body, "k_r", d.k_r, 0.01, 100.0),
+                   weights=SchemaWeights.free_path(float(w[0]), float(w[1])),
+                   sim=replace(d.sim, mode=mode, record_every_s=TRACE_EVERY_S))
+
+
+def _run(reg: MapRegistry, body: Any) -> dict[str, Any]:
+    from ..missions import parse_obstacles, run_transport
+
+    if not isinstance(body, dict):
+        raise BadRequest("a JSON object is needed")
+    unknown = [k for k in body if k not in _RUN_KEYS]
+    if unknown:
+        raise BadRequest(f"unknown key(s) {', '.join(map(repr, unknown))}; the keys are {', '.join(_RUN_KEYS)}")
+    m = reg.get(body.get("map"))
+    start, goal = _node(m, body.get("start"), "start"), _node(m, body.get("goal"), "goal")
+    seed = body.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
+        raise BadRequest(f"seed: a whole number ≥ 0 [got {seed!r}]")
+    obstacles = body.get("obstacles", [])
+    if not isinstance(obstacles, list) or not all(isinstance(o, str) for o in obstacles) or len(obstacles) > 50:
+        raise BadRequest('obstacles: a list of "EDGE@FRACTION" strings')
+    opts, obstacle_s = _run_options(body), parse_obstacles(m, obstacles)
+    with _SIMULATING:
+        (r,) = run_transport(m, start, goal, seeds=[seed], obstacles=obstacle_s, options=opts)
+    tr, t0, cols = [], 0.0, {"lateral_error_m": [], "state": []}
+    for leg in r.legs:
+        c = leg["columns"]
+        if len(c["t_s"]):
+            tr.append((c["t_s"] + t0, c["x_m"], c["y_m"], c["theta_rad"]))
+            cols["lateral_error_m"] += c["lateral_error_m"].tolist()
+            cols["state"] += c["state"].astype(int).tolist()
+        t0 += float(leg["time_s"])
+    trace = {"t": [], "x": [], "y": [], "theta": []}
+    for t, x, y, th in tr:
+        for k, v in zip(trace, (t, x, y, th)):
+            trace[k] += v.tolist()
+    from ..robot import load_profile
+
+    prof = load_profile()
+    ls = prof.require("line_sensors")
+    robot = {"name": prof.name, "wheel_base_m": prof.wheel_base_m, "sensor_lead_m": ls.forward_m,
+             "sensor_half_spacing_m": ls.half_spacing_m, "line_half_width_m": prof.line_width_m / 2}
+    return r.to_dict() | {"trace": trace | cols, "events": r.events, "robot": robot}
+
+
+def _validate(body: Any) -> dict[str, Any]:
+    from ..maps.io import check_map_text
+
+    if not isinstance(body, dict) or not isinstance(body.get("text"), str) or not isinstance(body.get("name"), str):
+        raise BadRequest('a JSON object {"name": file name, "text": file contents} is needed')
+    problems = check_map_text(body["text"], body["name"])
+    return {"problems": [{"severity": p.severity, "item": p.item, "message": p.message} for p in problems],
+            "ok": not any(p.severity == "error" for p in problems)}
+
+
+def handle(reg: MapRegistry, method: str, path: str, query: dict[str, str], body: Any) -> tuple[int, Any]:
+    """Answer one API request; never raises for a bad request."""
+    parts = [unquote(p) for p in path.strip("/").split("/")]
+    try:
+        if method == "GET" and parts == ["api", "maps"]:
+            return 200, [{"name": n, "nodes": len(reg.get(n).nodes), "edges": len(reg.get(n).edges)} for n in reg.names()]
+        if method == "GET" and len(parts) == 3 and parts[:2] == ["api", "maps"]:
+            from ..maps.geojson import map_to_geojson
+
+            return 200, map_to_geojson(reg.get(parts[2]))
+        if method == "GET" and len(parts) == 4 and parts[:2] == ["api", "maps"] and parts[3] == "track":
+            from ..maps.track import track_network
+
+            m = reg.get(parts[2])
+            tracks = track_network(m)
+            return 200, {"edges": {e.id: tracks[e.id].sample(0.05).round(4).tolist() for e in m.edges}}
+        if method == "GET" and parts == ["api", "plan"]:
+            return 200, _plan(reg, query)
+        if method == "POST" and parts == ["api", "run"]:
+            return 200, _run(reg, body)
+        if method == "POST" and parts == ["api", "validate"]:
+            return 200, _validate(body)
+        if parts and parts[0] == "api":
+            return 404, {"error": f"no API at {method} {path}"}
+        return 404, {"error": f"no page at {path}"}
+    except BadRequest as err:
+        return err.status, {"error": str(err)}
+    except TopotrackError as err:
+        return 400, {"error": str(err)}

@@ -1,0 +1,315 @@
+// topotrack's web app: the map on a canvas (pan with the mouse, zoom with the wheel), routes planned by
+// clicking, missions simulated on the server and replayed. No framework, nothing from a CDN.
+"use strict";
+
+const $ = (id) => document.getElementById(id);
+const S = { map: null, geo: null, track: {}, nodes: {}, edges: [], blocked: new Set(), route: null, run: null,
+            view: { s: 50, ox: 0, oy: 0 }, t: 0, playing: false, pickGoal: false };
+
+async function api(path, body) {
+  const r = await fetch(path, body === undefined ? {} :
+    { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
+  const data = await r.json();
+  if (!r.ok) throw new Error(data.error || r.statusText);
+  return data;
+}
+
+// ---- the map ---------------------------------------------------------------------------------
+async function loadMaps() {
+  const maps = await api("/api/maps");
+  $("map").innerHTML = maps.map((m) => `<option value="${esc(m.name)}">${esc(m.name)}</option>`).join("");
+  S.counts = Object.fromEntries(maps.map((m) => [m.name, m]));
+  await selectMap(maps[0].name);
+}
+
+function esc(s) { return String(s).replace(/[&<>"']/g, (c) => `&#${c.charCodeAt(0)};`); }
+
+async function selectMap(name) {
+  S.map = name;
+  [S.geo, S.track] = await Promise.all([api(`/api/maps/${encodeURIComponent(name)}`),
+                                        api(`/api/maps/${encodeURIComponent(name)}/track`).then((t) => t.edges)]);
+  S.nodes = {}; S.edges = []; S.blocked.clear(); S.route = null; S.run = null;
+  const byId = {};
+  for (const f of S.geo.features) {
+    const p = f.properties;
+    if (f.geometry.type === "Point") {
+      const n = (p.metadata && p.metadata.name) || String(p.id);
+      byId[p.id] = n;
+      S.nodes[n] = f.geometry.coordinates;
+    }
+  }
+  const seen = {};
+  for (const f of S.geo.features) {
+    const p = f.properties;
+    if (f.geometry.type === "Point") continue;
+    const id = (p.metadata && p.metadata.name) || String(p.id);
+    const dir = (p.metadata && p.metadata.direction) || "forward";
+    const e = seen[id] || (seen[id] = { id, a: byId[p.startid], b: byId[p.endid], fw: null, bw: null });
+    if (dir === "forward") e.fw = p.cost; else e.bw = p.cost;
+    if (!S.edges.includes(e)) S.edges.push(e);
+  }
+  const c = S.counts[name];
+  $("summary").textContent = `${name}: ${c.nodes} nodes, ${c.edges} edges`;
+  const opts = Object.keys(S.nodes).map((n) => `<option>${esc(n)}</option>`).join("");
+  $("start").innerHTML = opts; $("goal").innerHTML = opts;
+  const names = Object.keys(S.nodes);
+  $("goal").value = names[Math.min(names.length - 1, 4)];
+  $("route").textContent = ""; $("status").textContent = ""; $("events").innerHTML = "";
+  $("blocked").textContent = "none";
+  fit(); resetReplay(); draw();
+}
+
+function fit() {
+  const xs = [], ys = [];
+  for (const pts of Object.values(S.track)) for (const [x, y] of pts) { xs.push(x); ys.push(y); }
+  for (const [x, y] of Object.values(S.nodes)) { xs.push(x); ys.push(y); }
+  const cv = $("canvas"), pad = 40;
+  const [x0, x1, y0, y1] = [Math.min(...xs), Math.max(...xs), Math.min(...ys), Math.max(...ys)];
+  const s = Math.min((cv.width - 2 * pad) / Math.max(x1 - x0, 1e-6), (cv.height - 2 * pad) / Math.max(y1 - y0, 1e-6));
+  S.view = { s, ox: (cv.width - s * (x1 + x0)) / 2, oy: (cv.height + s * (y1 + y0)) / 2 };
+}
+
+const toScreen = ([x, y]) => [S.view.ox + S.view.s * x, S.view.oy - S.view.s * y];
+const toWorld = (px, py) => [(px - S.view.ox) / S.view.s, (S.view.oy - py) / S.view.s];
+
+function line(ctx, pts, colour, width) {
+  ctx.strokeStyle = colour; ctx.lineWidth = width; ctx.beginPath();
+  pts.forEach((p, i) => { const [u, v] = toScreen(p); i ? ctx.lineTo(u, v) : ctx.moveTo(u, v); });
+  ctx.stroke();
+}
+
+function draw() {
+  const cv = $("canvas"), ctx = cv.getContext("2d");
+  ctx.clearRect(0, 0, cv.width, cv.height);
+  ctx.lineCap = "round"; ctx.lineJoin = "round";
+  const onRoute = new Set(S.route ? S.route.edges.map((e) => e.id) : []);
+  for (const e of S.edges) {
+    const pts = S.track[e.id] || [S.nodes[e.a], S.nodes[e.b]];
+    line(ctx, pts, S.blocked.has(e.id) ? "#d62728" : "#bbb", 6);
+    if (onRoute.has(e.id)) line(ctx, pts, "#ff9f1c", 3);
+    // the preferred direction: an arrow at mid-edge along the cheaper way
+    if (e.bw === null || e.fw < e.bw || e.bw < e.fw) {
+      const k = Math.floor(pts.length / 2), fwd = e.bw === null || e.fw < e.bw;
+      const [p, q] = fwd ? [pts[Math.max(k - 1, 0)], pts[k]] : [pts[k], pts[Math.max(k - 1, 0)]];
+      arrow(ctx, p, q);
+    }
+    const [u, v] = toScreen(pts[Math.floor(pts.length / 2)]);
+    ctx.fillStyle = "#888"; ctx.font = "11px system-ui"; ctx.fillText(e.id, u + 5, v - 5);
+  }
+  for (const [n, p] of Object.entries(S.nodes)) {
+    const [u, v] = toScreen(p);
+    const sel = n === $("start").value ? "#2ca02c" : n === $("goal").value ? "#d62728" : "#1f77b4";
+    ctx.fillStyle = sel; ctx.beginPath(); ctx.arc(u, v, 6, 0, 2 * Math.PI); ctx.fill();
+    ctx.fillStyle = "#123"; ctx.font = "bold 13px system-ui"; ctx.fillText(n, u + 8, v + 14);
+  }
+  if (S.run) drawRobot(ctx);
+}
+
+function arrow(ctx, p, q) {
+  const [a, b] = [toScreen(p), toScreen(q)];
+  const ang = Math.atan2(b[1] - a[1], b[0] - a[0]);
+  ctx.fillStyle = "#999"; ctx.beginPath();
+  ctx.moveTo(b[0], b[1]);
+  ctx.lineTo(b[0] - 9 * Math.cos(ang - 0.45), b[1] - 9 * Math.sin(ang - 0.45));
+  ctx.lineTo(b[0] - 9 * Math.cos(ang + 0.45), b[1] - 9 * Math.sin(ang + 0.45));
+  ctx.fill();
+}
+
+// ---- the robot's replay ------------------------------------------------------------------------
+function indexAt(t) {
+  const ts = S.run.trace.t;
+  let lo = 0, hi = ts.length - 1;
+  while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (ts[mid] <= t) lo = mid; else hi = mid - 1; }
+  return lo;
+}
+
+function drawRobot(ctx) {
+  const tr = S.run.trace, i = indexAt(S.t);
+  line(ctx, tr.x.slice(0, i + 1).map((x, k) => [x, tr.y[k]]), "#9467bd", 1.5);
+  const [u, v] = toScreen([tr.x[i], tr.y[i]]), th = tr.theta[i], r = Math.max(5, 0.06 * S.view.s);
+  ctx.fillStyle = ["#2ca02c", "#ff7f0e", "#d62728", "#d62728"][tr.state[i]] || "#333";
+  ctx.beginPath(); ctx.arc(u, v, r, 0, 2 * Math.PI); ctx.fill();
+  // the two line sensors' spots, where the robot's profile puts them
+  const lead = S.run.robot.sensor_lead_m, half = S.run.robot.sensor_half_spacing_m;
+  for (const side of [-1, 1]) {
+    const sx = tr.x[i] + lead * Math.cos(th) - side * half * Math.sin(th);
+    const sy = tr.y[i] + lead * Math.sin(th) + side * half * Math.cos(th);
+    const [a, b] = toScreen([sx, sy]);
+    ctx.fillStyle = "#000"; ctx.fillRect(a - 1.5, b - 1.5, 3, 3);
+  }
+  ctx.strokeStyle = "#000"; ctx.beginPath(); ctx.moveTo(u, v);
+  ctx.lineTo(u + 1.6 * r * Math.cos(th), v - 1.6 * r * Math.sin(th)); ctx.stroke();
+  $("clock").textContent = `${S.t.toFixed(1)} s`;
+}
+
+function drawPlot() {
+  const cv = $("plot"), ctx = cv.getContext("2d");
+  ctx.clearRect(0, 0, cv.width, cv.height);
+  ctx.fillStyle = "#555"; ctx.font = "11px system-ui"; ctx.fillText("lateral error [mm]", 6, 12);
+  if (!S.run) return;
+  const tr = S.run.trace, T = tr.t[tr.t.length - 1] || 1;
+  const edge = 1000 * S.run.robot.line_half_width_m;  // beyond it the robot has left the line
+  const E = Math.max(1.2 * edge, ...tr.lateral_error_m.map((e) => Math.abs(e) * 1000));
+  const X = (t) => 40 + (cv.width - 50) * t / T, Y = (e) => cv.height / 2 - (cv.height / 2 - 16) * e / E;
+  ctx.strokeStyle = "#ddd"; ctx.beginPath(); ctx.moveTo(40, Y(0)); ctx.lineTo(cv.width - 10, Y(0));
+  for (const lim of [edge, -edge]) { ctx.moveTo(40, Y(lim)); ctx.lineTo(cv.width - 10, Y(lim)); }
+  ctx.stroke();
+  ctx.fillText(`±${edge}`, 4, Y(edge) + 4);
+  ctx.strokeStyle = "#1f77b4"; ctx.beginPath();
+  tr.t.forEach((t, k) => { const [u, v] = [X(t), Y(tr.lateral_error_m[k] * 1000)]; k ? ctx.lineTo(u, v) : ctx.moveTo(u, v); });
+  ctx.stroke();
+  ctx.strokeStyle = "#d62728"; ctx.beginPath(); ctx.moveTo(X(S.t), 14); ctx.lineTo(X(S.t), cv.height - 2); ctx.stroke();
+}
+
+function resetReplay() {
+  S.playing = false; S.t = 0;
+  $("play").textContent = "play"; $("play").disabled = !S.run; $("time").disabled = !S.run;
+  $("time").value = 0; $("clock").textContent = "0.0 s"; drawPlot();
+}
+
+function setTime(t) {
+  const T = S.run.trace.t[S.run.trace.t.length - 1];
+  S.t = Math.max(0, Math.min(T, t));
+  $("time").value = Math.round(1000 * S.t / T);
+  draw(); drawPlot();
+}
+
+function tick(prev) {
+  requestAnimationFrame((now) => {
+    if (!S.playing || !S.run) return;
+    const T = S.run.trace.t[S.run.trace.t.length - 1];
+    setTime(S.t + (prev ? (now - prev) / 1000 : 0) * Math.max(1, T / 20));  // the whole run in ~20 s
+    if (S.t >= T) { S.playing = false; $("play").textContent = "play"; return; }
+    tick(now);
+  });
+}
+
+// ---- planning and running ----------------------------------------------------------------------
+async function plan() {
+  const q = new URLSearchParams({ map: S.map, start: $("start").value, goal: $("goal").value });
+  if (S.blocked.size) q.set("avoid", [...S.blocked].join(","));
+  try {
+    S.route = await api(`/api/plan?${q}`);
+    $("route").textContent = `${S.route.nodes.join(" → ")}\ncost ${S.route.cost.toFixed(3)}\nedges ` +
+      S.route.edges.map((e) => (e.reversed ? "-" : "") + e.id).join(" ") +
+      (S.route.from_memory ? "\n(from the route memory)" : "");
+  } catch (err) { S.route = null; $("route").textContent = `no route: ${err.message}`; }
+  draw();
+}
+
+async function run() {
+  const w = $("weights").value.split(",").map(Number);
+  const body = { map: S.map, start: $("start").value, goal: $("goal").value, faults: $("faults").value,
+                 mode: $("mode").value, seed: Number($("seed").value), k_r: Number($("kr").value), weights: w };
+  $("status").className = ""; $("status").textContent = "simulating …"; $("run").disabled = true;
+  try {
+    S.run = await api("/api/run", body);
+    $("events").innerHTML = S.run.events.map((e) => `<li>${e.t_s !== undefined ? e.t_s.toFixed(1) + " s " : ""}` +
+      `${esc(e.event)}${e.edge ? " " + esc(e.edge) : ""}</li>`).join("");
+    $("status").className = S.run.reached ? "ok" : "bad";
+    $("status").textContent = `${S.run.time_s.toFixed(1)} s, ${S.run.distance_m.toFixed(2)} m, max error ` +
+      `${(S.run.max_error_m * 1000).toFixed(1)} mm\ndone — ${S.run.reached ? "goal reached" : S.run.outcome}`;
+    resetReplay(); setTime(0);
+    S.playing = true; $("play").textContent = "pause"; tick();
+  } catch (err) { $("status").className = "bad"; $("status").textContent = `error: ${err.message}`; }
+  $("run").disabled = false;
+}
+
+// ---- the mouse: pan, zoom, pick nodes and edges, hover weights -----------------------------------
+function nearest(px, py) {
+  let best = { d: 12, kind: null };
+  for (const [n, p] of Object.entries(S.nodes)) {
+    const [u, v] = toScreen(p), d = Math.hypot(u - px, v - py);
+    if (d < best.d) best = { d, kind: "node", id: n };
+  }
+  if (best.kind) return best;
+  for (const e of S.edges) {
+    for (const p of S.track[e.id] || []) {
+      const [u, v] = toScreen(p), d = Math.hypot(u - px, v - py);
+      if (d < best.d) best = { d, kind: "edge", id: e.id, e };
+    }
+  }
+  return best;
+}
+
+function wireMouse() {
+  const cv = $("canvas");
+  let drag = null;
+  cv.addEventListener("mousedown", (ev) => { drag = { x: ev.offsetX, y: ev.offsetY, moved: false }; });
+  cv.addEventListener("mousemove", (ev) => {
+    if (drag) {
+      const dx = ev.offsetX - drag.x, dy = ev.offsetY - drag.y;
+      if (Math.abs(dx) + Math.abs(dy) > 2) drag.moved = true;
+      S.view.ox += dx; S.view.oy += dy; drag.x = ev.offsetX; drag.y = ev.offsetY;
+      if (drag.moved) draw();
+      return;
+    }
+    const hit = nearest(ev.offsetX, ev.offsetY), tip = $("tip");
+    if (hit.kind === "edge") {
+      tip.hidden = false; tip.style.left = `${ev.offsetX + 14}px`; tip.style.top = `${ev.offsetY + 10}px`;
+      tip.textContent = `${hit.id}: ${hit.e.a}→${hit.e.b} ${fmt(hit.e.fw)}, ${hit.e.b}→${hit.e.a} ${fmt(hit.e.bw)}`;
+    } else tip.hidden = true;
+  });
+  cv.addEventListener("mouseup", (ev) => {
+    const wasDrag = drag && drag.moved; drag = null;
+    if (wasDrag) return;
+    const hit = nearest(ev.offsetX, ev.offsetY);
+    if (hit.kind === "node") {
+      $(S.pickGoal ? "goal" : "start").value = hit.id; S.pickGoal = !S.pickGoal; draw();
+    } else if (hit.kind === "edge") {
+      S.blocked.has(hit.id) ? S.blocked.delete(hit.id) : S.blocked.add(hit.id);
+      $("blocked").textContent = [...S.blocked].join(", ") || "none"; draw();
+    }
+  });
+  cv.addEventListener("mouseleave", () => { drag = null; $("tip").hidden = true; });
+  cv.addEventListener("wheel", (ev) => {
+    ev.preventDefault();
+    const k = Math.exp(-ev.deltaY * 0.0015), [wx, wy] = toWorld(ev.offsetX, ev.offsetY);
+    S.view.s *= k; S.view.ox = ev.offsetX - S.view.s * wx; S.view.oy = ev.offsetY + S.view.s * wy; draw();
+  }, { passive: false });
+}
+
+const fmt = (w) => (w === null || w === undefined ? "one-way" : Number(w).toFixed(3));
+
+// ---- dropping a map file -------------------------------------------------------------------------
+function wireDrop() {
+  const zone = document.body;
+  zone.addEventListener("dragover", (ev) => { ev.preventDefault(); $("drop").classList.add("over"); });
+  zone.addEventListener("dragleave", () => $("drop").classList.remove("over"));
+  zone.addEventListener("drop", async (ev) => {
+    ev.preventDefault(); $("drop").classList.remove("over");
+    const file = ev.dataTransfer.files[0];
+    if (file) await validate(file.name, await file.text());
+  });
+}
+
+async function validate(name, text) {
+  $("dropname").textContent = name;
+  try {
+    const r = await api("/api/validate", { name, text });
+    $("problems").innerHTML = r.problems.length ? r.problems.map((p) =>
+      `<li class="${esc(p.severity)}">${esc(p.severity)}: ${esc(p.item)}: ${esc(p.message)}</li>`).join("") :
+      "<li>no problems: the map is valid</li>";
+  } catch (err) { $("problems").innerHTML = `<li class="error">${esc(err.message)}</li>`; }
+}
+
+// for scripts and tests: where a node or the middle of an edge is drawn, in canvas pixels
+const nodeAt = (n) => toScreen(S.nodes[n]);
+const edgeAt = (id) => { const pts = S.track[id]; return toScreen(pts[Math.floor(pts.length / 2)]); };
+window.topotrack = { validate, state: S, nodeAt, edgeAt };
+
+window.addEventListener("DOMContentLoaded", async () => {
+  wireMouse(); wireDrop();
+  $("map").addEventListener("change", (ev) => selectMap(ev.target.value));
+  $("start").addEventListener("change", draw); $("goal").addEventListener("change", draw);
+  $("plan").addEventListener("click", plan); $("run").addEventListener("click", run);
+  $("play").addEventListener("click", () => {
+    S.playing = !S.playing; $("play").textContent = S.playing ? "pause" : "play";
+    if (S.playing) { if (S.t >= S.run.trace.t[S.run.trace.t.length - 1]) S.t = 0; tick(); }
+  });
+  $("time").addEventListener("input", (ev) => {
+    S.playing = false; $("play").textContent = "play";
+    setTime(S.run.trace.t[S.run.trace.t.length - 1] * ev.target.value / 1000);
+  });
+  await loadMaps();
+});
