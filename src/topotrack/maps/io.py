@@ -190,17 +190,7 @@ def _resolve(name_or_path: str | Path) -> tuple[str, Any, str]:
 
 def check_map_file(name_or_path: str | Path) -> list[Problem]:
     """Every problem of a map file (errors and warnings); a file that cannot be parsed raises ``MapFileError``."""
-    kind, data, source = _resolve(name_or_path)
-    notes: list[Problem] = []
-    if kind == "geojson":
-        from .geojson import geojson_to_dict
-
-        try:
-            data = geojson_to_dict(data, source, notes)
-        except MapValidationError as err:
-            return notes + list(err.problems)
-    problems, _ = check_map_data(data, source)
-    return notes + problems
+    return _check_parsed(*_resolve(name_or_path))
 
 
 def check_map_text(text: str, name: str) -> list[Problem]:
@@ -214,15 +204,20 @@ def check_map_text(text: str, name: str) -> list[Problem]:
         data = _parse(text, kind, name)
     except MapFileError as err:
         return [Problem("error", name, "file", str(err).removeprefix(f"{name}: "))]
+    return _check_parsed(kind, data, name)
+
+
+def _check_parsed(kind: str, data: Any, source: str) -> list[Problem]:
+    """The problems of parsed map data: what a Nav2 file needed interpreting, then every check."""
     notes: list[Problem] = []
     if kind == "geojson":
         from .geojson import geojson_to_dict
 
         try:
-            data = geojson_to_dict(data, name, notes)
+            data = geojson_to_dict(data, source, notes)
         except MapValidationError as err:
             return notes + list(err.problems)
-    problems, _ = check_map_data(data, name)
+    problems, _ = check_map_data(data, source)
     return notes + problems
 
 
