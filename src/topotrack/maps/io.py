@@ -83,6 +83,18 @@ def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bo
 
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
+#: libyaml's parser where PyYAML has it (~10× faster), for documents without an alias (no ``*`` in the
+#: text), which need no alias count; the same duplicate-key rule
+def _fast_loader() -> Any:
+    if not getattr(yaml, "__with_libyaml__", False):
+        return None
+    loader = type("_FastLoader", (yaml.CSafeLoader,), {})
+    loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+    return loader
+
+
+_FastLoader = _fast_loader()
+
 
 #: how deeply a map document may nest (a map is four levels deep: map, edges, edge, points, point)
 MAX_DEPTH = 32
@@ -133,12 +145,13 @@ def _parse(text: str, kind: str, source: str) -> Any:
         if kind == "toml":
             data = tomllib.loads(text)
         elif kind == "yaml":
-            loader = _UniqueKeyLoader(text)  # a safe loader subclass
+            fast = _FastLoader is not None and "*" not in text
+            loader = (_FastLoader if fast else _UniqueKeyLoader)(text)  # safe loader subclasses
             try:
                 data = loader.get_single_data()
             finally:
                 loader.dispose()
-            if loader.aliases:
+            if not fast and loader.aliases:
                 _check_shape(data, text, source)
         else:
             data = json.loads(text, object_pairs_hook=lambda pairs: _unique_pairs(pairs, source))
@@ -147,6 +160,8 @@ def _parse(text: str, kind: str, source: str) -> Any:
     except tomllib.TOMLDecodeError as err:
         raise MapFileError(f"{source}: not valid TOML: {err}") from err
     except yaml.YAMLError as err:
+        if "maximum nesting depth" in str(err):  # libyaml's own depth limit
+            raise MapFileError(f"{source}: nested too deeply to read; a map is a few levels deep") from None
         raise MapFileError(f"{source}: not valid YAML: {err}") from err
     except json.JSONDecodeError as err:
         raise MapFileError(f"{source}: not valid JSON: {err.msg} (line {err.lineno}, column {err.colno})") from err
