@@ -104,3 +104,19 @@ def test_marks_put_the_rotation_at_the_node():
 
     with_marks, without = worst_gap(True), worst_gap(False)
     assert with_marks < 0.004 < without
+
+
+def test_after_an_obstruction_under_severe_faults_the_robot_turns_round_and_gets_there_on_the_line():
+    """Backing off blind drifts off the line under the severe fault's bias; turning round and following the
+    line back does not (the sweep in the README measures both over 640 runs)."""
+    from dataclasses import replace
+
+    obstacles = parse_obstacles(FACTORY, ["T13@0.7"])
+    for back_off in ("turn", "reverse"):
+        opts = MissionOptions(sim=replace(MISSION_SIM, mode="dynamic"), faults="severe", back_off=back_off)
+        results = run_transport(FACTORY, "B", "K", seeds=[1000, 1001, 1002], obstacles=obstacles, options=opts)
+        assert all(r.replans == 1 and r.legs[1]["kind"] == "back-off" for r in results)
+        if back_off == "turn":
+            assert all(r.reached and r.max_error_m < 0.01 for r in results), [r.to_dict() for r in results]
+    with pytest.raises(ValueError, match="back_off"):
+        MissionOptions(back_off="fly")

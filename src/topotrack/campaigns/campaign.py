@@ -97,6 +97,7 @@ def _robot(v: Any) -> str | None:
 
 
 def _axes() -> dict[str, Callable[[Any], str | None]]:
+    from ..missions.options import BACK_OFFS
     from ..planning.waypoints import CORNER_MODES, PRECISIONS
     from ..simulation.params import FAULTS, LINE_LAWS, MODES, OFFSET_SOURCES
 
@@ -105,7 +106,7 @@ def _axes() -> dict[str, Callable[[Any], str | None]]:
             "offset": _choice(OFFSET_SOURCES), "recovery": _flag, "close_rotations": _flag,
             "precision": _choice(PRECISIONS), "corners": _choice(CORNER_MODES), "tau_m": _number(0.0, 10.0, True),
             "spacing_m": _number(0.001, 10.0), "max_turn_deg": _number(0.0, 180.0, True), "obstacles": _obstacles,
-            "robot": _robot}
+            "robot": _robot, "back_off": _choice(BACK_OFFS)}
 
 
 #: Grid axes and the check of one value; every other key of ``[grid]`` is an error.

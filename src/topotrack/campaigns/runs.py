@@ -64,7 +64,7 @@ def mission_options(cell: dict[str, Any]):
                   **{k: cell[a] for a, k in (("mode", "mode"), ("line_law", "line_law"), ("offset", "offset_source"),
                                              ("recovery", "recovery"), ("close_rotations", "close_rotations"))
                      if a in cell})
-    kw = {k: cell[k] for k in ("precision", "corners", "tau_m", "spacing_m", "max_turn_deg") if k in cell}
+    kw = {k: cell[k] for k in ("precision", "corners", "tau_m", "spacing_m", "max_turn_deg", "back_off") if k in cell}
     if "k_r" in cell:
         kw["k_r"] = float(cell["k_r"])
     if "weights" in cell:

@@ -71,19 +71,24 @@ NoRecovery = Annotated[bool, typer.Option("--no-recovery", help="On a lost line 
                                                                  "thesis), without searching for it first.")]
 LineLaw = Annotated[str, typer.Option("--line-law", help="Follow-line law: p (eq. 3.15-3.16, the thesis), pd, pid "
                                                         "or kalman (its future work; see reproduce's line-laws).")]
+BackOff = Annotated[str, typer.Option("--back-off", help="After an obstruction: turn (round, and follow the line "
+                                                           "back to the last node) or reverse (drive back blind).")]
 OpenRotations = Annotated[bool, typer.Option("--open-rotations", help="Rotate in place by the encoders alone (the "
                                                                       "thesis), not ending on the line.")]
 
 
 def _options(faults, mode, kr, weights, precision, corners, offset, record, recovery=True, close_rotations=True,
-             line_law=None):
+             line_law=None, back_off=None):
     from ..execution.schemas import SchemaWeights
     from ..planning.waypoints import CORNER_MODES, PRECISIONS
     from ..missions import MISSION_SIM
+    from ..missions.options import BACK_OFFS
     from ..simulation.params import FAULTS, LINE_LAWS, MODES, OFFSET_SOURCES
 
     line_law = line_law or MISSION_SIM.line_law
+    back_off = back_off or _D.back_off
     for name, value, choices in (("--faults", faults, tuple(FAULTS)), ("--mode", mode, MODES),
+                                 ("--back-off", back_off, BACK_OFFS),
                                  ("--line-law", line_law, LINE_LAWS),
                                  ("--precision", precision, PRECISIONS), ("--corners", corners, CORNER_MODES),
                                  ("--offset", offset, OFFSET_SOURCES)):
@@ -97,7 +102,7 @@ def _options(faults, mode, kr, weights, precision, corners, offset, record, reco
         # the thesis' weights are shares in [0, 1] (Table 4.6, Fig. 4.21-4.26); both 0: the robot never moves
         raise typer.BadParameter(f"{weights!r}: P_goal and P_line must be in [0, 1] and not both 0",
                                  param_hint="--weights")
-    return MissionOptions(precision=precision, corners=corners, faults=faults, k_r=kr,
+    return MissionOptions(precision=precision, corners=corners, faults=faults, k_r=kr, back_off=back_off,
                           weights=SchemaWeights.free_path(pg, pl),
                           sim=replace(MISSION_SIM, mode=mode, offset_source=offset, record_every_s=record,
                                       recovery=recovery and MISSION_SIM.recovery,
@@ -111,7 +116,8 @@ def _meta(opts: MissionOptions, obstacle: list[str] | None) -> dict:
     return {"mode": sim.mode, "faults": str(opts.faults), "k_r": opts.k_r,
             "weights": [opts.weights.free.goal, opts.weights.free.line], "precision": opts.precision,
             "corners": opts.corners, "offset": sim.offset_source, "line_law": sim.line_law,
-            "recovery": sim.recovery, "close_rotations": sim.close_rotations, "obstacles": list(obstacle or []),
+            "recovery": sim.recovery, "close_rotations": sim.close_rotations, "back_off": opts.back_off,
+            "obstacles": list(obstacle or []),
             "record_every_s": sim.record_every_s}
 
 
@@ -154,8 +160,8 @@ def run_command(
     memory: Annotated[Path | None, typer.Option("--memory", help="Route memory file.")] = None,
     no_memory: Annotated[bool, typer.Option("--no-memory", help="Do not use the route memory.")] = False,
     no_recovery: NoRecovery = False, open_rotations: OpenRotations = False, line_law: LineLaw = _D.sim.line_law,
-    png: Png = None, gif: Gif = None, json_out: Json = False, mcap: Mcap = None, rosbag: Rosbag = None,
-    foxglove_layout: Layout = None,
+    back_off: BackOff = _D.back_off, png: Png = None, gif: Gif = None, json_out: Json = False, mcap: Mcap = None,
+    rosbag: Rosbag = None, foxglove_layout: Layout = None,
 ) -> None:
     """Transport: plan START→GOAL, drive it with the schema controller, re-plan around obstacles."""
     check_output(png, "--png")
@@ -170,7 +176,7 @@ def run_command(
     profile = load_profile(robot)
     record = _RECORD_DRAWN_S if (png or gif or mcap or rosbag) else _RECORD_PLAIN_S
     opts = _options(faults, mode, kr, weights, precision, corners, offset, record, not no_recovery, not open_rotations,
-                    line_law)
+                    line_law, back_off)
     obstacles = parse_obstacles(m, obstacle or [])
     with leg_progress(f"simulating {m.name}") as progress:
         if no_memory:
@@ -193,8 +199,8 @@ def inspect_command(
     weights: Weights = _WEIGHTS, obstacle: Obstacle = None, precision: Precision = _D.precision,
     corners: Corners = _D.corners, offset: Offset = _D.sim.offset_source, robot: Robot = DEFAULT_PROFILE,
     no_recovery: NoRecovery = False, open_rotations: OpenRotations = False, line_law: LineLaw = _D.sim.line_law,
-    png: Png = None, gif: Gif = None, json_out: Json = False, mcap: Mcap = None, rosbag: Rosbag = None,
-    foxglove_layout: Layout = None,
+    back_off: BackOff = _D.back_off, png: Png = None, gif: Gif = None, json_out: Json = False, mcap: Mcap = None,
+    rosbag: Rosbag = None, foxglove_layout: Layout = None,
 ) -> None:
     """Inspection: drive a given tour on dense control points (an obstructed edge is detoured)."""
     check_output(png, "--png")
@@ -208,7 +214,7 @@ def inspect_command(
     profile = load_profile(robot)
     record = _RECORD_DRAWN_S if (png or gif or mcap or rosbag) else _RECORD_PLAIN_S
     opts = _options(faults, mode, kr, weights, precision, corners, offset, record, not no_recovery, not open_rotations,
-                    line_law)
+                    line_law, back_off)
     obstacles = parse_obstacles(m, obstacle or [])
     nodes = split_list(tour)
     with leg_progress(f"simulating the {m.name} tour") as progress:

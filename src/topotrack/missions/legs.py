@@ -115,10 +115,22 @@ def back_off(robots: list[Robot], path: TrackPath, stop_s: float, node_s: float,
     back = TrackPath(pts, np.array([0.0, float(np.hypot(*np.diff(pts, axis=0).T).sum())]), ("stop", "node"),
                      ())
     heading = robots[0].pose[2]
+    seeds, poses = [_leg_seed(r.seed, r.leg) for r in robots], [r.pose for r in robots]
+    if options.back_off == "turn":
+        # turn round on the spot and follow the line back to the node: a reverse drive is blind (the
+        # sensors lead the axle) and under the severe fault's bias drifts off the line within metres.
+        # The half turn takes longer than the lost-line timeout (the sensors see floor on the way round).
+        params = TrajectoryParams(rotation_speed_m_s=options.rotation_speed_m_s)
+        plan = plan_trajectory(pts, start_heading=heading, profile=profile, params=params)
+        cfg = options.sim_config()
+        turn_s = sum(sg.duration_s for sg in plan.segments if sg.kind == "rotate")
+        cfg = replace(cfg, lost_after_s=max(cfg.lost_after_s, turn_s + cfg.lost_after_s))
+        return simulate(plan, back, seeds=seeds, k_r=options.k_r, weights=options.weights, faults=options.faults,
+                        config=cfg, profile=profile, start_pose=poses)
     plan = _flip(plan_trajectory(pts, start_heading=heading + math.pi, profile=profile))
     cfg = replace(options.sim_config(), lost_after_s=1e9)
-    return simulate(plan, back, seeds=[_leg_seed(r.seed, r.leg) for r in robots], weights=OPEN_LOOP,
-                    faults=options.faults, config=cfg, profile=profile, start_pose=[r.pose for r in robots])
+    return simulate(plan, back, seeds=seeds, weights=OPEN_LOOP, faults=options.faults, config=cfg, profile=profile,
+                    start_pose=poses)
 
 
 def account(r: Robot, res: SimResult, k: int, kind: str, route: Route | None, plan: TrajectoryPlan | None = None) -> None:

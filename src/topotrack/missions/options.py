@@ -12,7 +12,7 @@ import numpy as np
 from ..execution.schemas import TABLE_4_6, SchemaWeights
 from ..simulation.params import FaultModel, SimConfig
 
-__all__ = ["MissionOptions", "MissionResult", "MISSION_SIM", "Progress"]
+__all__ = ["BACK_OFFS", "MissionOptions", "MissionResult", "MISSION_SIM", "Progress"]
 
 #: A progress callback: (leg being driven, e.g. "B → K", fraction of it simulated 0…1).
 Progress = Callable[[str, float], None]
@@ -24,6 +24,10 @@ Progress = Callable[[str, float], None]
 #: the leg (the escalation acts).
 MISSION_SIM = SimConfig(schedule="odometry", record_every_s=0.02, reanchor_at_marks=True, close_rotations=True,
                         approach_speed_m_s=0.1, recovery=True, stop_on_alert=True)
+
+
+#: How a robot returns to the last node after an obstruction (``MissionOptions.back_off``).
+BACK_OFFS = ("turn", "reverse")
 
 
 @dataclass(frozen=True)
@@ -62,6 +66,11 @@ class MissionOptions:
     tie_break: str = "default"
     max_replans: int = 5
     rotation_speed_m_s: float = 0.05
+    back_off: str = "turn"
+
+    def __post_init__(self) -> None:
+        if self.back_off not in BACK_OFFS:
+            raise ValueError(f"MissionOptions.back_off must be one of {', '.join(BACK_OFFS)} [got {self.back_off!r}]")
 
     def sim_config(self) -> SimConfig:
         """The simulation configuration of a leg (``sim``, stopping on an alert)."""
