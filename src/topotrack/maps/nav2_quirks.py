@@ -16,9 +16,11 @@ __all__ = ["nested", "fit_to_nodes", "unique_name", "our_directions"]
 
 
 def nested(coords: Any) -> bool:
-    """Coordinates nested one level deeper than a LineString's ([[[x, y], ...]])."""
-    return (isinstance(coords, list) and bool(coords) and all(isinstance(c, list) for c in coords)
-            and all(c and all(isinstance(p, list) for p in c) for c in coords))
+    """Coordinates nested one level deeper than a LineString's ([[[x, y], ...]]), judged by the first
+    point alone (a map's worth of points must not be walked twice to find out); anything odd further in
+    is left to the map checks, which name it."""
+    first = coords[0] if isinstance(coords, list) and coords else None
+    return isinstance(first, list) and bool(first) and isinstance(first[0], list)
 
 
 def fit_to_nodes(pts: list[Any], a_xy: tuple[float, float], b_xy: tuple[float, float], item: str, a: str, b: str,
