@@ -198,5 +198,14 @@ def test_a_two_node_ray_cluster_gives_the_local_table(small, tmp_path):
         result = json.loads(p.stdout)
         assert result["backend"] == "ray" and result["ran"] == 24
         assert table(out).equals(table(d / "out"))
+        # reproduce on the same cluster: experiments run remotely, figures drawn here, the same results
+        rep = tmp_path / "rep"
+        p = subprocess.run([str(EXE), "reproduce", "--quick", "--only", "calibration,routes", "--out", str(rep),
+                            "--backend", "ray", "--address", f"127.0.0.1:{port}"], capture_output=True, text=True,
+                           timeout=600, env=env)
+        assert p.returncode == 0, p.stderr[-2000:]
+        doc = json.loads((rep / "results.json").read_text())
+        assert doc["config"]["backend"] == "ray" and (rep / "calibration.png").stat().st_size > 10_000
+        assert doc["experiments"]["routes"]["results"]["fig_4_9"]["B-U"]["edges"] == ["T2", "T9", "-T7", "T22", "T25"]
     finally:
         subprocess.run([str(ray), "stop", "--force"], capture_output=True, timeout=120, env=env)
