@@ -140,10 +140,34 @@ def _unique_pairs(pairs: list[tuple[str, Any]], source: str) -> dict[str, Any]:
     return out  # pragma: no cover - a repeated key always raises above
 
 
+def _fast_toml() -> Any:
+    """rtoml (the ``fast`` extra) where installed: a compiled TOML parser, ~5× faster than tomllib."""
+    try:
+        import rtoml
+    except ImportError:
+        return None
+    return rtoml
+
+
+_RTOML = _fast_toml()
+
+
+def _toml(text: str) -> Any:
+    """TOML by rtoml when installed; a text it refuses is read again by the standard library, whose
+    messages (and whose reading of integers beyond float range, which the map checks then name) are the
+    ones the rest of topotrack quotes."""
+    if _RTOML is not None:
+        try:
+            return _RTOML.loads(text)
+        except Exception:  # rtoml's error types vary by version; tomllib decides and explains
+            pass
+    return tomllib.loads(text)
+
+
 def _parse(text: str, kind: str, source: str) -> Any:
     try:
         if kind == "toml":
-            data = tomllib.loads(text)
+            data = _toml(text)
         elif kind == "yaml":
             fast = _FastLoader is not None and "*" not in text
             loader = (_FastLoader if fast else _UniqueKeyLoader)(text)  # safe loader subclasses
