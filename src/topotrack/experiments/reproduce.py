@@ -2,13 +2,14 @@
 
 Each experiment is one module (``calibration``, ``aid_points``, ``routes``, ``transport``,
 ``gain_sweep``, ``weight_sweep``, ``rose``, ``sensitivity``, and beyond the thesis ``line_laws``) over the shared ``protocol``,
-``stats`` and ``sweeps``; each is a function of a :class:`ReproduceConfig` returning a plain dict:
+``stats``, ``sweeps`` and ``verdicts``; each is a function of a :class:`ReproduceConfig` returning a plain dict:
 
 - ``title``, ``protocol`` (what was run, in words), ``modes`` (which simulation mode each part uses),
 - ``parameters`` (everything chosen, for ``results.json``),
 - ``results`` (the numbers, JSON-ready),
 - ``findings``: rows of the report's table — ``thesis`` (what the thesis found), ``measured``
-  (what we measured, with spread), ``agree`` (``yes`` / ``partly`` / ``no`` / ``n/a``) and
+  (what we measured, with spread), ``agree`` (``yes`` / ``partly`` / ``no`` / ``n/a``), ``rule`` and
+  ``rule_summary`` (the criterion that decided it, :mod:`~topotrack.experiments.verdicts`) and
   ``why`` (the likely reason where we disagree),
 - ``tables``: CSV name → list of flat rows (one CSV per sweep),
 - ``series``: arrays for the figures only (not written to JSON).
