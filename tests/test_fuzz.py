@@ -28,7 +28,7 @@ FUZZ = settings(max_examples=60 if os.environ.get("HYPOTHESIS_PROFILE") != "long
 BASE = load_map("office")
 #: nasty values a mutation puts anywhere: wrong types, huge and tiny numbers, markup, deep nesting
 NASTY = st.one_of(st.none(), st.booleans(), st.integers(-10**400, 10**400), st.floats(allow_nan=True),
-                  st.sampled_from([1e308, -1e308, 5e-324, 0.0, -0.0, "", "[/x]", "[bold]B", "T99", "A" * 5000]),
+                  st.sampled_from([1e308, -1e308, 5e-324, 0.0, -0.0, "", "[/x]", "[bold]B", "T99", "A" * 300]),
                   st.text(max_size=20), st.lists(st.integers(), max_size=3),
                   st.recursive(st.just([]), lambda s: st.lists(s, max_size=1), max_leaves=40))
 
@@ -46,18 +46,22 @@ def _paths(doc):
     return out
 
 
-@st.composite
-def mutated(draw, doc):
+#: mutations as small values (where, delete or replace, with what): the documents themselves are tens of
+#: kB, too large for hypothesis to print as an example
+MUTATIONS = st.lists(st.tuples(st.integers(0, 10**6), st.booleans(), NASTY), min_size=1, max_size=4)
+
+
+def mutated(doc, ops):
     doc = json.loads(json.dumps(doc))
-    for _ in range(draw(st.integers(1, 4))):
+    for where, delete, value in ops:
         spots = _paths(doc)
         if not spots:
             break
-        container, key = spots[draw(st.integers(0, len(spots) - 1))]
-        if draw(st.booleans()) and isinstance(container, dict):
+        container, key = spots[where % len(spots)]
+        if delete and isinstance(container, dict):
             del container[key]
         else:
-            container[key] = draw(NASTY)
+            container[key] = value
     return doc
 
 
@@ -83,8 +87,9 @@ def _must_load_or_refuse(path):
 
 
 @FUZZ
-@given(doc=mutated(map_to_dict(BASE)))
-def test_mutated_yaml_maps_load_or_are_refused(tmp_path_factory, doc):
+@given(ops=MUTATIONS)
+def test_mutated_yaml_maps_load_or_are_refused(tmp_path_factory, ops):
+    doc = mutated(map_to_dict(BASE), ops)
     path = tmp_path_factory.mktemp("fz") / "m.yaml"
     try:
         path.write_text(yaml.safe_dump(doc, allow_unicode=True))
@@ -94,8 +99,9 @@ def test_mutated_yaml_maps_load_or_are_refused(tmp_path_factory, doc):
 
 
 @FUZZ
-@given(doc=mutated(map_to_geojson(BASE)))
-def test_mutated_geojson_maps_load_or_are_refused(tmp_path_factory, doc):
+@given(ops=MUTATIONS)
+def test_mutated_geojson_maps_load_or_are_refused(tmp_path_factory, ops):
+    doc = mutated(map_to_geojson(BASE), ops)
     path = tmp_path_factory.mktemp("fz") / "m.geojson"
     try:
         path.write_text(json.dumps(doc))

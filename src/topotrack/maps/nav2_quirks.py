@@ -62,6 +62,14 @@ def _length(points: list[Any]) -> float:
         return math.nan
 
 
+def _same(a: Any, b: Any) -> bool:
+    """Two weights equal to 1e-9 (relative); anything that is not a float-sized number only to itself."""
+    try:
+        return math.isclose(float(a), float(b), rel_tol=1e-9)
+    except (TypeError, ValueError, OverflowError):
+        return a == b
+
+
 def our_directions(name: str, group: list[dict[str, Any]], note: Any
                    ) -> tuple[dict[str, Any] | None, dict[str, Any] | None, Any, Any]:
     """The forward and backward features of an edge topotrack wrote, and their weights, after Nav2's tools
@@ -81,11 +89,11 @@ def our_directions(name: str, group: list[dict[str, Any]], note: Any
     weights = []
     for g, key in ((fwd, "forward_weight"), (bwd, "backward_weight")):
         w = meta.get(key)
-        if g is not None and g["cost"] is not None and (w is None or not math.isclose(g["cost"], w, rel_tol=1e-9)):
+        if g is not None and g["cost"] is not None and not _same(g["cost"], w):
             cost = g["cost"] if g["cost"] else _length(g["points"])  # Nav2's 0: the distance decides
-            note(item, f"{key.split('_')[0]} cost {g['cost']!r} differs from the metadata's {key} {w!r}; the "
-                       f"cost wins ({cost:g}: it is what Nav2 plans with)")
-            w = cost
+            note(item, f"{key.split('_')[0]} cost {g['cost']!r:.40} differs from the metadata's {key} {w!r:.40}; "
+                       f"the cost wins ({cost!r:.40}: it is what Nav2 plans with)")
+            w = cost  # a cost out of range is then named by the map checks
         weights.append(w)
     if fwd is not None and bwd is not None and bwd["points"] != list(reversed(fwd["points"])):
         note(item, "the backward feature's geometry is not the forward one reversed; the forward geometry is the "
