@@ -5,8 +5,9 @@ from importlib import resources
 
 import pytest
 
-from topotrack.maps.io import _RTOML as RTOML
-from topotrack.maps.io import _toml, builtin_maps
+from topotrack.maps.io import builtin_maps
+from topotrack.maps.parse import _RTOML as RTOML
+from topotrack.maps.parse import _toml
 
 SNIPPETS = ["a = inf", "a = -inf", "a = nan", "a = 1_000", "a = 0x1f", "a = 1e999", "a = 1" + "0" * 400,
             "a = 1\na = 2", "[t]\n[t]", "a = [1, 'x']", "a = \"\\u00e9\"", "a = 5e-324", "a = -0.0",
