@@ -53,7 +53,7 @@ def _direct(c) -> float:
 
 
 def sweep_bench(quick: bool = False) -> dict[str, Any]:
-    """Runs per second in one process, on every core and on a local Ray (None without it); the sweep's
+    """Runs per second in one process, on a pool of one spawned process per core, and on a local Ray (None without it); the sweep's
     fixed cost (a rerun with every batch done: folder, table assembly, summary) and its overhead per run:
     (one-process sweep − fixed cost) ÷ the direct ``simulate`` calls − 1 (``sweep_overhead_total``: with
     the fixed cost)."""
@@ -65,7 +65,9 @@ def sweep_bench(quick: bool = False) -> dict[str, Any]:
         run_sweep(_campaign(True), d, workers=1)
     direct = min(_direct(c) for _ in range(2))
     out: dict[str, Any] = {"sweep_runs": c.runs, "sweep_direct_s": direct}
-    for key, kw in (("one_process", {"workers": 1}), ("local", {}),
+    import os
+
+    for key, kw in (("one_process", {"workers": 1}), ("local", {"workers": os.cpu_count() or 1}),
                     ("ray", {"backend": "ray"} if find_spec("ray") else None)):
         if kw is None:
             out[f"sweep_runs_per_s_{key}"] = None

@@ -337,7 +337,7 @@ ROWS = [
     ("mcap_vs_json_lines", "the same: MCAP ÷ JSON lines of the samples [×]", None),
     ("rosbag_tour_write_s", "factory tour at 50 Hz written as a rosbag2 [s]", None),
     ("sweep_runs_per_s_one_process", "sweep, kinematic campaign, one process [runs/s]", None),
-    ("sweep_runs_per_s_local", "the same, local backend, every core [runs/s]", None),
+    ("sweep_runs_per_s_local", "the same, --workers = cores (spawned processes) [runs/s]", None),
     ("sweep_runs_per_s_ray", "the same, Ray backend (local cluster) [runs/s]", None),
     ("sweep_overhead_per_run", "sweep per run, one process ÷ simulate on the same batches − 1", "< 0.1"),
     ("sweep_fixed_s", "sweep's fixed cost: folder, table, summary [s]", None),
