@@ -119,5 +119,5 @@ def execute(todo: Sequence[Any], backend: str, done: Done, failed: Failed, worke
         _ray(todo, fn, workers, address, done, failed)
     else:
         # one process by default: each batch's simulation already spreads its robots over every core,
-        # and on 2 cores that beat two spawned single-thread workers (bench: 319 vs 222 runs/s)
+        # and on 2 cores that beat two spawned single-thread workers (bench: 318 vs 218 runs/s)
         _local(todo, fn, max(1, workers or 1), done, failed)
