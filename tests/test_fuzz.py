@@ -86,26 +86,20 @@ def _must_load_or_refuse(path):
         assert problems is not None and not [p for p in problems if p.severity == "error"]
 
 
-@FUZZ
-@given(ops=MUTATIONS)
-def test_mutated_yaml_maps_load_or_are_refused(tmp_path_factory, ops):
-    doc = mutated(map_to_dict(BASE), ops)
-    path = tmp_path_factory.mktemp("fz") / "m.yaml"
-    try:
-        path.write_text(yaml.safe_dump(doc, allow_unicode=True))
-    except (yaml.YAMLError, RecursionError):
-        return
-    _must_load_or_refuse(path)
+#: each document format: its base document, a writer (an error: a document the format cannot hold) and suffix
+FORMATS = {"yaml": (map_to_dict(BASE), lambda d: yaml.safe_dump(d, allow_unicode=True), (yaml.YAMLError, RecursionError)),
+           "geojson": (map_to_geojson(BASE), json.dumps, (ValueError, RecursionError))}
 
 
+@pytest.mark.parametrize("kind", list(FORMATS))
 @FUZZ
 @given(ops=MUTATIONS)
-def test_mutated_geojson_maps_load_or_are_refused(tmp_path_factory, ops):
-    doc = mutated(map_to_geojson(BASE), ops)
-    path = tmp_path_factory.mktemp("fz") / "m.geojson"
+def test_mutated_map_documents_load_or_are_refused(tmp_path_factory, kind, ops):
+    base, write, unwritable = FORMATS[kind]
+    path = tmp_path_factory.mktemp("fz") / f"m.{kind}"
     try:
-        path.write_text(json.dumps(doc))
-    except (ValueError, RecursionError):
+        path.write_text(write(mutated(base, ops)))
+    except unwritable:
         return
     _must_load_or_refuse(path)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Annotated
 
@@ -38,8 +39,6 @@ def sweep_command(
         state = {"t0": None, "n0": 0}
 
         def progress(done: int, total: int) -> None:
-            import time
-
             now = time.perf_counter()
             if state["t0"] is None:
                 state["t0"], state["n0"] = now, done

@@ -17,7 +17,7 @@ import numpy as np
 from ..maps.model import TopoMap
 from ..maps.track import track_network
 
-__all__ = ["STATES", "PlanUpdate", "RunFrames", "MapScene", "frames_of_mission", "frames_of_simulation",
+__all__ = ["STATES", "state_name", "joined_columns", "PlanUpdate", "RunFrames", "MapScene", "frames_of_mission", "frames_of_simulation",
            "map_scene", "yaw_quaternion"]
 
 #: The recorded ``state`` column's values, by index (simulation.kernel.layout).
@@ -113,16 +113,13 @@ def _event_text(ev: dict[str, Any]) -> str:
     return f"{kind} near {ev.get('near_node', '?')} at ({ev.get('x_m', 0.0):.3f}, {ev.get('y_m', 0.0):.3f}) m"
 
 
-def frames_of_mission(result: Any, name: str = "") -> RunFrames:
-    """Join a mission's legs on one clock; plans at each leg's start; events with their levels."""
+def joined_columns(legs: list[dict[str, Any]]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """A mission's legs' recorded columns on one clock (the mission's time from 0 s): ``(t [s], columns)``,
+    time strictly increasing."""
     parts: dict[str, list[np.ndarray]] = {}
-    t0, plans = 0.0, []
-    for leg in result.legs:
+    t0 = 0.0
+    for leg in legs:
         c = leg["columns"]
-        if leg.get("plan") is not None:
-            p = leg["plan"]
-            plans.append(PlanUpdate(t0, tuple(leg["route"]), np.asarray(p.waypoints, dtype=float),
-                                    p.sample(0.2)[:, :2]))
         if len(c["t_s"]):
             for k, v in c.items():
                 parts.setdefault(k, []).append(v + t0 if k == "t_s" else v)
@@ -132,6 +129,24 @@ def frames_of_mission(result: Any, name: str = "") -> RunFrames:
     if len(t) > 1:  # a leg's first sample repeats the previous leg's last time: keep time strictly increasing
         keep = np.concatenate([[True], np.diff(t) > 0])
         t, cols = t[keep], {k: v[keep] for k, v in cols.items()}
+    return t, cols
+
+
+def state_name(code: int) -> str:
+    """The recorded ``state`` column's value as a word (:data:`STATES`)."""
+    return STATES[code] if 0 <= code < len(STATES) else "unknown"
+
+
+def frames_of_mission(result: Any, name: str = "") -> RunFrames:
+    """Join a mission's legs on one clock; plans at each leg's start; events with their levels."""
+    t0, plans = 0.0, []
+    for leg in result.legs:
+        if leg.get("plan") is not None:
+            p = leg["plan"]
+            plans.append(PlanUpdate(t0, tuple(leg["route"]), np.asarray(p.waypoints, dtype=float),
+                                    p.sample(0.2)[:, :2]))
+        t0 += float(leg["time_s"])
+    t, cols = joined_columns(result.legs)
     run = RunFrames(name, int(result.seed), t, cols, plans)
     for ev in result.events:
         ts = float(ev.get("t_s", run.end_s))

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import TopotrackError
-from .frames import SIGNALS, STATES, MapScene, RunFrames, yaw_quaternion
+from .frames import SIGNALS, STATES, MapScene, RunFrames, state_name, yaw_quaternion
 
 __all__ = ["SIGNALS_SCHEMA", "write_mcap"]
 
@@ -146,7 +146,7 @@ def _write_run(fg, fm, ctx, scene: MapScene, run: RunFrames, sc: _Scene) -> None
                                  rotation=fm.Quaternion(x=qx, y=qy, z=qz, w=qw)), log_time=ns)
         odom.log(fm.PoseInFrame(timestamp=stamp, frame_id="map", pose=sc.pose(xe[i], ye[i], the[i])), log_time=ns)
         row = {k: v[i] for k, v in cols.items()}
-        row["state"] = STATES[state[i]] if 0 <= state[i] < len(STATES) else "unknown"
+        row["state"] = state_name(state[i])
         signals.log(row, log_time=ns)
     level = {"INFO": fm.LogLevel.Info, "WARNING": fm.LogLevel.Warning, "ERROR": fm.LogLevel.Error}
     for t, lvl, text in run.events:

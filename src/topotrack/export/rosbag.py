@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import TopotrackError
-from .frames import SIGNALS, STATES, MapScene, RunFrames, yaw_quaternion
+from .frames import SIGNALS, MapScene, RunFrames, state_name, yaw_quaternion
 
 __all__ = ["write_rosbag", "require_rosbags"]
 
@@ -137,8 +137,7 @@ def _write_run(w, msgs: _Msgs, scene: MapScene, run: RunFrames, wheel_base_m: fl
         for k, ck in c_sig.items():
             w.write(ck, ns, msgs.cdr(T["std_msgs/msg/Float64"](data=float(c[k][i])), "std_msgs/msg/Float64"))
         s = int(c["state"][i])
-        w.write(c_state, ns, msgs.cdr(T["std_msgs/msg/String"](data=STATES[s] if 0 <= s < len(STATES) else "unknown"),
-                                      "std_msgs/msg/String"))
+        w.write(c_state, ns, msgs.cdr(T["std_msgs/msg/String"](data=state_name(s)), "std_msgs/msg/String"))
     for t, lvl, text in run.events:
         log = T["rcl_interfaces/msg/Log"](stamp=msgs.time(t), level=_LOG_LEVEL[lvl], name=run.name or "topotrack",
                                           msg=text, file="", function="", line=0)

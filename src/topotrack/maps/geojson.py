@@ -34,12 +34,11 @@ reads them. Each of these is loaded with one warning naming the item and what wa
 from __future__ import annotations
 
 import json
-import math
 from typing import Any
 
 from ..errors import MapValidationError
 from .model import TopoMap
-from .nav2_quirks import fit_to_nodes, nested, our_directions, unique_name
+from .nav2_quirks import fit_to_nodes, nested, our_directions, track_length, unique_name
 from .validate import Problem
 
 __all__ = ["map_to_geojson", "dumps_geojson", "geojson_to_dict"]
@@ -129,13 +128,6 @@ def _coords(geom: dict[str, Any]) -> list[Any] | None:
                     flat.append(p)
         return flat
     return coords if isinstance(coords, list) else [coords]
-
-
-def _length(points: list[Any]) -> float:
-    try:
-        return sum(math.dist(points[i], points[i + 1]) for i in range(len(points) - 1))
-    except (TypeError, ValueError, OverflowError):  # bad points: the map checks name them
-        return float("nan")
 
 
 def geojson_to_dict(data: Any, source: str, notes: list[Problem] | None = None) -> dict[str, Any]:
@@ -300,7 +292,7 @@ def _nav2_edge(d: dict[str, Any], by_ends: dict[tuple[Any, Any], list[dict[str, 
     )
 
     def cost_of(g: dict[str, Any]) -> float:
-        return g["cost"] if g["cost"] else _length(g["points"])
+        return g["cost"] if g["cost"] else track_length(g["points"])
 
     edge = {"id": str(d["fid"]), "start": d["a"], "end": d["b"], "points": d["points"], "forward_weight": cost_of(d)}
     if partner is None:

@@ -12,7 +12,7 @@ from typing import Any
 
 from .validate import END_TOLERANCE_M
 
-__all__ = ["nested", "fit_to_nodes", "unique_name", "our_directions"]
+__all__ = ["nested", "fit_to_nodes", "unique_name", "our_directions", "track_length"]
 
 
 def nested(coords: Any) -> bool:
@@ -55,7 +55,8 @@ def unique_name(edge: dict[str, Any], taken: set[str], note: Any) -> None:
     taken.add(edge["id"])
 
 
-def _length(points: list[Any]) -> float:
+def track_length(points: list[Any]) -> float:
+    """The length of a feature's polyline [m]; NaN for bad points (the map checks name them)."""
     try:
         return sum(math.dist(points[i], points[i + 1]) for i in range(len(points) - 1))
     except (TypeError, ValueError, OverflowError):
@@ -90,7 +91,7 @@ def our_directions(name: str, group: list[dict[str, Any]], note: Any
     for g, key in ((fwd, "forward_weight"), (bwd, "backward_weight")):
         w = meta.get(key)
         if g is not None and g["cost"] is not None and not _same(g["cost"], w):
-            cost = g["cost"] if g["cost"] else _length(g["points"])  # Nav2's 0: the distance decides
+            cost = g["cost"] if g["cost"] else track_length(g["points"])  # Nav2's 0: the distance decides
             note(item, f"{key.split('_')[0]} cost {g['cost']!r:.40} differs from the metadata's {key} {w!r:.40}; "
                        f"the cost wins ({cost!r:.40}: it is what Nav2 plans with)")
             w = cost  # a cost out of range is then named by the map checks

@@ -129,25 +129,19 @@ def _run(reg: MapRegistry, body: Any) -> dict[str, Any]:
     opts, obstacle_s = _run_options(body), parse_obstacles(m, obstacles)
     with _SIMULATING:
         (r,) = run_transport(m, start, goal, seeds=[seed], obstacles=obstacle_s, options=opts)
-    tr, t0, cols = [], 0.0, {"lateral_error_m": [], "state": []}
-    for leg in r.legs:
-        c = leg["columns"]
-        if len(c["t_s"]):
-            tr.append((c["t_s"] + t0, c["x_m"], c["y_m"], c["theta_rad"]))
-            cols["lateral_error_m"] += c["lateral_error_m"].tolist()
-            cols["state"] += c["state"].astype(int).tolist()
-        t0 += float(leg["time_s"])
-    trace = {"t": [], "x": [], "y": [], "theta": []}
-    for t, x, y, th in tr:
-        for k, v in zip(trace, (t, x, y, th)):
-            trace[k] += v.tolist()
+    from ..export.frames import joined_columns
     from ..robot import load_profile
+
+    t, c = joined_columns(r.legs)
+    trace = {"t": t.tolist(), "x": c["x_m"].tolist(), "y": c["y_m"].tolist(), "theta": c["theta_rad"].tolist(),
+             "lateral_error_m": c["lateral_error_m"].tolist(), "state": c["state"].astype(int).tolist()} if len(t) else \
+        {k: [] for k in ("t", "x", "y", "theta", "lateral_error_m", "state")}
 
     prof = load_profile()
     ls = prof.require("line_sensors")
     robot = {"name": prof.name, "wheel_base_m": prof.wheel_base_m, "sensor_lead_m": ls.forward_m,
              "sensor_half_spacing_m": ls.half_spacing_m, "line_half_width_m": prof.line_width_m / 2}
-    return r.to_dict() | {"trace": trace | cols, "events": r.events, "robot": robot}
+    return r.to_dict() | {"trace": trace, "events": r.events, "robot": robot}
 
 
 def _validate(body: Any) -> dict[str, Any]:
