@@ -162,6 +162,12 @@ def test_a_bad_backend_is_refused_before_anything_is_written(small, tmp_path):
     assert "--backend ray" in p.stderr and not (tmp_path / "x").exists()
 
 
+def test_reproduce_refuses_a_bad_backend_before_making_its_folder(tmp_path):
+    p = subprocess.run([str(EXE), "reproduce", "--out", str(tmp_path / "r"), "--backend", "dask", "--only",
+                        "calibration"], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 1 and "unknown backend 'dask'" in p.stderr and not (tmp_path / "r").exists()
+
+
 def test_a_campaign_counts_its_runs_and_cells_in_file_order():
     c = parse_campaign({"seeds": [7, 9], "missions": [{"map": "piping", "start": "L", "goal": "C"}],
                         "grid": {"k_r": [5, 10], "faults": ["light", "severe"]}})

@@ -58,7 +58,7 @@ def reproduce_command(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from .. import __version__
-    from ..campaigns.backends import execute
+    from ..campaigns.backends import check_backend, execute
     from ..experiments.report import write_outputs
     from ..experiments.reproduce import EXPERIMENTS, ReproduceConfig, config_dict
 
@@ -69,6 +69,7 @@ def reproduce_command(
     names = [n for n in EXPERIMENTS if n in names]  # report order, no repeats
     n_seeds = seeds if seeds is not None else (4 if quick else 20)
     cfg = ReproduceConfig(seeds=tuple(range(1, n_seeds + 1)), quick=quick, noise_hold_s=noise_hold)
+    check_backend(backend, address)  # before the folder is made: a bad option changes nothing
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     done: dict[str, tuple[dict[str, Any], list[tuple[str, str]]]] = {}
