@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: run test clean maps
+.PHONY: run test clean maps firmware
 
 $(BIN)/python:
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "topotrack needs Python >= 3.11; set PYTHON=python3.11 (or newer)")'
@@ -32,6 +32,15 @@ run: $(VENV)/.installed-run
 
 test: $(VENV)/.installed-test
 	$(BIN)/python -m pytest
+
+# The ASURO firmware for a transport, built with avr-gcc (apt-get install gcc-avr avr-libc binutils-avr):
+# make firmware MAP=factory START=B GOAL=K [FIRMWARE=out/firmware]
+MAP ?= factory
+START ?= B
+GOAL ?= K
+FIRMWARE ?= $(OUT)/firmware
+firmware: $(VENV)/.installed-run
+	$(BIN)/topotrack firmware $(MAP) $(START) $(GOAL) --out $(FIRMWARE) --build
 
 # Regenerate the built-in maps from the thesis text (needs ../shared/seed/thesis.txt).
 maps: | $(BIN)/python

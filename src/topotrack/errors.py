@@ -23,6 +23,7 @@ __all__ = [
     "NoRouteError",
     "RouteMemoryError",
     "WaypointError",
+    "FirmwareError",
     "MapWarning",
 ]
 
@@ -114,6 +115,10 @@ class RouteMemoryError(TopotrackError, OSError):
 
 class WaypointError(TopotrackError, ValueError):
     """Waypoints cannot be made as asked (for example an edge shorter than the aid-point distance)."""
+
+
+class FirmwareError(TopotrackError, RuntimeError):
+    """Firmware cannot be generated for a mission, or cannot be built or run (names the tool or the limit)."""
 
 
 class MapWarning(UserWarning):

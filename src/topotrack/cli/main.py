@@ -19,6 +19,7 @@ from .bench import bench_command
 from .reproduce import reproduce_command
 from .sweep import sweep_command
 from .view import view_command
+from .firmware import firmware_command
 
 app = typer.Typer(
     name="topotrack",
@@ -59,6 +60,7 @@ app.command("bench")(bench_command)
 app.command("reproduce")(reproduce_command)
 app.command("sweep")(sweep_command)
 app.command("view")(view_command)
+app.command("firmware")(firmware_command)
 
 
 def main() -> None:

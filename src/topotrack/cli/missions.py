@@ -138,15 +138,20 @@ def _report(m, result, obstacles, png, gif, json_out) -> None:
     if json_out:
         print_json(d)
         return
-    out_console.print(f"{m.name}: {d['outcome']}{' — goal reached' if d['reached'] else ''}")
-    out_console.print(f"route driven: {' - '.join(d['route'])}")
-    out_console.print(f"time {d['time_s']:.2f} s, distance {d['distance_m']:.2f} m, max error "
-                      f"{d['max_error_m'] * 1000:.2f} mm, rms (eq. 4.1) {d['rms_error_m'] * 1000:.4f} mm")
+    print_mission(m.name, d)
     if d["replans"] or d["blocked"]:
         out_console.print(f"re-plans {d['replans']}, blocked: {', '.join(d['blocked']) or '-'}")
     for ev in result.events:
         out_console.print("  " + ", ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}"
                                            for k, v in ev.items()))
+
+
+def print_mission(name: str, d: dict, how: str = "") -> None:
+    """The three lines of a mission's text report from its ``run --json`` object ``d``."""
+    out_console.print(f"{name}: {d['outcome']}{' — goal reached' if d['reached'] else ''}{how}")
+    out_console.print(f"route driven: {' - '.join(d['route'])}")
+    out_console.print(f"time {d['time_s']:.2f} s, distance {d['distance_m']:.2f} m, max error "
+                      f"{d['max_error_m'] * 1000:.2f} mm, rms (eq. 4.1) {d['rms_error_m'] * 1000:.4f} mm")
 
 
 @reports_errors

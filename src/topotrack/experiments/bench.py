@@ -122,6 +122,12 @@ def _export() -> dict[str, float | None]:
             "mcap_tour_simulated_s": res.time_s, "mcap_tour_samples": len(run.t_s)}
 
 
+def _firmware(quick: bool) -> dict[str, Any]:
+    from ..firmware.bench import hil_speed
+
+    return hil_speed(3.0 if quick else 10.0)
+
+
 def _sweep(quick: bool) -> dict[str, Any]:
     from ..campaigns.bench import sweep_bench
 
@@ -288,7 +294,8 @@ def run_bench(quick: bool = False, progress=None) -> dict[str, Any]:
     out: dict[str, Any] = {"quick": quick, **_machine()}
     steps = [("compile", _compile_times), ("closed loop vs plain Python", lambda: _closed_loop(quick)),
              ("factory tour", _tour), ("batch sizes", lambda: _batch(quick)), ("planner", lambda: _planner(quick)),
-             ("MCAP and rosbag2 export", _export), ("sweep", lambda: _sweep(quick))]
+             ("MCAP and rosbag2 export", _export), ("sweep", lambda: _sweep(quick)),
+             ("firmware in the loop", lambda: _firmware(quick))]
     for name, fn in steps:
         if progress:
             progress(name)
@@ -342,6 +349,10 @@ ROWS = [
     ("sweep_overhead_per_run", "sweep per run, one process ÷ simulate on the same batches − 1", "< 0.1"),
     ("sweep_fixed_s", "sweep's fixed cost: folder, table, summary [s]", None),
     ("sweep_overhead_total", "sweep with its fixed cost ÷ simulate − 1", None),
+    ("firmware_hil_s_per_s", "firmware on the simulated ATmega8 in the loop [s wall per s driven]", None),
+    ("firmware_hil_vs_simulate", "the same ÷ the simulator alone on its plan [×]", None),
+    ("firmware_flash_bytes", "its flash, piping L → C [bytes]", "≤ 7168"),
+    ("firmware_mean_step_cycles", "its mean controller step [cycles of 8000]", None),
     ("reproduce_quick_wall_s", "topotrack reproduce --quick [s wall]", "< 60"),
     ("reproduce_wall_s", "topotrack reproduce, 20 seeds [s wall]", "< 600"),
 ]

@@ -28,7 +28,7 @@ if TYPE_CHECKING:
     from ..robot import RobotProfile
     from ..simulation.result import SimResult
 
-__all__ = ["Robot", "parse_obstacles", "drive", "back_off", "account"]
+__all__ = ["Robot", "parse_obstacles", "route_heading", "leg_plan", "leg_seed", "obstacles_on", "drive", "back_off", "account"]
 
 
 def parse_obstacles(m: TopoMap, specs: Sequence[str]) -> dict[str, list[float]]:
@@ -64,11 +64,13 @@ class Robot:
     leg: int = 0
 
 
-def _leg_seed(seed: int, leg: int) -> int:
+def leg_seed(seed: int, leg: int) -> int:
+    """The random stream's seed of a mission's leg ``leg`` (0 first) for the mission's ``seed``."""
     return int(np.random.SeedSequence([seed, leg]).generate_state(1)[0])
 
 
-def _obstacles_on(path: TrackPath, obstacles: dict[str, list[float]]) -> list[tuple[float, str]]:
+def obstacles_on(path: TrackPath, obstacles: dict[str, list[float]]) -> list[tuple[float, str]]:
+    """The obstacles (``parse_obstacles``) on ``path``: (arc length along it [m], edge), sorted."""
     out = []
     for eid, rev, s0, s1 in path.stretches:
         for f in obstacles.get(eid, []):
@@ -83,19 +85,34 @@ def _flip(plan: TrajectoryPlan) -> TrajectoryPlan:
     return TrajectoryPlan(segs, plan.waypoints, (x, y, th - math.pi), plan.wheel_base_m, plan.params)
 
 
+def route_heading(m: TopoMap, route: Route) -> float:
+    """The track's heading [rad] where ``route`` leaves its first node: a robot starts on the line."""
+    from ..maps.track import track_network
+
+    e0 = route.edges[0]
+    return track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)
+
+
+def leg_plan(m: TopoMap, route: Route, options: MissionOptions, profile: RobotProfile | None, heading: float
+             ) -> tuple[TrackPath, TrajectoryPlan]:
+    """The track of ``route`` and the trajectory a leg plans on it, starting at ``heading`` [rad]."""
+    path = TrackPath.from_route(m, route)
+    w = route_waypoints(m, route, precision=options.precision, corners=options.corners, tau_m=options.tau_m,
+                        spacing_m=options.spacing_m, max_turn_deg=options.max_turn_deg, profile=profile)
+    plan = plan_trajectory(w, start_heading=heading, profile=profile,
+                           params=TrajectoryParams(rotation_speed_m_s=options.rotation_speed_m_s))
+    return path, plan
+
+
 def drive(m: TopoMap, robots: list[Robot], route: Route, options: MissionOptions, profile: RobotProfile | None,
           obstacles: dict[str, list[float]], first_heading: float | None, progress: Progress | None = None
           ) -> tuple[SimResult, TrackPath, list[tuple[float, str]], TrajectoryPlan]:
     """Drive ``route`` with every robot of the group; returns the batch's result, the leg's path, its
     obstacles (arc length along the path, edge) and the plan driven."""
-    path = TrackPath.from_route(m, route)
-    w = route_waypoints(m, route, precision=options.precision, corners=options.corners, tau_m=options.tau_m,
-                        spacing_m=options.spacing_m, max_turn_deg=options.max_turn_deg, profile=profile)
     heading = robots[0].pose[2] if first_heading is None else first_heading
-    plan = plan_trajectory(w, start_heading=heading, profile=profile,
-                           params=TrajectoryParams(rotation_speed_m_s=options.rotation_speed_m_s))
-    obs = _obstacles_on(path, obstacles)
-    res = simulate(plan, path, seeds=[_leg_seed(r.seed, r.leg) for r in robots], k_r=options.k_r,
+    path, plan = leg_plan(m, route, options, profile, heading)
+    obs = obstacles_on(path, obstacles)
+    res = simulate(plan, path, seeds=[leg_seed(r.seed, r.leg) for r in robots], k_r=options.k_r,
                    weights=options.weights, faults=options.faults, config=options.sim_config(), profile=profile,
                    start_pose=[r.pose for r in robots], obstacles_s=[s for s, _ in obs],
                    progress=None if progress is None else
@@ -115,7 +132,7 @@ def back_off(robots: list[Robot], path: TrackPath, stop_s: float, node_s: float,
     back = TrackPath(pts, np.array([0.0, float(np.hypot(*np.diff(pts, axis=0).T).sum())]), ("stop", "node"),
                      ())
     heading = robots[0].pose[2]
-    seeds, poses = [_leg_seed(r.seed, r.leg) for r in robots], [r.pose for r in robots]
+    seeds, poses = [leg_seed(r.seed, r.leg) for r in robots], [r.pose for r in robots]
     if options.back_off == "turn":
         # turn round on the spot and follow the line back to the node: a reverse drive is blind (the
         # sensors lead the axle) and under the severe fault's bias drifts off the line within metres.

@@ -13,9 +13,8 @@ from typing import TYPE_CHECKING
 
 from ..errors import NoRouteError
 from ..execution.escalation import EscalationState, Event, escalate, event_of
-from ..maps.track import track_network
 from ..planning.routes import Route, plan_route
-from .legs import Robot, account, back_off, drive
+from .legs import Robot, account, back_off, drive, route_heading
 from .options import MissionOptions, MissionResult, Progress
 
 if TYPE_CHECKING:
@@ -25,7 +24,7 @@ if TYPE_CHECKING:
     from ..robot import RobotProfile
     from ..simulation.result import SimResult
 
-__all__ = ["run_missions"]
+__all__ = ["run_missions", "after_leg"]
 
 
 def run_missions(m: TopoMap, robots: list[Robot], options: MissionOptions, profile: RobotProfile | None,
@@ -45,18 +44,17 @@ def run_missions(m: TopoMap, robots: list[Robot], options: MissionOptions, profi
             route = group[0].targets[0]
             heading = None
             if first and route.edges:
-                e0 = route.edges[0]
-                heading = track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)  # starts on the line
+                heading = route_heading(m, route)
                 for r in group:
                     r.pose = (r.pose[0], r.pose[1], heading)
             res, path, obs, plan = drive(m, group, route, options, profile, obstacles, heading, progress)
             for k, r in enumerate(group):
-                _after_leg(m, r, (res, k, plan), route, path, obs, options, profile, goal_of)
+                after_leg(m, r, (res, k, plan), route, path, obs, options, profile, goal_of)
         first = False
     return [r.result for r in robots]
 
 
-def _after_leg(m: TopoMap, r: Robot, leg: tuple[SimResult, int, TrajectoryPlan], route: Route, path: TrackPath,
+def after_leg(m: TopoMap, r: Robot, leg: tuple[SimResult, int, TrajectoryPlan], route: Route, path: TrackPath,
                obs: list[tuple[float, str]], options: MissionOptions, profile: RobotProfile | None,
                goal_of: Callable[[Robot], str]) -> None:
     """Robot ``r`` is robot ``k`` of the leg's batch ``res``, which drove ``plan``."""

@@ -26,6 +26,7 @@ from ..execution.perception import LineCalibration, default_calibration
 from ..execution.schemas import TABLE_4_6, SchemaWeights
 from . import packing
 from .kernel import layout
+from .kernel.perception import delta_s_table
 from .kernel.rng import mix_seeds
 from .kernel.step import run_batch
 from .turns import closable_rotations
@@ -37,7 +38,7 @@ if TYPE_CHECKING:
     from ..planning.trajectory import TrajectoryPlan
     from ..robot import RobotProfile
 
-__all__ = ["simulate", "compile_kernel", "seed_states"]
+__all__ = ["simulate", "compile_kernel", "seed_states", "line_calibration", "result_of"]
 
 
 def seed_states(seeds: Sequence[int]) -> np.ndarray:
@@ -128,11 +129,23 @@ def _start_segments(path: TrackPath, poses: np.ndarray, lead_m: float) -> np.nda
     return np.array(k, dtype=np.int64).reshape(-1, 2)[which.ravel()]
 
 
-def _calibration(profile: RobotProfile, calibration: LineCalibration | None) -> LineCalibration:
+def line_calibration(profile: RobotProfile, calibration: LineCalibration | None = None) -> LineCalibration:
+    """The ΔM → ΔS calibration a run uses: ``calibration``, else the profile's, else the fit to Table 4.1."""
     if calibration is None and profile.line_calibration is not None:
         lc = profile.line_calibration
         return LineCalibration(lc.coefficients, lc.degree, lc.dm_min, lc.dm_max, lc.rms_residual_m, {})
     return calibration or default_calibration()
+
+
+def _delta_s(p: np.ndarray, cal: LineCalibration, table: np.ndarray | None) -> np.ndarray:
+    """The kernel's ΔM → ΔS table: ``table`` if given (511 finite values), else the calibration's."""
+    if table is None:
+        return delta_s_table(np.array(cal.coefficients, dtype=float), p["calibration_degree"],
+                             p["calibration_dm_min"], p["calibration_dm_max"])
+    arr = np.ascontiguousarray(table, dtype=float)
+    if arr.shape != (511,) or not np.isfinite(arr).all():
+        raise ValueError(f"delta_s_table must be 511 finite values, ΔM = -255 … 255 [got shape {arr.shape}]")
+    return arr
 
 
 def simulate(
@@ -149,6 +162,7 @@ def simulate(
     obstacles_s: Sequence[float] = (),
     calibration: LineCalibration | None = None,
     progress: Callable[[float], None] | None = None,
+    delta_s_table: np.ndarray | None = None,
 ) -> SimResult:
     """Simulate a batch of robots driving ``plan`` on ``path``.
 
@@ -171,13 +185,15 @@ def simulate(
         obstacles_s: arc lengths along ``path`` where obstacles stand [m].
         calibration: ΔM→ΔS calibration of the line sensors; default the profile's
             ``[line_calibration]`` if it has one, else the fit to Table 4.1.
+        delta_s_table: ΔS [m] for each ΔM = −255 … 255 (511 values) in place of the calibration's
+            (the firmware's integer table, ``topotrack.firmware``).
         progress: called about ten times a second from a helper thread with the fraction done
             (simulated time over the plan's duration, averaged over the batch, 0…1), and with 1.0
             at the end.
     """
     profile = profile or _default_profile()
     cfg = config or SimConfig()
-    cal = _calibration(profile, calibration)
+    cal = line_calibration(profile, calibration)
     seeds_list = [seeds] if np.ndim(seeds) == 0 else list(seeds)
     n = len(seeds_list)
     if n == 0:
@@ -202,18 +218,19 @@ def simulate(
                 else np.zeros(len(plan.segments), dtype=np.bool_))
     args = (sp, rp, seeds_u, k_init, packing.path_arrays(path, plan, cfg.reanchor_at_marks),
             (*packing.plan_columns(plan), closable),
-            np.sort(np.asarray(obstacles_s, dtype=float)), np.array(cal.coefficients, dtype=float), cov_table, hists,
+            np.sort(np.asarray(obstacles_s, dtype=float)), _delta_s(sp[0], cal, delta_s_table), cov_table, hists,
             out, rec, written, turns)
     if progress is None:
         run_batch(*args)
     else:
         _run_watched(run_batch, args, out, max(plan.duration_s, cfg.dt_s), progress)
     wall = time.perf_counter() - t0
-    return _result(out, rec, written, turns, rp, seeds_list, krs, profile, wall)
+    return result_of(out, rec, written, turns, rp, seeds_list, krs, profile, wall)
 
 
-def _result(out: np.ndarray, rec: np.ndarray, written: np.ndarray, turns: np.ndarray, rp: np.ndarray, seeds: list,
+def result_of(out: np.ndarray, rec: np.ndarray, written: np.ndarray, turns: np.ndarray, rp: np.ndarray, seeds: list,
             krs: np.ndarray, profile: RobotProfile, wall_s: float) -> SimResult:
+    """The :class:`SimResult` of a batch from the kernel's records (``layout.RESULT``, ``RECORD``)."""
     n_err = np.maximum(out["n_samples"], 2).astype(float)
     outcome = np.array(layout.OUTCOMES)[out["outcome"]]
     max_err = out["max_error_m"].copy()

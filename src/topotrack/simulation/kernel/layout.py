@@ -126,8 +126,9 @@ RESULT = np.dtype([
 REC_NAMES = ("t_s", "x_m", "y_m", "theta_rad", "x_est_m", "y_est_m", "theta_est_rad", "v_cmd_left_m_s",
              "v_cmd_right_m_s", "v_left_m_s", "v_right_m_s", "lateral_error_m", "progress_m",
              "sensor_lateral_error_m", "reading_left", "reading_right", "delta_s_m", "state", "bump_switches",
-             "on_mark", "duty_left", "duty_right")
+             "on_mark", "duty_left", "duty_right", "ticks_left", "ticks_right")
 #: ``lateral_error_m`` is the true offset at the axle (left positive); ``delta_s_m`` the offset the line
 #: behaviour used; ``state`` 0 free, 1 obstructed, 2 lost, 3 stalled; ``bump_switches`` the closed
-#: switches as a bit mask (bit 0 the leftmost)
+#: switches as a bit mask (bit 0 the leftmost); ``ticks_*`` the encoder counts the controller had (the
+#: firmware's host build is fed them, ``firmware.crosscheck``)
 RECORD = np.dtype([(name, "f8") for name in REC_NAMES])

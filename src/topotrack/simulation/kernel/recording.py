@@ -9,7 +9,7 @@ __all__ = ["record"]
 
 @njit(cache=True, _nrt=False)
 def record(rec, i, k, t, x, y, th, xe, ye, the, vc_l, vc_r, vl, vr, e_a, s_a, e_s, read_l, read_r, ds, state,
-           switches, on_mark, duty_l, duty_r):
+           switches, on_mark, duty_l, duty_r, tick_l, tick_r):
     """Write row ``k`` of robot ``i``'s series (SI units; see ``layout.REC_NAMES``)."""
     row = rec[i, k]
     row["t_s"] = t
@@ -34,3 +34,5 @@ def record(rec, i, k, t, x, y, th, xe, ye, the, vc_l, vc_r, vl, vr, e_a, s_a, e_
     row["on_mark"] = 1.0 if on_mark else 0.0
     row["duty_left"] = duty_l
     row["duty_right"] = duty_r
+    row["ticks_left"] = tick_l
+    row["ticks_right"] = tick_r

@@ -32,7 +32,7 @@ from .motion import arc, arc_cs
 from .odometry import count_ticks, wheels_still
 from .recording import record
 
-__all__ = ["run_batch"]
+__all__ = ["run_batch", "perceive", "worst_error", "finish"]
 
 _KINEMATIC = MODES.index("kinematic")
 _BY_ODOMETRY = SCHEDULES.index("odometry")
@@ -242,7 +242,7 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
         finishing = done and (rn.mode == _KINEMATIC or (abs(mot_l[1]) + abs(mot_r[1]) == 0.0))
         if n_rec > 0 and (step % rn.rec_every == 0 or stopping or finishing) and k_rec < n_rec:
             record(rec, i, k_rec, t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l, read_r,
-                   ds, state, switches, on_mark, pi_l[0], pi_r[0])
+                   ds, state, switches, on_mark, pi_l[0], pi_r[0], tick_l, tick_r)
             k_rec += 1
         if stopping:
             outcome = _STALLED if state == perception.STALLED else state
@@ -280,7 +280,7 @@ def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_
     if n_rec > 0 and k_rec < n_rec and outcome == _TIMEOUT:
         # timed out: the final state, so that a recording always ends where the run did
         record(rec, i, k_rec, t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l, read_r,
-               ds, state, switches, on_mark, pi_l[0], pi_r[0])
+               ds, state, switches, on_mark, pi_l[0], pi_r[0], tick_l, tick_r)
         k_rec += 1
     return k_rec
 
@@ -311,7 +311,7 @@ def _finish(o, geo, max_err, sum_sq, n_err, t, dist, outcome, s_a, x, y, th, xe,
 
 
 @njit(cache=True, parallel=True, nogil=True)
-def run_batch(sp, rp, seeds, k_init, path, plan, obstacles, poly, cov_table, hists, out, rec, n_written, turns):
+def run_batch(sp, rp, seeds, k_init, path, plan, obstacles, ds_values, cov_table, hists, out, rec, n_written, turns):
     """Simulate every robot of the batch (records of ``rp``).
 
     ``sp`` is one ``layout.SHARED`` record, ``rp`` and ``out`` one ``layout.ROBOT`` and
@@ -322,14 +322,21 @@ def run_batch(sp, rp, seeds, k_init, path, plan, obstacles, poly, cov_table, his
     of the path near them (from, to [m], node));
     ``plan`` = (segment end times, wheel travel at segment ends, left and right wheel speeds, rotations
     that may close on the line);
-    ``obstacles`` their sorted arc lengths; ``poly`` the ΔM → ΔS polynomial; ``cov_table`` the
-    sensors' coverage tables; ``hists`` (N, 2, control window + 1) zeros, the speed loops' encoder counts.
+    ``obstacles`` their sorted arc lengths; ``ds_values`` ΔS [m] for every ΔM (``perception.delta_s_table``);
+    ``cov_table`` the sensors' coverage tables; ``hists`` (N, 2, control window + 1) zeros, the speed loops' encoder counts.
     Writes ``out``, ``rec``, the rows written per robot ``n_written`` and ``turns`` (N, R): each
     rotation in place's end-heading error [rad] (NaN-filled by the caller; R ≥ the plan's rotations).
     """
-    p = sp[0]
-    ds_table = perception.delta_s_table(poly, p["calibration_degree"], p["calibration_dm_min"],
-                                        p["calibration_dm_max"])
+    # a copy made here: the compiler then knows that no store to out or rec can change it (an array
+    # passed in could alias them), and keeps its loads out of the way; 5 % of a step at N = 400
+    ds_table = ds_values.copy()
     for i in prange(rp.shape[0]):
         n_written[i] = _simulate_one(i, sp, rp, seeds[i], k_init[i], path, plan, obstacles, ds_table, cov_table,
                                      hists, out, rec, turns)
+
+
+# The plant (``kernel.plant``) calls these three too. Public aliases rather than renamed functions:
+# numba names the compiled code after the function, and renaming them moved the time loop's
+# machine code enough to cost 5 % of a step (factory B → K, N = 400, one thread).
+perceive, worst_error, finish = _perceive, _worst_error, _finish
+

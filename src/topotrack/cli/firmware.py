@@ -1,0 +1,92 @@
+"""``topotrack firmware``: the ASURO firmware for a transport, built with avr-gcc, run on a simulated chip."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..robot import DEFAULT_PROFILE
+from .common import check_output, err_console, leg_progress, out_console, print_json, reports_errors
+from .missions import (_WEIGHTS, Corners, Faults, Json, Kr, Mode, Obstacle, Precision, Robot, Seed, Weights, _D, _options,
+                       print_mission)
+
+Out = Annotated[Path, typer.Option("--out", help="Folder of the firmware project (created).")]
+Build = Annotated[bool, typer.Option("--build", help="Build it with avr-gcc -mmcu=atmega8 -Os; print flash and RAM "
+                                                     "use.")]
+Simulate = Annotated[bool, typer.Option("--simulate", help="Build if needed and drive the mission with the firmware "
+                                                           "on a simulated ATmega8 (simavr) in the loop; print the "
+                                                           "topotrack run object.")]
+CloseRotations = Annotated[bool, typer.Option("--close-rotations", help="End rotations in place on the line "
+                                                                        "(~0.4 KB of flash).")]
+Approach = Annotated[bool, typer.Option("--approach", help="Drive the last centimetres to the goal slowly (~0.3 KB).")]
+Recovery = Annotated[bool, typer.Option("--recovery", help="Search for a lost line before the alert (~1.2 KB).")]
+
+
+@reports_errors
+def firmware_command(
+    map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
+    start: Annotated[str, typer.Argument(help="Start node.")],
+    goal: Annotated[str, typer.Argument(help="Goal node.")],
+    out: Out, build: Build = False, simulate: Simulate = False,
+    faults: Faults = str(_D.faults), seed: Seed = 0, mode: Mode = "dynamic", kr: Kr = _D.k_r,
+    weights: Weights = _WEIGHTS, obstacle: Obstacle = None, precision: Precision = _D.precision,
+    corners: Corners = _D.corners, robot: Robot = DEFAULT_PROFILE, close_rotations: CloseRotations = False,
+    approach: Approach = False, recovery: Recovery = False, json_out: Json = False,
+) -> None:
+    """Write the ASURO firmware that drives START→GOAL (the plan as C tables, the schema controller, a
+    hardware layer shaped like AsuroLib's); --build it, or --simulate it on a simulated ATmega8."""
+    check_output(out, "--out", folder=True)
+    if mode != "dynamic":
+        raise typer.BadParameter(f"{mode!r}: the firmware drives the real (dynamic) robot", param_hint="--mode")
+    from ..firmware import FIRMWARE_SIM, build as build_project, generate
+    from ..maps import load_map
+    from ..missions import parse_obstacles
+    from ..robot import load_profile
+
+    m = load_map(map_)
+    profile = load_profile(robot)
+    base = _options(faults, mode, kr, weights, precision, corners, FIRMWARE_SIM.offset_source, None, recovery,
+                    close_rotations)
+    sim = replace(base.sim, approach_speed_m_s=_D.sim.approach_speed_m_s if approach else None)
+    opts = replace(base, sim=sim)
+    obstacles = parse_obstacles(m, obstacle or [])
+    fp = generate(m, start, goal, opts, profile, out,
+                  {"faults": faults, "k_r": kr, "weights": weights, "precision": precision, "corners": corners,
+                   "close_rotations": close_rotations, "approach": approach, "recovery": recovery,
+                   "robot": profile.name})
+    if not (build or simulate):
+        _report_written(out, fp, json_out)
+        return
+    info = build_project(out)
+    if not simulate:
+        if json_out:
+            print_json({"hex": info["hex"], "flash_bytes": info["flash_bytes"], "ram_bytes": info["ram_bytes"],
+                        "segments": len(fp.plan.segments)})
+        else:
+            out_console.print(f"{info['hex']}: flash {info['flash_bytes']} bytes, RAM {info['ram_bytes']} bytes "
+                              f"(.data + .bss) — {len(fp.plan.segments)} plan segments")
+        return
+    from ..firmware.hil import run_hil
+
+    with leg_progress(f"{m.name} on the simulated ATmega8") as progress:
+        result, chip = run_hil(fp, Path(info["elf"]), seed, obstacles=obstacles, progress=progress)
+    d = result.to_dict() | {"firmware": {"hex": info["hex"], "flash_bytes": info["flash_bytes"],
+                                         "ram_bytes": info["ram_bytes"]} | chip}
+    if json_out:
+        print_json(d)
+        return
+    print_mission(m.name, d, " (firmware in the loop)")
+    out_console.print(f"chip: {chip['steps']} steps of 1 ms, {chip['overruns']} over it; the longest "
+                      f"{chip['max_step_cycles']} cycles of 8000, mean {chip['mean_step_cycles']}")
+
+
+def _report_written(out: Path, fp, json_out: bool) -> None:
+    if json_out:
+        print_json({"out": str(out), "segments": len(fp.plan.segments), "route": list(fp.route.nodes)})
+        return
+    out_console.print(f"firmware project -> {out} ({len(fp.plan.segments)} plan segments, route "
+                      f"{' - '.join(fp.route.nodes)}); build it with make -C {out} or --build")
+    err_console.print("flash it with: make -C " + str(out) + " flash PROGRAMMER=... PORT=...")

@@ -1,0 +1,247 @@
+"""Hardware in the loop, simulated: the built firmware on a simulated ATmega8 (libsimavr) driving
+topotrack's robot model.
+
+Every millisecond the plant (``simulation.kernel.plant``) turns the robot's pose into the chip's
+input voltages — the two line phototransistors on ADC3/ADC2 (reading r as 4r + 2 counts of the
+10-bit ADC, which the firmware reads back as r), the odometry phototransistors on ADC1/ADC0 (1 V
+on a dark sector, 4 V on a light one: a tick at each change), the bump switches' resistor ladder
+on ADC4 — the chip runs 8000 cycles (1 ms at 8 MHz), and the plant reads its motor outputs
+(OCR1A/OCR1B and the direction pins PD4/PD5, PB4/PB5; simavr does not model Timer1's PWM
+waveform) and drives the motors with them. The chip's millisecond tick is placed
+:data:`TICK_PHASE_CYCLES` into each slice; it starts the ADC's round, and the step follows it.
+The firmware, not Python, closes the loop: nothing of the controller runs on the host.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import shutil
+import struct
+import subprocess
+from dataclasses import replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..errors import FirmwareError
+from ..missions.legs import Robot, obstacles_on, leg_seed
+from ..missions.options import MissionResult, Progress
+from ..missions.runner import after_leg
+from ..simulation import packing
+from ..simulation.engine import line_calibration, result_of, seed_states
+from ..simulation.kernel import layout, plant
+from ..simulation.kernel.geometry import G_UX, G_UY
+from ..simulation.kernel.recording import record
+from .host import HEAD_FORMAT, SPEED_UNIT
+from .project import source_dir
+
+if TYPE_CHECKING:
+    from .tables import FirmwarePlan
+
+__all__ = ["SIMAVR_HINT", "CLOCK_HZ", "AVCC_MV", "TICK_PHASE_CYCLES", "line_millivolts", "switch_millivolts",
+           "Chip", "run_hil"]
+
+SIMAVR_HINT = "apt-get install simavr libsimavr-dev libelf-dev"
+CLOCK_HZ = 8_000_000
+AVCC_MV = 5000
+#: where in each 1 ms slice the chip's tick falls: just after the plant has set the slice's voltages
+#: (the tick starts the ADC's round of conversions, 2080 cycles; the step follows)
+TICK_PHASE_CYCLES = 100
+_ODO_DARK_MV, _ODO_LIGHT_MV = 1000, 4000
+_CPU_DONE, _CPU_CRASHED = 6, 7  # simavr's cpu_Done, cpu_Crashed
+_HEAD = struct.Struct(HEAD_FORMAT)
+
+
+def _adc_mv(counts: int) -> int:
+    """The millivolts that simavr's ADC (counts = mV · 1023 / AVCC, truncated) reads as ``counts``."""
+    return math.ceil(counts * AVCC_MV / 1023)
+
+
+def line_millivolts(reading: int) -> int:
+    """A line reading 0…255 as the ADC voltage the firmware reads back as it (``LineData``: counts >> 2)."""
+    return _adc_mv(4 * reading + 2)
+
+
+def switch_millivolts(mask: int) -> int:
+    """The bump switches' ladder: 1024 m / (m + 63) counts for the closed-switch mask m (``PollSwitch``)."""
+    return _adc_mv(round(1024 * mask / (mask + 63)))
+
+
+def _shim(cache: Path) -> Path:
+    """The harness library (``data/firmware/host/hil.c`` linked with libsimavr), built once into ``cache``."""
+    lib = cache / "libtthil.so"
+    src = source_dir() / "host" / "hil.c"
+    if lib.exists() and lib.stat().st_mtime >= src.stat().st_mtime:
+        return lib
+    cc = shutil.which("cc") or shutil.which("gcc")
+    pkg = shutil.which("pkg-config")
+    if cc is None or pkg is None:
+        raise FirmwareError(f"a C compiler and pkg-config are needed for the simulated chip ({SIMAVR_HINT})")
+    flags = subprocess.run([pkg, "--cflags", "--libs", "simavr"], capture_output=True, text=True)
+    if flags.returncode != 0:
+        raise FirmwareError(f"libsimavr not found ({SIMAVR_HINT})")
+    cache.mkdir(parents=True, exist_ok=True)
+    res = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(lib), str(src), *flags.stdout.split(), "-lelf"],
+                         capture_output=True, text=True)
+    if res.returncode != 0:
+        raise FirmwareError(f"the simulated chip's harness did not build ({SIMAVR_HINT}):\n{res.stderr[-1500:]}")
+    return lib
+
+
+def _symbols(elf: Path) -> dict[str, int]:
+    """Data-space addresses of the firmware's globals (avr-nm; RAM is at 0x800000 in the ELF)."""
+    res = subprocess.run(["avr-nm", str(elf)], capture_output=True, text=True)
+    if res.returncode != 0:
+        raise FirmwareError(f"{elf}: avr-nm failed: {res.stderr.strip()}")
+    out = {}
+    for line in res.stdout.splitlines():
+        parts = line.split()
+        if len(parts) == 3:
+            out[parts[2]] = int(parts[0], 16) - 0x800000
+    missing = {"tt_state", "tt_steps", "tt_overruns", "tt_busy_max", "tt_busy_sum", "asuro_ms"} - set(out)
+    if missing:
+        raise FirmwareError(f"{elf}: not a topotrack firmware (no {', '.join(sorted(missing))})")
+    return out
+
+
+class Chip:
+    """The firmware ``elf`` on a simulated ATmega8 at 8 MHz, stepped a millisecond at a time."""
+
+    def __init__(self, elf: Path, cache: Path) -> None:
+        self._lib = ctypes.CDLL(str(_shim(cache)))
+        self._lib.hil_open.restype = ctypes.c_void_p
+        self._lib.hil_open.argtypes = [ctypes.c_char_p, ctypes.c_uint32, ctypes.c_uint32]
+        self._lib.hil_step.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint32), ctypes.c_uint64,
+                                       ctypes.c_uint16, ctypes.c_char_p, ctypes.c_uint16, ctypes.c_char_p]
+        self._lib.hil_run.argtypes = [ctypes.c_void_p, ctypes.c_uint64]
+        self._lib.hil_peek.argtypes = [ctypes.c_void_p, ctypes.c_uint16, ctypes.c_char_p, ctypes.c_uint16]
+        self._lib.hil_cycle.restype = ctypes.c_uint64
+        self._lib.hil_cycle.argtypes = [ctypes.c_void_p]
+        self._lib.hil_close.argtypes = [ctypes.c_void_p]
+        self.sym = _symbols(elf)
+        self._h = self._lib.hil_open(str(elf).encode(), CLOCK_HZ, AVCC_MV)
+        if not self._h:
+            raise FirmwareError(f"{elf}: simavr could not load the firmware")
+        self._mv = (ctypes.c_uint32 * 5)()
+        self._state = ctypes.create_string_buffer(_HEAD.size)
+        self._io = ctypes.create_string_buffer(4)
+        self._align()
+
+    def peek(self, name: str, size: int) -> bytes:
+        buf = ctypes.create_string_buffer(size)
+        self._lib.hil_peek(self._h, self.sym[name], buf, size)
+        return buf.raw
+
+    def _align(self) -> None:
+        """Run the chip to its first tick, then on to TICK_PHASE_CYCLES before the second."""
+        for _ in range(2 * CLOCK_HZ // 1000 // 16):
+            self._lib.hil_run(self._h, 16)
+            if self.peek("asuro_ms", 4) != b"\0\0\0\0":
+                self._lib.hil_run(self._h, CLOCK_HZ // 1000 - TICK_PHASE_CYCLES - 16)
+                return
+        raise FirmwareError("the simulated chip's millisecond tick never came (is Timer2 set up?)")
+
+    def step(self, millivolts: list[int]) -> tuple[tuple, bytes]:
+        """One millisecond with the five ADC inputs (channels 0…4); returns the controller's outputs
+        (HEAD_FORMAT) and (OCR1A, OCR1B, PORTB, PORTD)."""
+        self._mv[:] = millivolts
+        cpu = self._lib.hil_step(self._h, self._mv, CLOCK_HZ // 1000, self.sym["tt_state"], self._state, _HEAD.size,
+                                 self._io)
+        if cpu in (_CPU_DONE, _CPU_CRASHED):
+            raise FirmwareError(f"the simulated chip stopped ({'crashed' if cpu == _CPU_CRASHED else 'done'})")
+        return _HEAD.unpack(self._state.raw), self._io.raw
+
+    def close(self) -> None:
+        if self._h:
+            self._lib.hil_close(self._h)
+            self._h = None
+
+
+def _duties(io: bytes) -> tuple[int, int]:
+    """The signed PWM duties from OCR1A/OCR1B and the direction pins (forward PD4 / PB4, back PD5 / PB5;
+    both or neither: the motor's terminals at one potential, 0 V)."""
+    ocr_a, ocr_b, portb, portd = io
+    fwd_l, rwd_l, fwd_r, rwd_r = portd >> 4 & 1, portd >> 5 & 1, portb >> 4 & 1, portb >> 5 & 1
+    left = ocr_a if fwd_l and not rwd_l else -ocr_a if rwd_l and not fwd_l else 0
+    right = ocr_b if fwd_r and not rwd_r else -ocr_b if rwd_r and not fwd_r else 0
+    return left, right
+
+
+def run_hil(fp: FirmwarePlan, elf: Path, seed: int, *, obstacles: dict[str, list[float]] | None = None,
+            record_every_s: float = 0.05, cache: Path | None = None, progress: Progress | None = None
+            ) -> tuple[MissionResult, dict[str, Any]]:
+    """Drive ``fp``'s mission with the firmware ``elf`` in the loop; the robot's faults and noise are
+    ``fp.options``' and seed ``seed``'s (the first leg's stream of ``topotrack run`` with that seed).
+    ``progress(leg, fraction)`` is called every 0.2 s of simulated time. Returns the mission (as
+    ``topotrack run`` reports it) and the chip's figures (steps, overruns, the longest and mean step
+    in cycles, from its inputs read to its outputs written, on the firmware's Timer0 stopwatch)."""
+    opts = replace(fp.options, max_replans=0)  # the firmware stops at an obstacle; it does not re-plan
+    cfg = replace(opts.sim_config(), record_every_s=record_every_s)
+    profile = fp.profile
+    sp = packing.shared_record(profile, cfg, fp.plan.duration_s, line_calibration(profile))
+    rp = packing.robot_records(np.array([fp.start_pose]), np.array([opts.k_r]), [opts.weights], [opts.faults], cfg)
+    path = packing.path_arrays(fp.path, fp.plan, cfg.reanchor_at_marks)
+    obs = obstacles_on(fp.path, obstacles or {})
+    obs_s = np.array([s for s, _ in obs], dtype=float)
+    cov_table, _, _ = packing.sensor_coverage(profile)
+    k_init = packing.start_segments(fp.path, fp.start_pose, float(sp["sensor_lead_m"][0]))
+    f, n = plant.new_state(fp.start_pose, k_init, path[0], path[1])
+    rs = seed_states([leg_seed(seed, 0)])
+    n_steps, every = int(sp["n_steps"][0]), int(sp["record_every_steps"][0])
+    rec = np.zeros((1, n_steps // every + 2), dtype=layout.RECORD)
+    out = np.zeros(1, dtype=layout.RESULT)
+    n_seg = len(fp.plan.segments)
+    rotation = [s.kind == "rotate" for s in fp.plan.segments]
+    chip = Chip(elf, cache or elf.parent / "hil")
+    turns: list[float] = []
+    k_rec, last_seg, outcome, stop_s = 0, 0, layout.OUTCOMES.index("timeout"), -1.0
+    try:
+        leg = f"{fp.route.nodes[0]} → {fp.route.nodes[-1]}"
+        for step in range(n_steps):
+            if progress is not None and step % 200 == 0:
+                progress(leg, min(1.0, step * float(sp["dt_s"][0]) / max(fp.plan.duration_s, 1e-9)))
+            plant.sense(sp, rp, path, obs_s, cov_table, f, n, rs)
+            enc = [_ODO_LIGHT_MV if n[plant.TICK_R] & 1 else _ODO_DARK_MV,
+                   _ODO_LIGHT_MV if n[plant.TICK_L] & 1 else _ODO_DARK_MV]
+            head, io = chip.step([enc[0], enc[1], line_millivolts(int(f[plant.READ_R])),
+                                  line_millivolts(int(f[plant.READ_L])), switch_millivolts(int(n[plant.SWITCHES]))])
+            vc_l, vc_r, ds, seg, duty_l, duty_r, state, done = head
+            if seg != last_seg:
+                if last_seg < n_seg and rotation[last_seg]:
+                    ks = int(n[plant.KS])
+                    heading = math.atan2(path[0][ks, G_UY], path[0][ks, G_UX])
+                    turns.append((f[plant.TH] - heading + math.pi) % (2 * math.pi) - math.pi)
+                last_seg = seg
+            alert = done == 2
+            finishing = done == 1 and f[plant.W_L] == 0.0 and f[plant.W_R] == 0.0
+            if (step % every == 0 or alert or finishing) and k_rec < rec.shape[1]:
+                record(rec, 0, k_rec, f[plant.T], f[plant.X], f[plant.Y], f[plant.TH], math.nan, math.nan, math.nan,
+                       vc_l * SPEED_UNIT, vc_r * SPEED_UNIT, f[plant.VL_ACT], f[plant.VR_ACT], f[plant.E_A],
+                       f[plant.S_A], f[plant.E_S], f[plant.READ_L], f[plant.READ_R], ds * 2.0**-20, state,
+                       n[plant.SWITCHES], n[plant.ON_MARK], duty_l, duty_r, n[plant.TICK_L], n[plant.TICK_R])
+                k_rec += 1
+            if alert:
+                outcome, stop_s = state, f[plant.S_A]
+                break
+            if finishing:
+                outcome = 0
+                break
+            left, right = _duties(io)
+            plant.move(sp, rp, path, f, n, rs, float(left), float(right))
+        steps = int.from_bytes(chip.peek("tt_steps", 4), "little")
+        chip_figures = {"steps": steps, "overruns": int.from_bytes(chip.peek("tt_overruns", 2), "little"),
+                        "max_step_cycles": 64 * chip.peek("tt_busy_max", 1)[0],
+                        "mean_step_cycles": round(64 * int.from_bytes(chip.peek("tt_busy_sum", 4), "little")
+                                                  / max(steps, 1))}
+    finally:
+        chip.close()
+    plant.end(out, path, f, n, outcome, stop_s, len(turns))
+    res = result_of(out, rec, np.array([k_rec]), np.array([turns or [math.nan]]), rp, [seed], np.array([opts.k_r]),
+                    profile, 0.0)
+    res.turn_error_rad[0] = np.array(turns)
+    result = MissionResult(seed=seed)
+    robot = Robot(seed, fp.route.nodes[0], fp.start_pose, [fp.route], [], result)
+    after_leg(fp.map, robot, (res, 0, fp.plan), fp.route, fp.path, obs, opts, profile, lambda r: fp.route.goal)
+    return result, chip_figures
