@@ -3,6 +3,8 @@
 import math
 
 import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
 from topotrack.errors import MapFileError, MapValidationError, MapWarning
 from topotrack.maps import check_map_data, load_map, map_from_dict
@@ -135,3 +137,59 @@ def test_toml_duplicate_node_table_key_is_a_parse_error(tmp_path):
     f.write_text('name = "x"\nname = "y"\n')
     with pytest.raises(MapFileError, match="not valid TOML"):
         load_map(f)
+
+
+# --- the plain-item fast path (maps/validate.py) gives exactly what the full checks give -------------
+
+_ODD = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
+                 st.sampled_from([True, 0.5, 2e6, -1e-7, 10**400, 1e9, 1e10, -1, "a", "", None, [1, 2], {"k": 1}]))
+
+
+@st.composite
+def _plain_looking_maps(draw):
+    """A valid map of plain nodes and edges (straight, some with their two end points written, some of
+    those off their nodes), then a few items spoilt: an odd value, a key more or less, a name reused."""
+    n = draw(st.integers(1, 5))
+    names = ["A", "B", "C", "D", "E"][:n]
+    coords = st.integers(-1, 1) | st.integers(-1, 1).map(float)
+    nodes = [{"name": name, "x": draw(coords), "y": draw(coords)} for name in names]
+    edges = []
+    for k in range(draw(st.integers(0, 6))):
+        a, b = draw(st.sampled_from(names)), draw(st.sampled_from(names))
+        edge = {"id": f"E{k}", "start": a, "end": b, "forward_weight": draw(st.integers(0, 3) | st.floats(0, 5)),
+                "backward_weight": draw(st.integers(0, 3) | st.floats(0, 5))}
+        if draw(st.booleans()):
+            off = draw(st.sampled_from([0.0, 0.0, 0.0004, 0.2]))
+            ends = [next(nd for nd in nodes if nd["name"] == v) for v in (a, b)]
+            edge["points"] = [[nd["x"] + off, nd["y"]] for nd in ends]
+        edges.append(edge)
+    for _ in range(draw(st.integers(0, 2))):  # spoil a few items
+        items = nodes + edges
+        item = items[draw(st.integers(0, len(items) - 1))]
+        key = draw(st.sampled_from(sorted(item) + ["extra", "one_way", "z", "difficulty"]))
+        action = draw(st.sampled_from(["set", "drop", "rename"]))
+        if action == "drop":
+            item.pop(key, None)
+        elif action == "rename" and key in ("name", "id", "start", "end"):
+            item[key] = draw(st.sampled_from(["A", "B", "E0", "Q", "", 5]))
+        elif key == "points" and "points" in item:
+            item["points"] = draw(st.sampled_from([[[0, 0]], [[0, 0], [1, 0], [2, 0]], [[0, 0], ["a", 0]], 5]))
+        else:
+            item[key] = draw(_ODD)
+    return {"name": "m", "nodes": nodes, "edges": edges}
+
+
+@settings(max_examples=1500)
+@example({"name": "m", "nodes": [{"name": "A", "x": 0, "y": 0}, {"name": "B", "x": 1, "y": 0}],
+          "edges": [{"id": "E0", "start": "A", "end": "B", "forward_weight": 1, "backward_weight": 2}]})
+@given(_plain_looking_maps())
+def test_plain_fast_path_is_the_full_checks(data):
+    from topotrack.maps import validate
+
+    fast = validate.check_map_data(data, "f.toml")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(validate, "_plain_node", lambda *a: False)
+        mp.setattr(validate, "_plain_edge", lambda *a: None)
+        full = validate.check_map_data(data, "f.toml")
+    assert [str(p) for p in fast[0]] == [str(p) for p in full[0]]
+    assert repr(fast[1]) == repr(full[1])  # the same values, of the same types

@@ -151,11 +151,16 @@ def map_from_dict(data: Any, source: str = "map") -> TopoMap:
 
     Warnings (such as a node no edge reaches) are issued as :class:`~topotrack.errors.MapWarning`.
     """
+    with _no_cyclic_gc():
+        return _map_of(data, source)
+
+
+def _map_of(data: Any, source: str) -> TopoMap:
     problems, norm = check_map_data(data, source)
     if norm is None:
         raise MapValidationError(source, problems)
     for p in problems:
-        warnings.warn(str(p), MapWarning, stacklevel=3)
+        warnings.warn(str(p), MapWarning, stacklevel=4)
     return TopoMap(
         name=norm["name"],
         description=norm["description"],

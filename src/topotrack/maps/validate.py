@@ -59,7 +59,9 @@ def check_map_data(data: Any, source: str) -> tuple[list[Problem], dict[str, Any
     seen_edges: set[str] = set()
     used_nodes: set[str] = set()
     for k, edge in enumerate(edges_raw, start=1):
-        checked = _check_edge(c, k, edge, positions, seen_edges, used_nodes)
+        checked = _plain_edge(edge, positions, seen_edges, used_nodes)
+        if checked is None:  # not the plain case: every check, with its messages
+            checked = _check_edge(c, k, edge, positions, seen_edges, used_nodes)
         if checked is not None:
             out["edges"].append(checked)
     for nname in positions:
@@ -118,6 +120,8 @@ def _check_nodes(c: Collector, nodes_raw: Any, out: list[dict[str, Any]]) -> dic
         nodes_raw = []
     positions: dict[str, tuple[float, float] | None] = {}
     for k, node in enumerate(nodes_raw, start=1):
+        if _plain_node(node, positions, out):
+            continue
         if not is_table(node):
             c.error(f"node #{k}", f"must be a table with name, x, y [got {shown(node)}]")
             continue
@@ -134,6 +138,74 @@ def _check_nodes(c: Collector, nodes_raw: Any, out: list[dict[str, Any]]) -> dic
         positions[nname] = (x, y) if x is not None and y is not None else None
         out.append({"name": nname, "x": x, "y": y, "extra": extra_table(c, item, node)})
     return positions
+
+
+# The plain cases, decided in one expression each: a node {name, x, y} and an edge {id, start, end,
+# forward_weight, backward_weight[, two points]} whose every value is valid give no problem and are normalised
+# here; anything else (a key more or less, a wrong value) goes through the full checks, which alone
+# write messages. A large map is almost all plain items: this keeps its checks to a few dict and
+# type tests per item (the full path costs about ten function calls an item).
+_PLAIN_NODE = frozenset(("name", "x", "y"))
+_PLAIN_EDGE = frozenset(("id", "start", "end", "forward_weight", "backward_weight"))
+_PLAIN_EDGE_POINTS = _PLAIN_EDGE | {"points"}  # as topotrack writes a straight edge: its two end points
+
+
+_NUMBER_TYPES = (float, int)  # exactly: bool and other int subclasses take the full checks
+
+
+def _plain_node(node: Any, positions: dict[str, tuple[float, float] | None], out: list[dict[str, Any]]) -> bool:
+    """A plain node, valid: record it and return True (nothing to say); otherwise False, untouched."""
+    if type(node) is not dict or node.keys() != _PLAIN_NODE:
+        return False
+    name, x, y = node["name"], node["x"], node["y"]
+    if (type(name) is not str or not name or name in positions or type(x) not in _NUMBER_TYPES
+            or type(y) not in _NUMBER_TYPES or not (-MAX_COORDINATE_M <= x <= MAX_COORDINATE_M)
+            or not (-MAX_COORDINATE_M <= y <= MAX_COORDINATE_M)):
+        return False  # (a NaN fails the range test: comparisons with it are false)
+    positions[name] = (float(x), float(y))
+    out.append({"name": name, "x": float(x), "y": float(y), "extra": {}})
+    return True
+
+
+def _plain_edge(edge: Any, positions: dict[str, tuple[float, float] | None], seen_edges: set[str],
+                used_nodes: set[str]) -> dict[str, Any] | None:
+    """A plain edge, valid (its track the straight line between two distinct node positions): its
+    normalised form; otherwise ``None``, nothing recorded."""
+    if type(edge) is not dict or (edge.keys() != _PLAIN_EDGE and edge.keys() != _PLAIN_EDGE_POINTS):
+        return None
+    eid, a, b, wf, wb = edge["id"], edge["start"], edge["end"], edge["forward_weight"], edge["backward_weight"]
+    if (type(eid) is not str or not eid or eid in seen_edges or type(wf) not in _NUMBER_TYPES
+            or type(wb) not in _NUMBER_TYPES or not (0 <= wf <= MAX_WEIGHT) or not (0 <= wb <= MAX_WEIGHT)):
+        return None
+    p_a, p_b = positions.get(a) if type(a) is str else None, positions.get(b) if type(b) is str else None
+    if p_a is None or p_b is None:
+        return None
+    track = (p_a, p_b) if "points" not in edge else _two_points(edge["points"], p_a, p_b)
+    if track is None or math.dist(*track) < MIN_STEP_M:
+        return None
+    seen_edges.add(eid)
+    used_nodes.add(a)
+    used_nodes.add(b)
+    return {"id": eid, "start": a, "end": b, "forward_weight": float(wf), "backward_weight": float(wb),
+            "points": list(track), "extra": {}}
+
+
+def _two_points(raw: Any, p_a: tuple[float, float], p_b: tuple[float, float]
+                ) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    """A plain track of two [x, y] points, each within END_TOLERANCE_M of its node; else ``None``."""
+    if type(raw) is not list or len(raw) != 2:
+        return None
+    out = []
+    for p, node in zip(raw, (p_a, p_b)):
+        if (type(p) not in (list, tuple) or len(p) != 2 or type(p[0]) not in _NUMBER_TYPES
+                or type(p[1]) not in _NUMBER_TYPES or not (-MAX_COORDINATE_M <= p[0] <= MAX_COORDINATE_M)
+                or not (-MAX_COORDINATE_M <= p[1] <= MAX_COORDINATE_M)):
+            return None
+        q = (float(p[0]), float(p[1]))
+        if math.dist(q, node) > END_TOLERANCE_M:
+            return None
+        out.append(q)
+    return out[0], out[1]
 
 
 def _edge_ends(c: Collector, item: str, edge: Mapping[str, Any], positions: dict[str, tuple[float, float] | None],
