@@ -16,6 +16,8 @@ import pytest
 
 from topotrack.errors import FirmwareError
 from topotrack.firmware import FIRMWARE_SIM, firmware_plan
+from topotrack.firmware.hil import simavr_available
+from topotrack.firmware.host import host_compiler
 from topotrack.firmware.project import FLASH_LIMIT_BYTES, RAM_LIMIT_BYTES, TOOLCHAIN_HINT, require_tools
 from topotrack.firmware.tables import TRAVEL_PER_TICK, quantise_plan
 from topotrack.maps import load_map
@@ -28,13 +30,12 @@ from topotrack.simulation import simulate
 
 TOPOTRACK = [str(Path(sys.executable).parent / "topotrack")]  # the installed command, as a user runs it
 HAS_AVR = all(shutil.which(t) for t in ("avr-gcc", "avr-objcopy", "avr-size", "avr-nm", "make"))
-HAS_SIMAVR = HAS_AVR and shutil.which("pkg-config") is not None and subprocess.run(
-    ["pkg-config", "--exists", "simavr"]).returncode == 0
+HAS_SIMAVR = simavr_available()
 needs_avr = pytest.mark.skipif(not HAS_AVR, reason=f"the AVR toolchain is not installed ({TOOLCHAIN_HINT}; "
                                                    ".ci/run installs it)")
 needs_simavr = pytest.mark.skipif(not HAS_SIMAVR, reason="simavr is not installed (apt-get install simavr "
                                                          "libsimavr-dev libelf-dev; .ci/run installs it)")
-needs_cc = pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None,
+needs_cc = pytest.mark.skipif(host_compiler() is None,
                               reason="no host C compiler (cc) for the controller's host build")
 
 #: every thesis transport (experiments.transport.TRANSPORT_CASES), the tour as the inspection tour

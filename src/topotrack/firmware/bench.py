@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
-import subprocess
 import tempfile
 import time
 from dataclasses import replace
@@ -18,7 +16,9 @@ def hil_speed(seconds: float = 10.0) -> dict[str, Any]:
     chip, and that ÷ the simulator driving the same plan alone (the baseline, same run); ``None``
     without the AVR toolchain and simavr."""
     keys = ("firmware_hil_s_per_s", "firmware_hil_vs_simulate", "firmware_flash_bytes", "firmware_mean_step_cycles")
-    if shutil.which("avr-gcc") is None or subprocess.run(["pkg-config", "--exists", "simavr"]).returncode != 0:
+    from .hil import simavr_available
+
+    if not simavr_available():
         return dict.fromkeys(keys)
     from ..maps import load_map
     from ..missions import MissionOptions

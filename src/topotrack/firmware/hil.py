@@ -34,13 +34,14 @@ from ..simulation.engine import line_calibration, result_of, seed_states
 from ..simulation.kernel import layout, plant
 from ..simulation.kernel.geometry import G_UX, G_UY
 from ..simulation.kernel.recording import record
-from .host import HEAD_FORMAT, SPEED_UNIT
+from .host import HEAD_FORMAT, SPEED_UNIT, host_compiler
 from .project import source_dir
+from .tables import DS_UNIT_M
 
 if TYPE_CHECKING:
     from .tables import FirmwarePlan
 
-__all__ = ["SIMAVR_HINT", "CLOCK_HZ", "AVCC_MV", "TICK_PHASE_CYCLES", "line_millivolts", "switch_millivolts",
+__all__ = ["SIMAVR_HINT", "simavr_available", "CLOCK_HZ", "AVCC_MV", "TICK_PHASE_CYCLES", "line_millivolts", "switch_millivolts",
            "Chip", "run_hil"]
 
 SIMAVR_HINT = "apt-get install simavr libsimavr-dev libelf-dev"
@@ -69,13 +70,19 @@ def switch_millivolts(mask: int) -> int:
     return _adc_mv(round(1024 * mask / (mask + 63)))
 
 
+def simavr_available() -> bool:
+    """Can the simulated chip run here: the AVR toolchain, pkg-config and libsimavr?"""
+    tools = ("avr-gcc", "avr-objcopy", "avr-size", "avr-nm", "make", "pkg-config")
+    return all(shutil.which(t) for t in tools) and subprocess.run(["pkg-config", "--exists", "simavr"]).returncode == 0
+
+
 def _shim(cache: Path) -> Path:
     """The harness library (``data/firmware/host/hil.c`` linked with libsimavr), built once into ``cache``."""
     lib = cache / "libtthil.so"
     src = source_dir() / "host" / "hil.c"
     if lib.exists() and lib.stat().st_mtime >= src.stat().st_mtime:
         return lib
-    cc = shutil.which("cc") or shutil.which("gcc")
+    cc = host_compiler()
     pkg = shutil.which("pkg-config")
     if cc is None or pkg is None:
         raise FirmwareError(f"a C compiler and pkg-config are needed for the simulated chip ({SIMAVR_HINT})")
@@ -219,7 +226,7 @@ def run_hil(fp: FirmwarePlan, elf: Path, seed: int, *, obstacles: dict[str, list
             if (step % every == 0 or alert or finishing) and k_rec < rec.shape[1]:
                 record(rec, 0, k_rec, f[plant.T], f[plant.X], f[plant.Y], f[plant.TH], math.nan, math.nan, math.nan,
                        vc_l * SPEED_UNIT, vc_r * SPEED_UNIT, f[plant.VL_ACT], f[plant.VR_ACT], f[plant.E_A],
-                       f[plant.S_A], f[plant.E_S], f[plant.READ_L], f[plant.READ_R], ds * 2.0**-20, state,
+                       f[plant.S_A], f[plant.E_S], f[plant.READ_L], f[plant.READ_R], ds * DS_UNIT_M, state,
                        n[plant.SWITCHES], n[plant.ON_MARK], duty_l, duty_r, n[plant.TICK_L], n[plant.TICK_R])
                 k_rec += 1
             if alert:
@@ -238,9 +245,8 @@ def run_hil(fp: FirmwarePlan, elf: Path, seed: int, *, obstacles: dict[str, list
     finally:
         chip.close()
     plant.end(out, path, f, n, outcome, stop_s, len(turns))
-    res = result_of(out, rec, np.array([k_rec]), np.array([turns or [math.nan]]), rp, [seed], np.array([opts.k_r]),
-                    profile, 0.0)
-    res.turn_error_rad[0] = np.array(turns)
+    res = result_of(out, rec, np.array([k_rec]), np.array(turns, dtype=float).reshape(1, -1), rp, [seed],
+                    np.array([opts.k_r]), profile, 0.0)
     result = MissionResult(seed=seed)
     robot = Robot(seed, fp.route.nodes[0], fp.start_pose, [fp.route], [], result)
     after_leg(fp.map, robot, (res, 0, fp.plan), fp.route, fp.path, obs, opts, profile, lambda r: fp.route.goal)

@@ -17,17 +17,23 @@ import numpy as np
 from ..errors import FirmwareError
 from .project import source_dir
 from .sources import plan_header, plan_source
+from .tables import SPEED_UNIT_M_S
 
 if TYPE_CHECKING:
     from ..simulation.result import SimResult
     from .tables import FirmwarePlan
 
-__all__ = ["HEAD_FORMAT", "SPEED_UNIT", "HostController", "Crosscheck", "crosscheck"]
+__all__ = ["HEAD_FORMAT", "SPEED_UNIT", "host_compiler", "HostController", "Crosscheck", "crosscheck"]
 
 #: the controller state's first fields (tt_controller.h): vc_l, vc_r [1e-7 m/s], ds [2^-20 m], seg, duty_l,
 #: duty_r, state, outcome — the same bytes on the chip (packed) and on the host (naturally aligned)
 HEAD_FORMAT = "<iiihhhBB"
-SPEED_UNIT = 1e-7
+SPEED_UNIT = SPEED_UNIT_M_S
+
+
+def host_compiler() -> str | None:
+    """The host's C compiler (``cc``, else ``gcc``), or ``None``."""
+    return shutil.which("cc") or shutil.which("gcc")
 
 
 class _Input(ctypes.Structure):
@@ -46,7 +52,7 @@ class HostController:
     (removed by :meth:`close`, or at the end of a ``with`` block)."""
 
     def __init__(self, fp: FirmwarePlan) -> None:
-        cc = shutil.which("cc") or shutil.which("gcc")
+        cc = host_compiler()
         if cc is None:
             raise FirmwareError("no C compiler (cc) found: the host build of the firmware needs one")
         self._dir = tempfile.TemporaryDirectory(prefix="topotrack-host-")

@@ -275,7 +275,7 @@ def firmware_plan(m: TopoMap, route: Route, options: MissionOptions, profile: Ro
     heading = route_heading(m, route)
     path, plan = leg_plan(m, route, options, profile, heading)
     cfg = options.sim_config()
-    tick_m = 2 * math.pi * profile.wheel_radius_m / profile.require("encoders").ticks_per_turn
+    tick_m = packing.tick_length_m(profile)
     qplan, dq, ql, qr = quantise_plan(plan, tick_m)
     cal = line_calibration(profile)
     sp = packing.shared_record(profile, cfg, qplan.duration_s, cal)

@@ -28,7 +28,8 @@ if TYPE_CHECKING:
     from ..planning.trajectory import TrajectoryPlan
     from ..robot import RobotProfile
 
-__all__ = ["shared_record", "robot_records", "plan_columns", "path_arrays", "start_segments", "sensor_coverage"]
+__all__ = ["shared_record", "robot_records", "plan_columns", "path_arrays", "start_segments", "sensor_coverage",
+           "tick_length_m"]
 
 
 def sensor_coverage(profile: RobotProfile) -> tuple[np.ndarray, float, float]:
@@ -37,11 +38,15 @@ def sensor_coverage(profile: RobotProfile) -> tuple[np.ndarray, float, float]:
     return coverage_table(profile.line_width_m / 2, ls.mark_width_m / 2, ls.spot_sigma_m)
 
 
+def tick_length_m(profile: RobotProfile) -> float:
+    """Wheel travel per encoder tick [m]: the wheel's circumference over the ticks per turn."""
+    return 2 * math.pi * profile.wheel_radius_m / profile.require("encoders").ticks_per_turn
+
+
 def _hardware(sp: np.ndarray, profile: RobotProfile, cfg: SimConfig) -> None:
     """The robot's sensors, bumpers and (dynamic mode) motors and speed loops into ``sp``."""
     ls = profile.require("line_sensors")
     bu = profile.require("bumpers")
-    enc = profile.require("encoders")
     sp["sensor_lead_m"] = ls.forward_m
     sp["sensor_half_spacing_m"] = ls.half_spacing_m
     sp["floor_left"], sp["floor_right"] = ls.floor_left, ls.floor_right
@@ -51,7 +56,7 @@ def _hardware(sp: np.ndarray, profile: RobotProfile, cfg: SimConfig) -> None:
     sp["reading_noise_std"] = ls.noise_std
     _, sp["coverage_p0_m"], sp["coverage_points_per_m"] = sensor_coverage(profile)
     sp["bumper_lead_m"], sp["bumper_width_m"], sp["bumper_switches"] = bu.lead_m, bu.width_m, bu.switches
-    sp["tick_length_m"] = 2 * math.pi * profile.wheel_radius_m / enc.ticks_per_turn
+    sp["tick_length_m"] = tick_length_m(profile)
     if cfg.mode != "dynamic":
         sp["control_period_steps"] = sp["control_window_periods"] = 1
         sp["duty_max"] = 255
