@@ -184,12 +184,28 @@ def _plain_looking_maps(draw):
           "edges": [{"id": "E0", "start": "A", "end": "B", "forward_weight": 1, "backward_weight": 2}]})
 @given(_plain_looking_maps())
 def test_plain_fast_path_is_the_full_checks(data):
+    """The plain-item path and the runs checked at once (here in runs of 1 to 3 items, from any length
+    on) give exactly the problems and the normalised map of the full per-item checks."""
     from topotrack.maps import validate
 
-    fast = validate.check_map_data(data, "f.toml")
+    full = _checked(data, plain=False, run=None)
+    for run in (1, 2, 3):
+        fast = _checked(data, plain=True, run=run)
+        assert [str(p) for p in fast[0]] == [str(p) for p in full[0]]
+        assert repr(fast[1]) == repr(full[1])  # the same values, of the same types
+    assert validate.RUN == 4096  # restored
+
+
+def _checked(data, plain: bool, run: int | None):
+    from topotrack.maps import validate
+
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(validate, "_plain_node", lambda *a: False)
-        mp.setattr(validate, "_plain_edge", lambda *a: None)
-        full = validate.check_map_data(data, "f.toml")
-    assert [str(p) for p in fast[0]] == [str(p) for p in full[0]]
-    assert repr(fast[1]) == repr(full[1])  # the same values, of the same types
+        if not plain:
+            mp.setattr(validate, "_plain_node", lambda *a: False)
+            mp.setattr(validate, "_plain_edge", lambda *a: False)
+        if run is None:
+            mp.setattr(validate, "BULK_ITEMS", 10**9)
+        else:
+            mp.setattr(validate, "RUN", run)
+            mp.setattr(validate, "BULK_ITEMS", 0)
+        return validate.check_map_data(data, "f.toml")

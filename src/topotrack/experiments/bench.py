@@ -198,6 +198,26 @@ def _grid_map(n: int):
     return m, time.perf_counter() - t, edges
 
 
+def _map_files(quick: bool) -> dict[str, Any]:
+    """Loading a grid map's file in each format (40 000 nodes, 200 × 200; 3 600 with ``quick``): the parse,
+    the Nav2 conversion for GeoJSON, the checks and the map."""
+    import warnings
+
+    from ..maps import load_map, save_map
+
+    n = 60 if quick else 200
+    m, _, _ = _grid_map(n)
+    out: dict[str, Any] = {"map_file_nodes": n * n}
+    with tempfile.TemporaryDirectory() as folder:
+        for kind in ("toml", "yaml", "geojson"):
+            path = save_map(m, Path(folder) / f"grid.{kind}")
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                out[f"map_{kind}_load_s"] = _median_time(lambda: load_map(path), repeat=3)
+    out["map_yaml_vs_toml"] = out["map_yaml_load_s"] / out["map_toml_load_s"]
+    return out
+
+
 def _planner(quick: bool) -> dict[str, Any]:
     import networkx as nx
     import rustworkx as rx
@@ -294,6 +314,7 @@ def run_bench(quick: bool = False, progress=None) -> dict[str, Any]:
     out: dict[str, Any] = {"quick": quick, **_machine()}
     steps = [("compile", _compile_times), ("closed loop vs plain Python", lambda: _closed_loop(quick)),
              ("factory tour", _tour), ("batch sizes", lambda: _batch(quick)), ("planner", lambda: _planner(quick)),
+             ("map files", lambda: _map_files(quick)),
              ("MCAP and rosbag2 export", _export), ("sweep", lambda: _sweep(quick)),
              ("firmware in the loop", lambda: _firmware(quick))]
     for name, fn in steps:
@@ -338,8 +359,12 @@ ROWS = [
     ("planner_small_vs_networkx", "path query, office map: ours ÷ networkx [×]", "≤ 0.5"),
     ("planner_1m_vs_scipy", "path query, grid graph: ours ÷ scipy.csgraph [×]", "≤ 1.5"),
     ("planner_memory_vs_scipy", "its peak memory: ours ÷ scipy [×]", "≤ 2"),
-    ("map_load_s", "loading that graph as a map [s]", None),
+    ("map_load_s", "loading that graph as a map [s]", "≤ 5"),
     ("planner_large_first_query_s", "first query on it (builds the CSR) [s]", None),
+    ("map_toml_load_s", "a 200 × 200 grid map file loaded: TOML [s]", None),
+    ("map_yaml_load_s", "the same, YAML [s]", None),
+    ("map_geojson_load_s", "the same, Nav2 GeoJSON [s]", None),
+    ("map_yaml_vs_toml", "YAML ÷ TOML [×]", None),
     ("mcap_tour_write_s", "factory tour at 50 Hz written as MCAP [s]", "< 1"),
     ("mcap_vs_json_lines", "the same: MCAP ÷ JSON lines of the samples [×]", None),
     ("rosbag_tour_write_s", "factory tour at 50 Hz written as a rosbag2 [s]", None),

@@ -23,9 +23,9 @@ import tomli_w
 import yaml
 
 from ..errors import MapFileError, MapValidationError, MapWarning
-from .model import Correction, Edge, Node, TopoMap
+from .model import Correction, TopoMap
 from .parse import parse_text as _parse
-from .validate import Problem, check_map_data
+from .validate import Problem, check_map_columns, check_map_data
 
 __all__ = [
     "load_map",
@@ -156,24 +156,24 @@ def map_from_dict(data: Any, source: str = "map") -> TopoMap:
 
 
 def _map_of(data: Any, source: str) -> TopoMap:
-    problems, norm = check_map_data(data, source)
-    if norm is None:
+    problems, checked = check_map_columns(data, source)
+    if checked is None:
         raise MapValidationError(source, problems)
     for p in problems:
         warnings.warn(str(p), MapWarning, stacklevel=4)
-    return TopoMap(
+    norm, nodes, edges = checked
+    m = TopoMap(
         name=norm["name"],
         description=norm["description"],
         source=norm["source"],
         corrections=tuple(Correction(**c) for c in norm["corrections"]),
-        nodes=tuple(Node(n["name"], n["x"], n["y"], n["extra"]) for n in norm["nodes"]),
-        edges=tuple(
-            Edge(e["id"], e["start"], e["end"], e["forward_weight"], e["backward_weight"],
-                 tuple(e["points"]), e["extra"])
-            for e in norm["edges"]
-        ),
+        nodes=nodes.table(),
+        edges=edges.table(),
         extra=norm["extra"],
     )
+    m.__dict__["_node_index"] = nodes.rows  # the name → row index the checks made: the map's own
+    m.__dict__["edge_rows"] = edges.node_rows()
+    return m
 
 
 def load_map(name_or_path: str | Path) -> TopoMap:

@@ -17,14 +17,17 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from collections.abc import Mapping
+import operator
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
+import numpy as np
+
 from ..errors import UnknownEdgeError, UnknownNodeError
 
-__all__ = ["Node", "Edge", "Correction", "TopoMap", "weight_from_difficulty"]
+__all__ = ["Node", "Edge", "Correction", "TopoMap", "NodeTable", "EdgeTable", "weight_from_difficulty"]
 
 Point = tuple[float, float]
 
@@ -106,28 +109,189 @@ class Correction:
     table: str = ""
 
 
+#: A table this small makes all its objects at its first use; a larger one makes an item when it is
+#: asked for, and all of them only when iterated (a million-node map is loaded and planned on without
+#: ever making its three million objects).
+EAGER_ITEMS = 4096
+
+
+class _Table(Sequence):
+    """The shared half of :class:`NodeTable` and :class:`EdgeTable`: a read-only sequence of map items
+    held as columns, equal to the tuple of its items."""
+
+    __slots__ = ("_all",)
+
+    def __len__(self) -> int:
+        raise NotImplementedError
+
+    def _make(self, i: int) -> Any:
+        raise NotImplementedError
+
+    def _make_all(self) -> tuple:
+        return tuple(self._make(i) for i in range(len(self)))
+
+    def all(self) -> tuple:
+        """Every item, made once and kept."""
+        if self._all is None:
+            self._all = self._make_all()
+        return self._all
+
+    def __getitem__(self, i: Any) -> Any:
+        if self._all is not None or len(self) <= EAGER_ITEMS:
+            return self.all()[i]
+        if isinstance(i, slice):
+            return tuple(self._make(k) for k in range(*i.indices(len(self))))
+        k = operator.index(i)
+        k = k + len(self) if k < 0 else k
+        if not 0 <= k < len(self):
+            raise IndexError(f"map item index {i} out of range (the map has {len(self)})")
+        return self._make(k)
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter(self.all())
+
+    def _same_columns(self, other: Any) -> bool:
+        raise NotImplementedError
+
+    def __eq__(self, other: object) -> bool:
+        if type(other) is type(self):  # column by column: a large map's items need not be made
+            return self._same_columns(other)
+        return isinstance(other, (tuple, _Table)) and self.all() == tuple(other)
+
+    def __hash__(self) -> int:
+        return hash(self.all())
+
+    def __repr__(self) -> str:
+        return repr(self.all())
+
+
+class NodeTable(_Table):
+    """A map's nodes as columns: ``names``, ``x``, ``y`` [m] (lists, in map order) and the ``extra``
+    tables of the nodes that have one (by row). A sequence of :class:`Node`, equal to their tuple."""
+
+    __slots__ = ("names", "x", "y", "extra")
+
+    def __init__(self, names: list[str], x: list[float], y: list[float], extra: dict[int, Mapping[str, Any]]):
+        self.names, self.x, self.y, self.extra, self._all = names, x, y, extra, None
+
+    @classmethod
+    def of(cls, nodes: Iterable[Node]) -> NodeTable:
+        """The table of given :class:`Node` objects (kept as they are)."""
+        items = tuple(nodes)
+        t = cls([n.name for n in items], [n.x for n in items], [n.y for n in items],
+                {k: n.extra for k, n in enumerate(items) if n.extra})
+        t._all = items
+        return t
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def _make(self, i: int) -> Node:
+        return Node(self.names[i], self.x[i], self.y[i], self.extra.get(i) or {})
+
+    def _same_columns(self, other: NodeTable) -> bool:
+        return (self.names, self.x, self.y, self.extra) == (other.names, other.x, other.y, other.extra)
+
+    def __reduce__(self) -> tuple:
+        return NodeTable, (self.names, self.x, self.y, self.extra)
+
+
+class EdgeTable(_Table):
+    """A map's edges as columns: ``ids``, ``starts``, ``ends``, ``forward`` and ``backward`` weights
+    (``None``: closed), every control point in one (P, 2) array ``xy`` [m] with edge k's points in
+    rows ``offsets[k]:offsets[k + 1]``, and the ``extra`` tables by row. A sequence of :class:`Edge`."""
+
+    __slots__ = ("ids", "starts", "ends", "forward", "backward", "xy", "offsets", "extra")
+
+    def __init__(self, ids: list[str], starts: list[str], ends: list[str], forward: list[float | None],
+                 backward: list[float | None], xy: np.ndarray, offsets: np.ndarray,
+                 extra: dict[int, Mapping[str, Any]]):
+        self.ids, self.starts, self.ends, self.forward, self.backward = ids, starts, ends, forward, backward
+        self.xy, self.offsets, self.extra, self._all = xy, offsets, extra, None
+
+    @classmethod
+    def of(cls, edges: Iterable[Edge]) -> EdgeTable:
+        """The table of given :class:`Edge` objects (kept as they are)."""
+        items = tuple(edges)
+        xy = np.array([p for e in items for p in e.points], dtype=float).reshape(-1, 2)
+        offsets = np.cumsum([0] + [len(e.points) for e in items], dtype=np.int64)
+        t = cls([e.id for e in items], [e.start for e in items], [e.end for e in items],
+                [e.forward_weight for e in items], [e.backward_weight for e in items], xy, offsets,
+                {k: e.extra for k, e in enumerate(items) if e.extra})
+        t._all = items
+        return t
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def _make(self, i: int) -> Edge:
+        a, b = int(self.offsets[i]), int(self.offsets[i + 1])
+        return Edge(self.ids[i], self.starts[i], self.ends[i], self.forward[i], self.backward[i],
+                    tuple(map(tuple, self.xy[a:b].tolist())), self.extra.get(i) or {})
+
+    def point_lists(self) -> list[Any]:
+        """Each edge's control points (the items' own where they were given as :class:`Edge` objects)."""
+        if self._all is not None:
+            return [e.points for e in self._all]
+        flat, o = self.xy.tolist(), self.offsets.tolist()
+        return [flat[o[k]:o[k + 1]] for k in range(len(self.ids))]
+
+    def _same_columns(self, other: EdgeTable) -> bool:
+        return ((self.ids, self.starts, self.ends, self.forward, self.backward, self.extra)
+                == (other.ids, other.starts, other.ends, other.forward, other.backward, other.extra)
+                and np.array_equal(self.offsets, other.offsets) and np.array_equal(self.xy, other.xy))
+
+    def _make_all(self) -> tuple:
+        flat = list(map(tuple, self.xy.tolist()))  # one conversion of the whole array, then slices
+        o = self.offsets.tolist()
+        extra = self.extra
+        return tuple([Edge(self.ids[k], self.starts[k], self.ends[k], self.forward[k], self.backward[k],
+                           tuple(flat[o[k]:o[k + 1]]), extra.get(k) or {}) for k in range(len(self.ids))])
+
+    def __reduce__(self) -> tuple:
+        return EdgeTable, (self.ids, self.starts, self.ends, self.forward, self.backward, self.xy, self.offsets,
+                           self.extra)
+
+
 @dataclass(frozen=True)
 class TopoMap:
     """A topological map G = (N, E) of a painted track (thesis section 3.2).
 
     Node and edge order is the order of the file; the thesis' Dijkstra tie-break depends on it.
+    ``nodes`` and ``edges`` may be given as any sequence of :class:`Node` and :class:`Edge`; the map
+    holds them as a :class:`NodeTable` and an :class:`EdgeTable` (sequences equal to their tuples, with
+    the columns a large map's planner reads).
     """
 
     name: str
-    nodes: tuple[Node, ...]
-    edges: tuple[Edge, ...]
+    nodes: NodeTable
+    edges: EdgeTable
     description: str = ""
     source: str = ""
     corrections: tuple[Correction, ...] = ()
     extra: Mapping[str, Any] = field(default_factory=dict, compare=True, hash=False)
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.nodes, NodeTable):
+            object.__setattr__(self, "nodes", NodeTable.of(self.nodes))
+        if not isinstance(self.edges, EdgeTable):
+            object.__setattr__(self, "edges", EdgeTable.of(self.edges))
+
     @cached_property
     def _node_index(self) -> dict[str, int]:
-        return {n.name: i for i, n in enumerate(self.nodes)}
+        return {name: i for i, name in enumerate(self.nodes.names)}
 
     @cached_property
     def _edge_index(self) -> dict[str, int]:
-        return {e.id: i for i, e in enumerate(self.edges)}
+        return {eid: i for i, eid in enumerate(self.edges.ids)}
+
+    @cached_property
+    def edge_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each edge's start and end node as a node index (int64 arrays, in edge order)."""
+        index = self._node_index
+        count = len(self.edges)
+        return (np.fromiter(map(index.__getitem__, self.edges.starts), dtype=np.int64, count=count),
+                np.fromiter(map(index.__getitem__, self.edges.ends), dtype=np.int64, count=count))
 
     def node(self, name: str) -> Node:
         """The node called ``name``; ``UnknownNodeError`` (with close names) if there is none."""
@@ -144,8 +308,11 @@ class TopoMap:
             raise UnknownEdgeError(self.name, edge_id, self._edge_index) from None
 
     def node_index(self, name: str) -> int:
-        self.node(name)
-        return self._node_index[name]
+        """The row of node ``name``; ``UnknownNodeError`` (with close names) if there is none."""
+        try:
+            return self._node_index[name]
+        except KeyError:
+            raise UnknownNodeError(self.name, name, self._node_index) from None
 
     def has_node(self, name: str) -> bool:
         return name in self._node_index
@@ -155,13 +322,15 @@ class TopoMap:
 
     def edges_at(self, node: str) -> list[Edge]:
         """Edges with an end on ``node``, in map order."""
-        return [e for e in self.edges if node in (e.start, e.end)]
+        t = self.edges
+        return [t[k] for k, (a, b) in enumerate(zip(t.starts, t.ends)) if node == a or node == b]
 
     @cached_property
     def fingerprint(self) -> str:
         """A hash of what routing depends on (nodes, edges, weights, points)."""
+        n, e = self.nodes, self.edges
         payload = {
-            "nodes": [(n.name, n.x, n.y) for n in self.nodes],
-            "edges": [(e.id, e.start, e.end, e.forward_weight, e.backward_weight, e.points) for e in self.edges],
+            "nodes": list(zip(n.names, n.x, n.y)),
+            "edges": list(zip(e.ids, e.starts, e.ends, e.forward, e.backward, e.point_lists())),
         }
         return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]

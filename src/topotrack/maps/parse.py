@@ -7,6 +7,7 @@ YAML "alias bomb" are one clear error, and the fast compiled parsers are used wh
 from __future__ import annotations
 
 import json
+import re
 import tomllib
 from typing import Any
 
@@ -33,6 +34,10 @@ def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bo
     mapping: dict[Any, Any] = {}
     for key_node, value_node in node.value:
         key = loader.construct_object(key_node, deep=deep)
+        if isinstance(key, (list, dict)):  # a "? [1]" key: not a key any map table could have
+            raise yaml.constructor.ConstructorError(
+                "while reading a table", node.start_mark, f"found a {type(key).__name__} as a key", key_node.start_mark
+            )
         if key in mapping:
             raise yaml.constructor.ConstructorError(
                 "while reading a table", node.start_mark, f"found duplicate key {key!r}", key_node.start_mark
@@ -54,6 +59,115 @@ def _fast_loader() -> Any:
 
 
 _FastLoader = _fast_loader()
+
+
+class _NotPlain(Exception):
+    """The document has something :func:`_yaml_plain` leaves to PyYAML's own loader."""
+
+
+#: plain scalars PyYAML's safe loader reads as exactly ``float(text)`` or ``int(text)`` (a subset of its
+#: float and int patterns; the float one comes first in its resolver list, before int and timestamp)
+_PLAIN_FLOAT = re.compile(r"-?[0-9]+\.[0-9]*(?:[eE][-+][0-9]+)?\Z")
+_PLAIN_INT = re.compile(r"-?(?:0|[1-9][0-9]*)\Z")
+_TAG = "tag:yaml.org,2002:"
+_SCALAR_TAGS = frozenset(_TAG + k for k in ("bool", "int", "float", "null", "timestamp"))
+_SAFE = yaml.constructor.SafeConstructor()
+
+
+def _plain_scalar(text: str) -> Any:
+    """A plain (unquoted, untagged) scalar as PyYAML's safe loader reads it: its implicit resolvers for the
+    first character, in their order, then its constructor for the tag they give."""
+    if _PLAIN_FLOAT.match(text):
+        return float(text)
+    if _PLAIN_INT.match(text):
+        return int(text)
+    for tag, pattern in _UniqueKeyLoader.yaml_implicit_resolvers.get(text[0] if text else "", ()):
+        if pattern.match(text):
+            if tag not in _SCALAR_TAGS:  # a merge key "<<" or "=": the loader's business
+                raise _NotPlain
+            return _SAFE.yaml_constructors[tag](_SAFE, yaml.ScalarNode(tag, text))
+    return text
+
+
+def _yaml_plain(text: str) -> Any:
+    """A YAML document of untagged maps, lists and scalars, built from libyaml's events (~5× faster than
+    composing nodes and constructing them); ``_NotPlain`` for anything else — a tag, an anchor or alias,
+    a repeated or complex key, more than one document — which PyYAML's loader then reads (and explains).
+    What it returns is what that loader returns."""
+    ev = yaml.events
+    parser = yaml._yaml.CParser(text)
+    get = parser.get_event
+    get()  # StreamStartEvent
+    if type(get()) is not ev.DocumentStartEvent:
+        raise _NotPlain  # an empty stream, or not a document
+    root: Any = None
+    stack: list[Any] = []  # the open maps and lists
+    keys: list[Any] = []  # per open map, its key waiting for a value (_NotPlain: none)
+    while True:
+        e = get()
+        kind = type(e)
+        if kind is ev.ScalarEvent:
+            if e.tag is not None or e.anchor is not None:
+                raise _NotPlain
+            value = _plain_scalar(e.value) if e.implicit[0] else e.value
+        elif kind is ev.MappingStartEvent or kind is ev.SequenceStartEvent:
+            if e.tag is not None or e.anchor is not None or (stack and type(stack[-1]) is dict
+                                                              and keys[-1] is _NotPlain):
+                # tagged, anchored, or a map or list as a key
+                raise _NotPlain
+            value = {} if kind is ev.MappingStartEvent else []
+        elif kind is ev.MappingEndEvent or kind is ev.SequenceEndEvent:
+            stack.pop()
+            keys.pop()
+            if stack:
+                continue
+            break
+        else:  # an alias (or anything unforeseen)
+            raise _NotPlain
+        if not stack:
+            root = value
+        elif type(stack[-1]) is list:
+            stack[-1].append(value)
+        elif keys[-1] is _NotPlain:
+            keys[-1] = value
+        else:
+            table, key = stack[-1], keys[-1]
+            if key in table:  # a repeated key: the loader says where (an unhashable one raises TypeError)
+                raise _NotPlain
+            table[key] = value
+            keys[-1] = _NotPlain
+        if kind is not ev.ScalarEvent:
+            stack.append(value)
+            keys.append(_NotPlain)
+        elif not stack:
+            break
+    if type(get()) is not ev.DocumentEndEvent or type(get()) is not ev.StreamEndEvent:
+        raise _NotPlain
+    return root
+
+
+def _yaml(text: str, source: str) -> Any:
+    """YAML by the safe loader's rules: the event builder where libyaml is installed and the text has no
+    alias (no ``*``), else the loader that counts aliases; a repeated key is an error in both, and so is a
+    value its tag cannot take (``!!int 0_8``, ``!!float`` of nothing, the date 2001-13-45)."""
+    fast = _FastLoader is not None and "*" not in text
+    try:
+        if fast:
+            try:
+                return _yaml_plain(text)
+            except (_NotPlain, TypeError):
+                pass
+        loader = (_FastLoader if fast else _UniqueKeyLoader)(text)  # safe loader subclasses
+        try:
+            data = loader.get_single_data()
+        finally:
+            loader.dispose()
+    except (ValueError, IndexError, ArithmeticError) as err:  # PyYAML's scalar constructors let these through
+        raise MapFileError(f"{source}: not valid YAML: a value does not read as its tag says: {err or 'empty'}"
+                           ) from None
+    if not fast and loader.aliases:
+        _check_shape(data, text, source)
+    return data
 
 
 #: how deeply a map document may nest (a map is four levels deep: map, edges, edge, points, point)
@@ -130,14 +244,7 @@ def parse_text(text: str, kind: str, source: str) -> Any:
         if kind == "toml":
             data = _toml(text)
         elif kind == "yaml":
-            fast = _FastLoader is not None and "*" not in text
-            loader = (_FastLoader if fast else _UniqueKeyLoader)(text)  # safe loader subclasses
-            try:
-                data = loader.get_single_data()
-            finally:
-                loader.dispose()
-            if not fast and loader.aliases:
-                _check_shape(data, text, source)
+            data = _yaml(text, source)
         else:
             data = json.loads(text, object_pairs_hook=lambda pairs: _unique_pairs(pairs, source))
     except RecursionError:

@@ -13,14 +13,19 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 from ..errors import shown
+from .bulk import BULK_ITEMS, RUN, edges_in_bulk, nodes_in_bulk
 from .checks import (END_TOLERANCE_M, MAX_COORDINATE_M, MAX_DIFFICULTY, MAX_TURN_AT_CONTROL_POINT_DEG, MAX_WEIGHT,
                      MIN_STEP_M, Collector, Keys, Problem, check_track_shape, extra_table, fmt_point, is_table, number,
                      points)
+from .columns import EdgeColumns, NodeColumns
 
 __all__ = [
     "Problem",
     "check_map_data",
+    "check_map_columns",
     "END_TOLERANCE_M",
     "MAX_TURN_AT_CONTROL_POINT_DEG",
     "MAX_DIFFICULTY",
@@ -45,31 +50,80 @@ def check_map_data(data: Any, source: str) -> tuple[list[Problem], dict[str, Any
     Returns every problem found and, when there is no error, the normalised data
     (weights computed from ``difficulty`` where given, points as float pairs).
     """
+    problems, checked = check_map_columns(data, source)
+    if checked is None:
+        return problems, None
+    out, nodes, edges = checked
+    return problems, out | {"nodes": nodes.as_dicts(), "edges": edges.as_dicts()}
+
+
+def check_map_columns(data: Any, source: str
+                      ) -> tuple[list[Problem], tuple[dict[str, Any], NodeColumns, EdgeColumns] | None]:
+    """:func:`check_map_data` with the normalised items in columns: every problem and, when there is no
+    error, (the map's own normalised keys, its nodes, its edges)."""
     c = Collector(source)
     if not is_table(data):
         c.error("map", f"must be a table of name, nodes and edges [got {type(data).__name__}]")
         return c.problems, None
     out = _check_header(c, data)
     out["corrections"] = _check_corrections(c, data.get("corrections", []))
-    positions = _check_nodes(c, data.get("nodes"), out["nodes"])
+    nodes = _check_nodes(c, data.get("nodes"))
     edges_raw = data.get("edges")
     if not isinstance(edges_raw, list):
         c.error("map", "needs a list 'edges'")
         edges_raw = []
-    seen_edges: set[str] = set()
-    used_nodes: set[str] = set()
-    for k, edge in enumerate(edges_raw, start=1):
-        checked = _plain_edge(edge, positions, seen_edges, used_nodes)
-        if checked is None:  # not the plain case: every check, with its messages
-            checked = _check_edge(c, k, edge, positions, seen_edges, used_nodes)
-        if checked is not None:
-            out["edges"].append(checked)
-    for nname in positions:
-        if nname not in used_nodes:
-            c.warning(f"node {nname!r}", "no edge reaches this node")
+    edges = _check_edges(c, edges_raw, nodes)
+    used = np.zeros(len(nodes.names) + 1, dtype=bool)  # by node row; the last stands for "no such node"
+    for rows in edges.node_rows():
+        used[rows] = True
+    for row in np.flatnonzero(~used[:-1]).tolist():
+        c.warning(f"node {nodes.names[row]!r}", "no edge reaches this node")
     if any(p.severity == "error" for p in c.problems):
         return c.problems, None
-    return c.problems, out
+    return c.problems, (out, nodes, edges)
+
+
+def _check_nodes(c: Collector, nodes_raw: Any) -> NodeColumns:
+    """The node list, normalised (a node whose coordinates are wrong is recorded without them)."""
+    if not isinstance(nodes_raw, list) or not nodes_raw:
+        c.error("map", "needs a non-empty list 'nodes'")
+        nodes_raw = []
+    bulk, before = len(nodes_raw) > BULK_ITEMS, len(c.problems)
+    while True:
+        nodes = NodeColumns(len(nodes_raw))
+        for first in range(0, len(nodes_raw), RUN):
+            run = nodes_raw[first:first + RUN]
+            if bulk and nodes_in_bulk(run, nodes):
+                continue
+            for k, node in enumerate(run, start=first + 1):
+                if not _plain_node(node, nodes):
+                    _check_node(c, k, node, nodes)
+        if len(nodes.rows) == len(nodes):  # no name twice: every run taken at once was plain
+            return nodes.done()
+        del c.problems[before:]  # a run repeated a name: read again, item by item
+        bulk = False
+
+
+def _check_edges(c: Collector, edges_raw: list[Any], nodes: NodeColumns) -> EdgeColumns:
+    """Every edge, a run of plain ones at once where it can be (:mod:`.bulk`), normalised."""
+    bulk, before = len(edges_raw) > BULK_ITEMS, len(c.problems)
+    xy_nodes = nodes.coordinates() if bulk else None
+    while True:
+        edges, seen_edges, known = EdgeColumns(len(edges_raw)), set(), 0
+        for first in range(0, len(edges_raw), RUN):
+            run = edges_raw[first:first + RUN]
+            if xy_nodes is not None and edges_in_bulk(run, nodes, xy_nodes, edges):
+                continue
+            seen_edges.update(edges.ids[known:len(edges)])  # the ids the runs taken at once recorded
+            for k, edge in enumerate(run, start=first + 1):
+                if not _plain_edge(edge, nodes, seen_edges, edges):  # every check, with its messages
+                    _check_edge(c, k, edge, nodes, seen_edges, edges)
+            known = len(edges)
+        edges.done()
+        if xy_nodes is None or edges.distinct_ids():
+            return edges
+        del c.problems[before:]  # a run repeated an id: read again, item by item
+        xy_nodes = None
 
 
 def _check_header(c: Collector, data: Mapping[str, Any]) -> dict[str, Any]:
@@ -112,32 +166,22 @@ def _check_corrections(c: Collector, corrections: Any) -> list[dict[str, Any]]:
     return out
 
 
-def _check_nodes(c: Collector, nodes_raw: Any, out: list[dict[str, Any]]) -> dict[str, tuple[float, float] | None]:
-    """The node list; appends the normalised nodes to ``out`` and returns each name's position
-    (``None`` where a coordinate is wrong)."""
-    if not isinstance(nodes_raw, list) or not nodes_raw:
-        c.error("map", "needs a non-empty list 'nodes'")
-        nodes_raw = []
-    positions: dict[str, tuple[float, float] | None] = {}
-    for k, node in enumerate(nodes_raw, start=1):
-        if _plain_node(node, positions, out):
-            continue
-        if not is_table(node):
-            c.error(f"node #{k}", f"must be a table with name, x, y [got {shown(node)}]")
-            continue
-        nname = node.get("name")
-        item = f"node {nname!r}" if isinstance(nname, str) else f"node #{k}"
-        c.unknown_keys(item, node, _NODE_KEYS)
-        if not isinstance(nname, str) or not nname:
-            c.error(item, f"needs a non-empty text 'name' [got {shown(nname)}]")
-            continue
-        x, y = number(c, item, node, "x"), number(c, item, node, "y")
-        if nname in positions:
-            c.error(item, f"duplicate node name {nname!r} (node #{k})")
-            continue
-        positions[nname] = (x, y) if x is not None and y is not None else None
-        out.append({"name": nname, "x": x, "y": y, "extra": extra_table(c, item, node)})
-    return positions
+def _check_node(c: Collector, k: int, node: Any, nodes: NodeColumns) -> None:
+    """Node #``k``, every check with its messages; recorded unless it has no usable name."""
+    if not is_table(node):
+        c.error(f"node #{k}", f"must be a table with name, x, y [got {shown(node)}]")
+        return
+    nname = node.get("name")
+    item = f"node {nname!r}" if isinstance(nname, str) else f"node #{k}"
+    c.unknown_keys(item, node, _NODE_KEYS)
+    if not isinstance(nname, str) or not nname:
+        c.error(item, f"needs a non-empty text 'name' [got {shown(nname)}]")
+        return
+    x, y = number(c, item, node, "x"), number(c, item, node, "y")
+    if nname in nodes.rows:
+        c.error(item, f"duplicate node name {nname!r} (node #{k})")
+        return
+    nodes.add(nname, x, y, extra_table(c, item, node))
 
 
 # The plain cases, decided in one expression each: a node {name, x, y} and an edge {id, start, end,
@@ -153,41 +197,37 @@ _PLAIN_EDGE_POINTS = _PLAIN_EDGE | {"points"}  # as topotrack writes a straight 
 _NUMBER_TYPES = (float, int)  # exactly: bool and other int subclasses take the full checks
 
 
-def _plain_node(node: Any, positions: dict[str, tuple[float, float] | None], out: list[dict[str, Any]]) -> bool:
+def _plain_node(node: Any, nodes: NodeColumns) -> bool:
     """A plain node, valid: record it and return True (nothing to say); otherwise False, untouched."""
     if type(node) is not dict or node.keys() != _PLAIN_NODE:
         return False
     name, x, y = node["name"], node["x"], node["y"]
-    if (type(name) is not str or not name or name in positions or type(x) not in _NUMBER_TYPES
+    if (type(name) is not str or not name or name in nodes.rows or type(x) not in _NUMBER_TYPES
             or type(y) not in _NUMBER_TYPES or not (-MAX_COORDINATE_M <= x <= MAX_COORDINATE_M)
             or not (-MAX_COORDINATE_M <= y <= MAX_COORDINATE_M)):
         return False  # (a NaN fails the range test: comparisons with it are false)
-    positions[name] = (float(x), float(y))
-    out.append({"name": name, "x": float(x), "y": float(y), "extra": {}})
+    nodes.add(name, float(x), float(y), {})
     return True
 
 
-def _plain_edge(edge: Any, positions: dict[str, tuple[float, float] | None], seen_edges: set[str],
-                used_nodes: set[str]) -> dict[str, Any] | None:
-    """A plain edge, valid (its track the straight line between two distinct node positions): its
-    normalised form; otherwise ``None``, nothing recorded."""
+def _plain_edge(edge: Any, nodes: NodeColumns, seen_edges: set[str], edges: EdgeColumns) -> bool:
+    """A plain edge, valid (its track the straight line between two distinct node positions): record it
+    and return True; otherwise False, nothing recorded."""
     if type(edge) is not dict or (edge.keys() != _PLAIN_EDGE and edge.keys() != _PLAIN_EDGE_POINTS):
-        return None
+        return False
     eid, a, b, wf, wb = edge["id"], edge["start"], edge["end"], edge["forward_weight"], edge["backward_weight"]
     if (type(eid) is not str or not eid or eid in seen_edges or type(wf) not in _NUMBER_TYPES
             or type(wb) not in _NUMBER_TYPES or not (0 <= wf <= MAX_WEIGHT) or not (0 <= wb <= MAX_WEIGHT)):
-        return None
-    p_a, p_b = positions.get(a) if type(a) is str else None, positions.get(b) if type(b) is str else None
+        return False
+    p_a, p_b = nodes.position(a) if type(a) is str else None, nodes.position(b) if type(b) is str else None
     if p_a is None or p_b is None:
-        return None
+        return False
     track = (p_a, p_b) if "points" not in edge else _two_points(edge["points"], p_a, p_b)
     if track is None or math.dist(*track) < MIN_STEP_M:
-        return None
+        return False
     seen_edges.add(eid)
-    used_nodes.add(a)
-    used_nodes.add(b)
-    return {"id": eid, "start": a, "end": b, "forward_weight": float(wf), "backward_weight": float(wb),
-            "points": list(track), "extra": {}}
+    edges.add(eid, a, b, float(wf), float(wb), list(track), {}, nodes)
+    return True
 
 
 def _two_points(raw: Any, p_a: tuple[float, float], p_b: tuple[float, float]
@@ -208,8 +248,8 @@ def _two_points(raw: Any, p_a: tuple[float, float], p_b: tuple[float, float]
     return out[0], out[1]
 
 
-def _edge_ends(c: Collector, item: str, edge: Mapping[str, Any], positions: dict[str, tuple[float, float] | None],
-               used_nodes: set[str]) -> list[tuple[float, float] | None]:
+def _edge_ends(c: Collector, item: str, edge: Mapping[str, Any], nodes: NodeColumns
+               ) -> list[tuple[float, float] | None]:
     """The positions of an edge's start and end nodes (``None`` where unknown, with close names suggested)."""
     ends: list[tuple[float, float] | None] = []
     for key in ("start", "end"):
@@ -217,14 +257,13 @@ def _edge_ends(c: Collector, item: str, edge: Mapping[str, Any], positions: dict
         if not isinstance(nref, str):
             c.error(item, f"needs a node name {key!r} [got {shown(nref)}]")
             ends.append(None)
-        elif nref not in positions:
-            close = difflib.get_close_matches(nref, list(positions), n=3, cutoff=0.5)
+        elif nref not in nodes.rows:
+            close = difflib.get_close_matches(nref, list(nodes.rows), n=3, cutoff=0.5)
             hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
             c.error(item, f"{key} node {nref!r} is not in the node list{hint}")
             ends.append(None)
         else:
-            used_nodes.add(nref)
-            ends.append(positions[nref])
+            ends.append(nodes.position(nref))
     return ends
 
 
@@ -288,28 +327,27 @@ def _edge_points(c: Collector, item: str, edge: Mapping[str, Any], p_start: tupl
     return pts
 
 
-def _check_edge(c: Collector, k: int, edge: Any, positions: dict[str, tuple[float, float] | None],
-                seen_edges: set[str], used_nodes: set[str]) -> dict[str, Any] | None:
-    """Edge #``k``, normalised (``None`` if it cannot be read at all)."""
+def _check_edge(c: Collector, k: int, edge: Any, nodes: NodeColumns, seen_edges: set[str], edges: EdgeColumns
+                ) -> None:
+    """Edge #``k``, every check with its messages; recorded unless it cannot be read at all."""
     if not is_table(edge):
         c.error(f"edge #{k}", f"must be a table [got {shown(edge)}]")
-        return None
+        return
     eid = edge.get("id")
     item = f"edge {eid}" if isinstance(eid, str) and eid else f"edge #{k}"
     c.unknown_keys(item, edge, _EDGE_KEYS)
     if not isinstance(eid, str) or not eid:
         c.error(item, f"needs a non-empty text 'id' [got {shown(eid)}]")
-        return None
+        return
     if eid in seen_edges:
         c.error(item, f"duplicate edge id {eid!r} (edge #{k})")
-        return None
+        return
     seen_edges.add(eid)
-    p_start, p_end = _edge_ends(c, item, edge, positions, used_nodes)
+    p_start, p_end = _edge_ends(c, item, edge, nodes)
     one_way = edge.get("one_way", False)
     if not isinstance(one_way, bool):
         c.error(item, f"one_way must be true or false [got {shown(one_way)}]")
         one_way = False
     wf, wb = _edge_weights(c, item, edge, p_start, p_end, one_way)
     pts = _edge_points(c, item, edge, p_start, p_end)
-    return {"id": eid, "start": edge.get("start"), "end": edge.get("end"), "forward_weight": wf,
-            "backward_weight": wb, "points": pts, "extra": extra_table(c, item, edge)}
+    edges.add(eid, edge.get("start"), edge.get("end"), wf, wb, pts, extra_table(c, item, edge), nodes)

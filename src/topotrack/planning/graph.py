@@ -28,11 +28,9 @@ class Graph:
     """The CSR adjacency of a map (arrays for the compiled engine, lists for the interpreted one)."""
 
     def __init__(self, m: TopoMap):
-        self.names = [n.name for n in m.nodes]
-        index = {n: i for i, n in enumerate(self.names)}
+        self.names = list(m.nodes.names)
         adj: list[list[tuple[int, int]]] = [[] for _ in self.names]
-        for k, e in enumerate(m.edges):
-            a, b = index[e.start], index[e.end]
+        for k, (a, b) in enumerate(zip(*(rows.tolist() for rows in m.edge_rows))):
             adj[a].append((b, 2 * k))
             adj[b].append((a, 2 * k + 1))
         flat = [entry for row in adj for entry in row]
@@ -40,7 +38,7 @@ class Graph:
         self.nbr = np.array([v for v, _ in flat], dtype=np.int64)
         self.code = np.array([c for _, c in flat], dtype=np.int64)
         self.lists = (self.indptr.tolist(), self.nbr.tolist(), self.code.tolist())
-        self.weight = self.entry_weights([(e.forward_weight, e.backward_weight) for e in m.edges])
+        self.weight = self.entry_weights(list(zip(m.edges.forward, m.edges.backward)))
 
     def entry_weights(self, pairs: list[tuple[float | None, float | None]]) -> np.ndarray:
         """Per CSR entry, its weight from per-edge (forward, backward) pairs (−1: closed)."""
@@ -66,7 +64,7 @@ def blocked_set(m: TopoMap, blocked: Iterable[str]) -> frozenset[str]:
     out = frozenset(blocked)
     for b in out:
         if not m.has_edge(b):
-            raise UnknownEdgeError(m.name, b, [e.id for e in m.edges])
+            raise UnknownEdgeError(m.name, b, m.edges.ids)
     return out
 
 
@@ -74,12 +72,13 @@ def edge_weights(m: TopoMap, weight: WeightFunction | None, blocked: frozenset[s
                  ) -> list[tuple[float | None, float | None]]:
     """Per edge, its (forward, backward) cost for a query: the map's or ``weight``'s, ``None`` for a
     closed, hidden or blocked direction. A direction the map closes stays closed."""
+    if weight is None:
+        t = m.edges
+        return [(None, None) if eid in blocked else (f, b) for eid, f, b in zip(t.ids, t.forward, t.backward)]
     out: list[tuple[float | None, float | None]] = []
     for e in m.edges:
         if e.id in blocked:
             out.append((None, None))
-        elif weight is None:
-            out.append((e.forward_weight, e.backward_weight))
         else:
             pair = []
             for rev in (False, True):

@@ -30,21 +30,18 @@ class SparseMap:
     def __init__(self, m: TopoMap, weight: WeightFunction | None, blocked: frozenset[str]):
         from scipy.sparse import csr_matrix
 
-        index = m._node_index
         n = len(m.nodes)
         edges = m.edges
         count = len(edges)
         # int32 indices, as csgraph uses them (int64 ones would be copied on every query)
         itype = np.int32 if max(n, count) < 2**31 - 1 else np.int64
-        a = np.fromiter((index[e.start] for e in edges), dtype=itype, count=count)
-        b = np.fromiter((index[e.end] for e in edges), dtype=itype, count=count)
+        a, b = (rows.astype(itype) for rows in m.edge_rows)
         if weight is None:
-            nan = math.nan
-            wf = np.fromiter((nan if e.forward_weight is None else e.forward_weight for e in edges), float, count)
-            wb = np.fromiter((nan if e.backward_weight is None else e.backward_weight for e in edges), float, count)
+            wf = np.array(edges.forward, dtype=float)  # None (a closed direction) becomes NaN
+            wb = np.array(edges.backward, dtype=float)
             if blocked:
-                hide = np.fromiter((e.id in blocked for e in edges), dtype=np.bool_, count=count)
-                wf[hide] = wb[hide] = nan
+                hide = [m._edge_index[eid] for eid in blocked]
+                wf[hide] = wb[hide] = math.nan
         else:
             pairs = edge_weights(m, weight, blocked)
             wf = np.array([math.nan if f is None else f for f, _ in pairs], dtype=float)

@@ -104,7 +104,7 @@ class Route:
 def _route_edges(m: TopoMap) -> list[RouteEdge]:
     """Every directed edge of the map by its code 2 × edge index + reversed (made once: a frozen
     dataclass costs a microsecond to build, and routes are made of many)."""
-    return cached_on(m, "route_edges", lambda mm: [RouteEdge(e.id, rev) for e in mm.edges for rev in (False, True)])
+    return cached_on(m, "route_edges", lambda mm: [RouteEdge(eid, rev) for eid in mm.edges.ids for rev in (False, True)])
 
 
 def _rule(tie_break: str) -> int:
@@ -189,13 +189,13 @@ def plan_route(
         k = (path.shape[0] + 1) // 2
         p = path.tolist()
         nodes, codes = p[:k], p[k:]
-    mn, me = m.nodes, m.edges
-    if len(mn) > large.LARGE_MAP_NODES:  # a large map's edges are not all made up front, only the route's
-        edges = tuple([RouteEdge(me[c >> 1].id, bool(c & 1)) for c in codes])
+    names, ids = m.nodes.names, m.edges.ids
+    if len(names) > large.LARGE_MAP_NODES:  # a large map's route edges are made for the route only
+        edges = tuple([RouteEdge(ids[c >> 1], bool(c & 1)) for c in codes])
     else:
         redges = _route_edges(m)
         edges = tuple([redges[c] for c in codes])
-    return Route(m.name, tuple([mn[i].name for i in nodes]), edges, float(cost), blocked=tuple(sorted(blocked_ids)))
+    return Route(m.name, tuple([names[i] for i in nodes]), edges, float(cost), blocked=tuple(sorted(blocked_ids)))
 
 
 def shortest_costs(

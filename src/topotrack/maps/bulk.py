@@ -1,0 +1,128 @@
+"""The map checks for a run of plain items at once, in columns (what a large map is made of).
+
+A run of nodes ``{name, x, y}`` or of edges ``{id, start, end, forward_weight, backward_weight}``
+(or with ``points`` = two [x, y] points, as :func:`~topotrack.maps.save_map` writes a straight
+edge) is checked with a few passes at C speed and numpy: types, ranges, distinct names, known
+nodes, ends within tolerance. A run that passes is exactly a run of items each of which the
+per-item checks of :mod:`.validate` would accept without a word, so it is recorded at once; a run
+with anything else in it — one odd item is enough — is left untouched, to be checked item by item,
+which alone writes messages. So the messages, and the map, are the same either way.
+"""
+
+from __future__ import annotations
+
+from itertools import chain
+from operator import itemgetter
+from typing import Any
+
+import numpy as np
+
+from .checks import END_TOLERANCE_M, MAX_COORDINATE_M, MAX_WEIGHT, MIN_STEP_M
+from .columns import EdgeColumns, NodeColumns
+
+__all__ = ["BULK_ITEMS", "RUN", "nodes_in_bulk", "edges_in_bulk"]
+
+#: Items checked together: long enough that a pass costs little per item, short enough that one odd
+#: item sends only a few thousand others through the per-item checks.
+RUN = 4096
+#: Lists this short are checked item by item only (the runs would save nothing).
+BULK_ITEMS = 4096
+
+_NODE = tuple(map(itemgetter, ("name", "x", "y")))
+_EDGE = tuple(map(itemgetter, ("id", "start", "end", "forward_weight", "backward_weight")))
+_POINTS = itemgetter("points")
+_NUMBERS = frozenset((float, int))  # exactly: bool and other int subclasses take the per-item checks
+#: A distance this close to a limit is decided by the per-item checks' own arithmetic (math.dist),
+#: not numpy's: relative to the limit, far above both's rounding error.
+_MARGIN = 1e-9
+
+
+def _of_type(values: list[Any], kind: type) -> bool:
+    return set(map(type, values)) == {kind}
+
+
+def _numbers(values: list[Any], low: float, high: float) -> list[float] | None:
+    """``values`` as floats if each is a float or int in [low, high] (NaN is not); else ``None``."""
+    kinds = set(map(type, values))
+    if not kinds <= _NUMBERS:
+        return None
+    try:
+        a = np.array(values, dtype=float)
+    except OverflowError:  # an integer beyond float range
+        return None
+    if not ((a >= low) & (a <= high)).all():
+        return None
+    return values if kinds == {float} else [float(v) for v in values]
+
+
+def nodes_in_bulk(run: list[Any], nodes: NodeColumns) -> bool:
+    """Record ``run`` if it is all plain, valid nodes (True); else False, untouched. Whether their names are
+    new and distinct is the caller's to check, once for all runs (``nodes.rows`` holds each name once)."""
+    if not _of_type(run, dict) or set(map(len, run)) != {3}:
+        return False
+    try:
+        names, xs, ys = (list(map(get, run)) for get in _NODE)
+    except KeyError:  # three keys, not these three
+        return False
+    if not _of_type(names, str) or not all(names):
+        return False
+    x = _numbers(xs, -MAX_COORDINATE_M, MAX_COORDINATE_M)
+    y = _numbers(ys, -MAX_COORDINATE_M, MAX_COORDINATE_M)
+    if x is None or y is None:
+        return False
+    nodes.extend(names, x, y)
+    return True
+
+
+def _clear_of(d: np.ndarray, limit: float, below: bool) -> bool:
+    """Every distance in ``d`` on its side of ``limit`` (≤ it if ``below``, else ≥), none too close to call
+    (and none NaN, as from a node whose coordinates are wrong)."""
+    if below:
+        return bool((d <= limit * (1 - _MARGIN)).all())
+    return bool((d >= limit * (1 + _MARGIN)).all())
+
+
+def _two_points(raw: list[Any]) -> np.ndarray | None:
+    """Tracks of two [x, y] points each, as an (E, 2, 2) array [m]; ``None`` unless every one is that."""
+    if not _of_type(raw, list) or set(map(len, raw)) != {2}:
+        return None
+    pts = list(chain.from_iterable(raw))
+    if not set(map(type, pts)) <= {list, tuple} or set(map(len, pts)) != {2}:
+        return None
+    vals = _numbers(list(chain.from_iterable(pts)), -MAX_COORDINATE_M, MAX_COORDINATE_M)
+    return None if vals is None else np.array(vals, dtype=float).reshape(-1, 2, 2)
+
+
+def edges_in_bulk(run: list[Any], nodes: NodeColumns, xy_nodes: np.ndarray, edges: EdgeColumns) -> bool:
+    """Record ``run`` if it is all plain, valid edges between known nodes (True); else False, untouched.
+    ``xy_nodes`` (n, 2) are the nodes' coordinates by row [m] (NaN where wrong). Whether the ids are
+    new and distinct is the caller's to check, once for all runs."""
+    if not _of_type(run, dict):
+        return False
+    sizes = set(map(len, run))
+    if sizes != {5} and sizes != {6}:
+        return False
+    try:
+        ids, starts, ends, wf, wb = (list(map(get, run)) for get in _EDGE)
+        raw = list(map(_POINTS, run)) if sizes == {6} else None
+    except KeyError:
+        return False
+    if not _of_type(ids, str) or not all(ids) or not _of_type(starts, str) or not _of_type(ends, str):
+        return False
+    forward, backward = _numbers(wf, 0.0, MAX_WEIGHT), _numbers(wb, 0.0, MAX_WEIGHT)
+    rows_a, rows_b = list(map(nodes.rows.get, starts)), list(map(nodes.rows.get, ends))
+    if forward is None or backward is None or None in rows_a or None in rows_b:
+        return False
+    rows = np.array((rows_a, rows_b), dtype=np.int64)
+    ends_xy = np.stack((xy_nodes[rows[0]], xy_nodes[rows[1]]), axis=1)  # (E, 2 ends, 2 coordinates)
+    if raw is None:
+        track = ends_xy
+    else:
+        track = _two_points(raw)
+        if track is None or not _clear_of(np.hypot(*np.moveaxis(track - ends_xy, 2, 0)).ravel(),
+                                          END_TOLERANCE_M, below=True):
+            return False
+    if not _clear_of(np.hypot(*(track[:, 1] - track[:, 0]).T), MIN_STEP_M, below=False):
+        return False
+    edges.extend(ids, starts, ends, forward, backward, track.reshape(-1, 2), rows)
+    return True
