@@ -79,7 +79,7 @@ SPOILS = {
     "none": lambda d: None,
     "points": lambda d: None,
     "an extra table": lambda d: d["nodes"][3000].update(extra={"k": 1}),
-    "a name twice across runs": lambda d: d["nodes"][4500].update(name="n0_5"),
+    "a name twice": lambda d: d["nodes"][4500].update(name="n0_5"),
     "an id twice across runs": lambda d: d["edges"][9000].update(id="E17"),
     "an unknown node": lambda d: d["edges"][6000].update(end="n9_x"),
     "an isolated node": lambda d: d["nodes"].append({"name": "alone", "x": -5.0, "y": -5.0}),
@@ -91,7 +91,7 @@ SPOILS = {
 
 @pytest.mark.parametrize("spoil", SPOILS)
 def test_runs_at_once_give_the_item_by_item_map_and_messages(spoil):
-    data = _grid(70, points=spoil == "points")  # 4 900 nodes, 9 660 edges: three runs of nodes, more of edges
+    data = _grid(70, points=spoil == "points")  # 4 900 nodes in one run, 9 660 edges in two
     SPOILS[spoil](data)
     fast, ok_fast, norm_fast = _problems(data, bulk=True)
     slow, ok_slow, norm_slow = _problems(data, bulk=False)

@@ -186,14 +186,14 @@ def _plain_looking_maps(draw):
 def test_plain_fast_path_is_the_full_checks(data):
     """The plain-item path and the runs checked at once (here in runs of 1 to 3 items, from any length
     on) give exactly the problems and the normalised map of the full per-item checks."""
-    from topotrack.maps import validate
+    from topotrack.maps import bulk, validate
 
     full = _checked(data, plain=False, run=None)
     for run in (1, 2, 3):
         fast = _checked(data, plain=True, run=run)
         assert [str(p) for p in fast[0]] == [str(p) for p in full[0]]
         assert repr(fast[1]) == repr(full[1])  # the same values, of the same types
-    assert validate.RUN == 4096  # restored
+    assert validate.RUN == bulk.RUN  # restored
 
 
 def _checked(data, plain: bool, run: int | None):

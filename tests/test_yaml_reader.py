@@ -2,7 +2,6 @@
 safe loader with the repeated-key rule does: the same data, of the same types, or the same error."""
 
 import pytest
-import yaml
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 

@@ -22,9 +22,11 @@ from .columns import EdgeColumns, NodeColumns
 
 __all__ = ["BULK_ITEMS", "RUN", "nodes_in_bulk", "edges_in_bulk"]
 
-#: Items checked together: long enough that a pass costs little per item, short enough that one odd
-#: item sends only a few thousand others through the per-item checks.
-RUN = 4096
+#: Items checked together: long enough that a pass costs little per item, short enough that the run stays
+#: in the cache through its dozen passes and that one odd item sends only a few thousand others through
+#: the per-item checks (a 1 M-node grid with its points, as data, best of three: 4.71 s in runs of 4 096, 4.63 s in
+#: runs of 8 192, 4.77 s in runs of 16 384).
+RUN = 8192
 #: Lists this short are checked item by item only (the runs would save nothing).
 BULK_ITEMS = 4096
 

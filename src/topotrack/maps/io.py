@@ -25,7 +25,7 @@ import yaml
 from ..errors import MapFileError, MapValidationError, MapWarning
 from .model import Correction, TopoMap
 from .parse import parse_text as _parse
-from .validate import Problem, check_map_columns, check_map_data
+from .validate import Problem, check_map_columns
 
 __all__ = [
     "load_map",
@@ -120,7 +120,7 @@ def _check_parsed(kind: str, data: Any, source: str) -> list[Problem]:
             data = geojson_to_dict(data, source, notes)
         except MapValidationError as err:
             return notes + list(err.problems)
-    problems, _ = check_map_data(data, source)
+    problems, _ = check_map_columns(data, source)
     return notes + problems
 
 

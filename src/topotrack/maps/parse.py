@@ -77,11 +77,14 @@ _SAFE = yaml.constructor.SafeConstructor()
 def _plain_scalar(text: str) -> Any:
     """A plain (unquoted, untagged) scalar as PyYAML's safe loader reads it: its implicit resolvers for the
     first character, in their order, then its constructor for the tag they give."""
+    resolvers = _UniqueKeyLoader.yaml_implicit_resolvers.get(text[0] if text else "")
+    if not resolvers:  # no pattern starts with this character: text
+        return text
     if _PLAIN_FLOAT.match(text):
         return float(text)
     if _PLAIN_INT.match(text):
         return int(text)
-    for tag, pattern in _UniqueKeyLoader.yaml_implicit_resolvers.get(text[0] if text else "", ()):
+    for tag, pattern in resolvers:
         if pattern.match(text):
             if tag not in _SCALAR_TAGS:  # a merge key "<<" or "=": the loader's business
                 raise _NotPlain
@@ -103,13 +106,20 @@ def _yaml_plain(text: str) -> Any:
     root: Any = None
     stack: list[Any] = []  # the open maps and lists
     keys: list[Any] = []  # per open map, its key waiting for a value (_NotPlain: none)
+    known_keys: dict[str, Any] = {}  # plain keys read so far (a map file repeats a few thousand times over)
     while True:
         e = get()
         kind = type(e)
         if kind is ev.ScalarEvent:
             if e.tag is not None or e.anchor is not None:
                 raise _NotPlain
-            value = _plain_scalar(e.value) if e.implicit[0] else e.value
+            value = e.value
+            if e.implicit[0]:
+                if stack and keys[-1] is _NotPlain and type(stack[-1]) is dict:
+                    value = known_keys[value] if value in known_keys else known_keys.setdefault(
+                        value, _plain_scalar(value))
+                else:
+                    value = _plain_scalar(value)
         elif kind is ev.MappingStartEvent or kind is ev.SequenceStartEvent:
             if e.tag is not None or e.anchor is not None or (stack and type(stack[-1]) is dict
                                                               and keys[-1] is _NotPlain):
