@@ -36,7 +36,10 @@ def test_export_shape():
     assert bwd["properties"]["cost"] == m.edge("T6").backward_weight
     node_by_id = {f["properties"]["id"]: f["properties"]["metadata"]["name"] for f in pts}
     assert (node_by_id[fwd["properties"]["startid"]], node_by_id[fwd["properties"]["endid"]]) == ("G", "D")
-    json.loads(dumps_geojson(m))
+    text = dumps_geojson(m)
+    assert json.loads(text) == map_to_geojson(m)
+    feature_lines = [line for line in text.splitlines() if line.startswith('  {"type": "Feature"')]
+    assert len(feature_lines) == len(map_to_geojson(m)["features"])  # one feature per line
 
 
 def nav2_graph():

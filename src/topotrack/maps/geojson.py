@@ -110,8 +110,15 @@ def map_to_geojson(m: TopoMap) -> dict[str, Any]:
 
 
 def dumps_geojson(m: TopoMap) -> str:
-    """The map as Nav2 GeoJSON text."""
-    return json.dumps(map_to_geojson(m), indent=1, allow_nan=False) + "\n"
+    """The map as Nav2 GeoJSON text: the collection's own keys indented, then one feature per line (each
+    written by json's compiled encoder: an indented dump of a million-node map takes minutes in its
+    pure-Python one)."""
+    data = map_to_geojson(m)
+    features = data.pop("features")
+    head = json.dumps(data, indent=1, allow_nan=False)
+    lines = ",\n".join("  " + json.dumps(f, allow_nan=False) for f in features)
+    return f'{head[:-2]},\n "features": [\n{lines}\n ]\n}}\n'
+
 
 
 def _coords(geom: dict[str, Any]) -> list[Any] | None:
