@@ -20,7 +20,8 @@ import numpy as np
 from .checks import END_TOLERANCE_M, MAX_COORDINATE_M, MAX_WEIGHT, MIN_STEP_M
 from .columns import EdgeColumns, NodeColumns
 
-__all__ = ["BULK_ITEMS", "RUN", "nodes_in_bulk", "edges_in_bulk"]
+__all__ = ["BULK_ITEMS", "RUN", "PLAIN_NODE_KEYS", "PLAIN_EDGE_KEYS", "PLAIN_NUMBER_TYPES", "nodes_in_bulk",
+           "edges_in_bulk"]
 
 #: Items checked together: long enough that a pass costs little per item, short enough that the run stays
 #: in the cache through its dozen passes and that one odd item sends only a few thousand others through
@@ -30,10 +31,15 @@ RUN = 8192
 #: Lists this short are checked item by item only (the runs would save nothing).
 BULK_ITEMS = 4096
 
-_NODE = tuple(map(itemgetter, ("name", "x", "y")))
-_EDGE = tuple(map(itemgetter, ("id", "start", "end", "forward_weight", "backward_weight")))
+#: What a plain item is, here and in the per-item checks' plain path: exactly these keys (an edge may add
+#: ``points``), numbers of exactly these types (bool and other int subclasses take the full checks).
+PLAIN_NODE_KEYS = ("name", "x", "y")
+PLAIN_EDGE_KEYS = ("id", "start", "end", "forward_weight", "backward_weight")
+PLAIN_NUMBER_TYPES = frozenset((float, int))
+
+_NODE = tuple(map(itemgetter, PLAIN_NODE_KEYS))
+_EDGE = tuple(map(itemgetter, PLAIN_EDGE_KEYS))
 _POINTS = itemgetter("points")
-_NUMBERS = frozenset((float, int))  # exactly: bool and other int subclasses take the per-item checks
 #: A distance this close to a limit is decided by the per-item checks' own arithmetic (math.dist),
 #: not numpy's: relative to the limit, far above both's rounding error.
 _MARGIN = 1e-9
@@ -46,7 +52,7 @@ def _of_type(values: list[Any], kind: type) -> bool:
 def _numbers(values: list[Any], low: float, high: float) -> list[float] | None:
     """``values`` as floats if each is a float or int in [low, high] (NaN is not); else ``None``."""
     kinds = set(map(type, values))
-    if not kinds <= _NUMBERS:
+    if not kinds <= PLAIN_NUMBER_TYPES:
         return None
     try:
         a = np.array(values, dtype=float)
@@ -60,11 +66,11 @@ def _numbers(values: list[Any], low: float, high: float) -> list[float] | None:
 def nodes_in_bulk(run: list[Any], nodes: NodeColumns) -> bool:
     """Record ``run`` if it is all plain, valid nodes (True); else False, untouched. Whether their names are
     new and distinct is the caller's to check, once for all runs (``nodes.rows`` holds each name once)."""
-    if not _of_type(run, dict) or set(map(len, run)) != {3}:
+    if not _of_type(run, dict) or set(map(len, run)) != {len(PLAIN_NODE_KEYS)}:
         return False
     try:
         names, xs, ys = (list(map(get, run)) for get in _NODE)
-    except KeyError:  # three keys, not these three
+    except KeyError:  # as many keys, not these
         return False
     if not _of_type(names, str) or not all(names):
         return False
@@ -101,12 +107,12 @@ def edges_in_bulk(run: list[Any], nodes: NodeColumns, xy_nodes: np.ndarray, edge
     new and distinct is the caller's to check, once for all runs."""
     if not _of_type(run, dict):
         return False
-    sizes = set(map(len, run))
-    if sizes != {5} and sizes != {6}:
+    sizes, plain = set(map(len, run)), len(PLAIN_EDGE_KEYS)
+    if sizes != {plain} and sizes != {plain + 1}:  # without or with points
         return False
     try:
         ids, starts, ends, wf, wb = (list(map(get, run)) for get in _EDGE)
-        raw = list(map(_POINTS, run)) if sizes == {6} else None
+        raw = list(map(_POINTS, run)) if sizes == {plain + 1} else None
     except KeyError:
         return False
     if not _of_type(ids, str) or not all(ids) or not _of_type(starts, str) or not _of_type(ends, str):

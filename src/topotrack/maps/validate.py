@@ -16,7 +16,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import shown
-from .bulk import BULK_ITEMS, RUN, edges_in_bulk, nodes_in_bulk
+from .bulk import (BULK_ITEMS, PLAIN_EDGE_KEYS, PLAIN_NODE_KEYS, PLAIN_NUMBER_TYPES, RUN, edges_in_bulk,
+                   nodes_in_bulk)
 from .checks import (END_TOLERANCE_M, MAX_COORDINATE_M, MAX_DIFFICULTY, MAX_TURN_AT_CONTROL_POINT_DEG, MAX_WEIGHT,
                      MIN_STEP_M, Collector, Keys, Problem, check_track_shape, extra_table, fmt_point, is_table, number,
                      points)
@@ -189,12 +190,9 @@ def _check_node(c: Collector, k: int, node: Any, nodes: NodeColumns) -> None:
 # here; anything else (a key more or less, a wrong value) goes through the full checks, which alone
 # write messages. A large map is almost all plain items: this keeps its checks to a few dict and
 # type tests per item (the full path costs about ten function calls an item).
-_PLAIN_NODE = frozenset(("name", "x", "y"))
-_PLAIN_EDGE = frozenset(("id", "start", "end", "forward_weight", "backward_weight"))
+_PLAIN_NODE = frozenset(PLAIN_NODE_KEYS)
+_PLAIN_EDGE = frozenset(PLAIN_EDGE_KEYS)
 _PLAIN_EDGE_POINTS = _PLAIN_EDGE | {"points"}  # as topotrack writes a straight edge: its two end points
-
-
-_NUMBER_TYPES = (float, int)  # exactly: bool and other int subclasses take the full checks
 
 
 def _plain_node(node: Any, nodes: NodeColumns) -> bool:
@@ -202,8 +200,8 @@ def _plain_node(node: Any, nodes: NodeColumns) -> bool:
     if type(node) is not dict or node.keys() != _PLAIN_NODE:
         return False
     name, x, y = node["name"], node["x"], node["y"]
-    if (type(name) is not str or not name or name in nodes.rows or type(x) not in _NUMBER_TYPES
-            or type(y) not in _NUMBER_TYPES or not (-MAX_COORDINATE_M <= x <= MAX_COORDINATE_M)
+    if (type(name) is not str or not name or name in nodes.rows or type(x) not in PLAIN_NUMBER_TYPES
+            or type(y) not in PLAIN_NUMBER_TYPES or not (-MAX_COORDINATE_M <= x <= MAX_COORDINATE_M)
             or not (-MAX_COORDINATE_M <= y <= MAX_COORDINATE_M)):
         return False  # (a NaN fails the range test: comparisons with it are false)
     nodes.add(name, float(x), float(y), {})
@@ -216,8 +214,8 @@ def _plain_edge(edge: Any, nodes: NodeColumns, seen_edges: set[str], edges: Edge
     if type(edge) is not dict or (edge.keys() != _PLAIN_EDGE and edge.keys() != _PLAIN_EDGE_POINTS):
         return False
     eid, a, b, wf, wb = edge["id"], edge["start"], edge["end"], edge["forward_weight"], edge["backward_weight"]
-    if (type(eid) is not str or not eid or eid in seen_edges or type(wf) not in _NUMBER_TYPES
-            or type(wb) not in _NUMBER_TYPES or not (0 <= wf <= MAX_WEIGHT) or not (0 <= wb <= MAX_WEIGHT)):
+    if (type(eid) is not str or not eid or eid in seen_edges or type(wf) not in PLAIN_NUMBER_TYPES
+            or type(wb) not in PLAIN_NUMBER_TYPES or not (0 <= wf <= MAX_WEIGHT) or not (0 <= wb <= MAX_WEIGHT)):
         return False
     p_a, p_b = nodes.position(a) if type(a) is str else None, nodes.position(b) if type(b) is str else None
     if p_a is None or p_b is None:
@@ -237,8 +235,8 @@ def _two_points(raw: Any, p_a: tuple[float, float], p_b: tuple[float, float]
         return None
     out = []
     for p, node in zip(raw, (p_a, p_b)):
-        if (type(p) not in (list, tuple) or len(p) != 2 or type(p[0]) not in _NUMBER_TYPES
-                or type(p[1]) not in _NUMBER_TYPES or not (-MAX_COORDINATE_M <= p[0] <= MAX_COORDINATE_M)
+        if (type(p) not in (list, tuple) or len(p) != 2 or type(p[0]) not in PLAIN_NUMBER_TYPES
+                or type(p[1]) not in PLAIN_NUMBER_TYPES or not (-MAX_COORDINATE_M <= p[0] <= MAX_COORDINATE_M)
                 or not (-MAX_COORDINATE_M <= p[1] <= MAX_COORDINATE_M)):
             return None
         q = (float(p[0]), float(p[1]))
