@@ -120,7 +120,6 @@ def dumps_geojson(m: TopoMap) -> str:
     return f'{head[:-2]},\n "features": [\n{lines}\n ]\n}}\n'
 
 
-
 def _coords(geom: dict[str, Any]) -> list[Any] | None:
     """The coordinate list of a LineString, or of a MultiLineString (or a LineString nested like one)
     joined end to end."""

@@ -65,6 +65,9 @@ class _NotPlain(Exception):
     """The document has something :func:`_yaml_plain` leaves to PyYAML's own loader."""
 
 
+_NO_KEY = object()  # an open map's state between a value and its next key
+
+
 #: plain scalars PyYAML's safe loader reads as exactly ``float(text)`` or ``int(text)`` (a subset of its
 #: float and int patterns; the float one comes first in its resolver list, before int and timestamp)
 _PLAIN_FLOAT = re.compile(r"-?[0-9]+\.[0-9]*(?:[eE][-+][0-9]+)?\Z")
@@ -105,7 +108,7 @@ def _yaml_plain(text: str) -> Any:
         raise _NotPlain  # an empty stream, or not a document
     root: Any = None
     stack: list[Any] = []  # the open maps and lists
-    keys: list[Any] = []  # per open map, its key waiting for a value (_NotPlain: none)
+    keys: list[Any] = []  # per open map, its key waiting for a value (_NO_KEY: none; lists too)
     known_keys: dict[str, Any] = {}  # plain keys read so far (a map file repeats a few thousand times over)
     while True:
         e = get()
@@ -115,14 +118,15 @@ def _yaml_plain(text: str) -> Any:
                 raise _NotPlain
             value = e.value
             if e.implicit[0]:
-                if stack and keys[-1] is _NotPlain and type(stack[-1]) is dict:
-                    value = known_keys[value] if value in known_keys else known_keys.setdefault(
-                        value, _plain_scalar(value))
+                if stack and keys[-1] is _NO_KEY and type(stack[-1]) is dict:  # a key
+                    if value not in known_keys:
+                        known_keys[value] = _plain_scalar(value)
+                    value = known_keys[value]
                 else:
                     value = _plain_scalar(value)
         elif kind is ev.MappingStartEvent or kind is ev.SequenceStartEvent:
             if e.tag is not None or e.anchor is not None or (stack and type(stack[-1]) is dict
-                                                              and keys[-1] is _NotPlain):
+                                                              and keys[-1] is _NO_KEY):
                 # tagged, anchored, or a map or list as a key
                 raise _NotPlain
             value = {} if kind is ev.MappingStartEvent else []
@@ -138,17 +142,17 @@ def _yaml_plain(text: str) -> Any:
             root = value
         elif type(stack[-1]) is list:
             stack[-1].append(value)
-        elif keys[-1] is _NotPlain:
-            keys[-1] = value
+        elif keys[-1] is _NO_KEY:
+            keys[-1] = value  # a scalar: maps and lists as keys were refused above
         else:
             table, key = stack[-1], keys[-1]
-            if key in table:  # a repeated key: the loader says where (an unhashable one raises TypeError)
+            if key in table:  # a repeated key: the loader says where
                 raise _NotPlain
             table[key] = value
-            keys[-1] = _NotPlain
+            keys[-1] = _NO_KEY
         if kind is not ev.ScalarEvent:
             stack.append(value)
-            keys.append(_NotPlain)
+            keys.append(_NO_KEY)
         elif not stack:
             break
     if type(get()) is not ev.DocumentEndEvent or type(get()) is not ev.StreamEndEvent:
@@ -165,7 +169,7 @@ def _yaml(text: str, source: str) -> Any:
         if fast:
             try:
                 return _yaml_plain(text)
-            except (_NotPlain, TypeError):
+            except _NotPlain:
                 pass
         loader = (_FastLoader if fast else _UniqueKeyLoader)(text)  # safe loader subclasses
         try:
