@@ -24,7 +24,9 @@ __all__ = [
     "RouteMemoryError",
     "WaypointError",
     "FirmwareError",
+    "OutputError",
     "MapWarning",
+    "printable",
 ]
 
 
@@ -69,7 +71,7 @@ def _suggest(name: str, known: Iterable[str]) -> str:
         matches.remove(name.lower())
         matches.insert(0, name.lower())
     close = [by_lower[c] for c in matches]
-    return f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
+    return f"; did you mean {', '.join(shown(c) for c in close)}?" if close else ""
 
 
 class UnknownNodeError(TopotrackError, LookupError):
@@ -77,7 +79,7 @@ class UnknownNodeError(TopotrackError, LookupError):
 
     def __init__(self, map_name: str, node: str, known: Iterable[str]):
         self.node = node
-        super().__init__(f"map {map_name!r} has no node {node!r}{_suggest(node, known)}")
+        super().__init__(f"map {shown(map_name)} has no node {shown(node)}{_suggest(node, known)}")
 
     def __str__(self) -> str:  # LookupError would quote the whole message
         return str(self.args[0])
@@ -88,7 +90,7 @@ class UnknownEdgeError(TopotrackError, LookupError):
 
     def __init__(self, map_name: str, edge: str, known: Iterable[str]):
         self.edge = edge
-        super().__init__(f"map {map_name!r} has no edge {edge!r}{_suggest(edge, known)}")
+        super().__init__(f"map {shown(map_name)} has no edge {shown(edge)}{_suggest(edge, known)}")
 
     def __str__(self) -> str:
         return str(self.args[0])
@@ -102,8 +104,8 @@ class NoRouteError(TopotrackError, LookupError):
         self.start = start
         self.goal = goal
         self.blocked = tuple(sorted(blocked))
-        why = f" with edges {', '.join(self.blocked)} blocked" if self.blocked else ""
-        super().__init__(f"map {map_name!r}: no route from {start!r} to {goal!r}{why}")
+        why = f" with edges {', '.join(map(printable, self.blocked[:20]))} blocked" if self.blocked else ""
+        super().__init__(f"map {shown(map_name)}: no route from {shown(start)} to {shown(goal)}{why}")
 
     def __str__(self) -> str:
         return str(self.args[0])
@@ -121,6 +123,14 @@ class FirmwareError(TopotrackError, RuntimeError):
     """Firmware cannot be generated for a mission, or cannot be built or run (names the tool or the limit)."""
 
 
+class OutputError(TopotrackError, OSError):
+    """An output cannot be written as asked: its folder holds files topotrack did not write, two
+    outputs name one path, or the writing failed (the old file is then untouched)."""
+
+    def __str__(self) -> str:  # OSError would format (errno, strerror)
+        return str(self.args[0])
+
+
 class MapWarning(UserWarning):
     """A map is usable but something in it is probably not what the author meant."""
 
@@ -132,9 +142,53 @@ _SHOWN.maxlong = 40
 
 def shown(v: Any) -> str:
     """A value as an error message quotes it: its repr, cut short (a file can hold huge or deeply
-    nested values, e.g. a YAML alias bomb, whose full repr would not fit in memory).
+    nested values, e.g. a YAML alias bomb, whose full repr would not fit in memory); an integer too
+    long for Python to print (over 4 300 digits) by its length.
 
     >>> shown(10**100)
     '1000000000000000...0000000000000000'
+    >>> shown(10**5000)
+    'an integer of 5001 digits'
     """
-    return _SHOWN.repr(v)
+    if isinstance(v, int) and not isinstance(v, bool) and v.bit_length() > 14_000:
+        return f"an integer of {_digits(v)} digits"
+    try:
+        return _SHOWN.repr(v)
+    except ValueError:  # an integer over the int-to-str limit, nested in a list or table
+        return f"a value holding an integer too long to print ({type(v).__name__})"
+
+
+def _digits(v: int) -> int:
+    """The number of decimal digits of ``v`` (exact; ``str`` refuses past 4 300)."""
+    import math
+
+    n = abs(v)
+    d = max(1, int(n.bit_length() * math.log10(2)))
+    while 10**d <= n:
+        d += 1
+    while d > 1 and 10 ** (d - 1) > n:
+        d -= 1
+    return d
+
+#: the longest name or value a message or a report quotes in full [characters]
+PRINTABLE_MAX = 80
+
+
+def printable(text: str, limit: int = PRINTABLE_MAX) -> str:
+    r"""A name as a terminal, a log line or a message shows it: control characters (newlines,
+    escape sequences, the C1 range, the bidirectional overrides) escaped as ``\n``, ``\x1b``,
+    ``\u202e``; cut to ``limit`` characters with ``...`` in the middle. A name that comes from a
+    file reaches a terminal only through here, so it can neither forge a line nor drive the terminal.
+
+    >>> printable("A\nerror: forged")
+    'A\\nerror: forged'
+    >>> printable("x" * 200)[:10], len(printable("x" * 200))
+    ('xxxxxxxxxx', 80)
+    """
+    text = str(text)
+    if not text.isprintable():
+        text = "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
+    if len(text) > limit:
+        half = (limit - 3) // 2
+        text = text[:half] + "..." + text[len(text) - (limit - 3 - half):]
+    return text

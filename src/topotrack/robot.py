@@ -188,6 +188,10 @@ def _read(name_or_path: str | Path) -> tuple[str, dict[str, Any]]:
         return source, tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ProfileError(f"{source}: not valid TOML: {err}") from err
+    except RecursionError:
+        raise ProfileError(f"{source}: nested too deeply to read") from None
+    except ValueError as err:  # Python reads no integer of over 4 300 digits
+        raise ProfileError(f"{source}: holds a number too long to read ({str(err)[:60]}...)") from None
 
 
 def _section(source: str, name: str, table: Any, cls: type) -> Any:

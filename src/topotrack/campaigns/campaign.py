@@ -35,7 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..errors import TopotrackError
+from ..errors import TopotrackError, shown
 
 __all__ = ["CampaignError", "Mission", "Campaign", "AXES", "load_campaign", "parse_campaign"]
 
@@ -76,10 +76,10 @@ def _number(lo: float, hi: float = math.inf, lo_open: bool = False) -> Callable[
 
 
 def _weights(v: Any) -> str | None:
-    if (not isinstance(v, list) or len(v) != 2 or any(isinstance(x, bool) or not isinstance(x, (int, float))
-                                                      or not 0 <= x <= 1 for x in v) or v[0] + v[1] == 0):
-        return "expected [P_goal, P_line], each in [0, 1], not both 0"
-    return None
+    from ..execution.schemas import free_weights_problem
+
+    problem = free_weights_problem(v) if isinstance(v, list) else "expected [P_goal, P_line]"
+    return f"expected [P_goal, P_line]: {problem}" if problem else None
 
 
 def _flag(v: Any) -> str | None:
@@ -111,6 +111,10 @@ def _axes() -> dict[str, Callable[[Any], str | None]]:
 
 #: Grid axes and the check of one value; every other key of ``[grid]`` is an error.
 AXES = tuple(_axes())
+#: axes whose values are numbers: read as floats, so 5 and 5.0 are one value and a column has one type
+NUMBER_AXES = ("k_r", "fault_scale", "tau_m", "spacing_m", "max_turn_deg")
+#: the largest grid [cells] and campaign [runs] accepted (a 10⁶-cell grid takes days to run already)
+MAX_CELLS, MAX_RUNS = 1_000_000, 100_000_000
 _TOP = ("name", "seeds", "missions", "grid")
 
 
@@ -125,6 +129,8 @@ class Campaign:
     cells: tuple[dict[str, Any], ...]
     seeds: tuple[int, ...]
     canonical: str
+    #: what the runs read besides the file: each map's and robot profile's content hash, by reference
+    inputs: tuple[tuple[str, str], ...] = ()
 
     @property
     def runs(self) -> int:
@@ -219,32 +225,50 @@ def _grid(v: Any, problems: list[str]) -> tuple[tuple[str, ...], tuple[dict[str,
         for j, x in enumerate(vals):
             err = checks[k](x)
             if err:
-                problems.append(f"grid.{k}[{j + 1}]: {err} [got {x!r}]")
+                problems.append(f"grid.{k}[{j + 1}]: {err} [got {shown(x)}]")
+        vals = [_plain_value(k, x) for x in vals]
         if len({json.dumps(x) for x in vals}) != len(vals):
             problems.append(f"grid.{k}: a value is repeated [got {vals!r}]")
         axes.append(k)
         values.append(vals)
+    size = math.prod(len(v) for v in values)
+    if size > MAX_CELLS:
+        problems.append(f"grid: {size:,} cells (the product of the axes' lengths) is over the limit of "
+                        f"{MAX_CELLS:,}; split the campaign")
+        return tuple(axes), ()
     cells = tuple(dict(zip(axes, combo)) for combo in itertools.product(*values))
     return tuple(axes), cells
 
 
-def _cross_check(missions: tuple[Mission, ...], grid: dict[str, Any], problems: list[str]) -> None:
-    """What only the maps and profiles can tell: obstacle edges on every mission's map, robot profiles."""
+def _plain_value(axis: str, v: Any) -> Any:
+    """One grid value as the runs use it: numbers as floats (``5`` and ``5.0`` are one value)."""
+    if axis in NUMBER_AXES and isinstance(v, int) and not isinstance(v, bool):
+        return float(v)
+    if axis == "weights" and isinstance(v, list):
+        return [float(x) if isinstance(x, int) and not isinstance(x, bool) else x for x in v]
+    return v
+
+
+def _cross_check(missions: tuple[Mission, ...], grid: dict[str, Any], problems: list[str]) -> dict[str, str]:
+    """What only the maps and profiles can tell: obstacle edges on every mission's map, robot profiles.
+    Returns the content hash of each map and profile the runs read (``map:REF``, ``robot:NAME``)."""
     from ..maps.io import load_map
     from ..missions import parse_obstacles
-    from ..robot import load_profile
+    from ..robot import DEFAULT_PROFILE, load_profile
 
+    inputs = {f"map:{m.map}": load_map(m.map).fingerprint for m in missions}
     for j, specs in enumerate(grid.get("obstacles", [])):
         for i, mission in enumerate(missions, 1):
             try:
                 parse_obstacles(load_map(mission.map), specs)
             except TopotrackError as err:
                 problems.append(f"grid.obstacles[{j + 1}] on missions[{i}]: {err}")
-    for j, name in enumerate(grid.get("robot", [])):
+    for j, name in enumerate(grid.get("robot", [DEFAULT_PROFILE])):
         try:
-            load_profile(name)
+            inputs[f"robot:{name}"] = hashlib.sha256(repr(load_profile(name)).encode()).hexdigest()[:16]
         except (TopotrackError, OSError) as err:
             problems.append(f"grid.robot[{j + 1}]: {err}")
+    return inputs
 
 
 def parse_campaign(doc: dict[str, Any], source: Path | None = None) -> Campaign:
@@ -260,14 +284,18 @@ def parse_campaign(doc: dict[str, Any], source: Path | None = None) -> Campaign:
     base = source.parent if source is not None else None
     missions = _missions(doc.get("missions"), base, problems)
     axes, cells = _grid(doc.get("grid"), problems)
+    if len(missions) * len(cells) * len(seeds) > MAX_RUNS:
+        problems.append(f"{len(missions) * len(cells) * len(seeds):,} runs (missions × cells × seeds) is over the "
+                        f"limit of {MAX_RUNS:,}; split the campaign")
+    inputs: dict[str, str] = {}
     if not problems:
-        _cross_check(missions, doc.get("grid") or {}, problems)
+        inputs = _cross_check(missions, doc.get("grid") or {}, problems)
     if problems:
         where = f"campaign {source}" if source else "campaign"
         raise CampaignError(f"{where}: {len(problems)} problem(s):\n  " + "\n  ".join(problems))
     canonical = json.dumps({"missions": [m.__dict__ for m in missions], "axes": list(axes), "cells": list(cells),
-                            "seeds": list(seeds)}, sort_keys=True, default=list)
-    return Campaign(str(name), source, missions, axes, cells, seeds, canonical)
+                            "seeds": list(seeds), "inputs": inputs}, sort_keys=True, default=list)
+    return Campaign(str(name), source, missions, axes, cells, seeds, canonical, tuple(sorted(inputs.items())))
 
 
 def load_campaign(path: str | Path) -> Campaign:
@@ -281,4 +309,6 @@ def load_campaign(path: str | Path) -> Campaign:
         doc = tomllib.loads(text)
     except (tomllib.TOMLDecodeError, RecursionError) as err:
         raise CampaignError(f"campaign {path}: not valid TOML ({err})") from None
+    except ValueError as err:  # Python reads no integer of over 4 300 digits
+        raise CampaignError(f"campaign {path}: holds a number too long to read ({str(err)[:60]}...)") from None
     return parse_campaign(doc, path)

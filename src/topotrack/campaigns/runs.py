@@ -42,8 +42,9 @@ def batches(c: Campaign) -> list[Batch]:
     out = []
     for i, m in enumerate(c.missions):
         for j, cell in enumerate(c.cells):
-            ident = json.dumps({"mission": m.__dict__, "cell": cell, "seeds": list(c.seeds)}, sort_keys=True,
-                               default=list)
+            # the inputs' hashes too: a part made on an edited map or profile is never taken for this batch
+            ident = json.dumps({"mission": m.__dict__, "cell": cell, "seeds": list(c.seeds),
+                                "inputs": dict(c.inputs)}, sort_keys=True, default=list)
             key = f"m{i:03d}-c{j:05d}-" + hashlib.sha256(ident.encode()).hexdigest()[:12]
             out.append(Batch(key, i, j, m, dict(cell), c.seeds, c.axes))
     return out

@@ -14,6 +14,7 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+from ..outputs import atomic_text
 from .campaign import Campaign, CampaignError
 from .runs import COLUMNS, Batch
 
@@ -40,6 +41,9 @@ class SweepStore:
     def prepare(self, force: bool) -> None:
         """Make the folder; refuse (unless ``force``) a folder holding another campaign's results."""
         stamp = self.out / "campaign.json"
+        if not stamp.exists() and self.out.is_dir() and any(self.out.iterdir()):
+            raise CampaignError(f"{self.out}: the folder holds files that are not a sweep's results; give an empty "
+                                "or new --out")
         if stamp.exists():
             try:
                 old = json.loads(stamp.read_text(encoding="utf-8"))
@@ -47,28 +51,47 @@ class SweepStore:
                 old = {}
             if old.get("canonical") != self.campaign.canonical:
                 if not force:
-                    raise CampaignError(f"{self.out}: holds the results of a different campaign "
-                                        f"({old.get('name', '?')!r}, {old.get('runs', '?')} runs); use another --out, "
-                                        "or --force to discard them")
+                    raise CampaignError(f"{self.out}: holds the results of {self._what_differs(old)}; use another "
+                                        "--out, or --force to discard them")
                 shutil.rmtree(self.parts, ignore_errors=True)
                 (self.out / "runs.parquet").unlink(missing_ok=True)
         self.parts.mkdir(parents=True, exist_ok=True)
         for tmp in self.parts.glob("*.tmp"):  # what a killed run was writing
             tmp.unlink(missing_ok=True)
         c = self.campaign
-        self._atomic_text(stamp, json.dumps({"name": c.name, "runs": c.runs, "digest": c.digest(),
+        atomic_text(stamp, json.dumps({"name": c.name, "runs": c.runs, "digest": c.digest(),
                                              "canonical": c.canonical}, indent=1))
         if c.source is not None:
-            self._atomic_text(self.out / "campaign.toml", c.source.read_text(encoding="utf-8"))
+            atomic_text(self.out / "campaign.toml", c.source.read_text(encoding="utf-8"))
 
-    @staticmethod
-    def _atomic_text(path: Path, text: str) -> None:
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
+    def _what_differs(self, old: dict[str, Any]) -> str:
+        try:
+            before = json.loads(old.get("canonical", ""))
+            now = json.loads(self.campaign.canonical)
+        except (TypeError, ValueError):
+            before, now = {}, {}
+        changed = [k for k, v in now.get("inputs", {}).items() if before.get("inputs", {}).get(k, v) != v]
+        same_runs = {k: v for k, v in before.items() if k != "inputs"} == {k: v for k, v in now.items() if k != "inputs"}
+        if same_runs and changed:
+            return (f"this campaign before {', '.join(changed)} changed (its content hash differs), so they no "
+                    "longer match it")
+        return f"a different campaign ({old.get('name', '?')!r}, {old.get('runs', '?')} runs)"
 
-    def done(self) -> set[str]:
-        return {p.stem for p in self.parts.glob("*.parquet")}
+    def done(self, log=None) -> set[str]:
+        """The batches whose part is whole; a damaged part (a disk fault, a copy cut short) is dropped,
+        said through ``log``, and its batch runs again."""
+        _, pq = require_pyarrow()
+        keys = set()
+        for p in self.parts.glob("*.parquet"):
+            try:
+                pq.read_metadata(p)
+            except Exception as err:  # pyarrow raises its own ArrowInvalid/OSError kinds for a bad footer
+                p.unlink(missing_ok=True)
+                if log:
+                    log(f"{p}: damaged ({str(err).splitlines()[0][:120]}); dropped, its batch runs again")
+                continue
+            keys.add(p.stem)
+        return keys
 
     def write_part(self, b: Batch, rows: list[dict[str, Any]]) -> None:
         pa, pq = require_pyarrow()

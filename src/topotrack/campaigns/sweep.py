@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ..outputs import atomic_text
 from .backends import check_backend, execute
 from .campaign import Campaign
 from .runs import batches
@@ -35,7 +36,7 @@ def run_sweep(c: Campaign, out: str | Path, backend: str = "local", workers: int
     store = SweepStore(out, c)
     store.prepare(force)
     every = batches(c)
-    have = store.done()
+    have = store.done(log)
     todo = [b for b in every if b.key not in have]
     skipped = sum(len(b.seeds) for b in every if b.key in have)
     counts = {"ran": 0, "failed": 0}
@@ -105,5 +106,4 @@ def write_summary(c: Campaign, table_path: str | Path, path: Path) -> Path:
                  f"{g['max_error_p50_m'] * 1000:.1f}", f"{g['max_error_p90_m'] * 1000:.1f}",
                  f"{g['max_error_max_m'] * 1000:.1f}", f"{g['time_p50_s']:.1f}"]
         lines.append("| " + " | ".join(cells) + " |")
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return path
+    return atomic_text(path, "\n".join(lines) + "\n")

@@ -62,23 +62,15 @@ def _warn_not_monotone(file: Path, ds_mm: Any, dm: Any) -> None:
 
 def _write_profile(target: Path, text: str) -> None:
     """Write the profile through a temporary file that must load first: a failure leaves ``target`` as it was."""
-    import os
-    import tempfile
-
+    from ..outputs import atomic_file
     from ..robot import load_profile
 
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".toml", dir=target.parent)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        load_profile(tmp)  # what we write must load
-        os.replace(tmp, target)
+        with atomic_file(target) as tmp:
+            tmp.write_text(text, encoding="utf-8")
+            load_profile(tmp)  # what we write must load
     except OSError as err:
         raise ProfileError(f"{target}: cannot write: {err.strerror or err}") from err
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 @reports_errors

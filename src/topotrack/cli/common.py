@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -15,7 +14,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
-from ..errors import TopotrackError
+from ..errors import TopotrackError, printable
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -31,20 +30,25 @@ def show_map_warnings() -> None:
 
     from ..errors import MapWarning
 
-    default = warnings.showwarning
-
     def show(message: Any, category: type, filename: str, lineno: int, file: Any = None, line: Any = None) -> None:
         if issubclass(category, MapWarning):
-            err_console.print(str(message))
-        else:
-            default(message, category, filename, lineno, file, line)
+            text = str(message)
+        else:  # a library's warning can quote a name too (matplotlib's missing glyphs)
+            text = warnings.formatwarning(message, category, filename, lineno, line).rstrip("\n")
+        err_console.print("\n".join(printable(part, MESSAGE_LINE_MAX) for part in text.split("\n")))
 
     warnings.showwarning = show
 
 
+#: the longest line of an error message printed [characters]
+MESSAGE_LINE_MAX = 2000
+
+
 def fail(message: str, code: int = 1) -> typer.Exit:
-    # the message is plain text: "[got 0.2]" must print as written, not be taken for markup
-    err_console.print(f"[bold red]error:[/] {escape(message)}", markup=True, highlight=False)
+    # the message is plain text: "[got 0.2]" must print as written, not be taken for markup; each of
+    # its lines goes through printable, so nothing in it can drive the terminal or run on for pages
+    text = "\n".join(printable(line, MESSAGE_LINE_MAX) for line in str(message).split("\n"))
+    err_console.print(f"[bold red]error:[/] {escape(text)}", markup=True, highlight=False)
     return typer.Exit(code)
 
 
@@ -65,23 +69,13 @@ def reports_errors(func: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-def check_output(path: Path | None, option: str, *, folder: bool = False) -> None:
-    """Refuse an output path that cannot be written, before any work is done: a file where a folder
-    is wanted (or the reverse), a file in the way of its folder, a folder without write permission.
-    Missing folders are fine: they are made when the output is written."""
-    if path is None:
-        return
-    if folder and path.exists() and not path.is_dir():
-        raise fail(f"{option} {path}: is a file, not a folder")
-    if not folder and path.is_dir():
-        raise fail(f"{option} {path}: is a folder; give a file name")
-    parent = path if folder else path.parent
-    while not parent.exists() and parent != parent.parent:
-        parent = parent.parent
-    if not parent.is_dir():
-        raise fail(f"{option} {path}: {parent} is a file, not a folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise fail(f"{option} {path}: cannot write in {parent} (permission denied)")
+def check_output(path: Path | None, option: str, *, folder: bool = False, kind: str | None = None) -> None:
+    """Refuse an output path that cannot be written, before any work is done (the rule of
+    :mod:`topotrack.outputs`: missing folders are made when the output is written; a folder output
+    (``folder``, or a ``kind``) that holds files topotrack did not write is refused)."""
+    from ..outputs import Output, check_outputs
+
+    check_outputs(Output(option, path, kind=kind, folder=folder))
 
 
 def print_json(obj: Any) -> None:

@@ -8,8 +8,9 @@ from typing import Annotated
 
 import typer
 
+from ..errors import printable
 from ..robot import DEFAULT_PROFILE
-from .common import check_output, err_console, leg_progress, out_console, print_json, reports_errors
+from .common import err_console, leg_progress, out_console, print_json, reports_errors
 from .missions import (_WEIGHTS, Corners, Faults, Json, Kr, Mode, Obstacle, Precision, Robot, Seed, Weights, _D, _options,
                        print_mission)
 
@@ -22,6 +23,8 @@ Simulate = Annotated[bool, typer.Option("--simulate", help="Build if needed and 
 CloseRotations = Annotated[bool, typer.Option("--close-rotations", help="End rotations in place on the line "
                                                                         "(~0.4 KB of flash).")]
 Approach = Annotated[bool, typer.Option("--approach", help="Drive the last centimetres to the goal slowly (~0.3 KB).")]
+Force = Annotated[bool, typer.Option("--force", help="Write into --out even where it holds files topotrack did not "
+                                                     "write there (they are replaced).")]
 Recovery = Annotated[bool, typer.Option("--recovery", help="Search for a lost line before the alert (~1.2 KB).")]
 
 
@@ -34,11 +37,14 @@ def firmware_command(
     faults: Faults = str(_D.faults), seed: Seed = 0, mode: Mode = "dynamic", kr: Kr = _D.k_r,
     weights: Weights = _WEIGHTS, obstacle: Obstacle = None, precision: Precision = _D.precision,
     corners: Corners = _D.corners, robot: Robot = DEFAULT_PROFILE, close_rotations: CloseRotations = False,
-    approach: Approach = False, recovery: Recovery = False, json_out: Json = False,
+    approach: Approach = False, recovery: Recovery = False, json_out: Json = False, force: Force = False,
 ) -> None:
     """Write the ASURO firmware that drives START→GOAL (the plan as C tables, the schema controller, a
     hardware layer shaped like AsuroLib's); --build it, or --simulate it on a simulated ATmega8."""
-    check_output(out, "--out", folder=True)
+    from ..firmware.project import project_output
+    from ..outputs import check_outputs
+
+    check_outputs(project_output(out, force))
     if mode != "dynamic":
         raise typer.BadParameter(f"{mode!r}: the firmware drives the real (dynamic) robot", param_hint="--mode")
     from ..firmware import FIRMWARE_SIM, build as build_project, generate
@@ -56,7 +62,7 @@ def firmware_command(
     fp = generate(m, start, goal, opts, profile, out,
                   {"faults": faults, "k_r": kr, "weights": weights, "precision": precision, "corners": corners,
                    "close_rotations": close_rotations, "approach": approach, "recovery": recovery,
-                   "robot": profile.name})
+                   "robot": profile.name}, force=force)
     if not (build or simulate):
         _report_written(out, fp, json_out)
         return
@@ -71,7 +77,7 @@ def firmware_command(
         return
     from ..firmware.hil import run_hil
 
-    with leg_progress(f"{m.name} on the simulated ATmega8") as progress:
+    with leg_progress(f"{printable(m.name)} on the simulated ATmega8") as progress:
         result, chip = run_hil(fp, Path(info["elf"]), seed, obstacles=obstacles, progress=progress)
     d = result.to_dict() | {"firmware": {"hex": info["hex"], "flash_bytes": info["flash_bytes"],
                                          "ram_bytes": info["ram_bytes"]} | chip}
@@ -88,5 +94,5 @@ def _report_written(out: Path, fp, json_out: bool) -> None:
         print_json({"out": str(out), "segments": len(fp.plan.segments), "route": list(fp.route.nodes)})
         return
     out_console.print(f"firmware project -> {out} ({len(fp.plan.segments)} plan segments, route "
-                      f"{' - '.join(fp.route.nodes)}); build it with make -C {out} or --build")
+                      f"{' - '.join(map(printable, fp.route.nodes))}); build it with make -C {out} or --build")
     err_console.print("flash it with: make -C " + str(out) + " flash PROGRAMMER=... PORT=...")

@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
+from ..errors import printable
 from .common import check_output, err_console, out_console, print_json, reports_errors
 
 map_app = typer.Typer(help="Show, check and convert topological maps.", no_args_is_help=True)
@@ -34,8 +35,8 @@ def maps_command(
         return
     table = Table("map", "kind", "nodes", "edges", "corrections", "description")
     for r in rows:
-        table.add_row(r["name"], r["kind"], str(r["nodes"]), str(r["edges"]), str(r["corrections"]),
-                      r["description"])
+        table.add_row(printable(r["name"]), r["kind"], str(r["nodes"]), str(r["edges"]), str(r["corrections"]),
+                      printable(r["description"], 400))
     out_console.print(table)
 
 
@@ -54,7 +55,7 @@ def show(
     m = load_map(map_)
     check_output(png or Path(f"{m.name}.png"), "--png")
     path = save_map_png(draw_map(m, weights=not no_weights), png or Path(f"{m.name}.png"))
-    err_console.print(f"{m.name}: {len(m.nodes)} nodes, {len(m.edges)} edges -> {path}")
+    err_console.print(f"{printable(m.name)}: {len(m.nodes)} nodes, {len(m.edges)} edges -> {path}")
     out_console.print(str(path))
 
 
@@ -70,7 +71,7 @@ def validate(
     errors = [p for p in problems if p.severity == "error"]
     for p in problems:
         out_console.print(str(p), markup=False)
-    summary = f"{file}: {len(errors)} error(s), {len(problems) - len(errors)} warning(s)"
+    summary = f"{printable(file, 240)}: {len(errors)} error(s), {len(problems) - len(errors)} warning(s)"
     if errors:
         err_console.print(summary)
         raise typer.Exit(1)
@@ -86,8 +87,9 @@ def export(
     toml: Annotated[Path | None, typer.Option("--toml", help="Write the human format as TOML.")] = None,
 ) -> None:
     """Write a map in other formats (any combination of --geojson, --yaml, --toml)."""
-    for path, option in ((geojson, "--geojson"), (yaml, "--yaml"), (toml, "--toml")):
-        check_output(path, option)
+    from ..outputs import Output, atomic_text, check_outputs
+
+    check_outputs(Output("--geojson", geojson), Output("--yaml", yaml), Output("--toml", toml))
     from ..maps import dumps_geojson, dumps_toml, dumps_yaml, load_map
 
     targets = [(p, f) for p, f in ((geojson, dumps_geojson), (yaml, dumps_yaml), (toml, dumps_toml)) if p]
@@ -96,12 +98,8 @@ def export(
 
         raise fail("give at least one of --geojson FILE, --yaml FILE, --toml FILE", 2)
     m = load_map(map_)
-    for path, dump in targets:
-        from ..errors import MapFileError
-
-        try:
-            path.write_text(dump(m), encoding="utf-8")
-        except OSError as err:
-            raise MapFileError(f"{path}: cannot write: {err.strerror or err}") from err
-        err_console.print(f"{m.name} -> {path}")
+    texts = [(path, dump(m)) for path, dump in targets]  # every text made before any file is written
+    for path, text in texts:
+        atomic_text(path, text)
+        err_console.print(f"{printable(m.name)} -> {printable(str(path))}")
         out_console.print(str(path))

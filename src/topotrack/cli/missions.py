@@ -8,9 +8,10 @@ from typing import Annotated
 
 import typer
 
+from ..errors import printable
 from ..missions.options import MissionOptions
 from ..robot import DEFAULT_PROFILE
-from .common import check_output, err_console, leg_progress, out_console, print_json, reports_errors, split_list
+from .common import err_console, leg_progress, out_console, print_json, reports_errors, split_list
 
 # the defaults are the library's (MissionOptions, its SimConfig and weight table), not repeated here
 _D = MissionOptions()
@@ -19,12 +20,15 @@ _WEIGHTS = f"{_D.weights.free.goal:g},{_D.weights.free.line:g}"
 _RECORD_DRAWN_S, _RECORD_PLAIN_S = _D.sim.record_every_s, 0.05
 
 
-def _check_exports(mcap: Path | None, rosbag: Path | None, layout: Path | None) -> None:
-    """Before any work: the outputs can be written and their extras are installed."""
-    check_output(mcap, "--mcap")
-    check_output(rosbag, "--rosbag", folder=True)
-    check_output(layout, "--foxglove-layout")
+def _check_exports(png: Path | None, gif: Path | None, mcap: Path | None, rosbag: Path | None,
+                   layout: Path | None) -> None:
+    """Before any work: the outputs can be written, name distinct paths, and their extras are installed."""
     from ..export import require_mcap, require_ros
+    from ..export.rosbag import ROSBAG_KIND
+    from ..outputs import Output, check_outputs
+
+    check_outputs(Output("--png", png), Output("--gif", gif), Output("--mcap", mcap),
+                  Output("--rosbag", rosbag, kind=ROSBAG_KIND), Output("--foxglove-layout", layout))
 
     if mcap is not None:
         require_mcap()
@@ -43,8 +47,9 @@ def _export(m, result, profile, mcap: Path | None, rosbag: Path | None, layout: 
             if p is not None:
                 err_console.print(f"{kind} -> {p}")
     if layout is not None:
-        layout.parent.mkdir(parents=True, exist_ok=True)
-        layout.write_text(foxglove_layout(), encoding="utf-8")
+        from ..outputs import atomic_text
+
+        atomic_text(layout, foxglove_layout())
         err_console.print(f"Foxglove layout -> {layout}")
 
 Faults = Annotated[str, typer.Option("--faults", help="Motor faults: none, light or severe (thesis 4.6).")]
@@ -79,7 +84,7 @@ OpenRotations = Annotated[bool, typer.Option("--open-rotations", help="Rotate in
 
 def _options(faults, mode, kr, weights, precision, corners, offset, record, recovery=True, close_rotations=True,
              line_law=None, back_off=None):
-    from ..execution.schemas import SchemaWeights
+    from ..execution.schemas import SchemaWeights, free_weights_problem
     from ..planning.waypoints import CORNER_MODES, PRECISIONS
     from ..missions import MISSION_SIM
     from ..missions.options import BACK_OFFS
@@ -98,10 +103,9 @@ def _options(faults, mode, kr, weights, precision, corners, offset, record, reco
         pg, pl = (float(v) for v in weights.split(","))
     except ValueError:
         raise typer.BadParameter(f"{weights!r} is not two numbers P_goal,P_line", param_hint="--weights") from None
-    if not (0.0 <= pg <= 1.0 and 0.0 <= pl <= 1.0) or pg + pl == 0.0:
-        # the thesis' weights are shares in [0, 1] (Table 4.6, Fig. 4.21-4.26); both 0: the robot never moves
-        raise typer.BadParameter(f"{weights!r}: P_goal and P_line must be in [0, 1] and not both 0",
-                                 param_hint="--weights")
+    problem = free_weights_problem([pg, pl])  # shares in [0, 1] (Table 4.6); both 0: the robot never moves
+    if problem:
+        raise typer.BadParameter(f"{weights!r}: {problem}", param_hint="--weights")
     return MissionOptions(precision=precision, corners=corners, faults=faults, k_r=kr, back_off=back_off,
                           weights=SchemaWeights.free_path(pg, pl),
                           sim=replace(MISSION_SIM, mode=mode, offset_source=offset, record_every_s=record,
@@ -140,16 +144,16 @@ def _report(m, result, obstacles, png, gif, json_out) -> None:
         return
     print_mission(m.name, d)
     if d["replans"] or d["blocked"]:
-        out_console.print(f"re-plans {d['replans']}, blocked: {', '.join(d['blocked']) or '-'}")
+        out_console.print(f"re-plans {d['replans']}, blocked: {', '.join(map(printable, d['blocked'])) or '-'}")
     for ev in result.events:
-        out_console.print("  " + ", ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}"
+        out_console.print("  " + ", ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={printable(str(v))}"
                                            for k, v in ev.items()))
 
 
 def print_mission(name: str, d: dict, how: str = "") -> None:
     """The three lines of a mission's text report from its ``run --json`` object ``d``."""
-    out_console.print(f"{name}: {d['outcome']}{' — goal reached' if d['reached'] else ''}{how}")
-    out_console.print(f"route driven: {' - '.join(d['route'])}")
+    out_console.print(f"{printable(name)}: {d['outcome']}{' — goal reached' if d['reached'] else ''}{how}")
+    out_console.print(f"route driven: {' - '.join(map(printable, d['route']))}")
     out_console.print(f"time {d['time_s']:.2f} s, distance {d['distance_m']:.2f} m, max error "
                       f"{d['max_error_m'] * 1000:.2f} mm, rms (eq. 4.1) {d['rms_error_m'] * 1000:.4f} mm")
 
@@ -169,9 +173,7 @@ def run_command(
     rosbag: Rosbag = None, foxglove_layout: Layout = None,
 ) -> None:
     """Transport: plan START→GOAL, drive it with the schema controller, re-plan around obstacles."""
-    check_output(png, "--png")
-    check_output(gif, "--gif")
-    _check_exports(mcap, rosbag, foxglove_layout)
+    _check_exports(png, gif, mcap, rosbag, foxglove_layout)
     from ..maps import load_map
     from ..planning.memory import RouteMemory
     from ..robot import load_profile
@@ -183,7 +185,7 @@ def run_command(
     opts = _options(faults, mode, kr, weights, precision, corners, offset, record, not no_recovery, not open_rotations,
                     line_law, back_off)
     obstacles = parse_obstacles(m, obstacle or [])
-    with leg_progress(f"simulating {m.name}") as progress:
+    with leg_progress(f"simulating {printable(m.name)}") as progress:
         if no_memory:
             (result,) = run_transport(m, start, goal, seeds=[seed], obstacles=obstacles, options=opts, profile=profile,
                                       progress=progress)
@@ -208,9 +210,7 @@ def inspect_command(
     rosbag: Rosbag = None, foxglove_layout: Layout = None,
 ) -> None:
     """Inspection: drive a given tour on dense control points (an obstructed edge is detoured)."""
-    check_output(png, "--png")
-    check_output(gif, "--gif")
-    _check_exports(mcap, rosbag, foxglove_layout)
+    _check_exports(png, gif, mcap, rosbag, foxglove_layout)
     from ..maps import load_map
     from ..robot import load_profile
     from ..missions import parse_obstacles, run_inspection
@@ -222,7 +222,7 @@ def inspect_command(
                     line_law, back_off)
     obstacles = parse_obstacles(m, obstacle or [])
     nodes = split_list(tour)
-    with leg_progress(f"simulating the {m.name} tour") as progress:
+    with leg_progress(f"simulating the {printable(m.name)} tour") as progress:
         (result,) = run_inspection(m, nodes, seeds=[seed], obstacles=obstacles, options=opts, profile=profile,
                                    progress=progress)
     _export(m, result, profile, mcap, rosbag, foxglove_layout,

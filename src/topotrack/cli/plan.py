@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
+from ..errors import printable
 from .common import err_console, out_console, print_json, reports_errors, split_list
 
 memory_app = typer.Typer(help="Inspect the route memory (the thesis' table of most used routes).",
@@ -52,9 +53,9 @@ def plan_command(
         print_json(route.to_dict())
         return
     src = "route memory" if route.from_memory else "Dijkstra"
-    out_console.print(f"{m.name}: {start} -> {goal}  cost {route.cost:.6g}  ({src})")
-    out_console.print("nodes: " + " - ".join(route.nodes))
-    out_console.print("edges: " + " ".join(str(e) for e in route.edges) + ("" if route.edges else "(none)"))
+    out_console.print(f"{printable(m.name)}: {printable(start)} -> {printable(goal)}  cost {route.cost:.6g}  ({src})")
+    out_console.print("nodes: " + " - ".join(map(printable, route.nodes)))
+    out_console.print("edges: " + " ".join(printable(str(e)) for e in route.edges) + ("" if route.edges else "(none)"))
 
 
 @memory_app.command("show")
@@ -67,7 +68,7 @@ def memory_show(
     """List the stored routes: the table (10 most used) and this week's candidates."""
     from ..planning.memory import RouteMemory
 
-    with RouteMemory(memory) as mem:
+    with RouteMemory(memory, read_only=True) as mem:  # showing creates nothing
         rows = mem.table(map_)
         path = mem.path
     if json_out:
@@ -76,6 +77,7 @@ def memory_show(
     err_console.print(f"route memory: {path}")
     table = Table("map", "trip", "route", "in table", "weekly uses", "this week", "total")
     for r in rows:
-        table.add_row(r["map"], f"{r['start']}→{r['goal']}", "-".join(r["nodes"]), "yes" if r["in_table"] else
+        table.add_row(printable(r["map"]), f"{printable(r['start'])}→{printable(r['goal'])}",
+                      "-".join(map(printable, r["nodes"])), "yes" if r["in_table"] else
                       "candidate", str(r["weekly_uses"]), str(r["week_uses"]), str(r["total_uses"]))
     out_console.print(table)

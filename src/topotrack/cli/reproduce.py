@@ -11,7 +11,7 @@ from typing import Annotated, Any
 
 import typer
 
-from .common import check_output, err_console, fail, out_console, reports_errors, split_list
+from .common import err_console, fail, out_console, reports_errors, split_list
 
 #: rough relative cost, to hand the long experiments to the workers first
 _COST = {"line-laws": 10, "gain-sweep": 9, "weight-sweep": 9, "sensitivity": 8, "rose": 7, "inspection": 5, "transport": 4,
@@ -54,14 +54,14 @@ def reproduce_command(
     None,
 ) -> None:
     """Rerun the thesis' experiments with many seeds; write a report comparing them with the thesis."""
-    check_output(out, "--out", folder=True)
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from ..campaigns.backends import check_backend
+    from ..experiments.reproduce import EXPERIMENTS, ReproduceConfig
+    from ..outputs import atomic_folder, check_outputs
 
-    from .. import __version__
-    from ..campaigns.backends import check_backend, execute
-    from ..experiments.report import write_outputs
-    from ..experiments.reproduce import EXPERIMENTS, ReproduceConfig, config_dict
-
+    check_outputs(_output(out))
+    if only is not None and not split_list(only):
+        raise fail(f"--only: no experiment named; choose from {', '.join(EXPERIMENTS)} (or leave --only out for all)",
+                   2)
     names = split_list(only) or list(EXPERIMENTS)
     unknown = [n for n in names if n not in EXPERIMENTS]
     if unknown:
@@ -70,7 +70,29 @@ def reproduce_command(
     n_seeds = seeds if seeds is not None else (4 if quick else 20)
     cfg = ReproduceConfig(seeds=tuple(range(1, n_seeds + 1)), quick=quick, noise_hold_s=noise_hold)
     check_backend(backend, address)  # before the folder is made: a bad option changes nothing
-    out.mkdir(parents=True, exist_ok=True)
+    # everything is written into a folder beside --out and moved into place when the report is whole
+    with atomic_folder(_output(out)) as stage:
+        written = _reproduce(names, cfg, stage, backend, address, workers)
+    err_console.print(f"reproduce: {len(names)} experiment(s), {written['figures']} figure(s) in "
+                      f"{written['total_s']:.0f} s")
+    out_console.print(str(out / written["report"].name))
+
+
+def _output(out: Path):
+    from ..outputs import Output
+
+    return Output("--out", out, kind="reproduce")
+
+
+def _reproduce(names: list[str], cfg, out: Path, backend: str, address: str | None, workers: int) -> dict[str, Any]:
+    """Run the experiments ``names`` into the folder ``out``; returns what was written, the figure count and time."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from .. import __version__
+    from ..campaigns.backends import execute
+    from ..experiments.report import write_outputs
+    from ..experiments.reproduce import config_dict
+
     t0 = time.perf_counter()
     done: dict[str, tuple[dict[str, Any], list[tuple[str, str]]]] = {}
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
@@ -107,7 +129,6 @@ def reproduce_command(
         "command": "topotrack reproduce " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if
         Path(sys.argv[0]).name == "topotrack" else "topotrack reproduce",
     }
-    written = write_outputs([done[n][0] for n in names], {n: done[n][1] for n in names}, out, meta)
-    n_figs = sum(len(done[n][1]) for n in names)
-    err_console.print(f"reproduce: {len(names)} experiment(s), {n_figs} figure(s) in {total:.0f} s")
-    out_console.print(str(written["report"]))
+    written: dict[str, Any] = write_outputs([done[n][0] for n in names], {n: done[n][1] for n in names}, out, meta)
+    return written | {"figures": sum(len(done[n][1]) for n in names), "total_s": total}
+

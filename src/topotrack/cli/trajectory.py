@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from ..errors import printable
 from ..robot import DEFAULT_PROFILE
 from .common import check_output, err_console, out_console, print_json, reports_errors
 
@@ -64,7 +65,8 @@ def trajectory_command(
     if json_out:
         print_json(plan.to_dict())
         return
-    out_console.print(f"{m.name}: {start} -> {goal} via {' - '.join(route.nodes)}")
+    out_console.print(f"{printable(m.name)}: {printable(start)} -> {printable(goal)} via "
+                      f"{' - '.join(map(printable, route.nodes))}")
     out_console.print(f"{len(w)} waypoints ({precision}), {len(plan.segments)} segments, "
                       f"{plan.length_m:.3f} m, {plan.duration_s:.2f} s")
     for s in plan.segments[:200]:

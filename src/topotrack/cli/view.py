@@ -20,8 +20,15 @@ def view_command(
 ) -> None:
     """Serve the web app: the map drawn, routes planned by clicking, missions simulated and replayed."""
     from ..web.api import MapRegistry
-    from ..web.server import make_server
+    from ..web.server import is_loopback, make_server
 
+    if not host.strip():
+        # the socket library reads "" as every interface: say so, do not do it silently
+        raise fail("--host '': an empty address would listen on every interface; give 127.0.0.1 (this machine), "
+                   "or 0.0.0.0 to be reached from the network", 2)
+    if not is_loopback(host):
+        err_console.print(f"warning: --host {host}: the app will be reachable from other machines on the network; "
+                          "it has no login (requests naming another host are still refused)")
     registry = MapRegistry(list(maps or []))
     try:
         server = make_server(registry, host, port)

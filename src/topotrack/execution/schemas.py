@@ -20,7 +20,29 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["StateWeights", "SchemaWeights", "TABLE_4_6", "OPEN_LOOP", "REACTIVE_ONLY"]
+__all__ = ["StateWeights", "SchemaWeights", "TABLE_4_6", "OPEN_LOOP", "REACTIVE_ONLY", "MIN_WEIGHT",
+           "free_weights_problem"]
+
+#: the smallest non-zero free-path weight accepted (the thesis' weights are shares in steps of 0.1;
+#: a share like 1e-320, a subnormal, is a typing slip, not a design)
+MIN_WEIGHT = 1e-3
+
+
+def free_weights_problem(w: object) -> str | None:
+    """Why ``w`` is not a free-path pair [P_goal, P_line] (each 0 or in [MIN_WEIGHT, 1], not both 0),
+    or None. The one rule for the command line, the campaign files and the web API.
+
+    >>> free_weights_problem([0.8, 0.2]) is None, free_weights_problem([1e-320, 0])
+    (True, 'P_goal and P_line must each be 0 or from 0.001 to 1, and not both 0')
+    """
+    bad = "P_goal and P_line must each be 0 or from 0.001 to 1, and not both 0"
+    if not isinstance(w, (list, tuple)) or len(w) != 2:
+        return "expected two numbers [P_goal, P_line]"
+    if any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in w):
+        return "expected two numbers [P_goal, P_line]"
+    if any(not (x == 0 or MIN_WEIGHT <= x <= 1) for x in w) or w[0] + w[1] == 0:
+        return bad
+    return None
 
 
 @dataclass(frozen=True)

@@ -278,5 +278,6 @@ def write_results_md(r: dict[str, Any], path: Path) -> Path:
     sizes = r.get("batch_robot_steps_per_s", {})
     if sizes:
         lines += ["", "Batch throughput by N (robot-steps/s): " + ", ".join(f"N={k}: {v:.3g}" for k, v in sizes.items())]
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return path
+    from ..outputs import atomic_text
+
+    return atomic_text(path, "\n".join(lines) + "\n")

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import TopotrackError
+from ..outputs import atomic_file
 from .frames import SIGNALS, STATES, MapScene, RunFrames, state_name, yaw_quaternion
 
 __all__ = ["SIGNALS_SCHEMA", "write_mcap"]
@@ -155,19 +156,22 @@ def _write_run(fg, fm, ctx, scene: MapScene, run: RunFrames, sc: _Scene) -> None
 
 
 def write_mcap(path: str | Path, scene: MapScene, runs: Sequence[RunFrames], metadata: Mapping[str, Any]) -> Path:
-    """Write ``runs`` (one robot each) over the map ``scene`` into the MCAP file ``path`` (replaced if present).
+    """Write ``runs`` (one robot each) over the map ``scene`` into the MCAP file ``path`` (replaced,
+    whole or not at all: a failure leaves an old file as it was).
 
     ``metadata`` values are written as strings (JSON for anything but a string).
     """
     fg, fm = _foxglove()
     path = Path(path)
-    ctx = fg.Context()  # a file of its own: the default context would send every message to every open file
-    writer = fg.open_mcap(path, allow_overwrite=True, context=ctx)
-    try:
-        sc = _Scene(fm)
-        for run in runs:
-            _write_run(fg, fm, ctx, scene, run, sc)
-        writer.write_metadata("topotrack", {k: v if isinstance(v, str) else json.dumps(v) for k, v in metadata.items()})
-    finally:
-        writer.close()
+    with atomic_file(path) as tmp:
+        ctx = fg.Context()  # a file of its own: the default context would send every message to every open file
+        writer = fg.open_mcap(tmp, allow_overwrite=True, context=ctx)
+        try:
+            sc = _Scene(fm)
+            for run in runs:
+                _write_run(fg, fm, ctx, scene, run, sc)
+            writer.write_metadata("topotrack", {k: v if isinstance(v, str) else json.dumps(v)
+                                                for k, v in metadata.items()})
+        finally:
+            writer.close()
     return path

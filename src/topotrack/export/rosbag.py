@@ -16,7 +16,6 @@ which Foxglove cannot open). Standard messages only, CDR, ROS 2 Humble definitio
 from __future__ import annotations
 
 import json
-import shutil
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -24,9 +23,13 @@ from typing import Any
 import numpy as np
 
 from ..errors import TopotrackError
+from ..outputs import Output, atomic_folder
 from .frames import SIGNALS, MapScene, RunFrames, state_name, yaw_quaternion
 
-__all__ = ["write_rosbag", "require_rosbags"]
+__all__ = ["ROSBAG_KIND", "write_rosbag", "require_rosbags"]
+
+#: the marker kind of a rosbag2 folder topotrack wrote
+ROSBAG_KIND = "rosbag2"
 
 _LOG_LEVEL = {"INFO": 20, "WARNING": 30, "ERROR": 40}
 
@@ -146,20 +149,21 @@ def _write_run(w, msgs: _Msgs, scene: MapScene, run: RunFrames, wheel_base_m: fl
 
 def write_rosbag(path: str | Path, scene: MapScene, runs: Sequence[RunFrames], wheel_base_m: float,
                  metadata: dict[str, Any] | None = None) -> Path:
-    """Write ``runs`` into the rosbag2 directory ``path`` (replaced if present)."""
+    """Write ``runs`` into the rosbag2 directory ``path``, whole or not at all. An existing ``path``
+    must be empty or a rosbag2 topotrack wrote (it is then replaced); any other folder is refused
+    with :class:`~topotrack.errors.OutputError` before anything is written."""
     rosbag2, typesys = require_rosbags()
     path = Path(path)
-    if path.exists():
-        shutil.rmtree(path)
     msgs = _Msgs(typesys)
-    w = rosbag2.Writer(path, version=rosbag2.Writer.VERSION_LATEST, storage_plugin=rosbag2.StoragePlugin.MCAP)
-    w.set_compression(rosbag2.CompressionMode.STORAGE, rosbag2.CompressionFormat.ZSTD)
-    w.open()
-    try:
-        if metadata:
-            w.set_custom_data("topotrack", json.dumps(metadata))
-        for run in runs:
-            _write_run(w, msgs, scene, run, wheel_base_m)
-    finally:
-        w.close()
+    with atomic_folder(Output("--rosbag", path, kind=ROSBAG_KIND), replace=True, create=False) as stage:
+        w = rosbag2.Writer(stage, version=rosbag2.Writer.VERSION_LATEST, storage_plugin=rosbag2.StoragePlugin.MCAP)
+        w.set_compression(rosbag2.CompressionMode.STORAGE, rosbag2.CompressionFormat.ZSTD)
+        w.open()
+        try:
+            if metadata:
+                w.set_custom_data("topotrack", json.dumps(metadata))
+            for run in runs:
+                _write_run(w, msgs, scene, run, wheel_base_m)
+        finally:
+            w.close()
     return path

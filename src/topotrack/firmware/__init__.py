@@ -38,12 +38,13 @@ FIRMWARE_SIM = replace(MISSION_SIM, mode="dynamic", close_rotations=False, appro
 
 
 def generate(m: TopoMap, start: str, goal: str, options: MissionOptions, profile: RobotProfile, out: Path,
-             manifest: dict[str, Any] | None = None) -> FirmwarePlan:
+             manifest: dict[str, Any] | None = None, force: bool = False) -> FirmwarePlan:
     """Plan START → GOAL on ``m`` (the shortest route, as ``topotrack run`` without the route memory)
-    and write the firmware project that drives it into ``out``."""
+    and write the firmware project that drives it into ``out`` (``force``: over files that are not ours)."""
     from ..planning.routes import plan_route
 
     fp = firmware_plan(m, plan_route(m, start, goal, tie_break=options.tie_break), options, profile)
     write_project(fp, out, (manifest or {}) | {"map": m.name, "start": start, "goal": goal,
-                                               "route": list(fp.route.nodes), "segments": len(fp.plan.segments)})
+                                               "route": list(fp.route.nodes), "segments": len(fp.plan.segments)},
+                  force=force)
     return fp

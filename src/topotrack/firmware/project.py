@@ -12,13 +12,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import FirmwareError
+from ..outputs import Output, atomic_folder
 from .sources import plan_header, plan_source
 
 if TYPE_CHECKING:
     from .tables import FirmwarePlan
 
 __all__ = ["FIXED_SOURCES", "FLASH_LIMIT_BYTES", "RAM_LIMIT_BYTES", "TOOLCHAIN_HINT", "source_dir", "write_project",
-           "build", "require_tools", "MANIFEST"]
+           "build", "require_tools", "MANIFEST", "BUILD_OUTPUTS", "project_output"]
 
 #: the firmware's own sources, copied into every project
 FIXED_SOURCES = ("main.c", "asuro.c", "asuro.h", "tt_controller.c", "tt_controller.h", "Makefile")
@@ -29,6 +30,8 @@ RAM_LIMIT_BYTES = 1024
 TOOLCHAIN_HINT = "apt-get install gcc-avr avr-libc binutils-avr"
 #: what a project records about its mission (read back by --simulate)
 MANIFEST = "topotrack-firmware.json"
+#: what the project's own Makefile makes in its folder
+BUILD_OUTPUTS = ("topotrack.elf", "topotrack.hex")
 
 
 def source_dir() -> Path:
@@ -36,23 +39,24 @@ def source_dir() -> Path:
     return Path(str(resources.files("topotrack") / "data" / "firmware"))
 
 
-def write_project(fp: FirmwarePlan, out: Path, manifest: dict[str, Any]) -> list[Path]:
-    """Write the project for ``fp`` into ``out`` (created; existing files of the project replaced).
-    Returns the files written."""
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name in FIXED_SOURCES:
-        src, target = source_dir() / name, out / name
-        if not target.exists() or target.read_bytes() != src.read_bytes():
-            shutil.copyfile(src, target)
-        written.append(target)
+def project_output(out: Path, force: bool = False) -> Output:
+    """The project folder as an output (:mod:`topotrack.outputs`): refused when it holds files
+    topotrack did not write there, or edited since (unless ``force``); the Makefile's build is ours."""
+    return Output("--out", out, kind="firmware", force=force, extra=BUILD_OUTPUTS)
+
+
+def write_project(fp: FirmwarePlan, out: Path, manifest: dict[str, Any], force: bool = False) -> list[Path]:
+    """Write the project for ``fp`` into ``out``, whole or not at all (created; the files of an
+    earlier project of ours replaced, those unchanged kept so that make keeps the build). Returns
+    the files written. :class:`~topotrack.errors.OutputError` for a folder with other files in it."""
+    files = {name: (source_dir() / name).read_bytes() for name in FIXED_SOURCES}
     for name, text in (("tt_plan.h", plan_header(fp)), ("tt_plan.c", plan_source(fp)),
                        (MANIFEST, json.dumps(manifest, indent=2) + "\n")):
-        target = out / name
-        if not target.exists() or target.read_text(encoding="utf-8") != text:  # unchanged: make keeps the build
-            target.write_text(text, encoding="utf-8")
-        written.append(target)
-    return written
+        files[name] = text.encode("utf-8")
+    with atomic_folder(project_output(out, force)) as stage:
+        for name, data in files.items():
+            (stage / name).write_bytes(data)
+    return [out / name for name in files]
 
 
 def require_tools(*tools: str) -> None:

@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import shown
+from ..errors import printable, shown
 
 __all__ = ["Problem", "Collector", "Keys", "is_number", "is_table", "finite", "number", "points", "check_track_shape",
            "extra_table", "fmt_point", "END_TOLERANCE_M", "MAX_TURN_AT_CONTROL_POINT_DEG", "MAX_DIFFICULTY", "MAX_COORDINATE_M",
@@ -57,7 +57,9 @@ class Problem:
     message: str
 
     def __str__(self) -> str:
-        return f"{self.severity}: {self.source}: {self.item}: {self.message}"
+        # names come from the file: escaped (a newline in one would forge a line) and cut short
+        return (f"{self.severity}: {printable(self.source, 240)}: {printable(self.item, 100)}: "
+                f"{printable(self.message, 4000)}")
 
 
 def is_number(v: Any) -> bool:

@@ -36,7 +36,7 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from ..errors import MapValidationError
+from ..errors import MapValidationError, shown
 from .model import TopoMap
 from .nav2_quirks import fit_to_nodes, nested, our_directions, track_length, unique_name
 from .validate import Problem
@@ -155,6 +155,11 @@ def geojson_to_dict(data: Any, source: str, notes: list[Problem] | None = None) 
     if not isinstance(features, list):
         err("file", "'features' must be a list")
         raise MapValidationError(source, problems)
+    crs = _geographic_crs(data.get("crs"))
+    if crs:
+        err("crs", f"{shown(crs)} gives longitude/latitude in degrees; a route graph's coordinates are metres in "
+                   "its frame (Nav2 writes EPSG::3857): convert the file to a metric frame first")
+        raise MapValidationError(source, problems)
     def note(item: str, msg: str) -> None:
         if notes is not None:
             notes.append(Problem("warning", source, item, msg))
@@ -166,8 +171,33 @@ def geojson_to_dict(data: Any, source: str, notes: list[Problem] | None = None) 
     return _map_data(data, source, nodes, _pair_edges(directed, len(nodes), note))
 
 
+#: coordinate systems in degrees (GeoJSON's old ``crs`` member): read as metres they would be nonsense
+_GEOGRAPHIC = ("CRS84", "CRS83", "CRS27", "EPSG::4326", "EPSG:4326", "EPSG::4269", "EPSG:4269", "EPSG::4258",
+               "EPSG:4258")
+
+
+def _geographic_crs(crs: Any) -> str | None:
+    """The name of a ``crs`` member that is a longitude/latitude system, else None."""
+    name = crs.get("properties", {}).get("name") if isinstance(crs, dict) and isinstance(
+        crs.get("properties"), dict) else None
+    if isinstance(name, str) and any(name.upper().replace("/", ":").endswith(g) for g in _GEOGRAPHIC):
+        return name
+    return None
+
+
+def _metadata(props: dict[str, Any], item: str, note: Any) -> dict[str, Any]:
+    """A feature's ``metadata`` object (a copy); anything else is said and read as none."""
+    meta = props.get("metadata", {})
+    if not isinstance(meta, dict):
+        note(item, f"metadata must be an object [got {shown(meta)}]; ignored")
+        return {}
+    if "name" in meta and not isinstance(meta["name"], str):
+        note(item, f"metadata.name must be a string [got {shown(meta['name'])}]; not used as the name")
+    return dict(meta)
+
+
 def _node_of(fid: int, props: dict[str, Any], geom: dict[str, Any], id_to_name: dict[int, str],
-             n_nodes: int, err: Any) -> dict[str, Any] | None:
+             n_nodes: int, err: Any, note: Any) -> dict[str, Any] | None:
     """A Point feature as a node (name from ``metadata.name``, else the id); ``None`` if it is wrong."""
     c = geom.get("coordinates")
     item = f"node feature id {fid}"
@@ -178,7 +208,7 @@ def _node_of(fid: int, props: dict[str, Any], geom: dict[str, Any], id_to_name: 
     if fid in id_to_name:
         err(item, f"duplicate node id {fid}")
         return None
-    meta = dict(props.get("metadata", {})) if isinstance(props.get("metadata"), dict) else {}
+    meta = _metadata(props, item, note)
     name = meta.pop("name") if isinstance(meta.get("name"), str) else str(fid)
     kept = {k2: v for k2, v in props.items() if k2 not in ("id", "metadata")}
     if kept.get("frame") == _DEFAULT_FRAME:
@@ -212,7 +242,7 @@ def _read_features(features: list[Any], err: Any, note: Any
             err(f"feature #{k}", f"'id' must be an integer [got {fid!r}]")
             continue
         if gtype == "Point":
-            node = _node_of(fid, props, geom, id_to_name, len(nodes), err)  # type: ignore[arg-type]
+            node = _node_of(fid, props, geom, id_to_name, len(nodes), err, note)  # type: ignore[arg-type]
             if node is not None:
                 nodes.append(node)
         elif gtype in ("LineString", "MultiLineString"):
@@ -245,7 +275,7 @@ def _directed_edges(raw_edges: list[tuple[int, dict[str, Any], list[Any] | None]
         if None in ends:
             continue
         a, b = ends
-        meta = props.get("metadata") if isinstance(props.get("metadata"), dict) else {}
+        meta = _metadata(props, item, note)
         ours = isinstance(meta.get("name"), str) and meta.get("direction") in ("forward", "backward")
         if a == b and not ours:
             note(item, f"an out-and-back self-loop at node {a!r}; dropped (it lies on no least-cost route)")

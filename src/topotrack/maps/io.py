@@ -267,8 +267,10 @@ def save_map(m: TopoMap, path: str | Path) -> Path:
         text = dumps_geojson(m)
     else:
         raise MapFileError(f"{path}: unknown map file type {path.suffix!r} (use .toml, .yaml, .yml, .geojson or .json)")
+    from ..outputs import atomic_text
+
     try:
-        path.write_text(text, encoding="utf-8")
+        atomic_text(path, text)
     except OSError as err:
         raise MapFileError(f"{path}: cannot write map file: {err.strerror or err}") from err
     return path

@@ -177,6 +177,8 @@ def _yaml(text: str, source: str) -> Any:
         finally:
             loader.dispose()
     except (ValueError, IndexError, ArithmeticError) as err:  # PyYAML's scalar constructors let these through
+        if "integer string conversion" in str(err):
+            raise
         raise MapFileError(f"{source}: not valid YAML: a value does not read as its tag says: {err or 'empty'}"
                            ) from None
     if not fast and loader.aliases:
@@ -271,4 +273,10 @@ def parse_text(text: str, kind: str, source: str) -> Any:
         raise MapFileError(f"{source}: not valid YAML: {err}") from err
     except json.JSONDecodeError as err:
         raise MapFileError(f"{source}: not valid JSON: {err.msg} (line {err.lineno}, column {err.colno})") from err
+    except ValueError as err:
+        if "integer string conversion" not in str(err):
+            raise
+        # Python reads no integer of over 4 300 digits (a guard against slow conversions)
+        raise MapFileError(f"{source}: holds an integer of over 4 300 digits; a map's numbers are coordinates "
+                           "and weights") from None
     return data

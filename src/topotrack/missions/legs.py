@@ -65,8 +65,15 @@ class Robot:
 
 
 def leg_seed(seed: int, leg: int) -> int:
-    """The random stream's seed of a mission's leg ``leg`` (0 first) for the mission's ``seed``."""
-    return int(np.random.SeedSequence([seed, leg]).generate_state(1)[0])
+    """The random stream's seed of a mission's leg ``leg`` (0 first) for the mission's ``seed``: 64 bits
+    (a 32-bit word, as ``generate_state(1)`` gives, makes about 116 pairs of equal runs among 10⁶ seeds).
+
+    >>> leg_seed(14375, 0) != leg_seed(53572, 0)
+    True
+    """
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) < 2**64:
+        raise ValueError(f"a seed is a whole number from 0 to 2**64 - 1 [got {seed!r}]")
+    return int(np.random.SeedSequence([int(seed), leg]).generate_state(1, dtype=np.uint64)[0])
 
 
 def obstacles_on(path: TrackPath, obstacles: dict[str, list[float]]) -> list[tuple[float, str]]:

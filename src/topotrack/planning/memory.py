@@ -32,7 +32,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..errors import RouteMemoryError
+from ..errors import RouteMemoryError, printable
 from .graph import blocked_set
 from .routes import Route, RouteEdge, plan_route, route_cost
 
@@ -93,10 +93,34 @@ class RouteMemory:
         clock: returns the current time (tests pass a fake clock to cross weeks).
     """
 
-    def __init__(self, path: str | Path | None = None, *, clock: Callable[[], datetime] | None = None):
+    def __init__(self, path: str | Path | None = None, *, clock: Callable[[], datetime] | None = None,
+                 read_only: bool = False):
         self.path = Path(path) if path is not None else default_memory_path()
         self._clock = clock or (lambda: datetime.now(UTC))
-        self._conn = self._open()
+        self.read_only = read_only
+        if str(path) == ":memory:" or str(path).startswith("file:"):
+            # SQLite's own names: an in-memory database keeps nothing, a URI is not a file path
+            raise RouteMemoryError(f"{printable(str(path))}: SQLite's in-memory database keeps no route; give a "
+                                   "file path for --memory, or --no-memory")
+        self._conn = self._open_read_only() if read_only else self._open()
+
+    def _open_read_only(self) -> sqlite3.Connection | None:
+        """Open an existing memory for reading only (nothing is created); None when there is no file."""
+        if not self.path.exists():
+            return None
+        if self.path.is_dir():
+            raise self._fail("is a folder, not a route memory file")
+        try:
+            conn = sqlite3.connect(f"{self.path.resolve().as_uri()}?mode=ro", uri=True, timeout=LOCK_TIMEOUT_S,
+                                   isolation_level=None)
+            app_id = conn.execute("PRAGMA application_id").fetchone()[0]
+            if app_id != _APPLICATION_ID:
+                conn.close()
+                raise self._fail("is not a topotrack route memory")
+            self._check_schema(conn)
+        except sqlite3.DatabaseError as err:
+            raise self._fail("cannot be read (not a route memory, or damaged)", err) from err
+        return conn
 
     # -- file handling -------------------------------------------------------------------
     def _fail(self, what: str, err: BaseException | None = None) -> RouteMemoryError:
@@ -167,7 +191,8 @@ class RouteMemory:
             raise self._fail("is a damaged route memory (no 'week' entry in meta)")
 
     def close(self) -> None:
-        self._conn.close()
+        if self._conn is not None:
+            self._conn.close()
 
     def __enter__(self) -> RouteMemory:
         return self
@@ -178,6 +203,8 @@ class RouteMemory:
     @contextmanager
     def _transaction(self) -> Iterator[sqlite3.Connection]:
         c = self._conn
+        if self.read_only:
+            raise RouteMemoryError(f"{self.path}: opened for reading only")
         try:
             c.execute("BEGIN IMMEDIATE")
         except sqlite3.Error as err:
@@ -202,10 +229,11 @@ class RouteMemory:
         if now == stored:
             return
         c.execute("UPDATE routes SET weekly_uses = week_uses")
-        for (map_name,) in c.execute("SELECT DISTINCT map FROM routes").fetchall():
+        for map_name, fingerprint in c.execute("SELECT DISTINCT map, fingerprint FROM routes").fetchall():
             ranked = c.execute(
-                "SELECT id FROM routes WHERE map = ? ORDER BY weekly_uses DESC, in_table DESC, last_used DESC, id",
-                (map_name,),
+                "SELECT id FROM routes WHERE map = ? AND fingerprint = ?"
+                " ORDER BY weekly_uses DESC, in_table DESC, last_used DESC, id",
+                (map_name, fingerprint),
             ).fetchall()
             keep = [r[0] for r in ranked[:TABLE_SIZE]]
             drop = [r[0] for r in ranked[TABLE_SIZE:]]
@@ -226,14 +254,16 @@ class RouteMemory:
                        week_uses = week_uses + 1, total_uses = total_uses + 1, last_used = excluded.last_used""",
                 (m.name, m.fingerprint, route.start, route.goal, json.dumps(list(route.nodes)), edges, now),
             )
-            in_table = c.execute("SELECT COUNT(*) FROM routes WHERE map = ? AND in_table = 1", (m.name,)).fetchone()[0]
+            # one table per map *content*: two different maps that share a name share nothing
+            in_table = c.execute("SELECT COUNT(*) FROM routes WHERE map = ? AND fingerprint = ? AND in_table = 1",
+                                 (m.name, m.fingerprint)).fetchone()[0]
             if in_table < TABLE_SIZE:
                 c.execute("UPDATE routes SET in_table = 1 WHERE map = ? AND fingerprint = ? AND start = ? AND edges = ?",
                           (m.name, m.fingerprint, route.start, edges))
             extra = c.execute(
-                "SELECT id FROM routes WHERE map = ? AND in_table = 0 ORDER BY week_uses DESC, last_used DESC, id"
-                " LIMIT -1 OFFSET ?",
-                (m.name, CANDIDATES),
+                "SELECT id FROM routes WHERE map = ? AND fingerprint = ? AND in_table = 0"
+                " ORDER BY week_uses DESC, last_used DESC, id LIMIT -1 OFFSET ?",
+                (m.name, m.fingerprint, CANDIDATES),
             ).fetchall()
             c.executemany("DELETE FROM routes WHERE id = ?", extra)
 
@@ -257,15 +287,21 @@ class RouteMemory:
         return None
 
     def table(self, map_name: str | None = None) -> list[dict]:
-        """The stored routes (table and candidates), most used first, as plain dicts."""
-        with self._transaction() as c:
-            rows = c.execute(
-                """SELECT map, start, goal, nodes, in_table, weekly_uses, week_uses, total_uses, last_used
+        """The stored routes (table and candidates), most used first, as plain dicts (read only: the
+        counts as stored, a new week's re-ranking is left to the next use)."""
+        if self._conn is None:
+            return []
+        query = ("""SELECT map, start, goal, nodes, in_table, weekly_uses, week_uses, total_uses, last_used, fingerprint
                    FROM routes WHERE ? IS NULL OR map = ?
-                   ORDER BY map, in_table DESC, weekly_uses DESC, week_uses DESC, last_used DESC, id""",
-                (map_name, map_name),
-            ).fetchall()
-        keys = ("map", "start", "goal", "nodes", "in_table", "weekly_uses", "week_uses", "total_uses", "last_used")
+                   ORDER BY map, fingerprint, in_table DESC, weekly_uses DESC, week_uses DESC, last_used DESC, id""",
+                 (map_name, map_name))
+        if self.read_only:
+            rows = self._conn.execute(*query).fetchall()
+        else:
+            with self._transaction() as c:
+                rows = c.execute(*query).fetchall()
+        keys = ("map", "start", "goal", "nodes", "in_table", "weekly_uses", "week_uses", "total_uses", "last_used",
+                "fingerprint")
         out = []
         for r in rows:
             d = dict(zip(keys, r))

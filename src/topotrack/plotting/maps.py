@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
+from ..errors import printable
 from ..maps.track import track_network
 
 if TYPE_CHECKING:
@@ -77,9 +78,9 @@ def draw_map(
                         zorder=4)
         if weights:
             wtxt = "/".join("—" if w is None else f"{w:.3g}" for w in (wf, wb))
-            label = f"{e.id}\n{wtxt}"
+            label = f"{printable(e.id, 24)}\n{wtxt}"
         else:
-            label = e.id
+            label = printable(e.id, 24)
         off = 0.03 * span
         nx, ny = -math.sin(h), math.cos(h)
         ax.text(x + off * nx, y + off * ny, label, fontsize=fs - 1, ha="center", va="center", color="#444",
@@ -98,13 +99,13 @@ def draw_map(
                     label="aid points")
     for n in m.nodes:
         ax.plot(n.x, n.y, "o", ms=9, mfc="#4a90d9", mec="#1b3f66", mew=0.8, zorder=8)
-        ax.text(n.x, n.y, n.name, fontsize=fs - 1.5, ha="center", va="center", color="white", weight="bold",
+        ax.text(n.x, n.y, printable(n.name, 24), fontsize=fs - 1.5, ha="center", va="center", color="white", weight="bold",
                 zorder=9)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.grid(True, lw=0.3, alpha=0.5)
-    ax.set_title(title or f"{m.name}: {len(m.nodes)} nodes, {len(m.edges)} edges"
+    ax.set_title(title or f"{printable(m.name)}: {len(m.nodes)} nodes, {len(m.edges)} edges"
                  + ("  (label: edge, forward/backward weight; arrow: preferred direction)" if weights else ""),
                  fontsize=9)
     return fig
@@ -115,6 +116,8 @@ def save_map_png(fig: Figure, path: str | Path, dpi: int = 150) -> Path:
     path = Path(path)
     if not path.suffix:
         path = path.with_suffix(".png")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
+    from ..outputs import atomic_file
+
+    with atomic_file(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format="png")
     return path

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
+from ..errors import printable
 from .maps import draw_map
 
 from ..maps.track import track_network
@@ -41,7 +42,7 @@ def draw_mission(m: TopoMap, result: MissionResult, obstacles: dict[str, list[fl
     """The map with the driven path (coloured by leg), obstacles and events."""
     d = result.to_dict()
     fig = draw_map(m, weights=False, control_points=False, title=title or (
-        f"{m.name}: {'→'.join(d['route'][:1] + d['route'][-1:])} {d['outcome']}"
+        f"{printable(m.name)}: {'→'.join(printable(n, 24) for n in d['route'][:1] + d['route'][-1:])} {d['outcome']}"
         f"{' (reached)' if d['reached'] else ''}, max error {d['max_error_m'] * 1000:.1f} mm, "
         f"{d['time_s']:.1f} s, {d['replans']} re-plan(s)"))
     ax = fig.axes[0]
@@ -99,6 +100,8 @@ def animate_mission(m: TopoMap, result: MissionResult, path: str | Path, *, fram
 
     anim = FuncAnimation(fig, update, frames=len(idx), blit=False)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    anim.save(path, writer=PillowWriter(fps=fps), dpi=80)
+    from ..outputs import atomic_file
+
+    with atomic_file(path) as tmp:
+        anim.save(tmp, writer=PillowWriter(fps=fps), dpi=80)
     return path

@@ -50,6 +50,9 @@ def draw_summary(name: str, groups: list[dict[str, Any]], path: str | Path) -> P
     b.grid(axis="x", alpha=0.3, which="both")
     more = f" (first {MAX_ROWS} of {len(groups)} cells)" if len(groups) > MAX_ROWS else ""
     fig.suptitle(f"sweep {name!r}{more}", fontsize=10)
+    from ..outputs import atomic_file
+
     path = Path(path)
-    fig.savefig(path, dpi=110)
+    with atomic_file(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
     return path

@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
+from ..errors import printable
 from .maps import draw_map
 
 if TYPE_CHECKING:
@@ -29,7 +30,7 @@ def draw_trajectory(
 ) -> Figure:
     """The map, the route, its waypoints and the planned arcs; ``runs`` adds simulated (n, 2) paths."""
     fig = draw_map(m, route=route, waypoints=waypoints, weights=False, control_points=False,
-                   title=title or f"{m.name} {route.start}→{route.goal}: {len(plan.segments)} segments, "
+                   title=title or f"{printable(m.name)} {printable(route.start, 24)}→{printable(route.goal, 24)}: {len(plan.segments)} segments, "
                                   f"{plan.length_m:.2f} m, {plan.duration_s:.1f} s")
     ax = fig.axes[0]
     p = plan.sample(0.02)

@@ -47,8 +47,15 @@ def seed_states(seeds: Sequence[int]) -> np.ndarray:
 
     >>> seed_states([0, 1, 2]).dtype, len(set(seed_states(range(1000)).tolist()))
     (dtype('uint64'), 1000)
+    >>> int(seed_states([2**64 - 1, 1])[0]) == int(seed_states([2**64 - 1])[0])
+    True
     """
-    arr = np.asarray(seeds)
+    if isinstance(seeds, np.ndarray):
+        arr = seeds
+    else:  # whole numbers as given: numpy would read [2**63, 1] as floats and lose the low bits
+        seeds = list(seeds)
+        arr = np.array(seeds, dtype=object) if any(isinstance(v, int) and v > 2**63 - 1 for v in seeds) \
+            else np.asarray(seeds)
     if arr.ndim != 1:
         raise ValueError(f"seeds must be a sequence of whole numbers from 0 to 2**64 - 1 [got {seeds!r}]")
     if arr.size and arr.dtype.kind not in "iuO":

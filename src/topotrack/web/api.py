@@ -14,6 +14,7 @@ bad request and 404 for an unknown map or path. The HTTP plumbing is :mod:`topot
 
 from __future__ import annotations
 
+import json
 import math
 import threading
 import warnings
@@ -22,18 +23,68 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import unquote
 
-from ..errors import MapWarning, TopotrackError
+from ..errors import MapWarning, TopotrackError, shown
 
-__all__ = ["MapRegistry", "handle", "MAX_BODY_BYTES"]
+__all__ = ["MapRegistry", "handle", "loads_strict", "MAX_BODY_BYTES", "MAX_JSON_DEPTH"]
 
 #: The largest request body accepted [bytes] (a map file dropped on the page).
 MAX_BODY_BYTES = 5_000_000
+#: The deepest nesting of lists and objects a request body may have (the API's bodies need 3).
+MAX_JSON_DEPTH = 32
 #: Trace sampling of /api/run [s] (the page's replay and plot).
 TRACE_EVERY_S = 0.05
 #: One simulation at a time: the server is threaded, and numba's default threading layer is not
 #: safe to enter from two threads at once.
 _SIMULATING = threading.Lock()
 _RUN_KEYS = ("map", "start", "goal", "faults", "mode", "seed", "k_r", "weights", "obstacles")
+
+
+def _unique(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    d = dict(pairs)
+    if len(d) != len(pairs):
+        seen: set[str] = set()
+        twice = next(k for k, _ in pairs if k in seen or seen.add(k))  # type: ignore[func-returns-value]
+        raise ValueError(f"key {shown(twice)} given twice")
+    return d
+
+
+def _depth_ok(raw: bytes) -> bool:
+    """Whether the nesting of ``raw`` JSON stays within MAX_JSON_DEPTH (brackets outside strings)."""
+    depth, in_string, escaped = 0, False, False
+    for b in raw:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif b == 0x5C:
+                escaped = True
+            elif b == 0x22:
+                in_string = False
+        elif b == 0x22:
+            in_string = True
+        elif b in (0x5B, 0x7B):
+            depth += 1
+            if depth > MAX_JSON_DEPTH:
+                return False
+        elif b in (0x5D, 0x7D):
+            depth -= 1
+    return True
+
+
+def loads_strict(raw: bytes) -> Any:
+    """A request body as JSON, refusing (ValueError) a key given twice in one object, nesting over
+    :data:`MAX_JSON_DEPTH`, NaN or Infinity, and integers over 4 300 digits."""
+    if len(raw) > 1000 and not _depth_ok(raw):
+        raise ValueError(f"nested more than {MAX_JSON_DEPTH} deep")
+
+    def constant(name: str) -> Any:
+        raise ValueError(f"{name} is not a JSON number")
+
+    try:
+        return json.loads(raw, object_pairs_hook=_unique, parse_constant=constant)
+    except RecursionError:
+        raise ValueError(f"nested more than {MAX_JSON_DEPTH} deep") from None
+    except UnicodeDecodeError:
+        raise ValueError("not UTF-8 text") from None
 
 
 class BadRequest(Exception):
@@ -62,7 +113,7 @@ class MapRegistry:
 
     def get(self, name: Any):
         if not isinstance(name, str) or name not in self._maps:
-            raise BadRequest(f"unknown map {name!r}; the maps are {', '.join(self._maps)}", 404)
+            raise BadRequest(f"unknown map {shown(name)}; the maps are {', '.join(map(shown, self._maps))}", 404)
         return self._maps[name]
 
 
@@ -70,14 +121,15 @@ def _node(m, v: Any, key: str) -> str:
     if not isinstance(v, str) or not v:
         raise BadRequest(f"{key}: a node name is needed")
     if v not in {n.name for n in m.nodes}:
-        raise BadRequest(f"{key}: node {v!r} is not on map {m.name!r}")
+        raise BadRequest(f"{key}: node {shown(v)} is not on map {shown(m.name)}")
     return v
 
 
 def _number(body: dict, key: str, default: float, lo: float, hi: float) -> float:
     v = body.get(key, default)
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
-        raise BadRequest(f"{key}: a number from {lo:g} to {hi:g} is needed [got {v!r}]")
+    if (isinstance(v, bool) or not isinstance(v, (int, float)) or (isinstance(v, float) and not math.isfinite(v))
+            or not lo <= v <= hi):  # an int is compared exactly: a 400-digit one is out of range, not an overflow
+        raise BadRequest(f"{key}: a number from {lo:g} to {hi:g} is needed [got {shown(v)}]")
     return float(v)
 
 
@@ -90,21 +142,21 @@ def _plan(reg: MapRegistry, q: dict[str, str]) -> dict[str, Any]:
 
 
 def _run_options(body: dict[str, Any]):
-    from ..execution.schemas import SchemaWeights
+    from ..execution.schemas import SchemaWeights, free_weights_problem
     from ..missions import MissionOptions
     from ..simulation.params import FAULTS, MODES
 
     d = MissionOptions()
     faults = body.get("faults", str(d.faults))
-    if faults not in FAULTS:
-        raise BadRequest(f"faults: one of {', '.join(FAULTS)} [got {faults!r}]")
+    if not isinstance(faults, str) or faults not in FAULTS:
+        raise BadRequest(f"faults: one of {', '.join(FAULTS)} [got {shown(faults)}]")
     mode = body.get("mode", d.sim.mode)
-    if mode not in MODES:
-        raise BadRequest(f"mode: one of {', '.join(MODES)} [got {mode!r}]")
+    if not isinstance(mode, str) or mode not in MODES:
+        raise BadRequest(f"mode: one of {', '.join(MODES)} [got {shown(mode)}]")
     w = body.get("weights", [d.weights.free.goal, d.weights.free.line])
-    if (not isinstance(w, list) or len(w) != 2 or any(isinstance(x, bool) or not isinstance(x, (int, float))
-                                                      or not 0 <= x <= 1 for x in w) or w[0] + w[1] == 0):
-        raise BadRequest(f"weights: [P_goal, P_line], each in [0, 1], not both 0 [got {w!r}]")
+    problem = free_weights_problem(w) if isinstance(w, list) else "expected two numbers [P_goal, P_line]"
+    if problem:
+        raise BadRequest(f"weights: {problem} [got {shown(w)}]")
     return replace(d, faults=faults, k_r=_number(body, "k_r", d.k_r, 0.01, 100.0),
                    weights=SchemaWeights.free_path(float(w[0]), float(w[1])),
                    sim=replace(d.sim, mode=mode, record_every_s=TRACE_EVERY_S))
@@ -117,12 +169,12 @@ def _run(reg: MapRegistry, body: Any) -> dict[str, Any]:
         raise BadRequest("a JSON object is needed")
     unknown = [k for k in body if k not in _RUN_KEYS]
     if unknown:
-        raise BadRequest(f"unknown key(s) {', '.join(map(repr, unknown))}; the keys are {', '.join(_RUN_KEYS)}")
+        raise BadRequest(f"unknown key(s) {', '.join(map(shown, unknown[:5]))}; the keys are {', '.join(_RUN_KEYS)}")
     m = reg.get(body.get("map"))
     start, goal = _node(m, body.get("start"), "start"), _node(m, body.get("goal"), "goal")
     seed = body.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
-        raise BadRequest(f"seed: a whole number ≥ 0 [got {seed!r}]")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**64:
+        raise BadRequest(f"seed: a whole number ≥ 0 [got {shown(seed)}]")
     obstacles = body.get("obstacles", [])
     if not isinstance(obstacles, list) or not all(isinstance(o, str) for o in obstacles) or len(obstacles) > 50:
         raise BadRequest('obstacles: a list of "EDGE@FRACTION" strings')
@@ -181,5 +233,6 @@ def handle(reg: MapRegistry, method: str, path: str, query: dict[str, str], body
         return 404, {"error": f"no page at {path}"}
     except BadRequest as err:
         return err.status, {"error": str(err)}
-    except TopotrackError as err:
-        return 400, {"error": str(err)}
+    except (TopotrackError, ValueError, TypeError, RecursionError) as err:
+        # a request the checks above let through is still a bad request, answered, never a dropped connection
+        return 400, {"error": str(err)[:2000] or type(err).__name__}

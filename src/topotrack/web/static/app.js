@@ -3,7 +3,10 @@
 "use strict";
 
 const $ = (id) => document.getElementById(id);
-const S = { map: null, geo: null, track: {}, nodes: {}, edges: [], blocked: new Set(), route: null, run: null,
+// Tables keyed by names from a map file have no prototype: a node or edge named "__proto__" or
+// "toString" is a key like any other, not Object.prototype's.
+const table = (entries) => Object.assign(Object.create(null), entries || {});
+const S = { map: null, geo: null, track: table(), nodes: table(), edges: [], blocked: new Set(), route: null, run: null,
             view: { s: 50, ox: 0, oy: 0 }, t: 0, playing: false, pickGoal: false };
 
 async function api(path, body) {
@@ -18,7 +21,7 @@ async function api(path, body) {
 async function loadMaps() {
   const maps = await api("/api/maps");
   $("map").innerHTML = maps.map((m) => `<option value="${esc(m.name)}">${esc(m.name)}</option>`).join("");
-  S.counts = Object.fromEntries(maps.map((m) => [m.name, m]));
+  S.counts = table(Object.fromEntries(maps.map((m) => [m.name, m])));
   await selectMap(maps[0].name);
 }
 
@@ -27,9 +30,9 @@ function esc(s) { return String(s).replace(/[&<>"']/g, (c) => `&#${c.charCodeAt(
 async function selectMap(name) {
   S.map = name;
   [S.geo, S.track] = await Promise.all([api(`/api/maps/${encodeURIComponent(name)}`),
-                                        api(`/api/maps/${encodeURIComponent(name)}/track`).then((t) => t.edges)]);
-  S.nodes = {}; S.edges = []; S.blocked.clear(); S.route = null; S.run = null;
-  const byId = {};
+                                        api(`/api/maps/${encodeURIComponent(name)}/track`).then((t) => table(t.edges))]);
+  S.nodes = table(); S.edges = []; S.blocked.clear(); S.route = null; S.run = null;
+  const byId = table();
   for (const f of S.geo.features) {
     const p = f.properties;
     if (f.geometry.type === "Point") {
@@ -38,7 +41,7 @@ async function selectMap(name) {
       S.nodes[n] = f.geometry.coordinates;
     }
   }
-  const seen = {};
+  const seen = table();
   for (const f of S.geo.features) {
     const p = f.properties;
     if (f.geometry.type === "Point") continue;
