@@ -31,7 +31,23 @@ def test_bench_quick_runs_and_reports_every_figure(tmp_path):
     for key in ("closed_loop_single_speedup_vs_python", "tour_wall_s", "batch_robot_steps_per_s_N10000",
                 "batch_cost_flatness", "planner_small_vs_rustworkx", "planner_small_vs_networkx",
                 "planner_1m_vs_scipy", "compile_s", "map_load_s", "map_toml_load_s", "map_yaml_load_s",
-                "map_geojson_load_s", "map_yaml_vs_toml"):
+                "map_geojson_load_s", "map_yaml_vs_toml", "map_toml_scanner_vs_parsers",
+                "map_geojson_scanner_vs_parsers", "map_validate_toml_s", "map_plan_toml_peak_gb",
+                "map_validate_geojson_peak_gb", "map_plan_geojson_s"):
         assert isinstance(out[key], float) and out[key] > 0, key
     assert out["reproduce_quick_wall_s"] > 0 and out["reproduce_wall_s"] is None  # the full run only in full
     assert not (tmp_path / "bench").exists()  # --quick never rewrites RESULTS.md
+
+
+def test_the_bench_writes_grid_files_as_save_map_does(tmp_path):
+    """The bench writes its 1 M-node grid files itself (save_map would take minutes): the same bytes."""
+    from topotrack.experiments.bench_map_files import write_grid_files
+    from topotrack.experiments.bench_maps import grid_map
+    from topotrack.maps import save_map
+
+    for n in (2, 3, 5):  # (a 1 × 1 grid has no edges: a map of one node, written differently)
+        m, _, _ = grid_map(n)
+        ours = write_grid_files(n, tmp_path)
+        for kind, path in ours.items():
+            theirs = save_map(m, tmp_path / f"saved.{kind}")
+            assert path.read_bytes() == theirs.read_bytes(), (n, kind)

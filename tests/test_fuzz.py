@@ -6,6 +6,7 @@ stdout empty under --json on error, never a traceback. Bounded to well under a m
 `HYPOTHESIS_PROFILE=long make test` runs 20× longer.
 """
 
+import contextlib
 import json
 import math
 import os
@@ -140,7 +141,8 @@ def test_random_cli_arguments_get_a_clear_answer(tmp_path_factory, cmd, nodes, o
         args.append("--no-memory")
     if json_out and cmd[0] != "map":
         args.append("--json")
-    r = CliRunner().invoke(app, args, catch_exceptions=True)
+    with contextlib.chdir(tmp_path_factory.mktemp("cwd")):  # map show writes MAP.png here
+        r = CliRunner().invoke(app, args, catch_exceptions=True)
     assert r.exit_code in (0, 1, 2), (args, r.exit_code, r.output)
     assert r.exception is None or isinstance(r.exception, SystemExit), (args, repr(r.exception))
     assert "Traceback" not in r.output

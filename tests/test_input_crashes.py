@@ -35,8 +35,8 @@ def _toml(tmp_path, name="m", a="B", x="1.0", w="1.0", extra=""):
     return f
 
 
-def _cli(*args, timeout=120):
-    p = subprocess.run([str(EXE), *map(str, args)], capture_output=True, text=True, timeout=timeout,
+def _cli(*args, timeout=120, cwd=None):
+    p = subprocess.run([str(EXE), *map(str, args)], capture_output=True, text=True, timeout=timeout, cwd=cwd,
                        env={**os.environ, "TOPOTRACK_MEMORY": os.devnull})
     return p, None
 
@@ -101,12 +101,14 @@ def test_yaml_anchors_without_blow_up_still_load(tmp_path):
                                      ("map", "show", "{f}")])
 def test_names_with_markup_print_as_written(tmp_path, command):
     f = _toml(tmp_path, name="[/x]", a="[bold]B")
-    p, _ = _cli(*[c.format(f=f) for c in command])
+    p, _ = _cli(*[c.format(f=f) for c in command], cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert "Traceback" not in p.stderr
     assert "[/x]" in p.stdout + p.stderr
     if command[0] != "map":
         assert "[bold]B" in p.stdout
+    else:  # the drawing is named after the map, made a safe file name in the current folder
+        assert (tmp_path / "x.png").is_file()
 
 
 @pytest.mark.parametrize(("args", "message"), [

@@ -2,7 +2,7 @@
 
 numba's own cache checks only the file of the function it loads (numba issue 1833), so a
 cached caller would keep running an edited callee's old code; the kernel caches in a directory
-keyed by a hash of all its sources instead (``topotrack.simulation.kernel._cache``).
+keyed by a hash of all its sources instead (``topotrack.numba_cache``).
 """
 
 import json
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import topotrack
 from topotrack.simulation import kernel
-from topotrack.simulation.kernel._cache import cache_dir, sources_hash
+from topotrack.numba_cache import cache_dir, sources_hash
 
 _KERNEL_DIR = Path(kernel.__file__).parent
 

@@ -171,3 +171,14 @@ def test_colliding_outputs_are_found_however_they_are_spelt(tmp_path_factory, ou
     else:
         check_outputs(*given_)
     assert list(base.iterdir()) == []
+
+
+def test_a_map_name_never_picks_where_its_drawing_lands(tmp_path):
+    """`map show` names its drawing after the map; a name read from a file is made a safe file name."""
+    (tmp_path / "work").mkdir()
+    f = tmp_path / "m.yaml"
+    f.write_text("name: ../../escape\nnodes:\n  - {name: A, x: 0.0, y: 0.0}\n  - {name: B, x: 1.0, y: 0.0}\n"
+                 "edges:\n  - {id: T1, start: A, end: B, forward_weight: 1.0, backward_weight: 1.0}\n")
+    cli("map", "show", f, cwd=tmp_path / "work", rc=0)
+    assert sorted(p.name for p in (tmp_path / "work").iterdir()) == ["escape.png"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.yaml", "work"]

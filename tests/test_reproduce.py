@@ -30,8 +30,10 @@ def _run(*args, cwd):
 
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("reproduce")
-    p = _run("--quick", "--out", str(out), cwd=out)
+    here = tmp_path_factory.mktemp("reproduce")
+    out = here / "report"
+    p = _run("--quick", "--out", str(out), cwd=here)
+    assert sorted(q.name for q in here.iterdir()) == ["report"]  # nothing written beside it
     assert p.returncode == 0, p.stderr
     return out, p
 

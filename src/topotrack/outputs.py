@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import tempfile
 from collections.abc import Iterable, Iterator, Sequence
@@ -28,7 +29,8 @@ from pathlib import Path
 
 from .errors import OutputError, printable
 
-__all__ = ["MARKER", "Output", "atomic_file", "atomic_folder", "atomic_text", "check_outputs", "check_folder"]
+__all__ = ["MARKER", "Output", "atomic_file", "atomic_folder", "atomic_text", "check_outputs", "check_folder",
+           "default_file"]
 
 #: the marker file topotrack keeps in each output folder it writes: {"kind", "files": {name: [size, mtime_ns]}}
 MARKER = ".topotrack-files.json"
@@ -47,6 +49,17 @@ class Output:
     force: bool = False
     extra: tuple[str, ...] = ()
     folder: bool = False
+
+
+def default_file(name: str, suffix: str) -> Path:
+    """A file name in the current folder made from a map's or run's ``name``: a name from a file
+    may hold ``/``, ``..`` or markup, and must never pick where an output lands.
+
+    >>> default_file("../../etc/x", ".png"), default_file("[/x]", ".png"), default_file("...", ".png")
+    (PosixPath('etc_x.png'), PosixPath('x.png'), PosixPath('map.png'))
+    """
+    stem = re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._-")[:120]
+    return Path((stem or "map") + suffix)
 
 
 def _umask() -> int:

@@ -9,6 +9,7 @@ import typer
 from rich.table import Table
 
 from ..errors import printable
+from ..outputs import default_file
 from .common import check_output, err_console, out_console, print_json, reports_errors
 
 map_app = typer.Typer(help="Show, check and convert topological maps.", no_args_is_help=True)
@@ -44,7 +45,7 @@ def maps_command(
 @reports_errors
 def show(
     map_: MapArg,
-    png: Annotated[Path | None, typer.Option("--png", help="Write the drawing here (default: MAP.png).")] = None,
+    png: Annotated[Path | None, typer.Option("--png", help="Write the drawing here (default: the map's name.png in this folder).")] = None,
     no_weights: Annotated[bool, typer.Option("--no-weights", help="Label edges with their names only.")] = False,
 ) -> None:
     """Draw a map: nodes, the smooth track, control points, edge names and weights, preferred directions."""
@@ -53,8 +54,9 @@ def show(
 
     check_output(png, "--png")
     m = load_map(map_)
-    check_output(png or Path(f"{m.name}.png"), "--png")
-    path = save_map_png(draw_map(m, weights=not no_weights), png or Path(f"{m.name}.png"))
+    png = png or default_file(m.name, ".png")
+    check_output(png, "--png")
+    path = save_map_png(draw_map(m, weights=not no_weights), png)
     err_console.print(f"{printable(m.name)}: {len(m.nodes)} nodes, {len(m.edges)} edges -> {path}")
     out_console.print(str(path))
 

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from .bench_map_files import map_file_commands
 from .bench_maps import map_files, median_time, planner
 
 __all__ = ["run_bench", "write_results_md"]
@@ -187,7 +188,7 @@ def run_bench(quick: bool = False, progress=None) -> dict[str, Any]:
     out: dict[str, Any] = {"quick": quick, **_machine()}
     steps = [("compile", _compile_times), ("closed loop vs plain Python", lambda: _closed_loop(quick)),
              ("factory tour", _tour), ("batch sizes", lambda: _batch(quick)), ("planner", lambda: planner(quick)),
-             ("map files", lambda: map_files(quick)),
+             ("map files", lambda: map_files(quick)), ("large map files", lambda: map_file_commands(quick)),
              ("MCAP and rosbag2 export", _export), ("sweep", lambda: _sweep(quick)),
              ("firmware in the loop", lambda: _firmware(quick))]
     for name, fn in steps:
@@ -238,6 +239,19 @@ ROWS = [
     ("map_yaml_load_s", "the same, YAML [s]", None),
     ("map_geojson_load_s", "the same, Nav2 GeoJSON [s]", None),
     ("map_yaml_vs_toml", "YAML ÷ TOML [×]", None),
+    ("map_toml_scanner_vs_parsers", "that TOML file: the scanner ÷ the full parsers [×]", None),
+    ("map_geojson_scanner_vs_parsers", "that GeoJSON file: the scanner ÷ the full parsers [×]", None),
+    ("map_file_big_nodes", "a large grid map, from its files [nodes]", None),
+    ("map_file_big_toml_mb", "its TOML file [MB]", None),
+    ("map_validate_toml_s", "topotrack map validate on it [s wall]", "≤ 10"),
+    ("map_validate_toml_peak_gb", "its peak memory [GB]", "≤ 3"),
+    ("map_plan_toml_s", "topotrack plan --no-memory corner to corner [s wall]", "≤ 10"),
+    ("map_plan_toml_peak_gb", "its peak memory [GB]", "≤ 3"),
+    ("map_file_big_geojson_mb", "its Nav2 GeoJSON file [MB]", None),
+    ("map_validate_geojson_s", "topotrack map validate on it [s wall]", "≤ 10"),
+    ("map_validate_geojson_peak_gb", "its peak memory [GB]", "≤ 3"),
+    ("map_plan_geojson_s", "topotrack plan --no-memory corner to corner [s wall]", "≤ 10"),
+    ("map_plan_geojson_peak_gb", "its peak memory [GB]", "≤ 3"),
     ("mcap_tour_write_s", "factory tour at 50 Hz written as MCAP [s]", "< 1"),
     ("mcap_vs_json_lines", "the same: MCAP ÷ JSON lines of the samples [×]", None),
     ("rosbag_tour_write_s", "factory tour at 50 Hz written as a rosbag2 [s]", None),

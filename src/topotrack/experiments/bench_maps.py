@@ -1,5 +1,6 @@
 """The map and planner figures of ``topotrack bench``: a grid map loaded as data and from its files, and
-path queries on the office map and on the grid against rustworkx, networkx and scipy.sparse.csgraph.
+path queries on the office map and on the grid against rustworkx, networkx and scipy.sparse.csgraph
+(the 1 M-node map files: :mod:`.bench_map_files`).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["median_time", "grid_map", "map_files", "planner"]
+__all__ = ["median_time", "grid_map", "map_files", "scanner_vs_parsers", "planner"]
 
 
 def median_time(fn, repeat: int = 7, number: int = 1) -> float:
@@ -55,7 +56,8 @@ def grid_map(n: int):
 
 def map_files(quick: bool) -> dict[str, Any]:
     """Loading a grid map's file in each format (40 000 nodes, 200 × 200; 3 600 with ``quick``): the parse,
-    the Nav2 conversion for GeoJSON, the checks and the map."""
+    the Nav2 conversion for GeoJSON, the checks and the map; and TOML and GeoJSON through the scanner and
+    through the full parsers only."""
     import warnings
 
     from ..maps import load_map, save_map
@@ -64,12 +66,34 @@ def map_files(quick: bool) -> dict[str, Any]:
     m, _, _ = grid_map(n)
     out: dict[str, Any] = {"map_file_nodes": n * n}
     with tempfile.TemporaryDirectory() as folder:
-        for kind in ("toml", "yaml", "geojson"):
-            path = save_map(m, Path(folder) / f"grid.{kind}")
+        paths = {kind: save_map(m, Path(folder) / f"grid.{kind}") for kind in ("toml", "yaml", "geojson")}
+        for kind, path in paths.items():
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 out[f"map_{kind}_load_s"] = median_time(lambda: load_map(path), repeat=3)
+        out.update(scanner_vs_parsers({kind: paths[kind] for kind in ("toml", "geojson")}))
     out["map_yaml_vs_toml"] = out["map_yaml_load_s"] / out["map_toml_load_s"]
+    return out
+
+
+def scanner_vs_parsers(paths: dict[str, Path]) -> dict[str, Any]:
+    """Loading the grid files through the scanner and through the full parsers only, side by side."""
+    import warnings
+
+    from ..maps import io, load_map
+
+    out: dict[str, Any] = {}
+    old = io.FAST_FILE_BYTES
+    try:
+        for kind, path in paths.items():
+            for way, limit in (("scanner", 0), ("parsers", 1 << 62)):
+                io.FAST_FILE_BYTES = limit
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    out[f"map_{kind}_{way}_s"] = median_time(lambda: load_map(path), repeat=3)
+            out[f"map_{kind}_scanner_vs_parsers"] = out[f"map_{kind}_scanner_s"] / out[f"map_{kind}_parsers_s"]
+    finally:
+        io.FAST_FILE_BYTES = old
     return out
 
 

@@ -110,14 +110,20 @@ def map_to_geojson(m: TopoMap) -> dict[str, Any]:
 
 
 def dumps_geojson(m: TopoMap) -> str:
-    """The map as Nav2 GeoJSON text: the collection's own keys indented, then one feature per line (each
-    written by json's compiled encoder: an indented dump of a million-node map takes minutes in its
-    pure-Python one)."""
+    """The map as Nav2 GeoJSON text: its own keys indented, then one feature a line by json's compiled encoder
+    (an indented dump takes minutes at 1 M nodes), UTF-8 as it is: the layout :mod:`.scan` reads at once."""
     data = map_to_geojson(m)
     features = data.pop("features")
-    head = json.dumps(data, indent=1, allow_nan=False)
-    lines = ",\n".join("  " + json.dumps(f, allow_nan=False) for f in features)
-    return f'{head[:-2]},\n "features": [\n{lines}\n ]\n}}\n'
+    for ascii_only in (False, True):  # \u escapes only where a name holds a lone surrogate (from a JSON escape)
+        head = json.dumps(data, indent=1, allow_nan=False, ensure_ascii=ascii_only)
+        lines = ",\n".join("  " + json.dumps(f, allow_nan=False, ensure_ascii=ascii_only) for f in features)
+        text = f'{head[:-2]},\n "features": [\n{lines}\n ]\n}}\n'
+        try:
+            text.encode("utf-8")  # (the ASCII one always does)
+            return text
+        except UnicodeEncodeError:
+            continue
+    return text
 
 
 def _coords(geom: dict[str, Any]) -> list[Any] | None:

@@ -40,6 +40,10 @@ __all__ = [
     "dumps_yaml",
 ]
 
+#: Map files at least this large are read by the scanner first (:mod:`.fastload`; smaller ones parse in well
+#: under a second, and need not load numba or compile the scanner).
+FAST_FILE_BYTES = 1 << 20
+
 _SUFFIXES = {".toml": "toml", ".yaml": "yaml", ".yml": "yaml", ".geojson": "geojson", ".json": "geojson"}
 
 
@@ -91,9 +95,29 @@ def _resolve(name_or_path: str | Path) -> tuple[str, Any, str]:
     return read_map_file(p)
 
 
+def _in_columns(name_or_path: str | Path) -> tuple[list[Problem], tuple[dict[str, Any], Any, Any] | None] | None:
+    """A large map file in the layout topotrack writes, read and checked in columns (:mod:`.fastload`): its
+    problems and, when none is an error, its checked items; ``None`` for any other file."""
+    p = Path(name_or_path)
+    try:
+        if p.suffix.lower() not in (".toml", ".geojson", ".json") or p.stat().st_size < FAST_FILE_BYTES:
+            return None
+    except OSError:
+        return None  # the full path says what is wrong with the file
+    from .fastload import read_columns
+    from .validate_scanned import check_scanned
+
+    scanned = read_columns(p, str(p))
+    return None if scanned is None else check_scanned(scanned, str(p))
+
+
 def check_map_file(name_or_path: str | Path) -> list[Problem]:
     """Every problem of a map file (errors and warnings); a file that cannot be parsed raises ``MapFileError``."""
-    return _check_parsed(*_resolve(name_or_path))
+    with _no_cyclic_gc():
+        fast = _in_columns(name_or_path)
+        if fast is not None:
+            return fast[0]
+        return _check_parsed(*_resolve(name_or_path))
 
 
 def check_map_text(text: str, name: str) -> list[Problem]:
@@ -159,8 +183,13 @@ def _map_of(data: Any, source: str) -> TopoMap:
     problems, checked = check_map_columns(data, source)
     if checked is None:
         raise MapValidationError(source, problems)
+    return _checked_map(problems, checked)
+
+
+def _checked_map(problems: list[Problem], checked: tuple[dict[str, Any], Any, Any]) -> TopoMap:
+    """The map of checked items, its warnings issued as :class:`~topotrack.errors.MapWarning`."""
     for p in problems:
-        warnings.warn(str(p), MapWarning, stacklevel=4)
+        warnings.warn(str(p), MapWarning, stacklevel=5)
     norm, nodes, edges = checked
     m = TopoMap(
         name=norm["name"],
@@ -187,6 +216,11 @@ def load_map(name_or_path: str | Path) -> TopoMap:
         MapValidationError: the map breaks a rule; ``err.problems`` lists them all.
     """
     with _no_cyclic_gc():
+        fast = _in_columns(name_or_path)
+        if fast is not None:
+            if fast[1] is None:
+                raise MapValidationError(str(name_or_path), fast[0])
+            return _checked_map(*fast)  # type: ignore[arg-type]
         kind, data, source = _resolve(name_or_path)
         if kind == "geojson":
             from .geojson import geojson_to_dict

@@ -66,14 +66,20 @@ def check_map_columns(data: Any, source: str
     if not is_table(data):
         c.error("map", f"must be a table of name, nodes and edges [got {type(data).__name__}]")
         return c.problems, None
-    out = _check_header(c, data)
-    out["corrections"] = _check_corrections(c, data.get("corrections", []))
-    nodes = _check_nodes(c, data.get("nodes"))
+    out = check_header(c, data)
+    nodes = check_nodes(c, data.get("nodes"))
     edges_raw = data.get("edges")
     if not isinstance(edges_raw, list):
         c.error("map", "needs a list 'edges'")
         edges_raw = []
-    edges = _check_edges(c, edges_raw, nodes)
+    edges = check_edges(c, edges_raw, nodes)
+    return finish(c, out, nodes, edges)
+
+
+def finish(c: Collector, out: dict[str, Any], nodes: NodeColumns, edges: EdgeColumns
+           ) -> tuple[list[Problem], tuple[dict[str, Any], NodeColumns, EdgeColumns] | None]:
+    """The checks of the whole map once its items are read: a node no edge reaches is a warning; then
+    every problem and, when none is an error, the map's keys, nodes and edges."""
     used = np.zeros(len(nodes.names) + 1, dtype=bool)  # by node row; the last stands for "no such node"
     for rows in edges.node_rows():
         used[rows] = True
@@ -84,7 +90,7 @@ def check_map_columns(data: Any, source: str
     return c.problems, (out, nodes, edges)
 
 
-def _check_nodes(c: Collector, nodes_raw: Any) -> NodeColumns:
+def check_nodes(c: Collector, nodes_raw: Any) -> NodeColumns:
     """The node list, normalised (a node whose coordinates are wrong is recorded without them)."""
     if not isinstance(nodes_raw, list) or not nodes_raw:
         c.error("map", "needs a non-empty list 'nodes'")
@@ -105,7 +111,7 @@ def _check_nodes(c: Collector, nodes_raw: Any) -> NodeColumns:
         bulk = False
 
 
-def _check_edges(c: Collector, edges_raw: list[Any], nodes: NodeColumns) -> EdgeColumns:
+def check_edges(c: Collector, edges_raw: list[Any], nodes: NodeColumns) -> EdgeColumns:
     """Every edge, a run of plain ones at once where it can be (:mod:`.bulk`), normalised."""
     bulk, before = len(edges_raw) > BULK_ITEMS, len(c.problems)
     xy_nodes = nodes.coordinates() if bulk else None
@@ -117,8 +123,8 @@ def _check_edges(c: Collector, edges_raw: list[Any], nodes: NodeColumns) -> Edge
                 continue
             seen_edges.update(edges.ids[known:len(edges)])  # the ids the runs taken at once recorded
             for k, edge in enumerate(run, start=first + 1):
-                if not _plain_edge(edge, nodes, seen_edges, edges):  # every check, with its messages
-                    _check_edge(c, k, edge, nodes, seen_edges, edges)
+                if not plain_edge(edge, nodes, seen_edges, edges):  # every check, with its messages
+                    check_edge(c, k, edge, nodes, seen_edges, edges)
             known = len(edges)
         edges.done()
         if xy_nodes is None or edges.distinct_ids():
@@ -127,8 +133,9 @@ def _check_edges(c: Collector, edges_raw: list[Any], nodes: NodeColumns) -> Edge
         xy_nodes = None
 
 
-def _check_header(c: Collector, data: Mapping[str, Any]) -> dict[str, Any]:
-    """The map's own keys: name, description, source, extra; the normalised map without its items."""
+def check_header(c: Collector, data: Mapping[str, Any]) -> dict[str, Any]:
+    """The map's own keys: name, description, source, extra, corrections; the normalised map without its
+    items."""
     c.unknown_keys("map", data, _MAP_KEYS)
     name = data.get("name")
     if not isinstance(name, str) or not name.strip():
@@ -145,6 +152,7 @@ def _check_header(c: Collector, data: Mapping[str, Any]) -> dict[str, Any]:
     for key in ("description", "source"):
         if not isinstance(out[key], str):
             c.error("map", f"{key} must be text [got {shown(out[key])}]")
+    out["corrections"] = _check_corrections(c, data.get("corrections", []))
     return out
 
 
@@ -208,7 +216,7 @@ def _plain_node(node: Any, nodes: NodeColumns) -> bool:
     return True
 
 
-def _plain_edge(edge: Any, nodes: NodeColumns, seen_edges: set[str], edges: EdgeColumns) -> bool:
+def plain_edge(edge: Any, nodes: NodeColumns, seen_edges: set[str], edges: EdgeColumns) -> bool:
     """A plain edge, valid (its track the straight line between two distinct node positions): record it
     and return True; otherwise False, nothing recorded."""
     if type(edge) is not dict or (edge.keys() != _PLAIN_EDGE and edge.keys() != _PLAIN_EDGE_POINTS):
@@ -325,7 +333,7 @@ def _edge_points(c: Collector, item: str, edge: Mapping[str, Any], p_start: tupl
     return pts
 
 
-def _check_edge(c: Collector, k: int, edge: Any, nodes: NodeColumns, seen_edges: set[str], edges: EdgeColumns
+def check_edge(c: Collector, k: int, edge: Any, nodes: NodeColumns, seen_edges: set[str], edges: EdgeColumns
                 ) -> None:
     """Edge #``k``, every check with its messages; recorded unless it cannot be read at all."""
     if not is_table(edge):

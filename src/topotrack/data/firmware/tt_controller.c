@@ -432,8 +432,8 @@ void tt_step(tt_ctl *c, const tt_input *in)
     pl = c->state == TT_FREE ? TT_W_FREE_LINE : c->state == TT_OBSTRUCTED ? TT_W_OBSTRUCTED_LINE : TT_W_LOST_LINE;
     command(c, c->ds, pg, pl);
     approach(c);
-    if (TT_RECOVERY)
-        recover(c, done, line_seen, c->ds);
+    if (TT_RECOVERY)  /* a node mark under the sensors is on the track: it ends a search, as in step.py */
+        recover(c, done, !floor, c->ds);
     if (TT_STALL_STEPS > 0 && !done && c->state == TT_FREE &&
         (c->still_l >= TT_STALL_STEPS || c->still_r >= TT_STALL_STEPS))
         c->state = TT_STALLED;

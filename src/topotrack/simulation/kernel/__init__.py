@@ -18,12 +18,12 @@
 =================  =====================================================================
 
 Importing this package points numba's on-disk cache at a directory keyed by a hash of these
-sources (``_cache``), so an edit to any module recompiles every function that calls it.
+sources (:mod:`topotrack.numba_cache`), so an edit to any module recompiles every function that calls it.
 """
 
 from pathlib import Path
 
-from ._cache import keyed_cache
+from ...numba_cache import keyed_cache
 
 with keyed_cache(Path(__file__).parent) as CACHE_DIR:
     from . import (

@@ -1,9 +1,10 @@
-"""Where the kernel's compiled code is cached on disk: a directory keyed by its sources.
+"""Where compiled code is cached on disk: a directory keyed by the sources of its package.
 
 numba's own cache checks only the source file of the function it loads (numba issue 1833): a
 cached time loop keeps running the old motor model after an edit to ``motor.py`` alone. Every
-function of the kernel package is therefore cached in a directory named after a hash of all the
-package's sources, so an edit to any of them compiles the whole kernel afresh.
+function of a compiled package (the simulation kernel, the map file scanner) is therefore cached
+in a directory named after a hash of all the package's sources, so an edit to any of them
+compiles the whole package afresh.
 
 The base directory is ``$TOPOTRACK_CACHE_DIR`` if set, else ``$NUMBA_CACHE_DIR/topotrack`` if
 numba was told where to cache, else the user cache folder (``platformdirs``). Where that folder
