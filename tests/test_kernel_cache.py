@@ -36,6 +36,26 @@ def test_every_kernel_function_caches_under_the_hash_of_the_kernel_sources():
         assert Path(fn._cache._cache_path).is_relative_to(kernel.CACHE_DIR), fn
 
 
+def test_no_compiled_function_of_the_kernel_package_caches_outside_it():
+    """Every module of the package, the firmware's plant included, is imported under the keyed cache: a
+    module imported later would cache in its ``__pycache__`` and keep stale machine code after an edit
+    to a module it calls (numba issue 1833)."""
+    import importlib
+    import pkgutil
+
+    from numba.core.registry import CPUDispatcher
+
+    seen = 0
+    for info in pkgutil.iter_modules([str(_KERNEL_DIR)]):
+        module = importlib.import_module(f"{kernel.__name__}.{info.name}")
+        for fn in vars(module).values():
+            if isinstance(fn, CPUDispatcher) and fn.__module__ == module.__name__ and fn._cache._cache_path:
+                assert Path(fn._cache._cache_path).is_relative_to(kernel.CACHE_DIR), (info.name, fn)
+                seen += 1
+    assert seen > 50
+    assert {"move", "sense", "end"} <= set(vars(kernel.plant))
+
+
 def test_the_hash_changes_with_any_module(tmp_path):
     pkg = tmp_path / "kernel"
     shutil.copytree(_KERNEL_DIR, pkg, ignore=shutil.ignore_patterns("__pycache__"))

@@ -35,6 +35,7 @@ with keyed_cache(Path(__file__).parent) as CACHE_DIR:
         motor,
         odometry,
         perception,
+        plant,
         recording,
         rng,
         schemas,
@@ -48,4 +49,4 @@ with keyed_cache(Path(__file__).parent) as CACHE_DIR:
 
 __all__ = ["run_batch", "coverage_table", "path_geometry", "segment_flags", "locate", "mix_seeds",
            "standard_normals", "TURN_AHEAD", "STRAIGHT", "CACHE_DIR", "bumpers", "faults", "geometry", "line_sensors",
-           "motion", "motor", "odometry", "perception", "recording", "rng", "schemas", "speed_control", "step"]
+           "motion", "motor", "odometry", "perception", "plant", "recording", "rng", "schemas", "speed_control", "step"]
