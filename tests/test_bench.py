@@ -33,7 +33,8 @@ def test_bench_quick_runs_and_reports_every_figure(tmp_path):
                 "planner_1m_vs_scipy", "compile_s", "map_load_s", "map_toml_load_s", "map_yaml_load_s",
                 "map_geojson_load_s", "map_yaml_vs_toml", "map_toml_scanner_vs_parsers",
                 "map_geojson_scanner_vs_parsers", "map_validate_toml_s", "map_plan_toml_peak_gb",
-                "map_validate_geojson_peak_gb", "map_plan_geojson_s"):
+                "map_validate_geojson_peak_gb", "map_plan_geojson_s", "batch_vs_minimal_kernel",
+                "batch_dynamic_vs_minimal_kernel", "minimal_kernel_robot_steps_per_s"):
         assert isinstance(out[key], float) and out[key] > 0, key
     assert out["reproduce_quick_wall_s"] > 0 and out["reproduce_wall_s"] is None  # the full run only in full
     assert not (tmp_path / "bench").exists()  # --quick never rewrites RESULTS.md
@@ -51,3 +52,18 @@ def test_the_bench_writes_grid_files_as_save_map_does(tmp_path):
         for kind, path in ours.items():
             theirs = save_map(m, tmp_path / f"saved.{kind}")
             assert path.read_bytes() == theirs.read_bytes(), (n, kind)
+
+
+def test_the_minimal_kernel_closes_its_loop_the_same_way_every_time():
+    """The bench's baseline is a closed loop, not an empty one: robots started 5 cm off the line swing about
+    it (a proportional law on the offset alone) and never leave it further, each with its own noise."""
+    from topotrack.experiments.minimal_kernel import SPEED_M_S, minimal_batch
+
+    seeds = np.arange(64)
+    for seconds in (1.0, 2.5, 4.0):
+        steps = int(seconds / 0.001)
+        out = minimal_batch(seeds, steps, 0.001)  # final offset + distance driven [m]
+        np.testing.assert_array_equal(out, minimal_batch(seeds, steps, 0.001))
+        offset = out - SPEED_M_S * seconds
+        assert np.all(np.abs(offset) < 0.06), (seconds, offset.max(), offset.min())
+    assert len(np.unique(out)) > 60

@@ -153,6 +153,7 @@ def _batch(quick: bool) -> dict[str, Any]:
                 res = simulate(plan, path, seeds=range(n), faults="light", config=configs[n])
                 best[n] = min(best[n], (time.perf_counter() - t) / float(res.n_samples.sum()))
     rates = {n: 1.0 / best[n] for n in sizes}
+    baseline = _vs_minimal(quick, plan, path, rates[10_000])
     cost = {n: 1.0 / v for n, v in rates.items()}
     # a robot's steps run one after another on one thread: below N = threads, cores stand idle
     import numba
@@ -162,7 +163,27 @@ def _batch(quick: bool) -> dict[str, Any]:
     return {"batch_robot_steps_per_s": {str(k): v for k, v in rates.items()},
             "batch_robot_steps_per_s_N10000": rates[10_000],
             "batch_cost_flatness": max(cost.values()) / min(cost.values()),
-            "batch_thread_cost_flatness": max(thread_cost.values()) / min(thread_cost.values())}
+            "batch_thread_cost_flatness": max(thread_cost.values()) / min(thread_cost.values()), **baseline}
+
+
+def _vs_minimal(quick: bool, plan: Any, path: Any, kinematic_rate: float) -> dict[str, float]:
+    """The batch at N = 10 000 against the minimal closed-loop kernel (``experiments.minimal_kernel``), in
+    the same minutes; dynamic mode's batch too."""
+    from ..simulation import SimConfig, simulate
+    from .minimal_kernel import minimal_rate
+
+    n, budget = 10_000, 3e6 if quick else 2e7
+    minimal = minimal_rate(n, budget, repeat=3 if quick else 5)
+    config = SimConfig(mode="dynamic", schedule="odometry", record_every_s=None, max_time_s=budget / n * 0.001)
+    simulate(plan, path, seeds=range(10), faults="light", config=config)
+    best = math.inf
+    for _ in range(2 if quick else 3):
+        t = time.perf_counter()
+        res = simulate(plan, path, seeds=range(n), faults="light", config=config)
+        best = min(best, (time.perf_counter() - t) / float(res.n_samples.sum()))
+    return {"minimal_kernel_robot_steps_per_s": minimal, "batch_vs_minimal_kernel": kinematic_rate / minimal,
+            "batch_dynamic_robot_steps_per_s_N10000": 1.0 / best,
+            "batch_dynamic_vs_minimal_kernel": 1.0 / best / minimal}
 
 
 def _machine() -> dict[str, Any]:
@@ -229,6 +250,10 @@ ROWS = [
     ("batch_robot_steps_per_s_N10000", "batch N = 10 000 [robot-steps/s]", "≥ 1e7"),
     ("batch_cost_flatness", "cost per robot-step, max ÷ min over N [×]", "≤ 2"),
     ("batch_thread_cost_flatness", "the same per thread in use (N = 1 uses one) [×]", None),
+    ("minimal_kernel_robot_steps_per_s", "minimal closed-loop kernel, N = 10 000 [robot-steps/s]", None),
+    ("batch_vs_minimal_kernel", "batch N = 10 000, kinematic ÷ the minimal kernel [×]", "≥ 0.5"),
+    ("batch_dynamic_robot_steps_per_s_N10000", "batch N = 10 000, dynamic mode [robot-steps/s]", None),
+    ("batch_dynamic_vs_minimal_kernel", "the same ÷ the minimal kernel [×]", None),
     ("planner_small_vs_rustworkx", "path query, office map: ours ÷ rustworkx [×]", "≤ 2"),
     ("planner_small_vs_networkx", "path query, office map: ours ÷ networkx [×]", "≤ 0.5"),
     ("planner_1m_vs_scipy", "path query, grid graph: ours ÷ scipy.csgraph [×]", "≤ 1.5"),
