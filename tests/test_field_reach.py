@@ -90,3 +90,47 @@ def test_every_record_field_is_written_by_the_packing_and_read_by_the_kernel(rec
     read = set(re.findall(r'"(\w+)"', kernel))
     assert not [n for n in dtype.names if n not in written], "written by no packing code"
     assert not [n for n in dtype.names if n not in read], "read by no code"
+
+
+#: profile fields the simulator does not read, and why
+_PROFILE_NOT_SIMULATED = {
+    "name": "text", "description": "text", "source": "text", "published": "the printed values, kept for reference",
+    "line_calibration": "the ΔM→ΔS fit: it reaches the kernel as the ΔS table (tests of the calibration)",
+}
+
+
+def _profile_fields(profile, prefix=""):
+    for f in dataclasses.fields(profile):
+        v = getattr(profile, f.name)
+        if dataclasses.is_dataclass(v):
+            yield from _profile_fields(v, f"{prefix}{f.name}.")
+        else:
+            yield f"{prefix}{f.name}", v
+
+
+def _nudged(profile, dotted: str, factor: float):
+    """The profile with field ``dotted`` (``motors.gear_ratio``) changed: a number times ``factor``."""
+    head, _, rest = dotted.partition(".")
+    if rest:
+        return dataclasses.replace(profile, **{head: _nudged(getattr(profile, head), rest, factor)})
+    v = getattr(profile, head)
+    new = (not v) if isinstance(v, bool) else v + 1 if isinstance(v, int) else v * factor if v else 0.01
+    return dataclasses.replace(profile, **{head: new})
+
+
+def _profile_records(profile) -> tuple[np.ndarray, np.ndarray]:
+    cfg = SimConfig(mode="dynamic")
+    sp = packing.shared_record(profile, cfg, 10.0, default_calibration())
+    return sp, packing.sensor_coverage(profile)[0]
+
+
+@pytest.mark.parametrize("field", [name for name, _ in _profile_fields(load_profile())
+                                   if name.split(".")[0] not in _PROFILE_NOT_SIMULATED])
+def test_every_robot_profile_field_reaches_the_kernel(field):
+    base = load_profile()
+    sp0, cov0 = _profile_records(base)
+    for factor in (1.05, 2.0):  # (times the kernel counts in steps change only past a rounding)
+        sp1, cov1 = _profile_records(_nudged(base, field, factor))
+        if _differs(sp0, sp1) or not np.array_equal(cov0, cov1):
+            return
+    raise AssertionError(f"the profile's {field} changes nothing simulated")
