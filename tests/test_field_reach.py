@@ -1,7 +1,7 @@
 """Every setting reaches the kernel, and every field of the kernel's records is written and read.
 
-A new ``SimConfig`` or ``FaultModel`` field that the packing forgets would be a setting that silently
-does nothing; a record field nobody writes is a zero the kernel reads as a value; one nobody reads is
+A new ``SimConfig``, ``FaultModel`` or robot profile field that the packing forgets would be a setting
+that silently does nothing; a record field nobody writes is a zero the kernel reads as a value; one nobody reads is
 dead weight that still has to be kept in order. (Issue #26, item 3: this is its check; the single
 declaration it asks for is still to come.)
 """
