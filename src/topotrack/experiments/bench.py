@@ -21,17 +21,9 @@ from typing import Any
 import numpy as np
 
 from .bench_map_files import map_file_commands
-from .bench_maps import map_files, median_time, planner
+from .bench_maps import map_files, median_time, planner, subprocess_json
 
 __all__ = ["run_bench", "write_results_md"]
-
-
-def _subprocess_json(code: str, env: dict[str, str]) -> dict:
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={**os.environ, **env},
-                       timeout=900)
-    if p.returncode != 0:
-        raise RuntimeError(f"benchmark subprocess failed: {p.stderr[-2000:]}")
-    return json.loads(p.stdout.strip().splitlines()[-1])
 
 
 def _compile_times() -> dict[str, float]:
@@ -39,8 +31,8 @@ def _compile_times() -> dict[str, float]:
             "c=compile_kernel(); print(json.dumps({'s': time.perf_counter()-t}))")
     with tempfile.TemporaryDirectory() as cache:
         env = {"NUMBA_CACHE_DIR": cache}
-        cold = _subprocess_json(code, env)["s"]
-        warm = _subprocess_json(code, env)["s"]
+        cold = subprocess_json(code, env)["s"]
+        warm = subprocess_json(code, env)["s"]
     return {"compile_s": cold, "cached_load_s": warm}
 
 
@@ -52,7 +44,7 @@ def _closed_loop(quick: bool) -> dict[str, float]:
     fast = min(closed_loop_case(seconds_fast, None).wall_s for _ in range(3))
     fast_steps = round(seconds_fast / 0.001)
     ref_seconds = 0.3 if quick else 2.0
-    ref = _subprocess_json(f"import os, sys; os.environ['NUMBA_DISABLE_JIT'] = '1'; "
+    ref = subprocess_json(f"import os, sys; os.environ['NUMBA_DISABLE_JIT'] = '1'; "
                            f"sys.argv = ['x', '--seconds', '{ref_seconds}', '--json']; "
                            "from topotrack.experiments.reference import main; main()", {})
     return {"closed_loop_single_steps_per_s": fast_steps / fast, "python_reference_steps_per_s": ref["steps_per_s"],

@@ -10,7 +10,6 @@ would take minutes at 1 M nodes, the measured commands seconds.
 from __future__ import annotations
 
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -19,6 +18,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from .bench_maps import subprocess_json
 
 __all__ = ["grid_toml_lines", "grid_geojson_lines", "write_grid_files", "map_file_commands"]
 
@@ -94,12 +95,7 @@ print(json.dumps({"wall_s": time.perf_counter() - t, "peak_kib": usage.ru_maxrss
 
 def _measured(args: list[str]) -> tuple[float, float]:
     """Wall time [s] and peak resident memory [GB] of one run of ``args`` in a process of its own."""
-    import json
-
-    p = subprocess.run([sys.executable, "-c", _MEASURE, *args], capture_output=True, text=True, check=False)
-    if p.returncode != 0:
-        raise RuntimeError(f"measuring {' '.join(args)} failed: {p.stderr[-2000:]}")
-    r = json.loads(p.stdout)
+    r = subprocess_json(_MEASURE, args=tuple(args))
     if r["rc"] != 0:
         raise RuntimeError(f"{' '.join(args)} failed: {r['err']}")
     return r["wall_s"], r["peak_kib"] * 1024 / 1e9  # ru_maxrss is in KiB on Linux

@@ -5,7 +5,11 @@ path queries on the office map and on the grid against rustworkx, networkx and s
 
 from __future__ import annotations
 
+import json
+import os
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 import tracemalloc
@@ -14,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["median_time", "grid_map", "map_files", "scanner_vs_parsers", "planner"]
+__all__ = ["median_time", "subprocess_json", "grid_map", "map_files", "scanner_vs_parsers", "planner"]
 
 
 def median_time(fn, repeat: int = 7, number: int = 1) -> float:
@@ -26,6 +30,16 @@ def median_time(fn, repeat: int = 7, number: int = 1) -> float:
             fn()
         times.append((time.perf_counter() - t) / number)
     return statistics.median(times)
+
+
+def subprocess_json(code: str, env: dict[str, str] | None = None, args: tuple[str, ...] = ()) -> dict:
+    """Run ``python -c code *args`` in a fresh process (``env`` added to this one's) and return the JSON object
+    its last line of output holds."""
+    p = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
+                       env={**os.environ, **(env or {})}, timeout=900)
+    if p.returncode != 0:
+        raise RuntimeError(f"benchmark subprocess failed: {p.stderr[-2000:]}")
+    return json.loads(p.stdout.strip().splitlines()[-1])
 
 
 def grid_map(n: int):

@@ -21,7 +21,7 @@ from .checks import END_TOLERANCE_M, MAX_COORDINATE_M, MAX_WEIGHT, MIN_STEP_M
 from .columns import EdgeColumns, NodeColumns
 
 __all__ = ["BULK_ITEMS", "RUN", "PLAIN_NODE_KEYS", "PLAIN_EDGE_KEYS", "PLAIN_NUMBER_TYPES", "nodes_in_bulk",
-           "edges_in_bulk"]
+           "edges_in_bulk", "clear_of"]
 
 #: Items checked together: long enough that a pass costs little per item, short enough that the run stays
 #: in the cache through its dozen passes and that one odd item sends only a few thousand others through
@@ -82,12 +82,14 @@ def nodes_in_bulk(run: list[Any], nodes: NodeColumns) -> bool:
     return True
 
 
+def clear_of(d: np.ndarray, limit: float, below: bool) -> np.ndarray:
+    """By distance in ``d``: on its side of ``limit`` (≤ it if ``below``, else ≥), not too close to call (and
+    not NaN, as from a node whose coordinates are wrong)."""
+    return d <= limit * (1 - _MARGIN) if below else d >= limit * (1 + _MARGIN)
+
+
 def _clear_of(d: np.ndarray, limit: float, below: bool) -> bool:
-    """Every distance in ``d`` on its side of ``limit`` (≤ it if ``below``, else ≥), none too close to call
-    (and none NaN, as from a node whose coordinates are wrong)."""
-    if below:
-        return bool((d <= limit * (1 - _MARGIN)).all())
-    return bool((d >= limit * (1 + _MARGIN)).all())
+    return bool(clear_of(d, limit, below).all())
 
 
 def _two_points(raw: list[Any]) -> np.ndarray | None:

@@ -20,6 +20,8 @@ from . import scan
 
 __all__ = ["Scanned", "read_columns"]
 
+DONE, FULL = scan.lex.DONE, scan.lex.FULL
+
 
 @dataclass(frozen=True)
 class Scanned:
@@ -104,7 +106,7 @@ def _exact(b: np.ndarray, values: np.ndarray, at: np.ndarray) -> np.ndarray | No
     hard = np.flatnonzero(np.isnan(flat) & (where >= 0))
     if hard.size:
         starts = where[hard]
-        text = scan.lex.gather(b, starts, scan.lex.span_ends(b, starts, scan.lex.POW10), 32).tobytes()
+        text = scan.lex.gather(b, starts, scan.lex.span_ends(b, starts), 32).tobytes()
         parsed = np.fromstring(text, dtype=float, sep=" ")
         if parsed.size != hard.size:
             return None
@@ -137,9 +139,9 @@ def _toml(raw: mmap.mmap, b: np.ndarray, source: str) -> Scanned | None:
     pow10, toml = scan.lex.POW10, scan.toml
     nodes = _Room(_rows_guess(raw, 600), s=((), np.int64), e=((), np.int64), xy=((2,), float), at=((2,), np.int64))
     n, p, status = _run(nodes, lambda r: toml.nodes(b, at + len(_NODES_AT), 0, r["s"], r["e"], r["xy"], r["at"],
-                                                    pow10, _TOML_NODE), toml.FULL)
+                                                    pow10, _TOML_NODE), FULL)
     edges_at = raw.find(_EDGES_AT, p)
-    if status != toml.DONE or n == 0 or edges_at < 0 or raw[edges_at - 1] != 10:
+    if status != DONE or n == 0 or edges_at < 0 or raw[edges_at - 1] != 10:
         return None
     header = _parse_head(head + raw[p:edges_at], "toml", source)
     if header is None:
@@ -148,14 +150,14 @@ def _toml(raw: mmap.mmap, b: np.ndarray, source: str) -> Scanned | None:
     edges = _Room(guess, ids=((2,), np.int64), ends=((4,), np.int64), w=((2,), float), w_at=((2,), np.int64),
                   one_way=((), bool), offsets=((), np.int64))
     points = _Room(2 * guess, xy=((2,), float), at=((2,), np.int64))
-    m, k, p, status = 0, 0, edges_at, toml.FULL
-    while status == toml.FULL:
+    m, k, p, status = 0, 0, edges_at, FULL
+    while status == FULL:
         e, q = edges, points
         m, k, p, status = toml.edges(b, p, m, k, e["ids"], e["ends"], e["w"], e["w_at"], e["one_way"], e["offsets"],
                                      q["xy"], q["at"], pow10, _TOML_EDGE)
-        if status == toml.FULL:
+        if status == FULL:
             (edges if m + 1 >= len(e["ids"]) else points).grow()
-    if status != toml.DONE or m == 0:
+    if status != DONE or m == 0:
         return None
     node_cols, edge_cols = nodes.cut(n), edges.cut(m + 1)
     table, _ = scan.lex.name_table(b, node_cols["s"], node_cols["e"])  # (a name twice: the checks say which)
@@ -190,24 +192,21 @@ def _geojson(raw: mmap.mmap, b: np.ndarray, source: str) -> Scanned | None:
     nodes = _Room(_rows_guess(raw, 1500), s=((), np.int64), e=((), np.int64), xy=((2,), float),
                   at=((2,), np.int64))
     n, p, last, status = _run(nodes, lambda r: gj.nodes(b, at + len(_FEATURES_AT), 0, r["s"], r["e"], r["xy"],
-                                                        r["at"], pow10, _GEOJSON), gj.FULL)
-    if status != gj.DONE or n == 0 or notes:
+                                                        r["at"], pow10, _GEOJSON), FULL)
+    if status != DONE or n == 0 or notes:
         return None
     guess = _rows_guess(raw, 700)
     edges = _Room(guess, names=((2,), np.int64), rows=((2,), np.int64), w=((2,), float), w_at=((2,), np.int64),
                   one_way=((), bool), offsets=((), np.int64))
     points = _Room(2 * guess, xy=((2,), float), at=((2,), np.int64))
-    state = [0, 0, p, n, False]
-    status = gj.DONE if last else gj.FULL
-    while status == gj.FULL:
+    m, k, fid, pending, status = 0, 0, n, False, DONE if last else FULL
+    while status == FULL:
         e, q = edges, points
-        *out, status = gj.edges(b, state[2], n, state[0], state[1], state[3], state[4], e["names"], e["rows"],
-                                e["w"], e["w_at"], e["one_way"], e["offsets"], q["xy"], q["at"], pow10, _GEOJSON)
-        state[:] = out
-        if status == gj.FULL:
-            (edges if state[0] + 1 >= len(e["names"]) else points).grow()
-    m, k = state[0], state[1]
-    if status != gj.DONE or state[2] != len(raw):
+        m, k, p, fid, pending, status = gj.edges(b, p, n, m, k, fid, pending, e["names"], e["rows"], e["w"], e["w_at"],
+                                                 e["one_way"], e["offsets"], q["xy"], q["at"], pow10, _GEOJSON)
+        if status == FULL:
+            (edges if m + 1 >= len(e["names"]) else points).grow()
+    if status != DONE or p != len(raw):
         return None
     node_cols, edge_cols = nodes.cut(n), edges.cut(m + 1)
     return _scanned(b, {k2: v for k2, v in header.items() if k2 not in ("nodes", "edges")}, node_cols,

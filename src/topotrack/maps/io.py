@@ -100,7 +100,7 @@ def _in_columns(name_or_path: str | Path) -> tuple[list[Problem], tuple[dict[str
     problems and, when none is an error, its checked items; ``None`` for any other file."""
     p = Path(name_or_path)
     try:
-        if p.suffix.lower() not in (".toml", ".geojson", ".json") or p.stat().st_size < FAST_FILE_BYTES:
+        if _SUFFIXES.get(p.suffix.lower()) not in ("toml", "geojson") or p.stat().st_size < FAST_FILE_BYTES:
             return None
     except OSError:
         return None  # the full path says what is wrong with the file

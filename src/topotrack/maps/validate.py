@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import difflib
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -113,24 +113,35 @@ def check_nodes(c: Collector, nodes_raw: Any) -> NodeColumns:
 
 def check_edges(c: Collector, edges_raw: list[Any], nodes: NodeColumns) -> EdgeColumns:
     """Every edge, a run of plain ones at once where it can be (:mod:`.bulk`), normalised."""
-    bulk, before = len(edges_raw) > BULK_ITEMS, len(c.problems)
-    xy_nodes = nodes.coordinates() if bulk else None
-    while True:
-        edges, seen_edges, known = EdgeColumns(len(edges_raw)), set(), 0
-        for first in range(0, len(edges_raw), RUN):
-            run = edges_raw[first:first + RUN]
-            if xy_nodes is not None and edges_in_bulk(run, nodes, xy_nodes, edges):
-                continue
-            seen_edges.update(edges.ids[known:len(edges)])  # the ids the runs taken at once recorded
-            for k, edge in enumerate(run, start=first + 1):
-                if not plain_edge(edge, nodes, seen_edges, edges):  # every check, with its messages
-                    check_edge(c, k, edge, nodes, seen_edges, edges)
-            known = len(edges)
-        edges.done()
-        if xy_nodes is None or edges.distinct_ids():
+    if len(edges_raw) > BULK_ITEMS:
+        before, xy_nodes = len(c.problems), nodes.coordinates()
+        edges = record_edges(c, len(edges_raw), nodes,
+                             lambda first, last, cols: edges_in_bulk(edges_raw[first:last], nodes, xy_nodes, cols),
+                             edges_raw.__getitem__)
+        if edges.distinct_ids():
             return edges
         del c.problems[before:]  # a run repeated an id: read again, item by item
-        xy_nodes = None
+    return record_edges(c, len(edges_raw), nodes, None, edges_raw.__getitem__)
+
+
+def record_edges(c: Collector, n: int, nodes: NodeColumns, at_once: Callable[[int, int, EdgeColumns], bool] | None,
+                 edge: Callable[[int], Any]) -> EdgeColumns:
+    """The ``n`` edges ``edge(0)``, ``edge(1)``, ... checked in runs of :data:`~.bulk.RUN`: a run that
+    ``at_once(first, last, edges)`` records whole is taken so; the others edge by edge, the plain ones at
+    once and the rest through every check (which alone write messages). Whether the runs taken whole
+    repeated an id is the caller's to check (:meth:`EdgeColumns.distinct_ids`)."""
+    edges, seen_edges, known = EdgeColumns(n), set(), 0
+    for first in range(0, n, RUN):
+        last = min(first + RUN, n)
+        if at_once is not None and at_once(first, last, edges):
+            continue
+        seen_edges.update(edges.ids[known:len(edges)])  # the ids the runs taken at once recorded
+        for k in range(first, last):
+            item = edge(k)
+            if not plain_edge(item, nodes, seen_edges, edges):  # every check, with its messages
+                check_edge(c, k + 1, item, nodes, seen_edges, edges)
+        known = len(edges)
+    return edges.done()
 
 
 def check_header(c: Collector, data: Mapping[str, Any]) -> dict[str, Any]:

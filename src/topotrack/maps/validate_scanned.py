@@ -16,17 +16,13 @@ from typing import Any
 
 import numpy as np
 
-from .bulk import RUN
+from .bulk import clear_of
 from .checks import END_TOLERANCE_M, MAX_COORDINATE_M, MAX_WEIGHT, MIN_STEP_M, Collector, Problem, is_table
 from .columns import EdgeColumns, NodeColumns
 from .fastload import Scanned
-from .validate import check_edge, check_edges, check_header, check_nodes, finish, plain_edge
+from .validate import check_header, check_nodes, finish, record_edges
 
 __all__ = ["check_scanned"]
-
-#: as :mod:`.bulk`: a distance this close to a limit is left to the per-item checks' own arithmetic
-_MARGIN = 1e-9
-
 
 def _nodes(s: Scanned) -> NodeColumns | None:
     """Every node, when all are plain and valid (a name, coordinates in range, no name twice); else ``None``."""
@@ -48,8 +44,8 @@ def _plain_edges(s: Scanned, xy_nodes: np.ndarray) -> np.ndarray:
         ends = xy_nodes[s.rows]  # the same shape: each edge's start and end node
         gap = np.hypot(*np.moveaxis(track - ends, 2, 0)).max(axis=1)
         step = np.hypot(*(track[:, 1] - track[:, 0]).T)
-        plain &= ((np.abs(track) <= MAX_COORDINATE_M).all(axis=(1, 2)) & (gap <= END_TOLERANCE_M * (1 - _MARGIN))
-                  & (step >= MIN_STEP_M * (1 + _MARGIN)))
+        plain &= ((np.abs(track) <= MAX_COORDINATE_M).all(axis=(1, 2)) & clear_of(gap, END_TOLERANCE_M, below=True)
+                  & clear_of(step, MIN_STEP_M, below=False))
     return plain
 
 
@@ -71,29 +67,22 @@ def _edges(c: Collector, s: Scanned, nodes: NodeColumns, by_row: bool) -> EdgeCo
     """Every edge, runs of plain ones as columns (where the nodes' rows are the file's, ``by_row``) and the
     others through the per-item checks; ``None`` where an id is given twice (the per-item checks of every
     edge name which)."""
-    n_edges = len(s.ids)
-    plain = np.zeros(n_edges, dtype=bool)
+    n_edges, names = len(s.ids), nodes.names
     if by_row:
         named = np.fromiter(map(len, s.ids), dtype=np.int64, count=n_edges) > 0
         plain = _plain_edges(s, nodes.coordinates()) & (s.rows >= 0).all(axis=1) & named
-    edges, seen, known = EdgeColumns(n_edges), set(), 0
-    names = nodes.names
-    for first in range(0, n_edges, RUN):
-        last = min(first + RUN, n_edges)
-        if plain[first:last].all():
-            rows = s.rows[first:last]
-            starts, ends = (list(map(names.__getitem__, rows[:, j].tolist())) for j in (0, 1))
-            xy = np.concatenate((s.points[s.offsets[first:last]], s.points[s.offsets[first:last] + 1]), axis=1)
-            edges.extend(s.ids[first:last], starts, ends, s.weights[first:last, 0].tolist(),
-                         s.weights[first:last, 1].tolist(), xy.reshape(-1, 2), np.ascontiguousarray(rows.T))
-            continue
-        seen.update(edges.ids[known:len(edges)])
-        for k in range(first, last):
-            edge = _edge_dict(s, k)
-            if not plain_edge(edge, nodes, seen, edges):
-                check_edge(c, k + 1, edge, nodes, seen, edges)
-        known = len(edges)
-    edges.done()
+
+    def at_once(first: int, last: int, edges: EdgeColumns) -> bool:
+        if not plain[first:last].all():
+            return False
+        rows = s.rows[first:last]
+        starts, ends = (list(map(names.__getitem__, rows[:, j].tolist())) for j in (0, 1))
+        xy = np.concatenate((s.points[s.offsets[first:last]], s.points[s.offsets[first:last] + 1]), axis=1)
+        edges.extend(s.ids[first:last], starts, ends, s.weights[first:last, 0].tolist(),
+                     s.weights[first:last, 1].tolist(), xy.reshape(-1, 2), np.ascontiguousarray(rows.T))
+        return True
+
+    edges = record_edges(c, n_edges, nodes, at_once if by_row else None, lambda k: _edge_dict(s, k))
     return edges if edges.distinct_ids() else None
 
 
@@ -109,7 +98,7 @@ def check_scanned(s: Scanned, source: str
         nodes = check_nodes(c, _node_dicts(s))
     before = len(c.problems)
     edges = _edges(c, s, nodes, by_row)
-    if edges is None:
+    if edges is None:  # an id given twice: every edge through the per-item checks, as check_edges does then
         del c.problems[before:]
-        edges = check_edges(c, [_edge_dict(s, k) for k in range(len(s.ids))], nodes)
+        edges = record_edges(c, len(s.ids), nodes, None, lambda k: _edge_dict(s, k))
     return finish(c, out, nodes, edges)

@@ -3,18 +3,16 @@ features first (ids 0, 1, ...), then each edge's forward LineString feature, fol
 one over the reversed points where the edge is two-way, with the ids, costs and weights the writer
 gives them (so that reading them as Nav2 graphs reads them needs no interpretation).
 
-Both readers resume as those of :mod:`.toml` do (:data:`DONE`, :data:`FULL`, :data:`BAD`).
+Both readers resume as those of :mod:`.toml` do (:data:`~.lex.DONE`, :data:`~.lex.FULL`, :data:`~.lex.BAD`).
 """
 
 from __future__ import annotations
 
 from numba import njit
 
-from .lex import borrowed, integer, match, number, number_end, same_bytes, same_number, string, value_of
+from .lex import BAD, DONE, FULL, borrowed, integer, match, number, number_end, same_bytes, same_number, string, value_of
 
-__all__ = ["DONE", "FULL", "BAD", "nodes", "edges"]
-
-DONE, FULL, BAD = 0, 1, -1
+__all__ = ["nodes", "edges"]
 
 
 @njit(cache=True)
@@ -36,10 +34,10 @@ def nodes(b, p, n, name_s, name_e, xy, at, pow10, lits):
     (count, position, at the close, status); DONE where the next line is not a Point feature."""
     b, name_s, name_e = borrowed(b), borrowed(name_s), borrowed(name_e)
     xy, at, pow10, lits = borrowed(xy), borrowed(at), borrowed(pow10), borrowed(lits)
-    while match(b, p, lits, 0) >= 0:
+    x0 = match(b, p, lits, 0)
+    while x0 >= 0:
         if n >= name_s.size:
             return n, p, False, FULL
-        x0 = match(b, p, lits, 0)
         xe, x = number(b, x0, pow10)
         y0 = match(b, xe, lits, 1)
         ye, y = number(b, y0, pow10)
@@ -60,6 +58,7 @@ def nodes(b, p, n, name_s, name_e, xy, at, pow10, lits):
         p, n = end, n + 1
         if last:
             return n, p, True, DONE
+        x0 = match(b, p, lits, 0)
     return n, p, False, DONE
 
 

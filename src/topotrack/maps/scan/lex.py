@@ -14,7 +14,7 @@ from numba import njit
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-__all__ = ["POW10", "borrowed", "literals", "match", "string", "number", "number_end", "value_of", "integer",
+__all__ = ["DONE", "FULL", "BAD", "POW10", "borrowed", "literals", "match", "string", "number", "number_end", "value_of", "integer",
            "same_bytes", "same_number", "name_table", "lookup", "gather", "span_ends", "numbers_at"]
 
 @intrinsic
@@ -35,6 +35,10 @@ def borrowed(typingctx, arr):
 
     return arr(arr), codegen
 
+
+#: what a resumable layout reader says: at the end of its part; out of room in its arrays (make them larger and
+#: call again from where it stopped); the text leaves the layout
+DONE, FULL, BAD = 0, 1, -1
 
 #: 10**0 ... 10**22, each exact in a float (5**22 < 2**53)
 POW10 = np.array([10.0 ** k for k in range(23)])
@@ -260,21 +264,9 @@ def same_bytes(b, s1, e1, s2, e2):
 
 
 @njit(cache=True)
-def _literal_end(b, p):
-    """The end of the run of number characters (digits, ``-+.eE``) at ``p``: of a number literal read before."""
-    q = p
-    while q < b.size:
-        c = b[q]
-        if not (48 <= c <= 57 or c == 45 or c == 46 or c == 101 or c == 69 or c == 43):
-            break
-        q += 1
-    return q
-
-
-@njit(cache=True)
 def same_number(b, p1, p2):
-    """The number literals at ``p1`` and ``p2`` (both read before) are the same text."""
-    return same_bytes(b, p1, _literal_end(b, p1), p2, _literal_end(b, p2))
+    """The number literals at ``p1`` and ``p2`` are the same text."""
+    return same_bytes(b, p1, number_end(b, p1), p2, number_end(b, p2))
 
 
 @njit(cache=True)
@@ -348,12 +340,12 @@ def gather(b, s, e, sep):
 
 
 @njit(cache=True)
-def span_ends(b, starts, pow10):
+def span_ends(b, starts):
     """The end of the number literal at each of ``starts``."""
-    b, starts, pow10 = borrowed(b), borrowed(starts), borrowed(pow10)
+    b, starts = borrowed(b), borrowed(starts)
     out = np.empty(starts.size, dtype=np.int64)
     for k in range(starts.size):
-        out[k] = number(b, starts[k], pow10)[0]
+        out[k] = number_end(b, starts[k])
     return out
 
 

@@ -1,20 +1,18 @@
 """The TOML layout ``tomli_w`` writes for a map: the ``nodes`` array of inline tables, one a line, and the
 ``[[edges]]`` blocks, each key a line and each control point four lines.
 
-Both readers resume: they stop with :data:`FULL` where the arrays they fill run out (the caller makes
-them larger and calls again from the returned position and counts), with :data:`DONE` at the end of
-their part, and with :data:`BAD` where the text leaves the layout.
+Both readers resume: they stop with :data:`~.lex.FULL` where the arrays they fill run out (the caller makes
+them larger and calls again from the returned position and counts), with :data:`~.lex.DONE` at the end of
+their part, and with :data:`~.lex.BAD` where the text leaves the layout.
 """
 
 from __future__ import annotations
 
 from numba import njit
 
-from .lex import borrowed, match, number, string
+from .lex import BAD, DONE, FULL, borrowed, match, number, string
 
-__all__ = ["DONE", "FULL", "BAD", "nodes", "edges"]
-
-DONE, FULL, BAD = 0, 1, -1
+__all__ = ["nodes", "edges"]
 
 
 @njit(cache=True)
