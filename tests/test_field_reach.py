@@ -70,14 +70,14 @@ def test_every_fault_model_field_reaches_the_robot_record(field):
 
 
 def _reader_sources() -> str:
-    """The kernel's modules, and the two that read the shared record in Python: the engine and the firmware
-    tables take the line calibration's degree and ΔM range from it to build the ΔS table (the kernel
-    itself only reads the table)."""
+    """The kernel's modules, and the two that read the shared record in Python: the set-up (``prepare``) and
+    the firmware tables take the line calibration's degree and ΔM range from it to build the ΔS table (the
+    kernel itself only reads the table)."""
     import topotrack.firmware.tables as tables
-    import topotrack.simulation.engine as engine
+    import topotrack.simulation.prepare as prepare
 
-    paths = [p for p in sorted(_KERNEL.glob("*.py")) if p.name != "layout.py"]
-    return "\n".join(p.read_text() for p in [*paths, Path(engine.__file__), Path(tables.__file__)])
+    paths = [p for p in sorted(_KERNEL.glob("*.py")) if p.name not in ("layout.py", "state.py")]
+    return "\n".join(p.read_text() for p in [*paths, Path(prepare.__file__), Path(tables.__file__)])
 
 
 @pytest.mark.parametrize("record", ["SHARED", "ROBOT"])

@@ -204,28 +204,25 @@ def test_hardware_in_the_loop_stops_at_an_obstacle(tmp_path):
 def test_plant_is_the_simulators_robot():
     """The hardware-in-the-loop plant, driven with the duties the simulator's controller set, moves and
     senses exactly as the simulator's robot did (same random stream, same kernel functions)."""
-    from topotrack.simulation import packing
-    from topotrack.simulation.engine import line_calibration, seed_states
     from topotrack.simulation.kernel import plant
+    from topotrack.simulation.prepare import obstacle_rows, prepare
 
     fp, opts = _plan("office", "M'", "B")
     cfg = replace(opts.sim_config(), record_every_s=0.001)
     seed = leg_seed(5, 0)
-    res = simulate(fp.plan, fp.path, seeds=[seed], k_r=opts.k_r, weights=opts.weights, faults=opts.faults,
-                   config=cfg, profile=fp.profile, start_pose=fp.start_pose, delta_s_table=fp.delta_s_table)
+    args = dict(seeds=[seed], k_r=opts.k_r, weights=opts.weights, faults=opts.faults, config=cfg, profile=fp.profile,
+                start_pose=fp.start_pose, delta_s_table=fp.delta_s_table)
+    res = simulate(fp.plan, fp.path, **args)
     cols = res.columns(0)
-    sp = packing.shared_record(fp.profile, cfg, fp.plan.duration_s, line_calibration(fp.profile))
-    rp = packing.robot_records(np.array([fp.start_pose]), np.array([opts.k_r]), [opts.weights], [opts.faults], cfg)
-    path = packing.path_arrays(fp.path, fp.plan, cfg.reanchor_at_marks)
-    cov, _, _ = packing.sensor_coverage(fp.profile)
-    f, n = plant.new_state(fp.start_pose, packing.start_segments(fp.path, fp.start_pose, float(sp["sensor_lead_m"][0])),
-                           path[0], path[1])
-    rs = seed_states([seed])
+    pr = prepare(fp.plan, fp.path, **args)
+    tables = (obstacle_rows([[]]), pr.ds_table, pr.cov_table)
+    st = plant.new_state(pr.rp, pr.streams, tuple(pr.k_init[0]), pr.path)
+    robot = st[0]
     rows = len(cols["t_s"]) - 1
     for k in range(rows):
-        plant.sense(sp, rp, path, np.zeros(0), cov, f, n, rs)
-        assert (f[plant.READ_L], f[plant.READ_R]) == (cols["reading_left"][k], cols["reading_right"][k])
-        assert (n[plant.TICK_L], n[plant.TICK_R]) == (cols["ticks_left"][k], cols["ticks_right"][k])
-        assert abs(f[plant.X] - cols["x_m"][k]) < 1e-12 and abs(f[plant.Y] - cols["y_m"][k]) < 1e-12
-        plant.move(sp, rp, path, f, n, rs, cols["duty_left"][k + 1], cols["duty_right"][k + 1])
+        plant.sense(pr.sp, pr.rp, pr.path, pr.plan, tables, st)
+        assert (robot["reading_left"], robot["reading_right"]) == (cols["reading_left"][k], cols["reading_right"][k])
+        assert (robot["tick_left"], robot["tick_right"]) == (cols["ticks_left"][k], cols["ticks_right"][k])
+        assert robot["x_m"] == cols["x_m"][k] and robot["y_m"] == cols["y_m"][k]  # the same phases: bit for bit
+        plant.move(pr.sp, pr.rp, pr.path, pr.plan, tables, st, cols["duty_left"][k + 1], cols["duty_right"][k + 1])
     assert rows > 20_000

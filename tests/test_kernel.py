@@ -61,7 +61,7 @@ def test_cosine_and_sine_carried_by_rotation_stay_exact():
     for _ in range(1024):  # the kernel recomputes them every 1024 steps
         vl, vr = rng.uniform(-0.3, 0.3, 2)
         xe, ye, the = K.motion.arc(x, y, th, vl, vr, 0.001, 0.1)
-        x, y, th, c, s = K.motion.arc_cs(x, y, th, c, s, vl, vr, 0.001, 0.1)
+        x, y, th, c, s = K.motion.arc_pose(K.state.Pose(x, y, th, c, s), vl, vr, 0.001, 0.1)
         assert abs(x - xe) < 1e-15 and abs(y - ye) < 1e-15 and th == the
     assert abs(c - math.cos(th)) < 1e-13 and abs(s - math.sin(th)) < 1e-13
 

@@ -31,7 +31,7 @@ def _run(code: str, pythonpath: Path, cache: Path) -> dict:
 def test_every_kernel_function_caches_under_the_hash_of_the_kernel_sources():
     assert kernel.CACHE_DIR == cache_dir(_KERNEL_DIR)
     assert kernel.CACHE_DIR.name == f"kernel-{sources_hash(_KERNEL_DIR)}"
-    for fn in (kernel.run_batch, kernel.step._simulate_one, kernel.motor.motor_step, kernel.faults.ground_speed,
+    for fn in (kernel.run_batch, kernel.step._advance, kernel.state.load, kernel.motor.motor_step, kernel.faults.ground_speed,
                kernel.locate, kernel.mix_seeds):
         assert Path(fn._cache._cache_path).is_relative_to(kernel.CACHE_DIR), fn
 
@@ -53,7 +53,7 @@ def test_no_compiled_function_of_the_kernel_package_caches_outside_it():
                 assert Path(fn._cache._cache_path).is_relative_to(kernel.CACHE_DIR), (info.name, fn)
                 seen += 1
     assert seen > 50
-    assert {"move", "sense", "end"} <= set(vars(kernel.plant))
+    assert {"move", "sense", "log", "end"} <= set(vars(kernel.plant))
 
 
 def test_the_hash_changes_with_any_module(tmp_path):
@@ -67,7 +67,7 @@ def test_the_hash_changes_with_any_module(tmp_path):
 
 
 _DRIVE = textwrap.dedent("""
-    import json, time
+    import json
     from topotrack.maps import build_map
     from topotrack.maps.track import TrackPath
     from topotrack.planning.routes import plan_route
@@ -75,28 +75,65 @@ _DRIVE = textwrap.dedent("""
     from topotrack.simulation import SimConfig, simulate
     import topotrack.simulation.kernel as K
     m = build_map("line", [("A", 0.0, 0.0), ("B", 1.0, 0.0)], [("T1", "A", "B", 1.0, 1.0, [(0, 0), (1, 0)])])
-    t = time.perf_counter()
     r = simulate(plan_trajectory([(0.0, 0.0), (1.0, 0.0)]), TrackPath.from_route(m, plan_route(m, "A", "B")),
                  config=SimConfig(max_time_s=1.0, record_every_s=None, stall_after_s=None), k_r=0.0)
-    print(json.dumps({"distance_m": float(r.distance_m[0]), "s": time.perf_counter() - t,
+    print(json.dumps({"distance_m": float(r.distance_m[0]),
                       "cache": str(K.CACHE_DIR), "file": K.__file__}))
 """)
+
+
+def _edited(tmp_path: Path, code: str, module: str, old: str, new: str) -> tuple[dict, dict]:
+    """Run ``code`` on a copy of the package twice (compiled, then loaded from the cache), replace ``old``
+    by ``new`` in kernel ``module`` and run it again: (the first run's output, the edited one's)."""
+    src = tmp_path / "src"
+    shutil.copytree(Path(topotrack.__file__).parent, src / "topotrack", ignore=shutil.ignore_patterns("__pycache__"))
+    cache = tmp_path / "cache"
+    first = _run(code, src, cache)
+    assert _run(code, src, cache) == first  # loaded from the cache: the same run
+    path = src / "topotrack" / "simulation" / "kernel" / module
+    text = path.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new))
+    edited = _run(code, src, cache)
+    assert edited["cache"] != first["cache"]
+    return first, edited
 
 
 def test_an_edit_to_a_callee_module_reaches_the_cached_time_loop(tmp_path):
     """Drive 1 s, edit ``faults.ground_speed`` (which ``step.py`` calls) in a copy of the package to
     halve every wheel's speed, drive again: the cached time loop must not serve the old code."""
-    src = tmp_path / "src"
-    shutil.copytree(Path(topotrack.__file__).parent, src / "topotrack", ignore=shutil.ignore_patterns("__pycache__"))
-    cache = tmp_path / "cache"
-    first = _run(_DRIVE, src, cache)
-    assert first["file"].startswith(str(src))
-    again = _run(_DRIVE, src, cache)  # loaded from the cache
-    assert again["distance_m"] == first["distance_m"] and again["cache"] == first["cache"]
-    faults = src / "topotrack" / "simulation" / "kernel" / "faults.py"
-    text = faults.read_text()
-    assert "    return (wheel + bias) * grip\n" in text
-    faults.write_text(text.replace("    return (wheel + bias) * grip\n", "    return 0.5 * (wheel + bias) * grip\n"))
-    edited = _run(_DRIVE, src, cache)
-    assert edited["cache"] != first["cache"]
+    first, edited = _edited(tmp_path, _DRIVE, "faults.py", "    return (wheel + bias) * grip\n",
+                            "    return 0.5 * (wheel + bias) * grip\n")
+    assert first["file"].startswith(str(tmp_path / "src"))
     assert abs(edited["distance_m"] - 0.5 * first["distance_m"]) < 1e-9, (first, edited)
+
+
+_PLANT = textwrap.dedent("""
+    import json
+    from topotrack.maps import build_map
+    from topotrack.maps.track import TrackPath
+    from topotrack.planning.routes import plan_route
+    from topotrack.planning.trajectory import plan_trajectory
+    from topotrack.simulation import SimConfig
+    from topotrack.simulation.kernel import plant
+    from topotrack.simulation.prepare import obstacle_rows, prepare
+    import topotrack.simulation.kernel as K
+    m = build_map("line", [("A", 0.0, 0.0), ("B", 1.0, 0.0)], [("T1", "A", "B", 1.0, 1.0, [(0, 0), (1, 0)])])
+    pr = prepare(plan_trajectory([(0.0, 0.0), (1.0, 0.0)]), TrackPath.from_route(m, plan_route(m, "A", "B")),
+                 config=SimConfig(mode="dynamic", schedule="odometry", record_every_s=None))
+    tables = (obstacle_rows([[]]), pr.ds_table, pr.cov_table)
+    st = plant.new_state(pr.rp, pr.streams, tuple(pr.k_init[0]), pr.path)
+    for _ in range(1000):  # 1 s at a fixed duty, as the firmware in the loop would drive it
+        plant.sense(pr.sp, pr.rp, pr.path, pr.plan, tables, st)
+        plant.move(pr.sp, pr.rp, pr.path, pr.plan, tables, st, 150.0, 150.0)
+    print(json.dumps({"distance_m": float(st[0]["distance_m"]), "cache": str(K.CACHE_DIR)}))
+""")
+
+
+def test_an_edit_to_the_motor_reaches_the_firmware_plant(tmp_path):
+    """The hardware-in-the-loop plant calls the time loop's phases under the same keyed cache: edit
+    ``motor.motor_step`` in a copy of the package to halve the rotor's speed, and the plant, loaded
+    from the cache a moment before, drives the edited motor."""
+    first, edited = _edited(tmp_path, _PLANT, "motor.py", "    return cur2, w2\n", "    return cur2, 0.5 * w2\n")
+    assert first["distance_m"] > 0.1
+    assert edited["distance_m"] < 0.8 * first["distance_m"], (first, edited)

@@ -122,14 +122,20 @@ def test_dynamic_robots_stop_on_the_goal_mark_not_past_it():
 
 def test_the_line_end_moves_the_odometry_forward_only_and_within_the_window():
     from topotrack.simulation.kernel.perception import MarkParams, localise_at_line_end
+    from topotrack.simulation.kernel.state import Estimate
 
     mk = MarkParams(0.01, 0.0, 0.0, 1.0, 1.0)
-    end, vl, vr = np.array([1.0, 2.0]), np.array([0.2, 0.2]), np.array([0.2, 0.2])
+    plan = (np.array([5.0, 10.0]), np.array([1.0, 2.0]), np.array([0.2, 0.2]), np.array([0.2, 0.2]),
+            np.zeros(2, dtype=bool))
+
+    def at(odo, goal):
+        return localise_at_line_end(mk, 0.03, Estimate(0.0, 0.0, 0.0, odo, 0.0, 1), goal, 1, plan)
+
     # goal at 2.0 of wheel travel; the sensors lose the line 2 cm (4 cm of travel) before the axle gets there
-    assert localise_at_line_end(mk, 0.03, 1.90, 0.0, 2.0, 1, end, vl, vr) == pytest.approx(1.96)
-    assert localise_at_line_end(mk, 0.03, 1.98, 0.0, 2.0, 1, end, vl, vr) == 1.98  # already past: unchanged
-    assert localise_at_line_end(mk, 0.03, 1.00, 0.0, 2.0, 1, end, vl, vr) == 1.00  # far off: another line's end
-    assert localise_at_line_end(mk, 0.03, 1.90, 0.0, -1.0, 1, end, vl, vr) == 1.90  # no planned odometry
+    assert at(1.90, 2.0) == pytest.approx(1.96)
+    assert at(1.98, 2.0) == 1.98  # already past: unchanged
+    assert at(1.00, 2.0) == 1.00  # far off: another line's end
+    assert at(1.90, -1.0) == 1.90  # no planned odometry
 
 
 def test_a_robot_set_down_askew_finds_the_line_again_with_the_search_and_is_lost_without():
@@ -145,24 +151,32 @@ def test_a_robot_set_down_askew_finds_the_line_again_with_the_search_and_is_lost
 
 
 def test_the_search_phases_sweep_then_back_then_fail():
+    from collections import namedtuple
+
     from topotrack.simulation.kernel import recovery as rc
+    from topotrack.simulation.kernel.state import Wheels
 
     sr = rc.SearchParams(math.radians(30), 0.1, 0.05)
     tick, l = 0.0035, 0.1
-    args = dict(tick_m=tick, l=l, ds=0.0)
-    ph, vl, vr, _, _ = rc.search(sr, rc.LEFT, 0, 0, 0.2, 0.0, 0, 0, line_seen=False, **args)
+    rn = namedtuple("Run", ["tick_m", "l"])(tick, l)
+
+    def search(phase, tick_l, tick_r, line_seen=False, ds=0.0):
+        wheels = Wheels(0.0, 0.0, tick_l, tick_r, 0, 0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        return rc.search(sr, rn, (phase, 0, 0, 0.0, 0.2, 1, 0.0, 0.0), wheels, line_seen, ds)
+
+    ph, vl, vr, _, _ = search(rc.LEFT, 0, 0)
     assert (ph, vl, vr) == (rc.LEFT, -0.1, 0.1)
     n = int(math.ceil(math.radians(30) * l / 2 / tick))  # ticks per wheel for 30°
-    ph, vl, vr, _, _ = rc.search(sr, rc.LEFT, 0, 0, 0.2, 0.0, -n, n, line_seen=False, **args)
+    ph, vl, vr, _, _ = search(rc.LEFT, -n, n)
     assert (ph, vl, vr) == (rc.RIGHT, 0.1, -0.1)
-    ph, vl, vr, _, _ = rc.search(sr, rc.RIGHT, 0, 0, 0.2, 0.0, n, -n, line_seen=False, **args)
+    ph, vl, vr, _, _ = search(rc.RIGHT, n, -n)
     assert ph == rc.CENTRE and (vl, vr) == (-0.1, 0.1)
-    ph, vl, vr, _, _ = rc.search(sr, rc.CENTRE, 0, 0, 0.2, 0.0, 0, 0, line_seen=False, **args)
+    ph, vl, vr, _, _ = search(rc.CENTRE, 0, 0)
     assert ph == rc.BACK and (vl, vr) == (-0.1, -0.1)
     back = int(0.2 / tick) + 1
-    ph, vl, vr, backed, _ = rc.search(sr, rc.BACK, 0, 0, 0.2, 0.0, -back, -back, line_seen=False, **args)
+    ph, vl, vr, backed, _ = search(rc.BACK, -back, -back)
     assert ph == rc.FAILED and (vl, vr) == (0.0, 0.0) and backed >= 0.2
-    ph, vl, vr, _, _ = rc.search(sr, rc.BACK, 0, 0, 0.2, 0.0, -3, -3, line_seen=True, tick_m=tick, l=l, ds=0.004)
+    ph, vl, vr, _, _ = search(rc.BACK, -3, -3, line_seen=True, ds=0.004)
     assert ph == rc.ALIGN_LEFT and (vl, vr) == (-0.1, 0.1)  # the line found to the left: turn onto it
 
 

@@ -24,6 +24,7 @@ __all__ = [
     "RouteMemoryError",
     "WaypointError",
     "FirmwareError",
+    "SimulationError",
     "OutputError",
     "MapWarning",
     "printable",
@@ -117,6 +118,11 @@ class RouteMemoryError(TopotrackError, OSError):
 
 class WaypointError(TopotrackError, ValueError):
     """Waypoints cannot be made as asked (for example an edge shorter than the aid-point distance)."""
+
+
+class SimulationError(TopotrackError, ValueError):
+    """A simulation was asked with a bad argument (naming it and its value), or asked for what it
+    cannot give yet (the result of a world whose robots are still running)."""
 
 
 class FirmwareError(TopotrackError, RuntimeError):

@@ -29,11 +29,10 @@ from ..errors import FirmwareError
 from ..missions.legs import Robot, obstacles_on, leg_seed
 from ..missions.options import MissionResult, Progress
 from ..missions.runner import after_leg
-from ..simulation import packing
-from ..simulation.engine import line_calibration, result_of, seed_states
+from ..simulation.engine import result_of
 from ..simulation.kernel import layout, plant
 from ..simulation.kernel.geometry import G_UX, G_UY
-from ..simulation.kernel.recording import record
+from ..simulation.prepare import obstacle_rows, prepare
 from .host import HEAD_FORMAT, SPEED_UNIT, host_compiler
 from .project import source_dir
 from .tables import DS_UNIT_M
@@ -187,56 +186,53 @@ def run_hil(fp: FirmwarePlan, elf: Path, seed: int, *, obstacles: dict[str, list
     opts = replace(fp.options, max_replans=0)  # the firmware stops at an obstacle; it does not re-plan
     cfg = replace(opts.sim_config(), record_every_s=record_every_s)
     profile = fp.profile
-    sp = packing.shared_record(profile, cfg, fp.plan.duration_s, line_calibration(profile))
-    rp = packing.robot_records(np.array([fp.start_pose]), np.array([opts.k_r]), [opts.weights], [opts.faults], cfg)
-    path = packing.path_arrays(fp.path, fp.plan, cfg.reanchor_at_marks)
+    pr = prepare(fp.plan, fp.path, seeds=[leg_seed(seed, 0)], k_r=opts.k_r, weights=[opts.weights],
+                 faults=[opts.faults], config=cfg, profile=profile, start_pose=fp.start_pose,
+                 delta_s_table=fp.delta_s_table)
     obs = obstacles_on(fp.path, obstacles or {})
-    obs_s = np.array([s for s, _ in obs], dtype=float)
-    cov_table, _, _ = packing.sensor_coverage(profile)
-    k_init = packing.start_segments(fp.path, fp.start_pose, float(sp["sensor_lead_m"][0]))
-    f, n = plant.new_state(fp.start_pose, k_init, path[0], path[1])
-    rs = seed_states([leg_seed(seed, 0)])
-    n_steps, every = int(sp["n_steps"][0]), int(sp["record_every_steps"][0])
-    rec = np.zeros((1, n_steps // every + 2), dtype=layout.RECORD)
+    tables = (obstacle_rows([[s for s, _ in obs]]), pr.ds_table, pr.cov_table)
+    st = plant.new_state(pr.rp, pr.streams, tuple(pr.k_init[0]), pr.path)
+    n_steps, every = pr.n_steps, int(pr.sp["record_every_steps"][0])
+    rec = np.zeros(n_steps // every + 2, dtype=layout.RECORD)
     out = np.zeros(1, dtype=layout.RESULT)
     n_seg = len(fp.plan.segments)
     rotation = [s.kind == "rotate" for s in fp.plan.segments]
     chip = Chip(elf, cache or elf.parent / "hil")
     turns: list[float] = []
     k_rec, last_seg, outcome, stop_s = 0, 0, layout.OUTCOMES.index("timeout"), -1.0
+    robot = st[0]  # the plant's state record, by field name (kernel.state.STATE)
     try:
         leg = f"{fp.route.nodes[0]} → {fp.route.nodes[-1]}"
         for step in range(n_steps):
             if progress is not None and step % 200 == 0:
-                progress(leg, min(1.0, step * float(sp["dt_s"][0]) / max(fp.plan.duration_s, 1e-9)))
-            plant.sense(sp, rp, path, obs_s, cov_table, f, n, rs)
-            enc = [_ODO_LIGHT_MV if n[plant.TICK_R] & 1 else _ODO_DARK_MV,
-                   _ODO_LIGHT_MV if n[plant.TICK_L] & 1 else _ODO_DARK_MV]
-            head, io = chip.step([enc[0], enc[1], line_millivolts(int(f[plant.READ_R])),
-                                  line_millivolts(int(f[plant.READ_L])), switch_millivolts(int(n[plant.SWITCHES]))])
+                progress(leg, min(1.0, step * pr.dt_s / max(fp.plan.duration_s, 1e-9)))
+            plant.sense(pr.sp, pr.rp, pr.path, pr.plan, tables, st)
+            enc = [_ODO_LIGHT_MV if robot["tick_right"] & 1 else _ODO_DARK_MV,
+                   _ODO_LIGHT_MV if robot["tick_left"] & 1 else _ODO_DARK_MV]
+            head, io = chip.step([enc[0], enc[1], line_millivolts(int(robot["reading_right"])),
+                                  line_millivolts(int(robot["reading_left"])),
+                                  switch_millivolts(int(robot["bump_switches"]))])
             vc_l, vc_r, ds, seg, duty_l, duty_r, state, done = head
             if seg != last_seg:
                 if last_seg < n_seg and rotation[last_seg]:
-                    ks = int(n[plant.KS])
-                    heading = math.atan2(path[0][ks, G_UY], path[0][ks, G_UX])
-                    turns.append((f[plant.TH] - heading + math.pi) % (2 * math.pi) - math.pi)
+                    ks = int(robot["k_sensors"])
+                    heading = math.atan2(pr.path[0][ks, G_UY], pr.path[0][ks, G_UX])
+                    turns.append((robot["theta_rad"] - heading + math.pi) % (2 * math.pi) - math.pi)
                 last_seg = seg
             alert = done == 2
-            finishing = done == 1 and f[plant.W_L] == 0.0 and f[plant.W_R] == 0.0
-            if (step % every == 0 or alert or finishing) and k_rec < rec.shape[1]:
-                record(rec, 0, k_rec, f[plant.T], f[plant.X], f[plant.Y], f[plant.TH], math.nan, math.nan, math.nan,
-                       vc_l * SPEED_UNIT, vc_r * SPEED_UNIT, f[plant.VL_ACT], f[plant.VR_ACT], f[plant.E_A],
-                       f[plant.S_A], f[plant.E_S], f[plant.READ_L], f[plant.READ_R], ds * DS_UNIT_M, state,
-                       n[plant.SWITCHES], n[plant.ON_MARK], duty_l, duty_r, n[plant.TICK_L], n[plant.TICK_R])
+            finishing = done == 1 and robot["motor_left_rad_s"] == 0.0 and robot["motor_right_rad_s"] == 0.0
+            if (step % every == 0 or alert or finishing) and k_rec < rec.shape[0]:
+                plant.log(rec, k_rec, st, (vc_l * SPEED_UNIT, vc_r * SPEED_UNIT), ds * DS_UNIT_M, state,
+                          (float(duty_l), float(duty_r)))
                 k_rec += 1
             if alert:
-                outcome, stop_s = state, f[plant.S_A]
+                outcome, stop_s = state, float(robot["progress_m"])
                 break
             if finishing:
                 outcome = 0
                 break
             left, right = _duties(io)
-            plant.move(sp, rp, path, f, n, rs, float(left), float(right))
+            plant.move(pr.sp, pr.rp, pr.path, pr.plan, tables, st, float(left), float(right))
         steps = int.from_bytes(chip.peek("tt_steps", 4), "little")
         chip_figures = {"steps": steps, "overruns": int.from_bytes(chip.peek("tt_overruns", 2), "little"),
                         "max_step_cycles": 64 * chip.peek("tt_busy_max", 1)[0],
@@ -244,9 +240,9 @@ def run_hil(fp: FirmwarePlan, elf: Path, seed: int, *, obstacles: dict[str, list
                                                   / max(steps, 1))}
     finally:
         chip.close()
-    plant.end(out, path, f, n, outcome, stop_s, len(turns))
-    res = result_of(out, rec, np.array([k_rec]), np.array(turns, dtype=float).reshape(1, -1), rp, [seed],
-                    np.array([opts.k_r]), profile, 0.0)
+    plant.end(out, pr.path, st, outcome, stop_s, len(turns))
+    res = result_of(out, rec[None], np.array([k_rec]), np.array(turns, dtype=float).reshape(1, -1), pr.rp, [seed],
+                    pr.krs, profile, 0.0)
     result = MissionResult(seed=seed)
     robot = Robot(seed, fp.route.nodes[0], fp.start_pose, [fp.route], [], result)
     after_leg(fp.map, robot, (res, 0, fp.plan), fp.route, fp.path, obs, opts, profile, lambda r: fp.route.goal)

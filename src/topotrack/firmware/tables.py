@@ -29,11 +29,10 @@ import numpy as np
 from ..errors import FirmwareError
 from ..missions.legs import leg_plan, route_heading
 from ..simulation import packing
-from ..simulation.engine import line_calibration
 from ..simulation.kernel import recovery
 from ..simulation.kernel.perception import MARK_WINDOW_M, MARK_WINDOW_PER_M, delta_s_table
 from ..simulation.kernel.schemas import ROTATION_ARM_M
-from ..simulation.turns import closable_rotations
+from ..simulation.prepare import prepare
 
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
@@ -277,18 +276,14 @@ def firmware_plan(m: TopoMap, route: Route, options: MissionOptions, profile: Ro
     cfg = options.sim_config()
     tick_m = packing.tick_length_m(profile)
     qplan, dq, ql, qr = quantise_plan(plan, tick_m)
-    cal = line_calibration(profile)
-    sp = packing.shared_record(profile, cfg, qplan.duration_s, cal)
-    rp = packing.robot_records(np.array([qplan.start_pose]), np.array([options.k_r]), [options.weights],
-                               [options.faults], cfg)
-    pa = packing.path_arrays(path, qplan, cfg.reanchor_at_marks)
+    pr = prepare(qplan, path, k_r=options.k_r, weights=options.weights, faults=options.faults, config=cfg,
+                 profile=profile)
+    sp, rp, pa, closable = pr.sp, pr.rp, pr.path, pr.plan[4]
     if len(pa[2]) > 255 or len(qplan.segments) > 32767:
         raise FirmwareError(f"map {m.name!r}: the route has {len(pa[2])} nodes and {len(qplan.segments)} plan "
                             "segments; the firmware holds at most 255 and 32767")
-    closable = (closable_rotations(qplan, path, profile, cfg.rotation_window_rad) if cfg.close_rotations
-                else np.zeros(len(qplan.segments), dtype=bool))
     targets, line_end = _node_targets(pa, sp[0], tick_m)
-    ds, ds_full, dm_range = _delta_s(sp[0], np.array(cal.coefficients, dtype=float))
+    ds, ds_full, dm_range = _delta_s(sp[0], np.array(pr.calibration.coefficients, dtype=float))
     tables = {"tt_seg_dq4": dq, "tt_seg_v": _pack_speeds(ql, qr),
               "tt_seg_closable": np.packbits(closable.astype(np.uint8), bitorder="little"),
               "tt_node_target": targets, "tt_delta_s": ds}

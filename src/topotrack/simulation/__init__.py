@@ -1,17 +1,17 @@
 """The robot simulator (replaces the thesis' MATLAB-Simulink DD&GP blockset): a compiled batch kernel.
 
-``SimConfig``, ``FaultModel`` and the fault presets load without numba; ``simulate``,
+``SimConfig``, ``FaultModel`` and the fault presets load without numba; ``simulate``, ``World``,
 ``compile_kernel`` and ``SimResult`` load the compiled kernel on first use.
 """
 
 from .params import FAULTS, FaultModel, SimConfig, fault_model
 
-__all__ = ["simulate", "compile_kernel", "SimConfig", "FaultModel", "FAULTS", "fault_model", "SimResult"]
+__all__ = ["simulate", "World", "compile_kernel", "SimConfig", "FaultModel", "FAULTS", "fault_model", "SimResult"]
 
 
 def __getattr__(name: str):
     # the kernel (numba) is imported only when a simulation is asked for
-    if name in ("simulate", "compile_kernel"):
+    if name in ("simulate", "World", "compile_kernel"):
         from . import engine
 
         return getattr(engine, name)

@@ -1,4 +1,4 @@
-"""Run a batch of simulated robots: check the inputs, pack them, call the compiled kernel, unpack.
+"""Run robots in the compiled kernel: :func:`simulate` a batch to its end, or step a :class:`World` in windows.
 
 >>> from topotrack.maps import load_map
 >>> from topotrack.maps.track import TrackPath
@@ -11,26 +11,35 @@
 >>> res = simulate(plan, TrackPath.from_route(m, route), seeds=[1, 2])
 >>> res.outcome.tolist(), bool(res.max_error_m.max() < 0.001)  # Table 4.6 weights, line sensors
 (['done', 'done'], True)
+
+The same run, half a second at a time:
+
+>>> world = World(plan, TrackPath.from_route(m, route), seeds=[1, 2])
+>>> world.advance(0.5).state["t_s"].round(9).tolist()
+[0.5, 0.5]
+>>> while not world.done:
+...     _ = world.advance(world.t_s + 0.5)
+>>> bool((world.result().max_error_m == res.max_error_m).all())
+True
 """
 
 from __future__ import annotations
 
-import functools
+import math
+import threading
 import time
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..execution.perception import LineCalibration, default_calibration
+from ..errors import SimulationError
+from ..execution.perception import LineCalibration
 from ..execution.schemas import TABLE_4_6, SchemaWeights
-from . import packing
-from .kernel import layout
-from .kernel.perception import delta_s_table
-from .kernel.rng import mix_seeds
-from .kernel.step import run_batch
-from .turns import closable_rotations
+from .kernel import layout, state
+from .kernel.step import run_batch, start_batch
 from .params import FaultModel, SimConfig
+from .prepare import line_calibration, obstacle_rows, prepare, seed_states
 from .result import SimResult
 
 if TYPE_CHECKING:
@@ -38,45 +47,118 @@ if TYPE_CHECKING:
     from ..planning.trajectory import TrajectoryPlan
     from ..robot import RobotProfile
 
-__all__ = ["simulate", "compile_kernel", "seed_states", "line_calibration", "result_of"]
+__all__ = ["simulate", "World", "compile_kernel", "seed_states", "line_calibration", "result_of"]
+
+#: ``World.state["state"]`` names (``kernel.perception``'s codes)
+STATES = ("free", "obstructed", "lost", "stalled")
 
 
-def seed_states(seeds: Sequence[int]) -> np.ndarray:
-    """Each robot's random-stream state (uint64) from its seed: splitmix64's output function applied
-    twice to the seed, so that neighbouring seeds start far apart in the stream.
-
-    >>> seed_states([0, 1, 2]).dtype, len(set(seed_states(range(1000)).tolist()))
-    (dtype('uint64'), 1000)
-    >>> int(seed_states([2**64 - 1, 1])[0]) == int(seed_states([2**64 - 1])[0])
-    True
+class World:
+    """A batch of robots driving ``plan`` on ``path`` (the arguments of :func:`simulate`), advanced
+    in windows of simulated time: :meth:`advance` steps every robot up to a time and stops, so a
+    caller can look at :attr:`state` and change what the robots' bump switches touch
+    (:meth:`set_obstacles`) between windows. Advanced in windows of any size, the robots run bit
+    for bit as in one :func:`simulate` call (which is one world advanced to its end).
     """
-    if isinstance(seeds, np.ndarray):
-        arr = seeds
-    else:  # whole numbers as given: numpy would read [2**63, 1] as floats and lose the low bits
-        seeds = list(seeds)
-        arr = np.array(seeds, dtype=object) if any(isinstance(v, int) and v > 2**63 - 1 for v in seeds) \
-            else np.asarray(seeds)
-    if arr.ndim != 1:
-        raise ValueError(f"seeds must be a sequence of whole numbers from 0 to 2**64 - 1 [got {seeds!r}]")
-    if arr.size and arr.dtype.kind not in "iuO":
-        bad = arr[0].item()
-    elif arr.dtype.kind == "i":
-        bad = int(arr[arr < 0][0]) if (arr < 0).any() else None
-    elif arr.dtype.kind == "O":
-        bad = next((v for v in arr.tolist() if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < 2**64),
-                   None)
-    else:
-        bad = None
-    if bad is not None:
-        raise ValueError(f"seeds must be whole numbers from 0 to 2**64 - 1 [got {bad!r}]")
-    return mix_seeds(arr.astype(np.uint64))
+
+    def __init__(self, plan: TrajectoryPlan, path: TrackPath, *, seeds: Sequence[int] | int = (0,),
+                 k_r: float | Sequence[float] = 10.0, weights: SchemaWeights | Sequence[SchemaWeights] = TABLE_4_6,
+                 faults: str | FaultModel | Sequence[str | FaultModel] = "none", config: SimConfig | None = None,
+                 profile: RobotProfile | None = None,
+                 start_pose: tuple[float, float, float] | Sequence[tuple[float, float, float]] | None = None,
+                 obstacles_s: Sequence[float] = (), calibration: LineCalibration | None = None,
+                 delta_s_table: np.ndarray | None = None) -> None:
+        self._p = p = prepare(plan, path, seeds=seeds, k_r=k_r, weights=weights, faults=faults, config=config,
+                              profile=profile, start_pose=start_pose, calibration=calibration,
+                              delta_s_table=delta_s_table)
+        self._obstacles = obstacle_rows([obstacles_s] * p.n)
+        self._st = np.zeros(p.n, dtype=state.STATE)
+        start_batch(p.rp, p.streams, p.k_init, p.path[0], p.path[1], self._st)
+        self._out = np.zeros(p.n, dtype=layout.RESULT)
+        self._rec = np.zeros((p.n, p.n_records), dtype=layout.RECORD)
+        self._hists = np.zeros((p.n, 2, int(p.sp["control_window_periods"][0]) + 1), dtype=np.int64)
+        self._turns = np.full((p.n, p.n_rotations), np.nan)
+        self._duration_s = max(plan.duration_s, p.dt_s)
+        self._step = 0
+        self._wall_s = 0.0
+
+    @property
+    def n_robots(self) -> int:
+        return self._p.n
+
+    @property
+    def t_s(self) -> float:
+        """The simulated time [s] the world has been advanced to (robots that stopped stay where they stopped)."""
+        return self._step * self._p.dt_s
+
+    @property
+    def end_s(self) -> float:
+        """The time limit [s] (``SimConfig.max_time_s`` or the plan's duration and its margin)."""
+        return self._p.n_steps * self._p.dt_s
+
+    @property
+    def done(self) -> bool:
+        """Every robot has stopped (its goal reached, an alert, or out of time)."""
+        return bool(self._st["ended"].all())
+
+    def advance(self, t_s: float, progress: Callable[[float], None] | None = None) -> World:
+        """Step every robot up to simulated time ``t_s`` [s] (whole steps: ⌊t_s / dt⌋; ``math.inf``:
+        to the end) and stop. ``progress``: as in :func:`simulate`. Returns the world."""
+        t = float(t_s)
+        if math.isnan(t) or t < self.t_s - 0.5 * self._p.dt_s:
+            raise SimulationError(f"advance(t_s): t_s must be a time [s] not before the world's {self.t_s!r} "
+                                  f"[got {t_s!r}]")
+        until = self._p.n_steps if t >= self.end_s else max(self._step, int(math.floor(t / self._p.dt_s + 1e-9)))
+        p = self._p
+        args = (p.sp, p.rp, p.path, p.plan, (self._obstacles, p.ds_table, p.cov_table), self._st,
+                (self._hists, self._out, self._rec, self._turns), until)
+        t0 = time.perf_counter()
+        if progress is None:
+            run_batch(*args)
+        else:
+            _run_watched(args, self._out, self._duration_s, progress)
+        self._wall_s += time.perf_counter() - t0
+        self._step = until
+        return self
+
+    def set_obstacles(self, obstacles_s: Sequence[float], robots: int | Sequence[int] | None = None) -> None:
+        """From the next window on, the obstacles standing on the track for ``robots`` (an index, a list
+        of indices; default all) are at arc lengths ``obstacles_s`` [m] along the path."""
+        which = range(self.n_robots) if robots is None else [robots] if np.ndim(robots) == 0 else list(robots)
+        rows = [list(r[np.isfinite(r)]) for r in self._obstacles]
+        for i in which:
+            if not (isinstance(i, (int, np.integer)) and 0 <= i < self.n_robots):
+                raise SimulationError(f"set_obstacles: no robot {i!r} in a world of {self.n_robots}")
+            rows[int(i)] = obstacles_s
+        self._obstacles = obstacle_rows(rows)
+        self._st["next_obstacle"][list(which)] = 0  # the kernel walks past those behind again
+
+    @property
+    def state(self) -> dict[str, np.ndarray]:
+        """Each robot's state now (copies): true pose ``x_m``, ``y_m``, ``theta_rad``; ``t_s``; the
+        estimated pose ``x_est_m``, ``y_est_m``, ``theta_est_rad``; ``progress_m`` and
+        ``lateral_error_m`` along the path; ``segment`` of the plan; ``distance_m`` driven; ``state``
+        (free, obstructed, lost, stalled); ``outcome`` (``running`` until the robot stops)."""
+        st = self._st
+        out = {k: st[k].copy() for k in ("x_m", "y_m", "theta_rad", "t_s", "x_est_m", "y_est_m", "theta_est_rad",
+                                         "progress_m", "lateral_error_m", "segment", "distance_m")}
+        out["state"] = np.array(STATES)[st["state"]]
+        out["outcome"] = np.where(st["ended"], np.array(layout.OUTCOMES)[st["outcome"]], "running")
+        return out
+
+    def result(self) -> SimResult:
+        """The :class:`SimResult` of the run, once every robot has stopped (``advance(math.inf)``)."""
+        if not self.done:
+            running = np.flatnonzero(~self._st["ended"])
+            raise SimulationError(f"the world's robots {running[:5].tolist()} are still running at t = {self.t_s} s: "
+                                  f"advance it to its end (advance(math.inf)) before asking for the result")
+        p = self._p
+        return result_of(self._out, self._rec, self._st["n_records"].copy(), self._turns, p.rp, p.seeds, p.krs,
+                         p.profile, self._wall_s)
 
 
-def _run_watched(kernel: Callable, args: tuple, out: np.ndarray, duration_s: float,
-                 progress: Callable[[float], None]) -> None:
+def _run_watched(args: tuple, out: np.ndarray, duration_s: float, progress: Callable[[float], None]) -> None:
     """Run the kernel (it releases the GIL) while a helper thread reports its progress."""
-    import threading
-
     stop = threading.Event()
 
     def watch() -> None:
@@ -86,73 +168,11 @@ def _run_watched(kernel: Callable, args: tuple, out: np.ndarray, duration_s: flo
     watcher = threading.Thread(target=watch, name="topotrack-progress", daemon=True)
     watcher.start()
     try:
-        kernel(*args)
+        run_batch(*args)
     finally:
         stop.set()
         watcher.join()
     progress(1.0)
-
-
-@functools.cache
-def _default_profile() -> RobotProfile:
-    from ..robot import load_profile
-
-    return load_profile()
-
-
-def _broadcast(name: str, value: Any, n: int) -> list:
-    if isinstance(value, (str, FaultModel, SchemaWeights)) or np.ndim(value) == 0:
-        return [value] * n
-    seq = list(value)
-    if len(seq) != n:
-        raise ValueError(f"{name} has {len(seq)} values for a batch of {n} robots")
-    return seq
-
-
-def _gains(k_r: float | Sequence[float], n: int) -> np.ndarray:
-    krs = np.asarray(_broadcast("k_r", k_r, n), dtype=float) if np.ndim(k_r) else np.full(n, float(k_r))
-    bad = ~(np.isfinite(krs) & (krs >= 0))
-    if bad.any():
-        raise ValueError(f"the follow-line gain K_R must be a non-negative number [got {float(krs[bad][0])!r}]")
-    return krs
-
-
-def _poses(plan: TrajectoryPlan, start_pose: Any, n: int) -> np.ndarray:
-    poses = np.array([plan.start_pose if start_pose is None else start_pose], dtype=float).reshape(-1, 3)
-    if len(poses) == 1:
-        return np.repeat(poses, n, axis=0)
-    if len(poses) != n:
-        raise ValueError(f"start_pose has {len(poses)} poses for a batch of {n} robots")
-    return poses
-
-
-def _start_segments(path: TrackPath, poses: np.ndarray, lead_m: float) -> np.ndarray:
-    """(N, 2) path segments nearest each robot's axle and sensors at its start pose."""
-    if (poses == poses[0]).all():  # the usual case: one start pose for the whole batch
-        distinct, which = poses[:1], np.zeros(len(poses), dtype=np.int64)
-    else:
-        distinct, which = np.unique(poses, axis=0, return_inverse=True)
-    k = [packing.start_segments(path, tuple(float(v) for v in p), lead_m) for p in distinct]
-    return np.array(k, dtype=np.int64).reshape(-1, 2)[which.ravel()]
-
-
-def line_calibration(profile: RobotProfile, calibration: LineCalibration | None = None) -> LineCalibration:
-    """The ΔM → ΔS calibration a run uses: ``calibration``, else the profile's, else the fit to Table 4.1."""
-    if calibration is None and profile.line_calibration is not None:
-        lc = profile.line_calibration
-        return LineCalibration(lc.coefficients, lc.degree, lc.dm_min, lc.dm_max, lc.rms_residual_m, {})
-    return calibration or default_calibration()
-
-
-def _delta_s(p: np.ndarray, cal: LineCalibration, table: np.ndarray | None) -> np.ndarray:
-    """The kernel's ΔM → ΔS table: ``table`` if given (511 finite values), else the calibration's."""
-    if table is None:
-        return delta_s_table(np.array(cal.coefficients, dtype=float), p["calibration_degree"],
-                             p["calibration_dm_min"], p["calibration_dm_max"])
-    arr = np.ascontiguousarray(table, dtype=float)
-    if arr.shape != (511,) or not np.isfinite(arr).all():
-        raise ValueError(f"delta_s_table must be 511 finite values, ΔM = -255 … 255 [got shape {arr.shape}]")
-    return arr
 
 
 def simulate(
@@ -171,7 +191,7 @@ def simulate(
     progress: Callable[[float], None] | None = None,
     delta_s_table: np.ndarray | None = None,
 ) -> SimResult:
-    """Simulate a batch of robots driving ``plan`` on ``path``.
+    """Simulate a batch of robots driving ``plan`` on ``path``: one :class:`World` advanced to its end.
 
     The batch has one robot per seed; ``k_r``, ``weights`` and ``faults`` are one value for all
     or one per robot. Each robot's random stream starts from its seed (:func:`seed_states`): the
@@ -198,41 +218,10 @@ def simulate(
             (simulated time over the plan's duration, averaged over the batch, 0…1), and with 1.0
             at the end.
     """
-    profile = profile or _default_profile()
-    cfg = config or SimConfig()
-    cal = line_calibration(profile, calibration)
-    seeds_list = [seeds] if np.ndim(seeds) == 0 else list(seeds)
-    n = len(seeds_list)
-    if n == 0:
-        raise ValueError("simulate needs at least one robot (one seed)")
-    krs = _gains(k_r, n)
-    ws = _broadcast("weights", weights, n)
-    fs = _broadcast("faults", faults, n)  # names or models: fault_model() once per distinct object
-    sp = packing.shared_record(profile, cfg, plan.duration_s, cal)
-    poses = _poses(plan, start_pose, n)
-    rp = packing.robot_records(poses, krs, ws, fs, cfg)
-    seeds_u = seed_states(seeds_list)
-    k_init = _start_segments(path, poses, float(sp["sensor_lead_m"][0]))
-    n_rec = 0 if cfg.record_every_s is None else int(sp["n_steps"][0] // sp["record_every_steps"][0]) + 2
-    out = np.zeros(n, dtype=layout.RESULT)
-    rec = np.zeros((n, n_rec), dtype=layout.RECORD)
-    written = np.zeros(n, dtype=np.int64)
-    hists = np.zeros((n, 2, int(sp["control_window_periods"][0]) + 1), dtype=np.int64)
-    cov_table, _, _ = packing.sensor_coverage(profile)
-    turns = np.full((n, max(1, sum(sg.kind == "rotate" for sg in plan.segments))), np.nan)
-    t0 = time.perf_counter()
-    closable = (closable_rotations(plan, path, profile, cfg.rotation_window_rad) if cfg.close_rotations
-                else np.zeros(len(plan.segments), dtype=np.bool_))
-    args = (sp, rp, seeds_u, k_init, packing.path_arrays(path, plan, cfg.reanchor_at_marks),
-            (*packing.plan_columns(plan), closable),
-            np.sort(np.asarray(obstacles_s, dtype=float)), _delta_s(sp[0], cal, delta_s_table), cov_table, hists,
-            out, rec, written, turns)
-    if progress is None:
-        run_batch(*args)
-    else:
-        _run_watched(run_batch, args, out, max(plan.duration_s, cfg.dt_s), progress)
-    wall = time.perf_counter() - t0
-    return result_of(out, rec, written, turns, rp, seeds_list, krs, profile, wall)
+    world = World(plan, path, seeds=seeds, k_r=k_r, weights=weights, faults=faults, config=config, profile=profile,
+                  start_pose=start_pose, obstacles_s=obstacles_s, calibration=calibration,
+                  delta_s_table=delta_s_table)
+    return world.advance(math.inf, progress).result()
 
 
 def result_of(out: np.ndarray, rec: np.ndarray, written: np.ndarray, turns: np.ndarray, rp: np.ndarray, seeds: list,

@@ -13,7 +13,10 @@
 ``faults``         wheel noise, bias, slip, a stuck wheel (section 4.6)
 ``odometry``       encoder ticks, travelled distance (eq. 3.14), dead reckoning
 ``recording``      the recorded time series
-``step``           the time loop: one call per phase, robots in parallel
+``actuation``      the wheels (kinematic or dynamic) and faults, the arc, the encoders
+``step``           the time loop: one call per phase, robots in parallel, up to a step
+``state``          a robot's state by name: the phases' named tuples and its record between calls
+``plant``          the robot without its controller, for the firmware in the loop
 ``layout``         the parameter and result records, by field name
 =================  =====================================================================
 
@@ -27,6 +30,7 @@ from ...numba_cache import keyed_cache
 
 with keyed_cache(Path(__file__).parent) as CACHE_DIR:
     from . import (
+        actuation,
         bumpers,
         faults,
         geometry,
@@ -40,6 +44,7 @@ with keyed_cache(Path(__file__).parent) as CACHE_DIR:
         rng,
         schemas,
         speed_control,
+        state,
         step,
     )
     from .geometry import STRAIGHT, TURN_AHEAD, locate, path_geometry, segment_flags
@@ -49,4 +54,5 @@ with keyed_cache(Path(__file__).parent) as CACHE_DIR:
 
 __all__ = ["run_batch", "coverage_table", "path_geometry", "segment_flags", "locate", "mix_seeds",
            "standard_normals", "TURN_AHEAD", "STRAIGHT", "CACHE_DIR", "bumpers", "faults", "geometry", "line_sensors",
-           "motion", "motor", "odometry", "perception", "plant", "recording", "rng", "schemas", "speed_control", "step"]
+           "motion", "motor", "odometry", "perception", "plant", "recording", "rng", "schemas",
+           "speed_control", "state", "step", "actuation"]

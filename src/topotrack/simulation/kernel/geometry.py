@@ -110,7 +110,7 @@ def seg_dist2(geo, k, x, y):
 # The functions the step loop calls with arrays are compiled without numba's reference counting
 # (``_nrt=False``: they only read and write elements). Otherwise every call increments and
 # decrements the arrays' shared counters atomically, and with two threads those counters bounce
-# between the cores (15 % of a step).
+# between the cores.
 
 @njit(cache=True, _nrt=False)
 def locate(geo, seg_flags, k, x, y, window):

@@ -128,13 +128,16 @@ def darkness(ls, table, offset_m, lat_m, on_mark):
 
 
 @njit(cache=True, _nrt=False)
-def with_junction(ls, table, chords, q0, q1, sx, sy, cth, sth, dark_l, dark_r):
-    """The darkness (left, right) with the other lines of a junction (chords ``q0`` … ``q1 − 1`` of
-    ``maps.junctions`` as ``geometry.chord_geometry`` rows) under the sensors centred at (sx, sy)
-    [m], heading (cos θ, sin θ): the darker of the path's stripe and the nearest other line, for
-    each sensor."""
-    hx = -ls.half_spacing_m * sth
-    hy = ls.half_spacing_m * cth
+def with_junction(ls, table, chords, span, point, pose, dark):
+    """The darkness (left, right) with the other lines of a junction (chords ``span`` = (q0, q1):
+    q0 … q1 − 1 of ``maps.junctions`` as ``geometry.chord_geometry`` rows) under the sensors centred
+    at ``point`` (x, y) [m], the robot heading ``pose``'s way (a ``state.Pose``): the darker of the
+    path's stripe ``dark`` (left, right) and the nearest other line, for each sensor."""
+    q0, q1 = span
+    sx, sy = point
+    dark_l, dark_r = dark
+    hx = -ls.half_spacing_m * pose.sin_theta
+    hy = ls.half_spacing_m * pose.cos_theta
     d_l = 1.0
     d_r = 1.0
     for q in range(q0, q1):

@@ -12,16 +12,19 @@ import math
 
 from numba import njit
 
-__all__ = ["arc_cs", "arc"]
+from .state import Pose
+
+__all__ = ["arc_pose", "arc"]
 
 
 @njit(cache=True, inline="always")
-def arc_cs(x, y, th, cth, sth, vl, vr, dt, l):
+def arc_pose(pose, vl, vr, dt, l):
     """The exact arc of a step at wheel speeds ``vl``, ``vr`` [m/s] over ``dt`` [s], wheel base ``l`` [m],
-    from (x [m], y [m], θ [rad]) given cth = cos θ, sth = sin θ.
+    from ``pose`` (a ``state.Pose``: x [m], y [m], θ [rad] and its cosine and sine).
 
-    Returns (x, y, θ, cos θ, sin θ) at the end: the new cosine and sine by rotating the old ones
-    by Δθ, so that a step needs no trigonometric call (|Δθ| < 0.02 rad, nearly always)."""
+    Returns the ``Pose`` at the end: the new cosine and sine by rotating the old ones by Δθ, so that
+    a step needs no trigonometric call (|Δθ| < 0.02 rad, nearly always)."""
+    x, y, th, cth, sth = pose
     v = 0.5 * (vl + vr)
     dth = (vr - vl) / l * dt
     h = 0.5 * dth
@@ -43,11 +46,11 @@ def arc_cs(x, y, th, cth, sth, vl, vr, dt, l):
         cth2 = math.cos(th2)
         sth2 = math.sin(th2)
     c = v * dt * f
-    return x + c * (cth * ch - sth * sh), y + c * (sth * ch + cth * sh), th2, cth2, sth2
+    return Pose(x + c * (cth * ch - sth * sh), y + c * (sth * ch + cth * sh), th2, cth2, sth2)
 
 
 @njit(cache=True, inline="always")
 def arc(x, y, th, vl, vr, dt, l):
-    """:func:`arc_cs` from the pose alone: returns (x [m], y [m], θ [rad])."""
-    x, y, th, _, _ = arc_cs(x, y, th, math.cos(th), math.sin(th), vl, vr, dt, l)
-    return x, y, th
+    """:func:`arc_pose` from (x [m], y [m], θ [rad]) alone: returns (x, y, θ)."""
+    end = arc_pose(Pose(x, y, th, math.cos(th), math.sin(th)), vl, vr, dt, l)
+    return end.x_m, end.y_m, end.theta_rad

@@ -16,24 +16,24 @@ import math
 from numba import njit
 
 from .motion import arc
+from .state import Estimate
 
 __all__ = ["count_ticks", "wheels_still", "reanchor_odometry", "is_rotation"]
 
 
 @njit(cache=True, inline="always")
-def count_ticks(enc_l, enc_r, tick_l, tick_r, tick_m, odo, xe, ye, the, l):
-    """Whole ticks of the wheel travels ``enc_l``, ``enc_r`` [m]; on a new tick, the odometry ``odo``
-    [m] grows by the travel of the new ticks and the estimated pose (xe, ye, θe) moves along their
-    arc (wheel base ``l`` [m]). Returns (tick_l, tick_r, odo, xe, ye, θe)."""
-    new_l = int(math.floor(enc_l / tick_m))
-    new_r = int(math.floor(enc_r / tick_m))
-    if new_l != tick_l or new_r != tick_r:
-        dl = (new_l - tick_l) * tick_m
-        dr = (new_r - tick_r) * tick_m
-        odo += abs(dl) + abs(dr)
-        xe, ye, the = arc(xe, ye, the, dl, dr, 1.0, l)
-        return new_l, new_r, odo, xe, ye, the
-    return tick_l, tick_r, odo, xe, ye, the
+def count_ticks(wheels, est, tick_m, l):
+    """Whole ticks of the wheel travels ``wheels.enc_*_m`` [m] (a ``state.Wheels``); on a new tick the
+    odometry grows by the travel of the new ticks and the estimated pose ``est`` (a ``state.Estimate``)
+    moves along their arc (``tick_m`` [m] a tick, wheel base ``l`` [m]). Returns (tick_l, tick_r, est)."""
+    new_l = int(math.floor(wheels.enc_left_m / tick_m))
+    new_r = int(math.floor(wheels.enc_right_m / tick_m))
+    if new_l != wheels.tick_left or new_r != wheels.tick_right:
+        dl = (new_l - wheels.tick_left) * tick_m
+        dr = (new_r - wheels.tick_right) * tick_m
+        xe, ye, the = arc(est.x_m, est.y_m, est.theta_rad, dl, dr, 1.0, l)
+        return new_l, new_r, Estimate(xe, ye, the, est.odometry_m + (abs(dl) + abs(dr)), est.anchor_m, est.next_node)
+    return new_l, new_r, est
 
 
 @njit(cache=True, inline="always")

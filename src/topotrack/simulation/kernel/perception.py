@@ -19,6 +19,7 @@ from numba import njit
 
 from .layout import OFFSET_SOURCES
 from .odometry import reanchor_odometry
+from .state import Estimate
 
 __all__ = ["MarkParams", "params", "delta_s_table", "polyval", "mark_under", "junction_at", "mark_seen",
            "line_offset", "robot_state", "localise", "localise_at_mark", "localise_at_line_end", "LINE_END_STEPS",
@@ -137,25 +138,28 @@ def _mark_window(odo, odo_anchor):
 
 
 @njit(cache=True, _nrt=False)
-def localise_at_mark(mk, lead_m, xe, ye, the, odo, odo_anchor, next_node, seg, node_x, node_y, node_th, node_odo,
-                     seg_travel_end, seg_vl, seg_vr):
+def localise_at_mark(mk, lead_m, est, seg, nodes, plan):
     """Localisation at a node mark (thesis 3.2): which of the next nodes is it? The one whose planned
     odometry is nearest to the robot's, within ``MARK_WINDOW_M`` plus ``MARK_WINDOW_PER_M`` of the
-    wheel travel counted since the last mark (``odo_anchor`` [m]): the odometry's error grows with
+    wheel travel counted since the last mark (``est.anchor_m``): the odometry's error grows with
     the distance driven, and unlike the dead-reckoned position it does not depend on the heading,
     which follow-line's corrections of an unseen wheel bias turn by tens of degrees over a few
     metres. Nodes the plan does not pass over (no planned odometry) are matched by the estimated
-    position, within ``MARK_SEARCH_M``.
+    position, within ``MARK_SEARCH_M``. ``est`` is a ``state.Estimate``, ``nodes`` = (x, y, track
+    heading, planned odometry) per node and ``plan`` the kernel's plan tuple.
 
     The estimated pose is set to the node less the sensors' lead plus half a mark (the sensors meet
     the mark's near edge) along the track's heading there, which is the robot's heading too (it is
     following the line), and the odometry to the planned wheel travel at that point
-    (:func:`odometry.reanchor_odometry`). Returns (xe, ye, θe, odo, odo at this mark, next node)."""
+    (:func:`odometry.reanchor_odometry`). Returns the new ``Estimate`` (anchored at this mark)."""
+    node_x, node_y, node_th, node_odo = nodes
+    _, seg_travel_end, seg_vl, seg_vr, _ = plan
+    odo, next_node = est.odometry_m, est.next_node
     n_marks = node_x.shape[0]
     lead = lead_m + mk.half_length_m
-    window = _mark_window(odo, odo_anchor)
-    ex = xe + lead_m * math.cos(the)
-    ey = ye + lead_m * math.sin(the)
+    window = _mark_window(odo, est.anchor_m)
+    ex = est.x_m + lead_m * math.cos(est.theta_rad)
+    ey = est.y_m + lead_m * math.sin(est.theta_rad)
     best_j = -1
     best_d = 1.0
     for j in range(next_node, min(next_node + _MARK_CANDIDATES, n_marks)):
@@ -167,24 +171,26 @@ def localise_at_mark(mk, lead_m, xe, ye, the, odo, odo_anchor, next_node, seg, n
             best_d = d
             best_j = j
     if best_j < 0:
-        return xe, ye, the, odo, odo_anchor, next_node
+        return est
     th = node_th[best_j]
     xe = node_x[best_j] - lead * math.cos(th)
     ye = node_y[best_j] - lead * math.sin(th)
     if node_odo[best_j] >= 0.0:
         odo = reanchor_odometry(odo, node_odo[best_j] - 2.0 * lead, window, seg, seg_travel_end, seg_vl, seg_vr)
-    return xe, ye, th, odo, odo, best_j + 1
+    return Estimate(xe, ye, th, odo, odo, best_j + 1)
 
 
 @njit(cache=True, _nrt=False)
-def localise_at_line_end(mk, lead_m, odo, odo_anchor, goal_odo, seg, seg_travel_end, seg_vl, seg_vr):
+def localise_at_line_end(mk, lead_m, est, goal_odo, seg, plan):
     """Localisation at the end of the line (thesis 3.2's marks, at a goal where the line ends): the
-    sensors have just lost the line with the goal, by the odometry, within the marks' window
-    (:func:`localise_at_mark`) ahead. They read the floor half a mark past the node, so the axle
-    is the sensors' lead less that before it: the odometry [m] is set there, forward only (it is
-    called once the line is out of sight, and a robot short of the end does not see it end).
-    Returns the odometry."""
-    window = _mark_window(odo, odo_anchor)
+    sensors have just lost the line with the goal, by the odometry ``est.odometry_m``, within the
+    marks' window (:func:`localise_at_mark`) ahead. They read the floor half a mark past the node,
+    so the axle is the sensors' lead less that before it: the odometry [m] is set there, forward
+    only (it is called once the line is out of sight, and a robot short of the end does not see it
+    end). ``goal_odo`` [m] is the goal's planned odometry (< 0: none). Returns the odometry."""
+    _, seg_travel_end, seg_vl, seg_vr, _ = plan
+    odo = est.odometry_m
+    window = _mark_window(odo, est.anchor_m)
     target = goal_odo - 2.0 * (lead_m - mk.half_length_m)
     if goal_odo < 0.0 or target <= odo or target - odo > window:
         return odo
@@ -192,17 +198,15 @@ def localise_at_line_end(mk, lead_m, odo, odo_anchor, goal_odo, seg, seg_travel_
 
 
 @njit(cache=True, inline="always")
-def localise(mk, lead_m, new_mark, line_end, xe, ye, the, odo, odo_anchor, next_node, seg, nodes, plan):
+def localise(mk, lead_m, new_mark, line_end, est, seg, nodes, plan):
     """Localisation (thesis 3.2) when the sensors have just met a mark (``new_mark``,
     :func:`localise_at_mark`) or seen the line end at the goal (``line_end``,
     :func:`localise_at_line_end`); ``nodes`` = (x, y, track heading, planned odometry) per node,
-    ``plan`` the kernel's plan tuple. Returns (xe, ye, θe, odo, odo at the last mark, next node)."""
-    node_x, node_y, node_th, node_odo = nodes
-    _, seg_travel_end, seg_vl, seg_vr, _ = plan
-    if new_mark and next_node < node_x.shape[0]:
-        return localise_at_mark(mk, lead_m, xe, ye, the, odo, odo_anchor, next_node, seg, node_x, node_y, node_th,
-                                node_odo, seg_travel_end, seg_vl, seg_vr)
+    ``plan`` the kernel's plan tuple. Returns the ``state.Estimate``."""
+    node_odo = nodes[3]
+    if new_mark and est.next_node < node_odo.shape[0]:
+        return localise_at_mark(mk, lead_m, est, seg, nodes, plan)
     if line_end:
-        odo = localise_at_line_end(mk, lead_m, odo, odo_anchor, node_odo[node_odo.shape[0] - 1], seg, seg_travel_end,
-                                   seg_vl, seg_vr)
-    return xe, ye, the, odo, odo_anchor, next_node
+        odo = localise_at_line_end(mk, lead_m, est, node_odo[node_odo.shape[0] - 1], seg, plan)
+        return Estimate(est.x_m, est.y_m, est.theta_rad, odo, est.anchor_m, est.next_node)
+    return est

@@ -4,11 +4,14 @@ The hardware-in-the-loop run (``topotrack.firmware.hil``) steps a simulated ATme
 firmware and this plant in turn, every millisecond: :func:`sense` gives what the chip's inputs
 read at the robot's pose (the two line readings, the bump switches, the encoder counts), the
 chip answers with two PWM duties, and :func:`move` drives the motors with them (faults, PMDC
-motors, the exact arc, encoders, the lateral error). Both are the same kernel functions the
-time loop (``step``) calls, so the plant is the simulator's robot.
+motors, the exact arc, encoders, the lateral error). Both call the time loop's own phases
+(``step.perceive``, ``actuation.motors``, ``actuation.roll``, ``step.score``), so the plant is the
+simulator's robot.
 
-The plant's state lives in two arrays, ``f`` (floats, indices ``F_*``) and ``n`` (integers,
-``N_*``), and the random stream in ``rs`` (one uint64), so that a caller can keep it between calls.
+The plant's state is the simulator's: one ``state.STATE`` record (:func:`new_state`), which a
+caller keeps between calls and reads by field name (``reading_left``, ``tick_right``, ``x_m`` …).
+The arguments ``sp``, ``rp``, ``path``, ``plan`` and ``tables`` are ``step.run_batch``'s, for a
+batch of one.
 """
 
 from __future__ import annotations
@@ -18,92 +21,102 @@ import math
 import numpy as np
 from numba import njit
 
-from . import bumpers, faults, line_sensors, motor, perception
-from .faults import ground_speed
-from .geometry import LOCATE_WINDOW, locate
-from .motion import arc_cs
-from .step import finish, perceive, worst_error
+from . import faults, state
+from .odometry import count_ticks
+from .recording import record
+from .state import Control, Drive, Estimate, Pose, Robot, Run, Senses, Wheels
+from .actuation import motors, roll
+from .step import finish, params, perceive, scene, score, start_batch
 
-__all__ = ["F_NAMES", "N_NAMES", "new_state", "sense", "move", "end"]
+__all__ = ["new_state", "sense", "move", "log", "end"]
 
-F_NAMES = ("x", "y", "th", "cth", "sth", "t", "dist", "enc_l", "enc_r", "noise_l", "noise_r", "cur_l", "w_l", "cur_r",
-           "w_r", "e_a", "s_a", "e_s", "max_err", "sum_sq", "left_s", "left_t", "read_l", "read_r", "vl_act", "vr_act")
-N_NAMES = ("ks", "ka", "jm", "jw", "jo", "n_lost", "hold", "tick_l", "tick_r", "switches", "on_mark", "n_err", "step")
-(X, Y, TH, CTH, STH, T, DIST, ENC_L, ENC_R, NOISE_L, NOISE_R, CUR_L, W_L, CUR_R, W_R, E_A, S_A, E_S, MAX_ERR, SUM_SQ,
- LEFT_S, LEFT_T, READ_L, READ_R, VL_ACT, VR_ACT) = range(len(F_NAMES))
-KS, KA, JM, JW, JO, N_LOST, HOLD, TICK_L, TICK_R, SWITCHES, ON_MARK, N_ERR, STEP = range(len(N_NAMES))
 _REFRESH_MASK = 1023
 
 
-def new_state(pose: tuple[float, float, float], k_init: tuple[int, int], geo: np.ndarray, seg_flags: np.ndarray
-              ) -> tuple[np.ndarray, np.ndarray]:
-    """The plant at rest at ``pose`` (x, y [m], θ [rad]); ``k_init`` the path segments nearest the axle
-    and the sensors (``packing.start_segments``)."""
-    f = np.zeros(len(F_NAMES))
-    n = np.zeros(len(N_NAMES), dtype=np.int64)
-    f[X], f[Y], f[TH] = pose
-    f[CTH], f[STH] = math.cos(pose[2]), math.sin(pose[2])
-    f[LEFT_S] = f[LEFT_T] = -1.0
-    n[KS] = k_init[1]
-    n[KA], f[S_A], f[E_A] = locate(geo, seg_flags, k_init[0], pose[0], pose[1], LOCATE_WINDOW)
-    return f, n
+def new_state(rp: np.ndarray, seed: np.ndarray, k_init: tuple[int, int], path: tuple) -> np.ndarray:
+    """The plant at rest at robot record ``rp[0]``'s start pose, with random stream state ``seed[0]``;
+    ``k_init`` the path segments nearest the axle and the sensors (``packing.start_segments``)."""
+    st = np.zeros(1, dtype=state.STATE)
+    start_batch(rp[:1], np.asarray(seed, dtype=np.uint64)[:1], np.array([k_init], dtype=np.int64), path[0], path[1],
+                st)
+    return st
 
 
 @njit(cache=True, _nrt=False)
-def sense(sp, rp, path, obstacles, cov_table, f, n, rs):
-    """What the robot's sensors read now (``step.perceive``): into ``f[READ_L]``, ``f[READ_R]`` (0…255),
-    ``n[SWITCHES]`` (closed bump switches, bit 0 the leftmost), ``n[ON_MARK]``, ``f[E_S]``; the encoder
-    counts are ``n[TICK_L]``, ``n[TICK_R]``."""
-    geo, seg_flags, node_s, _, _, _, _, chords, first, windows = path
-    p, r = sp[0], rp[0]
-    ls, mk, bp = line_sensors.params(p), perception.params(p), bumpers.params(p)
-    ks, e_s, jm, jw, on_mark, rs0, read_l, read_r, _, n_lost, jo, switches, _ = perceive(
-        ls, mk, bp, rs[0], f[X], f[Y], f[CTH], f[STH], n[KS], n[JM], n[JW], n[JO], n[N_LOST], r["lost_steps"], f[S_A],
-        f[E_A], geo, seg_flags, node_s, (chords, first, windows), obstacles, cov_table)
-    rs[0] = rs0
-    n[KS], n[JM], n[JW], n[JO], n[N_LOST], n[SWITCHES], n[ON_MARK] = ks, jm, jw, jo, n_lost, switches, on_mark
-    f[E_S], f[READ_L], f[READ_R] = e_s, read_l, read_r
+def sense(sp, rp, path, plan, tables, st):
+    """What the robot's sensors read now (``step.perceive``): into ``st[0]``'s ``reading_left``,
+    ``reading_right`` (0…255), ``bump_switches`` (bit 0 the leftmost), ``on_mark``,
+    ``sensor_lateral_error_m``; the encoder counts are its ``tick_left``, ``tick_right``."""
+    pr = params(sp[0], rp[0])
+    sc = scene(path, plan, tables[0][0], tables[1], tables[2])
+    rb = state.load(st[0])
+    pose = rb.pose
+    if (rb.run.step & _REFRESH_MASK) == 0:  # as the time loop does, before it perceives
+        pose = Pose(pose.x_m, pose.y_m, pose.theta_rad, math.cos(pose.theta_rad), math.sin(pose.theta_rad))
+    place, senses = perceive(pr, sc, pose, rb.place, rb.senses)
+    state.store(st[0], Robot(pose, rb.est, place, senses, rb.wheels, rb.drive, rb.ctl, rb.run))
 
 
 @njit(cache=True, _nrt=False)
-def move(sp, rp, path, f, n, rs, duty_l, duty_r):
+def move(sp, rp, path, plan, tables, st, duty_l, duty_r):
     """One step at the PWM duties ``duty_l``, ``duty_r`` (signed, −duty_max … duty_max): the faults'
     wheel noise and stuck wheels, the motors at duty × supply / duty_max volts, bias and slip, the
     exact arc, the encoders, the lateral error against the track."""
-    geo, seg_flags = path[0], path[1]
-    p, r = sp[0], rp[0]
-    fp, mp, dt, l = faults.params(r), motor.params(p), p["dt_s"], p["wheel_base_m"]
-    step = n[STEP]
-    if (step & _REFRESH_MASK) == 0:
-        f[CTH], f[STH] = math.cos(f[TH]), math.sin(f[TH])
-    rs0, n[HOLD], f[NOISE_L], f[NOISE_R] = faults.wheel_noise(fp, rs[0], n[HOLD], f[NOISE_L], f[NOISE_R])
-    rs[0] = rs0
-    stuck_l, stuck_r = faults.stuck_wheels(fp, step)
-    f[CUR_L], f[W_L] = motor.motor_step(mp, f[CUR_L], f[W_L], duty_l * mp.volt_per_duty, stuck_l)
-    f[CUR_R], f[W_R] = motor.motor_step(mp, f[CUR_R], f[W_R], duty_r * mp.volt_per_duty, stuck_r)
-    wheel_l = 0.0 if stuck_l else f[W_L] * mp.wheel_per_motor_m_per_rad + f[NOISE_L]
-    wheel_r = 0.0 if stuck_r else f[W_R] * mp.wheel_per_motor_m_per_rad + f[NOISE_R]
-    vl = ground_speed(wheel_l, fp.bias_left_m_s, fp.grip_left)
-    vr = ground_speed(wheel_r, fp.bias_right_m_s, fp.grip_right)
-    f[X], f[Y], f[TH], f[CTH], f[STH] = arc_cs(f[X], f[Y], f[TH], f[CTH], f[STH], vl, vr, dt, l)
-    f[DIST] += abs(0.5 * (vl + vr)) * dt
-    f[VL_ACT], f[VR_ACT] = vl, vr
-    f[ENC_L] += wheel_l * dt
-    f[ENC_R] += wheel_r * dt
-    n[TICK_L] = int(math.floor(f[ENC_L] / p["tick_length_m"]))
-    n[TICK_R] = int(math.floor(f[ENC_R] / p["tick_length_m"]))
-    f[T] += dt
-    n[KA], f[S_A], f[E_A] = locate(geo, seg_flags, n[KA], f[X], f[Y], LOCATE_WINDOW)
-    f[MAX_ERR], f[LEFT_S], f[LEFT_T] = worst_error(f[E_A], f[S_A], f[T], f[MAX_ERR], f[LEFT_S], f[LEFT_T],
-                                                   p["line_half_width_m"])
-    f[SUM_SQ] += f[E_A] * f[E_A]
-    n[N_ERR] += 1
-    n[STEP] = step + 1
+    pr = params(sp[0], rp[0])
+    sc = scene(path, plan, tables[0][0], tables[1], tables[2])
+    pose, est, place, senses, w, drive, ctl, run = state.load(st[0])
+    rs, hold, noise_l, noise_r = faults.wheel_noise(pr.faults, senses.stream, w.noise_hold, w.noise_left_m_s,
+                                                    w.noise_right_m_s)
+    stuck = faults.stuck_wheels(pr.faults, run.step)
+    w = Wheels(w.enc_left_m, w.enc_right_m, w.tick_left, w.tick_right, w.still_left, w.still_right, hold, noise_l,
+               noise_r, w.cmd_left_m_s, w.cmd_right_m_s, w.ground_left_m_s, w.ground_right_m_s, w.distance_m)
+    drive = motors(pr, Drive(drive.period_left, drive.window_pos, (duty_l, 0.0, 0.0), (duty_r, 0.0, 0.0),
+                             drive.motor_left, drive.motor_right), stuck)
+    k = pr.motor.wheel_per_motor_m_per_rad
+    pose, w = roll(pr, pose, w, (drive.motor_left[1] * k + noise_l, drive.motor_right[1] * k + noise_r), stuck)
+    tick_l, tick_r, est = count_ticks(w, est, pr.run.tick_m, pr.run.l)
+    w = Wheels(w.enc_left_m, w.enc_right_m, tick_l, tick_r, w.still_left, w.still_right, w.noise_hold,
+               w.noise_left_m_s, w.noise_right_m_s, w.cmd_left_m_s, w.cmd_right_m_s, w.ground_left_m_s,
+               w.ground_right_m_s, w.distance_m)
+    senses = Senses(rs, senses.read_left, senses.read_right, senses.floor, senses.off_line_steps, senses.on_mark,
+                    senses.was_mark, senses.switches, senses.state)
+    place, run = score(pr, sc, pose, place, run)
+    state.store(st[0], Robot(pose, est, place, senses, w, drive, ctl, run))
+
+
+@njit(cache=True, inline="always")
+def _as_controlled(rb, cmd, ds, st_code, duties, outcome_stop):
+    """``rb`` with the outside controller's commands (V_L, V_R) [m/s], ΔS [m], state and duties, no
+    dead-reckoned pose (the plant does not know the controller's: NaN), and ``outcome_stop`` =
+    (outcome, stop progress [m], rotations ended)."""
+    nan = math.nan
+    w, c, s, run = rb.wheels, rb.ctl, rb.senses, rb.run
+    outcome, stop_s, turns_done = outcome_stop
+    rot = c.rotation
+    return Robot(rb.pose, Estimate(nan, nan, nan, rb.est.odometry_m, rb.est.anchor_m, rb.est.next_node), rb.place,
+                 Senses(s.stream, s.read_left, s.read_right, s.floor, s.off_line_steps, s.on_mark, s.was_mark,
+                        s.switches, st_code),
+                 Wheels(w.enc_left_m, w.enc_right_m, w.tick_left, w.tick_right, w.still_left, w.still_right,
+                        w.noise_hold, w.noise_left_m_s, w.noise_right_m_s, cmd[0], cmd[1], w.ground_left_m_s,
+                        w.ground_right_m_s, w.distance_m),
+                 Drive(rb.drive.period_left, rb.drive.window_pos, (duties[0], 0.0, 0.0), (duties[1], 0.0, 0.0),
+                       rb.drive.motor_left, rb.drive.motor_right), Control(c.segment, ds, (rot[0], rot[1], rot[2], rot[3], rot[4], turns_done, rot[6]),
+                                   c.search, c.law),
+                 Run(run.step, run.t_s, run.max_error_m, run.sum_sq_m2, run.n_samples, run.left_s_m, run.left_t_s,
+                     run.n_records, outcome, stop_s, True))
 
 
 @njit(cache=True, _nrt=False)
-def end(out, path, f, n, outcome, stop_s, turns_done):
+def log(rec, k, st, cmd, ds, st_code, duties):
+    """Write ``layout.RECORD`` row ``rec[k]`` of the plant ``st[0]`` driven by an outside controller whose
+    commands are ``cmd`` (V_L, V_R) [m/s], ΔS ``ds`` [m], state ``st_code`` and PWM ``duties``."""
+    record(rec[k], _as_controlled(state.load(st[0]), cmd, ds, st_code, duties, (0, -1.0, 0)))
+
+
+@njit(cache=True, _nrt=False)
+def end(out, path, st, outcome, stop_s, turns_done):
     """Write the run's ``layout.RESULT`` record ``out[0]`` (``step.finish``; no dead-reckoned pose: NaN)."""
-    nan = math.nan
-    finish(out[0], path[0], f[MAX_ERR], f[SUM_SQ], n[N_ERR], f[T], f[DIST], outcome, f[S_A], f[X], f[Y], f[TH], nan,
-           nan, nan, stop_s, f[LEFT_S], f[LEFT_T], turns_done)
+    rb = state.load(st[0])
+    finish(out[0], path[0], _as_controlled(rb, (rb.wheels.cmd_left_m_s, rb.wheels.cmd_right_m_s), rb.ctl.delta_s_m,
+                                           rb.senses.state, (rb.drive.pi_left[0], rb.drive.pi_right[0]),
+                                           (outcome, stop_s, turns_done)))

@@ -8,31 +8,31 @@ __all__ = ["record"]
 
 
 @njit(cache=True, _nrt=False)
-def record(rec, i, k, t, x, y, th, xe, ye, the, vc_l, vc_r, vl, vr, e_a, s_a, e_s, read_l, read_r, ds, state,
-           switches, on_mark, duty_l, duty_r, tick_l, tick_r):
-    """Write row ``k`` of robot ``i``'s series (SI units; see ``layout.REC_NAMES``)."""
-    row = rec[i, k]
-    row["t_s"] = t
-    row["x_m"] = x
-    row["y_m"] = y
-    row["theta_rad"] = th
-    row["x_est_m"] = xe
-    row["y_est_m"] = ye
-    row["theta_est_rad"] = the
-    row["v_cmd_left_m_s"] = vc_l
-    row["v_cmd_right_m_s"] = vc_r
-    row["v_left_m_s"] = vl
-    row["v_right_m_s"] = vr
-    row["lateral_error_m"] = e_a
-    row["progress_m"] = s_a
-    row["sensor_lateral_error_m"] = e_s
-    row["reading_left"] = read_l
-    row["reading_right"] = read_r
-    row["delta_s_m"] = ds
-    row["state"] = state
-    row["bump_switches"] = float(switches)
-    row["on_mark"] = 1.0 if on_mark else 0.0
-    row["duty_left"] = duty_l
-    row["duty_right"] = duty_r
-    row["ticks_left"] = tick_l
-    row["ticks_right"] = tick_r
+def record(row, rb):
+    """Write the ``layout.RECORD`` row ``row`` from the robot ``rb`` (a ``state.Robot``; SI units, see
+    ``layout.REC_NAMES``)."""
+    pose, est, place, senses, wheels, drive = rb.pose, rb.est, rb.place, rb.senses, rb.wheels, rb.drive
+    row["t_s"] = rb.run.t_s
+    row["x_m"] = pose.x_m
+    row["y_m"] = pose.y_m
+    row["theta_rad"] = pose.theta_rad
+    row["x_est_m"] = est.x_m
+    row["y_est_m"] = est.y_m
+    row["theta_est_rad"] = est.theta_rad
+    row["v_cmd_left_m_s"] = wheels.cmd_left_m_s
+    row["v_cmd_right_m_s"] = wheels.cmd_right_m_s
+    row["v_left_m_s"] = wheels.ground_left_m_s
+    row["v_right_m_s"] = wheels.ground_right_m_s
+    row["lateral_error_m"] = place.error_m
+    row["progress_m"] = place.progress_m
+    row["sensor_lateral_error_m"] = place.sensor_error_m
+    row["reading_left"] = senses.read_left
+    row["reading_right"] = senses.read_right
+    row["delta_s_m"] = rb.ctl.delta_s_m
+    row["state"] = senses.state
+    row["bump_switches"] = float(senses.switches)
+    row["on_mark"] = 1.0 if senses.on_mark else 0.0
+    row["duty_left"] = drive.pi_left[0]
+    row["duty_right"] = drive.pi_right[0]
+    row["ticks_left"] = wheels.tick_left
+    row["ticks_right"] = wheels.tick_right

@@ -46,16 +46,17 @@ def params(p):
 
 
 @njit(cache=True, inline="always")
-def search(sr, phase, tl0, tr0, back_m, turned_found, tick_l, tick_r, tick_m, l, line_seen, ds):
-    """One step of the search in ``phase`` (ticks at its start ``tl0``, ``tr0``; ``back_m`` [m] to back
-    at most; ``turned_found`` [rad] the angle turned when the line was found). The turned angle and
-    the backed distance come from the encoder ticks (``tick_m`` [m] each, wheel base ``l`` [m]);
-    ``ds`` [m] is the line's offset (left positive). Returns (phase, left and right wheel commands
-    [m/s], metres backed, angle turned [rad]): ``IDLE`` when the robot is back on the line,
-    ``FAILED`` when the search is over without it."""
-    d_l = (tick_l - tl0) * tick_m
-    d_r = (tick_r - tr0) * tick_m
-    turned = (d_r - d_l) / l
+def search(sr, rn, srch, wheels, line_seen, ds):
+    """One step of the search ``srch`` (:func:`recover`'s tuple: its phase, the ticks at its start, the
+    metres to back at most, the angle [rad] turned when the line was found). The turned angle and
+    the backed distance come from the encoder ticks of ``wheels`` (a ``state.Wheels``; ``rn.tick_m``
+    [m] a tick, wheel base ``rn.l`` [m]); ``ds`` [m] is the line's offset (left positive). Returns
+    (phase, left and right wheel commands [m/s], metres backed, angle turned [rad]): ``IDLE`` when
+    the robot is back on the line, ``FAILED`` when the search is over without it."""
+    phase, tl0, tr0, _, back_m, _, _, turned_found = srch
+    d_l = (wheels.tick_left - tl0) * rn.tick_m
+    d_r = (wheels.tick_right - tr0) * rn.tick_m
+    turned = (d_r - d_l) / rn.l
     backed = max(-0.5 * (d_l + d_r), 0.0)
     v = sr.speed_m_s
     if phase == ALIGN_LEFT or phase == ALIGN_RIGHT:
@@ -84,29 +85,31 @@ def search(sr, phase, tl0, tr0, back_m, turned_found, tick_l, tick_r, tick_m, l,
 
 
 @njit(cache=True, inline="always")
-def recover(sr, srch, state, done, seg, plan, odo, tick_l, tick_r, tick_m, l, line_seen, ds, vc_l, vc_r):
-    """The lost-line search (:func:`search`) in place of the lost alert: started when the perception says
-    lost (not during a rotation in place, nor when the plan is done), driven until the robot is back
-    on the line (the plan resumes at the odometry the search began with, less twice the distance
-    backed) or the search fails (lost). ``srch`` = (phase, ticks at its start left and right,
-    odometry then [m], distance to back [m], searches made, odometry when the line was last seen
-    [m], angle turned when the line was found [rad]). Returns (state, wheel commands [m/s],
-    odometry [m], srch)."""
-    phase, tl0, tr0, odo_start, back_m, n_search, odo_seen, turned_found = srch
+def recover(sr, rn, plan, ctl, wheels, odo, senses, done):
+    """The lost-line search (:func:`search`) in place of the lost alert: started when the perception
+    (``senses.state``) says lost (not during a rotation in place, nor when the plan is ``done``),
+    driven until the robot is back on the line (the plan resumes at the odometry [m] ``odo`` the
+    search began with, less twice the distance backed) or the search fails (lost). ``ctl.search`` =
+    (phase, ticks at its start left and right, odometry then [m], distance to back [m], searches
+    made, odometry when the line was last seen [m], angle turned when the line was found [rad]);
+    ``wheels`` (a ``state.Wheels``) holds the ticks and this step's commands. Returns (state, wheel
+    commands [m/s], odometry [m], the search's tuple)."""
+    phase, tl0, tr0, odo_start, back_m, n_search, odo_seen, turned_found = ctl.search
     _, _, seg_vl, seg_vr, _ = plan
+    state, vc_l, vc_r, line_seen = senses.state, wheels.cmd_left_m_s, wheels.cmd_right_m_s, not senses.floor
     if phase == IDLE:
         if line_seen:
             odo_seen = odo
-        if state != LOST or n_search >= MAX_SEARCHES or done or is_rotation(seg, seg_vl, seg_vr):
+        if state != LOST or n_search >= MAX_SEARCHES or done or is_rotation(ctl.segment, seg_vl, seg_vr):
             return state, vc_l, vc_r, odo, (phase, tl0, tr0, odo_start, back_m, n_search, odo_seen, turned_found)
-        phase, tl0, tr0, odo_start, n_search = LEFT, tick_l, tick_r, odo, n_search + 1
+        phase, tl0, tr0, odo_start, n_search = LEFT, wheels.tick_left, wheels.tick_right, odo, n_search + 1
         # back to where the sensors last saw the line: the distance driven since, and their lead
         back_m = 0.5 * max(odo - odo_seen, 0.0) + sr.back_margin_m
     elif state == OBSTRUCTED:
         return state, vc_l, vc_r, odo, (IDLE, tl0, tr0, odo_start, back_m, n_search, odo_seen, 0.0)
     was = phase
-    phase, v_l, v_r, backed, turned = search(sr, phase, tl0, tr0, back_m, turned_found, tick_l, tick_r, tick_m, l,
-                                             line_seen, ds)
+    phase, v_l, v_r, backed, turned = search(sr, rn, (phase, tl0, tr0, odo_start, back_m, n_search, odo_seen,
+                                                      turned_found), wheels, line_seen, ctl.delta_s_m)
     if (phase == ALIGN_LEFT or phase == ALIGN_RIGHT) and was != phase:
         turned_found = turned
     if phase == IDLE:

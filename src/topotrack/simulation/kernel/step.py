@@ -1,20 +1,25 @@
 """The time loop: N robots stepped independently (``prange`` over robots), one call per phase.
 
-Each step of each robot:
+Each step of each robot (a ``state.Robot``: named groups, see ``state``):
 
-1. perception — the sensors' point on the track, the two readings of the line and the node
-   marks (``line_sensors``), the bump switches (``bumpers``), the state free / obstructed /
-   lost (``perception``);
-2. the schema controller — the planned segment, localisation at a node mark, the line offset
-   ΔS, follow-goal + follow-line weighted by the state's weights (``schemas``);
-3. actuation — the faults' wheel noise (``faults``); kinematic: the wheels do as commanded;
-   dynamic: the PI wheel-speed loops (``speed_control``) drive the PMDC motors (``motor``);
-4. motion — the exact arc of the true pose (``motion``), the encoders and the dead-reckoned
-   pose (``odometry``), the lateral error against the track (``geometry``), summed for eq. 4.1's
-   Δx = sqrt(Σ e² / (n (n − 1))) and its maximum (the thesis' "left the track" above half the line).
+1. perception (:func:`perceive`) — the sensors' point on the track, the two readings of the line
+   and the node marks (``line_sensors``), the bump switches (``bumpers``), the state free /
+   obstructed / lost (``perception``);
+2. the schema controller (:func:`control`) — the line offset ΔS, the planned segment,
+   localisation at a node mark, follow-goal + follow-line weighted by the state's weights
+   (``schemas``), the lost-line search (``recovery``);
+3. actuation (:func:`act`) — the faults' wheel noise (``faults``); kinematic: the wheels do as
+   commanded; dynamic: the PI wheel-speed loops (``speed_control``) drive the PMDC motors
+   (``motor``); the exact arc of the true pose (``motion``), the encoders and the dead-reckoned
+   pose (``odometry``);
+4. the score (:func:`score`) — the lateral error against the track (``geometry``), summed for
+   eq. 4.1's Δx = sqrt(Σ e² / (n (n − 1))) and its maximum (the thesis' "left the track" above
+   half the line).
 
-Every robot's randomness comes from its own stream (``rng``); a run does not depend on which
-other robots share its batch. Times [s], lengths [m], speeds [m/s], angles [rad].
+:func:`run_batch` advances every robot of a batch up to a step and stops; the robots' state stays
+in their ``state.STATE`` records between calls, so that a run cut into windows is the run made
+in one. Every robot's randomness comes from its own stream (``rng``); a run does not depend on
+which other robots share its batch. Times [s], lengths [m], speeds [m/s], angles [rad].
 """
 
 from __future__ import annotations
@@ -24,84 +29,40 @@ from collections import namedtuple
 
 from numba import njit, prange
 
-from . import bumpers, faults, line_laws, line_sensors, motor, perception, recovery, schemas, speed_control
-from .faults import ground_speed
+from . import bumpers, faults, line_laws, line_sensors, motor, perception, recovery, schemas, speed_control, state
+from .actuation import act, commanded
 from .geometry import G_S, G_UX, G_UY, G_X, G_Y, LOCATE_WINDOW, locate
 from .layout import MODES, OUTCOMES, SCHEDULES
-from .motion import arc, arc_cs
-from .odometry import count_ticks, wheels_still
 from .recording import record
+from .state import Control, Drive, Estimate, Place, Pose, Robot, Run, Senses, Wheels
 
-__all__ = ["run_batch", "perceive", "worst_error", "finish"]
+__all__ = ["run_batch", "start_batch", "params", "scene", "perceive", "control", "act", "score", "finish", "RunParams",
+           "Params", "Scene"]
 
 _KINEMATIC = MODES.index("kinematic")
 _BY_ODOMETRY = SCHEDULES.index("odometry")
 _DONE, _TIMEOUT, _STALLED = (OUTCOMES.index(k) for k in ("done", "timeout", "stalled"))
-#: cos θ and sin θ are carried from step to step by rotation (motion.arc_cs) and recomputed every
+#: cos θ and sin θ are carried from step to step by rotation (``motion.arc_pose``) and recomputed every
 #: this many steps (a power of two), so that their rounding error never exceeds 1e-13
 _REFRESH_MASK = 1023
-
-
-@njit(cache=True, _nrt=False)
-def _kinematic_timed(x, y, th, seg, t, dist, noise_l, noise_r, vc_l, vc_r, stuck_l, stuck_r, fp, seg_t_end, seg_vl,
-                     seg_vr, ds, kr, gain, vmax, pg, pl, dead_band, dt, l):
-    """A kinematic step on the time schedule, split where planned segments end so that each segment
-    runs exactly its duration. Returns (x, y, θ, segment, distance, left and right wheel travel
-    the encoders see, left and right ground speed, left and right command)."""
-    n_seg = seg_t_end.shape[0]
-    wheel_l = vc_l + noise_l
-    wheel_r = vc_r + noise_r
-    rem = dt
-    tc = t
-    dl_sum = 0.0
-    dr_sum = 0.0
-    while True:
-        piece = rem
-        if seg < n_seg and seg_t_end[seg] - tc < rem:
-            piece = max(seg_t_end[seg] - tc, 0.0)
-        ul = ground_speed(wheel_l, fp.bias_left_m_s, fp.grip_left)
-        ur = ground_speed(wheel_r, fp.bias_right_m_s, fp.grip_right)
-        if stuck_l:
-            ul = 0.0
-        if stuck_r:
-            ur = 0.0
-        if piece > 0.0:
-            x, y, th = arc(x, y, th, ul, ur, piece, l)
-            dist += abs(0.5 * (ul + ur)) * piece
-            dl_sum += (0.0 if stuck_l else wheel_l) * piece
-            dr_sum += (0.0 if stuck_r else wheel_r) * piece
-        rem -= piece
-        tc += piece
-        if rem <= 1e-15 * dt:
-            break
-        seg += 1
-        vc_l, vc_r = schemas.command(seg, seg_vl, seg_vr, ds, kr, gain, vmax, pg, pl, dead_band)
-        wheel_l = vc_l + noise_l
-        wheel_r = vc_r + noise_r
-    return x, y, th, seg, dist, dl_sum, dr_sum, ul, ur, vc_l, vc_r
-
-
-@njit(cache=True, inline="always")
-def _dynamic_wheels(sc, mp, pid_left, hist, hist_pos, tick_l, tick_r, tick_m, vc_l, vc_r, pi_l, pi_r, mot_l, mot_r,
-                    stuck_l, stuck_r):
-    """The dynamic robot's step: every control period the PI loops set each wheel's duty from its
-    encoder speed; each motor then steps at duty × volts per duty. ``pi_*`` = (duty, integrator,
-    error), ``mot_*`` = (current [A], speed [rad/s]). Returns (steps to the next control period,
-    ring position, pi_l, pi_r, mot_l, mot_r)."""
-    if pid_left == 0:
-        pid_left = sc.period_steps
-        hist_pos, meas_l, meas_r = speed_control.window_speeds(sc, hist, hist_pos, tick_l, tick_r, tick_m)
-        pi_l = speed_control.pi_duty(sc, vc_l, meas_l, pi_l[1], pi_l[2])
-        pi_r = speed_control.pi_duty(sc, vc_r, meas_r, pi_r[1], pi_r[2])
-    mot_l = motor.motor_step(mp, mot_l[0], mot_l[1], pi_l[0] * mp.volt_per_duty, stuck_l)
-    mot_r = motor.motor_step(mp, mot_r[0], mot_r[1], pi_r[0] * mp.volt_per_duty, stuck_r)
-    return pid_left - 1, hist_pos, pi_l, pi_r, mot_l, mot_r
-
 
 RunParams = namedtuple("RunParams", [
     "dt", "l", "vmax", "dead_band", "mode", "by_odometry", "source", "n_steps", "rec_every", "line_half_width",
     "tick_m", "stall_steps", "reanchor", "gain", "kr", "lost_steps", "stop_on_alert", "close_rotations",
     "rotation_window", "recovery", "approach"])
+#: every parameter a robot's run reads, read once per call into named tuples (the loop's stores to
+#: the state and the records could alias the parameter records; tuples they cannot)
+Params = namedtuple("Params", ["run", "sensors", "marks", "bumpers", "motor", "speed", "faults", "weights", "search",
+                               "law"])
+#: the world a robot drives in: the path (``geo`` rows, segment flags, node marks' arc lengths,
+#: ``nodes`` = (x, y, track heading, planned odometry), ``junctions`` = (chord rows, each node's first
+#: chord, the stretches near the nodes)), the plan's columns, the obstacles' sorted arc lengths, the
+#: ΔM → ΔS table, the coverage tables, and whether the line ends at the goal
+Scene = namedtuple("Scene", ["geo", "seg_flags", "node_s", "nodes", "junctions", "plan", "obstacles", "ds_table",
+                             "cov_table", "line_ends"])
+#: what a robot's run writes besides its state: its ``layout.RESULT`` record, its recorded rows, its
+#: rotations' end errors, its speed loops' encoder counts
+Logs = namedtuple("Logs", ["out", "rec", "turns", "hist"])
 
 
 @njit(cache=True)
@@ -114,229 +75,233 @@ def _run_params(p, r):
                      p["rotation_window_rad"], p["recovery"], p["approach_speed_m_s"])
 
 
-@njit(cache=True, inline="always")
-def _wheels_and_arc(rn, sc, mp, fp, x, y, th, cth, sth, dist, enc_l, enc_r, vc_l, vc_r, noise_l, noise_r, stuck_l,
-                    stuck_r, pid_left, hist, hist_pos, tick_l, tick_r, pi_l, pi_r, mot_l, mot_r):
-    """A step at constant wheel speeds: kinematic (the commands) or dynamic (:func:`_dynamic_wheels`),
-    with the faults' noise, a stuck wheel, bias and slip; the exact arc of the true pose and the
-    wheel travel the encoders see. Returns the updated pose, distance, encoder travels, ground
-    speeds and the dynamic robot's state."""
-    if rn.mode == _KINEMATIC:
-        wheel_l = vc_l + noise_l
-        wheel_r = vc_r + noise_r
-    else:
-        pid_left, hist_pos, pi_l, pi_r, mot_l, mot_r = _dynamic_wheels(
-            sc, mp, pid_left, hist, hist_pos, tick_l, tick_r, rn.tick_m, vc_l, vc_r, pi_l, pi_r, mot_l, mot_r,
-            stuck_l, stuck_r)
-        wheel_l = mot_l[1] * mp.wheel_per_motor_m_per_rad + noise_l
-        wheel_r = mot_r[1] * mp.wheel_per_motor_m_per_rad + noise_r
-    if stuck_l:
-        wheel_l = 0.0
-    if stuck_r:
-        wheel_r = 0.0
-    vl_act = ground_speed(wheel_l, fp.bias_left_m_s, fp.grip_left)
-    vr_act = ground_speed(wheel_r, fp.bias_right_m_s, fp.grip_right)
-    x, y, th, cth, sth = arc_cs(x, y, th, cth, sth, vl_act, vr_act, rn.dt, rn.l)
-    dist += abs(0.5 * (vl_act + vr_act)) * rn.dt
-    return (x, y, th, cth, sth, dist, enc_l + wheel_l * rn.dt, enc_r + wheel_r * rn.dt, vl_act, vr_act, pid_left,
-            hist_pos, pi_l, pi_r, mot_l, mot_r)
+@njit(cache=True)
+def params(p, r):
+    """The :class:`Params` of shared record ``p`` (``layout.SHARED``) and robot record ``r`` (``ROBOT``)."""
+    return Params(_run_params(p, r), line_sensors.params(p), perception.params(p), bumpers.params(p), motor.params(p),
+                  speed_control.params(p), faults.params(r), schemas.weights(r), recovery.params(p),
+                  line_laws.params(p))
+
+
+@njit(cache=True)
+def scene(path, plan, obstacles, ds_table, cov_table):
+    """The :class:`Scene` of the kernel's path and plan tuples (``run_batch``) and a robot's obstacles."""
+    geo, seg_flags, node_s, node_x, node_y, node_th, node_odo, chords, first, windows = path
+    line_ends = first[first.shape[0] - 1] == first[first.shape[0] - 2]  # no other line at the goal
+    return Scene(geo, seg_flags, node_s, (node_x, node_y, node_th, node_odo), (chords, first, windows), plan,
+                 obstacles, ds_table, cov_table, line_ends)
+
+
+@njit(cache=True, _nrt=False)
+def start(s, r, seed, k_init, geo, seg_flags):
+    """Write into ``state.STATE`` record ``s`` the robot of record ``r`` at rest at its start pose, with
+    random stream state ``seed`` and ``k_init`` the path segments nearest its axle and its sensors."""
+    x, y, th = r["x0_m"], r["y0_m"], r["theta0_rad"]
+    ka, s_a, e_a = locate(geo, seg_flags, k_init[0], x, y, LOCATE_WINDOW)
+    zero2, zero3 = (0.0, 0.0), (0.0, 0.0, 0.0)
+    state.store(s, Robot(
+        Pose(x, y, th, math.cos(th), math.sin(th)), Estimate(x, y, th, 0.0, 0.0, 1),
+        Place(ka, s_a, e_a, k_init[1], 0.0, 0, 0, 0), Senses(seed, 0.0, 0.0, False, 0, False, False, 0, 0),
+        Wheels(0.0, 0.0, 0, 0, 0, 0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), Drive(0, 0, zero3, zero3, zero2, zero2),
+        Control(0, 0.0, (-1, 0, 0, 0, -1, 0, -1), (recovery.IDLE, 0, 0, 0.0, 0.0, 0, 0.0, 0.0), line_laws.INITIAL),
+        Run(0, 0.0, 0.0, 0.0, 0, -1.0, -1.0, 0, _TIMEOUT, -1.0, False)))
+
+
+@njit(cache=True)
+def start_batch(rp, seeds, k_init, geo, seg_flags, st):
+    """:func:`start` for every robot: ``rp`` ``layout.ROBOT`` records, ``seeds`` their stream states,
+    ``k_init`` (N, 2), ``st`` their ``state.STATE`` records."""
+    for i in range(rp.shape[0]):
+        start(st[i], rp[i], seeds[i], k_init[i], geo, seg_flags)
 
 
 @njit(cache=True, inline="always")
-def _line(rn, mk, lp, law, ds_table, read_l, read_r, floor, e_a, e_s):
-    """The line as the controller has it: a node mark seen, ΔS [m] (``perception.line_offset``) and the
-    offset the follow-line law makes of it (``line_laws``). Returns (mark seen, ΔS, u [m], law state)."""
-    seen_mark = perception.mark_seen(mk, read_l, read_r)
-    ds = perception.line_offset(rn.source, ds_table, read_l, read_r, floor, seen_mark, e_a, e_s)
-    u, law = line_laws.line_law(lp, law, ds, not (floor or seen_mark))
-    return seen_mark, ds, u, law
-
-
-@njit(cache=True, inline="always")
-def _perceive(ls, mk, bp, rs, x, y, cth, sth, ks, jm, jw, jo, n_lost, lost_steps, s_a, e_a, geo, seg_flags, node_s,
-              junctions, obstacles, cov_table):
+def perceive(pr, sc, pose, place, senses):
     """The perceptual step: the sensors' point on the track, their readings of the line, of the other
-    lines at a junction and of the marks, the bump switches and the state. Returns (sensors' path
-    segment, their offset [m], next mark, junction window, on a mark, rs, readings left and right,
-    bare floor, steps on bare floor, next obstacle, closed switches, state)."""
-    chords, first, windows = junctions
-    sx, sy = line_sensors.sensor_point(ls, x, y, cth, sth)
-    ks, s_s, e_s = locate(geo, seg_flags, ks, sx, sy, LOCATE_WINDOW)
-    lat = line_sensors.lateral_half_spacing(ls, cth, sth, geo[ks, G_UX], geo[ks, G_UY])
-    jm, on_mark = perception.mark_under(node_s, jm, s_s, mk.half_length_m)
+    lines at a junction and of the marks, the bump switches and the state. Returns (place, senses)."""
+    ls, mk, geo = pr.sensors, pr.marks, sc.geo
+    chords, first, windows = sc.junctions
+    sx, sy = line_sensors.sensor_point(ls, pose.x_m, pose.y_m, pose.cos_theta, pose.sin_theta)
+    ks, s_s, e_s = locate(geo, sc.seg_flags, place.k_sensors, sx, sy, LOCATE_WINDOW)
+    lat = line_sensors.lateral_half_spacing(ls, pose.cos_theta, pose.sin_theta, geo[ks, G_UX], geo[ks, G_UY])
+    jm, on_mark = perception.mark_under(sc.node_s, place.next_mark, s_s, mk.half_length_m)
     e_line = line_sensors.past_ends(e_s, s_s, geo[geo.shape[0] - 1, G_S])
-    dark_l, dark_r = line_sensors.darkness(ls, cov_table, e_line, lat, on_mark)
-    jw, jn = perception.junction_at(windows, jw, s_s)
+    dark_l, dark_r = line_sensors.darkness(ls, sc.cov_table, e_line, lat, on_mark)
+    jw, jn = perception.junction_at(windows, place.junction, s_s)
     if jn >= 0:
-        dark_l, dark_r = line_sensors.with_junction(ls, cov_table, chords, first[jn], first[jn + 1], sx, sy, cth, sth,
-                                                    dark_l, dark_r)
-    rs, read_l, read_r = line_sensors.readings(ls, rs, dark_l, dark_r)
+        dark_l, dark_r = line_sensors.with_junction(ls, sc.cov_table, chords, (first[jn], first[jn + 1]), (sx, sy),
+                                                    pose, (dark_l, dark_r))
+    rs, read_l, read_r = line_sensors.readings(ls, senses.stream, dark_l, dark_r)
     floor = line_sensors.floor_seen(ls, read_l, read_r)
-    n_lost = n_lost + 1 if floor else 0
-    jo, bump, switches = bumpers.bump_switches(bp, obstacles, jo, s_a, e_a)
-    return ks, e_s, jm, jw, on_mark, rs, read_l, read_r, floor, n_lost, jo, switches, perception.robot_state(
-        bump, n_lost, lost_steps)
+    n_lost = senses.off_line_steps + 1 if floor else 0
+    jo, bump, switches = bumpers.bump_switches(pr.bumpers, sc.obstacles, place.next_obstacle, place.progress_m,
+                                               place.error_m)
+    return (Place(place.k_axle, place.progress_m, place.error_m, ks, e_s, jm, jw, jo),
+            Senses(rs, read_l, read_r, floor, n_lost, on_mark, senses.was_mark, switches,
+                   perception.robot_state(bump, n_lost, pr.run.lost_steps)))
+
+
+@njit(cache=True, inline="always")
+def control(pr, sc, lg, rb):
+    """The schema controller: ΔS and the follow-line law (``line_laws``), the planned segment, the
+    localisation at a mark or the line's end, the weighted commands, the lost-line search and the
+    stall alert. Returns (robot, the law's offset u [m], (P_goal, P_line), plan done)."""
+    pose, est, place, senses, wheels, drive, ctl, run = rb
+    rn, mk, plan = pr.run, pr.marks, sc.plan
+    floor, read_l, read_r = senses.floor, senses.read_left, senses.read_right
+    seen_mark = perception.mark_seen(mk, read_l, read_r)
+    ds = perception.line_offset(rn.source, sc.ds_table, read_l, read_r, floor, seen_mark, place.error_m,
+                                place.sensor_error_m)
+    u, law = line_laws.line_law(pr.law, ctl.law, ds, not (floor or seen_mark))
+    ks = place.k_sensors
+    ctl, est = schemas.next_segment(rn, plan, Control(ctl.segment, ds, ctl.rotation, ctl.search, law), wheels, est,
+                                    run.t_s, not (floor or seen_mark),
+                                    (lg.turns, pose.theta_rad, sc.geo[ks, G_UX], sc.geo[ks, G_UY]))
+    seg, rot = ctl.segment, ctl.rotation
+    done = seg >= plan[2].shape[0]
+    new_mark = seen_mark and not senses.was_mark
+    line_end = sc.line_ends and senses.off_line_steps == perception.LINE_END_STEPS
+    if rn.reanchor and (new_mark or line_end) and not (rot[1] > 0 and seg == rot[0]):  # not in a held rotation
+        est = perception.localise(mk, pr.sensors.lead_m, new_mark, line_end, est, seg, sc.nodes, plan)
+    weights = schemas.state_weights(pr.weights, senses.state)
+    vc_l, vc_r = schemas.approach(schemas.command(rn, plan[2], plan[3], seg, u, weights), rn.approach,
+                                  est.next_node >= sc.nodes[0].shape[0])
+    wheels = commanded(wheels, vc_l, vc_r)
+    st, odo, srch = senses.state, est.odometry_m, ctl.search
+    if rn.recovery:
+        st, vc_l, vc_r, odo, srch = recovery.recover(pr.search, rn, plan, ctl, wheels, odo, senses, done)
+        wheels = commanded(wheels, vc_l, vc_r)
+    if (rn.stall_steps > 0 and not done and st == perception.FREE
+            and max(wheels.still_left, wheels.still_right) >= rn.stall_steps):
+        st = perception.STALLED  # a wheel commanded to turn that the encoder says does not
+    senses = Senses(senses.stream, read_l, read_r, floor, senses.off_line_steps, senses.on_mark, seen_mark,
+                    senses.switches, st)
+    est = Estimate(est.x_m, est.y_m, est.theta_rad, odo, est.anchor_m, est.next_node)
+    ctl = Control(seg, ds, rot, srch, law)
+    return Robot(pose, est, place, senses, wheels, drive, ctl, run), u, weights, done
+
+
+@njit(cache=True, inline="always")
+def score(pr, sc, pose, place, run):
+    """The step's end: the time, the axle's place on the track and its lateral error, summed for
+    eq. 4.1, the largest so far and where and when it first exceeded half the line width. Returns
+    (place, run)."""
+    rn = pr.run
+    t = run.t_s + rn.dt
+    ka, s_a, e_a = locate(sc.geo, sc.seg_flags, place.k_axle, pose.x_m, pose.y_m, LOCATE_WINDOW)
+    max_err, left_s, left_t = run.max_error_m, run.left_s_m, run.left_t_s
+    ae = abs(e_a)
+    if ae > max_err:
+        max_err = ae
+        if left_s < 0.0 and ae > rn.line_half_width:
+            left_s, left_t = s_a, t
+    place = Place(ka, s_a, e_a, place.k_sensors, place.sensor_error_m, place.next_mark, place.junction,
+                  place.next_obstacle)
+    return place, Run(run.step + 1, t, max_err, run.sum_sq_m2 + e_a * e_a, run.n_samples + 1, left_s, left_t,
+                      run.n_records, run.outcome, run.stop_s_m, run.ended)
+
+
+@njit(cache=True, inline="always")
+def _ended(run, n_records, outcome, stop_s):
+    """``run`` with ``n_records`` rows recorded and ``outcome``: ended unless it is the timeout (the
+    outcome a run has until it stops), stopped at progress ``stop_s`` [m]."""
+    return Run(run.step, run.t_s, run.max_error_m, run.sum_sq_m2, run.n_samples, run.left_s_m, run.left_t_s,
+               n_records, outcome, stop_s, outcome != _TIMEOUT)
+
+
+@njit(cache=True, inline="always")
+def _step(pr, sc, lg, rb):
+    """One step of the robot ``rb``: perceive, control, record, stop or act and score."""
+    pose, est, place, senses, wheels, drive, ctl, run = rb
+    rn = pr.run
+    if (run.step & _REFRESH_MASK) == 0:
+        lg.out["t_end_s"] = run.t_s  # progress, for a caller watching from another thread (final value below)
+        pose = Pose(pose.x_m, pose.y_m, pose.theta_rad, math.cos(pose.theta_rad), math.sin(pose.theta_rad))
+    place, senses = perceive(pr, sc, pose, place, senses)
+    rb, u, weights, done = control(pr, sc, lg, Robot(pose, est, place, senses, wheels, drive, ctl, run))
+    state_now = rb.senses.state
+    stopping = state_now != perception.FREE and rn.stop_on_alert
+    finishing = done and (rn.mode == _KINEMATIC or (abs(drive.motor_left[1]) + abs(drive.motor_right[1]) == 0.0))
+    n_rec = run.n_records
+    if lg.rec.shape[0] > 0 and (run.step % rn.rec_every == 0 or stopping or finishing) and n_rec < lg.rec.shape[0]:
+        record(lg.rec[n_rec], rb)
+        n_rec += 1
+    if stopping:
+        outcome = _STALLED if state_now == perception.STALLED else state_now
+        return Robot(rb.pose, rb.est, rb.place, rb.senses, rb.wheels, rb.drive, rb.ctl,
+                     _ended(run, n_rec, outcome, place.progress_m))
+    if finishing:
+        return Robot(rb.pose, rb.est, rb.place, rb.senses, rb.wheels, rb.drive, rb.ctl,
+                     _ended(run, n_rec, _DONE, run.stop_s_m))
+    rb = act(pr, sc, lg, Robot(rb.pose, rb.est, rb.place, rb.senses, rb.wheels, rb.drive, rb.ctl,
+                               _ended(run, n_rec, _TIMEOUT, run.stop_s_m)), (u, weights))
+    place, run = score(pr, sc, rb.pose, rb.place, rb.run)
+    return Robot(rb.pose, rb.est, place, rb.senses, rb.wheels, rb.drive, rb.ctl, run)
+
+
+@njit(cache=True, _nrt=False)
+def finish(o, geo, rb):
+    """Write a robot's ``layout.RESULT`` record ``o`` from its state ``rb`` (a ``state.Robot``)."""
+    pose, est, run = rb.pose, rb.est, rb.run
+    o["turns_done"] = rb.ctl.rotation[5]
+    o["max_error_m"], o["sum_sq_error_m2"], o["n_samples"], o["t_end_s"] = (run.max_error_m, run.sum_sq_m2,
+                                                                            run.n_samples, run.t_s)
+    o["distance_m"], o["outcome"], o["final_progress_m"] = rb.wheels.distance_m, run.outcome, rb.place.progress_m
+    o["goal_distance_m"] = math.hypot(pose.x_m - geo[geo.shape[0] - 1, G_X], pose.y_m - geo[geo.shape[0] - 1, G_Y])
+    o["x_end_m"], o["y_end_m"], o["theta_end_rad"] = pose.x_m, pose.y_m, pose.theta_rad
+    o["x_est_end_m"], o["y_est_end_m"], o["theta_est_end_rad"] = est.x_m, est.y_m, est.theta_rad
+    o["stop_progress_m"] = run.stop_s_m if run.stop_s_m >= 0.0 else rb.place.progress_m
+    o["left_progress_m"], o["left_time_s"] = run.left_s_m, run.left_t_s
 
 
 # The time loop and everything it calls per step are compiled without numba's reference counting
 # (``_nrt=False``; they allocate nothing): otherwise every call that passes an array increments and
-# decrements its shared counter atomically, which was 15 % of a step on one thread, and the
-# counters bounce between the cores with two.
+# decrements its shared counter atomically, and the counters bounce between the cores with two.
 @njit(cache=True, _nrt=False)
-def _simulate_one(i, sp, rp, seed, k_init, path, plan, obstacles, ds_table, cov_table, hists, out, rec, turns):
-    """Robot ``i`` of the batch from start to stop (``hists[i]``: its speed loops' encoder counts, zeros);
-    returns the number of records written."""
-    geo, seg_flags, node_s, node_x, node_y, node_th, node_odo, chords, first, windows = path
-    seg_t_end, seg_travel_end, seg_vl, seg_vr, _ = plan
-    p, r = sp[0], rp[i]
-    # every parameter read once, into named tuples: the loop's stores to out/rec could alias sp/rp
-    rn, ls, mk, bp, mp, sc = _run_params(p, r), line_sensors.params(p), perception.params(p), bumpers.params(p), \
-        motor.params(p), speed_control.params(p)
-    fp, wt, sr, lp, n_rec = faults.params(r), schemas.weights(r), recovery.params(p), line_laws.params(p), rec.shape[1]
-    line_ends = first[first.shape[0] - 1] == first[first.shape[0] - 2]  # no other line at the goal
-    rs, hist, ks, turns_i = seed, hists[i], k_init[1], turns[i]
-    x, y, th = r["x0_m"], r["y0_m"], r["theta0_rad"]
-    xe, ye, the = x, y, th
-    cth, sth = math.cos(th), math.sin(th)
-    ka, s_a, e_a = locate(geo, seg_flags, k_init[0], x, y, LOCATE_WINDOW)
-    t = odo = odo_anchor = enc_l = enc_r = dist = max_err = sum_sq = 0.0
-    jm = jw = jo = seg = tick_l = tick_r = n_err = n_lost = k_rec = hist_pos = 0
-    still = (0, 0)  # steps each wheel has been commanded without an encoder tick
-    hold_left = pid_left = 0  # steps until the wheel noise is drawn again, until the speed loops run again
-    # PI loops (duty, integrator, error) and motors (current [A], speed [rad/s])
-    pi_l, pi_r, mot_l, mot_r = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0), (0.0, 0.0)
-    noise_l = noise_r = vl_act = vr_act = vc_l = vc_r = e_s = read_l = read_r = ds = 0.0
-    outcome, state, switches = _TIMEOUT, 0, 0
-    stop_s = left_s = left_t = -1.0
-    on_mark, was_mark, next_node = False, False, 1
-    srch, law = (recovery.IDLE, 0, 0, 0.0, 0.0, 0, 0.0, 0.0), line_laws.INITIAL  # the search's and the law's states
-    rot = (-1, 0, 0, 0, -1, 0, -1)  # rotation held (segment, state, start ticks), rotation driven, turns, segment
-    for step in range(rn.n_steps):
-        if (step & _REFRESH_MASK) == 0:
-            out[i]["t_end_s"] = t  # progress, for a caller watching from another thread (final value below)
-            cth, sth = math.cos(th), math.sin(th)
-        # ---- perception --------------------------------------------------------------------------
-        ks, e_s, jm, jw, on_mark, rs, read_l, read_r, floor, n_lost, jo, switches, state = _perceive(
-            ls, mk, bp, rs, x, y, cth, sth, ks, jm, jw, jo, n_lost, rn.lost_steps, s_a, e_a, geo, seg_flags, node_s,
-            (chords, first, windows), obstacles, cov_table)
-        # ---- schema controller -------------------------------------------------------------------
-        seen_mark, ds, u, law = _line(rn, mk, lp, law, ds_table, read_l, read_r, floor, e_a, e_s)
-        seg, odo, rot = schemas.next_segment(rn, seg, t, odo, plan, rot, tick_l, tick_r, not (floor or seen_mark), ds,
-                                             th, geo[ks, G_UX], geo[ks, G_UY], turns_i)
-        done = seg >= seg_vl.shape[0]
-        new_mark, line_end = seen_mark and not was_mark, line_ends and n_lost == perception.LINE_END_STEPS
-        if rn.reanchor and (new_mark or line_end) and not (rot[1] > 0 and seg == rot[0]):  # not in a held rotation
-            xe, ye, the, odo, odo_anchor, next_node = perception.localise(
-                mk, ls.lead_m, new_mark, line_end, xe, ye, the, odo, odo_anchor, next_node, seg,
-                (node_x, node_y, node_th, node_odo), plan)
-        was_mark = seen_mark
-        pg, pl = schemas.state_weights(wt, state)
-        vc_l, vc_r = schemas.approach(schemas.command(seg, seg_vl, seg_vr, u, rn.kr, rn.gain, rn.vmax, pg, pl,
-                                                      rn.dead_band), rn.approach, next_node >= node_x.shape[0])
-        if rn.recovery:
-            state, vc_l, vc_r, odo, srch = recovery.recover(sr, srch, state, done, seg, plan, odo, tick_l, tick_r,
-                                                            rn.tick_m, rn.l, not floor, ds, vc_l, vc_r)
-        if rn.stall_steps > 0 and not done and state == perception.FREE and max(still) >= rn.stall_steps:
-            state = perception.STALLED  # a wheel commanded to turn that the encoder says does not
-        stopping = state != perception.FREE and rn.stop_on_alert
-        finishing = done and (rn.mode == _KINEMATIC or (abs(mot_l[1]) + abs(mot_r[1]) == 0.0))
-        if n_rec > 0 and (step % rn.rec_every == 0 or stopping or finishing) and k_rec < n_rec:
-            record(rec, i, k_rec, t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l, read_r,
-                   ds, state, switches, on_mark, pi_l[0], pi_r[0], tick_l, tick_r)
-            k_rec += 1
-        if stopping:
-            outcome = _STALLED if state == perception.STALLED else state
-            stop_s = s_a
+def _advance(pr, sc, lg, s, until):
+    """Robot ``s`` (its ``state.STATE`` record) stepped up to step ``until`` or its end; at its end its
+    result is written and, when it ran out of time, a last row recorded where it stopped."""
+    rb = state.load(s)
+    if rb.run.ended:
+        return
+    for _ in range(rb.run.step, min(until, pr.run.n_steps)):
+        rb = _step(pr, sc, lg, rb)
+        if rb.run.ended:
             break
-        if finishing:
-            outcome = _DONE
-            break
-        # ---- faults and actuation ----------------------------------------------------------------
-        rs, hold_left, noise_l, noise_r = faults.wheel_noise(fp, rs, hold_left, noise_l, noise_r)
-        stuck_l, stuck_r = faults.stuck_wheels(fp, step)
-        if rn.mode == _KINEMATIC and not rn.by_odometry:
-            x, y, th, seg, dist, dl, dr, vl_act, vr_act, vc_l, vc_r = _kinematic_timed(
-                x, y, th, seg, t, dist, noise_l, noise_r, vc_l, vc_r, stuck_l, stuck_r, fp, seg_t_end, seg_vl,
-                seg_vr, u, rn.kr, rn.gain, rn.vmax, pg, pl, rn.dead_band, rn.dt, rn.l)
-            cth, sth = math.cos(th), math.sin(th)
-            enc_l, enc_r = enc_l + dl, enc_r + dr
-        else:
-            (x, y, th, cth, sth, dist, enc_l, enc_r, vl_act, vr_act, pid_left, hist_pos, pi_l, pi_r, mot_l,
-             mot_r) = _wheels_and_arc(rn, sc, mp, fp, x, y, th, cth, sth, dist, enc_l, enc_r, vc_l, vc_r, noise_l,
-                                      noise_r, stuck_l, stuck_r, pid_left, hist, hist_pos, tick_l, tick_r, pi_l, pi_r,
-                                      mot_l, mot_r)
-        # ---- encoders, dead reckoning, the error against the track --------------------------------
-        was_l, was_r = tick_l, tick_r
-        tick_l, tick_r, odo, xe, ye, the = count_ticks(enc_l, enc_r, tick_l, tick_r, rn.tick_m, odo, xe, ye, the, rn.l)
-        still = wheels_still(still, vc_l, vc_r, tick_l == was_l, tick_r == was_r)
-        t += rn.dt
-        ka, s_a, e_a = locate(geo, seg_flags, ka, x, y, LOCATE_WINDOW)
-        max_err, left_s, left_t = _worst_error(e_a, s_a, t, max_err, left_s, left_t, rn.line_half_width)
-        sum_sq += e_a * e_a
-        n_err += 1
-
-    _finish(out[i], geo, max_err, sum_sq, n_err, t, dist, outcome, s_a, x, y, th, xe, ye, the, stop_s, left_s, left_t,
-            rot[5])
-    if n_rec > 0 and k_rec < n_rec and outcome == _TIMEOUT:
-        # timed out: the final state, so that a recording always ends where the run did
-        record(rec, i, k_rec, t, x, y, th, xe, ye, the, vc_l, vc_r, vl_act, vr_act, e_a, s_a, e_s, read_l, read_r,
-               ds, state, switches, on_mark, pi_l[0], pi_r[0], tick_l, tick_r)
-        k_rec += 1
-    return k_rec
-
-
-@njit(cache=True, inline="always")
-def _worst_error(e_a, s_a, t, max_err, left_s, left_t, line_half_width):
-    """The largest |lateral error| [m] so far, and where and when it first exceeded half the line width."""
-    ae = abs(e_a)
-    if ae > max_err:
-        max_err = ae
-        if left_s < 0.0 and ae > line_half_width:
-            return ae, s_a, t
-    return max_err, left_s, left_t
-
-
-@njit(cache=True, _nrt=False)
-def _finish(o, geo, max_err, sum_sq, n_err, t, dist, outcome, s_a, x, y, th, xe, ye, the, stop_s, left_s, left_t,
-            turns_done):
-    """Write a robot's ``layout.RESULT`` record ``o``."""
-    o["turns_done"] = turns_done
-    o["max_error_m"], o["sum_sq_error_m2"], o["n_samples"], o["t_end_s"] = max_err, sum_sq, n_err, t
-    o["distance_m"], o["outcome"], o["final_progress_m"] = dist, outcome, s_a
-    o["goal_distance_m"] = math.hypot(x - geo[geo.shape[0] - 1, G_X], y - geo[geo.shape[0] - 1, G_Y])
-    o["x_end_m"], o["y_end_m"], o["theta_end_rad"] = x, y, th
-    o["x_est_end_m"], o["y_est_end_m"], o["theta_est_end_rad"] = xe, ye, the
-    o["stop_progress_m"] = stop_s if stop_s >= 0.0 else s_a
-    o["left_progress_m"], o["left_time_s"] = left_s, left_t
+    if not rb.run.ended and rb.run.step >= pr.run.n_steps:  # out of time
+        run = rb.run
+        if run.n_records < lg.rec.shape[0]:
+            record(lg.rec[run.n_records], rb)  # so that a recording always ends where the run did
+        rb = Robot(rb.pose, rb.est, rb.place, rb.senses, rb.wheels, rb.drive, rb.ctl,
+                   Run(run.step, run.t_s, run.max_error_m, run.sum_sq_m2, run.n_samples, run.left_s_m, run.left_t_s,
+                       min(run.n_records + 1, lg.rec.shape[0]), _TIMEOUT, run.stop_s_m, True))
+    if rb.run.ended:
+        finish(lg.out, sc.geo, rb)
+    state.store(s, rb)
 
 
 @njit(cache=True, parallel=True, nogil=True)
-def run_batch(sp, rp, seeds, k_init, path, plan, obstacles, ds_values, cov_table, hists, out, rec, n_written, turns):
-    """Simulate every robot of the batch (records of ``rp``).
+def run_batch(sp, rp, path, plan, tables, st, logs, until):
+    """Advance every robot of the batch (records of ``rp``) up to step ``until`` (or its end).
 
-    ``sp`` is one ``layout.SHARED`` record, ``rp`` and ``out`` one ``layout.ROBOT`` and
-    ``layout.RESULT`` record per robot, ``rec`` (N, K) ``layout.RECORD`` rows; ``seeds`` the robots'
-    stream states; ``k_init`` (N, 2) the path segments nearest the axle and the sensors at the start;
-    ``path`` = (geometry rows, segment flags, node marks' arc lengths, x, y, track heading, planned
-    odometry at each, the junctions' other lines as chord rows, where each node's start, and the stretches
-    of the path near them (from, to [m], node));
-    ``plan`` = (segment end times, wheel travel at segment ends, left and right wheel speeds, rotations
-    that may close on the line);
-    ``obstacles`` their sorted arc lengths; ``ds_values`` ΔS [m] for every ΔM (``perception.delta_s_table``);
-    ``cov_table`` the sensors' coverage tables; ``hists`` (N, 2, control window + 1) zeros, the speed loops' encoder counts.
-    Writes ``out``, ``rec``, the rows written per robot ``n_written`` and ``turns`` (N, R): each
-    rotation in place's end-heading error [rad] (NaN-filled by the caller; R ≥ the plan's rotations).
+    ``sp`` is one ``layout.SHARED`` record, ``rp`` one ``layout.ROBOT`` record per robot and ``st``
+    their ``state.STATE`` records (:func:`start_batch`); ``path`` = (geometry rows, segment flags,
+    node marks' arc lengths, x, y, track heading, planned odometry at each, the junctions' other lines
+    as chord rows, where each node's start, and the stretches of the path near them (from, to [m],
+    node)); ``plan`` = (segment end times, wheel travel at segment ends, left and right wheel speeds,
+    rotations that may close on the line); ``tables`` = (obstacles (N, M): each robot's obstacles'
+    sorted arc lengths, +inf past the last; ΔS [m] for every ΔM (``perception.delta_s_table``); the
+    sensors' coverage tables); ``logs`` = (``hists`` (N, 2, control window + 1), the speed loops'
+    encoder counts, zeros at the start; ``out`` one ``layout.RESULT`` record per robot, written at
+    its end; ``rec`` (N, K) ``layout.RECORD`` rows (``STATE.n_records`` of them written); ``turns``
+    (N, R): each rotation in place's end-heading error [rad], NaN-filled by the caller, R ≥ the
+    plan's rotations).
     """
+    obstacles, ds_values, cov_table = tables
+    hists, out, rec, turns = logs
     # a copy made here: the compiler then knows that no store to out or rec can change it (an array
-    # passed in could alias them), and keeps its loads out of the way; 5 % of a step at N = 400
+    # passed in could alias them), and keeps its loads out of the way
     ds_table = ds_values.copy()
     for i in prange(rp.shape[0]):
-        n_written[i] = _simulate_one(i, sp, rp, seeds[i], k_init[i], path, plan, obstacles, ds_table, cov_table,
-                                     hists, out, rec, turns)
-
-
-# The plant (``kernel.plant``) calls these three too. Public aliases rather than renamed functions:
-# numba names the compiled code after the function, and renaming them moved the time loop's
-# machine code enough to cost 5 % of a step (factory B → K, N = 400, one thread).
-perceive, worst_error, finish = _perceive, _worst_error, _finish
-
+        _advance(params(sp[0], rp[i]), scene(path, plan, obstacles[i], ds_table, cov_table),
+                 Logs(out[i], rec[i], turns[i], hists[i]), st[i], until)
