@@ -27,13 +27,21 @@ __all__ = ["run_bench", "write_results_md"]
 
 
 def _compile_times() -> dict[str, float]:
+    """The kernel compiled on an empty cache, then loaded from it (``compile_kernel`` in a fresh process),
+    and the first ``topotrack run factory B K --json`` a new user makes, on an empty cache (its whole wall
+    time: start-up, planning, compiling, the run)."""
     code = ("import json,time; t=time.perf_counter(); from topotrack.simulation.engine import compile_kernel; "
             "c=compile_kernel(); print(json.dumps({'s': time.perf_counter()-t}))")
-    with tempfile.TemporaryDirectory() as cache:
-        env = {"NUMBA_CACHE_DIR": cache}
+    run = [sys.executable, "-c", "from topotrack.cli.main import main; main()", "run", "factory", "B", "K", "--json"]
+    with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as fresh:
+        env = {"NUMBA_CACHE_DIR": cache, "TOPOTRACK_CACHE_DIR": os.path.join(cache, "topotrack")}
         cold = subprocess_json(code, env)["s"]
         warm = subprocess_json(code, env)["s"]
-    return {"compile_s": cold, "cached_load_s": warm}
+        t = time.perf_counter()
+        subprocess.run(run, capture_output=True, check=True, timeout=900,
+                       env={**os.environ, "NUMBA_CACHE_DIR": fresh, "TOPOTRACK_CACHE_DIR": os.path.join(fresh, "t")})
+        first_run = time.perf_counter() - t
+    return {"compile_s": cold, "cached_load_s": warm, "first_run_cold_s": first_run}
 
 
 def _closed_loop(quick: bool) -> dict[str, float]:
@@ -234,6 +242,7 @@ def _reproduce(quick: bool) -> dict[str, float | None]:
 
 ROWS = [
     ("compile_s", "kernel compile, cold cache [s]", None),
+    ("first_run_cold_s", "first topotrack run factory B K --json, cold cache [s wall]", "≤ 15"),
     ("cached_load_s", "second process: import + load cached kernel [s]", None),
     ("closed_loop_single_speedup_vs_python", "closed loop, 1 robot: compiled ÷ plain Python [×]", "≥ 20"),
     ("closed_loop_single_steps_per_s", "closed loop, 1 robot [steps/s]", None),

@@ -25,19 +25,22 @@ True
 
 from __future__ import annotations
 
+import functools
 import math
 import threading
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import TYPE_CHECKING
 
+import numba
 import numpy as np
 
 from ..errors import SimulationError
 from ..execution.perception import LineCalibration
 from ..execution.schemas import TABLE_4_6, SchemaWeights
-from .kernel import layout, state
-from .kernel.step import run_batch, start_batch
+from .kernel import layout
+from .kernel.step import at_rest, run_batch
 from .params import FaultModel, SimConfig
 from .prepare import line_calibration, obstacle_rows, prepare, seed_states
 from .result import SimResult
@@ -72,8 +75,7 @@ class World:
                               profile=profile, start_pose=start_pose, calibration=calibration,
                               delta_s_table=delta_s_table)
         self._obstacles = obstacle_rows([obstacles_s] * p.n)
-        self._st = np.zeros(p.n, dtype=state.STATE)
-        start_batch(p.rp, p.streams, p.k_init, p.path[0], p.path[1], self._st)
+        self._st = at_rest(p.rp, p.streams, p.k_init, p.path[0], p.path[1])
         self._out = np.zeros(p.n, dtype=layout.RESULT)
         self._rec = np.zeros((p.n, p.n_records), dtype=layout.RECORD)
         self._hists = np.zeros((p.n, 2, int(p.sp["control_window_periods"][0]) + 1), dtype=np.int64)
@@ -111,12 +113,12 @@ class World:
         until = self._p.n_steps if t >= self.end_s else max(self._step, int(math.floor(t / self._p.dt_s + 1e-9)))
         p = self._p
         args = (p.sp, p.rp, p.path, p.plan, (self._obstacles, p.ds_table, p.cov_table), self._st,
-                (self._hists, self._out, self._rec, self._turns), until)
+                (self._hists, self._out, self._rec, self._turns))
         t0 = time.perf_counter()
         if progress is None:
-            run_batch(*args)
+            _run_parts(args, p.n, until)
         else:
-            _run_watched(args, self._out, self._duration_s, progress)
+            _run_watched(lambda: _run_parts(args, p.n, until), self._out, self._duration_s, progress)
         self._wall_s += time.perf_counter() - t0
         self._step = until
         return self
@@ -157,7 +159,27 @@ class World:
                          p.profile, self._wall_s)
 
 
-def _run_watched(args: tuple, out: np.ndarray, duration_s: float, progress: Callable[[float], None]) -> None:
+@functools.cache
+def _pool(threads: int) -> ThreadPoolExecutor:
+    return ThreadPoolExecutor(threads, thread_name_prefix="topotrack-kernel")
+
+
+def _run_parts(args: tuple, n: int, until: int) -> None:
+    """``run_batch`` over the whole batch, on as many threads as numba is set to use
+    (``NUMBA_NUM_THREADS``): the robots in parts of about a quarter of a thread's share each, taken
+    in turn by the threads, so that a part whose robots stop early leaves its thread free."""
+    threads = min(numba.get_num_threads(), n)
+    if threads <= 1:
+        run_batch(*args, (0, n, until))
+        return
+    edges = np.linspace(0, n, min(n, 4 * threads) + 1).astype(int).tolist()
+    parts = [_pool(threads).submit(run_batch, *args, (lo, hi, until)) for lo, hi in zip(edges, edges[1:])]
+    for part in parts:
+        part.result()
+
+
+def _run_watched(run: Callable[[], None], out: np.ndarray, duration_s: float,
+                 progress: Callable[[float], None]) -> None:
     """Run the kernel (it releases the GIL) while a helper thread reports its progress."""
     stop = threading.Event()
 
@@ -168,7 +190,7 @@ def _run_watched(args: tuple, out: np.ndarray, duration_s: float, progress: Call
     watcher = threading.Thread(target=watch, name="topotrack-progress", daemon=True)
     watcher.start()
     try:
-        run_batch(*args)
+        run()
     finally:
         stop.set()
         watcher.join()

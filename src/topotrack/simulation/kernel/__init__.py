@@ -14,7 +14,7 @@
 ``odometry``       encoder ticks, travelled distance (eq. 3.14), dead reckoning
 ``recording``      the recorded time series
 ``actuation``      the wheels (kinematic or dynamic) and faults, the arc, the encoders
-``step``           the time loop: one call per phase, robots in parallel, up to a step
+``step``           the time loop: one call per phase, a batch up to a step
 ``state``          a robot's state by name: the phases' named tuples and its record between calls
 ``plant``          the robot without its controller, for the firmware in the loop
 ``layout``         the parameter and result records, by field name

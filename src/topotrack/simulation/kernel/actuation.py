@@ -26,7 +26,7 @@ __all__ = ["act", "roll", "motors", "commanded", "rolled"]
 _KINEMATIC = MODES.index("kinematic")
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def commanded(w, vc_l, vc_r):
     """``w`` (a ``state.Wheels``) with the commands (V_L, V_R) [m/s]."""
     return Wheels(w.enc_left_m, w.enc_right_m, w.tick_left, w.tick_right, w.still_left, w.still_right, w.noise_hold,
@@ -34,14 +34,14 @@ def commanded(w, vc_l, vc_r):
                   w.distance_m)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def rolled(w, enc_l, enc_r, ground, cmd, dist):
     """``w`` with the encoder travels [m], the ground speeds and the commands (left, right) [m/s], the distance [m]."""
     return Wheels(enc_l, enc_r, w.tick_left, w.tick_right, w.still_left, w.still_right, w.noise_hold,
                   w.noise_left_m_s, w.noise_right_m_s, cmd[0], cmd[1], ground[0], ground[1], dist)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def _kinematic_timed(pr, plan, pose, w, seg, t, stuck, law):
     """A kinematic step on the time schedule, split where planned segments end so that each segment
     runs exactly its duration; ``law`` = (the law's offset u [m], (P_goal, P_line)) recomputes the
@@ -80,7 +80,7 @@ def _kinematic_timed(pr, plan, pose, w, seg, t, stuck, law):
     return Pose(x, y, th, math.cos(th), math.sin(th)), w, seg
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def _speed_loops(pr, hist, w, drive):
     """Every control period the PI loops set each wheel's duty from its encoder speed (``hist``: the
     ring of encoder counts). Returns the ``state.Drive``."""
@@ -94,7 +94,7 @@ def _speed_loops(pr, hist, w, drive):
     return Drive(period - 1, pos, pi_l, pi_r, drive.motor_left, drive.motor_right)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def motors(pr, drive, stuck):
     """Each motor one step at its duty × volts per duty (a ``stuck`` (left, right) rotor does not
     turn). Returns the ``state.Drive``."""
@@ -105,7 +105,7 @@ def motors(pr, drive, stuck):
     return Drive(drive.period_left, drive.window_pos, drive.pi_left, drive.pi_right, mot_l, mot_r)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def roll(pr, pose, w, wheel, stuck):
     """A step at the wheels' rim speeds ``wheel`` (left, right) [m/s] (0 for a ``stuck`` wheel), with
     the faults' bias and slip: the exact arc of the true pose, the distance, the wheel travel the
@@ -122,7 +122,7 @@ def roll(pr, pose, w, wheel, stuck):
     return pose, w
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def act(pr, sc, lg, rb, law):
     """Actuation: the faults' wheel noise and stuck wheels, then the wheels (kinematic: as commanded;
     dynamic: the speed loops and the motors), the arc, the encoders and the dead reckoning.

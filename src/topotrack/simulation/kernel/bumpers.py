@@ -25,7 +25,7 @@ def params(p):
                         p["bumper_switches"], p["obstacle_radius_m"])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def bump_switches(bp, obstacles, jo, s_m, e_m):
     """The switches closed for the axle at progress ``s_m`` [m] and lateral offset ``e_m`` [m, left
     positive] past the obstacles at sorted arc lengths ``obstacles`` [m], the next one ``jo``.

@@ -29,7 +29,7 @@ def params(r):
                        1.0 - r["slip_left"], 1.0 - r["slip_right"], r["stuck_side"], r["stuck_step"])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def draw_noise(fp, rs, noise_l, noise_r):
     """New noise values [m/s] for both motors (two uniforms from the stream ``rs``), or the old ones
     when there is no noise. Returns (rs, noise left, noise right)."""
@@ -40,7 +40,7 @@ def draw_noise(fp, rs, noise_l, noise_r):
     return rs, noise_l, noise_r
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def wheel_noise(fp, rs, hold_left, noise_l, noise_r):
     """The wheel noise [m/s] for this step: drawn anew when ``hold_left`` (steps until the next draw)
     reaches 0. Returns (rs, hold_left for the next step, noise left, noise right)."""
@@ -50,13 +50,13 @@ def wheel_noise(fp, rs, hold_left, noise_l, noise_r):
     return rs, hold_left - 1, noise_l, noise_r
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def stuck_wheels(fp, step):
     """(left stuck, right stuck) at time step ``step``."""
     return fp.stuck_side == 1 and step >= fp.stuck_step, fp.stuck_side == 2 and step >= fp.stuck_step
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def ground_speed(wheel, bias, grip):
     """A wheel's speed over the floor [m/s] from its rim speed ``wheel``: bias added, slip taken off."""
     return (wheel + bias) * grip

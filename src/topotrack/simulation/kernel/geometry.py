@@ -94,7 +94,7 @@ def segment_flags(xy: np.ndarray) -> np.ndarray:
     return np.where(turn, TURN_AHEAD, 0).astype(np.uint8) | np.where(straight & ~turn, STRAIGHT, 0).astype(np.uint8)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def seg_dist2(geo, k, x, y):
     """(Squared distance [m²] from (x, y) to segment ``k`` of ``geo``, its parameter 0…1 there)."""
     dx = geo[k, G_DX]
@@ -169,7 +169,7 @@ def locate(geo, seg_flags, k, x, y, window):
     return _offset_on(geo, k, last, best, bt, x, y)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def _offset_on(geo, k, last, best, bt, x, y):
     """(segment, progress [m], signed offset [m]) of (x, y) matched to segment ``k`` at parameter ``bt``."""
     dx = geo[k, G_DX]

@@ -44,7 +44,7 @@ def params(p):
                      p["kalman_accel_std_m_s2"], p["dt_s"])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def _kalman(lp, st, ds, seen):
     """One predict (and, when the line is ``seen``, update) step of the offset filter."""
     _, _, _, e, v, p00, p01, p11 = st
@@ -68,7 +68,7 @@ def _kalman(lp, st, ds, seen):
     return e, v, p00, p01, p11
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def line_law(lp, st, ds, seen):
     """The offset u [m] the follow-line behaviour is fed, by law ``lp.law``, from ΔS ``ds`` [m] (``seen``:
     the sensors see the line). Returns (u, new state)."""

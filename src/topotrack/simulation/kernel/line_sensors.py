@@ -71,7 +71,7 @@ def coverage_table(line_half_width_m: float, mark_half_width_m: float, sigma_m: 
     return table, p0, 1.0 / step
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def coverage(table, stripe, p0, inv_step, p):
     """The fraction of a sensor spot at lateral position p [m] on the stripe (:func:`coverage_table`)."""
     u = (p - p0) * inv_step
@@ -87,20 +87,20 @@ def coverage(table, stripe, p0, inv_step, p):
                                                                          - table[stripe, k + 1, 1] * s)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def sensor_point(ls, x, y, cth, sth):
     """Where the sensor pair's centre is [m] for the axle at (x, y) heading (cos θ, sin θ)."""
     return x + ls.lead_m * cth, y + ls.lead_m * sth
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def lateral_half_spacing(ls, cth, sth, ux, uy):
     """Half the sensor spacing measured across the line [m]: cos(θ − track heading) from the
     track's unit tangent (ux, uy)."""
     return ls.half_spacing_m * (cth * ux + sth * uy)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def past_ends(offset_m, s_m, s_end_m):
     """The sensors' distance [m] from the path's line, which stops at the path's ends: beyond them,
     the distance from the end point (another edge carrying the line on is a junction line)."""
@@ -111,7 +111,7 @@ def past_ends(offset_m, s_m, s_end_m):
     return offset_m
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def darkness(ls, table, offset_m, lat_m, on_mark):
     """The fraction of each sensor's spot (left, right) on the dark stripe, weighted by its contrast
     (a node mark's is ``mark_ratio`` of the line's), for the sensors' centre ``offset_m`` from the
@@ -148,7 +148,7 @@ def with_junction(ls, table, chords, span, point, pose, dark):
     return max(dark_l, c_l), max(dark_r, c_r)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def readings(ls, rs, dark_l, dark_r):
     """The two readings (left, right) [0…255] for the sensors' darkness (:func:`darkness`): the floor
     less the contrast times it, plus noise (two normals from the stream ``rs``), rounded and clipped.
@@ -160,7 +160,7 @@ def readings(ls, rs, dark_l, dark_r):
     return rs, min(max(read_l, 0.0), 255.0), min(max(read_r, 0.0), 255.0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def floor_seen(ls, read_l, read_r):
     """Both sensors see bare floor (no line under either)."""
     return read_l > ls.floor_seen_left and read_r > ls.floor_seen_right

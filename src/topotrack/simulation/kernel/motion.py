@@ -17,7 +17,7 @@ from .state import Pose
 __all__ = ["arc_pose", "arc"]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def arc_pose(pose, vl, vr, dt, l):
     """The exact arc of a step at wheel speeds ``vl``, ``vr`` [m/s] over ``dt`` [s], wheel base ``l`` [m],
     from ``pose`` (a ``state.Pose``: x [m], y [m], θ [rad] and its cosine and sine).
@@ -49,7 +49,7 @@ def arc_pose(pose, vl, vr, dt, l):
     return Pose(x + c * (cth * ch - sth * sh), y + c * (sth * ch + cth * sh), th2, cth2, sth2)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def arc(x, y, th, vl, vr, dt, l):
     """:func:`arc_pose` from (x [m], y [m], θ [rad]) alone: returns (x, y, θ)."""
     end = arc_pose(Pose(x, y, th, math.cos(th), math.sin(th)), vl, vr, dt, l)

@@ -56,7 +56,7 @@ def params(p):
                        p["supply_v"] / p["duty_max"], p["wheel_per_motor_m_per_rad"])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def motor_step(mp, cur, w, volt, stuck):
     """One exact step of the motor from current ``cur`` [A] and speed ``w`` [rad/s] at armature voltage
     ``volt`` [V]; a ``stuck`` rotor does not turn. Returns (current, speed)."""

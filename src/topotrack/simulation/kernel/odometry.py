@@ -21,7 +21,7 @@ from .state import Estimate
 __all__ = ["count_ticks", "wheels_still", "reanchor_odometry", "is_rotation"]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def count_ticks(wheels, est, tick_m, l):
     """Whole ticks of the wheel travels ``wheels.enc_*_m`` [m] (a ``state.Wheels``); on a new tick the
     odometry grows by the travel of the new ticks and the estimated pose ``est`` (a ``state.Estimate``)
@@ -36,7 +36,7 @@ def count_ticks(wheels, est, tick_m, l):
     return new_l, new_r, est
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def wheels_still(still, vc_l, vc_r, same_l, same_r):
     """Steps each wheel has been commanded (``vc_*`` ≠ 0 [m/s]) without a new encoder tick
     (``same_*``: no tick this step): ``still`` (left, right) one step on. A stuck wheel, or one in

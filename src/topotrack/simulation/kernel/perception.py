@@ -74,7 +74,7 @@ def delta_s_table(poly, degree, dm_min, dm_max):
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def mark_under(node_s, jm, s_m, half_length_m):
     """Is the point at progress ``s_m`` [m] on a node mark? Returns (index of the next mark, on it),
     advancing ``jm`` past the marks behind."""
@@ -84,7 +84,7 @@ def mark_under(node_s, jm, s_m, half_length_m):
     return jm, n_marks > 0 and abs(node_s[jm] - s_m) <= half_length_m
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def junction_at(windows, jw, s_m):
     """The junction under the sensors at progress ``s_m`` [m]: ``windows`` (K, 3) are the stretches
     (from, to [m], node) of the path near a node with other lines, in path order, and ``jw`` the one
@@ -101,13 +101,13 @@ def junction_at(windows, jw, s_m):
     return jw, -1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def mark_seen(mk, read_l, read_r):
     """A node mark as the sensors perceive it: both readings in the mark's grey band."""
     return abs(read_l - mk.read_left) < mk.band_left and abs(read_r - mk.read_right) < mk.band_right
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def line_offset(source, ds_table, read_l, read_r, floor, seen_mark, e_axle, e_sensor):
     """ΔS [m], the line's offset from the robot (left positive), that follow-line is fed."""
     if source == SENSORS:
@@ -119,7 +119,7 @@ def line_offset(source, ds_table, read_l, read_r, floor, seen_mark, e_axle, e_se
     return -e_sensor
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def robot_state(bump, n_lost, lost_steps):
     """Obstructed when a switch is closed, lost after ``lost_steps`` steps on bare floor, else free."""
     if bump:
@@ -129,7 +129,7 @@ def robot_state(bump, n_lost, lost_steps):
     return FREE
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def _mark_window(odo, odo_anchor):
     """How far [m of wheel travel] the odometry ``odo`` may be from a node's planned odometry for a mark
     seen now to be that node's: ``MARK_WINDOW_M`` and ``MARK_WINDOW_PER_M`` of the travel since the
@@ -197,7 +197,7 @@ def localise_at_line_end(mk, lead_m, est, goal_odo, seg, plan):
     return reanchor_odometry(odo, target, window, seg, seg_travel_end, seg_vl, seg_vr)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def localise(mk, lead_m, new_mark, line_end, est, seg, nodes, plan):
     """Localisation (thesis 3.2) when the sensors have just met a mark (``new_mark``,
     :func:`localise_at_mark`) or seen the line end at the goal (``line_end``,

@@ -22,11 +22,11 @@ import numpy as np
 from numba import njit
 
 from . import faults, state
+from .actuation import motors, roll
 from .odometry import count_ticks
 from .recording import record
 from .state import Control, Drive, Estimate, Pose, Robot, Run, Senses, Wheels
-from .actuation import motors, roll
-from .step import finish, params, perceive, scene, score, start_batch
+from .step import at_rest, finish, params, perceive, scene, score
 
 __all__ = ["new_state", "sense", "move", "log", "end"]
 
@@ -36,10 +36,8 @@ _REFRESH_MASK = 1023
 def new_state(rp: np.ndarray, seed: np.ndarray, k_init: tuple[int, int], path: tuple) -> np.ndarray:
     """The plant at rest at robot record ``rp[0]``'s start pose, with random stream state ``seed[0]``;
     ``k_init`` the path segments nearest the axle and the sensors (``packing.start_segments``)."""
-    st = np.zeros(1, dtype=state.STATE)
-    start_batch(rp[:1], np.asarray(seed, dtype=np.uint64)[:1], np.array([k_init], dtype=np.int64), path[0], path[1],
-                st)
-    return st
+    return at_rest(rp[:1], np.asarray(seed, dtype=np.uint64)[:1], np.array([k_init], dtype=np.int64), path[0],
+                   path[1])
 
 
 @njit(cache=True, _nrt=False)
@@ -84,7 +82,7 @@ def move(sp, rp, path, plan, tables, st, duty_l, duty_r):
     state.store(st[0], Robot(pose, est, place, senses, w, drive, ctl, run))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def _as_controlled(rb, cmd, ds, st_code, duties, outcome_stop):
     """``rb`` with the outside controller's commands (V_L, V_R) [m/s], ΔS [m], state and duties, no
     dead-reckoned pose (the plant does not know the controller's: NaN), and ``outcome_stop`` =

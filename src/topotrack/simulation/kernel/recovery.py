@@ -45,7 +45,7 @@ def params(p):
     return SearchParams(p["search_angle_rad"], p["search_speed_m_s"], p["search_back_margin_m"])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def search(sr, rn, srch, wheels, line_seen, ds):
     """One step of the search ``srch`` (:func:`recover`'s tuple: its phase, the ticks at its start, the
     metres to back at most, the angle [rad] turned when the line was found). The turned angle and
@@ -84,7 +84,7 @@ def search(sr, rn, srch, wheels, line_seen, ds):
     return phase, 0.0, 0.0, backed, turned
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def recover(sr, rn, plan, ctl, wheels, odo, senses, done):
     """The lost-line search (:func:`search`) in place of the lost alert: started when the perception
     (``senses.state``) says lost (not during a rotation in place, nor when the plan is ``done``),

@@ -20,7 +20,7 @@ _MIX2 = np.uint64(0x94D049BB133111EB)
 _INV53 = 1.0 / 9007199254740992.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def bits(state):
     """splitmix64: returns (new state, 64 random bits)."""
     z = state + _GOLDEN
@@ -30,7 +30,7 @@ def bits(state):
     return s, z ^ (z >> np.uint64(31))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def uniform(state):
     """Returns (new state, uniform in [0, 1)) from the top 53 of 64 random bits."""
     state, z = bits(state)
@@ -66,7 +66,7 @@ ZIG_R = 3.6541528853610088
 _MASK52 = np.uint64(0x000FFFFFFFFFFFFF)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def _ziggurat_draw(state):
     """One 64-bit draw: (new state, layer, candidate x, whether x is accepted at once)."""
     state, z = bits(state)
@@ -100,7 +100,7 @@ def _normal_slow(state, idx, x):
             return state, x
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def normal(state):
     """Returns (new state, a standard normal): the ziggurat, one 64-bit draw in 98.8 % of calls."""
     state, idx, x, accepted = _ziggurat_draw(state)

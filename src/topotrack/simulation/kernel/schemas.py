@@ -47,7 +47,7 @@ def weights(r):
                        r["lost_line"])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def state_weights(wt, state):
     """(P_goal, P_line) in ``state``; lost and stalled share the lost pair."""
     if state == FREE:
@@ -57,7 +57,7 @@ def state_weights(wt, state):
     return wt.lost_goal, wt.lost_line
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def current_segment(seg, by_odometry, t_s, odo_m, seg_t_end, seg_travel_end):
     """The planned segment follow-goal runs: the first not yet ended by time ``t_s`` [s] or by wheel
     travel ``odo_m`` [m]; ``len(seg_t_end)`` when the plan is done."""
@@ -71,7 +71,7 @@ def current_segment(seg, by_odometry, t_s, odo_m, seg_t_end, seg_travel_end):
     return seg
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def close_rotation(rn, plan, seg_new, held, wheels, line_seen, ds, odo):
     """A rotation in place closed on the line. ``seg_new`` is the segment the odometry ``odo`` [m]
     says; ``held`` = (rotation k, its state, its start ticks left and right). While rotation k is
@@ -110,7 +110,7 @@ def close_rotation(rn, plan, seg_new, held, wheels, line_seen, ds, odo):
     return rot_k, odo, (rot_k, rot_state, tl0, tr0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def next_segment(rn, plan, ctl, wheels, est, t, line_seen, turn):
     """The planned segment follow-goal runs at time ``t`` [s] (:func:`current_segment`; with rotations
     closed on the line, :func:`close_rotation`), and each rotation's end-heading error: the true
@@ -140,14 +140,14 @@ def next_segment(rn, plan, ctl, wheels, est, t, line_seen, turn):
     return ctl, Estimate(est.x_m, est.y_m, est.theta_rad, odo, est.anchor_m, est.next_node)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def follow_line(g, ds, kr, gain, vmax, sign):
     """Eq. 3.15 (``sign`` +1, right wheel) and 3.16 (``sign`` −1, left wheel): the planned speed ``g``
     [m/s] corrected by K_R·ΔS·g·2/w (``gain`` = 2/w [1/m]), clamped to ± ``vmax``."""
     return min(max(g + sign * kr * ds * g * gain, -vmax), vmax)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def keep_turning(v, planned, dead_band):
     """A wheel the plan drives (|planned| ≥ dead band) is not commanded into the dead band."""
     if abs(planned) >= dead_band and abs(v) < dead_band:
@@ -155,7 +155,7 @@ def keep_turning(v, planned, dead_band):
     return v
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def approach(v, cap, at_goal_mark):
     """The wheel speeds ``v`` = (V_L, V_R) [m/s], once the goal's mark is matched (``at_goal_mark``),
     slowed, both in proportion, so that neither exceeds ``cap`` [m/s] (0: unchanged): the last few
@@ -168,7 +168,7 @@ def approach(v, cap, at_goal_mark):
     return v_l * cap / top, v_r * cap / top
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def command(rn, seg_vl, seg_vr, seg, ds, weights):
     """The controller's wheel speeds (V_L, V_R) [m/s]: eq. 3.17–3.19, the weighted sum of follow-goal
     (segment ``seg``'s planned speeds) and follow-line for line offset ``ds`` [m], with ``weights`` =

@@ -123,7 +123,7 @@ def store(s, rb):
     _store_drive(s, rb.wheels, rb.drive, rb.ctl, rb.run)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def _store_body(s, pose, est, place, senses):
     s["x_m"], s["y_m"], s["theta_rad"], s["cos_theta"], s["sin_theta"] = pose
     s["x_est_m"], s["y_est_m"], s["theta_est_rad"], s["odometry_m"], s["anchor_odometry_m"], s["next_node"] = est
@@ -133,7 +133,7 @@ def _store_body(s, pose, est, place, senses):
      s["mark_seen"], s["bump_switches"], s["state"]) = senses
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def _store_drive(s, wheels, drive, ctl, run):
     (s["enc_left_m"], s["enc_right_m"], s["tick_left"], s["tick_right"], s["still_left_steps"], s["still_right_steps"],
      s["noise_hold_steps"], s["noise_left_m_s"], s["noise_right_m_s"], s["cmd_left_m_s"], s["cmd_right_m_s"],
@@ -152,3 +152,4 @@ def _store_drive(s, wheels, drive, ctl, run):
      s["law_p01"], s["law_p11"]) = ctl.law
     (s["step"], s["t_s"], s["max_error_m"], s["sum_sq_error_m2"], s["n_samples"], s["left_progress_m"],
      s["left_time_s"], s["n_records"], s["outcome"], s["stop_progress_m"], s["ended"]) = run
+

@@ -1,4 +1,4 @@
-"""The time loop: N robots stepped independently (``prange`` over robots), one call per phase.
+"""The time loop: N robots stepped independently (threads over parts of the batch), one call per phase.
 
 Each step of each robot (a ``state.Robot``: named groups, see ``state``):
 
@@ -27,7 +27,8 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
-from numba import njit, prange
+import numpy as np
+from numba import njit
 
 from . import bumpers, faults, line_laws, line_sensors, motor, perception, recovery, schemas, speed_control, state
 from .actuation import act, commanded
@@ -36,7 +37,7 @@ from .layout import MODES, OUTCOMES, SCHEDULES
 from .recording import record
 from .state import Control, Drive, Estimate, Place, Pose, Robot, Run, Senses, Wheels
 
-__all__ = ["run_batch", "start_batch", "params", "scene", "perceive", "control", "act", "score", "finish", "RunParams",
+__all__ = ["run_batch", "at_rest", "params", "scene", "perceive", "control", "act", "score", "finish", "RunParams",
            "Params", "Scene"]
 
 _KINEMATIC = MODES.index("kinematic")
@@ -92,30 +93,36 @@ def scene(path, plan, obstacles, ds_table, cov_table):
                  obstacles, ds_table, cov_table, line_ends)
 
 
-@njit(cache=True, _nrt=False)
-def start(s, r, seed, k_init, geo, seg_flags):
-    """Write into ``state.STATE`` record ``s`` the robot of record ``r`` at rest at its start pose, with
-    random stream state ``seed`` and ``k_init`` the path segments nearest its axle and its sensors."""
-    x, y, th = r["x0_m"], r["y0_m"], r["theta0_rad"]
-    ka, s_a, e_a = locate(geo, seg_flags, k_init[0], x, y, LOCATE_WINDOW)
-    zero2, zero3 = (0.0, 0.0), (0.0, 0.0, 0.0)
-    state.store(s, Robot(
-        Pose(x, y, th, math.cos(th), math.sin(th)), Estimate(x, y, th, 0.0, 0.0, 1),
-        Place(ka, s_a, e_a, k_init[1], 0.0, 0, 0, 0), Senses(seed, 0.0, 0.0, False, 0, False, False, 0, 0),
-        Wheels(0.0, 0.0, 0, 0, 0, 0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), Drive(0, 0, zero3, zero3, zero2, zero2),
-        Control(0, 0.0, (-1, 0, 0, 0, -1, 0, -1), (recovery.IDLE, 0, 0, 0.0, 0.0, 0, 0.0, 0.0), line_laws.INITIAL),
-        Run(0, 0.0, 0.0, 0.0, 0, -1.0, -1.0, 0, _TIMEOUT, -1.0, False)))
+def at_rest(rp: np.ndarray, streams: np.ndarray, k_init: np.ndarray, geo: np.ndarray, seg_flags: np.ndarray
+            ) -> np.ndarray:
+    """The ``state.STATE`` records of robots at rest at their start poses (``layout.ROBOT`` records ``rp``), with
+    random stream states ``streams`` and ``k_init`` (N, 2) the path segments nearest their axle and
+    their sensors: nothing counted, driven or recorded yet, the first node passed, no rotation held,
+    no search, the line law's initial state."""
+    st = np.zeros(len(rp), dtype=state.STATE)
+    for field, start in (("x", "x0_m"), ("y", "y0_m"), ("theta", "theta0_rad")):
+        unit = "_rad" if field == "theta" else "_m"
+        st[field + unit] = st[field + "_est" + unit] = rp[start]
+    places = {}  # robots set down alike are located once
+    for i, (x, y, th, k) in enumerate(zip(rp["x0_m"].tolist(), rp["y0_m"].tolist(), rp["theta0_rad"].tolist(),
+                                          k_init[:, 0].tolist())):
+        if (x, y, th, k) not in places:  # math's cos and sin: the libm calls the kernel makes
+            places[(x, y, th, k)] = (math.cos(th), math.sin(th), *locate(geo, seg_flags, k, x, y, LOCATE_WINDOW))
+        st[["cos_theta", "sin_theta", "k_axle", "progress_m", "lateral_error_m"]][i] = places[(x, y, th, k)]
+    st["k_sensors"] = k_init[:, 1]
+    st["stream"] = streams
+    st["next_node"] = 1
+    st["rot_segment"] = st["rot_driven"] = st["rot_last_segment"] = -1
+    st["search_phase"] = recovery.IDLE
+    for name, value in zip(("law_ds_m", "law_deriv_m_s", "law_integral_m_s", "law_e_m", "law_v_m_s", "law_p00",
+                            "law_p01", "law_p11"), line_laws.INITIAL):
+        st[name] = value
+    st["left_progress_m"] = st["left_time_s"] = st["stop_progress_m"] = -1.0
+    st["outcome"] = _TIMEOUT
+    return st
 
 
-@njit(cache=True)
-def start_batch(rp, seeds, k_init, geo, seg_flags, st):
-    """:func:`start` for every robot: ``rp`` ``layout.ROBOT`` records, ``seeds`` their stream states,
-    ``k_init`` (N, 2), ``st`` their ``state.STATE`` records."""
-    for i in range(rp.shape[0]):
-        start(st[i], rp[i], seeds[i], k_init[i], geo, seg_flags)
-
-
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def perceive(pr, sc, pose, place, senses):
     """The perceptual step: the sensors' point on the track, their readings of the line, of the other
     lines at a junction and of the marks, the bump switches and the state. Returns (place, senses)."""
@@ -141,7 +148,7 @@ def perceive(pr, sc, pose, place, senses):
                    perception.robot_state(bump, n_lost, pr.run.lost_steps)))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def control(pr, sc, lg, rb):
     """The schema controller: ΔS and the follow-line law (``line_laws``), the planned segment, the
     localisation at a mark or the line's end, the weighted commands, the lost-line search and the
@@ -181,7 +188,7 @@ def control(pr, sc, lg, rb):
     return Robot(pose, est, place, senses, wheels, drive, ctl, run), u, weights, done
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def score(pr, sc, pose, place, run):
     """The step's end: the time, the axle's place on the track and its lateral error, summed for
     eq. 4.1, the largest so far and where and when it first exceeded half the line width. Returns
@@ -201,7 +208,7 @@ def score(pr, sc, pose, place, run):
                       run.n_records, run.outcome, run.stop_s_m, run.ended)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def _ended(run, n_records, outcome, stop_s):
     """``run`` with ``n_records`` rows recorded and ``outcome``: ended unless it is the timeout (the
     outcome a run has until it stops), stopped at progress ``stop_s`` [m]."""
@@ -209,7 +216,7 @@ def _ended(run, n_records, outcome, stop_s):
                n_records, outcome, stop_s, outcome != _TIMEOUT)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True, _nrt=False)
 def _step(pr, sc, lg, rb):
     """One step of the robot ``rb``: perceive, control, record, stop or act and score."""
     pose, est, place, senses, wheels, drive, ctl, run = rb
@@ -280,12 +287,14 @@ def _advance(pr, sc, lg, s, until):
     state.store(s, rb)
 
 
-@njit(cache=True, parallel=True, nogil=True)
-def run_batch(sp, rp, path, plan, tables, st, logs, until):
-    """Advance every robot of the batch (records of ``rp``) up to step ``until`` (or its end).
+@njit(cache=True, nogil=True)
+def run_batch(sp, rp, path, plan, tables, st, logs, window):
+    """Advance robots ``lo`` … ``hi − 1`` of the batch (records of ``rp``) up to step ``until`` (or their
+    end), ``window`` = (lo, hi, until). It releases the GIL: threads advance parts of a batch side
+    by side (``simulation.engine``).
 
     ``sp`` is one ``layout.SHARED`` record, ``rp`` one ``layout.ROBOT`` record per robot and ``st``
-    their ``state.STATE`` records (:func:`start_batch`); ``path`` = (geometry rows, segment flags,
+    their ``state.STATE`` records (:func:`at_rest`); ``path`` = (geometry rows, segment flags,
     node marks' arc lengths, x, y, track heading, planned odometry at each, the junctions' other lines
     as chord rows, where each node's start, and the stretches of the path near them (from, to [m],
     node)); ``plan`` = (segment end times, wheel travel at segment ends, left and right wheel speeds,
@@ -302,6 +311,7 @@ def run_batch(sp, rp, path, plan, tables, st, logs, until):
     # a copy made here: the compiler then knows that no store to out or rec can change it (an array
     # passed in could alias them), and keeps its loads out of the way
     ds_table = ds_values.copy()
-    for i in prange(rp.shape[0]):
+    lo, hi, until = window
+    for i in range(lo, hi):
         _advance(params(sp[0], rp[i]), scene(path, plan, obstacles[i], ds_table, cov_table),
                  Logs(out[i], rec[i], turns[i], hists[i]), st[i], until)
