@@ -30,8 +30,8 @@ def test_bench_quick_runs_and_reports_every_figure(tmp_path):
     out = json.loads(p.stdout)
     for key in ("closed_loop_single_speedup_vs_python", "tour_wall_s", "batch_robot_steps_per_s_N10000",
                 "batch_cost_flatness", "planner_small_vs_rustworkx", "planner_small_vs_networkx",
-                "planner_1m_vs_scipy", "compile_s", "first_run_cold_s", "map_load_s", "map_toml_load_s",
-                "map_yaml_load_s",
+                "planner_1m_vs_scipy", "compile_s", "first_run_cold_s", "kernel_step_ns", "map_load_s",
+                "map_toml_load_s", "map_yaml_load_s",
                 "map_geojson_load_s", "map_yaml_vs_toml", "map_toml_scanner_vs_parsers",
                 "map_geojson_scanner_vs_parsers", "map_validate_toml_s", "map_plan_toml_peak_gb",
                 "map_validate_geojson_peak_gb", "map_plan_geojson_s", "batch_vs_minimal_kernel",

@@ -31,8 +31,8 @@ def _run(code: str, pythonpath: Path, cache: Path) -> dict:
 def test_every_kernel_function_caches_under_the_hash_of_the_kernel_sources():
     assert kernel.CACHE_DIR == cache_dir(_KERNEL_DIR)
     assert kernel.CACHE_DIR.name == f"kernel-{sources_hash(_KERNEL_DIR)}"
-    for fn in (kernel.run_batch, kernel.step._advance, kernel.state.load, kernel.motor.motor_step, kernel.faults.ground_speed,
-               kernel.locate, kernel.mix_seeds):
+    for fn in (kernel.run_batch, kernel.step._advance, kernel.state.load, kernel.motor.motor_step,
+               kernel.faults.ground_speed, kernel.locate, kernel.mix_seeds):
         assert Path(fn._cache._cache_path).is_relative_to(kernel.CACHE_DIR), fn
 
 
@@ -137,3 +137,31 @@ def test_an_edit_to_the_motor_reaches_the_firmware_plant(tmp_path):
     first, edited = _edited(tmp_path, _PLANT, "motor.py", "    return cur2, w2\n", "    return cur2, 0.5 * w2\n")
     assert first["distance_m"] > 0.1
     assert edited["distance_m"] < 0.8 * first["distance_m"], (first, edited)
+
+
+_COMPILED = textwrap.dedent("""
+    import json
+    from numba.core import event
+    from topotrack.maps import build_map
+    from topotrack.maps.track import TrackPath
+    from topotrack.planning.routes import plan_route
+    from topotrack.planning.trajectory import plan_trajectory
+    from topotrack.simulation import SimConfig, simulate
+    import topotrack.simulation.kernel as K
+    m = build_map("line", [("A", 0.0, 0.0), ("B", 1.0, 0.0)], [("T1", "A", "B", 1.0, 1.0, [(0, 0), (1, 0)])])
+    with event.install_recorder("numba:compile") as rec:
+        simulate(plan_trajectory([(0.0, 0.0), (1.0, 0.0)]), TrackPath.from_route(m, plan_route(m, "A", "B")),
+                 config=SimConfig(schedule="odometry", max_time_s=1.0))
+    print(json.dumps({"compiled": sorted({e.data["dispatcher"].py_func.__name__ for _, e in rec.buffer}),
+                      "cache": str(K.CACHE_DIR)}))
+""")
+
+
+def test_a_run_compiles_only_the_parts_it_uses(tmp_path):
+    """A kinematic run on the odometry schedule with the thesis' P law and no search compiles none of the
+    motors, speed loops, timed kinematic step, other line laws or search (``step.variant``)."""
+    compiled = set(_run(_COMPILED, Path(topotrack.__file__).parent.parent, tmp_path / "cache")["compiled"])
+    assert {"run_batch", "perceive", "control", "act", "roll", "count_ticks"} <= compiled
+    unused = {"motor_step", "motors", "_speed_loops", "pi_duty", "window_speeds", "_kinematic_timed", "line_law",
+              "_kalman", "recover", "search"}
+    assert not compiled & unused, compiled & unused

@@ -166,6 +166,22 @@ def _batch(quick: bool) -> dict[str, Any]:
             "batch_thread_cost_flatness": max(thread_cost.values()) / min(thread_cost.values()), **baseline}
 
 
+def _phases(quick: bool) -> dict[str, Any]:
+    """ns per robot-step of the kernel's step and of each of its phases, one thread
+    (``experiments.kernel_phases``)."""
+    import numba
+
+    from .kernel_phases import phase_costs
+
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        costs = phase_costs(n=200 if quick else 1000, steps=200 if quick else 500, repeat=3 if quick else 5)
+    finally:
+        numba.set_num_threads(threads)
+    return {"kernel_step_ns": costs["step"], "kernel_phase_ns": costs}
+
+
 def _vs_minimal(quick: bool, plan: Any, path: Any, kinematic_rate: float) -> dict[str, float]:
     """The batch at N = 10 000 against the minimal closed-loop kernel (``experiments.minimal_kernel``), in
     the same minutes; dynamic mode's batch too."""
@@ -208,7 +224,8 @@ def run_bench(quick: bool = False, progress=None) -> dict[str, Any]:
     """Run every benchmark; returns one flat dict of figures (ratios as ours/theirs time, speedups as ×)."""
     out: dict[str, Any] = {"quick": quick, **_machine()}
     steps = [("compile", _compile_times), ("closed loop vs plain Python", lambda: _closed_loop(quick)),
-             ("factory tour", _tour), ("batch sizes", lambda: _batch(quick)), ("planner", lambda: planner(quick)),
+             ("factory tour", _tour), ("batch sizes", lambda: _batch(quick)), ("kernel phases", lambda: _phases(quick)),
+             ("planner", lambda: planner(quick)),
              ("map files", lambda: map_files(quick)), ("large map files", lambda: map_file_commands(quick)),
              ("MCAP and rosbag2 export", _export), ("sweep", lambda: _sweep(quick)),
              ("firmware in the loop", lambda: _firmware(quick))]
@@ -315,6 +332,13 @@ def write_results_md(r: dict[str, Any], path: Path) -> Path:
              f"- grid graph: {r['graph_nodes']} nodes, {r['graph_directed_edges']} directed edges", "",
              "| figure | measured | target |", "| --- | --- | --- |"]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in table_rows(r)]
+    phases = r.get("kernel_phase_ns", {})
+    if phases:
+        lines += ["", "A kernel step by phase (ns per robot-step, one thread; the batch's straight track, "
+                  "kinematic, odometry schedule, light faults; each phase timed in a chain of calls on real "
+                  "states, `experiments/kernel_phases.py`):", "", "| " + " | ".join(phases) + " |",
+                  "| " + " | ".join("---" for _ in phases) + " |",
+                  "| " + " | ".join(f"{v:.1f}" for v in phases.values()) + " |"]
     sizes = r.get("batch_robot_steps_per_s", {})
     if sizes:
         lines += ["", "Batch throughput by N (robot-steps/s): " + ", ".join(f"N={k}: {v:.3g}" for k, v in sizes.items())]

@@ -40,7 +40,7 @@ from ..errors import SimulationError
 from ..execution.perception import LineCalibration
 from ..execution.schemas import TABLE_4_6, SchemaWeights
 from .kernel import layout
-from .kernel.step import at_rest, run_batch
+from .kernel.step import at_rest, run_batch, variant
 from .params import FaultModel, SimConfig
 from .prepare import line_calibration, obstacle_rows, prepare, seed_states
 from .result import SimResult
@@ -112,7 +112,7 @@ class World:
                                   f"[got {t_s!r}]")
         until = self._p.n_steps if t >= self.end_s else max(self._step, int(math.floor(t / self._p.dt_s + 1e-9)))
         p = self._p
-        args = (p.sp, p.rp, p.path, p.plan, (self._obstacles, p.ds_table, p.cov_table), self._st,
+        args = (p.sp, p.rp, p.path, p.plan, (self._obstacles, p.ds_table, p.cov_table, variant(p.sp)), self._st,
                 (self._hists, self._out, self._rec, self._turns))
         t0 = time.perf_counter()
         if progress is None:

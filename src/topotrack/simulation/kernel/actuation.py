@@ -16,14 +16,11 @@ from numba import njit
 
 from . import faults, motor, schemas, speed_control
 from .faults import ground_speed
-from .layout import MODES
 from .motion import arc_pose
 from .odometry import count_ticks, wheels_still
 from .state import Control, Drive, Pose, Robot, Senses, Wheels
 
 __all__ = ["act", "roll", "motors", "commanded", "rolled"]
-
-_KINEMATIC = MODES.index("kinematic")
 
 
 @njit(cache=True, forceinline=True, _nrt=False)
@@ -123,6 +120,26 @@ def roll(pr, pose, w, wheel, stuck):
 
 
 @njit(cache=True, forceinline=True, _nrt=False)
+def _wheels(mp, timed, pr, sc, hist, parts, stuck, law):
+    """The wheels' step: dynamic (motor parameters ``mp``), the speed loops and the motors; kinematic, as
+    commanded, on the time schedule (``timed``) split where planned segments end. ``mp`` and ``timed``
+    are None where the run does not use them (``step.variant``), and that code is not compiled.
+    ``parts`` = (pose, wheels, drive, segment, time [s]); returns (pose, wheels, drive, segment)."""
+    pose, w, drive, seg, t = parts
+    if mp is not None:
+        drive = motors(pr, _speed_loops(pr, hist, w, drive), stuck)
+        k = mp.wheel_per_motor_m_per_rad
+        pose, w = roll(pr, pose, w, (drive.motor_left[1] * k + w.noise_left_m_s,
+                                     drive.motor_right[1] * k + w.noise_right_m_s), stuck)
+        return pose, w, drive, seg
+    if timed is None:
+        pose, w = roll(pr, pose, w, (w.cmd_left_m_s + w.noise_left_m_s, w.cmd_right_m_s + w.noise_right_m_s), stuck)
+        return pose, w, drive, seg
+    pose, w, seg = _kinematic_timed(pr, sc.plan, pose, w, seg, t, stuck, law)
+    return pose, w, drive, seg
+
+
+@njit(cache=True, forceinline=True, _nrt=False)
 def act(pr, sc, lg, rb, law):
     """Actuation: the faults' wheel noise and stuck wheels, then the wheels (kinematic: as commanded;
     dynamic: the speed loops and the motors), the arc, the encoders and the dead reckoning.
@@ -134,15 +151,8 @@ def act(pr, sc, lg, rb, law):
     stuck = faults.stuck_wheels(fp, run.step)
     w = Wheels(w.enc_left_m, w.enc_right_m, w.tick_left, w.tick_right, w.still_left, w.still_right, hold, noise_l,
                noise_r, w.cmd_left_m_s, w.cmd_right_m_s, w.ground_left_m_s, w.ground_right_m_s, w.distance_m)
-    seg = ctl.segment
-    if rn.mode == _KINEMATIC and not rn.by_odometry:
-        pose, w, seg = _kinematic_timed(pr, sc.plan, pose, w, seg, run.t_s, stuck, law)
-    elif rn.mode == _KINEMATIC:
-        pose, w = roll(pr, pose, w, (w.cmd_left_m_s + noise_l, w.cmd_right_m_s + noise_r), stuck)
-    else:
-        drive = motors(pr, _speed_loops(pr, lg.hist, w, drive), stuck)
-        k = pr.motor.wheel_per_motor_m_per_rad
-        pose, w = roll(pr, pose, w, (drive.motor_left[1] * k + noise_l, drive.motor_right[1] * k + noise_r), stuck)
+    pose, w, drive, seg = _wheels(pr.motor, pr.timed, pr, sc, lg.hist, (pose, w, drive, ctl.segment, run.t_s),
+                                  stuck, law)
     tick_l, tick_r, est = count_ticks(w, est, rn.tick_m, rn.l)
     still_l, still_r = wheels_still((w.still_left, w.still_right), w.cmd_left_m_s, w.cmd_right_m_s,
                                     tick_l == w.tick_left, tick_r == w.tick_right)

@@ -31,6 +31,8 @@ from .step import at_rest, finish, params, perceive, scene, score
 __all__ = ["new_state", "sense", "move", "log", "end"]
 
 _REFRESH_MASK = 1023
+#: the kernel's parts the plant uses (``step.variant``): its motors; the controller is outside
+_PLANT = (True, None, None, None)
 
 
 def new_state(rp: np.ndarray, seed: np.ndarray, k_init: tuple[int, int], path: tuple) -> np.ndarray:
@@ -45,7 +47,7 @@ def sense(sp, rp, path, plan, tables, st):
     """What the robot's sensors read now (``step.perceive``): into ``st[0]``'s ``reading_left``,
     ``reading_right`` (0…255), ``bump_switches`` (bit 0 the leftmost), ``on_mark``,
     ``sensor_lateral_error_m``; the encoder counts are its ``tick_left``, ``tick_right``."""
-    pr = params(sp[0], rp[0])
+    pr = params(sp[0], rp[0], _PLANT)
     sc = scene(path, plan, tables[0][0], tables[1], tables[2])
     rb = state.load(st[0])
     pose = rb.pose
@@ -60,7 +62,7 @@ def move(sp, rp, path, plan, tables, st, duty_l, duty_r):
     """One step at the PWM duties ``duty_l``, ``duty_r`` (signed, −duty_max … duty_max): the faults'
     wheel noise and stuck wheels, the motors at duty × supply / duty_max volts, bias and slip, the
     exact arc, the encoders, the lateral error against the track."""
-    pr = params(sp[0], rp[0])
+    pr = params(sp[0], rp[0], _PLANT)
     sc = scene(path, plan, tables[0][0], tables[1], tables[2])
     pose, est, place, senses, w, drive, ctl, run = state.load(st[0])
     rs, hold, noise_l, noise_r = faults.wheel_noise(pr.faults, senses.stream, w.noise_hold, w.noise_left_m_s,
@@ -98,8 +100,9 @@ def _as_controlled(rb, cmd, ds, st_code, duties, outcome_stop):
                         w.noise_hold, w.noise_left_m_s, w.noise_right_m_s, cmd[0], cmd[1], w.ground_left_m_s,
                         w.ground_right_m_s, w.distance_m),
                  Drive(rb.drive.period_left, rb.drive.window_pos, (duties[0], 0.0, 0.0), (duties[1], 0.0, 0.0),
-                       rb.drive.motor_left, rb.drive.motor_right), Control(c.segment, ds, (rot[0], rot[1], rot[2], rot[3], rot[4], turns_done, rot[6]),
-                                   c.search, c.law),
+                       rb.drive.motor_left, rb.drive.motor_right),
+                 Control(c.segment, ds, (rot[0], rot[1], rot[2], rot[3], rot[4], turns_done, rot[6]), c.search,
+                         c.law),
                  Run(run.step, run.t_s, run.max_error_m, run.sum_sq_m2, run.n_samples, run.left_s_m, run.left_t_s,
                      run.n_records, outcome, stop_s, True))
 

@@ -37,8 +37,8 @@ from .layout import MODES, OUTCOMES, SCHEDULES
 from .recording import record
 from .state import Control, Drive, Estimate, Place, Pose, Robot, Run, Senses, Wheels
 
-__all__ = ["run_batch", "at_rest", "params", "scene", "perceive", "control", "act", "score", "finish", "RunParams",
-           "Params", "Scene"]
+__all__ = ["run_batch", "at_rest", "variant", "params", "scene", "perceive", "control", "act", "score", "finish",
+           "RunParams", "Params", "Scene"]
 
 _KINEMATIC = MODES.index("kinematic")
 _BY_ODOMETRY = SCHEDULES.index("odometry")
@@ -54,7 +54,7 @@ RunParams = namedtuple("RunParams", [
 #: every parameter a robot's run reads, read once per call into named tuples (the loop's stores to
 #: the state and the records could alias the parameter records; tuples they cannot)
 Params = namedtuple("Params", ["run", "sensors", "marks", "bumpers", "motor", "speed", "faults", "weights", "search",
-                               "law"])
+                               "law", "timed"])
 #: the world a robot drives in: the path (``geo`` rows, segment flags, node marks' arc lengths,
 #: ``nodes`` = (x, y, track heading, planned odometry), ``junctions`` = (chord rows, each node's first
 #: chord, the stretches near the nodes)), the plan's columns, the obstacles' sorted arc lengths, the
@@ -76,12 +76,61 @@ def _run_params(p, r):
                      p["rotation_window_rad"], p["recovery"], p["approach_speed_m_s"])
 
 
+def variant(sp: np.ndarray) -> tuple:
+    """What a run of shared record ``sp`` uses of the kernel: (the motors and speed loops, the kinematic
+    step timed to the plan, a follow-line law with a state of its own, the lost-line search), each True
+    or None. :func:`params` leaves out what is None, and the compiler the code that would use it: a
+    run compiles only its own parts (each variant is compiled, and cached, the first time it runs)."""
+    p = sp[0]
+    dynamic = p["mode"] != _KINEMATIC
+    return (True if dynamic else None, True if not dynamic and p["schedule"] != _BY_ODOMETRY else None,
+            True if p["line_law"] != line_laws.LAW_P else None, True if p["recovery"] else None)
+
+
 @njit(cache=True)
-def params(p, r):
-    """The :class:`Params` of shared record ``p`` (``layout.SHARED``) and robot record ``r`` (``ROBOT``)."""
-    return Params(_run_params(p, r), line_sensors.params(p), perception.params(p), bumpers.params(p), motor.params(p),
-                  speed_control.params(p), faults.params(r), schemas.weights(r), recovery.params(p),
-                  line_laws.params(p))
+def params(p, r, parts):
+    """The :class:`Params` of shared record ``p`` (``layout.SHARED``) and robot record ``r`` (``ROBOT``),
+    with None for the parts (:func:`variant`) the run does not use."""
+    dynamic, timed, law, search = parts
+    return Params(_run_params(p, r), line_sensors.params(p), perception.params(p), bumpers.params(p),
+                  _motor(dynamic, p), _speed(dynamic, p), faults.params(r), schemas.weights(r), _search(search, p),
+                  _law(law, p), timed)
+
+
+@njit(cache=True, forceinline=True)
+def _motor(dynamic, p):
+    return None if dynamic is None else motor.params(p)
+
+
+@njit(cache=True, forceinline=True)
+def _speed(dynamic, p):
+    return None if dynamic is None else speed_control.params(p)
+
+
+@njit(cache=True, forceinline=True)
+def _search(search, p):
+    return None if search is None else recovery.params(p)
+
+
+@njit(cache=True, forceinline=True)
+def _law(law, p):
+    return None if law is None else line_laws.params(p)
+
+
+@njit(cache=True, forceinline=True, _nrt=False)
+def _follow(lp, st, ds, seen):
+    """``line_laws.line_law``, or the P law (ΔS itself) when the run has no law of its own (``lp`` None)."""
+    if lp is None:
+        return ds, st
+    return line_laws.line_law(lp, st, ds, seen)
+
+
+@njit(cache=True, forceinline=True, _nrt=False)
+def _recover(sr, rn, plan, ctl, wheels, odo, senses, done):
+    """``recovery.recover``, or nothing when the run has no lost-line search (``sr`` None)."""
+    if sr is None:
+        return senses.state, wheels.cmd_left_m_s, wheels.cmd_right_m_s, odo, ctl.search
+    return recovery.recover(sr, rn, plan, ctl, wheels, odo, senses, done)
 
 
 @njit(cache=True)
@@ -159,7 +208,7 @@ def control(pr, sc, lg, rb):
     seen_mark = perception.mark_seen(mk, read_l, read_r)
     ds = perception.line_offset(rn.source, sc.ds_table, read_l, read_r, floor, seen_mark, place.error_m,
                                 place.sensor_error_m)
-    u, law = line_laws.line_law(pr.law, ctl.law, ds, not (floor or seen_mark))
+    u, law = _follow(pr.law, ctl.law, ds, not (floor or seen_mark))
     ks = place.k_sensors
     ctl, est = schemas.next_segment(rn, plan, Control(ctl.segment, ds, ctl.rotation, ctl.search, law), wheels, est,
                                     run.t_s, not (floor or seen_mark),
@@ -174,10 +223,8 @@ def control(pr, sc, lg, rb):
     vc_l, vc_r = schemas.approach(schemas.command(rn, plan[2], plan[3], seg, u, weights), rn.approach,
                                   est.next_node >= sc.nodes[0].shape[0])
     wheels = commanded(wheels, vc_l, vc_r)
-    st, odo, srch = senses.state, est.odometry_m, ctl.search
-    if rn.recovery:
-        st, vc_l, vc_r, odo, srch = recovery.recover(pr.search, rn, plan, ctl, wheels, odo, senses, done)
-        wheels = commanded(wheels, vc_l, vc_r)
+    st, vc_l, vc_r, odo, srch = _recover(pr.search, rn, plan, ctl, wheels, est.odometry_m, senses, done)
+    wheels = commanded(wheels, vc_l, vc_r)
     if (rn.stall_steps > 0 and not done and st == perception.FREE
             and max(wheels.still_left, wheels.still_right) >= rn.stall_steps):
         st = perception.STALLED  # a wheel commanded to turn that the encoder says does not
@@ -300,18 +347,18 @@ def run_batch(sp, rp, path, plan, tables, st, logs, window):
     node)); ``plan`` = (segment end times, wheel travel at segment ends, left and right wheel speeds,
     rotations that may close on the line); ``tables`` = (obstacles (N, M): each robot's obstacles'
     sorted arc lengths, +inf past the last; ΔS [m] for every ΔM (``perception.delta_s_table``); the
-    sensors' coverage tables); ``logs`` = (``hists`` (N, 2, control window + 1), the speed loops'
-    encoder counts, zeros at the start; ``out`` one ``layout.RESULT`` record per robot, written at
-    its end; ``rec`` (N, K) ``layout.RECORD`` rows (``STATE.n_records`` of them written); ``turns``
-    (N, R): each rotation in place's end-heading error [rad], NaN-filled by the caller, R ≥ the
-    plan's rotations).
+    sensors' coverage tables; the run's parts, :func:`variant`); ``logs`` = (``hists`` (N, 2,
+    control window + 1), the speed loops' encoder counts, zeros at the start; ``out`` one
+    ``layout.RESULT`` record per robot, written at its end; ``rec`` (N, K) ``layout.RECORD`` rows
+    (``STATE.n_records`` of them written); ``turns`` (N, R): each rotation in place's end-heading
+    error [rad], NaN-filled by the caller, R ≥ the plan's rotations).
     """
-    obstacles, ds_values, cov_table = tables
+    obstacles, ds_values, cov_table, parts = tables
     hists, out, rec, turns = logs
     # a copy made here: the compiler then knows that no store to out or rec can change it (an array
     # passed in could alias them), and keeps its loads out of the way
     ds_table = ds_values.copy()
     lo, hi, until = window
     for i in range(lo, hi):
-        _advance(params(sp[0], rp[i]), scene(path, plan, obstacles[i], ds_table, cov_table),
+        _advance(params(sp[0], rp[i], parts), scene(path, plan, obstacles[i], ds_table, cov_table),
                  Logs(out[i], rec[i], turns[i], hists[i]), st[i], until)
