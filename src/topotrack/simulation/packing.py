@@ -135,10 +135,20 @@ _FAULT_FIELDS = ("noise_amp_m_s", "noise_hold_steps", "bias_left_m_s", "bias_rig
                  "stuck_side", "stuck_step")
 
 
+def _weight_row(w: SchemaWeights) -> tuple:
+    """A weight table's values in ``_WEIGHT_FIELDS`` order, by name."""
+    by_name = {f"{state}_{schema}": getattr(getattr(w, state), schema)
+               for state in ("free", "obstructed", "lost") for schema in ("goal", "line")}
+    return tuple(by_name[name] for name in _WEIGHT_FIELDS)
+
+
 def _fault_row(f: FaultModel, dt_s: float) -> tuple:
-    """A fault model's values in ``_FAULT_FIELDS`` order (times in steps)."""
-    return (f.noise_amp_m_s, max(1, round(f.noise_hold_s / dt_s)), f.bias_left_m_s, f.bias_right_m_s, f.slip_left,
-            f.slip_right, ("none", "left", "right").index(f.stuck), round(f.stuck_after_s / dt_s))
+    """A fault model's values in ``_FAULT_FIELDS`` order, by name (times in steps)."""
+    by_name = {"noise_amp_m_s": f.noise_amp_m_s, "noise_hold_steps": max(1, round(f.noise_hold_s / dt_s)),
+               "bias_left_m_s": f.bias_left_m_s, "bias_right_m_s": f.bias_right_m_s, "slip_left": f.slip_left,
+               "slip_right": f.slip_right, "stuck_side": ("none", "left", "right").index(f.stuck),
+               "stuck_step": round(f.stuck_after_s / dt_s)}
+    return tuple(by_name[name] for name in _FAULT_FIELDS)
 
 
 def robot_records(poses: np.ndarray, krs: np.ndarray, ws: list[SchemaWeights], fs: list[str | FaultModel],
@@ -149,8 +159,7 @@ def robot_records(poses: np.ndarray, krs: np.ndarray, ws: list[SchemaWeights], f
     rp["k_r"] = krs
     # one row of values per distinct weight table and fault model (a batch has few), then gathered
     for items, names, row in (
-        (ws, _WEIGHT_FIELDS, lambda w: (w.free.goal, w.free.line, w.obstructed.goal, w.obstructed.line, w.lost.goal,
-                                        w.lost.line)),
+        (ws, _WEIGHT_FIELDS, _weight_row),
         (fs, _FAULT_FIELDS, lambda f: _fault_row(fault_model(f), cfg.dt_s)),
     ):
         values = _rows_by_identity(items, row, len(names))

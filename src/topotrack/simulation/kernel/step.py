@@ -69,11 +69,13 @@ Logs = namedtuple("Logs", ["out", "rec", "turns", "hist"])
 @njit(cache=True)
 def _run_params(p, r):
     """The run's own fields of the shared record ``p`` and robot record ``r``; ``gain`` is 2/w of eq. 3.15."""
-    return RunParams(p["dt_s"], p["wheel_base_m"], p["max_speed_m_s"], p["dead_band_m_s"], p["mode"],
-                     p["schedule"] == _BY_ODOMETRY, p["offset_source"], p["n_steps"], p["record_every_steps"],
-                     p["line_half_width_m"], p["tick_length_m"], p["stall_steps"], p["reanchor_at_marks"],
-                     2.0 / p["gain_width_m"], r["k_r"], r["lost_steps"], r["stop_on_alert"], p["close_rotations"],
-                     p["rotation_window_rad"], p["recovery"], p["approach_speed_m_s"])
+    return RunParams(
+        dt=p["dt_s"], l=p["wheel_base_m"], vmax=p["max_speed_m_s"], dead_band=p["dead_band_m_s"], mode=p["mode"],
+        by_odometry=p["schedule"] == _BY_ODOMETRY, source=p["offset_source"], n_steps=p["n_steps"],
+        rec_every=p["record_every_steps"], line_half_width=p["line_half_width_m"], tick_m=p["tick_length_m"],
+        stall_steps=p["stall_steps"], reanchor=p["reanchor_at_marks"], gain=2.0 / p["gain_width_m"], kr=r["k_r"],
+        lost_steps=r["lost_steps"], stop_on_alert=r["stop_on_alert"], close_rotations=p["close_rotations"],
+        rotation_window=p["rotation_window_rad"], recovery=p["recovery"], approach=p["approach_speed_m_s"])
 
 
 def variant(sp: np.ndarray) -> tuple:
