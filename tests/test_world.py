@@ -154,3 +154,16 @@ def test_a_world_refuses_what_it_cannot_do(factory):
     assert w.t_s == pytest.approx(1.0)  # nothing changed
     assert w.advance(1.0).t_s == pytest.approx(1.0)  # the same time again: nothing to do
     assert w.advance(math.inf).result().outcome.tolist() == ["timeout", "timeout"]
+
+
+def test_robots_set_down_apart_run_as_they_do_alone(straight):
+    """A batch whose robots start at different poses (each set up from its own start record) runs each
+    robot as a batch of one does."""
+    plan, path = straight
+    x, y, th = plan.start_pose
+    poses = [(x + 0.003, y, th), (x, y, th + 0.05), (x + 0.003, y, th)]
+    both = simulate(plan, path, seeds=[1, 2, 3], start_pose=poses)
+    for i, pose in enumerate(poses):
+        alone = simulate(plan, path, seeds=[i + 1], start_pose=pose)
+        assert np.array_equal(both.final_pose[i], alone.final_pose[0]) and both.time_s[i] == alone.time_s[0]
+        assert np.array_equal(both.series[i], alone.series[0])

@@ -114,7 +114,7 @@ def shared_record(profile: RobotProfile, cfg: SimConfig, plan_duration_s: float,
 
 def _rows_by_identity(items: list, row: Callable[[Any], tuple], width: int) -> np.ndarray:
     """``row(v)`` for every item as an (n, width) array, computed once per distinct object (a batch
-    has few; hashing a frozen dataclass per robot cost more than the rest of the set-up)."""
+    has few, and a frozen dataclass is not hashed per robot)."""
     first = items[0]
     if all(v is first for v in items):
         return np.broadcast_to(np.array(row(first), dtype=float), (len(items), width))

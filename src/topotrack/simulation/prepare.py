@@ -126,13 +126,19 @@ def _delta_s(p: np.ndarray, cal: LineCalibration, table: np.ndarray | None) -> n
 def obstacle_rows(per_robot: Sequence[Sequence[float]]) -> np.ndarray:
     """The kernel's (N, M) obstacle table: each robot's obstacles' arc lengths [m] sorted, +inf past
     its last (M ≥ 1)."""
+    seen: dict[int, np.ndarray] = {}  # a batch shares one list, or has a few: each read once
     rows = []
     for i, obs in enumerate(per_robot):
-        arr = np.asarray(obs, dtype=float).ravel() if np.size(obs) else np.zeros(0)
-        if not np.isfinite(arr).all():
-            raise SimulationError(f"obstacles_s of robot {i} must be finite arc lengths [m] [got {obs!r}]")
-        rows.append(np.sort(arr))
-    out = np.full((len(rows), max([1, *(len(r) for r in rows)])), np.inf)
+        if id(obs) not in seen:
+            arr = np.asarray(obs, dtype=float).ravel() if np.size(obs) else np.zeros(0)
+            if not np.isfinite(arr).all():
+                raise SimulationError(f"obstacles_s of robot {i} must be finite arc lengths [m] [got {obs!r}]")
+            seen[id(obs)] = np.sort(arr)
+        rows.append(seen[id(obs)])
+    out = np.full((len(rows), max([1, *(len(r) for r in seen.values())])), np.inf)
+    if len(seen) == 1:
+        out[:, : len(rows[0])] = rows[0]
+        return out
     for i, r in enumerate(rows):
         out[i, : len(r)] = r
     return out

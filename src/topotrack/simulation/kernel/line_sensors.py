@@ -52,7 +52,7 @@ def coverage_table(line_half_width_m: float, mark_half_width_m: float, sigma_m: 
 
     Coverage is ½ (erf((w − p)/(σ√2)) − erf((−w − p)/(σ√2))) for a stripe of half width w. The
     kernel reads it from this table (a cubic Hermite interpolation of value and slope) instead of
-    two ``erf`` calls per sensor and step, which were a quarter of the step's cost.
+    two ``erf`` calls per sensor and step.
     Returns (table [stripe (0 line, 1 mark), point, (value, slope × step)], first p [m],
     points per metre); beyond the table the coverage is 0 to within 1e-17.
     """

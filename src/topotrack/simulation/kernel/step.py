@@ -146,31 +146,41 @@ def scene(path, plan, obstacles, ds_table, cov_table):
 
 def at_rest(rp: np.ndarray, streams: np.ndarray, k_init: np.ndarray, geo: np.ndarray, seg_flags: np.ndarray
             ) -> np.ndarray:
-    """The ``state.STATE`` records of robots at rest at their start poses (``layout.ROBOT`` records ``rp``), with
-    random stream states ``streams`` and ``k_init`` (N, 2) the path segments nearest their axle and
-    their sensors: nothing counted, driven or recorded yet, the first node passed, no rotation held,
-    no search, the line law's initial state."""
-    st = np.zeros(len(rp), dtype=state.STATE)
-    for field, start in (("x", "x0_m"), ("y", "y0_m"), ("theta", "theta0_rad")):
-        unit = "_rad" if field == "theta" else "_m"
-        st[field + unit] = st[field + "_est" + unit] = rp[start]
-    places = {}  # robots set down alike are located once
-    for i, (x, y, th, k) in enumerate(zip(rp["x0_m"].tolist(), rp["y0_m"].tolist(), rp["theta0_rad"].tolist(),
-                                          k_init[:, 0].tolist())):
-        if (x, y, th, k) not in places:  # math's cos and sin: the libm calls the kernel makes
-            places[(x, y, th, k)] = (math.cos(th), math.sin(th), *locate(geo, seg_flags, k, x, y, LOCATE_WINDOW))
-        st[["cos_theta", "sin_theta", "k_axle", "progress_m", "lateral_error_m"]][i] = places[(x, y, th, k)]
-    st["k_sensors"] = k_init[:, 1]
+    """The ``state.STATE`` records of robots at rest at their start poses (``layout.ROBOT`` records
+    ``rp``), with random stream states ``streams`` and ``k_init`` (N, 2) the path segments nearest
+    their axle and their sensors: nothing counted, driven or recorded yet, the first node passed, no
+    rotation held, no search, the line law's initial state."""
+    starts = np.column_stack([rp["x0_m"], rp["y0_m"], rp["theta0_rad"], k_init])
+    if (starts == starts[0]).all():  # the usual case: the whole batch set down alike
+        distinct, which = starts[:1], np.zeros(len(starts), dtype=np.int64)
+    else:
+        distinct, which = np.unique(starts, axis=0, return_inverse=True)
+    one = np.zeros(len(distinct), dtype=state.STATE)  # one record per distinct start, then copied
+    for i, (x, y, th, ka, ks) in enumerate(distinct.tolist()):
+        # math's cos and sin: the libm calls the kernel makes
+        ka, s_a, e_a = locate(geo, seg_flags, int(ka), x, y, LOCATE_WINDOW)
+        one[i] = _at_rest_record(x, y, th, (ka, s_a, e_a, int(ks)))
+    rows = one.view(np.uint8).reshape(len(one), state.STATE.itemsize)  # copied as rows of bytes, not field by field
+    st = rows[which.ravel()].view(state.STATE).ravel()
     st["stream"] = streams
-    st["next_node"] = 1
-    st["rot_segment"] = st["rot_driven"] = st["rot_last_segment"] = -1
-    st["search_phase"] = recovery.IDLE
-    for name, value in zip(("law_ds_m", "law_deriv_m_s", "law_integral_m_s", "law_e_m", "law_v_m_s", "law_p00",
-                            "law_p01", "law_p11"), line_laws.INITIAL):
-        st[name] = value
-    st["left_progress_m"] = st["left_time_s"] = st["stop_progress_m"] = -1.0
-    st["outcome"] = _TIMEOUT
     return st
+
+
+def _at_rest_record(x: float, y: float, th: float, place: tuple) -> tuple:
+    """One ``state.STATE`` record (as a tuple) of a robot at rest at (x, y, θ); ``place`` = (axle's path
+    segment, its progress [m], its lateral error [m], the sensors' path segment)."""
+    st = np.zeros(1, dtype=state.STATE)
+    for name, v in (("x_m", x), ("y_m", y), ("theta_rad", th), ("x_est_m", x), ("y_est_m", y),
+                    ("theta_est_rad", th), ("cos_theta", math.cos(th)), ("sin_theta", math.sin(th)),
+                    ("k_axle", place[0]), ("progress_m", place[1]), ("lateral_error_m", place[2]),
+                    ("k_sensors", place[3]), ("next_node", 1), ("rot_segment", -1), ("rot_driven", -1),
+                    ("rot_last_segment", -1), ("search_phase", recovery.IDLE), ("left_progress_m", -1.0),
+                    ("left_time_s", -1.0), ("stop_progress_m", -1.0), ("outcome", _TIMEOUT)):
+        st[name] = v
+    for name, v in zip(("law_ds_m", "law_deriv_m_s", "law_integral_m_s", "law_e_m", "law_v_m_s", "law_p00",
+                        "law_p01", "law_p11"), line_laws.INITIAL):
+        st[name] = v
+    return st[0].item()
 
 
 @njit(cache=True, forceinline=True, _nrt=False)
