@@ -33,9 +33,14 @@ def plan_command(
     ] = "default",
     memory: MemoryOpt = None,
     no_memory: Annotated[bool, typer.Option("--no-memory", help="Do not read or update the route memory.")] = False,
+    via: Annotated[str | None, typer.Option(
+        "--via", help="Nodes to pass through on the way, comma separated, in the order of least total cost "
+        "(exact up to 12 stops); the legs are planned with Dijkstra, not read from the route memory.")] = None,
+    keep_order: Annotated[bool, typer.Option("--keep-order", help="Pass the --via nodes in the order given.")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
 ) -> None:
-    """Plan a route with Dijkstra over the directed weights (the route memory first, unless --no-memory)."""
+    """Plan a route with Dijkstra over the directed weights (the route memory first, unless --no-memory or
+    --via)."""
     from ..maps import load_map
     from ..planning.memory import RouteMemory, plan
     from ..planning.routes import TIE_BREAKS
@@ -44,6 +49,11 @@ def plan_command(
         raise typer.BadParameter(f"{tie_break!r} is not one of {', '.join(TIE_BREAKS)}", param_hint="--tie-break")
     m = load_map(map_)
     blocked = split_list(avoid)
+    if via is not None:
+        _plan_via(m, start, goal, split_list(via), keep_order, blocked, tie_break, json_out)
+        return
+    if keep_order:
+        raise typer.BadParameter("--keep-order orders the --via nodes; give them with --via", param_hint="--keep-order")
     if no_memory:
         route = plan(m, start, goal, blocked=blocked, tie_break=tie_break)
     else:
@@ -54,6 +64,26 @@ def plan_command(
         return
     src = "route memory" if route.from_memory else "Dijkstra"
     out_console.print(f"{printable(m.name)}: {printable(start)} -> {printable(goal)}  cost {route.cost:.6g}  ({src})")
+    out_console.print("nodes: " + " - ".join(map(printable, route.nodes)))
+    out_console.print("edges: " + " ".join(printable(str(e)) for e in route.edges) + ("" if route.edges else "(none)"))
+
+
+def _plan_via(m, start: str, goal: str, via: list[str], keep_order: bool, blocked: list[str], tie_break: str,
+              json_out: bool) -> None:
+    """``plan --via``: the route through every via node, and the order chosen."""
+    from ..planning.multistop import plan_via
+
+    if not via:
+        raise typer.BadParameter("give at least one node", param_hint="--via")
+    route, order = plan_via(m, start, goal, via, keep_order=keep_order, blocked=blocked, tie_break=tie_break)
+    if json_out:
+        print_json(route.to_dict() | {"via_order": list(order.via), "lower_bound": order.lower_bound,
+                                      "optimal": order.optimal, "via_method": order.method})
+        return
+    how = {"held-karp": "optimal order", "given": "order as given",
+           "heuristic": f"best order found, cost ≥ {order.lower_bound:.6g} for any"}[order.method]
+    out_console.print(f"{printable(m.name)}: {printable(start)} -> {printable(goal)} via "
+                      f"{', '.join(map(printable, order.via))}  cost {route.cost:.6g}  ({how})")
     out_console.print("nodes: " + " - ".join(map(printable, route.nodes)))
     out_console.print("edges: " + " ".join(printable(str(e)) for e in route.edges) + ("" if route.edges else "(none)"))
 

@@ -166,6 +166,22 @@ def _batch(quick: bool) -> dict[str, Any]:
             "batch_thread_cost_flatness": max(thread_cost.values()) / min(thread_cost.values()), **baseline}
 
 
+def _multistop() -> dict[str, float]:
+    """The order of 12 via nodes proved optimal (Held–Karp) on a random instance: its wall time, the
+    best of 3; and the heuristic's cost over that optimum on the same instance."""
+    from ..planning.multistop import order_stops
+
+    rng = np.random.default_rng(0)
+    pts = rng.uniform(0.0, 10.0, (14, 2))
+    c = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)) * rng.uniform(1.0, 1.3, (14, 14))
+    best = math.inf
+    for _ in range(3):
+        t = time.perf_counter()
+        _, cost, _, _ = order_stops(c)
+        best = min(best, time.perf_counter() - t)
+    return {"multistop_exact_12_s": best, "multistop_heuristic_vs_exact_12": order_stops(c, exact_stops=0)[1] / cost}
+
+
 def _phases(quick: bool) -> dict[str, Any]:
     """ns per robot-step of the kernel's step and of each of its phases, one thread
     (``experiments.kernel_phases``)."""
@@ -225,7 +241,7 @@ def run_bench(quick: bool = False, progress=None) -> dict[str, Any]:
     out: dict[str, Any] = {"quick": quick, **_machine()}
     steps = [("compile", _compile_times), ("closed loop vs plain Python", lambda: _closed_loop(quick)),
              ("factory tour", _tour), ("batch sizes", lambda: _batch(quick)), ("kernel phases", lambda: _phases(quick)),
-             ("planner", lambda: planner(quick)),
+             ("planner", lambda: planner(quick)), ("multi-stop routes", _multistop),
              ("map files", lambda: map_files(quick)), ("large map files", lambda: map_file_commands(quick)),
              ("MCAP and rosbag2 export", _export), ("sweep", lambda: _sweep(quick)),
              ("firmware in the loop", lambda: _firmware(quick))]
@@ -278,6 +294,8 @@ ROWS = [
     ("planner_memory_vs_scipy", "its peak memory: ours ÷ scipy [×]", "≤ 2"),
     ("map_load_s", "loading that graph as a map [s]", "≤ 5"),
     ("planner_large_first_query_s", "first query on it (builds the CSR) [s]", None),
+    ("multistop_exact_12_s", "order of 12 via nodes proved optimal, Held–Karp [s]", "≤ 1"),
+    ("multistop_heuristic_vs_exact_12", "the heuristic's cost ÷ that optimum [×]", None),
     ("map_toml_load_s", "a 200 × 200 grid map file loaded: TOML [s]", None),
     ("map_yaml_load_s", "the same, YAML [s]", None),
     ("map_geojson_load_s", "the same, Nav2 GeoJSON [s]", None),

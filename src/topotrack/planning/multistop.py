@@ -1,0 +1,185 @@
+"""Multi-stop routes: the least-cost route from a start through every via node to a goal.
+
+The thesis' Dijkstra "finds the best path only for a single goal" (ch. 5). Here the stops are
+joined by their least-cost routes (one Dijkstra tree per stop over the map's directed weights),
+and the order of the via nodes is chosen to make the sum least: exactly, by Held–Karp dynamic
+programming over the subsets of stops visited (``EXACT_STOPS`` via nodes or fewer), or, above
+that, by a nearest-neighbour order improved by moving single stops and reversing stretches (2-opt)
+until nothing improves, with the assignment relaxation of the problem as a proved lower bound.
+
+>>> from topotrack.maps import load_map
+>>> route, order = plan_via(load_map("factory"), "B", "K", ["G", "D"])
+>>> order.via, order.optimal, route.nodes[0], route.nodes[-1]
+(('D', 'G'), True, 'B', 'K')
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import NoRouteError
+from .graph import blocked_set
+from .routes import Route, plan_route, shortest_costs
+
+if TYPE_CHECKING:
+    from ..maps.model import TopoMap
+
+__all__ = ["StopOrder", "EXACT_STOPS", "stop_costs", "order_stops", "plan_via"]
+
+#: via nodes up to which the order is proved optimal by Held–Karp (2^n · n² work: 0.1 s at 12)
+EXACT_STOPS = 12
+
+
+@dataclass(frozen=True)
+class StopOrder:
+    """The order the via nodes are visited in, its cost (the sum of the least-cost legs), a proved lower
+    bound on the cost of any order, and how it was found (``held-karp``, ``given``, ``heuristic``)."""
+
+    via: tuple[str, ...]
+    cost: float
+    lower_bound: float
+    optimal: bool
+    method: str
+
+
+def stop_costs(m: TopoMap, stops: Sequence[str], *, blocked: Iterable[str] = ()) -> np.ndarray:
+    """``c[i, j]``: the least cost from ``stops[i]`` to ``stops[j]`` (``inf`` where no route joins them)."""
+    blocked = tuple(blocked)
+    c = np.full((len(stops), len(stops)), math.inf)
+    for i, s in enumerate(stops):
+        reach = shortest_costs(m, s, blocked=blocked)
+        c[i] = [reach.get(t, math.inf) for t in stops]
+    return c
+
+
+def _held_karp(c: np.ndarray) -> tuple[list[int], float]:
+    """The exact order of stops 1 … n for the open path 0 → (1 … n in some order) → n + 1 on costs ``c``."""
+    n = c.shape[0] - 2
+    if n == 0:
+        return [], float(c[0, 1])
+    w = c[1:-1, 1:-1]
+    dp = np.full((1 << n, n), math.inf)
+    parent = np.full((1 << n, n), -1, dtype=np.int64)
+    ar = np.arange(n)
+    bits = 1 << ar
+    dp[bits, ar] = c[0, 1:-1]
+    for mask in range(1, 1 << n):
+        row = dp[mask]
+        if not np.isfinite(row).any():
+            continue
+        cand = row[:, None] + w  # from stop j (in mask) on to stop k
+        best_j = np.argmin(cand, axis=0)
+        best = cand[best_j, ar]
+        nm = mask | bits
+        better = ((mask & bits) == 0) & (best < dp[nm, ar])
+        dp[nm[better], ar[better]] = best[better]
+        parent[nm[better], ar[better]] = best_j[better]
+    full = (1 << n) - 1
+    total = dp[full] + c[1:-1, -1]
+    j = int(np.argmin(total))
+    cost, order, mask = float(total[j]), [], full
+    while j >= 0:
+        order.append(j + 1)
+        j, mask = int(parent[mask, j]), mask & ~(1 << j)
+    return order[::-1], cost
+
+
+def _path_cost(c: np.ndarray, order: Sequence[int]) -> float:
+    seq = [0, *order, c.shape[0] - 1]
+    return float(sum(c[a, b] for a, b in itertools.pairwise(seq)))
+
+
+def _improved(c: np.ndarray, order: list[int]) -> list[int]:
+    """``order`` improved until no single stop moved elsewhere and no stretch reversed lowers the cost."""
+    best = _path_cost(c, order)
+    improved = True
+    while improved:
+        improved = False
+        for i, j in itertools.permutations(range(len(order)), 2):  # move stop i to position j
+            trial = order[:i] + order[i + 1:]
+            trial.insert(j, order[i])
+            cost = _path_cost(c, trial)
+            if cost < best - 1e-12 * max(1.0, best):
+                order, best, improved = trial, cost, True
+                break
+        if improved:
+            continue
+        for i, j in itertools.combinations(range(len(order)), 2):  # reverse order[i … j]
+            trial = order[:i] + order[i:j + 1][::-1] + order[j + 1:]
+            cost = _path_cost(c, trial)
+            if cost < best - 1e-12 * max(1.0, best):
+                order, best, improved = trial, cost, True
+                break
+    return order
+
+
+def _nearest_first(c: np.ndarray) -> list[int]:
+    n, left, at, order = c.shape[0] - 2, set(range(1, c.shape[0] - 1)), 0, []
+    for _ in range(n):
+        at = min(left, key=lambda k: (c[at, k], k))
+        order.append(at)
+        left.discard(at)
+    return order
+
+
+def _assignment_bound(c: np.ndarray) -> float:
+    """A lower bound on every order's cost: the assignment relaxation of the path closed by a free
+    arc from the goal back to the start (each stop left once and entered once, no subtour rule)."""
+    from scipy.optimize import linear_sum_assignment
+
+    a = c.copy()
+    a[-1, :] = math.inf
+    a[-1, 0] = 0.0  # the closing arc
+    np.fill_diagonal(a, math.inf)
+    finite = np.isfinite(a)
+    big = (a[finite].max() if finite.any() else 1.0) * (a.shape[0] + 1) + 1.0
+    rows, cols = linear_sum_assignment(np.where(finite, a, big))
+    total = a[rows, cols].sum()
+    return float(total) if np.isfinite(total) else math.inf
+
+
+def order_stops(c: np.ndarray, *, keep_order: bool = False, exact_stops: int = EXACT_STOPS
+                ) -> tuple[list[int], float, float, str]:
+    """The order of stops 1 … n (rows of ``c`` between the start, row 0, and the goal, the last row):
+    (order, its cost, a lower bound on any order's cost, method). With ``keep_order`` the order is
+    1 … n as given (its cost is then its own bound)."""
+    n = c.shape[0] - 2
+    if keep_order:
+        order = list(range(1, n + 1))
+        cost = _path_cost(c, order)
+        return order, cost, cost, "given"
+    if n <= exact_stops:
+        order, cost = _held_karp(c)
+        return order, cost, cost, "held-karp"
+    order = _improved(c, _nearest_first(c))
+    return order, _path_cost(c, order), _assignment_bound(c), "heuristic"
+
+
+def plan_via(m: TopoMap, start: str, goal: str, via: Sequence[str], *, keep_order: bool = False,
+             blocked: Iterable[str] = (), tie_break: str = "default") -> tuple[Route, StopOrder]:
+    """The least-cost route from ``start`` through every node of ``via`` to ``goal`` (in ``via``'s order
+    with ``keep_order``), and the order chosen. Raises ``UnknownNodeError`` for a stop that is not a
+    node, ``NoRouteError`` naming two stops no route joins."""
+    blocked = tuple(blocked)
+    stops = [start, *via, goal]
+    for s in stops:
+        m.node(s)
+    blocked_set(m, blocked)
+    c = stop_costs(m, stops, blocked=blocked)
+    order, cost, bound, method = order_stops(c, keep_order=keep_order)
+    seq = [0, *order, len(stops) - 1]
+    for a, b in itertools.pairwise(seq):
+        if math.isinf(c[a, b]):
+            raise NoRouteError(m.name, stops[a], stops[b], blocked)
+    legs = [plan_route(m, stops[a], stops[b], blocked=blocked, tie_break=tie_break) for a, b in itertools.pairwise(seq)]
+    nodes = [start] + [n for leg in legs for n in leg.nodes[1:]]
+    edges = tuple(e for leg in legs for e in leg.edges)
+    route = Route(m.name, tuple(nodes), edges, float(sum(leg.cost for leg in legs)), blocked=tuple(sorted(blocked)))
+    return route, StopOrder(tuple(stops[k] for k in order), cost, bound, method != "heuristic" or cost <= bound,
+                            method)

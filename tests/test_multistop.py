@@ -1,0 +1,125 @@
+"""Multi-stop routes: Held–Karp against every order, the heuristic against its bound, the route checked
+by an independent verifier, and ``plan --via`` as a user runs it."""
+
+import itertools
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from topotrack.errors import NoRouteError, UnknownNodeError
+from topotrack.maps import load_map
+from topotrack.planning.multistop import order_stops, plan_via, stop_costs
+from topotrack.planning.routes import plan_route
+
+EXE = Path(sys.executable).parent / "topotrack"
+
+
+def _best_by_enumeration(c: np.ndarray) -> float:
+    n = c.shape[0] - 2
+    return min(sum(c[a, b] for a, b in itertools.pairwise([0, *p, n + 1]))
+               for p in itertools.permutations(range(1, n + 1)))
+
+
+def _cost(c: np.ndarray, order) -> float:
+    return float(sum(c[a, b] for a, b in itertools.pairwise([0, *order, c.shape[0] - 1])))
+
+
+matrices = st.integers(0, 7).flatmap(lambda n: st.lists(
+    st.floats(0.0, 100.0, allow_nan=False), min_size=(n + 2) ** 2, max_size=(n + 2) ** 2).map(
+    lambda v: np.array(v).reshape(n + 2, n + 2)))
+
+
+@settings(max_examples=150, deadline=None)
+@given(c=matrices)
+def test_held_karp_finds_the_best_order_of_all(c):
+    order, cost, bound, method = order_stops(c)
+    assert method == "held-karp" and sorted(order) == list(range(1, c.shape[0] - 1))
+    assert cost == pytest.approx(_cost(c, order), abs=1e-9) and bound == cost
+    assert cost == pytest.approx(_best_by_enumeration(c), abs=1e-9)
+
+
+@settings(max_examples=80, deadline=None)
+@given(c=matrices)
+def test_the_heuristic_order_is_a_permutation_and_its_bound_holds(c):
+    order, cost, bound, method = order_stops(c, exact_stops=0)
+    assert method == ("heuristic" if c.shape[0] > 2 else "held-karp")
+    assert sorted(order) == list(range(1, c.shape[0] - 1))
+    best = _best_by_enumeration(c)
+    assert bound <= best + 1e-9 and cost >= best - 1e-9 and cost == pytest.approx(_cost(c, order), abs=1e-9)
+
+
+def test_the_heuristic_is_near_the_optimum_on_random_instances():
+    rng = np.random.default_rng(1)
+    gaps = []
+    for _ in range(20):
+        pts = rng.uniform(0, 10, (12, 2))
+        c = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)) * rng.uniform(1.0, 1.3, (12, 12))
+        gaps.append(order_stops(c, exact_stops=0)[1] / order_stops(c)[1] - 1)
+    assert max(gaps) < 0.05 and np.median(gaps) < 0.01, gaps
+
+
+def test_keep_order_keeps_the_order_given():
+    c = np.array([[0, 9, 1, 9], [9, 0, 1, 1], [9, 1, 0, 9], [9, 9, 9, 0]], dtype=float)
+    assert order_stops(c, keep_order=True) == ([1, 2], 19.0, 19.0, "given")
+    assert order_stops(c)[:2] == ([2, 1], 3.0)
+
+
+def _verify(m, route, start, goal, via_order):
+    """An independent check of a route: it starts and ends where asked, each edge joins the nodes before
+    and after it in its direction of travel, the via nodes come in the order reported, and its cost is
+    the sum of the edges' directed weights."""
+    edges = {e.id: e for e in m.edges}
+    assert route.nodes[0] == start and route.nodes[-1] == goal and len(route.edges) == len(route.nodes) - 1
+    total = 0.0
+    for a, b, e in zip(route.nodes, route.nodes[1:], route.edges):
+        edge = edges[e.id]
+        assert (edge.end, edge.start) == (a, b) if e.reversed else (edge.start, edge.end) == (a, b)
+        total += edge.backward_weight if e.reversed else edge.forward_weight
+    assert total == pytest.approx(route.cost, rel=1e-12)
+    it = iter(route.nodes)
+    assert all(v in it for v in via_order)  # a subsequence, in order
+
+
+@pytest.mark.parametrize("name,start,goal,via", [("factory", "B", "K", ["G", "D", "A", "L"]),
+                                                 ("office", "A", "A", ["M'", "B"]),
+                                                 ("piping", "L", "C", ["Q", "H"])])
+def test_routes_through_the_via_nodes_are_the_least_cost_ones(name, start, goal, via):
+    m = load_map(name)
+    route, order = plan_via(m, start, goal, via)
+    assert sorted(order.via) == sorted(via) and order.optimal
+    _verify(m, route, start, goal, order.via)
+    # no order of the stops joined by their least-cost legs costs less
+    stops = [start, *via, goal]
+    c = stop_costs(m, stops)
+    assert route.cost == pytest.approx(_best_by_enumeration(c), rel=1e-12)
+    assert route.cost >= plan_route(m, start, goal).cost - 1e-9
+
+
+def test_stops_that_cannot_be_joined_or_do_not_exist_are_named():
+    m = load_map("factory")
+    with pytest.raises(UnknownNodeError, match="ZZ"):
+        plan_via(m, "B", "K", ["G", "ZZ"])
+    with pytest.raises(NoRouteError):
+        plan_via(m, "B", "K", ["G"], blocked=["T9", "T10"])
+
+
+def test_plan_via_on_the_command_line():
+    p = subprocess.run([str(EXE), "plan", "factory", "B", "K", "--via", "G,D", "--json"], capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    assert d["via_order"] == ["D", "G"] and d["optimal"] is True and d["nodes"][0] == "B" and d["nodes"][-1] == "K"
+    assert math.isclose(d["cost"], d["lower_bound"])
+    p = subprocess.run([str(EXE), "plan", "factory", "B", "K", "--via", "G,D", "--keep-order", "--json"],
+                       capture_output=True, text=True, timeout=120)
+    assert json.loads(p.stdout)["via_order"] == ["G", "D"]
+    p = subprocess.run([str(EXE), "plan", "factory", "B", "K", "--via", "G,NOPE"], capture_output=True, text=True,
+                       timeout=120)
+    assert p.returncode != 0 and "NOPE" in p.stderr and "Traceback" not in p.stderr
