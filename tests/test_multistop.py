@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from topotrack.errors import NoRouteError, UnknownNodeError
 from topotrack.maps import load_map
-from topotrack.planning.multistop import order_stops, plan_via, stop_costs
+from topotrack.planning.multistop import order_stops, plan_jobs, plan_via, stop_costs
 from topotrack.planning.routes import plan_route
 
 EXE = Path(sys.executable).parent / "topotrack"
@@ -123,3 +123,46 @@ def test_plan_via_on_the_command_line():
     p = subprocess.run([str(EXE), "plan", "factory", "B", "K", "--via", "G,NOPE"], capture_output=True, text=True,
                        timeout=120)
     assert p.returncode != 0 and "NOPE" in p.stderr and "Traceback" not in p.stderr
+
+
+def _jobs_by_enumeration(c: np.ndarray, n_jobs: int) -> float:
+    best = math.inf
+    for p in itertools.permutations(range(1, 2 * n_jobs + 1)):
+        pos = {k: i for i, k in enumerate(p)}
+        if all(pos[2 * j + 1] < pos[2 * j + 2] for j in range(n_jobs)):
+            best = min(best, _cost(c, p))
+    return best
+
+
+@settings(max_examples=60, deadline=None)
+@given(n_jobs=st.integers(0, 3), seed=st.integers(0, 10**6))
+def test_jobs_are_ordered_best_with_every_drop_after_its_pickup(n_jobs, seed):
+    c = np.random.default_rng(seed).uniform(0.0, 10.0, (2 * n_jobs + 2, 2 * n_jobs + 2))
+    before = [[] if k % 2 == 0 else [k] for k in range(2 * n_jobs)]
+    for exact in (True, False):
+        order, cost, bound, _ = order_stops(c, before=before, exact_stops=12 if exact else 0)
+        pos = {k: i for i, k in enumerate(order)}
+        assert sorted(order) == list(range(1, 2 * n_jobs + 1))
+        assert all(pos[2 * j + 1] < pos[2 * j + 2] for j in range(n_jobs))
+        best = _jobs_by_enumeration(c, n_jobs)
+        assert cost == pytest.approx(best, abs=1e-9) if exact else cost >= best - 1e-9
+        assert bound <= best + 1e-9
+
+
+def test_plan_jobs_picks_up_before_it_drops_and_is_verified():
+    m = load_map("factory")
+    jobs = [("G", "D"), ("L", "A"), ("E", "I")]
+    route, plan = plan_jobs(m, "B", jobs, goal="B")
+    assert plan.optimal and plan.method == "held-karp"
+    for j, (pickup, drop) in enumerate(jobs):
+        kinds = [(node, kind) for node, kind, job in plan.stops if job == j]
+        assert kinds == [(pickup, "pickup"), (drop, "drop")]
+    _verify(m, route, "B", "B", [node for node, _, _ in plan.stops])
+    # the cost is that of the best feasible order of the stops joined by their least-cost legs
+    stops = ["B", *[n for job in jobs for n in job], "B"]
+    assert route.cost == pytest.approx(_jobs_by_enumeration(stop_costs(m, stops), len(jobs)), rel=1e-12)
+    # with no goal the route ends at the last drop
+    route, plan = plan_jobs(m, "B", jobs)
+    assert route.nodes[-1] == plan.stops[-1][0] and plan.stops[-1][1] == "drop"
+    with pytest.raises(ValueError, match="pair"):
+        plan_jobs(m, "B", [("G", "D", "E")])

@@ -1,4 +1,5 @@
-"""Multi-stop routes: the least-cost route from a start through every via node to a goal.
+"""Multi-stop routes: the least-cost route from a start through every via node to a goal, and the
+cheapest order of one robot's pickup-and-delivery jobs.
 
 The thesis' Dijkstra "finds the best path only for a single goal" (ch. 5). Here the stops are
 joined by their least-cost routes (one Dijkstra tree per stop over the map's directed weights),
@@ -6,6 +7,8 @@ and the order of the via nodes is chosen to make the sum least: exactly, by Held
 programming over the subsets of stops visited (``EXACT_STOPS`` via nodes or fewer), or, above
 that, by a nearest-neighbour order improved by moving single stops and reversing stretches (2-opt)
 until nothing improves, with the assignment relaxation of the problem as a proved lower bound.
+Jobs (a pickup node, then its drop node) are ordered the same way with each drop kept after its
+pickup (:func:`plan_jobs`; exact up to ``EXACT_STOPS`` / 2 jobs).
 
 >>> from topotrack.maps import load_map
 >>> route, order = plan_via(load_map("factory"), "B", "K", ["G", "D"])
@@ -30,7 +33,7 @@ from .routes import Route, plan_route, shortest_costs
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
 
-__all__ = ["StopOrder", "EXACT_STOPS", "stop_costs", "order_stops", "plan_via"]
+__all__ = ["StopOrder", "JobPlan", "EXACT_STOPS", "stop_costs", "order_stops", "plan_via", "plan_jobs"]
 
 #: via nodes up to which the order is proved optimal by Held–Karp (2^n · n² work: 0.1 s at 12)
 EXACT_STOPS = 12
@@ -58,8 +61,9 @@ def stop_costs(m: TopoMap, stops: Sequence[str], *, blocked: Iterable[str] = ())
     return c
 
 
-def _held_karp(c: np.ndarray) -> tuple[list[int], float]:
-    """The exact order of stops 1 … n for the open path 0 → (1 … n in some order) → n + 1 on costs ``c``."""
+def _held_karp(c: np.ndarray, before: np.ndarray) -> tuple[list[int], float]:
+    """The exact order of stops 1 … n for the open path 0 → (1 … n in some order) → n + 1 on costs ``c``;
+    ``before[k]``: the bit mask of stops (bit j: stop j + 1) that must come before stop k + 1."""
     n = c.shape[0] - 2
     if n == 0:
         return [], float(c[0, 1])
@@ -68,7 +72,8 @@ def _held_karp(c: np.ndarray) -> tuple[list[int], float]:
     parent = np.full((1 << n, n), -1, dtype=np.int64)
     ar = np.arange(n)
     bits = 1 << ar
-    dp[bits, ar] = c[0, 1:-1]
+    first = before == 0
+    dp[bits[first], ar[first]] = c[0, 1:-1][first]
     for mask in range(1, 1 << n):
         row = dp[mask]
         if not np.isfinite(row).any():
@@ -77,7 +82,7 @@ def _held_karp(c: np.ndarray) -> tuple[list[int], float]:
         best_j = np.argmin(cand, axis=0)
         best = cand[best_j, ar]
         nm = mask | bits
-        better = ((mask & bits) == 0) & (best < dp[nm, ar])
+        better = ((mask & bits) == 0) & ((mask & before) == before) & (best < dp[nm, ar])
         dp[nm[better], ar[better]] = best[better]
         parent[nm[better], ar[better]] = best_j[better]
     full = (1 << n) - 1
@@ -95,8 +100,18 @@ def _path_cost(c: np.ndarray, order: Sequence[int]) -> float:
     return float(sum(c[a, b] for a, b in itertools.pairwise(seq)))
 
 
-def _improved(c: np.ndarray, order: list[int]) -> list[int]:
-    """``order`` improved until no single stop moved elsewhere and no stretch reversed lowers the cost."""
+def _feasible(order: Sequence[int], before: np.ndarray) -> bool:
+    seen = 0
+    for k in order:
+        if seen & before[k - 1] != before[k - 1]:
+            return False
+        seen |= 1 << (k - 1)
+    return True
+
+
+def _improved(c: np.ndarray, order: list[int], before: np.ndarray) -> list[int]:
+    """``order`` improved until no single stop moved elsewhere and no stretch reversed lowers the cost
+    (each trial kept only if it keeps every stop after those that must come ``before`` it)."""
     best = _path_cost(c, order)
     improved = True
     while improved:
@@ -105,7 +120,7 @@ def _improved(c: np.ndarray, order: list[int]) -> list[int]:
             trial = order[:i] + order[i + 1:]
             trial.insert(j, order[i])
             cost = _path_cost(c, trial)
-            if cost < best - 1e-12 * max(1.0, best):
+            if cost < best - 1e-12 * max(1.0, best) and _feasible(trial, before):
                 order, best, improved = trial, cost, True
                 break
         if improved:
@@ -113,18 +128,20 @@ def _improved(c: np.ndarray, order: list[int]) -> list[int]:
         for i, j in itertools.combinations(range(len(order)), 2):  # reverse order[i … j]
             trial = order[:i] + order[i:j + 1][::-1] + order[j + 1:]
             cost = _path_cost(c, trial)
-            if cost < best - 1e-12 * max(1.0, best):
+            if cost < best - 1e-12 * max(1.0, best) and _feasible(trial, before):
                 order, best, improved = trial, cost, True
                 break
     return order
 
 
-def _nearest_first(c: np.ndarray) -> list[int]:
-    n, left, at, order = c.shape[0] - 2, set(range(1, c.shape[0] - 1)), 0, []
+def _nearest_first(c: np.ndarray, before: np.ndarray) -> list[int]:
+    """The nearest stop next, among those whose predecessors (``before``) have been visited."""
+    n, left, at, order, seen = c.shape[0] - 2, set(range(1, c.shape[0] - 1)), 0, [], 0
     for _ in range(n):
-        at = min(left, key=lambda k: (c[at, k], k))
+        at = min((k for k in left if seen & before[k - 1] == before[k - 1]), key=lambda k: (c[at, k], k))
         order.append(at)
         left.discard(at)
+        seen |= 1 << (at - 1)
     return order
 
 
@@ -144,20 +161,25 @@ def _assignment_bound(c: np.ndarray) -> float:
     return float(total) if np.isfinite(total) else math.inf
 
 
-def order_stops(c: np.ndarray, *, keep_order: bool = False, exact_stops: int = EXACT_STOPS
-                ) -> tuple[list[int], float, float, str]:
+def order_stops(c: np.ndarray, *, keep_order: bool = False, exact_stops: int = EXACT_STOPS,
+                before: Sequence[Sequence[int]] | None = None) -> tuple[list[int], float, float, str]:
     """The order of stops 1 … n (rows of ``c`` between the start, row 0, and the goal, the last row):
-    (order, its cost, a lower bound on any order's cost, method). With ``keep_order`` the order is
-    1 … n as given (its cost is then its own bound)."""
+    (order, its cost, a lower bound on any order's cost, method). ``before[k - 1]``: the stops that
+    must come before stop k (default none). With ``keep_order`` the order is 1 … n as given (its
+    cost is then its own bound)."""
     n = c.shape[0] - 2
+    req = np.zeros(n, dtype=np.int64)
+    for k, earlier in enumerate(before or [()] * n):
+        for j in earlier:
+            req[k] |= 1 << (j - 1)
     if keep_order:
         order = list(range(1, n + 1))
         cost = _path_cost(c, order)
         return order, cost, cost, "given"
     if n <= exact_stops:
-        order, cost = _held_karp(c)
+        order, cost = _held_karp(c, req)
         return order, cost, cost, "held-karp"
-    order = _improved(c, _nearest_first(c))
+    order = _improved(c, _nearest_first(c, req), req)
     return order, _path_cost(c, order), _assignment_bound(c), "heuristic"
 
 
@@ -183,3 +205,47 @@ def plan_via(m: TopoMap, start: str, goal: str, via: Sequence[str], *, keep_orde
     route = Route(m.name, tuple(nodes), edges, float(sum(leg.cost for leg in legs)), blocked=tuple(sorted(blocked)))
     return route, StopOrder(tuple(stops[k] for k in order), cost, bound, method != "heuristic" or cost <= bound,
                             method)
+
+
+@dataclass(frozen=True)
+class JobPlan:
+    """One robot's jobs in the order driven: ``stops`` = (node, ``"pickup"`` or ``"drop"``, job index)
+    after the start; its cost, a proved lower bound, and how it was found (as :class:`StopOrder`)."""
+
+    stops: tuple[tuple[str, str, int], ...]
+    cost: float
+    lower_bound: float
+    optimal: bool
+    method: str
+
+
+def plan_jobs(m: TopoMap, start: str, jobs: Sequence[tuple[str, str]], *, goal: str | None = None,
+              blocked: Iterable[str] = (), tie_break: str = "default") -> tuple[Route, JobPlan]:
+    """The cheapest route from ``start`` that does every job (pickup node, drop node) with each drop after
+    its pickup, ending at ``goal`` (default: at the last drop). Exact up to ``EXACT_STOPS`` / 2 jobs.
+    Raises ``UnknownNodeError`` for a node that is not on the map, ``NoRouteError`` naming two stops no
+    route joins."""
+    blocked = tuple(blocked)
+    points = [n for job in jobs for n in job]
+    if any(len(job) != 2 for job in jobs):
+        raise ValueError(f"a job is a (pickup, drop) pair of nodes [got {list(jobs)!r}]")
+    stops = [start, *points, goal if goal is not None else start]
+    for s in stops:
+        m.node(s)
+    blocked_set(m, blocked)
+    c = stop_costs(m, stops, blocked=blocked)
+    if goal is None:
+        c[:, -1] = 0.0  # the route ends wherever the last drop is: the way on to the goal is free
+        c[0, -1] = 0.0 if not jobs else math.inf
+    before = [[] if k % 2 == 0 else [k] for k in range(len(points))]  # a drop (odd) after its pickup
+    order, cost, bound, method = order_stops(c, exact_stops=EXACT_STOPS, before=before)
+    seq = [0, *order] + ([len(stops) - 1] if goal is not None else [])
+    for a, b in itertools.pairwise(seq):
+        if math.isinf(c[a, b]):
+            raise NoRouteError(m.name, stops[a], stops[b], blocked)
+    legs = [plan_route(m, stops[a], stops[b], blocked=blocked, tie_break=tie_break) for a, b in itertools.pairwise(seq)]
+    nodes = [start] + [n for leg in legs for n in leg.nodes[1:]]
+    route = Route(m.name, tuple(nodes), tuple(e for leg in legs for e in leg.edges),
+                  float(sum(leg.cost for leg in legs)), blocked=tuple(sorted(blocked)))
+    done = tuple((stops[k], "pickup" if (k - 1) % 2 == 0 else "drop", (k - 1) // 2) for k in order)
+    return route, JobPlan(done, cost, bound, method != "heuristic" or cost <= bound, method)
