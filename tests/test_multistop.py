@@ -166,3 +166,13 @@ def test_plan_jobs_picks_up_before_it_drops_and_is_verified():
     assert route.nodes[-1] == plan.stops[-1][0] and plan.stops[-1][1] == "drop"
     with pytest.raises(ValueError, match="pair"):
         plan_jobs(m, "B", [("G", "D", "E")])
+
+
+def test_run_via_drives_through_the_via_nodes():
+    p = subprocess.run([str(EXE), "run", "factory", "B", "K", "--via", "G,D", "--no-memory", "--json"],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    assert d["reached"] and d["via_order"] == ["D", "G"]
+    it = iter(d["route"])
+    assert d["route"][0] == "B" and d["route"][-1] == "K" and all(v in it for v in d["via_order"])

@@ -125,7 +125,7 @@ def _meta(opts: MissionOptions, obstacle: list[str] | None) -> dict:
             "record_every_s": sim.record_every_s}
 
 
-def _report(m, result, obstacles, png, gif, json_out) -> None:
+def _report(m, result, obstacles, png, gif, json_out, extra: dict | None = None) -> None:
     if png is not None:
         from ..plotting.maps import save_map_png
         from ..plotting.missions import draw_mission
@@ -138,7 +138,7 @@ def _report(m, result, obstacles, png, gif, json_out) -> None:
         with err_console.status("rendering the animation …"):
             animate_mission(m, result, gif, obstacles=obstacles)
         err_console.print(f"animation -> {gif}")
-    d = result.to_dict()
+    d = result.to_dict() | (extra or {})
     if json_out:
         print_json(d)
         return
@@ -171,6 +171,10 @@ def run_command(
     no_recovery: NoRecovery = False, open_rotations: OpenRotations = False, line_law: LineLaw = _D.sim.line_law,
     back_off: BackOff = _D.back_off, png: Png = None, gif: Gif = None, json_out: Json = False, mcap: Mcap = None,
     rosbag: Rosbag = None, foxglove_layout: Layout = None,
+    via: Annotated[str | None, typer.Option(
+        "--via", help="Nodes to pass on the way, comma separated, in the order of least total cost (plan --via); "
+        "the route is driven as a tour: an obstructed stretch is detoured to its next node.")] = None,
+    keep_order: Annotated[bool, typer.Option("--keep-order", help="Pass the --via nodes in the order given.")] = False,
 ) -> None:
     """Transport: plan START→GOAL, drive it with the schema controller, re-plan around obstacles."""
     _check_exports(png, gif, mcap, rosbag, foxglove_layout)
@@ -185,6 +189,10 @@ def run_command(
     opts = _options(faults, mode, kr, weights, precision, corners, offset, record, not no_recovery, not open_rotations,
                     line_law, back_off)
     obstacles = parse_obstacles(m, obstacle or [])
+    if via is not None or keep_order:
+        _run_via(m, (start, goal, split_list(via), keep_order), (seed, obstacles, opts, profile),
+                 (png, gif, json_out, mcap, rosbag, foxglove_layout, obstacle))
+        return
     with leg_progress(f"simulating {printable(m.name)}") as progress:
         if no_memory:
             (result,) = run_transport(m, start, goal, seeds=[seed], obstacles=obstacles, options=opts, profile=profile,
@@ -196,6 +204,28 @@ def run_command(
     _export(m, result, profile, mcap, rosbag, foxglove_layout,
             {"mission": "transport", "start": start, "goal": goal, "options": _meta(opts, obstacle)})
     _report(m, result, obstacles, png, gif, json_out)
+
+
+def _run_via(m, trip: tuple, run: tuple, out: tuple) -> None:
+    """``run --via``: the route through the via nodes (``plan_via``) driven as a tour. ``trip`` = (start,
+    goal, via nodes, keep their order), ``run`` = (seed, obstacles, options, profile), ``out`` = the
+    outputs asked for (png, gif, json, mcap, rosbag, layout, the --obstacle texts)."""
+    from ..missions import run_inspection
+    from ..planning.multistop import plan_via
+
+    start, goal, via, keep_order = trip
+    seed, obstacles, opts, profile = run
+    png, gif, json_out, mcap, rosbag, foxglove_layout, obstacle = out
+    if not via:
+        raise typer.BadParameter("give at least one node with --via", param_hint="--via")
+    route, order = plan_via(m, start, goal, via, keep_order=keep_order, tie_break=opts.tie_break)
+    with leg_progress(f"simulating {printable(m.name)} via {', '.join(map(printable, order.via))}") as progress:
+        (result,) = run_inspection(m, route, seeds=[seed], obstacles=obstacles, options=opts,
+                                   profile=profile, progress=progress)
+    _export(m, result, profile, mcap, rosbag, foxglove_layout,
+            {"mission": "transport", "start": start, "goal": goal, "via": list(order.via),
+             "options": _meta(opts, obstacle)})
+    _report(m, result, obstacles, png, gif, json_out, {"via_order": list(order.via)})
 
 
 @reports_errors

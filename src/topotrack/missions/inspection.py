@@ -39,7 +39,7 @@ def tour_route(m: TopoMap, nodes: Sequence[str]) -> Route:
 
 def run_inspection(
     m: TopoMap,
-    tour: Sequence[str],
+    tour: Sequence[str] | Route,
     *,
     seeds: Sequence[int] = (0,),
     obstacles: dict[str, list[float]] | None = None,
@@ -47,11 +47,13 @@ def run_inspection(
     profile: RobotProfile | None = None,
     progress: Progress | None = None,
 ) -> list[MissionResult]:
-    """Drive the tour (node list) on dense points; an obstructed edge is detoured to the tour's next node.
+    """Drive the tour (node list, each pair joined by an edge, or a planned :class:`Route`, e.g. through
+    via nodes) on dense points; an obstructed edge is detoured to the tour's next node.
 
     ``progress(leg, fraction)`` is called while each leg is simulated."""
     options = options or MissionOptions()
-    route = tour_route(m, tour)
+    route = tour if isinstance(tour, Route) else tour_route(m, tour)
+    tour = route.nodes
     results = [MissionResult(seed=s) for s in seeds]
     n0 = m.node(tour[0])
 
