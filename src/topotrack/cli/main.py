@@ -12,6 +12,7 @@ import typer
 from .common import show_map_warnings
 from .maps import map_app, maps_command
 from .plan import memory_app, plan_command
+from .tour import tour_command
 from .trajectory import trajectory_command
 from .missions import inspect_command, run_command
 from .calibrate import calibrate_command
@@ -52,6 +53,7 @@ app.command("maps")(maps_command)
 app.add_typer(map_app, name="map")
 app.command("plan")(plan_command)
 app.add_typer(memory_app, name="memory")
+app.command("tour")(tour_command)
 app.command("trajectory")(trajectory_command)
 app.command("run")(run_command)
 app.command("inspect")(inspect_command)

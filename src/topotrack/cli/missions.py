@@ -206,6 +206,18 @@ def run_command(
     _report(m, result, obstacles, png, gif, json_out)
 
 
+def _auto_tour(m, cover: str, start: str | None):
+    """``inspect --tour auto``: the least-cost tour covering ``cover`` (``planning.tours``), as a Route."""
+    from ..planning.routes import Route
+    from ..planning.tours import cover_tour
+
+    wanted = None if cover.strip().lower() == "all" else split_list(cover)
+    t = cover_tour(m, start if start is not None else m.nodes[0].name, cover=wanted)
+    err_console.print(f"tour: {' '.join(map(printable, t.nodes))} (cost {t.cost:.6g}"
+                      f"{', optimal' if t.optimal else ''})")
+    return Route(m.name, t.nodes, t.edges, t.cost)
+
+
 def _run_via(m, trip: tuple, run: tuple, out: tuple) -> None:
     """``run --via``: the route through the via nodes (``plan_via``) driven as a tour. ``trip`` = (start,
     goal, via nodes, keep their order), ``run`` = (seed, obstacles, options, profile), ``out`` = the
@@ -231,15 +243,20 @@ def _run_via(m, trip: tuple, run: tuple, out: tuple) -> None:
 @reports_errors
 def inspect_command(
     map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
-    tour: Annotated[str, typer.Option("--tour", help="Nodes of the tour, comma separated (B,C,M,J,...).")],
+    tour: Annotated[str, typer.Option("--tour", help="Nodes of the tour, comma separated (B,C,M,J,...), or auto: "
+                                      "the least-cost tour covering the --cover edges (topotrack tour).")],
     faults: Faults = str(_D.faults), seed: Seed = 0, mode: Mode = _D.sim.mode, kr: Kr = _D.k_r,
     weights: Weights = _WEIGHTS, obstacle: Obstacle = None, precision: Precision = _D.precision,
     corners: Corners = _D.corners, offset: Offset = _D.sim.offset_source, robot: Robot = DEFAULT_PROFILE,
     no_recovery: NoRecovery = False, open_rotations: OpenRotations = False, line_law: LineLaw = _D.sim.line_law,
     back_off: BackOff = _D.back_off, png: Png = None, gif: Gif = None, json_out: Json = False, mcap: Mcap = None,
     rosbag: Rosbag = None, foxglove_layout: Layout = None,
+    cover: Annotated[str, typer.Option("--cover", help="With --tour auto: the edges to cover, all or ids comma "
+                                       "separated.")] = "all",
+    start: Annotated[str | None, typer.Option("--start", help="With --tour auto: the node the tour starts and "
+                                              "ends at (default: the map's first node).")] = None,
 ) -> None:
-    """Inspection: drive a given tour on dense control points (an obstructed edge is detoured)."""
+    """Inspection: drive a tour on dense control points (an obstructed edge is detoured)."""
     _check_exports(png, gif, mcap, rosbag, foxglove_layout)
     from ..maps import load_map
     from ..robot import load_profile
@@ -251,9 +268,10 @@ def inspect_command(
     opts = _options(faults, mode, kr, weights, precision, corners, offset, record, not no_recovery, not open_rotations,
                     line_law, back_off)
     obstacles = parse_obstacles(m, obstacle or [])
-    nodes = split_list(tour)
+    planned = _auto_tour(m, cover, start) if tour.strip().lower() == "auto" else split_list(tour)
+    nodes = list(planned.nodes) if not isinstance(planned, list) else planned
     with leg_progress(f"simulating the {printable(m.name)} tour") as progress:
-        (result,) = run_inspection(m, nodes, seeds=[seed], obstacles=obstacles, options=opts, profile=profile,
+        (result,) = run_inspection(m, planned, seeds=[seed], obstacles=obstacles, options=opts, profile=profile,
                                    progress=progress)
     _export(m, result, profile, mcap, rosbag, foxglove_layout,
             {"mission": "inspection", "tour": nodes, "start": nodes[0], "goal": nodes[-1],

@@ -182,6 +182,21 @@ def _multistop() -> dict[str, float]:
     return {"multistop_exact_12_s": best, "multistop_heuristic_vs_exact_12": order_stops(c, exact_stops=0)[1] / cost}
 
 
+def _tours() -> dict[str, float]:
+    """Coverage tours of every edge: the slowest of the three built-in maps and a random 11 × 11 grid of
+    220 edges with a random weight each way (the issue's "200 edges"), with the gap to the bound."""
+    from ..maps import load_map
+    from ..planning.tours import cover_tour
+    from .bench_maps import grid_map
+
+    tours = [cover_tour(m, m.nodes[0].name, time_limit_s=10.0) for m in map(load_map, ("factory", "office", "piping"))]
+    grid = grid_map(11)[0]
+    t = cover_tour(grid, grid.nodes[0].name, time_limit_s=60.0)
+    return {"tour_builtin_max_s": max(x.wall_s for x in tours),
+            "tour_builtin_optimal": float(all(x.optimal for x in tours)),
+            "tour_grid220_s": t.wall_s, "tour_grid220_gap": (t.cost - t.lower_bound) / t.cost}
+
+
 def _phases(quick: bool) -> dict[str, Any]:
     """ns per robot-step of the kernel's step and of each of its phases, one thread
     (``experiments.kernel_phases``)."""
@@ -241,7 +256,7 @@ def run_bench(quick: bool = False, progress=None) -> dict[str, Any]:
     out: dict[str, Any] = {"quick": quick, **_machine()}
     steps = [("compile", _compile_times), ("closed loop vs plain Python", lambda: _closed_loop(quick)),
              ("factory tour", _tour), ("batch sizes", lambda: _batch(quick)), ("kernel phases", lambda: _phases(quick)),
-             ("planner", lambda: planner(quick)), ("multi-stop routes", _multistop),
+             ("planner", lambda: planner(quick)), ("multi-stop routes", _multistop), ("coverage tours", _tours),
              ("map files", lambda: map_files(quick)), ("large map files", lambda: map_file_commands(quick)),
              ("MCAP and rosbag2 export", _export), ("sweep", lambda: _sweep(quick)),
              ("firmware in the loop", lambda: _firmware(quick))]
@@ -296,6 +311,10 @@ ROWS = [
     ("planner_large_first_query_s", "first query on it (builds the CSR) [s]", None),
     ("multistop_exact_12_s", "order of 12 via nodes proved optimal, Held–Karp [s]", "≤ 1"),
     ("multistop_heuristic_vs_exact_12", "the heuristic's cost ÷ that optimum [×]", None),
+    ("tour_builtin_max_s", "tour covering every edge, slowest built-in map [s]", "≤ 10"),
+    ("tour_builtin_optimal", "the three proved optimal (1 = yes)", "1"),
+    ("tour_grid220_s", "the same on a random 11 × 11 grid, 220 edges [s]", "≤ 60"),
+    ("tour_grid220_gap", "its gap to the proved bound", "≤ 0.01"),
     ("map_toml_load_s", "a 200 × 200 grid map file loaded: TOML [s]", None),
     ("map_yaml_load_s", "the same, YAML [s]", None),
     ("map_geojson_load_s", "the same, Nav2 GeoJSON [s]", None),

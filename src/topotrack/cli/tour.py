@@ -1,0 +1,50 @@
+"""``topotrack tour``: the least-cost closed walk that drives the edges asked for (the windy postman)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..errors import printable
+from .common import err_console, out_console, print_json, reports_errors, split_list
+
+
+@reports_errors
+def tour_command(
+    map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
+    cover: Annotated[str, typer.Option(
+        "--cover", help="The edges to drive at least once: all, or ids comma separated (T1,T5,...).")] = "all",
+    start: Annotated[str | None, typer.Option("--start", help="Node the walk starts and ends at (default: the "
+                                                              "map's first node).")] = None,
+    avoid: Annotated[str | None, typer.Option("--avoid", help="Blocked edges, comma separated.")] = None,
+    time_limit: Annotated[float, typer.Option("--time-limit", min=0.1, help="Seconds for the solver; past them "
+                                              "the best walk found and its bound.")] = 60.0,
+    png: Annotated[Path | None, typer.Option("--png", help="Draw the tour over the map into this PNG file.")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
+) -> None:
+    """A coverage tour: the least-cost closed walk from START that drives every edge asked for at least
+    once, each way at its own weight (one-way edges respected); proved optimal by integer programming."""
+    from ..maps import load_map
+    from ..planning.tours import cover_tour
+
+    m = load_map(map_)
+    wanted = None if cover.strip().lower() == "all" else split_list(cover)
+    t = cover_tour(m, start if start is not None else m.nodes[0].name, cover=wanted, blocked=split_list(avoid),
+                   time_limit_s=time_limit)
+    if png is not None:
+        from ..planning.routes import Route
+        from ..plotting.maps import draw_map, save_map_png
+
+        save_map_png(draw_map(m, route=Route(m.name, t.nodes, t.edges, t.cost),
+                              title=f"{m.name}: tour from {t.start}, cost {t.cost:.6g}"), png)
+        err_console.print(f"drawing -> {png}")
+    if json_out:
+        print_json(t.to_dict())
+        return
+    proof = "optimal" if t.optimal else f"best found, the optimum is ≥ {t.lower_bound:.6g}"
+    out_console.print(f"{printable(m.name)}: tour from {printable(t.start)} covering {len(t.covered)} edges  "
+                      f"cost {t.cost:.6g}  ({proof}; {t.solver}, {t.wall_s:.2f} s)")
+    out_console.print("nodes: " + " - ".join(map(printable, t.nodes)))
+    out_console.print("edges: " + " ".join(printable(str(e)) for e in t.edges) + ("" if t.edges else "(none)"))
