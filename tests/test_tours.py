@@ -127,3 +127,10 @@ def test_inspect_tour_auto_drives_the_computed_tour():
     d = json.loads(p.stdout)
     m = load_map("factory")
     assert d["reached"] and d["route"] == list(cover_tour(m, "B").nodes)
+
+
+def test_inspect_tour_auto_warns_where_the_tour_turns_back():
+    p = subprocess.run([str(EXE), "inspect", "piping", "--tour", "auto", "--json"], capture_output=True, text=True,
+                       timeout=600)
+    assert "turns back at" in p.stderr and "U-turn" in p.stderr
+    assert json.loads(p.stdout)["outcome"] in ("done", "lost")  # one JSON object either way

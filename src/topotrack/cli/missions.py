@@ -215,6 +215,10 @@ def _auto_tour(m, cover: str, start: str | None):
     t = cover_tour(m, start if start is not None else m.nodes[0].name, cover=wanted)
     err_console.print(f"tour: {' '.join(map(printable, t.nodes))} (cost {t.cost:.6g}"
                       f"{', optimal' if t.optimal else ''})")
+    back = sorted({t.nodes[k + 1] for k, (a, b) in enumerate(zip(t.edges, t.edges[1:])) if a.id == b.id})
+    if back:
+        err_console.print(f"warning: the tour turns back at {', '.join(map(printable, back))} (dead ends): "
+                          "missions do not drive a U-turn on the line yet, and the robot is likely to lose it there")
     return Route(m.name, t.nodes, t.edges, t.cost)
 
 
