@@ -81,6 +81,7 @@ class World:
         self._hists = np.zeros((p.n, 2, int(p.sp["control_window_periods"][0]) + 1), dtype=np.int64)
         self._turns = np.full((p.n, p.n_rotations), np.nan)
         self._duration_s = max(plan.duration_s, p.dt_s)
+        self._parts = variant(p.sp)  # what of the kernel the run compiles and uses
         self._step = 0
         self._wall_s = 0.0
 
@@ -112,7 +113,7 @@ class World:
                                   f"[got {t_s!r}]")
         until = self._p.n_steps if t >= self.end_s else max(self._step, int(math.floor(t / self._p.dt_s + 1e-9)))
         p = self._p
-        args = (p.sp, p.rp, p.path, p.plan, (self._obstacles, p.ds_table, p.cov_table, variant(p.sp)), self._st,
+        args = (p.sp, p.rp, p.path, p.plan, (self._obstacles, p.ds_table, p.cov_table, self._parts), self._st,
                 (self._hists, self._out, self._rec, self._turns))
         t0 = time.perf_counter()
         if progress is None:

@@ -20,7 +20,7 @@ from .motion import arc_pose
 from .odometry import count_ticks, wheels_still
 from .state import Control, Drive, Pose, Robot, Senses, Wheels
 
-__all__ = ["act", "roll", "motors", "commanded", "rolled"]
+__all__ = ["act", "roll", "motors", "motor_wheels", "faulted", "encoders", "commanded", "rolled"]
 
 
 @njit(cache=True, forceinline=True, _nrt=False)
@@ -128,9 +128,7 @@ def _wheels(mp, timed, pr, sc, hist, parts, stuck, law):
     pose, w, drive, seg, t = parts
     if mp is not None:
         drive = motors(pr, _speed_loops(pr, hist, w, drive), stuck)
-        k = mp.wheel_per_motor_m_per_rad
-        pose, w = roll(pr, pose, w, (drive.motor_left[1] * k + w.noise_left_m_s,
-                                     drive.motor_right[1] * k + w.noise_right_m_s), stuck)
+        pose, w = roll(pr, pose, w, motor_wheels(mp, drive, w), stuck)
         return pose, w, drive, seg
     if timed is None:
         pose, w = roll(pr, pose, w, (w.cmd_left_m_s + w.noise_left_m_s, w.cmd_right_m_s + w.noise_right_m_s), stuck)
@@ -140,26 +138,48 @@ def _wheels(mp, timed, pr, sc, hist, parts, stuck, law):
 
 
 @njit(cache=True, forceinline=True, _nrt=False)
-def act(pr, sc, lg, rb, law):
-    """Actuation: the faults' wheel noise and stuck wheels, then the wheels (kinematic: as commanded;
-    dynamic: the speed loops and the motors), the arc, the encoders and the dead reckoning.
-    ``law`` = (u [m], (P_goal, P_line)) for a kinematic step that crosses into the next segment."""
-    pose, est, place, senses, w, drive, ctl, run = rb
-    rn, fp = pr.run, pr.faults
-    rs, hold, noise_l, noise_r = faults.wheel_noise(fp, senses.stream, w.noise_hold, w.noise_left_m_s,
+def motor_wheels(mp, drive, w):
+    """The wheels' rim speeds (left, right) [m/s] the motors turn them at, with the faults' noise."""
+    k = mp.wheel_per_motor_m_per_rad
+    return drive.motor_left[1] * k + w.noise_left_m_s, drive.motor_right[1] * k + w.noise_right_m_s
+
+
+@njit(cache=True, forceinline=True, _nrt=False)
+def faulted(pr, senses, w, step):
+    """The faults at time step ``step``: the wheel noise, drawn anew from the robot's stream when its hold
+    is over, and the stuck wheels. Returns (senses with the stream moved on, wheels, stuck (left, right))."""
+    rs, hold, noise_l, noise_r = faults.wheel_noise(pr.faults, senses.stream, w.noise_hold, w.noise_left_m_s,
                                                     w.noise_right_m_s)
-    stuck = faults.stuck_wheels(fp, run.step)
     w = Wheels(w.enc_left_m, w.enc_right_m, w.tick_left, w.tick_right, w.still_left, w.still_right, hold, noise_l,
                noise_r, w.cmd_left_m_s, w.cmd_right_m_s, w.ground_left_m_s, w.ground_right_m_s, w.distance_m)
-    pose, w, drive, seg = _wheels(pr.motor, pr.timed, pr, sc, lg.hist, (pose, w, drive, ctl.segment, run.t_s),
-                                  stuck, law)
+    senses = Senses(rs, senses.read_left, senses.read_right, senses.floor, senses.off_line_steps, senses.on_mark,
+                    senses.was_mark, senses.switches, senses.state)
+    return senses, w, faults.stuck_wheels(pr.faults, step)
+
+
+@njit(cache=True, forceinline=True, _nrt=False)
+def encoders(pr, w, est):
+    """The encoders' whole ticks of the wheel travels, the dead reckoning they move, and the steps each
+    commanded wheel has gone without a tick. Returns (wheels, est)."""
+    rn = pr.run
     tick_l, tick_r, est = count_ticks(w, est, rn.tick_m, rn.l)
     still_l, still_r = wheels_still((w.still_left, w.still_right), w.cmd_left_m_s, w.cmd_right_m_s,
                                     tick_l == w.tick_left, tick_r == w.tick_right)
     w = Wheels(w.enc_left_m, w.enc_right_m, tick_l, tick_r, still_l, still_r, w.noise_hold, w.noise_left_m_s,
                w.noise_right_m_s, w.cmd_left_m_s, w.cmd_right_m_s, w.ground_left_m_s, w.ground_right_m_s,
                w.distance_m)
-    senses = Senses(rs, senses.read_left, senses.read_right, senses.floor, senses.off_line_steps, senses.on_mark,
-                    senses.was_mark, senses.switches, senses.state)
+    return w, est
+
+
+@njit(cache=True, forceinline=True, _nrt=False)
+def act(pr, sc, lg, rb, law):
+    """Actuation: the faults' wheel noise and stuck wheels, then the wheels (kinematic: as commanded;
+    dynamic: the speed loops and the motors), the arc, the encoders and the dead reckoning.
+    ``law`` = (u [m], (P_goal, P_line)) for a kinematic step that crosses into the next segment."""
+    pose, est, place, senses, w, drive, ctl, run = rb
+    senses, w, stuck = faulted(pr, senses, w, run.step)
+    pose, w, drive, seg = _wheels(pr.motor, pr.timed, pr, sc, lg.hist, (pose, w, drive, ctl.segment, run.t_s),
+                                  stuck, law)
+    w, est = encoders(pr, w, est)
     ctl = Control(seg, ctl.delta_s_m, ctl.rotation, ctl.search, ctl.law)
     return Robot(pose, est, place, senses, w, drive, ctl, run)

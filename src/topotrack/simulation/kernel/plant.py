@@ -5,8 +5,8 @@ firmware and this plant in turn, every millisecond: :func:`sense` gives what the
 read at the robot's pose (the two line readings, the bump switches, the encoder counts), the
 chip answers with two PWM duties, and :func:`move` drives the motors with them (faults, PMDC
 motors, the exact arc, encoders, the lateral error). Both call the time loop's own phases
-(``step.perceive``, ``actuation.motors``, ``actuation.roll``, ``step.score``), so the plant is the
-simulator's robot.
+(``step.perceive``, ``actuation.faulted``, ``motors``, ``roll``, ``encoders``, ``step.score``), so the
+plant is the simulator's robot.
 
 The plant's state is the simulator's: one ``state.STATE`` record (:func:`new_state`), which a
 caller keeps between calls and reads by field name (``reading_left``, ``tick_right``, ``x_m`` …).
@@ -21,9 +21,8 @@ import math
 import numpy as np
 from numba import njit
 
-from . import faults, state
-from .actuation import motors, roll
-from .odometry import count_ticks
+from . import state
+from .actuation import encoders, faulted, motor_wheels, motors, roll
 from .recording import record
 from .state import Control, Drive, Estimate, Pose, Robot, Run, Senses, Wheels
 from .step import at_rest, finish, params, perceive, scene, score
@@ -65,21 +64,11 @@ def move(sp, rp, path, plan, tables, st, duty_l, duty_r):
     pr = params(sp[0], rp[0], _PLANT)
     sc = scene(path, plan, tables[0][0], tables[1], tables[2])
     pose, est, place, senses, w, drive, ctl, run = state.load(st[0])
-    rs, hold, noise_l, noise_r = faults.wheel_noise(pr.faults, senses.stream, w.noise_hold, w.noise_left_m_s,
-                                                    w.noise_right_m_s)
-    stuck = faults.stuck_wheels(pr.faults, run.step)
-    w = Wheels(w.enc_left_m, w.enc_right_m, w.tick_left, w.tick_right, w.still_left, w.still_right, hold, noise_l,
-               noise_r, w.cmd_left_m_s, w.cmd_right_m_s, w.ground_left_m_s, w.ground_right_m_s, w.distance_m)
+    senses, w, stuck = faulted(pr, senses, w, run.step)
     drive = motors(pr, Drive(drive.period_left, drive.window_pos, (duty_l, 0.0, 0.0), (duty_r, 0.0, 0.0),
                              drive.motor_left, drive.motor_right), stuck)
-    k = pr.motor.wheel_per_motor_m_per_rad
-    pose, w = roll(pr, pose, w, (drive.motor_left[1] * k + noise_l, drive.motor_right[1] * k + noise_r), stuck)
-    tick_l, tick_r, est = count_ticks(w, est, pr.run.tick_m, pr.run.l)
-    w = Wheels(w.enc_left_m, w.enc_right_m, tick_l, tick_r, w.still_left, w.still_right, w.noise_hold,
-               w.noise_left_m_s, w.noise_right_m_s, w.cmd_left_m_s, w.cmd_right_m_s, w.ground_left_m_s,
-               w.ground_right_m_s, w.distance_m)
-    senses = Senses(rs, senses.read_left, senses.read_right, senses.floor, senses.off_line_steps, senses.on_mark,
-                    senses.was_mark, senses.switches, senses.state)
+    pose, w = roll(pr, pose, w, motor_wheels(pr.motor, drive, w), stuck)
+    w, est = encoders(pr, w, est)
     place, run = score(pr, sc, pose, place, run)
     state.store(st[0], Robot(pose, est, place, senses, w, drive, ctl, run))
 

@@ -35,7 +35,7 @@ from .actuation import act, commanded
 from .geometry import G_S, G_UX, G_UY, G_X, G_Y, LOCATE_WINDOW, locate
 from .layout import MODES, OUTCOMES, SCHEDULES
 from .recording import record
-from .state import Control, Drive, Estimate, Place, Pose, Robot, Run, Senses, Wheels
+from .state import Control, Estimate, Place, Pose, Robot, Run, Senses
 
 __all__ = ["run_batch", "at_rest", "variant", "params", "scene", "perceive", "control", "act", "score", "finish",
            "RunParams", "Params", "Scene"]
@@ -50,7 +50,7 @@ _REFRESH_MASK = 1023
 RunParams = namedtuple("RunParams", [
     "dt", "l", "vmax", "dead_band", "mode", "by_odometry", "source", "n_steps", "rec_every", "line_half_width",
     "tick_m", "stall_steps", "reanchor", "gain", "kr", "lost_steps", "stop_on_alert", "close_rotations",
-    "rotation_window", "recovery", "approach"])
+    "rotation_window", "approach"])
 #: every parameter a robot's run reads, read once per call into named tuples (the loop's stores to
 #: the state and the records could alias the parameter records; tuples they cannot)
 Params = namedtuple("Params", ["run", "sensors", "marks", "bumpers", "motor", "speed", "faults", "weights", "search",
@@ -75,7 +75,7 @@ def _run_params(p, r):
         rec_every=p["record_every_steps"], line_half_width=p["line_half_width_m"], tick_m=p["tick_length_m"],
         stall_steps=p["stall_steps"], reanchor=p["reanchor_at_marks"], gain=2.0 / p["gain_width_m"], kr=r["k_r"],
         lost_steps=r["lost_steps"], stop_on_alert=r["stop_on_alert"], close_rotations=p["close_rotations"],
-        rotation_window=p["rotation_window_rad"], recovery=p["recovery"], approach=p["approach_speed_m_s"])
+        rotation_window=p["rotation_window_rad"], approach=p["approach_speed_m_s"])
 
 
 def variant(sp: np.ndarray) -> tuple:
