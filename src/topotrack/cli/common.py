@@ -78,6 +78,12 @@ def check_output(path: Path | None, option: str, *, folder: bool = False, kind: 
     check_outputs(Output(option, path, kind=kind, folder=folder))
 
 
+def print_walk(nodes: Any, edges: Any) -> None:
+    """A route's or a tour's nodes and edges (with direction: ``-T7`` driven end→start), two lines on stdout."""
+    out_console.print("nodes: " + " - ".join(map(printable, nodes)))
+    out_console.print("edges: " + " ".join(printable(str(e)) for e in edges) + ("" if edges else "(none)"))
+
+
 def print_json(obj: Any) -> None:
     """Exactly one JSON object on stdout."""
     sys.stdout.write(json.dumps(obj, allow_nan=False) + "\n")

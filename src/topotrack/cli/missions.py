@@ -207,19 +207,17 @@ def run_command(
 
 
 def _auto_tour(m, cover: str, start: str | None):
-    """``inspect --tour auto``: the least-cost tour covering ``cover`` (``planning.tours``), as a Route."""
-    from ..planning.routes import Route
-    from ..planning.tours import cover_tour
+    """``inspect --tour auto``: the least-cost tour covering ``cover`` (``topotrack tour``), as a Route."""
+    from .tour import planned_tour
 
-    wanted = None if cover.strip().lower() == "all" else split_list(cover)
-    t = cover_tour(m, start if start is not None else m.nodes[0].name, cover=wanted)
+    t = planned_tour(m, cover, start)
     err_console.print(f"tour: {' '.join(map(printable, t.nodes))} (cost {t.cost:.6g}"
                       f"{', optimal' if t.optimal else ''})")
     back = sorted({t.nodes[k + 1] for k, (a, b) in enumerate(zip(t.edges, t.edges[1:])) if a.id == b.id})
     if back:
         err_console.print(f"warning: the tour turns back at {', '.join(map(printable, back))} (dead ends): "
                           "missions do not drive a U-turn on the line yet, and the robot is likely to lose it there")
-    return Route(m.name, t.nodes, t.edges, t.cost)
+    return t.route()
 
 
 def _run_via(m, trip: tuple, run: tuple, out: tuple) -> None:

@@ -9,7 +9,7 @@ import typer
 from rich.table import Table
 
 from ..errors import printable
-from .common import err_console, out_console, print_json, reports_errors, split_list
+from .common import err_console, out_console, print_json, print_walk, reports_errors, split_list
 
 memory_app = typer.Typer(help="Inspect the route memory (the thesis' table of most used routes).",
                          no_args_is_help=True)
@@ -64,8 +64,7 @@ def plan_command(
         return
     src = "route memory" if route.from_memory else "Dijkstra"
     out_console.print(f"{printable(m.name)}: {printable(start)} -> {printable(goal)}  cost {route.cost:.6g}  ({src})")
-    out_console.print("nodes: " + " - ".join(map(printable, route.nodes)))
-    out_console.print("edges: " + " ".join(printable(str(e)) for e in route.edges) + ("" if route.edges else "(none)"))
+    print_walk(route.nodes, route.edges)
 
 
 def _plan_via(m, start: str, goal: str, via: list[str], keep_order: bool, blocked: list[str], tie_break: str,
@@ -84,8 +83,7 @@ def _plan_via(m, start: str, goal: str, via: list[str], keep_order: bool, blocke
            "heuristic": f"best order found, cost ≥ {order.lower_bound:.6g} for any"}[order.method]
     out_console.print(f"{printable(m.name)}: {printable(start)} -> {printable(goal)} via "
                       f"{', '.join(map(printable, order.via))}  cost {route.cost:.6g}  ({how})")
-    out_console.print("nodes: " + " - ".join(map(printable, route.nodes)))
-    out_console.print("edges: " + " ".join(printable(str(e)) for e in route.edges) + ("" if route.edges else "(none)"))
+    print_walk(route.nodes, route.edges)
 
 
 @memory_app.command("show")

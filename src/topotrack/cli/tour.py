@@ -8,7 +8,16 @@ from typing import Annotated
 import typer
 
 from ..errors import printable
-from .common import err_console, out_console, print_json, reports_errors, split_list
+from .common import err_console, out_console, print_json, print_walk, reports_errors, split_list
+
+
+def planned_tour(m, cover: str, start: str | None, avoid: str | None = None, time_limit_s: float = 60.0):
+    """The tour the options ask for: ``--cover`` all or edge ids, from ``--start`` or the map's first node."""
+    from ..planning.tours import cover_tour
+
+    wanted = None if cover.strip().lower() == "all" else split_list(cover)
+    return cover_tour(m, start if start is not None else m.nodes[0].name, cover=wanted, blocked=split_list(avoid),
+                      time_limit_s=time_limit_s)
 
 
 @reports_errors
@@ -27,17 +36,13 @@ def tour_command(
     """A coverage tour: the least-cost closed walk from START that drives every edge asked for at least
     once, each way at its own weight (one-way edges respected); proved optimal by integer programming."""
     from ..maps import load_map
-    from ..planning.tours import cover_tour
 
     m = load_map(map_)
-    wanted = None if cover.strip().lower() == "all" else split_list(cover)
-    t = cover_tour(m, start if start is not None else m.nodes[0].name, cover=wanted, blocked=split_list(avoid),
-                   time_limit_s=time_limit)
+    t = planned_tour(m, cover, start, avoid, time_limit)
     if png is not None:
-        from ..planning.routes import Route
         from ..plotting.maps import draw_map, save_map_png
 
-        save_map_png(draw_map(m, route=Route(m.name, t.nodes, t.edges, t.cost),
+        save_map_png(draw_map(m, route=t.route(),
                               title=f"{m.name}: tour from {t.start}, cost {t.cost:.6g}"), png)
         err_console.print(f"drawing -> {png}")
     if json_out:
@@ -46,5 +51,4 @@ def tour_command(
     proof = "optimal" if t.optimal else f"best found, the optimum is ≥ {t.lower_bound:.6g}"
     out_console.print(f"{printable(m.name)}: tour from {printable(t.start)} covering {len(t.covered)} edges  "
                       f"cost {t.cost:.6g}  ({proof}; {t.solver}, {t.wall_s:.2f} s)")
-    out_console.print("nodes: " + " - ".join(map(printable, t.nodes)))
-    out_console.print("edges: " + " ".join(printable(str(e)) for e in t.edges) + ("" if t.edges else "(none)"))
+    print_walk(t.nodes, t.edges)

@@ -183,6 +183,28 @@ def order_stops(c: np.ndarray, *, keep_order: bool = False, exact_stops: int = E
     return order, _path_cost(c, order), _assignment_bound(c), "heuristic"
 
 
+def _stop_costs_checked(m: TopoMap, stops: Sequence[str], blocked: tuple[str, ...]) -> np.ndarray:
+    """:func:`stop_costs`, the stops and the blocked edges checked against the map first."""
+    for s in stops:
+        m.node(s)
+    blocked_set(m, blocked)
+    return stop_costs(m, stops, blocked=blocked)
+
+
+def _joined(m: TopoMap, stops: Sequence[str], seq: Sequence[int], c: np.ndarray, blocked: tuple[str, ...],
+            tie_break: str) -> Route:
+    """The route visiting ``stops[k]`` for k in ``seq``, each leg its least-cost route; ``NoRouteError``
+    naming the first two stops no route joins (``c[a, b]`` infinite)."""
+    for a, b in itertools.pairwise(seq):
+        if math.isinf(c[a, b]):
+            raise NoRouteError(m.name, stops[a], stops[b], blocked)
+    legs = [plan_route(m, stops[a], stops[b], blocked=blocked, tie_break=tie_break)
+            for a, b in itertools.pairwise(seq)]
+    nodes = [stops[seq[0]]] + [n for leg in legs for n in leg.nodes[1:]]
+    return Route(m.name, tuple(nodes), tuple(e for leg in legs for e in leg.edges),
+                 float(sum(leg.cost for leg in legs)), blocked=tuple(sorted(blocked)))
+
+
 def plan_via(m: TopoMap, start: str, goal: str, via: Sequence[str], *, keep_order: bool = False,
              blocked: Iterable[str] = (), tie_break: str = "default") -> tuple[Route, StopOrder]:
     """The least-cost route from ``start`` through every node of ``via`` to ``goal`` (in ``via``'s order
@@ -190,19 +212,9 @@ def plan_via(m: TopoMap, start: str, goal: str, via: Sequence[str], *, keep_orde
     node, ``NoRouteError`` naming two stops no route joins."""
     blocked = tuple(blocked)
     stops = [start, *via, goal]
-    for s in stops:
-        m.node(s)
-    blocked_set(m, blocked)
-    c = stop_costs(m, stops, blocked=blocked)
+    c = _stop_costs_checked(m, stops, blocked)
     order, cost, bound, method = order_stops(c, keep_order=keep_order)
-    seq = [0, *order, len(stops) - 1]
-    for a, b in itertools.pairwise(seq):
-        if math.isinf(c[a, b]):
-            raise NoRouteError(m.name, stops[a], stops[b], blocked)
-    legs = [plan_route(m, stops[a], stops[b], blocked=blocked, tie_break=tie_break) for a, b in itertools.pairwise(seq)]
-    nodes = [start] + [n for leg in legs for n in leg.nodes[1:]]
-    edges = tuple(e for leg in legs for e in leg.edges)
-    route = Route(m.name, tuple(nodes), edges, float(sum(leg.cost for leg in legs)), blocked=tuple(sorted(blocked)))
+    route = _joined(m, stops, [0, *order, len(stops) - 1], c, blocked, tie_break)
     return route, StopOrder(tuple(stops[k] for k in order), cost, bound, method != "heuristic" or cost <= bound,
                             method)
 
@@ -230,22 +242,12 @@ def plan_jobs(m: TopoMap, start: str, jobs: Sequence[tuple[str, str]], *, goal: 
     if any(len(job) != 2 for job in jobs):
         raise ValueError(f"a job is a (pickup, drop) pair of nodes [got {list(jobs)!r}]")
     stops = [start, *points, goal if goal is not None else start]
-    for s in stops:
-        m.node(s)
-    blocked_set(m, blocked)
-    c = stop_costs(m, stops, blocked=blocked)
+    c = _stop_costs_checked(m, stops, blocked)
     if goal is None:
         c[:, -1] = 0.0  # the route ends wherever the last drop is: the way on to the goal is free
         c[0, -1] = 0.0 if not jobs else math.inf
     before = [[] if k % 2 == 0 else [k] for k in range(len(points))]  # a drop (odd) after its pickup
     order, cost, bound, method = order_stops(c, exact_stops=EXACT_STOPS, before=before)
-    seq = [0, *order] + ([len(stops) - 1] if goal is not None else [])
-    for a, b in itertools.pairwise(seq):
-        if math.isinf(c[a, b]):
-            raise NoRouteError(m.name, stops[a], stops[b], blocked)
-    legs = [plan_route(m, stops[a], stops[b], blocked=blocked, tie_break=tie_break) for a, b in itertools.pairwise(seq)]
-    nodes = [start] + [n for leg in legs for n in leg.nodes[1:]]
-    route = Route(m.name, tuple(nodes), tuple(e for leg in legs for e in leg.edges),
-                  float(sum(leg.cost for leg in legs)), blocked=tuple(sorted(blocked)))
+    route = _joined(m, stops, [0, *order] + ([len(stops) - 1] if goal is not None else []), c, blocked, tie_break)
     done = tuple((stops[k], "pickup" if (k - 1) % 2 == 0 else "drop", (k - 1) // 2) for k in order)
     return route, JobPlan(done, cost, bound, method != "heuristic" or cost <= bound, method)

@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 import time
 from collections import defaultdict
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import MapError, NoRouteError
 from .graph import blocked_set
-from .routes import RouteEdge
+from .routes import Route, RouteEdge
 
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
@@ -53,6 +53,10 @@ class Tour:
     covered: tuple[str, ...]
     solver: str
     wall_s: float
+
+    def route(self) -> Route:
+        """The tour as a :class:`Route` (to draw it, or to drive it as an inspection)."""
+        return Route(self.map_name, self.nodes, self.edges, self.cost)
 
     def to_dict(self) -> dict:
         """The ``topotrack tour --json`` object."""
@@ -168,9 +172,8 @@ def cover_tour(m: TopoMap, start: str, *, cover: Iterable[str] | None = None, bl
         if not pieces:
             break
         cuts += pieces  # a required stretch the start's walk does not reach: enter and leave it
-    for k, a in enumerate(arcs):  # drop closed walks of zero cost the start never reaches
-        if x[k] > 0.5 and any(a[2] in p for p in _pieces(arcs, x, start)):
-            x[k] = 0.0
+    stray = set().union(*_pieces(arcs, x, start))  # closed walks the start never reaches: none required
+    x[[k for k, a in enumerate(arcs) if a[2] in stray]] = 0.0
     walk_nodes, walk_edges = _euler(arcs, x, start) if x.any() else ([start], [])
     cost = float(sum(a[4] * k for a, k in zip(arcs, x)))
     bound = float(getattr(res, "mip_dual_bound", cost) if res.status != 0 else cost)
