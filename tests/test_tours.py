@@ -120,6 +120,17 @@ def test_tour_on_the_command_line():
     assert p.returncode != 0 and "T99" in p.stderr and "Traceback" not in p.stderr
 
 
+
+def test_tour_png_is_checked_before_any_work_and_written_whole(tmp_path):
+    p = subprocess.run([str(EXE), "tour", "factory", "--png", str(tmp_path)], capture_output=True, text=True,
+                       timeout=120)
+    assert p.returncode != 0 and "folder" in p.stderr and "Traceback" not in p.stderr
+    p = subprocess.run([str(EXE), "tour", "factory", "--png", str(tmp_path / "t.png")], capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 0 and (tmp_path / "t.png").read_bytes().startswith(b"\x89PNG")
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["t.png"]  # no temporary file left
+
+
 def test_inspect_tour_auto_drives_the_computed_tour():
     p = subprocess.run([str(EXE), "inspect", "factory", "--tour", "auto", "--start", "B", "--json"],
                        capture_output=True, text=True, timeout=600)

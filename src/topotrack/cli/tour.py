@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from ..errors import printable
-from .common import err_console, out_console, print_json, print_walk, reports_errors, split_list
+from .common import check_output, err_console, out_console, print_json, print_walk, reports_errors, split_list
 
 
 def planned_tour(m, cover: str, start: str | None, avoid: str | None = None, time_limit_s: float = 60.0):
@@ -37,6 +37,7 @@ def tour_command(
     once, each way at its own weight (one-way edges respected); proved optimal by integer programming."""
     from ..maps import load_map
 
+    check_output(png, "--png")  # before any work, as every command's outputs
     m = load_map(map_)
     t = planned_tour(m, cover, start, avoid, time_limit)
     if png is not None:
