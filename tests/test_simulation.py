@@ -143,6 +143,23 @@ def test_node_marks_are_seen_and_a_robot_off_the_line_is_lost():
     assert off.time_s[0] == pytest.approx(2.0, abs=0.01)  # SimConfig.lost_after_s
 
 
+def test_a_half_turn_at_a_dead_end_is_not_lost_and_a_turn_that_ends_off_the_line_is():
+    # The robot stands on the dead end E facing out, its sensors past the line's end: the plan's first
+    # segment, a half turn of 3.14 s, keeps them on bare floor longer than lost_after_s (2 s).
+    m = build_map("dead-end", [("S", 0, 0), ("E", 0, 1)], [("T1", "S", "E", 1.0, 1.0, [(0, 0), (0, 1)])])
+    r = Route("dead-end", ("E", "S"), (RouteEdge("T1", True),), 1.0)
+    path = TrackPath.from_route(m, r)
+    plan = plan_trajectory(route_waypoints(m, r), start_heading=math.pi / 2)
+    turn_s = plan.segments[0].duration_s
+    assert plan.segments[0].kind == "rotate" and turn_s > SimConfig().lost_after_s
+    for mode in ("kinematic", "dynamic"):
+        res = simulate(plan, path, seeds=[1, 2], weights=TABLE_4_6, config=SimConfig(mode=mode),
+                       start_pose=(0.0, 1.0, math.pi / 2))
+        assert list(res.outcome) == ["done", "done"] and res.max_error_m.max() < 0.002
+    askew = simulate(plan, path, seeds=[1], weights=TABLE_4_6, start_pose=(0.05, 1.0, math.pi / 2))
+    assert askew.outcome[0] == "lost" and askew.time_s[0] == pytest.approx(turn_s, abs=0.01)
+
+
 def test_an_obstacle_closes_the_bump_switches():
     m, path, plan = straight()
     res = simulate(plan, path, seeds=[1], weights=TABLE_4_6, obstacles_s=[2.0])

@@ -140,8 +140,11 @@ def test_inspect_tour_auto_drives_the_computed_tour():
     assert d["reached"] and d["route"] == list(cover_tour(m, "B").nodes)
 
 
-def test_inspect_tour_auto_warns_where_the_tour_turns_back():
+def test_inspect_tour_auto_drives_a_tour_that_turns_back_at_dead_ends():
     p = subprocess.run([str(EXE), "inspect", "piping", "--tour", "auto", "--json"], capture_output=True, text=True,
                        timeout=600)
-    assert "turns back at" in p.stderr and "U-turn" in p.stderr
-    assert json.loads(p.stdout)["outcome"] in ("done", "lost")  # one JSON object either way
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    tour = cover_tour(load_map("piping"), d["route"][0])
+    assert any(a.id == b.id for a, b in zip(tour.edges, tour.edges[1:]))  # it does turn back
+    assert d["reached"] and d["outcome"] == "done" and d["route"] == list(tour.nodes)

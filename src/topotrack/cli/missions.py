@@ -213,10 +213,6 @@ def _auto_tour(m, cover: str, start: str | None):
     t = planned_tour(m, cover, start)
     err_console.print(f"tour: {' '.join(map(printable, t.nodes))} (cost {t.cost:.6g}"
                       f"{', optimal' if t.optimal else ''})")
-    back = sorted({t.nodes[k + 1] for k, (a, b) in enumerate(zip(t.edges, t.edges[1:])) if a.id == b.id})
-    if back:
-        err_console.print(f"warning: the tour turns back at {', '.join(map(printable, back))} (dead ends): "
-                          "missions do not drive a U-turn on the line yet, and the robot is likely to lose it there")
     return t.route()
 
 

@@ -143,14 +143,11 @@ def back_off(robots: list[Robot], path: TrackPath, stop_s: float, node_s: float,
     if options.back_off == "turn":
         # turn round on the spot and follow the line back to the node: a reverse drive is blind (the
         # sensors lead the axle) and under the severe fault's bias drifts off the line within metres.
-        # The half turn takes longer than the lost-line timeout (the sensors see floor on the way round).
+        # (The sensors see floor on the way round: the kernel does not count that as lost.)
         params = TrajectoryParams(rotation_speed_m_s=options.rotation_speed_m_s)
         plan = plan_trajectory(pts, start_heading=heading, profile=profile, params=params)
-        cfg = options.sim_config()
-        turn_s = sum(sg.duration_s for sg in plan.segments if sg.kind == "rotate")
-        cfg = replace(cfg, lost_after_s=max(cfg.lost_after_s, turn_s + cfg.lost_after_s))
         return simulate(plan, back, seeds=seeds, k_r=options.k_r, weights=options.weights, faults=options.faults,
-                        config=cfg, profile=profile, start_pose=poses)
+                        config=options.sim_config(), profile=profile, start_pose=poses)
     plan = _flip(plan_trajectory(pts, start_heading=heading + math.pi, profile=profile))
     cfg = replace(options.sim_config(), lost_after_s=1e9)
     return simulate(plan, back, seeds=seeds, weights=OPEN_LOOP, faults=options.faults, config=cfg, profile=profile,

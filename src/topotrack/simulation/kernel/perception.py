@@ -4,7 +4,8 @@
   (Table 4.1, a polynomial of ΔM = left − right), or the thesis' CDRT (the true offset at the
   axle) or the true offset at the sensors;
 - state: path free (0), path obstructed (1: a bump switch closed), robot lost (2: both sensors
-  on bare floor for ``lost_steps``), stalled (3: commanded to move, not moving);
+  on bare floor for ``lost_steps``, except while the plan turns it in place), stalled (3:
+  commanded to move, not moving);
 - node marks (thesis 3.2, Fig. 3.6): a grey patch on the floor at every node, which the
   robot perceives when both readings fall in the mark's grey band, and uses to localise.
 """
@@ -22,7 +23,7 @@ from .odometry import reanchor_odometry
 from .state import Estimate
 
 __all__ = ["MarkParams", "params", "delta_s_table", "polyval", "mark_under", "junction_at", "mark_seen",
-           "line_offset", "robot_state", "localise", "localise_at_mark", "localise_at_line_end", "LINE_END_STEPS",
+           "line_offset", "robot_state", "turning_state", "localise", "localise_at_mark", "localise_at_line_end", "LINE_END_STEPS",
            "FREE", "OBSTRUCTED", "LOST", "STALLED", "SENSORS", "CDRT_AXLE", "CDRT_SENSOR", "MARK_WINDOW_M",
            "MARK_WINDOW_PER_M", "MARK_SEARCH_M"]
 
@@ -127,6 +128,19 @@ def robot_state(bump, n_lost, lost_steps):
     if lost_steps > 0 and n_lost >= lost_steps:
         return LOST
     return FREE
+
+
+@njit(cache=True, forceinline=True, _nrt=False)
+def turning_state(state, rotating):
+    """The state while the plan turns the robot in place (``rotating``): free where the perception
+    says lost. The sensors sweep bare floor by plan then — a half turn at a dead end keeps them off
+    the line about 3 s at the ASURO's turning speed, longer than the 2 s that make a robot lost — and
+    the rotation is bounded by its own rule (its planned time, or its angle window when closed on the
+    line). The count of steps on bare floor goes on, so a robot that ends its turn off the line is
+    lost at the first step after it."""
+    if rotating and state == LOST:
+        return FREE
+    return state
 
 
 @njit(cache=True, forceinline=True, _nrt=False)

@@ -34,6 +34,7 @@ from . import bumpers, faults, line_laws, line_sensors, motor, perception, recov
 from .actuation import act, commanded
 from .geometry import G_S, G_UX, G_UY, G_X, G_Y, LOCATE_WINDOW, locate
 from .layout import MODES, OUTCOMES, SCHEDULES
+from .odometry import is_rotation
 from .recording import record
 from .state import Control, Estimate, Place, Pose, Robot, Run, Senses
 
@@ -227,6 +228,9 @@ def control(pr, sc, lg, rb):
                                     (lg.turns, pose.theta_rad, sc.geo[ks, G_UX], sc.geo[ks, G_UY]))
     seg, rot = ctl.segment, ctl.rotation
     done = seg >= plan[2].shape[0]
+    senses = Senses(senses.stream, read_l, read_r, floor, senses.off_line_steps, senses.on_mark, senses.was_mark,
+                    senses.switches, perception.turning_state(senses.state,
+                                                              not done and is_rotation(seg, plan[2], plan[3])))
     new_mark = seen_mark and not senses.was_mark
     line_end = sc.line_ends and senses.off_line_steps == perception.LINE_END_STEPS
     if rn.reanchor and (new_mark or line_end) and not (rot[1] > 0 and seg == rot[0]):  # not in a held rotation
