@@ -92,8 +92,8 @@ _FLAGS = K.segment_flags(_PATH.xy)
 @given(k=st.integers(0, len(_PATH.s) - 2), dx=st.floats(-0.03, 0.03), dy=st.floats(-0.03, 0.03))
 def test_locate_shortcut_on_straights_agrees_with_the_walk(k, dx, dy):
     x, y = _PATH.xy[k, 0] + dx, _PATH.xy[k, 1] + dy
-    fast = K.locate(_GEO, _FLAGS, k, x, y, 200)
-    walk = K.locate(_GEO, _FLAGS & np.uint8(K.TURN_AHEAD), k, x, y, 200)
+    fast = K.locate(_GEO, _FLAGS, k, x, y, 200, 1.0, 0.0)
+    walk = K.locate(_GEO, _FLAGS & np.uint8(K.TURN_AHEAD), k, x, y, 200, 1.0, 0.0)
     assert fast[0] == walk[0]
     assert fast[1] == pytest.approx(walk[1], abs=1e-12)
     assert fast[2] == pytest.approx(walk[2], abs=1e-12)
@@ -104,3 +104,33 @@ def test_segment_flags_mark_straights_and_corners():
     assert flags[50] & K.STRAIGHT and not flags[50] & K.TURN_AHEAD  # inside the first straight
     assert flags[195] & K.TURN_AHEAD and not flags[195] & K.STRAIGHT  # just before the corner
     assert not flags[450] & K.STRAIGHT  # on the arc
+
+
+def _fold():
+    """A dead end driven out and back: 40 cm in along a gentle arc, and back a few microns to one side
+    (as a reversed edge's resampled spline lies beside the first) — 2 mm points, the fold at 200."""
+    t = np.arange(0.0, 0.4 + 1e-9, 0.002)
+    out = [(x, 0.3 * x * x) for x in t]
+    back = [(x, 0.3 * x * x - 2e-5 * (0.4 - x)) for x in t[::-1][1:]]
+    return _Path(out + back)
+
+
+_FOLD = _fold()
+_FOLD_GEO = K.path_geometry(_FOLD.xy, _FOLD.s)
+_FOLD_FLAGS = K.segment_flags(_FOLD.xy)
+
+
+@settings(max_examples=200, deadline=None)
+@given(k=st.integers(160, 240), dx=st.floats(-0.004, 0.004), dy=st.floats(-0.004, 0.004),
+       turn=st.floats(-1.2, 1.2), back=st.booleans())
+def test_locate_at_a_fold_takes_the_stretch_the_robot_faces(k, dx, dy, turn, back):
+    assert _FOLD_FLAGS[k] & K.FOLD and not _FOLD_FLAGS[100] & K.FOLD
+    x, y = _FOLD.xy[k, 0] + dx, _FOLD.xy[k, 1] + dy
+    j = min(k, 199)
+    h = math.atan2(_FOLD.xy[j + 1, 1] - _FOLD.xy[j, 1], _FOLD.xy[j + 1, 0] - _FOLD.xy[j, 0]) + turn
+    h += math.pi if back else 0.0
+    seg, s, off = K.locate(_FOLD_GEO, _FOLD_FLAGS, k, x, y, 200, math.cos(h), math.sin(h))
+    assert (seg >= 200) == back  # facing out: the way in; facing back: the way out, whatever k the walk had
+    # the match is as near as the nearest segment of either stretch (they lie microns apart)
+    nearest = min(math.sqrt(K.geometry.seg_dist2(_FOLD_GEO, i, x, y)[0]) for i in range(len(_FOLD.s) - 1))
+    assert abs(off) <= nearest + 1e-4

@@ -8,6 +8,7 @@ import pytest
 
 from topotrack.errors import MapError, UnknownEdgeError
 from topotrack.maps import load_map
+from topotrack.simulation import FAULTS
 from topotrack.missions import MISSION_SIM, MissionOptions, parse_obstacles, run_inspection, run_transport, tour_route
 
 FACTORY = load_map("factory")
@@ -31,6 +32,17 @@ def test_obstacles_on_every_way_out_end_in_no_route_naming_the_blocked_edges():
     last = dict(r.events[-1])
     assert 0 < last.pop("t_s") <= r.time_s  # when, on the mission's clock
     assert last == {"event": "no_route", "from": "M", "to": "K", "blocked": ["T13", "T16"]}
+
+
+@pytest.mark.parametrize("mode", ["kinematic", "dynamic"])
+def test_a_tour_that_turns_back_at_a_dead_end_is_measured_on_the_stretch_driven(mode):
+    # one leg A-C-B-C-A: the way out of B lies beside the way in; the axle's progress must not run back
+    # down the way in (it did on 5 seeds of 12: a 0.64 m "error" on a robot that drove the line)
+    office = load_map("office")
+    opts = MissionOptions(faults=FAULTS["light"], sim=replace(MISSION_SIM, mode=mode, record_every_s=0.01))
+    for r in run_inspection(office, ["A", "C", "B", "C", "A"], seeds=list(range(1, 7)), options=opts):
+        assert r.outcome == "done" and r.max_error_m < 0.01, r.seed
+        assert np.diff(r.legs[0]["columns"]["progress_m"]).min() > -0.005, r.seed
 
 
 def test_a_robot_pushed_off_the_line_ends_lost_and_says_where():

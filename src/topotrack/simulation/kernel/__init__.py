@@ -47,12 +47,12 @@ with keyed_cache(Path(__file__).parent) as CACHE_DIR:
         state,
         step,
     )
-    from .geometry import STRAIGHT, TURN_AHEAD, locate, path_geometry, segment_flags
+    from .geometry import FOLD, STRAIGHT, TURN_AHEAD, locate, path_geometry, segment_flags
     from .line_sensors import coverage_table
     from .rng import mix_seeds, standard_normals
     from .step import run_batch
 
 __all__ = ["run_batch", "coverage_table", "path_geometry", "segment_flags", "locate", "mix_seeds",
-           "standard_normals", "TURN_AHEAD", "STRAIGHT", "CACHE_DIR", "bumpers", "faults", "geometry", "line_sensors",
+           "standard_normals", "TURN_AHEAD", "STRAIGHT", "FOLD", "CACHE_DIR", "bumpers", "faults", "geometry", "line_sensors",
            "motion", "motor", "odometry", "perception", "plant", "recording", "rng", "schemas",
            "speed_control", "state", "step", "actuation"]

@@ -3,7 +3,9 @@
 The lateral error of the thesis' metrics (eq. 4.1) and the CDRT offset are measured against
 the route's track sampled every 2 mm. :func:`locate` walks from the last match instead of
 searching the whole path: that keeps the match on the stretch being driven where the track
-crosses itself (the factory's rose).
+crosses itself (the factory's rose). Where the path turns back on itself (a half turn at a dead
+end: the stretch in and the stretch out lie on the same line, microns apart) nearness cannot tell
+them apart; there the match is the stretch whose direction agrees with the robot's heading.
 """
 
 from __future__ import annotations
@@ -14,19 +16,26 @@ import numpy as np
 from numba import njit
 
 __all__ = ["path_geometry", "chord_geometry", "seg_dist2", "segment_flags", "locate", "TURN_AHEAD", "STRAIGHT",
-           "LOCATE_WINDOW", "G_X", "G_Y", "G_S", "G_DX", "G_DY", "G_INV_L2", "G_UX", "G_UY"]
+           "FOLD", "LOCATE_WINDOW", "FOLD_REACH", "G_X", "G_Y", "G_S", "G_DX", "G_DY", "G_INV_L2", "G_UX", "G_UY"]
 
 #: columns of the path geometry ``geo`` (one row of 8 float64 per path point: a cache line);
 #: the segment columns describe segment k = point k → point k + 1 (zero on the last row)
 G_X, G_Y, G_S, G_DX, G_DY, G_INV_L2, G_UX, G_UY = range(8)
 
-#: bits of ``seg_flags``: a corner within the look-ahead; the segment and its neighbours on one line
+#: bits of ``seg_flags``: a corner within the look-ahead; the segment and its neighbours on one line;
+#: within ``FOLD_REACH`` of a vertex where the path turns back (by more than ``FOLD_TURN_DEG``)
 TURN_AHEAD = 1
 STRAIGHT = 2
+FOLD = 4
 
 #: path segments :func:`locate` may walk from its last match in one call (2 mm each: 40 cm)
 LOCATE_WINDOW = 200
 _LOOKAHEAD = 25  # path segments (2 mm each) searched past a local minimum: 5 cm
+#: path segments either side of a fold vertex that :func:`locate` matches by heading (2 mm each:
+#: 10 cm, beyond the sensors' lead and a robot's overshoot of the dead end)
+FOLD_REACH = 50
+#: a turn at one vertex sharper than this [deg] is a fold
+FOLD_TURN_DEG = 120.0
 
 
 def _segments(geo: np.ndarray, d: np.ndarray) -> None:
@@ -91,7 +100,11 @@ def segment_flags(xy: np.ndarray) -> np.ndarray:
     straight = np.ones(len(d), dtype=bool)
     straight[1:] &= same
     straight[:-1] &= same
-    return np.where(turn, TURN_AHEAD, 0).astype(np.uint8) | np.where(straight & ~turn, STRAIGHT, 0).astype(np.uint8)
+    fold = np.zeros(len(d), dtype=bool)
+    for j in np.flatnonzero(np.einsum("ij,ij->i", u[:-1], u[1:]) < math.cos(math.radians(FOLD_TURN_DEG))):
+        fold[max(0, j + 1 - FOLD_REACH): j + 1 + FOLD_REACH] = True  # vertex j + 1 joins segments j and j + 1
+    return (np.where(turn, TURN_AHEAD, 0).astype(np.uint8) | np.where(straight & ~turn, STRAIGHT, 0).astype(np.uint8)
+            | np.where(fold, FOLD, 0).astype(np.uint8))
 
 
 @njit(cache=True, forceinline=True, _nrt=False)
@@ -113,14 +126,17 @@ def seg_dist2(geo, k, x, y):
 # between the cores.
 
 @njit(cache=True, _nrt=False)
-def locate(geo, seg_flags, k, x, y, window):
+def locate(geo, seg_flags, k, x, y, window, hx, hy):
     """Nearest path segment to (x, y) [m] found by walking from segment ``k`` (at most ``window`` steps).
 
     Returns (segment, progress s [m], signed offset [m, left positive]); the path's unit tangent
     there is ``geo[segment, G_UX:G_UY + 1]``.
     ``seg_flags[k] & TURN_AHEAD`` marks segments with a corner within the look-ahead: only there
-    can a small rise in distance hide a closer stretch just past the corner.
+    can a small rise in distance hide a closer stretch just past the corner. Near a fold
+    (``seg_flags[k] & FOLD``) the match is :func:`_locate_in_fold`'s, by the heading (``hx``, ``hy``).
     """
+    if seg_flags[k] & FOLD:
+        return _locate_in_fold(geo, k, x, y, hx, hy)
     rx = x - geo[k, G_X]
     ry = y - geo[k, G_Y]
     t0 = (rx * geo[k, G_DX] + ry * geo[k, G_DY]) * geo[k, G_INV_L2]
@@ -167,6 +183,27 @@ def locate(geo, seg_flags, k, x, y, window):
             else:
                 break
     return _offset_on(geo, k, last, best, bt, x, y)
+
+
+@njit(cache=True, _nrt=False)
+def _locate_in_fold(geo, k, x, y, hx, hy):
+    """:func:`locate` near a fold: the nearest of the segments within twice ``FOLD_REACH`` of ``k`` whose
+    direction agrees with the heading (``hx``, ``hy``) (a unit vector), or the nearest of all if none
+    does. Both stretches of a fold are candidates at about the same distance; the robot drives the one
+    it faces, and while it turns round on the spot the match passes from one to the other where both
+    meet, so its progress does not jump."""
+    last = geo.shape[0] - 2
+    best, bt, kb = math.inf, 0.0, k
+    agree, at, ka = math.inf, 0.0, -1
+    for j in range(max(0, k - 2 * FOLD_REACH), min(last, k + 2 * FOLD_REACH) + 1):
+        d, t = seg_dist2(geo, j, x, y)
+        if d < best:
+            best, bt, kb = d, t, j
+        if d < agree and geo[j, G_UX] * hx + geo[j, G_UY] * hy >= 0.0:
+            agree, at, ka = d, t, j
+    if ka >= 0:
+        return _offset_on(geo, ka, last, agree, at, x, y)
+    return _offset_on(geo, kb, last, best, bt, x, y)
 
 
 @njit(cache=True, forceinline=True, _nrt=False)

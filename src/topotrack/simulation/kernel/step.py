@@ -159,7 +159,7 @@ def at_rest(rp: np.ndarray, streams: np.ndarray, k_init: np.ndarray, geo: np.nda
     one = np.zeros(len(distinct), dtype=state.STATE)  # one record per distinct start, then copied
     for i, (x, y, th, ka, ks) in enumerate(distinct.tolist()):
         # math's cos and sin: the libm calls the kernel makes
-        ka, s_a, e_a = locate(geo, seg_flags, int(ka), x, y, LOCATE_WINDOW)
+        ka, s_a, e_a = locate(geo, seg_flags, int(ka), x, y, LOCATE_WINDOW, math.cos(th), math.sin(th))
         one[i] = _at_rest_record(x, y, th, (ka, s_a, e_a, int(ks)))
     rows = one.view(np.uint8).reshape(len(one), state.STATE.itemsize)  # copied as rows of bytes, not field by field
     st = rows[which.ravel()].view(state.STATE).ravel()
@@ -191,7 +191,8 @@ def perceive(pr, sc, pose, place, senses):
     ls, mk, geo = pr.sensors, pr.marks, sc.geo
     chords, first, windows = sc.junctions
     sx, sy = line_sensors.sensor_point(ls, pose.x_m, pose.y_m, pose.cos_theta, pose.sin_theta)
-    ks, s_s, e_s = locate(geo, sc.seg_flags, place.k_sensors, sx, sy, LOCATE_WINDOW)
+    ks, s_s, e_s = locate(geo, sc.seg_flags, place.k_sensors, sx, sy, LOCATE_WINDOW, pose.cos_theta,
+                         pose.sin_theta)
     lat = line_sensors.lateral_half_spacing(ls, pose.cos_theta, pose.sin_theta, geo[ks, G_UX], geo[ks, G_UY])
     jm, on_mark = perception.mark_under(sc.node_s, place.next_mark, s_s, mk.half_length_m)
     e_line = line_sensors.past_ends(e_s, s_s, geo[geo.shape[0] - 1, G_S])
@@ -258,7 +259,8 @@ def score(pr, sc, pose, place, run):
     (place, run)."""
     rn = pr.run
     t = run.t_s + rn.dt
-    ka, s_a, e_a = locate(sc.geo, sc.seg_flags, place.k_axle, pose.x_m, pose.y_m, LOCATE_WINDOW)
+    ka, s_a, e_a = locate(sc.geo, sc.seg_flags, place.k_axle, pose.x_m, pose.y_m, LOCATE_WINDOW, pose.cos_theta,
+                          pose.sin_theta)
     max_err, left_s, left_t = run.max_error_m, run.left_s_m, run.left_t_s
     ae = abs(e_a)
     if ae > max_err:
