@@ -21,7 +21,8 @@ from topotrack.missions import tour_route
 from topotrack.planning.spread import allocate, rose_waypoints
 
 EXE = Path(sys.executable).parent / "topotrack"
-REQUIRED = ("calibration", "aid-points", "routes", "transport", "inspection", "gain-sweep", "weight-sweep", "rose")
+REQUIRED = ("calibration", "aid-points", "routes", "transport", "inspection", "gain-sweep", "weight-sweep", "rose",
+            "tours")
 
 
 def _run(*args, cwd):
@@ -120,6 +121,29 @@ def test_quick_run_report_and_csvs(quick_run):
             rows = list(csv.DictReader(f))
         assert {"seed", "max_error_m", "rms_error_m", "mode", "faults"} <= set(rows[0])
         assert {r["seed"] for r in rows} == {"1", "2", "3", "4"}
+
+
+def test_quick_run_tours_cover_every_edge_at_their_cost_and_are_driven(quick_run):
+    out, _ = quick_run
+    res = json.loads((out / "results.json").read_text())["experiments"]["tours"]["results"]
+    assert set(res) == {"factory", "factory (thesis, by hand)", "office", "piping"}
+    for label, case in res.items():
+        m = load_map(label.split()[0])
+        # checked here from the map alone: a connected closed walk over every edge, its cost each way's weight
+        assert case["nodes"][0] == case["nodes"][-1] and len(case["nodes"]) == len(case["edges"]) + 1
+        cost = 0.0
+        for a, b, e in zip(case["nodes"], case["nodes"][1:], case["edges"]):
+            edge = m.edge(e["id"])
+            assert (edge.end, edge.start) == (a, b) if e["reversed"] else (edge.start, edge.end) == (a, b)
+            cost += edge.backward_weight if e["reversed"] else edge.forward_weight
+        assert {e["id"] for e in case["edges"]} == {e.id for e in m.edges} and case["uncovered"] == []
+        assert case["cost"] == pytest.approx(cost, abs=1e-9)
+        assert case["driven"]["light"]["outcomes"] == ["done"], label  # half turns at dead ends included
+    for name in ("factory", "office", "piping"):
+        assert res[name]["optimal"] and res[name]["cost"] == pytest.approx(res[name]["lower_bound"], abs=1e-6)
+    assert res["office"]["turn_backs"] > 0 and res["piping"]["turn_backs"] > 0
+    assert res["factory"]["cost"] < res["factory (thesis, by hand)"]["cost"]
+    assert res["factory"]["nodes"][0] == FACTORY_TOUR[0]
 
 
 def test_same_seeds_same_results_serial_or_in_workers(tmp_path):

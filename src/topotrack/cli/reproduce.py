@@ -14,7 +14,7 @@ import typer
 from .common import err_console, fail, out_console, reports_errors, split_list
 
 #: rough relative cost, to hand the long experiments to the workers first
-_COST = {"line-laws": 10, "gain-sweep": 9, "weight-sweep": 9, "sensitivity": 8, "rose": 7, "inspection": 5, "transport": 4,
+_COST = {"line-laws": 10, "tours": 6, "gain-sweep": 9, "weight-sweep": 9, "sensitivity": 8, "rose": 7, "inspection": 5, "transport": 4,
          "aid-points": 1, "routes": 1, "calibration": 0}
 
 
@@ -41,7 +41,8 @@ def reproduce_command(
                                                                      "4 with --quick.")] = None,
     only: Annotated[str | None, typer.Option("--only", help="Experiments to run, comma separated (default all): "
                                                             "calibration, aid-points, routes, transport, inspection, "
-                                                            "gain-sweep, weight-sweep, rose, sensitivity, line-laws.")] = None,
+                                                            "gain-sweep, weight-sweep, rose, sensitivity, line-laws, "
+                                                            "tours.")] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Few seeds, coarser sweeps, fewer cases (well under a "
                                                         "minute).")] = False,
     workers: Annotated[int, typer.Option("--workers", min=1, help="Processes to spread the experiments over "

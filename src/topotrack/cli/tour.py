@@ -43,7 +43,7 @@ def tour_command(
     if png is not None:
         from ..plotting.maps import draw_map, save_map_png
 
-        save_map_png(draw_map(m, route=t.route(),
+        save_map_png(draw_map(m, route=t.route(), directions=True,
                               title=f"{m.name}: tour from {t.start}, cost {t.cost:.6g}"), png)
         err_console.print(f"drawing -> {png}")
     if json_out:

@@ -1,7 +1,7 @@
 """The thesis' experiments (chapter 4 and annex G), rerun with many seeds: the registry.
 
 Each experiment is one module (``calibration``, ``aid_points``, ``routes``, ``transport``,
-``gain_sweep``, ``weight_sweep``, ``rose``, ``sensitivity``, and beyond the thesis ``line_laws``) over the shared ``protocol``,
+``gain_sweep``, ``weight_sweep``, ``rose``, ``sensitivity``, and beyond the thesis ``line_laws`` and ``tours``) over the shared ``protocol``,
 ``stats``, ``sweeps`` and ``verdicts``; each is a function of a :class:`ReproduceConfig` returning a plain dict:
 
 - ``title``, ``protocol`` (what was run, in words), ``modes`` (which simulation mode each part uses),
@@ -42,6 +42,7 @@ from .protocol import FACTORY_TOUR, LEFT_TRACK_M, ReproduceConfig, config_dict
 from .rose import exp_rose
 from .routes import exp_routes
 from .sensitivity import exp_sensitivity
+from .tours import exp_tours
 from .transport import exp_inspection, exp_transport
 from .weight_sweep import exp_weight_sweep
 
@@ -60,6 +61,7 @@ EXPERIMENTS: dict[str, Callable[[ReproduceConfig], dict[str, Any]]] = {
     "rose": exp_rose,
     "sensitivity": exp_sensitivity,
     "line-laws": exp_line_laws,
+    "tours": exp_tours,
 }
 
 

@@ -46,8 +46,11 @@ def draw_map(
     route: Route | None = None,
     waypoints: Waypoints | None = None,
     title: str | None = None,
+    directions: bool = False,
 ) -> Figure:
-    """Draw ``m`` (optionally a route over it and its waypoints); returns the figure."""
+    """Draw ``m`` (optionally a route over it and its waypoints); returns the figure. ``directions``:
+    an arrow for each traversal of the route, in the direction driven, green where that is the edge's
+    cheaper (or equal) way and orange where it is the dearer — a tour's cost told apart at a glance."""
     if ax is None:
         fig, ax = _figure_for(m)
     else:
@@ -70,7 +73,7 @@ def draw_map(
             arrow_h = h + math.pi
         else:
             arrow_h = None
-        if arrow_h is not None:
+        if arrow_h is not None and not (directions and route is not None):  # the route's arrows say it then
             d = 0.018 * span
             ax.annotate("", xy=(x + d * math.cos(arrow_h), y + d * math.sin(arrow_h)),
                         xytext=(x - d * math.cos(arrow_h), y - d * math.sin(arrow_h)),
@@ -89,6 +92,8 @@ def draw_map(
         for re_ in route.edges:
             pts = track_network(m)[re_.id].sample(0.01, reversed=re_.reversed)
             ax.plot(pts[:, 0], pts[:, 1], color=ROUTE_COLOUR, lw=4.5, alpha=0.45, zorder=2)
+        if directions:
+            _traversal_arrows(ax, m, route, 0.022 * span)
     if waypoints is not None:
         w = waypoints.xy
         ax.plot(w[:, 0], w[:, 1], ":", color=ROUTE_COLOUR, lw=0.8, zorder=6)
@@ -109,6 +114,28 @@ def draw_map(
                  + ("  (label: edge, forward/backward weight; arrow: preferred direction)" if weights else ""),
                  fontsize=9)
     return fig
+
+
+def _traversal_arrows(ax: Axes, m: TopoMap, route: Route, half_m: float) -> None:
+    """An arrow of half length ``half_m`` [m] per traversal of ``route``, the n-th of an edge at
+    (n + 1) / (k + 1) of its length for k traversals (so both ways of a dead end show)."""
+    net = track_network(m)
+    count: dict[str, int] = {}
+    for re_ in route.edges:
+        count[re_.id] = count.get(re_.id, 0) + 1
+    seen: dict[str, int] = {}
+    for re_ in route.edges:
+        e, tr = m.edge(re_.id), net[re_.id]
+        seen[re_.id] = n = seen.get(re_.id, 0) + 1
+        s_m = tr.length_m * n / (count[re_.id] + 1)
+        x, y = tr.point_at(s_m)
+        h = tr.heading_at(s_m) + (math.pi if re_.reversed else 0.0)
+        here, other = ((e.backward_weight, e.forward_weight) if re_.reversed else
+                       (e.forward_weight, e.backward_weight))
+        colour = "#2ca02c" if other is None or here <= other else "#ff7f0e"
+        ax.annotate("", xy=(x + half_m * math.cos(h), y + half_m * math.sin(h)),
+                    xytext=(x - half_m * math.cos(h), y - half_m * math.sin(h)),
+                    arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 1.6, "mutation_scale": 11}, zorder=6)
 
 
 def save_map_png(fig: Figure, path: str | Path, dpi: int = 150) -> Path:

@@ -255,10 +255,26 @@ def draw_line_laws(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
                                              "versus fault size (right)")]
 
 
+def draw_tours(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
+    """Beyond the thesis: each computed coverage tour over its map, and the thesis' factory tour."""
+    from ..maps import load_map
+
+    tours = r["series"]["tours"]
+    fig = Figure(figsize=(4.6 * len(tours), 5.0), layout="constrained")
+    for ax, (label, (name, route)) in zip(np.atleast_1d(fig.subplots(1, len(tours))), tours.items()):
+        c = r["results"][label]
+        draw_map(load_map(name), ax, weights=False, control_points=False, route=route, directions=True,
+                 title=f"{label}: cost {c['cost']:.2f}, {c['length_m']:.1f} m")
+    return [_save(fig, out, "tours.png", "Beyond the thesis: the computed tour of every edge of each map (from B on "
+                                         "the factory), and the thesis' hand-written factory tour (Fig. 4.12d); an "
+                                         "arrow per traversal, green the edge's cheaper way, orange the dearer.")]
+
+
 FIGURES: dict[str, Callable[[dict[str, Any], Path], list[tuple[str, str]]]] = {
     "calibration": draw_calibration, "aid-points": draw_aid_points, "routes": draw_routes,
     "transport": draw_transport, "inspection": draw_inspection, "gain-sweep": draw_gain_sweep,
     "weight-sweep": draw_weight_sweep, "rose": draw_rose, "line-laws": draw_line_laws,
+    "tours": draw_tours,
 }
 
 
