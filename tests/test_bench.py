@@ -35,8 +35,11 @@ def test_bench_quick_runs_and_reports_every_figure(tmp_path):
                 "map_geojson_load_s", "map_yaml_vs_toml", "map_toml_scanner_vs_parsers",
                 "map_geojson_scanner_vs_parsers", "map_validate_toml_s", "map_plan_toml_peak_gb",
                 "map_validate_geojson_peak_gb", "map_plan_geojson_s", "batch_vs_minimal_kernel",
-                "batch_dynamic_vs_minimal_kernel", "minimal_kernel_robot_steps_per_s"):
+                "batch_dynamic_vs_minimal_kernel", "minimal_kernel_robot_steps_per_s", "multistop_vs_ortools_share",
+                "multistop_cost_ratio_median", "jobs_cost_ratio_median", "multistop_ours_s_median"):
         assert isinstance(out[key], float) and out[key] > 0, key
+    assert out["postman_vs_networkx_max_rel_diff"] < 1e-9  # a figure that must be 0, not a timing
+    assert len(out["multistop_cost_ratios"]) == out["multistop_instances"] == 5
     assert out["reproduce_quick_wall_s"] > 0 and out["reproduce_wall_s"] is None  # the full run only in full
     assert not (tmp_path / "bench").exists()  # --quick never rewrites RESULTS.md
 
@@ -68,3 +71,15 @@ def test_the_minimal_kernel_closes_its_loop_the_same_way_every_time():
         offset = out - SPEED_M_S * seconds
         assert np.all(np.abs(offset) < 0.06), (seconds, offset.max(), offset.min())
     assert len(np.unique(out)) > 60
+
+
+def test_ortools_orders_are_whole_and_keep_each_drop_after_its_pickup():
+    """The bench's baseline answers the same question as ours: every stop once, start and goal fixed."""
+    from topotrack.experiments.bench_missions import order_instances, ortools_order
+
+    c = order_instances(1, 8, 8, 3, jobs=True)[0]
+    pairs = tuple((k, k + 1) for k in range(1, 17, 2))
+    order = ortools_order(c, 0.3, pairs)
+    assert sorted(order) == list(range(1, 17))
+    assert all(order.index(p) < order.index(d) for p, d in pairs)
+    assert sorted(ortools_order(c, 0.3)) == list(range(1, 17))

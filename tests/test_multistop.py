@@ -17,6 +17,7 @@ from topotrack.errors import NoRouteError, UnknownNodeError
 from topotrack.maps import load_map
 from topotrack.planning.multistop import order_stops, plan_jobs, plan_via, stop_costs
 from topotrack.planning.routes import plan_route
+from topotrack.planning.stop_search import search_order
 
 EXE = Path(sys.executable).parent / "topotrack"
 
@@ -49,20 +50,69 @@ def test_held_karp_finds_the_best_order_of_all(c):
 @given(c=matrices)
 def test_the_heuristic_order_is_a_permutation_and_its_bound_holds(c):
     order, cost, bound, method = order_stops(c, exact_stops=0)
-    assert method == ("heuristic" if c.shape[0] > 2 else "held-karp")
+    assert method in (("heuristic", "integer-programme") if c.shape[0] > 2 else ("held-karp",))
     assert sorted(order) == list(range(1, c.shape[0] - 1))
     best = _best_by_enumeration(c)
     assert bound <= best + 1e-9 and cost >= best - 1e-9 and cost == pytest.approx(_cost(c, order), abs=1e-9)
+    if method == "integer-programme":
+        assert cost == pytest.approx(best, abs=1e-9)
+    # the local search alone (no time for kicks, no integer programme): a permutation, never worse than its start
+    alone = order_stops(c, exact_stops=0, time_limit_s=0.0)
+    assert sorted(alone[0]) == list(range(1, c.shape[0] - 1)) and alone[1] >= best - 1e-9
 
 
-def test_the_heuristic_is_near_the_optimum_on_random_instances():
+def test_the_local_search_finds_the_optimum_on_random_instances():
     rng = np.random.default_rng(1)
     gaps = []
     for _ in range(20):
         pts = rng.uniform(0, 10, (12, 2))
         c = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)) * rng.uniform(1.0, 1.3, (12, 12))
-        gaps.append(order_stops(c, exact_stops=0)[1] / order_stops(c)[1] - 1)
-    assert max(gaps) < 0.05 and np.median(gaps) < 0.01, gaps
+        z = np.zeros(10, dtype=np.int64)
+        alone = search_order(c, list(range(1, 11)), z, 0.2)  # the local search with kicks, nothing else
+        gaps.append(_cost(c, alone) / order_stops(c)[1] - 1)
+    assert max(gaps) < 0.02 and np.median(gaps) < 1e-9, gaps
+
+
+def _on_the_grid(seed: int, n: int, jobs: bool = False) -> np.ndarray:
+    from topotrack.experiments.bench_missions import order_instances
+
+    return order_instances(1, n, n, seed, jobs=jobs)[0]
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_more_stops_than_held_karp_takes_are_proved_optimal_by_the_integer_programme(seed):
+    c = _on_the_grid(100 + seed, 14)  # Held–Karp still answers at 14: the two must agree
+    order, cost, bound, method = order_stops(c)
+    exact = order_stops(c, exact_stops=14)
+    assert exact[3] == "held-karp" and method in ("integer-programme", "heuristic")
+    assert sorted(order) == list(range(1, 15)) and cost == pytest.approx(_cost(c, order), abs=1e-9)
+    assert cost == pytest.approx(exact[1], abs=1e-9) and bound <= exact[1] + 1e-9
+
+
+def test_integer_programme_alone_agrees_with_held_karp_with_and_without_precedence():
+    from topotrack.planning.atsp import exact_order
+
+    rng = np.random.default_rng(7)
+    for n in (3, 6, 9):
+        c = rng.uniform(0.0, 10.0, (n + 2, n + 2))
+        for before in (None, [[] if k % 2 == 0 else [k] for k in range(n - n % 2)] + [[]] * (n % 2)):
+            hk = order_stops(c, before=before)
+            req = np.array([sum(1 << (j - 1) for j in b) for b in (before or [[]] * n)], dtype=np.int64)
+            order, bound, proved = exact_order(c, req, 30.0)
+            assert proved and _cost(c, order) == pytest.approx(hk[1], abs=1e-9) and bound == pytest.approx(hk[1])
+
+
+def test_a_short_time_limit_still_gives_a_whole_order_and_a_true_bound():
+    c = _on_the_grid(200, 45)
+    order, cost, bound, method = order_stops(c, time_limit_s=0.05)
+    assert sorted(order) == list(range(1, 46)) and bound <= cost + 1e-9
+    assert cost == pytest.approx(_cost(c, order), abs=1e-9)
+
+
+def test_precedences_over_more_stops_than_the_masks_hold_are_refused():
+    c = np.zeros((66, 66))
+    with pytest.raises(ValueError, match="at most 62 stops"):
+        order_stops(c, before=[[] if k % 2 == 0 else [k] for k in range(64)])
 
 
 def test_keep_order_keeps_the_order_given():

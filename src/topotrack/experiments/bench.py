@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from . import bench_missions
 from .bench_map_files import map_file_commands
 from .bench_maps import map_files, median_time, planner, subprocess_json
 
@@ -166,37 +167,6 @@ def _batch(quick: bool) -> dict[str, Any]:
             "batch_thread_cost_flatness": max(thread_cost.values()) / min(thread_cost.values()), **baseline}
 
 
-def _multistop() -> dict[str, float]:
-    """The order of 12 via nodes proved optimal (Held–Karp) on a random instance: its wall time, the
-    best of 3; and the heuristic's cost over that optimum on the same instance."""
-    from ..planning.multistop import order_stops
-
-    rng = np.random.default_rng(0)
-    pts = rng.uniform(0.0, 10.0, (14, 2))
-    c = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1)) * rng.uniform(1.0, 1.3, (14, 14))
-    best = math.inf
-    for _ in range(3):
-        t = time.perf_counter()
-        _, cost, _, _ = order_stops(c)
-        best = min(best, time.perf_counter() - t)
-    return {"multistop_exact_12_s": best, "multistop_heuristic_vs_exact_12": order_stops(c, exact_stops=0)[1] / cost}
-
-
-def _tours() -> dict[str, float]:
-    """Coverage tours of every edge: the slowest of the three built-in maps and a random 11 × 11 grid of
-    220 edges with a random weight each way (the issue's "200 edges"), with the gap to the bound."""
-    from ..maps import load_map
-    from ..planning.tours import cover_tour
-    from .bench_maps import grid_map
-
-    tours = [cover_tour(m, m.nodes[0].name, time_limit_s=10.0) for m in map(load_map, ("factory", "office", "piping"))]
-    grid = grid_map(11)[0]
-    t = cover_tour(grid, grid.nodes[0].name, time_limit_s=60.0)
-    return {"tour_builtin_max_s": max(x.wall_s for x in tours),
-            "tour_builtin_optimal": float(all(x.optimal for x in tours)),
-            "tour_grid220_s": t.wall_s, "tour_grid220_gap": (t.cost - t.lower_bound) / t.cost}
-
-
 def _phases(quick: bool) -> dict[str, Any]:
     """ns per robot-step of the kernel's step and of each of its phases, one thread
     (``experiments.kernel_phases``)."""
@@ -256,7 +226,10 @@ def run_bench(quick: bool = False, progress=None) -> dict[str, Any]:
     out: dict[str, Any] = {"quick": quick, **_machine()}
     steps = [("compile", _compile_times), ("closed loop vs plain Python", lambda: _closed_loop(quick)),
              ("factory tour", _tour), ("batch sizes", lambda: _batch(quick)), ("kernel phases", lambda: _phases(quick)),
-             ("planner", lambda: planner(quick)), ("multi-stop routes", _multistop), ("coverage tours", _tours),
+             ("planner", lambda: planner(quick)), ("multi-stop routes", bench_missions.multistop),
+             ("multi-stop vs OR-Tools", lambda: bench_missions.multistop_vs_ortools(quick)),
+             ("pickup and delivery vs OR-Tools", lambda: bench_missions.jobs_vs_ortools(quick)),
+             ("coverage tours", bench_missions.tours), ("tours vs networkx", bench_missions.postman_vs_networkx),
              ("map files", lambda: map_files(quick)), ("large map files", lambda: map_file_commands(quick)),
              ("MCAP and rosbag2 export", _export), ("sweep", lambda: _sweep(quick)),
              ("firmware in the loop", lambda: _firmware(quick))]
@@ -310,11 +283,24 @@ ROWS = [
     ("map_load_s", "loading that graph as a map [s]", "≤ 5"),
     ("planner_large_first_query_s", "first query on it (builds the CSR) [s]", None),
     ("multistop_exact_12_s", "order of 12 via nodes proved optimal, Held–Karp [s]", "≤ 1"),
-    ("multistop_heuristic_vs_exact_12", "the heuristic's cost ÷ that optimum [×]", None),
+    ("multistop_heuristic_vs_exact_12", "the local search alone (no kicks): its cost ÷ that optimum [×]", None),
+    ("multistop_vs_ortools_share", "20–50 stops, same time limit: ours as good as OR-Tools [share]", "≥ 0.95"),
+    ("multistop_cost_ratio_median", "its cost ratio ours ÷ OR-Tools, median [×]", None),
+    ("multistop_cost_ratio_p05", "the same, 5th percentile (ours best) [×]", None),
+    ("multistop_cost_ratio_max", "the same, largest (ours worst) [×]", None),
+    ("multistop_proved_share", "our orders proved optimal within the limit [share]", None),
+    ("multistop_ours_s_median", "our time, median (OR-Tools takes the whole limit) [s]", None),
+    ("multistop_time_limit_s", "the time limit, both [s]", None),
+    ("jobs_vs_ortools_share", "pickup and delivery, 10–25 jobs: ours as good as OR-Tools [share]", None),
+    ("jobs_cost_ratio_median", "its cost ratio ours ÷ OR-Tools, median [×]", None),
+    ("jobs_cost_ratio_max", "the same, largest [×]", None),
+    ("jobs_ours_s_median", "our time, median [s]", None),
     ("tour_builtin_max_s", "tour covering every edge, slowest built-in map [s]", "≤ 10"),
     ("tour_builtin_optimal", "the three proved optimal (1 = yes)", "1"),
     ("tour_grid220_s", "the same on a random 11 × 11 grid, 220 edges [s]", "≤ 60"),
     ("tour_grid220_gap", "its gap to the proved bound", "≤ 0.01"),
+    ("postman_vs_networkx_max_rel_diff", "symmetric weights, 4 maps: tour cost vs networkx's Chinese postman, "
+     "largest relative difference", "0"),
     ("map_toml_load_s", "a 200 × 200 grid map file loaded: TOML [s]", None),
     ("map_yaml_load_s", "the same, YAML [s]", None),
     ("map_geojson_load_s", "the same, Nav2 GeoJSON [s]", None),

@@ -5,8 +5,10 @@ The thesis' Dijkstra "finds the best path only for a single goal" (ch. 5). Here 
 joined by their least-cost routes (one Dijkstra tree per stop over the map's directed weights),
 and the order of the via nodes is chosen to make the sum least: exactly, by Held–Karp dynamic
 programming over the subsets of stops visited (``EXACT_STOPS`` via nodes or fewer), or, above
-that, by a nearest-neighbour order improved by moving single stops and reversing stretches (2-opt)
-until nothing improves, with the assignment relaxation of the problem as a proved lower bound.
+that, by a nearest-neighbour order improved by local search (2-opt and stretch moves, iterated from
+random kicks: :mod:`~topotrack.planning.stop_search`), then proved optimal (or bettered) by an
+integer programme within a time limit (:mod:`~topotrack.planning.atsp`), with its bound or the assignment relaxation's as the proved
+lower bound when the time runs out.
 Jobs (a pickup node, then its drop node) are ordered the same way with each drop kept after its
 pickup (:func:`plan_jobs`; exact up to ``EXACT_STOPS`` / 2 jobs).
 
@@ -20,6 +22,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -27,16 +30,25 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import NoRouteError
+from .atsp import exact_order
 from .graph import blocked_set
+from .stop_search import search_order
 from .routes import Route, plan_route, shortest_costs
 
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
 
-__all__ = ["StopOrder", "JobPlan", "EXACT_STOPS", "stop_costs", "order_stops", "plan_via", "plan_jobs"]
+__all__ = ["StopOrder", "JobPlan", "EXACT_STOPS", "TIME_LIMIT_S", "stop_costs", "order_stops", "plan_via", "plan_jobs"]
 
 #: via nodes up to which the order is proved optimal by Held–Karp (2^n · n² work: 0.1 s at 12)
 EXACT_STOPS = 12
+#: seconds the search and the integer programme may take for an order of more stops
+TIME_LIMIT_S = 10.0
+#: the share of the time limit the local search has before the integer programme starts: without
+#: precedences the programme proves most orders of 50 stops in a second; with them (its order
+#: variables make a weak relaxation) it seldom does, and the search does better with the time
+SEARCH_SHARE = 0.2
+SEARCH_SHARE_PRECEDENCE = 0.8
 
 
 @dataclass(frozen=True)
@@ -109,31 +121,6 @@ def _feasible(order: Sequence[int], before: np.ndarray) -> bool:
     return True
 
 
-def _improved(c: np.ndarray, order: list[int], before: np.ndarray) -> list[int]:
-    """``order`` improved until no single stop moved elsewhere and no stretch reversed lowers the cost
-    (each trial kept only if it keeps every stop after those that must come ``before`` it)."""
-    best = _path_cost(c, order)
-    improved = True
-    while improved:
-        improved = False
-        for i, j in itertools.permutations(range(len(order)), 2):  # move stop i to position j
-            trial = order[:i] + order[i + 1:]
-            trial.insert(j, order[i])
-            cost = _path_cost(c, trial)
-            if cost < best - 1e-12 * max(1.0, best) and _feasible(trial, before):
-                order, best, improved = trial, cost, True
-                break
-        if improved:
-            continue
-        for i, j in itertools.combinations(range(len(order)), 2):  # reverse order[i … j]
-            trial = order[:i] + order[i:j + 1][::-1] + order[j + 1:]
-            cost = _path_cost(c, trial)
-            if cost < best - 1e-12 * max(1.0, best) and _feasible(trial, before):
-                order, best, improved = trial, cost, True
-                break
-    return order
-
-
 def _nearest_first(c: np.ndarray, before: np.ndarray) -> list[int]:
     """The nearest stop next, among those whose predecessors (``before``) have been visited."""
     n, left, at, order, seen = c.shape[0] - 2, set(range(1, c.shape[0] - 1)), 0, [], 0
@@ -162,12 +149,17 @@ def _assignment_bound(c: np.ndarray) -> float:
 
 
 def order_stops(c: np.ndarray, *, keep_order: bool = False, exact_stops: int = EXACT_STOPS,
-                before: Sequence[Sequence[int]] | None = None) -> tuple[list[int], float, float, str]:
+                before: Sequence[Sequence[int]] | None = None, time_limit_s: float = TIME_LIMIT_S
+                ) -> tuple[list[int], float, float, str]:
     """The order of stops 1 … n (rows of ``c`` between the start, row 0, and the goal, the last row):
     (order, its cost, a lower bound on any order's cost, method). ``before[k - 1]``: the stops that
     must come before stop k (default none). With ``keep_order`` the order is 1 … n as given (its
-    cost is then its own bound)."""
+    cost is then its own bound). Up to ``exact_stops`` Held–Karp; above, the heuristic's order, then
+    the integer programme (``atsp.exact_order``) within ``time_limit_s`` [s] — ``integer-programme``
+    when it proves its order optimal, else the better order found and the best bound proved."""
     n = c.shape[0] - 2
+    if before is not None and any(before) and n > 62:
+        raise ValueError(f"stops that must come before others: at most 62 stops (31 jobs) [got {n}]")
     req = np.zeros(n, dtype=np.int64)
     for k, earlier in enumerate(before or [()] * n):
         for j in earlier:
@@ -179,8 +171,18 @@ def order_stops(c: np.ndarray, *, keep_order: bool = False, exact_stops: int = E
     if n <= exact_stops:
         order, cost = _held_karp(c, req)
         return order, cost, cost, "held-karp"
-    order = _improved(c, _nearest_first(c, req), req)
-    return order, _path_cost(c, order), _assignment_bound(c), "heuristic"
+    t0 = time.perf_counter()
+    share = SEARCH_SHARE_PRECEDENCE if req.any() else SEARCH_SHARE
+    order = search_order(c, _nearest_first(c, req), req, share * time_limit_s)
+    cost, bound = _path_cost(c, order), _assignment_bound(c)
+    if time_limit_s > 0 and cost > bound + 1e-9 * max(1.0, abs(bound)):
+        exact, ip_bound, proved = exact_order(c, req, time_limit_s - (time.perf_counter() - t0))
+        bound = max(bound, ip_bound)
+        if exact is not None and _path_cost(c, exact) <= cost:
+            order, cost = exact, _path_cost(c, exact)
+            if proved:
+                return order, cost, cost, "integer-programme"
+    return order, cost, min(bound, cost), "heuristic"
 
 
 def _stop_costs_checked(m: TopoMap, stops: Sequence[str], blocked: tuple[str, ...]) -> np.ndarray:
