@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from topotrack.errors import NoRouteError, UnknownNodeError
 from topotrack.maps import load_map
 from topotrack.planning.multistop import order_stops, plan_jobs, plan_via, stop_costs
-from topotrack.planning.routes import plan_route
+from topotrack.planning.routes import Route, RouteEdge, plan_route
 from topotrack.planning.stop_search import search_order
 
 EXE = Path(sys.executable).parent / "topotrack"
@@ -173,6 +173,20 @@ def test_plan_via_on_the_command_line():
     p = subprocess.run([str(EXE), "plan", "factory", "B", "K", "--via", "G,NOPE"], capture_output=True, text=True,
                        timeout=120)
     assert p.returncode != 0 and "NOPE" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_plan_via_more_stops_than_held_karp_takes_on_the_command_line():
+    office = load_map("office")
+    via = [n.name for n in office.nodes][2:18]  # 16 via nodes
+    args = [str(EXE), "plan", "office", "A", "B", "--via", ",".join(via)]
+    p = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert "optimal order, proved by integer programme" in p.stdout or "best order found" in p.stdout
+    d = json.loads(subprocess.run([*args, "--json"], capture_output=True, text=True, timeout=300).stdout)
+    assert d["via_method"] in ("integer-programme", "heuristic") and sorted(d["via_order"]) == sorted(via)
+    route = Route("office", tuple(d["nodes"]), tuple(RouteEdge(e["id"], e["reversed"]) for e in d["edges"]), d["cost"])
+    _verify(office, route, "A", "B", d["via_order"])
+    assert d["lower_bound"] <= d["cost"] + 1e-9 and (d["optimal"] or d["via_method"] == "heuristic")
 
 
 def _jobs_by_enumeration(c: np.ndarray, n_jobs: int) -> float:

@@ -79,7 +79,8 @@ def _plan_via(m, start: str, goal: str, via: list[str], keep_order: bool, blocke
         print_json(route.to_dict() | {"via_order": list(order.via), "lower_bound": order.lower_bound,
                                       "optimal": order.optimal, "via_method": order.method})
         return
-    how = {"held-karp": "optimal order", "given": "order as given",
+    how = {"held-karp": "optimal order", "integer-programme": "optimal order, proved by integer programme",
+           "given": "order as given",
            "heuristic": f"best order found, cost ≥ {order.lower_bound:.6g} for any"}[order.method]
     out_console.print(f"{printable(m.name)}: {printable(start)} -> {printable(goal)} via "
                       f"{', '.join(map(printable, order.via))}  cost {route.cost:.6g}  ({how})")
