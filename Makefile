@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: run test clean maps firmware
+.PHONY: run test test-fast lint clean maps firmware
 
 $(BIN)/python:
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "topotrack needs Python >= 3.11; set PYTHON=python3.11 (or newer)")'
@@ -30,8 +30,17 @@ run: $(VENV)/.installed-run
 	$(BIN)/topotrack run factory B K --memory $(OUT)/route_memory.sqlite3 --mode dynamic --faults light --obstacle T13@0.5 --png $(OUT)/transport_B_K.png --gif $(OUT)/transport_B_K.gif
 	$(BIN)/topotrack inspect factory --tour B,C,M,J,K,L,M,G,H,I,M,D,E,F,M,A,B --mode dynamic --faults light --png $(OUT)/tour.png --json
 
-test: $(VENV)/.installed-test
+# Everything (CI runs this): the linter, then every test.
+test: lint
 	$(BIN)/python -m pytest
+
+# The developer's loop: the linter and the tests not marked slow (browser, Ray, firmware, cold
+# compiles, reproduce, bench, long fuzzing): a few minutes instead of the whole run.
+test-fast: lint
+	$(BIN)/python -m pytest -m "not slow"
+
+lint: $(VENV)/.installed-test
+	$(BIN)/ruff check src tests tools examples
 
 # The ASURO firmware for a transport, built with avr-gcc (apt-get install gcc-avr avr-libc binutils-avr):
 # make firmware MAP=factory START=B GOAL=K [FIRMWARE=out/firmware]

@@ -23,6 +23,19 @@ def _private_route_memory(tmp_path, monkeypatch):
     monkeypatch.setenv("TOPOTRACK_MEMORY", str(tmp_path / "route_memory.sqlite3"))
 
 
+@pytest.fixture(autouse=True)
+def _own_folder(tmp_path, monkeypatch):
+    """Every test runs in a folder of its own: what a command writes by default never lands in the checkout."""
+    monkeypatch.chdir(tmp_path)
+
+
+def pytest_collection_modifyitems(config, items):
+    """A Ray test is a slow one too (``make test-fast`` deselects ``slow``)."""
+    for item in items:
+        if item.get_closest_marker("ray") is not None:
+            item.add_marker(pytest.mark.slow)
+
+
 @pytest.fixture
 def data_dir() -> Path:
     return DATA

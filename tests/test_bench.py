@@ -3,11 +3,14 @@
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
+import pytest
 
-EXE = Path(sys.executable).parent / "topotrack"
+from _cli import EXE
+
+pytestmark = pytest.mark.slow  # the bench runs, subprocesses, OR-Tools
+
 
 
 def test_plain_python_reference_and_compiled_kernel_drive_the_same_trajectory():

@@ -4,8 +4,6 @@ mixed-type grid axes, huge grids, damaged parts, huge integers, subnormal weight
 
 import json
 import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,7 +16,8 @@ from topotrack.missions.legs import leg_seed
 from topotrack.planning.memory import TABLE_SIZE, RouteMemory
 from topotrack.simulation.engine import seed_states
 
-EXE = Path(sys.executable).parent / "topotrack"
+from _cli import EXE
+
 _GOLDEN, _M1, _M2 = np.uint64(0x9E3779B97F4A7C15), np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
 
 
@@ -45,6 +44,7 @@ def test_two_seeds_that_shared_a_32_bit_word_give_different_runs():
     assert out != cli("run", "office", "M'", "B", "--no-memory", "--json", "--seed", "53572", rc=0).stdout
 
 
+@pytest.mark.slow
 def test_a_million_seeds_start_a_million_different_streams():
     seeds = [leg_seed(s, 0) for s in range(1_000_000)]
     first = _first_bits(seed_states(np.array(seeds, dtype=np.uint64))) >> np.uint64(11)  # a uniform's 53 bits
@@ -102,6 +102,7 @@ def test_a_mixed_integer_and_decimal_axis_runs_and_assembles(campaign):
     assert pq.read_table(campaign / "out" / "runs.parquet").column("max_turn_deg").to_pylist() == [5.0, 7.5]
 
 
+@pytest.mark.slow
 def test_an_edited_map_is_a_different_campaign_and_a_damaged_part_runs_again(campaign):
     out = campaign / "out"
     cli("sweep", campaign / "c.toml", "--out", out, rc=0)

@@ -3,14 +3,12 @@
 import json
 import os
 import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
 from topotrack.maps import load_map
 
-EXE = Path(sys.executable).parent / "topotrack"
+from _cli import EXE
 
 
 def run(*args, check_rc=0, env=None):
@@ -159,6 +157,7 @@ def test_run_json_contract_and_obstacles(tmp_path):
     assert "no edge 'T99'" in p.stderr
 
 
+@pytest.mark.slow
 def test_inspect_with_png_and_gif(tmp_path):
     png, gif = tmp_path / "t.png", tmp_path / "t.gif"
     out = json.loads(run("inspect", "straight", "--tour", "S,E", "--png", png, "--gif", gif, "--json").stdout)

@@ -2,7 +2,6 @@
 
 import json
 import subprocess
-import sys
 from collections import Counter
 from pathlib import Path
 
@@ -18,7 +17,8 @@ from mcap_protobuf.decoder import DecoderFactory  # noqa: E402
 from rosbags.rosbag2 import Reader  # noqa: E402
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
-EXE = Path(sys.executable).parent / "topotrack"
+from _cli import EXE
+
 DONE_WHEN = ["run", "factory", "B", "K", "--mode", "dynamic", "--faults", "light", "--obstacle", "T13@0.5", "--seed",
              "4", "--no-memory", "--json"]
 MCAP_TOPICS = {"/map": "foxglove.SceneUpdate", "/plan": "foxglove.SceneUpdate", "/tf": "foxglove.FrameTransform",

@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 
 from topotrack.execution.perception import default_calibration
+from topotrack.execution.schemas import SchemaWeights
 from topotrack.robot import load_profile
 from topotrack.simulation import packing
 from topotrack.simulation.kernel import layout
-from topotrack.execution.schemas import SchemaWeights
 from topotrack.simulation.params import FaultModel, SimConfig
 
 _CHOICES = {"mode": layout.MODES, "schedule": layout.SCHEDULES, "offset_source": layout.OFFSET_SOURCES,

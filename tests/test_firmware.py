@@ -28,6 +28,8 @@ from topotrack.planning.trajectory import plan_trajectory
 from topotrack.robot import load_profile
 from topotrack.simulation import simulate
 
+pytestmark = pytest.mark.slow  # avr-gcc, the host build and simavr
+
 TOPOTRACK = [str(Path(sys.executable).parent / "topotrack")]  # the installed command, as a user runs it
 HAS_AVR = all(shutil.which(t) for t in ("avr-gcc", "avr-objcopy", "avr-size", "avr-nm", "make"))
 HAS_SIMAVR = simavr_available()
@@ -170,7 +172,7 @@ def test_firmware_too_big_says_so(tmp_path):
 
 
 def test_firmware_cli_refuses_kinematic_mode(tmp_path):
-    res = subprocess.run([*TOPOTRACK, "firmware", "piping", "L", "C", "--out", str(tmp_path), "--mode", "kinematic"],
+    res = subprocess.run([*TOPOTRACK, "firmware", "piping", "L", "C", "--out", str(tmp_path / "fw"), "--mode", "kinematic"],
                          capture_output=True, text=True)
     assert res.returncode == 2 and "dynamic" in res.stderr and "Traceback" not in res.stderr
 

@@ -24,8 +24,10 @@ from topotrack.maps import load_map
 from topotrack.maps.geojson import map_to_geojson
 from topotrack.maps.io import check_map_file, dumps_toml, map_to_dict
 
-FUZZ = settings(max_examples=60 if os.environ.get("HYPOTHESIS_PROFILE") != "long" else 1200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
-                                                                      HealthCheck.too_slow])
+pytestmark = pytest.mark.slow  # fuzzing the input boundary
+
+FUZZ = settings(max_examples=60 if os.environ.get("HYPOTHESIS_PROFILE") != "long" else 1200, deadline=None,
+                suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 BASE = load_map("office")
 #: nasty values a mutation puts anywhere: wrong types, huge and tiny numbers, markup, deep nesting
 NASTY = st.one_of(st.none(), st.booleans(), st.integers(-10**400, 10**400), st.floats(allow_nan=True),

@@ -44,13 +44,15 @@ def test_export_shape():
 
 def nav2_graph():
     """Shaped like nav2_route/graphs/sample_graph.geojson: ids only, no coordinates, operations."""
-    node = lambda i, x, y, **p: {"type": "Feature", "geometry": {"type": "Point", "coordinates": [x, y]},
-                                 "properties": {"id": i, "frame": "map", **p}}
-    edge = lambda i, a, b, cost=None, coords=None, **p: {
-        "type": "Feature",
-        "geometry": {"type": "MultiLineString"} | ({"coordinates": coords} if coords else {}),
-        "properties": {"id": i, "startid": a, "endid": b, **({"cost": cost} if cost is not None else {}), **p},
-    }
+    def node(i, x, y, **p):
+        return {"type": "Feature", "geometry": {"type": "Point", "coordinates": [x, y]},
+                "properties": {"id": i, "frame": "map", **p}}
+
+    def edge(i, a, b, cost=None, coords=None, **p):
+        return {"type": "Feature",
+                "geometry": {"type": "MultiLineString"} | ({"coordinates": coords} if coords else {}),
+                "properties": {"id": i, "startid": a, "endid": b, **({"cost": cost} if cost is not None else {}), **p}}
+
     return {
         "crs": {"properties": {"name": "urn:ogc:def:crs:EPSG::3857"}, "type": "name"},
         "name": "graph",

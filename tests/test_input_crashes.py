@@ -8,15 +8,13 @@ import json
 import os
 import re
 import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
 from topotrack.errors import MapFileError, MapValidationError
 from topotrack.maps import load_map
 
-EXE = Path(sys.executable).parent / "topotrack"
+from _cli import EXE
 
 TWO_NODES = """name = "{name}"
 {extra}nodes = [ {{ name = "{a}", x = 0.0, y = 0.0 }}, {{ name = "K", x = {x}, y = 0.0 }} ]

@@ -13,9 +13,13 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
+
 import topotrack
-from topotrack.simulation import kernel
 from topotrack.numba_cache import cache_dir, sources_hash
+from topotrack.simulation import kernel
+
+pytestmark = pytest.mark.slow  # cold compiles in fresh processes
 
 _KERNEL_DIR = Path(kernel.__file__).parent
 

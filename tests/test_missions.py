@@ -6,10 +6,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from topotrack.errors import MapError, UnknownEdgeError
 from topotrack.maps import load_map
+from topotrack.missions import MISSION_SIM, MissionOptions, parse_obstacles, run_inspection, run_transport
 from topotrack.simulation import FAULTS
-from topotrack.missions import MISSION_SIM, MissionOptions, parse_obstacles, run_inspection, run_transport, tour_route
 
 FACTORY = load_map("factory")
 TOUR = "B C M J K L M G H I M D E F M A B".split()

@@ -5,8 +5,6 @@ import itertools
 import json
 import math
 import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,7 +17,7 @@ from topotrack.planning.multistop import order_stops, plan_jobs, plan_via, stop_
 from topotrack.planning.routes import Route, RouteEdge, plan_route
 from topotrack.planning.stop_search import search_order
 
-EXE = Path(sys.executable).parent / "topotrack"
+from _cli import EXE
 
 
 def _best_by_enumeration(c: np.ndarray) -> float:

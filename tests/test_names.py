@@ -3,16 +3,16 @@ literals (issue #25: generated code and terminals)."""
 
 import re
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from topotrack.errors import UnknownNodeError, printable
 from topotrack.firmware.sources import c_string
 
-EXE = Path(sys.executable).parent / "topotrack"
+from _cli import EXE
 
 HOSTILE = ["A\nerror: forged", "B\x1b[2J\x1b[31m", "C */ while(1); /*", "D\u202eevil", "E\r\x07", "F" * 100_000]
 
@@ -56,10 +56,11 @@ def assert_clean(p):
         assert all(len(line) < 3000 for line in stream.splitlines())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", HOSTILE)
 def test_no_command_prints_a_name_raw(tmp_path, name):
     f = hostile_map(tmp_path, name, name, "K" + name[:3], e="E" + name[:50])
-    a, b = name, "K" + name[:3]
+    a = name
     for args in (["plan", f, a, "Z", "--no-memory"], ["trajectory", f, a, "Z"], ["map", "validate", f],
                  ["run", f, a, "Z", "--no-memory", "--mode", "kinematic"], ["plan", f, "nowhere" + name, "Z"],
                  ["map", "show", f, "--png", tmp_path / "m.png"],

@@ -4,18 +4,19 @@ or not at all; two outputs of one command never share a path (issue #25, data lo
 import errno
 import os
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from topotrack.cli.main import app
 from topotrack.errors import OutputError
 from topotrack.outputs import MARKER, Output, atomic_file, atomic_folder, check_outputs
 
-EXE = Path(sys.executable).parent / "topotrack"
+from _cli import EXE
+
 pytest.importorskip("rosbags", reason="the ros extra is part of the test extra")
 pytest.importorskip("foxglove", reason="the mcap extra is part of the test extra")
 

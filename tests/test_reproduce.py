@@ -4,8 +4,6 @@ import csv
 import json
 import math
 import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,7 +18,8 @@ from topotrack.maps.track import TrackPath
 from topotrack.missions import tour_route
 from topotrack.planning.spread import allocate, rose_waypoints
 
-EXE = Path(sys.executable).parent / "topotrack"
+from _cli import EXE
+
 REQUIRED = ("calibration", "aid-points", "routes", "transport", "inspection", "gain-sweep", "weight-sweep", "rose",
             "tours")
 
@@ -39,6 +38,7 @@ def quick_run(tmp_path_factory):
     return out, p
 
 
+@pytest.mark.slow
 def test_quick_run_writes_every_experiment_with_results(quick_run):
     out, p = quick_run
     assert p.stdout.strip() == str(out / "report.md")  # stdout: the report's path; progress went to stderr
@@ -64,6 +64,7 @@ def test_quick_run_writes_every_experiment_with_results(quick_run):
     assert doc["standard"]["alpha"] == 0.05 and doc["standard"]["on_line_m"] == 0.01 and doc["standard"]["rules"]
 
 
+@pytest.mark.slow
 def test_quick_run_has_the_thesis_settings_and_the_fault_scales(quick_run):
     out, _ = quick_run
     doc = json.loads((out / "results.json").read_text())["experiments"]
@@ -85,6 +86,7 @@ def test_quick_run_has_the_thesis_settings_and_the_fault_scales(quick_run):
     assert aid["idealised_code_speed_law"]["time_s"] > aid["idealised"]["time_s"]
 
 
+@pytest.mark.slow
 def test_quick_run_numbers_are_physical(quick_run):
     out, _ = quick_run
     doc = json.loads((out / "results.json").read_text())["experiments"]
@@ -102,6 +104,7 @@ def test_quick_run_numbers_are_physical(quick_run):
     assert doc["calibration"]["results"]["rms_residual_m"] < 0.0005
 
 
+@pytest.mark.slow
 def test_quick_run_report_and_csvs(quick_run):
     out, _ = quick_run
     report = (out / "report.md").read_text()
@@ -123,6 +126,7 @@ def test_quick_run_report_and_csvs(quick_run):
         assert {r["seed"] for r in rows} == {"1", "2", "3", "4"}
 
 
+@pytest.mark.slow
 def test_quick_run_tours_cover_every_edge_at_their_cost_and_are_driven(quick_run):
     out, _ = quick_run
     res = json.loads((out / "results.json").read_text())["experiments"]["tours"]["results"]
@@ -146,6 +150,7 @@ def test_quick_run_tours_cover_every_edge_at_their_cost_and_are_driven(quick_run
     assert res["factory"]["nodes"][0] == FACTORY_TOUR[0]
 
 
+@pytest.mark.slow
 def test_same_seeds_same_results_serial_or_in_workers(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     only = "calibration,routes,gain-sweep"
@@ -197,6 +202,7 @@ _ROUTE = tour_route(_M, FACTORY_TOUR)
 _PATH = TrackPath.from_route(_M, _ROUTE)
 
 
+@pytest.mark.slow
 @settings(max_examples=40)
 @given(st.integers(25, 300), st.sampled_from([None, 0.1, 0.2, 0.3]), st.booleans())
 def test_rose_waypoints_have_the_count_asked_for_and_lie_on_the_track(n, aid, rotate):

@@ -103,7 +103,7 @@ def test_figure_4_9_routes_on_the_piping_map():
 
 
 @st.composite
-def random_maps(draw, weights=st.sampled_from([0.0, 0.1, 0.5, 1.0, 2.0, 3.0])):
+def random_maps(draw, weights=st.sampled_from([0.0, 0.1, 0.5, 1.0, 2.0, 3.0])):  # noqa: B008 -- hypothesis' way
     """Random multigraphs with many ties: nodes on the x axis, straight tracks, some one-way edges."""
     n = draw(st.integers(2, 9))
     names = [f"N{i}" for i in range(n)]
@@ -166,7 +166,9 @@ def test_blocked_edges_and_no_route():
 
 def test_a_weight_function_may_hide_an_edge():
     m = load_map("factory")
-    hide = lambda e, rev: None if e.id == "T13" else e.weight(rev)
+    def hide(e, rev):
+        return None if e.id == "T13" else e.weight(rev)
+
     a, b = plan_route(m, "B", "K", weight=hide), plan_route(m, "B", "K", blocked=["T13"])
     assert (a.nodes, a.edges, a.cost) == (b.nodes, b.edges, b.cost)
     with pytest.raises(ValueError, match="must be finite and non-negative"):

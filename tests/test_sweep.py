@@ -19,7 +19,8 @@ import pyarrow.parquet as pq  # noqa: E402
 
 from topotrack.campaigns import CampaignError, load_campaign, parse_campaign  # noqa: E402
 
-EXE = Path(sys.executable).parent / "topotrack"
+from _cli import EXE  # noqa: E402
+
 CAMPAIGN = """
 name = "small"
 seeds = 3
@@ -107,6 +108,7 @@ def test_another_campaign_in_the_same_folder_is_refused_unless_forced(small, tmp
     assert forced["ran"] == 16 and table(tmp_path / "out").num_rows == 16
 
 
+@pytest.mark.slow
 def test_killed_at_any_moment_and_rerun_gives_the_uninterrupted_table(tmp_path):
     camp = tmp_path / "slow.toml"
     camp.write_text(SLOW)

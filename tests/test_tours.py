@@ -4,8 +4,6 @@ verifier, against networkx's Chinese postman where the weights are symmetric, an
 import itertools
 import json
 import subprocess
-import sys
-from pathlib import Path
 
 import networkx as nx
 import numpy as np
@@ -15,7 +13,7 @@ from topotrack.errors import MapError, UnknownEdgeError
 from topotrack.maps import build_map, load_map
 from topotrack.planning.tours import cover_tour
 
-EXE = Path(sys.executable).parent / "topotrack"
+from _cli import EXE
 
 
 def _verify(m, tour, start, required):
@@ -86,6 +84,7 @@ def test_with_symmetric_weights_the_cost_is_networkx_chinese_postman(seed):
     assert t.cost == pytest.approx(expected, rel=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(3))
 def test_windy_tours_of_random_maps_cover_what_is_asked_from_far_away(seed):
     m = _grid(5, seed, symmetric=False)

@@ -8,8 +8,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from topotrack.experiments.verdicts import (ALPHA, SAME_REL, compare, not_compared, not_worse, on_line_share, part,
-                                            verdict)
+from topotrack.experiments.verdicts import (
+    ALPHA,
+    SAME_REL,
+    compare,
+    not_compared,
+    not_worse,
+    on_line_share,
+    part,
+    verdict,
+)
 
 
 @given(st.lists(st.booleans(), min_size=1, max_size=12))

@@ -12,6 +12,8 @@ import pytest
 from topotrack.web.api import MapRegistry
 from topotrack.web.server import make_server
 
+pytestmark = pytest.mark.slow  # a real Chromium
+
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 

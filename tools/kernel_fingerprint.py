@@ -9,18 +9,22 @@ Both modes, both schedules, the three offset sources, five fault models (slip, a
 an obstacle; one line per configuration and a total.
 """
 import hashlib
+
 import numpy as np
+
+from topotrack.execution.schemas import OPEN_LOOP, SchemaWeights
 from topotrack.maps import load_map
 from topotrack.maps.track import TrackPath
 from topotrack.planning.routes import plan_route
 from topotrack.planning.trajectory import plan_trajectory
 from topotrack.planning.waypoints import route_waypoints
 from topotrack.simulation import simulate
-from topotrack.simulation.params import SimConfig, FaultModel
-from topotrack.execution.schemas import SchemaWeights, OPEN_LOOP
+from topotrack.simulation.params import FaultModel, SimConfig
+
 m = load_map("factory")
 route = plan_route(m, "B", "K")
-from topotrack.maps import track as T
+from topotrack.maps import track as T  # noqa: E402 -- after the names older checkouts also have
+
 net = T.track_network(m) if hasattr(T, "track_network") else m.tracks  # older checkouts: TopoMap.tracks
 e0 = route.edges[0]
 h0 = net[e0.id].heading_at(0.0, reversed=e0.reversed)

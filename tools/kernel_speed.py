@@ -6,14 +6,16 @@ and dynamic, N = 1 and 400, best of 5 calls: run it alternately on two checkouts
     NUMBA_NUM_THREADS=1 PYTHONPATH=/path/to/older/checkout/src .venv/bin/python tools/kernel_speed.py
 """
 import json
+
 from topotrack.maps import load_map
+from topotrack.maps import track as T
 from topotrack.maps.track import TrackPath
 from topotrack.planning.routes import plan_route
 from topotrack.planning.trajectory import plan_trajectory
 from topotrack.planning.waypoints import route_waypoints
 from topotrack.simulation import simulate
 from topotrack.simulation.params import SimConfig
-from topotrack.maps import track as T
+
 m = load_map("factory")
 route = plan_route(m, "B", "K")
 net = T.track_network(m) if hasattr(T, "track_network") else m.tracks

@@ -8,8 +8,8 @@ tries it again. Local workers are spawned, not forked: numba's threads and fork 
 
 from __future__ import annotations
 
-import os
 import multiprocessing
+import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any

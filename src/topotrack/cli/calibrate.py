@@ -14,7 +14,6 @@ from ..errors import ProfileError
 from ..robot import DEFAULT_PROFILE
 from .common import check_output, err_console, out_console, print_json, reports_errors
 
-
 #: ΔM is the difference of two 8-bit readings; ΔS [mm] beyond this is farther than any line sensor sees
 #: (Table 4.1 spans ±10 mm): larger values are typos or other units, and overflow the fit's powers
 _LIMITS = {"delta_m": 255.0, "delta_s_mm": 1000.0}

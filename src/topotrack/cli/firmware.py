@@ -11,8 +11,22 @@ import typer
 from ..errors import printable
 from ..robot import DEFAULT_PROFILE
 from .common import err_console, leg_progress, out_console, print_json, reports_errors
-from .missions import (_WEIGHTS, Corners, Faults, Json, Kr, Mode, Obstacle, Precision, Robot, Seed, Weights, _D, _options,
-                       print_mission)
+from .missions import (
+    _D,
+    _WEIGHTS,
+    Corners,
+    Faults,
+    Json,
+    Kr,
+    Mode,
+    Obstacle,
+    Precision,
+    Robot,
+    Seed,
+    Weights,
+    _options,
+    print_mission,
+)
 
 Out = Annotated[Path, typer.Option("--out", help="Folder of the firmware project (created).")]
 Build = Annotated[bool, typer.Option("--build", help="Build it with avr-gcc -mmcu=atmega8 -Os; print flash and RAM "
@@ -47,7 +61,8 @@ def firmware_command(
     check_outputs(project_output(out, force))
     if mode != "dynamic":
         raise typer.BadParameter(f"{mode!r}: the firmware drives the real (dynamic) robot", param_hint="--mode")
-    from ..firmware import FIRMWARE_SIM, build as build_project, generate
+    from ..firmware import FIRMWARE_SIM, generate
+    from ..firmware import build as build_project
     from ..maps import load_map
     from ..missions import parse_obstacles
     from ..robot import load_profile

@@ -9,18 +9,18 @@ from typing import Annotated
 
 import typer
 
-from .common import show_map_warnings
-from .maps import map_app, maps_command
-from .plan import memory_app, plan_command
-from .tour import tour_command
-from .trajectory import trajectory_command
-from .missions import inspect_command, run_command
-from .calibrate import calibrate_command
 from .bench import bench_command
+from .calibrate import calibrate_command
+from .common import show_map_warnings
+from .firmware import firmware_command
+from .maps import map_app, maps_command
+from .missions import inspect_command, run_command
+from .plan import memory_app, plan_command
 from .reproduce import reproduce_command
 from .sweep import sweep_command
+from .tour import tour_command
+from .trajectory import trajectory_command
 from .view import view_command
-from .firmware import firmware_command
 
 app = typer.Typer(
     name="topotrack",

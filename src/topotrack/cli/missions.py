@@ -85,9 +85,9 @@ OpenRotations = Annotated[bool, typer.Option("--open-rotations", help="Rotate in
 def _options(faults, mode, kr, weights, precision, corners, offset, record, recovery=True, close_rotations=True,
              line_law=None, back_off=None):
     from ..execution.schemas import SchemaWeights, free_weights_problem
-    from ..planning.waypoints import CORNER_MODES, PRECISIONS
     from ..missions import MISSION_SIM
     from ..missions.options import BACK_OFFS
+    from ..planning.waypoints import CORNER_MODES, PRECISIONS
     from ..simulation.params import FAULTS, LINE_LAWS, MODES, OFFSET_SOURCES
 
     line_law = line_law or MISSION_SIM.line_law
@@ -179,9 +179,9 @@ def run_command(
     """Transport: plan START→GOAL, drive it with the schema controller, re-plan around obstacles."""
     _check_exports(png, gif, mcap, rosbag, foxglove_layout)
     from ..maps import load_map
+    from ..missions import parse_obstacles, run_transport
     from ..planning.memory import RouteMemory
     from ..robot import load_profile
-    from ..missions import parse_obstacles, run_transport
 
     m = load_map(map_)
     profile = load_profile(robot)
@@ -257,8 +257,8 @@ def inspect_command(
     """Inspection: drive a tour on dense control points (an obstructed edge is detoured)."""
     _check_exports(png, gif, mcap, rosbag, foxglove_layout)
     from ..maps import load_map
-    from ..robot import load_profile
     from ..missions import parse_obstacles, run_inspection
+    from ..robot import load_profile
 
     m = load_map(map_)
     profile = load_profile(robot)

@@ -27,9 +27,10 @@ def sweep_command(
 ) -> None:
     """Run every mission × grid cell × seed of CAMPAIGN into --out: runs.parquet, summary.md, summary.png."""
     check_output(out, "--out", folder=True)
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
     from ..campaigns import load_campaign, run_sweep
     from ..campaigns.store import require_pyarrow
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     c = load_campaign(campaign)
     require_pyarrow()

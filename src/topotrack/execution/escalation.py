@@ -27,7 +27,7 @@ from enum import Enum
 __all__ = ["Event", "EscalationState", "Action", "escalate", "event_of"]
 
 
-class Event(str, Enum):
+class Event(str, Enum):  # noqa: UP042 -- not StrEnum: str(Event.X) is part of logged and tested text
     """What a driven leg ended with."""
 
     ARRIVED = "arrived"  # at the leg's goal, on the line

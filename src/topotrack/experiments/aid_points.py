@@ -15,8 +15,17 @@ from ..planning.routes import plan_route
 from ..planning.trajectory import TrajectoryParams, plan_trajectory
 from ..planning.waypoints import route_waypoints
 from ..simulation.engine import simulate
-from .protocol import (LEFT_TRACK_M, MODES_TEXT, ReproduceConfig, finding, idealised_config, realistic_config,
-                       sensor_lead_text, trace, track_xy)
+from .protocol import (
+    LEFT_TRACK_M,
+    MODES_TEXT,
+    ReproduceConfig,
+    finding,
+    idealised_config,
+    realistic_config,
+    sensor_lead_text,
+    trace,
+    track_xy,
+)
 from .stats import mm, pct, spread_mm, summary_stats
 from .verdicts import EXACT_M, ON_LINE_M, compare, not_compared, part, verdict
 

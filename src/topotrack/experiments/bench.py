@@ -63,10 +63,10 @@ def _closed_loop(quick: bool) -> dict[str, float]:
 def _tour() -> dict[str, float]:
     from ..maps import load_map
     from ..maps.track import TrackPath, track_network
+    from ..missions import tour_route
     from ..planning.trajectory import plan_trajectory
     from ..planning.waypoints import route_waypoints
     from ..simulation import SimConfig, simulate
-    from ..missions import tour_route
 
     m = load_map("factory")
     route = tour_route(m, "B C M J K L M G H I M D E F M A B".split())
@@ -87,12 +87,11 @@ def _export() -> dict[str, float | None]:
     """Writing the factory tour's inspection (dynamic, light faults, recorded at 50 Hz) as MCAP and as a
     rosbag2, against dumping the same samples as JSON lines (the baseline); ``None`` without the extras."""
     from dataclasses import replace
+    from importlib.util import find_spec
 
     from ..export import mission_frames, write_missions
     from ..maps import load_map
     from ..missions import MISSION_SIM, MissionOptions, run_inspection
-
-    from importlib.util import find_spec
 
     if find_spec("foxglove") is None or find_spec("rosbags") is None:
         return {"mcap_tour_write_s": None, "mcap_vs_json_lines": None, "rosbag_tour_write_s": None}

@@ -84,7 +84,7 @@ def map_files(quick: bool) -> dict[str, Any]:
         for kind, path in paths.items():
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                out[f"map_{kind}_load_s"] = median_time(lambda: load_map(path), repeat=3)
+                out[f"map_{kind}_load_s"] = median_time(lambda path=path: load_map(path), repeat=3)
         out.update(scanner_vs_parsers({kind: paths[kind] for kind in ("toml", "geojson")}))
     out["map_yaml_vs_toml"] = out["map_yaml_load_s"] / out["map_toml_load_s"]
     return out
@@ -104,7 +104,7 @@ def scanner_vs_parsers(paths: dict[str, Path]) -> dict[str, Any]:
                 io.FAST_FILE_BYTES = limit
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
-                    out[f"map_{kind}_{way}_s"] = median_time(lambda: load_map(path), repeat=3)
+                    out[f"map_{kind}_{way}_s"] = median_time(lambda path=path: load_map(path), repeat=3)
             out[f"map_{kind}_scanner_vs_parsers"] = out[f"map_{kind}_scanner_s"] / out[f"map_{kind}_parsers_s"]
     finally:
         io.FAST_FILE_BYTES = old

@@ -15,8 +15,18 @@ from ..missions import tour_route
 from ..planning.spread import rose_waypoints
 from ..planning.trajectory import TrajectoryParams, plan_trajectory
 from ..simulation.engine import simulate
-from .protocol import (FACTORY_TOUR, LEFT_TRACK_M, MODES_TEXT, ReproduceConfig, finding, idealised_config,
-                       realistic_config, start_heading, trace, track_xy)
+from .protocol import (
+    FACTORY_TOUR,
+    LEFT_TRACK_M,
+    MODES_TEXT,
+    ReproduceConfig,
+    finding,
+    idealised_config,
+    realistic_config,
+    start_heading,
+    trace,
+    track_xy,
+)
 from .stats import mm, summary_stats
 from .verdicts import ON_LINE_M, compare, part, verdict
 

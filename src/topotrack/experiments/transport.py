@@ -20,8 +20,18 @@ from ..planning.routes import plan_route
 from ..planning.trajectory import plan_trajectory
 from ..planning.waypoints import Waypoints, route_waypoints
 from ..simulation.engine import simulate
-from .protocol import (FACTORY_TOUR, LEFT_TRACK_M, MODES_TEXT, ReproduceConfig, finding, idealised_config,
-                       realistic_config, start_heading, trace, track_xy)
+from .protocol import (
+    FACTORY_TOUR,
+    LEFT_TRACK_M,
+    MODES_TEXT,
+    ReproduceConfig,
+    finding,
+    idealised_config,
+    realistic_config,
+    start_heading,
+    trace,
+    track_xy,
+)
 from .stats import mm, pct, summary_stats
 from .verdicts import ON_LINE_M, SEED_SHARE, not_compared, part, verdict
 

@@ -9,8 +9,17 @@ from typing import Any
 from ..execution.schemas import SchemaWeights
 from ..simulation.engine import simulate
 from ..simulation.params import FAULTS
-from .protocol import (MODES_TEXT, ReproduceConfig, finding, idealised_config, realistic_config,
-                       sensor_lead_text, test_track, trace, track_xy)
+from .protocol import (
+    MODES_TEXT,
+    ReproduceConfig,
+    finding,
+    idealised_config,
+    realistic_config,
+    sensor_lead_text,
+    test_track,
+    trace,
+    track_xy,
+)
 from .stats import mm, pct
 from .sweeps import pair_name, sweep, weight_pairs
 from .verdicts import EDGE_FACTOR, ON_LINE_M, SEED_SHARE, part, verdict

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import FirmwareError
-from ..missions.legs import Robot, obstacles_on, leg_seed
+from ..missions.legs import Robot, leg_seed, obstacles_on
 from ..missions.options import MissionResult, Progress
 from ..missions.runner import after_leg
 from ..simulation.engine import result_of

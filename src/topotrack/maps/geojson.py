@@ -267,7 +267,7 @@ def _directed_edges(raw_edges: list[tuple[int, dict[str, Any], list[Any] | None]
     coordinates), with its cost and the properties to keep."""
     positions = {n["name"]: (n["x"], n["y"]) for n in nodes}
     directed = []
-    for pos, (k, props, coords) in enumerate(raw_edges):
+    for pos, (_, props, coords) in enumerate(raw_edges):
         fid = props["id"]
         item = f"edge feature id {fid}"
         ends = []

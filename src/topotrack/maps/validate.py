@@ -16,11 +16,24 @@ from typing import Any
 import numpy as np
 
 from ..errors import shown
-from .bulk import (BULK_ITEMS, PLAIN_EDGE_KEYS, PLAIN_NODE_KEYS, PLAIN_NUMBER_TYPES, RUN, edges_in_bulk,
-                   nodes_in_bulk)
-from .checks import (END_TOLERANCE_M, MAX_COORDINATE_M, MAX_DIFFICULTY, MAX_TURN_AT_CONTROL_POINT_DEG, MAX_WEIGHT,
-                     MIN_STEP_M, Collector, Keys, Problem, check_track_shape, extra_table, fmt_point, is_table, number,
-                     points)
+from .bulk import BULK_ITEMS, PLAIN_EDGE_KEYS, PLAIN_NODE_KEYS, PLAIN_NUMBER_TYPES, RUN, edges_in_bulk, nodes_in_bulk
+from .checks import (
+    END_TOLERANCE_M,
+    MAX_COORDINATE_M,
+    MAX_DIFFICULTY,
+    MAX_TURN_AT_CONTROL_POINT_DEG,
+    MAX_WEIGHT,
+    MIN_STEP_M,
+    Collector,
+    Keys,
+    Problem,
+    check_track_shape,
+    extra_table,
+    fmt_point,
+    is_table,
+    number,
+    points,
+)
 from .columns import EdgeColumns, NodeColumns
 
 __all__ = [

@@ -32,8 +32,8 @@ import numpy as np
 from ..errors import NoRouteError
 from .atsp import exact_order
 from .graph import blocked_set
-from .stop_search import search_order
 from .routes import Route, plan_route, shortest_costs
+from .stop_search import search_order
 
 if TYPE_CHECKING:
     from ..maps.model import TopoMap

@@ -10,9 +10,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..errors import printable
-from .maps import draw_map
-
 from ..maps.track import track_network
+from .maps import draw_map
 
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
@@ -46,7 +45,7 @@ def draw_mission(m: TopoMap, result: MissionResult, obstacles: dict[str, list[fl
         f"{' (reached)' if d['reached'] else ''}, max error {d['max_error_m'] * 1000:.1f} mm, "
         f"{d['time_s']:.1f} s, {d['replans']} re-plan(s)"))
     ax = fig.axes[0]
-    for k, leg in enumerate(result.legs):
+    for leg in result.legs:
         c = leg["columns"]
         if len(c["t_s"]):
             style = "--" if leg["kind"] == "back-off" else "-"

@@ -10,7 +10,20 @@ from __future__ import annotations
 
 from numba import njit
 
-from .lex import BAD, DONE, FULL, borrowed, integer, match, number, number_end, same_bytes, same_number, string, value_of
+from .lex import (
+    BAD,
+    DONE,
+    FULL,
+    borrowed,
+    integer,
+    match,
+    number,
+    number_end,
+    same_bytes,
+    same_number,
+    string,
+    value_of,
+)
 
 __all__ = ["nodes", "edges"]
 
