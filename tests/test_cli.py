@@ -182,8 +182,8 @@ def test_calibrate_writes_a_profile_that_runs(tmp_path):
 
 
 def test_error_messages_and_help_print_brackets_as_written():
-    p = run("run", "factory", "B", "K", "--kr", "-1", "--no-memory", check_rc=1)
-    assert "K_R must be a non-negative number [got -1.0]" in p.stderr and "Traceback" not in p.stderr
+    p = run("run", "factory", "B", "K", "--kr", "-1", "--no-memory", check_rc=2)  # refused at the door
+    assert "expected a number in (0, 100] [got -1.0]" in p.stderr and "Traceback" not in p.stderr
     p = run("reproduce", "--only", "calibration", "--noise-hold", "0", "--out", "unused", check_rc=1)
     assert "positive number of seconds [got 0.0]" in p.stderr
     assert "Dense waypoint spacing [m]" in run("trajectory", "--help").stdout

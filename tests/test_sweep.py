@@ -136,7 +136,7 @@ def test_killed_at_any_moment_and_rerun_gives_the_uninterrupted_table(tmp_path):
      ["missions[1].goal: node 'Z' is not on map 'piping'", "unknown key 'kr'", "did you mean k_r",
       "grid.faults[1]: expected one of none, light, severe"]),
     ("seeds = 0\n[[missions]]\nmap = 'nowhere'\nstart = 'A'\ngoal = 'B'\n[grid]\nweights = [[1.5, 0]]\nk_r = 5\n",
-     ["seeds: expected", "missions[1].map:", "grid.weights[1]: expected [P_goal, P_line]",
+     ["seeds: expected", "missions[1].map:", "grid.weights[1]: P_goal and P_line must each be 0 or from 0.001 to 1",
       "grid.k_r: expected a list"]),
     ("[[missions]]\nmap = 'factory'\ntour = ['B', 'Q']\n[grid]\nmode = ['kinematic', 'kinematic']\n",
      ["missions[1].tour: 'Q' not on map 'factory'", "grid.mode: a value is repeated"]),

@@ -75,13 +75,6 @@ def _number(lo: float, hi: float = math.inf, lo_open: bool = False) -> Callable[
     return check
 
 
-def _weights(v: Any) -> str | None:
-    from ..execution.schemas import free_weights_problem
-
-    problem = free_weights_problem(v) if isinstance(v, list) else "expected [P_goal, P_line]"
-    return f"expected [P_goal, P_line]: {problem}" if problem else None
-
-
 def _flag(v: Any) -> str | None:
     return None if isinstance(v, bool) else "expected true or false"
 
@@ -97,16 +90,19 @@ def _robot(v: Any) -> str | None:
 
 
 def _axes() -> dict[str, Callable[[Any], str | None]]:
-    from ..missions.options import BACK_OFFS
-    from ..planning.waypoints import CORNER_MODES, PRECISIONS
-    from ..simulation.params import FAULTS, LINE_LAWS, MODES, OFFSET_SOURCES
+    from ..missions.options import option_problem
+    from ..simulation.params import LINE_LAWS, MODES, OFFSET_SOURCES
 
-    return {"k_r": _number(0.0, lo_open=True), "weights": _weights, "faults": _choice(tuple(FAULTS)),
-            "fault_scale": _number(0.0, 1e3), "mode": _choice(MODES), "line_law": _choice(LINE_LAWS),
-            "offset": _choice(OFFSET_SOURCES), "recovery": _flag, "close_rotations": _flag,
-            "precision": _choice(PRECISIONS), "corners": _choice(CORNER_MODES), "tau_m": _number(0.0, 10.0, True),
-            "spacing_m": _number(0.001, 10.0), "max_turn_deg": _number(0.0, 180.0, True), "obstacles": _obstacles,
-            "robot": _robot, "back_off": _choice(BACK_OFFS)}
+    # the mission options' own rules (missions.options.option_problem), as the command line and the web API
+    # apply them; the campaign's own axes (fault_scale, robot, obstacles) and SimConfig's choices beside them
+    def own(key: str) -> Callable[[Any], str | None]:
+        return lambda v: option_problem(key, v)
+
+    return {"k_r": own("k_r"), "weights": own("weights"), "faults": own("faults"), "fault_scale": _number(0.0, 1e3),
+            "mode": _choice(MODES), "line_law": _choice(LINE_LAWS), "offset": _choice(OFFSET_SOURCES),
+            "recovery": _flag, "close_rotations": _flag, "precision": own("precision"), "corners": own("corners"),
+            "tau_m": own("tau_m"), "spacing_m": own("spacing_m"), "max_turn_deg": own("max_turn_deg"),
+            "obstacles": _obstacles, "robot": _robot, "back_off": own("back_off")}  # in the order of AXES
 
 
 #: Grid axes and the check of one value; every other key of ``[grid]`` is an error.

@@ -84,28 +84,28 @@ OpenRotations = Annotated[bool, typer.Option("--open-rotations", help="Rotate in
 
 def _options(faults, mode, kr, weights, precision, corners, offset, record, recovery=True, close_rotations=True,
              line_law=None, back_off=None):
-    from ..execution.schemas import SchemaWeights, free_weights_problem
+    from ..execution.schemas import SchemaWeights
     from ..missions import MISSION_SIM
-    from ..missions.options import BACK_OFFS
-    from ..planning.waypoints import CORNER_MODES, PRECISIONS
-    from ..simulation.params import FAULTS, LINE_LAWS, MODES, OFFSET_SOURCES
+    from ..missions.options import option_problem
+    from ..simulation.params import LINE_LAWS, MODES, OFFSET_SOURCES
 
     line_law = line_law or MISSION_SIM.line_law
     back_off = back_off or _D.back_off
-    for name, value, choices in (("--faults", faults, tuple(FAULTS)), ("--mode", mode, MODES),
-                                 ("--back-off", back_off, BACK_OFFS),
-                                 ("--line-law", line_law, LINE_LAWS),
-                                 ("--precision", precision, PRECISIONS), ("--corners", corners, CORNER_MODES),
-                                 ("--offset", offset, OFFSET_SOURCES)):
+    for name, value, choices in (("--mode", mode, MODES), ("--line-law", line_law, LINE_LAWS),
+                                 ("--offset", offset, OFFSET_SOURCES)):  # SimConfig's choices
         if value not in choices:
             raise typer.BadParameter(f"{value!r} is not one of {', '.join(choices)}", param_hint=name)
     try:
         pg, pl = (float(v) for v in weights.split(","))
     except ValueError:
         raise typer.BadParameter(f"{weights!r} is not two numbers P_goal,P_line", param_hint="--weights") from None
-    problem = free_weights_problem([pg, pl])  # shares in [0, 1] (Table 4.6); both 0: the robot never moves
-    if problem:
-        raise typer.BadParameter(f"{weights!r}: {problem}", param_hint="--weights")
+    # the mission options' own rules (missions.options.option_problem), as the web API and campaigns apply them
+    for flag, key, value in (("--faults", "faults", faults), ("--back-off", "back_off", back_off),
+                             ("--precision", "precision", precision), ("--corners", "corners", corners),
+                             ("--kr", "k_r", kr), ("--weights", "weights", [pg, pl])):
+        problem = option_problem(key, value)
+        if problem:
+            raise typer.BadParameter(f"{problem} [got {weights if key == 'weights' else value!r}]", param_hint=flag)
     return MissionOptions(precision=precision, corners=corners, faults=faults, k_r=kr, back_off=back_off,
                           weights=SchemaWeights.free_path(pg, pl),
                           sim=replace(MISSION_SIM, mode=mode, offset_source=offset, record_every_s=record,

@@ -12,7 +12,7 @@ import numpy as np
 from ..execution.schemas import TABLE_4_6, SchemaWeights
 from ..simulation.params import FaultModel, SimConfig
 
-__all__ = ["BACK_OFFS", "MissionOptions", "MissionResult", "MISSION_SIM", "Progress"]
+__all__ = ["BACK_OFFS", "K_R_MAX", "MissionOptions", "MissionResult", "MISSION_SIM", "Progress", "option_problem"]
 
 #: A progress callback: (leg being driven, e.g. "B → K", fraction of it simulated 0…1).
 Progress = Callable[[str, float], None]
@@ -28,6 +28,51 @@ MISSION_SIM = SimConfig(schedule="odometry", record_every_s=0.02, reanchor_at_ma
 
 #: How a robot returns to the last node after an obstruction (``MissionOptions.back_off``).
 BACK_OFFS = ("turn", "reverse")
+
+#: The largest follow-line gain K_R accepted (the thesis sweeps 1 to 20; K_R = 0 would switch the
+#: follow-line correction of eq. 3.15-3.16 off, which the weights do by P_line = 0).
+K_R_MAX = 100.0
+
+
+def _choice(choices: tuple[str, ...]) -> Callable[[Any], str | None]:
+    def check(v: Any) -> str | None:
+        return None if isinstance(v, str) and v in choices else f"expected one of {', '.join(choices)}"
+
+    return check
+
+
+def _number(lo: float, hi: float, lo_open: bool = False) -> Callable[[Any], str | None]:
+    def check(v: Any) -> str | None:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or (isinstance(v, float) and not math.isfinite(v)):
+            return "expected a finite number"
+        if v < lo or v > hi or (lo_open and v == lo):  # an int is compared exactly: a 400-digit one is out of range
+            return f"expected a number in {'(' if lo_open else '['}{lo:g}, {hi:g}]"
+        return None
+
+    return check
+
+
+def _rules() -> dict[str, Callable[[Any], str | None]]:
+    from ..execution.schemas import free_weights_problem
+    from ..planning.waypoints import CORNER_MODES, PRECISIONS
+    from ..simulation.params import FAULTS
+
+    return {"k_r": _number(0.0, K_R_MAX, lo_open=True), "faults": _choice(tuple(FAULTS)),
+            "weights": free_weights_problem, "precision": _choice(PRECISIONS), "corners": _choice(CORNER_MODES),
+            "tau_m": _number(0.0, 10.0, lo_open=True), "spacing_m": _number(0.001, 10.0),
+            "max_turn_deg": _number(0.0, 180.0, lo_open=True), "back_off": _choice(BACK_OFFS)}
+
+
+def option_problem(name: str, value: Any) -> str | None:
+    """Why ``value`` is not a value of the mission option ``name`` (``k_r``, ``faults`` by name,
+    ``weights`` as [P_goal, P_line], ``precision``, ``corners``, ``tau_m`` [m], ``spacing_m`` [m],
+    ``max_turn_deg``, ``back_off``), or None: the one rule set of the command line, the web API, the
+    campaign files and :class:`MissionOptions` itself; each door adds only its own name for the option.
+
+    >>> option_problem("k_r", 0), option_problem("k_r", 10), option_problem("faults", "medium")
+    ('expected a number in (0, 100]', None, 'expected one of none, light, severe')
+    """
+    return _rules()[name](value)
 
 
 @dataclass(frozen=True)
@@ -69,8 +114,16 @@ class MissionOptions:
     back_off: str = "turn"
 
     def __post_init__(self) -> None:
-        if self.back_off not in BACK_OFFS:
-            raise ValueError(f"MissionOptions.back_off must be one of {', '.join(BACK_OFFS)} [got {self.back_off!r}]")
+        given = {"k_r": self.k_r, "precision": self.precision, "corners": self.corners, "spacing_m": self.spacing_m,
+                 "max_turn_deg": self.max_turn_deg, "back_off": self.back_off,
+                 "weights": [self.weights.free.goal, self.weights.free.line]}
+        if isinstance(self.faults, str):
+            given["faults"] = self.faults
+        if self.tau_m is not None:
+            given["tau_m"] = self.tau_m
+        problems = [f"{k}: {p} [got {v!r}]" for k, v in given.items() if (p := option_problem(k, v))]
+        if problems:
+            raise ValueError("MissionOptions: " + "; ".join(problems))
 
     def sim_config(self) -> SimConfig:
         """The simulation configuration of a leg (``sim``, stopping on an alert)."""

@@ -15,7 +15,6 @@ bad request and 404 for an unknown map or path. The HTTP plumbing is :mod:`topot
 from __future__ import annotations
 
 import json
-import math
 import threading
 import warnings
 from dataclasses import replace
@@ -125,14 +124,6 @@ def _node(m, v: Any, key: str) -> str:
     return v
 
 
-def _number(body: dict, key: str, default: float, lo: float, hi: float) -> float:
-    v = body.get(key, default)
-    if (isinstance(v, bool) or not isinstance(v, (int, float)) or (isinstance(v, float) and not math.isfinite(v))
-            or not lo <= v <= hi):  # an int is compared exactly: a 400-digit one is out of range, not an overflow
-        raise BadRequest(f"{key}: a number from {lo:g} to {hi:g} is needed [got {shown(v)}]")
-    return float(v)
-
-
 def _plan(reg: MapRegistry, q: dict[str, str]) -> dict[str, Any]:
     from ..planning.routes import plan_route
 
@@ -142,23 +133,23 @@ def _plan(reg: MapRegistry, q: dict[str, str]) -> dict[str, Any]:
 
 
 def _run_options(body: dict[str, Any]):
-    from ..execution.schemas import SchemaWeights, free_weights_problem
+    from ..execution.schemas import SchemaWeights
     from ..missions import MissionOptions
-    from ..simulation.params import FAULTS, MODES
+    from ..missions.options import option_problem
+    from ..simulation.params import MODES
 
     d = MissionOptions()
-    faults = body.get("faults", str(d.faults))
-    if not isinstance(faults, str) or faults not in FAULTS:
-        raise BadRequest(f"faults: one of {', '.join(FAULTS)} [got {shown(faults)}]")
     mode = body.get("mode", d.sim.mode)
-    if not isinstance(mode, str) or mode not in MODES:
+    if not isinstance(mode, str) or mode not in MODES:  # SimConfig's choices
         raise BadRequest(f"mode: one of {', '.join(MODES)} [got {shown(mode)}]")
-    w = body.get("weights", [d.weights.free.goal, d.weights.free.line])
-    problem = free_weights_problem(w) if isinstance(w, list) else "expected two numbers [P_goal, P_line]"
-    if problem:
-        raise BadRequest(f"weights: {problem} [got {shown(w)}]")
-    return replace(d, faults=faults, k_r=_number(body, "k_r", d.k_r, 0.01, 100.0),
-                   weights=SchemaWeights.free_path(float(w[0]), float(w[1])),
+    got = {"faults": body.get("faults", str(d.faults)), "k_r": body.get("k_r", d.k_r),
+           "weights": body.get("weights", [d.weights.free.goal, d.weights.free.line])}
+    for key, value in got.items():  # the mission options' own rules, as the command line and campaigns apply them
+        problem = option_problem(key, value)
+        if problem:
+            raise BadRequest(f"{key}: {problem} [got {shown(value)}]")
+    w = got["weights"]
+    return replace(d, faults=got["faults"], k_r=float(got["k_r"]), weights=SchemaWeights.free_path(float(w[0]), float(w[1])),
                    sim=replace(d.sim, mode=mode, record_every_s=TRACE_EVERY_S))
 
 
