@@ -12,8 +12,7 @@ from topotrack.errors import SimulationError
 from topotrack.maps import load_map
 from topotrack.maps.track import TrackPath
 from topotrack.missions import MISSION_SIM
-from topotrack.missions.legs import route_heading
-from topotrack.planning.routes import plan_route
+from topotrack.planning.routes import plan_route, start_heading
 from topotrack.planning.trajectory import plan_trajectory
 from topotrack.planning.waypoints import route_waypoints
 from topotrack.simulation import FaultModel, SimConfig, simulate
@@ -23,7 +22,7 @@ from topotrack.simulation.engine import World
 def _factory(start: str = "B", goal: str = "K"):
     m = load_map("factory")
     r = plan_route(m, start, goal)
-    return plan_trajectory(route_waypoints(m, r, precision="dense"), start_heading=route_heading(m, r)), \
+    return plan_trajectory(route_waypoints(m, r, precision="dense"), start_heading=start_heading(m, r)), \
         TrackPath.from_route(m, r)
 
 

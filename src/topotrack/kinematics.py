@@ -15,7 +15,17 @@ import math
 
 import numpy as np
 
-__all__ = ["diff_drive_step", "integrate_wheel_speeds", "half_sinc"]
+__all__ = ["diff_drive_step", "integrate_wheel_speeds", "half_sinc", "wrap_angle"]
+
+
+def wrap_angle(a, half_turn: float = math.pi):
+    """The angle ``a`` [rad] (a number or a numpy array) brought into [−π, π); ``half_turn=180.0`` for
+    degrees. The one wrap of the package (the kernel's compiled ones are its own).
+
+    >>> wrap_angle(3 * math.pi / 2), wrap_angle(270.0, 180.0)
+    (-1.5707963267948966, -90.0)
+    """
+    return (a + half_turn) % (2 * half_turn) - half_turn
 
 
 def half_sinc(h: float) -> float:

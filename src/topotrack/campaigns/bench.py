@@ -28,8 +28,8 @@ def _campaign(quick: bool):
 def _direct(c) -> float:
     """The same batches as one ``simulate`` call each, as the missions' single leg would make it."""
     from ..maps import load_map
-    from ..maps.track import TrackPath, track_network
-    from ..planning.routes import plan_route
+    from ..maps.track import TrackPath
+    from ..planning.routes import plan_route, start_heading
     from ..planning.trajectory import TrajectoryParams, plan_trajectory
     from ..planning.waypoints import route_waypoints
     from ..simulation import simulate
@@ -44,8 +44,7 @@ def _direct(c) -> float:
         route = plan_route(m, b.mission.start, b.mission.goal)
         w = route_waypoints(m, route, precision=opts.precision, corners=opts.corners, tau_m=opts.tau_m,
                             spacing_m=opts.spacing_m, max_turn_deg=opts.max_turn_deg, profile=profile)
-        e0 = route.edges[0]
-        plan = plan_trajectory(w, start_heading=track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed),
+        plan = plan_trajectory(w, start_heading=start_heading(m, route),
                                profile=profile, params=TrajectoryParams(rotation_speed_m_s=opts.rotation_speed_m_s))
         simulate(plan, TrackPath.from_route(m, route), seeds=list(b.seeds), k_r=opts.k_r, weights=opts.weights,
                  faults=opts.faults, config=opts.sim_config(), profile=profile)

@@ -35,8 +35,7 @@ def trajectory_command(
     """Plan START→GOAL and turn its waypoints into one circular arc each, with wheel speeds."""
     check_output(png, "--png")
     from ..maps import load_map
-    from ..maps.track import track_network
-    from ..planning.routes import plan_route
+    from ..planning.routes import plan_route, start_heading
     from ..planning.trajectory import SPEED_LAWS, TrajectoryParams, plan_trajectory
     from ..planning.waypoints import PRECISIONS, route_waypoints
     from ..robot import load_profile
@@ -51,10 +50,7 @@ def trajectory_command(
     route = plan_route(m, start, goal, blocked=split_list(avoid))
     w = route_waypoints(m, route, precision=precision, corners="aid-points" if aid_points else "rotate",
                         tau_m=tau, spacing_m=spacing, profile=profile)
-    heading = None
-    if route.edges:
-        e0 = route.edges[0]
-        heading = track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)  # the robot sits on the line
+    heading = start_heading(m, route) if route.edges else None  # the robot sits on the line
     plan = plan_trajectory(w, start_heading=heading, profile=profile, params=TrajectoryParams.for_speed_law(speed_law))
     if png is not None:
         from ..plotting.maps import save_map_png

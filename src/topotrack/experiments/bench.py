@@ -62,8 +62,9 @@ def _closed_loop(quick: bool) -> dict[str, float]:
 
 def _tour() -> dict[str, float]:
     from ..maps import load_map
-    from ..maps.track import TrackPath, track_network
+    from ..maps.track import TrackPath
     from ..missions import tour_route
+    from ..planning.routes import start_heading
     from ..planning.trajectory import plan_trajectory
     from ..planning.waypoints import route_waypoints
     from ..simulation import SimConfig, simulate
@@ -71,9 +72,8 @@ def _tour() -> dict[str, float]:
     m = load_map("factory")
     route = tour_route(m, "B C M J K L M G H I M D E F M A B".split())
     path = TrackPath.from_route(m, route)
-    e0 = route.edges[0]
     plan = plan_trajectory(route_waypoints(m, route, precision="dense", corners="rotate", max_turn_deg=5.0),
-                           start_heading=track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed))
+                           start_heading=start_heading(m, route))
     cfg = SimConfig(mode="dynamic", schedule="odometry", record_every_s=None)
     walls = []
     for _ in range(3):

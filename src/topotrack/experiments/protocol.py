@@ -11,8 +11,8 @@ from typing import Any
 
 from ..maps.io import load_map
 from ..maps.model import TopoMap
-from ..maps.track import TrackPath, track_network
-from ..planning.routes import plan_route
+from ..maps.track import TrackPath
+from ..planning.routes import plan_route, start_heading
 from ..planning.trajectory import TrajectoryPlan, plan_trajectory
 from ..planning.waypoints import route_waypoints
 from ..simulation.params import FAULTS, FaultModel, SimConfig
@@ -92,10 +92,6 @@ def track_xy(path: TrackPath, step: int = 5) -> dict[str, list[float]]:
     return {"x": path.xy[::step, 0].tolist(), "y": path.xy[::step, 1].tolist()}
 
 
-def start_heading(m: TopoMap, route) -> float:
-    """The track's heading where ``route`` starts: the robot starts on the line, facing along it."""
-    e0 = route.edges[0]
-    return track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)
 
 
 def test_track(name: str) -> tuple[TopoMap, TrackPath, TrajectoryPlan]:

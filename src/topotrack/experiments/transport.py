@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from ..execution.schemas import OPEN_LOOP, TABLE_4_6
+from ..kinematics import wrap_angle
 from ..maps.io import load_map
 from ..maps.model import TopoMap
 from ..maps.track import TrackPath
@@ -227,7 +228,7 @@ def _angle_finding() -> dict[str, str]:
     # Table 4.5's aid points beside M = (8, 0): the track's headings into and out of M at 1 cm
     h_in = math.atan2(0.0 - 0.00902, 8.0 - 7.9956)
     h_out = math.atan2(-0.0058 - 0.0, 8.0081 - 8.0)
-    aid = abs(math.degrees((h_out - h_in + math.pi) % (2 * math.pi) - math.pi))
+    aid = abs(math.degrees(wrap_angle(h_out - h_in)))
     over = {"the chords": chord > 45.0, "the tangents": tangent > 45.0, "the aid points": aid > 45.0}
     return finding("the C–M–J connection turns by 'more than 45°' (section 4.5): how is the angle measured?",
                    f"between the node-to-node chords C→M and M→J: {chord:.2f}°; between the painted track's tangents "

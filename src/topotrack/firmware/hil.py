@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import FirmwareError
+from ..kinematics import wrap_angle
 from ..missions.legs import Robot, leg_seed, obstacles_on
 from ..missions.options import MissionResult, Progress
 from ..missions.runner import after_leg
@@ -217,7 +218,7 @@ def run_hil(fp: FirmwarePlan, elf: Path, seed: int, *, obstacles: dict[str, list
                 if last_seg < n_seg and rotation[last_seg]:
                     ks = int(robot["k_sensors"])
                     heading = math.atan2(pr.path[0][ks, G_UY], pr.path[0][ks, G_UX])
-                    turns.append((robot["theta_rad"] - heading + math.pi) % (2 * math.pi) - math.pi)
+                    turns.append(wrap_angle(robot["theta_rad"] - heading))
                 last_seg = seg
             alert = done == 2
             finishing = done == 1 and robot["motor_left_rad_s"] == 0.0 and robot["motor_right_rad_s"] == 0.0

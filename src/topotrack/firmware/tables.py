@@ -27,7 +27,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import FirmwareError
-from ..missions.legs import leg_plan, route_heading
+from ..missions.legs import leg_plan
+from ..planning.routes import start_heading
 from ..simulation import packing
 from ..simulation.kernel import recovery
 from ..simulation.kernel.perception import MARK_WINDOW_M, MARK_WINDOW_PER_M, delta_s_table
@@ -271,7 +272,7 @@ def firmware_plan(m: TopoMap, route: Route, options: MissionOptions, profile: Ro
     _check_supported(options)
     if len(route.nodes) < 2:
         raise FirmwareError(f"map {m.name!r}: the route {route.nodes} has no edge to drive")
-    heading = route_heading(m, route)
+    heading = start_heading(m, route)
     path, plan = leg_plan(m, route, options, profile, heading)
     cfg = options.sim_config()
     tick_m = packing.tick_length_m(profile)

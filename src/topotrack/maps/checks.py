@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import printable, shown
+from ..kinematics import wrap_angle
 
 __all__ = ["Problem", "Collector", "Keys", "is_number", "is_table", "finite", "number", "points", "check_track_shape",
            "extra_table", "fmt_point", "END_TOLERANCE_M", "MAX_TURN_AT_CONTROL_POINT_DEG", "MAX_DIFFICULTY", "MAX_COORDINATE_M",
@@ -179,7 +180,7 @@ def check_track_shape(c: Collector, item: str, pts: list[tuple[float, float]]) -
         h0, h1 = headings[k - 1], headings[k]
         if h0 is None or h1 is None:
             continue
-        turn = math.degrees((h1 - h0 + math.pi) % (2 * math.pi) - math.pi)
+        turn = math.degrees(wrap_angle(h1 - h0))
         if abs(turn) > MAX_TURN_AT_CONTROL_POINT_DEG:
             what = (
                 "the track goes back on itself: points out of order or mistyped"

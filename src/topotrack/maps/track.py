@@ -40,6 +40,7 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
 from ..errors import MapError
+from ..kinematics import wrap_angle
 from .junctions import junction_lines
 
 if TYPE_CHECKING:
@@ -73,7 +74,7 @@ def _chord_params(p: np.ndarray) -> np.ndarray:
 def _is_straight(p: np.ndarray) -> bool:
     d = np.diff(p, axis=0)
     overall = math.atan2(p[-1, 1] - p[0, 1], p[-1, 0] - p[0, 0])
-    dev = (np.arctan2(d[:, 1], d[:, 0]) - overall + np.pi) % (2 * np.pi) - np.pi
+    dev = wrap_angle(np.arctan2(d[:, 1], d[:, 0]) - overall)
     return bool(np.all(np.abs(dev) <= math.radians(STRAIGHT_TOL_DEG)))
 
 
@@ -94,7 +95,7 @@ def _circle_tangent(a: np.ndarray, b: np.ndarray, c: np.ndarray, at: int) -> np.
 def _collinear(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> bool:
     h1 = math.atan2(b[1] - a[1], b[0] - a[0])
     h2 = math.atan2(c[1] - b[1], c[0] - b[0])
-    return abs((h2 - h1 + math.pi) % (2 * math.pi) - math.pi) <= math.radians(0.5 * STRAIGHT_TOL_DEG)
+    return abs(wrap_angle(h2 - h1)) <= math.radians(0.5 * STRAIGHT_TOL_DEG)
 
 
 def _knot_tangents(p: np.ndarray) -> np.ndarray:

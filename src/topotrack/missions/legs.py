@@ -28,7 +28,7 @@ if TYPE_CHECKING:
     from ..robot import RobotProfile
     from ..simulation.result import SimResult
 
-__all__ = ["Robot", "parse_obstacles", "route_heading", "leg_plan", "leg_seed", "obstacles_on", "drive", "back_off", "account"]
+__all__ = ["Robot", "parse_obstacles", "leg_plan", "leg_seed", "obstacles_on", "drive", "back_off", "account"]
 
 
 def parse_obstacles(m: TopoMap, specs: Sequence[str]) -> dict[str, list[float]]:
@@ -90,14 +90,6 @@ def _flip(plan: TrajectoryPlan) -> TrajectoryPlan:
     segs = tuple(replace(s, v_left=-s.v_right, v_right=-s.v_left) for s in plan.segments)
     x, y, th = plan.start_pose
     return TrajectoryPlan(segs, plan.waypoints, (x, y, th - math.pi), plan.wheel_base_m, plan.params)
-
-
-def route_heading(m: TopoMap, route: Route) -> float:
-    """The track's heading [rad] where ``route`` leaves its first node: a robot starts on the line."""
-    from ..maps.track import track_network
-
-    e0 = route.edges[0]
-    return track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)
 
 
 def leg_plan(m: TopoMap, route: Route, options: MissionOptions, profile: RobotProfile | None, heading: float

@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING
 
 from ..errors import NoRouteError
 from ..execution.escalation import EscalationState, Event, escalate, event_of
-from ..planning.routes import Route, plan_route
-from .legs import Robot, account, back_off, drive, route_heading
+from ..planning.routes import Route, plan_route, start_heading
+from .legs import Robot, account, back_off, drive
 from .options import MissionOptions, MissionResult, Progress
 
 if TYPE_CHECKING:
@@ -44,7 +44,7 @@ def run_missions(m: TopoMap, robots: list[Robot], options: MissionOptions, profi
             route = group[0].targets[0]
             heading = None
             if first and route.edges:
-                heading = route_heading(m, route)
+                heading = start_heading(m, route)
                 for r in group:
                     r.pose = (r.pose[0], r.pose[1], heading)
             res, path, obs, plan = drive(m, group, route, options, profile, obstacles, heading, progress)

@@ -51,8 +51,8 @@ from .graph import Graph, WeightFunction, blocked_set, cached_on, edge_weights, 
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
 
-__all__ = ["RouteEdge", "Route", "plan_route", "route_cost", "shortest_costs", "TIE_BREAKS", "ENGINES",
-           "WeightFunction"]
+__all__ = ["RouteEdge", "Route", "plan_route", "route_cost", "shortest_costs", "start_heading", "TIE_BREAKS",
+           "ENGINES", "WeightFunction"]
 
 TIE_BREAKS = tuple(dijkstra.RULES)
 ENGINES = ("auto", "python", "compiled")
@@ -219,3 +219,12 @@ def route_cost(m: TopoMap, edges: Iterable[RouteEdge]) -> float:
             return math.inf
         total += w
     return total
+
+
+def start_heading(m: TopoMap, route: Route) -> float:
+    """The track's heading [rad] where ``route`` leaves its first node: a robot starts on the line,
+    facing along it."""
+    from ..maps.track import track_network  # the painted track's splines: only when a heading is asked
+
+    e0 = route.edges[0]
+    return track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)

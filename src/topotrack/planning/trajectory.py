@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..kinematics import integrate_wheel_speeds
+from ..kinematics import integrate_wheel_speeds, wrap_angle
 
 if TYPE_CHECKING:
     from ..robot import RobotProfile
@@ -45,8 +45,7 @@ Pose = tuple[float, float, float]
 _STRAIGHT_PHI = 1e-12  # |φ| below this is a straight line (miss at B ≤ c·1e-12)
 
 
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
+_wrap = wrap_angle
 
 
 @dataclass(frozen=True)

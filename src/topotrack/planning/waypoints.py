@@ -49,6 +49,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import WaypointError
+from ..kinematics import wrap_angle
 from ..maps.track import track_network
 
 #: the most waypoints a route may have at dense precision (every point becomes an arc to plan and drive)
@@ -93,7 +94,7 @@ class Waypoints:
 
 
 def _wrap_deg(a: float) -> float:
-    return (a + 180.0) % 360.0 - 180.0
+    return wrap_angle(a, 180.0)
 
 
 def _checked_options(precision: str, corners: str, tau_m: float | None, max_turn_deg: float, spacing_m: float,

@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..kinematics import wrap_angle
+
 if TYPE_CHECKING:
     from ..maps.track import TrackPath
     from ..planning.trajectory import TrajectoryPlan
@@ -36,8 +38,7 @@ def line_half_angle(profile: RobotProfile) -> float:
     return math.atan2(profile.line_width_m / 2 + ls.half_spacing_m, ls.forward_m)
 
 
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
+_wrap = wrap_angle
 
 
 def _lines_at(path: TrackPath, j: int) -> list[float]:
