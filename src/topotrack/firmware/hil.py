@@ -246,5 +246,5 @@ def run_hil(fp: FirmwarePlan, elf: Path, seed: int, *, obstacles: dict[str, list
                     pr.krs, profile, 0.0)
     result = MissionResult(seed=seed)
     robot = Robot(seed, fp.route.nodes[0], fp.start_pose, [fp.route], [], result)
-    after_leg(fp.map, robot, (res, 0, fp.plan), fp.route, fp.path, obs, opts, profile, lambda r: fp.route.goal)
+    after_leg(fp.map, robot, (res, 0, fp.plan), fp.route, fp.path, obs, opts, profile, lambda r: (fp.route.goal, None))
     return result, chip_figures

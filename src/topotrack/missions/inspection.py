@@ -57,16 +57,14 @@ def run_inspection(
     results = [MissionResult(seed=s) for s in seeds]
     n0 = m.node(tour[0])
 
-    def goal_of(r: Robot) -> str:
+    def goal_of(r: Robot) -> tuple[str, Route | None]:
         # re-plan to the node where the obstructed stretch of the tour ends, then follow the rest of the tour
         rest = r.targets[0]
         nodes = list(rest.nodes)
         i = nodes.index(r.node) if r.node in nodes else 0
         nxt = nodes[min(i + 1, len(nodes) - 1)]
         tail = Route(m.name, tuple(nodes[i + 1:]), tuple(rest.edges[i + 1:]), 0.0)
-        if len(tail.nodes) > 1:
-            r.targets.insert(1, tail)
-        return nxt
+        return nxt, tail if len(tail.nodes) > 1 else None
 
     robots = [Robot(s, tour[0], (n0.x, n0.y, 0.0), [route], [], results[k]) for k, s in enumerate(seeds)]
     return run_missions(m, robots, options, profile, obstacles or {}, goal_of, progress)

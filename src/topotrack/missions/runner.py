@@ -24,13 +24,18 @@ if TYPE_CHECKING:
     from ..robot import RobotProfile
     from ..simulation.result import SimResult
 
-__all__ = ["run_missions", "after_leg"]
+__all__ = ["run_missions", "after_leg", "GoalOf"]
+
+#: Where a re-plan after an obstruction must lead for a robot, and what is left to drive after it
+#: (the rest of a tour; None: nothing): a pure function of the robot's state.
+GoalOf = Callable[[Robot], tuple[str, Route | None]]
 
 
 def run_missions(m: TopoMap, robots: list[Robot], options: MissionOptions, profile: RobotProfile | None,
-                 obstacles: dict[str, list[float]], goal_of: Callable[[Robot], str],
+                 obstacles: dict[str, list[float]], goal_of: GoalOf,
                  progress: Progress | None = None) -> list[MissionResult]:
-    """Run every robot's mission to its end; ``goal_of(robot)`` is where a re-plan must lead."""
+    """Run every robot's mission to its end; ``goal_of(robot)``: where a re-plan must lead, and the route
+    left after it."""
     first = True
     while True:
         active = [r for r in robots if not r.done]
@@ -56,7 +61,7 @@ def run_missions(m: TopoMap, robots: list[Robot], options: MissionOptions, profi
 
 def after_leg(m: TopoMap, r: Robot, leg: tuple[SimResult, int, TrajectoryPlan], route: Route, path: TrackPath,
                obs: list[tuple[float, str]], options: MissionOptions, profile: RobotProfile | None,
-               goal_of: Callable[[Robot], str]) -> None:
+               goal_of: GoalOf) -> None:
     """Robot ``r`` is robot ``k`` of the leg's batch ``res``, which drove ``plan``."""
     res, k, plan = leg
     account(r, res, k, "drive", route, plan)
@@ -89,19 +94,22 @@ def after_leg(m: TopoMap, r: Robot, leg: tuple[SimResult, int, TrajectoryPlan], 
 
 
 def _replan(m: TopoMap, r: Robot, path: TrackPath, s_stop: float, node_s: float, node: str,
-            options: MissionOptions, profile: RobotProfile | None, goal_of: Callable[[Robot], str]) -> None:
+            options: MissionOptions, profile: RobotProfile | None, goal_of: GoalOf) -> None:
     """Back off to the last node passed, then re-plan from it around every blocked edge."""
     back = back_off([r], path, s_stop, node_s, options, profile)
     if back is not None:
         account(r, back, 0, "back-off", None)
     r.node = node
     r.result.replans += 1
+    goal, rest = goal_of(r)
+    if rest is not None:
+        r.targets.insert(1, rest)  # as before the plan: the escalation counts the targets left
     try:
-        new = plan_route(m, r.node, goal_of(r), blocked=r.blocked, tie_break=options.tie_break)
+        new = plan_route(m, r.node, goal, blocked=r.blocked, tie_break=options.tie_break)
     except NoRouteError:
         action = escalate(EscalationState(r.result.replans, options.max_replans, len(r.targets)), Event.NO_ROUTE)
         r.done, r.result.outcome = True, action.outcome or "no_route"
-        r.result.events.append({"event": "no_route", "t_s": r.result.time_s, "from": r.node, "to": goal_of(r),
+        r.result.events.append({"event": "no_route", "t_s": r.result.time_s, "from": r.node, "to": goal,
                                 "blocked": list(r.blocked)})
         return
     r.targets[0] = new

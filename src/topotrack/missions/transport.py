@@ -44,4 +44,4 @@ def run_transport(
         return results
     n0 = m.node(start)
     robots = [Robot(s, start, (n0.x, n0.y, 0.0), [route], [], results[k]) for k, s in enumerate(seeds)]
-    return run_missions(m, robots, options, profile, obstacles or {}, lambda r: goal, progress)
+    return run_missions(m, robots, options, profile, obstacles or {}, lambda r: (goal, None), progress)
