@@ -44,7 +44,8 @@ def tour_command(
         from ..plotting.maps import draw_map, save_map_png
 
         save_map_png(draw_map(m, route=t.route(), directions=True,
-                              title=f"{m.name}: tour from {t.start}, cost {t.cost:.6g}"), png)
+                              title=f"{printable(m.name)}: tour from {printable(t.start)}, cost {t.cost:.6g} "
+                                    "(an arrow per traversal: green the edge's cheaper way, orange the dearer)"), png)
         err_console.print(f"drawing -> {png}")
     if json_out:
         print_json(t.to_dict())
