@@ -16,12 +16,11 @@ import numpy as np
 
 from ..maps.model import TopoMap
 from ..maps.track import track_network
+from ..simulation.params import STATES  # the recorded ``state`` column's values, by index
 
 __all__ = ["STATES", "state_name", "joined_columns", "PlanUpdate", "RunFrames", "MapScene", "frames_of_mission", "frames_of_simulation",
            "map_scene", "yaw_quaternion"]
 
-#: The recorded ``state`` column's values, by index (simulation.kernel.layout).
-STATES = ("free", "obstructed", "lost", "stalled")
 
 #: The signals every run carries, beside the poses (recorded column names, SI units in the names).
 SIGNALS = ("lateral_error_m", "v_left_m_s", "v_right_m_s", "v_cmd_left_m_s", "v_cmd_right_m_s", "reading_left",

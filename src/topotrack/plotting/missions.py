@@ -11,6 +11,7 @@ from matplotlib.figure import Figure
 
 from ..errors import printable
 from ..maps.track import track_network
+from ..simulation.params import STATES
 from .maps import draw_map
 
 if TYPE_CHECKING:
@@ -19,7 +20,8 @@ if TYPE_CHECKING:
 
 __all__ = ["draw_mission", "animate_mission"]
 
-_STATE = {0: "path free", 1: "path obstructed", 2: "robot lost", 3: "stalled"}
+#: the animation's words for each of ``simulation.params.STATES``
+_WORDS = {"free": "path free", "obstructed": "path obstructed", "lost": "robot lost", "stalled": "stalled"}
 
 
 def _columns(result: MissionResult) -> dict[str, np.ndarray]:
@@ -92,7 +94,7 @@ def animate_mission(m: TopoMap, result: MissionResult, path: str | Path, *, fram
         body.set_data(pts[:, 0], pts[:, 1])
         state = int(c["state"][i])
         led = "RED  " if state else "green"
-        info.set_text(f"t = {c['t_s'][i]:7.2f} s   {_STATE.get(state, '?')}   LED {led}\n"
+        info.set_text(f"t = {c['t_s'][i]:7.2f} s   {_WORDS[STATES[state]] if 0 <= state < len(STATES) else '?'}   LED {led}\n"
                       f"line sensors L {c['reading_left'][i]:5.0f}  R {c['reading_right'][i]:5.0f}\n"
                       f"lateral error {c['lateral_error_m'][i] * 1000:+6.1f} mm")
         return trail, body, info

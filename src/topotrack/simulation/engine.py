@@ -41,7 +41,7 @@ from ..execution.perception import LineCalibration
 from ..execution.schemas import TABLE_4_6, SchemaWeights
 from .kernel import layout
 from .kernel.step import at_rest, run_batch, variant
-from .params import FaultModel, SimConfig
+from .params import STATES, FaultModel, SimConfig
 from .prepare import line_calibration, obstacle_rows, prepare, seed_states
 from .result import SimResult
 
@@ -52,8 +52,6 @@ if TYPE_CHECKING:
 
 __all__ = ["simulate", "World", "compile_kernel", "seed_states", "line_calibration", "result_of"]
 
-#: ``World.state["state"]`` names (``kernel.perception``'s codes)
-STATES = ("free", "obstructed", "lost", "stalled")
 
 
 class World:

@@ -5,13 +5,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-__all__ = ["SimConfig", "FaultModel", "FAULTS", "fault_model", "MODES", "SCHEDULES", "OFFSET_SOURCES", "LINE_LAWS"]
+__all__ = ["SimConfig", "FaultModel", "FAULTS", "fault_model", "MODES", "SCHEDULES", "OFFSET_SOURCES", "LINE_LAWS",
+           "STATES"]
 
 MODES = ("kinematic", "dynamic")
 SCHEDULES = ("time", "odometry")
 OFFSET_SOURCES = ("sensors", "cdrt-axle", "cdrt-sensor")
 #: follow-line laws (``simulation.kernel.line_laws``): the thesis' P law and three of its future work
 LINE_LAWS = ("p", "pd", "pid", "kalman")
+#: the robot's states by code (``kernel.perception``'s FREE … STALLED, the recorded ``state`` column)
+STATES = ("free", "obstructed", "lost", "stalled")
 
 
 def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:

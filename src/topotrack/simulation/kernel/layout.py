@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..params import LINE_LAWS, MODES, OFFSET_SOURCES, SCHEDULES
+from ..params import LINE_LAWS, MODES, OFFSET_SOURCES, SCHEDULES, STATES
 
 __all__ = ["SHARED", "ROBOT", "RESULT", "RECORD", "REC_NAMES", "OUTCOMES", "MODES", "SCHEDULES", "OFFSET_SOURCES",
-           "LINE_LAWS"]
+           "LINE_LAWS", "STATES"]
 
 #: ``RESULT.outcome`` codes (MODES, SCHEDULES and OFFSET_SOURCES, from ``params``, give the other codes)
 OUTCOMES = ("done", "obstructed", "lost", "timeout", "stalled")

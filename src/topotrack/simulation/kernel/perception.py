@@ -18,7 +18,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from .layout import OFFSET_SOURCES
+from .layout import OFFSET_SOURCES, STATES
 from .odometry import reanchor_odometry
 from .state import Estimate
 
@@ -27,8 +27,8 @@ __all__ = ["MarkParams", "params", "delta_s_table", "polyval", "mark_under", "ju
            "FREE", "OBSTRUCTED", "LOST", "STALLED", "SENSORS", "CDRT_AXLE", "CDRT_SENSOR", "MARK_WINDOW_M",
            "MARK_WINDOW_PER_M", "MARK_SEARCH_M"]
 
-#: robot states (``RECORD.state``)
-FREE, OBSTRUCTED, LOST, STALLED = 0, 1, 2, 3
+#: robot states (``RECORD.state``; ``layout.STATES`` names them)
+FREE, OBSTRUCTED, LOST, STALLED = (STATES.index(k) for k in ("free", "obstructed", "lost", "stalled"))
 #: offset sources (``layout.OFFSET_SOURCES``)
 SENSORS, CDRT_AXLE, CDRT_SENSOR = (OFFSET_SOURCES.index(k) for k in ("sensors", "cdrt-axle", "cdrt-sensor"))
 #: a node mark is matched to one of the next nodes whose planned odometry is within this [m of wheel
