@@ -35,6 +35,7 @@ from .checks import (
     points,
 )
 from .columns import EdgeColumns, NodeColumns
+from .model import weight_from_difficulty
 
 __all__ = [
     "Problem",
@@ -322,10 +323,8 @@ def _edge_weights(c: Collector, item: str, edge: Mapping[str, Any], p_start: tup
             if phi > MAX_DIFFICULTY:
                 c.warning(item, f"difficulty {phi:g} is above the thesis' range [0, {MAX_DIFFICULTY:g}]")
             d = math.dist(p_start, p_end)
-            nu_f = 0.5 if preferred == "backward" else 0.0
-            nu_b = 0.5 if preferred == "forward" else 0.0
-            wf = d * (phi + nu_f)
-            wb = None if one_way else d * (phi + nu_b)
+            wf = weight_from_difficulty(d, phi, against_preferred=preferred == "backward")
+            wb = None if one_way else weight_from_difficulty(d, phi, against_preferred=preferred == "forward")
     else:
         c.error(item, "needs forward_weight and backward_weight (or difficulty and preferred)")
     return wf, wb
