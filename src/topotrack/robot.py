@@ -19,8 +19,8 @@ from typing import Any
 
 from .errors import ProfileError
 
-__all__ = ["RobotProfile", "LineSensors", "Encoders", "Bumpers", "Motors", "SpeedControl", "LineCalibrationData", "load_profile",
-           "builtin_profiles", "profile_text", "DEFAULT_PROFILE"]
+__all__ = ["RobotProfile", "LineSensors", "Encoders", "Bumpers", "Motors", "SpeedControl", "LineCalibration",
+           "LineCalibrationData", "load_profile", "builtin_profiles", "profile_text", "DEFAULT_PROFILE"]
 
 
 @dataclass(frozen=True)
@@ -78,15 +78,39 @@ class SpeedControl:
 
 
 @dataclass(frozen=True)
-class LineCalibrationData:
-    """A fitted ΔM → ΔS polynomial (``topotrack calibrate``): ΔS [m] = poly(ΔM), highest power first."""
+class LineCalibration:
+    """A fitted ΔM → ΔS polynomial (thesis Table 4.1; ``topotrack calibrate``, a profile's
+    ``[line_calibration]``, ``execution.perception.fit_line_calibration``): ΔS = poly(ΔM), ΔM clamped
+    to the measured range [``dm_min``, ``dm_max``].
 
-    degree: int
+    Attributes:
+        coefficients: polynomial coefficients, highest power first (ΔS in metres).
+        degree: polynomial degree (chosen by leave-one-out cross-validation by default).
+        dm_min, dm_max: the range of ΔM the fit saw.
+        rms_residual_m: rms of the fit's residuals [m].
+        cv_rms_m: leave-one-out cross-validation rms per degree tried [m], keyed by degree (a fit's
+            record; empty when read from a profile).
+        source: where the measurements came from (a profile's note).
+    """
+
     coefficients: tuple[float, ...]
+    degree: int
     dm_min: float
     dm_max: float
     rms_residual_m: float
+    cv_rms_m: dict[int, float] = field(default_factory=dict, hash=False, compare=False)
     source: str = ""
+
+    def offset_m(self, dm):
+        """ΔS [m] (robot left of the line positive) for a reading difference ΔM (a number or an array)."""
+        import numpy as np  # here: reading a profile needs no numpy
+
+        v = np.polyval(self.coefficients, np.clip(dm, self.dm_min, self.dm_max))
+        return float(v) if np.ndim(v) == 0 else v
+
+
+#: the name this class had while profiles and fits kept two of them
+LineCalibrationData = LineCalibration
 
 
 @dataclass(frozen=True)
@@ -133,7 +157,7 @@ class RobotProfile:
     motors: Motors | None = None
     speed_control: SpeedControl | None = None
     bumpers: Bumpers | None = None
-    line_calibration: LineCalibrationData | None = None
+    line_calibration: LineCalibration | None = None
 
     def require(self, section: str) -> Any:
         """The optional section ``section`` (e.g. ``"motors"``), or ``ProfileError`` if the profile lacks it."""
@@ -223,7 +247,7 @@ def _section(source: str, name: str, table: Any, cls: type) -> Any:
     return cls(**out)
 
 
-def _calibration(source: str, t: Any) -> LineCalibrationData:
+def _calibration(source: str, t: Any) -> LineCalibration:
     where = f"{source}: [line_calibration]"
     if not isinstance(t, dict):
         raise ProfileError(f"{where} must be a table")
@@ -246,8 +270,8 @@ def _calibration(source: str, t: Any) -> LineCalibrationData:
         vals[key] = float(v)
     if vals["dm_min"] >= vals["dm_max"]:
         raise ProfileError(f"{where} dm_min must be below dm_max")
-    return LineCalibrationData(degree, tuple(float(c) for c in coeffs), vals["dm_min"], vals["dm_max"],
-                               vals["rms_residual_m"], str(t.get("source", "")))
+    return LineCalibration(tuple(float(c) for c in coeffs), degree, vals["dm_min"], vals["dm_max"],
+                           vals["rms_residual_m"], source=str(t.get("source", "")))
 
 
 def profile_text(name_or_path: str | Path) -> str:

@@ -13,10 +13,11 @@ left positive, as the CDRT block computes it (annex F.3) — so the controller n
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+
+from ..robot import LineCalibration
 
 __all__ = ["TABLE_4_1_DS_M", "TABLE_4_1_DM", "LineCalibration", "fit_line_calibration", "default_calibration",
            "MAX_POINTS"]
@@ -28,31 +29,6 @@ MAX_POINTS = 2000
 TABLE_4_1_DS_M = np.arange(10, -11, -1) * 1e-3
 TABLE_4_1_DM = np.array([49, 48, 47, 44, 37, 35, 27, 19, 7.2, 3.7, 1, -5, -8, -14, -19, -26, -34, -39, -41, -42, -43],
                         dtype=float)
-
-
-@dataclass(frozen=True)
-class LineCalibration:
-    """ΔS = poly(ΔM), ΔM clamped to the measured range [``dm_min``, ``dm_max``].
-
-    Attributes:
-        coefficients: polynomial coefficients, highest power first (ΔS in metres).
-        degree: polynomial degree (chosen by leave-one-out cross-validation by default).
-        dm_min, dm_max: the range of ΔM the fit saw.
-        rms_residual_m: rms of the fit's residuals [m].
-        cv_rms_m: leave-one-out cross-validation rms per degree tried [m], keyed by degree.
-    """
-
-    coefficients: tuple[float, ...]
-    degree: int
-    dm_min: float
-    dm_max: float
-    rms_residual_m: float
-    cv_rms_m: dict[int, float]
-
-    def offset_m(self, dm: float | np.ndarray) -> float | np.ndarray:
-        """ΔS [m] (robot left of the line positive) for a reading difference ΔM."""
-        v = np.polyval(self.coefficients, np.clip(dm, self.dm_min, self.dm_max))
-        return float(v) if np.ndim(v) == 0 else v
 
 
 def fit_line_calibration(

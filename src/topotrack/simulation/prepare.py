@@ -107,8 +107,7 @@ def _start_segments(path: TrackPath, poses: np.ndarray, lead_m: float) -> np.nda
 def line_calibration(profile: RobotProfile, calibration: LineCalibration | None = None) -> LineCalibration:
     """The ΔM → ΔS calibration a run uses: ``calibration``, else the profile's, else the fit to Table 4.1."""
     if calibration is None and profile.line_calibration is not None:
-        lc = profile.line_calibration
-        return LineCalibration(lc.coefficients, lc.degree, lc.dm_min, lc.dm_max, lc.rms_residual_m, {})
+        return profile.line_calibration
     return calibration or default_calibration()
 
 
