@@ -270,6 +270,9 @@ class TopoMap:
     source: str = ""
     corrections: tuple[Correction, ...] = ()
     extra: Mapping[str, Any] = field(default_factory=dict, compare=True, hash=False)
+    #: what is built from the map on first use and kept with it (the painted track, the planner's
+    #: graph): the one place a frozen map keeps anything, never part of its value
+    _cache: dict[str, Any] = field(default_factory=dict, init=False, repr=False, compare=False, hash=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.nodes, NodeTable):

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
@@ -178,9 +178,9 @@ class EdgeTrack:
 
 def track_network(topomap: TopoMap) -> TrackNetwork:
     """The smooth painted track of every edge of ``topomap``, built on first use and kept on the map."""
-    net = topomap.__dict__.get("_track_network")
+    net = topomap._cache.get("track_network")
     if net is None:
-        net = topomap.__dict__["_track_network"] = TrackNetwork(topomap)
+        net = topomap._cache["track_network"] = TrackNetwork(topomap)
     return net
 
 
@@ -279,6 +279,7 @@ class TrackPath:
                  stretches: tuple[tuple[str, bool, float, float], ...],
                  junctions: tuple[np.ndarray, np.ndarray] | None = None):
         self.xy = np.ascontiguousarray(xy, dtype=float)
+        self._cache: dict[str, Any] = {}  # what the simulator builds from the path on first use
         seg = np.hypot(*np.diff(self.xy, axis=0).T)
         self.s = np.concatenate([[0.0], np.cumsum(seg)])
         self.length_m = float(self.s[-1])

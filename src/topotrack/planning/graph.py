@@ -48,7 +48,7 @@ class Graph:
 
 def cached_on(m: TopoMap, key: str, build: Callable[[TopoMap], Any]) -> Any:
     """``build(m)``, kept on the map instance (an lru_cache would hash the whole frozen map on every call)."""
-    cache = m.__dict__.setdefault("_planner_cache", {})
+    cache = m._cache.setdefault("planner", {})
     if key not in cache:
         cache[key] = build(m)
     return cache[key]

@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -137,6 +137,8 @@ class TrajectoryPlan:
     start_pose: Pose
     wheel_base_m: float
     params: TrajectoryParams = field(default_factory=TrajectoryParams)
+    #: what the simulator builds from the plan on first use (its kernel columns), never part of its value
+    _cache: dict[str, Any] = field(default_factory=dict, init=False, repr=False, compare=False, hash=False)
 
     @property
     def length_m(self) -> float:

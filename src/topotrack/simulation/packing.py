@@ -171,10 +171,10 @@ def robot_records(poses: np.ndarray, krs: np.ndarray, ws: list[SchemaWeights], f
 
 
 def _kept(obj: Any, name: str, build: Callable[[], Any]) -> Any:
-    """``build()``, computed once and kept on ``obj`` (a frozen path or plan: they do not change)."""
-    cached = obj.__dict__.get(name)
+    """``build()``, computed once and kept in ``obj._cache`` (a path or a plan: they do not change)."""
+    cached = obj._cache.get(name)
     if cached is None:
-        cached = obj.__dict__[name] = build()
+        cached = obj._cache[name] = build()
     return cached
 
 
