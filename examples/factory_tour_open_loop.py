@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from topotrack.execution.schemas import OPEN_LOOP
+from topotrack.execution.weights import OPEN_LOOP
 from topotrack.maps import load_map
 from topotrack.maps.track import TrackPath, track_network
 from topotrack.planning.routes import Route, RouteEdge

@@ -165,7 +165,7 @@ def test_inspect_with_png_and_gif(tmp_path):
 
 
 def test_calibrate_writes_a_profile_that_runs(tmp_path):
-    from topotrack.execution.perception import TABLE_4_1_DM, TABLE_4_1_DS_M
+    from topotrack.execution.calibration import TABLE_4_1_DM, TABLE_4_1_DS_M
 
     csv_file = tmp_path / "mine.csv"
     csv_file.write_text("delta_s_mm,delta_m\n" + "".join(f"{s * 1000:g},{m:g}\n" for s, m in

@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from topotrack.execution.perception import default_calibration
-from topotrack.execution.schemas import SchemaWeights
+from topotrack.execution.calibration import default_calibration
+from topotrack.execution.weights import SchemaWeights
 from topotrack.robot import load_profile
 from topotrack.simulation import packing
 from topotrack.simulation.kernel import layout

@@ -26,7 +26,7 @@ BAD = [
 
 
 def _mission_kwargs(option, value):
-    from topotrack.execution.schemas import SchemaWeights
+    from topotrack.execution.weights import SchemaWeights
 
     if option == "weights":
         return {"weights": SchemaWeights.free_path(*value)}

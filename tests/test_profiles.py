@@ -82,7 +82,7 @@ def _table_4_1_readings(half_spacing, sigma, floor_diff, contrast_l, contrast_r,
 
     import numpy as np
 
-    from topotrack.execution.perception import TABLE_4_1_DS_M
+    from topotrack.execution.calibration import TABLE_4_1_DS_M
 
     a = 1 / (sigma * math.sqrt(2))
 
@@ -98,7 +98,7 @@ def test_asuro_line_sensors_are_the_least_squares_fit_to_table_4_1():
     import numpy as np
     from scipy.optimize import least_squares
 
-    from topotrack.execution.perception import TABLE_4_1_DM
+    from topotrack.execution.calibration import TABLE_4_1_DM
 
     ls = load_profile("asuro").line_sensors
     x0 = [ls.half_spacing_m, ls.spot_sigma_m, ls.floor_left - ls.floor_right, ls.contrast_left, ls.contrast_right]

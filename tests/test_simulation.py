@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from topotrack.execution.perception import TABLE_4_1_DM, TABLE_4_1_DS_M
-from topotrack.execution.schemas import OPEN_LOOP, REACTIVE_ONLY, TABLE_4_6
+from topotrack.execution.calibration import TABLE_4_1_DM, TABLE_4_1_DS_M
+from topotrack.execution.weights import OPEN_LOOP, REACTIVE_ONLY, TABLE_4_6
 from topotrack.maps import build_map, load_map
 from topotrack.maps.track import TrackPath, track_network
 from topotrack.planning.routes import Route, RouteEdge, plan_route

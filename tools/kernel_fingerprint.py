@@ -12,7 +12,10 @@ import hashlib
 
 import numpy as np
 
-from topotrack.execution.schemas import OPEN_LOOP, SchemaWeights
+try:
+    from topotrack.execution.weights import OPEN_LOOP, SchemaWeights
+except ImportError:  # checkouts before the rename of execution/schemas.py
+    from topotrack.execution.schemas import OPEN_LOOP, SchemaWeights
 from topotrack.maps import load_map
 from topotrack.maps.track import TrackPath
 from topotrack.planning.routes import plan_route

@@ -80,7 +80,7 @@ class SpeedControl:
 @dataclass(frozen=True)
 class LineCalibration:
     """A fitted ΔM → ΔS polynomial (thesis Table 4.1; ``topotrack calibrate``, a profile's
-    ``[line_calibration]``, ``execution.perception.fit_line_calibration``): ΔS = poly(ΔM), ΔM clamped
+    ``[line_calibration]``, ``execution.calibration.fit_line_calibration``): ΔS = poly(ΔM), ΔM clamped
     to the measured range [``dm_min``, ``dm_max``].
 
     Attributes:

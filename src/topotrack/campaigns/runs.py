@@ -52,7 +52,7 @@ def batches(c: Campaign) -> list[Batch]:
 
 def mission_options(cell: dict[str, Any]):
     """The mission options, robot profile and obstacle specs of one grid cell (missions' defaults elsewhere)."""
-    from ..execution.schemas import SchemaWeights
+    from ..execution.weights import SchemaWeights
     from ..missions import MISSION_SIM, MissionOptions
     from ..robot import load_profile
     from ..simulation.params import FAULTS

@@ -82,7 +82,7 @@ def calibrate_command(
 ) -> None:
     """Fit ΔS = poly(ΔM) to your own sensor measurements and write it into a robot profile."""
     check_output(out, "--out")
-    from ..execution.perception import fit_line_calibration
+    from ..execution.calibration import fit_line_calibration
     from ..robot import load_profile, profile_text
 
     ds_mm, dm = read_calibration_csv(file)

@@ -84,7 +84,7 @@ OpenRotations = Annotated[bool, typer.Option("--open-rotations", help="Rotate in
 
 def _options(faults, mode, kr, weights, precision, corners, offset, record, recovery=True, close_rotations=True,
              line_law=None, back_off=None):
-    from ..execution.schemas import SchemaWeights
+    from ..execution.weights import SchemaWeights
     from ..missions import MISSION_SIM
     from ..missions.options import option_problem
     from ..simulation.params import LINE_LAWS, MODES, OFFSET_SOURCES

@@ -1,1 +1,3 @@
-"""Execution: perceptual schemas and the motor-schema controller (thesis 3.5, 4.6)."""
+"""Execution: the controller's weight tables (``weights``: Table 4.6), the line calibration fit
+(``calibration``: Table 4.1) and the AuRA escalation policy (``escalation``: annex A.4). The compiled
+schemas and perception themselves live in ``simulation/kernel`` (``schemas.py``, ``perception.py``)."""

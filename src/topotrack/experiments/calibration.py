@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ..execution.perception import TABLE_4_1_DM, TABLE_4_1_DS_M, fit_line_calibration
+from ..execution.calibration import TABLE_4_1_DM, TABLE_4_1_DS_M, fit_line_calibration
 from .protocol import ReproduceConfig, finding
 from .verdicts import part, verdict
 

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ..execution.schemas import SchemaWeights
+from ..execution.weights import SchemaWeights
 from ..maps import load_map
 from ..simulation import simulate
 from .protocol import FACTORY_TOUR, LEFT_TRACK_M, ReproduceConfig, finding, realistic_config, test_track

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ..execution.schemas import OPEN_LOOP, TABLE_4_6
+from ..execution.weights import OPEN_LOOP, TABLE_4_6
 from ..maps.io import load_map
 from ..maps.track import TrackPath
 from ..missions import tour_route

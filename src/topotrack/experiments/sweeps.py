@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ..execution.schemas import REACTIVE_ONLY, SchemaWeights
+from ..execution.weights import REACTIVE_ONLY, SchemaWeights
 from ..simulation.engine import simulate
 from .protocol import LEFT_TRACK_M, ReproduceConfig, idealised_config, realistic_config, test_track
 from .stats import summary_stats

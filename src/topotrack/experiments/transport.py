@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from ..execution.schemas import OPEN_LOOP, TABLE_4_6
+from ..execution.weights import OPEN_LOOP, TABLE_4_6
 from ..kinematics import wrap_angle
 from ..maps.io import load_map
 from ..maps.model import TopoMap

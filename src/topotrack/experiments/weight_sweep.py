@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..execution.schemas import SchemaWeights
+from ..execution.weights import SchemaWeights
 from ..simulation.engine import simulate
 from ..simulation.params import FAULTS
 from .protocol import (

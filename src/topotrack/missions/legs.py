@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import MapError
-from ..execution.schemas import OPEN_LOOP
+from ..execution.weights import OPEN_LOOP
 from ..maps.track import TrackPath
 from ..planning.routes import Route
 from ..planning.trajectory import TrajectoryParams, TrajectoryPlan, plan_trajectory

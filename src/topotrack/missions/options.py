@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ..execution.schemas import TABLE_4_6, SchemaWeights
+from ..execution.weights import TABLE_4_6, SchemaWeights
 from ..simulation.params import FaultModel, SimConfig
 
 __all__ = ["BACK_OFFS", "K_R_MAX", "MissionOptions", "MissionResult", "MISSION_SIM", "Progress", "option_problem"]
@@ -53,7 +53,7 @@ def _number(lo: float, hi: float, lo_open: bool = False) -> Callable[[Any], str 
 
 
 def _rules() -> dict[str, Callable[[Any], str | None]]:
-    from ..execution.schemas import free_weights_problem
+    from ..execution.weights import free_weights_problem
     from ..planning.waypoints import CORNER_MODES, PRECISIONS
     from ..simulation.params import FAULTS
 

@@ -37,8 +37,8 @@ import numba
 import numpy as np
 
 from ..errors import SimulationError
-from ..execution.perception import LineCalibration
-from ..execution.schemas import TABLE_4_6, SchemaWeights
+from ..execution.calibration import LineCalibration
+from ..execution.weights import TABLE_4_6, SchemaWeights
 from .kernel import layout
 from .kernel.step import at_rest, run_batch, variant
 from .params import STATES, FaultModel, SimConfig

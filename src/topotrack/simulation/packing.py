@@ -22,8 +22,8 @@ from .kernel.motor import discretise
 from .params import FaultModel, SimConfig, fault_model
 
 if TYPE_CHECKING:
-    from ..execution.perception import LineCalibration
-    from ..execution.schemas import SchemaWeights
+    from ..execution.calibration import LineCalibration
+    from ..execution.weights import SchemaWeights
     from ..maps.track import TrackPath
     from ..planning.trajectory import TrajectoryPlan
     from ..robot import RobotProfile

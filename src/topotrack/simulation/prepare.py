@@ -14,8 +14,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import SimulationError
-from ..execution.perception import LineCalibration, default_calibration
-from ..execution.schemas import TABLE_4_6, SchemaWeights
+from ..execution.calibration import LineCalibration, default_calibration
+from ..execution.weights import TABLE_4_6, SchemaWeights
 from . import packing
 from .kernel.perception import delta_s_table as _table_of
 from .kernel.rng import mix_seeds

@@ -133,7 +133,7 @@ def _plan(reg: MapRegistry, q: dict[str, str]) -> dict[str, Any]:
 
 
 def _run_options(body: dict[str, Any]):
-    from ..execution.schemas import SchemaWeights
+    from ..execution.weights import SchemaWeights
     from ..missions import MissionOptions
     from ..missions.options import option_problem
     from ..simulation.params import MODES
