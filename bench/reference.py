@@ -3,7 +3,7 @@
     .venv/bin/python bench/reference.py --seconds 1 --json
 
 runs the simulator's kernel with ``NUMBA_DISABLE_JIT=1`` — the same model, interpreted by CPython —
-on the benchmark's closed-loop case; see ``topotrack.experiments.reference``.
+on the benchmark's closed-loop case; see ``topotrack.bench.reference``.
 """
 
 import os
@@ -11,6 +11,6 @@ import sys
 
 if __name__ == "__main__":
     os.environ["NUMBA_DISABLE_JIT"] = "1"  # before numba is imported
-    from topotrack.experiments.reference import main
+    from topotrack.bench.reference import main
 
     raise SystemExit(main(sys.argv[1:]))

@@ -14,9 +14,9 @@ pytestmark = pytest.mark.slow  # the bench runs, subprocesses, OR-Tools
 
 
 def test_plain_python_reference_and_compiled_kernel_drive_the_same_trajectory():
-    from topotrack.experiments.reference import closed_loop_case
+    from topotrack.bench.reference import closed_loop_case
 
-    p = subprocess.run([sys.executable, "-m", "topotrack.experiments.reference", "--seconds", "0.3", "--json"],
+    p = subprocess.run([sys.executable, "-m", "topotrack.bench.reference", "--seconds", "0.3", "--json"],
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     ref = json.loads(p.stdout)
@@ -49,8 +49,8 @@ def test_bench_quick_runs_and_reports_every_figure(tmp_path):
 
 def test_the_bench_writes_grid_files_as_save_map_does(tmp_path):
     """The bench writes its 1 M-node grid files itself (save_map would take minutes): the same bytes."""
-    from topotrack.experiments.bench_map_files import write_grid_files
-    from topotrack.experiments.bench_maps import grid_map
+    from topotrack.bench.map_files import write_grid_files
+    from topotrack.bench.maps import grid_map
     from topotrack.maps import save_map
 
     for n in (2, 3, 5):  # (a 1 × 1 grid has no edges: a map of one node, written differently)
@@ -64,7 +64,7 @@ def test_the_bench_writes_grid_files_as_save_map_does(tmp_path):
 def test_the_minimal_kernel_closes_its_loop_the_same_way_every_time():
     """The bench's baseline is a closed loop, not an empty one: robots started 5 cm off the line swing about
     it (a proportional law on the offset alone) and never leave it further, each with its own noise."""
-    from topotrack.experiments.minimal_kernel import SPEED_M_S, minimal_batch
+    from topotrack.bench.minimal_kernel import SPEED_M_S, minimal_batch
 
     seeds = np.arange(64)
     for seconds in (1.0, 2.5, 4.0):
@@ -78,7 +78,7 @@ def test_the_minimal_kernel_closes_its_loop_the_same_way_every_time():
 
 def test_ortools_orders_are_whole_and_keep_each_drop_after_its_pickup():
     """The bench's baseline answers the same question as ours: every stop once, start and goal fixed."""
-    from topotrack.experiments.bench_missions import order_instances, ortools_order
+    from topotrack.bench.missions import order_instances, ortools_order
 
     c = order_instances(1, 8, 8, 3, jobs=True)[0]
     pairs = tuple((k, k + 1) for k in range(1, 17, 2))

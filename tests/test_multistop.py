@@ -72,7 +72,7 @@ def test_the_local_search_finds_the_optimum_on_random_instances():
 
 
 def _on_the_grid(seed: int, n: int, jobs: bool = False) -> np.ndarray:
-    from topotrack.experiments.bench_missions import order_instances
+    from topotrack.bench.missions import order_instances
 
     return order_instances(1, n, n, seed, jobs=jobs)[0]
 

@@ -289,7 +289,7 @@ def test_a_large_file_through_the_cli(tmp_path):
     import sys
     from pathlib import Path
 
-    from topotrack.experiments.bench_maps import grid_map
+    from topotrack.bench.maps import grid_map
 
     m, _, _ = grid_map(50)
     exe = str(Path(sys.executable).parent / "topotrack")

@@ -25,7 +25,7 @@ def bench_command(
         import rustworkx  # noqa: F401
     except ImportError:
         raise fail("topotrack bench needs rustworkx and networkx: pip install 'topotrack[bench]'") from None
-    from ..experiments.bench import run_bench, table_rows, write_results_md
+    from ..bench.main import run_bench, table_rows, write_results_md
 
     r = run_bench(quick=quick, progress=lambda name: err_console.print(f"bench: {name} …"))
     if not quick:

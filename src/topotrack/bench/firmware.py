@@ -16,7 +16,7 @@ def hil_speed(seconds: float = 10.0) -> dict[str, Any]:
     chip, and that ÷ the simulator driving the same plan alone (the baseline, same run); ``None``
     without the AVR toolchain and simavr."""
     keys = ("firmware_hil_s_per_s", "firmware_hil_vs_simulate", "firmware_flash_bytes", "firmware_mean_step_cycles")
-    from .hil import simavr_available
+    from ..firmware.hil import simavr_available
 
     if not simavr_available():
         return dict.fromkeys(keys)
@@ -25,8 +25,8 @@ def hil_speed(seconds: float = 10.0) -> dict[str, Any]:
     from ..missions.legs import leg_seed
     from ..robot import load_profile
     from ..simulation import simulate
-    from . import FIRMWARE_SIM, build, generate
-    from .hil import run_hil
+    from ..firmware import FIRMWARE_SIM, build, generate
+    from ..firmware.hil import run_hil
 
     opts = MissionOptions(sim=replace(FIRMWARE_SIM, max_time_s=seconds, record_every_s=None), faults="light")
     with tempfile.TemporaryDirectory() as d:

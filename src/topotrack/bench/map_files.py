@@ -3,7 +3,7 @@ run) validated and planned on by the installed command, each in its own process,
 peak memory.
 
 The grid files are written here line by line in exactly the layout ``save_map`` gives the grid of
-:func:`~topotrack.experiments.bench_maps.grid_map` (a test holds the two byte for byte): the writer
+:func:`~topotrack.bench.maps.grid_map` (a test holds the two byte for byte): the writer
 would take minutes at 1 M nodes, the measured commands seconds.
 """
 
@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .bench_maps import subprocess_json
+from .maps import subprocess_json
 
 __all__ = ["grid_toml_lines", "grid_geojson_lines", "write_grid_files", "map_file_commands"]
 

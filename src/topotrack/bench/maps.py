@@ -1,6 +1,6 @@
 """The map and planner figures of ``topotrack bench``: a grid map loaded as data and from its files, and
 path queries on the office map and on the grid against rustworkx, networkx and scipy.sparse.csgraph
-(the 1 M-node map files: :mod:`.bench_map_files`).
+(the 1 M-node map files: :mod:`.map_files`).
 """
 
 from __future__ import annotations

@@ -10,9 +10,9 @@ import time
 from importlib.util import find_spec
 from typing import Any
 
-from .campaign import parse_campaign
-from .runs import batches, mission_options
-from .sweep import run_sweep
+from ..campaigns.campaign import parse_campaign
+from ..campaigns.runs import batches, mission_options
+from ..campaigns.sweep import run_sweep
 
 __all__ = ["sweep_bench"]
 

@@ -20,9 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from . import bench_missions
-from .bench_map_files import map_file_commands
-from .bench_maps import map_files, median_time, planner, subprocess_json
+from . import missions as bench_missions
+from .map_files import map_file_commands
+from .maps import map_files, median_time, planner, subprocess_json
 
 __all__ = ["run_bench", "write_results_md"]
 
@@ -55,7 +55,7 @@ def _closed_loop(quick: bool) -> dict[str, float]:
     ref_seconds = 0.3 if quick else 2.0
     ref = subprocess_json(f"import os, sys; os.environ['NUMBA_DISABLE_JIT'] = '1'; "
                            f"sys.argv = ['x', '--seconds', '{ref_seconds}', '--json']; "
-                           "from topotrack.experiments.reference import main; main()", {})
+                           "from topotrack.bench.reference import main; main()", {})
     return {"closed_loop_single_steps_per_s": fast_steps / fast, "python_reference_steps_per_s": ref["steps_per_s"],
             "closed_loop_single_speedup_vs_python": (fast_steps / fast) / ref["steps_per_s"]}
 
@@ -114,13 +114,13 @@ def _export() -> dict[str, float | None]:
 
 
 def _firmware(quick: bool) -> dict[str, Any]:
-    from ..firmware.bench import hil_speed
+    from .firmware import hil_speed
 
     return hil_speed(3.0 if quick else 10.0)
 
 
 def _sweep(quick: bool) -> dict[str, Any]:
-    from ..campaigns.bench import sweep_bench
+    from .sweep import sweep_bench
 
     return sweep_bench(quick)
 
@@ -168,7 +168,7 @@ def _batch(quick: bool) -> dict[str, Any]:
 
 def _phases(quick: bool) -> dict[str, Any]:
     """ns per robot-step of the kernel's step and of each of its phases, one thread
-    (``experiments.kernel_phases``)."""
+    (``bench.kernel_phases``)."""
     import numba
 
     from .kernel_phases import phase_costs
@@ -183,7 +183,7 @@ def _phases(quick: bool) -> dict[str, Any]:
 
 
 def _vs_minimal(quick: bool, plan: Any, path: Any, kinematic_rate: float) -> dict[str, float]:
-    """The batch at N = 10 000 against the minimal closed-loop kernel (``experiments.minimal_kernel``), in
+    """The batch at N = 10 000 against the minimal closed-loop kernel (``bench.minimal_kernel``), in
     the same minutes; dynamic mode's batch too."""
     from ..simulation import SimConfig, simulate
     from .minimal_kernel import minimal_rate
@@ -358,7 +358,7 @@ def write_results_md(r: dict[str, Any], path: Path) -> Path:
     if phases:
         lines += ["", "A kernel step by phase (ns per robot-step, one thread; the batch's straight track, "
                   "kinematic, odometry schedule, light faults; each phase timed in a chain of calls on real "
-                  "states, `experiments/kernel_phases.py`):", "", "| " + " | ".join(phases) + " |",
+                  "states, `bench/kernel_phases.py`):", "", "| " + " | ".join(phases) + " |",
                   "| " + " | ".join("---" for _ in phases) + " |",
                   "| " + " | ".join(f"{v:.1f}" for v in phases.values()) + " |"]
     sizes = r.get("batch_robot_steps_per_s", {})

@@ -1,6 +1,6 @@
 """The plain-Python baseline: the simulator's kernel run by the CPython interpreter.
 
-Run as ``python -m topotrack.experiments.reference [--seconds S] [--json]``. As a program it
+Run as ``python -m topotrack.bench.reference [--seconds S] [--json]``. As a program it
 sets ``NUMBA_DISABLE_JIT=1`` before numba is imported (importing the module does not), so every ``@njit`` function of
 :mod:`topotrack.simulation.kernel` is the plain Python function it was written as: the same
 model, step for step, without compilation. The benchmark times it against the compiled kernel

@@ -64,7 +64,7 @@ def order_instances(count: int, lo: int, hi: int, seed: int, jobs: bool = False)
     """``count`` cost matrices of lo … hi stops (``jobs``: lo … hi jobs, a pickup and a drop each, the
     route ending at its last drop) between random distinct nodes of the bench's grid map."""
     from ..planning.multistop import stop_costs
-    from .bench_maps import grid_map
+    from .maps import grid_map
 
     m = grid_map(11)[0]
     names = [n.name for n in m.nodes]
@@ -174,7 +174,7 @@ def tours() -> dict[str, float]:
     220 edges with a random weight each way (the issue's "200 edges"), with the gap to the bound."""
     from ..maps import load_map
     from ..planning.tours import cover_tour
-    from .bench_maps import grid_map
+    from .maps import grid_map
 
     found = [cover_tour(m, m.nodes[0].name, time_limit_s=10.0) for m in map(load_map, ("factory", "office", "piping"))]
     grid = grid_map(11)[0]
@@ -218,7 +218,7 @@ def postman_vs_networkx() -> dict[str, float | None]:
         return {"postman_vs_networkx_max_rel_diff": None, "postman_maps": None}
     from ..maps import load_map
     from ..planning.tours import cover_tour
-    from .bench_maps import grid_map
+    from .maps import grid_map
 
     maps = [_symmetric(m) for m in (*map(load_map, ("factory", "office", "piping")), grid_map(11)[0])]
     diff = max(abs(cover_tour(m, m.nodes[0].name).cost / _networkx_postman(m) - 1.0) for m in maps)

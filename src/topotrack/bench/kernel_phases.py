@@ -26,7 +26,9 @@ __all__ = ["PHASES", "phase_costs"]
 PHASES = ("step", "perceive", "control", "act", "score")
 
 
-@njit(cache=True, forceinline=True)
+# Not cached on disk: these loops inline the kernel's phases, and numba's cache checks only this
+# file (numba issue 1833), so a cached copy would go on timing the kernel as it was.
+@njit(forceinline=True)
 def _nudged(rb, eps):
     """``rb`` with ``eps`` added to its pose, the axle's place, the readings and the wheel travels."""
     p, q, s, w = rb.pose, rb.place, rb.senses, rb.wheels
@@ -42,7 +44,7 @@ def _nudged(rb, eps):
         rb.drive, rb.ctl, rb.run)
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _phase_loop(which, sp, rp, path, plan, tables, st, logs, steps):
     """Every robot ``steps`` steps on from its state ``st`` (``which`` 0), or phase ``which`` (1 … 4,
     ``PHASES``) called ``steps`` times on its state, one call after another; returns what the last
