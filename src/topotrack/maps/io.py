@@ -191,18 +191,19 @@ def _checked_map(problems: list[Problem], checked: tuple[dict[str, Any], Any, An
     for p in problems:
         warnings.warn(str(p), MapWarning, stacklevel=5)
     norm, nodes, edges = checked
-    m = TopoMap(
-        name=norm["name"],
-        description=norm["description"],
-        source=norm["source"],
-        corrections=tuple(Correction(**c) for c in norm["corrections"]),
-        nodes=nodes.table(),
-        edges=edges.table(),
-        extra=norm["extra"],
+    return TopoMap.with_indexes(
+        TopoMap(
+            name=norm["name"],
+            description=norm["description"],
+            source=norm["source"],
+            corrections=tuple(Correction(**c) for c in norm["corrections"]),
+            nodes=nodes.table(),
+            edges=edges.table(),
+            extra=norm["extra"],
+        ),
+        nodes.rows,  # the name → row index the checks made: the map's own
+        edges.node_rows(),
     )
-    m.__dict__["_node_index"] = nodes.rows  # the name → row index the checks made: the map's own
-    m.__dict__["edge_rows"] = edges.node_rows()
-    return m
 
 
 def load_map(name_or_path: str | Path) -> TopoMap:

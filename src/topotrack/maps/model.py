@@ -280,6 +280,15 @@ class TopoMap:
         if not isinstance(self.edges, EdgeTable):
             object.__setattr__(self, "edges", EdgeTable.of(self.edges))
 
+    @classmethod
+    def with_indexes(cls, m: TopoMap, node_index: dict[str, int], edge_rows: tuple[np.ndarray, np.ndarray]
+                     ) -> TopoMap:
+        """``m`` with the name → row index of its nodes and each edge's end rows (:attr:`edge_rows`)
+        already known (the map checks compute both): they are not computed again on first use."""
+        m.__dict__["_node_index"] = node_index  # the cached properties below, filled in
+        m.__dict__["edge_rows"] = edge_rows
+        return m
+
     @cached_property
     def _node_index(self) -> dict[str, int]:
         return {name: i for i, name in enumerate(self.nodes.names)}
