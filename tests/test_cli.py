@@ -187,3 +187,13 @@ def test_error_messages_and_help_print_brackets_as_written():
     p = run("reproduce", "--only", "calibration", "--noise-hold", "0", "--out", "unused", check_rc=1)
     assert "positive number of seconds [got 0.0]" in p.stderr
     assert "Dense waypoint spacing [m]" in run("trajectory", "--help").stdout
+
+
+def test_python_dash_m_topotrack_is_the_same_command():
+    import sys
+
+    p = subprocess.run([sys.executable, "-m", "topotrack", "plan", "factory", "B", "K", "--no-memory", "--json"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout) == json.loads(run("plan", "factory", "B", "K", "--no-memory", "--json").stdout)
+

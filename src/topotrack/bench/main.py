@@ -244,16 +244,14 @@ def run_bench(quick: bool = False, progress=None) -> dict[str, Any]:
 
 def _reproduce(quick: bool) -> dict[str, float | None]:
     """Wall time of ``topotrack reproduce --quick`` (and of the full run unless ``quick``), in a fresh process."""
-    code = ("import sys; from topotrack.cli.main import app; sys.argv = ['topotrack', 'reproduce', *sys.argv[1:]]; "
-            "app()")
     times: dict[str, float | None] = {"reproduce_quick_wall_s": None, "reproduce_wall_s": None}
     for key, extra in (("reproduce_quick_wall_s", ["--quick"]), ("reproduce_wall_s", [])):
         if quick and not extra:
             continue
         with tempfile.TemporaryDirectory() as out:
             t0 = time.perf_counter()
-            p = subprocess.run([sys.executable, "-c", code, *extra, "--out", out], capture_output=True, text=True,
-                               timeout=1800)
+            p = subprocess.run([sys.executable, "-m", "topotrack", "reproduce", *extra, "--out", out],
+                               capture_output=True, text=True, timeout=1800)
             if p.returncode != 0:
                 raise RuntimeError(f"topotrack reproduce failed: {p.stderr[-2000:]}")
             times[key] = time.perf_counter() - t0
