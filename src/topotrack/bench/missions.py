@@ -80,14 +80,9 @@ def order_instances(count: int, lo: int, hi: int, seed: int, jobs: bool = False)
     return out
 
 
-def _order_cost(c: np.ndarray, order: list[int]) -> float:
-    """The cost of visiting the stops in ``order`` from the start (row 0) to the goal (the last row)."""
-    return float(sum(c[a, b] for a, b in itertools.pairwise([0, *order, c.shape[0] - 1])))
-
-
 def _side_by_side(instances: list[np.ndarray], time_limit_s: float, jobs: bool) -> dict[str, Any]:
     """Ours and OR-Tools on every instance at ``time_limit_s``: cost ratios, times, proofs."""
-    from ..planning.multistop import order_stops
+    from ..planning.multistop import order_cost, order_stops
 
     ratios, ours_s, proved = [], [], []
     for c in instances:
@@ -98,26 +93,18 @@ def _side_by_side(instances: list[np.ndarray], time_limit_s: float, jobs: bool) 
         order, cost, bound, _ = order_stops(c, before=before, time_limit_s=time_limit_s)
         ours_s.append(time.perf_counter() - t)
         proved.append(cost <= bound + 1e-9 * max(1.0, bound))
-        theirs = _order_cost(c, ortools_order(c, time_limit_s, pairs))
+        theirs = order_cost(c, ortools_order(c, time_limit_s, pairs))
         ratios.append(cost / theirs)
     r = np.array(ratios)
-    return {"share": float(np.mean(r <= 1.0 + 1e-9)), "ratio_p05": float(np.quantile(r, 0.05)),
-            "ratio_median": float(np.median(r)), "ratio_max": float(r.max()), "ours_s_median": float(np.median(ours_s)),
-            "proved": float(np.mean(proved)), "n": len(r), "ratios": [round(float(v), 6) for v in r]}
+    return {"vs_ortools_share": float(np.mean(r <= 1.0 + 1e-9)), "cost_ratio_p05": float(np.quantile(r, 0.05)),
+            "cost_ratio_median": float(np.median(r)), "cost_ratio_max": float(r.max()),
+            "ours_s_median": float(np.median(ours_s)), "proved_share": float(np.mean(proved)), "instances": len(r),
+            "cost_ratios": [round(float(v), 6) for v in r]}
 
 
-def _none(prefix: str) -> dict[str, Any]:
-    return {f"{prefix}_{k}": None for k in ("vs_ortools_share", "cost_ratio_p05", "cost_ratio_median",
-                                            "cost_ratio_max", "ours_s_median", "proved_share", "instances",
-                                            "time_limit_s")}
-
-
-def _rows(prefix: str, r: dict[str, Any], time_limit_s: float) -> dict[str, Any]:
-    return {f"{prefix}_vs_ortools_share": r["share"], f"{prefix}_cost_ratio_p05": r["ratio_p05"],
-            f"{prefix}_cost_ratio_median": r["ratio_median"], f"{prefix}_cost_ratio_max": r["ratio_max"],
-            f"{prefix}_ours_s_median": r["ours_s_median"], f"{prefix}_proved_share": r["proved"],
-            f"{prefix}_instances": r["n"], f"{prefix}_time_limit_s": time_limit_s,
-            f"{prefix}_cost_ratios": r["ratios"]}
+#: the figures of one side-by-side comparison (the bench's keys: ``{prefix}_{figure}``); None without OR-Tools
+_FIGURES = ("vs_ortools_share", "cost_ratio_p05", "cost_ratio_median", "cost_ratio_max", "ours_s_median",
+            "proved_share", "instances", "time_limit_s")
 
 
 def _warm() -> None:
@@ -134,12 +121,13 @@ def _vs_ortools(prefix: str, quick: bool, sizes: tuple[int, int, int, int], jobs
     try:
         import ortools  # noqa: F401
     except ImportError:
-        return _none(prefix)
+        return {f"{prefix}_{k}": None for k in _FIGURES}
     _warm()
     limit = 0.5 if quick else 1.0
     count, few, lo, hi = sizes
     seed = 12 if jobs else 11  # not the instances the search was tuned on
-    return _rows(prefix, _side_by_side(order_instances(few if quick else count, lo, hi, seed, jobs), limit, jobs), limit)
+    r = _side_by_side(order_instances(few if quick else count, lo, hi, seed, jobs), limit, jobs)
+    return {f"{prefix}_{k}": v for k, v in (r | {"time_limit_s": limit}).items()}
 
 
 def multistop_vs_ortools(quick: bool) -> dict[str, Any]:

@@ -21,6 +21,8 @@ import numpy as np
 from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.sparse import coo_array
 
+from .graph import components
+
 __all__ = ["exact_order"]
 
 
@@ -69,23 +71,11 @@ def _cycles(arcs: list[tuple[int, int]], x: np.ndarray, size: int) -> list[list[
 def _components(arcs: list[tuple[int, int]], x: np.ndarray, size: int) -> list[list[int]]:
     """The pieces of a (fractional) solution's support that the start's piece does not reach: each is a
     set of stops whose arcs a path through all would use at most |S| − 1 times."""
-    parent = list(range(size))
-
-    def root(a: int) -> int:
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
-
-    for k in np.flatnonzero(x > 1e-6):
-        i, j = arcs[k]
-        parent[root(i)] = root(j)
-    start, goal = root(0), root(size - 1)
+    label = components(size, [arcs[k] for k in np.flatnonzero(x > 1e-6)])
     pieces: dict[int, list[int]] = {}
     for s in range(1, size - 1):
-        r = root(s)
-        if r not in (start, goal):
-            pieces.setdefault(r, []).append(s)
+        if label[s] not in (label[0], label[size - 1]):
+            pieces.setdefault(int(label[s]), []).append(s)
     return list(pieces.values())
 
 

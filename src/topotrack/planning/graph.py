@@ -18,7 +18,7 @@ from ..errors import UnknownEdgeError
 if TYPE_CHECKING:
     from ..maps.model import Edge, TopoMap
 
-__all__ = ["Graph", "graph_of", "cached_on", "edge_weights", "blocked_set", "WeightFunction"]
+__all__ = ["Graph", "graph_of", "cached_on", "edge_weights", "blocked_set", "components", "WeightFunction"]
 
 #: ``weight(edge, reversed) -> cost or None``; ``None`` hides that direction of the edge.
 WeightFunction = Callable[["Edge", bool], "float | None"]
@@ -44,6 +44,21 @@ class Graph:
         """Per CSR entry, its weight from per-edge (forward, backward) pairs (−1: closed)."""
         table = np.array([(-1.0 if f is None else f, -1.0 if b is None else b) for f, b in pairs], dtype=float)
         return table.reshape(-1)[self.code] if len(self.code) else np.zeros(0)
+
+
+def components(n: int, pairs: Iterable[tuple[int, int]]) -> np.ndarray:
+    """The connected piece of each of nodes 0 … n − 1 joined by ``pairs`` (either way): a label per node
+    (scipy's ``connected_components``).
+
+    >>> components(4, [(0, 2), (3, 1)]).tolist()
+    [0, 1, 0, 1]
+    """
+    from scipy.sparse import coo_array  # only the tours and stop orders need scipy here
+    from scipy.sparse.csgraph import connected_components
+
+    a = np.array(list(pairs), dtype=np.int64).reshape(-1, 2).T
+    g = coo_array((np.ones(a.shape[1]), (a[0], a[1])), shape=(n, n))
+    return connected_components(g, directed=False)[1]
 
 
 def cached_on(m: TopoMap, key: str, build: Callable[[TopoMap], Any]) -> Any:

@@ -38,7 +38,7 @@ from .stop_search import search_order
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
 
-__all__ = ["StopOrder", "JobPlan", "EXACT_STOPS", "TIME_LIMIT_S", "stop_costs", "order_stops", "plan_via", "plan_jobs"]
+__all__ = ["StopOrder", "JobPlan", "EXACT_STOPS", "TIME_LIMIT_S", "order_cost", "stop_costs", "order_stops", "plan_via", "plan_jobs"]
 
 #: via nodes up to which the order is proved optimal by Held–Karp (2^n · n² work: 0.1 s at 12)
 EXACT_STOPS = 12
@@ -107,18 +107,10 @@ def _held_karp(c: np.ndarray, before: np.ndarray) -> tuple[list[int], float]:
     return order[::-1], cost
 
 
-def _path_cost(c: np.ndarray, order: Sequence[int]) -> float:
+def order_cost(c: np.ndarray, order: Sequence[int]) -> float:
+    """The cost of visiting stops ``order`` from the start (row 0 of ``c``) to the goal (its last row)."""
     seq = [0, *order, c.shape[0] - 1]
     return float(sum(c[a, b] for a, b in itertools.pairwise(seq)))
-
-
-def _feasible(order: Sequence[int], before: np.ndarray) -> bool:
-    seen = 0
-    for k in order:
-        if seen & before[k - 1] != before[k - 1]:
-            return False
-        seen |= 1 << (k - 1)
-    return True
 
 
 def _nearest_first(c: np.ndarray, before: np.ndarray) -> list[int]:
@@ -166,7 +158,7 @@ def order_stops(c: np.ndarray, *, keep_order: bool = False, exact_stops: int = E
             req[k] |= 1 << (j - 1)
     if keep_order:
         order = list(range(1, n + 1))
-        cost = _path_cost(c, order)
+        cost = order_cost(c, order)
         return order, cost, cost, "given"
     if n <= exact_stops:
         order, cost = _held_karp(c, req)
@@ -174,12 +166,12 @@ def order_stops(c: np.ndarray, *, keep_order: bool = False, exact_stops: int = E
     t0 = time.perf_counter()
     share = SEARCH_SHARE_PRECEDENCE if req.any() else SEARCH_SHARE
     order = search_order(c, _nearest_first(c, req), req, share * time_limit_s)
-    cost, bound = _path_cost(c, order), _assignment_bound(c)
+    cost, bound = order_cost(c, order), _assignment_bound(c)
     if time_limit_s > 0 and cost > bound + 1e-9 * max(1.0, abs(bound)):
         exact, ip_bound, proved = exact_order(c, req, time_limit_s - (time.perf_counter() - t0))
         bound = max(bound, ip_bound)
-        if exact is not None and _path_cost(c, exact) <= cost:
-            order, cost = exact, _path_cost(c, exact)
+        if exact is not None and order_cost(c, exact) <= cost:
+            order, cost = exact, order_cost(c, exact)
             if proved:
                 return order, cost, cost, "integer-programme"
     return order, cost, min(bound, cost), "heuristic"

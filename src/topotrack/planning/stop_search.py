@@ -11,6 +11,8 @@ is not taken.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from numba import njit
 
@@ -269,8 +271,6 @@ def search_order(c: np.ndarray, start: list[int], before: np.ndarray, time_limit
     """The order of stops 1 … n from ``start`` (a feasible order) improved by descent and, while
     ``time_limit_s`` [s] lasts, by kicks and descents (rounds of 50, each round its own seed), or until
     ``STALE_ROUNDS`` rounds in a row find nothing better."""
-    import time
-
     t0 = time.perf_counter()
     c = np.ascontiguousarray(np.where(np.isfinite(c), c, 1e18), dtype=np.float64)  # no route: never worth it
     before = np.ascontiguousarray(before, dtype=np.int64)

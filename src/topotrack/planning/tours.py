@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import MapError, NoRouteError
-from .graph import blocked_set
+from .graph import blocked_set, components
 from .routes import Route, RouteEdge
 
 if TYPE_CHECKING:
@@ -81,21 +81,13 @@ def _arcs(m: TopoMap, blocked: frozenset[str]) -> list[tuple[str, bool, str, str
 
 def _pieces(arcs: list, x: np.ndarray, start: str) -> list[set[str]]:
     """The node sets of the pieces of the walk's traversals that do not hold ``start``."""
-    parent: dict[str, str] = {}
-
-    def root(a: str) -> str:
-        while parent.setdefault(a, a) != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
-
     used = [a for a, k in zip(arcs, x) if k > 0.5]
+    index = {n: i for i, n in enumerate(dict.fromkeys(n for _, _, u, v, _ in used for n in (u, v)))}
+    label = components(len(index), [(index[u], index[v]) for _, _, u, v, _ in used])
+    groups: dict[int, set[str]] = defaultdict(set)
     for _, _, u, v, _ in used:
-        parent[root(u)] = root(v)
-    groups: dict[str, set[str]] = defaultdict(set)
-    for _, _, u, v, _ in used:
-        groups[root(u)] |= {u, v}
-    return [g for r, g in groups.items() if start not in g]
+        groups[int(label[index[u]])] |= {u, v}
+    return [g for g in groups.values() if start not in g]
 
 
 def _solve(arcs: list, nodes: list[str], required: set[str], cuts: list[set[str]], time_limit_s: float):
