@@ -59,22 +59,6 @@ class Mission:
         return f"{name}:tour" if self.tour else f"{name}:{self.start}->{self.goal}"
 
 
-def _choice(choices: tuple[str, ...]) -> Callable[[Any], str | None]:
-    def check(v: Any) -> str | None:
-        return None if isinstance(v, str) and v in choices else f"expected one of {', '.join(choices)}"
-    return check
-
-
-def _number(lo: float, hi: float = math.inf, lo_open: bool = False) -> Callable[[Any], str | None]:
-    def check(v: Any) -> str | None:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            return "expected a finite number"
-        if v < lo or v > hi or (lo_open and v == lo):
-            return f"expected a number in {'(' if lo_open else '['}{lo:g}, {hi:g}]"
-        return None
-    return check
-
-
 def _flag(v: Any) -> str | None:
     return None if isinstance(v, bool) else "expected true or false"
 
@@ -90,7 +74,7 @@ def _robot(v: Any) -> str | None:
 
 
 def _axes() -> dict[str, Callable[[Any], str | None]]:
-    from ..missions.options import option_problem
+    from ..missions.options import number_in, one_of, option_problem
     from ..simulation.params import LINE_LAWS, MODES, OFFSET_SOURCES
 
     # the mission options' own rules (missions.options.option_problem), as the command line and the web API
@@ -98,8 +82,8 @@ def _axes() -> dict[str, Callable[[Any], str | None]]:
     def own(key: str) -> Callable[[Any], str | None]:
         return lambda v: option_problem(key, v)
 
-    return {"k_r": own("k_r"), "weights": own("weights"), "faults": own("faults"), "fault_scale": _number(0.0, 1e3),
-            "mode": _choice(MODES), "line_law": _choice(LINE_LAWS), "offset": _choice(OFFSET_SOURCES),
+    return {"k_r": own("k_r"), "weights": own("weights"), "faults": own("faults"), "fault_scale": number_in(0.0, 1e3),
+            "mode": one_of(MODES), "line_law": one_of(LINE_LAWS), "offset": one_of(OFFSET_SOURCES),
             "recovery": _flag, "close_rotations": _flag, "precision": own("precision"), "corners": own("corners"),
             "tau_m": own("tau_m"), "spacing_m": own("spacing_m"), "max_turn_deg": own("max_turn_deg"),
             "obstacles": _obstacles, "robot": _robot, "back_off": own("back_off")}  # in the order of AXES

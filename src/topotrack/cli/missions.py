@@ -100,12 +100,14 @@ def _options(faults, mode, kr, weights, precision, corners, offset, record, reco
     except ValueError:
         raise typer.BadParameter(f"{weights!r} is not two numbers P_goal,P_line", param_hint="--weights") from None
     # the mission options' own rules (missions.options.option_problem), as the web API and campaigns apply them
-    for flag, key, value in (("--faults", "faults", faults), ("--back-off", "back_off", back_off),
-                             ("--precision", "precision", precision), ("--corners", "corners", corners),
-                             ("--kr", "k_r", kr), ("--weights", "weights", [pg, pl])):
+    for flag, key, value, given in (("--faults", "faults", faults, repr(faults)),
+                                    ("--back-off", "back_off", back_off, repr(back_off)),
+                                    ("--precision", "precision", precision, repr(precision)),
+                                    ("--corners", "corners", corners, repr(corners)), ("--kr", "k_r", kr, repr(kr)),
+                                    ("--weights", "weights", [pg, pl], weights)):
         problem = option_problem(key, value)
         if problem:
-            raise typer.BadParameter(f"{problem} [got {weights if key == 'weights' else value!r}]", param_hint=flag)
+            raise typer.BadParameter(f"{problem} [got {given}]", param_hint=flag)
     return MissionOptions(precision=precision, corners=corners, faults=faults, k_r=kr, back_off=back_off,
                           weights=SchemaWeights.free_path(pg, pl),
                           sim=replace(MISSION_SIM, mode=mode, offset_source=offset, record_every_s=record,

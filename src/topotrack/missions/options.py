@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -12,7 +13,8 @@ import numpy as np
 from ..execution.weights import TABLE_4_6, SchemaWeights
 from ..simulation.params import FaultModel, SimConfig
 
-__all__ = ["BACK_OFFS", "K_R_MAX", "MissionOptions", "MissionResult", "MISSION_SIM", "Progress", "option_problem"]
+__all__ = ["BACK_OFFS", "K_R_MAX", "MissionOptions", "MissionResult", "MISSION_SIM", "Progress", "option_problem",
+           "one_of", "number_in"]
 
 #: A progress callback: (leg being driven, e.g. "B → K", fraction of it simulated 0…1).
 Progress = Callable[[str, float], None]
@@ -34,14 +36,16 @@ BACK_OFFS = ("turn", "reverse")
 K_R_MAX = 100.0
 
 
-def _choice(choices: tuple[str, ...]) -> Callable[[Any], str | None]:
+def one_of(choices: tuple[str, ...]) -> Callable[[Any], str | None]:
+    """A check: is the value one of ``choices``? (its problem, or None)"""
     def check(v: Any) -> str | None:
         return None if isinstance(v, str) and v in choices else f"expected one of {', '.join(choices)}"
 
     return check
 
 
-def _number(lo: float, hi: float, lo_open: bool = False) -> Callable[[Any], str | None]:
+def number_in(lo: float, hi: float, lo_open: bool = False) -> Callable[[Any], str | None]:
+    """A check: is the value a finite number in [lo, hi] (``lo_open``: (lo, hi])? (its problem, or None)"""
     def check(v: Any) -> str | None:
         if isinstance(v, bool) or not isinstance(v, (int, float)) or (isinstance(v, float) and not math.isfinite(v)):
             return "expected a finite number"
@@ -52,15 +56,16 @@ def _number(lo: float, hi: float, lo_open: bool = False) -> Callable[[Any], str 
     return check
 
 
+@functools.cache  # built once: MissionOptions checks every field with it
 def _rules() -> dict[str, Callable[[Any], str | None]]:
     from ..execution.weights import free_weights_problem
     from ..planning.waypoints import CORNER_MODES, PRECISIONS
     from ..simulation.params import FAULTS
 
-    return {"k_r": _number(0.0, K_R_MAX, lo_open=True), "faults": _choice(tuple(FAULTS)),
-            "weights": free_weights_problem, "precision": _choice(PRECISIONS), "corners": _choice(CORNER_MODES),
-            "tau_m": _number(0.0, 10.0, lo_open=True), "spacing_m": _number(0.001, 10.0),
-            "max_turn_deg": _number(0.0, 180.0, lo_open=True), "back_off": _choice(BACK_OFFS)}
+    return {"k_r": number_in(0.0, K_R_MAX, lo_open=True), "faults": one_of(tuple(FAULTS)),
+            "weights": free_weights_problem, "precision": one_of(PRECISIONS), "corners": one_of(CORNER_MODES),
+            "tau_m": number_in(0.0, 10.0, lo_open=True), "spacing_m": number_in(0.001, 10.0),
+            "max_turn_deg": number_in(0.0, 180.0, lo_open=True), "back_off": one_of(BACK_OFFS)}
 
 
 def option_problem(name: str, value: Any) -> str | None:
