@@ -55,7 +55,7 @@ def _export(m, result, profile, mcap: Path | None, rosbag: Path | None, layout: 
 Faults = Annotated[str, typer.Option("--faults", help="Motor faults: none, light or severe (thesis 4.6).")]
 Seed = Annotated[int, typer.Option("--seed", help="Random seed of the run.")]
 Mode = Annotated[str, typer.Option("--mode", help="kinematic or dynamic (motors, PID, dead band).")]
-Kr = Annotated[float, typer.Option("--kr", help="Follow-line gain K_R.")]
+Kr = Annotated[float, typer.Option("--kr", help="Follow-line gain K_R, in (0, 100].")]
 Weights = Annotated[str, typer.Option("--weights", help="Free-path weights P_goal,P_line (Table 4.6: 0.8,0.2).")]
 Obstacle = Annotated[list[str] | None, typer.Option("--obstacle", help="An obstacle EDGE@FRACTION, e.g. T5@0.5 "
                                                                       "(repeatable).")]
