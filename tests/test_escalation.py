@@ -7,6 +7,10 @@ from topotrack.execution.escalation import Action, EscalationState, Event, escal
 MID = EscalationState(replans=0, max_replans=5, legs_left=2)  # re-plans left, another leg after this one
 LAST = EscalationState(replans=2, max_replans=5, legs_left=1)  # the last leg
 SPENT = EscalationState(replans=5, max_replans=5, legs_left=1)  # no re-plan left
+# a fleet's robot stopped by another: just stopped, waited its time out, and out of re-plans too
+BUMPED = EscalationState(replans=0, max_replans=5, legs_left=1, waited_s=0.0, max_wait_s=20.0)
+WAITED = EscalationState(replans=0, max_replans=5, legs_left=1, waited_s=20.0, max_wait_s=20.0)
+WAITED_SPENT = EscalationState(replans=5, max_replans=5, legs_left=1, waited_s=25.0, max_wait_s=20.0)
 
 TABLE = [
     (MID, Event.ARRIVED, Action("next_leg", "plan sequencer")),
@@ -17,6 +21,10 @@ TABLE = [
     (SPENT, Event.OBSTRUCTED, Action("report", "mission planner", "obstructed")),
     (MID, Event.NO_ROUTE, Action("report", "mission planner", "no_route")),
     (SPENT, Event.NO_ROUTE, Action("report", "mission planner", "no_route")),
+    (BUMPED, Event.ROBOT_AHEAD, Action("wait", "plan sequencer")),
+    (WAITED, Event.ROBOT_AHEAD, Action("replan", "spatial reasoner")),
+    (WAITED_SPENT, Event.ROBOT_AHEAD, Action("report", "mission planner", "obstructed")),
+    (MID, Event.ROBOT_AHEAD, Action("replan", "spatial reasoner")),  # a mission's robot does not wait
 ]
 TABLE += [(s, e, Action("report", "mission planner", "lost"))
           for s in (MID, LAST, SPENT) for e in (Event.LOST, Event.STALLED, Event.TIMEOUT, Event.OFF_GOAL)]
@@ -28,7 +36,9 @@ def test_escalation_table(state, event, action):
 
 
 def test_the_table_covers_every_event():
-    assert {e for _, e, _ in TABLE} == set(Event)
+    from topotrack.execution.escalation import TABLE as POLICY
+
+    assert {e for _, e, _ in TABLE} == set(Event) == set(POLICY)
 
 
 @pytest.mark.parametrize(("outcome", "completed", "event"), [

@@ -96,6 +96,7 @@ def test_every_record_field_is_written_by_the_packing_and_read_by_the_kernel(rec
 _PROFILE_NOT_SIMULATED = {
     "name": "text", "description": "text", "source": "text", "published": "the printed values, kept for reference",
     "line_calibration": "the ΔM→ΔS fit: it reaches the kernel as the ΔS table (tests of the calibration)",
+    "body": "the outline other robots touch: read by the fleet's contacts and junction zones (tests/test_fleet.py)",
 }
 
 

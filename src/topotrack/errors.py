@@ -25,6 +25,7 @@ __all__ = [
     "WaypointError",
     "FirmwareError",
     "SimulationError",
+    "FleetError",
     "OutputError",
     "MapWarning",
     "printable",
@@ -123,6 +124,11 @@ class WaypointError(TopotrackError, ValueError):
 class SimulationError(TopotrackError, ValueError):
     """A simulation was asked with a bad argument (naming it and its value), or asked for what it
     cannot give yet (the result of a world whose robots are still running)."""
+
+
+class FleetError(TopotrackError, ValueError):
+    """A fleet run cannot be made as asked: a jobs file that does not read (naming the file, the row
+    and the value), a home or a job node not on the map, more robots than the map has places."""
 
 
 class FirmwareError(TopotrackError, RuntimeError):

@@ -19,7 +19,7 @@ from typing import Any
 
 from .errors import ProfileError
 
-__all__ = ["RobotProfile", "LineSensors", "Encoders", "Bumpers", "Motors", "SpeedControl", "LineCalibration",
+__all__ = ["RobotProfile", "LineSensors", "Encoders", "Bumpers", "Body", "Motors", "SpeedControl", "LineCalibration",
            "LineCalibrationData", "load_profile", "builtin_profiles", "profile_text", "DEFAULT_PROFILE"]
 
 
@@ -123,8 +123,17 @@ class Bumpers:
     switches: int
 
 
+@dataclass(frozen=True)
+class Body:
+    """The robot's outline for contacts with other robots: a disc of ``radius_m`` [m] about the
+    middle of the wheel axle that holds the whole robot (two robots touch when their axles are
+    closer than the sum of their radii)."""
+
+    radius_m: float
+
+
 _SECTIONS = {"line_sensors": LineSensors, "encoders": Encoders, "motors": Motors, "speed_control": SpeedControl,
-             "bumpers": Bumpers}
+             "bumpers": Bumpers, "body": Body}
 
 
 @dataclass(frozen=True)
@@ -157,6 +166,7 @@ class RobotProfile:
     motors: Motors | None = None
     speed_control: SpeedControl | None = None
     bumpers: Bumpers | None = None
+    body: Body | None = None
     line_calibration: LineCalibration | None = None
 
     def require(self, section: str) -> Any:

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import MapError
 from ..execution.weights import OPEN_LOOP
+from ..kinematics import wrap_angle
 from ..maps.track import TrackPath
 from ..planning.routes import Route
 from ..planning.trajectory import TrajectoryParams, TrajectoryPlan, plan_trajectory
@@ -92,12 +93,22 @@ def _flip(plan: TrajectoryPlan) -> TrajectoryPlan:
     return TrajectoryPlan(segs, plan.waypoints, (x, y, th - math.pi), plan.wheel_base_m, plan.params)
 
 
-def leg_plan(m: TopoMap, route: Route, options: MissionOptions, profile: RobotProfile | None, heading: float
-             ) -> tuple[TrackPath, TrajectoryPlan]:
-    """The track of ``route`` and the trajectory a leg plans on it, starting at ``heading`` [rad]."""
+def leg_plan(m: TopoMap, route: Route, options: MissionOptions, profile: RobotProfile | None, heading: float,
+             turn_first: bool = False) -> tuple[TrackPath, TrajectoryPlan]:
+    """The track of ``route`` and the trajectory a leg plans on it, starting at ``heading`` [rad].
+
+    ``turn_first``: with rotations at corners (``corners="rotate"``), a start ``heading`` more than
+    ``max_turn_deg`` off the line is a corner too: the robot turns in place to face along the line
+    before it drives (a robot that stopped at a node facing the line it came by). Without it the
+    one-arc planner meets a heading off the line with arcs that swing either side of it.
+    """
     path = TrackPath.from_route(m, route)
     w = route_waypoints(m, route, precision=options.precision, corners=options.corners, tau_m=options.tau_m,
                         spacing_m=options.spacing_m, max_turn_deg=options.max_turn_deg, profile=profile)
+    if turn_first and options.corners == "rotate" and len(w) > 1:
+        off = abs(wrap_angle(path.heading_at(0.0) - heading))
+        if math.degrees(off) > options.max_turn_deg:
+            w = replace(w, rotate=(True, *w.rotate[1:]))
     plan = plan_trajectory(w, start_heading=heading, profile=profile,
                            params=TrajectoryParams(rotation_speed_m_s=options.rotation_speed_m_s))
     return path, plan

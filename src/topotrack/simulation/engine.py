@@ -52,6 +52,10 @@ if TYPE_CHECKING:
 
 __all__ = ["simulate", "World", "compile_kernel", "seed_states", "line_calibration", "result_of"]
 
+#: the numeric fields of :attr:`World.state`, as the kernel's state record names them
+_STATE_COLUMNS = ("x_m", "y_m", "theta_rad", "t_s", "x_est_m", "y_est_m", "theta_est_rad", "progress_m",
+                  "lateral_error_m", "segment", "distance_m")
+
 
 
 class World:
@@ -134,6 +138,16 @@ class World:
         self._obstacles = obstacle_rows(rows)
         self._st["next_obstacle"][list(which)] = 0  # the kernel walks past those behind again
 
+    def column(self, name: str) -> np.ndarray:
+        """One field of :attr:`state` for every robot (a copy), without making the others: a caller
+        polling the robots every window (a fleet's traffic control) reads only what it needs."""
+        if name in ("state", "outcome"):
+            return self.state[name]
+        if name not in _STATE_COLUMNS:
+            raise SimulationError(f"column(name): no state field {name!r} (fields: {', '.join(_STATE_COLUMNS)}, "
+                                  "state, outcome)")
+        return self._st[name].copy()
+
     @property
     def state(self) -> dict[str, np.ndarray]:
         """Each robot's state now (copies): true pose ``x_m``, ``y_m``, ``theta_rad``; ``t_s``; the
@@ -141,8 +155,7 @@ class World:
         ``lateral_error_m`` along the path; ``segment`` of the plan; ``distance_m`` driven; ``state``
         (free, obstructed, lost, stalled); ``outcome`` (``running`` until the robot stops)."""
         st = self._st
-        out = {k: st[k].copy() for k in ("x_m", "y_m", "theta_rad", "t_s", "x_est_m", "y_est_m", "theta_est_rad",
-                                         "progress_m", "lateral_error_m", "segment", "distance_m")}
+        out = {k: st[k].copy() for k in _STATE_COLUMNS}
         out["state"] = np.array(STATES)[st["state"]]
         out["outcome"] = np.where(st["ended"], np.array(layout.OUTCOMES)[st["outcome"]], "running")
         return out

@@ -245,7 +245,14 @@ def path_arrays(path: TrackPath, plan: TrajectoryPlan, reanchor: bool) -> tuple:
                 lambda: path_geometry(np.asarray(path.xy, dtype=float), np.asarray(path.s, dtype=float)))
     flags = _kept(path, "_segment_flags", lambda: segment_flags(path.xy))
     node_s, node_x, node_y, node_th = _kept(path, "_kernel_nodes", nodes)
-    node_odo = _node_odometry(plan, np.column_stack([node_x, node_y])) if reanchor else -np.ones(len(node_s))
+    if reanchor:  # kept on the plan per path: a fleet drives one stretch's plan many times
+        odo = _kept(plan, "_node_odometry", dict)
+        key = (node_x.tobytes(), node_y.tobytes())
+        if key not in odo:
+            odo[key] = _node_odometry(plan, np.column_stack([node_x, node_y]))
+        node_odo = odo[key].copy()
+    else:
+        node_odo = -np.ones(len(node_s))
     chords, first = path.junctions
     rows = _kept(path, "_junction_rows", lambda: chord_geometry(chords))
     windows = _kept(path, "_junction_windows", lambda: junction_windows(node_s, first))
