@@ -13,6 +13,7 @@ from .bench import bench_command
 from .calibrate import calibrate_command
 from .common import show_map_warnings
 from .firmware import firmware_command
+from .fleet import fleet_command
 from .maps import map_app, maps_command
 from .missions import inspect_command, run_command
 from .plan import memory_app, plan_command
@@ -57,6 +58,7 @@ app.command("tour")(tour_command)
 app.command("trajectory")(trajectory_command)
 app.command("run")(run_command)
 app.command("inspect")(inspect_command)
+app.command("fleet")(fleet_command)
 app.command("calibrate")(calibrate_command)
 app.command("bench")(bench_command)
 app.command("reproduce")(reproduce_command)

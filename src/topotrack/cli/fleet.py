@@ -1,0 +1,106 @@
+"""``topotrack fleet``: K robots share one map for a shift, carrying transport jobs under a traffic policy."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..errors import FleetError, printable
+from .common import err_console, leg_progress, out_console, print_json, reports_errors, split_list
+from .missions import Robot
+
+
+@reports_errors
+def fleet_command(
+    map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
+    robots: Annotated[int, typer.Option("--robots", min=1, max=64, help="How many robots share the map.")] = 4,
+    hours: Annotated[float, typer.Option("--hours", min=0.001, max=168, help="Length of the shift [h].")] = 1.0,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="The run's seed (jobs, each robot's noise, "
+                                                            "delays).")] = 0,
+    traffic: Annotated[str, typer.Option("--traffic", help="none, node-locks (one robot per node, the next "
+                                         "node taken before the edge) or reservations (ours).")] = "reservations",
+    nu: Annotated[str, typer.Option("--nu", help="on: routes use the map's two-way weights (preferred "
+                                    "directions, ν); off: each edge's length both ways.")] = "on",
+    jobs: Annotated[Path | None, typer.Option("--jobs", help="Jobs file, TOML ([[jobs]] pickup, drop, "
+                                              "release_s, id) or CSV with those columns.")] = None,
+    job_rate: Annotated[float | None, typer.Option("--job-rate", min=0.0, help="Jobs per hour, drawn at random "
+                                                   "(default 60 per robot: more than the fleet carries).")] = None,
+    job_nodes: Annotated[str | None, typer.Option("--job-nodes", help="Nodes jobs are drawn between, comma "
+                                                  "separated (default all).")] = None,
+    homes: Annotated[str | None, typer.Option("--homes", help="Each robot's home node, comma separated "
+                                              "(default spread over the map).")] = None,
+    mode: Annotated[str, typer.Option("--mode", help="kinematic or dynamic.")] = "kinematic",
+    faults: Annotated[str, typer.Option("--faults", help="none, light or severe, for every robot.")] = "light",
+    faulty_robot: Annotated[int | None, typer.Option("--faulty-robot", min=0, help="Robot (0…K-1) given the "
+                                                     "severe fault.")] = None,
+    delays: Annotated[float, typer.Option("--delays", min=0.0, help="Random stops per robot and hour (5–30 s "
+                                          "each, at the robot's next node).")] = 0.0,
+    robot: Robot = "asuro",
+    png: Annotated[Path | None, typer.Option("--png", help="Draw the robots' paths, waits and collisions over "
+                                             "the map into this PNG file.")] = None,
+    mcap: Annotated[Path | None, typer.Option("--mcap", help="Write the shift for Foxglove: every robot's pose, "
+                                              "state and outline, the reservations, the events "
+                                              "(needs topotrack[mcap]).")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
+) -> None:
+    """Run a shift of K robots on one map: jobs (pickup → drop) handed to the nearest idle robot, every
+    robot driving its stretches in the simulator, the traffic policy deciding who may enter which
+    node; counts jobs, collisions (robot outlines touching), deadlocks (cycles of waits) and waits."""
+    from ..fleet.jobs import generate_jobs, load_jobs
+    from ..fleet.options import JOBS_PER_ROBOT_HOUR, FleetOptions
+    from ..fleet.runner import run_fleet
+    from ..maps import load_map
+    from ..outputs import Output, check_outputs
+    from ..robot import load_profile
+
+    check_outputs(Output("--png", png), Output("--mcap", mcap))
+    if mcap is not None:
+        from ..export import require_mcap
+
+        require_mcap()
+    if nu not in ("on", "off"):
+        raise FleetError(f"--nu must be on or off [got {nu!r}]")
+    if jobs is not None and job_rate is not None:
+        raise FleetError("give --jobs FILE or --job-rate R, not both")
+    m = load_map(map_)
+    profile = load_profile(robot)
+    home_list = split_list(homes)
+    options = FleetOptions(robots=robots, hours=hours, seed=seed, traffic=traffic, nu=nu == "on", mode=mode,
+                           faults=faults, faulty_robot=faulty_robot, delays_per_h=delays,
+                           homes=tuple(home_list) if home_list else None)
+    if jobs is not None:
+        job_list = load_jobs(jobs, m)
+    else:
+        rate = JOBS_PER_ROBOT_HOUR * robots if job_rate is None else job_rate
+        job_list = generate_jobs(m, rate, hours, seed, split_list(job_nodes) or None) if rate > 0 else []
+    with leg_progress(f"{printable(m.name)}: {robots} robots, {hours:g} h") as progress:
+        result = run_fleet(m, options, job_list, profile, progress=lambda f: progress(traffic, f))
+    if png is not None:
+        from ..plotting.fleet import draw_fleet
+        from ..plotting.maps import save_map_png
+
+        save_map_png(draw_fleet(m, result, title=f"{printable(m.name)}: {robots} robots, {hours:g} h, {traffic}, "
+                                                 f"ν {nu}, seed {seed}"), png)
+        err_console.print(f"drawing -> {png}")
+    if mcap is not None:
+        from .. import __version__
+        from ..export.fleet_mcap import write_fleet_mcap
+
+        write_fleet_mcap(mcap, m, result, profile.require("body").radius_m,
+                         metadata={"version": __version__, "profile": profile.name})
+        err_console.print(f"MCAP -> {mcap}")
+    d = result.to_dict()
+    if json_out:
+        print_json(d)
+        return
+    out_console.print(
+        f"{printable(m.name)}: {robots} robots, {hours:g} h, traffic {traffic}, ν {nu}: {d['jobs_done']} of "
+        f"{d['jobs_released']} jobs done ({d['jobs_per_hour']:g} per hour), {d['collisions']} collisions, "
+        f"{d['deadlocks_detected']} deadlocks ({d['deadlocks_resolved']} resolved, {d['deadlocks_unresolved']} "
+        f"unresolved), waits {d['wait_s_mean']:.1f} s mean / {d['wait_s_max']:.1f} s max, {d['wall_s']:.1f} s wall")
+    for r in d["per_robot"]:
+        out_console.print(f"  robot {r['robot']} (home {printable(r['home'])}): {r['jobs_done']} "
+                          f"job{'' if r['jobs_done'] == 1 else 's'}, "
+                          f"{r['distance_m']:.1f} m, waited {r['wait_s']:.0f} s, {r['outcome']}")
