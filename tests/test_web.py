@@ -71,6 +71,11 @@ def test_the_api_answers_as_the_cli_does(server):
     ("/api/run", {"map": "factory", "start": "B", "goal": "K", "seed": -1}, None, 400, "seed"),
     ("/api/run", {"map": "factory", "start": "B", "goal": "K", "obstacles": ["T99@0.5"]}, None, 400, "T99"),
     ("/api/validate", {"text": "x"}, None, 400, '"name"'),
+    ("/api/fleet", {"map": "factory", "robots": 9}, None, 400, "robots: a whole number from 1 to 8"),
+    ("/api/fleet", {"map": "factory", "minutes": 600}, None, 400, "minutes"),
+    ("/api/fleet", {"map": "factory", "traffic": "polite"}, None, 400, "traffic: one of"),
+    ("/api/fleet", {"map": "factory", "nu": True}, None, 400, "nu: one of on, off"),
+    ("/api/fleet", {"map": "factory", "jobs": []}, None, 400, "unknown key(s) 'jobs'"),
 ])
 def test_bad_requests_get_a_clear_error(server, path, body, raw, status, needle):
     got, payload = call(f"{server}{path}", body, raw)
@@ -128,6 +133,25 @@ def test_the_page_plans_by_clicking_and_replays_a_run(page, tmp_path):
     pg.dispatch_event("#time", "input")
     assert float(pg.text_content("#clock").split()[0]) > 0
     pg.screenshot(path=str(tmp_path / "page.png"))
+    assert not errors, errors
+
+
+def test_the_page_replays_a_fleet(page, tmp_path):
+    pg, errors = page
+    pg.select_option("#map", "factory")
+    pg.wait_for_function("document.getElementById('summary').textContent.startsWith('factory')")
+    pg.fill("#robots", "4")
+    pg.fill("#minutes", "3")
+    pg.click("#fleetrun")
+    pg.wait_for_function("document.getElementById('fleetstatus').textContent.includes('fleet done —')",
+                         timeout=120_000)
+    status = pg.text_content("#fleetstatus")
+    assert " 0 collisions" in status, status
+    assert pg.evaluate("topotrack.state.fleet.replay.robots.length") == 4
+    pg.fill("#time", "600")
+    pg.dispatch_event("#time", "input")
+    assert 100 < float(pg.text_content("#clock").split()[0]) < 180
+    pg.screenshot(path=str(tmp_path / "fleet.png"))
     assert not errors, errors
 
 

@@ -9,6 +9,9 @@ bad request and 404 for an unknown map or path. The HTTP plumbing is :mod:`topot
 - ``POST /api/run`` ``{"map", "start", "goal", "faults", "mode", "seed", "k_r", "weights", "obstacles"}``
   → the ``topotrack run --json`` object plus ``trace`` (``t``, ``x``, ``y``, ``theta``,
   ``lateral_error_m``, ``state``, every 50 ms of simulated time) and ``events``
+- ``POST /api/fleet`` ``{"map", "robots", "minutes", "traffic", "nu", "seed", "faults"}`` → the
+  ``topotrack fleet --json`` object plus ``replay`` (every robot's ``x``, ``y`` and ``state`` every
+  0.5 s of the shift; at most 8 robots and 30 minutes: a page waits for it)
 - ``POST /api/validate`` ``{"name", "text"}`` → ``{"problems": [{"severity", "item", "message"}], "ok"}``
 """
 
@@ -36,6 +39,9 @@ TRACE_EVERY_S = 0.05
 #: safe to enter from two threads at once.
 _SIMULATING = threading.Lock()
 _RUN_KEYS = ("map", "start", "goal", "faults", "mode", "seed", "k_r", "weights", "obstacles")
+_FLEET_KEYS = ("map", "robots", "minutes", "traffic", "nu", "seed", "faults")
+#: the largest fleet run the page may ask for: robots, minutes of shift
+FLEET_MAX = (8, 30.0)
 
 
 def _unique(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
@@ -187,6 +193,47 @@ def _run(reg: MapRegistry, body: Any) -> dict[str, Any]:
     return r.to_dict() | {"trace": trace, "events": r.events, "robot": robot}
 
 
+def _whole(body: dict[str, Any], key: str, default: int, lo: int, hi: int) -> int:
+    v = body.get(key, default)
+    if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+        raise BadRequest(f"{key}: a whole number from {lo} to {hi} [got {shown(v)}]")
+    return v
+
+
+def _fleet(reg: MapRegistry, body: Any) -> dict[str, Any]:
+    from ..fleet.jobs import generate_jobs
+    from ..fleet.options import JOBS_PER_ROBOT_HOUR, FleetOptions
+    from ..fleet.runner import run_fleet
+    from ..fleet.traffic import POLICIES
+    from ..simulation.params import FAULTS
+
+    if not isinstance(body, dict):
+        raise BadRequest("a JSON object is needed")
+    unknown = [k for k in body if k not in _FLEET_KEYS]
+    if unknown:
+        raise BadRequest(f"unknown key(s) {', '.join(map(shown, unknown[:5]))}; the keys are {', '.join(_FLEET_KEYS)}")
+    m = reg.get(body.get("map"))
+    robots = _whole(body, "robots", 4, 1, FLEET_MAX[0])
+    seed = _whole(body, "seed", 0, 0, 2**63 - 1)
+    minutes = body.get("minutes", 10)
+    if isinstance(minutes, bool) or not isinstance(minutes, (int, float)) or not 0 < minutes <= FLEET_MAX[1]:
+        raise BadRequest(f"minutes: a length of shift in (0, {FLEET_MAX[1]:g}] [got {shown(minutes)}]")
+    choices = {"traffic": ("reservations", POLICIES), "nu": ("on", ("on", "off")), "faults": ("light", tuple(FAULTS))}
+    got = {}
+    for key, (default, allowed) in choices.items():
+        got[key] = body.get(key, default)
+        if got[key] not in allowed:
+            raise BadRequest(f"{key}: one of {', '.join(allowed)} [got {shown(got[key])}]")
+    o = FleetOptions(robots=robots, hours=minutes / 60.0, seed=seed, traffic=got["traffic"], nu=got["nu"] == "on",
+                     faults=got["faults"])
+    jobs = generate_jobs(m, JOBS_PER_ROBOT_HOUR * robots, o.hours, seed)
+    with _SIMULATING:
+        r = run_fleet(m, o, jobs)
+    from ..robot import load_profile
+
+    return r.to_dict() | {"replay": r.replay(0.5), "body_radius_m": load_profile().require("body").radius_m}
+
+
 def _validate(body: Any) -> dict[str, Any]:
     from ..maps.io import check_map_text
 
@@ -217,6 +264,8 @@ def handle(reg: MapRegistry, method: str, path: str, query: dict[str, str], body
             return 200, _plan(reg, query)
         if method == "POST" and parts == ["api", "run"]:
             return 200, _run(reg, body)
+        if method == "POST" and parts == ["api", "fleet"]:
+            return 200, _fleet(reg, body)
         if method == "POST" and parts == ["api", "validate"]:
             return 200, _validate(body)
         if parts and parts[0] == "api":

@@ -7,6 +7,7 @@ const $ = (id) => document.getElementById(id);
 // "toString" is a key like any other, not Object.prototype's.
 const table = (entries) => Object.assign(Object.create(null), entries || {});
 const S = { map: null, geo: null, track: table(), nodes: table(), edges: [], blocked: new Set(), route: null, run: null,
+            fleet: null,
             view: { s: 50, ox: 0, oy: 0 }, t: 0, playing: false, pickGoal: false };
 
 async function api(path, body) {
@@ -31,7 +32,7 @@ async function selectMap(name) {
   S.map = name;
   [S.geo, S.track] = await Promise.all([api(`/api/maps/${encodeURIComponent(name)}`),
                                         api(`/api/maps/${encodeURIComponent(name)}/track`).then((t) => table(t.edges))]);
-  S.nodes = table(); S.edges = []; S.blocked.clear(); S.route = null; S.run = null;
+  S.nodes = table(); S.edges = []; S.blocked.clear(); S.route = null; S.run = null; S.fleet = null;
   const byId = table();
   for (const f of S.geo.features) {
     const p = f.properties;
@@ -106,6 +107,7 @@ function draw() {
     ctx.fillStyle = "#123"; ctx.font = "bold 13px system-ui"; ctx.fillText(n, u + 8, v + 14);
   }
   if (S.run) drawRobot(ctx);
+  if (S.fleet) drawFleet(ctx);
 }
 
 function arrow(ctx, p, q) {
@@ -119,8 +121,12 @@ function arrow(ctx, p, q) {
 }
 
 // ---- the robot's replay ------------------------------------------------------------------------
+// the replayed run's clock: a mission's trace, or a fleet's replay
+const times = () => (S.run ? S.run.trace.t : S.fleet ? S.fleet.replay.t : [0]);
+const endTime = () => { const ts = times(); return ts[ts.length - 1] || 0; };
+
 function indexAt(t) {
-  const ts = S.run.trace.t;
+  const ts = times();
   let lo = 0, hi = ts.length - 1;
   while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (ts[mid] <= t) lo = mid; else hi = mid - 1; }
   return lo;
@@ -145,10 +151,27 @@ function drawRobot(ctx) {
   $("clock").textContent = `${S.t.toFixed(1)} s`;
 }
 
+// a fleet: every robot as a disc coloured by what it is doing, its number beside it, its path so far
+const STATE_COLOURS = { idle: "#999", driving: "#2ca02c", waiting: "#ff7f0e", delayed: "#9467bd", failed: "#d62728" };
+
+function drawFleet(ctx) {
+  const rp = S.fleet.replay, i = indexAt(S.t), r = Math.max(4, S.fleet.body_radius_m * S.view.s);
+  rp.robots.forEach((rb, k) => {
+    const from = Math.max(0, i - 120);  // the last minute of its path
+    line(ctx, rb.x.slice(from, i + 1).map((x, q) => [x, rb.y[from + q]]), "rgba(60,60,140,0.35)", 1.5);
+    const [u, v] = toScreen([rb.x[i], rb.y[i]]);
+    ctx.fillStyle = STATE_COLOURS[rp.states[rb.state[i]]] || "#333";
+    ctx.beginPath(); ctx.arc(u, v, r, 0, 2 * Math.PI); ctx.fill();
+    ctx.fillStyle = "#000"; ctx.font = "bold 11px system-ui"; ctx.fillText(String(k), u + r + 2, v - r);
+  });
+  $("clock").textContent = `${S.t.toFixed(1)} s`;
+}
+
 function drawPlot() {
   const cv = $("plot"), ctx = cv.getContext("2d");
   ctx.clearRect(0, 0, cv.width, cv.height);
   ctx.fillStyle = "#555"; ctx.font = "11px system-ui"; ctx.fillText("lateral error [mm]", 6, 12);
+  if (S.fleet) return drawFleetPlot(cv, ctx);
   if (!S.run) return;
   const tr = S.run.trace, T = tr.t[tr.t.length - 1] || 1;
   const edge = 1000 * S.run.robot.line_half_width_m;  // beyond it the robot has left the line
@@ -164,14 +187,31 @@ function drawPlot() {
   ctx.strokeStyle = "#d62728"; ctx.beginPath(); ctx.moveTo(X(S.t), 14); ctx.lineTo(X(S.t), cv.height - 2); ctx.stroke();
 }
 
+// a fleet's plot: how many robots wait, over the shift
+function drawFleetPlot(cv, ctx) {
+  ctx.clearRect(0, 0, cv.width, cv.height);
+  ctx.fillStyle = "#555"; ctx.font = "11px system-ui"; ctx.fillText("robots waiting", 6, 12);
+  const rp = S.fleet.replay, T = endTime() || 1, K = rp.robots.length, w = rp.states.indexOf("waiting");
+  const X = (t) => 40 + (cv.width - 50) * t / T, Y = (n) => cv.height - 8 - (cv.height - 26) * n / K;
+  ctx.strokeStyle = "#ff7f0e"; ctx.beginPath();
+  rp.t.forEach((t, q) => {
+    const n = rp.robots.reduce((a, rb) => a + (rb.state[q] === w ? 1 : 0), 0);
+    q ? ctx.lineTo(X(t), Y(n)) : ctx.moveTo(X(t), Y(n));
+  });
+  ctx.stroke();
+  ctx.fillText(String(K), 24, Y(K) + 4); ctx.fillText("0", 24, Y(0) + 4);
+  ctx.strokeStyle = "#d62728"; ctx.beginPath(); ctx.moveTo(X(S.t), 14); ctx.lineTo(X(S.t), cv.height - 2); ctx.stroke();
+}
+
 function resetReplay() {
   S.playing = false; S.t = 0;
-  $("play").textContent = "play"; $("play").disabled = !S.run; $("time").disabled = !S.run;
+  const none = !S.run && !S.fleet;
+  $("play").textContent = "play"; $("play").disabled = none; $("time").disabled = none;
   $("time").value = 0; $("clock").textContent = "0.0 s"; drawPlot();
 }
 
 function setTime(t) {
-  const T = S.run.trace.t[S.run.trace.t.length - 1];
+  const T = endTime();
   S.t = Math.max(0, Math.min(T, t));
   $("time").value = Math.round(1000 * S.t / T);
   draw(); drawPlot();
@@ -179,8 +219,8 @@ function setTime(t) {
 
 function tick(prev) {
   requestAnimationFrame((now) => {
-    if (!S.playing || !S.run) return;
-    const T = S.run.trace.t[S.run.trace.t.length - 1];
+    if (!S.playing || !(S.run || S.fleet)) return;
+    const T = endTime();
     setTime(S.t + (prev ? (now - prev) / 1000 : 0) * Math.max(1, T / 20));  // the whole run in ~20 s
     if (S.t >= T) { S.playing = false; $("play").textContent = "play"; return; }
     tick(now);
@@ -206,7 +246,7 @@ async function run() {
                  mode: $("mode").value, seed: Number($("seed").value), k_r: Number($("kr").value), weights: w };
   $("status").className = ""; $("status").textContent = "simulating …"; $("run").disabled = true;
   try {
-    S.run = await api("/api/run", body);
+    S.run = await api("/api/run", body); S.fleet = null;
     $("events").innerHTML = S.run.events.map((e) => `<li>${e.t_s !== undefined ? e.t_s.toFixed(1) + " s " : ""}` +
       `${esc(e.event)}${e.edge ? " " + esc(e.edge) : ""}</li>`).join("");
     $("status").className = S.run.reached ? "ok" : "bad";
@@ -216,6 +256,25 @@ async function run() {
     S.playing = true; $("play").textContent = "pause"; tick();
   } catch (err) { $("status").className = "bad"; $("status").textContent = `error: ${err.message}`; }
   $("run").disabled = false;
+}
+
+async function runFleet() {
+  const body = { map: S.map, robots: Number($("robots").value), minutes: Number($("minutes").value),
+                 traffic: $("traffic").value, nu: $("nu").value, seed: Number($("seed").value), faults: $("faults").value };
+  $("fleetstatus").className = ""; $("fleetstatus").textContent = "simulating the fleet …"; $("fleetrun").disabled = true;
+  try {
+    S.fleet = await api("/api/fleet", body); S.run = null;
+    const f = S.fleet;
+    $("fleetstatus").className = f.collisions ? "bad" : "ok";
+    $("fleetstatus").textContent = `${f.jobs_done} of ${f.jobs_released} jobs, ${f.collisions} collisions, ` +
+      `${f.deadlocks_detected} deadlocks (${f.deadlocks_resolved} resolved), waits ${f.wait_s_mean.toFixed(1)} s mean` +
+      `\nfleet done — ${f.wall_s.toFixed(1)} s`;
+    $("legend").innerHTML = Object.entries(STATE_COLOURS).map(([k, c]) =>
+      `<span style="color:${c}">●</span> ${esc(k)}`).join(" ");
+    resetReplay(); setTime(0);
+    S.playing = true; $("play").textContent = "pause"; tick();
+  } catch (err) { $("fleetstatus").className = "bad"; $("fleetstatus").textContent = `error: ${err.message}`; }
+  $("fleetrun").disabled = false;
 }
 
 // ---- the mouse: pan, zoom, pick nodes and edges, hover weights -----------------------------------
@@ -306,13 +365,14 @@ window.addEventListener("DOMContentLoaded", async () => {
   $("map").addEventListener("change", (ev) => selectMap(ev.target.value));
   $("start").addEventListener("change", draw); $("goal").addEventListener("change", draw);
   $("plan").addEventListener("click", plan); $("run").addEventListener("click", run);
+  $("fleetrun").addEventListener("click", runFleet);
   $("play").addEventListener("click", () => {
     S.playing = !S.playing; $("play").textContent = S.playing ? "pause" : "play";
-    if (S.playing) { if (S.t >= S.run.trace.t[S.run.trace.t.length - 1]) S.t = 0; tick(); }
+    if (S.playing) { if (S.t >= endTime()) S.t = 0; tick(); }
   });
   $("time").addEventListener("input", (ev) => {
     S.playing = false; $("play").textContent = "play";
-    setTime(S.run.trace.t[S.run.trace.t.length - 1] * ev.target.value / 1000);
+    setTime(endTime() * ev.target.value / 1000);
   });
   await loadMaps();
 });
