@@ -217,3 +217,45 @@ def test_a_two_node_ray_cluster_gives_the_local_table(small, tmp_path):
         assert doc["experiments"]["routes"]["results"]["fig_4_9"]["B-U"]["edges"] == ["T2", "T9", "-T7", "T22", "T25"]
     finally:
         subprocess.run([str(ray), "stop", "--force"], capture_output=True, timeout=120, env=env)
+
+
+FLEET = """
+name = "fleet"
+seeds = 2
+[[fleets]]
+map = "factory"
+hours = 0.03
+[grid]
+robots = [1, 2]
+traffic = ["node-locks", "reservations"]
+"""
+
+
+def test_a_fleet_campaign_gives_a_row_per_shift_with_the_fleets_figures(tmp_path):
+    (tmp_path / "f.toml").write_text(FLEET)
+    c = load_campaign(tmp_path / "f.toml")
+    assert c.runs == 8 and c.fleets and not c.missions and len(c.cells) == 4
+    sweep(tmp_path / "f.toml", "--out", tmp_path / "out", "--workers", "2")
+    t = pq.read_table(tmp_path / "out" / "runs.parquet").to_pydict()
+    assert len(t["seed"]) == 8 and set(t["robots"]) == {1, 2} and set(t["traffic"]) == {"node-locks", "reservations"}
+    for key in ("jobs_per_hour", "collisions", "deadlocks_unresolved", "wait_s_mean", "jobs_done"):
+        assert key in t
+    assert sum(t["collisions"]) == 0 and min(t["jobs_released"]) > 0
+    summary = (tmp_path / "out" / "summary.md").read_text()
+    assert "knee K" in summary and summary.count("| factory:fleet:0.03h |") == 4
+    assert (tmp_path / "out" / "summary.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(("extra", "needle"), [
+    ('[[missions]]\nmap = "piping"\nstart = "L"\ngoal = "C"\n', "not both"),
+    ('[grid]\nrobots = [0]\n', "grid.robots[1]: expected a whole number of robots"),
+    ('[grid]\ntraffic = ["polite"]\n', "grid.traffic[1]"),
+    ('[grid]\nk_r = [5]\n', "unknown key 'k_r'"),
+])
+def test_bad_fleet_campaigns_name_the_key(extra, needle):
+    import tomllib
+
+    doc = tomllib.loads('name = "f"\n[[fleets]]\nmap = "factory"\nhours = 1\n' + extra)
+    with pytest.raises(CampaignError, match=r".*") as err:
+        parse_campaign(doc)
+    assert needle in str(err.value)

@@ -95,7 +95,7 @@ AXES = tuple(_axes())
 NUMBER_AXES = ("k_r", "fault_scale", "tau_m", "spacing_m", "max_turn_deg")
 #: the largest grid [cells] and campaign [runs] accepted (a 10⁶-cell grid takes days to run already)
 MAX_CELLS, MAX_RUNS = 1_000_000, 100_000_000
-_TOP = ("name", "seeds", "missions", "grid")
+_TOP = ("name", "seeds", "missions", "fleets", "grid")
 
 
 @dataclass(frozen=True)
@@ -111,10 +111,17 @@ class Campaign:
     canonical: str
     #: what the runs read besides the file: each map's and robot profile's content hash, by reference
     inputs: tuple[tuple[str, str], ...] = ()
+    #: a fleet campaign's shifts (:mod:`.fleets`); such a campaign has no missions
+    fleets: tuple = ()
+
+    @property
+    def cases(self) -> tuple:
+        """What each batch runs: the missions, or a fleet campaign's shifts."""
+        return self.fleets or self.missions
 
     @property
     def runs(self) -> int:
-        return len(self.missions) * len(self.cells) * len(self.seeds)
+        return len(self.cases) * len(self.cells) * len(self.seeds)
 
     def digest(self) -> str:
         """A hash of what the campaign runs (not of its file's layout or comments)."""
@@ -187,17 +194,18 @@ def _missions(v: Any, base: Path | None, problems: list[str]) -> tuple[Mission, 
     return tuple(out)
 
 
-def _grid(v: Any, problems: list[str]) -> tuple[tuple[str, ...], tuple[dict[str, Any], ...]]:
+def _grid(v: Any, problems: list[str], checks: dict[str, Callable[[Any], str | None]] | None = None
+          ) -> tuple[tuple[str, ...], tuple[dict[str, Any], ...]]:
     if v is None:
         return (), ({},)
     if not isinstance(v, dict):
         problems.append(f"grid: expected a table of option → list of values [got {v!r}]")
         return (), ()
-    checks = _axes()
+    checks = checks or _axes()
     axes, values = [], []
     for k, vals in v.items():
         if k not in checks:
-            problems.append(_unknown("grid", k, AXES))
+            problems.append(_unknown("grid", k, tuple(checks)))
             continue
         if not isinstance(vals, list) or not vals:
             problems.append(f"grid.{k}: expected a list of one or more values [got {vals!r}]")
@@ -262,20 +270,41 @@ def parse_campaign(doc: dict[str, Any], source: Path | None = None) -> Campaign:
         problems.append(f"name: expected a non-empty string [got {name!r}]")
     seeds = _seeds(doc.get("seeds", 1), problems)
     base = source.parent if source is not None else None
-    missions = _missions(doc.get("missions"), base, problems)
-    axes, cells = _grid(doc.get("grid"), problems)
-    if len(missions) * len(cells) * len(seeds) > MAX_RUNS:
-        problems.append(f"{len(missions) * len(cells) * len(seeds):,} runs (missions × cells × seeds) is over the "
+    fleets: tuple = ()
+    if "fleets" in doc:
+        from .fleets import fleet_cases, fleet_checks
+
+        if "missions" in doc:
+            problems.append("a campaign runs [[missions]] or [[fleets]], not both: split it in two files")
+        fleets = fleet_cases(doc.get("fleets"), base, problems)
+        missions: tuple[Mission, ...] = ()
+        axes, cells = _grid(doc.get("grid"), problems, fleet_checks())
+    else:
+        missions = _missions(doc.get("missions"), base, problems)
+        axes, cells = _grid(doc.get("grid"), problems)
+    cases = fleets or missions
+    if len(cases) * len(cells) * len(seeds) > MAX_RUNS:
+        problems.append(f"{len(cases) * len(cells) * len(seeds):,} runs (missions × cells × seeds) is over the "
                         f"limit of {MAX_RUNS:,}; split the campaign")
     inputs: dict[str, str] = {}
     if not problems:
-        inputs = _cross_check(missions, doc.get("grid") or {}, problems)
+        inputs = _cross_check(missions, doc.get("grid") or {}, problems) if not fleets else \
+            {f"map:{f.map}": _fingerprint(f.map) for f in fleets}
     if problems:
         where = f"campaign {source}" if source else "campaign"
         raise CampaignError(f"{where}: {len(problems)} problem(s):\n  " + "\n  ".join(problems))
-    canonical = json.dumps({"missions": [m.__dict__ for m in missions], "axes": list(axes), "cells": list(cells),
-                            "seeds": list(seeds), "inputs": inputs}, sort_keys=True, default=list)
-    return Campaign(str(name), source, missions, axes, cells, seeds, canonical, tuple(sorted(inputs.items())))
+    what = {"missions": [m.__dict__ for m in missions], "axes": list(axes), "cells": list(cells),
+            "seeds": list(seeds), "inputs": inputs}
+    if fleets:
+        what["fleets"] = [f.__dict__ for f in fleets]
+    canonical = json.dumps(what, sort_keys=True, default=list)
+    return Campaign(str(name), source, missions, axes, cells, seeds, canonical, tuple(sorted(inputs.items())), fleets)
+
+
+def _fingerprint(ref: str) -> str:
+    from ..maps.io import load_map
+
+    return load_map(ref).fingerprint
 
 
 def load_campaign(path: str | Path) -> Campaign:

@@ -26,7 +26,8 @@ _IN_COLUMNS = ("k_r", "weights", "faults", "mode")
 
 @dataclass(frozen=True)
 class Batch:
-    """Mission ``mission_index`` × grid cell ``cell_index`` × ``seeds``; ``key`` names it on disk."""
+    """Mission ``mission_index`` × grid cell ``cell_index`` × ``seeds``; ``key`` names it on disk.
+    (A fleet campaign's batch has a :class:`~.fleets.FleetCase` for ``mission``.)"""
 
     key: str
     mission_index: int
@@ -40,7 +41,7 @@ class Batch:
 def batches(c: Campaign) -> list[Batch]:
     """Every batch of the campaign, missions outer, cells inner (the table's order)."""
     out = []
-    for i, m in enumerate(c.missions):
+    for i, m in enumerate(c.cases):
         for j, cell in enumerate(c.cells):
             # the inputs' hashes too: a part made on an edited map or profile is never taken for this batch
             ident = json.dumps({"mission": m.__dict__, "cell": cell, "seeds": list(c.seeds),
@@ -86,7 +87,10 @@ def run_batch(b: Batch) -> list[dict[str, Any]]:
     """Run one batch; returns its rows (one per seed, in seed order)."""
     from ..missions import parse_obstacles, run_inspection, run_transport
     from ..robot import load_profile
+    from .fleets import FleetCase, run_fleet_batch
 
+    if isinstance(b.mission, FleetCase):
+        return run_fleet_batch(b, _map)
     m = _map(b.mission.map)
     opts, profile, obstacle_specs = mission_options(b.cell)
     obstacles = parse_obstacles(m, obstacle_specs)

@@ -65,9 +65,14 @@ def run_sweep(c: Campaign, out: str | Path, backend: str = "local", workers: int
 
 
 def summary_groups(table_path: str | Path) -> list[dict[str, Any]]:
-    """Per mission × grid cell: runs, the share reached on the line, error percentiles, median time."""
+    """Per mission × grid cell: runs, the share reached on the line, error percentiles, median time
+    (a fleet campaign's table: :func:`~.fleets.fleet_groups`)."""
     _, pq = require_pyarrow()
     t = pq.read_table(table_path).to_pydict()
+    if "jobs_per_hour" in t:
+        from .fleets import fleet_groups
+
+        return fleet_groups(t)
     keys = [k for k in t if k not in ("seed", "reached", "outcome", "on_line", "max_error_m", "rms_error_m", "time_s",
                                       "distance_m", "replans", "mission_index", "cell_index")]  # the cell's columns
     groups: dict[tuple, dict[str, Any]] = {}
@@ -91,6 +96,15 @@ def summary_groups(table_path: str | Path) -> list[dict[str, Any]]:
 
 def write_summary(c: Campaign, table_path: str | Path, path: Path) -> Path:
     groups = summary_groups(table_path)
+    if c.fleets:
+        from .fleets import fleet_summary_lines
+
+        lines = [f"# Sweep {c.name!r}", "",
+                 f"{c.runs} shifts: {len(c.fleets)} fleet(s) × {len(c.cells)} grid cell(s) × {len(c.seeds)} seed(s). "
+                 "Collisions and unresolved deadlocks are sums over the seeds; the knee is the K past which one "
+                 "robot more adds under 10 % to the mean jobs per hour (for the same fleet and other axes). Table: "
+                 "`runs.parquet` (one row per shift); figure: `summary.png`.", "", *fleet_summary_lines(groups)]
+        return atomic_text(path, "\n".join(lines) + "\n")
     axes = [k for k in groups[0] if k not in ("mission", "map", "runs", "line_half_width_m", "on_line_share", "reached_share",
                                               "max_error_p50_m", "max_error_p90_m", "max_error_max_m", "time_p50_s")]
     head = ["mission", *axes, "runs", "reached on the line", "reached", "max error p50 [mm]", "p90 [mm]", "max [mm]",

@@ -25,7 +25,8 @@ def sweep_command(
     force: Annotated[bool, typer.Option("--force", help="Discard the results of a different campaign in --out.")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object at the end.")] = False,
 ) -> None:
-    """Run every mission × grid cell × seed of CAMPAIGN into --out: runs.parquet, summary.md, summary.png."""
+    """Run every mission (or fleet shift) × grid cell × seed of CAMPAIGN into --out: runs.parquet, summary.md,
+    summary.png."""
     check_output(out, "--out", folder=True)
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
@@ -50,9 +51,10 @@ def sweep_command(
                            log=lambda m: err_console.print(m, markup=False))
     if (out / "runs.parquet").exists():
         from ..campaigns import summary_groups
-        from ..plotting.sweep import draw_summary
+        from ..plotting.sweep import draw_fleet_summary, draw_summary
 
-        draw_summary(c.name, summary_groups(out / "runs.parquet"), out / "summary.png")
+        draw = draw_fleet_summary if c.fleets else draw_summary
+        draw(c.name, summary_groups(out / "runs.parquet"), out / "summary.png")
     if json_out:
         print_json(result)
         if result["failed"]:

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-__all__ = ["draw_summary"]
+__all__ = ["draw_summary", "draw_fleet_summary"]
 
 #: Cells drawn at most (the table in summary.md has them all).
 MAX_ROWS = 60
@@ -50,6 +50,50 @@ def draw_summary(name: str, groups: list[dict[str, Any]], path: str | Path) -> P
     b.grid(axis="x", alpha=0.3, which="both")
     more = f" (first {MAX_ROWS} of {len(groups)} cells)" if len(groups) > MAX_ROWS else ""
     fig.suptitle(f"sweep {name!r}{more}", fontsize=10)
+    from ..outputs import atomic_file
+
+    path = Path(path)
+    with atomic_file(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    return path
+
+
+_POLICY_COLOURS = {"none": "#d62728", "node-locks": "#ff7f0e", "reservations": "#2ca02c"}
+
+
+def draw_fleet_summary(name: str, groups: list[dict[str, Any]], path: str | Path) -> Path:
+    """A fleet campaign: jobs per hour against robots, one line per traffic policy and the other axes
+    that vary (ν dashed when off), the band the seeds' range, the knee marked."""
+    from ..campaigns.fleets import FLEET_AXES
+
+    varying = [k for k in ("fleet", *FLEET_AXES) if k != "robots" and len({str(g[k]) for g in groups}) > 1]
+    lines: dict[tuple, list[dict[str, Any]]] = {}
+    for g in groups:
+        lines.setdefault(tuple(g[k] for k in ("fleet", *FLEET_AXES) if k != "robots"), []).append(g)
+    fig = Figure(figsize=(8.0, 5.0), layout="constrained")
+    ax = fig.subplots()
+    for gs in lines.values():
+        gs = sorted(gs, key=lambda g: g["robots"])
+        g0 = gs[0]
+        k = np.array([g["robots"] for g in gs])
+        colour = _POLICY_COLOURS.get(g0["traffic"], "#1f77b4")
+        style = "--" if g0["nu"] == "off" else "-"
+        label = ", ".join(f"{a} {g0[a]:g}" if isinstance(g0[a], float) else f"{a} {g0[a]}" for a in varying) or \
+            g0["traffic"]
+        ax.fill_between(k, [g["jobs_per_hour_min"] for g in gs], [g["jobs_per_hour_max"] for g in gs], color=colour,
+                        alpha=0.12, lw=0)
+        ax.plot(k, [g["jobs_per_hour_mean"] for g in gs], style, marker="o", ms=3, color=colour, label=label)
+        if g0["knee"] is not None:
+            at = next(g for g in gs if g["robots"] == g0["knee"])
+            ax.plot(at["robots"], at["jobs_per_hour_mean"], "s", ms=9, mfc="none", color=colour)
+    ax.plot([], [], "s", ms=9, mfc="none", color="k", label="knee: one robot more adds < 10 %")
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set(xlabel="robots K", ylabel="jobs per hour (mean; band: the seeds' range)",
+           title=f"sweep {name!r}: throughput against the number of robots")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
     from ..outputs import atomic_file
 
     path = Path(path)
