@@ -39,11 +39,13 @@ def test_bench_quick_runs_and_reports_every_figure(tmp_path):
                 "map_geojson_scanner_vs_parsers", "map_validate_toml_s", "map_plan_toml_peak_gb",
                 "map_validate_geojson_peak_gb", "map_plan_geojson_s", "batch_vs_minimal_kernel",
                 "batch_dynamic_vs_minimal_kernel", "minimal_kernel_robot_steps_per_s", "multistop_vs_ortools_share",
-                "multistop_cost_ratio_median", "jobs_cost_ratio_median", "multistop_ours_s_median"):
+                "multistop_cost_ratio_median", "jobs_cost_ratio_median", "multistop_ours_s_median",
+                "fleet_robot_steps_per_s", "fleet_vs_one_robot_kernel", "fleet_kernel_share"):
         assert isinstance(out[key], float) and out[key] > 0, key
     assert out["postman_vs_networkx_max_rel_diff"] < 1e-9  # a figure that must be 0, not a timing
     assert len(out["multistop_cost_ratios"]) == out["multistop_instances"] == 5
     assert out["reproduce_quick_wall_s"] > 0 and out["reproduce_wall_s"] is None  # the full run only in full
+    assert out["fleet_8h_wall_s"] is None and out["fleet_collisions"] == 0  # the 8-hour shift only in full
     assert not (tmp_path / "bench").exists()  # --quick never rewrites RESULTS.md
 
 

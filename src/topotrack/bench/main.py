@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from . import missions as bench_missions
+from .fleet import fleet_bench
 from .map_files import map_file_commands
 from .maps import map_files, median_time, planner, subprocess_json
 
@@ -231,6 +232,7 @@ def run_bench(quick: bool = False, progress=None) -> dict[str, Any]:
              ("coverage tours", bench_missions.tours), ("tours vs networkx", bench_missions.postman_vs_networkx),
              ("map files", lambda: map_files(quick)), ("large map files", lambda: map_file_commands(quick)),
              ("MCAP and rosbag2 export", _export), ("sweep", lambda: _sweep(quick)),
+             ("fleet shift", lambda: fleet_bench(quick)),
              ("firmware in the loop", lambda: _firmware(quick))]
     for name, fn in steps:
         if progress:
@@ -324,6 +326,12 @@ ROWS = [
     ("sweep_overhead_per_run", "sweep per run, one process ÷ simulate on the same batches − 1", "< 0.1"),
     ("sweep_fixed_s", "sweep's fixed cost: folder, table, summary [s]", None),
     ("sweep_overhead_total", "sweep with its fixed cost ÷ simulate − 1", None),
+    ("fleet_8h_wall_s", "fleet: 8 robots, 8 h shift on the factory, reservations, kinematic [s wall]", "≤ 60"),
+    ("fleet_robot_steps_per_s", "the same [robot-steps/s, 1 ms steps]", None),
+    ("fleet_vs_one_robot_kernel", "the same ÷ one robot alone in the kernel (the factory tour) [×]", None),
+    ("fleet_kernel_share", "its wall time in the kernel [share]", None),
+    ("fleet_traffic_share", "in the traffic control (requests, releases, cycles, bodies) [share]", None),
+    ("fleet_setup_share", "in planning stretches and making their Worlds [share]", None),
     ("firmware_hil_s_per_s", "firmware on the simulated ATmega8 in the loop [s wall per s driven]", None),
     ("firmware_hil_vs_simulate", "the same ÷ the simulator alone on its plan [×]", None),
     ("firmware_flash_bytes", "its flash, piping L → C [bytes]", "≤ 7168"),

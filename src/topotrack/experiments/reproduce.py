@@ -1,8 +1,9 @@
 """The thesis' experiments (chapter 4 and annex G), rerun with many seeds: the registry.
 
 Each experiment is one module (``calibration``, ``aid_points``, ``routes``, ``transport``,
-``gain_sweep``, ``weight_sweep``, ``rose``, ``sensitivity``, and beyond the thesis ``line_laws`` and ``tours``) over the shared ``protocol``,
-``stats``, ``sweeps`` and ``verdicts``; each is a function of a :class:`ReproduceConfig` returning a plain dict:
+``gain_sweep``, ``weight_sweep``, ``rose``, ``sensitivity``, and beyond the thesis ``line_laws``,
+``tours`` and ``fleet_flow``) over the shared ``protocol``, ``stats``, ``sweeps`` and ``verdicts``;
+each is a function of a :class:`ReproduceConfig` returning a plain dict:
 
 - ``title``, ``protocol`` (what was run, in words), ``modes`` (which simulation mode each part uses),
 - ``parameters`` (everything chosen, for ``results.json``),
@@ -36,6 +37,7 @@ from typing import Any
 
 from .aid_points import exp_aid_points
 from .calibration import exp_calibration
+from .fleet_flow import exp_fleet_flow
 from .gain_sweep import exp_gain_sweep
 from .line_laws import exp_line_laws
 from .protocol import FACTORY_TOUR, LEFT_TRACK_M, ReproduceConfig, config_dict
@@ -62,6 +64,7 @@ EXPERIMENTS: dict[str, Callable[[ReproduceConfig], dict[str, Any]]] = {
     "sensitivity": exp_sensitivity,
     "line-laws": exp_line_laws,
     "tours": exp_tours,
+    "fleet-flow": exp_fleet_flow,
 }
 
 

@@ -20,6 +20,10 @@ by the rule of its kind, applied by code to the measured numbers:
 ``compare``
     "A is more precise / slower than B" on noise-free runs: A and B differ when the larger
     exceeds the smaller by more than :data:`SAME_REL` of it; closer numbers are the same.
+``better``
+    "A makes X better than B" on seeded runs paired by seed (the same seed gives A and B the same
+    noise and jobs): A's values exceed B's by a one-sided paired Wilcoxon signed-rank test over
+    seeds, α = :data:`ALPHA` (higher is better; :func:`better`).
 ``near-edge``
     "close to the edge of the track": the median maximum error within a factor
     :data:`EDGE_FACTOR` of the track's half-width :data:`ON_LINE_M`.
@@ -44,7 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["ALPHA", "ON_LINE_M", "SEED_SHARE", "EXACT_M", "SAME_REL", "EDGE_FACTOR", "RULES", "Part", "Verdict",
-           "part", "verdict", "not_compared", "not_worse", "compare", "on_line_share", "STANDARD"]
+           "part", "verdict", "not_compared", "not_worse", "better", "compare", "on_line_share", "STANDARD"]
 
 #: Significance level of the paired tests over seeds.
 ALPHA = 0.05
@@ -72,6 +76,8 @@ RULES = {
                  "half-width",
     "shape": "shape rule: each property named holds on Table 4.1 or its fit",
     "exact": "exactness rule: every cost equals scipy's to 1e-9",
+    "better": f"better rule: A's values exceed B's, seed by seed (one-sided paired Wilcoxon signed-rank over "
+              f"seeds, α = {ALPHA:g})",
 }
 
 #: The standard in one paragraph, for the report.
@@ -143,6 +149,21 @@ def not_worse(block: np.ndarray, alpha: float = ALPHA) -> list[int]:
         if wilcoxon(d, alternative="greater").pvalue >= alpha:
             keep.append(k)
     return keep
+
+
+def better(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray) -> float:
+    """The one-sided p-value that ``a`` (one value per seed) exceeds ``b`` (the same seeds, in the same
+    order): paired Wilcoxon signed-rank; 1.0 when no seed differs.
+
+    >>> better([5.0, 6.0, 7.0, 8.0, 9.0, 10.0], [4.0, 5.0, 6.0, 7.0, 8.0, 9.0]) < 0.05
+    True
+    """
+    from scipy.stats import wilcoxon
+
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    if not np.any(d != 0):
+        return 1.0
+    return float(wilcoxon(d, alternative="greater").pvalue)
 
 
 def compare(a: float, b: float, rel: float = SAME_REL) -> int:

@@ -270,11 +270,33 @@ def draw_tours(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
                                          "arrow per traversal, green the edge's cheaper way, orange the dearer.")]
 
 
+def draw_fleet_flow(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
+    """Beyond the thesis: a fleet's throughput and waits against K, with and without ν (band: seeds' range)."""
+    ks, per = r["series"]["fleet_flow"]["ks"], r["series"]["fleet_flow"]["per_k"]
+    fig = Figure(figsize=(10.0, 4.0), layout="constrained")
+    ax_t, ax_w = fig.subplots(1, 2)
+    for key, wkey, colour, label in (("on", "wait_on_s", "#2ca02c", "ν on (preferred directions)"),
+                                     ("off", "wait_off_s", "#d62728", "ν off (length both ways)")):
+        for ax, k in ((ax_t, key), (ax_w, wkey)):
+            v = np.array([per[str(n)][k] for n in ks])
+            ax.fill_between(ks, v.min(axis=1), v.max(axis=1), color=colour, alpha=0.15, lw=0)
+            ax.plot(ks, v.mean(axis=1), "o-", color=colour, label=label)
+    knee = r["results"]["knee"]
+    if knee["on"] is not None:
+        ax_t.axvline(knee["on"], color="#2ca02c", ls=":", lw=1)
+    ax_t.set(xlabel="robots K", ylabel="jobs per hour", title="throughput (mean, band: seeds' range)")
+    ax_w.set(xlabel="robots K", ylabel="mean wait [s]", title="waits for a node")
+    ax_t.legend(fontsize=8)
+    return [_save(fig, out, "fleet_flow.png", "Beyond the thesis: jobs per hour and mean waits of K robots on the "
+                                              "factory with and without the preferred directions ν (dotted: the "
+                                              "knee with ν, past which a robot more adds under 10 %).")]
+
+
 FIGURES: dict[str, Callable[[dict[str, Any], Path], list[tuple[str, str]]]] = {
     "calibration": draw_calibration, "aid-points": draw_aid_points, "routes": draw_routes,
     "transport": draw_transport, "inspection": draw_inspection, "gain-sweep": draw_gain_sweep,
     "weight-sweep": draw_weight_sweep, "rose": draw_rose, "line-laws": draw_line_laws,
-    "tours": draw_tours,
+    "tours": draw_tours, "fleet-flow": draw_fleet_flow,
 }
 
 
