@@ -197,3 +197,11 @@ def test_python_dash_m_topotrack_is_the_same_command():
     assert p.returncode == 0, p.stderr
     assert json.loads(p.stdout) == json.loads(run("plan", "factory", "B", "K", "--no-memory", "--json").stdout)
 
+
+
+def test_run_avoid_closes_edges_for_the_route_and_its_replans():
+    p = run("run", "factory", "B", "K", "--avoid", "T13", "--json")
+    d = json.loads(p.stdout)
+    assert d["reached"] and {"M", "J"} not in [set(pair) for pair in zip(d["route"], d["route"][1:])]
+    bad = run("run", "factory", "B", "K", "--avoid", "T99", check_rc=1)
+    assert "no edge 'T99'" in bad.stderr and bad.stdout == ""

@@ -70,6 +70,8 @@ def test_the_api_answers_as_the_cli_does(server):
     ("/api/run", {"map": "factory", "start": "B", "goal": "K", "k_r": 1e308}, None, 400, "k_r"),
     ("/api/run", {"map": "factory", "start": "B", "goal": "K", "seed": -1}, None, 400, "seed"),
     ("/api/run", {"map": "factory", "start": "B", "goal": "K", "obstacles": ["T99@0.5"]}, None, 400, "T99"),
+    ("/api/run", {"map": "factory", "start": "B", "goal": "K", "avoid": ["T99"]}, None, 400, "T99"),
+    ("/api/run", {"map": "factory", "start": "B", "goal": "K", "avoid": "T13"}, None, 400, "avoid: a list"),
     ("/api/validate", {"text": "x"}, None, 400, '"name"'),
     ("/api/fleet", {"map": "factory", "robots": 9}, None, 400, "robots: a whole number from 1 to 8"),
     ("/api/fleet", {"map": "factory", "minutes": 600}, None, 400, "minutes"),
@@ -128,6 +130,8 @@ def test_the_page_plans_by_clicking_and_replays_a_run(page, tmp_path):
     pg.click("#run")
     pg.wait_for_function("document.getElementById('status').textContent.includes('done —')", timeout=120_000)
     assert pg.text_content("#status").endswith("done — goal reached")
+    driven = pg.evaluate("topotrack.state.run.route")  # the blocked edge is avoided by the run too
+    assert driven[0] == "B" and driven[-1] == "K" and {"M", "J"} not in [set(p) for p in zip(driven, driven[1:])]
     assert pg.is_enabled("#time") and pg.is_enabled("#play")
     pg.fill("#time", "500")
     pg.dispatch_event("#time", "input")

@@ -1,7 +1,8 @@
 """Measure the fleet issue's targets: seeded shifts over robots, policies, maps and faults.
 
-    .venv/bin/python tools/fleet_targets.py --out /tmp/fleet.jsonl > /tmp/fleet.md
+    .venv/bin/python tools/fleet_targets.py --out /tmp/fleet.jsonl --md bench/FLEET.md   # about an hour
     .venv/bin/python tools/fleet_targets.py --out /tmp/fleet.jsonl --quick   # 2 seeds, 1 h: a look
+    .venv/bin/python tools/fleet_targets.py --out /tmp/fleet.jsonl --summarise --md bench/FLEET.md
 
 Every run is one ``topotrack fleet`` shift (the library call behind it) with jobs drawn at the
 command's default rate (60 per robot and hour: more than the fleet carries). One JSON line per
@@ -79,15 +80,72 @@ def summary(rows: list[dict]) -> str:
             f"| {np.mean([r['wait_s_mean'] for r in rs]):.1f} / {np.mean([r['wait_s_p95'] for r in rs]):.1f} / "
             f"{max(r['wait_s_max'] for r in rs):.0f} | {np.mean([r['wall_s'] for r in rs]):.1f} "
             f"({max(r['wall_s'] for r in rs):.1f}) | {np.mean([r['traffic_share'] for r in rs]):.2f} |")
-    return "\n".join(lines)
+    return "\n".join(lines) + "\n" + _nu(rows)
+
+
+def _nu(rows: list[dict]) -> str:
+    """ν on against off, paired by seed, per K (the 8-hour factory shifts): the reproduce rule."""
+    from topotrack.experiments.verdicts import better
+
+    on = {(r["robots"], r["seed"]): r for r in rows if r["group"] == "reservations" and r["map"] == "factory"}
+    off = {(r["robots"], r["seed"]): r for r in rows if r["group"] == "reservations, ν off"}
+    ks = sorted({k for k, _ in off})
+    if not ks:
+        return ""
+    out = ["", "ν on against ν off (reservations, factory, the same seeds and jobs; one-sided paired Wilcoxon "
+           "signed-rank over seeds that ν on carries more jobs per hour):", "",
+           "| K | seeds | jobs/h ν on | ν off | p (on > off) | mean wait ν on [s] | ν off | cycles of waits ν on | ν off |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for k in ks:
+        seeds = sorted(s for kk, s in off if kk == k and (kk, s) in on)
+        a = [on[(k, s)]["jobs_per_hour"] for s in seeds]
+        b = [off[(k, s)]["jobs_per_hour"] for s in seeds]
+        out.append(f"| {k} | {len(seeds)} | {np.mean(a):.1f} | {np.mean(b):.1f} | {better(a, b):.3g} | "
+                   f"{np.mean([on[(k, s)]['wait_s_mean'] for s in seeds]):.1f} | "
+                   f"{np.mean([off[(k, s)]['wait_s_mean'] for s in seeds]):.1f} | "
+                   f"{sum(on[(k, s)]['deadlocks_detected'] for s in seeds)} | "
+                   f"{sum(off[(k, s)]['deadlocks_detected'] for s in seeds)} |")
+    return "\n".join(out) + "\n"
+
+
+def _write(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}-")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def markdown(rows: list[dict], command: str) -> str:
+    """bench/FLEET.md: where the figures come from, then the table."""
+    import platform
+    import subprocess
+    import time
+
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    head = ["# Fleet targets", "",
+            f"Written by `{command}` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, commit {commit}, "
+            f"{platform.machine()} with {os.cpu_count()} CPUs (two runs at a time, each on one core: `wall s` "
+            "is one core's). Jobs drawn at 60 per robot and hour (more than the fleet carries); kinematic mode "
+            "and light faults unless the group says otherwise; seeds 0–9 (the fleet was developed on others). "
+            "Collisions and deadlocks are sums over the group's runs; waits are means over its runs of each "
+            "run's mean and p95 wait, and the largest wait of any.", ""]
+    return "\n".join(head) + "\n" + summary(rows) + "\n"
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--out", type=Path, required=True, help="JSON lines, one per run")
+    ap.add_argument("--out", type=Path, required=True, help="JSON lines, one per run (read, with --summarise)")
     ap.add_argument("--quick", action="store_true", help="2 seeds and 1-hour shifts")
     ap.add_argument("--only", default=None, help="run only the groups whose name contains this")
+    ap.add_argument("--md", type=Path, default=None, help="also write the summary as this Markdown file")
+    ap.add_argument("--summarise", action="store_true", help="run nothing: summarise the runs in --out")
     a = ap.parse_args()
+    if a.summarise:
+        rows = [json.loads(line) for line in a.out.read_text().splitlines() if line.strip()]
+        if a.md:
+            _write(a.md, markdown(rows, "tools/fleet_targets.py --out FLEET.jsonl"))
+        print(summary(rows))
+        return
     todo = [c for c in cases(a.quick) if a.only is None or a.only in c["group"]]
     todo.sort(key=lambda c: -c["robots"] * c["hours"])  # the long runs first: the two processes end together
     rows = []
@@ -96,10 +154,9 @@ def main() -> None:
             rows.append(d)
             print(f"{i + 1}/{len(todo)} {d['group']} {d['map']} K={d['robots']} seed={d['seed']}: "
                   f"{d['jobs_per_hour']} jobs/h, {d['collisions']} collisions, {d['wall_s']} s", file=sys.stderr)
-    fd, tmp = tempfile.mkstemp(dir=a.out.parent, prefix=".fleet-")
-    with os.fdopen(fd, "w") as f:
-        f.writelines(json.dumps(r) + "\n" for r in rows)
-    os.replace(tmp, a.out)
+    _write(a.out, "".join(json.dumps(r) + "\n" for r in rows))
+    if a.md:
+        _write(a.md, markdown(rows, "tools/fleet_targets.py --out FLEET.jsonl --md bench/FLEET.md"))
     print(summary(rows))
 
 

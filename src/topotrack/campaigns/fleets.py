@@ -10,7 +10,7 @@ hours = 1
 robots = [1, 2, 3, 4, 5, 6, 7, 8]
 traffic = ["node-locks", "reservations"]
 nu = ["on", "off"]
-job_rate = [60]          # jobs per robot and hour (default 60: more than a robot carries)
+job_rate = [240]         # jobs per hour, as --job-rate (default 60 per robot: more than a robot carries)
 ```
 
 Grid axes: ``robots``, ``traffic``, ``nu``, ``job_rate``, ``faults``, ``mode``, ``delays`` (random
@@ -122,7 +122,7 @@ def run_fleet_batch(b: Any, load_map: Any) -> list[dict[str, Any]]:
     f, cell = b.mission, b.cell
     m = load_map(f.map)
     k = int(cell.get("robots", 4))
-    rate = float(cell.get("job_rate", JOBS_PER_ROBOT_HOUR))
+    rate = float(cell.get("job_rate", JOBS_PER_ROBOT_HOUR * k))  # jobs per hour, the fleet's
     if f.homes and len(f.homes) < k:
         raise TopotrackError(f"fleet {f.label}: {len(f.homes)} homes for {k} robots")
     rows = []
@@ -131,9 +131,11 @@ def run_fleet_batch(b: Any, load_map: Any) -> list[dict[str, Any]]:
                          nu=cell.get("nu", "on") == "on", mode=cell.get("mode", "kinematic"),
                          faults=cell.get("faults", "light"), delays_per_h=float(cell.get("delays", 0.0)),
                          homes=tuple(f.homes[:k]) or None)
-        d = run_fleet(m, o, generate_jobs(m, rate * k, f.hours, int(seed))).to_dict()
+        d = run_fleet(m, o, generate_jobs(m, rate, f.hours, int(seed))).to_dict()
+        # the cell's rate as given, or the default named: a derived number would make each K a cell of its own
+        given = float(cell["job_rate"]) if "job_rate" in cell else f"{JOBS_PER_ROBOT_HOUR:g} per robot"
         rows.append({"fleet": f.label, "map": m.name, "hours": f.hours, "robots": k, "traffic": o.traffic,
-                     "nu": d["nu"], "job_rate": rate, "faults": o.faults, "mode": o.mode,
+                     "nu": d["nu"], "job_rate": given, "jobs_per_hour_asked": rate, "faults": o.faults, "mode": o.mode,
                      "delays": o.delays_per_h, "seed": int(seed), **{key: d[key] for key in FLEET_FIGURES},
                      "mission_index": b.mission_index, "cell_index": b.cell_index})
     return rows

@@ -177,6 +177,8 @@ def run_command(
         "--via", help="Nodes to pass on the way, comma separated, in the order of least total cost (plan --via); "
         "the route is driven as a tour: an obstructed stretch is detoured to its next node.")] = None,
     keep_order: Annotated[bool, typer.Option("--keep-order", help="Pass the --via nodes in the order given.")] = False,
+    avoid: Annotated[str | None, typer.Option("--avoid", help="Edges closed from the start, comma separated (as "
+                                              "plan --avoid): the route and every re-plan go around them.")] = None,
 ) -> None:
     """Transport: plan START→GOAL, drive it with the schema controller, re-plan around obstacles."""
     _check_exports(png, gif, mcap, rosbag, foxglove_layout)
@@ -191,14 +193,19 @@ def run_command(
     opts = _options(faults, mode, kr, weights, precision, corners, offset, record, not no_recovery, not open_rotations,
                     line_law, back_off)
     obstacles = parse_obstacles(m, obstacle or [])
+    closed = split_list(avoid)
+    for eid in closed:
+        m.edge(eid)  # UnknownEdgeError with close names, before any work
+    if closed and (via is not None or keep_order):
+        raise typer.BadParameter("--avoid does not go with --via yet: plan the via route with plan --avoid")
     if via is not None or keep_order:
         _run_via(m, (start, goal, split_list(via), keep_order), (seed, obstacles, opts, profile),
                  (png, gif, json_out, mcap, rosbag, foxglove_layout, obstacle))
         return
     with leg_progress(f"simulating {printable(m.name)}") as progress:
-        if no_memory:
+        if no_memory or closed:
             (result,) = run_transport(m, start, goal, seeds=[seed], obstacles=obstacles, options=opts, profile=profile,
-                                      progress=progress)
+                                      progress=progress, avoid=closed)
         else:
             with RouteMemory(memory) as mem:
                 (result,) = run_transport(m, start, goal, seeds=[seed], obstacles=obstacles, options=opts,

@@ -28,20 +28,27 @@ def run_transport(
     profile: RobotProfile | None = None,
     memory: RouteMemory | None = None,
     progress: Progress | None = None,
+    avoid: Sequence[str] = (),
 ) -> list[MissionResult]:
     """Plan START→GOAL (route memory first, if given), drive it, escalate failures; one result per seed.
 
-    ``progress(leg, fraction)`` is called while each leg is simulated (see
-    :func:`~topotrack.simulation.simulate`)."""
+    ``avoid``: edges closed from the start (as ``plan --avoid``): the route and every re-plan go
+    around them, and the route memory is not asked. ``progress(leg, fraction)`` is called while
+    each leg is simulated (see :func:`~topotrack.simulation.simulate`)."""
     from ..planning.memory import plan as plan_with_memory
+    from ..planning.routes import plan_route
 
     options = options or MissionOptions()
-    route = plan_with_memory(m, start, goal, tie_break=options.tie_break, memory=memory)
+    avoid = list(dict.fromkeys(avoid))
+    if avoid:
+        route = plan_route(m, start, goal, blocked=avoid, tie_break=options.tie_break)
+    else:
+        route = plan_with_memory(m, start, goal, tie_break=options.tie_break, memory=memory)
     results = [MissionResult(seed=s) for s in seeds]
     if start == goal:
         for r in results:
             r.reached, r.outcome, r.route = True, "done", [start]
         return results
     n0 = m.node(start)
-    robots = [Robot(s, start, (n0.x, n0.y, 0.0), [route], [], results[k]) for k, s in enumerate(seeds)]
+    robots = [Robot(s, start, (n0.x, n0.y, 0.0), [route], list(avoid), results[k]) for k, s in enumerate(seeds)]
     return run_missions(m, robots, options, profile, obstacles or {}, lambda r: (goal, None), progress)

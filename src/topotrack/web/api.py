@@ -6,7 +6,8 @@ bad request and 404 for an unknown map or path. The HTTP plumbing is :mod:`topot
 - ``GET /api/maps/<name>`` → the map as its GeoJSON export
 - ``GET /api/maps/<name>/track`` → the painted track of every edge, for drawing
 - ``GET /api/plan?map=&start=&goal=[&avoid=T5,T9]`` → the ``topotrack plan --json --no-memory`` object
-- ``POST /api/run`` ``{"map", "start", "goal", "faults", "mode", "seed", "k_r", "weights", "obstacles"}``
+- ``POST /api/run`` ``{"map", "start", "goal", "faults", "mode", "seed", "k_r", "weights", "obstacles",
+  "avoid"}`` (``avoid``: the blocked edges, which the route and every re-plan go around)
   → the ``topotrack run --json`` object plus ``trace`` (``t``, ``x``, ``y``, ``theta``,
   ``lateral_error_m``, ``state``, every 50 ms of simulated time) and ``events``
 - ``POST /api/fleet`` ``{"map", "robots", "minutes", "traffic", "nu", "seed", "faults"}`` → the
@@ -38,7 +39,7 @@ TRACE_EVERY_S = 0.05
 #: One simulation at a time: the server is threaded, and numba's default threading layer is not
 #: safe to enter from two threads at once.
 _SIMULATING = threading.Lock()
-_RUN_KEYS = ("map", "start", "goal", "faults", "mode", "seed", "k_r", "weights", "obstacles")
+_RUN_KEYS = ("map", "start", "goal", "faults", "mode", "seed", "k_r", "weights", "obstacles", "avoid")
 _FLEET_KEYS = ("map", "robots", "minutes", "traffic", "nu", "seed", "faults")
 #: the largest fleet run the page may ask for: robots, minutes of shift
 FLEET_MAX = (8, 30.0)
@@ -175,9 +176,14 @@ def _run(reg: MapRegistry, body: Any) -> dict[str, Any]:
     obstacles = body.get("obstacles", [])
     if not isinstance(obstacles, list) or not all(isinstance(o, str) for o in obstacles) or len(obstacles) > 50:
         raise BadRequest('obstacles: a list of "EDGE@FRACTION" strings')
+    avoid = body.get("avoid", [])
+    if not isinstance(avoid, list) or not all(isinstance(a, str) for a in avoid) or len(avoid) > 1000:
+        raise BadRequest("avoid: a list of edge ids (the blocked edges) [got " + shown(avoid) + "]")
+    for a in avoid:
+        m.edge(a)  # UnknownEdgeError (400) with close names
     opts, obstacle_s = _run_options(body), parse_obstacles(m, obstacles)
     with _SIMULATING:
-        (r,) = run_transport(m, start, goal, seeds=[seed], obstacles=obstacle_s, options=opts)
+        (r,) = run_transport(m, start, goal, seeds=[seed], obstacles=obstacle_s, options=opts, avoid=avoid)
     from ..export.frames import joined_columns
     from ..robot import load_profile
 

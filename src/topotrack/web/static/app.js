@@ -243,7 +243,8 @@ async function plan() {
 async function run() {
   const w = $("weights").value.split(",").map(Number);
   const body = { map: S.map, start: $("start").value, goal: $("goal").value, faults: $("faults").value,
-                 mode: $("mode").value, seed: Number($("seed").value), k_r: Number($("kr").value), weights: w };
+                 mode: $("mode").value, seed: Number($("seed").value), k_r: Number($("kr").value), weights: w,
+                 avoid: [...S.blocked] };
   $("status").className = ""; $("status").textContent = "simulating …"; $("run").disabled = true;
   try {
     S.run = await api("/api/run", body); S.fleet = null;
