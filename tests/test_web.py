@@ -140,6 +140,28 @@ def test_the_page_plans_by_clicking_and_replays_a_run(page, tmp_path):
     assert not errors, errors
 
 
+def test_an_obstacle_placed_on_the_page_is_met_and_driven_around(page, tmp_path):
+    pg, errors = page
+    pg.select_option("#map", "factory")
+    pg.wait_for_function("document.getElementById('summary').textContent.startsWith('factory')")
+    pg.select_option("#start", "B")
+    pg.select_option("#goal", "K")
+    box = pg.locator("#canvas").bounding_box()
+    x, y = pg.evaluate("topotrack.edgePointAt('T13', 0.5)")
+    pg.keyboard.down("Shift")
+    pg.mouse.click(box["x"] + x, box["y"] + y)
+    pg.keyboard.up("Shift")
+    placed = pg.text_content("#obstacles")
+    assert placed.startswith("T13@") and abs(float(placed[4:]) - 0.5) < 0.03 and pg.text_content("#blocked") == "none"
+    pg.click("#run")
+    pg.wait_for_function("document.getElementById('status').textContent.includes('done —')", timeout=120_000)
+    run = pg.evaluate("topotrack.state.run")
+    assert run["reached"] and run["replans"] >= 1 and "T13" in run["blocked"]
+    assert any(e["event"] == "obstructed" for e in run["events"])
+    pg.screenshot(path=str(tmp_path / "obstacle.png"))
+    assert not errors, errors
+
+
 def test_the_page_replays_a_fleet(page, tmp_path):
     pg, errors = page
     pg.select_option("#map", "factory")

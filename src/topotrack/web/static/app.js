@@ -7,7 +7,7 @@ const $ = (id) => document.getElementById(id);
 // "toString" is a key like any other, not Object.prototype's.
 const table = (entries) => Object.assign(Object.create(null), entries || {});
 const S = { map: null, geo: null, track: table(), nodes: table(), edges: [], blocked: new Set(), route: null, run: null,
-            fleet: null,
+            fleet: null, obstacles: [],
             view: { s: 50, ox: 0, oy: 0 }, t: 0, playing: false, pickGoal: false };
 
 async function api(path, body) {
@@ -32,7 +32,7 @@ async function selectMap(name) {
   S.map = name;
   [S.geo, S.track] = await Promise.all([api(`/api/maps/${encodeURIComponent(name)}`),
                                         api(`/api/maps/${encodeURIComponent(name)}/track`).then((t) => table(t.edges))]);
-  S.nodes = table(); S.edges = []; S.blocked.clear(); S.route = null; S.run = null; S.fleet = null;
+  S.nodes = table(); S.edges = []; S.blocked.clear(); S.route = null; S.run = null; S.fleet = null; S.obstacles = [];
   const byId = table();
   for (const f of S.geo.features) {
     const p = f.properties;
@@ -59,7 +59,7 @@ async function selectMap(name) {
   const names = Object.keys(S.nodes);
   $("goal").value = names[Math.min(names.length - 1, 4)];
   $("route").textContent = ""; $("status").textContent = ""; $("events").innerHTML = "";
-  $("blocked").textContent = "none";
+  $("blocked").textContent = "none"; $("obstacles").textContent = "none";
   fit(); resetReplay(); draw();
 }
 
@@ -106,8 +106,24 @@ function draw() {
     ctx.fillStyle = sel; ctx.beginPath(); ctx.arc(u, v, 6, 0, 2 * Math.PI); ctx.fill();
     ctx.fillStyle = "#123"; ctx.font = "bold 13px system-ui"; ctx.fillText(n, u + 8, v + 14);
   }
+  for (const o of S.obstacles) {  // an obstacle: a red square on the line, where the bump switches will meet it
+    const pts = S.track[o.id], [u, v] = toScreen(pts[o.k]), h = Math.max(4, 0.02 * S.view.s);
+    ctx.fillStyle = "#d62728"; ctx.fillRect(u - h, v - h, 2 * h, 2 * h);
+  }
   if (S.run) drawRobot(ctx);
   if (S.fleet) drawFleet(ctx);
+}
+
+// shift-click on an edge: an obstacle there (again: removed); sent as "EDGE@FRACTION" of the edge from its start
+function toggleObstacle(id, px, py) {
+  const pts = S.track[id];
+  let k = 0, best = Infinity;
+  pts.forEach((p, i) => { const [u, v] = toScreen(p), d = Math.hypot(u - px, v - py); if (d < best) { best = d; k = i; } });
+  const near = S.obstacles.findIndex((o) => o.id === id && Math.abs(o.k - k) <= 3);
+  if (near >= 0) S.obstacles.splice(near, 1);
+  else S.obstacles.push({ id, k, f: pts.length > 1 ? k / (pts.length - 1) : 0.5 });
+  $("obstacles").textContent = S.obstacles.map((o) => `${o.id}@${o.f.toFixed(2)}`).join(", ") || "none";
+  draw();
 }
 
 function arrow(ctx, p, q) {
@@ -244,7 +260,7 @@ async function run() {
   const w = $("weights").value.split(",").map(Number);
   const body = { map: S.map, start: $("start").value, goal: $("goal").value, faults: $("faults").value,
                  mode: $("mode").value, seed: Number($("seed").value), k_r: Number($("kr").value), weights: w,
-                 avoid: [...S.blocked] };
+                 avoid: [...S.blocked], obstacles: S.obstacles.map((o) => `${o.id}@${o.f.toFixed(4)}`) };
   $("status").className = ""; $("status").textContent = "simulating …"; $("run").disabled = true;
   try {
     S.run = await api("/api/run", body); S.fleet = null;
@@ -319,6 +335,8 @@ function wireMouse() {
     const hit = nearest(ev.offsetX, ev.offsetY);
     if (hit.kind === "node") {
       $(S.pickGoal ? "goal" : "start").value = hit.id; S.pickGoal = !S.pickGoal; draw();
+    } else if (hit.kind === "edge" && ev.shiftKey) {
+      toggleObstacle(hit.id, ev.offsetX, ev.offsetY);
     } else if (hit.kind === "edge") {
       S.blocked.has(hit.id) ? S.blocked.delete(hit.id) : S.blocked.add(hit.id);
       $("blocked").textContent = [...S.blocked].join(", ") || "none"; draw();
@@ -359,7 +377,8 @@ async function validate(name, text) {
 // for scripts and tests: where a node or the middle of an edge is drawn, in canvas pixels
 const nodeAt = (n) => toScreen(S.nodes[n]);
 const edgeAt = (id) => { const pts = S.track[id]; return toScreen(pts[Math.floor(pts.length / 2)]); };
-window.topotrack = { validate, state: S, nodeAt, edgeAt };
+const edgePointAt = (id, f) => { const pts = S.track[id]; return toScreen(pts[Math.round(f * (pts.length - 1))]); };
+window.topotrack = { validate, state: S, nodeAt, edgeAt, edgePointAt };
 
 window.addEventListener("DOMContentLoaded", async () => {
   wireMouse(); wireDrop();
