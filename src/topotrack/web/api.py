@@ -195,7 +195,8 @@ def _run(reg: MapRegistry, body: Any) -> dict[str, Any]:
     prof = load_profile()
     ls = prof.require("line_sensors")
     robot = {"name": prof.name, "wheel_base_m": prof.wheel_base_m, "sensor_lead_m": ls.forward_m,
-             "sensor_half_spacing_m": ls.half_spacing_m, "line_half_width_m": prof.line_width_m / 2}
+             "sensor_half_spacing_m": ls.half_spacing_m, "line_half_width_m": prof.line_width_m / 2,
+             "body_radius_m": prof.require("body").radius_m}
     return r.to_dict() | {"trace": trace, "events": r.events, "robot": robot}
 
 

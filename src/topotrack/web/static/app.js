@@ -32,6 +32,7 @@ async function selectMap(name) {
   S.map = name;
   [S.geo, S.track] = await Promise.all([api(`/api/maps/${encodeURIComponent(name)}`),
                                         api(`/api/maps/${encodeURIComponent(name)}/track`).then((t) => table(t.edges))]);
+  S.lineHalfWidth = S.lineHalfWidth || 0.01;
   S.nodes = table(); S.edges = []; S.blocked.clear(); S.route = null; S.run = null; S.fleet = null; S.obstacles = [];
   const byId = table();
   for (const f of S.geo.features) {
@@ -89,7 +90,8 @@ function draw() {
   const onRoute = new Set(S.route ? S.route.edges.map((e) => e.id) : []);
   for (const e of S.edges) {
     const pts = S.track[e.id] || [S.nodes[e.a], S.nodes[e.b]];
-    line(ctx, pts, S.blocked.has(e.id) ? "#d62728" : "#bbb", 6);
+    // the painted line at its real width once zoomed in far enough to show it (6 px at the least)
+    line(ctx, pts, S.blocked.has(e.id) ? "#d62728" : "#bbb", Math.max(6, 2 * S.lineHalfWidth * S.view.s));
     if (onRoute.has(e.id)) line(ctx, pts, "#ff9f1c", 3);
     // the preferred direction: an arrow at mid-edge along the cheaper way
     if (e.bw === null || e.fw < e.bw || e.bw < e.fw) {
@@ -151,9 +153,12 @@ function indexAt(t) {
 function drawRobot(ctx) {
   const tr = S.run.trace, i = indexAt(S.t);
   line(ctx, tr.x.slice(0, i + 1).map((x, k) => [x, tr.y[k]]), "#9467bd", 1.5);
-  const [u, v] = toScreen([tr.x[i], tr.y[i]]), th = tr.theta[i], r = Math.max(5, 0.06 * S.view.s);
-  ctx.fillStyle = ["#2ca02c", "#ff7f0e", "#d62728", "#d62728"][tr.state[i]] || "#333";
+  // the robot to scale (its outline, the profile's body disc), see-through so its sensor spots show
+  const [u, v] = toScreen([tr.x[i], tr.y[i]]), th = tr.theta[i], r = Math.max(5, S.run.robot.body_radius_m * S.view.s);
+  const colour = ["#2ca02c", "#ff7f0e", "#d62728", "#d62728"][tr.state[i]] || "#333";
+  ctx.globalAlpha = 0.45; ctx.fillStyle = colour;
   ctx.beginPath(); ctx.arc(u, v, r, 0, 2 * Math.PI); ctx.fill();
+  ctx.globalAlpha = 1; ctx.strokeStyle = colour; ctx.lineWidth = 1.5; ctx.stroke();
   // the two line sensors' spots, where the robot's profile puts them
   const lead = S.run.robot.sensor_lead_m, half = S.run.robot.sensor_half_spacing_m;
   for (const side of [-1, 1]) {
@@ -191,12 +196,21 @@ function drawPlot() {
   if (!S.run) return;
   const tr = S.run.trace, T = tr.t[tr.t.length - 1] || 1;
   const edge = 1000 * S.run.robot.line_half_width_m;  // beyond it the robot has left the line
-  const E = Math.max(1.2 * edge, ...tr.lateral_error_m.map((e) => Math.abs(e) * 1000));
-  const X = (t) => 40 + (cv.width - 50) * t / T, Y = (e) => cv.height / 2 - (cv.height / 2 - 16) * e / E;
-  ctx.strokeStyle = "#ddd"; ctx.beginPath(); ctx.moveTo(40, Y(0)); ctx.lineTo(cv.width - 10, Y(0));
-  for (const lim of [edge, -edge]) { ctx.moveTo(40, Y(lim)); ctx.lineTo(cv.width - 10, Y(lim)); }
-  ctx.stroke();
-  ctx.fillText(`±${edge}`, 4, Y(edge) + 4);
+  // the scale fits the run (a 1 mm run is not a flat line); the line's edges drawn when in range
+  const E = Math.max(0.5, 1.15 * Math.max(...tr.lateral_error_m.map((e) => Math.abs(e) * 1000)));
+  const X = (t) => 40 + (cv.width - 50) * t / T, Y = (e) => (cv.height - 14) / 2 - ((cv.height - 14) / 2 - 16) * e / E;
+  ctx.strokeStyle = "#ddd"; ctx.beginPath(); ctx.moveTo(40, Y(0)); ctx.lineTo(cv.width - 10, Y(0)); ctx.stroke();
+  if (E >= edge) {
+    ctx.strokeStyle = "#f4a6a6"; ctx.beginPath();
+    for (const lim of [edge, -edge]) { ctx.moveTo(40, Y(lim)); ctx.lineTo(cv.width - 10, Y(lim)); }
+    ctx.stroke(); ctx.fillText(`±${edge} (line's edge)`, 44, Y(edge) - 2);
+  }
+  ctx.fillText(`±${E.toFixed(E < 2 ? 2 : 1)}`, 4, Y(E) + 10);
+  const step = [1, 2, 5, 10, 20, 30, 60, 120, 300, 600].find((s) => T / s <= 8) || 1200;
+  for (let t = 0; t <= T + 1e-9; t += step) {  // the time axis
+    ctx.fillText(`${t} s`, X(t) - 8, cv.height - 2);
+    ctx.strokeStyle = "#eee"; ctx.beginPath(); ctx.moveTo(X(t), 16); ctx.lineTo(X(t), cv.height - 14); ctx.stroke();
+  }
   ctx.strokeStyle = "#1f77b4"; ctx.beginPath();
   tr.t.forEach((t, k) => { const [u, v] = [X(t), Y(tr.lateral_error_m[k] * 1000)]; k ? ctx.lineTo(u, v) : ctx.moveTo(u, v); });
   ctx.stroke();
@@ -256,6 +270,10 @@ async function plan() {
   draw();
 }
 
+// what a mission that did not reach its goal ended with, in words
+const ENDED = { lost: "ended — the line was lost (the robot stopped and alerted)",
+                obstructed: "ended — obstructed, and no way around was left", no_route: "ended — no route to the goal" };
+
 async function run() {
   const w = $("weights").value.split(",").map(Number);
   const body = { map: S.map, start: $("start").value, goal: $("goal").value, faults: $("faults").value,
@@ -263,12 +281,13 @@ async function run() {
                  avoid: [...S.blocked], obstacles: S.obstacles.map((o) => `${o.id}@${o.f.toFixed(4)}`) };
   $("status").className = ""; $("status").textContent = "simulating …"; $("run").disabled = true;
   try {
-    S.run = await api("/api/run", body); S.fleet = null;
+    S.run = await api("/api/run", body); S.fleet = null; S.lineHalfWidth = S.run.robot.line_half_width_m;
     $("events").innerHTML = S.run.events.map((e) => `<li>${e.t_s !== undefined ? e.t_s.toFixed(1) + " s " : ""}` +
       `${esc(e.event)}${e.edge ? " " + esc(e.edge) : ""}</li>`).join("");
     $("status").className = S.run.reached ? "ok" : "bad";
     $("status").textContent = `${S.run.time_s.toFixed(1)} s, ${S.run.distance_m.toFixed(2)} m, max error ` +
-      `${(S.run.max_error_m * 1000).toFixed(1)} mm\ndone — ${S.run.reached ? "goal reached" : S.run.outcome}`;
+      `${(S.run.max_error_m * 1000).toFixed(1)} mm\n${S.run.reached ? "done — goal reached" : ENDED[S.run.outcome] ||
+        "ended — " + S.run.outcome}`;
     resetReplay(); setTime(0);
     S.playing = true; $("play").textContent = "pause"; tick();
   } catch (err) { $("status").className = "bad"; $("status").textContent = `error: ${err.message}`; }
