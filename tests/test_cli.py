@@ -147,7 +147,8 @@ def test_run_json_contract_and_obstacles(tmp_path):
     # the contract's keys first, in order; fields added since come after them
     assert list(out)[:9] == ["reached", "outcome", "route", "replans", "blocked", "time_s", "distance_m",
                              "max_error_m", "rms_error_m"]
-    assert list(out)[9:] == ["turn_errors_deg", "max_turn_error_deg"]
+    assert list(out)[9:] == ["turn_errors_deg", "max_turn_error_deg", "eq41_error_m", "lateral_rms_m"]
+    assert out["eq41_error_m"] == out["rms_error_m"] < out["lateral_rms_m"] <= out["max_error_m"]
     assert out["reached"] is True and out["blocked"] == ["T13"] and out["replans"] == 1
     assert len(out["turn_errors_deg"]) >= 2 and out["max_turn_error_deg"] < 10  # C→M→J, back off, M→L→K
     out = json.loads(run("run", "factory", "B", "K", "--no-memory", "--json", "--obstacle", "T13@0.5",

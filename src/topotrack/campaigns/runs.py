@@ -111,7 +111,8 @@ def run_batch(b: Batch) -> list[dict[str, Any]]:
         d = r.to_dict()
         rows.append(fixed | {"seed": r.seed, "reached": d["reached"], "outcome": d["outcome"],
                              "on_line": bool(d["reached"] and d["max_error_m"] <= half_width_m),
-                             "max_error_m": d["max_error_m"], "rms_error_m": d["rms_error_m"], "time_s": d["time_s"],
+                             "max_error_m": d["max_error_m"], "rms_error_m": d["rms_error_m"],
+                             "eq41_error_m": d["eq41_error_m"], "lateral_rms_m": d["lateral_rms_m"], "time_s": d["time_s"],
                              "distance_m": d["distance_m"], "replans": d["replans"], "line_half_width_m": half_width_m}
                     | extra | {"mission_index": b.mission_index, "cell_index": b.cell_index})
     return rows

@@ -73,7 +73,8 @@ def summary_groups(table_path: str | Path) -> list[dict[str, Any]]:
         from .fleets import fleet_groups
 
         return fleet_groups(t)
-    keys = [k for k in t if k not in ("seed", "reached", "outcome", "on_line", "max_error_m", "rms_error_m", "time_s",
+    keys = [k for k in t if k not in ("seed", "reached", "outcome", "on_line", "max_error_m", "rms_error_m",
+                                      "eq41_error_m", "lateral_rms_m", "time_s",
                                       "distance_m", "replans", "mission_index", "cell_index")]  # the cell's columns
     groups: dict[tuple, dict[str, Any]] = {}
     for i in range(len(t["seed"])):

@@ -157,7 +157,8 @@ def print_mission(name: str, d: dict, how: str = "") -> None:
     out_console.print(f"{printable(name)}: {d['outcome']}{' — goal reached' if d['reached'] else ''}{how}")
     out_console.print(f"route driven: {' - '.join(map(printable, d['route']))}")
     out_console.print(f"time {d['time_s']:.2f} s, distance {d['distance_m']:.2f} m, max error "
-                      f"{d['max_error_m'] * 1000:.2f} mm, rms (eq. 4.1) {d['rms_error_m'] * 1000:.4f} mm")
+                      f"{d['max_error_m'] * 1000:.2f} mm, rms {d['lateral_rms_m'] * 1000:.2f} mm, eq. 4.1 error "
+                      f"{d['eq41_error_m'] * 1000:.4f} mm")
 
 
 @reports_errors

@@ -155,10 +155,21 @@ class MissionResult:
     turn_errors_rad: list[float] = field(default_factory=list)
 
     @property
-    def rms_error_m(self) -> float:
-        """Eq. 4.1 over the whole mission."""
+    def eq41_error_m(self) -> float:
+        """Eq. 4.1 over the whole mission, Δx = sqrt(Σe²/(n(n−1))) [m]: the thesis' "quadratic error", a
+        standard error of the mean offset (it shrinks as the run grows), not a root mean square."""
         n = max(self.n_samples, 2)
         return math.sqrt(self.sum_sq_m2 / (n * (n - 1)))
+
+    @property
+    def rms_error_m(self) -> float:
+        """The name ``eq41_error_m`` had first (kept for the JSON and tables that read it): eq. 4.1."""
+        return self.eq41_error_m
+
+    @property
+    def lateral_rms_m(self) -> float:
+        """The root mean square of the lateral error over every step, sqrt(Σe²/n) [m]."""
+        return math.sqrt(self.sum_sq_m2 / max(self.n_samples, 1))
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -167,6 +178,7 @@ class MissionResult:
             "max_error_m": self.max_error_m, "rms_error_m": self.rms_error_m,
             "turn_errors_deg": [round(math.degrees(v), 3) for v in self.turn_errors_rad],
             "max_turn_error_deg": round(max((abs(math.degrees(v)) for v in self.turn_errors_rad), default=0.0), 3),
+            "eq41_error_m": self.eq41_error_m, "lateral_rms_m": self.lateral_rms_m,  # added after: the order holds
         }
 
     def to_mcap(self, path: Any, m: Any, metadata: dict[str, Any] | None = None) -> Any:

@@ -83,6 +83,12 @@ class SimResult:
 
         return write_simulation(path, self, m, plan, metadata)
 
+    @property
+    def eq41_error_m(self) -> np.ndarray:
+        """Eq. 4.1 per robot (the field ``rms_error_m`` holds it: its first name, kept): the thesis'
+        "quadratic error", a standard error that shrinks as the run grows, not a root mean square."""
+        return self.rms_error_m
+
     def metrics(self) -> dict[str, np.ndarray]:
         """The per-robot metrics as named arrays."""
         return {
