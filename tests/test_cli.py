@@ -206,3 +206,20 @@ def test_run_avoid_closes_edges_for_the_route_and_its_replans():
     assert d["reached"] and {"M", "J"} not in [set(pair) for pair in zip(d["route"], d["route"][1:])]
     bad = run("run", "factory", "B", "K", "--avoid", "T99", check_rc=1)
     assert "no edge 'T99'" in bad.stderr and bad.stdout == ""
+
+
+def test_a_bare_name_is_the_built_in_even_with_a_file_of_that_name_here(tmp_path):
+    (tmp_path / "asuro").mkdir()  # what an ASURO owner's folder holds
+    (tmp_path / "factory").write_text("not a map")
+
+    def here(*args, check_rc=0):
+        p = subprocess.run([str(EXE), *args], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+        assert p.returncode == check_rc, p.stderr
+        return p
+
+    assert "B - C - M - J - K" in here("trajectory", "factory", "B", "K", "--robot", "asuro").stdout
+    assert "unknown map file type" in here("plan", "./factory", "B", "K", check_rc=1).stderr
+    err = here("plan", "factori", "B", "K", check_rc=1).stderr
+    assert "not a built-in map" in err and "did you mean 'factory'" in err
+    (tmp_path / "office2").write_text("x")
+    assert "give it as ./office2" in here("plan", "office2", "A", "B", check_rc=1).stderr

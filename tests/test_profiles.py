@@ -61,7 +61,7 @@ def test_bad_profiles_name_the_file_and_key(tmp_path, change, message):
 
 
 def test_unknown_builtin_profile():
-    with pytest.raises(ProfileError, match="no built-in robot profile 'asur'"):
+    with pytest.raises(ProfileError, match="'asur' is not a built-in robot profile"):
         load_profile("asur")
 
 

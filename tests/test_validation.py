@@ -130,7 +130,7 @@ def test_file_errors(tmp_path):
         load_map(dup)
     with pytest.raises(MapFileError, match="unknown map file type '.txt'"):
         load_map(tmp_path / "m.txt")
-    with pytest.raises(MapFileError, match="neither a built-in map .* did you mean 'factory'"):
+    with pytest.raises(MapFileError, match="'factroy' is not a built-in map .* did you mean 'factory'"):
         load_map("factroy")
 
 

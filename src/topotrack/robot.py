@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ProfileError
+from .names import is_bare, not_builtin
 
 __all__ = ["RobotProfile", "LineSensors", "Encoders", "Bumpers", "Body", "Motors", "SpeedControl", "LineCalibration",
            "LineCalibrationData", "load_profile", "builtin_profiles", "profile_text", "DEFAULT_PROFILE"]
@@ -203,7 +204,7 @@ def builtin_profiles() -> list[str]:
 
 def _read(name_or_path: str | Path) -> tuple[str, dict[str, Any]]:
     path = Path(name_or_path)
-    if path.suffix == ".toml" or path.exists():
+    if not is_bare(name_or_path):  # topotrack.names: a bare word is a built-in, anything else a path
         source = str(path)
         try:
             text = path.read_text(encoding="utf-8")
@@ -212,10 +213,8 @@ def _read(name_or_path: str | Path) -> tuple[str, dict[str, Any]]:
     else:
         known = builtin_profiles()
         if str(name_or_path) not in known:
-            raise ProfileError(
-                f"no built-in robot profile {str(name_or_path)!r} (built-in: {', '.join(known)}); "
-                "pass the path of a .toml profile file to use another robot"
-            )
+            raise ProfileError(not_builtin("robot profile", str(name_or_path), known,
+                                           "; pass the path of a .toml profile file to use another robot"))
         source = f"built-in profile {name_or_path}"
         text = (resources.files("topotrack") / "data" / "robots" / f"{name_or_path}.toml").read_text("utf-8")
     try:
@@ -310,10 +309,11 @@ def load_profile(name_or_path: str | Path = DEFAULT_PROFILE) -> RobotProfile:
             missing, or a value is out of range; the message names the file and the key.
     """
     key = str(name_or_path)
-    if key in _BUILTIN_LOADED and not Path(key).exists():
+    bare = is_bare(name_or_path)
+    if bare and key in _BUILTIN_LOADED:
         return _BUILTIN_LOADED[key]
     profile = _load_profile(name_or_path)
-    if not (Path(key).suffix == ".toml" or Path(key).exists()):
+    if bare:
         _BUILTIN_LOADED[key] = profile
     return profile
 

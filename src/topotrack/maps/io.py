@@ -23,6 +23,7 @@ import tomli_w
 import yaml
 
 from ..errors import MapFileError, MapValidationError, MapWarning
+from ..names import is_bare, not_builtin
 from .model import Correction, TopoMap
 from .parse import parse_text as _parse
 from .validate import Problem, check_map_columns
@@ -79,16 +80,14 @@ def read_map_file(path: str | Path) -> tuple[str, Any, str]:
 
 def _resolve(name_or_path: str | Path) -> tuple[str, Any, str]:
     p = Path(name_or_path)
-    if isinstance(name_or_path, str) and p.suffix == "" and not p.exists():
+    if is_bare(name_or_path):  # a bare word is a built-in (topotrack.names: one rule for maps and profiles)
         known = builtin_maps()
         if name_or_path not in known:
             import difflib
 
-            close = difflib.get_close_matches(name_or_path, known, n=1)
+            close = difflib.get_close_matches(str(name_or_path), known, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise MapFileError(
-                f"{name_or_path!r} is neither a built-in map ({', '.join(known)}) nor a map file{hint}"
-            )
+            raise MapFileError(not_builtin("map", str(name_or_path), known, hint))
         text = (resources.files("topotrack") / "data" / "maps" / f"{name_or_path}.toml").read_text("utf-8")
         source = f"built-in map {name_or_path}"
         return "toml", _parse(text, "toml", source), source
