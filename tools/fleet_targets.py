@@ -9,7 +9,7 @@ command's default rate (60 per robot and hour: more than the fleet carries). One
 run goes to ``--out`` (written whole at the end); a Markdown summary goes to stdout. Runs are spread
 over two processes; each run is single-threaded, so its ``wall_s`` is one core's.
 
-Seeds 0…9 (the fleet was developed on seeds 1001–1003, 5, 7 and 11).
+Seeds 10…19 (the fleet was developed on seeds 0–4, 5, 7, 11 and 1001–1003).
 """
 
 from __future__ import annotations
@@ -26,6 +26,16 @@ import numpy as np
 
 
 def _one(case: dict) -> dict:
+    """One shift, or the error it raised (a failing case is reported, the others go on)."""
+    import traceback
+
+    try:
+        return _shift(case)
+    except Exception as err:  # the table names the case that failed, with its traceback's last lines
+        return {**case, "error": f"{type(err).__name__}: {err}", "trace": traceback.format_exc()[-1500:]}
+
+
+def _shift(case: dict) -> dict:
     from topotrack.fleet.jobs import generate_jobs
     from topotrack.fleet.options import JOBS_PER_ROBOT_HOUR, FleetOptions
     from topotrack.fleet.runner import run_fleet
@@ -43,7 +53,7 @@ def _one(case: dict) -> dict:
 
 
 def cases(quick: bool) -> list[dict]:
-    seeds = range(2) if quick else range(10)
+    seeds = range(10, 12) if quick else range(10, 20)
     long_h = 1.0 if quick else 8.0
     out = []
     for s in seeds:
@@ -115,7 +125,7 @@ def _write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def markdown(rows: list[dict], command: str) -> str:
+def markdown(rows: list[dict], command: str, failed: list[dict] = ()) -> str:
     """bench/FLEET.md: where the figures come from, then the table."""
     import platform
     import subprocess
@@ -126,9 +136,13 @@ def markdown(rows: list[dict], command: str) -> str:
             f"Written by `{command}` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, commit {commit}, "
             f"{platform.machine()} with {os.cpu_count()} CPUs (two runs at a time, each on one core: `wall s` "
             "is one core's). Jobs drawn at 60 per robot and hour (more than the fleet carries); kinematic mode "
-            "and light faults unless the group says otherwise; seeds 0–9 (the fleet was developed on others). "
+            "and light faults unless the group says otherwise; seeds 10–19 (the fleet was developed on others). "
             "Collisions and deadlocks are sums over the group's runs; waits are means over its runs of each "
             "run's mean and p95 wait, and the largest wait of any.", ""]
+    if failed:
+        head += [f"**{len(failed)} runs failed** (not in the table): "
+                 + "; ".join(f"{r['group']} {r['map']} K={r['robots']} seed {r['seed']}: {r['error']}" for r in failed),
+                 ""]
     return "\n".join(head) + "\n" + summary(rows) + "\n"
 
 
@@ -142,21 +156,34 @@ def main() -> None:
     a = ap.parse_args()
     if a.summarise:
         rows = [json.loads(line) for line in a.out.read_text().splitlines() if line.strip()]
+        failed = [r for r in rows if "error" in r]
+        rows = [r for r in rows if "error" not in r]
+        for r in failed:
+            print(f"FAILED {r['group']} {r['map']} K={r['robots']} seed={r['seed']}: {r['error']}", file=sys.stderr)
         if a.md:
-            _write(a.md, markdown(rows, "tools/fleet_targets.py --out FLEET.jsonl"))
+            _write(a.md, markdown(rows, "tools/fleet_targets.py --out FLEET.jsonl", failed))
         print(summary(rows))
         return
     todo = [c for c in cases(a.quick) if a.only is None or a.only in c["group"]]
     todo.sort(key=lambda c: -c["robots"] * c["hours"])  # the long runs first: the two processes end together
     rows = []
-    with ProcessPoolExecutor(2) as pool:
+    partial = a.out.with_name(a.out.name + ".partial")  # each run's line as it ends: a crash loses nothing
+    with ProcessPoolExecutor(2) as pool, open(partial, "w") as log:
         for i, d in enumerate(pool.map(_one, todo)):
+            log.write(json.dumps(d) + "\n")
+            log.flush()
+            if "error" in d:
+                print(f"{i + 1}/{len(todo)} {d['group']} {d['map']} K={d['robots']} seed={d['seed']}: FAILED "
+                      f"{d['error']}\n{d['trace']}", file=sys.stderr)
+                continue
             rows.append(d)
             print(f"{i + 1}/{len(todo)} {d['group']} {d['map']} K={d['robots']} seed={d['seed']}: "
                   f"{d['jobs_per_hour']} jobs/h, {d['collisions']} collisions, {d['wall_s']} s", file=sys.stderr)
-    _write(a.out, "".join(json.dumps(r) + "\n" for r in rows))
+    _write(a.out, partial.read_text())
+    partial.unlink()
+    failed = [json.loads(line) for line in a.out.read_text().splitlines() if '"error"' in line]
     if a.md:
-        _write(a.md, markdown(rows, "tools/fleet_targets.py --out FLEET.jsonl --md bench/FLEET.md"))
+        _write(a.md, markdown(rows, "tools/fleet_targets.py --out FLEET.jsonl --md bench/FLEET.md", failed))
     print(summary(rows))
 
 

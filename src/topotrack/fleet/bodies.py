@@ -88,11 +88,16 @@ def set_obstacles(fleet: Fleet) -> None:
 def halted(fleet: Fleet, r: FleetRobot, s_stop_m: float, t: float) -> None:
     """``r``'s World ended with a bump switch closed at ``s_stop_m`` [m] along its stretch: it stands on an edge."""
     st = r.stretch
-    i = int(np.clip(np.searchsorted(np.asarray(st.node_s), s_stop_m, side="right") - 1, 0, len(r.edges) - 1))
-    r.halt = Halt(r.edges[i], st.nodes[i], st.nodes[i + 1], s_stop_m - st.node_s[i], t,
-                  list(r.edges[i + 1:]), list(st.nodes[i + 2:]))
+    if r.partial is not None:  # stopped again on the rest of an edge: where it stands on that edge
+        behind, offset_m = r.partial
+        r.halt = Halt(r.edges[0], behind, st.nodes[-1], offset_m + s_stop_m, t, [], [])
+    else:
+        i = int(np.clip(np.searchsorted(np.asarray(st.node_s), s_stop_m, side="right") - 1, 0, len(r.edges) - 1))
+        r.halt = Halt(r.edges[i], st.nodes[i], st.nodes[i + 1], s_stop_m - st.node_s[i], t,
+                      list(r.edges[i + 1:]), list(st.nodes[i + 2:]))
     r.record.bumps += 1
-    r.node = st.nodes[i]
+    r.node = r.halt.behind
+    r.partial = None
     fleet.result.events.append((t, "WARNING", f"robot {r.index} stopped by a bump switch on {r.halt.edge} "
                                               f"{r.halt.s_on_edge_m:.2f} m from {r.halt.behind}"))
 
@@ -108,7 +113,7 @@ def on_halt(fleet: Fleet, r: FleetRobot, t: float) -> None:
         near = _ahead(fleet, r, sp.path, 0.0, _positions(fleet))
         if near and near[0] < fleet.profile.require("bumpers").lead_m + _CLEAR_M:
             return  # still somebody there
-        _drive_partial(fleet, r, sp, h.ahead, h.edge, t)
+        _drive_partial(fleet, r, sp, (h.behind, h.s_on_edge_m), h.ahead, h.edge, t)
         r.route, r.route_nodes = h.rest_edges + r.route, h.rest_nodes + r.route_nodes
         r.halt = None
         return
@@ -119,14 +124,17 @@ def on_halt(fleet: Fleet, r: FleetRobot, t: float) -> None:
         fleet.traffic.holder[h.behind] = r.index
     back = RouteEdge(h.edge.id, not h.edge.reversed)
     sp = fleet.driver.partial(h.ahead, back, length - h.s_on_edge_m, r.pose)
-    _drive_partial(fleet, r, sp, h.behind, back, t)
+    _drive_partial(fleet, r, sp, (h.ahead, length - h.s_on_edge_m), h.behind, back, t)
     r.record.replans += 1
     h.backing = True
     r.halt, r.after_back = None, h
 
 
-def _drive_partial(fleet: Fleet, r: FleetRobot, sp, to: str, edge: RouteEdge, t: float) -> None:
-    r.plan, r.edges = sp, [edge]
+def _drive_partial(fleet: Fleet, r: FleetRobot, sp, start: tuple[str, float], to: str, edge: RouteEdge,
+                   t: float) -> None:
+    """``r`` drives the rest of ``edge`` to ``to``: ``start`` is the node the edge is driven from and how
+    far along it [m] the robot stands."""
+    r.plan, r.edges, r.partial = sp, [edge], start
     r.stretch = Stretch(("on the edge", to), (edge.id,), sp.node_s)
     r.world = fleet.driver.world(sp, fleet.leg_seed(r), r.pose, fleet.o.faults_of(r.index))
     r.obstacles = []

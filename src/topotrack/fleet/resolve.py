@@ -10,7 +10,8 @@ Run by the fleet's runner every window, after the standing robots have asked for
   end*). Under ``reservations`` every cycle is broken when found: of the robots in it (or, when
   none of them can move, of those stuck behind it) the one with the cheapest way out takes it — a route to its target around the node it waits for
   (the first edge blocked), or a way back over free nodes to the nearest free node (off the
-  junctions where there is one), and from there on;
+  junctions where there is one) that is neither another's target nor a node one of them waits for,
+  and from there on;
 - **bounded waits** (``reservations``): a robot that has waited ``max_wait_s`` for one node (a robot
   out of service holds it, a queue does not move) re-plans around it, if a route around exists.
 """
@@ -95,7 +96,7 @@ def _around(fleet: Fleet, r: FleetRobot) -> tuple[float, list, list] | None:
 
 def _back(fleet: Fleet, r: FleetRobot, others: set[str] = frozenset()) -> tuple[float, list, list] | None:
     """A way out: over free nodes only, to the nearest free node (not the one ``r`` waits for, none of
-    ``others`` — the nodes the robots it is stuck with have still to pass) from which its target can be
+    ``others`` — where the robots it is stuck with are going, and what they wait for) from which its target can be
     reached; a node off the junctions if there is one, else a junction (the robot stands there only
     until its way on is free). The robot's route on is planned when it is there."""
     tr, m = fleet.traffic, fleet.m
@@ -128,21 +129,27 @@ def _break(fleet: Fleet, cycle: tuple[int, ...], t: float) -> None:
             b = tr.blocker(b)
         if b in cycle and r.index not in cycle:
             stuck.append(r.index)
-    for group in (cycle, stuck):
-        ways = []
-        for i in group:
-            r = fleet.robots[i]
-            if not (r.stopped and r.route) or t < r.delay_until_s:
-                continue
-            # a way out must not end where the others are going: the two would only swap the deadlock
-            others = {n for j in cycle if j != i for n in fleet.robots[j].route_nodes}
-            for way in (_around(fleet, r), _back(fleet, r, others)):
-                if way is not None:
-                    ways.append((way[0], i, way))
-        if ways:
-            _, i, way = min(ways, key=lambda w: (w[0], w[1]))
-            _take(fleet, fleet.robots[i], way, t)
-            return
+    # a way out should not end on a node another robot of the cycle has still to pass (the two would
+    # only swap the deadlock, back and forth); when no robot has such a way, one that ends neither
+    # where another is going nor on a node one of them waits for
+    for strict in (True, False):
+        for group in (cycle, stuck):
+            ways = []
+            for i in group:
+                r = fleet.robots[i]
+                if not (r.stopped and r.route) or t < r.delay_until_s:
+                    continue
+                if strict:
+                    others = {n for j in cycle if j != i for n in fleet.robots[j].route_nodes}
+                else:
+                    others = {fleet.robots[j].target for j in cycle if j != i} | {tr.waits.get(j) for j in cycle}
+                for way in (_around(fleet, r), _back(fleet, r, others)):
+                    if way is not None:
+                        ways.append((way[0], i, way))
+            if ways:
+                _, i, way = min(ways, key=lambda w: (w[0], w[1]))
+                _take(fleet, fleet.robots[i], way, t)
+                return
 
 
 def _take(fleet: Fleet, r: FleetRobot, way: tuple[float, list, list], t: float) -> None:

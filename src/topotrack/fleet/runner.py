@@ -74,6 +74,7 @@ class FleetRobot:
     legs: int = 0
     halt: Halt | None = None  # stopped on an edge by a bump switch
     after_back: Halt | None = None  # backing off to the node behind after a bump
+    partial: tuple[str, float] | None = None  # driving the rest of an edge: the node it is driven from, offset [m]
     obstacles: list = field(default_factory=list)  # the others on its line, as its World has them
     track: list = field(default_factory=list)  # (n, 3) arrays: t [s], x, y [m]
 
@@ -277,7 +278,7 @@ class Fleet:
         if outcome != "done" or float(res.goal_distance_m[0]) > _ARRIVED_M:
             r.record.outcome = outcome if outcome != "done" else "off goal"
             return  # out of service where it stopped: it keeps what it holds (it stands there)
-        r.node, r.arrival = r.stretch.nodes[-1], r.edges[-1]
+        r.node, r.arrival, r.partial = r.stretch.nodes[-1], r.edges[-1], None
         if r.after_back is not None:  # backed off after a bump: on from here, around that edge
             self.traffic.release_all(r.index, keep=[r.node])
             blocked = r.after_back.edge.id
