@@ -56,7 +56,7 @@ def _shift(k: int, seed: int, nu: bool, hours: float) -> dict[str, Any]:
     return {"robots": k, "seed": seed, "nu": "on" if nu else "off", "hours": hours,
             **{key: d[key] for key in ("jobs_released", "jobs_done", "jobs_per_hour", "collisions",
                                        "deadlocks_detected", "deadlocks_unresolved", "wait_s_mean", "wait_s_p95",
-                                       "distance_m", "wall_s")}}
+                                       "distance_m")}}  # no wall time: the table is the same on every run
 
 
 def exp_fleet_flow(cfg: ReproduceConfig) -> dict[str, Any]:
