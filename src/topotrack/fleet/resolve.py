@@ -73,7 +73,7 @@ def _give_way(fleet: Fleet) -> None:
         if b is None or b == w.index:
             continue
         rb = fleet.robots[b]
-        if not (rb.stopped and rb.job is None and not rb.route):
+        if not (rb.stopped and rb.job is None and not rb.route and rb.halt is None):
             continue
         costs = []
         for node in fleet.m.nodes.names:

@@ -140,7 +140,7 @@ class Fleet:
             self.pending.append(self.jobs.pop(0))
             self.released += 1
         while self.pending:
-            idle = [r for r in self.robots if r.stopped and r.job is None]
+            idle = [r for r in self.robots if r.stopped and r.job is None and r.halt is None]  # not one on an edge
             if not idle:
                 return
             job = self.pending[0]
