@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import TopotrackError, shown
+from .cases import case_map, map_label
 
 __all__ = ["CampaignError", "Mission", "Campaign", "AXES", "load_campaign", "parse_campaign"]
 
@@ -55,7 +56,7 @@ class Mission:
 
     @property
     def label(self) -> str:
-        name = Path(self.map).stem if self.map.endswith((".toml", ".yaml", ".yml", ".json", ".geojson")) else self.map
+        name = map_label(self.map)
         return f"{name}:tour" if self.tour else f"{name}:{self.start}->{self.goal}"
 
 
@@ -145,7 +146,6 @@ def _seeds(v: Any, problems: list[str]) -> tuple[int, ...]:
 
 
 def _missions(v: Any, base: Path | None, problems: list[str]) -> tuple[Mission, ...]:
-    from ..maps.io import load_map
 
     if not isinstance(v, list) or not v or not all(isinstance(x, dict) for x in v):
         problems.append(f"missions: expected one or more [[missions]] tables [got {v!r}]")
@@ -156,16 +156,10 @@ def _missions(v: Any, base: Path | None, problems: list[str]) -> tuple[Mission, 
         for k in t:
             if k not in ("map", "start", "goal", "tour"):
                 problems.append(_unknown(where, k, ("map", "start", "goal", "tour")))
-        name = t.get("map")
-        if not isinstance(name, str) or not name:
-            problems.append(f"{where}.map: expected a built-in map name or a map file [got {name!r}]")
+        got = case_map(t, where, base, problems)
+        if got is None:
             continue
-        ref = str(base / name) if base is not None and (base / name).is_file() else name
-        try:
-            m = load_map(ref)
-        except TopotrackError as err:
-            problems.append(f"{where}.map: {err}")
-            continue
+        ref, m = got
         tour = t.get("tour")
         if tour is not None and ("start" in t or "goal" in t):
             problems.append(f"{where}: give either start and goal (a transport) or tour (an inspection), not both")

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import TopotrackError
+from .cases import case_map, map_label
 
 __all__ = ["FleetCase", "FLEET_AXES", "FLEET_FIGURES", "fleet_cases", "fleet_checks", "run_fleet_batch",
            "fleet_groups", "fleet_summary_lines"]
@@ -51,8 +52,7 @@ class FleetCase:
 
     @property
     def label(self) -> str:
-        name = Path(self.map).stem if self.map.endswith((".toml", ".yaml", ".yml", ".json", ".geojson")) else self.map
-        return f"{name}:fleet:{self.hours:g}h"
+        return f"{map_label(self.map)}:fleet:{self.hours:g}h"
 
     # the batch runner and the table take a campaign's cases alike: a fleet has no tour
     tour: tuple[str, ...] = ()
@@ -79,8 +79,6 @@ FLEET_AXES = ("robots", "traffic", "nu", "job_rate", "faults", "mode", "delays")
 
 def fleet_cases(v: Any, base: Path | None, problems: list[str]) -> tuple[FleetCase, ...]:
     """The ``[[fleets]]`` tables checked: a map that loads, a shift length, homes on it."""
-    from ..maps.io import load_map
-
     if not isinstance(v, list) or not v or not all(isinstance(x, dict) for x in v):
         problems.append(f"fleets: expected one or more [[fleets]] tables [got {v!r}]")
         return ()
@@ -90,16 +88,10 @@ def fleet_cases(v: Any, base: Path | None, problems: list[str]) -> tuple[FleetCa
         for k in t:
             if k not in _KEYS:
                 problems.append(f"{where}: unknown key {k!r} (known: {', '.join(_KEYS)})")
-        name = t.get("map")
-        if not isinstance(name, str) or not name:
-            problems.append(f"{where}.map: expected a built-in map name or a map file [got {name!r}]")
+        got = case_map(t, where, base, problems)
+        if got is None:
             continue
-        ref = str(base / name) if base is not None and (base / name).is_file() else name
-        try:
-            m = load_map(ref)
-        except TopotrackError as err:
-            problems.append(f"{where}.map: {err}")
-            continue
+        ref, m = got
         hours = t.get("hours", 1.0)
         if isinstance(hours, bool) or not isinstance(hours, (int, float)) or not (0 < hours <= 168):
             problems.append(f"{where}.hours: expected a shift length in (0, 168] h [got {hours!r}]")
