@@ -170,9 +170,7 @@ def _run(reg: MapRegistry, body: Any) -> dict[str, Any]:
         raise BadRequest(f"unknown key(s) {', '.join(map(shown, unknown[:5]))}; the keys are {', '.join(_RUN_KEYS)}")
     m = reg.get(body.get("map"))
     start, goal = _node(m, body.get("start"), "start"), _node(m, body.get("goal"), "goal")
-    seed = body.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**64:
-        raise BadRequest(f"seed: a whole number ≥ 0 [got {shown(seed)}]")
+    seed = _whole(body, "seed", 0, 0, 2**64 - 1)
     obstacles = body.get("obstacles", [])
     if not isinstance(obstacles, list) or not all(isinstance(o, str) for o in obstacles) or len(obstacles) > 50:
         raise BadRequest('obstacles: a list of "EDGE@FRACTION" strings')
