@@ -4,6 +4,7 @@ import csv
 import json
 import math
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -50,18 +51,43 @@ def test_quick_run_writes_every_experiment_with_results(quick_run):
         assert exp["results"], name
         assert exp["findings"], name
         for f in exp["findings"]:
-            assert set(f) == {"thesis", "measured", "agree", "rule", "rule_summary", "why"}
+            assert set(f) == {"thesis", "measured", "agree", "rule", "rule_summary", "why", "rules", "panels"}
             assert f["agree"] in ("yes", "partly", "no", "n/a")
             assert f["measured"] and f["rule"] and f["rule_summary"]
             # a verdict names the parts that decided it; n/a says why there is none
-            assert f["rule"].startswith("no verdict: ") == (f["agree"] == "n/a"), f
+            assert f["rule"].startswith(("no verdict: ", "too few seeds: ")) == (f["agree"] == "n/a"), f
             if f["agree"] != "n/a":
                 assert f"→ {f['agree']}" in f["rule"] and " parts hold" in f["rule_summary"]
+            # four seeds cannot reject: no claim decided by a significance rule gets a verdict
+            if set(f["rules"]) & {"best", "better"}:
+                assert f["agree"] == "n/a" and f["rule_summary"] == "n/a (too few seeds)", f
         assert exp["parameters"] is not None
         for fig in exp["figures"]:
             assert (out / fig).stat().st_size > 10_000, fig
     assert sum(doc["agreement"].values()) == sum(len(e["findings"]) for e in doc["experiments"].values())
     assert doc["standard"]["alpha"] == 0.05 and doc["standard"]["on_line_m"] == 0.01 and doc["standard"]["rules"]
+    assert doc["standard"]["indicative"] is True and doc["standard"]["min_seeds"] == 5
+    assert "**A quick run: its verdicts are indicative.**" in (out / "report.md").read_text()
+
+
+@pytest.mark.slow
+def test_quick_run_lists_the_behaviours_each_mode_had_on(quick_run):
+    out, _ = quick_run
+    doc = json.loads((out / "results.json").read_text())["experiments"]
+    ours = {"close_rotations", "approach", "recovery"}
+    for name, exp in doc.items():
+        on = exp["behaviours"]
+        assert isinstance(on, dict), name
+        # every mode that stands for the thesis runs the thesis' controller: none of our behaviours
+        for mode in ("idealised", "realistic", "thesis"):
+            assert on.get(mode, []) == [], (name, mode)
+    for name in ("transport", "inspection"):
+        assert set(doc[name]["behaviours"]) == {"idealised", "realistic", "missions"}
+        assert set(doc[name]["behaviours"]["missions"]) == ours
+        for case in doc[name]["results"].values():  # the missions beside the thesis' controller, every variant
+            for variant in (v for k, v in case.items() if isinstance(v, dict) and "realistic" in v):
+                assert {"realistic", "missions"} <= set(variant)
+    assert doc["calibration"]["behaviours"] == {} and doc["tours"]["behaviours"]["missions"]
 
 
 @pytest.mark.slow
@@ -240,3 +266,16 @@ def test_json_ready_turns_numpy_and_nan_into_json():
     doc = json_ready({"a": np.float64(1.5), "b": [np.nan, np.int64(3)], "c": np.arange(2), 4: math.inf})
     assert doc == {"a": 1.5, "b": [None, 3], "c": [0, 1], "4": None}
     json.dumps(doc, allow_nan=False)
+
+
+@pytest.mark.slow
+def test_quick_without_out_never_replaces_the_full_report(tmp_path):
+    full = tmp_path / "reproduce"
+    full.mkdir()
+    (full / "report.md").write_text("the full report\n")
+    p = _run("--quick", "--only", "calibration", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert (full / "report.md").read_text() == "the full report\n" and sorted(q.name for q in full.iterdir()) == [
+        "report.md"]
+    assert p.stdout.strip() == str(Path("reproduce-quick") / "report.md")
+    assert (tmp_path / "reproduce-quick" / "results.json").is_file()

@@ -35,8 +35,9 @@ def _job(item: tuple[str, Any, Path | None]) -> tuple[dict[str, Any], list[tuple
 
 @reports_errors
 def reproduce_command(
-    out: Annotated[Path, typer.Option("--out", help="Folder for report.md, results.json, the PNGs and CSVs.")] =
-    Path("reproduce"),
+    out: Annotated[Path | None, typer.Option("--out", help="Folder for report.md, results.json, the PNGs and CSVs "
+                                                          "(default reproduce/, with --quick reproduce-quick/).")] =
+    None,
     seeds: Annotated[int | None, typer.Option("--seeds", min=1, help="Trials per case (seeds 1…N); default 20, "
                                                                      "4 with --quick.")] = None,
     only: Annotated[str | None, typer.Option("--only", help="Experiments to run, comma separated (default all): "
@@ -59,6 +60,8 @@ def reproduce_command(
     from ..experiments.reproduce import EXPERIMENTS, ReproduceConfig
     from ..outputs import atomic_folder, check_outputs
 
+    # a quick run never lands where the full report lives unless asked to
+    out = out if out is not None else Path("reproduce-quick" if quick else "reproduce")
     check_outputs(_output(out))
     if only is not None and not split_list(only):
         raise fail(f"--only: no experiment named; choose from {', '.join(EXPERIMENTS)} (or leave --only out for all)",

@@ -19,6 +19,7 @@ from .protocol import (
     LEFT_TRACK_M,
     MODES_TEXT,
     ReproduceConfig,
+    both_modes_behaviours,
     finding,
     idealised_config,
     realistic_config,
@@ -93,6 +94,7 @@ def exp_aid_points(cfg: ReproduceConfig) -> dict[str, Any]:
                     f"corner node replaced by two aid points at τ = l, 2l, 3l (l = {l_m} m) on the track before and "
                     "after it, or kept and turned in place. One arc per waypoint. Error = lateral distance of the "
                     "axle to the painted corner.",
+        "behaviours": both_modes_behaviours(),
         "modes": MODES_TEXT["idealised"] + " — open loop, as in section 4.3 (the figures); "
                  + MODES_TEXT["realistic"] + f" — Table 4.6 weights, light faults, {len(seeds)} seeds (table only). "
                  "The idealised runs are repeated with annex F.2's speed law (V_m = 0.3|R| + 0.01 m/s) for the timings.",

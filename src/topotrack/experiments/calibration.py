@@ -38,6 +38,7 @@ def exp_calibration(cfg: ReproduceConfig) -> dict[str, Any]:
                     "over the measured range (a calibration that is not cannot be inverted between points). "
                     f"The thesis fits a spreadsheet trend line ('linha de tendência', degree ≤ {TREND_MAX_DEGREE}): "
                     "each such degree is fitted too.",
+        "behaviours": {},
         "modes": "no simulation",
         "parameters": {"max_degree": 10, "points": len(TABLE_4_1_DM), "trend_line_max_degree": TREND_MAX_DEGREE},
         "results": {"degree": cal.degree, "coefficients": list(cal.coefficients), "rms_residual_m": cal.rms_residual_m,

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from .protocol import ReproduceConfig, finding
+from .protocol import ReproduceConfig, behaviours_text, finding, modes_behaviours
 from .verdicts import ALPHA, better, part, verdict
 
 __all__ = ["exp_fleet_flow", "knee"]
@@ -94,7 +94,8 @@ def exp_fleet_flow(cfg: ReproduceConfig) -> dict[str, Any]:
                     f"traffic control, kinematic mode, light faults, jobs drawn at 60 per robot and hour (more than "
                     f"the fleet carries); routes on the map's two-way weights (ν on) or on each edge's length both "
                     f"ways (ν off); {len(seeds)} seeds, each run twice with the same jobs and noise (paired).",
-        "modes": "fleet (kinematic, reservations)",
+        "behaviours": modes_behaviours(fleet=_fleet_sim()),
+        "modes": "fleet (kinematic, reservations, " + behaviours_text(_fleet_sim()) + "; beyond the thesis)",
         "parameters": {"robots": list(ks), "hours": hours, "seeds": seeds, "traffic": "reservations"},
         "results": {"per_k": per, "knee": knees, "collisions": collisions, "deadlocks_unresolved": unresolved},
         "findings": [finding(
@@ -116,3 +117,13 @@ def exp_fleet_flow(cfg: ReproduceConfig) -> dict[str, Any]:
         "tables": {"fleet_flow": rows},
         "series": {"fleet_flow": {"ks": list(ks), "per_k": per}},
     }
+
+
+def _fleet_sim():
+    """The controller every robot of the fleet drives with (the fleet's default driving options)."""
+    from dataclasses import replace
+
+    from ..fleet.options import FleetOptions
+
+    o = FleetOptions()
+    return replace(o.driving.sim_config(), mode=o.mode)

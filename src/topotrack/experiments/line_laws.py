@@ -22,7 +22,18 @@ import numpy as np
 from ..execution.weights import SchemaWeights
 from ..maps import load_map
 from ..simulation import simulate
-from .protocol import FACTORY_TOUR, LEFT_TRACK_M, ReproduceConfig, finding, realistic_config, test_track
+from .protocol import (
+    FACTORY_TOUR,
+    LEFT_TRACK_M,
+    ReproduceConfig,
+    behaviours,
+    behaviours_text,
+    finding,
+    missions_sim,
+    realistic_config,
+    test_track,
+    thesis_controller,
+)
 from .stats import mm, pct
 from .transport import TRANSPORT_CASES
 from .verdicts import not_compared
@@ -81,13 +92,13 @@ def _track_rows(cfg: ReproduceConfig, settings: dict[str, list[tuple[str, dict[s
 def _missions(cfg: ReproduceConfig, law: str, kw: dict[str, Any], scale: float, thesis: bool = False,
               fault: str = "severe") -> dict[str, float]:
     """The seven transports and the tour, dynamic mode, ``scale`` × ``fault``: share on the line.
-    ``thesis``: rotations by the encoders alone and no lost-line search (the thesis' controller)."""
-    from ..missions import MISSION_SIM, MissionOptions, run_inspection, run_transport
+    ``thesis``: the thesis' controller (:func:`~topotrack.experiments.protocol.thesis_controller`)."""
+    from ..missions import MissionOptions, run_inspection, run_transport
 
     faults = cfg.fault(fault).scaled(scale)
-    sim = replace(MISSION_SIM, mode="dynamic", record_every_s=None, line_law=law, **kw)
+    sim = replace(missions_sim(), line_law=law, **kw)
     if thesis:
-        sim = replace(sim, close_rotations=False, recovery=False)
+        sim = thesis_controller(sim)
     opts = MissionOptions(faults=faults, sim=sim)
     seeds = list(cfg.seeds)
     res = {}
@@ -143,7 +154,7 @@ def exp_line_laws(cfg: ReproduceConfig) -> dict[str, Any]:
     campaign = {f"{law} (missions)": {f"{s:g}": missions[law]["all"] if s == 1.0 else
                                       _missions(cfg, law, chosen[law][1], s)["all"] for s in scales}
                 for law in ("p", rival)}
-    campaign["p (thesis: open rotations, no search)"] = {f"{s:g}": _missions(cfg, "p", {}, s, thesis=True)["all"]
+    campaign["p (the thesis' controller)"] = {f"{s:g}": _missions(cfg, "p", {}, s, thesis=True)["all"]
                                                          for s in scales}
     better = {c: sorted(law for law in rivals if c in lower[law]) for c in best}
     table = "; ".join(_row_text(c, best[c]) for c in best)
@@ -158,9 +169,13 @@ def exp_line_laws(cfg: ReproduceConfig) -> dict[str, Any]:
                     "it reaches the goal on the line in at least as many mission runs — on the run's seeds, where "
                     f"the settings are chosen, and again at those settings on seeds {CONFIRM_OFFSET} higher. Fault "
                     "campaign: the missions at " + ", ".join(f"{s:g}" for s in scales) + " × the severe faults, P "
-                    "against " + rival + ", and P with the thesis' "
-                    "rotations (by the encoders alone) and no lost-line search.",
-        "modes": "realistic (tracks), missions (dynamic, closed rotations, recovery)",
+                    "against " + rival + ", and P in " + behaviours_text(thesis_controller(missions_sim())) + ".",
+        "modes": "realistic (tracks: " + behaviours_text(realistic_config()) + ", each law in turn); missions "
+                 "(dynamic, " + behaviours_text(missions_sim()) + ", each law in turn); thesis (the missions in "
+                 + behaviours_text(thesis_controller(missions_sim())) + ")",
+        "behaviours": {"tracks": [f"line_law:{law}" for law in LAW_GAINS if law != "p"],
+                       "missions": behaviours(missions_sim()) + [f"line_law:{law}" for law in LAW_GAINS if law != "p"],
+                       "thesis": behaviours(thesis_controller(missions_sim()))},
         "parameters": {"laws": {law: [label for label, _ in s] for law, s in _settings(cfg).items()},
                        "k_r": [10.0] if cfg.quick else list(K_RS),
                        "chosen": {law: label for law, (label, _) in chosen.items()}, "fault_scales": scales},

@@ -18,8 +18,10 @@ from ..planning.waypoints import route_waypoints
 from ..simulation.params import FAULTS, FaultModel, SimConfig
 from .verdicts import ON_LINE_M, Verdict
 
-__all__ = ["LEFT_TRACK_M", "FACTORY_TOUR", "ReproduceConfig", "idealised_config", "realistic_config", "MODES_TEXT",
-           "trace", "track_xy", "start_heading", "test_track", "finding", "config_dict", "sensor_lead_text"]
+__all__ = ["LEFT_TRACK_M", "FACTORY_TOUR", "ReproduceConfig", "idealised_config", "realistic_config",
+           "MODES_TEXT", "BEHAVIOURS", "behaviours", "both_modes_behaviours", "modes_behaviours", "missions_sim",
+           "thesis_controller", "behaviours_text", "trace", "track_xy", "start_heading", "test_track", "finding",
+           "config_dict", "sensor_lead_text"]
 
 
 def sensor_lead_text() -> str:
@@ -76,10 +78,65 @@ def realistic_config(record_every_s: float | None = None) -> SimConfig:
                      reanchor_at_marks=True)
 
 
+#: Our behaviours beyond the thesis' controller, by the name ``results.json`` lists them under
+#: ``experiments[NAME]["behaviours"]``: rotations in place ended on the line (``close_rotations``), the
+#: goal-mark stop — the last centimetres slowed once the goal's mark is matched, so the run-down ends
+#: on it (``approach``, ``SimConfig.approach_speed_m_s``) —, the lost-line search (``recovery``), and a
+#: follow-line law other than eq. 3.15–3.16 (``line_law:NAME``). Node-mark localisation (thesis 3.2)
+#: is the thesis' own and not listed.
+BEHAVIOURS = {"close_rotations": "rotations ended on the line", "approach": "the goal-mark stop (slow approach)",
+              "recovery": "the lost-line search", "line_law": "a follow-line law other than P"}
+
+
+def behaviours(sim: SimConfig) -> list[str]:
+    """The behaviours of ours that ``sim`` switches on (:data:`BEHAVIOURS`); empty for the thesis' controller.
+
+    >>> behaviours(thesis_controller(realistic_config()))
+    []
+    """
+    on = [k for k, flag in (("close_rotations", sim.close_rotations), ("approach", bool(sim.approach_speed_m_s)),
+                            ("recovery", sim.recovery)) if flag]
+    return on + ([f"line_law:{sim.line_law}"] if sim.line_law != "p" else [])
+
+
+def behaviours_text(sim: SimConfig) -> str:
+    """The behaviours in words, for a mode's description: "none of ours" for the thesis' controller."""
+    on = behaviours(sim)
+    return ("the thesis' controller (open rotations, no goal-mark stop, no lost-line search, P line law)" if not on
+            else "topotrack's missions: " + ", ".join(BEHAVIOURS[b.split(":")[0]] + (f" ({b.split(':')[1]})"
+                                                                                    if ":" in b else "") for b in on))
+
+
+def modes_behaviours(**modes: SimConfig) -> dict[str, list[str]]:
+    """``results.json``'s ``behaviours`` of an experiment: mode name → :func:`behaviours` of its configuration."""
+    return {name: behaviours(sim) for name, sim in modes.items()}
+
+
+def missions_sim(record_every_s: float | None = None) -> SimConfig:
+    """topotrack's missions' controller as the experiments run it: dynamic, recorded every
+    ``record_every_s`` [s] (``None``: metrics only)."""
+    from ..missions import MISSION_SIM
+
+    return replace(MISSION_SIM, mode="dynamic", record_every_s=record_every_s)
+
+
+def both_modes_behaviours() -> dict[str, list[str]]:
+    """``behaviours`` of an experiment run in the two simulation modes only: none of ours in either."""
+    return modes_behaviours(idealised=idealised_config(), realistic=realistic_config())
+
+
+def thesis_controller(sim: SimConfig) -> SimConfig:
+    """``sim`` with our behaviours switched off: the thesis' controller (open rotations by the encoders,
+    no goal-mark stop, no lost-line search, eq. 3.15–3.16) — what every experiment reproducing a thesis
+    result runs; node-mark localisation (thesis 3.2) stays as ``sim`` has it."""
+    return replace(sim, close_rotations=False, approach_speed_m_s=None, recovery=False, line_law="p")
+
+
 MODES_TEXT = {
     "idealised": "idealised (thesis): kinematic robot, plan by time, follow-line fed the true offset at the axle",
     "realistic": "realistic (ours): PMDC motors + PI speed loop + dead band, plan by odometry re-anchored at "
-                 "node marks, follow-line fed by the two line sensors, stop and alert when the line is lost for 2 s",
+                 "node marks, follow-line fed by the two line sensors, stop and alert when the line is lost for 2 s; "
+                 "the thesis' controller (open rotations, no goal-mark stop, no lost-line search, P line law)",
 }
 
 
@@ -108,7 +165,7 @@ def finding(thesis: str, measured: str, v: Verdict, why: str = "") -> dict[str, 
     """A row of the report: the claim, the measurement, and the verdict with the rule that decided it."""
     assert v.agree in ("yes", "partly", "no", "n/a")
     return {"thesis": thesis, "measured": measured, "agree": v.agree, "rule": v.rule, "rule_summary": v.summary,
-            "why": why}
+            "why": why, "rules": list(v.kinds), "panels": list(v.panels)}
 
 
 def config_dict(cfg: ReproduceConfig) -> dict[str, Any]:

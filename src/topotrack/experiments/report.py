@@ -15,7 +15,19 @@ from typing import Any
 
 import numpy as np
 
-from .verdicts import ALPHA, EDGE_FACTOR, EXACT_M, ON_LINE_M, RULES, SAME_REL, SEED_SHARE, STANDARD
+from .verdicts import (
+    ALPHA,
+    EDGE_FACTOR,
+    EXACT_M,
+    GOOD_FACTOR,
+    MARKED_FACTOR,
+    ON_LINE_M,
+    RULES,
+    SAME_REL,
+    SEED_SHARE,
+    STANDARD,
+    min_seeds,
+)
 
 __all__ = ["write_outputs", "json_ready", "AGREE_MARK"]
 
@@ -72,13 +84,16 @@ def write_outputs(experiments: list[dict[str, Any]], figures: dict[str, list[tup
                 csvs.append(p.name)
         tally.update(f["agree"] for f in r["findings"])
         doc["experiments"][r["name"]] = {
-            "title": r["title"], "protocol": r["protocol"], "modes": r["modes"], "parameters": r["parameters"],
+            "title": r["title"], "protocol": r["protocol"], "modes": r["modes"], "behaviours": r["behaviours"],
+            "parameters": r["parameters"],
             "results": r["results"], "findings": r["findings"],
             "figures": [f for f, _ in figures.get(r["name"], [])], "csv": csvs,
         }
     doc["agreement"] = {k: tally.get(k, 0) for k in ("yes", "partly", "no", "n/a")}
     doc["standard"] = {"text": STANDARD, "rules": RULES, "alpha": ALPHA, "on_line_m": ON_LINE_M,
-                       "seed_share": SEED_SHARE, "exact_m": EXACT_M, "same_rel": SAME_REL, "edge_factor": EDGE_FACTOR}
+                       "seed_share": SEED_SHARE, "exact_m": EXACT_M, "same_rel": SAME_REL, "edge_factor": EDGE_FACTOR,
+                       "good_factor": GOOD_FACTOR, "marked_factor": MARKED_FACTOR, "min_seeds": min_seeds(),
+                       "indicative": bool(meta["config"]["quick"] or len(meta["config"]["seeds"]) < min_seeds())}
     doc["timing"] = meta["timing"] | {"experiments_s": {r["name"]: r["wall_s"] for r in experiments}}
     p = out / "results.json"
     p.write_text(json.dumps(json_ready(doc), indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
@@ -101,6 +116,11 @@ def _report(experiments: list[dict[str, Any]], figures: dict[str, list[tuple[str
         f"fault noise held {cfg['noise_hold_s'] * 1000:g} ms; wall time {meta['timing']['total_s']:.0f} s "
         f"with {cfg['workers']} worker(s).",
         "",
+        *(["**A quick run: its verdicts are indicative.** Coarser sweeps and fewer cases than the full run"
+           + (f", and with {len(seeds)} seeds (fewer than the {min_seeds()} a paired test needs to reject at α = "
+              f"{ALPHA:g}) every claim decided by significance is n/a (too few seeds)" if len(seeds) < min_seeds()
+              else "") + ". The full report is `topotrack reproduce` without `--quick`.", ""]
+          if cfg["quick"] or len(seeds) < min_seeds() else []),
         "The thesis (Mainardi, UNICAMP 2010) ran each case once in MATLAB-Simulink and judged from plots. "
         "Here every case runs with many seeds; each section gives the protocol, the simulation mode, the "
         "figures redrawn, and a table of what the thesis found beside what we measured. A disagreement is "
@@ -110,7 +130,10 @@ def _report(experiments: list[dict[str, Any]], figures: dict[str, list[tuple[str
         "the true offset at the wheel axle (the thesis' CDRT block).",
         "- **realistic** mode is ours: PMDC motors behind the firmware's PI speed loop and dead band, plan "
         "driven by odometry, follow-line fed by the two line sensors 3 cm ahead of the axle through the "
-        "Table 4.1 calibration; the robot stops and alerts when it loses the line.",
+        "Table 4.1 calibration; the robot stops and alerts when it loses the line. It runs the thesis' "
+        "controller: rotations in place open (by the encoders), no goal-mark stop, no lost-line search, the P "
+        "line law. Where our missions' behaviours are interesting they run beside it, labelled "
+        "'missions'; each section lists the behaviours each mode had on.",
         "- Errors: eq. 4.1 Δx = sqrt(Σe²/(n(n−1))) over every 1 ms step (so it shrinks with the run's "
         "length: compare it only within one sweep), the maximum lateral error of the axle, and 'on track' "
         "= maximum error ≤ 0.01 m (the thesis' rule).",
@@ -121,10 +144,7 @@ def _report(experiments: list[dict[str, Any]], figures: dict[str, list[tuple[str
         "## How a verdict is decided",
         "",
         STANDARD + " Each finding's `rule` (below and in `results.json`) lists its parts and the number that "
-        "decided each." + (f" **With {len(seeds)} seeds the paired test cannot reject at α = {ALPHA:g}** (its "
-                           f"smallest one-sided p is 2^-{len(seeds)}): every value counts as not significantly "
-                           "worse than the best; run at least 5 seeds for the best-value rule to decide."
-                           if 2.0 ** -len(seeds) >= ALPHA else ""),
+        "decided each, `rules` the rules and `panels` the panels of the sweep figures it was read on.",
         "",
         "## Summary",
         "",
@@ -137,7 +157,8 @@ def _report(experiments: list[dict[str, Any]], figures: dict[str, list[tuple[str
                          f"{_cell(f['rule_summary'])} |")
     for r in experiments:
         lines += ["", f"## {r['title']}", "", f"`--only {r['name']}` — {r['wall_s']:.1f} s", "",
-                  f"**Protocol.** {r['protocol']}", "", f"**Mode.** {r['modes']}", ""]
+                  f"**Protocol.** {r['protocol']}", "", f"**Mode.** {r['modes']}", "",
+                  f"**Our behaviours on.** {_behaviours_line(r['behaviours'])}", ""]
         for fname, caption in figures.get(r["name"], []):
             lines += [f"![{caption}]({fname})", "", f"*{caption}*", ""]
         lines += ["| thesis found | we measured | agree? | rule | likely reason / note |",
@@ -164,3 +185,11 @@ def _report(experiments: list[dict[str, Any]], figures: dict[str, list[tuple[str
               "- Fault size: the thesis' numbers read as m/s at the wheel (1×); the sensitivity section reruns the "
               "weight sweep at smaller scales.", ""]
     return "\n".join(lines)
+
+
+def _behaviours_line(on: dict[str, list[str]]) -> str:
+    """Which of our behaviours each mode had on; "none" marks the thesis' controller."""
+    if not on:
+        return "no simulation."
+    return "; ".join(f"{mode}: {', '.join(f'`{b}`' for b in bs) or 'none (the thesis controller)'}"
+                     for mode, bs in on.items()) + "."

@@ -20,6 +20,7 @@ from .protocol import (
     LEFT_TRACK_M,
     MODES_TEXT,
     ReproduceConfig,
+    both_modes_behaviours,
     finding,
     idealised_config,
     realistic_config,
@@ -78,6 +79,7 @@ def exp_rose(cfg: ReproduceConfig) -> dict[str, Any]:
                     "the 17 nodes, or the nodes plus points spread over the edges by length (41, 124 in all); at "
                     "the four passes through the centre, the node is replaced by two aid points 0.1, 0.2 or 0.3 m "
                     "along the track before and after it, or kept and turned in place.",
+        "behaviours": both_modes_behaviours(),
         "modes": MODES_TEXT["idealised"] + " — open loop, as the article (figures); " + MODES_TEXT["realistic"]
                  + f" — Table 4.6, light faults, {len(seeds)} seeds (table). The idealised runs are repeated with "
                  "annex F.2's speed law for the timings.",

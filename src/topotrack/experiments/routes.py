@@ -70,6 +70,7 @@ def exp_routes(cfg: ReproduceConfig) -> dict[str, Any]:
                     "(among nodes of equal tentative distance, the one listed last in the node table is expanded "
                     "first), and every ordered pair of nodes on the three maps with both "
                     "tie-breaks; every cost cross-checked against scipy.sparse.csgraph's Dijkstra.",
+        "behaviours": {},
         "modes": "no simulation",
         "parameters": {"tie_breaks": ["thesis", "default"], "fig_4_9": [list(p) for p in FIG_4_9]},
         "results": {"fig_4_9": fig, "all_pairs": maps_out},

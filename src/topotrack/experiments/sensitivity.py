@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
-from .protocol import ReproduceConfig, finding, sensor_lead_text
+from .protocol import ReproduceConfig, both_modes_behaviours, finding, sensor_lead_text
 from .stats import mm, pct
 from .sweeps import pair_name, sweep, weight_pairs
 from .verdicts import EDGE_FACTOR, ON_LINE_M, not_compared
@@ -84,6 +84,7 @@ def exp_sensitivity(cfg: ReproduceConfig) -> dict[str, Any]:
                     "faults' unknown unit: the whole weight sweep (straight and curve with light and severe faults, "
                     "the composite with severe) rerun with both fault levels scaled by "
                     + ", ".join(f"{x:g}×" for x in FAULT_SCALES) + ", each claim decided by the weight sweep's rules.",
+        "behaviours": both_modes_behaviours(),
         "modes": "both modes",
         "parameters": {"noise_hold_s": holds, "gain_width_m": [0.02, 0.2], "p_goal": pairs, "sensor_lead_m": leads,
                        "fault_scale": list(FAULT_SCALES)},
@@ -117,7 +118,7 @@ def _w_verdict(w_out: dict[str, dict[str, float]]) -> str:
 
 def _fault_scales(cfg: ReproduceConfig, pairs: list[float], out: dict[str, Any], rows: list[dict[str, Any]]):
     """The weight sweep at each of :data:`FAULT_SCALES`; ``out["fault_scale=<x>"]`` per scale; returns the finding."""
-    score = {"yes": 1.0, "partly": 0.5, "no": 0.0}
+    score = {"yes": 1.0, "partly": 0.5, "no": 0.0, "n/a": 0.0}  # n/a: too few seeds to decide
     best: dict[str, tuple[float, float]] = {}
     text: dict[str, str] = {}
     edge: dict[str, list[float]] = {}
@@ -126,7 +127,7 @@ def _fault_scales(cfg: ReproduceConfig, pairs: list[float], out: dict[str, Any],
         edge[mode] = []
         for x in FAULT_SCALES:
             res, _ = weight_runs(cfg, mode, pairs, fault_scale=x)
-            found = weight_findings(res, mode, pairs)
+            found = weight_findings(res, mode, pairs, len(cfg.seeds))
             entry = out.setdefault(f"fault_scale={x:g}", {})
             entry[mode] = {"claims": {c: {"agree": f["agree"], "measured": f["measured"], "rule": f["rule"]}
                                       for c, f in zip(WEIGHT_CLAIMS, found)},

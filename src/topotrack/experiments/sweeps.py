@@ -13,7 +13,7 @@ from ..execution.weights import REACTIVE_ONLY, SchemaWeights
 from ..simulation.engine import simulate
 from .protocol import LEFT_TRACK_M, ReproduceConfig, idealised_config, realistic_config, test_track
 from .stats import summary_stats
-from .verdicts import not_worse
+from .verdicts import PANELS, not_worse
 
 __all__ = ["gain_values", "sweep", "weight_pairs", "pair_name"]
 
@@ -56,16 +56,24 @@ def sweep(cfg: ReproduceConfig, track: str, mode: str, values: list, kind: str,
             for s, a, b, c, g in zip(seeds, rms, mx, res.completed[sl], res.stop_progress_m[sl]):
                 rows.append({"track": track, "mode": mode, "faults": f, kind: v, "seed": s, "rms_error_m": float(a),
                              "max_error_m": float(b), "completed": bool(c), "progress_m": float(g)})
-        # best value per seed (lowest eq. 4.1 error): its spread over seeds
-        block = res.rms_error_m[fi * len(values) * n:(fi + 1) * len(values) * n].reshape(len(values), n)
-        best_per_seed = np.asarray(values)[np.argmin(block, axis=0)]
-        means = block.mean(axis=1)
-        b = int(np.argmin(means))
-        # the values not significantly worse than the best, by the verdicts' paired test over seeds
-        equivalent = [float(values[k]) for k in not_worse(block)]
-        out[f] = {"values": per, "best": float(values[b]), "equivalent": equivalent,
-                  "best_per_seed": summary_stats(best_per_seed), "rank": [float(values[k]) for k in np.argsort(means)]}
+        cut = slice(fi * len(values) * n, (fi + 1) * len(values) * n)
+        panels = {name: _panel(getattr(res, metric)[cut].reshape(len(values), n), values)
+                  for name, metric in PANELS.items()}
+        # the eq. 4.1 panel's figures also at the top level (the earlier results.json keys)
+        out[f] = {"values": per, **{k: panels["eq. 4.1"][k] for k in ("best", "equivalent", "best_per_seed", "rank")},
+                  "panels": panels}
     return {"by_fault": out, "rows": rows, "wall_s": res.wall_s, "robots": len(grid)}
+
+
+def _panel(block: np.ndarray, values: list) -> dict[str, Any]:
+    """One panel's reading of a values × seeds block (lower is better): the best value (lowest mean), the
+    values not significantly worse than it (the verdicts' paired test over seeds), the ranking, every
+    value's mean, and the spread of each seed's own best value."""
+    means = block.mean(axis=1)
+    return {"best": float(values[int(np.argmin(means))]), "equivalent": [float(values[k]) for k in not_worse(block)],
+            "best_per_seed": summary_stats(np.asarray(values)[np.argmin(block, axis=0)]),
+            "rank": [float(values[k]) for k in np.argsort(means)],
+            "means": {f"{v:g}": float(x) for v, x in zip(values, means)}}
 
 
 def weight_pairs(cfg: ReproduceConfig) -> list[float]:

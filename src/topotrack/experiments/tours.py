@@ -13,7 +13,6 @@ share of runs that end at the start on the line.
 
 from __future__ import annotations
 
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -22,7 +21,15 @@ from ..maps import load_map
 from ..maps.track import track_network
 from ..planning.routes import Route, route_cost
 from ..planning.tours import cover_tour
-from .protocol import FACTORY_TOUR, LEFT_TRACK_M, ReproduceConfig, finding
+from .protocol import (
+    FACTORY_TOUR,
+    LEFT_TRACK_M,
+    ReproduceConfig,
+    behaviours_text,
+    finding,
+    missions_sim,
+    modes_behaviours,
+)
 from .stats import mm, pct, summary_stats
 from .verdicts import not_compared
 
@@ -48,9 +55,9 @@ def _measure(m, route: Route) -> dict[str, Any]:
 
 def _drive(cfg: ReproduceConfig, m, route: Route, fault: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """The tour driven by the missions' controller on every seed: summary and one row per seed."""
-    from ..missions import MISSION_SIM, MissionOptions, run_inspection
+    from ..missions import MissionOptions, run_inspection
 
-    opts = MissionOptions(faults=cfg.fault(fault), sim=replace(MISSION_SIM, mode="dynamic", record_every_s=None))
+    opts = MissionOptions(faults=cfg.fault(fault), sim=missions_sim())
     rs = run_inspection(m, route, seeds=list(cfg.seeds), options=opts)
     rows = [{"seed": r.seed, "faults": fault, "reached": r.reached, "outcome": r.outcome, "time_s": r.time_s,
              "distance_m": r.distance_m, "max_error_m": r.max_error_m} for r in rs]
@@ -117,7 +124,8 @@ def exp_tours(cfg: ReproduceConfig) -> dict[str, Any]:
                     "factory (where the thesis' hand tour starts) and from the first node elsewhere; each tour "
                     "and the thesis' factory tour checked to cover every edge and driven as an inspection "
                     f"(missions' controller, dynamic mode, light and severe faults, {len(cfg.seeds)} seeds).",
-        "modes": "missions (dynamic, closed rotations, recovery)",
+        "behaviours": modes_behaviours(missions=missions_sim()),
+        "modes": "missions (dynamic, " + behaviours_text(missions_sim()) + "; beyond the thesis)",
         "parameters": {"starts": {n: s or load_map(n).nodes[0].name for n, s in TOUR_MAPS.items()},
                        "faults": list(FAULT_LEVELS)},
         "results": results,

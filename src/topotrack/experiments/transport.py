@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -16,7 +15,7 @@ from ..kinematics import wrap_angle
 from ..maps.io import load_map
 from ..maps.model import TopoMap
 from ..maps.track import TrackPath
-from ..missions import MISSION_SIM, MissionOptions, run_inspection, run_transport, tour_route
+from ..missions import MissionOptions, run_inspection, run_transport, tour_route
 from ..planning.routes import plan_route
 from ..planning.trajectory import plan_trajectory
 from ..planning.waypoints import Waypoints, route_waypoints
@@ -26,15 +25,19 @@ from .protocol import (
     LEFT_TRACK_M,
     MODES_TEXT,
     ReproduceConfig,
+    behaviours_text,
     finding,
     idealised_config,
+    missions_sim,
+    modes_behaviours,
     realistic_config,
     start_heading,
+    thesis_controller,
     trace,
     track_xy,
 )
 from .stats import mm, pct, summary_stats
-from .verdicts import ON_LINE_M, SEED_SHARE, not_compared, part, verdict
+from .verdicts import ON_LINE_M, SEED_SHARE, compare, not_compared, part, verdict
 
 __all__ = ["TRANSPORT_CASES", "INSPECTION_POINTS", "INSPECTION_SPACING_M", "TABLE_TAU_M", "aid_taus", "route_of", "ideal_run", "mission_summary",
            "exp_transport", "exp_inspection"]
@@ -95,6 +98,20 @@ def mission_summary(results) -> dict[str, Any]:
             "events": dict(sorted(Counter(e["event"] for r in results for e in r.events).items()))}
 
 
+#: The two realistic controllers the missions run: the thesis' (``realistic``, what its results are
+#: compared with) and ours beside it (``missions``: closed rotations, goal-mark stop, lost-line search).
+CONTROLLERS = {"realistic": thesis_controller(missions_sim(0.1)), "missions": missions_sim(0.1)}
+
+
+def _drive(m: TopoMap, a: str, b: str, route, kw: dict[str, Any], cfg: ReproduceConfig, sim) -> list:
+    """The realistic runs of one variant on every seed with the controller ``sim``: a tour (``a`` =
+    "tour") and dense points as an inspection of the route's nodes, the rest as a transport a → b."""
+    opts = MissionOptions(sim=sim, faults=cfg.fault("light"), **kw)
+    if a == "tour" or kw.get("precision") == "dense":
+        return run_inspection(m, route.nodes, seeds=list(cfg.seeds), options=opts)
+    return run_transport(m, a, b, seeds=list(cfg.seeds), options=opts)
+
+
 def _transport_like(cfg: ReproduceConfig, inspection: bool) -> dict[str, Any]:
     seeds = list(cfg.seeds)
     cases = TRANSPORT_CASES if not cfg.quick else (TRANSPORT_CASES[0], TRANSPORT_CASES[4])
@@ -104,7 +121,7 @@ def _transport_like(cfg: ReproduceConfig, inspection: bool) -> dict[str, Any]:
         m = load_map(mapname)
         route = route_of(m, a, b)
         key = f"{mapname}/{a}-{b}" if b else f"{mapname}/tour"
-        rec: dict[str, Any] = {"route": list(route.nodes), "thesis_points": INSPECTION_POINTS[mapname] if inspection
+        rec: dict[str, Any] = {"route": list(route.nodes), "ends": [a, b], "thesis_points": INSPECTION_POINTS[mapname] if inspection
                                else n_thesis}
         if inspection:
             variants = {"dense": dict(precision="dense", corners="rotate", spacing_m=INSPECTION_SPACING_M,
@@ -118,11 +135,7 @@ def _transport_like(cfg: ReproduceConfig, inspection: bool) -> dict[str, Any]:
         for vname, kw in variants.items():
             w = route_waypoints(m, route, **kw)
             ideal, plan = ideal_run(m, route, path, w, seeds[0])
-            opts = MissionOptions(sim=replace(MISSION_SIM, mode="dynamic", record_every_s=0.1), faults=cfg.fault("light"), **kw)
-            if inspection or a == "tour":
-                real = run_inspection(m, route.nodes, seeds=seeds, options=opts)
-            else:
-                real = run_transport(m, a, b, seeds=seeds, options=opts)
+            real, ours = (_drive(m, a, b, route, kw, cfg, sim) for sim in CONTROLLERS.values())
             arcs = [abs(math.degrees(sg.turn_rad)) for sg in plan.segments if sg.kind == "arc"]
             slow = [sg for sg in plan.segments if sg.kind == "arc" and min(abs(sg.v_left), abs(sg.v_right)) < dead_band]
             rec[vname] = {"points": len(w), "arc_turn_deg": summary_stats(arcs),
@@ -130,8 +143,8 @@ def _transport_like(cfg: ReproduceConfig, inspection: bool) -> dict[str, Any]:
                           "tightest_slow_arc_m": min((abs(sg.radius_m) for sg in slow), default=None),
                           "idealised": {"max_error_m": float(ideal.max_error_m[0]),
                                         "rms_error_m": float(ideal.rms_error_m[0]), "time_s": float(ideal.time_s[0])},
-                          "realistic": mission_summary(real)}
-            rr = rec[vname]["realistic"]
+                          "realistic": mission_summary(real), "missions": mission_summary(ours)}
+            rr, ro = rec[vname]["realistic"], rec[vname]["missions"]
             if vname != "low" + _tau_suffix(TABLE_TAU_M):  # the figure: nodes only at τ = l, the rest all
                 series[key]["runs"][vname] = trace(ideal) | {
                     "label": f"{vname}, idealised: {len(w)} pts, max {mm(float(ideal.max_error_m[0]))}", "style": "-"}
@@ -139,15 +152,28 @@ def _transport_like(cfg: ReproduceConfig, inspection: bool) -> dict[str, Any]:
                 tr = real[0].trace()
                 series[key]["runs"][f"{vname} realistic"] = {
                     "x": tr[:, 1].tolist(), "y": tr[:, 2].tolist(), "style": "--",
-                    "label": f"{vname}, realistic seed {seeds[0]}: {real[0].outcome}, max {mm(real[0].max_error_m)}"}
+                    "label": f"{vname}, realistic (thesis' controller) seed {seeds[0]}: {real[0].outcome}, max "
+                             f"{mm(real[0].max_error_m)}"}
             rows.append({"map": mapname, "case": key, "waypoints": vname, "points": len(w), "tau_m": kw.get("tau_m"),
                          "thesis_points": rec["thesis_points"],
                          "ideal_max_error_m": float(ideal.max_error_m[0]), "ideal_time_s": float(ideal.time_s[0]),
                          "real_reached_share": rr["reached"], "real_on_track_share": rr["on_track"],
                          "real_max_error_median_m": rr["max_error_m"]["median"],
-                         "real_max_error_p90_m": rr["max_error_m"]["p90"], "real_time_median_s": rr["time_s"]["median"]})
+                         "real_max_error_p90_m": rr["max_error_m"]["p90"], "real_time_median_s": rr["time_s"]["median"],
+                         "missions_reached_share": ro["reached"], "missions_on_track_share": ro["on_track"],
+                         "missions_max_error_median_m": ro["max_error_m"]["median"],
+                         "missions_time_median_s": ro["time_s"]["median"]})
         out[key] = rec
     return {"results": out, "rows": rows, "series": series, "seeds": seeds}
+
+
+def _behaviours() -> dict[str, list[str]]:
+    return modes_behaviours(idealised=idealised_config(), **CONTROLLERS)
+
+
+def _realistic_text(r: dict[str, Any]) -> str:
+    return (MODES_TEXT["realistic"] + f" — Table 4.6 weights, light faults, {len(r['seeds'])} seeds, the full AuRA "
+            "mission; beside it, labelled 'missions', the same runs with " + behaviours_text(CONTROLLERS["missions"]))
 
 
 def exp_transport(cfg: ReproduceConfig) -> dict[str, Any]:
@@ -168,8 +194,8 @@ def exp_transport(cfg: ReproduceConfig) -> dict[str, Any]:
                     f"{TABLE_TAU_M * 100:g} cm from the node and at the text's τ = l, plan one arc per point and "
                     "drive it: office M'→B and J→A5, piping L→C and I→T, factory B→K, B→H, B→E and the tour "
                     "B–C–M–J–K–L–M–G–H–I–M–D–E–F–M–A–B.",
-        "modes": MODES_TEXT["idealised"] + " — open loop, as in section 4.5 (figures); " + MODES_TEXT["realistic"]
-                 + f" — Table 4.6 weights, light faults, {len(r['seeds'])} seeds, full AuRA mission.",
+        "modes": MODES_TEXT["idealised"] + " — open loop, as in section 4.5 (figures); " + _realistic_text(r),
+        "behaviours": _behaviours(),
         "parameters": {"cases": [list(c) for c in TRANSPORT_CASES], "corners": "aid-points", "tau": "l",
                        "aid_tau_m": list(taus), "max_turn_deg": 45.0, "realistic_faults": "light"},
         "results": out, "findings": findings, "tables": {"transport": r["rows"]}, "series": r["series"],
@@ -181,10 +207,9 @@ def _transport_findings(out: dict[str, Any], tau: float) -> list[dict[str, str]]
     hi_ideal = {k.split("/")[1]: v[hi]["idealised"]["max_error_m"] for k, v in out.items()}
     lo_ideal = [v[lo]["idealised"]["max_error_m"] for v in out.values()]
     hi_real = {k.split("/")[1]: v[hi]["realistic"] for k, v in out.items()}
-    outcomes: Counter[str] = Counter()
+    hi_ours = {k.split("/")[1]: v[hi]["missions"] for k, v in out.items()}
     events: Counter[str] = Counter()
     for h in hi_real.values():
-        outcomes.update(h["outcomes"])
         events.update(h["events"])
     slow = sum(v[hi]["arcs_under_dead_band"] for v in out.values())
     radii = [v[hi]["tightest_slow_arc_m"] for v in out.values() if v[hi]["tightest_slow_arc_m"] is not None]
@@ -203,20 +228,35 @@ def _transport_findings(out: dict[str, Any], tau: float) -> list[dict[str, str]]
                 "|γ| per arc " + ", ".join(f"{x[hi]['arc_turn_deg']['median']:.0f}°" for x in out.values())
                 + ") and each arc bulges off the line by centimetres" + ("; aid points at τ = l cut every corner by "
                                                                          "construction" if tau > TABLE_TAU_M else "")),
-        finding(f"(realistic) the same few points with the hybrid controller — {label}",
+        finding(f"(realistic, the thesis' controller) the same few points with the hybrid controller — {label}",
                 f"reached the goal in {pct(np.mean([h['reached'] for h in hi_real.values()]))} of route × seed runs; "
                 + ", ".join(f"{k} {pct(h['reached'])}" for k, h in hi_real.items()),
                 not_compared("the thesis ran its transports in simulation as planned, not with our robot"),
-                "outcomes: " + ", ".join(f"{o} {n}" for o, n in sorted(outcomes.items())) + " (events: "
-                + ", ".join(f"{o} {n}" for o, n in sorted(events.items())) + "). "
+                _outcomes_text(hi_real) + ". "
                 + (f"{slow} arcs of these plans command a wheel under the motors' {_dead_band_m_s():g} m/s dead band "
                    f"(the tightest R = {min(radii) * 100:.1f} cm, between the two aid points of a corner), where the "
                    "robot can stall. " if slow and events.get("stalled") else "")
-                + "The zig-zag of the sparse one-arc plan swings the sensors off the line for longer than the "
-                f"{realistic_config().lost_after_s:g} s that count as lost; P_line = {TABLE_4_6.free.line:g} cannot "
-                "pull the robot back in time. The same routes on dense points (the inspection experiment) are held "
-                "in every run"),
+                + ("The zig-zag of the sparse one-arc plan swings the sensors off the line for longer than the "
+                   f"{realistic_config().lost_after_s:g} s that count as lost, and this controller does not search "
+                   f"for it; P_line = {TABLE_4_6.free.line:g} cannot pull the robot back in time"
+                   if events.get("lost") else "")),
+        finding(f"(ours) the same runs with topotrack's missions ({', '.join(_behaviours()['missions'])}) — {label}",
+                f"reached the goal in {pct(np.mean([h['reached'] for h in hi_ours.values()]))} of route × seed runs "
+                f"(the thesis' controller: {pct(np.mean([h['reached'] for h in hi_real.values()]))}); "
+                + ", ".join(f"{k} {pct(h['reached'])}" for k, h in hi_ours.items()),
+                not_compared("our behaviours, beyond the thesis"), _outcomes_text(hi_ours)),
     ]
+
+
+def _outcomes_text(runs: dict[str, dict[str, Any]]) -> str:
+    """The outcomes and events of a variant's runs over every route, in words."""
+    outcomes: Counter[str] = Counter()
+    events: Counter[str] = Counter()
+    for h in runs.values():
+        outcomes.update(h["outcomes"])
+        events.update(h["events"])
+    return ("outcomes: " + ", ".join(f"{o} {n}" for o, n in sorted(outcomes.items())) + " (events: "
+            + (", ".join(f"{o} {n}" for o, n in sorted(events.items())) or "none") + ")")
 
 
 def _angle_finding() -> dict[str, str]:
@@ -251,8 +291,8 @@ def exp_inspection(cfg: ReproduceConfig) -> dict[str, Any]:
         "protocol": f"The transport routes driven on dense points every {INSPECTION_SPACING_M * 100:.2f} cm along "
                     "the track (the spacing that puts the factory tour in the thesis' 3100 points), turning in "
                     "place at kinks of the painted track over 5°.",
-        "modes": MODES_TEXT["idealised"] + " — open loop (figures); " + MODES_TEXT["realistic"]
-                 + f" — Table 4.6 weights, light faults, {len(r['seeds'])} seeds.",
+        "modes": MODES_TEXT["idealised"] + " — open loop (figures); " + _realistic_text(r),
+        "behaviours": _behaviours(),
         "parameters": {"spacing_m": INSPECTION_SPACING_M, "corners": "rotate", "max_turn_deg": 5.0,
                        "realistic_faults": "light"},
         "results": out,
@@ -268,6 +308,37 @@ def exp_inspection(cfg: ReproduceConfig) -> dict[str, Any]:
                                         for k, e in zip(out, ideal)]
                             + [part(f"{k.split('/')[1]} realistic", h["on_track"] >= SEED_SHARE, pct(h["on_track"]))
                                for k, h in zip(out, real)])),
+            finding(f"(ours) the same runs with topotrack's missions ({', '.join(_behaviours()['missions'])})",
+                    "on track in " + ", ".join(f"{k.split('/')[1]} {pct(v['dense']['missions']['on_track'])}"
+                                               for k, v in out.items())
+                    + f" (the thesis' controller: {pct(on)} over all)",
+                    not_compared("our behaviours, beyond the thesis"),
+                    _outcomes_text({k: v["dense"]["missions"] for k, v in out.items()})),
+            _slower_finding(cfg, out),
         ],
         "tables": {"inspection": r["rows"]}, "series": r["series"],
     }
+
+
+def _slower_finding(cfg: ReproduceConfig, out: dict[str, Any]) -> dict[str, str]:
+    """§4.5: inspection's many points 'increase the execution time of the path' — against the transport's
+    high-precision points at τ = l on the same route (idealised, noise-free: the compare rule)."""
+    kw = dict(precision="high", corners="aid-points", max_turn_deg=45.0, tau_m=aid_taus()[-1])
+    times = {}
+    for key, rec in out.items():
+        m = load_map(key.split("/")[0])
+        route = route_of(m, *rec["ends"])
+        ideal, _ = ideal_run(m, route, TrackPath.from_route(m, route), route_waypoints(m, route, **kw),
+                             cfg.seeds[0], record=None)
+        times[key.split("/")[1]] = (rec["dense"]["idealised"]["time_s"], float(ideal.time_s[0]))
+    v = verdict("compare", [part(f"{k} slower", compare(d, t) > 0, f"{d:.1f} s dense vs {t:.1f} s transport")
+                            for k, (d, t) in times.items()])
+    return finding("inspection's dense points increase the execution time of the path (§4.5, 'aumentando o tempo "
+                   "de execução do percurso')",
+                   "idealised drive time, dense vs the transport's high-precision points (τ = l): "
+                   + ", ".join(f"{k} {d:.1f} / {t:.1f} s" for k, (d, t) in times.items()), v,
+                   "" if v.agree == "yes" else
+                   "dense time ÷ transport time: " + ", ".join(f"{k} {d / t:.2f}" for k, (d, t) in times.items())
+                   + " — the same track at the same speed law, so the dense runs are not slower (the thesis gives "
+                   "no times)")
+

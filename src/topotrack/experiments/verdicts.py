@@ -27,6 +27,21 @@ by the rule of its kind, applied by code to the measured numbers:
 ``near-edge``
     "close to the edge of the track": the median maximum error within a factor
     :data:`EDGE_FACTOR` of the track's half-width :data:`ON_LINE_M`.
+``good``
+    "X is good" (or its opposite, "poor"): X's mean is within :data:`GOOD_FACTOR` of the lowest mean —
+    a practical tolerance, not a test: 20 paired seeds make a 3–5 % difference significant, and
+    the thesis calls a value good that is close to the best, not equal to it (:func:`good`).
+``markedly``
+    "X is markedly better" ("expressivamente melhor"): X has the lowest mean and every other
+    value's mean is at least :data:`MARKED_FACTOR` times it (:func:`markedly_best`).
+
+The thesis reads each sweep on two panels (Figs. 4.19–4.23, (a) the quadratic error of eq. 4.1 and
+(b) the maximum error; §4.6 insists on the second): every ranking, best, good and markedly claim is
+decided on both (:data:`PANELS`), one part per panel, so the verdict says which held where.
+
+The significance rules (``best``, ``better``) cannot reject below :func:`min_seeds` seeds (the
+smallest one-sided signed-rank p-value over n seeds is 2⁻ⁿ); a claim decided by one of them on
+fewer seeds is ``n/a`` (too few seeds), not a verdict.
 
 The claim's verdict follows from the share of its parts that hold: all → ``yes``, at least half
 → ``partly``, fewer than half → ``no``. Findings that are not claims of the thesis (our own
@@ -37,6 +52,8 @@ measurements, counts the thesis does not give) get ``n/a`` and say why.
 'partly'
 >>> compare(0.0519, 0.0514)  # 1 % apart: the same
 0
+>>> verdict("best", [part("5", True)], n_seeds=4).agree  # 2⁻⁴ > α: the test cannot reject
+'n/a'
 """
 
 from __future__ import annotations
@@ -47,8 +64,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ALPHA", "ON_LINE_M", "SEED_SHARE", "EXACT_M", "SAME_REL", "EDGE_FACTOR", "RULES", "Part", "Verdict",
-           "part", "verdict", "not_compared", "not_worse", "better", "compare", "on_line_share", "STANDARD"]
+__all__ = ["ALPHA", "ON_LINE_M", "SEED_SHARE", "EXACT_M", "SAME_REL", "EDGE_FACTOR", "GOOD_FACTOR", "MARKED_FACTOR",
+           "PANELS", "RULES", "SIGNIFICANCE_RULES", "Part", "Verdict", "part", "verdict", "not_compared", "not_worse",
+           "better", "compare", "good", "markedly_best", "min_seeds", "on_line_share", "STANDARD"]
 
 #: Significance level of the paired tests over seeds.
 ALPHA = 0.05
@@ -64,6 +82,15 @@ SAME_REL = 0.05
 #: "Close to the edge": within this factor of the half-width ON_LINE_M, either side.
 EDGE_FACTOR = 2.0
 
+#: "Good": a mean within this factor of the lowest mean (the report's own "within" measure).
+GOOD_FACTOR = 1.25
+#: "Markedly better": every other mean at least this factor above the best one.
+MARKED_FACTOR = 1.5
+#: The two panels of the thesis' sweep figures: panel name → the metric (a column of the sweeps).
+PANELS = {"eq. 4.1": "rms_error_m", "max error": "max_error_m"}
+#: The rules decided by a paired test over seeds (:func:`min_seeds`).
+SIGNIFICANCE_RULES = ("best", "better")
+
 #: Each rule in words, as the report and ``results.json`` quote it.
 RULES = {
     "best": f"best-value rule: the value named is not significantly worse than the lowest mean (one-sided "
@@ -78,12 +105,17 @@ RULES = {
     "exact": "exactness rule: every cost equals scipy's to 1e-9",
     "better": f"better rule: A's values exceed B's, seed by seed (one-sided paired Wilcoxon signed-rank over "
               f"seeds, α = {ALPHA:g})",
+    "good": f"good rule: the value's mean is within ×{GOOD_FACTOR:g} of the lowest mean ('poor': beyond it)",
+    "markedly": f"markedly rule: the value has the lowest mean and every other mean is at least ×{MARKED_FACTOR:g} "
+                "of it",
 }
 
 #: The standard in one paragraph, for the report.
 STANDARD = ("A claim is split into parts (one per case it speaks of, or per item it names); each part is decided "
             "by the rule of its kind; the verdict is yes when every part holds, partly when at least half do, no "
-            "when fewer than half do. Rules: " + "; ".join(RULES.values()) + ".")
+            "when fewer than half do. A sweep's claim is decided on both of the thesis' panels (the eq. 4.1 error "
+            "and the maximum error), one part per panel. Rules: " + "; ".join(RULES.values()) + ". A claim decided "
+            "by a significance rule on fewer seeds than it needs to reject at α is n/a (too few seeds).")
 
 
 @dataclass(frozen=True)
@@ -93,6 +125,7 @@ class Part:
     claim: str
     held: bool
     evidence: str = ""
+    panel: str = ""
 
 
 @dataclass(frozen=True)
@@ -103,14 +136,30 @@ class Verdict:
     agree: str
     rule: str
     summary: str = ""
+    kinds: tuple[str, ...] = ()
+    panels: tuple[str, ...] = ()
 
 
-def part(claim: str, held: bool, evidence: str = "") -> Part:
-    return Part(claim, bool(held), evidence)
+def part(claim: str, held: bool, evidence: str = "", panel: str = "") -> Part:
+    """One part; ``panel`` (a key of :data:`PANELS`) when it is decided on one panel of a sweep, named in the claim."""
+    if panel and panel not in PANELS:
+        raise ValueError(f"unknown panel {panel!r}; choose from {', '.join(PANELS)}")
+    return Part(f"{claim} ({panel})" if panel else claim, bool(held), evidence, panel)
 
 
-def verdict(kind: str | Sequence[str], parts: Sequence[Part]) -> Verdict:
-    """The claim's verdict from its parts: all hold → yes, at least half → partly, fewer → no."""
+def min_seeds(alpha: float = ALPHA) -> int:
+    """The fewest seeds with which a one-sided paired signed-rank test can reject at ``alpha``: its
+    smallest p-value over n seeds is 2⁻ⁿ.
+
+    >>> min_seeds(0.05)
+    5
+    """
+    return int(math.floor(math.log2(1.0 / alpha))) + 1
+
+
+def verdict(kind: str | Sequence[str], parts: Sequence[Part], n_seeds: int | None = None) -> Verdict:
+    """The claim's verdict from its parts: all hold → yes, at least half → partly, fewer → no; ``n/a``
+    (too few seeds) when a significance rule decides it on ``n_seeds`` < :func:`min_seeds`."""
     if not parts:
         raise ValueError("a claim needs at least one part")
     kinds = [kind] if isinstance(kind, str) else list(kind)
@@ -118,9 +167,14 @@ def verdict(kind: str | Sequence[str], parts: Sequence[Part]) -> Verdict:
     agree = "yes" if held == len(parts) else ("partly" if 2 * held >= len(parts) else "no")
     detail = "; ".join(f"{p.claim}: {'holds' if p.held else 'fails'}{f' ({p.evidence})' if p.evidence else ''}"
                        for p in parts)
-    return Verdict(agree, f"{' + '.join(RULES[k] for k in kinds)}. {held} of {len(parts)} parts hold — {detail} "
-                          f"→ {agree} (all → yes, ≥ half → partly, < half → no)",
-                   f"{' + '.join(kinds)}: {held} of {len(parts)} parts hold")
+    rule = (f"{' + '.join(RULES[k] for k in kinds)}. {held} of {len(parts)} parts hold — {detail} "
+            f"→ {agree} (all → yes, ≥ half → partly, < half → no)")
+    summary = f"{' + '.join(kinds)}: {held} of {len(parts)} parts hold"
+    panels = tuple(p for p in PANELS if any(q.panel == p for q in parts))
+    if n_seeds is not None and n_seeds < min_seeds() and set(kinds) & set(SIGNIFICANCE_RULES):
+        return Verdict("n/a", f"too few seeds: {n_seeds} < {min_seeds()}, the fewest with which the paired test can "
+                              f"reject at α = {ALPHA:g} (indicatively: {rule})", "n/a (too few seeds)", tuple(kinds), panels)
+    return Verdict(agree, rule, summary, tuple(kinds), panels)
 
 
 def not_compared(reason: str) -> Verdict:
@@ -164,6 +218,25 @@ def better(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray) -> 
     if not np.any(d != 0):
         return 1.0
     return float(wilcoxon(d, alternative="greater").pvalue)
+
+
+def good(means: dict, value) -> bool:
+    """Is ``value``'s mean (``means``: value → mean, lower is better) within :data:`GOOD_FACTOR` of the lowest?
+
+    >>> good({5: 1.0, 10: 1.2, 12: 1.3}, 10), good({5: 1.0, 10: 1.2, 12: 1.3}, 12)
+    (True, False)
+    """
+    return means[value] <= GOOD_FACTOR * min(means.values())
+
+
+def markedly_best(means: dict, value) -> bool:
+    """Has ``value`` the lowest mean, with every other mean at least :data:`MARKED_FACTOR` times it?
+
+    >>> markedly_best({0: 3.0, 1: 1.0, 0.9: 1.6}, 1), markedly_best({0: 3.0, 1: 1.0, 0.9: 1.4}, 1)
+    (True, False)
+    """
+    others = [m for k, m in means.items() if k != value]
+    return means[value] <= min(means.values()) and all(m >= MARKED_FACTOR * means[value] for m in others)
 
 
 def compare(a: float, b: float, rel: float = SAME_REL) -> int:

@@ -4,6 +4,7 @@ curve and the composite track (thesis Fig. 4.21–4.26).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from ..execution.weights import SchemaWeights
@@ -12,6 +13,7 @@ from ..simulation.params import FAULTS
 from .protocol import (
     MODES_TEXT,
     ReproduceConfig,
+    both_modes_behaviours,
     finding,
     idealised_config,
     realistic_config,
@@ -22,7 +24,7 @@ from .protocol import (
 )
 from .stats import mm, pct
 from .sweeps import pair_name, sweep, weight_pairs
-from .verdicts import EDGE_FACTOR, ON_LINE_M, SEED_SHARE, part, verdict
+from .verdicts import EDGE_FACTOR, ON_LINE_M, PANELS, SEED_SHARE, markedly_best, part, verdict
 
 __all__ = ["THESIS_K_R", "weight_runs", "weight_findings", "exp_weight_sweep"]
 
@@ -60,13 +62,14 @@ def exp_weight_sweep(cfg: ReproduceConfig) -> dict[str, Any]:
         traj[mode] = trace(res)
     findings = []
     for mode in ("idealised", "realistic"):
-        findings += weight_findings(out, mode, pairs)
+        findings += weight_findings(out, mode, pairs, len(cfg.seeds))
     return {
         "title": "Behaviour weights (P_goal, P_line) (Fig. 4.21–4.26)",
         "protocol": "(P_goal, P_line) from (0, 1) to (1, 0) — " + ", ".join(pair_name(p) for p in pairs)
                     + " — on the straight (K_R = 5) and the curve (K_R = 12) with light and severe faults, then the "
                       "composite track (straight, curve, straight, curve, straight) with severe faults and K_R = 10. "
                       "All pairs × faults × seeds of a track in one batched simulation.",
+        "behaviours": both_modes_behaviours(),
         "modes": "both: " + MODES_TEXT["idealised"] + "; " + MODES_TEXT["realistic"] + ". Fig. 4.26-style "
                  "trajectories: first seed.",
         "parameters": {"p_goal": pairs, "k_r": thesis_kr, "faults": {"straight": ["light", "severe"],
@@ -78,13 +81,14 @@ def exp_weight_sweep(cfg: ReproduceConfig) -> dict[str, Any]:
     }
 
 
-def weight_findings(out: dict, mode: str, pairs: list[float]) -> list[dict[str, str]]:
-    """The weight sweep's five claims, each decided by its rule (:mod:`~topotrack.experiments.verdicts`)."""
-    def res(track, f):
-        return out[f"{mode}/{track}"][f]
+def weight_findings(out: dict, mode: str, pairs: list[float], n_seeds: int | None = None) -> list[dict[str, str]]:
+    """The weight sweep's five claims, each decided by its rule on both of the thesis' panels
+    (:mod:`~topotrack.experiments.verdicts`); ``n_seeds``: the seeds behind each mean (the significance rules)."""
+    def panel(track, f, pn):
+        return out[f"{mode}/{track}"][f]["panels"][pn]
 
-    def mean_rms(track, f):
-        return {p: res(track, f)["values"][f"{p:g}"]["rms_error_m"]["mean"] for p in pairs}
+    def means(track, f, pn):
+        return {p: panel(track, f, pn)["means"][f"{p:g}"] for p in pairs}
 
     def names(ps):
         return ", ".join(pair_name(p) for p in ps)
@@ -92,58 +96,50 @@ def weight_findings(out: dict, mode: str, pairs: list[float]) -> list[dict[str, 
     def ranked(d):
         return sorted(d, key=d.get)
 
-    def top_k(d, claimed, label):  # each claimed pair that was run: among the k lowest means
+    def top_k(d, claimed, label, pn):  # each claimed pair that was run: among the k lowest means
         claimed = [p for p in claimed if p in d]
         return [part(f"{pair_name(p)} top {len(claimed)} {label}", p in ranked(d)[:len(claimed)],
-                     f"rank {ranked(d).index(p) + 1}") for p in claimed]
+                     f"rank {ranked(d).index(p) + 1}", panel=pn) for p in claimed]
 
-    def best(track, f, p):
-        eq = res(track, f)["equivalent"]
-        return part(f"{pair_name(p)} best on the {track}", p in eq, f"not significantly worse: {names(eq)}")
-
-    rows = []
-    ls, lc = mean_rms("straight", "light"), mean_rms("curve", "light")
-    parts = [best("straight", "light", 0.0), best("curve", "light", 1.0)]
-    if 0.8 in ls:
-        parts += [part(f"(0,8;0,2) second best on the {t}", ranked(d).index(0.8) < 2, f"rank {ranked(d).index(0.8) + 1}")
-                  for t, d in (("straight", ls), ("curve", lc))]
-    v = verdict(("best", "top-k"), parts)
-    rows.append(finding("light faults: best on the straight (0;1) purely reactive, on the curve (1;0) purely "
-                         "deliberative; (0,8;0,2) second best in both",
-                         f"{mode}: straight best {names(ranked(ls)[:3])}; curve best {names(ranked(lc)[:3])}; "
-                         f"(0,8;0,2) ranks {ranked(ls).index(0.8) + 1 if 0.8 in ls else '-'} and "
-                         f"{ranked(lc).index(0.8) + 1 if 0.8 in lc else '-'} of {len(pairs)}", v,
-                         "" if v.agree == "yes" else "light noise "
-                         f"(±{FAULTS['light'].noise_amp_m_s * 1000:g} mm/s) barely moves any pair off the line: the "
-                         "ranking is decided by sub-millimetre differences"))
-    ss, sc = mean_rms("straight", "severe"), mean_rms("curve", "severe")
-    mx_open = res("straight", "severe")["values"]["1"]["max_error_m"]["median"]
+    rows = [_light_finding(mode, pairs, panel, means, n_seeds)]
+    ss, sc = (means(t, "severe", "eq. 4.1") for t in ("straight", "curve"))
+    mx_open = out[f"{mode}/straight"]["severe"]["values"]["1"]["max_error_m"]["median"]
     v = verdict(("best", "near-edge"), [
-        part(f"(1;0) the worst on the {t}", ranked(d)[-1] == 1.0 and 1.0 not in res(t, "severe")["equivalent"],
-             f"rank {ranked(d).index(1.0) + 1} of {len(d)}") for t, d in (("straight", ss), ("curve", sc))]
+        part(f"(1;0) the worst on the {t}", ranked(means(t, "severe", pn))[-1] == 1.0
+             and 1.0 not in panel(t, "severe", pn)["equivalent"],
+             f"rank {ranked(means(t, 'severe', pn)).index(1.0) + 1} of {len(pairs)}", panel=pn)
+        for t in ("straight", "curve") for pn in PANELS]
         + [part("close to the edge on the straight", ON_LINE_M / EDGE_FACTOR <= mx_open <= ON_LINE_M * EDGE_FACTOR,
-                f"median max error {mm(mx_open)}")])
+                f"median max error {mm(mx_open)}")], n_seeds=n_seeds)
     rows.append(finding("severe faults: (1;0) purely deliberative is bad, 'coming close to the edge of the track'",
                          f"{mode}: (1;0) max error median {mm(mx_open)} on the straight (on track in "
-                         f"{pct(res('straight', 'severe')['values']['1']['on_track'])} of seeds); ranks "
+                         f"{pct(out[f'{mode}/straight']['severe']['values']['1']['on_track'])} of seeds); ranks "
                          f"{ranked(ss).index(1.0) + 1} and {ranked(sc).index(1.0) + 1} of {len(pairs)} on the "
-                         "straight and the curve", v,
+                         "straight and the curve (eq. 4.1)", v,
                          "with the severe fault as the SPEC reads it "
                          f"(+{FAULTS['severe'].bias_right_m_s:g} m/s on one wheel, "
                          f"±{FAULTS['severe'].noise_amp_m_s:g} m/s noise) open loop drifts far beyond the line's edge, "
                          "not 'close to' it; the thesis' fault unit is not stated (see the fault-scale sensitivity)"
                          if mx_open > ON_LINE_M * EDGE_FACTOR else ""))
-    v = verdict("top-k", top_k(ss, [0.0, 0.5, 0.3, 0.2], "on the straight") + top_k(sc, [0.9, 0.6, 0.8], "on the curve"))
+    v = verdict("top-k", [x for pn in PANELS for x in top_k(means("straight", "severe", pn), [0.0, 0.5, 0.3, 0.2],
+                                                          "on the straight", pn)
+                          + top_k(means("curve", "severe", pn), [0.9, 0.6, 0.8], "on the curve", pn)])
+    eq = {t: panel(t, "severe", "eq. 4.1")["equivalent"] for t in ("straight", "curve")}
     rows.append(finding("severe faults, best pairs: straight (0;1), (0,5;0,5), (0,3;0,7), (0,2;0,8); curve "
                          "(0,9;0,1), (0,6;0,4), (0,8;0,2)",
-                         f"{mode}: straight {names(ranked(ss)[:4])}; curve {names(ranked(sc)[:3])}", v,
-                         "" if v.agree == "yes" else "with seeds, neighbouring pairs differ by less than their "
-                                                     "spread over seeds"))
-    total = {p: ls[p] + lc[p] + ss[p] + sc[p] for p in pairs}
-    v = verdict("top-k", top_k(total, [0.8, 0.3, 0.5, 0.9], "summed"))
-    rows.append(finding("sum over the four runs: (0,8;0,2), (0,3;0,7), (0,5;0,5), (0,9;0,1) stand out",
-                         f"{mode}: lowest summed mean error {names(ranked(total)[:4])}", v))
-    oc = {p: res("composite", "severe")["values"][f"{p:g}"]["on_track"] for p in pairs}
+                         f"{mode}: " + "; ".join(f"{pn}: straight {names(ranked(means('straight', 'severe', pn))[:4])}, "
+                                                 f"curve {names(ranked(means('curve', 'severe', pn))[:3])}"
+                                                 for pn in PANELS), v,
+                         "" if v.agree == "yes" else
+                         "pairs not significantly worse than the best (eq. 4.1): " + "; ".join(
+                             f"{t} {names(e)} ({len(e)} of {len(pairs)})" for t, e in eq.items())))
+    total = {pn: {p: sum(means(t, f, pn)[p] for t in ("straight", "curve") for f in ("light", "severe"))
+                  for p in pairs} for pn in PANELS}
+    v = verdict("top-k", [x for pn in PANELS for x in top_k(total[pn], [0.8, 0.3, 0.5, 0.9], "summed", pn)])
+    rows.append(finding("sum over the four runs (Fig. 4.23): (0,8;0,2), (0,3;0,7), (0,5;0,5), (0,9;0,1) stand out",
+                         f"{mode}: lowest summed mean error " + "; ".join(f"{pn} {names(ranked(t)[:4])}"
+                                                                          for pn, t in total.items()), v))
+    oc = {p: out[f"{mode}/composite"]["severe"]["values"][f"{p:g}"]["on_track"] for p in pairs}
     keep = [p for p in pairs if oc[p] >= SEED_SHARE]
     v = verdict("on-line", [part(f"{pair_name(p)} keeps it", oc[p] >= SEED_SHARE, pct(oc[p])) for p in (0.8, 0.9)
                             if p in oc]
@@ -154,6 +150,42 @@ def weight_findings(out: dict, mode: str, pairs: list[float]) -> list[dict[str, 
                                                                               for p in pairs),
                          v, "" if v.agree == "yes" else _composite_why(mode, keep, pairs)))
     return rows
+
+
+def _light_finding(mode, pairs, panel, means, n_seeds) -> dict[str, str]:
+    """Light faults: (0;1) best on the straight, (1;0) markedly better on the curve, (0,8;0,2) second in both."""
+    def rank(d, p):
+        return sorted(d, key=d.get).index(p) + 1
+
+    parts = []
+    for pn in PANELS:
+        eq = panel("straight", "light", pn)["equivalent"]
+        parts.append(part("(0;1) best on the straight", 0.0 in eq,
+                          "not significantly worse: " + ", ".join(pair_name(p) for p in eq), panel=pn))
+        lc = means("curve", "light", pn)
+        second = sorted(v for p, v in lc.items() if p != 1.0)[0] if len(lc) > 1 else math.nan
+        parts.append(part("(1;0) markedly better on the curve", markedly_best(lc, 1.0),
+                          f"rank {rank(lc, 1.0)}, the best other pair at ×{second / lc[1.0]:.2f} of it" if 1.0 in lc else "", panel=pn))
+        if 0.8 in lc:
+            parts += [part(f"(0,8;0,2) second best on the {t}", rank(means(t, "light", pn), 0.8) <= 2,
+                           f"rank {rank(means(t, 'light', pn), 0.8)}", panel=pn) for t in ("straight", "curve")]
+    v = verdict(("best", "markedly", "top-k"), parts, n_seeds=n_seeds)
+    spread = {t: (max(means(t, "light", "eq. 4.1").values()) / min(means(t, "light", "eq. 4.1").values()))
+              for t in ("straight", "curve")}
+    lc = means("curve", "light", "eq. 4.1")
+    ls = means("straight", "light", "eq. 4.1")
+    return finding(
+        "light faults: best on the straight (0;1) purely reactive, on the curve (1;0) purely deliberative "
+        "'markedly better' ('expressivamente melhor'); (0,8;0,2) second best in both",
+        f"{mode}: " + "; ".join(f"{pn}: straight best {', '.join(pair_name(p) for p in sorted(d, key=d.get)[:3])}, "
+                                f"curve best {', '.join(pair_name(p) for p in sorted(c, key=c.get)[:3])}"
+                                for pn, d, c in ((pn, means("straight", "light", pn), means("curve", "light", pn))
+                                                 for pn in PANELS)), v,
+        "" if v.agree == "yes" else
+        f"mean eq. 4.1 error, worst pair ÷ best pair: straight ×{spread['straight']:.1f}, curve ×{spread['curve']:.1f}; "
+        f"on the curve (1;0) is ×{lc[1.0] / min(lc.values()):.2f} the best and (0;1) ×{lc[0.0] / min(lc.values()):.2f}; "
+        f"on the straight (0;1) is ×{ls[0.0] / min(ls.values()):.2f} and (1;0) ×{ls[1.0] / min(ls.values()):.2f}"
+        if 0.0 in lc and 1.0 in lc else "")
 
 
 def _composite_why(mode: str, keep: list[float], pairs: list[float]) -> str:
@@ -167,4 +199,6 @@ def _composite_why(mode: str, keep: list[float], pairs: list[float]) -> str:
                        "noise hold time (see the sensitivity section).")
     return text + ("Our robot's PI speed loop rejects the motor noise (the encoders see it), leaving the unseen "
                    f"bias for the line term to correct; the sensors {sensor_lead_text()} ahead of the axle damp "
-                   "the loop. The thesis' Simulink model had neither.")
+                   "the loop. The thesis' Simulink model had motors and a speed loop too (DD&GP's PMDC Motor and "
+                   "Dual PID blocks, §4.1) but fed follow-line the true distance to the path from its CDRT block "
+                   "(§4.5), not sensors ahead of the axle.")
