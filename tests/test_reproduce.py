@@ -21,7 +21,7 @@ from topotrack.planning.spread import allocate, rose_waypoints
 
 from _cli import EXE
 
-REQUIRED = ("calibration", "aid-points", "routes", "transport", "inspection", "gain-sweep", "weight-sweep", "rose",
+REQUIRED = ("calibration", "aid-points", "aid-table", "routes", "transport", "inspection", "gain-sweep", "weight-sweep", "rose",
             "tours")
 
 
@@ -279,3 +279,23 @@ def test_quick_without_out_never_replaces_the_full_report(tmp_path):
         "report.md"]
     assert p.stdout.strip() == str(Path("reproduce-quick") / "report.md")
     assert (tmp_path / "reproduce-quick" / "results.json").is_file()
+
+
+def test_table_4_5_is_one_cm_along_the_painted_track_with_its_misprints_named():
+    from topotrack.experiments.table_4_5 import MATCH_M, TABLE_4_5, table_finding, table_rows
+
+    rows = table_rows()
+    track = {r["point"]: r for r in rows if r["rule"] == "track"}
+    assert set(track) == set(TABLE_4_5)
+    # every printed point is reproduced within the tolerance, by a named reading; two need none
+    assert all(r["reading"] != "none" and r["reading_difference_m"] <= MATCH_M for r in track.values())
+    assert {k for k, r in track.items() if r["reading"] == "as printed"} == {"DM(2)", "MF(1)"}
+    assert track["IM(2)"]["reading"] == "a zero dropped in x, offset magnitudes swapped"
+    # the chord rule reproduces none: the table is not on the chords
+    assert not any(r["reading"] != "none" for r in rows if r["rule"] == "chord")
+    f, res = table_finding(rows)
+    assert res["best_rule"] == "track" and res["matched"]["track"] == 8
+    assert "MG(2) should read MG(1)" in f["why"]
+    # aid points at all four passes, though the chords put only two of them over 45°
+    over = [k for k, a in res["pass_angles"].items() if a["chords_deg"] > 45.0]
+    assert over == ["C–M–J", "L–M–G"]

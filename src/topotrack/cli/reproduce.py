@@ -41,9 +41,9 @@ def reproduce_command(
     seeds: Annotated[int | None, typer.Option("--seeds", min=1, help="Trials per case (seeds 1…N); default 20, "
                                                                      "4 with --quick.")] = None,
     only: Annotated[str | None, typer.Option("--only", help="Experiments to run, comma separated (default all): "
-                                                            "calibration, aid-points, routes, transport, inspection, "
-                                                            "gain-sweep, weight-sweep, rose, sensitivity, line-laws, "
-                                                            "tours.")] = None,
+                                                            "calibration, aid-points, aid-table, routes, transport, "
+                                                            "inspection, gain-sweep, weight-sweep, rose, sensitivity, "
+                                                            "line-laws, tours, fleet-flow.")] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Few seeds, coarser sweeps, fewer cases (well under a "
                                                         "minute).")] = False,
     workers: Annotated[int, typer.Option("--workers", min=1, help="Processes to spread the experiments over "

@@ -28,7 +28,7 @@ from .protocol import (
     track_xy,
 )
 from .stats import mm, pct, spread_mm, summary_stats
-from .verdicts import EXACT_M, ON_LINE_M, compare, not_compared, part, verdict
+from .verdicts import EXACT_M, ON_LINE_M, compare, least, not_compared, part, verdict
 
 __all__ = ["exp_aid_points"]
 
@@ -81,6 +81,7 @@ def exp_aid_points(cfg: ReproduceConfig) -> dict[str, Any]:
     findings = []
     for turn in ("90", "60"):
         findings += _corner_findings(turn, out)
+    findings.append(_half_l_finding(l_m))
     r90 = out["90deg/tau=1l"]["realistic"]
     findings.append(finding(
         "(not studied in the thesis) the same corners on the realistic robot with Table 4.6 and light faults",
@@ -106,32 +107,47 @@ def exp_aid_points(cfg: ReproduceConfig) -> dict[str, Any]:
 
 
 def _corner_findings(turn: str, out: dict[str, Any]) -> list[dict[str, str]]:
-    tp, cp = TrajectoryParams(), TrajectoryParams.for_speed_law("code")
     err = {lab: out[f"{turn}deg/{lab}"]["idealised"]["max_error_m"] for lab in ("tau=1l", "tau=2l", "tau=3l", "rotate")}
     taus = [k for k in err if k != "rotate"]
+    v = verdict(("on-line", "least", "compare"), [
+        part("none exact", min(err[k] for k in taus) > EXACT_M, f"least {mm(min(err[k] for k in taus))}"),
+        part("τ = l precise (the least of the three τ)", least({k: err[k] for k in taus}, "tau=1l"),
+             f"{mm(err['tau=1l'])}, {'within' if err['tau=1l'] <= ON_LINE_M else 'beyond'} the "
+             f"{ON_LINE_M * 1000:g} mm line"),
+        part("2l worse than l", compare(err["tau=2l"], err["tau=1l"]) > 0),
+        part("3l worse than 2l", compare(err["tau=3l"], err["tau=2l"]) > 0)])
     rows = [finding(
         f"{turn}° corner: no aid-point trajectory follows the track exactly; τ = l is precise; larger τ is "
         "worse (Fig. 4.7–4.8)",
-        "idealised max error " + ", ".join(f"{k} {mm(err[k])}" for k in taus),
-        verdict(("on-line", "compare"), [
-            part("none exact", min(err[k] for k in taus) > EXACT_M, f"least {mm(min(err[k] for k in taus))}"),
-            part("τ = l precise", err["tau=1l"] <= ON_LINE_M, mm(err["tau=1l"])),
-            part("2l worse than l", compare(err["tau=2l"], err["tau=1l"]) > 0),
-            part("3l worse than 2l", compare(err["tau=3l"], err["tau=2l"]) > 0)]),
-        "" if err["tau=1l"] <= ON_LINE_M else "an aid point τ along the track before and after the node cuts the "
-        "corner by construction: the arc between them stays inside it")]
-    for law, key, p in (("text", "idealised", tp), ("code", "idealised_code_speed_law", cp)):
-        tim = {lab: out[f"{turn}deg/{lab}"][key]["time_s"] for lab in ("tau=1l", "rotate")}
-        slower = compare(tim["rotate"], tim["tau=1l"]) > 0
-        rows.append(finding(
-            f"{turn}° corner: rotating in place at the node is more precise, but slower — speed law of the "
-            + ("text (eq. 3.11)" if law == "text" else "code (annex F.2)"),
-            f"rotate: max error {mm(err['rotate'])}, {tim['rotate']:.1f} s vs τ = l {mm(err['tau=1l'])}, "
-            f"{tim['tau=1l']:.1f} s (V_m = {p.speed_gain_per_s:g}|R| + {p.speed_offset_m_s:g} m/s, rotation "
-            f"{p.rotation_speed_m_s:g} m/s)",
-            verdict("compare", [part("more precise", compare(err["rotate"], err["tau=1l"]) < 0),
-                                part("slower", slower, f"{tim['rotate']:.2f} s vs {tim['tau=1l']:.2f} s")]),
-            "" if slower else f"the law drives the tight aid-point arc at V_m = {p.speed_gain_per_s:g}|R| + "
-            f"{p.speed_offset_m_s:g} m/s, nearly as slowly as the rotation's {p.rotation_speed_m_s:g} m/s wheels, "
-            "so the rotation costs no extra time"))
+        "idealised max error " + ", ".join(f"{k} {mm(err[k])}" for k in taus), v,
+        "an aid point τ along the track before and after the node cuts the corner by construction: the arc "
+        f"between them stays inside it, so even τ = l is {mm(err['tau=1l'])} off at the corner"
+        if err["tau=1l"] > ON_LINE_M else "")]
+    tim = {lab: out[f"{turn}deg/{lab}"]["idealised"]["time_s"] for lab in ("tau=1l", "rotate")}
+    rows.append(finding(
+        f"{turn}° corner: for tasks that need great precision, rotating in place at the node is more convenient "
+        "than aid points (§4.3)",
+        f"rotate: max error {mm(err['rotate'])} vs τ = l {mm(err['tau=1l'])} (and {tim['rotate']:.1f} s vs "
+        f"{tim['tau=1l']:.1f} s; §4.3 says nothing of time: annex G's 'more processing and execution time' is "
+        "judged on its own trajectory, the rose's A→D)",
+        verdict("compare", [part("more precise", compare(err["rotate"], err["tau=1l"]) < 0,
+                                 f"{mm(err['rotate'])} vs {mm(err['tau=1l'])}")])))
     return rows
+
+
+def _half_l_finding(l_m: float) -> dict[str, str]:
+    """§4.3: 'com τ = l/2 uma das rodas pára' — the arc between aid points l/2 from a corner (one-arc plan)."""
+    slowest = {}
+    for turn in (90.0, 60.0):
+        m = corner_map(turn)
+        route = plan_route(m, "A", "C")
+        w = route_waypoints(m, route, precision="high", max_turn_deg=45.0, corners="aid-points", tau_m=l_m / 2)
+        arcs = [s for s in plan_trajectory(w, start_heading=0.0).segments if s.kind == "arc"]
+        slowest[turn] = min(min(abs(s.v_left), abs(s.v_right)) / max(abs(s.v_left), abs(s.v_right)) for s in arcs)
+    v = verdict("exact", [part("90°: the inner wheel stops on the corner's arc", slowest[90.0] < 1e-9,
+                               f"slowest wheel {slowest[90.0]:.1e} × the other")])
+    return finding("with τ = l/2 one of the wheels stops (§4.3: why τ = l, 2l, 3l were tried)",
+                   "one-arc plan through two aid points l/2 before and after the corner, the slowest wheel's speed ÷ "
+                   "the other's: " + ", ".join(f"{t:g}° {x:.3g}" for t, x in slowest.items()), v,
+                   "at 90° the arc between the aid points has radius τ, and a wheel stops where the radius is half "
+                   "the wheel base; at 60° the radius is τ/tan 30°, so neither wheel stops there")

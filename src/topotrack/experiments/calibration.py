@@ -9,7 +9,7 @@ import numpy as np
 
 from ..execution.calibration import TABLE_4_1_DM, TABLE_4_1_DS_M, fit_line_calibration
 from .protocol import ReproduceConfig, finding
-from .verdicts import part, verdict
+from .verdicts import compare, part, verdict
 
 #: A spreadsheet's polynomial trend line goes up to degree 6 (the thesis' "linha de tendência").
 TREND_MAX_DEGREE = 6
@@ -56,6 +56,7 @@ def exp_calibration(cfg: ReproduceConfig) -> dict[str, Any]:
                      f"{t6['max_abs_residual_m'] * 1000:.2f} mm",
                      _shape_verdict(t6), "the S shape (flat beyond ±7 mm, where a sensor leaves the line) needs a "
                                          "high degree"),
+            _degree_finding(trend_fit),
         ],
         "tables": {"calibration": rows},
         "series": {"ds": TABLE_4_1_DS_M.tolist(), "dm": TABLE_4_1_DM.tolist(), "grid_dm": grid.tolist(),
@@ -65,6 +66,23 @@ def exp_calibration(cfg: ReproduceConfig) -> dict[str, Any]:
                    "trend_degree": TREND_MAX_DEGREE, "residual": res.tolist(),
                    "degree": cal.degree},
     }
+
+
+def _degree_finding(trend_fit: dict[str, dict[str, Any]]) -> dict[str, str]:
+    """§4.2: a lower degree means less processing — Horner's rule takes d multiplications and d additions per
+    reading — at the cost the fit's residual shows."""
+    degrees = sorted(int(d) for d in trend_fit)
+    ops = {d: 2 * d for d in degrees}
+    v = verdict("compare", [part(f"degree {d - 1} takes less processing than {d}", compare(ops[d - 1], ops[d]) < 0,
+                                 f"{ops[d - 1]} vs {ops[d]} operations") for d in degrees[1:]])
+    return finding("reducing the calibration polynomial's degree reduces the processing time (§4.2)",
+                   "per reading, Horner's rule (d multiplications, d additions) and the fit's rms residual: "
+                   + ", ".join(f"degree {d}: {ops[d]} operations, {trend_fit[str(d)]['rms_residual_m'] * 1000:.2f} mm"
+                               for d in degrees), v,
+                   "processing counted in floating-point operations per reading evaluated on line (the ASURO's "
+                   "ATmega8 has no floating-point unit: each is a software routine); what a lower degree gives up is "
+                   "the residual beside it. Our kernel and firmware look ΔS up in a table over the integer ΔM the "
+                   "calibration covers (firmware.tables), built once, so there the degree costs nothing per reading")
 
 
 def _monotone(coefficients, grid: np.ndarray) -> bool:

@@ -1,11 +1,13 @@
 """The thesis' experiments (chapter 4 and annex G), rerun with many seeds: the registry.
 
-Each experiment is one module (``calibration``, ``aid_points``, ``routes``, ``transport``,
-``gain_sweep``, ``weight_sweep``, ``rose``, ``sensitivity``, and beyond the thesis ``line_laws``,
-``tours`` and ``fleet_flow``) over the shared ``protocol``, ``stats``, ``sweeps`` and ``verdicts``;
+Each experiment is one module (``calibration``, ``aid_points``, ``table_4_5``, ``routes``,
+``transport``, ``gain_sweep``, ``weight_sweep``, ``rose`` with ``rose_paths``, ``sensitivity``, and
+beyond the thesis ``line_laws``, ``tours`` and ``fleet_flow``) over the shared ``protocol``, ``stats``, ``sweeps`` and ``verdicts``;
 each is a function of a :class:`ReproduceConfig` returning a plain dict:
 
 - ``title``, ``protocol`` (what was run, in words), ``modes`` (which simulation mode each part uses),
+- ``behaviours``: for each mode, our behaviours beyond the thesis' controller that were on
+  (:func:`~topotrack.experiments.protocol.behaviours`; empty for the modes that stand for the thesis),
 - ``parameters`` (everything chosen, for ``results.json``),
 - ``results`` (the numbers, JSON-ready),
 - ``findings``: rows of the report's table — ``thesis`` (what the thesis found), ``measured``
@@ -44,6 +46,7 @@ from .protocol import FACTORY_TOUR, LEFT_TRACK_M, ReproduceConfig, config_dict
 from .rose import exp_rose
 from .routes import exp_routes
 from .sensitivity import exp_sensitivity
+from .table_4_5 import exp_aid_table
 from .tours import exp_tours
 from .transport import exp_inspection, exp_transport
 from .weight_sweep import exp_weight_sweep
@@ -55,6 +58,7 @@ __all__ = ["ReproduceConfig", "EXPERIMENTS", "run_experiment", "config_dict", "L
 EXPERIMENTS: dict[str, Callable[[ReproduceConfig], dict[str, Any]]] = {
     "calibration": exp_calibration,
     "aid-points": exp_aid_points,
+    "aid-table": exp_aid_table,
     "routes": exp_routes,
     "transport": exp_transport,
     "inspection": exp_inspection,

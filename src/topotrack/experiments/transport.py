@@ -11,12 +11,12 @@ from typing import Any
 import numpy as np
 
 from ..execution.weights import OPEN_LOOP, TABLE_4_6
-from ..kinematics import wrap_angle
 from ..maps.io import load_map
 from ..maps.model import TopoMap
 from ..maps.track import TrackPath
 from ..missions import MissionOptions, run_inspection, run_transport, tour_route
 from ..planning.routes import plan_route
+from ..planning.spread import spread_waypoints
 from ..planning.trajectory import plan_trajectory
 from ..planning.waypoints import Waypoints, route_waypoints
 from ..simulation.engine import simulate
@@ -163,8 +163,24 @@ def _transport_like(cfg: ReproduceConfig, inspection: bool) -> dict[str, Any]:
                          "missions_reached_share": ro["reached"], "missions_on_track_share": ro["on_track"],
                          "missions_max_error_median_m": ro["max_error_m"]["median"],
                          "missions_time_median_s": ro["time_s"]["median"]})
+        if not inspection:
+            rec["thesis-count"] = _thesis_count(m, route, path, n_thesis, seeds[0])
+            rows.append({"map": mapname, "case": key, "waypoints": "thesis-count", "points": rec["thesis-count"]["points"],
+                         "tau_m": aid_taus()[-1], "thesis_points": n_thesis,
+                         "ideal_max_error_m": rec["thesis-count"]["idealised"]["max_error_m"],
+                         "ideal_time_s": rec["thesis-count"]["idealised"]["time_s"]})
         out[key] = rec
     return {"results": out, "rows": rows, "series": series, "seeds": seeds}
+
+
+def _thesis_count(m: TopoMap, route, path: TrackPath, n: int, seed: int) -> dict[str, Any]:
+    """The route at the thesis' own point count (section 4.5): the nodes, aid points at τ = l where the turn
+    exceeds 45°, and control points spread over the track by length up to ``n`` (idealised, open loop)."""
+    base = route_waypoints(m, route, precision="low", corners="aid-points", max_turn_deg=45.0, tau_m=aid_taus()[-1])
+    w = spread_waypoints(base, route, path, n)
+    ideal, _ = ideal_run(m, route, path, w, seed, record=None)
+    return {"points": len(w), "points_asked": n, "idealised": {"max_error_m": float(ideal.max_error_m[0]),
+                                                               "time_s": float(ideal.time_s[0])}}
 
 
 def _behaviours() -> dict[str, list[str]]:
@@ -186,7 +202,7 @@ def exp_transport(cfg: ReproduceConfig) -> dict[str, Any]:
                         "ours are every control point of the edges")]
     for tau in taus:
         findings += _transport_findings(out, tau)
-    findings.append(_angle_finding())
+    findings.append(_count_finding(out))
     return {
         "title": "Transport: few points on a planned route (Fig. 4.10–4.12)",
         "protocol": "Plan the route (Dijkstra, default tie-break), take its nodes (low precision) or its edges' "
@@ -248,6 +264,25 @@ def _transport_findings(out: dict[str, Any], tau: float) -> list[dict[str, str]]
     ]
 
 
+def _count_finding(out: dict[str, Any]) -> dict[str, str]:
+    """The precision claim again, at the thesis' own point counts (15, 20, 30, 21, 12, 14, 12, 53)."""
+    c = {k.split("/")[1]: v["thesis-count"] for k, v in out.items()}
+    hi = {k.split("/")[1]: v["high"]["idealised"]["max_error_m"] for k, v in out.items()}
+    v = verdict("on-line", [part(f"{k} at {x['points']} points", x["idealised"]["max_error_m"] <= ON_LINE_M,
+                                 mm(x["idealised"]["max_error_m"])) for k, x in c.items()])
+    return finding("the transports at the thesis' own point counts: precise enough to follow the line (open loop)",
+                   "idealised max error at the thesis' count (nodes, aid points at τ = l over 45°, the rest spread "
+                   "by length; ours with every control point in brackets): "
+                   + ", ".join(f"{k} {x['points']} pts {mm(x['idealised']['max_error_m'])} ({mm(hi[k])})"
+                               + ("" if x["points"] == x["points_asked"] else f" [asked {x['points_asked']}: fewer than "
+                                                                               "the nodes and aid points]")
+                               for k, x in c.items()), v,
+                   "" if v.agree == "yes" else "the thesis does not say where its points were (spread by length "
+                   "here); the error at its count ÷ ours: " + ", ".join(
+                       f"{k} {x['idealised']['max_error_m'] / hi[k]:.2f}" for k, x in c.items())
+                   + " — the aid points at τ = l cut the corners whatever the count")
+
+
 def _outcomes_text(runs: dict[str, dict[str, Any]]) -> str:
     """The outcomes and events of a variant's runs over every route, in words."""
     outcomes: Counter[str] = Counter()
@@ -257,26 +292,6 @@ def _outcomes_text(runs: dict[str, dict[str, Any]]) -> str:
         events.update(h["events"])
     return ("outcomes: " + ", ".join(f"{o} {n}" for o, n in sorted(outcomes.items())) + " (events: "
             + (", ".join(f"{o} {n}" for o, n in sorted(events.items())) or "none") + ")")
-
-
-def _angle_finding() -> dict[str, str]:
-    """How the thesis measures the C–M–J connection's angle ('maior que 45°')."""
-    m = load_map("factory")
-    route = plan_route(m, "C", "J")
-    chord, tangent = (abs(next(t for t, n in zip(w.turn_deg, w.node) if n == "M"))
-                      for w in (route_waypoints(m, route, precision=p, corners="none") for p in ("low", "high")))
-    # Table 4.5's aid points beside M = (8, 0): the track's headings into and out of M at 1 cm
-    h_in = math.atan2(0.0 - 0.00902, 8.0 - 7.9956)
-    h_out = math.atan2(-0.0058 - 0.0, 8.0081 - 8.0)
-    aid = abs(math.degrees(wrap_angle(h_out - h_in)))
-    over = {"the chords": chord > 45.0, "the tangents": tangent > 45.0, "the aid points": aid > 45.0}
-    return finding("the C–M–J connection turns by 'more than 45°' (section 4.5): how is the angle measured?",
-                   f"between the node-to-node chords C→M and M→J: {chord:.2f}°; between the painted track's tangents "
-                   f"at M: {tangent:.1f}°; between Table 4.5's aid points PAUX_CM(2) and PAUX_MJ(1) seen from M: "
-                   f"{aid:.1f}°", not_compared("a question of method, answered by computing each measure"),
-                   "over 45° by " + (", ".join(k for k, v in over.items() if v) or "no measure")
-                   + (": the thesis measures a connection's angle between the chords of its trajectories (the "
-                      "topological map's own edges)" if list(over.values()) == [True, False, False] else ""))
 
 
 def exp_inspection(cfg: ReproduceConfig) -> dict[str, Any]:

@@ -27,6 +27,11 @@ by the rule of its kind, applied by code to the measured numbers:
 ``near-edge``
     "close to the edge of the track": the median maximum error within a factor
     :data:`EDGE_FACTOR` of the track's half-width :data:`ON_LINE_M`.
+``least``
+    a qualitative precision claim that does not name the line ("τ = l is precise", "followed the
+    path successfully" judged by eye): the variant named has the least maximum error of the variants
+    compared, by :func:`compare` (:func:`least`); the absolute :data:`ON_LINE_M` figure is shown
+    beside, not used. Where a claim names the line, the ``on-line`` rule decides.
 ``good``
     "X is good" (or its opposite, "poor"): X's mean is within :data:`GOOD_FACTOR` of the lowest mean —
     a practical tolerance, not a test: 20 paired seeds make a 3–5 % difference significant, and
@@ -66,7 +71,7 @@ import numpy as np
 
 __all__ = ["ALPHA", "ON_LINE_M", "SEED_SHARE", "EXACT_M", "SAME_REL", "EDGE_FACTOR", "GOOD_FACTOR", "MARKED_FACTOR",
            "PANELS", "RULES", "SIGNIFICANCE_RULES", "Part", "Verdict", "part", "verdict", "not_compared", "not_worse",
-           "better", "compare", "good", "markedly_best", "min_seeds", "on_line_share", "STANDARD"]
+           "better", "compare", "good", "least", "markedly_best", "min_seeds", "on_line_share", "STANDARD"]
 
 #: Significance level of the paired tests over seeds.
 ALPHA = 0.05
@@ -102,9 +107,13 @@ RULES = {
     "near-edge": f"near-edge rule: median maximum error within ×{EDGE_FACTOR:g} of the {ON_LINE_M * 1000:g} mm "
                  "half-width",
     "shape": "shape rule: each property named holds on Table 4.1 or its fit",
-    "exact": "exactness rule: every cost equals scipy's to 1e-9",
+    "exact": "exactness rule: the number equals its exact reference to 1e-9 (a route's cost: scipy's; a wheel that "
+             "stops: zero, relative to the other wheel)",
     "better": f"better rule: A's values exceed B's, seed by seed (one-sided paired Wilcoxon signed-rank over "
               f"seeds, α = {ALPHA:g})",
+    "least": f"relative precision rule (noise-free runs): the variant named has the least maximum error of the "
+             f"variants compared (the comparison rule's {SAME_REL:.0%}), the absolute {ON_LINE_M * 1000:g} mm shown "
+             "beside",
     "good": f"good rule: the value's mean is within ×{GOOD_FACTOR:g} of the lowest mean ('poor': beyond it)",
     "markedly": f"markedly rule: the value has the lowest mean and every other mean is at least ×{MARKED_FACTOR:g} "
                 "of it",
@@ -237,6 +246,18 @@ def markedly_best(means: dict, value) -> bool:
     """
     others = [m for k, m in means.items() if k != value]
     return means[value] <= min(means.values()) and all(m >= MARKED_FACTOR * means[value] for m in others)
+
+
+def least(values: dict, named) -> bool:
+    """Is every value in ``named`` (keys of ``values``, lower is better) below every other, by :func:`compare`
+    (a tie within the comparison tolerance does not count as less)?
+
+    >>> least({"l": 0.0295, "2l": 0.06, "3l": 0.09}, ["l"]), least({"l": 0.0295, "2l": 0.0300}, ["l"])
+    (True, False)
+    """
+    named = list(named) if isinstance(named, (list, tuple, set)) else [named]
+    others = [v for k, v in values.items() if k not in named]
+    return bool(others) and all(compare(values[k], o) < 0 for k in named for o in others)
 
 
 def compare(a: float, b: float, rel: float = SAME_REL) -> int:

@@ -7,7 +7,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ..execution.weights import SchemaWeights
+import numpy as np
+
+from ..execution.weights import TABLE_4_6, SchemaWeights
 from ..simulation.engine import simulate
 from ..simulation.params import FAULTS
 from .protocol import (
@@ -22,11 +24,11 @@ from .protocol import (
     trace,
     track_xy,
 )
-from .stats import mm, pct
+from .stats import mm, pct, summary_stats
 from .sweeps import pair_name, sweep, weight_pairs
 from .verdicts import EDGE_FACTOR, ON_LINE_M, PANELS, SEED_SHARE, markedly_best, part, verdict
 
-__all__ = ["THESIS_K_R", "weight_runs", "weight_findings", "exp_weight_sweep"]
+__all__ = ["THESIS_K_R", "weight_runs", "weight_findings", "median_seed", "exp_weight_sweep"]
 
 
 #: The thesis' K_R per track in the weight sweeps.
@@ -52,17 +54,21 @@ def exp_weight_sweep(cfg: ReproduceConfig) -> dict[str, Any]:
         o, r = weight_runs(cfg, mode, pairs)
         out |= o
         rows += r
-    # the composite track's trajectory with (0.8, 0.2), severe faults, first seed, both modes
+    # the composite track's trajectory with (0.8, 0.2), severe faults, both modes: the representative seed
+    # (the median maximum error of the sweep's seeds), not the first, which may be an outlier
     _, path, plan = test_track("composite")
     traj = {}
     for mode in ("idealised", "realistic"):
         conf = (idealised_config if mode == "idealised" else realistic_config)(0.02)
-        res = simulate(plan, path, seeds=[cfg.seeds[0]], k_r=10.0, weights=SchemaWeights.free_path(0.8, 0.2),
+        seed = median_seed([r for r in rows if r["track"] == "composite" and r["mode"] == mode and r["p_goal"] == 0.8])
+        res = simulate(plan, path, seeds=[seed], k_r=10.0, weights=SchemaWeights.free_path(0.8, 0.2),
                        faults=cfg.fault("severe"), config=conf)
-        traj[mode] = trace(res)
+        traj[mode] = trace(res) | {"seed": seed, "max_error_m": float(res.max_error_m[0])}
     findings = []
     for mode in ("idealised", "realistic"):
         findings += weight_findings(out, mode, pairs, len(cfg.seeds))
+    asuro = _asuro_runs(cfg)
+    findings.append(_asuro_finding(asuro, len(cfg.seeds)))
     return {
         "title": "Behaviour weights (P_goal, P_line) (Fig. 4.21–4.26)",
         "protocol": "(P_goal, P_line) from (0, 1) to (1, 0) — " + ", ".join(pair_name(p) for p in pairs)
@@ -71,14 +77,50 @@ def exp_weight_sweep(cfg: ReproduceConfig) -> dict[str, Any]:
                       "All pairs × faults × seeds of a track in one batched simulation.",
         "behaviours": both_modes_behaviours(),
         "modes": "both: " + MODES_TEXT["idealised"] + "; " + MODES_TEXT["realistic"] + ". Fig. 4.26-style "
-                 "trajectories: first seed.",
+                 "trajectories: the seed of the median maximum error.",
         "parameters": {"p_goal": pairs, "k_r": thesis_kr, "faults": {"straight": ["light", "severe"],
                                                                     "curve": ["light", "severe"],
                                                                     "composite": ["severe"]},
                        "seeds": list(cfg.seeds), "noise_hold_s": cfg.noise_hold_s},
-        "results": out, "findings": findings, "tables": {"weight_sweep": rows},
+        "results": out | {"asuro_straight": asuro}, "findings": findings, "tables": {"weight_sweep": rows},
         "series": {"p_goal": pairs, "composite_track": track_xy(path, 2), "composite_runs": traj},
     }
+
+
+def _asuro_runs(cfg: ReproduceConfig) -> dict[str, Any]:
+    """§4.6, Fig. 4.27: the ASURO on a straight with K_R = 10 and Table 4.6's weights — the realistic robot on
+    the straight test track, light and severe faults, every seed."""
+    _, path, plan = test_track("straight")
+    out = {}
+    for fault in ("light", "severe"):
+        res = simulate(plan, path, seeds=list(cfg.seeds), k_r=10.0, weights=TABLE_4_6, faults=cfg.fault(fault),
+                       config=realistic_config())
+        out[fault] = {"on_track": float(np.mean(res.max_error_m <= ON_LINE_M)),
+                      "max_error_m": summary_stats(res.max_error_m), "completed": float(np.mean(res.completed))}
+    return out
+
+
+def _asuro_finding(asuro: dict[str, Any], n_seeds: int) -> dict[str, str]:
+    v = verdict("on-line", [part(f"{f} faults", a["on_track"] >= SEED_SHARE, pct(a["on_track"]))
+                            for f, a in asuro.items()])
+    return finding("§4.6, Fig. 4.27: the real ASURO on a straight 2 cm track with K_R = 10 and Table 4.6's weights "
+                   "stayed on the track in every test",
+                   f"the matching simulation (realistic robot, {n_seeds} seeds, the 5 m straight): "
+                   + "; ".join(f"{f} faults: on track in {pct(a['on_track'])}, max error median "
+                               f"{mm(a['max_error_m']['median'])} (p90 {mm(a['max_error_m']['p90'])})"
+                               for f, a in asuro.items()), v,
+                   "the thesis gives neither the track's length nor the number of tests; our faults stand for the "
+                   "real robot's")
+
+
+def median_seed(rows: list[dict[str, Any]]) -> int:
+    """The seed whose maximum error is the median of ``rows`` (the lower middle of an even count).
+
+    >>> median_seed([{"seed": 1, "max_error_m": 0.098}, {"seed": 2, "max_error_m": 0.029}, {"seed": 3, "max_error_m": 0.03}])
+    3
+    """
+    ranked = sorted(rows, key=lambda r: (r["max_error_m"], r["seed"]))
+    return int(ranked[(len(ranked) - 1) // 2]["seed"])
 
 
 def weight_findings(out: dict, mode: str, pairs: list[float], n_seeds: int | None = None) -> list[dict[str, str]]:

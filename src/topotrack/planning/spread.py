@@ -17,7 +17,7 @@ if TYPE_CHECKING:
     from ..maps.model import TopoMap
     from ..maps.track import TrackPath
 
-__all__ = ["allocate", "rose_waypoints"]
+__all__ = ["allocate", "rose_waypoints", "spread_waypoints"]
 
 
 def allocate(total: int, lengths: np.ndarray) -> np.ndarray:
@@ -67,3 +67,49 @@ def rose_waypoints(m: TopoMap, route, path: TrackPath, n_points: int, aid_m: flo
     nodes = tuple(n for _, _, n in pts)
     rotate = tuple(rotate_centre and n == centre for n in nodes)
     return Waypoints(xy, kinds, nodes, (None,) * len(xy), rotate, (0.0,) * len(xy))
+
+
+def spread_waypoints(base: Waypoints, route, path: TrackPath, n_points: int) -> Waypoints:
+    """``base`` (a route's nodes and aid points, in order along ``path``) with control points added evenly
+    over the track between them, split by length, up to ``n_points`` in all (``base`` unchanged when it
+    already holds that many): the thesis' transports at their own point counts (section 4.5)."""
+    node_s = np.asarray(path.node_s, dtype=float)
+    s, j = [], 0
+    for k, (x, y) in enumerate(base.xy):
+        if base.kind[k] not in ("node", "aid") or base.node[k] != path.nodes[j]:
+            raise ValueError(f"spread_waypoints takes a route's nodes and aid points in order [got {base.kind[k]} "
+                             f"point {k} for {base.node[k]!r}, expected {path.nodes[j]!r}]")
+        # a node's aid points lie within a few τ of it along the track: located near it, not across a crossing
+        s.append(node_s[j] if base.kind[k] == "node" else path.locate(float(x), float(y), hint_s=node_s[j],
+                                                                      window_m=0.5)[0])
+        last_aid = base.kind[k] == "aid" and (k + 1 == len(base) or base.node[k + 1] != base.node[k])
+        j += base.kind[k] == "node" or last_aid
+    starts = np.asarray(s, dtype=float)
+    # never between the two aid points of one node: that arc is the corner's
+    open_gap = np.array([not (base.kind[k] == base.kind[k + 1] == "aid" and base.node[k] == base.node[k + 1])
+                         for k in range(len(base) - 1)], dtype=float)
+    lengths = np.maximum(np.diff(starts), 0.0) * open_gap
+    extra = n_points - len(base)
+    if extra <= 0 or lengths.sum() <= 0:
+        return base
+    interior = allocate(extra, lengths)
+    xy, kind, node, edge, rotate, turn = [], [], [], [], [], []
+    for k in range(len(base)):
+        xy.append(base.xy[k])
+        kind.append(base.kind[k])
+        node.append(base.node[k])
+        edge.append(base.edge[k])
+        rotate.append(base.rotate[k])
+        turn.append(base.turn_deg[k])
+        if k < len(lengths) and interior[k]:
+            for v in np.linspace(starts[k], starts[k + 1], interior[k] + 2)[1:-1]:
+                j = min(int(np.searchsorted(node_s, v, side="right")) - 1, len(route.edges) - 1)
+                xy.append(np.asarray(path.point_at(float(v))))
+                kind.append("control")
+                node.append(None)
+                edge.append(route.edges[max(j, 0)].id)
+                rotate.append(False)
+                turn.append(0.0)
+    arr = np.array(xy, dtype=float)
+    arr.setflags(write=False)
+    return Waypoints(arr, tuple(kind), tuple(node), tuple(edge), tuple(rotate), tuple(turn))

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.patches import Circle
 
 from .maps import TRACK_COLOUR, draw_map
 
@@ -195,23 +196,45 @@ def draw_weight_sweep(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
     c.plot(tr["x"], tr["y"], color=TRACK_COLOUR, lw=6, alpha=0.35, solid_capstyle="round", label="track")
     for mode, colour in (("idealised", LIGHT), ("realistic", SEVERE)):
         run = r["series"]["composite_runs"][mode]
-        c.plot(run["x"], run["y"], color=colour, lw=1.1, label=f"{mode}, (0,8;0,2)")
-    c.set(aspect="equal", title="(c) (0,8;0,2), first seed (Fig. 4.26)", xlabel="x [m]",
+        c.plot(run["x"], run["y"], color=colour, lw=1.1,
+               label=f"{mode}, seed {run['seed']}: max {run['max_error_m'] * 1000:.0f} mm")
+    c.set(aspect="equal", title="(c) (0,8;0,2), the median seed (Fig. 4.26)", xlabel="x [m]",
           ylabel="y [m]")
     c.grid(alpha=0.3)
     c.legend(fontsize=7)
     fig.suptitle("composite track, severe faults, K_R = 10: mean over seeds, band p10–p90", fontsize=10)
     figs.append(_save(fig, out, "weight_composite.png", "The composite track with severe faults and K_R = 10: error "
-                                                        "per weight pair (both modes) and a (0,8;0,2) trajectory."))
+                                                        "per weight pair (both modes) and the (0,8;0,2) trajectory of "
+                                                        "the seed with the median maximum error."))
+    figs.append(_draw_weight_sum(r, out, p, ticks))
     return figs
+
+
+def _draw_weight_sum(r: dict[str, Any], out: Path, p: list[float], ticks: list[str]) -> tuple[str, str]:
+    """Fig. 4.23: each pair's mean error summed over the four runs (straight and curve, light and severe)."""
+    fig = Figure(figsize=(10, 4.2), layout="constrained")
+    for ax, metric, t in zip(fig.subplots(1, 2), ("rms_error_m", "max_error_m"), ("(a) quadratic", "(b) maximum")):
+        for mode, colour, style in (("idealised", LIGHT, "--"), ("realistic", SEVERE, "-")):
+            total = [sum(r["results"][f"{mode}/{track}"][f]["values"][f"{v:g}"][metric]["mean"]
+                         for track in ("straight", "curve") for f in ("light", "severe")) for v in p]
+            ax.plot(p, total, style, color=colour, marker="o", ms=3, lw=1.6, label=mode)
+        ax.set_yscale("log")
+        ax.set_xticks(p, ticks, rotation=45, fontsize=7)
+        ax.set(title=f"{t} error, summed (Fig. 4.23)", xlabel="(P_goal; P_line)",
+               ylabel="sum of the mean errors [m]")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+    return _save(fig, out, "weight_sum.png", "Fig. 4.23: each weight pair's mean error summed over the straight and "
+                                             "the curve with light and severe faults, both panels, both modes.")
 
 
 def draw_rose(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
     s = r["series"]
-    fig = Figure(figsize=(15, 8.5), layout="constrained")
-    axes = fig.subplots(2, 3).ravel()
+    fig = Figure(figsize=(15, 12.5), layout="constrained")
+    axes = fig.subplots(3, 3).ravel()
+    tr = s["track"]
     for ax, (label, run), c in zip(axes, s["runs"].items(), RUN_COLOURS):
-        tr, pts = s["track"], s["points"][label]
+        pts = s["points"][label]
         rec = r["results"][label]["idealised"]
         ax.plot(tr["x"], tr["y"], color=TRACK_COLOUR, lw=4, alpha=0.35, solid_capstyle="round")
         ax.plot(run["x"], run["y"], color=c, lw=1.0)
@@ -220,9 +243,45 @@ def draw_rose(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
                                      f"{rec['time_s']:.0f} s")
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
-    fig.suptitle("Annex G: the rose tour (our factory map), idealised mode, open loop; dots: control points", fontsize=10)
+    _rose_centre(axes[6], r)
+    sp = r["results"]["second_path"]
+    for ax, labels, title in ((axes[7], ["A→F", "A→E", "A→D", "A→D, rotate at C"], "second path (annex G §6)"),
+                              (axes[8], [k for k in sp if k.startswith("A→F, ")], "A→F, aid 0.2 (Fig. 16)")):
+        ax.plot(tr["x"], tr["y"], color=TRACK_COLOUR, lw=4, alpha=0.35, solid_capstyle="round")
+        for label, c in zip(labels, RUN_COLOURS):
+            run = s["second_path"][label]
+            ax.plot(run["x"], run["y"], color=c, lw=1.0,
+                    label=f"{label}: {sp[label]['points']} pts, max {sp[label]['max_error_m'] * 1000:.0f} mm")
+        ax.set(aspect="equal", title=title)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="lower left")
+    fig.suptitle("Annex G: the rose tour (our factory map; the article's A, F, E, D are our B, K, H, E and its C our "
+                 "M), idealised mode, open loop; dots: control points", fontsize=10)
     return [_save(fig, out, "rose.png", "Annex G's rose with 17, 41 and 124 control points and aid points 0.1, 0.2, "
-                                        "0.3 m from the centre, or rotation at the centre (idealised, open loop).")]
+                                        "0.3 m from the centre, or rotation at the centre; the centre crossing with "
+                                        "the three aid distances; the second path and Fig. 16 (idealised, open loop).")]
+
+
+def _rose_centre(ax, r: dict[str, Any]) -> None:
+    """The crossing at the rose's centre, where the aid points act: the three aid distances over the track."""
+    s = r["series"]
+    cx, cy = s["centre"]
+    half = s["near_centre_m"] * 1.2
+    ax.plot(s["track"]["x"], s["track"]["y"], color=TRACK_COLOUR, lw=10, alpha=0.35, solid_capstyle="round")
+    for d, c in zip(("0.1", "0.2", "0.3"), RUN_COLOURS):
+        label = f"124 points, aid {d}"
+        run, rec = s["runs"][label], r["results"][label]["idealised"]
+        ax.plot(run["x"], run["y"], color=c, lw=1.2,
+                label=f"aid {d} m: max {rec['max_error_near_centre_m'] * 1000:.0f} mm near C, closest "
+                      f"{rec['closest_to_centre_m'] * 1000:.0f} mm")
+    ax.add_patch(Circle((cx, cy), s["near_centre_m"], fill=False, ls=":", color="k", lw=0.8))
+    ax.plot([cx], [cy], "k+", ms=10)
+    ax.set(xlim=(cx - half, cx + half), ylim=(cy - half, cy + half), aspect="equal",
+           title=f"the centre C (our M): within {s['near_centre_m']:g} m (dotted)")
+    ax.tick_params(labelsize=7)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower left")
 
 
 def draw_line_laws(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
