@@ -191,5 +191,5 @@ def _behaviours_line(on: dict[str, list[str]]) -> str:
     """Which of our behaviours each mode had on; "none" marks the thesis' controller."""
     if not on:
         return "no simulation."
-    return "; ".join(f"{mode}: {', '.join(f'`{b}`' for b in bs) or 'none (the thesis controller)'}"
-                     for mode, bs in on.items()) + "."
+    none = "none (the thesis' controller)"
+    return "; ".join(f"{mode}: {', '.join(f'`{b}`' for b in bs) or none}" for mode, bs in on.items()) + "."
