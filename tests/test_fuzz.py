@@ -1,4 +1,5 @@
-"""Fuzzing the input boundary: mutated map documents in all three formats and random CLI arguments.
+"""Fuzzing the input boundary: mutated map documents in every format (ours, Nav2, Open-RMF, tmap2, LIF) and random
+CLI arguments.
 
 The contract: a map loads or is refused with a MapError (one line per problem), never another
 exception, a hang or a silently different meaning; the CLI exits 0, 1 or 2 with a clear message,
@@ -23,6 +24,9 @@ from topotrack.errors import MapError, MapWarning
 from topotrack.maps import load_map
 from topotrack.maps.geojson import map_to_geojson
 from topotrack.maps.io import check_map_file, dumps_toml, map_to_dict
+from topotrack.maps.lif import map_to_lif
+from topotrack.maps.rmf import map_to_rmf
+from topotrack.maps.tmap2 import map_to_tmap2
 
 pytestmark = pytest.mark.slow  # fuzzing the input boundary
 
@@ -89,17 +93,31 @@ def _must_load_or_refuse(path):
         assert problems is not None and not [p for p in problems if p.severity == "error"]
 
 
-#: each document format: its base document, a writer (an error: a document the format cannot hold) and suffix
-FORMATS = {"yaml": (map_to_dict(BASE), lambda d: yaml.safe_dump(d, allow_unicode=True), (yaml.YAMLError, RecursionError)),
-           "geojson": (map_to_geojson(BASE), json.dumps, (ValueError, RecursionError))}
+def _yaml(d):
+    return yaml.safe_dump(d, allow_unicode=True)
+
+
+#: a small Open-RMF building as rmf_traffic_editor saves it: pixels, [type, value] parameters, a measurement
+BUILDING = {"coordinate_system": "reference_image", "name": "b", "levels": {"L1": {
+    "vertices": [[0, 0, 0, "a", {"is_charger": [4, True]}], [100, 0, 0, "", {}], [100, 80, 0, "c", {}]],
+    "lanes": [[0, 1, {"bidirectional": [4, True], "graph_idx": [2, 0]}], [1, 2, {"graph_idx": [2, 0]}]],
+    "measurements": [[0, 1, {"distance": [3, 5.0]}]]}}}
+
+#: each document format: its base document, a writer, the errors of a document the format cannot hold, the suffix
+FORMATS = {"yaml": (map_to_dict(BASE), _yaml, (yaml.YAMLError, RecursionError), "yaml"),
+           "geojson": (map_to_geojson(BASE), json.dumps, (ValueError, RecursionError), "geojson"),
+           "rmf": (map_to_rmf(BASE), _yaml, (yaml.YAMLError, RecursionError), "yaml"),
+           "building": (BUILDING, _yaml, (yaml.YAMLError, RecursionError), "building.yaml"),
+           "tmap2": (map_to_tmap2(BASE), _yaml, (yaml.YAMLError, RecursionError), "tmap2"),
+           "lif": (map_to_lif(BASE, "2026-12-24T00:00:00Z"), json.dumps, (ValueError, RecursionError), "json")}
 
 
 @pytest.mark.parametrize("kind", list(FORMATS))
 @FUZZ
 @given(ops=MUTATIONS)
 def test_mutated_map_documents_load_or_are_refused(tmp_path_factory, kind, ops):
-    base, write, unwritable = FORMATS[kind]
-    path = tmp_path_factory.mktemp("fz") / f"m.{kind}"
+    base, write, unwritable, suffix = FORMATS[kind]
+    path = tmp_path_factory.mktemp("fz") / f"m.{suffix}"
     try:
         path.write_text(write(mutated(base, ops)))
     except unwritable:

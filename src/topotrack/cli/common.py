@@ -8,7 +8,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from functools import wraps
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Annotated, Any, TypeVar
 
 import typer
 from rich.console import Console
@@ -42,6 +42,21 @@ def show_map_warnings() -> None:
 
 #: the longest line of an error message printed [characters]
 MESSAGE_LINE_MAX = 2000
+
+
+#: The options that say how to read a map file of another tool (``load_map``'s ``format``, ``level``, ``graph``).
+MapFormat = Annotated[str | None, typer.Option("--format", help="Read the map as toml, yaml, geojson (Nav2), rmf "
+                                                               "(Open-RMF nav graph or .building.yaml), tmap2 or lif "
+                                                               "(default: by suffix and content).")]
+MapLevel = Annotated[str | None, typer.Option("--level", help="The RMF level or LIF layout to read (default the "
+                                                             "first with lanes).")]
+MapGraph = Annotated[int | None, typer.Option("--graph", min=0, help="The RMF building's lane graph (graph_idx) to "
+                                                                    "read (default the lowest).")]
+
+
+def map_options(fmt: str | None, level: str | None, graph: int | None) -> dict[str, Any]:
+    """``load_map``'s keyword options from the CLI's --format, --level and --graph."""
+    return {"format": fmt, "level": level, "graph": graph}
 
 
 def fail(message: str, code: int = 1) -> typer.Exit:

@@ -8,7 +8,18 @@ from typing import Annotated
 import typer
 
 from ..errors import FleetError, printable
-from .common import err_console, leg_progress, out_console, print_json, reports_errors, split_list
+from .common import (
+    MapFormat,
+    MapGraph,
+    MapLevel,
+    err_console,
+    leg_progress,
+    map_options,
+    out_console,
+    print_json,
+    reports_errors,
+    split_list,
+)
 from .missions import Robot
 
 
@@ -44,6 +55,9 @@ def fleet_command(
                                               "state and outline, the reservations, the events "
                                               "(needs topotrack[mcap]).")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
+    map_format: MapFormat = None,
+    map_level: MapLevel = None,
+    map_graph: MapGraph = None,
 ) -> None:
     """Run a shift of K robots on one map: jobs (pickup → drop) handed to the nearest idle robot, every
     robot driving its stretches in the simulator, the traffic policy deciding who may enter which
@@ -64,7 +78,7 @@ def fleet_command(
         raise FleetError(f"--nu must be on or off [got {nu!r}]")
     if jobs is not None and job_rate is not None:
         raise FleetError("give --jobs FILE or --job-rate R, not both")
-    m = load_map(map_)
+    m = load_map(map_, **map_options(map_format, map_level, map_graph))
     profile = load_profile(robot)
     home_list = split_list(homes)
     options = FleetOptions(robots=robots, hours=hours, seed=seed, traffic=traffic, nu=nu == "on", mode=mode,

@@ -10,7 +10,17 @@ from rich.table import Table
 
 from ..errors import printable
 from ..outputs import default_file
-from .common import check_output, err_console, out_console, print_json, reports_errors
+from .common import (
+    MapFormat,
+    MapGraph,
+    MapLevel,
+    check_output,
+    err_console,
+    map_options,
+    out_console,
+    print_json,
+    reports_errors,
+)
 
 map_app = typer.Typer(help="Show, check and convert topological maps.", no_args_is_help=True)
 
@@ -47,13 +57,16 @@ def show(
     map_: MapArg,
     png: Annotated[Path | None, typer.Option("--png", help="Write the drawing here (default: the map's name.png in this folder).")] = None,
     no_weights: Annotated[bool, typer.Option("--no-weights", help="Label edges with their names only.")] = False,
+    map_format: MapFormat = None,
+    map_level: MapLevel = None,
+    map_graph: MapGraph = None,
 ) -> None:
     """Draw a map: nodes, the smooth track, control points, edge names and weights, preferred directions."""
     from ..maps import load_map
     from ..plotting.maps import draw_map, save_map_png
 
     check_output(png, "--png")
-    m = load_map(map_)
+    m = load_map(map_, **map_options(map_format, map_level, map_graph))
     png = png or default_file(m.name, ".png")
     check_output(png, "--png")
     path = save_map_png(draw_map(m, weights=not no_weights), png)
@@ -64,12 +77,16 @@ def show(
 @map_app.command("validate")
 @reports_errors
 def validate(
-    file: Annotated[str, typer.Argument(help="Map file (.toml, .yaml/.yml, .geojson/.json) or built-in name.")],
+    file: Annotated[str, typer.Argument(help="Map file (.toml, .yaml/.yml, .geojson/.json; Open-RMF, tmap2 and LIF "
+                                             "files too) or built-in name.")],
+    map_format: MapFormat = None,
+    map_level: MapLevel = None,
+    map_graph: MapGraph = None,
 ) -> None:
     """Check a map file and print every problem; exit status 1 if any is an error."""
     from ..maps import check_map_file
 
-    problems = check_map_file(file)
+    problems = check_map_file(file, **map_options(map_format, map_level, map_graph))
     errors = [p for p in problems if p.severity == "error"]
     for p in problems:
         out_console.print(str(p), markup=False)
@@ -87,19 +104,28 @@ def export(
     geojson: Annotated[Path | None, typer.Option("--geojson", help="Write a Nav2 Route Server GeoJSON graph.")] = None,
     yaml: Annotated[Path | None, typer.Option("--yaml", help="Write the human format as YAML.")] = None,
     toml: Annotated[Path | None, typer.Option("--toml", help="Write the human format as TOML.")] = None,
+    rmf: Annotated[Path | None, typer.Option("--rmf", help="Write an Open-RMF nav graph (YAML).")] = None,
+    tmap2: Annotated[Path | None, typer.Option("--tmap2", help="Write an L-CAS tmap2 map (YAML).")] = None,
+    lif: Annotated[Path | None, typer.Option("--lif", help="Write a VDMA LIF layout (JSON).")] = None,
+    map_format: MapFormat = None,
+    map_level: MapLevel = None,
+    map_graph: MapGraph = None,
 ) -> None:
-    """Write a map in other formats (any combination of --geojson, --yaml, --toml)."""
+    """Write a map in other formats (any combination of --geojson, --yaml, --toml, --rmf, --tmap2, --lif)."""
     from ..outputs import Output, atomic_text, check_outputs
 
-    check_outputs(Output("--geojson", geojson), Output("--yaml", yaml), Output("--toml", toml))
-    from ..maps import dumps_geojson, dumps_toml, dumps_yaml, load_map
+    outs = {"--geojson": geojson, "--yaml": yaml, "--toml": toml, "--rmf": rmf, "--tmap2": tmap2, "--lif": lif}
+    check_outputs(*(Output(k, v) for k, v in outs.items()))
+    from ..maps import dumps_geojson, dumps_lif, dumps_rmf, dumps_tmap2, dumps_toml, dumps_yaml, load_map
 
-    targets = [(p, f) for p, f in ((geojson, dumps_geojson), (yaml, dumps_yaml), (toml, dumps_toml)) if p]
+    dumps = {"--geojson": dumps_geojson, "--yaml": dumps_yaml, "--toml": dumps_toml, "--rmf": dumps_rmf,
+             "--tmap2": dumps_tmap2, "--lif": dumps_lif}
+    targets = [(p, dumps[k]) for k, p in outs.items() if p]
     if not targets:
         from .common import fail
 
-        raise fail("give at least one of --geojson FILE, --yaml FILE, --toml FILE", 2)
-    m = load_map(map_)
+        raise fail("give at least one of " + ", ".join(f"{k} FILE" for k in outs), 2)
+    m = load_map(map_, **map_options(map_format, map_level, map_graph))
     texts = [(path, dump(m)) for path, dump in targets]  # every text made before any file is written
     for path, text in texts:
         atomic_text(path, text)

@@ -11,7 +11,18 @@ import typer
 from ..errors import printable
 from ..missions.options import MissionOptions
 from ..robot import DEFAULT_PROFILE
-from .common import err_console, leg_progress, out_console, print_json, reports_errors, split_list
+from .common import (
+    MapFormat,
+    MapGraph,
+    MapLevel,
+    err_console,
+    leg_progress,
+    map_options,
+    out_console,
+    print_json,
+    reports_errors,
+    split_list,
+)
 
 # the defaults are the library's (MissionOptions, its SimConfig and weight table), not repeated here
 _D = MissionOptions()
@@ -180,6 +191,9 @@ def run_command(
     keep_order: Annotated[bool, typer.Option("--keep-order", help="Pass the --via nodes in the order given.")] = False,
     avoid: Annotated[str | None, typer.Option("--avoid", help="Edges closed from the start, comma separated (as "
                                               "plan --avoid): the route and every re-plan go around them.")] = None,
+    map_format: MapFormat = None,
+    map_level: MapLevel = None,
+    map_graph: MapGraph = None,
 ) -> None:
     """Transport: plan START→GOAL, drive it with the schema controller, re-plan around obstacles."""
     _check_exports(png, gif, mcap, rosbag, foxglove_layout)
@@ -188,7 +202,7 @@ def run_command(
     from ..planning.memory import RouteMemory
     from ..robot import load_profile
 
-    m = load_map(map_)
+    m = load_map(map_, **map_options(map_format, map_level, map_graph))
     profile = load_profile(robot)
     record = _RECORD_DRAWN_S if (png or gif or mcap or rosbag) else _RECORD_PLAIN_S
     opts = _options(faults, mode, kr, weights, precision, corners, offset, record, not no_recovery, not open_rotations,
@@ -263,6 +277,9 @@ def inspect_command(
                                        "separated.")] = "all",
     start: Annotated[str | None, typer.Option("--start", help="With --tour auto: the node the tour starts and "
                                               "ends at (default: the map's first node).")] = None,
+    map_format: MapFormat = None,
+    map_level: MapLevel = None,
+    map_graph: MapGraph = None,
 ) -> None:
     """Inspection: drive a tour on dense control points (an obstructed edge is detoured)."""
     _check_exports(png, gif, mcap, rosbag, foxglove_layout)
@@ -270,7 +287,7 @@ def inspect_command(
     from ..missions import parse_obstacles, run_inspection
     from ..robot import load_profile
 
-    m = load_map(map_)
+    m = load_map(map_, **map_options(map_format, map_level, map_graph))
     profile = load_profile(robot)
     record = _RECORD_DRAWN_S if (png or gif or mcap or rosbag) else _RECORD_PLAIN_S
     opts = _options(faults, mode, kr, weights, precision, corners, offset, record, not no_recovery, not open_rotations,

@@ -9,7 +9,18 @@ import typer
 from rich.table import Table
 
 from ..errors import printable
-from .common import err_console, out_console, print_json, print_walk, reports_errors, split_list
+from .common import (
+    MapFormat,
+    MapGraph,
+    MapLevel,
+    err_console,
+    map_options,
+    out_console,
+    print_json,
+    print_walk,
+    reports_errors,
+    split_list,
+)
 
 memory_app = typer.Typer(help="Inspect the route memory (the thesis' table of most used routes).",
                          no_args_is_help=True)
@@ -38,6 +49,9 @@ def plan_command(
         "(exact up to 12 stops); the legs are planned with Dijkstra, not read from the route memory.")] = None,
     keep_order: Annotated[bool, typer.Option("--keep-order", help="Pass the --via nodes in the order given.")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
+    map_format: MapFormat = None,
+    map_level: MapLevel = None,
+    map_graph: MapGraph = None,
 ) -> None:
     """Plan a route with Dijkstra over the directed weights (the route memory first, unless --no-memory or
     --via)."""
@@ -47,7 +61,7 @@ def plan_command(
 
     if tie_break not in TIE_BREAKS:
         raise typer.BadParameter(f"{tie_break!r} is not one of {', '.join(TIE_BREAKS)}", param_hint="--tie-break")
-    m = load_map(map_)
+    m = load_map(map_, **map_options(map_format, map_level, map_graph))
     blocked = split_list(avoid)
     if via is not None:
         _plan_via(m, start, goal, split_list(via), keep_order, blocked, tie_break, json_out)

@@ -8,7 +8,19 @@ from typing import Annotated
 import typer
 
 from ..errors import printable
-from .common import check_output, err_console, out_console, print_json, print_walk, reports_errors, split_list
+from .common import (
+    MapFormat,
+    MapGraph,
+    MapLevel,
+    check_output,
+    err_console,
+    map_options,
+    out_console,
+    print_json,
+    print_walk,
+    reports_errors,
+    split_list,
+)
 
 
 def planned_tour(m, cover: str, start: str | None, avoid: str | None = None, time_limit_s: float = 60.0):
@@ -32,13 +44,16 @@ def tour_command(
                                               "the best walk found and its bound.")] = 60.0,
     png: Annotated[Path | None, typer.Option("--png", help="Draw the tour over the map into this PNG file.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
+    map_format: MapFormat = None,
+    map_level: MapLevel = None,
+    map_graph: MapGraph = None,
 ) -> None:
     """A coverage tour: the least-cost closed walk from START that drives every edge asked for at least
     once, each way at its own weight (one-way edges respected); proved optimal by integer programming."""
     from ..maps import load_map
 
     check_output(png, "--png")  # before any work, as every command's outputs
-    m = load_map(map_)
+    m = load_map(map_, **map_options(map_format, map_level, map_graph))
     t = planned_tour(m, cover, start, avoid, time_limit)
     if png is not None:
         from ..plotting.maps import draw_map, save_map_png

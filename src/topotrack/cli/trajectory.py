@@ -9,7 +9,17 @@ import typer
 
 from ..errors import printable
 from ..robot import DEFAULT_PROFILE
-from .common import check_output, err_console, out_console, print_json, reports_errors
+from .common import (
+    MapFormat,
+    MapGraph,
+    MapLevel,
+    check_output,
+    err_console,
+    map_options,
+    out_console,
+    print_json,
+    reports_errors,
+)
 
 
 @reports_errors
@@ -31,6 +41,9 @@ def trajectory_command(
                                                                "annex F.2, V = 0.3|R| + 0.01 m/s.")] = "text",
     png: Annotated[Path | None, typer.Option("--png", help="Draw the planned arcs over the track.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
+    map_format: MapFormat = None,
+    map_level: MapLevel = None,
+    map_graph: MapGraph = None,
 ) -> None:
     """Plan START→GOAL and turn its waypoints into one circular arc each, with wheel speeds."""
     check_output(png, "--png")
@@ -45,7 +58,7 @@ def trajectory_command(
         raise typer.BadParameter(f"{precision!r} is not one of {', '.join(PRECISIONS)}", param_hint="--precision")
     if speed_law not in SPEED_LAWS:
         raise typer.BadParameter(f"{speed_law!r} is not one of {', '.join(SPEED_LAWS)}", param_hint="--speed-law")
-    m = load_map(map_)
+    m = load_map(map_, **map_options(map_format, map_level, map_graph))
     profile = load_profile(robot)
     route = plan_route(m, start, goal, blocked=split_list(avoid))
     w = route_waypoints(m, route, precision=precision, corners="aid-points" if aid_points else "rotate",

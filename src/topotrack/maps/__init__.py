@@ -1,5 +1,7 @@
-"""Topological maps: model, file formats (TOML/YAML, Nav2 GeoJSON), checks and the painted track."""
+"""Topological maps: model, file formats (TOML/YAML, Nav2 GeoJSON, Open-RMF, tmap2, LIF), checks and the painted
+track."""
 
+from .exports import dumps_lif, dumps_rmf, dumps_tmap2
 from .geojson import dumps_geojson, map_to_geojson
 from .io import (
     build_map,
@@ -18,7 +20,7 @@ from .validate import Problem, check_map_data
 __all__ = [
     "Correction", "Edge", "Node", "TopoMap", "weight_from_difficulty", "EdgeTrack", "TrackNetwork",
     "track_network", "build_map", "Problem", "check_map_data", "builtin_maps", "check_map_file", "dumps_toml", "dumps_yaml",
-    "dumps_geojson", "map_to_geojson", "load_map", "map_from_dict", "map_to_dict", "save_map",
+    "dumps_geojson", "map_to_geojson", "dumps_rmf", "dumps_tmap2", "dumps_lif", "load_map", "map_from_dict", "map_to_dict", "save_map",
 ]
 
 

@@ -31,6 +31,7 @@ from .validate import Problem, check_map_columns
 __all__ = [
     "load_map",
     "read_map_file",
+    "FORMATS",
     "check_map_file",
     "check_map_text",
     "map_from_dict",
@@ -45,7 +46,13 @@ __all__ = [
 #: under a second, and need not load numba or compile the scanner).
 FAST_FILE_BYTES = 1 << 20
 
-_SUFFIXES = {".toml": "toml", ".yaml": "yaml", ".yml": "yaml", ".geojson": "geojson", ".json": "geojson"}
+_SUFFIXES = {".toml": "toml", ".yaml": "yaml", ".yml": "yaml", ".tmap2": "yaml", ".geojson": "geojson",
+             ".json": "geojson"}
+
+#: The map formats ``format=`` (``--format``) can force: our human TOML/YAML, Nav2 GeoJSON, Open-RMF (nav graph or
+#: building), L-CAS tmap2, VDMA LIF. Unforced, the suffix says how to parse and the content which graph it is.
+FORMATS = ("toml", "yaml", "geojson", "rmf", "tmap2", "lif")
+_PARSED_AS = {"rmf": "yaml", "tmap2": "yaml", "lif": "geojson"}
 
 
 #: The thesis' three environments (annex E); the other built-in maps are its test tracks (section 4.6).
@@ -61,13 +68,15 @@ def builtin_maps() -> list[str]:
         names - set(ENVIRONMENTS) - set(TEST_TRACKS))
 
 
-def read_map_file(path: str | Path) -> tuple[str, Any, str]:
-    """Read and parse a map file; returns ``(kind, data, source)`` without checking the map."""
+def read_map_file(path: str | Path, format: str | None = None) -> tuple[str, Any, str]:
+    """Read and parse a map file (as ``format`` says, else by its suffix); returns ``(kind, data, source)``
+    without checking the map (``kind``: how it was parsed)."""
     path = Path(path)
-    kind = _SUFFIXES.get(path.suffix.lower())
+    kind = _PARSED_AS.get(format or "", format) if format else _SUFFIXES.get(path.suffix.lower())
     if kind is None:
         raise MapFileError(
-            f"{path}: unknown map file type {path.suffix!r} (use .toml, .yaml/.yml, or .geojson/.json for Nav2 graphs)"
+            f"{path}: unknown map file type {path.suffix!r} (use .toml, .yaml/.yml, .geojson/.json for Nav2 graphs "
+            "and LIF, .building.yaml and nav graph .yaml for Open-RMF, .tmap2/.tmap2.yaml; or say --format)"
         )
     try:
         text = path.read_text(encoding="utf-8")
@@ -78,7 +87,7 @@ def read_map_file(path: str | Path) -> tuple[str, Any, str]:
     return kind, _parse(text, kind, str(path)), str(path)
 
 
-def _resolve(name_or_path: str | Path) -> tuple[str, Any, str]:
+def _resolve(name_or_path: str | Path, format: str | None = None) -> tuple[str, Any, str]:
     p = Path(name_or_path)
     if is_bare(name_or_path):  # a bare word is a built-in (topotrack.names: one rule for maps and profiles)
         known = builtin_maps()
@@ -91,7 +100,52 @@ def _resolve(name_or_path: str | Path) -> tuple[str, Any, str]:
         text = (resources.files("topotrack") / "data" / "maps" / f"{name_or_path}.toml").read_text("utf-8")
         source = f"built-in map {name_or_path}"
         return "toml", _parse(text, "toml", source), source
-    return read_map_file(p)
+    return read_map_file(p, format)
+
+
+def _format_of(kind: str, data: Any, format: str | None) -> str:
+    """Which graph parsed data is: ``format`` when forced (and the content fits it), else by the content — an RMF
+    file has ``levels`` with ``vertices``/``lanes``, tmap2 ``nodes`` of ``node`` with ``pose``, LIF
+    ``metaInformation`` and ``layouts``; the rest is ours (TOML/YAML) or Nav2 GeoJSON (JSON)."""
+    from .lif import is_lif
+    from .rmf import is_rmf
+    from .tmap2 import is_tmap2
+
+    found = ("rmf" if is_rmf(data) else "tmap2" if is_tmap2(data) else kind) if kind in ("toml", "yaml") else (
+        "lif" if is_lif(data) else "geojson")
+    if format in ("rmf", "tmap2", "lif") and found != format:
+        looks = {"rmf": "levels holding vertices or lanes", "tmap2": "nodes, each a node with a pose",
+                 "lif": "metaInformation and layouts"}[format]
+        raise MapFileError(f"not a {format} file: it has no {looks}")
+    return format if format in ("rmf", "tmap2", "lif") else found
+
+
+def _to_human(kind: str, data: Any, source: str, notes: list[Problem], options: dict[str, Any]) -> Any:
+    """The human-format data of parsed data of any format (``options``: format, level, graph); interpreting
+    notes appended to ``notes``."""
+    fmt = _format_of(kind, data, options.get("format"))
+    level, graph = options.get("level"), options.get("graph")
+    if level is not None and fmt not in ("rmf", "lif"):
+        raise MapFileError(f"{source}: --level picks an RMF level or a LIF layout; this is a {fmt} map")
+    if graph is not None and fmt != "rmf":
+        raise MapFileError(f"{source}: --graph picks an RMF lane graph; this is a {fmt} map")
+    if fmt == "geojson":
+        from .geojson import geojson_to_dict
+
+        return geojson_to_dict(data, source, notes)
+    if fmt == "rmf":
+        from .rmf import rmf_to_dict
+
+        return rmf_to_dict(data, source, notes, level=level, graph=graph)
+    if fmt == "tmap2":
+        from .tmap2 import tmap2_to_dict
+
+        return tmap2_to_dict(data, source, notes)
+    if fmt == "lif":
+        from .lif import lif_to_dict
+
+        return lif_to_dict(data, source, notes, layout=level)
+    return data
 
 
 def _in_columns(name_or_path: str | Path) -> tuple[list[Problem], tuple[dict[str, Any], Any, Any] | None] | None:
@@ -110,13 +164,14 @@ def _in_columns(name_or_path: str | Path) -> tuple[list[Problem], tuple[dict[str
     return None if scanned is None else check_scanned(scanned, str(p))
 
 
-def check_map_file(name_or_path: str | Path) -> list[Problem]:
-    """Every problem of a map file (errors and warnings); a file that cannot be parsed raises ``MapFileError``."""
+def check_map_file(name_or_path: str | Path, **options: Any) -> list[Problem]:
+    """Every problem of a map file (errors and warnings); a file that cannot be parsed raises ``MapFileError``.
+    ``options``: ``format``, ``level``, ``graph`` as :func:`load_map` takes them."""
     with _no_cyclic_gc():
-        fast = _in_columns(name_or_path)
+        fast = None if any(v is not None for v in options.values()) else _in_columns(name_or_path)
         if fast is not None:
             return fast[0]
-        return _check_parsed(*_resolve(name_or_path))
+        return _check_parsed(*_resolve(name_or_path, options.get("format")), options)
 
 
 def check_map_text(text: str, name: str) -> list[Problem]:
@@ -133,16 +188,15 @@ def check_map_text(text: str, name: str) -> list[Problem]:
     return _check_parsed(kind, data, name)
 
 
-def _check_parsed(kind: str, data: Any, source: str) -> list[Problem]:
-    """The problems of parsed map data: what a Nav2 file needed interpreting, then every check."""
+def _check_parsed(kind: str, data: Any, source: str, options: dict[str, Any] | None = None) -> list[Problem]:
+    """The problems of parsed map data: what another tool's file needed interpreting, then every check."""
     notes: list[Problem] = []
-    if kind == "geojson":
-        from .geojson import geojson_to_dict
-
-        try:
-            data = geojson_to_dict(data, source, notes)
-        except MapValidationError as err:
-            return notes + list(err.problems)
+    try:
+        data = _to_human(kind, data, source, notes, options or {})
+    except MapValidationError as err:
+        return notes + list(err.problems)
+    except MapFileError as err:
+        return notes + [Problem("error", source, "file", str(err).removeprefix(f"{source}: "))]
     problems, _ = check_map_columns(data, source)
     return notes + problems
 
@@ -205,30 +259,37 @@ def _checked_map(problems: list[Problem], checked: tuple[dict[str, Any], Any, An
     )
 
 
-def load_map(name_or_path: str | Path) -> TopoMap:
+def load_map(name_or_path: str | Path, *, format: str | None = None, level: str | None = None,
+             graph: int | None = None) -> TopoMap:
     """Load a built-in map by name (``factory``, ``office``, ``piping``) or a map file.
 
-    The file type is chosen by suffix: ``.toml``, ``.yaml``/``.yml`` (human format) or
-    ``.geojson``/``.json`` (Nav2 Route Server graph).
+    The file is parsed by its suffix (``.toml``; ``.yaml``/``.yml``/``.tmap2``; ``.geojson``/``.json``) and
+    read by its content: our human format, an Open-RMF nav graph or ``.building.yaml`` (:mod:`.rmf`), an
+    L-CAS tmap2 map (:mod:`.tmap2`), a Nav2 Route Server graph (:mod:`.geojson`) or a VDMA LIF layout
+    (:mod:`.lif`); ``format`` (one of :data:`FORMATS`) forces it. ``level`` picks an RMF level or a LIF
+    layout (default the first with lanes / the first), ``graph`` an RMF building's lane graph (default the
+    lowest). Everything another tool's file needed interpreting is a :class:`~topotrack.errors.MapWarning`.
 
     Raises:
         MapFileError: the file is missing, of unknown type, or does not parse.
         MapValidationError: the map breaks a rule; ``err.problems`` lists them all.
     """
+    if format is not None and format not in FORMATS:
+        raise MapFileError(f"{name_or_path}: unknown map format {format!r}; choose from {', '.join(FORMATS)}")
     with _no_cyclic_gc():
-        fast = _in_columns(name_or_path)
+        fast = None if (format, level, graph) != (None, None, None) else _in_columns(name_or_path)
         if fast is not None:
             if fast[1] is None:
                 raise MapValidationError(str(name_or_path), fast[0])
             return _checked_map(*fast)  # type: ignore[arg-type]
-        kind, data, source = _resolve(name_or_path)
-        if kind == "geojson":
-            from .geojson import geojson_to_dict
-
-            notes: list[Problem] = []
-            data = geojson_to_dict(data, source, notes)
-            for p in notes:  # what a Nav2 file needed interpreting, one line each
-                warnings.warn(str(p), MapWarning, stacklevel=2)
+        kind, data, source = _resolve(name_or_path, format)
+        notes: list[Problem] = []
+        try:
+            data = _to_human(kind, data, source, notes, {"format": format, "level": level, "graph": graph})
+        except MapFileError as err:
+            raise MapFileError(str(err) if str(err).startswith(source) else f"{source}: {err}") from None
+        for p in notes:  # what another tool's file needed interpreting, one line each
+            warnings.warn(str(p), MapWarning, stacklevel=2)
         return map_from_dict(data, source)
 
 
