@@ -21,6 +21,7 @@ from .reproduce import reproduce_command
 from .sweep import sweep_command
 from .tour import tour_command
 from .trajectory import trajectory_command
+from .vda5050 import vda5050_app
 from .view import view_command
 
 app = typer.Typer(
@@ -65,6 +66,7 @@ app.command("reproduce")(reproduce_command)
 app.command("sweep")(sweep_command)
 app.command("view")(view_command)
 app.command("firmware")(firmware_command)
+app.add_typer(vda5050_app, name="vda5050")
 
 
 def main() -> None:
