@@ -270,3 +270,16 @@ def test_the_cli_plans_on_an_rmf_building_and_exports_tmap2(tmp_path):
     p = subprocess.run([str(EXE), "map", "validate", str(path), "--format", "tmap2"], capture_output=True, text=True,
                        cwd=tmp_path, timeout=120)
     assert p.returncode == 1 and "not a tmap2 file" in p.stdout + p.stderr
+
+
+def test_the_web_app_offers_two_files_with_one_name_both(tmp_path):
+    from topotrack.maps import save_map
+    from topotrack.web.api import MapRegistry
+
+    a = build_map("graph", [("A", 0, 0), ("B", 1, 0)], [("AB", "A", "B", 1.0, 1.0, [(0, 0), (1, 0)])])
+    b = build_map("graph", [("C", 0, 0), ("D", 2, 0)], [("CD", "C", "D", 2.0, 2.0, [(0, 0), (2, 0)])])
+    fa, fb = save_map(a, tmp_path / "a.geojson"), save_map(b, tmp_path / "b.geojson")
+    reg = MapRegistry([fa, fb, fa])
+    names = reg.names()
+    assert "graph" in names and "graph (b.geojson)" in names and "graph (a.geojson)" in names
+    assert {n.name for n in reg.get("graph (b.geojson)").nodes} == {"C", "D"}

@@ -7,6 +7,7 @@ so drawing is safe headless and in threads.
 from __future__ import annotations
 
 import math
+import textwrap
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -27,6 +28,60 @@ __all__ = ["draw_map", "save_map_png"]
 
 TRACK_COLOUR = "#3a3a3a"
 ROUTE_COLOUR = "#d62728"
+
+#: A node name this short is written inside its marker; a longer one beside it.
+_INSIDE_CHARS = 3
+
+
+class _Labels:
+    """Labels placed without overlap: each asks for its box (in data units, from the axes' scale) and is
+    drawn only where no label drawn before it stands — nodes first, then edges — so a large map keeps
+    legible names instead of a pile of them; ``left_out`` counts the rest."""
+
+    def __init__(self, ax: Axes, xy: np.ndarray):
+        fig = ax.figure
+        w_in, h_in = fig.get_size_inches()
+        lo, hi = xy.min(axis=0), xy.max(axis=0)
+        span = np.maximum(hi - lo, 1e-9)
+        # data units per typographic point, assuming the axes take ~85 % of the figure (constrained layout)
+        self.per_pt = max(span[0] / (0.85 * w_in * 72.0), span[1] / (0.85 * h_in * 72.0))
+        self.boxes: list[tuple[float, float, float, float]] = []
+        self.left_out = 0
+        self.ax = ax
+
+    def declutter(self) -> None:
+        """Drop, in the order placed, each label whose drawn box overlaps one kept before it (the estimate of
+        :meth:`place` is a font's average width; the drawing knows the text's own)."""
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        fig = self.ax.figure
+        canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+        canvas.draw()
+        renderer = canvas.get_renderer()
+        kept = []
+        for t in list(self.ax.texts):
+            if not t.get_text():
+                continue  # an arrow (an annotation without text) is not a label
+            # a text's box holds its font's whole line height: boxes that merely touch do not collide
+            box = t.get_window_extent(renderer).padded(-0.25 * t.get_fontsize() * fig.dpi / 72.0)
+            if not getattr(t, "_forced", False) and any(box.overlaps(k) for k in kept):
+                t.remove()
+                self.left_out += 1
+            else:
+                kept.append(box)
+
+    def place(self, x: float, y: float, text: str, fs: float, force: bool = False, **kw) -> bool:
+        lines = text.split("\n")
+        half_w = 0.5 * 0.6 * fs * max(len(t) for t in lines) * self.per_pt
+        half_h = 0.5 * 1.1 * fs * len(lines) * self.per_pt
+        box = (x - half_w, y - half_h, x + half_w, y + half_h)
+        if not force and any(box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3] for b in self.boxes):
+            self.left_out += 1
+            return False
+        self.boxes.append(box)
+        t = self.ax.text(x, y, text, fontsize=fs, ha="center", va="center", **kw)
+        t._forced = force  # a name inside its node's marker is always shown
+        return True
 
 
 def _figure_for(m: TopoMap) -> tuple[Figure, Axes]:
@@ -57,6 +112,8 @@ def draw_map(
         fig = ax.figure
     span = float(np.max(np.ptp(np.array([n.xy for n in m.nodes]), axis=0))) or 1.0
     fs = 7 if len(m.nodes) > 25 else 8
+    labels = _Labels(ax, np.array([n.xy for n in m.nodes] + [p for e in m.edges for p in e.points]))
+    edge_labels: list[tuple[float, float, str]] = []
     for tr, e in zip(track_network(m), m.edges):
         pts = tr.sample(0.01)
         ax.plot(pts[:, 0], pts[:, 1], color=TRACK_COLOUR, lw=2.2, solid_capstyle="round", zorder=1)
@@ -86,8 +143,7 @@ def draw_map(
             label = printable(e.id, 24)
         off = 0.03 * span
         nx, ny = -math.sin(h), math.cos(h)
-        ax.text(x + off * nx, y + off * ny, label, fontsize=fs - 1, ha="center", va="center", color="#444",
-                linespacing=0.9, zorder=5)
+        edge_labels.append((x + off * nx, y + off * ny, label))
     if route is not None:
         for re_ in route.edges:
             pts = track_network(m)[re_.id].sample(0.01, reversed=re_.reversed)
@@ -102,18 +158,36 @@ def draw_map(
         if aid.any():
             ax.plot(w[aid, 0], w[aid, 1], "s", ms=4.5, mfc="#ff4040", mec="k", mew=0.5, zorder=7,
                     label="aid points")
-    for n in m.nodes:
-        ax.plot(n.x, n.y, "o", ms=9, mfc="#4a90d9", mec="#1b3f66", mew=0.8, zorder=8)
-        ax.text(n.x, n.y, printable(n.name, 24), fontsize=fs - 1.5, ha="center", va="center", color="white", weight="bold",
-                zorder=9)
+    _draw_nodes(m, ax, labels, fs)
+    for x, y, label in edge_labels:
+        labels.place(x, y, label, fs - 1, color="#444", linespacing=0.9, zorder=5)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.grid(True, lw=0.3, alpha=0.5)
-    ax.set_title(title or f"{printable(m.name)}: {len(m.nodes)} nodes, {len(m.edges)} edges"
-                 + ("  (label: edge, forward/backward weight; arrow: preferred direction)" if weights else ""),
-                 fontsize=9)
+    if len(ax.texts) > 1:
+        labels.declutter()
+    text = title or (f"{printable(m.name)}: {len(m.nodes)} nodes, {len(m.edges)} edges"
+                     + ("  (label: edge, forward/backward weight; arrow: preferred direction)" if weights else "")
+                     + (f"  ({labels.left_out} labels left out where they would overlap)" if labels.left_out else ""))
+    width_chars = max(40, int(fig.get_size_inches()[0] * 72 / (0.6 * 9)))
+    ax.set_title(textwrap.fill(text, width_chars), fontsize=9)
     return fig
+
+
+def _draw_nodes(m: TopoMap, ax: Axes, labels: _Labels, fs: float) -> None:
+    """Every node's marker, and its name inside it (short) or beside it (long), as room allows."""
+    big = len(m.nodes) > 60
+    ms = 5 if big else 9
+    for n in m.nodes:
+        ax.plot(n.x, n.y, "o", ms=ms, mfc="#4a90d9", mec="#1b3f66", mew=0.8, zorder=8)
+    for n in m.nodes:
+        name = printable(n.name, 24)
+        if len(name) <= _INSIDE_CHARS and not big:
+            labels.place(n.x, n.y, name, fs - 1.5, force=True, color="white", weight="bold", zorder=9)
+        else:
+            dy = (ms * 0.5 + fs) * labels.per_pt
+            labels.place(n.x, n.y + dy, name, fs - 1.5, color="#1b3f66", zorder=9)
 
 
 def _traversal_arrows(ax: Axes, m: TopoMap, route: Route, half_m: float) -> None:

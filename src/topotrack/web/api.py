@@ -112,7 +112,17 @@ class MapRegistry:
                 self._maps[name] = load_map(name)
             for f in files:
                 m = load_map(f)
-                self._maps.setdefault(m.name, m)
+                self._maps[self._free_name(m.name, Path(f).name)] = m
+
+    def _free_name(self, name: str, file: str) -> str:
+        """The name a file's map is offered under: its own, or — taken by a built-in or another file (Nav2's
+        tools name every graph "graph") — with its file's name, then a number."""
+        if name not in self._maps:
+            return name
+        label, k = f"{name} ({file})", 2
+        while label in self._maps:
+            label, k = f"{name} ({file}) {k}", k + 1
+        return label
 
     def names(self) -> list[str]:
         return list(self._maps)
