@@ -9,6 +9,7 @@ from typing import Annotated
 
 import typer
 
+from .agv import agv_command
 from .bench import bench_command
 from .calibrate import calibrate_command
 from .common import show_map_warnings
@@ -67,6 +68,7 @@ app.command("sweep")(sweep_command)
 app.command("view")(view_command)
 app.command("firmware")(firmware_command)
 app.add_typer(vda5050_app, name="vda5050")
+app.command("agv")(agv_command)
 
 
 def main() -> None:

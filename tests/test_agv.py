@@ -1,0 +1,222 @@
+"""Simulated VDA 5050 vehicles: the vehicle's protocol on its own (orders, updates, refusals, instant actions),
+then vehicles on a real MQTT broker on loopback (amqtt, in this process) — an order driven to its end with every
+message sent valid against the official schemas — and ``topotrack agv`` as a user runs it."""
+
+import asyncio
+import json
+import math
+import socket
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from topotrack.agv import make_vehicles
+from topotrack.agv.reports import factsheet_message, state_message
+from topotrack.maps import load_map
+from topotrack.planning.routes import plan_route
+from topotrack.robot import load_profile
+from topotrack.vda5050 import route_order
+
+from _cli import EXE
+
+SCHEMAS = Path(__file__).resolve().parents[2] / "shared" / "data" / "interop" / "vda5050"
+RELEASES = {"2.0": "2.0.0", "2.1": "2.1.0"}
+
+
+def _validator(topic, release):
+    jsonschema = pytest.importorskip("jsonschema")
+    folder = SCHEMAS / RELEASES[release]
+    name = "factsheet.json" if topic == "factsheet" and release == "2.0" else f"{topic}.schema"
+    if not (folder / name).is_file():
+        pytest.skip(f"the VDA 5050 schemas are not here ({folder})")
+    return jsonschema.Draft202012Validator(json.loads((folder / name).read_text()))
+
+
+def _drive(v, limit_s=400.0, dt=0.25):
+    t = 0.0
+    while (v.driving or v._pending) and t < limit_s:
+        v.advance(dt)
+        t += dt
+    return t
+
+
+@pytest.mark.parametrize("release", ["2.0", "2.1"])
+def test_an_order_is_driven_to_its_end_and_every_report_is_valid(release):
+    m = load_map("factory")
+    v, = make_vehicles(m, ["B"], version=release)
+    order = route_order(m, plan_route(m, "B", "K"), version=release, released=3)
+    assert v.on_order(order) and v.errors == []
+    _drive(v)
+    # the base ends at M: the vehicle waits there and asks for more
+    assert v.node == "M" and v.new_base_request and not v.driving
+    update = dict(order, orderUpdateId=1, nodes=[dict(n, released=True) for n in order["nodes"][2:]],
+                  edges=[dict(e, released=True) for e in order["edges"][2:]])
+    assert v.on_order(update)
+    _drive(v)
+    s = state_message(v)
+    assert s["lastNodeId"] == "K" and s["nodeStates"] == [] and s["edgeStates"] == [] and not s["driving"]
+    assert math.dist((s["agvPosition"]["x"], s["agvPosition"]["y"]), m.node("K").xy) < 0.01
+    for topic, msg in (("state", s), ("factsheet", factsheet_message(v, load_profile()))):
+        errors = [e.message for e in _validator(topic, release).iter_errors(msg)]
+        assert errors == [], (topic, errors[:3])
+
+
+def test_refused_orders_change_nothing_but_the_errors():
+    m = load_map("factory")
+    v, = make_vehicles(m, ["B"])
+    good = route_order(m, plan_route(m, "B", "K"))
+    bad = json.loads(json.dumps(good))
+    bad["nodes"][2]["nodeId"] = "ZZ"
+    assert not v.on_order(bad)
+    assert v.errors[-1]["errorType"] == "validationError" and not v.driving and v.node_states == []
+    assert {r["referenceKey"] for r in v.errors[-1]["errorReferences"]} >= {"headerId", "orderId"}
+    elsewhere = route_order(m, plan_route(m, "H", "K"))
+    assert not v.on_order(elsewhere) and v.errors[-1]["errorType"] == "orderError"
+    assert v.on_order(good)
+    v.advance(0.5)
+    other = route_order(m, plan_route(m, "B", "E"), order_id="another")
+    assert not v.on_order(other) and "while driving" in v.errors[-1]["errorDescription"]
+    old = dict(good, orderUpdateId=0)
+    assert v.on_order(old)  # a repeat: ignored
+    assert v.driving and v.order_id == good["orderId"]
+
+
+def test_pause_and_cancel():
+    m = load_map("factory")
+    v, = make_vehicles(m, ["B"])
+    assert v.on_order(route_order(m, plan_route(m, "B", "K")))
+    v.advance(1.0)
+    act = {"headerId": 0, "timestamp": "2026-12-24T10:00:00.000Z", "version": "2.1.0", "manufacturer": "topotrack",
+           "serialNumber": "asuro-1"}
+    v.on_instant_actions(act | {"actions": [{"actionId": "p", "actionType": "startPause", "blockingType": "HARD"}]})
+    pose = v.pose
+    v.advance(2.0)
+    assert v.paused and not v.driving and v.pose == pose
+    v.on_instant_actions(act | {"actions": [{"actionId": "q", "actionType": "stopPause", "blockingType": "HARD"},
+                                            {"actionId": "c", "actionType": "cancelOrder", "blockingType": "HARD"},
+                                            {"actionId": "x", "actionType": "pick", "blockingType": "HARD"}]})
+    status = {a["actionId"]: a["actionStatus"] for a in v.action_states}
+    assert status == {"p": "FINISHED", "q": "FINISHED", "c": "RUNNING", "x": "FAILED"}
+    _drive(v)
+    assert v.node == "C" and v.node_states == [] and not v.driving  # stopped at the next node
+    assert {a["actionId"]: a["actionStatus"] for a in v.action_states}["c"] == "FINISHED"
+
+
+@pytest.fixture(scope="module")
+def broker():
+    pytest.importorskip("paho.mqtt.client")
+    amqtt = pytest.importorskip("amqtt.broker")
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    loop = asyncio.new_event_loop()
+    started = threading.Event()
+    holder = {}
+
+    def run():
+        asyncio.set_event_loop(loop)
+
+        async def go():
+            # anonymous clients only (the default plugins include a $SYS one that warns of its dependencies)
+            holder["b"] = amqtt.Broker({"listeners": {"default": {"type": "tcp", "bind": f"127.0.0.1:{port}"}},
+                                        "plugins": {"amqtt.plugins.authentication.AnonymousAuthPlugin":
+                                                    {"allow_anonymous": True}}})
+            await holder["b"].start()
+            started.set()
+
+        loop.run_until_complete(go())
+        loop.run_forever()
+
+    t = threading.Thread(target=run, daemon=True)
+    t.start()
+    assert started.wait(20), "the loopback MQTT broker did not start"
+    yield port
+    asyncio.run_coroutine_threadsafe(holder["b"].shutdown(), loop).result(20)
+    loop.call_soon_threadsafe(loop.stop)
+
+
+class _Listener:
+    def __init__(self, port, pattern):
+        import paho.mqtt.client as mqtt
+
+        self.got = []
+        self.c = mqtt.Client(mqtt.CallbackAPIVersion.VERSION2)
+        self.c.on_message = lambda c, u, msg: self.got.append((msg.topic, json.loads(msg.payload), msg.retain))
+        self.c.connect("127.0.0.1", port)
+        self.c.loop_start()
+        self.c.subscribe(pattern, qos=1)
+        time.sleep(0.3)
+
+    def wait(self, pred, timeout=60.0):
+        t0 = time.time()
+        while time.time() - t0 < timeout:
+            hit = next((m for m in list(self.got) if pred(m)), None)
+            if hit:
+                return hit
+            time.sleep(0.05)
+        raise AssertionError(f"nothing matched in {timeout} s; last: {[t for t, *_ in self.got[-5:]]}")
+
+    def close(self):
+        self.c.loop_stop()
+        self.c.disconnect()
+
+
+@pytest.mark.slow
+def test_vehicles_on_a_loopback_broker(broker):
+    from topotrack.agv.link import AgvLoop, Link, topic_root
+
+    m = load_map("factory")
+    vehicles = make_vehicles(m, ["B", "H"])
+    links = [Link(v, topic_root("uagv", "2.1", v.manufacturer, v.serial), keep=True) for v in vehicles]
+    for link in links:
+        link.connect("127.0.0.1", broker, load_profile())
+    loop = AgvLoop(links, speedup=20.0)
+    runner = threading.Thread(target=loop.run, daemon=True)
+    runner.start()
+    ear = _Listener(broker, "uagv/v2/topotrack/#")
+    try:
+        ear.c.publish(f"{links[0].root}/order", json.dumps(route_order(m, plan_route(m, "B", "K"))), qos=1)
+        ear.c.publish(f"{links[1].root}/order", json.dumps(route_order(m, plan_route(m, "H", "E"))), qos=1)
+        for link, goal in zip(links, ("K", "E")):
+            topic, s, _ = ear.wait(lambda x, r=link.root, g=goal: x[0] == f"{r}/state" and x[1]["lastNodeId"] == g
+                                   and x[1]["nodeStates"] == [] and not x[1]["driving"])
+            assert math.dist((s["agvPosition"]["x"], s["agvPosition"]["y"]), m.node(goal).xy) < 0.01
+        ear.c.publish(f"{links[0].root}/order", json.dumps({"orderId": 3}), qos=1)
+        ear.wait(lambda x: x[0] == f"{links[0].root}/state" and any(e["errorType"] == "validationError"
+                                                                     for e in x[1]["errors"]))
+    finally:
+        loop.stop.set()
+        runner.join(10)
+        for link in links:
+            link.close()
+        ear.close()
+    sent = [(sub, msg) for link in links for sub, msg in link.sent]
+    assert {sub for sub, _ in sent} == {"connection", "factsheet", "state", "visualization"}
+    checked = 0
+    for sub, msg in sent:
+        errors = [e.message for e in _validator(sub, "2.1").iter_errors(msg)]
+        assert errors == [], (sub, errors[:3])
+        checked += 1
+    assert checked > 50 and loop.latencies_s and len(loop.latencies_s) == 2
+
+
+@pytest.mark.slow
+def test_the_agv_command_connects_and_says_goodbye(broker, tmp_path):
+    ear = _Listener(broker, "uagv/v2/acme/#")
+    try:
+        p = subprocess.run([str(EXE), "agv", "factory", "--broker", f"127.0.0.1:{broker}", "--robots", "2",
+                            "--manufacturer", "acme", "--duration", "2", "--vda-version", "2.0"],
+                           capture_output=True, text=True, cwd=tmp_path, timeout=120)
+        assert p.returncode == 0, p.stderr
+        ear.wait(lambda x: x[0] == "uagv/v2/acme/asuro-2/factsheet")
+        last = [msg["connectionState"] for t, msg, _ in ear.got if t == "uagv/v2/acme/asuro-1/connection"]
+        assert last[0] == "ONLINE" and last[-1] == "OFFLINE"
+    finally:
+        ear.close()
+    p = subprocess.run([str(EXE), "agv", "factory", "--broker", "nonsense"], capture_output=True, text=True,
+                       cwd=tmp_path, timeout=60)
+    assert p.returncode == 2 and "HOST:PORT" in p.stderr and "Traceback" not in p.stderr
