@@ -7,17 +7,13 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from ..vda5050.orders import PROTOCOL_VERSIONS, iso_now
+from .vehicle import INSTANT_ACTIONS
 
 if TYPE_CHECKING:
     from ..robot import RobotProfile
     from .vehicle import Vehicle
 
-__all__ = ["header", "state_message", "visualization_message", "connection_message", "factsheet_message",
-           "INSTANT_ACTIONS"]
-
-#: The instant actions the vehicle carries out (others are refused with a FAILED action state).
-INSTANT_ACTIONS = ("cancelOrder", "startPause", "stopPause", "stateRequest")
-
+__all__ = ["header", "state_message", "visualization_message", "connection_message", "factsheet_message"]
 
 def header(v: Vehicle, topic: str) -> dict[str, Any]:
     """A message header; ``headerId`` counts per topic from 0."""

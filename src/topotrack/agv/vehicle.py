@@ -28,9 +28,11 @@ from typing import Any
 from ..maps.model import TopoMap
 from ..planning.routes import RouteEdge
 from ..vda5050.lint import lint
-from .reports import INSTANT_ACTIONS
 
-__all__ = ["Vehicle", "PASS_M"]
+__all__ = ["Vehicle", "PASS_M", "INSTANT_ACTIONS"]
+
+#: The instant actions the vehicle carries out (others are refused with a FAILED action state).
+INSTANT_ACTIONS = ("cancelOrder", "startPause", "stopPause", "stateRequest")
 
 #: A node is passed when the robot's progress along the track is within this of the node's [m].
 PASS_M = 0.02
