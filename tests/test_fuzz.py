@@ -15,6 +15,7 @@ import time
 
 import pytest
 import yaml
+from _docs import spots as doc_spots
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
@@ -40,19 +41,6 @@ NASTY = st.one_of(st.none(), st.booleans(), st.integers(-10**400, 10**400), st.f
                   st.recursive(st.just([]), lambda s: st.lists(s, max_size=1), max_leaves=40))
 
 
-def _paths(doc):
-    """Every (container, key) of a JSON-like document."""
-    out = []
-    stack = [doc]
-    while stack:
-        d = stack.pop()
-        items = d.items() if isinstance(d, dict) else enumerate(d) if isinstance(d, list) else ()
-        for k, v in items:
-            out.append((d, k))
-            stack.append(v)
-    return out
-
-
 #: mutations as small values (where, delete or replace, with what): the documents themselves are tens of
 #: kB, too large for hypothesis to print as an example
 MUTATIONS = st.lists(st.tuples(st.integers(0, 10**6), st.booleans(), NASTY), min_size=1, max_size=4)
@@ -61,7 +49,7 @@ MUTATIONS = st.lists(st.tuples(st.integers(0, 10**6), st.booleans(), NASTY), min
 def mutated(doc, ops):
     doc = json.loads(json.dumps(doc))
     for where, delete, value in ops:
-        spots = _paths(doc)
+        spots = doc_spots(doc)
         if not spots:
             break
         container, key = spots[where % len(spots)]

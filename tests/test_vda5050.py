@@ -8,6 +8,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from _docs import spots as doc_spots
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -115,24 +116,13 @@ VALUES = st.one_of(st.none(), st.booleans(), st.integers(-3, 3), st.sampled_from
                    st.just([]), st.just({}), st.lists(st.integers(0, 2), max_size=2))
 
 
-def _spots(doc):
-    out, stack = [], [doc]
-    while stack:
-        d = stack.pop()
-        items = d.items() if isinstance(d, dict) else enumerate(d) if isinstance(d, list) else ()
-        for k, v in items:
-            out.append((d, k))
-            stack.append(v)
-    return out
-
-
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(topic=st.sampled_from(list(MAKERS)), release=st.sampled_from(list(RELEASES)),
        ops=st.lists(st.tuples(st.integers(0, 10**6), st.booleans(), VALUES), min_size=1, max_size=3))
 def test_mutated_messages_are_refused_exactly_when_the_schema_refuses_them(topic, release, ops):
     msg = copy.deepcopy(MAKERS[topic](release))
     for where, delete, value in ops:
-        spots = _spots(msg)
+        spots = doc_spots(msg)
         container, key = spots[where % len(spots)]
         if delete and isinstance(container, dict):
             del container[key]
