@@ -370,10 +370,12 @@ def write_results_md(r: dict[str, Any], path: Path) -> Path:
     sizes = r.get("batch_robot_steps_per_s", {})
     if sizes:
         lines += ["", "Batch throughput by N (robot-steps/s): " + ", ".join(f"N={k}: {v:.3g}" for k, v in sizes.items())]
-    fleet = path.parent / "FLEET.md"  # the fleet's targets: an hour of shifts, measured by tools/fleet_targets.py
-    if fleet.exists():
-        body = fleet.read_text(encoding="utf-8").split("\n", 1)[1]
-        lines += ["", "## Fleet targets (from `bench/FLEET.md`)", body.rstrip()]
+    # targets measured by their own tools (an hour of fleet shifts, a broker's minutes): included as they stand
+    for name, title in (("FLEET.md", "Fleet targets"), ("AGV.md", "VDA 5050 vehicle targets")):
+        part = path.parent / name
+        if part.exists():
+            body = part.read_text(encoding="utf-8").split("\n", 1)[1]
+            lines += ["", f"## {title} (from `bench/{name}`)", body.rstrip()]
     from ..outputs import atomic_text
 
     return atomic_text(path, "\n".join(lines) + "\n")
