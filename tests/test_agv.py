@@ -220,3 +220,31 @@ def test_the_agv_command_connects_and_says_goodbye(broker, tmp_path):
     p = subprocess.run([str(EXE), "agv", "factory", "--broker", "nonsense"], capture_output=True, text=True,
                        cwd=tmp_path, timeout=60)
     assert p.returncode == 2 and "HOST:PORT" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_the_fleets_grants_as_orders_drive_vda5050_vehicles_where_the_fleet_drove():
+    """topotrack's traffic control speaking VDA 5050: every grant an order or update that lints clean, and a
+    VDA 5050 vehicle given one robot's orders in turn takes each (updates stitched at the base's end) and
+    ends where the last grant ends."""
+    from topotrack.fleet.jobs import generate_jobs
+    from topotrack.fleet.options import FleetOptions
+    from topotrack.fleet.orders import OrderLog
+    from topotrack.fleet.runner import run_fleet
+    from topotrack.vda5050 import lint
+
+    m = load_map("factory")
+    opts = FleetOptions(robots=2, hours=0.08, seed=5, traffic="reservations", faults="none")
+    log = OrderLog(m)
+    result = run_fleet(m, opts, generate_jobs(m, 40.0, opts.hours, 5), orders=log)
+    assert log.messages
+    for msg in log.messages:
+        assert lint(msg, m=m)[2] == []
+    homes = [r.home for r in result.per_robot]
+    for k, home in enumerate(homes):
+        mine = [msg for msg in log.messages if msg["serialNumber"] == f"asuro-{k + 1}"]
+        v, = make_vehicles(m, [home], serial_prefix="asuro-")
+        for msg in mine:
+            assert v.on_order(msg), (msg["orderId"], msg["orderUpdateId"], v.errors[-1:])
+            _drive(v)
+        released = [n["nodeId"] for n in mine[-1]["nodes"] if n["released"]] if mine else [home]
+        assert v.node == released[-1] and not [e for e in v.errors if e["errorLevel"] == "FATAL"]

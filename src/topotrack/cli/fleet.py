@@ -54,6 +54,9 @@ def fleet_command(
     mcap: Annotated[Path | None, typer.Option("--mcap", help="Write the shift for Foxglove: every robot's pose, "
                                               "state and outline, the reservations, the events "
                                               "(needs topotrack[mcap]).")] = None,
+    orders: Annotated[Path | None, typer.Option("--vda5050-orders", help="Write every stretch the traffic control "
+                                                "granted as a VDA 5050 order or update (base: the stretch, horizon: "
+                                                "the rest of the trip), one JSON object a line.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
     map_format: MapFormat = None,
     map_level: MapLevel = None,
@@ -69,7 +72,7 @@ def fleet_command(
     from ..outputs import Output, check_outputs
     from ..robot import load_profile
 
-    check_outputs(Output("--png", png), Output("--mcap", mcap))
+    check_outputs(Output("--png", png), Output("--mcap", mcap), Output("--vda5050-orders", orders))
     if mcap is not None:
         from ..export import require_mcap
 
@@ -89,8 +92,18 @@ def fleet_command(
     else:
         rate = JOBS_PER_ROBOT_HOUR * robots if job_rate is None else job_rate
         job_list = generate_jobs(m, rate, hours, seed, split_list(job_nodes) or None) if rate > 0 else []
+    from ..fleet.orders import OrderLog
+
+    log = OrderLog(m) if orders is not None else None
     with leg_progress(f"{printable(m.name)}: {robots} robots, {hours:g} h") as progress:
-        result = run_fleet(m, options, job_list, profile, progress=lambda f: progress(traffic, f))
+        result = run_fleet(m, options, job_list, profile, progress=lambda f: progress(traffic, f), orders=log)
+    if log is not None:
+        import json
+
+        from ..outputs import atomic_text
+
+        atomic_text(orders, "".join(json.dumps(msg) + "\n" for msg in log.messages))
+        err_console.print(f"{len(log.messages)} VDA 5050 orders and updates -> {orders}")
     if png is not None:
         from ..plotting.fleet import draw_fleet
         from ..plotting.maps import save_map_png

@@ -29,6 +29,7 @@ from .contacts import contacts
 from .driving import Driver, StretchPlan, check_homes, spread_homes
 from .jobs import Job
 from .options import FleetOptions, FleetResult, RobotRecord
+from .orders import OrderLog
 from .traffic import Stretch, Traffic, junction_zones
 
 if TYPE_CHECKING:
@@ -105,6 +106,7 @@ class Fleet:
         self.result = FleetResult(m.name, options, 0, 0)
         self.active_cycles: dict[tuple[int, ...], float] = {}  # cycle standing → since [s]
         self.robots = self._place()
+        self.orders: OrderLog | None = None  # the grants as VDA 5050 orders, when asked for
         self.kernel_s = self.traffic_s = self.setup_s = 0.0
         self._held: dict[str, int] = {}
 
@@ -157,6 +159,8 @@ class Fleet:
         """Send ``r`` to ``target`` (its route planned now); ``False`` when no route leads there."""
         r.stage, r.target = stage, target
         r.route, r.route_nodes = [], []
+        if self.orders is not None:
+            self.orders.end_trip(r.index)
         if target is None or target == r.node:
             return True
         found = self.driver.route(r.node, target, blocked)
@@ -223,6 +227,9 @@ class Fleet:
 
     def start(self, r: FleetRobot, k: int, t: float) -> None:
         edges = r.route[:k]
+        if self.orders is not None:
+            self.orders.grant(r.index, t, r.node, edges, r.route_nodes[:k], r.route[k:], r.route_nodes[k:],
+                              r.stage or "aside")
         t1 = time.perf_counter()
         sp = self.driver.stretch(r.node, edges, r.arrival)
         r.plan, r.edges = sp, list(edges)
@@ -365,7 +372,10 @@ def _merged(pieces: list[np.ndarray]) -> np.ndarray:
 
 
 def run_fleet(m: TopoMap, options: FleetOptions, jobs: Sequence[Job], profile: RobotProfile | None = None,
-              progress: Callable[[float], None] | None = None) -> FleetResult:
+              progress: Callable[[float], None] | None = None, orders: OrderLog | None = None) -> FleetResult:
     """Run a shift of ``options.robots`` robots on ``m`` carrying ``jobs`` (:mod:`.jobs`) under
-    ``options.traffic``; returns the :class:`~.options.FleetResult`."""
-    return Fleet(m, options, jobs, profile or load_profile()).run(progress)
+    ``options.traffic``; returns the :class:`~.options.FleetResult`. ``orders``: every grant of the traffic
+    control is also recorded there as a VDA 5050 order or update (:mod:`.orders`)."""
+    fleet = Fleet(m, options, jobs, profile or load_profile())
+    fleet.orders = orders
+    return fleet.run(progress)
