@@ -97,27 +97,8 @@ def fleet_command(
     log = OrderLog(m) if orders is not None else None
     with leg_progress(f"{printable(m.name)}: {robots} robots, {hours:g} h") as progress:
         result = run_fleet(m, options, job_list, profile, progress=lambda f: progress(traffic, f), orders=log)
-    if log is not None:
-        import json
-
-        from ..outputs import atomic_text
-
-        atomic_text(orders, "".join(json.dumps(msg) + "\n" for msg in log.messages))
-        err_console.print(f"{len(log.messages)} VDA 5050 orders and updates -> {orders}")
-    if png is not None:
-        from ..plotting.fleet import draw_fleet
-        from ..plotting.maps import save_map_png
-
-        save_map_png(draw_fleet(m, result, title=f"{printable(m.name)}: {robots} robots, {hours:g} h, {traffic}, "
-                                                 f"ν {nu}, seed {seed}"), png)
-        err_console.print(f"drawing -> {png}")
-    if mcap is not None:
-        from .. import __version__
-        from ..export.fleet_mcap import write_fleet_mcap
-
-        write_fleet_mcap(mcap, m, result, profile.require("body").radius_m,
-                         metadata={"version": __version__, "profile": profile.name})
-        err_console.print(f"MCAP -> {mcap}")
+    _write_files(m, result, log, png, mcap, orders, profile,
+                 f"{printable(m.name)}: {robots} robots, {hours:g} h, {traffic}, ν {nu}, seed {seed}")
     d = result.to_dict()
     if json_out:
         print_json(d)
@@ -131,3 +112,27 @@ def fleet_command(
         out_console.print(f"  robot {r['robot']} (home {printable(r['home'])}): {r['jobs_done']} "
                           f"job{'' if r['jobs_done'] == 1 else 's'}, "
                           f"{r['distance_m']:.1f} m, waited {r['wait_s']:.0f} s, {r['outcome']}")
+
+
+def _write_files(m, result, log, png: Path | None, mcap: Path | None, orders: Path | None, profile, title: str) -> None:
+    """The shift's files: the VDA 5050 orders, the drawing, the MCAP (each asked for)."""
+    if log is not None:
+        import json
+
+        from ..outputs import atomic_text
+
+        atomic_text(orders, "".join(json.dumps(msg) + "\n" for msg in log.messages))
+        err_console.print(f"{len(log.messages)} VDA 5050 orders and updates -> {orders}")
+    if png is not None:
+        from ..plotting.fleet import draw_fleet
+        from ..plotting.maps import save_map_png
+
+        save_map_png(draw_fleet(m, result, title=title), png)
+        err_console.print(f"drawing -> {png}")
+    if mcap is not None:
+        from .. import __version__
+        from ..export.fleet_mcap import write_fleet_mcap
+
+        write_fleet_mcap(mcap, m, result, profile.require("body").radius_m,
+                         metadata={"version": __version__, "profile": profile.name})
+        err_console.print(f"MCAP -> {mcap}")
