@@ -125,3 +125,17 @@ def test_a_profile_without_what_the_simulator_needs_is_refused_naming_the_sectio
         bare = replace(load_profile("asuro"), **{section: None})
         with pytest.raises(ProfileError, match=rf"has no \[{section}\] section"):
             simulate(plan, TrackPath.from_route(m, route), profile=bare)
+
+
+def test_the_diffbot_template_is_another_robot_that_follows_the_line():
+    from dataclasses import replace
+
+    import topotrack as tt
+
+    assert "diffbot" in builtin_profiles()
+    bot, asuro = load_profile("diffbot"), load_profile("asuro")
+    assert (bot.wheel_radius_m, bot.wheel_base_m) != (asuro.wheel_radius_m, asuro.wheel_base_m)
+    assert bot.line_sensors == asuro.line_sensors  # the fitted sensor model, so Table 4.1's calibration holds
+    opts = tt.MissionOptions(faults="light", sim=replace(tt.MissionOptions().sim, mode="dynamic", record_every_s=None))
+    runs = tt.run_transport(tt.load_map("office"), "J", "A5", seeds=range(2), options=opts, profile=bot)
+    assert all(r.reached and r.max_error_m < 0.01 for r in runs)
