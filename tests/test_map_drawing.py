@@ -52,3 +52,28 @@ def test_a_dense_map_leaves_labels_out_and_says_so():
     assert _overlaps(boxes) == []
     assert 0 < len(texts) < len(m.nodes) + len(m.edges)
     assert "labels left out where they would overlap" in title.replace("\n", " ")
+
+
+def test_the_desk_prints_at_one_to_one_over_a4_pages(tmp_path):
+    import numpy as np
+
+    from topotrack.maps.track import track_network
+    from topotrack.plotting.printing import MARGIN_MM, OVERLAP_MM, _page, print_map
+    from topotrack.robot import load_profile
+
+    m, profile = load_map("desk"), load_profile("asuro")
+    path, pages = print_map(m, profile, tmp_path / "desk.pdf", "a4")
+    data = path.read_bytes()
+    assert data.startswith(b"%PDF") and data.count(b"/Type /Page ") == pages
+    tile = np.array([210 - 2 * MARGIN_MM, 297 - 2 * MARGIN_MM]) / 1000
+    xy = np.vstack([t.sample(0.005) for t in track_network(m)])
+    span = xy.max(axis=0) - xy.min(axis=0) + 2 * (profile.line_width_m + 0.05)
+    expected = np.prod(np.ceil((span - OVERLAP_MM / 1000) / (tile - OVERLAP_MM / 1000)))
+    assert pages == expected
+    fig = _page(m, profile, [t.sample(0.005) for t in track_network(m)], (0.9, 0.05), tile, (210, 297), "p")
+    ax = fig.axes[0]
+    # 1:1: the axes are the printable area's size in inches and show exactly that many metres
+    w_in = ax.get_position().width * fig.get_size_inches()[0]
+    assert w_in * 0.0254 == pytest.approx(np.diff(ax.get_xlim())[0], rel=1e-9)
+    line_pt = profile.line_width_m / 0.0254 * 72
+    assert ax.lines[0].get_linewidth() == pytest.approx(line_pt)

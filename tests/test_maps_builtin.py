@@ -23,7 +23,23 @@ def test_builtin_maps_load_cleanly(name):
 
 
 def test_builtin_list():
-    assert builtin_maps() == ["factory", "office", "piping", "straight", "curve", "composite"]
+    assert builtin_maps() == ["factory", "office", "piping", "straight", "curve", "composite", "desk"]
+
+
+def test_the_desk_map_fits_a_table_with_the_robot_on_it():
+    from dataclasses import replace
+
+    import topotrack as tt
+
+    m = load_map("desk")
+    xy = [p for e in m.edges for p in e.points]
+    body = tt.load_profile("asuro").body.radius_m
+    assert min(x for x, _ in xy) - body >= 0 and max(x for x, _ in xy) + body <= 2.0
+    assert min(y for _, y in xy) - body >= 0 and max(y for _, y in xy) + body <= 1.5
+    opts = tt.MissionOptions(faults="light", sim=replace(tt.MissionOptions().sim, mode="dynamic", record_every_s=None))
+    for a, b in (("A", "C"), ("M", "D"), ("B", "A")):
+        runs = tt.run_transport(m, a, b, seeds=range(2), options=opts)
+        assert all(r.reached and r.max_error_m < 0.01 for r in runs), (a, b, [r.outcome for r in runs])
 
 
 def test_test_tracks_are_the_thesis_lines_and_arcs():

@@ -33,12 +33,13 @@ def maps_command(
 ) -> None:
     """List the built-in maps (the thesis' environments and test tracks) with their node and edge counts."""
     from ..maps import builtin_maps, load_map
-    from ..maps.io import TEST_TRACKS
+    from ..maps.io import TABLE_MAPS, TEST_TRACKS
 
     rows = []
     for name in builtin_maps():
         m = load_map(name)
-        rows.append({"name": name, "kind": "test track" if name in TEST_TRACKS else "environment",
+        rows.append({"name": name, "kind": "test track" if name in TEST_TRACKS else "table" if name in TABLE_MAPS
+                     else "environment",
                      "nodes": len(m.nodes), "edges": len(m.edges), "corrections": len(m.corrections),
                      "description": m.description})
     if json_out:
@@ -57,21 +58,45 @@ def show(
     map_: MapArg,
     png: Annotated[Path | None, typer.Option("--png", help="Write the drawing here (default: the map's name.png in this folder).")] = None,
     no_weights: Annotated[bool, typer.Option("--no-weights", help="Label edges with their names only.")] = False,
+    print_pdf: Annotated[Path | None, typer.Option("--print", help="Instead, write the track at 1:1 as a PDF tiled "
+                                                                  "over pages (to tape on the floor).")] = None,
+    paper: Annotated[str, typer.Option("--paper", help="With --print: a4, a3 or letter.")] = "a4",
+    robot: Annotated[str, typer.Option("--robot", help="With --print: the profile whose line width and node marks "
+                                                       "are printed.")] = "asuro",
     map_format: MapFormat = None,
     map_level: MapLevel = None,
     map_graph: MapGraph = None,
 ) -> None:
-    """Draw a map: nodes, the smooth track, control points, edge names and weights, preferred directions."""
+    """Draw a map: nodes, the smooth track, control points, edge names and weights, preferred directions (or, with
+    --print, the track at 1:1 over paper pages)."""
     from ..maps import load_map
     from ..plotting.maps import draw_map, save_map_png
 
     check_output(png, "--png")
+    check_output(print_pdf, "--print")
     m = load_map(map_, **map_options(map_format, map_level, map_graph))
+    if print_pdf is not None:
+        _print(m, print_pdf, paper, robot)
+        if png is None:
+            return
     png = png or default_file(m.name, ".png")
     check_output(png, "--png")
     path = save_map_png(draw_map(m, weights=not no_weights), png)
     err_console.print(f"{printable(m.name)}: {len(m.nodes)} nodes, {len(m.edges)} edges -> {path}")
     out_console.print(str(path))
+
+
+def _print(m, path: Path, paper: str, robot: str) -> None:
+    from ..plotting.printing import PAPERS, print_map
+    from ..robot import load_profile
+
+    if paper not in PAPERS:
+        from .common import fail
+
+        raise fail(f"--paper: {paper!r} is not one of {', '.join(PAPERS)}", 2)
+    written, pages = print_map(m, load_profile(robot), path, paper)
+    err_console.print(f"{printable(m.name)}: 1:1 on {pages} {paper} page(s) -> {written}")
+    out_console.print(str(written))
 
 
 @map_app.command("validate")

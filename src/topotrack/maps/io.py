@@ -58,14 +58,16 @@ _PARSED_AS = {"rmf": "yaml", "tmap2": "yaml", "lif": "geojson"}
 #: The thesis' three environments (annex E); the other built-in maps are its test tracks (section 4.6).
 ENVIRONMENTS = ("factory", "office", "piping")
 TEST_TRACKS = ("straight", "curve", "composite")
+#: Maps of our own that fit a table (a robot on a desk).
+TABLE_MAPS = ("desk",)
 
 
 def builtin_maps() -> list[str]:
-    """Names of the maps shipped with topotrack: the three environments, then the test tracks."""
+    """Names of the maps shipped with topotrack: the three environments, the test tracks, the table maps."""
     folder = resources.files("topotrack") / "data" / "maps"
     names = {p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")}
-    return [n for n in (*ENVIRONMENTS, *TEST_TRACKS) if n in names] + sorted(
-        names - set(ENVIRONMENTS) - set(TEST_TRACKS))
+    return [n for n in (*ENVIRONMENTS, *TEST_TRACKS, *TABLE_MAPS) if n in names] + sorted(
+        names - set(ENVIRONMENTS) - set(TEST_TRACKS) - set(TABLE_MAPS))
 
 
 def read_map_file(path: str | Path, format: str | None = None) -> tuple[str, Any, str]:
