@@ -228,3 +228,17 @@ def test_plant_is_the_simulators_robot():
         assert robot["x_m"] == cols["x_m"][k] and robot["y_m"] == cols["y_m"][k]  # the same phases: bit for bit
         plant.move(pr.sp, pr.rp, pr.path, pr.plan, tables, st, cols["duty_left"][k + 1], cols["duty_right"][k + 1])
     assert rows > 20_000
+
+
+def test_the_project_tells_its_owner_how_to_build_flash_and_place_it(tmp_path):
+    from topotrack.firmware import FIRMWARE_SIM, generate
+    from topotrack.maps import load_map
+    from topotrack.missions import MissionOptions
+    from topotrack.robot import load_profile
+
+    fp = generate(load_map("desk"), "A", "C", MissionOptions(sim=FIRMWARE_SIM), load_profile(), tmp_path / "fw")
+    text = (tmp_path / "fw" / "README.md").read_text()
+    for needed in ("avrdude", "boot loader", "flash tool", "gcc-avr", "green", "yellow", "red", "--close-rotations",
+                   "--approach", "--recovery", "--print", "20 mm wide"):
+        assert needed in text, needed
+    assert f"x = {fp.start_pose[0]:.3f} m" in text and "A → M → C" in text

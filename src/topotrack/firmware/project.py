@@ -50,8 +50,10 @@ def write_project(fp: FirmwarePlan, out: Path, manifest: dict[str, Any], force: 
     earlier project of ours replaced, those unchanged kept so that make keeps the build). Returns
     the files written. :class:`~topotrack.errors.OutputError` for a folder with other files in it."""
     files = {name: (source_dir() / name).read_bytes() for name in FIXED_SOURCES}
+    from .readme import project_readme
+
     for name, text in (("tt_plan.h", plan_header(fp)), ("tt_plan.c", plan_source(fp)),
-                       (MANIFEST, json.dumps(manifest, indent=2) + "\n")):
+                       ("README.md", project_readme(fp)), (MANIFEST, json.dumps(manifest, indent=2) + "\n")):
         files[name] = text.encode("utf-8")
     with atomic_folder(project_output(out, force)) as stage:
         for name, data in files.items():
