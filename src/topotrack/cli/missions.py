@@ -138,7 +138,7 @@ def _meta(opts: MissionOptions, obstacle: list[str] | None) -> dict:
             "record_every_s": sim.record_every_s}
 
 
-def _report(m, result, obstacles, png, gif, json_out, extra: dict | None = None) -> None:
+def _report(m, result, obstacles, png, gif, json_out, extra: dict | None = None, profile=None) -> None:
     if png is not None:
         from ..plotting.maps import save_map_png
         from ..plotting.missions import draw_mission
@@ -149,7 +149,7 @@ def _report(m, result, obstacles, png, gif, json_out, extra: dict | None = None)
         from ..plotting.missions import animate_mission
 
         with err_console.status("rendering the animation …"):
-            animate_mission(m, result, gif, obstacles=obstacles)
+            animate_mission(m, result, gif, obstacles=obstacles, profile=profile)
         err_console.print(f"animation -> {gif}")
     d = result.to_dict() | (extra or {})
     if json_out:
@@ -227,7 +227,7 @@ def run_command(
                                           profile=profile, memory=mem, progress=progress)
     _export(m, result, profile, mcap, rosbag, foxglove_layout,
             {"mission": "transport", "start": start, "goal": goal, "options": _meta(opts, obstacle)})
-    _report(m, result, obstacles, png, gif, json_out)
+    _report(m, result, obstacles, png, gif, json_out, profile=profile)
 
 
 def _auto_tour(m, cover: str, start: str | None):
@@ -259,7 +259,7 @@ def _run_via(m, trip: tuple, run: tuple, out: tuple) -> None:
     _export(m, result, profile, mcap, rosbag, foxglove_layout,
             {"mission": "transport", "start": start, "goal": goal, "via": list(order.via),
              "options": _meta(opts, obstacle)})
-    _report(m, result, obstacles, png, gif, json_out, {"via_order": list(order.via)})
+    _report(m, result, obstacles, png, gif, json_out, {"via_order": list(order.via)}, profile=profile)
 
 
 @reports_errors
@@ -301,4 +301,4 @@ def inspect_command(
     _export(m, result, profile, mcap, rosbag, foxglove_layout,
             {"mission": "inspection", "tour": nodes, "start": nodes[0], "goal": nodes[-1],
              "options": _meta(opts, obstacle)})
-    _report(m, result, obstacles, png, gif, json_out)
+    _report(m, result, obstacles, png, gif, json_out, profile=profile)
