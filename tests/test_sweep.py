@@ -82,6 +82,7 @@ def test_the_table_summary_and_json_of_a_sweep(small):
     assert set(t["mission"]) == {"piping:L->C", "factory:tour"} and set(t["seed"]) == {1, 2, 3}
     assert {(k, g) for k, g in zip(t["k_r"], t["w_goal"])} == {(5.0, 0.8), (5.0, 0.5), (10.0, 0.8), (10.0, 0.5)}
     assert all(t["reached"]) and all(0 < e < 0.01 for e in t["max_error_m"])
+    assert set(t["event"]) == {"arrived"}  # why each run ended
     assert (d / "out" / "campaign.toml").read_text() == CAMPAIGN
     summary = (d / "out" / "summary.md").read_text()
     assert summary.count("| piping:L->C |") == 4 and "reached on the line" in summary

@@ -19,7 +19,7 @@ __all__ = ["COLUMNS", "Batch", "batches", "mission_options", "run_batch"]
 
 #: The table's columns, in order (grid axes beyond these follow, then the batch's indices).
 COLUMNS = ("mission", "map", "k_r", "w_goal", "w_line", "faults", "mode", "seed", "reached", "outcome", "on_line",
-           "max_error_m", "rms_error_m", "time_s", "distance_m", "replans")
+           "max_error_m", "rms_error_m", "time_s", "distance_m", "replans", "event")
 #: Axes that have a column of their own in COLUMNS (weights as w_goal, w_line).
 _IN_COLUMNS = ("k_r", "weights", "faults", "mode")
 
@@ -109,7 +109,9 @@ def run_batch(b: Batch) -> list[dict[str, Any]]:
     rows = []
     for r in results:
         d = r.to_dict()
-        rows.append(fixed | {"seed": r.seed, "reached": d["reached"], "outcome": d["outcome"],
+        # why it ended: arrived, or the event the escalation could not get past (timeout, lost, stalled, …)
+        ended = "arrived" if d["reached"] else (r.events[-1]["event"] if r.events else d["outcome"])
+        rows.append(fixed | {"seed": r.seed, "reached": d["reached"], "outcome": d["outcome"], "event": ended,
                              "on_line": bool(d["reached"] and d["max_error_m"] <= half_width_m),
                              "max_error_m": d["max_error_m"], "rms_error_m": d["rms_error_m"],
                              "eq41_error_m": d["eq41_error_m"], "lateral_rms_m": d["lateral_rms_m"], "time_s": d["time_s"],
