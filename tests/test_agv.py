@@ -137,6 +137,8 @@ def broker():
     yield port
     asyncio.run_coroutine_threadsafe(holder["b"].shutdown(), loop).result(20)
     loop.call_soon_threadsafe(loop.stop)
+    t.join(20)
+    loop.close()
 
 
 class _Listener:
