@@ -28,7 +28,8 @@ def test_maps_json():
     out = json.loads(run("maps", "--json").stdout)
     assert [(m["name"], m["kind"], m["nodes"], m["edges"]) for m in out["maps"]] == [
         ("factory", "environment", 13, 16), ("office", "environment", 47, 50), ("piping", "environment", 21, 25),
-        ("straight", "test track", 2, 1), ("curve", "test track", 2, 1), ("composite", "test track", 6, 5)]
+        ("straight", "test track", 2, 1), ("curve", "test track", 2, 1), ("composite", "test track", 6, 5),
+        ("desk", "table", 5, 6)]
 
 
 def test_plan_json_contract(tmp_path):
