@@ -189,3 +189,32 @@ def test_an_unedited_export_loads_without_a_word():
 
         geojson_to_dict(json.loads(dumps_geojson(load_map(name))), name, notes)
         assert notes == []
+
+
+NAV2_DATA = __import__("pathlib").Path(__file__).resolve().parents[2] / "shared" / "data" / "nav2"
+
+
+@pytest.mark.skipif(not NAV2_DATA.is_dir(), reason=f"the Nav2 graphs are not here ({NAV2_DATA})")
+@pytest.mark.parametrize("name", ["nav2_bringup__depot_graph.geojson", "nav2_route__aws_graph.geojson"])
+def test_plan_json_names_the_directed_feature_driven(name, tmp_path):
+    """`plan --json` gives each edge its Nav2 feature id: the file's feature that runs the way the route drives."""
+    import subprocess
+
+    from _cli import EXE
+
+    path = NAV2_DATA / name
+    doc = json.loads(path.read_text())
+    feats = {f["properties"]["id"]: f["properties"] for f in doc["features"] if f["geometry"]["type"] != "Point"}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MapWarning)
+        m = load_map(path)
+    names = [n.name for n in m.nodes]
+    nav2_node = {n.name: int(n.extra.get("nav2_id", n.name)) for n in m.nodes}
+    p = subprocess.run([str(EXE), "plan", str(path), names[0], names[-1], "--json", "--no-memory"],
+                       capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert p.returncode == 0, p.stderr
+    route = json.loads(p.stdout)
+    assert route["edges"]
+    for a, b, e in zip(route["nodes"], route["nodes"][1:], route["edges"]):
+        f = feats[e["nav2_id"]]
+        assert (f["startid"], f["endid"]) == (nav2_node[a], nav2_node[b]), e

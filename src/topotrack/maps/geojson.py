@@ -41,7 +41,7 @@ from .model import TopoMap
 from .nav2_quirks import fit_to_nodes, nested, our_directions, track_length, unique_name
 from .validate import Problem
 
-__all__ = ["map_to_geojson", "dumps_geojson", "geojson_to_dict"]
+__all__ = ["map_to_geojson", "dumps_geojson", "geojson_to_dict", "feature_ids"]
 
 _DEFAULT_FRAME = "map"
 _OUR_EDGE_META = ("name", "direction", "forward_weight", "backward_weight")
@@ -60,6 +60,25 @@ def _node_props(name: str, node_id: int, kept: dict[str, Any]) -> dict[str, Any]
     return props
 
 
+def feature_ids(m: TopoMap) -> dict[tuple[str, bool], int]:
+    """The Nav2 id of each way of each edge — ``(edge id, reversed)`` → the id of the directed ``LineString``
+    feature driven that way: the one a Nav2 file gave it (``extra.nav2_ids``), else the one
+    :func:`map_to_geojson` writes (counting on after the nodes, edge by edge, forward then back).
+
+    >>> from topotrack.maps import load_map
+    >>> feature_ids(load_map("factory"))[("T1", True)]
+    14
+    """
+    out: dict[tuple[str, bool], int] = {}
+    next_id = len(m.nodes)
+    for e in m.edges:
+        ids = list(e.extra.get("nav2_ids", []))
+        for k, rev in enumerate([False] + ([True] if e.backward_weight is not None else [])):
+            out[(e.id, rev)] = int(ids[k]) if k < len(ids) else next_id
+            next_id += 1
+    return out
+
+
 def map_to_geojson(m: TopoMap) -> dict[str, Any]:
     """The map as a Nav2 Route Server GeoJSON graph (a dict ready for ``json.dump``)."""
     features: list[dict[str, Any]] = []
@@ -72,14 +91,12 @@ def map_to_geojson(m: TopoMap) -> dict[str, Any]:
             "geometry": {"type": "Point", "coordinates": [n.x, n.y]},
             "properties": _node_props(n.name, nid, dict(n.extra.get("nav2", {}))),
         })
-    next_id = len(m.nodes)
+    fids = feature_ids(m)
     for e in m.edges:
         kept = dict(e.extra.get("nav2", {}))
-        ids = list(e.extra.get("nav2_ids", []))
         directions = [("forward", False)] + ([("backward", True)] if e.backward_weight is not None else [])
-        for k, (direction, rev) in enumerate(directions):
-            fid = int(ids[k]) if k < len(ids) else next_id
-            next_id += 1
+        for direction, rev in directions:
+            fid = fids[(e.id, rev)]
             own = dict(kept.get(direction, {}))
             a, b = (e.end, e.start) if rev else (e.start, e.end)
             meta = dict(own.pop("metadata", {}))
