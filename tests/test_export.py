@@ -1,6 +1,7 @@
 """MCAP and rosbag2 exports, read back with the `mcap` reader and `rosbags` as a user's tools would."""
 
 import json
+import math
 import subprocess
 from collections import Counter
 from pathlib import Path
@@ -22,7 +23,8 @@ from _cli import EXE
 DONE_WHEN = ["run", "factory", "B", "K", "--mode", "dynamic", "--faults", "light", "--obstacle", "T13@0.5", "--seed",
              "4", "--no-memory", "--json"]
 MCAP_TOPICS = {"/map": "foxglove.SceneUpdate", "/plan": "foxglove.SceneUpdate", "/tf": "foxglove.FrameTransform",
-               "/odom": "foxglove.PoseInFrame", "/signals": "topotrack.Signals", "/events": "foxglove.Log"}
+               "/odom": "foxglove.PoseInFrame", "/signals": "topotrack.Signals", "/events": "foxglove.Log",
+               "/robot": "foxglove.SceneUpdate", "/obstacles": "foxglove.SceneUpdate"}
 
 
 @pytest.fixture(scope="module")
@@ -56,11 +58,23 @@ def test_run_prints_its_json_and_the_mcap_opens_as_foxglove_expects(exported):
     count = Counter(t for t, *_ in msgs)
     assert count["/tf"] == count["/odom"] == count["/signals"] >= 20 * result["time_s"]  # ≥ 20 Hz of simulated time
     assert count["/plan"] == 2 and count["/map"] == 2  # re-planned once; the map again when T13 was blocked
+    start = int(meta["topotrack"]["start_time_ns"])  # a real epoch: the run's start
+    assert start > 1.7e18 and meta["topotrack"]["start_time"].startswith("20")
     for topic in MCAP_TOPICS:  # log times monotone per topic, spanning the mission
         times = [t for tp, _, t, _ in msgs if tp == topic]
-        assert times == sorted(times) and times[-1] <= result["time_s"] * 1e9 + 1
+        assert times == sorted(times) and start <= times[0] and times[-1] <= start + result["time_s"] * 1e9 + 1
     tf = [t for tp, _, t, _ in msgs if tp == "/tf"]
-    assert tf[0] == 0 and abs(tf[-1] / 1e9 - result["time_s"]) < 0.05
+    assert tf[0] == start and abs((tf[-1] - start) / 1e9 - result["time_s"]) < 0.05
+    # the robot to scale in its own frame, and the obstacle where it was put (T13 at half its length)
+    robot = next(m for tp, _, _, m in msgs if tp == "/robot").entities[0]
+    assert robot.frame_id == "base_link" and len(robot.spheres) == 2
+    ring = [(p.x, p.y) for p in robot.lines[0].points]
+    assert max(math.hypot(x, y) for x, y in ring) == pytest.approx(0.08)
+    (cube,) = next(m for tp, _, _, m in msgs if tp == "/obstacles").entities[0].cubes
+    from topotrack.maps import track_network
+
+    tr = track_network(load_map("factory"))["T13"]
+    assert (cube.pose.position.x, cube.pose.position.y) == pytest.approx(tr.point_at(0.5 * tr.length_m))
     events = [m.message for tp, _, _, m in msgs if tp == "/events"]
     assert any("obstructed on T13" in e for e in events) and any("blocked" in e for e in events)
     assert any("re-planned" in e for e in events) and events[-1] == "reached the goal"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 from pathlib import Path
 from typing import Annotated
@@ -31,6 +32,10 @@ _WEIGHTS = f"{_D.weights.free.goal:g},{_D.weights.free.line:g}"
 _RECORD_DRAWN_S, _RECORD_PLAIN_S = _D.sim.record_every_s, 0.05
 
 
+#: the wall time [ns since 1970] the command started its run (set by :func:`_check_exports`)
+_STARTED_NS: int | None = None
+
+
 def _check_exports(png: Path | None, gif: Path | None, mcap: Path | None, rosbag: Path | None,
                    layout: Path | None) -> None:
     """Before any work: the outputs can be written, name distinct paths, and their extras are installed."""
@@ -45,14 +50,18 @@ def _check_exports(png: Path | None, gif: Path | None, mcap: Path | None, rosbag
         require_mcap()
     if rosbag is not None:
         require_ros()
+    global _STARTED_NS
+    _STARTED_NS = time.time_ns()  # the run's start: an MCAP's log time of simulated t = 0
 
 
-def _export(m, result, profile, mcap: Path | None, rosbag: Path | None, layout: Path | None, meta: dict) -> None:
+def _export(m, result, profile, mcap: Path | None, rosbag: Path | None, layout: Path | None, meta: dict,
+            obstacles: dict | None = None, started_ns: int | None = None) -> None:
     from .. import __version__
     from ..export import foxglove_layout, write_missions
 
     if mcap is not None or rosbag is not None:
-        write_missions(m, [result], mcap=mcap, rosbag=rosbag, profile=profile,
+        write_missions(m, [result], mcap=mcap, rosbag=rosbag, profile=profile, obstacles=obstacles,
+                       start_ns=started_ns if started_ns is not None else _STARTED_NS,
                        metadata=meta | {"seed": result.seed, "version": __version__, "profile": profile.name})
         for kind, p in (("MCAP", mcap), ("rosbag2", rosbag)):
             if p is not None:
@@ -226,7 +235,7 @@ def run_command(
                 (result,) = run_transport(m, start, goal, seeds=[seed], obstacles=obstacles, options=opts,
                                           profile=profile, memory=mem, progress=progress)
     _export(m, result, profile, mcap, rosbag, foxglove_layout,
-            {"mission": "transport", "start": start, "goal": goal, "options": _meta(opts, obstacle)})
+            {"mission": "transport", "start": start, "goal": goal, "options": _meta(opts, obstacle)}, obstacles)
     _report(m, result, obstacles, png, gif, json_out, profile=profile)
 
 
@@ -258,7 +267,7 @@ def _run_via(m, trip: tuple, run: tuple, out: tuple) -> None:
                                    profile=profile, progress=progress)
     _export(m, result, profile, mcap, rosbag, foxglove_layout,
             {"mission": "transport", "start": start, "goal": goal, "via": list(order.via),
-             "options": _meta(opts, obstacle)})
+             "options": _meta(opts, obstacle)}, obstacles)
     _report(m, result, obstacles, png, gif, json_out, {"via_order": list(order.via)}, profile=profile)
 
 
@@ -300,5 +309,5 @@ def inspect_command(
                                    progress=progress)
     _export(m, result, profile, mcap, rosbag, foxglove_layout,
             {"mission": "inspection", "tour": nodes, "start": nodes[0], "goal": nodes[-1],
-             "options": _meta(opts, obstacle)})
+             "options": _meta(opts, obstacle)}, obstacles)
     _report(m, result, obstacles, png, gif, json_out, profile=profile)

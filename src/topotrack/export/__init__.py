@@ -42,16 +42,22 @@ def mission_frames(results: Sequence[Any]) -> list[RunFrames]:
 
 def write_missions(m: TopoMap, results: Sequence[Any], *, mcap: str | Path | None = None,
                    rosbag: str | Path | None = None, profile: Any = None,
-                   metadata: Mapping[str, Any] | None = None) -> list[Path]:
+                   metadata: Mapping[str, Any] | None = None, obstacles: Mapping[str, Sequence[float]] | None = None,
+                   start_ns: int | None = None) -> list[Path]:
     """Write the missions ``results`` on map ``m`` as an MCAP file and/or a rosbag2 directory
-    (``profile``: the robot driven, for the odometry's twist; default the built-in robot)."""
+    (``profile``: the robot driven, for its outline and the odometry's twist; default the built-in robot;
+    ``obstacles``: edge → fractions along it, as the missions take them; ``start_ns``: the MCAP's log time
+    of t = 0, default now)."""
     scene, runs = map_scene(m), mission_frames(results)
     meta = dict(metadata or {}) | {"map": m.name, "seeds": [r.seed for r in results]}
     out = []
     if mcap is not None:
+        from ..maps.track import track_network
         from .mcap import write_mcap
 
-        out.append(write_mcap(mcap, scene, runs, meta))
+        net = track_network(m)
+        points = [net[e].point_at(f * net[e].length_m) for e, fracs in (obstacles or {}).items() for f in fracs]
+        out.append(write_mcap(mcap, scene, runs, meta, profile=profile, obstacles=points, start_ns=start_ns))
     if rosbag is not None:
         from ..robot import load_profile
         from .rosbag import write_rosbag
