@@ -38,10 +38,10 @@ from typing import Any
 
 from ..errors import MapValidationError, shown
 from .model import TopoMap
-from .nav2_quirks import fit_to_nodes, nested, our_directions, track_length, unique_name
+from .nav2_quirks import feature_ids, fit_to_nodes, nested, our_directions, track_length, unique_name
 from .validate import Problem
 
-__all__ = ["map_to_geojson", "dumps_geojson", "geojson_to_dict", "feature_ids"]
+__all__ = ["map_to_geojson", "dumps_geojson", "geojson_to_dict", "feature_ids"]  # feature_ids: .nav2_quirks
 
 _DEFAULT_FRAME = "map"
 _OUR_EDGE_META = ("name", "direction", "forward_weight", "backward_weight")
@@ -58,25 +58,6 @@ def _node_props(name: str, node_id: int, kept: dict[str, Any]) -> dict[str, Any]
         if k not in ("frame", "metadata"):
             props[k] = v
     return props
-
-
-def feature_ids(m: TopoMap) -> dict[tuple[str, bool], int]:
-    """The Nav2 id of each way of each edge — ``(edge id, reversed)`` → the id of the directed ``LineString``
-    feature driven that way: the one a Nav2 file gave it (``extra.nav2_ids``), else the one
-    :func:`map_to_geojson` writes (counting on after the nodes, edge by edge, forward then back).
-
-    >>> from topotrack.maps import load_map
-    >>> feature_ids(load_map("factory"))[("T1", True)]
-    14
-    """
-    out: dict[tuple[str, bool], int] = {}
-    next_id = len(m.nodes)
-    for e in m.edges:
-        ids = list(e.extra.get("nav2_ids", []))
-        for k, rev in enumerate([False] + ([True] if e.backward_weight is not None else [])):
-            out[(e.id, rev)] = int(ids[k]) if k < len(ids) else next_id
-            next_id += 1
-    return out
 
 
 def map_to_geojson(m: TopoMap) -> dict[str, Any]:

@@ -8,11 +8,14 @@ and :func:`our_directions` for a file topotrack wrote that Nav2's tools then edi
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .validate import END_TOLERANCE_M
 
-__all__ = ["nested", "fit_to_nodes", "unique_name", "our_directions", "track_length"]
+if TYPE_CHECKING:
+    from .model import TopoMap
+
+__all__ = ["nested", "fit_to_nodes", "unique_name", "our_directions", "track_length", "feature_ids"]
 
 
 def nested(coords: Any) -> bool:
@@ -100,3 +103,22 @@ def our_directions(name: str, group: list[dict[str, Any]], note: Any
         note(item, "the backward feature's geometry is not the forward one reversed; the forward geometry is the "
                    "track")
     return fwd, bwd, weights[0], weights[1]
+
+
+def feature_ids(m: TopoMap) -> dict[tuple[str, bool], int]:
+    """The Nav2 id of each way of each edge — ``(edge id, reversed)`` → the id of the directed ``LineString``
+    feature driven that way: the one a Nav2 file gave it (``extra.nav2_ids``), else the one
+    :func:`map_to_geojson` writes (counting on after the nodes, edge by edge, forward then back).
+
+    >>> from topotrack.maps import load_map
+    >>> feature_ids(load_map("factory"))[("T1", True)]
+    14
+    """
+    out: dict[tuple[str, bool], int] = {}
+    next_id = len(m.nodes)
+    for e in m.edges:
+        ids = list(e.extra.get("nav2_ids", []))
+        for k, rev in enumerate([False] + ([True] if e.backward_weight is not None else [])):
+            out[(e.id, rev)] = int(ids[k]) if k < len(ids) else next_id
+            next_id += 1
+    return out
