@@ -97,15 +97,31 @@ def test_a_rerun_skips_what_is_done_and_workers_do_not_change_the_table(small, t
     assert two["ran"] == 24 and table(tmp_path / "two").equals(table(d / "out"))
 
 
-def test_another_campaign_in_the_same_folder_is_refused_unless_forced(small, tmp_path):
+def test_a_changed_campaign_reuses_the_runs_it_makes_again(small, tmp_path):
     d, _ = small
     shutil.copytree(d / "out", tmp_path / "out")
-    other = tmp_path / "other.toml"
-    other.write_text(CAMPAIGN.replace("seeds = 3", "seeds = 2"))
-    p = sweep(other, "--out", tmp_path / "out", check_rc=1)
-    assert "different campaign" in p.stderr and "--force" in p.stderr
-    assert table(tmp_path / "out").num_rows == 24  # nothing touched
-    forced = json.loads(sweep(other, "--out", tmp_path / "out", "--force", "--json").stdout)
+    before = table(tmp_path / "out").to_pylist()
+    # fewer seeds: every run is already there
+    fewer = tmp_path / "fewer.toml"
+    fewer.write_text(CAMPAIGN.replace("seeds = 3", "seeds = 2"))
+    p = sweep(fewer, "--out", tmp_path / "out", "--json")
+    got = json.loads(p.stdout)
+    assert got["ran"] == 0 and got["skipped"] == 16 and "reused" in p.stderr
+    assert table(tmp_path / "out").num_rows == 16
+    # one more seed and one more K_R value: only the new runs are made (4 cells x 1 seed + 2 missions x 2 weights x 4)
+    more = tmp_path / "more.toml"
+    more.write_text(CAMPAIGN.replace("seeds = 3", "seeds = 4").replace("k_r = [5, 10]", "k_r = [5, 7, 10]"))
+    got = json.loads(sweep(more, "--out", tmp_path / "out", "--json").stdout)
+    assert got["runs"] == 2 * 6 * 4 and got["skipped"] == 24 and got["ran"] == 2 * 4 * 1 + 2 * 2 * 4
+    rows = table(tmp_path / "out").to_pylist()
+    key = ("mission", "k_r", "w_goal", "seed")
+    old = {tuple(r[k] for k in key): r["max_error_m"] for r in before}
+    new = {tuple(r[k] for k in key): r["max_error_m"] for r in rows}
+    assert len(rows) == 48 and all(new[k] == v for k, v in old.items())  # the reused runs, as they were
+    order = [(r["mission_index"], r["cell_index"], r["seed"]) for r in rows]
+    assert order == sorted(order) and {r["k_r"] for r in rows} == {5.0, 7.0, 10.0}
+    # --force discards what was there
+    forced = json.loads(sweep(fewer, "--out", tmp_path / "out", "--force", "--json").stdout)
     assert forced["ran"] == 16 and table(tmp_path / "out").num_rows == 16
 
 

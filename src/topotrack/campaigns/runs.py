@@ -15,7 +15,7 @@ from typing import Any
 
 from .campaign import Campaign, Mission
 
-__all__ = ["COLUMNS", "Batch", "batches", "mission_options", "run_batch"]
+__all__ = ["COLUMNS", "Batch", "batches", "part_key", "mission_options", "run_batch"]
 
 #: The table's columns, in order (grid axes beyond these follow, then the batch's indices).
 COLUMNS = ("mission", "map", "k_r", "w_goal", "w_line", "faults", "mode", "seed", "reached", "outcome", "on_line",
@@ -26,7 +26,9 @@ _IN_COLUMNS = ("k_r", "weights", "faults", "mode")
 
 @dataclass(frozen=True)
 class Batch:
-    """Mission ``mission_index`` × grid cell ``cell_index`` × ``seeds``; ``key`` names it on disk.
+    """Mission ``mission_index`` × grid cell ``cell_index`` × ``seeds``; ``key`` names its part on disk:
+    ``base`` (what is run: the mission, the cell's values and the inputs' hashes — not where they stand in
+    the campaign) and the seeds. A part is reused by any campaign that runs the same ``base`` on its seeds.
     (A fleet campaign's batch has a :class:`~.fleets.FleetCase` for ``mission``.)"""
 
     key: str
@@ -36,6 +38,16 @@ class Batch:
     cell: dict[str, Any]
     seeds: tuple[int, ...]
     axes: tuple[str, ...]
+    base: str = ""
+
+    def with_seeds(self, seeds: tuple[int, ...]) -> Batch:
+        """The same runs on ``seeds`` only (those no part holds yet)."""
+        return replace(self, seeds=seeds, key=part_key(self.base, seeds))
+
+
+def part_key(base: str, seeds: tuple[int, ...]) -> str:
+    """A part's file name: its runs' ``base`` and a hash of its seeds."""
+    return f"{base}-s{hashlib.sha256(json.dumps(list(seeds)).encode()).hexdigest()[:8]}"
 
 
 def batches(c: Campaign) -> list[Batch]:
@@ -44,10 +56,10 @@ def batches(c: Campaign) -> list[Batch]:
     for i, m in enumerate(c.cases):
         for j, cell in enumerate(c.cells):
             # the inputs' hashes too: a part made on an edited map or profile is never taken for this batch
-            ident = json.dumps({"mission": m.__dict__, "cell": cell, "seeds": list(c.seeds),
-                                "inputs": dict(c.inputs)}, sort_keys=True, default=list)
-            key = f"m{i:03d}-c{j:05d}-" + hashlib.sha256(ident.encode()).hexdigest()[:12]
-            out.append(Batch(key, i, j, m, dict(cell), c.seeds, c.axes))
+            ident = json.dumps({"mission": m.__dict__, "cell": cell, "inputs": dict(c.inputs)}, sort_keys=True,
+                               default=list)
+            base = "b" + hashlib.sha256(ident.encode()).hexdigest()[:16]
+            out.append(Batch(part_key(base, c.seeds), i, j, m, dict(cell), c.seeds, c.axes, base))
     return out
 
 

@@ -38,8 +38,9 @@ class SweepStore:
         self.parts = self.out / "parts"
         self.campaign = campaign
 
-    def prepare(self, force: bool) -> None:
-        """Make the folder; refuse (unless ``force``) a folder holding another campaign's results."""
+    def prepare(self, force: bool, log=None) -> None:
+        """Make the folder (a folder of other files is refused). An earlier campaign's results stay: its runs
+        are reused where this campaign runs the same mission, cell, inputs and seed (``force``: discarded)."""
         stamp = self.out / "campaign.json"
         if not stamp.exists() and self.out.is_dir() and any(self.out.iterdir()):
             raise CampaignError(f"{self.out}: the folder holds files that are not a sweep's results; give an empty "
@@ -50,11 +51,12 @@ class SweepStore:
             except (OSError, ValueError):
                 old = {}
             if old.get("canonical") != self.campaign.canonical:
-                if not force:
-                    raise CampaignError(f"{self.out}: holds the results of {self._what_differs(old)}; use another "
-                                        "--out, or --force to discard them")
-                shutil.rmtree(self.parts, ignore_errors=True)
-                (self.out / "runs.parquet").unlink(missing_ok=True)
+                if force:
+                    shutil.rmtree(self.parts, ignore_errors=True)
+                    (self.out / "runs.parquet").unlink(missing_ok=True)
+                elif log:
+                    log(f"{self.out}: held {self._what_differs(old)}; its runs that this campaign makes again "
+                        "are reused (--force to discard them)")
         self.parts.mkdir(parents=True, exist_ok=True)
         for tmp in self.parts.glob("*.tmp"):  # what a killed run was writing
             tmp.unlink(missing_ok=True)
@@ -77,21 +79,21 @@ class SweepStore:
                     "longer match it")
         return f"a different campaign ({old.get('name', '?')!r}, {old.get('runs', '?')} runs)"
 
-    def done(self, log=None) -> set[str]:
-        """The batches whose part is whole; a damaged part (a disk fault, a copy cut short) is dropped,
-        said through ``log``, and its batch runs again."""
+    def covered(self, log=None) -> dict[str, set[int]]:
+        """The seeds the whole parts hold, by their runs' base (:class:`~.runs.Batch`); a damaged part (a disk
+        fault, a copy cut short) is dropped, said through ``log``, and its runs are made again."""
         _, pq = require_pyarrow()
-        keys = set()
+        out: dict[str, set[int]] = {}
         for p in self.parts.glob("*.parquet"):
             try:
-                pq.read_metadata(p)
+                seeds = pq.read_table(p, columns=["seed"]).column("seed").to_pylist()
             except Exception as err:  # pyarrow raises its own ArrowInvalid/OSError kinds for a bad footer
                 p.unlink(missing_ok=True)
                 if log:
-                    log(f"{p}: damaged ({str(err).splitlines()[0][:120]}); dropped, its batch runs again")
+                    log(f"{p}: damaged ({str(err).splitlines()[0][:120]}); dropped, its runs are made again")
                 continue
-            keys.add(p.stem)
-        return keys
+            out.setdefault(p.stem.rsplit("-s", 1)[0], set()).update(int(s) for s in seeds)
+        return out
 
     def write_part(self, b: Batch, rows: list[dict[str, Any]]) -> None:
         pa, pq = require_pyarrow()
@@ -103,10 +105,24 @@ class SweepStore:
         os.replace(tmp, self.parts / f"{b.key}.parquet")
 
     def assemble(self, batches: list[Batch]) -> Path | None:
-        """``runs.parquet`` from the parts of ``batches`` that exist, in campaign order; returns its path."""
+        """``runs.parquet`` from the parts that hold ``batches``' runs (each seed once, this campaign's seeds
+        only, placed where this campaign has them), in campaign order; returns its path."""
         pa, pq = require_pyarrow()
-        tables = [pq.read_table(self.parts / f"{b.key}.parquet") for b in batches
-                  if (self.parts / f"{b.key}.parquet").exists()]
+        import pyarrow.compute as pc
+
+        tables = []
+        for b in batches:
+            taken: set[int] = set()
+            for p in sorted(self.parts.glob(f"{b.base}-s*.parquet")):
+                t = pq.read_table(p)
+                keep = [s in b.seeds and s not in taken for s in t.column("seed").to_pylist()]
+                taken.update(s for s, k in zip(t.column("seed").to_pylist(), keep) if k)
+                t = t.filter(pa.array(keep))
+                for name, value in (("mission_index", b.mission_index), ("cell_index", b.cell_index)):
+                    t = t.set_column(t.schema.get_field_index(name), name,
+                                     pc.cast(pa.array([value] * t.num_rows), t.schema.field(name).type))
+                if t.num_rows:
+                    tables.append(t)
         if not tables:
             return None
         table = pa.concat_tables(tables, promote_options="default")

@@ -34,11 +34,16 @@ def run_sweep(c: Campaign, out: str | Path, backend: str = "local", workers: int
     check_backend(backend, address)
     t0 = time.perf_counter()
     store = SweepStore(out, c)
-    store.prepare(force)
+    store.prepare(force, log)
     every = batches(c)
-    have = store.done(log)
-    todo = [b for b in every if b.key not in have]
-    skipped = sum(len(b.seeds) for b in every if b.key in have)
+    covered = store.covered(log)
+    todo, skipped = [], 0
+    for b in every:  # each batch's runs that no part holds yet: a grid grown or seeds added run only what is new
+        have = covered.get(b.base, set())
+        missing = tuple(s for s in b.seeds if s not in have)
+        skipped += len(b.seeds) - len(missing)
+        if missing:
+            todo.append(b if len(missing) == len(b.seeds) else b.with_seeds(missing))
     counts = {"ran": 0, "failed": 0}
     if progress:
         progress(skipped, c.runs)
