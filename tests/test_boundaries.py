@@ -103,7 +103,7 @@ def test_a_mixed_integer_and_decimal_axis_runs_and_assembles(campaign):
 
 
 @pytest.mark.slow
-def test_an_edited_map_is_a_different_campaign_and_a_damaged_part_runs_again(campaign):
+def test_an_edited_map_reuses_nothing_and_a_damaged_part_runs_again(campaign):
     out = campaign / "out"
     cli("sweep", campaign / "c.toml", "--out", out, rc=0)
     part = sorted((out / "parts").glob("*.parquet"))[0]
@@ -111,7 +111,9 @@ def test_an_edited_map_is_a_different_campaign_and_a_damaged_part_runs_again(cam
     p = cli("sweep", campaign / "c.toml", "--out", out, "--json", rc=0)
     assert json.loads(p.stdout)["ran"] == 1 and "damaged" in p.stderr and part.name in p.stderr
     (campaign / "line.toml").write_text(LINE.format(bx=1.2))
-    p = cli("sweep", campaign / "c.toml", "--out", out, rc=1)
+    # runs on the edited map are other runs: every one is made again, and the log says why
+    p = cli("sweep", campaign / "c.toml", "--out", out, "--json", rc=0)
+    assert json.loads(p.stdout)["ran"] == 2 and json.loads(p.stdout)["skipped"] == 0
     assert "map:" in p.stderr and "line.toml" in p.stderr and "changed" in p.stderr
     assert json.loads(cli("sweep", campaign / "c.toml", "--out", out, "--force", "--json", rc=0).stdout)["ran"] == 2
 

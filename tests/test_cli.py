@@ -38,8 +38,8 @@ def test_plan_json_contract(tmp_path):
     assert list(out) == ["map", "start", "goal", "nodes", "edges", "cost", "from_memory"]
     assert out == {
         "map": "factory", "start": "B", "goal": "K", "nodes": ["B", "C", "M", "J", "K"],
-        "edges": [{"id": "T2", "reversed": False}, {"id": "T3", "reversed": False},
-                  {"id": "T13", "reversed": False}, {"id": "T14", "reversed": False}],
+        "edges": [{"id": "T2", "reversed": False, "nav2_id": 15}, {"id": "T3", "reversed": False, "nav2_id": 17},
+                  {"id": "T13", "reversed": False, "nav2_id": 37}, {"id": "T14", "reversed": False, "nav2_id": 39}],
         "cost": pytest.approx(4.25485), "from_memory": False,
     }
     again = json.loads(run("plan", "factory", "B", "K", "--json", "--memory", tmp_path / "m.sqlite3").stdout)

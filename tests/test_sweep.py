@@ -106,7 +106,7 @@ def test_a_changed_campaign_reuses_the_runs_it_makes_again(small, tmp_path):
     fewer.write_text(CAMPAIGN.replace("seeds = 3", "seeds = 2"))
     p = sweep(fewer, "--out", tmp_path / "out", "--json")
     got = json.loads(p.stdout)
-    assert got["ran"] == 0 and got["skipped"] == 16 and "reused" in p.stderr
+    assert got["ran"] == 0 and got["skipped"] == 16 and "are reused" in p.stderr
     assert table(tmp_path / "out").num_rows == 16
     # one more seed and one more K_R value: only the new runs are made (4 cells x 1 seed + 2 missions x 2 weights x 4)
     more = tmp_path / "more.toml"

@@ -50,13 +50,13 @@ class SweepStore:
                 old = json.loads(stamp.read_text(encoding="utf-8"))
             except (OSError, ValueError):
                 old = {}
-            if old.get("canonical") != self.campaign.canonical:
-                if force:
-                    shutil.rmtree(self.parts, ignore_errors=True)
-                    (self.out / "runs.parquet").unlink(missing_ok=True)
-                elif log:
-                    log(f"{self.out}: held {self._what_differs(old)}; its runs that this campaign makes again "
-                        "are reused (--force to discard them)")
+            if force:  # every earlier run discarded, this campaign's or another's
+                shutil.rmtree(self.parts, ignore_errors=True)
+                (self.out / "runs.parquet").unlink(missing_ok=True)
+            elif old.get("canonical") != self.campaign.canonical:
+                if log:
+                    log(f"{self.out}: held {self._what_differs(old)}; the runs this campaign makes again are "
+                        "reused, the others run (--force discards them all)")
         self.parts.mkdir(parents=True, exist_ok=True)
         for tmp in self.parts.glob("*.tmp"):  # what a killed run was writing
             tmp.unlink(missing_ok=True)
