@@ -44,7 +44,7 @@ def test_bench_quick_runs_and_reports_every_figure(tmp_path):
         assert isinstance(out[key], float) and out[key] > 0, key
     assert out["postman_vs_networkx_max_rel_diff"] < 1e-9  # a figure that must be 0, not a timing
     assert len(out["multistop_cost_ratios"]) == out["multistop_instances"] == 5
-    assert out["reproduce_quick_wall_s"] > 0 and out["reproduce_wall_s"] is None  # the full run only in full
+    assert out["reproduce_quick_wall_s"] is None and out["reproduce_wall_s"] is None  # both timed in full only
     assert out["fleet_8h_wall_s"] is None and out["fleet_collisions"] == 0  # the 8-hour shift only in full
     assert not (tmp_path / "bench").exists()  # --quick never rewrites RESULTS.md
 

@@ -238,18 +238,19 @@ def run_bench(quick: bool = False, progress=None) -> dict[str, Any]:
         if progress:
             progress(name)
         out.update(fn())
-    if progress:
+    if progress and not quick:
         progress("reproduce")
     out.update(_reproduce(quick))
     return out
 
 
 def _reproduce(quick: bool) -> dict[str, float | None]:
-    """Wall time of ``topotrack reproduce --quick`` (and of the full run unless ``quick``), in a fresh process."""
+    """Wall time of ``topotrack reproduce --quick`` and of the full run, each in a fresh process — in a full
+    bench only (the quick bench is a smoke run, and the test suite runs ``reproduce --quick`` itself)."""
     times: dict[str, float | None] = {"reproduce_quick_wall_s": None, "reproduce_wall_s": None}
+    if quick:
+        return times
     for key, extra in (("reproduce_quick_wall_s", ["--quick"]), ("reproduce_wall_s", [])):
-        if quick and not extra:
-            continue
         with tempfile.TemporaryDirectory() as out:
             t0 = time.perf_counter()
             p = subprocess.run([sys.executable, "-m", "topotrack", "reproduce", *extra, "--out", out],
