@@ -62,7 +62,7 @@ def test_run_prints_its_json_and_the_mcap_opens_as_foxglove_expects(exported):
     assert start > 1.7e18 and meta["topotrack"]["start_time"].startswith("20")
     for topic in MCAP_TOPICS:  # log times monotone per topic, spanning the mission
         times = [t for tp, _, t, _ in msgs if tp == topic]
-        assert times == sorted(times) and start <= times[0] and times[-1] <= start + result["time_s"] * 1e9 + 1
+        assert times == sorted(times) and start <= times[0] and times[-1] - start <= result["time_s"] * 1e9 + 1
     tf = [t for tp, _, t, _ in msgs if tp == "/tf"]
     assert tf[0] == start and abs((tf[-1] - start) / 1e9 - result["time_s"]) < 0.05
     # the robot to scale in its own frame, and the obstacle where it was put (T13 at half its length)
