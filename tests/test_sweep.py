@@ -86,6 +86,7 @@ def test_the_table_summary_and_json_of_a_sweep(small):
     assert (d / "out" / "campaign.toml").read_text() == CAMPAIGN
     summary = (d / "out" / "summary.md").read_text()
     assert summary.count("| piping:L->C |") == 4 and "reached on the line" in summary
+    assert summary.count("| arrived 3 |") == 8  # why each cell's runs ended, counted over its seeds
     assert (d / "out" / "summary.png").read_bytes()[:4] == b"\x89PNG"
 
 
@@ -276,3 +277,18 @@ def test_bad_fleet_campaigns_name_the_key(extra, needle):
     with pytest.raises(CampaignError, match=r".*") as err:
         parse_campaign(doc)
     assert needle in str(err.value)
+
+
+def test_the_summary_figure_sweeps_the_numeric_axis_with_one_curve_per_other_value():
+    from topotrack.plotting.sweep import curve_layout
+
+    g = [{"mission": m, "map": "factory", "k_r": k, "faults": f, "mode": "dynamic", "obstacles": '["T3@0.5"]'}
+         for m in ("a", "b") for k in (2.0, 5.0) for f in ("light", "severe")]
+    x, others, curves = curve_layout(g)
+    assert (x, others) == ("k_r", ["mission", "faults"]) and len(curves) == 4
+    assert all(len(gs) == 2 for gs in curves.values())
+    # no numeric axis varies: the categorical one with the most values is swept
+    g = [{"mission": "a", "obstacles": o, "back_off": b} for o in ('["T3@0.3"]', '["T3@0.7"]', "[]")
+         for b in ("turn", "reverse")]
+    x, others, curves = curve_layout(g)
+    assert (x, others, sorted(curves)) == ("obstacles", ["back_off"], [("reverse",), ("turn",)])

@@ -15,11 +15,14 @@ from typing import Any
 
 from .campaign import Campaign, Mission
 
-__all__ = ["COLUMNS", "Batch", "batches", "part_key", "mission_options", "run_batch"]
+__all__ = ["COLUMNS", "RUN_FIGURES", "Batch", "batches", "part_key", "mission_options", "run_batch"]
 
 #: The table's columns, in order (grid axes beyond these follow, then the batch's indices).
 COLUMNS = ("mission", "map", "k_r", "w_goal", "w_line", "faults", "mode", "seed", "reached", "outcome", "on_line",
            "max_error_m", "rms_error_m", "time_s", "distance_m", "replans", "event")
+#: The columns that differ run by run within one cell (the rest name the mission and the cell).
+RUN_FIGURES = ("seed", "reached", "outcome", "on_line", "max_error_m", "rms_error_m", "eq41_error_m", "lateral_rms_m",
+               "time_s", "distance_m", "replans", "event", "mission_index", "cell_index")
 #: Axes that have a column of their own in COLUMNS (weights as w_goal, w_line).
 _IN_COLUMNS = ("k_r", "weights", "faults", "mode")
 

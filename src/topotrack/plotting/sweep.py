@@ -1,55 +1,103 @@
-"""The figure of ``topotrack sweep``: per mission × grid cell, the share reached on the line and the
-spread of the maximum error."""
+"""The figure of ``topotrack sweep``: the maximum error and the share reached on the line against the
+swept axis, one curve per value of the other axes (a fleet campaign: throughput against robots)."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
 
-__all__ = ["draw_summary", "draw_fleet_summary"]
+__all__ = ["curve_layout", "draw_summary", "draw_fleet_summary"]
 
-#: Cells drawn at most (the table in summary.md has them all).
-MAX_ROWS = 60
+#: Curves drawn at most (the table in summary.md has every cell).
+MAX_CURVES = 12
+_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22",
+            "#17becf", "#393b79", "#637939")
 
 
-def _label(g: dict[str, Any], keys: list[str]) -> str:
-    return g["mission"] + "  " + " ".join(f"{k}={g[k]:g}" if isinstance(g[k], float) else f"{k}={g[k]}" for k in keys)
+def _text(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:g}"
+    if isinstance(v, list | tuple):
+        return ",".join(_text(x) for x in v) or "none"
+    if isinstance(v, str) and v.startswith("["):  # a list axis, stored as JSON in the table
+        try:
+            return _text(json.loads(v))
+        except ValueError:
+            pass
+    return str(v)
+
+
+def curve_layout(groups: list[dict[str, Any]]) -> tuple[str, list[str], dict[tuple, list[dict[str, Any]]]]:
+    """The swept axis (the numeric axis with the most values, else the axis with the most values, else
+    the mission), the other keys that vary, and the groups of each curve (one per value of those keys).
+
+    >>> g = [{"mission": "m", "k_r": k, "faults": f} for k in (2.0, 5.0, 20.0) for f in ("light", "severe")]
+    >>> x, others, curves = curve_layout(g)
+    >>> x, others, sorted(curves)
+    ('k_r', ['faults'], [('light',), ('severe',)])
+    """
+    from ..campaigns.campaign import NUMBER_AXES
+    from ..campaigns.sweep import cell_axes
+
+    keys = ["mission", *(k for k in cell_axes(groups) if k not in ("mission", "map", "line_half_width_m"))]
+    varying = [k for k in keys if len({_text(g[k]) for g in groups}) > 1]
+    count = {k: len({_text(g[k]) for g in groups}) for k in varying}
+    numeric = [k for k in varying if k in NUMBER_AXES]
+    x = max(numeric or varying or ["mission"], key=lambda k: count.get(k, 1))
+    others = [k for k in varying if k != x]
+    curves: dict[tuple, list[dict[str, Any]]] = {}
+    for g in groups:
+        curves.setdefault(tuple(_text(g[k]) for k in others), []).append(g)
+    return x, others, curves
 
 
 def draw_summary(name: str, groups: list[dict[str, Any]], path: str | Path) -> Path:
-    shown = groups[:MAX_ROWS]
-    fixed = {"mission", "map", "runs", "line_half_width_m", "on_line_share", "reached_share", "max_error_p50_m", "max_error_p90_m",
-             "max_error_max_m", "time_p50_s"}
-    # only the keys that vary label a row
-    keys = [k for k in groups[0] if k not in fixed and len({str(g[k]) for g in groups}) > 1]
-    labels = [_label(g, keys) for g in shown]
-    y = np.arange(len(shown))[::-1]
-    fig = Figure(figsize=(12, 1.2 + 0.28 * len(shown)), layout="constrained")
-    a, b = fig.subplots(1, 2, sharey=True, width_ratios=[1, 1.3])
-    a.barh(y, [100 * g["on_line_share"] for g in shown], color="#2ca02c", label="reached on the line")
-    a.barh(y, [100 * (g["reached_share"] - g["on_line_share"]) for g in shown],
-           left=[100 * g["on_line_share"] for g in shown], color="#ff7f0e", label="reached, off the line on the way")
-    a.set(xlim=(0, 100), xlabel="runs [%]", yticks=y, yticklabels=labels)
-    a.tick_params(axis="y", labelsize=7)
-    a.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.6 / len(shown) - 0.04), ncols=2, frameon=False)
-    a.grid(axis="x", alpha=0.3)
-    for g, yy in zip(shown, y):
-        b.plot([g["max_error_p50_m"] * 1000, g["max_error_p90_m"] * 1000], [yy, yy], color="#1f77b4", lw=2)
-        b.plot(g["max_error_max_m"] * 1000, yy, "x", color="#d62728", ms=5)
-    b.plot([], [], color="#1f77b4", lw=2, label="max error, median–p90")
-    b.plot([], [], "x", color="#d62728", label="largest")
+    """A mission campaign: the maximum lateral error (median; band: 10th–90th percentile of the seeds) and
+    the share reached on the line, against the swept axis, one curve per value of the other axes."""
+    from ..campaigns.campaign import NUMBER_AXES
+
+    x, others, curves = curve_layout(groups)
+    numeric = x in NUMBER_AXES
+    ticks = [] if numeric else list(dict.fromkeys(_text(g[x]) for g in groups))  # in the grid's order
+    fig = Figure(figsize=(11.0, 4.8), layout="constrained")
+    err, share = fig.subplots(1, 2)
+    shown = list(curves.items())[:MAX_CURVES]
+    for i, (key, gs) in enumerate(shown):
+        gs = sorted(gs, key=lambda g: float(g[x]) if numeric else ticks.index(_text(g[x])))
+        xs = [float(g[x]) for g in gs] if numeric else [ticks.index(_text(g[x])) for g in gs]
+        colour = _COLOURS[i % len(_COLOURS)]
+        label = ", ".join(f"{k} {v}" for k, v in zip(others, key)) or None
+        err.fill_between(xs, [1000 * g["max_error_p10_m"] for g in gs], [1000 * g["max_error_p90_m"] for g in gs],
+                         color=colour, alpha=0.15, lw=0)
+        err.plot(xs, [1000 * g["max_error_p50_m"] for g in gs], "-o", ms=3, color=colour, label=label)
+        share.plot(xs, [100 * g["on_line_share"] for g in gs], "-o", ms=3, color=colour, label=label)
     half = groups[0].get("line_half_width_m")
     if half:
-        b.axvline(half * 1000, color="k", lw=0.8, ls="--", label=f"half the line width ({half * 1000:g} mm)")
-    b.set_xscale("log")
-    b.set_xlabel("maximum lateral error [mm]")
-    b.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.6 / len(shown) - 0.04), ncols=3, frameon=False)
-    b.grid(axis="x", alpha=0.3, which="both")
-    more = f" (first {MAX_ROWS} of {len(groups)} cells)" if len(groups) > MAX_ROWS else ""
-    fig.suptitle(f"sweep {name!r}{more}", fontsize=10)
+        err.axhline(half * 1000, color="k", lw=0.8, ls="--", label=f"half the line width ({half * 1000:g} mm)")
+    errors = [g["max_error_p90_m"] for g in groups] + [g["max_error_p10_m"] for g in groups]
+    if min(errors) > 0 and max(errors) / min(errors) > 20:
+        err.set_yscale("log")
+    for ax in (err, share):
+        if numeric:
+            values = sorted({float(g[x]) for g in groups})
+            if values[0] > 0 and values[-1] / values[0] >= 20:
+                ax.set_xscale("log")
+        else:
+            ax.set_xticks(range(len(ticks)), ticks, fontsize=7, rotation=20 if len(ticks) > 4 else 0)
+        ax.set_xlabel(x)
+        ax.grid(alpha=0.3, which="both")
+    err.set(ylabel="maximum lateral error [mm]\n(line: median of the seeds; band: p10–p90)")
+    share.set(ylabel="runs reaching the goal on the line [%]", ylim=(-3, 103))
+    handles, labels = err.get_legend_handles_labels()
+    if labels:
+        fig.legend(handles, labels, loc="outside right upper", fontsize=7, frameon=False)
+    more = f" (first {MAX_CURVES} of {len(curves)} curves; summary.md has every cell)" if len(curves) > MAX_CURVES else ""
+    runs = sum(g["runs"] for g in groups)
+    fig.suptitle(f"sweep {name!r}: {len(groups)} cells, {runs} runs{more}", fontsize=10)
     from ..outputs import atomic_file
 
     path = Path(path)
