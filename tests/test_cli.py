@@ -224,3 +224,20 @@ def test_a_bare_name_is_the_built_in_even_with_a_file_of_that_name_here(tmp_path
     assert "not a built-in map" in err and "did you mean 'factory'" in err
     (tmp_path / "office2").write_text("x")
     assert "give it as ./office2" in here("plan", "office2", "A", "B", check_rc=1).stderr
+
+
+def test_compare_runs_each_value_on_the_same_seed_and_draws_them(tmp_path):
+    p = run("compare", "factory", "B", "K", "--kr", "2,20", "--faults", "light,severe", "--seed", "3", "--json",
+            "--png", tmp_path / "c.png")
+    out = json.loads(p.stdout)
+    assert list(out) == ["map", "start", "goal", "seed", "varied", "runs"] and out["varied"] == ["kr", "faults"]
+    assert [r["label"] for r in out["runs"]] == ["K_R 2, faults light", "K_R 2, faults severe",
+                                                 "K_R 20, faults light", "K_R 20, faults severe"]
+    single = json.loads(run("run", "factory", "B", "K", "--kr", "20", "--faults", "severe", "--seed", "3",
+                            "--no-memory", "--json").stdout)
+    assert out["runs"][3]["max_error_m"] == single["max_error_m"] and out["runs"][3]["route"] == single["route"]
+    assert (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
+    bad = run("compare", "factory", "B", "K", "--kr", "2,0", check_rc=2)
+    assert "--kr" in bad.stderr and "(0, 100]" in bad.stderr
+    many = run("compare", "factory", "B", "K", "--kr", "1,2,3,4,5", "--faults", "none,light,severe", check_rc=2)
+    assert "15 combinations" in many.stderr

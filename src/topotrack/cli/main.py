@@ -13,6 +13,7 @@ from .agv import agv_command
 from .bench import bench_command
 from .calibrate import calibrate_command
 from .common import show_map_warnings
+from .compare import compare_command
 from .firmware import firmware_command
 from .fleet import fleet_command
 from .maps import map_app, maps_command
@@ -60,6 +61,7 @@ app.command("tour")(tour_command)
 app.command("trajectory")(trajectory_command)
 app.command("run")(run_command)
 app.command("inspect")(inspect_command)
+app.command("compare")(compare_command)
 app.command("fleet")(fleet_command)
 app.command("calibrate")(calibrate_command)
 app.command("bench")(bench_command)
