@@ -148,7 +148,13 @@ def test_run_json_contract_and_obstacles(tmp_path):
     # the contract's keys first, in order; fields added since come after them
     assert list(out)[:9] == ["reached", "outcome", "route", "replans", "blocked", "time_s", "distance_m",
                              "max_error_m", "rms_error_m"]
-    assert list(out)[9:] == ["turn_errors_deg", "max_turn_error_deg", "eq41_error_m", "lateral_rms_m"]
+    assert list(out)[9:] == ["turn_errors_deg", "max_turn_error_deg", "eq41_error_m", "lateral_rms_m", "edges"]
+    # the edges between the route's nodes (the back-off from T13 is not one), with their Nav2 feature ids
+    assert [e["id"] for e in out["edges"]] == ["T2", "T3", "T16", "T15"] and out["route"] == list("BCMLK")
+    factory = load_map("factory")
+    for e, a, b in zip(out["edges"], out["route"], out["route"][1:]):
+        ends = (factory.edge(e["id"]).start, factory.edge(e["id"]).end)
+        assert ends == ((b, a) if e["reversed"] else (a, b)) and isinstance(e["nav2_id"], int)
     assert out["eq41_error_m"] == out["rms_error_m"] < out["lateral_rms_m"] <= out["max_error_m"]
     assert out["reached"] is True and out["blocked"] == ["T13"] and out["replans"] == 1
     assert len(out["turn_errors_deg"]) >= 2 and out["max_turn_error_deg"] < 10  # C→M→J, back off, M→L→K

@@ -196,8 +196,10 @@ NAV2_DATA = __import__("pathlib").Path(__file__).resolve().parents[2] / "shared"
 
 @pytest.mark.skipif(not NAV2_DATA.is_dir(), reason=f"the Nav2 graphs are not here ({NAV2_DATA})")
 @pytest.mark.parametrize("name", ["nav2_bringup__depot_graph.geojson", "nav2_route__aws_graph.geojson"])
-def test_plan_json_names_the_directed_feature_driven(name, tmp_path):
-    """`plan --json` gives each edge its Nav2 feature id: the file's feature that runs the way the route drives."""
+@pytest.mark.parametrize(("command", "nodes"), [("plan", "nodes"), ("run", "route")])
+def test_plan_and_run_json_name_the_directed_feature_driven(name, command, nodes, tmp_path):
+    """`plan`/`run --json` give each edge its Nav2 feature id: the file's feature that runs the way the route
+    drives."""
     import subprocess
 
     from _cli import EXE
@@ -210,11 +212,11 @@ def test_plan_json_names_the_directed_feature_driven(name, tmp_path):
         m = load_map(path)
     names = [n.name for n in m.nodes]
     nav2_node = {n.name: int(n.extra.get("nav2_id", n.name)) for n in m.nodes}
-    p = subprocess.run([str(EXE), "plan", str(path), names[0], names[-1], "--json", "--no-memory"],
+    p = subprocess.run([str(EXE), command, str(path), names[0], names[-1], "--json", "--no-memory"],
                        capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert p.returncode == 0, p.stderr
     route = json.loads(p.stdout)
-    assert route["edges"]
-    for a, b, e in zip(route["nodes"], route["nodes"][1:], route["edges"]):
+    assert route["edges"] and len(route["edges"]) == len(route[nodes]) - 1
+    for a, b, e in zip(route[nodes], route[nodes][1:], route["edges"]):
         f = feats[e["nav2_id"]]
         assert (f["startid"], f["endid"]) == (nav2_node[a], nav2_node[b]), e

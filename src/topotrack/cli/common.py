@@ -129,3 +129,13 @@ def leg_progress(title: str) -> Iterator[Callable[[str, float], None]]:
 
 def split_list(value: str | None) -> list[str]:
     return [v.strip() for v in value.split(",") if v.strip()] if value else []
+
+
+def with_feature_ids(m, d: dict) -> dict:
+    """Each edge driven also by the id of its Nav2 directed feature (``nav2_id``: the file's own for a Nav2
+    graph, else the one ``map export --geojson`` writes)."""
+    from ..maps.geojson import feature_ids
+
+    ids = feature_ids(m)
+    d["edges"] = [e | {"nav2_id": ids[(e["id"], e["reversed"])]} for e in d["edges"]]
+    return d

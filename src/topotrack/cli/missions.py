@@ -23,6 +23,7 @@ from .common import (
     print_json,
     reports_errors,
     split_list,
+    with_feature_ids,
 )
 
 # the defaults are the library's (MissionOptions, its SimConfig and weight table), not repeated here
@@ -160,7 +161,7 @@ def _report(m, result, obstacles, png, gif, json_out, extra: dict | None = None,
         with err_console.status("rendering the animation …"):
             animate_mission(m, result, gif, obstacles=obstacles, profile=profile)
         err_console.print(f"animation -> {gif}")
-    d = result.to_dict() | (extra or {})
+    d = with_feature_ids(m, result.to_dict()) | (extra or {})
     if json_out:
         print_json(d)
         return

@@ -20,6 +20,7 @@ from .common import (
     print_walk,
     reports_errors,
     split_list,
+    with_feature_ids,
 )
 
 memory_app = typer.Typer(help="Inspect the route memory (the thesis' table of most used routes).",
@@ -74,21 +75,11 @@ def plan_command(
         with RouteMemory(memory) as mem:
             route = plan(m, start, goal, blocked=blocked, tie_break=tie_break, memory=mem)
     if json_out:
-        print_json(_with_feature_ids(m, route.to_dict()))
+        print_json(with_feature_ids(m, route.to_dict()))
         return
     src = "route memory" if route.from_memory else "Dijkstra"
     out_console.print(f"{printable(m.name)}: {printable(start)} -> {printable(goal)}  cost {route.cost:.6g}  ({src})")
     print_walk(route.nodes, route.edges)
-
-
-def _with_feature_ids(m, d: dict) -> dict:
-    """Each edge driven also by the id of its Nav2 directed feature (``nav2_id``: the file's own for a Nav2
-    graph, else the one ``map export --geojson`` writes)."""
-    from ..maps.geojson import feature_ids
-
-    ids = feature_ids(m)
-    d["edges"] = [e | {"nav2_id": ids[(e["id"], e["reversed"])]} for e in d["edges"]]
-    return d
 
 
 def _plan_via(m, start: str, goal: str, via: list[str], keep_order: bool, blocked: list[str], tie_break: str,
@@ -100,7 +91,7 @@ def _plan_via(m, start: str, goal: str, via: list[str], keep_order: bool, blocke
         raise typer.BadParameter("give at least one node", param_hint="--via")
     route, order = plan_via(m, start, goal, via, keep_order=keep_order, blocked=blocked, tie_break=tie_break)
     if json_out:
-        print_json(_with_feature_ids(m, route.to_dict()) | {"via_order": list(order.via), "lower_bound": order.lower_bound,
+        print_json(with_feature_ids(m, route.to_dict()) | {"via_order": list(order.via), "lower_bound": order.lower_bound,
                                       "optimal": order.optimal, "via_method": order.method})
         return
     how = {"held-karp": "optimal order", "integer-programme": "optimal order, proved by integer programme",

@@ -153,6 +153,8 @@ class MissionResult:
     events: list[dict[str, Any]] = field(default_factory=list)
     legs: list[dict[str, Any]] = field(default_factory=list)
     turn_errors_rad: list[float] = field(default_factory=list)
+    #: the edges between consecutive nodes of ``route``, each ``{"id", "reversed"}`` (reversed: end → start)
+    edges: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def eq41_error_m(self) -> float:
@@ -179,6 +181,7 @@ class MissionResult:
             "turn_errors_deg": [round(math.degrees(v), 3) for v in self.turn_errors_rad],
             "max_turn_error_deg": round(max((abs(math.degrees(v)) for v in self.turn_errors_rad), default=0.0), 3),
             "eq41_error_m": self.eq41_error_m, "lateral_rms_m": self.lateral_rms_m,  # added after: the order holds
+            "edges": [dict(e) for e in self.edges],
         }
 
     def to_mcap(self, path: Any, m: Any, metadata: dict[str, Any] | None = None) -> Any:

@@ -71,6 +71,7 @@ def after_leg(m: TopoMap, r: Robot, leg: tuple[SimResult, int, TrajectoryPlan], 
     last = len(route.nodes) - 1 if event is Event.ARRIVED else (passed[-1] if passed else 0)
     driven = list(route.nodes[: last + 1])
     r.result.route += driven if not r.result.route else driven[1:]
+    r.result.edges += [{"id": e.id, "reversed": e.reversed} for e in route.edges[:last]]
     if event is Event.OBSTRUCTED:
         hit = next((eid for s, eid in obs if s >= s_stop - 0.2), None)
         r.result.events.append({"event": "obstructed", "t_s": r.result.time_s, "x_m": r.pose[0], "y_m": r.pose[1],
