@@ -22,6 +22,8 @@ from _cli import EXE
 
 DONE_WHEN = ["run", "factory", "B", "K", "--mode", "dynamic", "--faults", "light", "--obstacle", "T13@0.5", "--seed",
              "4", "--no-memory", "--json"]
+#: the wall time given to simulated t = 0 (--start-time), and the same in ns since 1970
+START_TIME, START_NS = "2026-05-04T09:00:00+02:00", 1_777_878_000 * 10**9
 MCAP_TOPICS = {"/map": "foxglove.SceneUpdate", "/plan": "foxglove.SceneUpdate", "/tf": "foxglove.FrameTransform",
                "/odom": "foxglove.PoseInFrame", "/signals": "topotrack.Signals", "/events": "foxglove.Log",
                "/robot": "foxglove.SceneUpdate", "/obstacles": "foxglove.SceneUpdate"}
@@ -31,7 +33,8 @@ MCAP_TOPICS = {"/map": "foxglove.SceneUpdate", "/plan": "foxglove.SceneUpdate", 
 def exported(tmp_path_factory):
     d = tmp_path_factory.mktemp("export")
     p = subprocess.run([str(EXE), *DONE_WHEN, "--mcap", str(d / "run.mcap"), "--rosbag", str(d / "bag"),
-                        "--foxglove-layout", str(d / "layout.json")], capture_output=True, text=True, timeout=600)
+                        "--foxglove-layout", str(d / "layout.json"), "--start-time", START_TIME],
+                       capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     return d, json.loads(p.stdout)  # exactly one JSON object on stdout
 
@@ -58,8 +61,8 @@ def test_run_prints_its_json_and_the_mcap_opens_as_foxglove_expects(exported):
     count = Counter(t for t, *_ in msgs)
     assert count["/tf"] == count["/odom"] == count["/signals"] >= 20 * result["time_s"]  # ≥ 20 Hz of simulated time
     assert count["/plan"] == 2 and count["/map"] == 2  # re-planned once; the map again when T13 was blocked
-    start = int(meta["topotrack"]["start_time_ns"])  # a real epoch: the run's start
-    assert start > 1.7e18 and meta["topotrack"]["start_time"].startswith("20")
+    start = int(meta["topotrack"]["start_time_ns"])  # a real epoch: --start-time (by default the run's start)
+    assert start == START_NS and meta["topotrack"]["start_time"] == "2026-05-04T07:00:00+00:00"
     for topic in MCAP_TOPICS:  # log times monotone per topic, spanning the mission
         times = [t for tp, _, t, _ in msgs if tp == topic]
         assert times == sorted(times) and start <= times[0] and times[-1] - start <= result["time_s"] * 1e9 + 1
@@ -110,6 +113,13 @@ def test_the_rosbag_replays_with_standard_messages(exported):
             if c.msgtype not in decoded or c.topic == "/rosout":
                 decoded.setdefault(c.msgtype, []).append(ts.deserialize_cdr(raw, c.msgtype))
     assert count["/tf"] == count["/odom"] >= 20 * result["time_s"] and count["/plan"] == 2
+    assert min(last.values()) >= START_NS and max(last.values()) - START_NS <= result["time_s"] * 1e9 + 1
+    import yaml
+
+    info = yaml.safe_load((d / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert json.loads(info["custom_data"]["topotrack"])["start_time_ns"] == str(START_NS)
+    tf0 = decoded["tf2_msgs/msg/TFMessage"][0].transforms[0].header.stamp
+    assert tf0.sec * 10**9 + tf0.nanosec == START_NS  # header stamps on the same clock as the bag's
     assert any("obstructed on T13" in m.msg for m in decoded["rcl_interfaces/msg/Log"])
     graph = decoded["visualization_msgs/msg/MarkerArray"][0]
     assert len(graph.markers) == 16 + 2 * 13  # a strip per edge, a sphere and a label per node

@@ -230,6 +230,8 @@ def test_fleet_mcap_holds_every_robot_the_reservations_and_the_events(tmp_path):
     with open(path, "rb") as f:
         reader = make_reader(f)
         summary = reader.get_summary()
+        start = int(next(md.metadata for md in reader.iter_metadata())["start_time_ns"])
+        assert start > 1.7e18 and summary.statistics.message_start_time == start  # a real epoch: when it was made
         counts = {c.topic: summary.statistics.channel_message_counts[i] for i, c in summary.channels.items()}
         logs = [json.loads(msg.data) if ch.message_encoding == "json" else None
                 for _, ch, msg in reader.iter_messages(topics=["/robot_0/state"])]

@@ -139,3 +139,28 @@ def with_feature_ids(m, d: dict) -> dict:
     ids = feature_ids(m)
     d["edges"] = [e | {"nav2_id": ids[(e["id"], e["reversed"])]} for e in d["edges"]]
     return d
+
+
+StartTime = Annotated[str | None, typer.Option(
+    "--start-time", help="The wall time of simulated t = 0 in --mcap/--rosbag files, ISO 8601 "
+    "(2026-05-04T09:00:00+02:00; UTC without an offset); default: when the command starts.")]
+
+
+def start_time_ns(text: str | None) -> int:
+    """``--start-time`` as ns since 1970 (now when not given); a clear error for anything else."""
+    import time
+    from datetime import UTC, datetime
+
+    if text is None:
+        return time.time_ns()
+    try:
+        when = datetime.fromisoformat(text)
+    except ValueError:
+        raise typer.BadParameter(f"{text!r} is not an ISO 8601 time such as 2026-05-04T09:00:00+02:00",
+                                 param_hint="--start-time") from None
+    if when.tzinfo is None:
+        when = when.replace(tzinfo=UTC)
+    if not 0 <= when.timestamp() < 2**63 / 1e9 - 10**6:
+        raise typer.BadParameter(f"{text!r} is before 1970", param_hint="--start-time")
+    seconds = int(when.timestamp())
+    return seconds * 1_000_000_000 + when.microsecond * 1000

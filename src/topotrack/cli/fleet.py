@@ -12,6 +12,7 @@ from .common import (
     MapFormat,
     MapGraph,
     MapLevel,
+    StartTime,
     err_console,
     leg_progress,
     map_options,
@@ -19,6 +20,7 @@ from .common import (
     print_json,
     reports_errors,
     split_list,
+    start_time_ns,
 )
 from .missions import Robot
 
@@ -58,6 +60,7 @@ def fleet_command(
                                                 "granted as a VDA 5050 order or update (base: the stretch, horizon: "
                                                 "the rest of the trip), one JSON object a line.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
+    start_time: StartTime = None,
     map_format: MapFormat = None,
     map_level: MapLevel = None,
     map_graph: MapGraph = None,
@@ -73,6 +76,7 @@ def fleet_command(
     from ..robot import load_profile
 
     check_outputs(Output("--png", png), Output("--mcap", mcap), Output("--vda5050-orders", orders))
+    started_ns = start_time_ns(start_time)
     if mcap is not None:
         from ..export import require_mcap
 
@@ -97,7 +101,7 @@ def fleet_command(
     log = OrderLog(m) if orders is not None else None
     with leg_progress(f"{printable(m.name)}: {robots} robots, {hours:g} h") as progress:
         result = run_fleet(m, options, job_list, profile, progress=lambda f: progress(traffic, f), orders=log)
-    _write_files(m, result, log, png, mcap, orders, profile,
+    _write_files(m, result, log, (png, mcap, orders), profile, started_ns,
                  f"{printable(m.name)}: {robots} robots, {hours:g} h, {traffic}, ν {nu}, seed {seed}")
     d = result.to_dict()
     if json_out:
@@ -114,8 +118,10 @@ def fleet_command(
                           f"{r['distance_m']:.1f} m, waited {r['wait_s']:.0f} s, {r['outcome']}")
 
 
-def _write_files(m, result, log, png: Path | None, mcap: Path | None, orders: Path | None, profile, title: str) -> None:
-    """The shift's files: the VDA 5050 orders, the drawing, the MCAP (each asked for)."""
+def _write_files(m, result, log, files: tuple[Path | None, Path | None, Path | None], profile, started_ns: int,
+                 title: str) -> None:
+    """The shift's files (``files``: the --png, --mcap and --vda5050-orders paths): each one asked for."""
+    png, mcap, orders = files
     if log is not None:
         import json
 
@@ -134,5 +140,5 @@ def _write_files(m, result, log, png: Path | None, mcap: Path | None, orders: Pa
         from ..export.fleet_mcap import write_fleet_mcap
 
         write_fleet_mcap(mcap, m, result, profile.require("body").radius_m,
-                         metadata={"version": __version__, "profile": profile.name})
+                         metadata={"version": __version__, "profile": profile.name}, start_ns=started_ns)
         err_console.print(f"MCAP -> {mcap}")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from dataclasses import replace
 from pathlib import Path
 from typing import Annotated
@@ -16,6 +15,7 @@ from .common import (
     MapFormat,
     MapGraph,
     MapLevel,
+    StartTime,
     err_console,
     leg_progress,
     map_options,
@@ -23,6 +23,7 @@ from .common import (
     print_json,
     reports_errors,
     split_list,
+    start_time_ns,
     with_feature_ids,
 )
 
@@ -38,7 +39,7 @@ _STARTED_NS: int | None = None
 
 
 def _check_exports(png: Path | None, gif: Path | None, mcap: Path | None, rosbag: Path | None,
-                   layout: Path | None) -> None:
+                   layout: Path | None, start_time: str | None = None) -> None:
     """Before any work: the outputs can be written, name distinct paths, and their extras are installed."""
     from ..export import require_mcap, require_ros
     from ..export.rosbag import ROSBAG_KIND
@@ -52,7 +53,7 @@ def _check_exports(png: Path | None, gif: Path | None, mcap: Path | None, rosbag
     if rosbag is not None:
         require_ros()
     global _STARTED_NS
-    _STARTED_NS = time.time_ns()  # the run's start: an MCAP's log time of simulated t = 0
+    _STARTED_NS = start_time_ns(start_time)  # the run's start (or --start-time): the files' log time of t = 0
 
 
 def _export(m, result, profile, mcap: Path | None, rosbag: Path | None, layout: Path | None, meta: dict,
@@ -194,7 +195,7 @@ def run_command(
     no_memory: Annotated[bool, typer.Option("--no-memory", help="Do not use the route memory.")] = False,
     no_recovery: NoRecovery = False, open_rotations: OpenRotations = False, line_law: LineLaw = _D.sim.line_law,
     back_off: BackOff = _D.back_off, png: Png = None, gif: Gif = None, json_out: Json = False, mcap: Mcap = None,
-    rosbag: Rosbag = None, foxglove_layout: Layout = None,
+    rosbag: Rosbag = None, foxglove_layout: Layout = None, start_time: StartTime = None,
     via: Annotated[str | None, typer.Option(
         "--via", help="Nodes to pass on the way, comma separated, in the order of least total cost (plan --via); "
         "the route is driven as a tour: an obstructed stretch is detoured to its next node.")] = None,
@@ -206,7 +207,7 @@ def run_command(
     map_graph: MapGraph = None,
 ) -> None:
     """Transport: plan START→GOAL, drive it with the schema controller, re-plan around obstacles."""
-    _check_exports(png, gif, mcap, rosbag, foxglove_layout)
+    _check_exports(png, gif, mcap, rosbag, foxglove_layout, start_time)
     from ..maps import load_map
     from ..missions import parse_obstacles, run_transport
     from ..planning.memory import RouteMemory
@@ -282,7 +283,7 @@ def inspect_command(
     corners: Corners = _D.corners, offset: Offset = _D.sim.offset_source, robot: Robot = DEFAULT_PROFILE,
     no_recovery: NoRecovery = False, open_rotations: OpenRotations = False, line_law: LineLaw = _D.sim.line_law,
     back_off: BackOff = _D.back_off, png: Png = None, gif: Gif = None, json_out: Json = False, mcap: Mcap = None,
-    rosbag: Rosbag = None, foxglove_layout: Layout = None,
+    rosbag: Rosbag = None, foxglove_layout: Layout = None, start_time: StartTime = None,
     cover: Annotated[str, typer.Option("--cover", help="With --tour auto: the edges to cover, all or ids comma "
                                        "separated.")] = "all",
     start: Annotated[str | None, typer.Option("--start", help="With --tour auto: the node the tour starts and "
@@ -292,7 +293,7 @@ def inspect_command(
     map_graph: MapGraph = None,
 ) -> None:
     """Inspection: drive a tour on dense control points (an obstructed edge is detoured)."""
-    _check_exports(png, gif, mcap, rosbag, foxglove_layout)
+    _check_exports(png, gif, mcap, rosbag, foxglove_layout, start_time)
     from ..maps import load_map
     from ..missions import parse_obstacles, run_inspection
     from ..robot import load_profile

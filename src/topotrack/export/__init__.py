@@ -46,8 +46,8 @@ def write_missions(m: TopoMap, results: Sequence[Any], *, mcap: str | Path | Non
                    start_ns: int | None = None) -> list[Path]:
     """Write the missions ``results`` on map ``m`` as an MCAP file and/or a rosbag2 directory
     (``profile``: the robot driven, for its outline and the odometry's twist; default the built-in robot;
-    ``obstacles``: edge → fractions along it, as the missions take them; ``start_ns``: the MCAP's log time
-    of t = 0, default now)."""
+    ``obstacles``: edge → fractions along it, as the missions take them; ``start_ns``: the files' log time
+    of t = 0 [ns since 1970], default now)."""
     scene, runs = map_scene(m), mission_frames(results)
     meta = dict(metadata or {}) | {"map": m.name, "seeds": [r.seed for r in results]}
     out = []
@@ -62,7 +62,7 @@ def write_missions(m: TopoMap, results: Sequence[Any], *, mcap: str | Path | Non
         from ..robot import load_profile
         from .rosbag import write_rosbag
 
-        out.append(write_rosbag(rosbag, scene, runs, (profile or load_profile()).wheel_base_m, meta))
+        out.append(write_rosbag(rosbag, scene, runs, (profile or load_profile()).wheel_base_m, meta, start_ns=start_ns))
     return out
 
 

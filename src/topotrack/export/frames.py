@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from datetime import UTC, datetime
 from typing import Any
 
 import numpy as np
@@ -18,8 +19,18 @@ from ..maps.model import TopoMap
 from ..maps.track import track_network
 from ..simulation.params import STATES  # the recorded ``state`` column's values, by index
 
-__all__ = ["STATES", "state_name", "joined_columns", "PlanUpdate", "RunFrames", "MapScene", "frames_of_mission", "frames_of_simulation",
-           "map_scene", "yaw_quaternion"]
+__all__ = ["STATES", "epoch_metadata", "state_name", "joined_columns", "PlanUpdate", "RunFrames", "MapScene",
+           "frames_of_mission", "frames_of_simulation", "map_scene", "yaw_quaternion"]
+
+
+def epoch_metadata(start_ns: int) -> dict[str, str]:
+    """The log time of simulated t = 0 as the files' metadata records it: ``start_time_ns`` [ns since 1970]
+    and ``start_time`` (ISO 8601, UTC).
+
+    >>> epoch_metadata(1_766_570_400_000_000_000)["start_time"]
+    '2025-12-24T10:00:00+00:00'
+    """
+    return {"start_time_ns": str(int(start_ns)), "start_time": datetime.fromtimestamp(start_ns / 1e9, UTC).isoformat()}
 
 
 #: The signals every run carries, beside the poses (recorded column names, SI units in the names).

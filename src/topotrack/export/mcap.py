@@ -24,7 +24,6 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Mapping, Sequence
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +31,7 @@ import numpy as np
 
 from ..errors import TopotrackError
 from ..outputs import atomic_file
-from .frames import SIGNALS, STATES, MapScene, RunFrames, state_name, yaw_quaternion
+from .frames import SIGNALS, STATES, MapScene, RunFrames, epoch_metadata, state_name, yaw_quaternion
 
 __all__ = ["SIGNALS_SCHEMA", "write_mcap"]
 
@@ -206,8 +205,7 @@ def write_mcap(path: str | Path, scene: MapScene, runs: Sequence[RunFrames], met
     path = Path(path)
     start = time.time_ns() if start_ns is None else int(start_ns)
     extras = {"profile": profile or load_profile(), "obstacles": list(obstacles), "obstacle_radius_m": obstacle_radius_m}
-    meta = dict(metadata) | {"start_time_ns": str(start),
-                             "start_time": datetime.fromtimestamp(start / 1e9, UTC).isoformat()}
+    meta = dict(metadata) | epoch_metadata(start)
     with atomic_file(path) as tmp:
         ctx = fg.Context()  # a file of its own: the default context would send every message to every open file
         writer = fg.open_mcap(tmp, allow_overwrite=True, context=ctx)

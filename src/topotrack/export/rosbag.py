@@ -2,7 +2,8 @@
 
 MCAP storage with storage-level zstd (file- or message-level compression gives ``.mcap.zstd``,
 which Foxglove cannot open). Standard messages only, CDR, ROS 2 Humble definitions
-(times simulated, from 0 s; under ``/robot_<seed>/`` when the bag holds several robots):
+(times: ``start_ns`` — the wall time it was made by default — plus the simulated time; under
+``/robot_<seed>/`` when the bag holds several robots):
 
 - ``/tf`` — ``tf2_msgs/msg/TFMessage``: map → base_link, the true pose;
 - ``/odom`` — ``nav_msgs/msg/Odometry``: the dead-reckoning estimate, with the wheels' twist;
@@ -16,6 +17,7 @@ which Foxglove cannot open). Standard messages only, CDR, ROS 2 Humble definitio
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -24,7 +26,7 @@ import numpy as np
 
 from ..errors import TopotrackError
 from ..outputs import Output, atomic_folder
-from .frames import SIGNALS, MapScene, RunFrames, state_name, yaw_quaternion
+from .frames import SIGNALS, MapScene, RunFrames, epoch_metadata, state_name, yaw_quaternion
 
 __all__ = ["ROSBAG_KIND", "write_rosbag", "require_rosbags"]
 
@@ -45,13 +47,18 @@ def require_rosbags():
 class _Msgs:
     """ROS 2 message builders over one typestore."""
 
-    def __init__(self, typesys):
+    def __init__(self, typesys, start_ns: int = 0):
         self.ts = typesys.get_typestore(typesys.Stores.ROS2_HUMBLE)
         self.T = self.ts.types
+        self.start_ns = start_ns
+
+    def ns(self, t_s: float) -> int:
+        """The bag time [ns since 1970] of simulated time ``t_s``."""
+        return self.start_ns + int(round(t_s * 1e9))
 
     def time(self, t_s: float):
-        sec = int(t_s)
-        return self.T["builtin_interfaces/msg/Time"](sec=sec, nanosec=int(round((t_s - sec) * 1e9)) % 1_000_000_000)
+        n = self.ns(t_s)
+        return self.T["builtin_interfaces/msg/Time"](sec=n // 1_000_000_000, nanosec=n % 1_000_000_000)
 
     def header(self, t_s: float, frame: str = "map"):
         return self.T["std_msgs/msg/Header"](stamp=self.time(t_s), frame_id=frame)
@@ -105,21 +112,21 @@ def _write_run(w, msgs: _Msgs, scene: MapScene, run: RunFrames, wheel_base_m: fl
     c_log, c_state = conn("rosout", "rcl_interfaces/msg/Log"), conn("signals/state", "std_msgs/msg/String")
     c_sig = {k: conn(f"signals/{k}", "std_msgs/msg/Float64") for k in SIGNALS}
     base = f"{run.name}/base_link" if run.name else "base_link"
-    w.write(c_graph, 0, msgs.cdr(msgs.graph(scene, 0.0, set()), "visualization_msgs/msg/MarkerArray"))
+    w.write(c_graph, msgs.ns(0.0), msgs.cdr(msgs.graph(scene, 0.0, set()), "visualization_msgs/msg/MarkerArray"))
     blocked: set[str] = set()
     for t, eid in run.blocked:
         blocked.add(eid)
-        w.write(c_graph, int(round(t * 1e9)), msgs.cdr(msgs.graph(scene, t, blocked), "visualization_msgs/msg/MarkerArray"))
+        w.write(c_graph, msgs.ns(t), msgs.cdr(msgs.graph(scene, t, blocked), "visualization_msgs/msg/MarkerArray"))
     for p in run.plans:
         heading = np.arctan2(np.diff(p.path[:, 1], append=p.path[-1, 1]), np.diff(p.path[:, 0], append=p.path[-1, 0]))
         poses = [T["geometry_msgs/msg/PoseStamped"](header=msgs.header(p.t_s), pose=msgs.pose(float(x), float(y), float(h)))
                  for (x, y), h in zip(p.path, heading)]
-        w.write(c_plan, int(round(p.t_s * 1e9)),
+        w.write(c_plan, msgs.ns(p.t_s),
                 msgs.cdr(T["nav_msgs/msg/Path"](header=msgs.header(p.t_s), poses=poses), "nav_msgs/msg/Path"))
     c = run.columns
     cov = np.zeros(36)
     for i, t in enumerate(run.t_s.tolist()):
-        ns = int(round(t * 1e9))
+        ns = msgs.ns(t)
         qx, qy, qz, qw = yaw_quaternion(float(c["theta_rad"][i]))
         tf = T["geometry_msgs/msg/TransformStamped"](
             header=msgs.header(t), child_frame_id=base,
@@ -144,24 +151,25 @@ def _write_run(w, msgs: _Msgs, scene: MapScene, run: RunFrames, wheel_base_m: fl
     for t, lvl, text in run.events:
         log = T["rcl_interfaces/msg/Log"](stamp=msgs.time(t), level=_LOG_LEVEL[lvl], name=run.name or "topotrack",
                                           msg=text, file="", function="", line=0)
-        w.write(c_log, int(round(t * 1e9)), msgs.cdr(log, "rcl_interfaces/msg/Log"))
+        w.write(c_log, msgs.ns(t), msgs.cdr(log, "rcl_interfaces/msg/Log"))
 
 
 def write_rosbag(path: str | Path, scene: MapScene, runs: Sequence[RunFrames], wheel_base_m: float,
-                 metadata: dict[str, Any] | None = None) -> Path:
-    """Write ``runs`` into the rosbag2 directory ``path``, whole or not at all. An existing ``path``
+                 metadata: dict[str, Any] | None = None, start_ns: int | None = None) -> Path:
+    """Write ``runs`` into the rosbag2 directory ``path``, whole or not at all (``start_ns``: the bag time
+    of simulated t = 0 [ns since 1970], default now; recorded in the custom data). An existing ``path``
     must be empty or a rosbag2 topotrack wrote (it is then replaced); any other folder is refused
     with :class:`~topotrack.errors.OutputError` before anything is written."""
     rosbag2, typesys = require_rosbags()
     path = Path(path)
-    msgs = _Msgs(typesys)
+    start = time.time_ns() if start_ns is None else int(start_ns)
+    msgs = _Msgs(typesys, start)
     with atomic_folder(Output("--rosbag", path, kind=ROSBAG_KIND), replace=True, create=False) as stage:
         w = rosbag2.Writer(stage, version=rosbag2.Writer.VERSION_LATEST, storage_plugin=rosbag2.StoragePlugin.MCAP)
         w.set_compression(rosbag2.CompressionMode.STORAGE, rosbag2.CompressionFormat.ZSTD)
         w.open()
         try:
-            if metadata:
-                w.set_custom_data("topotrack", json.dumps(metadata))
+            w.set_custom_data("topotrack", json.dumps(dict(metadata or {}) | epoch_metadata(start)))
             for run in runs:
                 _write_run(w, msgs, scene, run, wheel_base_m)
         finally:
