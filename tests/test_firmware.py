@@ -242,3 +242,46 @@ def test_the_project_tells_its_owner_how_to_build_flash_and_place_it(tmp_path):
                    "--approach", "--recovery", "--print", "20 mm wide"):
         assert needed in text, needed
     assert f"x = {fp.start_pose[0]:.3f} m" in text and "A → M → C" in text
+
+
+@needs_avr
+@needs_simavr
+def test_the_sensor_check_sends_what_the_sensors_read_and_calibrate_fits_it(tmp_path):
+    """The owner's calibration, end to end: the sensor-check firmware on the simulated chip, the robot moved
+    across the line to Table 4.1's offsets with a bump switch pressed at each, the IR link's log read by
+    `topotrack calibrate`: the samples are the readings' differences and the fit is the table's."""
+    from topotrack.execution.calibration import TABLE_4_1_DM, TABLE_4_1_DS_M, fit_line_calibration
+    from topotrack.firmware.hil import line_millivolts, switch_millivolts
+    from topotrack.firmware.sensor_check import parse_sensor_log, simulate_sensor_check
+
+    out = tmp_path / "check"
+    p = subprocess.run([*TOPOTRACK, "firmware", "--sensor-check", "--out", str(out), "--build", "--json"],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    built = json.loads(p.stdout)
+    assert built["flash_bytes"] < FLASH_LIMIT_BYTES and (out / "README.md").exists()
+    dm = np.round(TABLE_4_1_DM).astype(int)
+
+    def inputs(ms: int) -> list[int]:
+        k = ms // 1000 - 1  # offset k from 1 s on, a second each; the switch K3 pressed for its first half
+        odo = 4000 if ms < 1000 and (ms // 20) % 2 else 1000  # both wheels turned by hand in the first second
+        left, right = (128 + (dm[k] + 1) // 2, 128 - dm[k] // 2) if 0 <= k < len(dm) else (128, 128)
+        pressed = 0 <= k < len(dm) and 100 <= ms % 1000 < 600
+        return [odo, odo, line_millivolts(right), line_millivolts(left), switch_millivolts(4 if pressed else 0)]
+
+    text = simulate_sensor_check(out / "topotrack.elf", inputs, 1000 * (len(dm) + 2), out / "hil")
+    log = parse_sensor_log(text)
+    assert log.skipped == 0 and text.startswith("# topotrack sensor check 1")
+    assert log.column("ticks_left").max() >= 40 and set(log.column("switches")) == {0, 4}
+    (tmp_path / "sensors.log").write_text("\x00\x7fgarbled by the IR link\n" + text)
+    offsets = ",".join(f"{v * 1000:g}" for v in TABLE_4_1_DS_M)
+    p = subprocess.run([*TOPOTRACK, "calibrate", str(tmp_path / "sensors.log"), "--offsets", offsets, "--json",
+                        "--out", str(tmp_path / "mine.toml")], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    res = json.loads(p.stdout)
+    assert [s["delta_m"] for s in res["samples"]] == dm.tolist() and "1 line(s) not read" in p.stderr
+    assert res["coefficients"] == pytest.approx(list(fit_line_calibration(TABLE_4_1_DS_M, dm).coefficients))
+    assert all("warning" not in line for line in res["odometry"]) and load_profile(tmp_path / "mine.toml")
+    p = subprocess.run([*TOPOTRACK, "calibrate", str(tmp_path / "sensors.log"), "--offsets", "1,2,3"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 1 and "21 press(es)" in p.stderr and "3 offset(s)" in p.stderr

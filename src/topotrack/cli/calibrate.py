@@ -1,4 +1,5 @@
-"""``topotrack calibrate``: fit the line sensors' ΔM → ΔS polynomial from a user's measurements."""
+"""``topotrack calibrate``: fit the line sensors' ΔM → ΔS polynomial from a user's measurements (a Table 4.1
+CSV, or the log of the sensor-check firmware)."""
 
 from __future__ import annotations
 
@@ -72,12 +73,62 @@ def _write_profile(target: Path, text: str) -> None:
         raise ProfileError(f"{target}: cannot write: {err.strerror or err}") from err
 
 
+def _is_sensor_log(path: Path) -> bool:
+    try:
+        head = path.read_text(encoding="utf-8", errors="replace")[:4096]
+    except OSError:
+        return False  # read_calibration_csv names the problem
+    return any(line.startswith(("# topotrack sensor check", "S ")) for line in head.splitlines()[:5])
+
+
+def read_sensor_log(path: Path, offsets: str | None) -> tuple[list[float], list[float], Any]:
+    """ΔS [mm] (the ``--offsets``, one per press of a bump switch, in order) and ΔM (left − right, the
+    press's mean) from a sensor-check log; and the log (for its odometry levels)."""
+    from ..firmware.sensor_check import line_samples, parse_sensor_log
+
+    if offsets is None:
+        raise typer.BadParameter(f"{path} is a sensor-check log: give the offset of each switch press, e.g. "
+                                 "--offsets -10,-8,-6,-4,-2,0,2,4,6,8,10 (mm, robot left of the line positive)",
+                                 param_hint="--offsets")
+    try:
+        ds = [float(v) for v in offsets.split(",") if v.strip()]
+    except ValueError:
+        raise typer.BadParameter(f"{offsets!r} is not numbers separated by commas", param_hint="--offsets") from None
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError as err:
+        raise ProfileError(f"{path}: cannot read: {err.strerror or err}") from err
+    log = parse_sensor_log(text, str(path))
+    ds, dm = line_samples(log, ds, f"{path} with --offsets")
+    if log.skipped:
+        err_console.print(f"warning: {path}: {log.skipped} line(s) not read (garbled or cut off by the IR link)")
+    return ds, dm, log
+
+
+def _odometry_report(log: Any) -> list[str]:
+    """The odometry levels logged, against the firmware's hysteresis thresholds."""
+    from ..firmware.sources import ODO_HIGH, ODO_LOW
+
+    lines = []
+    for side in ("left", "right"):
+        raw, ticks = log.column(f"odo_{side}"), log.column(f"ticks_{side}")
+        lo, hi = int(raw.min()), int(raw.max())
+        ok = lo < ODO_LOW and hi > ODO_HIGH
+        lines.append(f"odometry {side}: raw {lo}…{hi}, {int(ticks.max() - ticks.min())} ticks logged"
+                     + ("" if ok else f" — warning: not across the firmware's thresholds {ODO_LOW}/{ODO_HIGH} "
+                        "(turn the wheel a full turn by hand; else the sticker or its LED needs a look)"))
+    return lines
+
+
 @reports_errors
 def calibrate_command(
-    file: Annotated[Path, typer.Argument(help="CSV with columns delta_s_mm,delta_m (as Table 4.1).")],
+    file: Annotated[Path, typer.Argument(help="CSV with columns delta_s_mm,delta_m (as Table 4.1), or the log of "
+                                              "topotrack firmware --sensor-check (with --offsets).")],
     robot: Annotated[str, typer.Option("--robot", help="Profile to start from (name or .toml).")] = DEFAULT_PROFILE,
     degree: Annotated[int | None, typer.Option("--degree", help="Polynomial degree (default: by cross-validation).")] = None,
     out: Annotated[Path | None, typer.Option("--out", help="Profile to write (default: ROBOT-calibrated.toml).")] = None,
+    offsets: Annotated[str | None, typer.Option("--offsets", help="A sensor-check log's ΔS [mm] of each bump-switch "
+                                                                  "press, in order, comma separated.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
 ) -> None:
     """Fit ΔS = poly(ΔM) to your own sensor measurements and write it into a robot profile."""
@@ -85,7 +136,14 @@ def calibrate_command(
     from ..execution.calibration import fit_line_calibration
     from ..robot import load_profile, profile_text
 
-    ds_mm, dm = read_calibration_csv(file)
+    log = None
+    if _is_sensor_log(file):
+        ds_mm, dm, log = read_sensor_log(file, offsets)
+    elif offsets is not None:
+        raise typer.BadParameter(f"{file} is not a sensor-check log; a CSV gives its own delta_s_mm",
+                                 param_hint="--offsets")
+    else:
+        ds_mm, dm = read_calibration_csv(file)
     import numpy as np
 
     _warn_not_monotone(file, np.array(ds_mm), np.array(dm))
@@ -101,15 +159,20 @@ def calibrate_command(
     target = out or Path(f"{base.name}-calibrated.toml")
     _write_profile(target, text)
     residuals = (np.polyval(cal.coefficients, np.array(dm)) - np.array(ds_mm) / 1000.0) * 1000.0
+    odometry = _odometry_report(log) if log is not None else []
     if json_out:
         print_json({"profile": str(target), "degree": cal.degree, "coefficients": list(cal.coefficients),
                     "rms_residual_mm": cal.rms_residual_m * 1000, "cv_rms_mm": {str(k): v * 1000 for k, v in
                                                                                 cal.cv_rms_m.items()},
-                    "residuals_mm": residuals.tolist()})
+                    "residuals_mm": residuals.tolist()} | ({"samples": [{"delta_s_mm": a, "delta_m": b}
+                                                                        for a, b in zip(ds_mm, dm)],
+                                                            "odometry": odometry} if log is not None else {}))
         return
     chosen = "given" if degree is not None else "chosen by leave-one-out cross-validation"
     out_console.print(f"{len(dm)} points, degree {cal.degree} ({chosen}), rms residual {cal.rms_residual_m * 1000:.3f} mm")
     for k, v in sorted(cal.cv_rms_m.items()):
         out_console.print(f"  degree {k:2d}: cross-validation rms {v * 1000:.3f} mm")
     out_console.print(f"largest residual {np.abs(residuals).max():.3f} mm")
+    for line in odometry:
+        out_console.print(line)
     err_console.print(f"profile -> {target}")

@@ -28,7 +28,7 @@ from .missions import (
     print_mission,
 )
 
-Out = Annotated[Path, typer.Option("--out", help="Folder of the firmware project (created).")]
+Out = Annotated[Path | None, typer.Option("--out", help="Folder of the firmware project (created); needed.")]
 Build = Annotated[bool, typer.Option("--build", help="Build it with avr-gcc -mmcu=atmega8 -Os; print flash and RAM "
                                                      "use.")]
 Simulate = Annotated[bool, typer.Option("--simulate", help="Build if needed and drive the mission with the firmware "
@@ -42,19 +42,37 @@ Force = Annotated[bool, typer.Option("--force", help="Write into --out even wher
 Recovery = Annotated[bool, typer.Option("--recovery", help="Search for a lost line before the alert (~1.2 KB).")]
 
 
+SensorCheck = Annotated[bool, typer.Option("--sensor-check", help="Instead of a transport (no MAP START GOAL): a "
+                                                                 "firmware that sends the line, odometry and "
+                                                                 "switch readings over the IR link every 250 ms, "
+                                                                 "for topotrack calibrate.")]
+
+
 @reports_errors
 def firmware_command(
-    map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
-    start: Annotated[str, typer.Argument(help="Start node.")],
-    goal: Annotated[str, typer.Argument(help="Goal node.")],
-    out: Out, build: Build = False, simulate: Simulate = False,
+    map_: Annotated[str | None, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")] = None,
+    start: Annotated[str | None, typer.Argument(help="Start node.")] = None,
+    goal: Annotated[str | None, typer.Argument(help="Goal node.")] = None,
+    out: Out = None, build: Build = False, simulate: Simulate = False,
     faults: Faults = str(_D.faults), seed: Seed = 0, mode: Mode = "dynamic", kr: Kr = _D.k_r,
     weights: Weights = _WEIGHTS, obstacle: Obstacle = None, precision: Precision = _D.precision,
     corners: Corners = _D.corners, robot: Robot = DEFAULT_PROFILE, close_rotations: CloseRotations = False,
     approach: Approach = False, recovery: Recovery = False, json_out: Json = False, force: Force = False,
+    sensor_check: SensorCheck = False,
 ) -> None:
     """Write the ASURO firmware that drives START→GOAL (the plan as C tables, the schema controller, a
-    hardware layer shaped like AsuroLib's); --build it, or --simulate it on a simulated ATmega8."""
+    hardware layer shaped like AsuroLib's); --build it, or --simulate it on a simulated ATmega8.
+    --sensor-check: the firmware that reports the sensors instead."""
+    if out is None:
+        raise typer.BadParameter("the project's folder is needed", param_hint="--out")
+    if sensor_check:
+        if map_ is not None:
+            raise typer.BadParameter("the sensor check drives no transport: give no MAP START GOAL",
+                                     param_hint="--sensor-check")
+        _sensor_check(out, build, simulate, json_out, force)
+        return
+    if map_ is None or start is None or goal is None:
+        raise typer.BadParameter("MAP START GOAL are needed (or --sensor-check)", param_hint="MAP START GOAL")
     from ..firmware.project import project_output
     from ..outputs import check_outputs
 
@@ -111,3 +129,37 @@ def _report_written(out: Path, fp, json_out: bool) -> None:
     out_console.print(f"firmware project -> {out} ({len(fp.plan.segments)} plan segments, route "
                       f"{' - '.join(map(printable, fp.route.nodes))}); build it with make -C {out} or --build")
     err_console.print("flash it with: make -C " + str(out) + " flash PROGRAMMER=... PORT=...")
+
+
+def _sensor_check(out: Path, build: bool, simulate: bool, json_out: bool, force: bool) -> None:
+    """Write (and build, or run on the simulated chip for 2 s: a robot on a centred line, wheels still) the
+    sensor-check firmware."""
+    from ..firmware import build as build_project
+    from ..firmware.project import project_output
+    from ..firmware.sensor_check import write_sensor_check
+    from ..outputs import check_outputs
+
+    check_outputs(project_output(out, force))
+    write_sensor_check(out, force)
+    if not (build or simulate):
+        if json_out:
+            print_json({"out": str(out), "kind": "sensor-check"})
+            return
+        out_console.print(f"sensor-check project -> {out}; build it with make -C {out} or --build (see its README.md)")
+        return
+    info = build_project(out)
+    text = None
+    if simulate:
+        from ..firmware.hil import line_millivolts
+        from ..firmware.sensor_check import simulate_sensor_check
+
+        still = [1000, 1000, line_millivolts(128), line_millivolts(128), 0]
+        text = simulate_sensor_check(Path(info["elf"]), lambda k: still, 2000, out / "hil")
+    if json_out:
+        print_json({"hex": info["hex"], "flash_bytes": info["flash_bytes"], "ram_bytes": info["ram_bytes"]}
+                   | ({"sent": text} if text is not None else {}))
+        return
+    out_console.print(f"{info['hex']}: flash {info['flash_bytes']} bytes, RAM {info['ram_bytes']} bytes")
+    if text is not None:
+        out_console.print("what it sends in its first 2 s on the simulated chip (robot on a centred line):")
+        out_console.print(text.rstrip(), markup=False, highlight=False)

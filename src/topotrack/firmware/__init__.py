@@ -6,10 +6,11 @@
   flash and RAM use;
 - :mod:`.host` — the same controller built for the host and stepped from Python (ctypes), to check
   it against the simulator's;
-- :mod:`.hil` — the built firmware on a simulated ATmega8 (libsimavr) in the loop with the robot model.
+- :mod:`.hil` — the built firmware on a simulated ATmega8 (libsimavr) in the loop with the robot model;
+- :mod:`.sensor_check` — the firmware that reports the sensors over the IR link, and the reading of its log.
 
 The C sources are package data (``data/firmware``): ``tt_controller.c`` (the controller, for both
-builds), ``asuro.c`` (the hardware layer, shaped like AsuroLib's API), ``main.c``.
+builds), ``asuro.c`` (the hardware layer, shaped like AsuroLib's API), ``main.c``, ``sensor_check.c``.
 """
 
 from __future__ import annotations

@@ -97,7 +97,11 @@ def _shim(cache: Path) -> Path:
     return lib
 
 
-def _symbols(elf: Path) -> dict[str, int]:
+#: the globals a driving firmware has (the harness reads them); a sensor check has only the tick's
+DRIVING_SYMBOLS = frozenset({"tt_state", "tt_steps", "tt_overruns", "tt_busy_max", "tt_busy_sum", "asuro_ms"})
+
+
+def _symbols(elf: Path, required: frozenset[str] = DRIVING_SYMBOLS) -> dict[str, int]:
     """Data-space addresses of the firmware's globals (avr-nm; RAM is at 0x800000 in the ELF)."""
     res = subprocess.run(["avr-nm", str(elf)], capture_output=True, text=True)
     if res.returncode != 0:
@@ -107,7 +111,7 @@ def _symbols(elf: Path) -> dict[str, int]:
         parts = line.split()
         if len(parts) == 3:
             out[parts[2]] = int(parts[0], 16) - 0x800000
-    missing = {"tt_state", "tt_steps", "tt_overruns", "tt_busy_max", "tt_busy_sum", "asuro_ms"} - set(out)
+    missing = required - set(out)
     if missing:
         raise FirmwareError(f"{elf}: not a topotrack firmware (no {', '.join(sorted(missing))})")
     return out
@@ -116,7 +120,9 @@ def _symbols(elf: Path) -> dict[str, int]:
 class Chip:
     """The firmware ``elf`` on a simulated ATmega8 at 8 MHz, stepped a millisecond at a time."""
 
-    def __init__(self, elf: Path, cache: Path) -> None:
+    def __init__(self, elf: Path, cache: Path, required: frozenset[str] = DRIVING_SYMBOLS, uart: bool = False) -> None:
+        """``required``: the firmware's globals the harness needs; ``uart``: catch what its UART sends
+        from the start (:meth:`uart_read`)."""
         self._lib = ctypes.CDLL(str(_shim(cache)))
         self._lib.hil_open.restype = ctypes.c_void_p
         self._lib.hil_open.argtypes = [ctypes.c_char_p, ctypes.c_uint32, ctypes.c_uint32]
@@ -127,10 +133,16 @@ class Chip:
         self._lib.hil_cycle.restype = ctypes.c_uint64
         self._lib.hil_cycle.argtypes = [ctypes.c_void_p]
         self._lib.hil_close.argtypes = [ctypes.c_void_p]
-        self.sym = _symbols(elf)
+        self._lib.hil_adc.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_uint32]
+        self._lib.hil_uart_capture.argtypes = [ctypes.c_void_p]
+        self._lib.hil_uart_read.restype = ctypes.c_uint32
+        self._lib.hil_uart_read.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_uint32]
+        self.sym = _symbols(elf, required)
         self._h = self._lib.hil_open(str(elf).encode(), CLOCK_HZ, AVCC_MV)
         if not self._h:
             raise FirmwareError(f"{elf}: simavr could not load the firmware")
+        if uart:
+            self._lib.hil_uart_capture(self._h)
         self._mv = (ctypes.c_uint32 * 5)()
         self._state = ctypes.create_string_buffer(_HEAD.size)
         self._io = ctypes.create_string_buffer(4)
@@ -159,6 +171,18 @@ class Chip:
         if cpu in (_CPU_DONE, _CPU_CRASHED):
             raise FirmwareError(f"the simulated chip stopped ({'crashed' if cpu == _CPU_CRASHED else 'done'})")
         return _HEAD.unpack(self._state.raw), self._io.raw
+
+    def run_ms(self, millivolts: list[int]) -> None:
+        """One millisecond with the five ADC inputs (channels 0…4), nothing read back."""
+        for channel, mv in enumerate(millivolts):
+            self._lib.hil_adc(self._h, channel, mv)
+        self._lib.hil_run(self._h, CLOCK_HZ // 1000)
+
+    def uart_read(self) -> bytes:
+        """What the UART sent since the last call (with ``uart=True``)."""
+        buf = ctypes.create_string_buffer(1 << 16)
+        n = self._lib.hil_uart_read(self._h, buf, len(buf))
+        return buf.raw[:n]
 
     def close(self) -> None:
         if self._h:

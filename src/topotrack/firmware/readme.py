@@ -83,5 +83,8 @@ with the red LED.
 
 Measure your robot and put the numbers in a copy of its profile (`--robot my_asuro.toml`): the wheel
 radius and spacing, the line sensors' lead ahead of the axle and their spacing, their ΔM → ΔS
-calibration (`topotrack calibrate`), and the ticks per wheel turn of your odometry sticker (40 or 60).
+calibration, and the ticks per wheel turn of your odometry sticker (40 or 60). For the sensors,
+`topotrack firmware --sensor-check --out check --build` makes a firmware that sends their readings over
+the IR link; `topotrack calibrate sensors.log --offsets …` fits the calibration from its log (its README
+says how).
 """

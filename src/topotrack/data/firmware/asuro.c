@@ -33,14 +33,30 @@ static volatile uint8_t which;
         ADCSRA |= (1 << ADSC);                    \
     } while (0)
 
+/* the millisecond tick: count it, start the ADC's round over the five channels */
+#define tick()          \
+    do {                \
+        asuro_ms++;     \
+        pending++;      \
+        converted = 0;  \
+        which = 0;      \
+        convert(0);     \
+    } while (0)
+
+#ifdef ASURO_IR_SERIAL
+/* With the IR link Timer2 makes the IR carrier, so Timer0 ticks: 8 MHz / 64 = 125 kHz, reloaded to
+ * overflow after 125 counts (adding to TCNT0 keeps the period whatever the interrupt's latency). */
+ISR(TIMER0_OVF_vect)
+{
+    TCNT0 += 131;
+    tick();
+}
+#else
 ISR(TIMER2_COMP_vect)
 {
-    asuro_ms++;
-    pending++;
-    converted = 0;
-    which = 0;
-    convert(0);
+    tick();
 }
+#endif
 
 ISR(ADC_vect)
 {
@@ -70,9 +86,25 @@ void Init(void)
     TCCR1A = (1 << COM1A1) | (1 << COM1B1) | (1 << WGM10);  /* 8-bit phase-correct PWM */
     TCCR1B = (1 << CS11);
     OCR1A = OCR1B = 0;
+#ifdef ASURO_IR_SERIAL
+    /* The IR transmitter: the IR LED sits between OC2 (PB3) and TXD (PD1) and lights while TXD is
+     * low (a start bit, a 0) and PB3 high, so OC2 toggles at 72 kHz in CTC mode (8 MHz / 111): a 36 kHz
+     * carrier, the band of the receiver of the ASURO's IR transceiver. 2400 baud, 8N1 (UCSRC's reset
+     * value): UBRR = 8 MHz / (16 * 2400) - 1 = 207. */
+    DDRB |= (1 << PB3);
+    TCCR2 = (1 << WGM21) | (1 << COM20) | (1 << CS20);
+    OCR2 = 110;
+    TCCR0 = (1 << CS01) | (1 << CS00);
+    TCNT0 = 131;
+    TIMSK |= (1 << TOIE0);
+    UBRRH = 0;
+    UBRRL = 207;
+    UCSRB = (1 << TXEN);
+#else
     TCCR2 = (1 << WGM21) | (1 << CS22);  /* CTC, 8 MHz / 64 */
     OCR2 = 124;                          /* 125 kHz / 125 = 1 kHz */
     TIMSK |= (1 << OCIE2);
+#endif
     ADCSRA = (1 << ADEN) | (1 << ADIE) | (1 << ADPS2);  /* 8 MHz / 16: 8 bits are all the readings need */
     set_sleep_mode(SLEEP_MODE_IDLE);
     sei();
@@ -188,3 +220,15 @@ uint8_t WaitTick(void)
     sei();
     return missed;
 }
+
+#ifdef ASURO_IR_SERIAL
+void SerWrite(const char *text, uint8_t length)
+{
+    uint8_t k;
+    for (k = 0; k < length; k++) {
+        while (!(UCSRA & (1 << UDRE)))
+            ;
+        UDR = (uint8_t)text[k];
+    }
+}
+#endif

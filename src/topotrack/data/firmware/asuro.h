@@ -4,7 +4,8 @@
  * phase-correct PWM; direction PD4/PD5 (left) and PB4/PB5 (right). Line phototransistors T9/T10
  * on ADC3 (left) and ADC2 (right) under the front LED (PD6); odometry phototransistors on ADC1
  * (left) and ADC0 (right) under the odometry LED (PD7); the six bump switches as a resistor ladder
- * on ADC4, powered from PD3; the status LED green on PB0, red on PD2.
+ * on ADC4, powered from PD3; the status LED green on PB0, red on PD2. Built with ASURO_IR_SERIAL, the
+ * IR transmitter (OC2 on PB3 and TXD) sends at 2400 baud and Timer0 gives the millisecond tick.
  */
 #ifndef ASURO_H
 #define ASURO_H
@@ -40,5 +41,10 @@ uint32_t Gettime(void);
 uint8_t WaitTick(void);
 /* has the next tick come already (the step took more than its millisecond)? */
 uint8_t TickPending(void);
+
+#ifdef ASURO_IR_SERIAL
+/* send `length` bytes over the IR link (2400 baud, 8N1), waiting for each to leave */
+void SerWrite(const char *text, uint8_t length);
+#endif
 
 #endif

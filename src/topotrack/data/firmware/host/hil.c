@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "avr_adc.h"
+#include "avr_uart.h"
 #include "sim_avr.h"
 #include "sim_elf.h"
 
@@ -119,3 +120,40 @@ uint32_t hil_pc(void *h) { return ((avr_t *)h)->pc; }
 uint64_t hil_cycle(void *h) { return ((avr_t *)h)->cycle; }
 
 void hil_close(void *h) { avr_terminate((avr_t *)h); }
+
+/* What the chip's UART sent (the sensor check's IR link), kept until read; one chip at a time. */
+static uint8_t uart_bytes[1 << 16];
+static uint32_t uart_count;
+
+static void uart_sent(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq;
+    (void)param;
+    if (uart_count < sizeof uart_bytes)
+        uart_bytes[uart_count++] = (uint8_t)value;
+}
+
+/* Catch what UART 0 sends from now on; simavr's own echo to the console and its real-time sleep while
+ * the firmware polls the UART are turned off. */
+void hil_uart_capture(void *h)
+{
+    avr_t *avr = h;
+    uint32_t flags = 0;
+    uart_count = 0;
+    avr_ioctl(avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
+    flags &= ~(uint32_t)(AVR_UART_FLAG_STDIO | AVR_UART_FLAG_POLL_SLEEP);
+    avr_ioctl(avr, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
+    avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT), uart_sent, NULL);
+}
+
+/* Copy up to `n` bytes the UART sent into `out` and forget them; returns how many. */
+uint32_t hil_uart_read(void *h, uint8_t *out, uint32_t n)
+{
+    (void)h;
+    if (n > uart_count)
+        n = uart_count;
+    memcpy(out, uart_bytes, n);
+    memmove(uart_bytes, uart_bytes + n, uart_count - n);
+    uart_count -= n;
+    return n;
+}
