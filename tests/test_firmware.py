@@ -251,8 +251,7 @@ def test_the_sensor_check_sends_what_the_sensors_read_and_calibrate_fits_it(tmp_
     across the line to Table 4.1's offsets with a bump switch pressed at each, the IR link's log read by
     `topotrack calibrate`: the samples are the readings' differences and the fit is the table's."""
     from topotrack.execution.calibration import TABLE_4_1_DM, TABLE_4_1_DS_M, fit_line_calibration
-    from topotrack.firmware.hil import line_millivolts, switch_millivolts
-    from topotrack.firmware.sensor_check import parse_sensor_log, simulate_sensor_check
+    from topotrack.firmware.sensor_check import calibration_session, parse_sensor_log, simulate_sensor_check
 
     out = tmp_path / "check"
     p = subprocess.run([*TOPOTRACK, "firmware", "--sensor-check", "--out", str(out), "--build", "--json"],
@@ -261,15 +260,8 @@ def test_the_sensor_check_sends_what_the_sensors_read_and_calibrate_fits_it(tmp_
     built = json.loads(p.stdout)
     assert built["flash_bytes"] < FLASH_LIMIT_BYTES and (out / "README.md").exists()
     dm = np.round(TABLE_4_1_DM).astype(int)
-
-    def inputs(ms: int) -> list[int]:
-        k = ms // 1000 - 1  # offset k from 1 s on, a second each; the switch K3 pressed for its first half
-        odo = 4000 if ms < 1000 and (ms // 20) % 2 else 1000  # both wheels turned by hand in the first second
-        left, right = (128 + (dm[k] + 1) // 2, 128 - dm[k] // 2) if 0 <= k < len(dm) else (128, 128)
-        pressed = 0 <= k < len(dm) and 100 <= ms % 1000 < 600
-        return [odo, odo, line_millivolts(right), line_millivolts(left), switch_millivolts(4 if pressed else 0)]
-
-    text = simulate_sensor_check(out / "topotrack.elf", inputs, 1000 * (len(dm) + 2), out / "hil")
+    inputs, ms = calibration_session(dm.tolist())
+    text = simulate_sensor_check(out / "topotrack.elf", inputs, ms, out / "hil")
     log = parse_sensor_log(text)
     assert log.skipped == 0 and text.startswith("# topotrack sensor check 1")
     assert log.column("ticks_left").max() >= 40 and set(log.column("switches")) == {0, 4}

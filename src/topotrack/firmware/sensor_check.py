@@ -18,7 +18,8 @@ from .project import MANIFEST, project_output, source_dir
 from .sources import ODO_HIGH, ODO_LOW
 
 __all__ = ["SENSOR_CHECK_SOURCES", "LOG_COLUMNS", "PERIOD_MS", "BAUD", "SensorLog", "write_sensor_check",
-           "parse_sensor_log", "simulate_sensor_check", "press_samples", "line_samples"]
+           "parse_sensor_log", "simulate_sensor_check", "press_samples", "line_samples",
+           "calibration_session"]
 
 #: the sensor check's sources, copied from the package data (and a tt_plan.h with the odometry thresholds)
 SENSOR_CHECK_SOURCES = ("sensor_check.c", "asuro.c", "asuro.h")
@@ -148,6 +149,24 @@ def line_samples(log: SensorLog, offsets_mm: list[float], source: str = "the log
         raise ProfileError(f"{source}: {len(presses)} press(es) of a bump switch in the log, {len(offsets_mm)} "
                            "offset(s) given: one offset per press, in order")
     return list(offsets_mm), [float((p[:, 1] - p[:, 2]).mean()) for p in presses]
+
+
+def calibration_session(delta_m: list[int], second_ms: int = 1000) -> tuple[Callable[[int], list[int]], int]:
+    """An owner's calibration session as the chip's inputs: both wheels turned by hand for the first
+    second, then the robot at offset k for a second each (line readings 128 ± ΔM/2, so left − right =
+    ``delta_m[k]``), switch K3 held for half of it. Returns ``inputs(ms)`` (the five ADC inputs [mV]) and
+    the session's length [ms]."""
+    from .hil import line_millivolts, switch_millivolts
+
+    def inputs(ms: int) -> list[int]:
+        k = ms // second_ms - 1
+        odo = 4000 if ms < second_ms and (ms // 20) % 2 else 1000
+        on = 0 <= k < len(delta_m)
+        left, right = (128 + (delta_m[k] + 1) // 2, 128 - delta_m[k] // 2) if on else (128, 128)
+        pressed = on and second_ms // 10 <= ms % second_ms < second_ms // 10 + second_ms // 2
+        return [odo, odo, line_millivolts(right), line_millivolts(left), switch_millivolts(4 if pressed else 0)]
+
+    return inputs, second_ms * (len(delta_m) + 2)
 
 
 def simulate_sensor_check(elf: Path, inputs: Callable[[int], list[int]], ms: int, cache: Path) -> str:
