@@ -371,8 +371,10 @@ def write_results_md(r: dict[str, Any], path: Path) -> Path:
     sizes = r.get("batch_robot_steps_per_s", {})
     if sizes:
         lines += ["", "Batch throughput by N (robot-steps/s): " + ", ".join(f"N={k}: {v:.3g}" for k, v in sizes.items())]
-    # targets measured by their own tools (an hour of fleet shifts, a broker's minutes): included as they stand
-    for name, title in (("FLEET.md", "Fleet targets"), ("AGV.md", "VDA 5050 vehicle targets")):
+    # targets measured by their own tools (an hour of fleet shifts, a broker's minutes, the missions'
+    # robustness runs): included as they stand
+    for name, title in (("FLEET.md", "Fleet targets"), ("AGV.md", "VDA 5050 vehicle targets"),
+                        ("MISSIONS.md", "Missions on the track")):
         part = path.parent / name
         if part.exists():
             body = part.read_text(encoding="utf-8").split("\n", 1)[1]
