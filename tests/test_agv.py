@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from topotrack.agv import make_vehicles
-from topotrack.agv.reports import factsheet_message, state_message
+from topotrack.agv.reports import connection_message, factsheet_message, state_message, visualization_message
 from topotrack.maps import load_map
 from topotrack.planning.routes import plan_route
 from topotrack.robot import load_profile
@@ -23,7 +23,8 @@ from topotrack.vda5050 import route_order
 from _cli import EXE
 
 SCHEMAS = Path(__file__).resolve().parents[2] / "shared" / "data" / "interop" / "vda5050"
-RELEASES = {"2.0": "2.0.0", "2.1": "2.1.0"}
+#: release → the folder of its official schemas (3.0: the repository's main)
+RELEASES = {"2.0": "2.0.0", "2.1": "2.1.0", "3.0": "main"}
 
 
 def _validator(topic, release):
@@ -43,7 +44,7 @@ def _drive(v, limit_s=400.0, dt=0.25):
     return t
 
 
-@pytest.mark.parametrize("release", ["2.0", "2.1"])
+@pytest.mark.parametrize("release", ["2.0", "2.1", "3.0"])
 def test_an_order_is_driven_to_its_end_and_every_report_is_valid(release):
     m = load_map("factory")
     v, = make_vehicles(m, ["B"], version=release)
@@ -58,8 +59,11 @@ def test_an_order_is_driven_to_its_end_and_every_report_is_valid(release):
     _drive(v)
     s = state_message(v)
     assert s["lastNodeId"] == "K" and s["nodeStates"] == [] and s["edgeStates"] == [] and not s["driving"]
-    assert math.dist((s["agvPosition"]["x"], s["agvPosition"]["y"]), m.node("K").xy) < 0.01
-    for topic, msg in (("state", s), ("factsheet", factsheet_message(v, load_profile()))):
+    pos = s["mobileRobotPosition" if release == "3.0" else "agvPosition"]
+    assert math.dist((pos["x"], pos["y"]), m.node("K").xy) < 0.01
+    for topic, msg in (("state", s), ("factsheet", factsheet_message(v, load_profile())),
+                       ("visualization", visualization_message(v)),
+                       ("connection", connection_message(v, "CONNECTIONBROKEN"))):
         errors = [e.message for e in _validator(topic, release).iter_errors(msg)]
         assert errors == [], (topic, errors[:3])
 
@@ -84,25 +88,33 @@ def test_refused_orders_change_nothing_but_the_errors():
     assert v.driving and v.order_id == good["orderId"]
 
 
-def test_pause_and_cancel():
+@pytest.mark.parametrize("release", ["2.1", "3.0"])
+def test_pause_and_cancel(release):
     m = load_map("factory")
-    v, = make_vehicles(m, ["B"])
-    assert v.on_order(route_order(m, plan_route(m, "B", "K")))
+    v, = make_vehicles(m, ["B"], version=release)
+    assert v.on_order(route_order(m, plan_route(m, "B", "K"), version=release))
     v.advance(1.0)
-    act = {"headerId": 0, "timestamp": "2026-12-24T10:00:00.000Z", "version": "2.1.0", "manufacturer": "topotrack",
-           "serialNumber": "asuro-1"}
-    v.on_instant_actions(act | {"actions": [{"actionId": "p", "actionType": "startPause", "blockingType": "HARD"}]})
+    act = {"headerId": 0, "timestamp": "2026-12-24T10:00:00.000Z", "version": f"{release}.0",
+           "manufacturer": "topotrack", "serialNumber": "asuro-1"}
+    block = "NONE" if release == "3.0" else "HARD"  # 3.0's instant actions block nothing
+    v.on_instant_actions(act | {"actions": [{"actionId": "p", "actionType": "startPause", "blockingType": block}]})
     pose = v.pose
     v.advance(2.0)
     assert v.paused and not v.driving and v.pose == pose
-    v.on_instant_actions(act | {"actions": [{"actionId": "q", "actionType": "stopPause", "blockingType": "HARD"},
-                                            {"actionId": "c", "actionType": "cancelOrder", "blockingType": "HARD"},
-                                            {"actionId": "x", "actionType": "pick", "blockingType": "HARD"}]})
-    status = {a["actionId"]: a["actionStatus"] for a in v.action_states}
+    v.on_instant_actions(act | {"actions": [{"actionId": "q", "actionType": "stopPause", "blockingType": block},
+                                            {"actionId": "c", "actionType": "cancelOrder", "blockingType": block},
+                                            {"actionId": "x", "actionType": "pick", "blockingType": block}]})
+    status = {a["actionId"]: a["actionStatus"] for a in v.instant_states}
     assert status == {"p": "FINISHED", "q": "FINISHED", "c": "RUNNING", "x": "FAILED"}
     _drive(v)
     assert v.node == "C" and v.node_states == [] and not v.driving  # stopped at the next node
-    assert {a["actionId"]: a["actionStatus"] for a in v.action_states}["c"] == "FINISHED"
+    assert {a["actionId"]: a["actionStatus"] for a in v.instant_states}["c"] == "FINISHED"
+    s = state_message(v)
+    listed = s["instantActionStates"] if release == "3.0" else s["actionStates"]
+    assert {a["actionId"] for a in listed} == {"p", "q", "c", "x"}
+    failed = next(a for a in listed if a["actionId"] == "x")
+    assert ("actionResult" if release == "3.0" else "resultDescription") in failed
+    assert [e.message for e in _validator("state", release).iter_errors(s)] == []
 
 
 @pytest.fixture(scope="module")
@@ -168,25 +180,28 @@ class _Listener:
 
 
 @pytest.mark.slow
-def test_vehicles_on_a_loopback_broker(broker):
+@pytest.mark.parametrize("release", ["2.1", "3.0"])
+def test_vehicles_on_a_loopback_broker(broker, release):
     from topotrack.agv.link import AgvLoop, Link, topic_root
 
     m = load_map("factory")
-    vehicles = make_vehicles(m, ["B", "H"])
-    links = [Link(v, topic_root("uagv", "2.1", v.manufacturer, v.serial), keep=True) for v in vehicles]
+    vehicles = make_vehicles(m, ["B", "H"], version=release, serial_prefix=f"r{release}-")
+    links = [Link(v, topic_root("uagv", release, v.manufacturer, v.serial), keep=True) for v in vehicles]
     for link in links:
         link.connect("127.0.0.1", broker, load_profile())
     loop = AgvLoop(links, speedup=20.0)
     runner = threading.Thread(target=loop.run, daemon=True)
     runner.start()
-    ear = _Listener(broker, "uagv/v2/topotrack/#")
+    ear = _Listener(broker, f"uagv/v{release[0]}/topotrack/#")
     try:
-        ear.c.publish(f"{links[0].root}/order", json.dumps(route_order(m, plan_route(m, "B", "K"))), qos=1)
-        ear.c.publish(f"{links[1].root}/order", json.dumps(route_order(m, plan_route(m, "H", "E"))), qos=1)
+        for link, (a, b) in zip(links, (("B", "K"), ("H", "E"))):
+            order = route_order(m, plan_route(m, a, b), version=release, serial=link.vehicle.serial)
+            ear.c.publish(f"{link.root}/order", json.dumps(order), qos=1)
         for link, goal in zip(links, ("K", "E")):
             topic, s, _ = ear.wait(lambda x, r=link.root, g=goal: x[0] == f"{r}/state" and x[1]["lastNodeId"] == g
                                    and x[1]["nodeStates"] == [] and not x[1]["driving"])
-            assert math.dist((s["agvPosition"]["x"], s["agvPosition"]["y"]), m.node(goal).xy) < 0.01
+            pos = s["mobileRobotPosition" if release == "3.0" else "agvPosition"]
+            assert math.dist((pos["x"], pos["y"]), m.node(goal).xy) < 0.01
         ear.c.publish(f"{links[0].root}/order", json.dumps({"orderId": 3}), qos=1)
         ear.wait(lambda x: x[0] == f"{links[0].root}/state" and any(e["errorType"] == "validationError"
                                                                      for e in x[1]["errors"]))
@@ -200,7 +215,7 @@ def test_vehicles_on_a_loopback_broker(broker):
     assert {sub for sub, _ in sent} == {"connection", "factsheet", "state", "visualization"}
     checked = 0
     for sub, msg in sent:
-        errors = [e.message for e in _validator(sub, "2.1").iter_errors(msg)]
+        errors = [e.message for e in _validator(sub, release).iter_errors(msg)]
         assert errors == [], (sub, errors[:3])
         checked += 1
     assert checked > 50 and loop.latencies_s and len(loop.latencies_s) == 2

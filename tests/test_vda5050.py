@@ -1,4 +1,5 @@
-"""VDA 5050: our declared messages accept and refuse exactly what the official JSON schemas of 2.0.0 and 2.1.0
+"""VDA 5050: our declared messages accept and refuse exactly what the official JSON schemas of 2.0.0, 2.1.0 and
+3.0 (the repository's main)
 do (``../shared/data/interop/vda5050``, skipped where absent) on generated and hand-made messages; the
 protocol's rules on constructed orders; ``topotrack vda5050 order|lint`` as a user runs them."""
 
@@ -16,12 +17,14 @@ from topotrack.maps import load_map
 from topotrack.planning.routes import plan_route
 from topotrack.vda5050 import lint, message_spec, route_order
 from topotrack.vda5050.model import check
+from topotrack.vda5050.orders import PROTOCOL_VERSIONS
 from topotrack.vda5050.rules import protocol_problems
 
 from _cli import EXE
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "interop" / "vda5050"
-RELEASES = {"2.0": "2.0.0", "2.1": "2.1.0"}
+#: release → the folder of its official schemas
+RELEASES = {"2.0": "2.0.0", "2.1": "2.1.0", "3.0": "main"}
 TS = "2026-12-24T10:00:00.000Z"
 
 
@@ -34,7 +37,7 @@ def _schema(topic: str, release: str):
 
 
 def _header(release):
-    return {"headerId": 3, "timestamp": TS, "version": RELEASES[release], "manufacturer": "topotrack",
+    return {"headerId": 3, "timestamp": TS, "version": PROTOCOL_VERSIONS[release], "manufacturer": "topotrack",
             "serialNumber": "asuro-1"}
 
 
@@ -50,13 +53,28 @@ def _order(release, released=None):
 
 def _instant(release):
     key = "actionName" if release == "2.0" else "actionType"
-    return _header(release) | {"actions": [{"actionId": "p1", key: "startPause", "blockingType": "HARD"},
+    blocking = "NONE" if release == "3.0" else "HARD"  # 3.0's instant actions block nothing
+    return _header(release) | {"actions": [{"actionId": "p1", key: "startPause", "blockingType": blocking},
                                            {"actionId": "c1", key: "cancelOrder", "blockingType": "NONE",
                                             "actionParameters": [{"key": "why", "value": "done"}]}]}
 
 
 def _state(release):
     pos = {"x": 1.0, "y": 2.0, "theta": 0.5, "mapId": "factory"}
+    if release == "3.0":
+        return _header(release) | {
+            "orderId": "o1", "orderUpdateId": 0, "lastNodeId": "B", "lastNodeSequenceId": 0, "driving": True,
+            "paused": False, "newBaseRequest": False, "distanceSinceLastNode": 0.4, "operatingMode": "AUTOMATIC",
+            "nodeStates": [{"nodeId": "C", "sequenceId": 2, "released": True, "nodePosition": pos}],
+            "edgeStates": [{"edgeId": "T2", "sequenceId": 1, "released": True}],
+            "mobileRobotPosition": pos | {"localized": True, "localizationScore": 0.9},
+            "velocity": {"vx": 0.2, "vy": 0.0, "omega": 0.1}, "loads": [],
+            "actionStates": [{"actionId": "a1", "actionStatus": "WAITING"}],
+            "instantActionStates": [{"actionId": "p1", "actionType": "startPause", "actionStatus": "FINISHED"}],
+            "powerSupply": {"stateOfCharge": 80.0, "charging": False, "batteryHealth": 90, "range": 300},
+            "errors": [{"errorType": "noRoute", "errorLevel": "URGENT",
+                        "errorReferences": [{"referenceKey": "nodeId", "referenceValue": "K"}]}],
+            "information": [], "safetyState": {"activeEmergencyStop": "NONE", "fieldViolation": False}}
     return _header(release) | {
         "orderId": "o1", "orderUpdateId": 0, "lastNodeId": "B", "lastNodeSequenceId": 0, "driving": True,
         "paused": False, "newBaseRequest": False, "distanceSinceLastNode": 0.4, "operatingMode": "AUTOMATIC",
@@ -76,12 +94,23 @@ def _connection(release):
 
 
 def _visualization(release):
+    if release == "3.0":
+        return _header(release) | {"referenceStateHeaderId": 2, "velocity": {"vx": 0.1},
+                                   "mobileRobotPosition": {"x": 1.0, "y": 2.0, "theta": 0.0, "mapId": "m",
+                                                           "localized": True}}
     return _header(release) | {"agvPosition": {"x": 1.0, "y": 2.0, "theta": 0.0, "mapId": "m",
                                                "positionInitialized": True}, "velocity": {"vx": 0.1}}
 
 
+def _responses(release):
+    return _header(release) | {"responses": [{"requestId": "r1", "grantType": "GRANTED",
+                                              "leaseExpiry": "2026-12-24T10:05:00.000Z"}]}
+
+
 MAKERS = {"order": _order, "instantActions": _instant, "state": _state, "connection": _connection,
-          "visualization": _visualization}
+          "visualization": _visualization, "responses": _responses}
+#: every (topic, release) declared: responses is 3.0's only
+PAIRS = [(t, r) for t in MAKERS for r in RELEASES if t != "responses" or r == "3.0"]
 
 
 def _agree(topic, release, msg):
@@ -91,8 +120,7 @@ def _agree(topic, release, msg):
     return ours
 
 
-@pytest.mark.parametrize("release", list(RELEASES))
-@pytest.mark.parametrize("topic", list(MAKERS))
+@pytest.mark.parametrize(("topic", "release"), PAIRS)
 def test_hand_made_messages_pass_both(topic, release):
     assert _agree(topic, release, MAKERS[topic](release)) == []
 
@@ -112,14 +140,16 @@ def test_orders_made_from_every_route_pass_the_schema_and_the_rules(release):
 
 #: values a mutation puts in a field: every JSON type, bounds' edges, enums' neighbours
 VALUES = st.one_of(st.none(), st.booleans(), st.integers(-3, 3), st.sampled_from([0.5, -0.5, 1.0, 3.2, -3.2, 101.0]),
-                   st.sampled_from(["", "HARD", "hard", "ONLINE", "AUTOMATIC", "FATAL", "KINEMATICCENTER"]),
+                   st.sampled_from(["", "HARD", "hard", "ONLINE", "AUTOMATIC", "FATAL", "KINEMATICCENTER", "NONE",
+                                    "SINGLE", "CONNECTION_BROKEN", "GRANTED", "URGENT", "KINEMATIC_CENTER"]),
                    st.just([]), st.just({}), st.lists(st.integers(0, 2), max_size=2))
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(topic=st.sampled_from(list(MAKERS)), release=st.sampled_from(list(RELEASES)),
+@settings(max_examples=450, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(pair=st.sampled_from(PAIRS),
        ops=st.lists(st.tuples(st.integers(0, 10**6), st.booleans(), VALUES), min_size=1, max_size=3))
-def test_mutated_messages_are_refused_exactly_when_the_schema_refuses_them(topic, release, ops):
+def test_mutated_messages_are_refused_exactly_when_the_schema_refuses_them(pair, ops):
+    topic, release = pair
     msg = copy.deepcopy(MAKERS[topic](release))
     for where, delete, value in ops:
         spots = doc_spots(msg)
@@ -142,6 +172,30 @@ def test_the_20_and_21_slips_are_kept_per_release():
     o["nodes"][0]["nodePosition"]["allowedDeviationXy"] = -1
     assert check(message_spec("order", "2.0"), o)
     assert check(message_spec("order", "2.1"), o) == []  # 2.1 spells it allowedDeviationXY
+
+
+def test_30_edges_join_their_neighbours_and_nodes_deviate_in_an_ellipse():
+    m = load_map("factory")
+    o = _order("3.0")
+    assert "startNodeId" not in o["edges"][0] and lint(o, m=m)[2] == []
+    assert _agree("order", "3.0", o) == []
+    # a 2.1 edge without its end nodes breaks the path rule; 3.0's joins its neighbours
+    bare = _order("2.1")
+    del bare["edges"][0]["startNodeId"], bare["edges"][0]["endNodeId"]
+    assert ("error", "edges[0]") in [(lvl, p) for lvl, p, _ in protocol_problems(bare, "order", "2.1")]
+    o3 = copy.deepcopy(o)
+    o3["edges"][0]["edgeId"] = "T9"  # not between B and C: found from the sequence
+    assert ("map", "edges[0]") in {(f.rule, f.path) for f in lint(o3, m=m)[2]}
+    o3 = copy.deepcopy(o)
+    pos = o3["nodes"][1]["nodePosition"]
+    pos["allowedDeviationXY"] = {"a": 0.3, "b": 0.05, "theta": 0.0}  # long along x, narrow along y
+    pos["x"] += 0.2
+    assert lint(o3, m=m)[2] == []
+    pos["x"] -= 0.2
+    pos["y"] += 0.1
+    assert ("map", "nodes[1].nodePosition") in {(f.rule, f.path) for f in lint(o3, m=m)[2]}
+    pos["allowedDeviationXY"]["theta"] = 1.5707963  # turned a quarter: now long along y
+    assert lint(o3, m=m)[2] == []
 
 
 def _problems(o):

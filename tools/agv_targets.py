@@ -107,7 +107,7 @@ def messages(port: int, robots: int, seconds: float) -> dict:
     rng = random.Random(29)
     homes = rng.sample(names, robots)
     out = {}
-    for version in ("2.0", "2.1"):
+    for version in ("2.0", "2.1", "3.0"):
         vehicles = make_vehicles(m, homes, version=version, serial_prefix=f"v{version}-")
         links = [Link(v, topic_root("uagv", version, v.manufacturer, v.serial), keep=True) for v in vehicles]
         for link in links:
@@ -131,7 +131,7 @@ def messages(port: int, robots: int, seconds: float) -> dict:
         for link in links:
             link.close()
         sender.loop_stop()
-        folder = SCHEMAS / {"2.0": "2.0.0", "2.1": "2.1.0"}[version]
+        folder = SCHEMAS / {"2.0": "2.0.0", "2.1": "2.1.0", "3.0": "main"}[version]
         validators = {}
         bad = total = 0
         for link in links:

@@ -71,15 +71,22 @@ class Link:
         self.publish("connection", connection_message(self.vehicle, "ONLINE"), retain=True)
         self.publish("factsheet", factsheet_message(self.vehicle, profile), retain=True)
 
-    def publish(self, sub: str, msg: dict[str, Any], retain: bool = False) -> None:
-        self.client.publish(f"{self.root}/{sub}", json.dumps(msg), qos=1 if retain else 0, retain=retain)
+    def publish(self, sub: str, msg: dict[str, Any], retain: bool = False):
+        info = self.client.publish(f"{self.root}/{sub}", json.dumps(msg), qos=1 if retain else 0, retain=retain)
         if self.keep:
             self.sent.append((sub, msg))
+        return info
 
     def close(self) -> None:
-        self.publish("connection", connection_message(self.vehicle, "OFFLINE"), retain=True)
-        self.client.loop_stop()
+        """Say OFFLINE (waiting up to 2 s for the broker to have it), then disconnect: the network loop runs
+        until the disconnection is sent, so the socket closes here and not when it is collected."""
+        info = self.publish("connection", connection_message(self.vehicle, "OFFLINE"), retain=True)
+        try:
+            info.wait_for_publish(timeout=2.0)
+        except (RuntimeError, ValueError):
+            pass  # not connected any more: the broker has the last will instead
         self.client.disconnect()
+        self.client.loop_stop()
 
 
 class AgvLoop:

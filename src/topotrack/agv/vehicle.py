@@ -16,6 +16,10 @@ simulator (a World advanced in windows) and keeps the state it reports — no ne
   stops the vehicle at the next node and clears the order's node and edge states, ``stateRequest``
   asks for a state now; any other instant action, and every action of an order's nodes and edges, is
   reported FAILED (the simulated robot carries nothing out).
+
+Releases 2.0, 2.1 and 3.0 (``version``): an edge is driven from the node before it in the order's
+sequence (2.x also names it, and the check holds the two equal); 3.0 reports instant actions apart
+(``instantActionStates``) and calls an action's result ``actionResult``.
 """
 
 from __future__ import annotations
@@ -63,7 +67,8 @@ class Vehicle:
         self.order_id, self.update_id = "", 0
         self.node_states: list[dict[str, Any]] = []
         self.edge_states: list[dict[str, Any]] = []
-        self.action_states: list[dict[str, Any]] = []
+        self.action_states: list[dict[str, Any]] = []  # the order's nodes' and edges' actions
+        self.instant_states: list[dict[str, Any]] = []  # the instant actions received
         self.errors: list[dict[str, Any]] = []
         self.header_ids: dict[str, int] = {}
         self.paused = self.new_base_request = False
@@ -76,6 +81,15 @@ class Vehicle:
     @property
     def driving(self) -> bool:
         return self._drive is not None and not self.paused
+
+    @property
+    def result_key(self) -> str:
+        """Where an action state says why it ended: 2.x ``resultDescription``, 3.0 ``actionResult``."""
+        return "actionResult" if self.version.startswith("3.") else "resultDescription"
+
+    def _reversed(self, edge_id: str, from_node: str) -> bool:
+        """Is the map's edge ``edge_id`` driven end → start when entered from ``from_node``?"""
+        return self.map.edge(edge_id).start != from_node
 
     # -- messages in --------------------------------------------------------------------------------
     def _error(self, kind: str, text: str, msg: dict[str, Any], level: str = "WARNING") -> None:
@@ -179,9 +193,9 @@ class Vehicle:
                 status = self._cancel()
             elif kind not in INSTANT_ACTIONS:
                 status = "FAILED"
-            self.action_states.append({"actionId": a["actionId"], "actionType": kind, "actionStatus": status}
-                                      | ({"resultDescription": "not an action this vehicle carries out"}
-                                         if status == "FAILED" else {}))
+            self.instant_states.append({"actionId": a["actionId"], "actionType": kind, "actionStatus": status}
+                                       | ({self.result_key: "not an action this vehicle carries out"}
+                                          if status == "FAILED" else {}))
         return True
 
     def _cancel(self) -> str:
@@ -199,7 +213,7 @@ class Vehicle:
     # -- driving ---------------------------------------------------------------------------------------
     def _start(self) -> None:
         nodes, edges = self._pending.pop(0)
-        route_edges = [RouteEdge(e["edgeId"], self.map.edge(e["edgeId"]).start != e["startNodeId"]) for e in edges]
+        route_edges = [RouteEdge(e["edgeId"], self._reversed(e["edgeId"], n["nodeId"])) for n, e in zip(nodes, edges)]
         sp = self.driver.stretch(nodes[0]["nodeId"], route_edges, self.arrival)
         if self.arrival is None:  # placed on the line at its home, facing along the first edge
             self.pose = tuple(float(v) for v in sp.plan.start_pose)
@@ -237,21 +251,21 @@ class Vehicle:
     def _pass(self, d: _Drive) -> None:
         d.node_s.pop(0)
         node, edge = d.nodes.pop(0), d.edges.pop(0)
+        self.arrival = RouteEdge(edge["edgeId"], self._reversed(edge["edgeId"], self.node))
         self.node, self.node_seq = node["nodeId"], node["sequenceId"]
-        self.arrival = RouteEdge(edge["edgeId"], self.map.edge(edge["edgeId"]).start != edge["startNodeId"])
         self.node_states = [n for n in self.node_states if n["sequenceId"] != node["sequenceId"]]
         self.edge_states = [e for e in self.edge_states if e["sequenceId"] != edge["sequenceId"]]
         self.distance_since_node_m = 0.0
         for a in self.action_states:
             if a["actionStatus"] == "WAITING" and any(x["actionId"] == a["actionId"]
                                                       for x in node.get("actions", []) + edge.get("actions", [])):
-                a.update(actionStatus="FAILED", resultDescription="the simulated vehicle carries out no actions")
+                a.update(actionStatus="FAILED", **{self.result_key: "the simulated vehicle carries out no actions"})
 
     def _finish(self, d: _Drive, outcome: str) -> list[str]:
         self._drive = None
         self.velocity = (0.0, 0.0)
         if d.stop_after == 0:
-            for a in self.action_states:
+            for a in self.instant_states:
                 if a["actionType"] == "cancelOrder" and a["actionStatus"] == "RUNNING":
                     a["actionStatus"] = "FINISHED"
             return ["done"]

@@ -21,7 +21,7 @@ def agv_command(
     serial_prefix: Annotated[str, typer.Option("--serial-prefix", help="Serial numbers: this and 1, 2, …")] =
     "asuro-",
     interface: Annotated[str, typer.Option("--interface-name", help="The topics' first level.")] = "uagv",
-    version: Annotated[str, typer.Option("--vda-version", help="2.0 or 2.1.")] = "2.1",
+    version: Annotated[str, typer.Option("--vda-version", help="2.0, 2.1 or 3.0 (the topics' vN: v2, v3).")] = "2.1",
     speedup: Annotated[float, typer.Option("--speedup", min=0.01, max=1000.0, help="Simulated seconds per wall "
                                                                                  "second.")] = 1.0,
     mode: Annotated[str, typer.Option("--mode", help="kinematic or dynamic.")] = "kinematic",
@@ -34,7 +34,7 @@ def agv_command(
     map_graph: MapGraph = None,
 ) -> None:
     """Run simulated VDA 5050 vehicles on MAP: each takes orders and instant actions on
-    INTERFACE/v2/MANUFACTURER/SERIAL/{order,instantActions} and publishes its state, visualization,
+    INTERFACE/v2/MANUFACTURER/SERIAL/{order,instantActions} (v3 for --vda-version 3.0) and publishes its state, visualization,
     connection and factsheet."""
     from ..agv import make_vehicles
     from ..agv.link import AgvLoop, Link, topic_root

@@ -25,7 +25,7 @@ from .common import (
 vda5050_app = typer.Typer(help="VDA 5050 (AGV ↔ fleet manager): make an order for a route, check a message.",
                           no_args_is_help=True)
 
-Version = Annotated[str | None, typer.Option("--vda-version", help="The release: 2.0 or 2.1 (order: default 2.1; "
+Version = Annotated[str | None, typer.Option("--vda-version", help="The release: 2.0, 2.1 or 3.0 (order: default 2.1; "
                                                                   "lint: the message's own, else 2.1).")]
 
 
@@ -102,8 +102,9 @@ def _messages(path: Path) -> list[Any]:
 @reports_errors
 def lint_command(
     file: Annotated[Path, typer.Argument(help="A JSON file: one message, an array of them, or JSON Lines.")],
-    topic: Annotated[str | None, typer.Option("--topic", help="order, instantActions, state, connection or "
-                                                             "visualization (default: by the fields).")] = None,
+    topic: Annotated[str | None, typer.Option("--topic", help="order, instantActions, state, connection, "
+                                                             "visualization or responses (3.0) (default: by the "
+                                                             "fields).")] = None,
     version: Version = None,
     map_: Annotated[str | None, typer.Option("--map", help="Also check an order against this map.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,

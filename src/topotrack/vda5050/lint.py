@@ -46,8 +46,13 @@ def lint(msg: Any, *, topic: str | None = None, version: str | None = None, m: T
     release = release_of(msg, version)
     if topic is None:
         return "unknown", release, [Finding("error", "schema", "message", "not a VDA 5050 order, instantActions, state, "
-                                                                         "connection or visualization message")]
-    out = [Finding("error", "schema", *line.split(": ", 1)) for line in check(message_spec(topic, release), msg)]
+                                                                         "connection, visualization or responses "
+                                                                         "message")]
+    try:
+        spec = message_spec(topic, release)
+    except ValueError as err:  # a topic its release does not have (responses before 3.0)
+        return topic, release, [Finding("error", "schema", "message", str(err))]
+    out = [Finding("error", "schema", *line.split(": ", 1)) for line in check(spec, msg)]
     out += [Finding(level, "protocol", path, text) for level, path, text in protocol_problems(msg, topic, release)]
     if m is not None and topic == "order" and isinstance(msg, dict):
         out += [Finding(level, "map", path, text) for level, path, text in map_problems(msg, m)]

@@ -1,9 +1,10 @@
-"""VDA 5050 messages of versions 2.0 and 2.1, declared from the specification (:mod:`.model`): ``order``,
-``instantActions``, ``state``, ``connection`` and ``visualization``, as the official JSON schemas of each
-release give them — their slips included, so that a message the schema of its version passes, passes
-here (:mod:`.rules` says where a schema and the specification's text differ).
+"""VDA 5050 messages of versions 2.0 and 2.1 (and 3.0, :mod:`.messages_v3`), declared from the specification
+(:mod:`.model`): ``order``, ``instantActions``, ``state``, ``connection`` and ``visualization`` (3.0 also
+``responses``), as the official JSON schemas of each release give them — their slips included, so that a
+message the schema of its version passes, passes here (:mod:`.rules` says where a schema and the
+specification's text differ).
 
-Where the two releases differ: 2.1 adds an edge's ``corridor`` and ``orientationType``, the state's
+Where the two 2.x releases differ: 2.1 adds an edge's ``corridor`` and ``orientationType``, the state's
 ``maps``, an object as an action parameter's value, lower bounds on a trajectory's degree and weights,
 and spells ``allowedDeviationXY`` (2.0: ``allowedDeviationXy``); 2.0's instantActions schema names an
 action's type ``actionName`` and requires nothing at the top; 2.0's state wants a node position's ``theta``
@@ -12,12 +13,13 @@ and a control point's ``weight``, and a battery's health as an integer.
 
 from __future__ import annotations
 
+from .messages_v3 import MESSAGES_V3
 from .model import Spec, anyof, arr, b, i, n, obj, s
 
 __all__ = ["VERSIONS", "MESSAGES", "message_spec"]
 
-#: The releases whose messages are declared (their major version is the topic's ``v2``).
-VERSIONS = ("2.0", "2.1")
+#: The releases whose messages are declared (their major version names the topic: ``uagv/v2/…``, ``…/v3/…``).
+VERSIONS = ("2.0", "2.1", "3.0")
 
 PI = 3.14159265359
 
@@ -123,18 +125,23 @@ def _visualization(v: str) -> Spec:
     return obj([], **_HEADER, agvPosition=_position(False), velocity=obj([], vx=n(), vy=n(), omega=n()))
 
 
-#: topic → version → the message's shape
+#: topic → version → the message's shape (``responses`` is 3.0's only)
 MESSAGES: dict[str, dict[str, Spec]] = {
-    topic: {v: make(v) for v in VERSIONS}
+    topic: {v: make(v) for v in ("2.0", "2.1")}
     for topic, make in (("order", _order), ("instantActions", _instant_actions), ("state", _state),
                         ("connection", _connection), ("visualization", _visualization))}
+for _topic, _spec in MESSAGES_V3.items():
+    MESSAGES.setdefault(_topic, {})["3.0"] = _spec
 
 
 def message_spec(topic: str, version: str) -> Spec:
-    """The shape of a ``topic`` message of release ``version`` (``2.0``, ``2.1``; a patch number is ignored)."""
+    """The shape of a ``topic`` message of release ``version`` (``2.0``, ``2.1``, ``3.0``; a patch number is
+    ignored)."""
     v = ".".join(version.split(".")[:2])
     if topic not in MESSAGES:
         raise ValueError(f"unknown VDA 5050 message {topic!r}; choose from {', '.join(MESSAGES)}")
     if v not in VERSIONS:
         raise ValueError(f"VDA 5050 version {version!r} is not declared; choose from {', '.join(VERSIONS)}")
+    if v not in MESSAGES[topic]:
+        raise ValueError(f"VDA 5050 {v} has no {topic!r} message (it is {', '.join(MESSAGES[topic])}'s)")
     return MESSAGES[topic][v]

@@ -1,7 +1,8 @@
 """A VDA 5050 order for a planned route: what a fleet manager sends a vehicle.
 
 The route's nodes become the order's nodes (``sequenceId`` 0, 2, 4, …, each with its position on the map)
-and its edges the edges between them (1, 3, 5, …, named by our edge, with the track's length); the first
+and its edges the edges between them (1, 3, 5, …, named by our edge, with the track's length; in 2.x with
+their end nodes, which 3.0 leaves to the sequence); the first
 ``released`` nodes and the edges between them are the base (``released: true``), the rest the horizon.
 """
 
@@ -16,7 +17,7 @@ from ..planning.routes import Route
 __all__ = ["route_order", "iso_now", "PROTOCOL_VERSIONS"]
 
 #: The protocol version written in a message's ``version`` for each release.
-PROTOCOL_VERSIONS = {"2.0": "2.0.0", "2.1": "2.1.0"}
+PROTOCOL_VERSIONS = {"2.0": "2.0.0", "2.1": "2.1.0", "3.0": "3.0.0"}
 
 
 def iso_now() -> str:
@@ -40,19 +41,20 @@ def route_order(m: TopoMap, route: Route, *, version: str = "2.1", manufacturer:
     base = len(nodes) if released is None else released
     if not 1 <= base <= len(nodes):
         raise ValueError(f"released must be 1 to {len(nodes)} (the route's nodes) [got {released}]")
-    deviation = "allowedDeviationXY" if version == "2.1" else "allowedDeviationXy"
+    deviation: dict[str, Any] = {"allowedDeviationXy": deviation_m} if version == "2.0" else (
+        {"allowedDeviationXY": deviation_m} if version == "2.1"
+        else {"allowedDeviationXY": {"a": deviation_m, "b": deviation_m, "theta": 0.0}})  # 3.0: an ellipse
     mid = map_id or m.name
     out_nodes = []
     for k, name in enumerate(nodes):
         node = m.node(name)
         out_nodes.append({"nodeId": name, "sequenceId": 2 * k, "released": k < base,
-                          "nodePosition": {"x": node.x, "y": node.y, "mapId": mid, deviation: deviation_m},
-                          "actions": []})
+                          "nodePosition": {"x": node.x, "y": node.y, "mapId": mid, **deviation}, "actions": []})
     net = track_network(m)
     out_edges = []
     for k, e in enumerate(route.edges):
-        out_edges.append({"edgeId": e.id, "sequenceId": 2 * k + 1, "released": k + 1 < base,
-                          "startNodeId": nodes[k], "endNodeId": nodes[k + 1],
+        ends = {} if version == "3.0" else {"startNodeId": nodes[k], "endNodeId": nodes[k + 1]}
+        out_edges.append({"edgeId": e.id, "sequenceId": 2 * k + 1, "released": k + 1 < base, **ends,
                           "length": round(net[e.id].length_m, 6), "actions": []})
     oid = order_id or f"{m.name}:{nodes[0]}-{nodes[-1]}"
     return {"headerId": header_id, "timestamp": timestamp or iso_now(), "version": PROTOCOL_VERSIONS[version],

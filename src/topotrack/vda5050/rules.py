@@ -2,7 +2,8 @@
 
 - **sequence numbering**: an order's nodes and edges interleave — node, edge, node, … — with
   ``sequenceId`` counting up by one from an even first node (nodes even, edges odd);
-- **a path**: one edge fewer than nodes, edge *k* running from node *k* to node *k* + 1;
+- **a path**: one edge fewer than nodes, edge *k* running from node *k* to node *k* + 1 (3.0's edges name no
+  end nodes: they join their neighbours in the sequence; one that names them is held to them);
 - **base before horizon**: the released nodes and edges are a prefix of that sequence, ending on a node,
   with at least the first node released;
 - **unique action ids** within a message;
@@ -11,7 +12,8 @@
 - 2.0's instantActions schema spells an action's type ``actionName`` where the 2.0 text and every other
   schema say ``actionType``: an action with ``actionType`` only is noted, not refused;
 - **on a map** (:func:`map_problems`): every node and edge exists, each edge joins its two nodes (in a
-  direction the map allows), and a node's position is its map node's within its allowed deviation.
+  direction the map allows), and a node's position is its map node's within its allowed deviation (3.0:
+  the ellipse ``{a, b, theta}``).
 
 Each rule gives ``(level, path, message)`` problems, level ``error`` or ``warning``.
 """
@@ -31,18 +33,20 @@ RFC3339 = re.compile(r"^\d{4}-\d{2}-\d{2}[Tt]\d{2}:\d{2}:\d{2}(\.\d+)?([Zz]|[+-]
 
 
 def topic_of(msg: Any) -> str | None:
-    """Which message ``msg`` is, by the fields only it has (``None``: none of the five)."""
+    """Which message ``msg`` is, by the fields only it has (``None``: none of them)."""
     if not isinstance(msg, dict):
         return None
-    if "nodeStates" in msg or "actionStates" in msg or "batteryState" in msg:
+    if "nodeStates" in msg or "actionStates" in msg or "batteryState" in msg or "powerSupply" in msg:
         return "state"
+    if "responses" in msg:
+        return "responses"
     if "nodes" in msg or "edges" in msg or "orderUpdateId" in msg and "lastNodeId" not in msg:
         return "order"
     if "connectionState" in msg:
         return "connection"
     if "actions" in msg:
         return "instantActions"
-    if "agvPosition" in msg or "velocity" in msg:
+    if "agvPosition" in msg or "mobileRobotPosition" in msg or "velocity" in msg or "referenceStateHeaderId" in msg:
         return "visualization"
     return None
 
@@ -72,7 +76,7 @@ def _actions(msg: dict[str, Any]) -> list[dict[str, Any]]:
     return found
 
 
-def _order(msg: dict[str, Any]) -> list[tuple[str, str, str]]:
+def _order(msg: dict[str, Any], version: str) -> list[tuple[str, str, str]]:
     nodes = [x for x in msg.get("nodes") or [] if isinstance(x, dict)] if isinstance(msg.get("nodes"), list) else []
     edges = [x for x in msg.get("edges") or [] if isinstance(x, dict)] if isinstance(msg.get("edges"), list) else []
     out: list[tuple[str, str, str]] = []
@@ -91,9 +95,10 @@ def _order(msg: dict[str, Any]) -> list[tuple[str, str, str]]:
         if want is not None and x.get("sequenceId") != want:
             out.append(("error", where, f"{x.get('sequenceId')!r} breaks the sequence (node, edge, node, … counting up "
                                         f"by one from {first}): expected {want}"))
+    named = not version.startswith("3.")  # 3.0's edges join their neighbours in the sequence, unnamed
     for k, e in enumerate(edges[: len(nodes) - 1]):
         a, b = nodes[k].get("nodeId"), nodes[k + 1].get("nodeId")
-        if (e.get("startNodeId"), e.get("endNodeId")) != (a, b):
+        if (named or "startNodeId" in e or "endNodeId" in e) and (e.get("startNodeId"), e.get("endNodeId")) != (a, b):
             out.append(("error", f"edges[{k}]", f"runs {e.get('startNodeId')!r} → {e.get('endNodeId')!r}, not between "
                                                 f"its nodes {a!r} → {b!r}"))
     released = [x.get("released") for x in seq]
@@ -118,13 +123,26 @@ def protocol_problems(msg: Any, topic: str, version: str) -> list[tuple[str, str
     for a in sorted({x for x in ids if ids.count(x) > 1}):
         out.append(("error", "actions", f"actionId {a!r} is used {ids.count(a)} times: action ids are unique"))
     if topic == "order":
-        out += _order(msg)
+        out += _order(msg, version)
     if topic == "instantActions" and version.startswith("2.0"):
         for k, a in enumerate(msg.get("actions") if isinstance(msg.get("actions"), list) else []):
             if isinstance(a, dict) and "actionType" in a and "actionName" not in a:
                 out.append(("warning", f"actions[{k}]", "2.0's instantActions schema names the field actionName; the "
                                                         "2.0 text and order schema say actionType (sent as is)"))
     return out
+
+
+def _beyond(dx: float, dy: float, dev: Any) -> str:
+    """How a node's offset (dx, dy) [m] from its map node exceeds its allowed deviation (empty: within): a
+    radius (2.x) or 3.0's ellipse ``{a, b, theta}`` (semi-axes [m], turned by theta [rad])."""
+    if isinstance(dev, (int, float)) and not isinstance(dev, bool):
+        return f"{float(dev):g} m" if math.hypot(dx, dy) > max(float(dev), 1e-6) else ""
+    if isinstance(dev, dict) and all(isinstance(dev.get(k), (int, float)) for k in ("a", "b", "theta")):
+        c, s_ = math.cos(dev["theta"]), math.sin(dev["theta"])
+        u, v = c * dx + s_ * dy, -s_ * dx + c * dy
+        a, b = max(float(dev["a"]), 1e-6), max(float(dev["b"]), 1e-6)
+        return f"ellipse a {dev['a']:g} m, b {dev['b']:g} m" if (u / a) ** 2 + (v / b) ** 2 > 1.0 + 1e-9 else ""
+    return ""
 
 
 def map_problems(order: dict[str, Any], m: TopoMap) -> list[tuple[str, str, str]]:
@@ -143,15 +161,20 @@ def map_problems(order: dict[str, Any], m: TopoMap) -> list[tuple[str, str, str]
         if isinstance(pos, dict) and all(isinstance(pos.get(c), (int, float)) for c in ("x", "y")):
             node = m.node(nid)
             dev = pos.get("allowedDeviationXY", pos.get("allowedDeviationXy", 0.0))
-            d = math.hypot(float(pos["x"]) - node.x, float(pos["y"]) - node.y)
-            if isinstance(dev, (int, float)) and d > max(float(dev), 1e-6):
-                out.append(("error", f"nodes[{k}].nodePosition", f"{d:.3f} m from the map's {nid!r}, beyond the "
-                                                                 f"allowed {float(dev):g} m"))
+            dx, dy = float(pos["x"]) - node.x, float(pos["y"]) - node.y
+            beyond = _beyond(dx, dy, dev)
+            if beyond:
+                out.append(("error", f"nodes[{k}].nodePosition", f"{math.hypot(dx, dy):.3f} m from the map's {nid!r}, "
+                                                                 f"beyond the allowed {beyond}"))
     ids = {e.id for e in m.edges}
+    seq = [x.get("nodeId") if isinstance(x, dict) else None for x in order.get("nodes") or []]
     for k, e in enumerate(order.get("edges") or []):
         if not isinstance(e, dict):
             continue
-        eid, a, b = e.get("edgeId"), e.get("startNodeId"), e.get("endNodeId")
+        # an edge that names no end nodes (3.0) joins its neighbours in the order's sequence
+        a = e.get("startNodeId", seq[k] if k < len(seq) else None)
+        b = e.get("endNodeId", seq[k + 1] if k + 1 < len(seq) else None)
+        eid = e.get("edgeId")
         if eid not in ids:
             out.append(("error", f"edges[{k}].edgeId", f"{eid!r} is not an edge of the map {m.name!r}"))
             continue
