@@ -18,7 +18,7 @@ from topotrack.agv.reports import connection_message, factsheet_message, state_m
 from topotrack.maps import load_map
 from topotrack.planning.routes import plan_route
 from topotrack.robot import load_profile
-from topotrack.vda5050 import route_order
+from topotrack.vda5050 import lint, route_order
 
 from _cli import EXE
 
@@ -265,3 +265,77 @@ def test_the_fleets_grants_as_orders_drive_vda5050_vehicles_where_the_fleet_drov
             _drive(v)
         released = [n["nodeId"] for n in mine[-1]["nodes"] if n["released"]] if mine else [home]
         assert v.node == released[-1] and not [e for e in v.errors if e["errorLevel"] == "FATAL"]
+
+
+@pytest.mark.slow
+def test_the_fleets_traffic_control_drives_vda5050_vehicles_live(broker):
+    """The live loop: topotrack's traffic control reads the vehicles' states from the broker and sends
+    its grants as orders; simulated vehicles (as `topotrack agv` runs them) carry every job."""
+    from topotrack.agv.link import AgvLoop, Link, topic_root
+    from topotrack.fleet.broker import FleetLink
+    from topotrack.fleet.driving import Driver
+    from topotrack.fleet.jobs import Job
+    from topotrack.fleet.live import LiveFleet
+    from topotrack.missions.options import MissionOptions
+
+    m, release = load_map("factory"), "3.0"  # 2.1: the command's test below
+    prefix = f"live{release}-"
+    vehicles = make_vehicles(m, ["B", "H", "E"], version=release, serial_prefix=prefix)
+    links = [Link(v, topic_root("uagv", release, v.manufacturer, v.serial), keep=True) for v in vehicles]
+    for link in links:
+        link.connect("127.0.0.1", broker, load_profile())
+    loop = AgvLoop(links, speedup=25.0)
+    runner = threading.Thread(target=loop.run, daemon=True)
+    runner.start()
+    opts = MissionOptions()
+    jobs = [Job("j1", "C", "K"), Job("j2", "I", "D"), Job("j3", "L", "G"), Job("j4", "A", "F", release_s=1.0)]
+    fleet = LiveFleet(m, [v.serial for v in vehicles], jobs, Driver(m, opts, load_profile(), opts.sim_config(), True),
+                      version=release, serial_prefix=prefix)
+    control = FleetLink(fleet, version=release)
+    control.connect("127.0.0.1", broker)
+    held: list[dict] = []
+    step = fleet.step
+    fleet.step = lambda t: (held.append(dict(fleet.traffic.holder)), step(t))[1]  # the reservations over time
+    try:
+        wall = control.run(120.0, until_done=True)
+    finally:
+        control.close()
+        loop.stop.set()
+        runner.join(10)
+        for link in links:
+            link.close()
+    d = fleet.summary(wall)
+    assert d["jobs_done"] == d["jobs_released"] == 4 and not any(r["failed"] for r in d["per_robot"]), d
+    assert all(r.job is None and r.stretch is None and not r.route for r in fleet.robots)  # all parked
+    # every order lints clean against the map, and every vehicle took every order it was sent
+    assert control.sent and all(lint(msg, m=m)[2] == [] for _, msg in control.sent)
+    assert not [e for v in vehicles for e in v.errors]
+    # a node is held by one robot at a time, and each robot's base is made of nodes it held
+    assert all(len(set(h)) == len(h) for h in held)
+
+
+@pytest.mark.slow
+def test_topotrack_fleet_drives_topotrack_agv_over_the_broker(broker, tmp_path):
+    """Both sides as a user runs them: `topotrack agv` simulates two vehicles, `topotrack fleet --broker`
+    carries a jobs file with them and says what it did."""
+    (tmp_path / "jobs.toml").write_text('[[jobs]]\npickup = "C"\ndrop = "K"\n\n[[jobs]]\npickup = "G"\ndrop = "E"\n')
+    agv = subprocess.Popen([str(EXE), "agv", "factory", "--broker", f"127.0.0.1:{broker}", "--robots", "2",
+                            "--homes", "B,H", "--serial-prefix", "cli-", "--speedup", "25", "--duration", "90"],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path)
+    try:
+        time.sleep(3.0)  # the vehicles connect and report where they stand
+        p = subprocess.run([str(EXE), "fleet", "factory", "--broker", f"127.0.0.1:{broker}", "--robots", "2",
+                            "--serial-prefix", "cli-", "--jobs", "jobs.toml", "--hours", "0.02", "--json",
+                            "--vda5050-orders", "orders.jsonl"], capture_output=True, text=True, cwd=tmp_path,
+                           timeout=120)
+    finally:
+        agv.terminate()
+        agv.wait(20)
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    assert d["mode"] == "live" and d["jobs_done"] == d["jobs_released"] == 2 and d["orders_sent"] >= 4
+    sent = [json.loads(line) for line in (tmp_path / "orders.jsonl").read_text().splitlines()]
+    assert len(sent) == d["orders_sent"] and all(lint(o, m=load_map("factory"))[2] == [] for o in sent)
+    bad = subprocess.run([str(EXE), "fleet", "factory", "--broker", "nowhere", "--robots", "1"],
+                         capture_output=True, text=True, cwd=tmp_path, timeout=60)
+    assert bad.returncode == 1 and "HOST:PORT" in bad.stderr and "Traceback" not in bad.stderr

@@ -17,6 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..vda5050.mqtt import paho, topic_root
 from .reports import connection_message, factsheet_message, state_message, visualization_message
 from .vehicle import Vehicle
 
@@ -26,21 +27,6 @@ __all__ = ["Link", "AgvLoop", "topic_root"]
 WINDOW_S = 0.05
 STATE_EVERY_S = 1.0
 VISUALIZATION_EVERY_S = 0.2
-
-
-def topic_root(interface: str, version: str, manufacturer: str, serial: str) -> str:
-    """``interface/vMAJOR/manufacturer/serial`` (VDA 5050 2.x: ``uagv/v2/…``)."""
-    return f"{interface}/v{version.split('.')[0]}/{manufacturer}/{serial}"
-
-
-def _paho():
-    try:
-        import paho.mqtt.client as mqtt
-    except ImportError:
-        from ..errors import TopotrackError
-
-        raise TopotrackError("topotrack agv needs paho-mqtt: pip install 'topotrack[vda5050]'") from None
-    return mqtt
 
 
 @dataclass
@@ -55,7 +41,7 @@ class Link:
     wake: threading.Event = field(default_factory=threading.Event)  # set on every message received
 
     def connect(self, host: str, port: int, profile) -> None:
-        mqtt = _paho()
+        mqtt = paho()
         self.client = mqtt.Client(mqtt.CallbackAPIVersion.VERSION2, client_id=f"topotrack-{self.vehicle.serial}")
         will = connection_message(self.vehicle, "CONNECTIONBROKEN")
         self.client.will_set(f"{self.root}/connection", json.dumps(will), qos=1, retain=True)

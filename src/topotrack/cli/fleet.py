@@ -24,6 +24,14 @@ from .common import (
 )
 from .missions import Robot
 
+Broker = Annotated[str | None, typer.Option(
+    "--broker", help="HOST:PORT of an MQTT broker: drive the VDA 5050 vehicles there (serials --serial-prefix 1…K) "
+    "with this traffic control, live, for --hours of wall time, instead of simulating (needs topotrack[vda5050]).")]
+Interface = Annotated[str, typer.Option("--interface-name", help="--broker: the topics' first level.")]
+Manufacturer = Annotated[str, typer.Option("--manufacturer", help="--broker: the vehicles' manufacturer.")]
+SerialPrefix = Annotated[str, typer.Option("--serial-prefix", help="--broker: their serials, this and 1…K.")]
+VdaVersion = Annotated[str, typer.Option("--vda-version", help="--broker: 2.0, 2.1 or 3.0.")]
+
 
 @reports_errors
 def fleet_command(
@@ -61,6 +69,8 @@ def fleet_command(
                                                 "the rest of the trip), one JSON object a line.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
     start_time: StartTime = None,
+    broker: Broker = None, interface: Interface = "uagv", manufacturer: Manufacturer = "topotrack",
+    serial_prefix: SerialPrefix = "asuro-", vda_version: VdaVersion = "2.1",
     map_format: MapFormat = None,
     map_level: MapLevel = None,
     map_graph: MapGraph = None,
@@ -87,6 +97,12 @@ def fleet_command(
         raise FleetError("give --jobs FILE or --job-rate R, not both")
     m = load_map(map_, **map_options(map_format, map_level, map_graph))
     profile = load_profile(robot)
+    if broker is not None:
+        if png is not None or mcap is not None or homes is not None:
+            raise FleetError("--broker drives vehicles that report only their states: no --png, --mcap or --homes")
+        _live(m, profile, broker, (robots, hours, seed, traffic, nu == "on"), (jobs, job_rate, job_nodes),
+              (interface, manufacturer, serial_prefix, vda_version), orders, json_out)
+        return
     home_list = split_list(homes)
     options = FleetOptions(robots=robots, hours=hours, seed=seed, traffic=traffic, nu=nu == "on", mode=mode,
                            faults=faults, faulty_robot=faulty_robot, delays_per_h=delays,
@@ -142,3 +158,55 @@ def _write_files(m, result, log, files: tuple[Path | None, Path | None, Path | N
         write_fleet_mcap(mcap, m, result, profile.require("body").radius_m,
                          metadata={"version": __version__, "profile": profile.name}, start_ns=started_ns)
         err_console.print(f"MCAP -> {mcap}")
+
+
+def _live(m, profile, broker: str, shift: tuple, work: tuple, names: tuple, orders: Path | None, json_out: bool) -> None:
+    """``--broker``: the traffic control driving VDA 5050 vehicles live (:mod:`topotrack.fleet.live`)."""
+    from ..fleet.broker import FleetLink
+    from ..fleet.driving import Driver
+    from ..fleet.jobs import generate_jobs, load_jobs
+    from ..fleet.live import LiveFleet
+    from ..fleet.options import JOBS_PER_ROBOT_HOUR, FleetOptions
+    from ..vda5050.orders import PROTOCOL_VERSIONS
+
+    robots, hours, seed, traffic, nu = shift
+    jobs, job_rate, job_nodes = work
+    interface, manufacturer, serial_prefix, version = names
+    if version not in PROTOCOL_VERSIONS:
+        raise FleetError(f"--vda-version must be one of {', '.join(PROTOCOL_VERSIONS)} [got {version!r}]")
+    host, _, port = broker.rpartition(":")
+    if not host or not port.isdigit():
+        raise FleetError(f"--broker must be HOST:PORT [got {broker!r}]")
+    options = FleetOptions(robots=robots, hours=hours, seed=seed, traffic=traffic, nu=nu)
+    if jobs is not None:
+        job_list = load_jobs(jobs, m)
+    else:
+        rate = JOBS_PER_ROBOT_HOUR * robots if job_rate is None else job_rate
+        job_list = generate_jobs(m, rate, hours, seed, split_list(job_nodes) or None) if rate > 0 else []
+    cfg = options.driving.sim_config()
+    fleet = LiveFleet(m, [f"{serial_prefix}{k + 1}" for k in range(robots)], job_list,
+                      Driver(m, options.driving, profile, cfg, nu), policy=traffic,
+                      body_radius_m=profile.require("body").radius_m, version=version, manufacturer=manufacturer,
+                      serial_prefix=serial_prefix)
+    link = FleetLink(fleet, interface=interface, version=version, manufacturer=manufacturer,
+                     log=lambda s: err_console.print(s, markup=False))
+    link.connect(host, int(port))
+    try:
+        wall = link.run(hours * 3600.0, until_done=jobs is not None)
+    except KeyboardInterrupt:
+        wall = None
+    finally:
+        link.close()
+    d = fleet.summary(wall if wall is not None else 0.0)
+    if orders is not None:
+        import json
+
+        from ..outputs import atomic_text
+
+        atomic_text(orders, "".join(json.dumps(msg) + "\n" for _, msg in link.sent))
+    if json_out:
+        print_json(d)
+        return
+    out_console.print(f"{printable(m.name)}: {robots} vehicles on {broker}, traffic {traffic}: {d['jobs_done']} of "
+                      f"{d['jobs_released']} jobs done in {d['wall_s']:.1f} s, {d['orders_sent']} orders sent, "
+                      f"{d['deadlocks_detected']} cycles of waits")

@@ -17,7 +17,7 @@ from datetime import UTC, datetime, timedelta
 from typing import Any
 
 from ..maps.model import TopoMap
-from ..vda5050.orders import PROTOCOL_VERSIONS
+from ..vda5050.orders import order_message
 
 __all__ = ["OrderLog", "SHIFT_EPOCH"]
 
@@ -41,10 +41,17 @@ class OrderLog:
     version: str = "2.1"
     manufacturer: str = "topotrack"
     serial_prefix: str = "asuro-"
+    #: the wall time of t = 0 s in the messages' timestamps (a simulated shift's: :data:`SHIFT_EPOCH`)
+    epoch: datetime = SHIFT_EPOCH
     messages: list[dict[str, Any]] = field(default_factory=list)
     _trips: dict[int, _Trip] = field(default_factory=dict)
     _count: dict[int, int] = field(default_factory=dict)
     _headers: dict[int, int] = field(default_factory=dict)
+
+    def trip_of(self, robot: int) -> str | None:
+        """The ``orderId`` of the robot's current trip (``None``: between trips)."""
+        trip = self._trips.get(robot)
+        return None if trip is None else trip.order_id
 
     def end_trip(self, robot: int) -> None:
         """The robot reached its trip's target (or was sent elsewhere): its next grant starts a new order."""
@@ -76,16 +83,7 @@ class OrderLog:
                  first_seq: int) -> dict[str, Any]:
         h = self._headers.get(robot, 0)
         self._headers[robot] = h + 1
-        deviation = "allowedDeviationXY" if self.version == "2.1" else "allowedDeviationXy"
-        out_nodes = []
-        for k, name in enumerate(nodes):
-            n = self.m.node(name)
-            out_nodes.append({"nodeId": name, "sequenceId": first_seq + 2 * k, "released": k < released,
-                              "nodePosition": {"x": n.x, "y": n.y, "mapId": self.m.name, deviation: 0.1},
-                              "actions": []})
-        out_edges = [{"edgeId": e.id, "sequenceId": first_seq + 2 * k + 1, "released": k + 1 < released,
-                      "startNodeId": nodes[k], "endNodeId": nodes[k + 1], "actions": []} for k, e in enumerate(edges)]
-        stamp = (SHIFT_EPOCH + timedelta(seconds=t_s)).isoformat(timespec="milliseconds").replace("+00:00", "Z")
-        return {"headerId": h, "timestamp": stamp, "version": PROTOCOL_VERSIONS[self.version],
-                "manufacturer": self.manufacturer, "serialNumber": f"{self.serial_prefix}{robot + 1}",
-                "orderId": trip.order_id, "orderUpdateId": trip.update_id, "nodes": out_nodes, "edges": out_edges}
+        stamp = (self.epoch + timedelta(seconds=t_s)).isoformat(timespec="milliseconds").replace("+00:00", "Z")
+        return order_message(self.m, nodes, edges, released, version=self.version, header_id=h, timestamp=stamp,
+                             manufacturer=self.manufacturer, serial=f"{self.serial_prefix}{robot + 1}",
+                             order_id=trip.order_id, update_id=trip.update_id, first_seq=first_seq)

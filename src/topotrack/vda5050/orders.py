@@ -14,7 +14,7 @@ from typing import Any
 from ..maps.model import TopoMap
 from ..planning.routes import Route
 
-__all__ = ["route_order", "iso_now", "PROTOCOL_VERSIONS"]
+__all__ = ["route_order", "order_message", "iso_now", "PROTOCOL_VERSIONS"]
 
 #: The protocol version written in a message's ``version`` for each release.
 PROTOCOL_VERSIONS = {"2.0": "2.0.0", "2.1": "2.1.0", "3.0": "3.0.0"}
@@ -33,14 +33,25 @@ def route_order(m: TopoMap, route: Route, *, version: str = "2.1", manufacturer:
 
     ``released``: how many nodes form the base (default all; at least 1); ``deviation_m``: each node's
     allowed deviation [m]; ``map_id``: the nodes' ``mapId`` (default the map's name)."""
-    from ..maps.track import track_network
-
-    if version not in PROTOCOL_VERSIONS:
-        raise ValueError(f"VDA 5050 version {version!r}: choose from {', '.join(PROTOCOL_VERSIONS)}")
     nodes = list(route.nodes)
     base = len(nodes) if released is None else released
     if not 1 <= base <= len(nodes):
         raise ValueError(f"released must be 1 to {len(nodes)} (the route's nodes) [got {released}]")
+    return order_message(m, nodes, list(route.edges), base, version=version, header_id=header_id,
+                         timestamp=timestamp or iso_now(), manufacturer=manufacturer, serial=serial,
+                         order_id=order_id or f"{m.name}:{nodes[0]}-{nodes[-1]}", update_id=update_id,
+                         map_id=map_id, deviation_m=deviation_m)
+
+
+def order_message(m: TopoMap, nodes: list[str], edges: list, released: int, *, version: str, header_id: int,
+                  timestamp: str, manufacturer: str, serial: str, order_id: str, update_id: int, first_seq: int = 0,
+                  map_id: str | None = None, deviation_m: float = 0.1) -> dict[str, Any]:
+    """An order (or an update) over ``nodes`` and the ``edges`` (RouteEdges) between them, the first
+    ``released`` nodes and the edges between them the base; sequence ids from ``first_seq`` (even)."""
+    from ..maps.track import track_network
+
+    if version not in PROTOCOL_VERSIONS:
+        raise ValueError(f"VDA 5050 version {version!r}: choose from {', '.join(PROTOCOL_VERSIONS)}")
     deviation: dict[str, Any] = {"allowedDeviationXy": deviation_m} if version == "2.0" else (
         {"allowedDeviationXY": deviation_m} if version == "2.1"
         else {"allowedDeviationXY": {"a": deviation_m, "b": deviation_m, "theta": 0.0}})  # 3.0: an ellipse
@@ -48,16 +59,14 @@ def route_order(m: TopoMap, route: Route, *, version: str = "2.1", manufacturer:
     out_nodes = []
     for k, name in enumerate(nodes):
         node = m.node(name)
-        out_nodes.append({"nodeId": name, "sequenceId": 2 * k, "released": k < base,
+        out_nodes.append({"nodeId": name, "sequenceId": first_seq + 2 * k, "released": k < released,
                           "nodePosition": {"x": node.x, "y": node.y, "mapId": mid, **deviation}, "actions": []})
     net = track_network(m)
     out_edges = []
-    for k, e in enumerate(route.edges):
+    for k, e in enumerate(edges):
         ends = {} if version == "3.0" else {"startNodeId": nodes[k], "endNodeId": nodes[k + 1]}
-        out_edges.append({"edgeId": e.id, "sequenceId": 2 * k + 1, "released": k + 1 < base, **ends,
+        out_edges.append({"edgeId": e.id, "sequenceId": first_seq + 2 * k + 1, "released": k + 1 < released, **ends,
                           "length": round(net[e.id].length_m, 6), "actions": []})
-    oid = order_id or f"{m.name}:{nodes[0]}-{nodes[-1]}"
-    return {"headerId": header_id, "timestamp": timestamp or iso_now(), "version": PROTOCOL_VERSIONS[version],
-            "manufacturer": manufacturer, "serialNumber": serial, "orderId": oid, "orderUpdateId": update_id,
+    return {"headerId": header_id, "timestamp": timestamp, "version": PROTOCOL_VERSIONS[version],
+            "manufacturer": manufacturer, "serialNumber": serial, "orderId": order_id, "orderUpdateId": update_id,
             "nodes": out_nodes, "edges": out_edges}
-
