@@ -26,6 +26,7 @@ from pathlib import Path
 from topotrack.agv import make_vehicles
 from topotrack.agv.link import AgvLoop, Link, topic_root
 from topotrack.maps import load_map
+from topotrack.outputs import atomic_text
 from topotrack.planning.routes import plan_route
 from topotrack.robot import load_profile
 from topotrack.vda5050 import route_order
@@ -171,7 +172,7 @@ def main() -> None:
     text = "\n".join(lines) + "\n"
     print(text)
     if args.md:
-        args.md.write_text(text, encoding="utf-8")
+        atomic_text(args.md, text)
 
 
 if __name__ == "__main__":
