@@ -40,7 +40,7 @@ needs_simavr = pytest.mark.skipif(not HAS_SIMAVR, reason="simavr is not installe
 needs_cc = pytest.mark.skipif(host_compiler() is None,
                               reason="no host C compiler (cc) for the controller's host build")
 
-#: every thesis transport (experiments.transport.TRANSPORT_CASES), the tour as the inspection tour
+#: every thesis transport (experiments.drives.TRANSPORT_CASES), the tour as the inspection tour
 TRANSPORTS = [("office", "M'", "B"), ("office", "J", "A5"), ("piping", "L", "C"), ("piping", "I", "T"),
               ("factory", "B", "K"), ("factory", "B", "H"), ("factory", "B", "E"), ("factory", "tour", "")]
 TOUR = "B,C,M,J,K,L,M,G,H,I,M,D,E,F,M,A,B".split(",")

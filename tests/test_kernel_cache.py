@@ -163,7 +163,7 @@ _COMPILED = textwrap.dedent("""
 
 def test_a_run_compiles_only_the_parts_it_uses(tmp_path):
     """A kinematic run on the odometry schedule with the thesis' P law and no search compiles none of the
-    motors, speed loops, timed kinematic step, other line laws or search (``step.variant``)."""
+    motors, speed loops, timed kinematic step, other line laws or search (``start.variant``)."""
     compiled = set(_run(_COMPILED, Path(topotrack.__file__).parent.parent, tmp_path / "cache")["compiled"])
     assert {"run_batch", "perceive", "control", "act", "roll", "count_ticks"} <= compiled
     unused = {"motor_step", "motors", "_speed_loops", "pi_duty", "window_speeds", "_kinematic_timed", "line_law",

@@ -203,7 +203,7 @@ def _checked(data, plain: bool, run: int | None):
 
     with pytest.MonkeyPatch.context() as mp:
         if not plain:
-            mp.setattr(validate, "_plain_node", lambda *a: False)
+            mp.setattr(validate, "plain_node", lambda *a: False)
             mp.setattr(validate, "plain_edge", lambda *a: False)
         if run is None:
             mp.setattr(validate, "BULK_ITEMS", 10**9)

@@ -8,11 +8,12 @@ import typer
 
 from ..errors import printable
 from .common import MapFormat, MapGraph, MapLevel, err_console, fail, map_options, reports_errors, split_list
+from .mission_options import MapArg
 
 
 @reports_errors
 def agv_command(
-    map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
+    map_: MapArg,
     broker: Annotated[str, typer.Option("--broker", help="The MQTT broker, HOST:PORT.")] = "127.0.0.1:1883",
     robots: Annotated[int, typer.Option("--robots", min=1, max=64, help="How many vehicles.")] = 1,
     homes: Annotated[str | None, typer.Option("--homes", help="Their start nodes, comma separated (default: "

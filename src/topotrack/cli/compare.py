@@ -11,7 +11,8 @@ import typer
 from ..errors import printable
 from ..robot import DEFAULT_PROFILE
 from .common import MapFormat, MapGraph, MapLevel, err_console, map_options, out_console, print_json, reports_errors
-from .missions import _D, _RECORD_DRAWN_S, _WEIGHTS, Obstacle, Robot, Seed, _check_exports, _options
+from .mission_options import DEFAULT_WEIGHTS, DEFAULTS, RECORD_DRAWN_S, MapArg, Obstacle, Robot, Seed, mission_options
+from .mission_report import check_exports
 
 #: the most runs one comparison draws (the figure's colours stay apart; a campaign is for more)
 MAX_VARIANTS = 12
@@ -50,20 +51,20 @@ _NAMES = {"kr": "K_R", "faults": "faults", "mode": "mode", "line_law": "line law
 
 @reports_errors
 def compare_command(
-    map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
+    map_: MapArg,
     start: Annotated[str, typer.Argument(help="Start node.")],
     goal: Annotated[str, typer.Argument(help="Goal node.")],
     kr: Annotated[str, typer.Option("--kr", help="Follow-line gains K_R to compare, comma separated: 2,5,20.")]
-    = f"{_D.k_r:g}",
+    = f"{DEFAULTS.k_r:g}",
     faults: Annotated[str, typer.Option("--faults", help="Motor faults, comma separated: none,light,severe.")]
-    = str(_D.faults),
-    mode: Annotated[str, typer.Option("--mode", help="kinematic, dynamic or both: kinematic,dynamic.")] = _D.sim.mode,
+    = str(DEFAULTS.faults),
+    mode: Annotated[str, typer.Option("--mode", help="kinematic, dynamic or both: kinematic,dynamic.")] = DEFAULTS.sim.mode,
     line_law: Annotated[str, typer.Option("--line-law", help="Follow-line laws, comma separated: p,pd,pid,kalman.")]
-    = _D.sim.line_law,
+    = DEFAULTS.sim.line_law,
     precision: Annotated[str, typer.Option("--precision", help="Waypoints, comma separated: low,high,dense.")]
-    = _D.precision,
+    = DEFAULTS.precision,
     weights: Annotated[str, typer.Option("--weights", help="Free-path weight pairs P_goal,P_line separated by ';': "
-                                                          "'0.8,0.2;0.5,0.5'.")] = _WEIGHTS,
+                                                          "'0.8,0.2;0.5,0.5'.")] = DEFAULT_WEIGHTS,
     seed: Seed = 0, obstacle: Obstacle = None, robot: Robot = DEFAULT_PROFILE,
     png: Annotated[Path | None, typer.Option("--png", help="Draw the runs' paths over the map and their "
                                                            "lateral errors along the distance.")] = None,
@@ -72,7 +73,7 @@ def compare_command(
 ) -> None:
     """Drive START→GOAL once per combination of the option values given (the same seed and faults draw for
     each), and compare them: a table, --png an overlay of paths and lateral errors, --json every run."""
-    _check_exports(png, None, None, None, None)
+    check_exports(png, None, None, None, None)
     from ..maps import load_map
     from ..missions import parse_obstacles, run_transport
     from ..robot import load_profile
@@ -84,8 +85,8 @@ def compare_command(
     varied = [k for k in _NAMES if len({str(v[k]) for v in variants}) > 1]
     runs, results, labels = [], [], []
     for v in variants:  # every variant checked before the first run
-        v["options"] = _options(v["faults"], v["mode"], v["kr"], v["weights"], v["precision"], _D.corners,
-                                _D.sim.offset_source, _RECORD_DRAWN_S, line_law=v["line_law"])
+        v["options"] = mission_options(v["faults"], v["mode"], v["kr"], v["weights"], v["precision"], DEFAULTS.corners,
+                                DEFAULTS.sim.offset_source, RECORD_DRAWN_S, line_law=v["line_law"])
     for i, v in enumerate(variants):
         label = ", ".join(f"{_NAMES[k]} {v[k]:g}" if isinstance(v[k], float) else f"{_NAMES[k]} {v[k]}"
                           for k in varied) or "as given"

@@ -11,9 +11,9 @@ import typer
 from ..errors import printable
 from ..robot import DEFAULT_PROFILE
 from .common import err_console, leg_progress, out_console, print_json, reports_errors
-from .missions import (
-    _D,
-    _WEIGHTS,
+from .mission_options import (
+    DEFAULT_WEIGHTS,
+    DEFAULTS,
     Corners,
     Faults,
     Json,
@@ -24,9 +24,9 @@ from .missions import (
     Robot,
     Seed,
     Weights,
-    _options,
-    print_mission,
+    mission_options,
 )
+from .mission_report import print_mission
 
 Out = Annotated[Path | None, typer.Option("--out", help="Folder of the firmware project (created); needed.")]
 Build = Annotated[bool, typer.Option("--build", help="Build it with avr-gcc -mmcu=atmega8 -Os; print flash and RAM "
@@ -54,9 +54,9 @@ def firmware_command(
     start: Annotated[str | None, typer.Argument(help="Start node.")] = None,
     goal: Annotated[str | None, typer.Argument(help="Goal node.")] = None,
     out: Out = None, build: Build = False, simulate: Simulate = False,
-    faults: Faults = str(_D.faults), seed: Seed = 0, mode: Mode = "dynamic", kr: Kr = _D.k_r,
-    weights: Weights = _WEIGHTS, obstacle: Obstacle = None, precision: Precision = _D.precision,
-    corners: Corners = _D.corners, robot: Robot = DEFAULT_PROFILE, close_rotations: CloseRotations = False,
+    faults: Faults = str(DEFAULTS.faults), seed: Seed = 0, mode: Mode = "dynamic", kr: Kr = DEFAULTS.k_r,
+    weights: Weights = DEFAULT_WEIGHTS, obstacle: Obstacle = None, precision: Precision = DEFAULTS.precision,
+    corners: Corners = DEFAULTS.corners, robot: Robot = DEFAULT_PROFILE, close_rotations: CloseRotations = False,
     approach: Approach = False, recovery: Recovery = False, json_out: Json = False, force: Force = False,
     sensor_check: SensorCheck = False,
 ) -> None:
@@ -80,25 +80,34 @@ def firmware_command(
     if mode != "dynamic":
         raise typer.BadParameter(f"{mode!r}: the firmware drives the real (dynamic) robot", param_hint="--mode")
     from ..firmware import FIRMWARE_SIM, generate
-    from ..firmware import build as build_project
     from ..maps import load_map
     from ..missions import parse_obstacles
     from ..robot import load_profile
 
     m = load_map(map_)
     profile = load_profile(robot)
-    base = _options(faults, mode, kr, weights, precision, corners, FIRMWARE_SIM.offset_source, None, recovery,
+    base = mission_options(faults, mode, kr, weights, precision, corners, FIRMWARE_SIM.offset_source, None, recovery,
                     close_rotations)
-    sim = replace(base.sim, approach_speed_m_s=_D.sim.approach_speed_m_s if approach else None)
+    sim = replace(base.sim, approach_speed_m_s=DEFAULTS.sim.approach_speed_m_s if approach else None)
     opts = replace(base, sim=sim)
     obstacles = parse_obstacles(m, obstacle or [])
     fp = generate(m, start, goal, opts, profile, out,
                   {"faults": faults, "k_r": kr, "weights": weights, "precision": precision, "corners": corners,
                    "close_rotations": close_rotations, "approach": approach, "recovery": recovery,
                    "robot": profile.name}, force=force)
+    _build_and_run(m, fp, out, (build, simulate), (seed, obstacles), json_out)
+
+
+def _build_and_run(m, fp, out: Path, what: tuple[bool, bool], run: tuple, json_out: bool) -> None:
+    """After the project is written: report it, or --build it (``what`` = (build, simulate)), or --simulate
+    it on the simulated chip (``run`` = (seed, obstacles))."""
+    build, simulate = what
+    seed, obstacles = run
     if not (build or simulate):
         _report_written(out, fp, json_out)
         return
+    from ..firmware import build as build_project
+
     info = build_project(out)
     if not simulate:
         if json_out:

@@ -22,7 +22,7 @@ from .common import (
     split_list,
     start_time_ns,
 )
-from .missions import Robot
+from .mission_options import Json, MapArg, Robot
 
 Broker = Annotated[str | None, typer.Option(
     "--broker", help="HOST:PORT of an MQTT broker: drive the VDA 5050 vehicles there (serials --serial-prefix 1…K) "
@@ -33,44 +33,64 @@ SerialPrefix = Annotated[str, typer.Option("--serial-prefix", help="--broker: th
 VdaVersion = Annotated[str, typer.Option("--vda-version", help="--broker: 2.0, 2.1 or 3.0.")]
 
 
+Robots = Annotated[int, typer.Option("--robots", min=1, max=64, help="How many robots share the map.")]
+Hours = Annotated[float, typer.Option("--hours", min=0.001, max=168, help="Length of the shift [h].")]
+ShiftSeed = Annotated[int, typer.Option("--seed", min=0, help="The run's seed (jobs, each robot's noise, delays).")]
+Traffic = Annotated[str, typer.Option("--traffic", help="none, node-locks (one robot per node, the next node taken "
+                                      "before the edge) or reservations (ours).")]
+Nu = Annotated[str, typer.Option("--nu", help="on: routes use the map's two-way weights (preferred directions, ν); "
+                                 "off: each edge's length both ways.")]
+Jobs = Annotated[Path | None, typer.Option("--jobs", help="Jobs file, TOML ([[jobs]] pickup, drop, release_s, id) "
+                                           "or CSV with those columns.")]
+JobRate = Annotated[float | None, typer.Option("--job-rate", min=0.0, help="Jobs per hour, drawn at random "
+                                               "(default 60 per robot: more than the fleet carries).")]
+JobNodes = Annotated[str | None, typer.Option("--job-nodes", help="Nodes jobs are drawn between, comma separated "
+                                              "(default all).")]
+Homes = Annotated[str | None, typer.Option("--homes", help="Each robot's home node, comma separated (default "
+                                           "spread over the map).")]
+ShiftMode = Annotated[str, typer.Option("--mode", help="kinematic or dynamic.")]
+ShiftFaults = Annotated[str, typer.Option("--faults", help="none, light or severe, for every robot.")]
+FaultyRobot = Annotated[int | None, typer.Option("--faulty-robot", min=0, help="Robot (0…K-1) given the severe "
+                                                 "fault.")]
+Delays = Annotated[float, typer.Option("--delays", min=0.0, help="Random stops per robot and hour (5–30 s each, "
+                                       "at the robot's next node).")]
+ShiftPng = Annotated[Path | None, typer.Option("--png", help="Draw the robots' paths, waits and collisions over the "
+                                               "map into this PNG file.")]
+ShiftMcap = Annotated[Path | None, typer.Option("--mcap", help="Write the shift for Foxglove: every robot's pose, "
+                                                "state and outline, the reservations, the events (needs "
+                                                "topotrack[mcap]).")]
+Orders = Annotated[Path | None, typer.Option("--vda5050-orders", help="Write every stretch the traffic control "
+                                             "granted as a VDA 5050 order or update (base: the stretch, horizon: "
+                                             "the rest of the trip), one JSON object a line.")]
+
+
 @reports_errors
 def fleet_command(
-    map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
-    robots: Annotated[int, typer.Option("--robots", min=1, max=64, help="How many robots share the map.")] = 4,
-    hours: Annotated[float, typer.Option("--hours", min=0.001, max=168, help="Length of the shift [h].")] = 1.0,
-    seed: Annotated[int, typer.Option("--seed", min=0, help="The run's seed (jobs, each robot's noise, "
-                                                            "delays).")] = 0,
-    traffic: Annotated[str, typer.Option("--traffic", help="none, node-locks (one robot per node, the next "
-                                         "node taken before the edge) or reservations (ours).")] = "reservations",
-    nu: Annotated[str, typer.Option("--nu", help="on: routes use the map's two-way weights (preferred "
-                                    "directions, ν); off: each edge's length both ways.")] = "on",
-    jobs: Annotated[Path | None, typer.Option("--jobs", help="Jobs file, TOML ([[jobs]] pickup, drop, "
-                                              "release_s, id) or CSV with those columns.")] = None,
-    job_rate: Annotated[float | None, typer.Option("--job-rate", min=0.0, help="Jobs per hour, drawn at random "
-                                                   "(default 60 per robot: more than the fleet carries).")] = None,
-    job_nodes: Annotated[str | None, typer.Option("--job-nodes", help="Nodes jobs are drawn between, comma "
-                                                  "separated (default all).")] = None,
-    homes: Annotated[str | None, typer.Option("--homes", help="Each robot's home node, comma separated "
-                                              "(default spread over the map).")] = None,
-    mode: Annotated[str, typer.Option("--mode", help="kinematic or dynamic.")] = "kinematic",
-    faults: Annotated[str, typer.Option("--faults", help="none, light or severe, for every robot.")] = "light",
-    faulty_robot: Annotated[int | None, typer.Option("--faulty-robot", min=0, help="Robot (0…K-1) given the "
-                                                     "severe fault.")] = None,
-    delays: Annotated[float, typer.Option("--delays", min=0.0, help="Random stops per robot and hour (5–30 s "
-                                          "each, at the robot's next node).")] = 0.0,
+    map_: MapArg,
+    robots: Robots = 4,
+    hours: Hours = 1.0,
+    seed: ShiftSeed = 0,
+    traffic: Traffic = "reservations",
+    nu: Nu = "on",
+    jobs: Jobs = None,
+    job_rate: JobRate = None,
+    job_nodes: JobNodes = None,
+    homes: Homes = None,
+    mode: ShiftMode = "kinematic",
+    faults: ShiftFaults = "light",
+    faulty_robot: FaultyRobot = None,
+    delays: Delays = 0.0,
     robot: Robot = "asuro",
-    png: Annotated[Path | None, typer.Option("--png", help="Draw the robots' paths, waits and collisions over "
-                                             "the map into this PNG file.")] = None,
-    mcap: Annotated[Path | None, typer.Option("--mcap", help="Write the shift for Foxglove: every robot's pose, "
-                                              "state and outline, the reservations, the events "
-                                              "(needs topotrack[mcap]).")] = None,
-    orders: Annotated[Path | None, typer.Option("--vda5050-orders", help="Write every stretch the traffic control "
-                                                "granted as a VDA 5050 order or update (base: the stretch, horizon: "
-                                                "the rest of the trip), one JSON object a line.")] = None,
-    json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
+    png: ShiftPng = None,
+    mcap: ShiftMcap = None,
+    orders: Orders = None,
+    json_out: Json = False,
     start_time: StartTime = None,
-    broker: Broker = None, interface: Interface = "uagv", manufacturer: Manufacturer = "topotrack",
-    serial_prefix: SerialPrefix = "asuro-", vda_version: VdaVersion = "2.1",
+    broker: Broker = None,
+    interface: Interface = "uagv",
+    manufacturer: Manufacturer = "topotrack",
+    serial_prefix: SerialPrefix = "asuro-",
+    vda_version: VdaVersion = "2.1",
     map_format: MapFormat = None,
     map_level: MapLevel = None,
     map_graph: MapGraph = None,
@@ -78,8 +98,8 @@ def fleet_command(
     """Run a shift of K robots on one map: jobs (pickup → drop) handed to the nearest idle robot, every
     robot driving its stretches in the simulator, the traffic policy deciding who may enter which
     node; counts jobs, collisions (robot outlines touching), deadlocks (cycles of waits) and waits."""
-    from ..fleet.jobs import generate_jobs, load_jobs
-    from ..fleet.options import JOBS_PER_ROBOT_HOUR, FleetOptions
+    from ..fleet.options import FleetOptions
+    from ..fleet.orders import OrderLog
     from ..fleet.runner import run_fleet
     from ..maps import load_map
     from ..outputs import Output, check_outputs
@@ -107,24 +127,34 @@ def fleet_command(
     options = FleetOptions(robots=robots, hours=hours, seed=seed, traffic=traffic, nu=nu == "on", mode=mode,
                            faults=faults, faulty_robot=faulty_robot, delays_per_h=delays,
                            homes=tuple(home_list) if home_list else None)
-    if jobs is not None:
-        job_list = load_jobs(jobs, m)
-    else:
-        rate = JOBS_PER_ROBOT_HOUR * robots if job_rate is None else job_rate
-        job_list = generate_jobs(m, rate, hours, seed, split_list(job_nodes) or None) if rate > 0 else []
-    from ..fleet.orders import OrderLog
-
+    job_list = _job_list(m, (jobs, job_rate, job_nodes), robots, hours, seed)
     log = OrderLog(m) if orders is not None else None
     with leg_progress(f"{printable(m.name)}: {robots} robots, {hours:g} h") as progress:
         result = run_fleet(m, options, job_list, profile, progress=lambda f: progress(traffic, f), orders=log)
-    _write_files(m, result, log, (png, mcap, orders), profile, started_ns,
-                 f"{printable(m.name)}: {robots} robots, {hours:g} h, {traffic}, ν {nu}, seed {seed}")
-    d = result.to_dict()
+    title = f"{printable(m.name)}: {robots} robots, {hours:g} h, {traffic}, ν {nu}, seed {seed}"
+    _write_files(m, result, log, (png, mcap, orders), profile, started_ns, title)
     if json_out:
-        print_json(d)
-        return
+        print_json(result.to_dict())
+    else:
+        _print_shift(m, result.to_dict(), f"{robots} robots, {hours:g} h, traffic {traffic}, ν {nu}")
+
+
+def _job_list(m, work: tuple, robots: int, hours: float, seed: int) -> list:
+    """The shift's jobs: ``work`` = (--jobs file, --job-rate, --job-nodes), the file's or drawn at the rate."""
+    from ..fleet.jobs import generate_jobs, load_jobs
+    from ..fleet.options import JOBS_PER_ROBOT_HOUR
+
+    jobs, job_rate, job_nodes = work
+    if jobs is not None:
+        return load_jobs(jobs, m)
+    rate = JOBS_PER_ROBOT_HOUR * robots if job_rate is None else job_rate
+    return generate_jobs(m, rate, hours, seed, split_list(job_nodes) or None) if rate > 0 else []
+
+
+def _print_shift(m, d: dict, how: str) -> None:
+    """The shift's text report from its ``fleet --json`` object ``d``."""
     out_console.print(
-        f"{printable(m.name)}: {robots} robots, {hours:g} h, traffic {traffic}, ν {nu}: {d['jobs_done']} of "
+        f"{printable(m.name)}: {how}: {d['jobs_done']} of "
         f"{d['jobs_released']} jobs done ({d['jobs_per_hour']:g} per hour), {d['collisions']} collisions, "
         f"{d['deadlocks_detected']} deadlocks ({d['deadlocks_resolved']} resolved, {d['deadlocks_unresolved']} "
         f"unresolved), waits {d['wait_s_mean']:.1f} s mean / {d['wait_s_max']:.1f} s max, {d['wall_s']:.1f} s wall")
@@ -164,13 +194,12 @@ def _live(m, profile, broker: str, shift: tuple, work: tuple, names: tuple, orde
     """``--broker``: the traffic control driving VDA 5050 vehicles live (:mod:`topotrack.fleet.live`)."""
     from ..fleet.broker import FleetLink
     from ..fleet.driving import Driver
-    from ..fleet.jobs import generate_jobs, load_jobs
     from ..fleet.live import LiveFleet
-    from ..fleet.options import JOBS_PER_ROBOT_HOUR, FleetOptions
+    from ..fleet.options import FleetOptions
     from ..vda5050.orders import PROTOCOL_VERSIONS
 
     robots, hours, seed, traffic, nu = shift
-    jobs, job_rate, job_nodes = work
+    jobs = work[0]
     interface, manufacturer, serial_prefix, version = names
     if version not in PROTOCOL_VERSIONS:
         raise FleetError(f"--vda-version must be one of {', '.join(PROTOCOL_VERSIONS)} [got {version!r}]")
@@ -178,11 +207,7 @@ def _live(m, profile, broker: str, shift: tuple, work: tuple, names: tuple, orde
     if not host or not port.isdigit():
         raise FleetError(f"--broker must be HOST:PORT [got {broker!r}]")
     options = FleetOptions(robots=robots, hours=hours, seed=seed, traffic=traffic, nu=nu)
-    if jobs is not None:
-        job_list = load_jobs(jobs, m)
-    else:
-        rate = JOBS_PER_ROBOT_HOUR * robots if job_rate is None else job_rate
-        job_list = generate_jobs(m, rate, hours, seed, split_list(job_nodes) or None) if rate > 0 else []
+    job_list = _job_list(m, work, robots, hours, seed)
     cfg = options.driving.sim_config()
     fleet = LiveFleet(m, [f"{serial_prefix}{k + 1}" for k in range(robots)], job_list,
                       Driver(m, options.driving, profile, cfg, nu), policy=traffic,

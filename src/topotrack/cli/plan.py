@@ -22,6 +22,7 @@ from .common import (
     split_list,
     with_feature_ids,
 )
+from .mission_options import MapArg
 
 memory_app = typer.Typer(help="Inspect the route memory (the thesis' table of most used routes).",
                          no_args_is_help=True)
@@ -36,7 +37,7 @@ MemoryOpt = Annotated[
 
 @reports_errors
 def plan_command(
-    map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
+    map_: MapArg,
     start: Annotated[str, typer.Argument(help="Start node.")],
     goal: Annotated[str, typer.Argument(help="Goal node.")],
     avoid: Annotated[str | None, typer.Option("--avoid", help="Blocked edges, comma separated (e.g. T5,T9).")] = None,

@@ -21,6 +21,7 @@ from .common import (
     reports_errors,
     split_list,
 )
+from .mission_options import MapArg
 
 
 def planned_tour(m, cover: str, start: str | None, avoid: str | None = None, time_limit_s: float = 60.0):
@@ -34,7 +35,7 @@ def planned_tour(m, cover: str, start: str | None, avoid: str | None = None, tim
 
 @reports_errors
 def tour_command(
-    map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
+    map_: MapArg,
     cover: Annotated[str, typer.Option(
         "--cover", help="The edges to drive at least once: all, or ids comma separated (T1,T5,...).")] = "all",
     start: Annotated[str | None, typer.Option("--start", help="Node the walk starts and ends at (default: the "

@@ -20,11 +20,12 @@ from .common import (
     print_json,
     reports_errors,
 )
+from .mission_options import MapArg
 
 
 @reports_errors
 def trajectory_command(
-    map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
+    map_: MapArg,
     start: Annotated[str, typer.Argument(help="Start node.")],
     goal: Annotated[str, typer.Argument(help="Goal node.")],
     precision: Annotated[str, typer.Option("--precision", help="Waypoints: low (nodes), high (control points) "

@@ -21,6 +21,7 @@ from .common import (
     reports_errors,
     split_list,
 )
+from .mission_options import MapArg
 
 vda5050_app = typer.Typer(help="VDA 5050 (AGV ↔ fleet manager): make an order for a route, check a message.",
                           no_args_is_help=True)
@@ -32,7 +33,7 @@ Version = Annotated[str | None, typer.Option("--vda-version", help="The release:
 @vda5050_app.command("order")
 @reports_errors
 def order_command(
-    map_: Annotated[str, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")],
+    map_: MapArg,
     start: Annotated[str, typer.Argument(help="Start node.")],
     goal: Annotated[str, typer.Argument(help="Goal node.")],
     via: Annotated[str | None, typer.Option("--via", help="Nodes to pass on the way, comma separated (in the order "

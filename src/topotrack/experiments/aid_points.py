@@ -59,25 +59,10 @@ def exp_aid_points(cfg: ReproduceConfig) -> dict[str, Any]:
                             path, seeds=[seeds[0]], weights=OPEN_LOOP, config=idealised_config())
             real = simulate(plan, path, seeds=seeds, weights=TABLE_4_6, faults=cfg.fault("light"),
                             config=realistic_config())
-            rec = {
-                "idealised": {"max_error_m": float(ideal.max_error_m[0]), "rms_error_m": float(ideal.rms_error_m[0]),
-                              "time_s": float(ideal.time_s[0]), "waypoints": len(w)},
-                "idealised_code_speed_law": {"max_error_m": float(code.max_error_m[0]), "time_s": float(code.time_s[0])},
-                "realistic": {"max_error_m": summary_stats(real.max_error_m), "rms_error_m": summary_stats(real.rms_error_m),
-                              "time_s": summary_stats(real.time_s), "completed": float(np.mean(real.completed)),
-                              "on_track": float(np.mean(real.max_error_m <= LEFT_TRACK_M))},
-                "plan_time_s": plan.duration_s,
-            }
+            rec = _corner_record(ideal, code, real, len(w), plan.duration_s)
             out[f"{turn:g}deg/{label}"] = rec
             series[f"{turn:g}"]["runs"][label] = trace(ideal)
-            rows.append({"turn_deg": turn, "case": label, "tau_m": kw["tau_m"] if kw["tau_m"] else 0.0,
-                         "ideal_max_error_m": rec["idealised"]["max_error_m"],
-                         "ideal_rms_error_m": rec["idealised"]["rms_error_m"], "ideal_time_s": rec["idealised"]["time_s"],
-                         "ideal_code_law_time_s": rec["idealised_code_speed_law"]["time_s"],
-                         "real_max_error_median_m": rec["realistic"]["max_error_m"]["median"],
-                         "real_max_error_p90_m": rec["realistic"]["max_error_m"]["p90"],
-                         "real_time_median_s": rec["realistic"]["time_s"]["median"],
-                         "real_on_track_share": rec["realistic"]["on_track"]})
+            rows.append(_corner_row(turn, label, kw["tau_m"] if kw["tau_m"] else 0.0, rec))
     findings = []
     for turn in ("90", "60"):
         findings += _corner_findings(turn, out)
@@ -104,6 +89,31 @@ def exp_aid_points(cfg: ReproduceConfig) -> dict[str, Any]:
                                                                     for k in ("text", "code")}},
         "results": out, "findings": findings, "tables": {"aid_points": rows}, "series": series,
     }
+
+
+def _corner_record(ideal, code, real, n_waypoints: int, plan_time_s: float) -> dict[str, Any]:
+    """One corner case's results: the idealised run, the same with annex F.2's speed law, the realistic seeds."""
+    return {
+        "idealised": {"max_error_m": float(ideal.max_error_m[0]), "rms_error_m": float(ideal.rms_error_m[0]),
+                      "time_s": float(ideal.time_s[0]), "waypoints": n_waypoints},
+        "idealised_code_speed_law": {"max_error_m": float(code.max_error_m[0]), "time_s": float(code.time_s[0])},
+        "realistic": {"max_error_m": summary_stats(real.max_error_m), "rms_error_m": summary_stats(real.rms_error_m),
+                      "time_s": summary_stats(real.time_s), "completed": float(np.mean(real.completed)),
+                      "on_track": float(np.mean(real.max_error_m <= LEFT_TRACK_M))},
+        "plan_time_s": plan_time_s,
+    }
+
+
+def _corner_row(turn: float, label: str, tau_m: float, rec: dict[str, Any]) -> dict[str, Any]:
+    """The table row of one corner case's record ``rec``."""
+    return {"turn_deg": turn, "case": label, "tau_m": tau_m,
+                 "ideal_max_error_m": rec["idealised"]["max_error_m"],
+                 "ideal_rms_error_m": rec["idealised"]["rms_error_m"], "ideal_time_s": rec["idealised"]["time_s"],
+                 "ideal_code_law_time_s": rec["idealised_code_speed_law"]["time_s"],
+                 "real_max_error_median_m": rec["realistic"]["max_error_m"]["median"],
+                 "real_max_error_p90_m": rec["realistic"]["max_error_m"]["p90"],
+                 "real_time_median_s": rec["realistic"]["time_s"]["median"],
+                 "real_on_track_share": rec["realistic"]["on_track"]}
 
 
 def _corner_findings(turn: str, out: dict[str, Any]) -> list[dict[str, str]]:

@@ -22,6 +22,7 @@ import numpy as np
 from ..execution.weights import SchemaWeights
 from ..maps import load_map
 from ..simulation import simulate
+from .drives import TRANSPORT_CASES
 from .protocol import (
     FACTORY_TOUR,
     LEFT_TRACK_M,
@@ -35,7 +36,6 @@ from .protocol import (
     thesis_controller,
 )
 from .stats import mm, pct
-from .transport import TRANSPORT_CASES
 from .verdicts import not_compared
 
 __all__ = ["exp_line_laws", "LAW_GAINS"]
@@ -128,14 +128,7 @@ def _row_text(case: str, cell: dict[str, dict[str, Any]]) -> str:
 def exp_line_laws(cfg: ReproduceConfig) -> dict[str, Any]:
     """The future work's follow-line laws against eq. 3.15–3.16, and the fault campaign."""
     best, rows = _track_rows(cfg)
-    # each new law at its setting best summed over the rows, for the missions
-    chosen = {}
-    for law, settings in _settings(cfg).items():
-        score = {label: sum(min(r["rms_mean_m"] for r in rows if r["law"] == law and r["setting"] == label
-                                and r["track"] == t and r["faults"] == f) for t in TRACKS for f in ("light", "severe"))
-                 for label, _ in settings}
-        label = min(score, key=score.get)
-        chosen[law] = (label, dict(settings)[label])
+    chosen = _choose(cfg, rows)
     missions = {law: _missions(cfg, law, kw, 1.0) for law, (_, kw) in chosen.items()}
     missions_light = {law: _missions(cfg, law, kw, 1.0, fault="light")["all"] for law, (_, kw) in chosen.items()}
     # the same at the chosen settings on seeds the choice did not see: the rule must hold on both
@@ -160,16 +153,7 @@ def exp_line_laws(cfg: ReproduceConfig) -> dict[str, Any]:
     table = "; ".join(_row_text(c, best[c]) for c in best)
     return {
         "title": "Beyond the thesis: follow-line laws and the fault campaign",
-        "protocol": "Realistic mode, Table 4.6 weights, each law × setting × K_R ∈ {"
-                    + ", ".join(f"{k:g}" for k in ((10.0,) if cfg.quick else K_RS)) + "} on the straight, the "
-                    "curve and the composite, light and severe faults; the missions (seven transports and the factory "
-                    "tour, dynamic, light and severe faults) with each law at its best setting; the rule: a law "
-                    "becomes the "
-                    "missions' default only if its best mean eq. 4.1 error is below P's on every track × fault row and "
-                    "it reaches the goal on the line in at least as many mission runs — on the run's seeds, where "
-                    f"the settings are chosen, and again at those settings on seeds {CONFIRM_OFFSET} higher. Fault "
-                    "campaign: the missions at " + ", ".join(f"{s:g}" for s in scales) + " × the severe faults, P "
-                    "against " + rival + ", and P in " + behaviours_text(thesis_controller(missions_sim())) + ".",
+        "protocol": _protocol(cfg, scales, rival),
         "modes": "realistic (tracks: " + behaviours_text(realistic_config()) + ", each law in turn); missions "
                  "(dynamic, " + behaviours_text(missions_sim()) + ", each law in turn); thesis (the missions in "
                  + behaviours_text(thesis_controller(missions_sim())) + ")",
@@ -203,3 +187,30 @@ def exp_line_laws(cfg: ReproduceConfig) -> dict[str, Any]:
         "tables": {"line_laws": rows},
         "series": {"campaign": campaign, "scales": scales, "tracks": best},
     }
+
+
+def _choose(cfg: ReproduceConfig, rows: list[dict[str, Any]]) -> dict[str, tuple[str, dict[str, Any]]]:
+    """Each law's setting (label, keywords) with the least mean error summed over the track × fault rows:
+    the setting its missions run."""
+    chosen = {}
+    for law, settings in _settings(cfg).items():
+        score = {label: sum(min(r["rms_mean_m"] for r in rows if r["law"] == law and r["setting"] == label
+                                and r["track"] == t and r["faults"] == f) for t in TRACKS for f in ("light", "severe"))
+                 for label, _ in settings}
+        label = min(score, key=score.get)
+        chosen[law] = (label, dict(settings)[label])
+    return chosen
+
+
+def _protocol(cfg: ReproduceConfig, scales: list[float], rival: str) -> str:
+    """The experiment's protocol in words: the laws' runs, the rule that makes a law the default, the campaign."""
+    return ("Realistic mode, Table 4.6 weights, each law × setting × K_R ∈ {"
+            + ", ".join(f"{k:g}" for k in ((10.0,) if cfg.quick else K_RS)) + "} on the straight, the "
+            "curve and the composite, light and severe faults; the missions (seven transports and the factory "
+            "tour, dynamic, light and severe faults) with each law at its best setting; the rule: a law "
+            "becomes the "
+            "missions' default only if its best mean eq. 4.1 error is below P's on every track × fault row and "
+            "it reaches the goal on the line in at least as many mission runs — on the run's seeds, where "
+            f"the settings are chosen, and again at those settings on seeds {CONFIRM_OFFSET} higher. Fault "
+            "campaign: the missions at " + ", ".join(f"{s:g}" for s in scales) + " × the severe faults, P "
+            "against " + rival + ", and P in " + behaviours_text(thesis_controller(missions_sim())) + ".")

@@ -104,6 +104,24 @@ def write_outputs(experiments: list[dict[str, Any]], figures: dict[str, list[tup
     return written
 
 
+#: the report's closing section: the parameters the thesis does not give and what we chose
+_CHOSEN = ["", "## Parameters we chose", "",
+          "- Fault noise: a new uniform value every `noise_hold_s` (default 50 ms; the thesis does not say). "
+          "The sensitivity section shows its effect: in idealised mode it decides whether the composite "
+          "track is held.",
+          "- Motor constants, encoder resolution, sensor geometry and noise: `topotrack/data/robots/asuro.toml` "
+          "(each value with its source or marked as chosen).",
+          "- eq. 3.15's w = 0.02 m (the line width, as the text says; annex F.3's code uses 0.2).",
+          "- K_R: 5 on the straight, 12 on the curve, 10 on the composite (the thesis' choices), in the weight "
+          "sweeps.",
+          "- Speed law: eq. 3.11 of the text (V_m = 0.2|R| + 0.05 m/s) everywhere; annex F.2's code "
+          "(V_m = 0.3|R| + 0.01 m/s) is rerun for the timing claims (aid points, rose).",
+          "- Aid points of the transports: at the tables' 1 cm from the node and at the text's τ = l, both "
+          "reported; a turn is a corner above 45° between the painted track's tangents.",
+          "- Fault size: the thesis' numbers read as m/s at the wheel (1×); the sensitivity section reruns the "
+          "weight sweep at smaller scales.", ""]
+
+
 def _report(experiments: list[dict[str, Any]], figures: dict[str, list[tuple[str, str]]], meta: dict[str, Any],
             agreement: dict[str, int]) -> str:
     cfg = meta["config"]
@@ -156,35 +174,27 @@ def _report(experiments: list[dict[str, Any]], figures: dict[str, list[tuple[str
             lines.append(f"| {r['name']} | {_cell(f['thesis'])} | {_cell(f['measured'])} | {AGREE_MARK[f['agree']]} | "
                          f"{_cell(f['rule_summary'])} |")
     for r in experiments:
-        lines += ["", f"## {r['title']}", "", f"`--only {r['name']}` — {r['wall_s']:.1f} s", "",
-                  f"**Protocol.** {r['protocol']}", "", f"**Mode.** {r['modes']}", "",
-                  f"**Our behaviours on.** {_behaviours_line(r['behaviours'])}", ""]
-        for fname, caption in figures.get(r["name"], []):
-            lines += [f"![{caption}]({fname})", "", f"*{caption}*", ""]
-        lines += ["| thesis found | we measured | agree? | rule | likely reason / note |",
-                  "| --- | --- | --- | --- | --- |"]
-        for f in r["findings"]:
-            lines.append(f"| {_cell(f['thesis'])} | {_cell(f['measured'])} | {AGREE_MARK[f['agree']]} | "
-                         f"{_cell(f['rule'])} | {_cell(f['why'])} |")
-        csvs = [f"`{n}.csv`" for n, rows in r.get("tables", {}).items() if rows]
-        if csvs:
-            lines += ["", "Data: " + ", ".join(csvs) + " (one row per case or per seed)."]
-    lines += ["", "## Parameters we chose", "",
-              "- Fault noise: a new uniform value every `noise_hold_s` (default 50 ms; the thesis does not say). "
-              "The sensitivity section shows its effect: in idealised mode it decides whether the composite "
-              "track is held.",
-              "- Motor constants, encoder resolution, sensor geometry and noise: `topotrack/data/robots/asuro.toml` "
-              "(each value with its source or marked as chosen).",
-              "- eq. 3.15's w = 0.02 m (the line width, as the text says; annex F.3's code uses 0.2).",
-              "- K_R: 5 on the straight, 12 on the curve, 10 on the composite (the thesis' choices), in the weight "
-              "sweeps.",
-              "- Speed law: eq. 3.11 of the text (V_m = 0.2|R| + 0.05 m/s) everywhere; annex F.2's code "
-              "(V_m = 0.3|R| + 0.01 m/s) is rerun for the timing claims (aid points, rose).",
-              "- Aid points of the transports: at the tables' 1 cm from the node and at the text's τ = l, both "
-              "reported; a turn is a corner above 45° between the painted track's tangents.",
-              "- Fault size: the thesis' numbers read as m/s at the wheel (1×); the sensitivity section reruns the "
-              "weight sweep at smaller scales.", ""]
+        lines += _section(r, figures.get(r["name"], []))
+    lines += _CHOSEN
     return "\n".join(lines)
+
+
+def _section(r: dict[str, Any], figures: list[tuple[str, str]]) -> list[str]:
+    """The report's section of experiment ``r``: protocol, mode, behaviours, ``figures``, the findings' table."""
+    lines = ["", f"## {r['title']}", "", f"`--only {r['name']}` — {r['wall_s']:.1f} s", "",
+              f"**Protocol.** {r['protocol']}", "", f"**Mode.** {r['modes']}", "",
+              f"**Our behaviours on.** {_behaviours_line(r['behaviours'])}", ""]
+    for fname, caption in figures:
+        lines += [f"![{caption}]({fname})", "", f"*{caption}*", ""]
+    lines += ["| thesis found | we measured | agree? | rule | likely reason / note |",
+              "| --- | --- | --- | --- | --- |"]
+    for f in r["findings"]:
+        lines.append(f"| {_cell(f['thesis'])} | {_cell(f['measured'])} | {AGREE_MARK[f['agree']]} | "
+                     f"{_cell(f['rule'])} | {_cell(f['why'])} |")
+    csvs = [f"`{n}.csv`" for n, rows in r.get("tables", {}).items() if rows]
+    if csvs:
+        lines += ["", "Data: " + ", ".join(csvs) + " (one row per case or per seed)."]
+    return lines
 
 
 def _behaviours_line(on: dict[str, list[str]]) -> str:

@@ -41,6 +41,7 @@ from .aid_points import exp_aid_points
 from .calibration import exp_calibration
 from .fleet_flow import exp_fleet_flow
 from .gain_sweep import exp_gain_sweep
+from .inspection import exp_inspection
 from .line_laws import exp_line_laws
 from .protocol import FACTORY_TOUR, LEFT_TRACK_M, ReproduceConfig, config_dict
 from .rose import exp_rose
@@ -48,7 +49,7 @@ from .routes import exp_routes
 from .sensitivity import exp_sensitivity
 from .table_4_5 import exp_aid_table
 from .tours import exp_tours
-from .transport import exp_inspection, exp_transport
+from .transport import exp_transport
 from .weight_sweep import exp_weight_sweep
 
 __all__ = ["ReproduceConfig", "EXPERIMENTS", "run_experiment", "config_dict", "LEFT_TRACK_M", "FACTORY_TOUR"]

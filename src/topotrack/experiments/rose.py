@@ -56,20 +56,8 @@ def exp_rose(cfg: ReproduceConfig) -> dict[str, Any]:
         code = simulate(plan_trajectory(w, start_heading=heading, params=TrajectoryParams.for_speed_law("code")),
                         path, seeds=[seeds[0]], weights=OPEN_LOOP, config=idealised_config())
         real = simulate(plan, path, seeds=seeds, weights=TABLE_4_6, faults=cfg.fault("light"), config=realistic_config())
-        # the error near the centre node: how close the robot passes to C (M in our factory map)
-        c = ideal.columns(0)
-        cx, cy = m.node("M").xy
-        near_c = float(np.min(np.hypot(c["x_m"] - cx, c["y_m"] - cy)))
-        around = np.hypot(c["x_m"] - cx, c["y_m"] - cy) <= NEAR_CENTRE_M
-        rec = {"points": len(w), "plan_time_s": plan.duration_s,
-               "idealised": {"max_error_m": float(ideal.max_error_m[0]), "rms_error_m": float(ideal.rms_error_m[0]),
-                             "time_s": float(ideal.time_s[0]), "closest_to_centre_m": near_c,
-                             "max_error_near_centre_m": float(np.max(np.abs(c["lateral_error_m"][around]))),
-                             "farthest_point_m": _farthest_point(w.xy, c["x_m"], c["y_m"])},
-               "idealised_code_speed_law": {"max_error_m": float(code.max_error_m[0]), "time_s": float(code.time_s[0])},
-               "realistic": {"max_error_m": summary_stats(real.max_error_m), "time_s": summary_stats(real.time_s),
-                             "completed": float(np.mean(real.completed)),
-                             "on_track": float(np.mean(real.max_error_m <= LEFT_TRACK_M))}}
+        rec = _case_record(m, w, plan.duration_s, (ideal, code, real))
+        near_c = rec["idealised"]["closest_to_centre_m"]
         out[label] = rec
         series["runs"][label] = trace(ideal)
         series["points"][label] = {"x": w.xy[:, 0].tolist(), "y": w.xy[:, 1].tolist()}
@@ -104,6 +92,26 @@ def exp_rose(cfg: ReproduceConfig) -> dict[str, Any]:
         "results": out | {"second_path": second}, "findings": findings,
         "tables": {"rose": rows, "rose_second_path": second_rows}, "series": series,
     }
+
+
+def _case_record(m, w, plan_time_s: float, runs: tuple) -> dict[str, Any]:
+    """One rose case's results from its ``runs`` (idealised, idealised at annex F.2's speed law, realistic
+    seeds) over waypoints ``w``: errors, times, and how close the robot passes the centre."""
+    ideal, code, real = runs
+    # the error near the centre node: how close the robot passes to C (M in our factory map)
+    c = ideal.columns(0)
+    cx, cy = m.node("M").xy
+    near_c = float(np.min(np.hypot(c["x_m"] - cx, c["y_m"] - cy)))
+    around = np.hypot(c["x_m"] - cx, c["y_m"] - cy) <= NEAR_CENTRE_M
+    return {"points": len(w), "plan_time_s": plan_time_s,
+           "idealised": {"max_error_m": float(ideal.max_error_m[0]), "rms_error_m": float(ideal.rms_error_m[0]),
+                         "time_s": float(ideal.time_s[0]), "closest_to_centre_m": near_c,
+                         "max_error_near_centre_m": float(np.max(np.abs(c["lateral_error_m"][around]))),
+                         "farthest_point_m": _farthest_point(w.xy, c["x_m"], c["y_m"])},
+           "idealised_code_speed_law": {"max_error_m": float(code.max_error_m[0]), "time_s": float(code.time_s[0])},
+           "realistic": {"max_error_m": summary_stats(real.max_error_m), "time_s": summary_stats(real.time_s),
+                         "completed": float(np.mean(real.completed)),
+                         "on_track": float(np.mean(real.max_error_m <= LEFT_TRACK_M))}}
 
 
 def _farthest_point(xy: np.ndarray, x: np.ndarray, y: np.ndarray) -> float:

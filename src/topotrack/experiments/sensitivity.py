@@ -27,18 +27,7 @@ __all__ = ["exp_sensitivity"]
 def exp_sensitivity(cfg: ReproduceConfig) -> dict[str, Any]:
     """Our own choices, varied: the fault noise hold time and eq. 3.15's w."""
     holds = [0.001, 0.01, 0.05, 0.2] if not cfg.quick else [0.001, 0.05]
-    out, rows = {}, []
-    for hold in holds:
-        c2 = replace(cfg, noise_hold_s=hold)
-        for mode in ("idealised", "realistic"):
-            r = sweep(c2, "composite", mode, [0.8], "p_goal", ("severe",), k_r=10.0)
-            v = r["by_fault"]["severe"]["values"]["0.8"]
-            s = sweep(c2, "straight", mode, [0.0], "p_goal", ("light",), k_r=5.0)["by_fault"]["light"]["values"]["0"]
-            out[f"hold={hold:g}/{mode}"] = {"composite_severe_0.8": v, "straight_light_reactive": s}
-            rows.append({"noise_hold_s": hold, "mode": mode,
-                         "composite_on_track_share": v["on_track"], "composite_max_error_median_m": v["max_error_m"]["median"],
-                         "straight_rms_mean_m": s["rms_error_m"]["mean"],
-                         "straight_max_error_median_m": s["max_error_m"]["median"]})
+    out, rows = _hold_runs(cfg, holds)
     # eq. 3.15's w: the text's line width (0.02 m) vs annex F.3's code (0.2 m, a gain 10 times lower)
     pairs = weight_pairs(cfg)
     w_out = {}
@@ -47,19 +36,8 @@ def exp_sensitivity(cfg: ReproduceConfig) -> dict[str, Any]:
             r = sweep(cfg, "composite", mode, pairs, "p_goal", ("severe",), k_r=10.0, gain_width_m=w)
             w_out[f"w={w:g}/{mode}"] = {f"{p:g}": r["by_fault"]["severe"]["values"][f"{p:g}"]["on_track"] for p in pairs}
     out["gain_width"] = w_out
-    # the sensors' lead ahead of the axle (the profile's choice); realistic mode only (idealised uses the axle)
-    from ..robot import load_profile
-
-    base = load_profile()
     leads = [0.0, 0.015, 0.03, 0.05] if not cfg.quick else [0.0, 0.03]
-    lead_out = {}
-    for lead in leads:
-        prof = replace(base, line_sensors=replace(base.line_sensors, forward_m=lead))
-        v = sweep(cfg, "composite", "realistic", [0.8], "p_goal", ("severe",), k_r=10.0,
-                   profile=prof)["by_fault"]["severe"]["values"]["0.8"]
-        lead_out[f"{lead:g}"] = v
-        rows.append({"sensor_lead_m": lead, "mode": "realistic", "composite_on_track_share": v["on_track"],
-                     "composite_max_error_median_m": v["max_error_m"]["median"]})
+    lead_out = _lead_runs(cfg, leads, rows)
     out["sensor_lead"] = lead_out
     scale_finding = _fault_scales(cfg, pairs, out, rows)
     lead_line = "; ".join(f"{float(k) * 100:g} cm: on track {pct(v['on_track'])}, max {mm(v['max_error_m']['median'])}"
@@ -107,6 +85,42 @@ def exp_sensitivity(cfg: ReproduceConfig) -> dict[str, Any]:
                      scale_finding],
         "tables": {"sensitivity": rows}, "series": {},
     }
+
+
+def _hold_runs(cfg: ReproduceConfig, holds: list[float]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """The composite (severe, (0,8;0,2)) and the straight (light, reactive only) at each fault noise hold
+    time [s], both modes: the results by ``hold=…/mode`` and the table's rows."""
+    out, rows = {}, []
+    for hold in holds:
+        c2 = replace(cfg, noise_hold_s=hold)
+        for mode in ("idealised", "realistic"):
+            r = sweep(c2, "composite", mode, [0.8], "p_goal", ("severe",), k_r=10.0)
+            v = r["by_fault"]["severe"]["values"]["0.8"]
+            s = sweep(c2, "straight", mode, [0.0], "p_goal", ("light",), k_r=5.0)["by_fault"]["light"]["values"]["0"]
+            out[f"hold={hold:g}/{mode}"] = {"composite_severe_0.8": v, "straight_light_reactive": s}
+            rows.append({"noise_hold_s": hold, "mode": mode,
+                         "composite_on_track_share": v["on_track"], "composite_max_error_median_m": v["max_error_m"]["median"],
+                         "straight_rms_mean_m": s["rms_error_m"]["mean"],
+                         "straight_max_error_median_m": s["max_error_m"]["median"]})
+    return out, rows
+
+
+def _lead_runs(cfg: ReproduceConfig, leads: list[float], rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The composite (severe, (0,8;0,2), realistic) with the line sensors ``leads`` [m] ahead of the axle:
+    the results by lead; their rows appended to ``rows``."""
+    # the sensors' lead ahead of the axle (the profile's choice); realistic mode only (idealised uses the axle)
+    from ..robot import load_profile
+
+    base = load_profile()
+    lead_out = {}
+    for lead in leads:
+        prof = replace(base, line_sensors=replace(base.line_sensors, forward_m=lead))
+        v = sweep(cfg, "composite", "realistic", [0.8], "p_goal", ("severe",), k_r=10.0,
+                   profile=prof)["by_fault"]["severe"]["values"]["0.8"]
+        lead_out[f"{lead:g}"] = v
+        rows.append({"sensor_lead_m": lead, "mode": "realistic", "composite_on_track_share": v["on_track"],
+                     "composite_max_error_median_m": v["max_error_m"]["median"]})
+    return lead_out
 
 
 def _w_verdict(w_out: dict[str, dict[str, float]]) -> str:

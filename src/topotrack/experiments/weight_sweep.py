@@ -175,23 +175,37 @@ def weight_findings(out: dict, mode: str, pairs: list[float], n_seeds: int | Non
                          "" if v.agree == "yes" else
                          "pairs not significantly worse than the best (eq. 4.1): " + "; ".join(
                              f"{t} {names(e)} ({len(e)} of {len(pairs)})" for t, e in eq.items())))
+    rows.append(_sum_finding(mode, pairs, means, top_k))
+    rows.append(_composite_finding(out, mode, pairs))
+    return rows
+
+
+def _names(ps) -> str:
+    return ", ".join(pair_name(p) for p in ps)
+
+
+def _sum_finding(mode, pairs, means, top_k) -> dict[str, str]:
+    """Fig. 4.23's claim: the pairs whose mean error summed over the four runs stands out, on both panels."""
     total = {pn: {p: sum(means(t, f, pn)[p] for t in ("straight", "curve") for f in ("light", "severe"))
                   for p in pairs} for pn in PANELS}
     v = verdict("top-k", [x for pn in PANELS for x in top_k(total[pn], [0.8, 0.3, 0.5, 0.9], "summed", pn)])
-    rows.append(finding("sum over the four runs (Fig. 4.23): (0,8;0,2), (0,3;0,7), (0,5;0,5), (0,9;0,1) stand out",
-                         f"{mode}: lowest summed mean error " + "; ".join(f"{pn} {names(ranked(t)[:4])}"
-                                                                          for pn, t in total.items()), v))
+    return finding("sum over the four runs (Fig. 4.23): (0,8;0,2), (0,3;0,7), (0,5;0,5), (0,9;0,1) stand out",
+                         f"{mode}: lowest summed mean error " + "; ".join(f"{pn} {_names(sorted(t, key=t.get)[:4])}"
+                                                                          for pn, t in total.items()), v)
+
+
+def _composite_finding(out: dict, mode: str, pairs: list[float]) -> dict[str, str]:
+    """The composite track's claim: only (0,8;0,2) and (0,9;0,1) keep the maximum error on the line."""
     oc = {p: out[f"{mode}/composite"]["severe"]["values"][f"{p:g}"]["on_track"] for p in pairs}
     keep = [p for p in pairs if oc[p] >= SEED_SHARE]
     v = verdict("on-line", [part(f"{pair_name(p)} keeps it", oc[p] >= SEED_SHARE, pct(oc[p])) for p in (0.8, 0.9)
                             if p in oc]
-                + [part("no other pair keeps it", not set(keep) - {0.8, 0.9}, f"kept by {names(keep) or 'none'}")])
-    rows.append(finding("composite track, severe faults, K_R = 10: only (0,8;0,2) and (0,9;0,1) keep the maximum "
+                + [part("no other pair keeps it", not set(keep) - {0.8, 0.9}, f"kept by {_names(keep) or 'none'}")])
+    return finding("composite track, severe faults, K_R = 10: only (0,8;0,2) and (0,9;0,1) keep the maximum "
                          "error under 0.01 m",
                          f"{mode}: share of seeds within 0.01 m — " + ", ".join(f"{pair_name(p)} {pct(oc[p])}"
                                                                               for p in pairs),
-                         v, "" if v.agree == "yes" else _composite_why(mode, keep, pairs)))
-    return rows
+                         v, "" if v.agree == "yes" else _composite_why(mode, keep, pairs))
 
 
 def _light_finding(mode, pairs, panel, means, n_seeds) -> dict[str, str]:

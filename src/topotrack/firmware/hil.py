@@ -232,17 +232,11 @@ def run_hil(fp: FirmwarePlan, elf: Path, seed: int, *, obstacles: dict[str, list
             if progress is not None and step % 200 == 0:
                 progress(leg, min(1.0, step * pr.dt_s / max(fp.plan.duration_s, 1e-9)))
             plant.sense(pr.sp, pr.rp, pr.path, pr.plan, tables, st)
-            enc = [_ODO_LIGHT_MV if robot["tick_right"] & 1 else _ODO_DARK_MV,
-                   _ODO_LIGHT_MV if robot["tick_left"] & 1 else _ODO_DARK_MV]
-            head, io = chip.step([enc[0], enc[1], line_millivolts(int(robot["reading_right"])),
-                                  line_millivolts(int(robot["reading_left"])),
-                                  switch_millivolts(int(robot["bump_switches"]))])
+            head, io = chip.step(_inputs(robot))
             vc_l, vc_r, ds, seg, duty_l, duty_r, state, done = head
             if seg != last_seg:
                 if last_seg < n_seg and rotation[last_seg]:
-                    ks = int(robot["k_sensors"])
-                    heading = math.atan2(pr.path[0][ks, G_UY], pr.path[0][ks, G_UX])
-                    turns.append(wrap_angle(robot["theta_rad"] - heading))
+                    turns.append(_turn_error(pr.path[0], robot))
                 last_seg = seg
             alert = done == 2
             finishing = done == 1 and robot["motor_left_rad_s"] == 0.0 and robot["motor_right_rad_s"] == 0.0
@@ -258,11 +252,7 @@ def run_hil(fp: FirmwarePlan, elf: Path, seed: int, *, obstacles: dict[str, list
                 break
             left, right = _duties(io)
             plant.move(pr.sp, pr.rp, pr.path, pr.plan, tables, st, float(left), float(right))
-        steps = int.from_bytes(chip.peek("tt_steps", 4), "little")
-        chip_figures = {"steps": steps, "overruns": int.from_bytes(chip.peek("tt_overruns", 2), "little"),
-                        "max_step_cycles": 64 * chip.peek("tt_busy_max", 1)[0],
-                        "mean_step_cycles": round(64 * int.from_bytes(chip.peek("tt_busy_sum", 4), "little")
-                                                  / max(steps, 1))}
+        chip_figures = _chip_figures(chip)
     finally:
         chip.close()
     plant.end(out, pr.path, st, outcome, stop_s, len(turns))
@@ -272,3 +262,26 @@ def run_hil(fp: FirmwarePlan, elf: Path, seed: int, *, obstacles: dict[str, list
     robot = Robot(seed, fp.route.nodes[0], fp.start_pose, [fp.route], [], result)
     after_leg(fp.map, robot, (res, 0, fp.plan), fp.route, fp.path, obs, opts, profile, lambda r: (fp.route.goal, None))
     return result, chip_figures
+
+
+def _inputs(robot) -> list[float]:
+    """The chip's ADC inputs [mV] from the plant's state record: the two odometry phototransistors (a
+    tick's stripe light or dark), the two line sensors, the switches' resistor ladder."""
+    return [_ODO_LIGHT_MV if robot["tick_right"] & 1 else _ODO_DARK_MV,
+            _ODO_LIGHT_MV if robot["tick_left"] & 1 else _ODO_DARK_MV,
+            line_millivolts(int(robot["reading_right"])), line_millivolts(int(robot["reading_left"])),
+            switch_millivolts(int(robot["bump_switches"]))]
+
+
+def _turn_error(geo: np.ndarray, robot) -> float:
+    """A rotation's end error [rad]: the robot's heading against the track's under its sensors."""
+    ks = int(robot["k_sensors"])
+    return wrap_angle(robot["theta_rad"] - math.atan2(geo[ks, G_UY], geo[ks, G_UX]))
+
+
+def _chip_figures(chip: Chip) -> dict[str, int]:
+    """The firmware's Timer0 stopwatch: steps, overruns, the longest and mean step in cycles (64 a count)."""
+    steps = int.from_bytes(chip.peek("tt_steps", 4), "little")
+    return {"steps": steps, "overruns": int.from_bytes(chip.peek("tt_overruns", 2), "little"),
+            "max_step_cycles": 64 * chip.peek("tt_busy_max", 1)[0],
+            "mean_step_cycles": round(64 * int.from_bytes(chip.peek("tt_busy_sum", 4), "little") / max(steps, 1))}

@@ -16,27 +16,10 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from .maps import TRACK_COLOUR, draw_map
+from .reproduce_sweeps import draw_gain_sweep, draw_line_laws, draw_weight_sweep
+from .thesis_style import LIGHT, RUN_COLOURS, SEVERE, save
 
 __all__ = ["FIGURES", "draw_figures"]
-
-LIGHT, SEVERE = "#1f77b4", "#d62728"
-STRAIGHT, CURVE = "#1f77b4", "#d62728"
-RUN_COLOURS = ("#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b")
-
-
-def _save(fig: Figure, out: Path, name: str, caption: str) -> tuple[str, str]:
-    fig.savefig(out / name, dpi=110)
-    return name, caption
-
-
-def _band(ax, x, per: dict[str, Any], metric: str, colour: str, style: str, label: str) -> None:
-    keys = [f"{v:g}" for v in x]
-    med = np.array([per[k][metric]["mean"] for k in keys])
-    lo = np.array([per[k][metric]["p10"] for k in keys])
-    hi = np.array([per[k][metric]["p90"] for k in keys])
-    ax.plot(x, med, style, color=colour, lw=1.6, marker="o", ms=3, label=label)
-    ax.fill_between(x, lo, hi, color=colour, alpha=0.15, lw=0)
-
 
 def draw_calibration(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
     s = r["series"]
@@ -55,7 +38,7 @@ def draw_calibration(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
     b.axhline(0, color="k", lw=0.8)
     b.set(xlabel="ΔM", ylabel="residual [mm]", title=f"fit residuals (rms {r['results']['rms_residual_m'] * 1000:.2f} mm)")
     b.grid(alpha=0.3)
-    return [_save(fig, out, "calibration.png", "Table 4.1 and the fitted calibration curves; residuals of the "
+    return [save(fig, out, "calibration.png", "Table 4.1 and the fitted calibration curves; residuals of the "
                                                "cross-validated fit.")]
 
 
@@ -73,7 +56,7 @@ def draw_aid_points(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
                title=f"{turn}° corner (Fig. 4.{7 if turn == '90' else 8}), idealised, open loop")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper left")
-    return [_save(fig, out, "aid_points.png", "Aid points at τ = l, 2l, 3l and rotation in place at a 90° and a 60° "
+    return [save(fig, out, "aid_points.png", "Aid points at τ = l, 2l, 3l and rotation in place at a 90° and a 60° "
                                               "corner (idealised mode, open loop).")]
 
 
@@ -90,7 +73,7 @@ def draw_routes(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
         cost = r["results"]["fig_4_9"][key]["cost"]
         draw_map(m, ax, weights=False, control_points=False, route=route,
                  title=f"({letter}) {a} → {b}: {' '.join(edges)}  (cost {cost:.4g})")
-    return [_save(fig, out, "routes.png", "Fig. 4.9 redrawn: the four routes on the piping map (annex F.1 tie-break).")]
+    return [save(fig, out, "routes.png", "Fig. 4.9 redrawn: the four routes on the piping map (annex F.1 tie-break).")]
 
 
 def _missions(r: dict[str, Any], out: Path, name: str, caption: str) -> list[tuple[str, str]]:
@@ -114,7 +97,7 @@ def _missions(r: dict[str, Any], out: Path, name: str, caption: str) -> list[tup
         ax.legend(fontsize=6.5, loc="upper center", bbox_to_anchor=(0.5, -0.06), frameon=False)
     for ax in axes[n:]:
         ax.set_visible(False)
-    return [_save(fig, out, name, caption)]
+    return [save(fig, out, name, caption)]
 
 
 def draw_transport(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
@@ -126,106 +109,6 @@ def draw_transport(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
 def draw_inspection(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
     return _missions(r, out, "inspection.png", "Inspection (Fig. 4.13–4.15): idealised open-loop runs on dense "
                                                "points (solid) and the realistic mission of the first seed (dashed).")
-
-
-def _sweep_figure(r: dict[str, Any], mode: str, rows: list[tuple[str, str]], lines: list[tuple[str, str, str, str]],
-                  x: list[float], xlabel: str, xticks: list[str] | None, title: str) -> Figure:
-    """rows: (key part, row title); lines: (key part, fault, colour, label)."""
-    fig = Figure(figsize=(11, 3.6 * len(rows)), layout="constrained")
-    axes = np.atleast_2d(fig.subplots(len(rows), 2))
-    for (row_key, row_title), ax_row in zip(rows, axes):
-        for metric, ax in zip(("rms_error_m", "max_error_m"), ax_row):
-            for track, fault, colour, label in lines:
-                if track is None:
-                    track = row_key
-                if fault is None:
-                    fault = row_key
-                res = r["results"].get(f"{mode}/{track}", {}).get(fault)
-                if res is None:
-                    continue
-                _band(ax, x, res["values"], metric, colour, "--" if colour == LIGHT else "-", label)
-            if metric == "max_error_m":
-                ax.axhline(0.01, color="k", lw=0.8, ls=":", label="0.01 m: left the track")
-            ax.set_yscale("log")
-            ax.set(xlabel=xlabel, ylabel=("eq. 4.1 error [m]" if metric == "rms_error_m" else "max error [m]"),
-                   title=f"{row_title} — {'(a) quadratic' if metric == 'rms_error_m' else '(b) maximum'} error")
-            if xticks:
-                ax.set_xticks(x, xticks, rotation=45, fontsize=7)
-            ax.grid(alpha=0.3, which="both")
-            ax.legend(fontsize=7)
-    fig.suptitle(title, fontsize=10)
-    return fig
-
-
-def draw_gain_sweep(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
-    x = r["series"]["k_r"]
-    figs = []
-    for mode in ("idealised", "realistic"):
-        fig = _sweep_figure(r, mode, [("straight", "5 m straight (Fig. 4.19)"), ("curve", "R = 2 m curve (Fig. 4.20)")],
-                            [(None, "light", LIGHT, "light faults"), (None, "severe", SEVERE, "severe faults")],
-                            x, "K_R", None, f"K_R sweep, reactive only, {mode} mode: mean over seeds, band p10–p90")
-        figs.append(_save(fig, out, f"gain_sweep_{mode}.png",
-                          f"K_R sweep ({mode} mode): mean over seeds with the p10–p90 band."))
-    return figs
-
-
-def draw_weight_sweep(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
-    p = r["series"]["p_goal"]
-    ticks = [f"({v:g};{1 - v:.1g})" for v in p]
-    figs = []
-    for mode in ("idealised", "realistic"):
-        fig = _sweep_figure(r, mode, [("light", "light faults (Fig. 4.21)"), ("severe", "severe faults (Fig. 4.22)")],
-                            [("straight", None, LIGHT, "straight, K_R = 5"), ("curve", None, SEVERE, "curve, K_R = 12")],
-                            p, "(P_goal; P_line)", ticks, f"weight sweep, {mode} mode: mean over seeds, band p10–p90")
-        figs.append(_save(fig, out, f"weight_sweep_{mode}.png",
-                          f"(P_goal; P_line) sweep on the straight and the curve ({mode} mode)."))
-    fig = Figure(figsize=(15, 4.6), layout="constrained")
-    a, b, c = fig.subplots(1, 3)
-    for mode, colour in (("idealised", LIGHT), ("realistic", SEVERE)):
-        res = r["results"][f"{mode}/composite"]["severe"]["values"]
-        for metric, ax in (("rms_error_m", a), ("max_error_m", b)):
-            _band(ax, p, res, metric, colour, "--" if colour == LIGHT else "-", mode)
-    b.axhline(0.01, color="k", lw=0.8, ls=":", label="0.01 m")
-    for ax, t in ((a, "(a) quadratic error"), (b, "(b) maximum error")):
-        ax.set_yscale("log")
-        ax.set_xticks(p, ticks, rotation=45, fontsize=7)
-        ax.set(title=f"{t} (Fig. 4.25)", xlabel="(P_goal; P_line)")
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7)
-    tr = r["series"]["composite_track"]
-    c.plot(tr["x"], tr["y"], color=TRACK_COLOUR, lw=6, alpha=0.35, solid_capstyle="round", label="track")
-    for mode, colour in (("idealised", LIGHT), ("realistic", SEVERE)):
-        run = r["series"]["composite_runs"][mode]
-        c.plot(run["x"], run["y"], color=colour, lw=1.1,
-               label=f"{mode}, seed {run['seed']}: max {run['max_error_m'] * 1000:.0f} mm")
-    c.set(aspect="equal", title="(c) (0,8;0,2), the median seed (Fig. 4.26)", xlabel="x [m]",
-          ylabel="y [m]")
-    c.grid(alpha=0.3)
-    c.legend(fontsize=7)
-    fig.suptitle("composite track, severe faults, K_R = 10: mean over seeds, band p10–p90", fontsize=10)
-    figs.append(_save(fig, out, "weight_composite.png", "The composite track with severe faults and K_R = 10: error "
-                                                        "per weight pair (both modes) and the (0,8;0,2) trajectory of "
-                                                        "the seed with the median maximum error."))
-    figs.append(_draw_weight_sum(r, out, p, ticks))
-    return figs
-
-
-def _draw_weight_sum(r: dict[str, Any], out: Path, p: list[float], ticks: list[str]) -> tuple[str, str]:
-    """Fig. 4.23: each pair's mean error summed over the four runs (straight and curve, light and severe)."""
-    fig = Figure(figsize=(10, 4.2), layout="constrained")
-    for ax, metric, t in zip(fig.subplots(1, 2), ("rms_error_m", "max_error_m"), ("(a) quadratic", "(b) maximum")):
-        for mode, colour, style in (("idealised", LIGHT, "--"), ("realistic", SEVERE, "-")):
-            total = [sum(r["results"][f"{mode}/{track}"][f]["values"][f"{v:g}"][metric]["mean"]
-                         for track in ("straight", "curve") for f in ("light", "severe")) for v in p]
-            ax.plot(p, total, style, color=colour, marker="o", ms=3, lw=1.6, label=mode)
-        ax.set_yscale("log")
-        ax.set_xticks(p, ticks, rotation=45, fontsize=7)
-        ax.set(title=f"{t} error, summed (Fig. 4.23)", xlabel="(P_goal; P_line)",
-               ylabel="sum of the mean errors [m]")
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7)
-    return _save(fig, out, "weight_sum.png", "Fig. 4.23: each weight pair's mean error summed over the straight and "
-                                             "the curve with light and severe faults, both panels, both modes.")
 
 
 def draw_rose(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
@@ -258,7 +141,7 @@ def draw_rose(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
         ax.legend(fontsize=7, loc="lower left")
     fig.suptitle("Annex G: the rose tour (our factory map; the article's A, F, E, D are our B, K, H, E and its C our "
                  "M), idealised mode, open loop; dots: control points", fontsize=10)
-    return [_save(fig, out, "rose.png", "Annex G's rose with 17, 41 and 124 control points and aid points 0.1, 0.2, "
+    return [save(fig, out, "rose.png", "Annex G's rose with 17, 41 and 124 control points and aid points 0.1, 0.2, "
                                         "0.3 m from the centre, or rotation at the centre; the centre crossing with "
                                         "the three aid distances; the second path and Fig. 16 (idealised, open loop).")]
 
@@ -284,36 +167,6 @@ def _rose_centre(ax, r: dict[str, Any]) -> None:
     ax.legend(fontsize=7, loc="lower left")
 
 
-def draw_line_laws(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
-    """Beyond the thesis: each law's best mean eq. 4.1 error per track × fault, and the fault campaign."""
-    ser = r["series"]
-    fig = Figure(figsize=(11, 4.2), layout="constrained")
-    ax, bx = fig.subplots(1, 2, width_ratios=[1.6, 1])
-    cases = list(ser["tracks"])
-    laws = list(ser["tracks"][cases[0]])
-    w = 0.8 / len(laws)
-    for k, law in enumerate(laws):
-        ax.bar(np.arange(len(cases)) + (k - (len(laws) - 1) / 2) * w,
-               [ser["tracks"][c][law]["rms_mean_m"] * 1e6 for c in cases], w, label=law, color=RUN_COLOURS[k])
-    ax.set_xticks(range(len(cases)), [c.replace("/", "\n") for c in cases])
-    ax.set_ylabel("mean eq. 4.1 error [µm] at the law's best gains")
-    ax.set_title("follow-line laws, realistic mode")
-    ax.legend(fontsize=8)
-    for k, (law, c) in enumerate(ser["campaign"].items()):
-        # the curves often coincide: the first drawn widest, dashed, so that each stays visible
-        bx.plot([float(s) for s in c], [100 * v for v in c.values()], ("--", "-", ":")[k % 3], lw=(3.5, 1.6, 1.6)[k % 3],
-                marker=("s", "o", "^")[k % 3], ms=(8, 4, 5)[k % 3], color=RUN_COLOURS[k], label=law)
-    bx.set_xlabel("fault size [× the thesis' severe faults]")
-    bx.set_ylabel("missions reached on the line [%]")
-    low = min(min(c.values()) for c in ser["campaign"].values())
-    bx.set_ylim(max(0.0, math.floor(100 * low / 5) * 5 - 5), 101)
-    bx.set_title("fault campaign: 7 transports + tour, dynamic")
-    bx.grid(alpha=0.3)
-    bx.legend(fontsize=8)
-    return [_save(fig, out, "line_laws.png", "Beyond the thesis: follow-line laws (left) and missions on the line "
-                                             "versus fault size (right)")]
-
-
 def draw_tours(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
     """Beyond the thesis: each computed coverage tour over its map, and the thesis' factory tour."""
     from ..maps import load_map
@@ -324,7 +177,7 @@ def draw_tours(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
         c = r["results"][label]
         draw_map(load_map(name), ax, weights=False, control_points=False, route=route, directions=True,
                  title=f"{label}: cost {c['cost']:.2f}, {c['length_m']:.1f} m")
-    return [_save(fig, out, "tours.png", "Beyond the thesis: the computed tour of every edge of each map (from B on "
+    return [save(fig, out, "tours.png", "Beyond the thesis: the computed tour of every edge of each map (from B on "
                                          "the factory), and the thesis' hand-written factory tour (Fig. 4.12d); an "
                                          "arrow per traversal, green the edge's cheaper way, orange the dearer.")]
 
@@ -346,7 +199,7 @@ def draw_fleet_flow(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
     ax_t.set(xlabel="robots K", ylabel="jobs per hour", title="throughput (mean, band: seeds' range)")
     ax_w.set(xlabel="robots K", ylabel="mean wait [s]", title="waits for a node")
     ax_t.legend(fontsize=8)
-    return [_save(fig, out, "fleet_flow.png", "Beyond the thesis: jobs per hour and mean waits of K robots on the "
+    return [save(fig, out, "fleet_flow.png", "Beyond the thesis: jobs per hour and mean waits of K robots on the "
                                               "factory with and without the preferred directions ν (dotted: the "
                                               "knee with ν, past which a robot more adds under 10 %).")]
 

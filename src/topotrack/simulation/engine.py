@@ -40,7 +40,8 @@ from ..errors import SimulationError
 from ..execution.calibration import LineCalibration
 from ..execution.weights import TABLE_4_6, SchemaWeights
 from .kernel import layout
-from .kernel.step import at_rest, run_batch, variant
+from .kernel.start import at_rest, variant
+from .kernel.step import run_batch
 from .params import STATES, FaultModel, SimConfig
 from .prepare import line_calibration, obstacle_rows, prepare, seed_states
 from .result import SimResult

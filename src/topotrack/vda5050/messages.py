@@ -79,7 +79,8 @@ def _references(key: str) -> Spec:
     return arr(obj(["referenceKey", "referenceValue"], referenceKey=s(), referenceValue=s()))
 
 
-def _state(v: str) -> Spec:
+def _state_items(v: str) -> tuple[Spec, Spec, Spec]:
+    """A release ``v`` state's node state, edge state and load."""
     new = v == "2.1"
     node_state = obj(["nodeId", "sequenceId", "released"], nodeId=s(), sequenceId=i(), nodeDescription=s(),
                      nodePosition=obj(["x", "y", "mapId"] if new else ["x", "y", "theta", "mapId"], x=n(), y=n(),
@@ -90,24 +91,37 @@ def _state(v: str) -> Spec:
                boundingBoxReference=obj(["x", "y", "z"], x=n(), y=n(), z=n(), theta=n()),
                loadDimensions=obj(["length", "width"], length=n(), width=n(), height=n()),
                weight=n(minimum=0 if new else None))
+    return node_state, edge_state, load
+
+
+def _reports(v: str) -> dict[str, Spec]:
+    """A release ``v`` state's reports of the vehicle: actions, battery, errors, information, safety."""
+    new = v == "2.1"
+    return dict(
+    actionStates=arr(obj(["actionId", "actionStatus"], actionId=s(), actionType=s(), actionDescription=s(),
+                         actionStatus=s(["WAITING", "INITIALIZING", "RUNNING", "FINISHED", "FAILED"]),
+                         resultDescription=s())),
+    batteryState=obj(["batteryCharge", "charging"], batteryCharge=n(), batteryVoltage=n(),
+                     batteryHealth=n(0, 100) if new else i(), charging=b(), reach=n(minimum=0) if new else i()),
+    errors=arr(obj(["errorType", "errorLevel"], errorType=s(), errorReferences=_references("error"),
+                   errorDescription=s(), **({"errorHint": s()} if new else {}),
+                   errorLevel=s(["WARNING", "FATAL"]))),
+    information=arr(obj(["infoType", "infoLevel"], infoType=s(), infoReferences=_references("info"),
+                        infoDescription=s(), infoLevel=s(["INFO", "DEBUG"]))),
+    safetyState=obj(["eStop", "fieldViolation"], eStop=s(["AUTOACK", "MANUAL", "REMOTE", "NONE"]),
+                    fieldViolation=b()))
+
+
+def _state(v: str) -> Spec:
+    new = v == "2.1"
+    node_state, edge_state, load = _state_items(v)
     fields: dict[str, Spec] = dict(
         **_HEADER, orderId=s(), orderUpdateId=i(), zoneSetId=s(), lastNodeId=s(), lastNodeSequenceId=i(),
         driving=b(), paused=b(), newBaseRequest=b(), distanceSinceLastNode=n(),
         operatingMode=s(["AUTOMATIC", "SEMIAUTOMATIC", "MANUAL", "SERVICE", "TEACHIN"]),
         nodeStates=arr(node_state), edgeStates=arr(edge_state), agvPosition=_position(True),
         velocity=obj([], vx=n(), vy=n(), omega=n()), loads=arr(load),
-        actionStates=arr(obj(["actionId", "actionStatus"], actionId=s(), actionType=s(), actionDescription=s(),
-                             actionStatus=s(["WAITING", "INITIALIZING", "RUNNING", "FINISHED", "FAILED"]),
-                             resultDescription=s())),
-        batteryState=obj(["batteryCharge", "charging"], batteryCharge=n(), batteryVoltage=n(),
-                         batteryHealth=n(0, 100) if new else i(), charging=b(), reach=n(minimum=0) if new else i()),
-        errors=arr(obj(["errorType", "errorLevel"], errorType=s(), errorReferences=_references("error"),
-                       errorDescription=s(), **({"errorHint": s()} if new else {}),
-                       errorLevel=s(["WARNING", "FATAL"]))),
-        information=arr(obj(["infoType", "infoLevel"], infoType=s(), infoReferences=_references("info"),
-                            infoDescription=s(), infoLevel=s(["INFO", "DEBUG"]))),
-        safetyState=obj(["eStop", "fieldViolation"], eStop=s(["AUTOACK", "MANUAL", "REMOTE", "NONE"]),
-                        fieldViolation=b()))
+        **_reports(v))
     if new:
         fields["maps"] = arr(obj(["mapId", "mapVersion", "mapStatus"], mapId=s(), mapVersion=s(), mapDescription=s(),
                                  mapStatus=s(["ENABLED", "DISABLED"])))

@@ -79,6 +79,42 @@ def _translations() -> Spec:
     return arr(obj(["translationKey", "translationValue"], translationKey=s(), translationValue=s()))
 
 
+def _order_states() -> dict[str, Spec]:
+    """A state's view of its order: the nodes and edges still to pass."""
+    return dict(
+    nodeStates=arr(obj(["nodeId", "sequenceId", "released"], nodeId=s(), sequenceId=i(), nodeDescriptor=s(),
+                       released=b(), nodePosition=obj(["x", "y", "mapId"], x=n(), y=n(), theta=n(-PI, PI),
+                                                      mapId=s()))),
+    edgeStates=arr(obj(["edgeId", "sequenceId", "released"], edgeId=s(), sequenceId=i(), edgeDescriptor=s(),
+                       released=b(), trajectory=_trajectory())))
+
+
+def _requests() -> dict[str, Spec]:
+    """A state's requests to the fleet manager: zones to enter, corridors to use."""
+    return dict(
+    zoneRequests=arr(obj(["requestId", "requestType", "zoneId", "zoneSetId", "requestStatus"], requestId=s(),
+                         requestType=s(["ACCESS", "REPLANNING"]), zoneId=s(), zoneSetId=s(),
+                         requestStatus=s(_REQUEST_STATUS), trajectory=_trajectory())),
+    edgeRequests=arr(obj(["requestId", "requestType", "edgeId", "sequenceId", "requestStatus"], requestId=s(),
+                         requestType=s(["CORRIDOR"]), edgeId=s(), sequenceId=i(),
+                         requestStatus=s(_REQUEST_STATUS))))
+
+
+def _reports(references: Spec) -> dict[str, Spec]:
+    """A state's reports of the vehicle: power, operating mode, errors, information, safety."""
+    return dict(
+    powerSupply=obj(["stateOfCharge", "charging"], stateOfCharge=n(0, 100), batteryVoltage=n(),
+                    batteryCurrent=n(), batteryHealth=n(0, 100), charging=b(), range=n(minimum=0)),
+    operatingMode=s(["STARTUP", "AUTOMATIC", "SEMIAUTOMATIC", "INTERVENED", "MANUAL", "SERVICE", "TEACH_IN"]),
+    errors=arr(obj(["errorType", "errorLevel"], errorType=s(), errorReferences=references,
+                   errorDescription=s(), errorDescriptionTranslations=_translations(), errorHint=s(),
+                   errorHintTranslations=_translations(), errorLevel=s(["WARNING", "URGENT", "CRITICAL", "FATAL"]))),
+    information=arr(obj(["infoType", "infoLevel"], infoType=s(), infoReferences=references, infoDescriptor=s(),
+                        infoLevel=s(["INFO", "DEBUG"]))),
+    safetyState=obj(["activeEmergencyStop", "fieldViolation"], activeEmergencyStop=s(["MANUAL", "REMOTE", "NONE"]),
+                    fieldViolation=b()))
+
+
 def _state() -> Spec:
     references = arr(obj(["referenceKey", "referenceValue"], referenceKey=s(), referenceValue=s()))
     action_state = obj(["actionId", "actionStatus"], actionId=s(), actionType=s(), actionDescriptor=s(),
@@ -95,30 +131,12 @@ def _state() -> Spec:
         zoneSets=arr(obj(["zoneSetId", "mapId", "zoneSetStatus"], zoneSetId=s(), mapId=s(),
                          zoneSetStatus=s(["ENABLED", "DISABLED"]))),
         orderId=s(), orderUpdateId=i(), lastNodeId=s(), lastNodeSequenceId=i(),
-        nodeStates=arr(obj(["nodeId", "sequenceId", "released"], nodeId=s(), sequenceId=i(), nodeDescriptor=s(),
-                           released=b(), nodePosition=obj(["x", "y", "mapId"], x=n(), y=n(), theta=n(-PI, PI),
-                                                          mapId=s()))),
-        edgeStates=arr(obj(["edgeId", "sequenceId", "released"], edgeId=s(), sequenceId=i(), edgeDescriptor=s(),
-                           released=b(), trajectory=_trajectory())),
+        **_order_states(),
         **_paths(), loads=arr(load), driving=b(), paused=b(), newBaseRequest=b(),
-        zoneRequests=arr(obj(["requestId", "requestType", "zoneId", "zoneSetId", "requestStatus"], requestId=s(),
-                             requestType=s(["ACCESS", "REPLANNING"]), zoneId=s(), zoneSetId=s(),
-                             requestStatus=s(_REQUEST_STATUS), trajectory=_trajectory())),
-        edgeRequests=arr(obj(["requestId", "requestType", "edgeId", "sequenceId", "requestStatus"], requestId=s(),
-                             requestType=s(["CORRIDOR"]), edgeId=s(), sequenceId=i(),
-                             requestStatus=s(_REQUEST_STATUS))),
+        **_requests(),
         distanceSinceLastNode=n(), actionStates=arr(action_state), instantActionStates=arr(action_state),
         zoneActionStates=arr(action_state),
-        powerSupply=obj(["stateOfCharge", "charging"], stateOfCharge=n(0, 100), batteryVoltage=n(),
-                        batteryCurrent=n(), batteryHealth=n(0, 100), charging=b(), range=n(minimum=0)),
-        operatingMode=s(["STARTUP", "AUTOMATIC", "SEMIAUTOMATIC", "INTERVENED", "MANUAL", "SERVICE", "TEACH_IN"]),
-        errors=arr(obj(["errorType", "errorLevel"], errorType=s(), errorReferences=references,
-                       errorDescription=s(), errorDescriptionTranslations=_translations(), errorHint=s(),
-                       errorHintTranslations=_translations(), errorLevel=s(["WARNING", "URGENT", "CRITICAL", "FATAL"]))),
-        information=arr(obj(["infoType", "infoLevel"], infoType=s(), infoReferences=references, infoDescriptor=s(),
-                            infoLevel=s(["INFO", "DEBUG"]))),
-        safetyState=obj(["activeEmergencyStop", "fieldViolation"], activeEmergencyStop=s(["MANUAL", "REMOTE", "NONE"]),
-                        fieldViolation=b()))
+        **_reports(references))
     return obj([*_HEADER_KEYS, "orderId", "orderUpdateId", "lastNodeId", "lastNodeSequenceId", "nodeStates",
                 "edgeStates", "driving", "actionStates", "instantActionStates", "powerSupply", "operatingMode",
                 "errors", "safetyState"], **fields)

@@ -14,6 +14,7 @@
 ``odometry``       encoder ticks, travelled distance (eq. 3.14), dead reckoning
 ``recording``      the recorded time series
 ``actuation``      the wheels (kinematic or dynamic) and faults, the arc, the encoders
+``start``          a run's parameters and scene by name, its robots at rest
 ``step``           the time loop: one call per phase, a batch up to a step
 ``state``          a robot's state by name: the phases' named tuples and its record between calls
 ``plant``          the robot without its controller, for the firmware in the loop
@@ -44,6 +45,7 @@ with keyed_cache(Path(__file__).parent) as CACHE_DIR:
         rng,
         schemas,
         speed_control,
+        start,
         state,
         step,
     )
@@ -55,4 +57,4 @@ with keyed_cache(Path(__file__).parent) as CACHE_DIR:
 __all__ = ["run_batch", "coverage_table", "path_geometry", "segment_flags", "locate", "mix_seeds",
            "standard_normals", "TURN_AHEAD", "STRAIGHT", "FOLD", "CACHE_DIR", "bumpers", "faults", "geometry", "line_sensors",
            "motion", "motor", "odometry", "perception", "plant", "recording", "rng", "schemas",
-           "speed_control", "state", "step", "actuation"]
+           "speed_control", "start", "state", "step", "actuation"]

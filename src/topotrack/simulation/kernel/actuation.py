@@ -123,7 +123,7 @@ def roll(pr, pose, w, wheel, stuck):
 def _wheels(mp, timed, pr, sc, hist, parts, stuck, law):
     """The wheels' step: dynamic (motor parameters ``mp``), the speed loops and the motors; kinematic, as
     commanded, on the time schedule (``timed``) split where planned segments end. ``mp`` and ``timed``
-    are None where the run does not use them (``step.variant``), and that code is not compiled.
+    are None where the run does not use them (``start.variant``), and that code is not compiled.
     ``parts`` = (pose, wheels, drive, segment, time [s]); returns (pose, wheels, drive, segment)."""
     pose, w, drive, seg, t = parts
     if mp is not None:

@@ -24,13 +24,14 @@ from numba import njit
 from . import state
 from .actuation import encoders, faulted, motor_wheels, motors, roll
 from .recording import record
+from .start import at_rest, params, scene
 from .state import Control, Drive, Estimate, Pose, Robot, Run, Senses, Wheels
-from .step import at_rest, finish, params, perceive, scene, score
+from .step import finish, perceive, score
 
 __all__ = ["new_state", "sense", "move", "log", "end"]
 
 _REFRESH_MASK = 1023
-#: the kernel's parts the plant uses (``step.variant``): its motors; the controller is outside
+#: the kernel's parts the plant uses (``start.variant``): its motors; the controller is outside
 _PLANT = (True, None, None, None)
 
 
