@@ -40,6 +40,7 @@ test-fast: lint
 	$(BIN)/python -m pytest -m "not slow"
 
 lint: $(VENV)/.installed-test
+	$(BIN)/ruff format --check src tests tools examples
 	$(BIN)/ruff check src tests tools examples
 
 # The ASURO firmware for a transport, built with avr-gcc (apt-get install gcc-avr avr-libc binutils-avr):

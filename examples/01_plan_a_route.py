@@ -1,6 +1,6 @@
 """Plan routes on the thesis' factory: Dijkstra over the directed weights, a route through stops, a blocked edge.
 
-    .venv/bin/python examples/01_plan_a_route.py
+.venv/bin/python examples/01_plan_a_route.py
 """
 
 import topotrack as tt

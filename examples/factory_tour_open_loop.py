@@ -45,10 +45,12 @@ def main() -> None:
         clean = simulate(plan, path, weights=OPEN_LOOP, config=cfg)
         severe = simulate(plan, path, seeds=range(20), faults="severe", weights=OPEN_LOOP, config=cfg)
         left = severe.left_at_m
-        print(f"{precision:10s} {len(w):9d} {plan.duration_s:7.1f} {clean.max_error_m[0] * 1000:8.2f} mm   "
-              f"left the track: {severe.left_track.mean():.0%}, after {np.nanmedian(left):.2f} m of "
-              f"{path.length_m:.1f} (median; {np.nanmin(left):.2f}–{np.nanmax(left):.2f}); "
-              f"max error median {np.median(severe.max_error_m):.2f} m")
+        print(
+            f"{precision:10s} {len(w):9d} {plan.duration_s:7.1f} {clean.max_error_m[0] * 1000:8.2f} mm   "
+            f"left the track: {severe.left_track.mean():.0%}, after {np.nanmedian(left):.2f} m of "
+            f"{path.length_m:.1f} (median; {np.nanmin(left):.2f}–{np.nanmax(left):.2f}); "
+            f"max error median {np.median(severe.max_error_m):.2f} m"
+        )
 
 
 if __name__ == "__main__":

@@ -6,9 +6,7 @@ from hypothesis import HealthCheck, settings
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
-settings.register_profile(
-    "default", deadline=None, max_examples=150, suppress_health_check=[HealthCheck.too_slow]
-)
+settings.register_profile("default", deadline=None, max_examples=150, suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("ci", parent=settings.get_profile("default"), derandomize=True)
 # the fuzzing run on demand: `HYPOTHESIS_PROFILE=long make test` (tests with their own bounds run 20× longer)
 settings.register_profile("long", parent=settings.get_profile("default"), max_examples=3000)

@@ -20,7 +20,7 @@ from topotrack.planning.routes import plan_route
 from topotrack.robot import load_profile
 from topotrack.vda5050 import lint, route_order
 
-from _cli import EXE
+from _cli import EXE, run_cli
 
 SCHEMAS = Path(__file__).resolve().parents[2] / "shared" / "data" / "interop" / "vda5050"
 #: release → the folder of its official schemas (3.0: the repository's main)
@@ -47,30 +47,37 @@ def _drive(v, limit_s=400.0, dt=0.25):
 @pytest.mark.parametrize("release", ["2.0", "2.1", "3.0"])
 def test_an_order_is_driven_to_its_end_and_every_report_is_valid(release):
     m = load_map("factory")
-    v, = make_vehicles(m, ["B"], version=release)
+    (v,) = make_vehicles(m, ["B"], version=release)
     order = route_order(m, plan_route(m, "B", "K"), version=release, released=3)
     assert v.on_order(order) and v.errors == []
     _drive(v)
     # the base ends at M: the vehicle waits there and asks for more
     assert v.node == "M" and v.new_base_request and not v.driving
-    update = dict(order, orderUpdateId=1, nodes=[dict(n, released=True) for n in order["nodes"][2:]],
-                  edges=[dict(e, released=True) for e in order["edges"][2:]])
+    update = dict(
+        order,
+        orderUpdateId=1,
+        nodes=[dict(n, released=True) for n in order["nodes"][2:]],
+        edges=[dict(e, released=True) for e in order["edges"][2:]],
+    )
     assert v.on_order(update)
     _drive(v)
     s = state_message(v)
     assert s["lastNodeId"] == "K" and s["nodeStates"] == [] and s["edgeStates"] == [] and not s["driving"]
     pos = s["mobileRobotPosition" if release == "3.0" else "agvPosition"]
     assert math.dist((pos["x"], pos["y"]), m.node("K").xy) < 0.01
-    for topic, msg in (("state", s), ("factsheet", factsheet_message(v, load_profile())),
-                       ("visualization", visualization_message(v)),
-                       ("connection", connection_message(v, "CONNECTIONBROKEN"))):
+    for topic, msg in (
+        ("state", s),
+        ("factsheet", factsheet_message(v, load_profile())),
+        ("visualization", visualization_message(v)),
+        ("connection", connection_message(v, "CONNECTIONBROKEN")),
+    ):
         errors = [e.message for e in _validator(topic, release).iter_errors(msg)]
         assert errors == [], (topic, errors[:3])
 
 
 def test_refused_orders_change_nothing_but_the_errors():
     m = load_map("factory")
-    v, = make_vehicles(m, ["B"])
+    (v,) = make_vehicles(m, ["B"])
     good = route_order(m, plan_route(m, "B", "K"))
     bad = json.loads(json.dumps(good))
     bad["nodes"][2]["nodeId"] = "ZZ"
@@ -91,19 +98,31 @@ def test_refused_orders_change_nothing_but_the_errors():
 @pytest.mark.parametrize("release", ["2.1", "3.0"])
 def test_pause_and_cancel(release):
     m = load_map("factory")
-    v, = make_vehicles(m, ["B"], version=release)
+    (v,) = make_vehicles(m, ["B"], version=release)
     assert v.on_order(route_order(m, plan_route(m, "B", "K"), version=release))
     v.advance(1.0)
-    act = {"headerId": 0, "timestamp": "2026-12-24T10:00:00.000Z", "version": f"{release}.0",
-           "manufacturer": "topotrack", "serialNumber": "asuro-1"}
+    act = {
+        "headerId": 0,
+        "timestamp": "2026-12-24T10:00:00.000Z",
+        "version": f"{release}.0",
+        "manufacturer": "topotrack",
+        "serialNumber": "asuro-1",
+    }
     block = "NONE" if release == "3.0" else "HARD"  # 3.0's instant actions block nothing
     v.on_instant_actions(act | {"actions": [{"actionId": "p", "actionType": "startPause", "blockingType": block}]})
     pose = v.pose
     v.advance(2.0)
     assert v.paused and not v.driving and v.pose == pose
-    v.on_instant_actions(act | {"actions": [{"actionId": "q", "actionType": "stopPause", "blockingType": block},
-                                            {"actionId": "c", "actionType": "cancelOrder", "blockingType": block},
-                                            {"actionId": "x", "actionType": "pick", "blockingType": block}]})
+    v.on_instant_actions(
+        act
+        | {
+            "actions": [
+                {"actionId": "q", "actionType": "stopPause", "blockingType": block},
+                {"actionId": "c", "actionType": "cancelOrder", "blockingType": block},
+                {"actionId": "x", "actionType": "pick", "blockingType": block},
+            ]
+        }
+    )
     status = {a["actionId"]: a["actionStatus"] for a in v.instant_states}
     assert status == {"p": "FINISHED", "q": "FINISHED", "c": "RUNNING", "x": "FAILED"}
     _drive(v)
@@ -134,9 +153,12 @@ def broker():
 
         async def go():
             # anonymous clients only (the default plugins include a $SYS one that warns of its dependencies)
-            holder["b"] = amqtt.Broker({"listeners": {"default": {"type": "tcp", "bind": f"127.0.0.1:{port}"}},
-                                        "plugins": {"amqtt.plugins.authentication.AnonymousAuthPlugin":
-                                                    {"allow_anonymous": True}}})
+            holder["b"] = amqtt.Broker(
+                {
+                    "listeners": {"default": {"type": "tcp", "bind": f"127.0.0.1:{port}"}},
+                    "plugins": {"amqtt.plugins.authentication.AnonymousAuthPlugin": {"allow_anonymous": True}},
+                }
+            )
             await holder["b"].start()
             started.set()
 
@@ -198,13 +220,22 @@ def test_vehicles_on_a_loopback_broker(broker, release):
             order = route_order(m, plan_route(m, a, b), version=release, serial=link.vehicle.serial)
             ear.c.publish(f"{link.root}/order", json.dumps(order), qos=1)
         for link, goal in zip(links, ("K", "E")):
-            topic, s, _ = ear.wait(lambda x, r=link.root, g=goal: x[0] == f"{r}/state" and x[1]["lastNodeId"] == g
-                                   and x[1]["nodeStates"] == [] and not x[1]["driving"])
+            topic, s, _ = ear.wait(
+                lambda x, r=link.root, g=goal: (
+                    x[0] == f"{r}/state"
+                    and x[1]["lastNodeId"] == g
+                    and x[1]["nodeStates"] == []
+                    and not x[1]["driving"]
+                )
+            )
             pos = s["mobileRobotPosition" if release == "3.0" else "agvPosition"]
             assert math.dist((pos["x"], pos["y"]), m.node(goal).xy) < 0.01
         ear.c.publish(f"{links[0].root}/order", json.dumps({"orderId": 3}), qos=1)
-        ear.wait(lambda x: x[0] == f"{links[0].root}/state" and any(e["errorType"] == "validationError"
-                                                                     for e in x[1]["errors"]))
+        ear.wait(
+            lambda x: (
+                x[0] == f"{links[0].root}/state" and any(e["errorType"] == "validationError" for e in x[1]["errors"])
+            )
+        )
     finally:
         loop.stop.set()
         runner.join(10)
@@ -225,17 +256,29 @@ def test_vehicles_on_a_loopback_broker(broker, release):
 def test_the_agv_command_connects_and_says_goodbye(broker, tmp_path):
     ear = _Listener(broker, "uagv/v2/acme/#")
     try:
-        p = subprocess.run([str(EXE), "agv", "factory", "--broker", f"127.0.0.1:{broker}", "--robots", "2",
-                            "--manufacturer", "acme", "--duration", "2", "--vda-version", "2.0"],
-                           capture_output=True, text=True, cwd=tmp_path, timeout=120)
+        p = run_cli(
+            "agv",
+            "factory",
+            "--broker",
+            f"127.0.0.1:{broker}",
+            "--robots",
+            "2",
+            "--manufacturer",
+            "acme",
+            "--duration",
+            "2",
+            "--vda-version",
+            "2.0",
+            cwd=tmp_path,
+            timeout=120,
+        )
         assert p.returncode == 0, p.stderr
         ear.wait(lambda x: x[0] == "uagv/v2/acme/asuro-2/factsheet")
         last = [msg["connectionState"] for t, msg, _ in ear.got if t == "uagv/v2/acme/asuro-1/connection"]
         assert last[0] == "ONLINE" and last[-1] == "OFFLINE"
     finally:
         ear.close()
-    p = subprocess.run([str(EXE), "agv", "factory", "--broker", "nonsense"], capture_output=True, text=True,
-                       cwd=tmp_path, timeout=60)
+    p = run_cli("agv", "factory", "--broker", "nonsense", cwd=tmp_path, timeout=60)
     assert p.returncode == 2 and "HOST:PORT" in p.stderr and "Traceback" not in p.stderr
 
 
@@ -259,7 +302,7 @@ def test_the_fleets_grants_as_orders_drive_vda5050_vehicles_where_the_fleet_drov
     homes = [r.home for r in result.per_robot]
     for k, home in enumerate(homes):
         mine = [msg for msg in log.messages if msg["serialNumber"] == f"asuro-{k + 1}"]
-        v, = make_vehicles(m, [home], serial_prefix="asuro-")
+        (v,) = make_vehicles(m, [home], serial_prefix="asuro-")
         for msg in mine:
             assert v.on_order(msg), (msg["orderId"], msg["orderUpdateId"], v.errors[-1:])
             _drive(v)
@@ -289,8 +332,14 @@ def test_the_fleets_traffic_control_drives_vda5050_vehicles_live(broker):
     runner.start()
     opts = MissionOptions()
     jobs = [Job("j1", "C", "K"), Job("j2", "I", "D"), Job("j3", "L", "G"), Job("j4", "A", "F", release_s=1.0)]
-    fleet = LiveFleet(m, [v.serial for v in vehicles], jobs, Driver(m, opts, load_profile(), opts.sim_config(), True),
-                      version=release, serial_prefix=prefix)
+    fleet = LiveFleet(
+        m,
+        [v.serial for v in vehicles],
+        jobs,
+        Driver(m, opts, load_profile(), opts.sim_config(), True),
+        version=release,
+        serial_prefix=prefix,
+    )
     control = FleetLink(fleet, version=release)
     control.connect("127.0.0.1", broker)
     held: list[dict] = []
@@ -319,15 +368,49 @@ def test_topotrack_fleet_drives_topotrack_agv_over_the_broker(broker, tmp_path):
     """Both sides as a user runs them: `topotrack agv` simulates two vehicles, `topotrack fleet --broker`
     carries a jobs file with them and says what it did."""
     (tmp_path / "jobs.toml").write_text('[[jobs]]\npickup = "C"\ndrop = "K"\n\n[[jobs]]\npickup = "G"\ndrop = "E"\n')
-    agv = subprocess.Popen([str(EXE), "agv", "factory", "--broker", f"127.0.0.1:{broker}", "--robots", "2",
-                            "--homes", "B,H", "--serial-prefix", "cli-", "--speedup", "25", "--duration", "90"],
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path)
+    agv = subprocess.Popen(
+        [
+            str(EXE),
+            "agv",
+            "factory",
+            "--broker",
+            f"127.0.0.1:{broker}",
+            "--robots",
+            "2",
+            "--homes",
+            "B,H",
+            "--serial-prefix",
+            "cli-",
+            "--speedup",
+            "25",
+            "--duration",
+            "90",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        cwd=tmp_path,
+    )
     try:
         time.sleep(3.0)  # the vehicles connect and report where they stand
-        p = subprocess.run([str(EXE), "fleet", "factory", "--broker", f"127.0.0.1:{broker}", "--robots", "2",
-                            "--serial-prefix", "cli-", "--jobs", "jobs.toml", "--hours", "0.02", "--json",
-                            "--vda5050-orders", "orders.jsonl"], capture_output=True, text=True, cwd=tmp_path,
-                           timeout=120)
+        p = run_cli(
+            "fleet",
+            "factory",
+            "--broker",
+            f"127.0.0.1:{broker}",
+            "--robots",
+            "2",
+            "--serial-prefix",
+            "cli-",
+            "--jobs",
+            "jobs.toml",
+            "--hours",
+            "0.02",
+            "--json",
+            "--vda5050-orders",
+            "orders.jsonl",
+            cwd=tmp_path,
+            timeout=120,
+        )
     finally:
         agv.terminate()
         agv.wait(20)
@@ -336,6 +419,5 @@ def test_topotrack_fleet_drives_topotrack_agv_over_the_broker(broker, tmp_path):
     assert d["mode"] == "live" and d["jobs_done"] == d["jobs_released"] == 2 and d["orders_sent"] >= 4
     sent = [json.loads(line) for line in (tmp_path / "orders.jsonl").read_text().splitlines()]
     assert len(sent) == d["orders_sent"] and all(lint(o, m=load_map("factory"))[2] == [] for o in sent)
-    bad = subprocess.run([str(EXE), "fleet", "factory", "--broker", "nowhere", "--robots", "1"],
-                         capture_output=True, text=True, cwd=tmp_path, timeout=60)
+    bad = run_cli("fleet", "factory", "--broker", "nowhere", "--robots", "1", cwd=tmp_path, timeout=60)
     assert bad.returncode == 1 and "HOST:PORT" in bad.stderr and "Traceback" not in bad.stderr

@@ -7,17 +7,20 @@ import sys
 import numpy as np
 import pytest
 
-from _cli import EXE
+from _cli import run_cli
 
 pytestmark = pytest.mark.slow  # the bench runs, subprocesses, OR-Tools
-
 
 
 def test_plain_python_reference_and_compiled_kernel_drive_the_same_trajectory():
     from topotrack.bench.reference import closed_loop_case
 
-    p = subprocess.run([sys.executable, "-m", "topotrack.bench.reference", "--seconds", "0.3", "--json"],
-                       capture_output=True, text=True, timeout=600)
+    p = subprocess.run(
+        [sys.executable, "-m", "topotrack.bench.reference", "--seconds", "0.3", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert p.returncode == 0, p.stderr
     ref = json.loads(p.stdout)
     fast = closed_loop_case(0.3).columns(0)
@@ -27,20 +30,42 @@ def test_plain_python_reference_and_compiled_kernel_drive_the_same_trajectory():
 
 
 def test_bench_quick_runs_and_reports_every_figure(tmp_path):
-    p = subprocess.run([str(EXE), "bench", "--quick", "--json"], capture_output=True, text=True, timeout=600,
-                       cwd=tmp_path)
+    p = run_cli("bench", "--quick", "--json", timeout=600, cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
-    for key in ("closed_loop_single_speedup_vs_python", "tour_wall_s", "batch_robot_steps_per_s_N10000",
-                "batch_cost_flatness", "planner_small_vs_rustworkx", "planner_small_vs_networkx",
-                "planner_1m_vs_scipy", "compile_s", "first_run_cold_s", "kernel_step_ns", "map_load_s",
-                "map_toml_load_s", "map_yaml_load_s",
-                "map_geojson_load_s", "map_yaml_vs_toml", "map_toml_scanner_vs_parsers",
-                "map_geojson_scanner_vs_parsers", "map_validate_toml_s", "map_plan_toml_peak_gb",
-                "map_validate_geojson_peak_gb", "map_plan_geojson_s", "batch_vs_minimal_kernel",
-                "batch_dynamic_vs_minimal_kernel", "minimal_kernel_robot_steps_per_s", "multistop_vs_ortools_share",
-                "multistop_cost_ratio_median", "jobs_cost_ratio_median", "multistop_ours_s_median",
-                "fleet_robot_steps_per_s", "fleet_vs_one_robot_kernel", "fleet_kernel_share"):
+    for key in (
+        "closed_loop_single_speedup_vs_python",
+        "tour_wall_s",
+        "batch_robot_steps_per_s_N10000",
+        "batch_cost_flatness",
+        "planner_small_vs_rustworkx",
+        "planner_small_vs_networkx",
+        "planner_1m_vs_scipy",
+        "compile_s",
+        "first_run_cold_s",
+        "kernel_step_ns",
+        "map_load_s",
+        "map_toml_load_s",
+        "map_yaml_load_s",
+        "map_geojson_load_s",
+        "map_yaml_vs_toml",
+        "map_toml_scanner_vs_parsers",
+        "map_geojson_scanner_vs_parsers",
+        "map_validate_toml_s",
+        "map_plan_toml_peak_gb",
+        "map_validate_geojson_peak_gb",
+        "map_plan_geojson_s",
+        "batch_vs_minimal_kernel",
+        "batch_dynamic_vs_minimal_kernel",
+        "minimal_kernel_robot_steps_per_s",
+        "multistop_vs_ortools_share",
+        "multistop_cost_ratio_median",
+        "jobs_cost_ratio_median",
+        "multistop_ours_s_median",
+        "fleet_robot_steps_per_s",
+        "fleet_vs_one_robot_kernel",
+        "fleet_kernel_share",
+    ):
         assert isinstance(out[key], float) and out[key] > 0, key
     assert out["postman_vs_networkx_max_rel_diff"] < 1e-9  # a figure that must be 0, not a timing
     assert len(out["multistop_cost_ratios"]) == out["multistop_instances"] == 5

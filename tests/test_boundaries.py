@@ -3,7 +3,6 @@ bits, campaigns blind to their maps' content, route memories shared by name, Nav
 mixed-type grid axes, huge grids, damaged parts, huge integers, subnormal weights."""
 
 import json
-import subprocess
 
 import numpy as np
 import pytest
@@ -16,17 +15,9 @@ from topotrack.missions.legs import leg_seed
 from topotrack.planning.memory import TABLE_SIZE, RouteMemory
 from topotrack.simulation.engine import seed_states
 
-from _cli import EXE
+from _cli import run_cli
 
 _GOLDEN, _M1, _M2 = np.uint64(0x9E3779B97F4A7C15), np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
-
-
-def cli(*args, rc=None, **kw):
-    p = subprocess.run([str(EXE), *map(str, args)], capture_output=True, text=True, timeout=600, **kw)
-    if rc is not None:
-        assert p.returncode == rc, p.stderr
-    assert "Traceback" not in p.stderr
-    return p
 
 
 def _first_bits(states: np.ndarray) -> np.ndarray:
@@ -40,8 +31,8 @@ def _first_bits(states: np.ndarray) -> np.ndarray:
 
 def test_two_seeds_that_shared_a_32_bit_word_give_different_runs():
     assert leg_seed(14375, 0) != leg_seed(53572, 0)
-    out = cli("run", "office", "M'", "B", "--no-memory", "--json", "--seed", "14375", rc=0).stdout
-    assert out != cli("run", "office", "M'", "B", "--no-memory", "--json", "--seed", "53572", rc=0).stdout
+    out = run_cli("run", "office", "M'", "B", "--no-memory", "--json", "--seed", "14375", rc=0).stdout
+    assert out != run_cli("run", "office", "M'", "B", "--no-memory", "--json", "--seed", "53572", rc=0).stdout
 
 
 @pytest.mark.slow
@@ -95,7 +86,7 @@ def campaign(tmp_path):
 
 
 def test_a_mixed_integer_and_decimal_axis_runs_and_assembles(campaign):
-    res = json.loads(cli("sweep", campaign / "c.toml", "--out", campaign / "out", "--json", rc=0).stdout)
+    res = json.loads(run_cli("sweep", campaign / "c.toml", "--out", campaign / "out", "--json", rc=0).stdout)
     assert res["ran"] == 2 and res["failed"] == 0
     import pyarrow.parquet as pq
 
@@ -105,32 +96,41 @@ def test_a_mixed_integer_and_decimal_axis_runs_and_assembles(campaign):
 @pytest.mark.slow
 def test_an_edited_map_reuses_nothing_and_a_damaged_part_runs_again(campaign):
     out = campaign / "out"
-    cli("sweep", campaign / "c.toml", "--out", out, rc=0)
+    run_cli("sweep", campaign / "c.toml", "--out", out, rc=0)
     part = sorted((out / "parts").glob("*.parquet"))[0]
     part.write_bytes(part.read_bytes()[:100])  # a copy cut short
-    p = cli("sweep", campaign / "c.toml", "--out", out, "--json", rc=0)
+    p = run_cli("sweep", campaign / "c.toml", "--out", out, "--json", rc=0)
     assert json.loads(p.stdout)["ran"] == 1 and "damaged" in p.stderr and part.name in p.stderr
     (campaign / "line.toml").write_text(LINE.format(bx=1.2))
     # runs on the edited map are other runs: every one is made again, and the log says why
-    p = cli("sweep", campaign / "c.toml", "--out", out, "--json", rc=0)
+    p = run_cli("sweep", campaign / "c.toml", "--out", out, "--json", rc=0)
     assert json.loads(p.stdout)["ran"] == 2 and json.loads(p.stdout)["skipped"] == 0
     assert "map:" in p.stderr and "line.toml" in p.stderr and "changed" in p.stderr
-    assert json.loads(cli("sweep", campaign / "c.toml", "--out", out, "--force", "--json", rc=0).stdout)["ran"] == 2
+    assert json.loads(run_cli("sweep", campaign / "c.toml", "--out", out, "--force", "--json", rc=0).stdout)["ran"] == 2
 
 
 def test_a_sweep_refuses_a_folder_that_is_not_a_sweeps(campaign):
     (campaign / "mine").mkdir()
     (campaign / "mine" / "notes.txt").write_text("keep")
-    p = cli("sweep", campaign / "c.toml", "--out", campaign / "mine", rc=1)
+    p = run_cli("sweep", campaign / "c.toml", "--out", campaign / "mine", rc=1)
     assert "not a sweep's" in p.stderr and sorted(p.name for p in (campaign / "mine").iterdir()) == ["notes.txt"]
 
 
-@pytest.mark.parametrize("grid, needle", [
-    ({"k_r": [5, 5.0]}, "repeated"),
-    ({"k_r": [float(k) for k in range(1, 1001)], "tau_m": [0.01 * k for k in range(1, 1001)],
-      "spacing_m": [0.01 * k for k in range(1, 1001)]}, "1,000,000,000 cells"),
-    ({"weights": [[1e-320, 0]]}, "0.001"),
-])
+@pytest.mark.parametrize(
+    "grid, needle",
+    [
+        ({"k_r": [5, 5.0]}, "repeated"),
+        (
+            {
+                "k_r": [float(k) for k in range(1, 1001)],
+                "tau_m": [0.01 * k for k in range(1, 1001)],
+                "spacing_m": [0.01 * k for k in range(1, 1001)],
+            },
+            "1,000,000,000 cells",
+        ),
+        ({"weights": [[1e-320, 0]]}, "0.001"),
+    ],
+)
 def test_bad_grids_are_refused_at_once(grid, needle):
     doc = {"missions": [{"map": "office", "start": "M'", "goal": "B"}], "grid": grid}
     with pytest.raises(CampaignError, match=needle):
@@ -139,8 +139,11 @@ def test_bad_grids_are_refused_at_once(grid, needle):
 
 def test_numbers_too_long_to_read_are_named_with_their_file(tmp_path):
     long = "1" * 5001
-    for name, text in (("m.toml", f'name = "m"\nv = {long}\n'), ("m.json", f'{{"v": {long}}}'),
-                       ("m.yaml", f"name: m\nv: {long}\n")):
+    for name, text in (
+        ("m.toml", f'name = "m"\nv = {long}\n'),
+        ("m.json", f'{{"v": {long}}}'),
+        ("m.yaml", f"name: m\nv: {long}\n"),
+    ):
         (tmp_path / name).write_text(text)
         with pytest.raises(MapFileError, match=f"{name}.*4 300 digits|{name}.*too long"):
             load_map(tmp_path / name)
@@ -174,26 +177,39 @@ def test_two_maps_with_one_name_keep_two_route_tables(tmp_path):
 
 def test_memory_show_only_reads_and_in_memory_databases_are_refused(tmp_path):
     path = tmp_path / "no" / "such" / "memory.sqlite3"
-    p = cli("memory", "show", "--memory", path, "--json", rc=0)
+    p = run_cli("memory", "show", "--memory", path, "--json", rc=0)
     assert json.loads(p.stdout)["routes"] == [] and not (tmp_path / "no").exists()
     with pytest.raises(RouteMemoryError, match="in-memory"):
         RouteMemory(":memory:")
-    p = cli("plan", "factory", "B", "K", "--memory", ":memory:", rc=1)
+    p = run_cli("plan", "factory", "B", "K", "--memory", ":memory:", rc=1)
     assert "in-memory" in p.stderr and p.stdout == ""
 
 
 def _nav2(meta, crs=None):
-    doc = {"type": "FeatureCollection", "features": [
-        {"type": "Feature", "properties": {"id": 0, "metadata": meta}, "geometry": {"type": "Point", "coordinates": [0, 0]}},
-        {"type": "Feature", "properties": {"id": 1}, "geometry": {"type": "Point", "coordinates": [1, 0]}},
-        {"type": "Feature", "properties": {"id": 2, "startid": 0, "endid": 1, "metadata": meta},
-         "geometry": {"type": "MultiLineString", "coordinates": [[[0, 0], [1, 0]]]}}]}
+    doc = {
+        "type": "FeatureCollection",
+        "features": [
+            {
+                "type": "Feature",
+                "properties": {"id": 0, "metadata": meta},
+                "geometry": {"type": "Point", "coordinates": [0, 0]},
+            },
+            {"type": "Feature", "properties": {"id": 1}, "geometry": {"type": "Point", "coordinates": [1, 0]}},
+            {
+                "type": "Feature",
+                "properties": {"id": 2, "startid": 0, "endid": 1, "metadata": meta},
+                "geometry": {"type": "MultiLineString", "coordinates": [[[0, 0], [1, 0]]]},
+            },
+        ],
+    }
     if crs:
         doc["crs"] = {"type": "name", "properties": {"name": crs}}
     return doc
 
 
-@pytest.mark.parametrize("meta, needle", [(["a"], "metadata must be an object"), ({"name": 7}, "metadata.name must be")])
+@pytest.mark.parametrize(
+    "meta, needle", [(["a"], "metadata must be an object"), ({"name": 7}, "metadata.name must be")]
+)
 def test_nav2_oddities_are_said_not_read_silently(meta, needle):
     notes = []
     geojson_to_dict(_nav2(meta), "g.geojson", notes)
@@ -207,11 +223,14 @@ def test_a_longitude_latitude_file_is_not_read_as_metres(crs):
     geojson_to_dict(_nav2({}, "urn:ogc:def:crs:EPSG::3857"), "g.geojson", [])  # what Nav2 writes
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["run", "office", "M'", "B", "--weights", "1e-320,0"], "0.001"),
-    (["reproduce", "--only", "", "--out", "r"], "no experiment"),
-    (["view", "--host", "", "--no-browser"], "every interface"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["run", "office", "M'", "B", "--weights", "1e-320,0"], "0.001"),
+        (["reproduce", "--only", "", "--out", "r"], "no experiment"),
+        (["view", "--host", "", "--no-browser"], "every interface"),
+    ],
+)
 def test_small_slips_are_refused(tmp_path, args, needle):
-    p = cli(*args, cwd=tmp_path)
+    p = run_cli(*args, cwd=tmp_path)
     assert p.returncode in (1, 2) and needle in p.stderr and list(tmp_path.iterdir()) == []

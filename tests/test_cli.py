@@ -8,15 +8,11 @@ import pytest
 
 from topotrack.maps import load_map
 
-from _cli import EXE
+from _cli import EXE, run_cli
 
 
 def run(*args, check_rc=0, env=None):
-    p = subprocess.run([str(EXE), *map(str, args)], capture_output=True, text=True, timeout=120,
-                       env={**os.environ, **(env or {})})
-    assert p.returncode == check_rc, (p.returncode, p.stdout, p.stderr)
-    assert "Traceback" not in p.stderr
-    return p
+    return run_cli(*args, rc=check_rc, env={**os.environ, **(env or {})})
 
 
 def test_console_script_is_installed():
@@ -27,9 +23,14 @@ def test_console_script_is_installed():
 def test_maps_json():
     out = json.loads(run("maps", "--json").stdout)
     assert [(m["name"], m["kind"], m["nodes"], m["edges"]) for m in out["maps"]] == [
-        ("factory", "environment", 13, 16), ("office", "environment", 47, 50), ("piping", "environment", 21, 25),
-        ("straight", "test track", 2, 1), ("curve", "test track", 2, 1), ("composite", "test track", 6, 5),
-        ("desk", "table", 5, 6)]
+        ("factory", "environment", 13, 16),
+        ("office", "environment", 47, 50),
+        ("piping", "environment", 21, 25),
+        ("straight", "test track", 2, 1),
+        ("curve", "test track", 2, 1),
+        ("composite", "test track", 6, 5),
+        ("desk", "table", 5, 6),
+    ]
 
 
 def test_plan_json_contract(tmp_path):
@@ -37,10 +38,18 @@ def test_plan_json_contract(tmp_path):
     out = json.loads(p.stdout)
     assert list(out) == ["map", "start", "goal", "nodes", "edges", "cost", "from_memory"]
     assert out == {
-        "map": "factory", "start": "B", "goal": "K", "nodes": ["B", "C", "M", "J", "K"],
-        "edges": [{"id": "T2", "reversed": False, "nav2_id": 15}, {"id": "T3", "reversed": False, "nav2_id": 17},
-                  {"id": "T13", "reversed": False, "nav2_id": 37}, {"id": "T14", "reversed": False, "nav2_id": 39}],
-        "cost": pytest.approx(4.25485), "from_memory": False,
+        "map": "factory",
+        "start": "B",
+        "goal": "K",
+        "nodes": ["B", "C", "M", "J", "K"],
+        "edges": [
+            {"id": "T2", "reversed": False, "nav2_id": 15},
+            {"id": "T3", "reversed": False, "nav2_id": 17},
+            {"id": "T13", "reversed": False, "nav2_id": 37},
+            {"id": "T14", "reversed": False, "nav2_id": 39},
+        ],
+        "cost": pytest.approx(4.25485),
+        "from_memory": False,
     }
     again = json.loads(run("plan", "factory", "B", "K", "--json", "--memory", tmp_path / "m.sqlite3").stdout)
     assert again["from_memory"] is True and again["nodes"] == out["nodes"]
@@ -78,8 +87,10 @@ def test_validate_prints_every_problem_and_exits_1(data_dir):
 
 def test_validate_shows_warnings_but_exits_0(tmp_path):
     f = tmp_path / "m.yaml"
-    f.write_text("name: m\nnodes:\n- {name: A, x: 0, y: 0}\n- {name: B, x: 1, y: 0}\n- {name: C, x: 5, y: 5}\n"
-                 "edges:\n- {id: T1, start: A, end: B, forward_weight: 1, backward_weight: 1}\n")
+    f.write_text(
+        "name: m\nnodes:\n- {name: A, x: 0, y: 0}\n- {name: B, x: 1, y: 0}\n- {name: C, x: 5, y: 5}\n"
+        "edges:\n- {id: T1, start: A, end: B, forward_weight: 1, backward_weight: 1}\n"
+    )
     p = run("map", "validate", f)
     assert p.stdout.strip() == f"warning: {f}: node 'C': no edge reaches this node"
 
@@ -133,8 +144,10 @@ def test_trajectory_text_and_rotate(tmp_path):
 
 def test_trajectory_speed_law_of_the_code_rotates_slower():
     """Annex F.2's law turns the wheels at 0.01 m/s in a rotation, the text's eq. 3.11 at 0.05 m/s."""
-    plans = {law: json.loads(run("trajectory", "office", "M'", "B", "--rotate", "--speed-law", law, "--json").stdout)
-             for law in ("text", "code")}
+    plans = {
+        law: json.loads(run("trajectory", "office", "M'", "B", "--rotate", "--speed-law", law, "--json").stdout)
+        for law in ("text", "code")
+    }
     rot = {law: [s for s in p["segments"] if s["kind"] == "rotate"] for law, p in plans.items()}
     assert rot["text"] and len(rot["text"]) == len(rot["code"])
     assert {abs(s["v_left"]) for s in rot["code"]} == {0.01} and {abs(s["v_left"]) for s in rot["text"]} == {0.05}
@@ -146,8 +159,17 @@ def test_trajectory_speed_law_of_the_code_rotates_slower():
 def test_run_json_contract_and_obstacles(tmp_path):
     out = json.loads(run("run", "factory", "B", "K", "--no-memory", "--json", "--obstacle", "T13@0.5").stdout)
     # the contract's keys first, in order; fields added since come after them
-    assert list(out)[:9] == ["reached", "outcome", "route", "replans", "blocked", "time_s", "distance_m",
-                             "max_error_m", "rms_error_m"]
+    assert list(out)[:9] == [
+        "reached",
+        "outcome",
+        "route",
+        "replans",
+        "blocked",
+        "time_s",
+        "distance_m",
+        "max_error_m",
+        "rms_error_m",
+    ]
     assert list(out)[9:] == ["turn_errors_deg", "max_turn_error_deg", "eq41_error_m", "lateral_rms_m", "edges"]
     # the edges between the route's nodes (the back-off from T13 is not one), with their Nav2 feature ids
     assert [e["id"] for e in out["edges"]] == ["T2", "T3", "T16", "T15"] and out["route"] == list("BCMLK")
@@ -158,8 +180,11 @@ def test_run_json_contract_and_obstacles(tmp_path):
     assert out["eq41_error_m"] == out["rms_error_m"] < out["lateral_rms_m"] <= out["max_error_m"]
     assert out["reached"] is True and out["blocked"] == ["T13"] and out["replans"] == 1
     assert len(out["turn_errors_deg"]) >= 2 and out["max_turn_error_deg"] < 10  # C→M→J, back off, M→L→K
-    out = json.loads(run("run", "factory", "B", "K", "--no-memory", "--json", "--obstacle", "T13@0.5",
-                         "--obstacle", "T16@0.5").stdout)
+    out = json.loads(
+        run(
+            "run", "factory", "B", "K", "--no-memory", "--json", "--obstacle", "T13@0.5", "--obstacle", "T16@0.5"
+        ).stdout
+    )
     assert out["outcome"] == "no_route" and sorted(out["blocked"]) == ["T13", "T16"]
     p = run("run", "factory", "B", "K", "--obstacle", "T99@0.5", "--no-memory", check_rc=1)
     assert "no edge 'T99'" in p.stderr
@@ -176,8 +201,9 @@ def test_calibrate_writes_a_profile_that_runs(tmp_path):
     from topotrack.execution.calibration import TABLE_4_1_DM, TABLE_4_1_DS_M
 
     csv_file = tmp_path / "mine.csv"
-    csv_file.write_text("delta_s_mm,delta_m\n" + "".join(f"{s * 1000:g},{m:g}\n" for s, m in
-                                                       zip(TABLE_4_1_DS_M, TABLE_4_1_DM)))
+    csv_file.write_text(
+        "delta_s_mm,delta_m\n" + "".join(f"{s * 1000:g},{m:g}\n" for s, m in zip(TABLE_4_1_DS_M, TABLE_4_1_DM))
+    )
     prof = tmp_path / "asuro-mine.toml"
     out = json.loads(run("calibrate", csv_file, "--degree", "3", "--out", prof, "--json").stdout)
     assert out["degree"] == 3 and len(out["coefficients"]) == 4 and out["rms_residual_mm"] < 1.0
@@ -200,11 +226,14 @@ def test_error_messages_and_help_print_brackets_as_written():
 def test_python_dash_m_topotrack_is_the_same_command():
     import sys
 
-    p = subprocess.run([sys.executable, "-m", "topotrack", "plan", "factory", "B", "K", "--no-memory", "--json"],
-                       capture_output=True, text=True, timeout=120)
+    p = subprocess.run(
+        [sys.executable, "-m", "topotrack", "plan", "factory", "B", "K", "--no-memory", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert p.returncode == 0, p.stderr
     assert json.loads(p.stdout) == json.loads(run("plan", "factory", "B", "K", "--no-memory", "--json").stdout)
-
 
 
 def test_run_avoid_closes_edges_for_the_route_and_its_replans():
@@ -220,7 +249,7 @@ def test_a_bare_name_is_the_built_in_even_with_a_file_of_that_name_here(tmp_path
     (tmp_path / "factory").write_text("not a map")
 
     def here(*args, check_rc=0):
-        p = subprocess.run([str(EXE), *args], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+        p = run_cli(*args, timeout=120, cwd=tmp_path)
         assert p.returncode == check_rc, p.stderr
         return p
 
@@ -233,14 +262,34 @@ def test_a_bare_name_is_the_built_in_even_with_a_file_of_that_name_here(tmp_path
 
 
 def test_compare_runs_each_value_on_the_same_seed_and_draws_them(tmp_path):
-    p = run("compare", "factory", "B", "K", "--kr", "2,20", "--faults", "light,severe", "--seed", "3", "--json",
-            "--png", tmp_path / "c.png")
+    p = run(
+        "compare",
+        "factory",
+        "B",
+        "K",
+        "--kr",
+        "2,20",
+        "--faults",
+        "light,severe",
+        "--seed",
+        "3",
+        "--json",
+        "--png",
+        tmp_path / "c.png",
+    )
     out = json.loads(p.stdout)
     assert list(out) == ["map", "start", "goal", "seed", "varied", "runs"] and out["varied"] == ["kr", "faults"]
-    assert [r["label"] for r in out["runs"]] == ["K_R 2, faults light", "K_R 2, faults severe",
-                                                 "K_R 20, faults light", "K_R 20, faults severe"]
-    single = json.loads(run("run", "factory", "B", "K", "--kr", "20", "--faults", "severe", "--seed", "3",
-                            "--no-memory", "--json").stdout)
+    assert [r["label"] for r in out["runs"]] == [
+        "K_R 2, faults light",
+        "K_R 2, faults severe",
+        "K_R 20, faults light",
+        "K_R 20, faults severe",
+    ]
+    single = json.loads(
+        run(
+            "run", "factory", "B", "K", "--kr", "20", "--faults", "severe", "--seed", "3", "--no-memory", "--json"
+        ).stdout
+    )
     assert out["runs"][3]["max_error_m"] == single["max_error_m"] and out["runs"][3]["route"] == single["route"]
     assert (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
     bad = run("compare", "factory", "B", "K", "--kr", "2,0", check_rc=2)

@@ -26,8 +26,11 @@ TABLE = [
     (WAITED_SPENT, Event.ROBOT_AHEAD, Action("report", "mission planner", "obstructed")),
     (MID, Event.ROBOT_AHEAD, Action("replan", "spatial reasoner")),  # a mission's robot does not wait
 ]
-TABLE += [(s, e, Action("report", "mission planner", "lost"))
-          for s in (MID, LAST, SPENT) for e in (Event.LOST, Event.STALLED, Event.TIMEOUT, Event.OFF_GOAL)]
+TABLE += [
+    (s, e, Action("report", "mission planner", "lost"))
+    for s in (MID, LAST, SPENT)
+    for e in (Event.LOST, Event.STALLED, Event.TIMEOUT, Event.OFF_GOAL)
+]
 
 
 @pytest.mark.parametrize(("state", "event", "action"), TABLE)
@@ -41,8 +44,16 @@ def test_the_table_covers_every_event():
     assert {e for _, e, _ in TABLE} == set(Event) == set(POLICY)
 
 
-@pytest.mark.parametrize(("outcome", "completed", "event"), [
-    ("done", True, Event.ARRIVED), ("done", False, Event.OFF_GOAL), ("obstructed", False, Event.OBSTRUCTED),
-    ("lost", False, Event.LOST), ("stalled", False, Event.STALLED), ("timeout", False, Event.TIMEOUT)])
+@pytest.mark.parametrize(
+    ("outcome", "completed", "event"),
+    [
+        ("done", True, Event.ARRIVED),
+        ("done", False, Event.OFF_GOAL),
+        ("obstructed", False, Event.OBSTRUCTED),
+        ("lost", False, Event.LOST),
+        ("stalled", False, Event.STALLED),
+        ("timeout", False, Event.TIMEOUT),
+    ],
+)
 def test_a_simulated_leg_gives_its_event(outcome, completed, event):
     assert event_of(outcome, completed) is event

@@ -2,7 +2,6 @@
 
 import json
 import math
-import subprocess
 from collections import Counter
 from pathlib import Path
 
@@ -18,23 +17,53 @@ from mcap_protobuf.decoder import DecoderFactory  # noqa: E402
 from rosbags.rosbag2 import Reader  # noqa: E402
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
-from _cli import EXE
+from _cli import run_cli
 
-DONE_WHEN = ["run", "factory", "B", "K", "--mode", "dynamic", "--faults", "light", "--obstacle", "T13@0.5", "--seed",
-             "4", "--no-memory", "--json"]
+DONE_WHEN = [
+    "run",
+    "factory",
+    "B",
+    "K",
+    "--mode",
+    "dynamic",
+    "--faults",
+    "light",
+    "--obstacle",
+    "T13@0.5",
+    "--seed",
+    "4",
+    "--no-memory",
+    "--json",
+]
 #: the wall time given to simulated t = 0 (--start-time), and the same in ns since 1970
 START_TIME, START_NS = "2026-05-04T09:00:00+02:00", 1_777_878_000 * 10**9
-MCAP_TOPICS = {"/map": "foxglove.SceneUpdate", "/plan": "foxglove.SceneUpdate", "/tf": "foxglove.FrameTransform",
-               "/odom": "foxglove.PoseInFrame", "/signals": "topotrack.Signals", "/events": "foxglove.Log",
-               "/robot": "foxglove.SceneUpdate", "/obstacles": "foxglove.SceneUpdate"}
+MCAP_TOPICS = {
+    "/map": "foxglove.SceneUpdate",
+    "/plan": "foxglove.SceneUpdate",
+    "/tf": "foxglove.FrameTransform",
+    "/odom": "foxglove.PoseInFrame",
+    "/signals": "topotrack.Signals",
+    "/events": "foxglove.Log",
+    "/robot": "foxglove.SceneUpdate",
+    "/obstacles": "foxglove.SceneUpdate",
+}
 
 
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
     d = tmp_path_factory.mktemp("export")
-    p = subprocess.run([str(EXE), *DONE_WHEN, "--mcap", str(d / "run.mcap"), "--rosbag", str(d / "bag"),
-                        "--foxglove-layout", str(d / "layout.json"), "--start-time", START_TIME],
-                       capture_output=True, text=True, timeout=600)
+    p = run_cli(
+        *DONE_WHEN,
+        "--mcap",
+        str(d / "run.mcap"),
+        "--rosbag",
+        str(d / "bag"),
+        "--foxglove-layout",
+        str(d / "layout.json"),
+        "--start-time",
+        START_TIME,
+        timeout=600,
+    )
     assert p.returncode == 0, p.stderr
     return d, json.loads(p.stdout)  # exactly one JSON object on stdout
 
@@ -46,8 +75,11 @@ def _mcap_messages(path: Path):
     with path.open("rb") as f:
         r = make_reader(f)
         for schema, ch, msg in r.iter_messages():
-            dec = (json.loads(msg.data) if ch.message_encoding == "json"
-                   else pb.decoder_for(ch.message_encoding, schema)(msg.data))
+            dec = (
+                json.loads(msg.data)
+                if ch.message_encoding == "json"
+                else pb.decoder_for(ch.message_encoding, schema)(msg.data)
+            )
             out.append((ch.topic, schema.name, msg.log_time, dec))
         meta = {m.name: m.metadata for m in r.iter_metadata()}
     return out, meta
@@ -88,8 +120,19 @@ def test_run_prints_its_json_and_the_mcap_opens_as_foxglove_expects(exported):
     names = {t.text for mp in maps[:1] for e in mp.entities for t in e.texts}
     assert {n.name for n in load_map("factory").nodes} == names
     sig = next(m for tp, _, _, m in msgs if tp == "/signals")
-    assert {"lateral_error_m", "v_left_m_s", "v_right_m_s", "v_cmd_left_m_s", "v_cmd_right_m_s", "reading_left",
-            "reading_right", "delta_s_m", "state", "duty_left", "duty_right"} <= set(sig)
+    assert {
+        "lateral_error_m",
+        "v_left_m_s",
+        "v_right_m_s",
+        "v_cmd_left_m_s",
+        "v_cmd_right_m_s",
+        "reading_left",
+        "reading_right",
+        "delta_s_m",
+        "state",
+        "duty_left",
+        "duty_right",
+    } <= set(sig)
     first_tf = next(m for tp, _, _, m in msgs if tp == "/tf")
     assert first_tf.parent_frame_id == "map" and first_tf.child_frame_id == "base_link"
     info = meta["topotrack"]
@@ -104,7 +147,9 @@ def test_the_rosbag_replays_with_standard_messages(exported):
         types = {c.topic: c.msgtype for c in r.connections}
         assert types["/tf"] == "tf2_msgs/msg/TFMessage" and types["/odom"] == "nav_msgs/msg/Odometry"
         assert types["/plan"] == "nav_msgs/msg/Path" and types["/route_graph"] == "visualization_msgs/msg/MarkerArray"
-        assert types["/rosout"] == "rcl_interfaces/msg/Log" and types["/signals/lateral_error_m"] == "std_msgs/msg/Float64"
+        assert (
+            types["/rosout"] == "rcl_interfaces/msg/Log" and types["/signals/lateral_error_m"] == "std_msgs/msg/Float64"
+        )
         count, decoded, last = Counter(), {}, {}
         for c, t, raw in r.messages():
             count[c.topic] += 1
@@ -137,11 +182,16 @@ def test_the_layout_shows_topics_the_file_has(exported):
     topics = {t for t, *_ in msgs}
     three_d = next(v for k, v in layout["configById"].items() if k.startswith("3D!"))
     assert set(three_d["topics"]) <= topics
-    plotted = {p["value"].split(".")[0] for k, v in layout["configById"].items() if k.startswith("Plot!")
-               for p in v["paths"]}
+    plotted = {
+        p["value"].split(".")[0] for k, v in layout["configById"].items() if k.startswith("Plot!") for p in v["paths"]
+    }
     assert plotted == {"/signals"}
-    fields = {p["value"].split(".", 1)[1] for k, v in layout["configById"].items() if k.startswith("Plot!")
-              for p in v["paths"]}
+    fields = {
+        p["value"].split(".", 1)[1]
+        for k, v in layout["configById"].items()
+        if k.startswith("Plot!")
+        for p in v["paths"]
+    }
     assert fields <= set(next(m for t, _, _, m in msgs if t == "/signals"))
 
 
@@ -177,8 +227,7 @@ def test_a_missing_extra_is_one_line_naming_it_before_any_work(tmp_path):
     (hide / "rosbags.py").write_text("raise ImportError('hidden for the test')\n")
     for option, extra in (("--mcap", "topotrack[mcap]"), ("--rosbag", "topotrack[ros]")):
         out = tmp_path / "out"
-        p = subprocess.run([str(EXE), *DONE_WHEN, option, str(out)], capture_output=True, text=True, timeout=120,
-                           env={"PYTHONPATH": str(hide), "PATH": "/usr/bin:/bin"})
+        p = run_cli(*DONE_WHEN, option, str(out), timeout=120, env={"PYTHONPATH": str(hide), "PATH": "/usr/bin:/bin"})
         assert p.returncode == 1 and p.stdout == ""
         assert extra in p.stderr and len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
         assert not out.exists()

@@ -22,8 +22,13 @@ from topotrack.simulation import packing
 from topotrack.simulation.kernel import layout
 from topotrack.simulation.params import FaultModel, SimConfig
 
-_CHOICES = {"mode": layout.MODES, "schedule": layout.SCHEDULES, "offset_source": layout.OFFSET_SOURCES,
-            "line_law": layout.LINE_LAWS, "stuck": ("none", "left", "right")}
+_CHOICES = {
+    "mode": layout.MODES,
+    "schedule": layout.SCHEDULES,
+    "offset_source": layout.OFFSET_SOURCES,
+    "line_law": layout.LINE_LAWS,
+    "stuck": ("none", "left", "right"),
+}
 _KERNEL = Path(layout.__file__).parent
 
 
@@ -94,7 +99,10 @@ def test_every_record_field_is_written_by_the_packing_and_read_by_the_kernel(rec
 
 #: profile fields the simulator does not read, and why
 _PROFILE_NOT_SIMULATED = {
-    "name": "text", "description": "text", "source": "text", "published": "the printed values, kept for reference",
+    "name": "text",
+    "description": "text",
+    "source": "text",
+    "published": "the printed values, kept for reference",
     "line_calibration": "the ΔM→ΔS fit: it reaches the kernel as the ΔS table (tests of the calibration)",
     "body": "the outline other robots touch: read by the fleet's contacts and junction zones (tests/test_fleet.py)",
 }
@@ -125,8 +133,9 @@ def _profile_records(profile) -> tuple[np.ndarray, np.ndarray]:
     return sp, packing.sensor_coverage(profile)[0]
 
 
-@pytest.mark.parametrize("field", [name for name, _ in _profile_fields(load_profile())
-                                   if name.split(".")[0] not in _PROFILE_NOT_SIMULATED])
+@pytest.mark.parametrize(
+    "field", [name for name, _ in _profile_fields(load_profile()) if name.split(".")[0] not in _PROFILE_NOT_SIMULATED]
+)
 def test_every_robot_profile_field_reaches_the_kernel(field):
     base = load_profile()
     sp0, cov0 = _profile_records(base)

@@ -33,16 +33,26 @@ pytestmark = pytest.mark.slow  # avr-gcc, the host build and simavr
 TOPOTRACK = [str(Path(sys.executable).parent / "topotrack")]  # the installed command, as a user runs it
 HAS_AVR = all(shutil.which(t) for t in ("avr-gcc", "avr-objcopy", "avr-size", "avr-nm", "make"))
 HAS_SIMAVR = simavr_available()
-needs_avr = pytest.mark.skipif(not HAS_AVR, reason=f"the AVR toolchain is not installed ({TOOLCHAIN_HINT}; "
-                                                   ".ci/run installs it)")
-needs_simavr = pytest.mark.skipif(not HAS_SIMAVR, reason="simavr is not installed (apt-get install simavr "
-                                                         "libsimavr-dev libelf-dev; .ci/run installs it)")
-needs_cc = pytest.mark.skipif(host_compiler() is None,
-                              reason="no host C compiler (cc) for the controller's host build")
+needs_avr = pytest.mark.skipif(
+    not HAS_AVR, reason=f"the AVR toolchain is not installed ({TOOLCHAIN_HINT}; .ci/run installs it)"
+)
+needs_simavr = pytest.mark.skipif(
+    not HAS_SIMAVR,
+    reason="simavr is not installed (apt-get install simavr libsimavr-dev libelf-dev; .ci/run installs it)",
+)
+needs_cc = pytest.mark.skipif(host_compiler() is None, reason="no host C compiler (cc) for the controller's host build")
 
 #: every thesis transport (experiments.drives.TRANSPORT_CASES), the tour as the inspection tour
-TRANSPORTS = [("office", "M'", "B"), ("office", "J", "A5"), ("piping", "L", "C"), ("piping", "I", "T"),
-              ("factory", "B", "K"), ("factory", "B", "H"), ("factory", "B", "E"), ("factory", "tour", "")]
+TRANSPORTS = [
+    ("office", "M'", "B"),
+    ("office", "J", "A5"),
+    ("piping", "L", "C"),
+    ("piping", "I", "T"),
+    ("factory", "B", "K"),
+    ("factory", "B", "H"),
+    ("factory", "B", "E"),
+    ("factory", "tour", ""),
+]
 TOUR = "B,C,M,J,K,L,M,G,H,I,M,D,E,F,M,A,B".split(",")
 FULL = replace(FIRMWARE_SIM, close_rotations=True, approach_speed_m_s=0.1, recovery=True)
 
@@ -95,9 +105,11 @@ def test_harness_voltages_read_back_exactly():
 def test_firmware_refuses_what_it_cannot_drive():
     m = load_map("piping")
     route = plan_route(m, "L", "C")
-    for sim, what in ((replace(FIRMWARE_SIM, mode="kinematic"), "dynamic mode"),
-                      (replace(FIRMWARE_SIM, line_law="pid"), "p line law"),
-                      (replace(FIRMWARE_SIM, schedule="time"), "odometry schedule")):
+    for sim, what in (
+        (replace(FIRMWARE_SIM, mode="kinematic"), "dynamic mode"),
+        (replace(FIRMWARE_SIM, line_law="pid"), "p line law"),
+        (replace(FIRMWARE_SIM, schedule="time"), "odometry schedule"),
+    ):
         with pytest.raises(FirmwareError, match=what):
             firmware_plan(m, route, MissionOptions(sim=sim), load_profile())
 
@@ -117,8 +129,18 @@ def test_host_build_commands_the_wheels_as_the_simulator(case):
 
     fp, opts = _plan(*case)
     cfg = replace(opts.sim_config(), record_every_s=0.001)
-    res = simulate(fp.plan, fp.path, seeds=[leg_seed(3, 0)], k_r=opts.k_r, weights=opts.weights, faults=opts.faults,
-                   config=cfg, profile=fp.profile, start_pose=fp.start_pose, delta_s_table=fp.delta_s_table)
+    res = simulate(
+        fp.plan,
+        fp.path,
+        seeds=[leg_seed(3, 0)],
+        k_r=opts.k_r,
+        weights=opts.weights,
+        faults=opts.faults,
+        config=cfg,
+        profile=fp.profile,
+        start_pose=fp.start_pose,
+        delta_s_table=fp.delta_s_table,
+    )
     # the tour as one plan loses the line at its fourth pass of M in some seeds, simulator and firmware
     # alike (the inspection missions split it at M); the traces are compared all the same
     assert res.outcome[0] == "done" or case[1] == "tour"
@@ -139,9 +161,19 @@ def test_host_build_with_every_option_and_an_obstacle(case):
     cfg = replace(opts.sim_config(), record_every_s=0.001)
     outcomes = []
     for faults, obstacles in (("severe", ()), ("light", (fp.path.length_m * 0.6,))):
-        res = simulate(fp.plan, fp.path, seeds=[leg_seed(1, 0)], k_r=opts.k_r, weights=opts.weights, faults=faults,
-                       config=cfg, profile=fp.profile, start_pose=fp.start_pose, obstacles_s=obstacles,
-                       delta_s_table=fp.delta_s_table)
+        res = simulate(
+            fp.plan,
+            fp.path,
+            seeds=[leg_seed(1, 0)],
+            k_r=opts.k_r,
+            weights=opts.weights,
+            faults=faults,
+            config=cfg,
+            profile=fp.profile,
+            start_pose=fp.start_pose,
+            obstacles_s=obstacles,
+            delta_s_table=fp.delta_s_table,
+        )
         x = crosscheck(fp, res)
         assert x.max_duty_diff <= 1 and x.max_command_diff_m_s < 1e-6 and x.state_mismatches == 0
         outcomes.append(res.outcome[0])
@@ -152,8 +184,9 @@ def test_host_build_with_every_option_and_an_obstacle(case):
 @pytest.mark.parametrize("case", [("piping", "L", "C"), ("factory", "B", "K")], ids=["piping-LC", "factory-BK"])
 def test_firmware_builds_within_the_atmega8(case, tmp_path):
     out = tmp_path / "fw"
-    res = subprocess.run([*TOPOTRACK, "firmware", *case, "--out", str(out), "--build", "--json"], capture_output=True,
-                         text=True)
+    res = subprocess.run(
+        [*TOPOTRACK, "firmware", *case, "--out", str(out), "--build", "--json"], capture_output=True, text=True
+    )
     assert res.returncode == 0, res.stderr
     info = json.loads(res.stdout)
     assert {"hex", "flash_bytes", "ram_bytes"} <= set(info)
@@ -165,24 +198,61 @@ def test_firmware_builds_within_the_atmega8(case, tmp_path):
 
 @needs_avr
 def test_firmware_too_big_says_so(tmp_path):
-    res = subprocess.run([*TOPOTRACK, "firmware", "factory", "B", "H", "--out", str(tmp_path / "fw"), "--build",
-                          "--recovery", "--close-rotations", "--approach", "--json"], capture_output=True, text=True)
+    res = subprocess.run(
+        [
+            *TOPOTRACK,
+            "firmware",
+            "factory",
+            "B",
+            "H",
+            "--out",
+            str(tmp_path / "fw"),
+            "--build",
+            "--recovery",
+            "--close-rotations",
+            "--approach",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 1 and res.stdout == ""
     assert "does not fit the ATmega8" in res.stderr and "flash" in res.stderr and "Traceback" not in res.stderr
 
 
 def test_firmware_cli_refuses_kinematic_mode(tmp_path):
-    res = subprocess.run([*TOPOTRACK, "firmware", "piping", "L", "C", "--out", str(tmp_path / "fw"), "--mode", "kinematic"],
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [*TOPOTRACK, "firmware", "piping", "L", "C", "--out", str(tmp_path / "fw"), "--mode", "kinematic"],
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 2 and "dynamic" in res.stderr and "Traceback" not in res.stderr
 
 
 @needs_simavr
 def test_hardware_in_the_loop_reaches_the_goal_on_the_line(tmp_path):
     """The built firmware on a simulated ATmega8 closes the loop: piping L→C, light faults."""
-    res = subprocess.run([*TOPOTRACK, "firmware", "piping", "L", "C", "--out", str(tmp_path / "fw"), "--simulate",
-                          "--mode", "dynamic", "--faults", "light", "--seed", "2", "--json"], capture_output=True,
-                         text=True)
+    res = subprocess.run(
+        [
+            *TOPOTRACK,
+            "firmware",
+            "piping",
+            "L",
+            "C",
+            "--out",
+            str(tmp_path / "fw"),
+            "--simulate",
+            "--mode",
+            "dynamic",
+            "--faults",
+            "light",
+            "--seed",
+            "2",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 0, res.stderr
     d = json.loads(res.stdout)  # exactly one object on stdout
     assert {"reached", "outcome", "route", "time_s", "max_error_m", "rms_error_m", "turn_errors_deg"} <= set(d)
@@ -196,8 +266,23 @@ def test_hardware_in_the_loop_reaches_the_goal_on_the_line(tmp_path):
 def test_hardware_in_the_loop_stops_at_an_obstacle(tmp_path):
     m = load_map("piping")
     first = plan_route(m, "L", "C").edges[0].id
-    res = subprocess.run([*TOPOTRACK, "firmware", "piping", "L", "C", "--out", str(tmp_path / "fw"), "--simulate",
-                          "--obstacle", f"{first}@0.6", "--json"], capture_output=True, text=True)
+    res = subprocess.run(
+        [
+            *TOPOTRACK,
+            "firmware",
+            "piping",
+            "L",
+            "C",
+            "--out",
+            str(tmp_path / "fw"),
+            "--simulate",
+            "--obstacle",
+            f"{first}@0.6",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 0, res.stderr
     d = json.loads(res.stdout)
     assert not d["reached"] and d["outcome"] == "obstructed" and d["blocked"] == [first]
@@ -212,8 +297,16 @@ def test_plant_is_the_simulators_robot():
     fp, opts = _plan("office", "M'", "B")
     cfg = replace(opts.sim_config(), record_every_s=0.001)
     seed = leg_seed(5, 0)
-    args = dict(seeds=[seed], k_r=opts.k_r, weights=opts.weights, faults=opts.faults, config=cfg, profile=fp.profile,
-                start_pose=fp.start_pose, delta_s_table=fp.delta_s_table)
+    args = dict(
+        seeds=[seed],
+        k_r=opts.k_r,
+        weights=opts.weights,
+        faults=opts.faults,
+        config=cfg,
+        profile=fp.profile,
+        start_pose=fp.start_pose,
+        delta_s_table=fp.delta_s_table,
+    )
     res = simulate(fp.plan, fp.path, **args)
     cols = res.columns(0)
     pr = prepare(fp.plan, fp.path, **args)
@@ -238,8 +331,20 @@ def test_the_project_tells_its_owner_how_to_build_flash_and_place_it(tmp_path):
 
     fp = generate(load_map("desk"), "A", "C", MissionOptions(sim=FIRMWARE_SIM), load_profile(), tmp_path / "fw")
     text = (tmp_path / "fw" / "README.md").read_text()
-    for needed in ("avrdude", "boot loader", "flash tool", "gcc-avr", "green", "yellow", "red", "--close-rotations",
-                   "--approach", "--recovery", "--print", "20 mm wide"):
+    for needed in (
+        "avrdude",
+        "boot loader",
+        "flash tool",
+        "gcc-avr",
+        "green",
+        "yellow",
+        "red",
+        "--close-rotations",
+        "--approach",
+        "--recovery",
+        "--print",
+        "20 mm wide",
+    ):
         assert needed in text, needed
     assert f"x = {fp.start_pose[0]:.3f} m" in text and "A → M → C" in text
 
@@ -254,8 +359,12 @@ def test_the_sensor_check_sends_what_the_sensors_read_and_calibrate_fits_it(tmp_
     from topotrack.firmware.sensor_check import calibration_session, parse_sensor_log, simulate_sensor_check
 
     out = tmp_path / "check"
-    p = subprocess.run([*TOPOTRACK, "firmware", "--sensor-check", "--out", str(out), "--build", "--json"],
-                       capture_output=True, text=True, timeout=300)
+    p = subprocess.run(
+        [*TOPOTRACK, "firmware", "--sensor-check", "--out", str(out), "--build", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert p.returncode == 0, p.stderr
     built = json.loads(p.stdout)
     assert built["flash_bytes"] < FLASH_LIMIT_BYTES and (out / "README.md").exists()
@@ -267,13 +376,30 @@ def test_the_sensor_check_sends_what_the_sensors_read_and_calibrate_fits_it(tmp_
     assert log.column("ticks_left").max() >= 40 and set(log.column("switches")) == {0, 4}
     (tmp_path / "sensors.log").write_text("\x00\x7fgarbled by the IR link\n" + text)
     offsets = ",".join(f"{v * 1000:g}" for v in TABLE_4_1_DS_M)
-    p = subprocess.run([*TOPOTRACK, "calibrate", str(tmp_path / "sensors.log"), "--offsets", offsets, "--json",
-                        "--out", str(tmp_path / "mine.toml")], capture_output=True, text=True, timeout=120)
+    p = subprocess.run(
+        [
+            *TOPOTRACK,
+            "calibrate",
+            str(tmp_path / "sensors.log"),
+            "--offsets",
+            offsets,
+            "--json",
+            "--out",
+            str(tmp_path / "mine.toml"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert p.returncode == 0, p.stderr
     res = json.loads(p.stdout)
     assert [s["delta_m"] for s in res["samples"]] == dm.tolist() and "1 line(s) not read" in p.stderr
     assert res["coefficients"] == pytest.approx(list(fit_line_calibration(TABLE_4_1_DS_M, dm).coefficients))
     assert all("warning" not in line for line in res["odometry"]) and load_profile(tmp_path / "mine.toml")
-    p = subprocess.run([*TOPOTRACK, "calibrate", str(tmp_path / "sensors.log"), "--offsets", "1,2,3"],
-                       capture_output=True, text=True, timeout=120)
+    p = subprocess.run(
+        [*TOPOTRACK, "calibrate", str(tmp_path / "sensors.log"), "--offsets", "1,2,3"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert p.returncode == 1 and "21 press(es)" in p.stderr and "3 offset(s)" in p.stderr

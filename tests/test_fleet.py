@@ -1,7 +1,6 @@
 """Fleets: jobs files, the traffic rules, scripted head-on meetings and cycles of waits, contacts, the command."""
 
 import json
-import subprocess
 
 import numpy as np
 import pytest
@@ -16,29 +15,60 @@ from topotrack.maps import load_map
 from topotrack.maps.io import build_map
 from topotrack.planning.routes import RouteEdge
 
-from _cli import EXE
+from _cli import run_cli
 
 #: the keys of ``topotrack fleet --json`` the issue spells out
-FLEET_KEYS = {"map", "robots", "hours", "traffic", "nu", "seed", "jobs_released", "jobs_done", "jobs_per_hour",
-              "collisions", "deadlocks_detected", "deadlocks_resolved", "deadlocks_unresolved", "wait_s_mean",
-              "wait_s_p95", "wait_s_max", "distance_m", "per_robot", "wall_s"}
+FLEET_KEYS = {
+    "map",
+    "robots",
+    "hours",
+    "traffic",
+    "nu",
+    "seed",
+    "jobs_released",
+    "jobs_done",
+    "jobs_per_hour",
+    "collisions",
+    "deadlocks_detected",
+    "deadlocks_resolved",
+    "deadlocks_unresolved",
+    "wait_s_mean",
+    "wait_s_p95",
+    "wait_s_max",
+    "distance_m",
+    "per_robot",
+    "wall_s",
+}
 ROBOT_KEYS = {"robot", "jobs_done", "distance_m", "wait_s", "outcome"}
 
 
 def _corridor():
     """A single line A — B — C with a stub B — D: two robots meeting on the line can only pass if
     one steps into the stub."""
-    return build_map("corridor", [("A", 0.0, 0.0), ("B", 2.0, 0.0), ("C", 4.0, 0.0), ("D", 2.0, 1.2)],
-                     [("T1", "A", "B", 2.0, 2.0, [(0, 0), (2, 0)]), ("T2", "B", "C", 2.0, 2.0, [(2, 0), (4, 0)]),
-                      ("T3", "B", "D", 1.2, 1.2, [(2, 0), (2, 1.2)])])
+    return build_map(
+        "corridor",
+        [("A", 0.0, 0.0), ("B", 2.0, 0.0), ("C", 4.0, 0.0), ("D", 2.0, 1.2)],
+        [
+            ("T1", "A", "B", 2.0, 2.0, [(0, 0), (2, 0)]),
+            ("T2", "B", "C", 2.0, 2.0, [(2, 0), (4, 0)]),
+            ("T3", "B", "D", 1.2, 1.2, [(2, 0), (2, 1.2)]),
+        ],
+    )
 
 
 def _ring():
     """A ring A → B → C → A (preferred one way) with stubs A — D and B — E."""
-    return build_map("ring", [("A", 0.0, 0.0), ("B", 2.0, 0.0), ("C", 1.0, 1.8), ("D", -1.2, 0.0), ("E", 3.2, 0.0)],
-                     [("T1", "A", "B", 2.0, 6.0, [(0, 0), (2, 0)]), ("T2", "B", "C", 2.0, 6.0, [(2, 0), (1, 1.8)]),
-                      ("T3", "C", "A", 2.0, 6.0, [(1, 1.8), (0, 0)]), ("T4", "A", "D", 1.2, 1.2, [(0, 0), (-1.2, 0)]),
-                      ("T5", "B", "E", 1.2, 1.2, [(2, 0), (3.2, 0)])])
+    return build_map(
+        "ring",
+        [("A", 0.0, 0.0), ("B", 2.0, 0.0), ("C", 1.0, 1.8), ("D", -1.2, 0.0), ("E", 3.2, 0.0)],
+        [
+            ("T1", "A", "B", 2.0, 6.0, [(0, 0), (2, 0)]),
+            ("T2", "B", "C", 2.0, 6.0, [(2, 0), (1, 1.8)]),
+            ("T3", "C", "A", 2.0, 6.0, [(1, 1.8), (0, 0)]),
+            ("T4", "A", "D", 1.2, 1.2, [(0, 0), (-1.2, 0)]),
+            ("T5", "B", "E", 1.2, 1.2, [(2, 0), (3.2, 0)]),
+        ],
+    )
 
 
 def _run(m, traffic, homes, jobs, hours=0.05, **kw):
@@ -48,27 +78,32 @@ def _run(m, traffic, homes, jobs, hours=0.05, **kw):
 
 # -- jobs -------------------------------------------------------------------------------------------
 
+
 def test_jobs_from_toml_and_csv(tmp_path):
     m = load_map("factory")
-    (tmp_path / "j.toml").write_text('[[jobs]]\npickup = "A"\ndrop = "H"\nrelease_s = 30\n\n'
-                                     '[[jobs]]\npickup = "K"\ndrop = "C"\nid = "second"\n')
+    (tmp_path / "j.toml").write_text(
+        '[[jobs]]\npickup = "A"\ndrop = "H"\nrelease_s = 30\n\n[[jobs]]\npickup = "K"\ndrop = "C"\nid = "second"\n'
+    )
     (tmp_path / "j.csv").write_text("pickup,drop,release_s,id\nA,H,30,\nK,C,,second\n")
     for name in ("j.toml", "j.csv"):
         jobs = load_jobs(tmp_path / name, m)
         assert jobs == [Job("second", "K", "C", 0.0), Job("J1", "A", "H", 30.0)]
 
 
-@pytest.mark.parametrize(("text", "words"), [
-    ('[[jobs]]\npickup = "A"\ndrop = "Q"\n', ["j.toml", "job 1", "drop", "'Q'"]),
-    ('[[jobs]]\npickup = "A"\n', ["job 1", "missing 'drop'"]),
-    ('[[jobs]]\npickup = "A"\ndrop = "A"\n', ["same node"]),
-    ('[[jobs]]\npickup = "A"\ndrop = "B"\nrelease_s = -1\n', ["release_s", "-1"]),
-    ('[[jobs]]\npickup = "A"\ndrop = "B"\nrelease_s = true\n', ["release_s", "True"]),
-    ('[[jobs]]\npickup = "A"\ndrop = "B"\nspeed = 2\n', ["unknown key", "speed"]),
-    ('[[jobs]]\npickup = "A"\ndrop = "B"\nid = "x"\n[[jobs]]\npickup = "B"\ndrop = "A"\nid = "x"\n', ["two jobs"]),
-    ('jobs = 3\n', ["array of [[jobs]]"]),
-    ('[[jobs]\n', ["not valid TOML"]),
-])
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        ('[[jobs]]\npickup = "A"\ndrop = "Q"\n', ["j.toml", "job 1", "drop", "'Q'"]),
+        ('[[jobs]]\npickup = "A"\n', ["job 1", "missing 'drop'"]),
+        ('[[jobs]]\npickup = "A"\ndrop = "A"\n', ["same node"]),
+        ('[[jobs]]\npickup = "A"\ndrop = "B"\nrelease_s = -1\n', ["release_s", "-1"]),
+        ('[[jobs]]\npickup = "A"\ndrop = "B"\nrelease_s = true\n', ["release_s", "True"]),
+        ('[[jobs]]\npickup = "A"\ndrop = "B"\nspeed = 2\n', ["unknown key", "speed"]),
+        ('[[jobs]]\npickup = "A"\ndrop = "B"\nid = "x"\n[[jobs]]\npickup = "B"\ndrop = "A"\nid = "x"\n', ["two jobs"]),
+        ("jobs = 3\n", ["array of [[jobs]]"]),
+        ("[[jobs]\n", ["not valid TOML"]),
+    ],
+)
 def test_bad_jobs_files_name_file_job_and_value(tmp_path, text, words):
     p = tmp_path / "j.toml"
     p.write_text(text)
@@ -80,8 +115,10 @@ def test_bad_jobs_files_name_file_job_and_value(tmp_path, text, words):
 
 def test_generated_jobs_are_seeded_and_stay_on_the_nodes_asked():
     m = load_map("factory")
-    a, b = generate_jobs(m, 120.0, 2.0, seed=4, nodes=["A", "H", "K"]), generate_jobs(m, 120.0, 2.0, seed=4,
-                                                                                      nodes=["A", "H", "K"])
+    a, b = (
+        generate_jobs(m, 120.0, 2.0, seed=4, nodes=["A", "H", "K"]),
+        generate_jobs(m, 120.0, 2.0, seed=4, nodes=["A", "H", "K"]),
+    )
     assert a == b and 180 < len(a) < 300
     assert {j.pickup for j in a} | {j.drop for j in a} == {"A", "H", "K"}
     assert all(x.release_s <= y.release_s for x, y in zip(a, a[1:]))
@@ -90,6 +127,7 @@ def test_generated_jobs_are_seeded_and_stay_on_the_nodes_asked():
 
 
 # -- the traffic rules ------------------------------------------------------------------------------
+
 
 def test_reservations_grant_as_far_as_free_but_never_stop_on_a_junction():
     m = load_map("factory")
@@ -144,6 +182,7 @@ def test_contacts_count_each_meeting_once():
 
 
 # -- scripted fleets --------------------------------------------------------------------------------
+
 
 def test_head_on_on_one_line_collides_without_control_and_is_resolved_with_reservations():
     m = _corridor()
@@ -208,10 +247,12 @@ def test_fleet_options_name_what_is_wrong():
 
 # -- the command ------------------------------------------------------------------------------------
 
+
 def test_fleet_command_prints_one_object_and_draws(tmp_path):
     png = tmp_path / "f.png"
-    p = subprocess.run([str(EXE), "fleet", "factory", "--robots", "2", "--hours", "0.05", "--seed", "3", "--json",
-                        "--png", str(png)], capture_output=True, text=True, timeout=300)
+    p = run_cli(
+        "fleet", "factory", "--robots", "2", "--hours", "0.05", "--seed", "3", "--json", "--png", str(png), timeout=300
+    )
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
     assert FLEET_KEYS <= set(d) and d["robots"] == 2 and len(d["per_robot"]) == 2
@@ -233,24 +274,28 @@ def test_fleet_mcap_holds_every_robot_the_reservations_and_the_events(tmp_path):
         start = int(next(md.metadata for md in reader.iter_metadata())["start_time_ns"])
         assert start > 1.7e18 and summary.statistics.message_start_time == start  # a real epoch: when it was made
         counts = {c.topic: summary.statistics.channel_message_counts[i] for i, c in summary.channels.items()}
-        logs = [json.loads(msg.data) if ch.message_encoding == "json" else None
-                for _, ch, msg in reader.iter_messages(topics=["/robot_0/state"])]
+        logs = [
+            json.loads(msg.data) if ch.message_encoding == "json" else None
+            for _, ch, msg in reader.iter_messages(topics=["/robot_0/state"])
+        ]
     n = int(r.options.hours * 3600 / 0.5) + 1
     assert counts["/robot_0/tf"] == counts["/robot_1/tf"] == counts["/robots"] == n
     assert counts["/reservations"] == len(r.holds) and counts["/events"] == len(r.events) >= 2
     assert {"robot": 0, "state": "waiting"} in logs and {"robot": 0, "state": "driving"} in logs
 
 
-@pytest.mark.parametrize(("args", "words"), [
-    (["--traffic", "polite"], ["traffic must be one of"]),
-    (["--nu", "maybe"], ["--nu must be on or off"]),
-    (["--homes", "A,Q"], ["home 'Q'"]),
-    (["--jobs", "missing.toml"], ["missing.toml", "cannot read"]),
-    (["--job-nodes", "A,Q"], ["'Q'"]),
-])
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--traffic", "polite"], ["traffic must be one of"]),
+        (["--nu", "maybe"], ["--nu must be on or off"]),
+        (["--homes", "A,Q"], ["home 'Q'"]),
+        (["--jobs", "missing.toml"], ["missing.toml", "cannot read"]),
+        (["--job-nodes", "A,Q"], ["'Q'"]),
+    ],
+)
 def test_fleet_command_refuses_bad_input_in_one_line(tmp_path, args, words):
-    p = subprocess.run([str(EXE), "fleet", "factory", "--robots", "2", "--hours", "0.01", *args],
-                       capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    p = run_cli("fleet", "factory", "--robots", "2", "--hours", "0.01", *args, timeout=300, cwd=tmp_path)
     assert p.returncode == 1 and "Traceback" not in p.stderr and p.stdout == ""
     for w in words:
         assert w in p.stderr

@@ -31,14 +31,23 @@ from topotrack.maps.tmap2 import map_to_tmap2
 
 pytestmark = pytest.mark.slow  # fuzzing the input boundary
 
-FUZZ = settings(max_examples=60 if os.environ.get("HYPOTHESIS_PROFILE") != "long" else 1200, deadline=None,
-                suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+FUZZ = settings(
+    max_examples=60 if os.environ.get("HYPOTHESIS_PROFILE") != "long" else 1200,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
 BASE = load_map("office")
 #: nasty values a mutation puts anywhere: wrong types, huge and tiny numbers, markup, deep nesting
-NASTY = st.one_of(st.none(), st.booleans(), st.integers(-10**400, 10**400), st.floats(allow_nan=True),
-                  st.sampled_from([1e308, -1e308, 5e-324, 0.0, -0.0, "", "[/x]", "[bold]B", "T99", "A" * 300]),
-                  st.text(max_size=20), st.lists(st.integers(), max_size=3),
-                  st.recursive(st.just([]), lambda s: st.lists(s, max_size=1), max_leaves=40))
+NASTY = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-(10**400), 10**400),
+    st.floats(allow_nan=True),
+    st.sampled_from([1e308, -1e308, 5e-324, 0.0, -0.0, "", "[/x]", "[bold]B", "T99", "A" * 300]),
+    st.text(max_size=20),
+    st.lists(st.integers(), max_size=3),
+    st.recursive(st.just([]), lambda s: st.lists(s, max_size=1), max_leaves=40),
+)
 
 
 #: mutations as small values (where, delete or replace, with what): the documents themselves are tens of
@@ -86,18 +95,27 @@ def _yaml(d):
 
 
 #: a small Open-RMF building as rmf_traffic_editor saves it: pixels, [type, value] parameters, a measurement
-BUILDING = {"coordinate_system": "reference_image", "name": "b", "levels": {"L1": {
-    "vertices": [[0, 0, 0, "a", {"is_charger": [4, True]}], [100, 0, 0, "", {}], [100, 80, 0, "c", {}]],
-    "lanes": [[0, 1, {"bidirectional": [4, True], "graph_idx": [2, 0]}], [1, 2, {"graph_idx": [2, 0]}]],
-    "measurements": [[0, 1, {"distance": [3, 5.0]}]]}}}
+BUILDING = {
+    "coordinate_system": "reference_image",
+    "name": "b",
+    "levels": {
+        "L1": {
+            "vertices": [[0, 0, 0, "a", {"is_charger": [4, True]}], [100, 0, 0, "", {}], [100, 80, 0, "c", {}]],
+            "lanes": [[0, 1, {"bidirectional": [4, True], "graph_idx": [2, 0]}], [1, 2, {"graph_idx": [2, 0]}]],
+            "measurements": [[0, 1, {"distance": [3, 5.0]}]],
+        }
+    },
+}
 
 #: each document format: its base document, a writer, the errors of a document the format cannot hold, the suffix
-FORMATS = {"yaml": (map_to_dict(BASE), _yaml, (yaml.YAMLError, RecursionError), "yaml"),
-           "geojson": (map_to_geojson(BASE), json.dumps, (ValueError, RecursionError), "geojson"),
-           "rmf": (map_to_rmf(BASE), _yaml, (yaml.YAMLError, RecursionError), "yaml"),
-           "building": (BUILDING, _yaml, (yaml.YAMLError, RecursionError), "building.yaml"),
-           "tmap2": (map_to_tmap2(BASE), _yaml, (yaml.YAMLError, RecursionError), "tmap2"),
-           "lif": (map_to_lif(BASE, "2026-12-24T00:00:00Z"), json.dumps, (ValueError, RecursionError), "json")}
+FORMATS = {
+    "yaml": (map_to_dict(BASE), _yaml, (yaml.YAMLError, RecursionError), "yaml"),
+    "geojson": (map_to_geojson(BASE), json.dumps, (ValueError, RecursionError), "geojson"),
+    "rmf": (map_to_rmf(BASE), _yaml, (yaml.YAMLError, RecursionError), "yaml"),
+    "building": (BUILDING, _yaml, (yaml.YAMLError, RecursionError), "building.yaml"),
+    "tmap2": (map_to_tmap2(BASE), _yaml, (yaml.YAMLError, RecursionError), "tmap2"),
+    "lif": (map_to_lif(BASE, "2026-12-24T00:00:00Z"), json.dumps, (ValueError, RecursionError), "json"),
+}
 
 
 @pytest.mark.parametrize("kind", list(FORMATS))
@@ -114,29 +132,65 @@ def test_mutated_map_documents_load_or_are_refused(tmp_path_factory, kind, ops):
 
 
 @FUZZ
-@given(cuts=st.lists(st.tuples(st.integers(0, 10**6), st.sampled_from(["", "]", "[", "=", '"', "\n[[edges]]\n", "x = 1e999",
-                                                                      "= [[[[[", "\x00", "🤖"])), min_size=1, max_size=5))
+@given(
+    cuts=st.lists(
+        st.tuples(
+            st.integers(0, 10**6),
+            st.sampled_from(["", "]", "[", "=", '"', "\n[[edges]]\n", "x = 1e999", "= [[[[[", "\x00", "🤖"]),
+        ),
+        min_size=1,
+        max_size=5,
+    )
+)
 def test_mutated_toml_texts_load_or_are_refused(tmp_path_factory, cuts):
     text = dumps_toml(BASE)
     for pos, insert in cuts:
         p = pos % (len(text) + 1)
-        text = text[:p] + insert + text[p + len(insert) % 3:]
+        text = text[:p] + insert + text[p + len(insert) % 3 :]
     path = tmp_path_factory.mktemp("fz") / "m.toml"
     path.write_text(text, encoding="utf-8", errors="surrogatepass")
     _must_load_or_refuse(path)
 
 
-ARG = st.one_of(st.sampled_from(["B", "K", "M", "Q", "", "-1", "nan", "inf", "1e308", "1e-308", "0", "[/x]", "T99",
-                                 "0.8,0.2", "1,1", "x,y", "dense", "low", "rotate"]),
-                st.floats(allow_nan=True).map(repr), st.text(max_size=8))
+ARG = st.one_of(
+    st.sampled_from(
+        [
+            "B",
+            "K",
+            "M",
+            "Q",
+            "",
+            "-1",
+            "nan",
+            "inf",
+            "1e308",
+            "1e-308",
+            "0",
+            "[/x]",
+            "T99",
+            "0.8,0.2",
+            "1,1",
+            "x,y",
+            "dense",
+            "low",
+            "rotate",
+        ]
+    ),
+    st.floats(allow_nan=True).map(repr),
+    st.text(max_size=8),
+)
 
 
 @FUZZ
-@given(cmd=st.sampled_from([["plan", "factory"], ["trajectory", "factory"], ["map", "show", "factory"]]),
-       nodes=st.lists(ARG, min_size=0, max_size=2),
-       opts=st.lists(st.tuples(st.sampled_from(["--precision", "--tau", "--spacing", "--avoid", "--speed-law", "--robot"]),
-                               ARG), max_size=3),
-       json_out=st.booleans())
+@given(
+    cmd=st.sampled_from([["plan", "factory"], ["trajectory", "factory"], ["map", "show", "factory"]]),
+    nodes=st.lists(ARG, min_size=0, max_size=2),
+    opts=st.lists(
+        st.tuples(st.sampled_from(["--precision", "--tau", "--spacing", "--avoid", "--speed-law", "--robot"]), ARG),
+        max_size=3,
+    ),
+    json_out=st.booleans(),
+)
 def test_random_cli_arguments_get_a_clear_answer(tmp_path_factory, cmd, nodes, opts, json_out):
     args = list(cmd) + (nodes if cmd[0] != "map" else [])
     for k, v in opts:

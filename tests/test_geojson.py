@@ -44,27 +44,45 @@ def test_export_shape():
 
 def nav2_graph():
     """Shaped like nav2_route/graphs/sample_graph.geojson: ids only, no coordinates, operations."""
+
     def node(i, x, y, **p):
-        return {"type": "Feature", "geometry": {"type": "Point", "coordinates": [x, y]},
-                "properties": {"id": i, "frame": "map", **p}}
+        return {
+            "type": "Feature",
+            "geometry": {"type": "Point", "coordinates": [x, y]},
+            "properties": {"id": i, "frame": "map", **p},
+        }
 
     def edge(i, a, b, cost=None, coords=None, **p):
-        return {"type": "Feature",
-                "geometry": {"type": "MultiLineString"} | ({"coordinates": coords} if coords else {}),
-                "properties": {"id": i, "startid": a, "endid": b, **({"cost": cost} if cost is not None else {}), **p}}
+        return {
+            "type": "Feature",
+            "geometry": {"type": "MultiLineString"} | ({"coordinates": coords} if coords else {}),
+            "properties": {"id": i, "startid": a, "endid": b, **({"cost": cost} if cost is not None else {}), **p},
+        }
 
     return {
         "crs": {"properties": {"name": "urn:ogc:def:crs:EPSG::3857"}, "type": "name"},
         "name": "graph",
         "type": "FeatureCollection",
         "features": [
-            node(0, 0.0, 0.0, metadata={"region": {"class_type": "living_room"}},
-                 operations={"stop": {"metadata": {"wait_for": 5.0}, "trigger": "NODE", "type": "stop"}}),
+            node(
+                0,
+                0.0,
+                0.0,
+                metadata={"region": {"class_type": "living_room"}},
+                operations={"stop": {"metadata": {"wait_for": 5.0}, "trigger": "NODE", "type": "stop"}},
+            ),
             node(1, 1.0, 0.0),
             node(2, 2.0, 0.0),
             node(3, 0.0, 1.0, frame="odom"),
-            edge(9, 0, 1, 10.0, metadata={"aisle_number": 14, "speed_limit": 0.85},
-                 operations={"open_door": {"trigger": "ON_ENTER", "type": "open_door"}}, overridable=False),
+            edge(
+                9,
+                0,
+                1,
+                10.0,
+                metadata={"aisle_number": 14, "speed_limit": 0.85},
+                operations={"open_door": {"trigger": "ON_ENTER", "type": "open_door"}},
+                overridable=False,
+            ),
             edge(10, 1, 0, 0.0, overridable=True),
             edge(11, 1, 2, 0.0, coords=[[[1.0, 0.0], [1.5, 0.1]], [[1.5, 0.1], [2.0, 0.0]]]),
             edge(13, 0, 3),  # no partner: one way; no cost: the track length
@@ -95,15 +113,20 @@ def test_nav2_properties_survive_a_round_trip(tmp_path):
     out = json.loads(dumps_geojson(m))
     assert out["crs"] == nav2_graph()["crs"]
     feats = {(ft["geometry"]["type"] == "Point", ft["properties"]["id"]): ft["properties"] for ft in out["features"]}
-    orig = {(ft["geometry"]["type"] == "Point", ft["properties"]["id"]): ft["properties"] for ft in nav2_graph()["features"]}
+    orig = {
+        (ft["geometry"]["type"] == "Point", ft["properties"]["id"]): ft["properties"] for ft in nav2_graph()["features"]
+    }
     assert set(feats) == set(orig)  # the same node and edge ids
     for key, props in orig.items():
         for k in ("frame", "metadata", "operations", "overridable", "startid", "endid"):
             if k in props:
                 got = feats[key][k]
                 if k == "metadata" and not key[0]:
-                    got = {a: b for a, b in got.items() if a not in ("name", "direction", "forward_weight",
-                                                                      "backward_weight")}
+                    got = {
+                        a: b
+                        for a, b in got.items()
+                        if a not in ("name", "direction", "forward_weight", "backward_weight")
+                    }
                 assert got == props[k], (key, k)
     again = tmp_path / "again.geojson"
     again.write_text(json.dumps(out))

@@ -4,7 +4,6 @@ maps through each writer, and the errors and warnings a user sees."""
 
 import json
 import math
-import subprocess
 import warnings
 from pathlib import Path
 
@@ -14,7 +13,7 @@ import yaml
 from topotrack.errors import MapFileError, MapValidationError, MapWarning
 from topotrack.maps import build_map, check_map_file, dumps_lif, dumps_rmf, dumps_tmap2, load_map
 
-from _cli import EXE
+from _cli import run_cli
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "interop"
 needs_data = pytest.mark.skipif(not DATA.is_dir(), reason=f"the interop files are not here ({DATA})")
@@ -37,8 +36,9 @@ def _file_lanes(path: Path, level: str, graph: int):
 
 
 @needs_data
-@pytest.mark.parametrize("name", ["office", "battle_royale", "triple_H", "campus", "airport_terminal", "clinic",
-                                  "hotel"])
+@pytest.mark.parametrize(
+    "name", ["office", "battle_royale", "triple_H", "campus", "airport_terminal", "clinic", "hotel"]
+)
 def test_every_rmf_building_level_and_graph_loads_with_the_files_counts(name):
     path = DATA / "rmf" / f"{name}.building.yaml"
     doc = yaml.safe_load(path.read_text())
@@ -69,8 +69,9 @@ def _coincident(lv, lanes) -> int:
 def test_rmf_pixels_are_scaled_by_the_measurements_and_y_flipped():
     path = DATA / "rmf" / "office.building.yaml"
     lv = yaml.safe_load(path.read_text())["levels"]["L1"]
-    scale = sum(p[2]["distance"][1] / math.dist(lv["vertices"][p[0]][:2], lv["vertices"][p[1]][:2])
-                for p in lv["measurements"]) / len(lv["measurements"])
+    scale = sum(
+        p[2]["distance"][1] / math.dist(lv["vertices"][p[0]][:2], lv["vertices"][p[1]][:2]) for p in lv["measurements"]
+    ) / len(lv["measurements"])
     m, notes = _quiet_load(path)
     named = {v[3]: v for v in lv["vertices"] if v[3]}
     node = next(n for n in m.nodes if n.name in named)
@@ -78,8 +79,9 @@ def test_rmf_pixels_are_scaled_by_the_measurements_and_y_flipped():
     assert node.x == pytest.approx(px[0] * scale) and node.y == pytest.approx(-px[1] * scale)
     assert any("m per pixel" in n and "y flipped" in n for n in notes)
     # the flags a fleet manager needs are kept
-    flagged = [n for n in m.nodes if "is_holding_point" in n.extra or "is_charger" in n.extra
-               or "is_parking_spot" in n.extra]
+    flagged = [
+        n for n in m.nodes if "is_holding_point" in n.extra or "is_charger" in n.extra or "is_parking_spot" in n.extra
+    ]
     assert flagged
 
 
@@ -108,9 +110,17 @@ def test_rmf_level_and_graph_choice_and_refusals():
 
 
 def _building(tmp_path: Path, lanes, measurements=True, system="reference_image") -> Path:
-    doc = {"coordinate_system": system, "name": "tiny", "levels": {"L1": {
-        "vertices": [[0, 0, 0, "a", {"is_charger": [4, True]}], [100, 0, 0, "", {}], [100, 100, 0, "c", {}]],
-        "lanes": lanes, "measurements": [[0, 1, {"distance": [3, 5.0]}]] if measurements else []}}}
+    doc = {
+        "coordinate_system": system,
+        "name": "tiny",
+        "levels": {
+            "L1": {
+                "vertices": [[0, 0, 0, "a", {"is_charger": [4, True]}], [100, 0, 0, "", {}], [100, 100, 0, "c", {}]],
+                "lanes": lanes,
+                "measurements": [[0, 1, {"distance": [3, 5.0]}]] if measurements else [],
+            }
+        },
+    }
     p = tmp_path / "tiny.building.yaml"
     p.write_text(yaml.safe_dump(doc))
     return p
@@ -145,10 +155,23 @@ def test_building_refusals_name_the_file_and_item(tmp_path):
 
 
 def test_a_nav_graph_pairs_the_generators_two_lanes_into_one_two_way_edge(tmp_path):
-    nav = {"building_name": "demo", "levels": {"L1": {
-        "vertices": [[0.0, 0.0, {"name": "dock", "is_charger": True}], [4.0, 0.0, {"name": ""}],
-                     [4.0, 3.0, {"name": "end"}]],
-        "lanes": [[0, 1, {"speed_limit": 0.5}], [1, 0, {"speed_limit": 0.5}], [1, 2, {"is_bidirectional": False}]]}}}
+    nav = {
+        "building_name": "demo",
+        "levels": {
+            "L1": {
+                "vertices": [
+                    [0.0, 0.0, {"name": "dock", "is_charger": True}],
+                    [4.0, 0.0, {"name": ""}],
+                    [4.0, 3.0, {"name": "end"}],
+                ],
+                "lanes": [
+                    [0, 1, {"speed_limit": 0.5}],
+                    [1, 0, {"speed_limit": 0.5}],
+                    [1, 2, {"is_bidirectional": False}],
+                ],
+            }
+        },
+    }
     p = tmp_path / "demo.yaml"
     p.write_text(yaml.safe_dump(nav))
     m, _ = _quiet_load(p)
@@ -202,13 +225,41 @@ def test_lif_examples_load_or_are_refused_clearly():
 
 
 def test_a_lif_trajectory_is_the_track(tmp_path):
-    doc = {"metaInformation": {"projectIdentification": "t", "creator": "t", "exportTimestamp": "2026", "lifVersion": "1.0.0"},
-           "layouts": [{"layoutId": "L", "nodes": [{"nodeId": "A", "nodePosition": {"x": 0.0, "y": 0.0}},
-                                                   {"nodeId": "B", "nodePosition": {"x": 2.0, "y": 0.0}}],
-                        "edges": [{"edgeId": "AB", "startNodeId": "A", "endNodeId": "B", "topotrack": {"weight": 7.5},
-                                   "vehicleTypeEdgeProperties": [{"vehicleTypeId": "v", "trajectory": {
-                                       "degree": 2, "knotVector": [0, 0, 0, 1, 1, 1],
-                                       "controlPoints": [{"x": 0, "y": 0}, {"x": 1, "y": 1}, {"x": 2, "y": 0}]}}]}]}]}
+    doc = {
+        "metaInformation": {
+            "projectIdentification": "t",
+            "creator": "t",
+            "exportTimestamp": "2026",
+            "lifVersion": "1.0.0",
+        },
+        "layouts": [
+            {
+                "layoutId": "L",
+                "nodes": [
+                    {"nodeId": "A", "nodePosition": {"x": 0.0, "y": 0.0}},
+                    {"nodeId": "B", "nodePosition": {"x": 2.0, "y": 0.0}},
+                ],
+                "edges": [
+                    {
+                        "edgeId": "AB",
+                        "startNodeId": "A",
+                        "endNodeId": "B",
+                        "topotrack": {"weight": 7.5},
+                        "vehicleTypeEdgeProperties": [
+                            {
+                                "vehicleTypeId": "v",
+                                "trajectory": {
+                                    "degree": 2,
+                                    "knotVector": [0, 0, 0, 1, 1, 1],
+                                    "controlPoints": [{"x": 0, "y": 0}, {"x": 1, "y": 1}, {"x": 2, "y": 0}],
+                                },
+                            }
+                        ],
+                    }
+                ],
+            }
+        ],
+    }
     p = tmp_path / "t.json"
     p.write_text(json.dumps(doc))
     m, _ = _quiet_load(p)
@@ -222,8 +273,9 @@ def _same_graph(a, b, geometry: bool):
     """Equal nodes and edges (tmap2 stores an edge under its origin node: the edges' order is not kept)."""
     assert [(n.name, n.x, n.y) for n in a.nodes] == [(n.name, pytest.approx(n.x), pytest.approx(n.y)) for n in b.nodes]
     ea, eb = (sorted(m.edges, key=lambda e: e.id) for m in (a, b))
-    assert [(e.id, e.start, e.end, e.forward_weight, e.backward_weight) for e in ea] == \
-        [(e.id, e.start, e.end, e.forward_weight, e.backward_weight) for e in eb]
+    assert [(e.id, e.start, e.end, e.forward_weight, e.backward_weight) for e in ea] == [
+        (e.id, e.start, e.end, e.forward_weight, e.backward_weight) for e in eb
+    ]
     if geometry:
         assert [e.points for e in ea] == [e.points for e in eb]
 
@@ -240,8 +292,11 @@ def test_export_then_import_keeps_nodes_edges_ways_and_weights(name, suffix, dum
 
 @pytest.mark.parametrize("suffix, dumps", [(".yaml", dumps_rmf), (".tmap2", dumps_tmap2), (".json", dumps_lif)])
 def test_a_straight_map_comes_back_equal(suffix, dumps, tmp_path):
-    m = build_map("grid", [("A", 0, 0), ("B", 2, 0), ("C", 2, 1.5)],
-                  [("AB", "A", "B", 2.0, 3.0, [(0, 0), (2, 0)]), ("BC", "B", "C", 1.5, None, [(2, 0), (2, 1.5)])])
+    m = build_map(
+        "grid",
+        [("A", 0, 0), ("B", 2, 0), ("C", 2, 1.5)],
+        [("AB", "A", "B", 2.0, 3.0, [(0, 0), (2, 0)]), ("BC", "B", "C", 1.5, None, [(2, 0), (2, 1.5)])],
+    )
     p = tmp_path / f"grid{suffix}"
     p.write_text(dumps(m))
     back, _ = _quiet_load(p)
@@ -254,21 +309,17 @@ def test_the_cli_plans_on_an_rmf_building_and_exports_tmap2(tmp_path):
     path = DATA / "rmf" / "office.building.yaml"
     m, _ = _quiet_load(path)
     a, b = m.nodes[0].name, m.nodes[-1].name
-    p = subprocess.run([str(EXE), "plan", str(path), a, b, "--json", "--level", "L1", "--graph", "0"],
-                       capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    p = run_cli("plan", str(path), a, b, "--json", "--level", "L1", "--graph", "0", cwd=tmp_path, timeout=120)
     assert p.returncode == 0, p.stderr
     doc = json.loads(p.stdout)
     assert doc["nodes"][0] == a and doc["nodes"][-1] == b
     assert "m per pixel" in p.stderr
     out = tmp_path / "office.tmap2"
-    p = subprocess.run([str(EXE), "map", "export", str(path), "--tmap2", str(out)], capture_output=True, text=True,
-                       cwd=tmp_path, timeout=120)
+    p = run_cli("map", "export", str(path), "--tmap2", str(out), cwd=tmp_path, timeout=120)
     assert p.returncode == 0, p.stderr
-    p = subprocess.run([str(EXE), "map", "validate", str(out)], capture_output=True, text=True, cwd=tmp_path,
-                       timeout=120)
+    p = run_cli("map", "validate", str(out), cwd=tmp_path, timeout=120)
     assert p.returncode == 0, p.stderr + p.stdout
-    p = subprocess.run([str(EXE), "map", "validate", str(path), "--format", "tmap2"], capture_output=True, text=True,
-                       cwd=tmp_path, timeout=120)
+    p = run_cli("map", "validate", str(path), "--format", "tmap2", cwd=tmp_path, timeout=120)
     assert p.returncode == 1 and "not a tmap2 file" in p.stdout + p.stderr
 
 

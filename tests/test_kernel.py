@@ -121,8 +121,13 @@ _FOLD_FLAGS = K.segment_flags(_FOLD.xy)
 
 
 @settings(max_examples=200, deadline=None)
-@given(k=st.integers(160, 240), dx=st.floats(-0.004, 0.004), dy=st.floats(-0.004, 0.004),
-       turn=st.floats(-1.2, 1.2), back=st.booleans())
+@given(
+    k=st.integers(160, 240),
+    dx=st.floats(-0.004, 0.004),
+    dy=st.floats(-0.004, 0.004),
+    turn=st.floats(-1.2, 1.2),
+    back=st.booleans(),
+)
 def test_locate_at_a_fold_takes_the_stretch_the_robot_faces(k, dx, dy, turn, back):
     assert _FOLD_FLAGS[k] & K.FOLD and not _FOLD_FLAGS[100] & K.FOLD
     x, y = _FOLD.xy[k, 0] + dx, _FOLD.xy[k, 1] + dy

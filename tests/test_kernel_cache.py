@@ -35,8 +35,15 @@ def _run(code: str, pythonpath: Path, cache: Path) -> dict:
 def test_every_kernel_function_caches_under_the_hash_of_the_kernel_sources():
     assert kernel.CACHE_DIR == cache_dir(_KERNEL_DIR)
     assert kernel.CACHE_DIR.name == f"kernel-{sources_hash(_KERNEL_DIR)}"
-    for fn in (kernel.run_batch, kernel.step._advance, kernel.state.load, kernel.motor.motor_step,
-               kernel.faults.ground_speed, kernel.locate, kernel.mix_seeds):
+    for fn in (
+        kernel.run_batch,
+        kernel.step._advance,
+        kernel.state.load,
+        kernel.motor.motor_step,
+        kernel.faults.ground_speed,
+        kernel.locate,
+        kernel.mix_seeds,
+    ):
         assert Path(fn._cache._cache_path).is_relative_to(kernel.CACHE_DIR), fn
 
 
@@ -106,8 +113,9 @@ def _edited(tmp_path: Path, code: str, module: str, old: str, new: str) -> tuple
 def test_an_edit_to_a_callee_module_reaches_the_cached_time_loop(tmp_path):
     """Drive 1 s, edit ``faults.ground_speed`` (which ``step.py`` calls) in a copy of the package to
     halve every wheel's speed, drive again: the cached time loop must not serve the old code."""
-    first, edited = _edited(tmp_path, _DRIVE, "faults.py", "    return (wheel + bias) * grip\n",
-                            "    return 0.5 * (wheel + bias) * grip\n")
+    first, edited = _edited(
+        tmp_path, _DRIVE, "faults.py", "    return (wheel + bias) * grip\n", "    return 0.5 * (wheel + bias) * grip\n"
+    )
     assert first["file"].startswith(str(tmp_path / "src"))
     assert abs(edited["distance_m"] - 0.5 * first["distance_m"]) < 1e-9, (first, edited)
 
@@ -166,6 +174,16 @@ def test_a_run_compiles_only_the_parts_it_uses(tmp_path):
     motors, speed loops, timed kinematic step, other line laws or search (``start.variant``)."""
     compiled = set(_run(_COMPILED, Path(topotrack.__file__).parent.parent, tmp_path / "cache")["compiled"])
     assert {"run_batch", "perceive", "control", "act", "roll", "count_ticks"} <= compiled
-    unused = {"motor_step", "motors", "_speed_loops", "pi_duty", "window_speeds", "_kinematic_timed", "line_law",
-              "_kalman", "recover", "search"}
+    unused = {
+        "motor_step",
+        "motors",
+        "_speed_loops",
+        "pi_duty",
+        "window_speeds",
+        "_kinematic_timed",
+        "line_law",
+        "_kalman",
+        "recover",
+        "search",
+    }
     assert not compiled & unused, compiled & unused

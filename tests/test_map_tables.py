@@ -26,8 +26,9 @@ def test_a_loaded_map_equals_the_map_of_its_items(name):
     assert m == t and hash(m) == hash(t) and m.fingerprint == t.fingerprint
     assert m.nodes == tuple(m.nodes) and tuple(m.edges) == m.edges  # equal to tuples, both ways round
     assert all(type(p[0]) is float for e in m.edges for p in e.points)
-    for rows, expected in zip(m.edge_rows, ([m.node_index(e.start) for e in m.edges],
-                                            [m.node_index(e.end) for e in m.edges])):
+    for rows, expected in zip(
+        m.edge_rows, ([m.node_index(e.start) for e in m.edges], [m.node_index(e.end) for e in m.edges])
+    ):
         assert rows.tolist() == expected  # the rows the checks recorded are the map's
     assert m._node_index == {n.name: i for i, n in enumerate(m.nodes)}
 
@@ -58,8 +59,13 @@ def _grid(n: int, **spoil) -> dict:
         for j in range(n):
             for a, b in (((i, j), (i + 1, j)), ((i, j), (i, j + 1))):
                 if b[0] < n and b[1] < n:
-                    e = {"id": f"E{len(edges)}", "start": f"n{a[0]}_{a[1]}", "end": f"n{b[0]}_{b[1]}",
-                         "forward_weight": float(rng.uniform(0.5, 2)), "backward_weight": int(rng.integers(1, 3))}
+                    e = {
+                        "id": f"E{len(edges)}",
+                        "start": f"n{a[0]}_{a[1]}",
+                        "end": f"n{b[0]}_{b[1]}",
+                        "forward_weight": float(rng.uniform(0.5, 2)),
+                        "backward_weight": int(rng.integers(1, 3)),
+                    }
                     if spoil.get("points"):
                         e["points"] = [[float(a[0]), float(a[1]) + 1e-4], [float(b[0]), float(b[1])]]
                     edges.append(e)

@@ -50,8 +50,13 @@ def test_test_tracks_are_the_thesis_lines_and_arcs():
     c = track_network(load_map("curve"))["T1"].sample(0.002)
     assert np.abs(np.hypot(c[:, 0] - 2, c[:, 1]) - 2).max() < 1e-5
     comp = load_map("composite")
-    assert [round(t.length_m, 4) for t in track_network(comp)] == [1.9, round(math.pi * 0.1 / 2, 4), 1.9,
-                                                           round(math.pi / 2, 4), 2.0]
+    assert [round(t.length_m, 4) for t in track_network(comp)] == [
+        1.9,
+        round(math.pi * 0.1 / 2, 4),
+        1.9,
+        round(math.pi / 2, 4),
+        2.0,
+    ]
     assert len(track_network(comp).joins) == 4  # smooth at every phase boundary
 
 

@@ -195,10 +195,13 @@ def test_another_programs_nearly_empty_database_is_not_adopted(tmp_path, stateme
     assert f.read_bytes() == before
 
 
-@pytest.mark.parametrize(("damage", "message"), [
-    ("DELETE FROM meta", "no 'week' entry in meta"),
-    ("ALTER TABLE routes DROP COLUMN last_used", "routes columns missing: last_used"),
-])
+@pytest.mark.parametrize(
+    ("damage", "message"),
+    [
+        ("DELETE FROM meta", "no 'week' entry in meta"),
+        ("ALTER TABLE routes DROP COLUMN last_used", "routes columns missing: last_used"),
+    ],
+)
 def test_a_route_memory_missing_its_parts_is_called_damaged(tmp_path, damage, message):
     f = tmp_path / "m.sqlite3"
     RouteMemory(f).close()

@@ -59,8 +59,16 @@ def test_inspection_tour_and_a_detour():
     assert d.reached and d.replans == 1 and d.blocked == ["T14"] and d.route[-1] == "B"
 
 
-CASES = [("office", "M'", "B"), ("office", "J", "A5"), ("piping", "L", "C"), ("piping", "I", "T"),
-         ("factory", "B", "K"), ("factory", "B", "H"), ("factory", "B", "E"), ("factory", "tour", None)]
+CASES = [
+    ("office", "M'", "B"),
+    ("office", "J", "A5"),
+    ("piping", "L", "C"),
+    ("piping", "I", "T"),
+    ("factory", "B", "K"),
+    ("factory", "B", "H"),
+    ("factory", "B", "E"),
+    ("factory", "tour", None),
+]
 
 
 @pytest.mark.parametrize("mode", ["dynamic", "kinematic"])
@@ -68,9 +76,14 @@ CASES = [("office", "M'", "B"), ("office", "J", "A5"), ("piping", "L", "C"), ("p
 def test_every_thesis_transport_stays_on_the_track_for_20_seeds_light_faults(case, mode):
     name, a, b = case
     m = load_map(name)
-    opts = MissionOptions(faults="light", sim=replace(MISSION_SIM, mode=mode, record_every_s=None))  # sensors, Table 4.6, marks
-    res = run_inspection(m, TOUR, seeds=range(20), options=opts) if b is None else \
-        run_transport(m, a, b, seeds=range(20), options=opts)
+    opts = MissionOptions(
+        faults="light", sim=replace(MISSION_SIM, mode=mode, record_every_s=None)
+    )  # sensors, Table 4.6, marks
+    res = (
+        run_inspection(m, TOUR, seeds=range(20), options=opts)
+        if b is None
+        else run_transport(m, a, b, seeds=range(20), options=opts)
+    )
     assert all(r.reached for r in res)
     assert max(r.max_error_m for r in res) < 0.01
 
@@ -104,8 +117,9 @@ def test_marks_put_the_rotation_at_the_node():
     node = np.array(m.node("O").xy)
 
     def worst_gap(reanchor):
-        opts = MissionOptions(faults="light", sim=replace(MISSION_SIM, mode="dynamic", record_every_s=0.005,
-                                                          reanchor_at_marks=reanchor))
+        opts = MissionOptions(
+            faults="light", sim=replace(MISSION_SIM, mode="dynamic", record_every_s=0.005, reanchor_at_marks=reanchor)
+        )
         gaps = []
         for r in run_transport(m, "L", "C", seeds=range(20), options=opts):
             c = r.legs[0]["columns"]

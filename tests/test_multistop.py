@@ -17,22 +17,25 @@ from topotrack.planning.multistop import order_stops, plan_jobs, plan_via, stop_
 from topotrack.planning.routes import Route, RouteEdge, plan_route
 from topotrack.planning.stop_search import search_order
 
-from _cli import EXE
+from _cli import EXE, run_cli
 
 
 def _best_by_enumeration(c: np.ndarray) -> float:
     n = c.shape[0] - 2
-    return min(sum(c[a, b] for a, b in itertools.pairwise([0, *p, n + 1]))
-               for p in itertools.permutations(range(1, n + 1)))
+    return min(
+        sum(c[a, b] for a, b in itertools.pairwise([0, *p, n + 1])) for p in itertools.permutations(range(1, n + 1))
+    )
 
 
 def _cost(c: np.ndarray, order) -> float:
     return float(sum(c[a, b] for a, b in itertools.pairwise([0, *order, c.shape[0] - 1])))
 
 
-matrices = st.integers(0, 7).flatmap(lambda n: st.lists(
-    st.floats(0.0, 100.0, allow_nan=False), min_size=(n + 2) ** 2, max_size=(n + 2) ** 2).map(
-    lambda v: np.array(v).reshape(n + 2, n + 2)))
+matrices = st.integers(0, 7).flatmap(
+    lambda n: st.lists(st.floats(0.0, 100.0, allow_nan=False), min_size=(n + 2) ** 2, max_size=(n + 2) ** 2).map(
+        lambda v: np.array(v).reshape(n + 2, n + 2)
+    )
+)
 
 
 @settings(max_examples=150, deadline=None)
@@ -135,9 +138,10 @@ def _verify(m, route, start, goal, via_order):
     assert all(v in it for v in via_order)  # a subsequence, in order
 
 
-@pytest.mark.parametrize("name,start,goal,via", [("factory", "B", "K", ["G", "D", "A", "L"]),
-                                                 ("office", "A", "A", ["M'", "B"]),
-                                                 ("piping", "L", "C", ["Q", "H"])])
+@pytest.mark.parametrize(
+    "name,start,goal,via",
+    [("factory", "B", "K", ["G", "D", "A", "L"]), ("office", "A", "A", ["M'", "B"]), ("piping", "L", "C", ["Q", "H"])],
+)
 def test_routes_through_the_via_nodes_are_the_least_cost_ones(name, start, goal, via):
     m = load_map(name)
     route, order = plan_via(m, start, goal, via)
@@ -159,17 +163,14 @@ def test_stops_that_cannot_be_joined_or_do_not_exist_are_named():
 
 
 def test_plan_via_on_the_command_line():
-    p = subprocess.run([str(EXE), "plan", "factory", "B", "K", "--via", "G,D", "--json"], capture_output=True,
-                       text=True, timeout=120)
+    p = run_cli("plan", "factory", "B", "K", "--via", "G,D", "--json", timeout=120)
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
     assert d["via_order"] == ["D", "G"] and d["optimal"] is True and d["nodes"][0] == "B" and d["nodes"][-1] == "K"
     assert math.isclose(d["cost"], d["lower_bound"])
-    p = subprocess.run([str(EXE), "plan", "factory", "B", "K", "--via", "G,D", "--keep-order", "--json"],
-                       capture_output=True, text=True, timeout=120)
+    p = run_cli("plan", "factory", "B", "K", "--via", "G,D", "--keep-order", "--json", timeout=120)
     assert json.loads(p.stdout)["via_order"] == ["G", "D"]
-    p = subprocess.run([str(EXE), "plan", "factory", "B", "K", "--via", "G,NOPE"], capture_output=True, text=True,
-                       timeout=120)
+    p = run_cli("plan", "factory", "B", "K", "--via", "G,NOPE", timeout=120)
     assert p.returncode != 0 and "NOPE" in p.stderr and "Traceback" not in p.stderr
 
 
@@ -231,8 +232,7 @@ def test_plan_jobs_picks_up_before_it_drops_and_is_verified():
 
 
 def test_run_via_drives_through_the_via_nodes():
-    p = subprocess.run([str(EXE), "run", "factory", "B", "K", "--via", "G,D", "--no-memory", "--json"],
-                       capture_output=True, text=True, timeout=600)
+    p = run_cli("run", "factory", "B", "K", "--via", "G,D", "--no-memory", "--json", timeout=600)
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
     assert d["reached"] and d["via_order"] == ["D", "G"]

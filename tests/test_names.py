@@ -2,7 +2,6 @@
 literals (issue #25: generated code and terminals)."""
 
 import re
-import subprocess
 from pathlib import Path
 
 import pytest
@@ -12,7 +11,7 @@ from hypothesis import strategies as st
 from topotrack.errors import UnknownNodeError, printable
 from topotrack.firmware.sources import c_string
 
-from _cli import EXE
+from _cli import run_cli
 
 HOSTILE = ["A\nerror: forged", "B\x1b[2J\x1b[31m", "C */ while(1); /*", "D\u202eevil", "E\r\x07", "F" * 100_000]
 
@@ -43,12 +42,6 @@ def hostile_map(tmp_path, name, a, b, e="T1") -> Path:
     return f
 
 
-def cli(*args):
-    p = subprocess.run([str(EXE), *map(str, args)], capture_output=True, text=True, timeout=300)
-    assert "Traceback" not in p.stderr
-    return p
-
-
 def assert_clean(p):
     for stream in (p.stdout, p.stderr):
         assert not re.search(r"[\x00-\x08\x0b-\x1f\x7f\x9b\u202e]", stream), repr(stream[:300])
@@ -61,11 +54,17 @@ def assert_clean(p):
 def test_no_command_prints_a_name_raw(tmp_path, name):
     f = hostile_map(tmp_path, name, name, "K" + name[:3], e="E" + name[:50])
     a = name
-    for args in (["plan", f, a, "Z", "--no-memory"], ["trajectory", f, a, "Z"], ["map", "validate", f],
-                 ["run", f, a, "Z", "--no-memory", "--mode", "kinematic"], ["plan", f, "nowhere" + name, "Z"],
-                 ["map", "show", f, "--png", tmp_path / "m.png"],
-                 ["firmware", f, a, "Z", "--out", tmp_path / "fw"], ["memory", "show", name]):
-        assert_clean(cli(*args))
+    for args in (
+        ["plan", f, a, "Z", "--no-memory"],
+        ["trajectory", f, a, "Z"],
+        ["map", "validate", f],
+        ["run", f, a, "Z", "--no-memory", "--mode", "kinematic"],
+        ["plan", f, "nowhere" + name, "Z"],
+        ["map", "show", f, "--png", tmp_path / "m.png"],
+        ["firmware", f, a, "Z", "--out", tmp_path / "fw"],
+        ["memory", "show", name],
+    ):
+        assert_clean(run_cli(*args))
 
 
 @given(st.text())
@@ -89,7 +88,7 @@ def _c_unescape(literal: str) -> bytes:
                 out.append(ord(body[i + 1]))
                 i += 2
             else:
-                out.append(int(body[i + 1:i + 4], 8))
+                out.append(int(body[i + 1 : i + 4], 8))
                 i += 4
         else:
             out.append(ord(body[i]))
@@ -126,6 +125,10 @@ def test_hostile_names_compile_into_firmware_that_runs_as_a_plain_one(tmp_path):
             code = re.sub(r'"(?:[^"\\]|\\.)*"', '""', (tmp_path / d / gen).read_text())
             assert "while(1)" not in code and "#error" not in code
         with HostController(fp) as ctl:
-            heads.append([tuple(getattr(h, f) for f, _ in h._fields_)
-                          for h in (ctl.step(200, 200, 0, k, k) for k in range(0, 400, 4))])
+            heads.append(
+                [
+                    tuple(getattr(h, f) for f, _ in h._fields_)
+                    for h in (ctl.step(200, 200, 0, k, k) for k in range(0, 400, 4))
+                ]
+            )
     assert heads[0] == heads[1]

@@ -17,29 +17,48 @@ from topotrack.planning.routes import plan_route
 
 
 def node(i, x, y):
-    return {"type": "Feature", "properties": {"id": i, "frame": "map"}, "geometry": {"type": "Point", "coordinates": [x, y]}}
+    return {
+        "type": "Feature",
+        "properties": {"id": i, "frame": "map"},
+        "geometry": {"type": "Point", "coordinates": [x, y]},
+    }
 
 
 def edge(i, a, b, coords=None, gtype="MultiLineString", cost=None):
     p = {"id": i, "startid": a, "endid": b} | ({"cost": cost} if cost is not None else {})
-    return {"type": "Feature", "properties": p, "geometry": {"type": gtype, "coordinates": [] if coords is None else coords}}
+    return {
+        "type": "Feature",
+        "properties": p,
+        "geometry": {"type": gtype, "coordinates": [] if coords is None else coords},
+    }
 
 
 NODES = [node(0, 0, 0), node(1, 2, 0), node(2, 2, 2)]
 CASES = {
-    "duplicate ids": (NODES + [edge(3, 0, 1), edge(3, 1, 2), edge(5, 2, 1), edge(5, 1, 0)],
-                      ["edge feature id 3: the id is used again by another edge; this one is named '3_2'"]),
-    "nested LineString": (NODES + [edge(3, 0, 1, [[[0, 0], [1, 0.1], [2, 0]]], "LineString"), edge(4, 1, 2)],
-                          ["edge feature id 3: LineString coordinates nested like a MultiLineString; read as one line"]),
-    "self-loop": (NODES + [edge(3, 0, 1), edge(4, 1, 1, [[2, 0], [3, 1], [2, 0]], "LineString"), edge(5, 1, 2)],
-                  ["edge feature id 4: an out-and-back self-loop at node '1'; dropped"]),
-    "stale geometry": (NODES + [edge(3, 0, 1, [[0, 0], [1, 0], [2, 2.0]], "LineString"), edge(4, 1, 2)],
-                       ["edge feature id 3: geometry ends 2 m from node '1'; the track is the straight line between its "
-                        "nodes"]),
-    "drawn end to start": (NODES + [edge(3, 0, 1, [[2, 0], [1, 0.2], [0, 0]], "LineString"), edge(4, 1, 2)],
-                           ["edge feature id 3: geometry drawn from node '1' to node '0'; reversed"]),
-    "parallel edges": (NODES + [edge(3, 0, 1), edge(4, 0, 1, [[0, 0], [1, 0.5], [2, 0]], "LineString"), edge(5, 1, 2)],
-                       []),
+    "duplicate ids": (
+        NODES + [edge(3, 0, 1), edge(3, 1, 2), edge(5, 2, 1), edge(5, 1, 0)],
+        ["edge feature id 3: the id is used again by another edge; this one is named '3_2'"],
+    ),
+    "nested LineString": (
+        NODES + [edge(3, 0, 1, [[[0, 0], [1, 0.1], [2, 0]]], "LineString"), edge(4, 1, 2)],
+        ["edge feature id 3: LineString coordinates nested like a MultiLineString; read as one line"],
+    ),
+    "self-loop": (
+        NODES + [edge(3, 0, 1), edge(4, 1, 1, [[2, 0], [3, 1], [2, 0]], "LineString"), edge(5, 1, 2)],
+        ["edge feature id 4: an out-and-back self-loop at node '1'; dropped"],
+    ),
+    "stale geometry": (
+        NODES + [edge(3, 0, 1, [[0, 0], [1, 0], [2, 2.0]], "LineString"), edge(4, 1, 2)],
+        ["edge feature id 3: geometry ends 2 m from node '1'; the track is the straight line between its nodes"],
+    ),
+    "drawn end to start": (
+        NODES + [edge(3, 0, 1, [[2, 0], [1, 0.2], [0, 0]], "LineString"), edge(4, 1, 2)],
+        ["edge feature id 3: geometry drawn from node '1' to node '0'; reversed"],
+    ),
+    "parallel edges": (
+        NODES + [edge(3, 0, 1), edge(4, 0, 1, [[0, 0], [1, 0.5], [2, 0]], "LineString"), edge(5, 1, 2)],
+        [],
+    ),
     "isolated node": (NODES + [node(7, 5, 5), edge(3, 0, 1), edge(4, 1, 2)], ["node '7': no edge reaches this node"]),
 }
 
@@ -68,8 +87,10 @@ def test_a_wild_nav2_graph_loads_with_one_warning_per_interpreted_item(tmp_path,
 
 
 def test_geometry_is_interpreted_as_nav2_does():
-    feats = NODES + [edge(3, 0, 1, [[2, 0], [1, 0.2], [0, 0]], "LineString"), edge(4, 1, 2, [[2, 0], [9, 9], [7, 7]],
-                                                                                  "LineString")]
+    feats = NODES + [
+        edge(3, 0, 1, [[2, 0], [1, 0.2], [0, 0]], "LineString"),
+        edge(4, 1, 2, [[2, 0], [9, 9], [7, 7]], "LineString"),
+    ]
     data = {"type": "FeatureCollection", "features": feats}
     from topotrack.maps.geojson import geojson_to_dict
 
@@ -89,8 +110,11 @@ def test_routes_on_a_wild_graph_agree_with_its_exported_costs(tmp_path, case):
         m = load_map(_write(tmp_path, case, feats))
     # Nav2's meaning of the exported graph: cost, or the length where 0 or absent, per directed feature
     out = map_to_geojson(m)
-    names = {f["properties"]["id"]: f["properties"].get("metadata", {}).get("name", str(f["properties"]["id"]))
-             for f in out["features"] if f["geometry"]["type"] == "Point"}
+    names = {
+        f["properties"]["id"]: f["properties"].get("metadata", {}).get("name", str(f["properties"]["id"]))
+        for f in out["features"]
+        if f["geometry"]["type"] == "Point"
+    }
     arcs = {}
     for f in out["features"]:
         p = f["properties"]
@@ -114,8 +138,13 @@ KINDS = ("empty", "straight", "reversed", "stale", "nested", "self-loop", "same-
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.lists(st.tuples(st.integers(0, 4), st.integers(0, 4), st.sampled_from(KINDS), st.floats(0, 50)),
-                min_size=1, max_size=12))
+@given(
+    st.lists(
+        st.tuples(st.integers(0, 4), st.integers(0, 4), st.sampled_from(KINDS), st.floats(0, 50)),
+        min_size=1,
+        max_size=12,
+    )
+)
 def test_any_mix_of_wild_edges_loads_or_is_refused_cleanly(tmp_path_factory, spec):
     """Whatever mix of Nav2's quirks a file has, it loads with warnings or is refused with a MapError."""
     from topotrack.errors import MapError
@@ -126,10 +155,16 @@ def test_any_mix_of_wild_edges_loads_or_is_refused_cleanly(tmp_path_factory, spe
         pa, pb = nodes[a]["geometry"]["coordinates"], nodes[b]["geometry"]["coordinates"]
         if kind == "self-loop":
             b, pb = a, pa
-        coords = {"empty": None, "straight": [pa, pb], "reversed": [pb, pa], "stale": [pa, [pb[0] + 3, pb[1]]],
-                  "nested": [[pa, pb]], "self-loop": [pa, [pa[0] + 1, pa[1] + 1], pa], "same-id": [pa, pb]}[kind]
-        feats.append(edge(fid - (kind == "same-id"), a, b, coords, "LineString" if coords else "MultiLineString",
-                          cost))
+        coords = {
+            "empty": None,
+            "straight": [pa, pb],
+            "reversed": [pb, pa],
+            "stale": [pa, [pb[0] + 3, pb[1]]],
+            "nested": [[pa, pb]],
+            "self-loop": [pa, [pa[0] + 1, pa[1] + 1], pa],
+            "same-id": [pa, pb],
+        }[kind]
+        feats.append(edge(fid - (kind == "same-id"), a, b, coords, "LineString" if coords else "MultiLineString", cost))
         fid += 1
     path = tmp_path_factory.mktemp("wild") / "g.geojson"
     path.write_text(json.dumps({"type": "FeatureCollection", "features": feats}))
@@ -168,14 +203,21 @@ def test_an_edited_cost_wins_over_our_metadata_and_says_so(tmp_path):
 
 def test_an_edited_backward_geometry_and_a_repeated_feature_are_reported(tmp_path):
     def edit(edges, data):
-        back = next(f for f in edges if f["properties"]["metadata"]["direction"] == "backward"
-                    and len(f["geometry"]["coordinates"]) > 2)
+        back = next(
+            f
+            for f in edges
+            if f["properties"]["metadata"]["direction"] == "backward" and len(f["geometry"]["coordinates"]) > 2
+        )
         back["geometry"]["coordinates"][1][1] += 0.05
-        data["features"].append(json.loads(json.dumps(edges[0])) | {"properties": edges[0]["properties"] | {"id": 9999}})
+        data["features"].append(
+            json.loads(json.dumps(edges[0])) | {"properties": edges[0]["properties"] | {"id": 9999}}
+        )
 
     m, said = _exported(tmp_path, edit)
-    assert any("the backward feature's geometry is not the forward one reversed; the forward geometry is the track"
-               in s for s in said)
+    assert any(
+        "the backward feature's geometry is not the forward one reversed; the forward geometry is the track" in s
+        for s in said
+    )
     assert any("2 forward features (ids " in s and "9999); the first" in s for s in said)
     assert len(m.edges) == len(load_map("factory").edges)
 
@@ -200,9 +242,8 @@ NAV2_DATA = __import__("pathlib").Path(__file__).resolve().parents[2] / "shared"
 def test_plan_and_run_json_name_the_directed_feature_driven(name, command, nodes, tmp_path):
     """`plan`/`run --json` give each edge its Nav2 feature id: the file's feature that runs the way the route
     drives."""
-    import subprocess
 
-    from _cli import EXE
+    from _cli import run_cli
 
     path = NAV2_DATA / name
     doc = json.loads(path.read_text())
@@ -212,8 +253,7 @@ def test_plan_and_run_json_name_the_directed_feature_driven(name, command, nodes
         m = load_map(path)
     names = [n.name for n in m.nodes]
     nav2_node = {n.name: int(n.extra.get("nav2_id", n.name)) for n in m.nodes}
-    p = subprocess.run([str(EXE), command, str(path), names[0], names[-1], "--json", "--no-memory"],
-                       capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    p = run_cli(command, str(path), names[0], names[-1], "--json", "--no-memory", cwd=tmp_path, timeout=120)
     assert p.returncode == 0, p.stderr
     route = json.loads(p.stdout)
     assert route["edges"] and len(route["edges"]) == len(route[nodes]) - 1

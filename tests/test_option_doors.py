@@ -2,7 +2,6 @@
 refuse the same values with the same words (missions.options.option_problem)."""
 
 import math
-import subprocess
 
 import pytest
 
@@ -11,7 +10,7 @@ from topotrack.missions import MissionOptions
 from topotrack.missions.options import option_problem
 from topotrack.web.api import MapRegistry, handle
 
-from _cli import EXE
+from _cli import run_cli
 
 # (option, bad value, how the command line spells it, the rule's words)
 BAD = [
@@ -39,10 +38,11 @@ def test_every_door_refuses_the_same_values_with_the_same_words(option, value, f
     with pytest.raises(ValueError) as err:  # the library
         MissionOptions(**_mission_kwargs(option, value))
     assert words in str(err.value) and option in str(err.value)
-    p = subprocess.run([str(EXE), "run", "factory", "B", "K", *flag], capture_output=True, text=True, timeout=120)
+    p = run_cli("run", "factory", "B", "K", *flag, timeout=120)
     assert p.returncode == 2 and words in " ".join(p.stderr.split()) and "Traceback" not in p.stderr  # the CLI
-    status, answer = handle(MapRegistry(), "POST", "/api/run", {}, {"map": "factory", "start": "B", "goal": "K",
-                                                                      option: value})
+    status, answer = handle(
+        MapRegistry(), "POST", "/api/run", {}, {"map": "factory", "start": "B", "goal": "K", option: value}
+    )
     assert status == 400 and words in answer["error"] and answer["error"].startswith(option)  # the web API
     grid = {option: [value]}
     with pytest.raises(CampaignError) as err:  # a campaign file

@@ -3,7 +3,6 @@ or not at all; two outputs of one command never share a path (issue #25, data lo
 
 import errno
 import os
-import subprocess
 from pathlib import Path
 
 import pytest
@@ -15,18 +14,10 @@ from topotrack.cli.main import app
 from topotrack.errors import OutputError
 from topotrack.outputs import MARKER, Output, atomic_file, atomic_folder, check_outputs
 
-from _cli import EXE
+from _cli import run_cli
 
 pytest.importorskip("rosbags", reason="the ros extra is part of the test extra")
 pytest.importorskip("foxglove", reason="the mcap extra is part of the test extra")
-
-
-def cli(*args, cwd=None, rc=None):
-    p = subprocess.run([str(EXE), *map(str, args)], capture_output=True, text=True, timeout=300, cwd=cwd)
-    if rc is not None:
-        assert p.returncode == rc, p.stderr
-    assert "Traceback" not in p.stderr
-    return p
 
 
 def snapshot(folder: Path) -> dict[str, bytes]:
@@ -47,46 +38,49 @@ def users_folder(tmp_path):
 def test_rosbag_never_empties_a_folder_it_did_not_write(users_folder, target):
     before = snapshot(users_folder)
     cwd = users_folder if target in (".", "") else users_folder.parent
-    p = cli("run", "office", "M'", "B", "--no-memory", "--rosbag", target, cwd=cwd, rc=1)
+    p = run_cli("run", "office", "M'", "B", "--no-memory", "--rosbag", target, cwd=cwd, rc=1)
     assert len(p.stderr.strip().splitlines()) == 1 and p.stdout == ""
     assert snapshot(users_folder) == before
 
 
 def test_a_rosbag_of_ours_is_replaced_whole_and_nothing_is_left_beside_it(tmp_path):
     bag = tmp_path / "bags" / "b"
-    cli("run", "office", "M'", "B", "--no-memory", "--rosbag", bag, rc=0)
+    run_cli("run", "office", "M'", "B", "--no-memory", "--rosbag", bag, rc=0)
     first = snapshot(bag)
     assert {"metadata.yaml", "b.mcap", MARKER} <= set(first)
-    cli("run", "office", "M'", "B", "--no-memory", "--seed", "4", "--rosbag", bag, rc=0)
+    run_cli("run", "office", "M'", "B", "--no-memory", "--seed", "4", "--rosbag", bag, rc=0)
     assert set(snapshot(bag)) == set(first) and snapshot(bag) != first
     assert sorted(p.name for p in bag.parent.iterdir()) == ["b"]  # no temporary folder left
     (bag / "notes.txt").write_text("mine")
-    cli("run", "office", "M'", "B", "--no-memory", "--rosbag", bag, rc=1)
+    run_cli("run", "office", "M'", "B", "--no-memory", "--rosbag", bag, rc=1)
     assert (bag / "notes.txt").read_text() == "mine"
 
 
-@pytest.mark.parametrize("args", [
-    ["--mcap", "X", "--foxglove-layout", "X"],
-    ["--mcap", "X", "--rosbag", "X"],
-    ["--png", "X.png", "--gif", "./X.png"],
-    ["--rosbag", "X", "--png", "X/drawing.png"],
-])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--mcap", "X", "--foxglove-layout", "X"],
+        ["--mcap", "X", "--rosbag", "X"],
+        ["--png", "X.png", "--gif", "./X.png"],
+        ["--rosbag", "X", "--png", "X/drawing.png"],
+    ],
+)
 def test_two_outputs_on_one_path_are_refused_before_any_work(tmp_path, args):
-    p = cli("run", "office", "M'", "B", "--no-memory", *args, cwd=tmp_path, rc=1)
+    p = run_cli("run", "office", "M'", "B", "--no-memory", *args, cwd=tmp_path, rc=1)
     assert "two outputs" in p.stderr and p.stdout == ""
     assert list(tmp_path.iterdir()) == []
 
 
 def test_map_export_refuses_one_path_for_two_formats(tmp_path):
-    p = cli("map", "export", "factory", "--toml", tmp_path / "m", "--yaml", tmp_path / "m", rc=1)
+    p = run_cli("map", "export", "factory", "--toml", tmp_path / "m", "--yaml", tmp_path / "m", rc=1)
     assert "two outputs" in p.stderr and list(tmp_path.iterdir()) == []
 
 
 def test_outputs_in_missing_folders_are_made_and_checked_before_the_run(tmp_path):
-    cli("run", "office", "M'", "B", "--no-memory", "--mcap", tmp_path / "a" / "b" / "run.mcap", rc=0)
+    run_cli("run", "office", "M'", "B", "--no-memory", "--mcap", tmp_path / "a" / "b" / "run.mcap", rc=0)
     assert (tmp_path / "a" / "b" / "run.mcap").stat().st_size > 0
     (tmp_path / "file").write_text("x")
-    p = cli("run", "office", "M'", "B", "--no-memory", "--mcap", tmp_path / "file" / "run.mcap", rc=1)
+    p = run_cli("run", "office", "M'", "B", "--no-memory", "--mcap", tmp_path / "file" / "run.mcap", rc=1)
     assert "is a file, not a folder" in p.stderr and "simulating" not in p.stderr
 
 
@@ -116,15 +110,15 @@ def test_firmware_never_overwrites_another_projects_files(tmp_path):
     (theirs / "Makefile").write_text("all:\n\techo theirs\n")
     (theirs / "main.c").write_text("int main(void) { return 0; }\n")
     before = snapshot(theirs)
-    p = cli("firmware", "factory", "B", "K", "--out", theirs, rc=1)
+    p = run_cli("firmware", "factory", "B", "K", "--out", theirs, rc=1)
     assert "--force" in p.stderr and snapshot(theirs) == before
     ours = tmp_path / "ours"
-    cli("firmware", "factory", "B", "K", "--out", ours, rc=0)
-    cli("firmware", "factory", "B", "K", "--out", ours, "--precision", "high", rc=0)  # our own: rewritten
+    run_cli("firmware", "factory", "B", "K", "--out", ours, rc=0)
+    run_cli("firmware", "factory", "B", "K", "--out", ours, "--precision", "high", rc=0)  # our own: rewritten
     (ours / "main.c").write_text((ours / "main.c").read_text() + "/* my change */\n")
-    p = cli("firmware", "factory", "B", "K", "--out", ours, rc=1)
+    p = run_cli("firmware", "factory", "B", "K", "--out", ours, rc=1)
     assert "main.c" in p.stderr and "my change" in (ours / "main.c").read_text()
-    cli("firmware", "factory", "B", "K", "--out", ours, "--force", rc=0)
+    run_cli("firmware", "factory", "B", "K", "--out", ours, "--force", rc=0)
     assert "my change" not in (ours / "main.c").read_text()
 
 
@@ -178,8 +172,10 @@ def test_a_map_name_never_picks_where_its_drawing_lands(tmp_path):
     """`map show` names its drawing after the map; a name read from a file is made a safe file name."""
     (tmp_path / "work").mkdir()
     f = tmp_path / "m.yaml"
-    f.write_text("name: ../../escape\nnodes:\n  - {name: A, x: 0.0, y: 0.0}\n  - {name: B, x: 1.0, y: 0.0}\n"
-                 "edges:\n  - {id: T1, start: A, end: B, forward_weight: 1.0, backward_weight: 1.0}\n")
-    cli("map", "show", f, cwd=tmp_path / "work", rc=0)
+    f.write_text(
+        "name: ../../escape\nnodes:\n  - {name: A, x: 0.0, y: 0.0}\n  - {name: B, x: 1.0, y: 0.0}\n"
+        "edges:\n  - {id: T1, start: A, end: B, forward_weight: 1.0, backward_weight: 1.0}\n"
+    )
+    run_cli("map", "show", f, cwd=tmp_path / "work", rc=0)
     assert sorted(p.name for p in (tmp_path / "work").iterdir()) == ["escape.png"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["m.yaml", "work"]

@@ -7,7 +7,12 @@ from topotrack.robot import builtin_profiles, load_profile
 def test_asuro_has_the_thesis_values_and_the_kit_figures():
     p = load_profile("asuro")
     assert (p.wheel_radius_m, p.wheel_base_m, p.max_speed_m_s, p.dead_band_m_s, p.line_width_m) == (
-        0.0225, 0.10, 0.30, 0.05, 0.02)
+        0.0225,
+        0.10,
+        0.30,
+        0.05,
+        0.02,
+    )
     assert p.published["wheel_diameter_m"] == 0.038
     assert p.published["wheel_base_m"] == 0.105
     assert p.published["gear_ratio"] == 25
@@ -45,11 +50,11 @@ def test_a_user_profile_is_a_file(tmp_path):
     [
         (("wheel_base_m = 0.12", "wheel_base_m = -0.12"), "wheel_base_m must be a positive number"),
         (("wheel_base_m = 0.12", "wheel_base_m = nan"), "wheel_base_m must be a positive number"),
-        (("wheel_base_m = 0.12", "wheel_base_m = \"wide\""), "wheel_base_m must be a number"),
+        (("wheel_base_m = 0.12", 'wheel_base_m = "wide"'), "wheel_base_m must be a number"),
         (("wheel_base_m = 0.12", "wheel_bse_m = 0.12"), "unknown key 'wheel_bse_m'"),
         (("dead_band_m_s = 0.0", "dead_band_m_s = 0.6"), "dead_band_m_s must be in [0, max_speed_m_s)"),
         (("[motion]", "[motor]"), "unknown section [motor]"),
-        (("name = \"bot\"", "name = "), "not valid TOML"),
+        (('name = "bot"', "name = "), "not valid TOML"),
     ],
 )
 def test_bad_profiles_name_the_file_and_key(tmp_path, change, message):
@@ -89,8 +94,9 @@ def _table_4_1_readings(half_spacing, sigma, floor_diff, contrast_l, contrast_r,
     def cov(q):
         return 0.5 * (math.erf((half_width - q) * a) - math.erf((-half_width - q) * a))
 
-    return np.array([floor_diff - contrast_l * cov(s + half_spacing) + contrast_r * cov(s - half_spacing)
-                     for s in TABLE_4_1_DS_M])
+    return np.array(
+        [floor_diff - contrast_l * cov(s + half_spacing) + contrast_r * cov(s - half_spacing) for s in TABLE_4_1_DS_M]
+    )
 
 
 def test_asuro_line_sensors_are_the_least_squares_fit_to_table_4_1():

@@ -7,7 +7,6 @@ import os
 import re
 import shlex
 import shutil
-import subprocess
 from pathlib import Path
 
 import pytest
@@ -15,7 +14,7 @@ import typer.main
 
 from topotrack.cli.main import app
 
-from _cli import EXE
+from _cli import EXE, run_cli
 
 ROOT = Path(__file__).parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
@@ -37,7 +36,7 @@ def _commands(block: str) -> list[list[str]]:
 
 
 def _quick_starts() -> str:
-    return README[README.index("\n## Quick starts"):README.index("\n## Command line")]
+    return README[README.index("\n## Quick starts") : README.index("\n## Command line")]
 
 
 def _parse(words: list[str]) -> None:
@@ -87,14 +86,24 @@ def test_the_quick_starts_run_as_shown(tmp_path):
             if "firmware" in words and "--build" in words and not HAS_AVR:
                 skipped.append(" ".join(words))
                 continue
-            p = subprocess.run([str(EXE), *words[1:]], capture_output=True, text=True, cwd=tmp_path, env=env,
-                               timeout=600)
+            p = run_cli(*words[1:], cwd=tmp_path, env=env, timeout=600)
             assert p.returncode == 0, (words, p.stderr[-2000:])
             assert "Traceback" not in p.stderr
-    for out in ("arcs.png", "run.png", "kr.png", "factory.geojson", "run.mcap", "layout.json", "kr/summary.png",
-                "desk.pdf", "my_asuro.toml"):
+    for out in (
+        "arcs.png",
+        "run.png",
+        "kr.png",
+        "factory.geojson",
+        "run.mcap",
+        "layout.json",
+        "kr/summary.png",
+        "desk.pdf",
+        "my_asuro.toml",
+    ):
         assert (tmp_path / out).stat().st_size > 0, out
     if skipped:
-        pytest.skip("the AVR toolchain is not installed (apt-get install gcc-avr avr-libc binutils-avr; .ci/run "
-                    f"installs it): not run: {'; '.join(skipped)}")
+        pytest.skip(
+            "the AVR toolchain is not installed (apt-get install gcc-avr avr-libc binutils-avr; .ci/run "
+            f"installs it): not run: {'; '.join(skipped)}"
+        )
     assert (tmp_path / "fw" / "topotrack.hex").exists() and (tmp_path / "check" / "topotrack.hex").exists()

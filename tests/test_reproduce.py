@@ -3,7 +3,6 @@
 import csv
 import json
 import math
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -19,14 +18,24 @@ from topotrack.maps.track import TrackPath
 from topotrack.missions import tour_route
 from topotrack.planning.spread import allocate, rose_waypoints
 
-from _cli import EXE
+from _cli import run_cli
 
-REQUIRED = ("calibration", "aid-points", "aid-table", "routes", "transport", "inspection", "gain-sweep", "weight-sweep", "rose",
-            "tours")
+REQUIRED = (
+    "calibration",
+    "aid-points",
+    "aid-table",
+    "routes",
+    "transport",
+    "inspection",
+    "gain-sweep",
+    "weight-sweep",
+    "rose",
+    "tours",
+)
 
 
 def _run(*args, cwd):
-    return subprocess.run([str(EXE), "reproduce", *args], capture_output=True, text=True, timeout=600, cwd=cwd)
+    return run_cli("reproduce", *args, timeout=600, cwd=cwd)
 
 
 @pytest.fixture(scope="module")
@@ -104,8 +113,10 @@ def test_quick_run_has_the_thesis_settings_and_the_fault_scales(quick_run):
         assert set(entry) == {"idealised", "realistic"}
         assert len(entry["idealised"]["claims"]) == 5
     # the open-loop drift scales with the faults: the fault-unit question in numbers
-    drift = [sens[f"fault_scale={x}"]["idealised"]["open_loop_straight_severe_max_error_m"]["median"]
-             for x in ("0.005", "0.1", "1")]
+    drift = [
+        sens[f"fault_scale={x}"]["idealised"]["open_loop_straight_severe_max_error_m"]["median"]
+        for x in ("0.005", "0.1", "1")
+    ]
     assert drift == sorted(drift) and drift[-1] > 50 * drift[0]
     # the timing claims under both speed laws
     aid = doc["aid-points"]["results"]["90deg/rotate"]
@@ -276,7 +287,8 @@ def test_quick_without_out_never_replaces_the_full_report(tmp_path):
     p = _run("--quick", "--only", "calibration", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert (full / "report.md").read_text() == "the full report\n" and sorted(q.name for q in full.iterdir()) == [
-        "report.md"]
+        "report.md"
+    ]
     assert p.stdout.strip() == str(Path("reproduce-quick") / "report.md")
     assert (tmp_path / "reproduce-quick" / "results.json").is_file()
 

@@ -40,7 +40,7 @@ def test_junction_lines_are_drawn_beside_the_path_from_the_edge_of_the_mark():
     assert counts == {"B": 1, "C": 0, "M": 6, "J": 0, "K": 1}  # B-A and K-L beside the ends; M: 8 lines, 2 driven
     m_xy = np.array(FACTORY.node("M").xy)
     j = path.nodes.index("M")
-    ends = chords[first[j]:first[j + 1]]
+    ends = chords[first[j] : first[j + 1]]
     r = np.hypot(*(ends[:, :2] - m_xy).T)
     assert r.min() == pytest.approx(0.02, abs=1e-6) and r.max() < 0.08  # outside the 4 cm mark, within 8 cm
 
@@ -81,8 +81,12 @@ def test_severe_faults_on_the_factory_tour_never_take_a_wrong_branch_at_m(mode):
 def test_marks_are_matched_by_odometry_where_dead_reckoning_has_drifted():
     """A 2 m straight under the severe bias turns the dead-reckoned heading ~20° (follow-line corrects a
     bias the encoders do not see); marks are still matched, so the first rotation starts at the node."""
-    res = simulate(*_mission_plan(PIPING, "L", "C"), seeds=SEEDS, faults="severe",
-                   config=replace(MISSION_SIM, mode="dynamic", record_every_s=0.005))
+    res = simulate(
+        *_mission_plan(PIPING, "L", "C"),
+        seeds=SEEDS,
+        faults="severe",
+        config=replace(MISSION_SIM, mode="dynamic", record_every_s=0.005),
+    )
     node = np.array(PIPING.node("O").xy)
     for i in range(len(SEEDS)):
         c = res.columns(i)
@@ -99,8 +103,12 @@ def test_the_robot_stops_on_the_goal_mark_even_when_its_wheels_run_fast():
     for reanchor, limit in ((True, 0.01), (False, None)):
         opts = MissionOptions(faults=fast, sim=replace(MISSION_SIM, reanchor_at_marks=reanchor))
         res = run_transport(m, "L", "C", seeds=SEEDS[:3], options=opts)
-        ends = [np.hypot(*(np.array(r.legs[-1]["columns"]["x_m"][-1:].tolist()
-                                    + r.legs[-1]["columns"]["y_m"][-1:].tolist()) - g)) for r in res]
+        ends = [
+            np.hypot(
+                *(np.array(r.legs[-1]["columns"]["x_m"][-1:].tolist() + r.legs[-1]["columns"]["y_m"][-1:].tolist()) - g)
+            )
+            for r in res
+        ]
         if limit:
             assert all(r.reached for r in res) and max(ends) < limit
         else:
@@ -111,10 +119,13 @@ def test_dynamic_robots_stop_on_the_goal_mark_not_past_it():
     """The motors run down ~7 mm from 0.3 m/s: approached at 0.1 m/s from its mark, the robot stops on it."""
     g = np.array(PIPING.node("C").xy)
     for slow, limit in ((0.1, 0.007), (None, 0.02)):
-        opts = replace(_severe(approach_speed_m_s=slow), sim=replace(_severe().sim, record_every_s=1.0,
-                                                                      approach_speed_m_s=slow))
-        ends = [np.hypot(r.legs[-1]["columns"]["x_m"][-1] - g[0], r.legs[-1]["columns"]["y_m"][-1] - g[1])
-                for r in run_transport(PIPING, "L", "C", seeds=SEEDS, options=opts)]
+        opts = replace(
+            _severe(approach_speed_m_s=slow), sim=replace(_severe().sim, record_every_s=1.0, approach_speed_m_s=slow)
+        )
+        ends = [
+            np.hypot(r.legs[-1]["columns"]["x_m"][-1] - g[0], r.legs[-1]["columns"]["y_m"][-1] - g[1])
+            for r in run_transport(PIPING, "L", "C", seeds=SEEDS, options=opts)
+        ]
         assert max(ends) < limit
         if slow is None:
             assert np.median(ends) > 0.005  # without: past the goal by the run-down
@@ -125,8 +136,13 @@ def test_the_line_end_moves_the_odometry_forward_only_and_within_the_window():
     from topotrack.simulation.kernel.state import Estimate
 
     mk = MarkParams(0.01, 0.0, 0.0, 1.0, 1.0)
-    plan = (np.array([5.0, 10.0]), np.array([1.0, 2.0]), np.array([0.2, 0.2]), np.array([0.2, 0.2]),
-            np.zeros(2, dtype=bool))
+    plan = (
+        np.array([5.0, 10.0]),
+        np.array([1.0, 2.0]),
+        np.array([0.2, 0.2]),
+        np.array([0.2, 0.2]),
+        np.zeros(2, dtype=bool),
+    )
 
     def at(odo, goal):
         return localise_at_line_end(mk, 0.03, Estimate(0.0, 0.0, 0.0, odo, 0.0, 1), goal, 1, plan)
@@ -143,8 +159,14 @@ def test_a_robot_set_down_askew_finds_the_line_again_with_the_search_and_is_lost
     x0, y0, th0 = plan.start_pose
     out = {}
     for rec in (False, True):
-        res = simulate(plan, path, seeds=SEEDS[:3], faults="light", start_pose=(x0, y0, th0 + 0.6),
-                       config=replace(MISSION_SIM, mode="dynamic", record_every_s=None, recovery=rec))
+        res = simulate(
+            plan,
+            path,
+            seeds=SEEDS[:3],
+            faults="light",
+            start_pose=(x0, y0, th0 + 0.6),
+            config=replace(MISSION_SIM, mode="dynamic", record_every_s=None, recovery=rec),
+        )
         out[rec] = res
     assert (out[False].outcome == "lost").all()
     assert (out[True].outcome == "done").all() and (out[True].goal_distance_m < 0.02).all()
@@ -184,14 +206,23 @@ def test_the_controller_sees_only_its_sensors_the_same_commands_until_the_readin
     """Two fault models the encoders cannot tell apart (an unseen bias on the right wheel, or none):
     step for step, the same commands until the first reading that differs."""
     plan, path = _mission_plan(PIPING, "L", "C")
-    runs = [simulate(plan, path, seeds=[7], faults=f, config=replace(MISSION_SIM, mode=mode, record_every_s=0.001,
-                                                                      max_time_s=20.0))
-            for mode in ("kinematic", "dynamic") for f in (FaultModel(), FaultModel(bias_right_m_s=0.005))]
+    runs = [
+        simulate(
+            plan,
+            path,
+            seeds=[7],
+            faults=f,
+            config=replace(MISSION_SIM, mode=mode, record_every_s=0.001, max_time_s=20.0),
+        )
+        for mode in ("kinematic", "dynamic")
+        for f in (FaultModel(), FaultModel(bias_right_m_s=0.005))
+    ]
     for a, b in (runs[:2], runs[2:]):
         ca, cb = a.columns(0), b.columns(0)
         n = min(len(ca["t_s"]), len(cb["t_s"]))
-        seen = np.flatnonzero((ca["reading_left"][:n] != cb["reading_left"][:n])
-                              | (ca["reading_right"][:n] != cb["reading_right"][:n]))
+        seen = np.flatnonzero(
+            (ca["reading_left"][:n] != cb["reading_left"][:n]) | (ca["reading_right"][:n] != cb["reading_right"][:n])
+        )
         k = int(seen[0])
         assert k > 0  # (a reading near a rounding edge can part within a few steps)
         for col in ("v_cmd_left_m_s", "v_cmd_right_m_s"):

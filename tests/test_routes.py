@@ -92,8 +92,10 @@ def test_thesis_tie_break_reproduces_the_matlab_code_exactly(name):
 
 def test_figure_4_9_routes_on_the_piping_map():
     m = load_map("piping")
-    got = {(a, b): [str(e) for e in plan_route(m, a, b, tie_break="thesis").edges]
-           for a, b in [("Q", "H"), ("B", "U"), ("L", "J"), ("H", "K")]}
+    got = {
+        (a, b): [str(e) for e in plan_route(m, a, b, tie_break="thesis").edges]
+        for a, b in [("Q", "H"), ("B", "U"), ("L", "J"), ("H", "K")]
+    }
     assert got == {
         ("Q", "H"): ["T20", "T18", "T19", "T13", "T8"],
         ("B", "U"): ["T2", "T9", "-T7", "T22", "T25"],
@@ -134,9 +136,14 @@ def test_dijkstra_matches_networkx_on_random_graphs(m, data):
         assert_valid(m, r, a, b)
         assert r.cost == pytest.approx(expected, abs=1e-9)
     # default tie-break: the fewest edges among all least-cost routes
-    fewest = 0 if a == b else min(
-        len(p) - 1 for p in nx.all_simple_paths(g, a, b)
-        if math.isclose(nx.path_weight(g, p, "weight"), expected, rel_tol=1e-9, abs_tol=1e-12)
+    fewest = (
+        0
+        if a == b
+        else min(
+            len(p) - 1
+            for p in nx.all_simple_paths(g, a, b)
+            if math.isclose(nx.path_weight(g, p, "weight"), expected, rel_tol=1e-9, abs_tol=1e-12)
+        )
     )
     assert len(plan_route(m, a, b).edges) == fewest
     nodes, cost = matlab_dijkstra(m, a, b)
@@ -166,6 +173,7 @@ def test_blocked_edges_and_no_route():
 
 def test_a_weight_function_may_hide_an_edge():
     m = load_map("factory")
+
     def hide(e, rev):
         return None if e.id == "T13" else e.weight(rev)
 
@@ -236,8 +244,9 @@ def test_compiled_engine_matches_pure_python_on_random_graphs(m, data):
     tb = data.draw(st.sampled_from(["default", "thesis"]))
     py, nb = _both_engines(m, a, b, blocked=blocked, tie_break=tb)
     assert py == nb
-    assert shortest_costs(m, a, blocked=blocked, engine="python") == shortest_costs(m, a, blocked=blocked,
-                                                                                    engine="compiled")
+    assert shortest_costs(m, a, blocked=blocked, engine="python") == shortest_costs(
+        m, a, blocked=blocked, engine="compiled"
+    )
 
 
 def test_unknown_engine():
@@ -249,10 +258,12 @@ def test_a_single_query_does_not_import_numba_and_auto_compiles_once_numba_is_lo
     import subprocess
     import sys
 
-    code = ("import sys; from topotrack.maps import load_map; from topotrack.planning.routes import plan_route; "
-            "m = load_map('office'); r1 = plan_route(m, 'A', 'A5'); a = 'numba' in sys.modules; "
-            "import numba; r2 = plan_route(m, 'A', 'A5'); "
-            "print(a, 'topotrack.planning._compiled' in sys.modules, r1 == r2)")
+    code = (
+        "import sys; from topotrack.maps import load_map; from topotrack.planning.routes import plan_route; "
+        "m = load_map('office'); r1 = plan_route(m, 'A', 'A5'); a = 'numba' in sys.modules; "
+        "import numba; r2 = plan_route(m, 'A', 'A5'); "
+        "print(a, 'topotrack.planning._compiled' in sys.modules, r1 == r2)"
+    )
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     assert p.stdout.split() == ["False", "True", "True"]
@@ -268,9 +279,21 @@ def test_the_large_map_engine_plans_least_cost_routes_too(m, data):
     blocked = data.draw(st.lists(st.sampled_from([e.id for e in m.edges]), max_size=2)) if m.edges else []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", MapWarning)  # nodes left isolated
-        g = to_nx(build_map("rest", [(n.name, n.x, n.y) for n in m.nodes],
-                                [(e.id, e.start, e.end, e.forward_weight, e.backward_weight, e.points)
-                                 for e in m.edges if e.id not in blocked])) if blocked else to_nx(m)
+        g = (
+            to_nx(
+                build_map(
+                    "rest",
+                    [(n.name, n.x, n.y) for n in m.nodes],
+                    [
+                        (e.id, e.start, e.end, e.forward_weight, e.backward_weight, e.points)
+                        for e in m.edges
+                        if e.id not in blocked
+                    ],
+                )
+            )
+            if blocked
+            else to_nx(m)
+        )
     original = large.LARGE_MAP_NODES
     large.LARGE_MAP_NODES = 0
     try:

@@ -26,8 +26,9 @@ from topotrack.maps.geojson import dumps_geojson
 from topotrack.maps.io import check_map_file, dumps_toml, map_to_dict
 from topotrack.maps.scan import lex
 
-SLOW = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
-                                                                       HealthCheck.too_slow])
+SLOW = settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow]
+)
 
 
 @contextlib.contextmanager
@@ -66,6 +67,7 @@ def same_both_ways(path) -> tuple:
 
 # -- numbers ---------------------------------------------------------------------------------------------------
 
+
 def values_of(texts: list[str]) -> np.ndarray:
     text = " ".join(texts).encode()
     starts = np.cumsum([0] + [len(t) + 1 for t in texts[:-1]]).astype(np.int64)
@@ -81,10 +83,18 @@ def test_the_number_reader_gives_floats_as_python_reads_their_repr(xs):
     assert np.array_equal(got[exact].view(np.int64), ref[exact].view(np.int64))
 
 
-@given(st.lists(st.tuples(st.text("0123456789", min_size=1, max_size=20), st.text("0123456789", min_size=1,
-                                                                                     max_size=20),
-                          st.sampled_from(["", "e-3", "E+2", "e0", "e-22", "e21", "e-30"]), st.booleans()),
-                min_size=1, max_size=40))
+@given(
+    st.lists(
+        st.tuples(
+            st.text("0123456789", min_size=1, max_size=20),
+            st.text("0123456789", min_size=1, max_size=20),
+            st.sampled_from(["", "e-3", "E+2", "e0", "e-22", "e21", "e-30"]),
+            st.booleans(),
+        ),
+        min_size=1,
+        max_size=40,
+    )
+)
 def test_the_number_reader_rounds_any_decimal_as_python_does(parts):
     texts = [("-" if neg else "") + (i.lstrip("0") or "0") + "." + f + e for i, f, e, neg in parts]
     got = values_of(texts)
@@ -92,8 +102,11 @@ def test_the_number_reader_rounds_any_decimal_as_python_does(parts):
     ref = np.array([float(t) for t in texts])
     assert np.array_equal(got[exact].view(np.int64), ref[exact].view(np.int64))
     # most repr-length decimals (up to 18 digits, powers of ten to 22) are read without numpy's parser
-    short = [k for k, t in enumerate(texts) if len(t.replace("-", "").replace(".", "").lstrip("0")) <= 18
-             and "e-30" not in t and "e21" not in t]
+    short = [
+        k
+        for k, t in enumerate(texts)
+        if len(t.replace("-", "").replace(".", "").lstrip("0")) <= 18 and "e-30" not in t and "e21" not in t
+    ]
     if len(short) >= 30:
         assert exact[short].mean() > 0.9
 
@@ -110,9 +123,16 @@ def test_random_doubles_of_every_binade_read_back_bit_for_bit():
 
 def test_decimals_next_to_a_power_of_two_round_to_the_nearer_side():
     """Below a power of two the floats are twice as dense: 1 - 1e-16 is nearer 1 - 2**-53 than 1."""
-    texts = [repr(math.nextafter(2.0 ** e, 0.0)) for e in range(-60, 60)] + [
-        "0.9999999999999999", "1.9999999999999998", "0.49999999999999997", "0.99999999999999994",
-        "0.99999999999999995", "1.0000000000000001", "7.999999999999999", "0.12499999999999999"]
+    texts = [repr(math.nextafter(2.0**e, 0.0)) for e in range(-60, 60)] + [
+        "0.9999999999999999",
+        "1.9999999999999998",
+        "0.49999999999999997",
+        "0.99999999999999994",
+        "0.99999999999999995",
+        "1.0000000000000001",
+        "7.999999999999999",
+        "0.12499999999999999",
+    ]
     got, ref = values_of(texts), np.array([float(t) for t in texts])
     exact = ~np.isnan(got)
     assert exact.mean() > 0.5
@@ -152,10 +172,10 @@ def map_data(draw):
     if draw(RARE):
         names.append(names[0])
     scale = draw(st.sampled_from([1.0, 0.37, 123.456, 1e-2]))
-    xy = {nm: (k * scale + draw(st.floats(0, 0.1 * scale)), draw(st.floats(-scale, scale)))
-          for k, nm in enumerate(names)}
-    nodes = [{"name": nm, "x": xy[nm][0], "y": xy[nm][1]} | ({"extra": {"k": 1}} if draw(RARE) else {})
-             for nm in names]
+    xy = {
+        nm: (k * scale + draw(st.floats(0, 0.1 * scale)), draw(st.floats(-scale, scale))) for k, nm in enumerate(names)
+    }
+    nodes = [{"name": nm, "x": xy[nm][0], "y": xy[nm][1]} | ({"extra": {"k": 1}} if draw(RARE) else {}) for nm in names]
     edges = []
     for j in range(draw(st.integers(1, 10))):
         a, b = draw(st.sampled_from(names)), draw(st.sampled_from(names))
@@ -168,8 +188,12 @@ def map_data(draw):
         if draw(st.integers(0, 3)) == 0:  # a gentle bend through a point beside the middle
             pts.append([(pa[0] + pb[0]) / 2, (pa[1] + pb[1]) / 2 + draw(st.floats(-0.05, 0.05)) * scale])
         pts.append(list(pb) if not draw(RARE) else [pb[0] + 0.5 * scale, pb[1]])
-        e = {"id": f"E{j}" if not draw(RARE) else draw(st.sampled_from(["E0", "é\"q", ""])), "start": a, "end": b,
-             "forward_weight": draw(WEIGHT) if not draw(RARE) else -1.0}
+        e = {
+            "id": f"E{j}" if not draw(RARE) else draw(st.sampled_from(["E0", 'é"q', ""])),
+            "start": a,
+            "end": b,
+            "forward_weight": draw(WEIGHT) if not draw(RARE) else -1.0,
+        }
         e |= {"one_way": True} if draw(st.integers(0, 5)) == 0 else {"backward_weight": draw(WEIGHT)}
         e["points"] = pts
         if draw(RARE):
@@ -191,12 +215,12 @@ def _mutate(text: str, rng: random.Random) -> str:
         if op == 0:
             text = text[:p] + piece + text[p:]
         elif op == 1:
-            text = text[:p] + text[p + rng.randrange(1, 6):]
+            text = text[:p] + text[p + rng.randrange(1, 6) :]
         elif op == 2:
-            text = text[:p] + piece + text[p + 1:]
+            text = text[:p] + piece + text[p + 1 :]
         else:
             q = rng.randrange(len(text) + 1)
-            text = text[:min(p, q)] + text[max(p, q):max(p, q) + 3] + text[min(p, q):]
+            text = text[: min(p, q)] + text[max(p, q) : max(p, q) + 3] + text[min(p, q) :]
     return text
 
 
@@ -248,8 +272,17 @@ def test_arrays_made_larger_as_the_scanner_fills_them(tmp_path):
     """Thousands of short nodes: more than the first guess of the arrays' sizes, read in several rounds."""
     n = 3000
     nodes = [{"name": f"n{i}", "x": float(i), "y": 0.0} for i in range(n)]
-    edges = [{"id": f"e{i}", "start": f"n{i}", "end": f"n{i + 1}", "forward_weight": 1.0, "backward_weight": 1.0,
-              "points": [[float(i), 0.0], [i + 0.5, 0.25], [float(i + 1), 0.0]]} for i in range(n - 1)]
+    edges = [
+        {
+            "id": f"e{i}",
+            "start": f"n{i}",
+            "end": f"n{i + 1}",
+            "forward_weight": 1.0,
+            "backward_weight": 1.0,
+            "points": [[float(i), 0.0], [i + 0.5, 0.25], [float(i + 1), 0.0]],
+        }
+        for i in range(n - 1)
+    ]
     m = map_from_dict({"name": "line", "nodes": nodes, "edges": edges})
     for suffix in (".toml", ".geojson"):
         path = save_map(m, tmp_path / f"line{suffix}")
@@ -259,21 +292,33 @@ def test_arrays_made_larger_as_the_scanner_fills_them(tmp_path):
         assert same_both_ways(path)[0][0] == "map"
 
 
-@pytest.mark.parametrize(("edit", "scanned"), [
-    (lambda t: t.replace('"n7"', '"n3"', 1), True),                       # a node name twice
-    (lambda t: t.replace('end = "n9"', 'end = "nowhere"', 1), True),     # an unknown node
-    (lambda t: t.replace("x = 5.0", "x = 5e400", 1), True),              # beyond float range
-    (lambda t: t.replace('id = "e4"', 'id = "e2"', 1), True),            # an edge id twice
-    (lambda t: t.replace("backward_weight = 1.0", "backward_weight = -1.0", 1), True),
-    (lambda t: t.replace('name = "line"', 'name = ""', 1), True),        # the map's own keys
-    (lambda t: t.replace("x = 5.0", "x = 5", 1), False),                 # valid, but an integer: the full
-    (lambda t: t + "\n[extra]\nnote = 1\n", False),                      # parser's; a table after the edges
-])
+@pytest.mark.parametrize(
+    ("edit", "scanned"),
+    [
+        (lambda t: t.replace('"n7"', '"n3"', 1), True),  # a node name twice
+        (lambda t: t.replace('end = "n9"', 'end = "nowhere"', 1), True),  # an unknown node
+        (lambda t: t.replace("x = 5.0", "x = 5e400", 1), True),  # beyond float range
+        (lambda t: t.replace('id = "e4"', 'id = "e2"', 1), True),  # an edge id twice
+        (lambda t: t.replace("backward_weight = 1.0", "backward_weight = -1.0", 1), True),
+        (lambda t: t.replace('name = "line"', 'name = ""', 1), True),  # the map's own keys
+        (lambda t: t.replace("x = 5.0", "x = 5", 1), False),  # valid, but an integer: the full
+        (lambda t: t + "\n[extra]\nnote = 1\n", False),  # parser's; a table after the edges
+    ],
+)
 def test_a_large_file_with_a_problem_says_it_as_the_full_checks_do(tmp_path, edit, scanned):
     """A typo in a million-node file is said in seconds: the scanner's checks word it as the full ones do."""
     nodes = [{"name": f"n{i}", "x": float(i), "y": 0.0} for i in range(20)]
-    edges = [{"id": f"e{i}", "start": f"n{i}", "end": f"n{i + 1}", "forward_weight": 1.0, "backward_weight": 1.0,
-              "points": [[float(i), 0.0], [float(i + 1), 0.0]]} for i in range(19)]
+    edges = [
+        {
+            "id": f"e{i}",
+            "start": f"n{i}",
+            "end": f"n{i + 1}",
+            "forward_weight": 1.0,
+            "backward_weight": 1.0,
+            "points": [[float(i), 0.0], [float(i + 1), 0.0]],
+        }
+        for i in range(19)
+    ]
     text = dumps_toml(map_from_dict({"name": "line", "nodes": nodes, "edges": edges}))
     path = tmp_path / "line.toml"
     path.write_text(edit(text), encoding="utf-8")
@@ -296,8 +341,12 @@ def test_a_large_file_through_the_cli(tmp_path):
     for suffix in (".toml", ".geojson"):
         path = save_map(m, tmp_path / f"grid{suffix}")
         assert path.stat().st_size >= io.FAST_FILE_BYTES
-        p = subprocess.run([exe, "plan", str(path), "0_0", "49_49", "--no-memory", "--json"], capture_output=True,
-                           text=True, timeout=300)
+        p = subprocess.run(
+            [exe, "plan", str(path), "0_0", "49_49", "--no-memory", "--json"],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert p.returncode == 0, p.stderr
         import json
 

@@ -69,8 +69,12 @@ def test_a_robot_told_to_stand_still_does_not_move(mode):
 def test_the_dead_band_stops_slow_wheels_only_in_dynamic_mode():
     m, path, _ = straight()
     plan = plan_trajectory([(0.0, 0.0), (0.0, 0.2)], start_heading=math.pi / 2)
-    slow = type(plan)(tuple(s.__class__(**{**vars(s), "v_left": 0.04, "v_right": 0.04, "duration_s": 2.0})
-                            for s in plan.segments), plan.waypoints, plan.start_pose, plan.wheel_base_m)
+    slow = type(plan)(
+        tuple(s.__class__(**{**vars(s), "v_left": 0.04, "v_right": 0.04, "duration_s": 2.0}) for s in plan.segments),
+        plan.waypoints,
+        plan.start_pose,
+        plan.wheel_base_m,
+    )
     kin = simulate(slow, path, weights=OPEN_LOOP, config=OPEN)
     dyn = simulate(slow, path, weights=OPEN_LOOP, config=SimConfig(mode="dynamic", stop_on_alert=False))
     assert kin.distance_m[0] == pytest.approx(0.08)
@@ -97,8 +101,14 @@ def test_dense_points_keep_the_open_loop_tour_on_the_track_without_faults():
     res = simulate(plan, path, weights=OPEN_LOOP, config=SimConfig(stop_on_alert=False, record_every_s=None))
     assert res.max_error_m[0] < 0.01
     assert res.completed[0]
-    severe = simulate(plan, path, seeds=range(5), faults="severe", weights=OPEN_LOOP,
-                      config=SimConfig(stop_on_alert=False, record_every_s=None))
+    severe = simulate(
+        plan,
+        path,
+        seeds=range(5),
+        faults="severe",
+        weights=OPEN_LOOP,
+        config=SimConfig(stop_on_alert=False, record_every_s=None),
+    )
     assert severe.left_track.all()  # why the thesis adds line following
 
 
@@ -115,8 +125,12 @@ def test_line_sensor_readings_follow_table_4_1():
     m, path, moving = straight()
     # stand still for 0.1 s (one segment of zero wheel speeds) and average the readings
     seg = moving.segments[0]
-    still = type(moving)((type(seg)(**{**vars(seg), "v_left": 0.0, "v_right": 0.0, "duration_s": 0.1}),),
-                         moving.waypoints, moving.start_pose, moving.wheel_base_m)
+    still = type(moving)(
+        (type(seg)(**{**vars(seg), "v_left": 0.0, "v_right": 0.0, "duration_s": 0.1}),),
+        moving.waypoints,
+        moving.start_pose,
+        moving.wheel_base_m,
+    )
     cfg = SimConfig(record_every_s=0.001)
     got = []
     for ds in TABLE_4_1_DS_M:
@@ -131,8 +145,9 @@ def test_line_sensor_readings_follow_table_4_1():
 
 def test_node_marks_are_seen_and_a_robot_off_the_line_is_lost():
     m, path, plan = straight()
-    res = simulate(plan, path, seeds=[1], weights=OPEN_LOOP, config=SimConfig(stop_on_alert=False,
-                                                                                record_every_s=0.001))
+    res = simulate(
+        plan, path, seeds=[1], weights=OPEN_LOOP, config=SimConfig(stop_on_alert=False, record_every_s=0.001)
+    )
     c = res.columns(0)
     on = c["on_mark"] == 1.0
     # the sensors are 3 cm ahead of the axle: they cross E's mark (2 cm long) when the axle is 3 cm short of E
@@ -153,8 +168,9 @@ def test_a_half_turn_at_a_dead_end_is_not_lost_and_a_turn_that_ends_off_the_line
     turn_s = plan.segments[0].duration_s
     assert plan.segments[0].kind == "rotate" and turn_s > SimConfig().lost_after_s
     for mode in ("kinematic", "dynamic"):
-        res = simulate(plan, path, seeds=[1, 2], weights=TABLE_4_6, config=SimConfig(mode=mode),
-                       start_pose=(0.0, 1.0, math.pi / 2))
+        res = simulate(
+            plan, path, seeds=[1, 2], weights=TABLE_4_6, config=SimConfig(mode=mode), start_pose=(0.0, 1.0, math.pi / 2)
+        )
         assert list(res.outcome) == ["done", "done"] and res.max_error_m.max() < 0.002
     askew = simulate(plan, path, seeds=[1], weights=TABLE_4_6, start_pose=(0.05, 1.0, math.pi / 2))
     assert askew.outcome[0] == "lost" and askew.time_s[0] == pytest.approx(turn_s, abs=0.01)

@@ -19,7 +19,7 @@ import pyarrow.parquet as pq  # noqa: E402
 
 from topotrack.campaigns import CampaignError, load_campaign, parse_campaign  # noqa: E402
 
-from _cli import EXE  # noqa: E402
+from _cli import EXE, run_cli  # noqa: E402
 
 CAMPAIGN = """
 name = "small"
@@ -53,10 +53,7 @@ mode = ["dynamic"]
 
 
 def sweep(*args, check_rc=0, env=None, timeout=600):
-    p = subprocess.run([str(EXE), "sweep", *map(str, args)], capture_output=True, text=True, timeout=timeout,
-                       env=None if env is None else os.environ | env)
-    assert p.returncode == check_rc, p.stderr
-    return p
+    return run_cli("sweep", *args, rc=check_rc, timeout=timeout, env=None if env is None else os.environ | env)
 
 
 def table(out: Path):
@@ -76,8 +73,23 @@ def test_the_table_summary_and_json_of_a_sweep(small):
     assert list(result) == ["runs", "ran", "skipped", "failed", "backend", "wall_s", "out"]
     assert result["runs"] == result["ran"] == 2 * 4 * 3 and result["skipped"] == result["failed"] == 0
     t = table(d / "out").to_pydict()
-    for col in ("mission", "map", "k_r", "w_goal", "w_line", "faults", "mode", "seed", "reached", "outcome",
-                "max_error_m", "rms_error_m", "time_s", "distance_m", "replans"):
+    for col in (
+        "mission",
+        "map",
+        "k_r",
+        "w_goal",
+        "w_line",
+        "faults",
+        "mode",
+        "seed",
+        "reached",
+        "outcome",
+        "max_error_m",
+        "rms_error_m",
+        "time_s",
+        "distance_m",
+        "replans",
+    ):
         assert len(t[col]) == 24, col
     assert set(t["mission"]) == {"piping:L->C", "factory:tour"} and set(t["seed"]) == {1, 2, 3}
     assert {(k, g) for k, g in zip(t["k_r"], t["w_goal"])} == {(5.0, 0.8), (5.0, 0.5), (10.0, 0.8), (10.0, 0.5)}
@@ -134,8 +146,11 @@ def test_killed_at_any_moment_and_rerun_gives_the_uninterrupted_table(tmp_path):
     assert whole["ran"] == 24
     for wait_parts in (1, 5):  # killed early, and later
         out = tmp_path / f"killed{wait_parts}"
-        proc = subprocess.Popen([str(EXE), "sweep", str(camp), "--out", str(out), "--workers", "1"],
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        proc = subprocess.Popen(
+            [str(EXE), "sweep", str(camp), "--out", str(out), "--workers", "1"],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         deadline = time.monotonic() + 300
         while time.monotonic() < deadline and len(list((out / "parts").glob("*.parquet"))) < wait_parts:
             time.sleep(0.02)
@@ -148,20 +163,44 @@ def test_killed_at_any_moment_and_rerun_gives_the_uninterrupted_table(tmp_path):
         assert table(out).equals(table(tmp_path / "whole"))  # no run lost, none twice
 
 
-@pytest.mark.parametrize("text, needles", [
-    ("seed = 3\n[[missions]]\nmap = 'piping'\nstart = 'L'\ngoal = 'C'\n", ["unknown key 'seed'", "did you mean seeds"]),
-    ("[[missions]]\nmap = 'piping'\nstart = 'L'\ngoal = 'Z'\n[grid]\nkr = [5]\nfaults = ['medium']\n",
-     ["missions[1].goal: node 'Z' is not on map 'piping'", "unknown key 'kr'", "did you mean k_r",
-      "grid.faults[1]: expected one of none, light, severe"]),
-    ("seeds = 0\n[[missions]]\nmap = 'nowhere'\nstart = 'A'\ngoal = 'B'\n[grid]\nweights = [[1.5, 0]]\nk_r = 5\n",
-     ["seeds: expected", "missions[1].map:", "grid.weights[1]: P_goal and P_line must each be 0 or from 0.001 to 1",
-      "grid.k_r: expected a list"]),
-    ("[[missions]]\nmap = 'factory'\ntour = ['B', 'Q']\n[grid]\nmode = ['kinematic', 'kinematic']\n",
-     ["missions[1].tour: 'Q' not on map 'factory'", "grid.mode: a value is repeated"]),
-    ("[grid\n", ["not valid TOML"]),
-    ("[[missions]]\nmap = 'piping'\nstart = 'L'\ngoal = 'C'\n[grid]\nobstacles = [['T99@0.5']]\nrobot = ['nobody']\n",
-     ["grid.obstacles[1] on missions[1]:", "T99", "grid.robot[1]:"]),
-])
+@pytest.mark.parametrize(
+    "text, needles",
+    [
+        (
+            "seed = 3\n[[missions]]\nmap = 'piping'\nstart = 'L'\ngoal = 'C'\n",
+            ["unknown key 'seed'", "did you mean seeds"],
+        ),
+        (
+            "[[missions]]\nmap = 'piping'\nstart = 'L'\ngoal = 'Z'\n[grid]\nkr = [5]\nfaults = ['medium']\n",
+            [
+                "missions[1].goal: node 'Z' is not on map 'piping'",
+                "unknown key 'kr'",
+                "did you mean k_r",
+                "grid.faults[1]: expected one of none, light, severe",
+            ],
+        ),
+        (
+            "seeds = 0\n[[missions]]\nmap = 'nowhere'\nstart = 'A'\ngoal = 'B'\n[grid]\nweights = [[1.5, "
+            "0]]\nk_r = 5\n",
+            [
+                "seeds: expected",
+                "missions[1].map:",
+                "grid.weights[1]: P_goal and P_line must each be 0 or from 0.001 to 1",
+                "grid.k_r: expected a list",
+            ],
+        ),
+        (
+            "[[missions]]\nmap = 'factory'\ntour = ['B', 'Q']\n[grid]\nmode = ['kinematic', 'kinematic']\n",
+            ["missions[1].tour: 'Q' not on map 'factory'", "grid.mode: a value is repeated"],
+        ),
+        ("[grid\n", ["not valid TOML"]),
+        (
+            "[[missions]]\nmap = 'piping'\nstart = 'L'\ngoal = 'C'\n[grid]\nobstacles = [['T99@0.5']]\nrobot "
+            "= ['nobody']\n",
+            ["grid.obstacles[1] on missions[1]:", "T99", "grid.robot[1]:"],
+        ),
+    ],
+)
 def test_bad_campaign_files_list_every_problem_with_file_key_and_value(tmp_path, text, needles):
     f = tmp_path / "bad.toml"
     f.write_text(text)
@@ -183,17 +222,25 @@ def test_a_bad_backend_is_refused_before_anything_is_written(small, tmp_path):
 
 
 def test_reproduce_refuses_a_bad_backend_before_making_its_folder(tmp_path):
-    p = subprocess.run([str(EXE), "reproduce", "--out", str(tmp_path / "r"), "--backend", "dask", "--only",
-                        "calibration"], capture_output=True, text=True, timeout=120)
+    p = run_cli("reproduce", "--out", str(tmp_path / "r"), "--backend", "dask", "--only", "calibration", timeout=120)
     assert p.returncode == 1 and "unknown backend 'dask'" in p.stderr and not (tmp_path / "r").exists()
 
 
 def test_a_campaign_counts_its_runs_and_cells_in_file_order():
-    c = parse_campaign({"seeds": [7, 9], "missions": [{"map": "piping", "start": "L", "goal": "C"}],
-                        "grid": {"k_r": [5, 10], "faults": ["light", "severe"]}})
+    c = parse_campaign(
+        {
+            "seeds": [7, 9],
+            "missions": [{"map": "piping", "start": "L", "goal": "C"}],
+            "grid": {"k_r": [5, 10], "faults": ["light", "severe"]},
+        }
+    )
     assert c.runs == 8 and c.seeds == (7, 9)
-    assert c.cells == ({"k_r": 5, "faults": "light"}, {"k_r": 5, "faults": "severe"}, {"k_r": 10, "faults": "light"},
-                       {"k_r": 10, "faults": "severe"})
+    assert c.cells == (
+        {"k_r": 5, "faults": "light"},
+        {"k_r": 5, "faults": "severe"},
+        {"k_r": 10, "faults": "light"},
+        {"k_r": 10, "faults": "severe"},
+    )
 
 
 def _free_port() -> int:
@@ -212,23 +259,46 @@ def test_a_two_node_ray_cluster_gives_the_local_table(small, tmp_path):
     env = os.environ | {"RAY_USAGE_STATS_ENABLED": "0", "RAY_AUTH_TOKEN_PATH": str(token)}
     port = _free_port()
     try:
-        for cmd in ([str(ray), "start", "--head", "--port", str(port), "--num-cpus", "1", "--include-dashboard=false"],
-                    [str(ray), "start", "--address", f"127.0.0.1:{port}", "--num-cpus", "1"]):
+        for cmd in (
+            [str(ray), "start", "--head", "--port", str(port), "--num-cpus", "1", "--include-dashboard=false"],
+            [str(ray), "start", "--address", f"127.0.0.1:{port}", "--num-cpus", "1"],
+        ):
             p = subprocess.run(cmd, capture_output=True, text=True, timeout=180, env=env)
             assert p.returncode == 0, p.stderr[-2000:]
         out = tmp_path / "ray"
-        p = subprocess.run([str(EXE), "sweep", str(d / "small.toml"), "--out", str(out), "--backend", "ray",
-                            "--address", f"127.0.0.1:{port}", "--json"], capture_output=True, text=True, timeout=600,
-                           env=env)
+        p = run_cli(
+            "sweep",
+            str(d / "small.toml"),
+            "--out",
+            str(out),
+            "--backend",
+            "ray",
+            "--address",
+            f"127.0.0.1:{port}",
+            "--json",
+            timeout=600,
+            env=env,
+        )
         assert p.returncode == 0, p.stderr[-2000:]
         result = json.loads(p.stdout)
         assert result["backend"] == "ray" and result["ran"] == 24
         assert table(out).equals(table(d / "out"))
         # reproduce on the same cluster: experiments run remotely, figures drawn here, the same results
         rep = tmp_path / "rep"
-        p = subprocess.run([str(EXE), "reproduce", "--quick", "--only", "calibration,routes", "--out", str(rep),
-                            "--backend", "ray", "--address", f"127.0.0.1:{port}"], capture_output=True, text=True,
-                           timeout=600, env=env)
+        p = run_cli(
+            "reproduce",
+            "--quick",
+            "--only",
+            "calibration,routes",
+            "--out",
+            str(rep),
+            "--backend",
+            "ray",
+            "--address",
+            f"127.0.0.1:{port}",
+            timeout=600,
+            env=env,
+        )
         assert p.returncode == 0, p.stderr[-2000:]
         doc = json.loads((rep / "results.json").read_text())
         assert doc["config"]["backend"] == "ray" and (rep / "calibration.png").stat().st_size > 10_000
@@ -264,12 +334,15 @@ def test_a_fleet_campaign_gives_a_row_per_shift_with_the_fleets_figures(tmp_path
     assert (tmp_path / "out" / "summary.png").stat().st_size > 10_000
 
 
-@pytest.mark.parametrize(("extra", "needle"), [
-    ('[[missions]]\nmap = "piping"\nstart = "L"\ngoal = "C"\n', "not both"),
-    ('[grid]\nrobots = [0]\n', "grid.robots[1]: expected a whole number of robots"),
-    ('[grid]\ntraffic = ["polite"]\n', "grid.traffic[1]"),
-    ('[grid]\nk_r = [5]\n', "unknown key 'k_r'"),
-])
+@pytest.mark.parametrize(
+    ("extra", "needle"),
+    [
+        ('[[missions]]\nmap = "piping"\nstart = "L"\ngoal = "C"\n', "not both"),
+        ("[grid]\nrobots = [0]\n", "grid.robots[1]: expected a whole number of robots"),
+        ('[grid]\ntraffic = ["polite"]\n', "grid.traffic[1]"),
+        ("[grid]\nk_r = [5]\n", "unknown key 'k_r'"),
+    ],
+)
 def test_bad_fleet_campaigns_name_the_key(extra, needle):
     import tomllib
 
@@ -282,13 +355,20 @@ def test_bad_fleet_campaigns_name_the_key(extra, needle):
 def test_the_summary_figure_sweeps_the_numeric_axis_with_one_curve_per_other_value():
     from topotrack.plotting.sweep import curve_layout
 
-    g = [{"mission": m, "map": "factory", "k_r": k, "faults": f, "mode": "dynamic", "obstacles": '["T3@0.5"]'}
-         for m in ("a", "b") for k in (2.0, 5.0) for f in ("light", "severe")]
+    g = [
+        {"mission": m, "map": "factory", "k_r": k, "faults": f, "mode": "dynamic", "obstacles": '["T3@0.5"]'}
+        for m in ("a", "b")
+        for k in (2.0, 5.0)
+        for f in ("light", "severe")
+    ]
     x, others, curves = curve_layout(g)
     assert (x, others) == ("k_r", ["mission", "faults"]) and len(curves) == 4
     assert all(len(gs) == 2 for gs in curves.values())
     # no numeric axis varies: the categorical one with the most values is swept
-    g = [{"mission": "a", "obstacles": o, "back_off": b} for o in ('["T3@0.3"]', '["T3@0.7"]', "[]")
-         for b in ("turn", "reverse")]
+    g = [
+        {"mission": "a", "obstacles": o, "back_off": b}
+        for o in ('["T3@0.3"]', '["T3@0.7"]', "[]")
+        for b in ("turn", "reverse")
+    ]
     x, others, curves = curve_layout(g)
     assert (x, others, sorted(curves)) == ("obstacles", ["back_off"], [("reverse",), ("turn",)])

@@ -9,9 +9,25 @@ from topotrack.maps.io import builtin_maps
 from topotrack.maps.parse import _RTOML as RTOML
 from topotrack.maps.parse import _toml
 
-SNIPPETS = ["a = inf", "a = -inf", "a = nan", "a = 1_000", "a = 0x1f", "a = 1e999", "a = 1" + "0" * 400,
-            "a = 1\na = 2", "[t]\n[t]", "a = [1, 'x']", "a = \"\\u00e9\"", "a = 5e-324", "a = -0.0",
-            "a = 1979-05-27", "[[e]]\nid = 'T1'\n[[e]]\nid = 'T2'", "a = { b = 1, b = 2 }", "a = [[[1]]]"]
+SNIPPETS = [
+    "a = inf",
+    "a = -inf",
+    "a = nan",
+    "a = 1_000",
+    "a = 0x1f",
+    "a = 1e999",
+    "a = 1" + "0" * 400,
+    "a = 1\na = 2",
+    "[t]\n[t]",
+    "a = [1, 'x']",
+    'a = "\\u00e9"',
+    "a = 5e-324",
+    "a = -0.0",
+    "a = 1979-05-27",
+    "[[e]]\nid = 'T1'\n[[e]]\nid = 'T2'",
+    "a = { b = 1, b = 2 }",
+    "a = [[[1]]]",
+]
 
 
 @pytest.mark.skipif(RTOML is None, reason="rtoml (the fast extra) is not installed")

@@ -3,7 +3,6 @@ verifier, against networkx's Chinese postman where the weights are symmetric, an
 
 import itertools
 import json
-import subprocess
 
 import networkx as nx
 import numpy as np
@@ -13,7 +12,7 @@ from topotrack.errors import MapError, UnknownEdgeError
 from topotrack.maps import build_map, load_map
 from topotrack.planning.tours import cover_tour
 
-from _cli import EXE
+from _cli import run_cli
 
 
 def _verify(m, tour, start, required):
@@ -107,32 +106,36 @@ def test_bad_requests_are_named():
 
 
 def test_tour_on_the_command_line():
-    p = subprocess.run([str(EXE), "tour", "factory", "--start", "B", "--json"], capture_output=True, text=True,
-                       timeout=120)
+    p = run_cli("tour", "factory", "--start", "B", "--json", timeout=120)
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
-    assert list(d) == ["map", "start", "nodes", "edges", "cost", "lower_bound", "optimal", "covered", "solver",
-                       "wall_s"]
+    assert list(d) == [
+        "map",
+        "start",
+        "nodes",
+        "edges",
+        "cost",
+        "lower_bound",
+        "optimal",
+        "covered",
+        "solver",
+        "wall_s",
+    ]
     assert d["optimal"] and d["nodes"][0] == d["nodes"][-1] == "B" and len(d["covered"]) == 16
-    p = subprocess.run([str(EXE), "tour", "factory", "--cover", "T2,T99"], capture_output=True, text=True,
-                       timeout=120)
+    p = run_cli("tour", "factory", "--cover", "T2,T99", timeout=120)
     assert p.returncode != 0 and "T99" in p.stderr and "Traceback" not in p.stderr
 
 
-
 def test_tour_png_is_checked_before_any_work_and_written_whole(tmp_path):
-    p = subprocess.run([str(EXE), "tour", "factory", "--png", str(tmp_path)], capture_output=True, text=True,
-                       timeout=120)
+    p = run_cli("tour", "factory", "--png", str(tmp_path), timeout=120)
     assert p.returncode != 0 and "folder" in p.stderr and "Traceback" not in p.stderr
-    p = subprocess.run([str(EXE), "tour", "factory", "--png", str(tmp_path / "t.png")], capture_output=True,
-                       text=True, timeout=120)
+    p = run_cli("tour", "factory", "--png", str(tmp_path / "t.png"), timeout=120)
     assert p.returncode == 0 and (tmp_path / "t.png").read_bytes().startswith(b"\x89PNG")
     assert sorted(x.name for x in tmp_path.iterdir()) == ["t.png"]  # no temporary file left
 
 
 def test_inspect_tour_auto_drives_the_computed_tour():
-    p = subprocess.run([str(EXE), "inspect", "factory", "--tour", "auto", "--start", "B", "--json"],
-                       capture_output=True, text=True, timeout=600)
+    p = run_cli("inspect", "factory", "--tour", "auto", "--start", "B", "--json", timeout=600)
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
     m = load_map("factory")
@@ -140,8 +143,7 @@ def test_inspect_tour_auto_drives_the_computed_tour():
 
 
 def test_inspect_tour_auto_drives_a_tour_that_turns_back_at_dead_ends():
-    p = subprocess.run([str(EXE), "inspect", "piping", "--tour", "auto", "--json"], capture_output=True, text=True,
-                       timeout=600)
+    p = run_cli("inspect", "piping", "--tour", "auto", "--json", timeout=600)
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
     tour = cover_tour(load_map("piping"), d["route"][0])

@@ -89,8 +89,12 @@ def test_offset_stays_with_the_stretch_being_driven_at_a_crossing():
     from topotrack.planning.routes import Route, RouteEdge
 
     m = load_map("factory")
-    r = Route("factory", ("C", "M", "J", "K", "L", "M", "G"),
-              tuple(RouteEdge(e) for e in ("T3", "T13", "T14", "T15", "T16", "T9")), 0.0)
+    r = Route(
+        "factory",
+        ("C", "M", "J", "K", "L", "M", "G"),
+        tuple(RouteEdge(e) for e in ("T3", "T13", "T14", "T15", "T16", "T9")),
+        0.0,
+    )
     p = TrackPath.from_route(m, r)
     first_m, second_m = p.node_s[1], p.node_s[5]
     # a point just beside M: with a hint on the first pass it belongs to C→M→J, on the second to L→M→G

@@ -64,7 +64,8 @@ def test_arcs_obey_the_thesis_equations(pts, heading):
             v_m = min(max(0.2 * abs(s.radius_m) + 0.05, 0.05), 0.30)
             travel = s.travel_m
             assert s.duration_s == pytest.approx(travel / v_m, rel=1e-9) or max(
-                abs(s.v_left), abs(s.v_right)) == pytest.approx(0.30)
+                abs(s.v_left), abs(s.v_right)
+            ) == pytest.approx(0.30)
         elif s.kind == "straight":
             assert s.v_left == s.v_right == 0.30 and s.radius_m is None and s.turn_rad == 0.0
         else:

@@ -13,11 +13,20 @@ from topotrack.maps import check_map_data, load_map, map_from_dict
 def base():
     return {
         "name": "t",
-        "nodes": [{"name": "A", "x": 0.0, "y": 0.0}, {"name": "B", "x": 1.0, "y": 0.0},
-                  {"name": "C", "x": 1.0, "y": 1.0}],
+        "nodes": [
+            {"name": "A", "x": 0.0, "y": 0.0},
+            {"name": "B", "x": 1.0, "y": 0.0},
+            {"name": "C", "x": 1.0, "y": 1.0},
+        ],
         "edges": [
-            {"id": "T1", "start": "A", "end": "B", "forward_weight": 1.0, "backward_weight": 2.0,
-             "points": [[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]]},
+            {
+                "id": "T1",
+                "start": "A",
+                "end": "B",
+                "forward_weight": 1.0,
+                "backward_weight": 2.0,
+                "points": [[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]],
+            },
             {"id": "T2", "start": "B", "end": "C", "forward_weight": 1.0, "backward_weight": 1.0},
         ],
     }
@@ -41,25 +50,78 @@ def mutate(fn):
 
 
 CASES = [
-    ("unknown node", lambda d: d["edges"][0].update(end="Bx"), "edge T1", "end node 'Bx' is not in the node list; did you mean 'B'?"),
-    ("duplicate node", lambda d: d["nodes"].append({"name": "A", "x": 5, "y": 5}), "node 'A'", "duplicate node name 'A' (node #4)"),
+    (
+        "unknown node",
+        lambda d: d["edges"][0].update(end="Bx"),
+        "edge T1",
+        "end node 'Bx' is not in the node list; did you mean 'B'?",
+    ),
+    (
+        "duplicate node",
+        lambda d: d["nodes"].append({"name": "A", "x": 5, "y": 5}),
+        "node 'A'",
+        "duplicate node name 'A' (node #4)",
+    ),
     ("duplicate edge", lambda d: d["edges"].append(dict(d["edges"][1])), "edge T2", "duplicate edge id 'T2' (edge #3)"),
-    ("negative weight", lambda d: d["edges"][0].update(forward_weight=-0.5), "edge T1", "forward_weight must not be negative [got -0.5]"),
-    ("nan weight", lambda d: d["edges"][0].update(backward_weight=math.nan), "edge T1", "backward_weight must be finite [got nan]"),
+    (
+        "negative weight",
+        lambda d: d["edges"][0].update(forward_weight=-0.5),
+        "edge T1",
+        "forward_weight must not be negative [got -0.5]",
+    ),
+    (
+        "nan weight",
+        lambda d: d["edges"][0].update(backward_weight=math.nan),
+        "edge T1",
+        "backward_weight must be finite [got nan]",
+    ),
     ("inf coordinate", lambda d: d["nodes"][1].update(x=math.inf), "node 'B'", "x must be finite [got inf]"),
     ("text coordinate", lambda d: d["nodes"][1].update(y="1"), "node 'B'", "y must be a number [got '1']"),
-    ("point not finite", lambda d: d["edges"][0]["points"].__setitem__(1, [math.nan, 0.0]), "edge T1 point 2", "coordinates must be finite"),
-    ("start off node", lambda d: d["edges"][0]["points"].__setitem__(0, [0.0, 0.004]), "edge T1",
-     "track starts 4.0 mm from its start node 'A': point (0, 0.004), node (0, 0)"),
-    ("end off node", lambda d: d["edges"][0]["points"].__setitem__(2, [1.2, 0.0]), "edge T1", "track ends 200.0 mm from its end node 'B'"),
-    ("one point", lambda d: d["edges"][0].update(points=[[0.0, 0.0]]), "edge T1", "at least two control points [got 1]"),
+    (
+        "point not finite",
+        lambda d: d["edges"][0]["points"].__setitem__(1, [math.nan, 0.0]),
+        "edge T1 point 2",
+        "coordinates must be finite",
+    ),
+    (
+        "start off node",
+        lambda d: d["edges"][0]["points"].__setitem__(0, [0.0, 0.004]),
+        "edge T1",
+        "track starts 4.0 mm from its start node 'A': point (0, 0.004), node (0, 0)",
+    ),
+    (
+        "end off node",
+        lambda d: d["edges"][0]["points"].__setitem__(2, [1.2, 0.0]),
+        "edge T1",
+        "track ends 200.0 mm from its end node 'B'",
+    ),
+    (
+        "one point",
+        lambda d: d["edges"][0].update(points=[[0.0, 0.0]]),
+        "edge T1",
+        "at least two control points [got 1]",
+    ),
     ("repeated point", lambda d: d["edges"][0]["points"].insert(1, [0.0, 0.0]), "edge T1 point 2", "repeats point 1"),
-    ("goes back", lambda d: d["edges"][0].update(points=[[0, 0], [0.7, 0], [0.4, 0.01], [1, 0]]), "edge T1 point 2", "goes back on itself"),
+    (
+        "goes back",
+        lambda d: d["edges"][0].update(points=[[0, 0], [0.7, 0], [0.4, 0.01], [1, 0]]),
+        "edge T1 point 2",
+        "goes back on itself",
+    ),
     ("missing weight", lambda d: d["edges"][0].pop("backward_weight"), "edge T1", "missing 'backward_weight'"),
-    ("no weights", lambda d: [d["edges"][0].pop(k) for k in ("forward_weight", "backward_weight")], "edge T1",
-     "needs forward_weight and backward_weight"),
+    (
+        "no weights",
+        lambda d: [d["edges"][0].pop(k) for k in ("forward_weight", "backward_weight")],
+        "edge T1",
+        "needs forward_weight and backward_weight",
+    ),
     ("unknown key", lambda d: d["edges"][0].update(wieght=1), "edge T1", "unknown key 'wieght'"),
-    ("bad point shape", lambda d: d["edges"][0]["points"].__setitem__(1, [0.5]), "edge T1 point 2", "must be an [x, y] pair"),
+    (
+        "bad point shape",
+        lambda d: d["edges"][0]["points"].__setitem__(1, [0.5]),
+        "edge T1 point 2",
+        "must be an [x, y] pair",
+    ),
     ("both weight kinds", lambda d: d["edges"][0].update(difficulty=0.2), "edge T1", "not both"),
     ("no name", lambda d: d.pop("name"), "map", "needs a non-empty 'name'"),
     ("bool one_way", lambda d: d["edges"][1].update(one_way="yes"), "edge T2", "one_way must be true or false"),
@@ -143,8 +205,10 @@ def test_toml_duplicate_node_table_key_is_a_parse_error(tmp_path):
 
 # --- the plain-item fast path (maps/validate.py) gives exactly what the full checks give -------------
 
-_ODD = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
-                 st.sampled_from([True, 0.5, 2e6, -1e-7, 10**400, 1e9, 1e10, -1, "a", "", None, [1, 2], {"k": 1}]))
+_ODD = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True, width=64),
+    st.sampled_from([True, 0.5, 2e6, -1e-7, 10**400, 1e9, 1e10, -1, "a", "", None, [1, 2], {"k": 1}]),
+)
 
 
 @st.composite
@@ -158,8 +222,13 @@ def _plain_looking_maps(draw):
     edges = []
     for k in range(draw(st.integers(0, 6))):
         a, b = draw(st.sampled_from(names)), draw(st.sampled_from(names))
-        edge = {"id": f"E{k}", "start": a, "end": b, "forward_weight": draw(st.integers(0, 3) | st.floats(0, 5)),
-                "backward_weight": draw(st.integers(0, 3) | st.floats(0, 5))}
+        edge = {
+            "id": f"E{k}",
+            "start": a,
+            "end": b,
+            "forward_weight": draw(st.integers(0, 3) | st.floats(0, 5)),
+            "backward_weight": draw(st.integers(0, 3) | st.floats(0, 5)),
+        }
         if draw(st.booleans()):
             off = draw(st.sampled_from([0.0, 0.0, 0.0004, 0.2]))
             ends = [next(nd for nd in nodes if nd["name"] == v) for v in (a, b)]
@@ -182,8 +251,13 @@ def _plain_looking_maps(draw):
 
 
 @settings(max_examples=1500)
-@example({"name": "m", "nodes": [{"name": "A", "x": 0, "y": 0}, {"name": "B", "x": 1, "y": 0}],
-          "edges": [{"id": "E0", "start": "A", "end": "B", "forward_weight": 1, "backward_weight": 2}]})
+@example(
+    {
+        "name": "m",
+        "nodes": [{"name": "A", "x": 0, "y": 0}, {"name": "B", "x": 1, "y": 0}],
+        "edges": [{"id": "E0", "start": "A", "end": "B", "forward_weight": 1, "backward_weight": 2}],
+    }
+)
 @given(_plain_looking_maps())
 def test_plain_fast_path_is_the_full_checks(data):
     """The plain-item path and the runs checked at once (here in runs of 1 to 3 items, from any length

@@ -5,7 +5,6 @@ protocol's rules on constructed orders; ``topotrack vda5050 order|lint`` as a us
 
 import copy
 import json
-import subprocess
 from pathlib import Path
 
 import pytest
@@ -20,7 +19,7 @@ from topotrack.vda5050.model import check
 from topotrack.vda5050.orders import PROTOCOL_VERSIONS
 from topotrack.vda5050.rules import protocol_problems
 
-from _cli import EXE
+from _cli import run_cli
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "interop" / "vda5050"
 #: release → the folder of its official schemas
@@ -37,56 +36,108 @@ def _schema(topic: str, release: str):
 
 
 def _header(release):
-    return {"headerId": 3, "timestamp": TS, "version": PROTOCOL_VERSIONS[release], "manufacturer": "topotrack",
-            "serialNumber": "asuro-1"}
+    return {
+        "headerId": 3,
+        "timestamp": TS,
+        "version": PROTOCOL_VERSIONS[release],
+        "manufacturer": "topotrack",
+        "serialNumber": "asuro-1",
+    }
 
 
 def _order(release, released=None):
     m = load_map("factory")
     o = route_order(m, plan_route(m, "B", "H"), version=release, timestamp=TS, released=released)
-    o["nodes"][1]["actions"] = [{"actionId": "a1", "actionType": "pick", "blockingType": "HARD",
-                                 "actionParameters": [{"key": "height", "value": 0.2}]}]
-    o["edges"][0]["trajectory"] = {"degree": 1, "knotVector": [0, 0, 1, 1],
-                                   "controlPoints": [{"x": 0, "y": 0, "weight": 1}, {"x": 1, "y": 1, "weight": 1}]}
+    o["nodes"][1]["actions"] = [
+        {
+            "actionId": "a1",
+            "actionType": "pick",
+            "blockingType": "HARD",
+            "actionParameters": [{"key": "height", "value": 0.2}],
+        }
+    ]
+    o["edges"][0]["trajectory"] = {
+        "degree": 1,
+        "knotVector": [0, 0, 1, 1],
+        "controlPoints": [{"x": 0, "y": 0, "weight": 1}, {"x": 1, "y": 1, "weight": 1}],
+    }
     return o
 
 
 def _instant(release):
     key = "actionName" if release == "2.0" else "actionType"
     blocking = "NONE" if release == "3.0" else "HARD"  # 3.0's instant actions block nothing
-    return _header(release) | {"actions": [{"actionId": "p1", key: "startPause", "blockingType": blocking},
-                                           {"actionId": "c1", key: "cancelOrder", "blockingType": "NONE",
-                                            "actionParameters": [{"key": "why", "value": "done"}]}]}
+    return _header(release) | {
+        "actions": [
+            {"actionId": "p1", key: "startPause", "blockingType": blocking},
+            {
+                "actionId": "c1",
+                key: "cancelOrder",
+                "blockingType": "NONE",
+                "actionParameters": [{"key": "why", "value": "done"}],
+            },
+        ]
+    }
 
 
 def _state(release):
     pos = {"x": 1.0, "y": 2.0, "theta": 0.5, "mapId": "factory"}
     if release == "3.0":
         return _header(release) | {
-            "orderId": "o1", "orderUpdateId": 0, "lastNodeId": "B", "lastNodeSequenceId": 0, "driving": True,
-            "paused": False, "newBaseRequest": False, "distanceSinceLastNode": 0.4, "operatingMode": "AUTOMATIC",
+            "orderId": "o1",
+            "orderUpdateId": 0,
+            "lastNodeId": "B",
+            "lastNodeSequenceId": 0,
+            "driving": True,
+            "paused": False,
+            "newBaseRequest": False,
+            "distanceSinceLastNode": 0.4,
+            "operatingMode": "AUTOMATIC",
             "nodeStates": [{"nodeId": "C", "sequenceId": 2, "released": True, "nodePosition": pos}],
             "edgeStates": [{"edgeId": "T2", "sequenceId": 1, "released": True}],
             "mobileRobotPosition": pos | {"localized": True, "localizationScore": 0.9},
-            "velocity": {"vx": 0.2, "vy": 0.0, "omega": 0.1}, "loads": [],
+            "velocity": {"vx": 0.2, "vy": 0.0, "omega": 0.1},
+            "loads": [],
             "actionStates": [{"actionId": "a1", "actionStatus": "WAITING"}],
             "instantActionStates": [{"actionId": "p1", "actionType": "startPause", "actionStatus": "FINISHED"}],
             "powerSupply": {"stateOfCharge": 80.0, "charging": False, "batteryHealth": 90, "range": 300},
-            "errors": [{"errorType": "noRoute", "errorLevel": "URGENT",
-                        "errorReferences": [{"referenceKey": "nodeId", "referenceValue": "K"}]}],
-            "information": [], "safetyState": {"activeEmergencyStop": "NONE", "fieldViolation": False}}
+            "errors": [
+                {
+                    "errorType": "noRoute",
+                    "errorLevel": "URGENT",
+                    "errorReferences": [{"referenceKey": "nodeId", "referenceValue": "K"}],
+                }
+            ],
+            "information": [],
+            "safetyState": {"activeEmergencyStop": "NONE", "fieldViolation": False},
+        }
     return _header(release) | {
-        "orderId": "o1", "orderUpdateId": 0, "lastNodeId": "B", "lastNodeSequenceId": 0, "driving": True,
-        "paused": False, "newBaseRequest": False, "distanceSinceLastNode": 0.4, "operatingMode": "AUTOMATIC",
+        "orderId": "o1",
+        "orderUpdateId": 0,
+        "lastNodeId": "B",
+        "lastNodeSequenceId": 0,
+        "driving": True,
+        "paused": False,
+        "newBaseRequest": False,
+        "distanceSinceLastNode": 0.4,
+        "operatingMode": "AUTOMATIC",
         "nodeStates": [{"nodeId": "C", "sequenceId": 2, "released": True, "nodePosition": pos}],
         "edgeStates": [{"edgeId": "T2", "sequenceId": 1, "released": True}],
         "agvPosition": pos | {"positionInitialized": True, "localizationScore": 0.9},
-        "velocity": {"vx": 0.2, "vy": 0.0, "omega": 0.1}, "loads": [],
+        "velocity": {"vx": 0.2, "vy": 0.0, "omega": 0.1},
+        "loads": [],
         "actionStates": [{"actionId": "a1", "actionStatus": "WAITING"}],
         "batteryState": {"batteryCharge": 80.0, "charging": False, "batteryHealth": 90, "reach": 300},
-        "errors": [{"errorType": "noRoute", "errorLevel": "WARNING",
-                    "errorReferences": [{"referenceKey": "nodeId", "referenceValue": "K"}]}],
-        "information": [], "safetyState": {"eStop": "NONE", "fieldViolation": False}}
+        "errors": [
+            {
+                "errorType": "noRoute",
+                "errorLevel": "WARNING",
+                "errorReferences": [{"referenceKey": "nodeId", "referenceValue": "K"}],
+            }
+        ],
+        "information": [],
+        "safetyState": {"eStop": "NONE", "fieldViolation": False},
+    }
 
 
 def _connection(release):
@@ -95,20 +146,31 @@ def _connection(release):
 
 def _visualization(release):
     if release == "3.0":
-        return _header(release) | {"referenceStateHeaderId": 2, "velocity": {"vx": 0.1},
-                                   "mobileRobotPosition": {"x": 1.0, "y": 2.0, "theta": 0.0, "mapId": "m",
-                                                           "localized": True}}
-    return _header(release) | {"agvPosition": {"x": 1.0, "y": 2.0, "theta": 0.0, "mapId": "m",
-                                               "positionInitialized": True}, "velocity": {"vx": 0.1}}
+        return _header(release) | {
+            "referenceStateHeaderId": 2,
+            "velocity": {"vx": 0.1},
+            "mobileRobotPosition": {"x": 1.0, "y": 2.0, "theta": 0.0, "mapId": "m", "localized": True},
+        }
+    return _header(release) | {
+        "agvPosition": {"x": 1.0, "y": 2.0, "theta": 0.0, "mapId": "m", "positionInitialized": True},
+        "velocity": {"vx": 0.1},
+    }
 
 
 def _responses(release):
-    return _header(release) | {"responses": [{"requestId": "r1", "grantType": "GRANTED",
-                                              "leaseExpiry": "2026-12-24T10:05:00.000Z"}]}
+    return _header(release) | {
+        "responses": [{"requestId": "r1", "grantType": "GRANTED", "leaseExpiry": "2026-12-24T10:05:00.000Z"}]
+    }
 
 
-MAKERS = {"order": _order, "instantActions": _instant, "state": _state, "connection": _connection,
-          "visualization": _visualization, "responses": _responses}
+MAKERS = {
+    "order": _order,
+    "instantActions": _instant,
+    "state": _state,
+    "connection": _connection,
+    "visualization": _visualization,
+    "responses": _responses,
+}
 #: every (topic, release) declared: responses is 3.0's only
 PAIRS = [(t, r) for t in MAKERS for r in RELEASES if t != "responses" or r == "3.0"]
 
@@ -139,15 +201,39 @@ def test_orders_made_from_every_route_pass_the_schema_and_the_rules(release):
 
 
 #: values a mutation puts in a field: every JSON type, bounds' edges, enums' neighbours
-VALUES = st.one_of(st.none(), st.booleans(), st.integers(-3, 3), st.sampled_from([0.5, -0.5, 1.0, 3.2, -3.2, 101.0]),
-                   st.sampled_from(["", "HARD", "hard", "ONLINE", "AUTOMATIC", "FATAL", "KINEMATICCENTER", "NONE",
-                                    "SINGLE", "CONNECTION_BROKEN", "GRANTED", "URGENT", "KINEMATIC_CENTER"]),
-                   st.just([]), st.just({}), st.lists(st.integers(0, 2), max_size=2))
+VALUES = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-3, 3),
+    st.sampled_from([0.5, -0.5, 1.0, 3.2, -3.2, 101.0]),
+    st.sampled_from(
+        [
+            "",
+            "HARD",
+            "hard",
+            "ONLINE",
+            "AUTOMATIC",
+            "FATAL",
+            "KINEMATICCENTER",
+            "NONE",
+            "SINGLE",
+            "CONNECTION_BROKEN",
+            "GRANTED",
+            "URGENT",
+            "KINEMATIC_CENTER",
+        ]
+    ),
+    st.just([]),
+    st.just({}),
+    st.lists(st.integers(0, 2), max_size=2),
+)
 
 
 @settings(max_examples=450, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(pair=st.sampled_from(PAIRS),
-       ops=st.lists(st.tuples(st.integers(0, 10**6), st.booleans(), VALUES), min_size=1, max_size=3))
+@given(
+    pair=st.sampled_from(PAIRS),
+    ops=st.lists(st.tuples(st.integers(0, 10**6), st.booleans(), VALUES), min_size=1, max_size=3),
+)
 def test_mutated_messages_are_refused_exactly_when_the_schema_refuses_them(pair, ops):
     topic, release = pair
     msg = copy.deepcopy(MAKERS[topic](release))
@@ -249,25 +335,36 @@ def test_an_order_is_checked_against_the_map():
 
 
 def test_cli_order_and_lint(tmp_path):
-    p = subprocess.run([str(EXE), "vda5050", "order", "factory", "B", "K", "--via", "H", "--released", "4",
-                        "--vda-version", "2.0", "--json"], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    p = run_cli(
+        "vda5050",
+        "order",
+        "factory",
+        "B",
+        "K",
+        "--via",
+        "H",
+        "--released",
+        "4",
+        "--vda-version",
+        "2.0",
+        "--json",
+        cwd=tmp_path,
+        timeout=120,
+    )
     assert p.returncode == 0, p.stderr
     order = json.loads(p.stdout)
     assert order["version"] == "2.0.0" and "H" in [n["nodeId"] for n in order["nodes"]]
     assert [n["released"] for n in order["nodes"]][:5] == [True] * 4 + [False]
     f = tmp_path / "order.json"
     f.write_text(p.stdout)
-    p = subprocess.run([str(EXE), "vda5050", "lint", str(f), "--map", "factory", "--json"], capture_output=True,
-                       text=True, cwd=tmp_path, timeout=120)
+    p = run_cli("vda5050", "lint", str(f), "--map", "factory", "--json", cwd=tmp_path, timeout=120)
     assert p.returncode == 0, p.stderr
     doc = json.loads(p.stdout)
     assert doc["errors"] == 0 and doc["messages"][0]["topic"] == "order" and doc["messages"][0]["release"] == "2.0"
     order["edges"][0]["sequenceId"] = 4
     lines = tmp_path / "msgs.jsonl"
     lines.write_text(json.dumps(order) + "\n" + json.dumps(_connection("2.1")) + "\n")
-    p = subprocess.run([str(EXE), "vda5050", "lint", str(lines)], capture_output=True, text=True, cwd=tmp_path,
-                       timeout=120)
+    p = run_cli("vda5050", "lint", str(lines), cwd=tmp_path, timeout=120)
     assert p.returncode == 1 and "edges[0].sequenceId" in p.stdout and "2 message(s), 1 error(s)" in p.stderr
-    p = subprocess.run([str(EXE), "vda5050", "order", "factory", "B", "ZZ"], capture_output=True, text=True,
-                       cwd=tmp_path, timeout=120)
+    p = run_cli("vda5050", "order", "factory", "B", "ZZ", cwd=tmp_path, timeout=120)
     assert p.returncode != 0 and p.stdout == "" and "Traceback" not in p.stderr

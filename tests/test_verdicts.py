@@ -51,9 +51,12 @@ def _exact_signed_rank_p(d: np.ndarray) -> float:
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.lists(st.floats(-1, 1, allow_nan=False), min_size=5, max_size=9, unique=True)
-       .filter(lambda v: all(abs(x) > 1e-6 for x in v) and len({round(abs(x), 9) for x in v}) == len(v)),
-       st.floats(0.1, 2.0))
+@given(
+    st.lists(st.floats(-1, 1, allow_nan=False), min_size=5, max_size=9, unique=True).filter(
+        lambda v: all(abs(x) > 1e-6 for x in v) and len({round(abs(x), 9) for x in v}) == len(v)
+    ),
+    st.floats(0.1, 2.0),
+)
 def test_not_worse_is_the_exact_one_sided_signed_rank_test(d, shift):
     """A row is dropped exactly when the enumerated p of its paired differences is below α."""
     base = np.linspace(1.0, 2.0, len(d)) + shift
@@ -88,11 +91,11 @@ def test_on_line_share_uses_the_thesis_threshold():
 
 def test_min_seeds_is_where_the_smallest_signed_rank_p_drops_below_alpha():
     n = min_seeds()
-    assert 2.0 ** -n < ALPHA <= 2.0 ** -(n - 1)
+    assert 2.0**-n < ALPHA <= 2.0 ** -(n - 1)
     # checked on data: n seeds all worse by the same sign can be rejected, n - 1 cannot
     base = np.linspace(1.0, 2.0, n)
     block = np.stack([base, base + np.linspace(0.1, 0.5, n)])
-    assert not_worse(block) == [0] and not_worse(block[:, :n - 1]) == [0, 1]
+    assert not_worse(block) == [0] and not_worse(block[:, : n - 1]) == [0, 1]
 
 
 @pytest.mark.parametrize("kinds", ["best", "better", ("good", "best")])

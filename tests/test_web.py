@@ -50,35 +50,42 @@ def test_the_api_answers_as_the_cli_does(server):
     assert status == 200 and plan["nodes"][0] == "B" and plan["nodes"][-1] == "K"
     assert "T13" not in [e["id"] for e in plan["edges"]] and plan["from_memory"] is False
     status, run = call(f"{server}/api/run", {"map": "office", "start": "M'", "goal": "B", "seed": 3})
-    assert status == 200 and run["reached"] and list(run)[:9] == ["reached", "outcome", "route", "replans", "blocked",
-                                                                   "time_s", "distance_m", "max_error_m", "rms_error_m"]
+    assert (
+        status == 200
+        and run["reached"]
+        and list(run)[:9]
+        == ["reached", "outcome", "route", "replans", "blocked", "time_s", "distance_m", "max_error_m", "rms_error_m"]
+    )
     tr = run["trace"]
     assert set(tr) == {"t", "x", "y", "theta", "lateral_error_m", "state"}
     assert max(b - a for a, b in zip(tr["t"], tr["t"][1:])) <= 0.05 + 1e-9 and abs(tr["t"][-1] - run["time_s"]) < 0.1
 
 
-@pytest.mark.parametrize("path, body, raw, status, needle", [
-    ("/api/maps/nowhere", None, None, 404, "unknown map 'nowhere'"),
-    ("/api/elsewhere", None, None, 404, "no API"),
-    ("/api/plan?map=factory&start=B", None, None, 400, "goal: a node name is needed"),
-    ("/api/plan?map=factory&start=B&goal=Q", None, None, 400, "node 'Q' is not on map 'factory'"),
-    ("/api/plan?map=factory&start=B&goal=K&avoid=T99", None, None, 400, "T99"),
-    ("/api/run", None, b"{not json", 400, "not JSON"),
-    ("/api/run", [1, 2], None, 400, "a JSON object"),
-    ("/api/run", {"map": "factory", "start": "B", "goal": "K", "turbo": 1}, None, 400, "unknown key(s) 'turbo'"),
-    ("/api/run", {"map": "factory", "start": "B", "goal": "K", "weights": [0, 0]}, None, 400, "weights"),
-    ("/api/run", {"map": "factory", "start": "B", "goal": "K", "k_r": 1e308}, None, 400, "k_r"),
-    ("/api/run", {"map": "factory", "start": "B", "goal": "K", "seed": -1}, None, 400, "seed"),
-    ("/api/run", {"map": "factory", "start": "B", "goal": "K", "obstacles": ["T99@0.5"]}, None, 400, "T99"),
-    ("/api/run", {"map": "factory", "start": "B", "goal": "K", "avoid": ["T99"]}, None, 400, "T99"),
-    ("/api/run", {"map": "factory", "start": "B", "goal": "K", "avoid": "T13"}, None, 400, "avoid: a list"),
-    ("/api/validate", {"text": "x"}, None, 400, '"name"'),
-    ("/api/fleet", {"map": "factory", "robots": 9}, None, 400, "robots: a whole number from 1 to 8"),
-    ("/api/fleet", {"map": "factory", "minutes": 600}, None, 400, "minutes"),
-    ("/api/fleet", {"map": "factory", "traffic": "polite"}, None, 400, "traffic: one of"),
-    ("/api/fleet", {"map": "factory", "nu": True}, None, 400, "nu: one of on, off"),
-    ("/api/fleet", {"map": "factory", "jobs": []}, None, 400, "unknown key(s) 'jobs'"),
-])
+@pytest.mark.parametrize(
+    "path, body, raw, status, needle",
+    [
+        ("/api/maps/nowhere", None, None, 404, "unknown map 'nowhere'"),
+        ("/api/elsewhere", None, None, 404, "no API"),
+        ("/api/plan?map=factory&start=B", None, None, 400, "goal: a node name is needed"),
+        ("/api/plan?map=factory&start=B&goal=Q", None, None, 400, "node 'Q' is not on map 'factory'"),
+        ("/api/plan?map=factory&start=B&goal=K&avoid=T99", None, None, 400, "T99"),
+        ("/api/run", None, b"{not json", 400, "not JSON"),
+        ("/api/run", [1, 2], None, 400, "a JSON object"),
+        ("/api/run", {"map": "factory", "start": "B", "goal": "K", "turbo": 1}, None, 400, "unknown key(s) 'turbo'"),
+        ("/api/run", {"map": "factory", "start": "B", "goal": "K", "weights": [0, 0]}, None, 400, "weights"),
+        ("/api/run", {"map": "factory", "start": "B", "goal": "K", "k_r": 1e308}, None, 400, "k_r"),
+        ("/api/run", {"map": "factory", "start": "B", "goal": "K", "seed": -1}, None, 400, "seed"),
+        ("/api/run", {"map": "factory", "start": "B", "goal": "K", "obstacles": ["T99@0.5"]}, None, 400, "T99"),
+        ("/api/run", {"map": "factory", "start": "B", "goal": "K", "avoid": ["T99"]}, None, 400, "T99"),
+        ("/api/run", {"map": "factory", "start": "B", "goal": "K", "avoid": "T13"}, None, 400, "avoid: a list"),
+        ("/api/validate", {"text": "x"}, None, 400, '"name"'),
+        ("/api/fleet", {"map": "factory", "robots": 9}, None, 400, "robots: a whole number from 1 to 8"),
+        ("/api/fleet", {"map": "factory", "minutes": 600}, None, 400, "minutes"),
+        ("/api/fleet", {"map": "factory", "traffic": "polite"}, None, 400, "traffic: one of"),
+        ("/api/fleet", {"map": "factory", "nu": True}, None, 400, "nu: one of on, off"),
+        ("/api/fleet", {"map": "factory", "jobs": []}, None, 400, "unknown key(s) 'jobs'"),
+    ],
+)
 def test_bad_requests_get_a_clear_error(server, path, body, raw, status, needle):
     got, payload = call(f"{server}{path}", body, raw)
     assert got == status and set(payload) == {"error"} and needle in payload["error"], payload
@@ -169,8 +176,7 @@ def test_the_page_replays_a_fleet(page, tmp_path):
     pg.fill("#robots", "4")
     pg.fill("#minutes", "3")
     pg.click("#fleetrun")
-    pg.wait_for_function("document.getElementById('fleetstatus').textContent.includes('fleet done —')",
-                         timeout=120_000)
+    pg.wait_for_function("document.getElementById('fleetstatus').textContent.includes('fleet done —')", timeout=120_000)
     status = pg.text_content("#fleetstatus")
     assert " 0 collisions" in status, status
     assert pg.evaluate("topotrack.state.fleet.replay.robots.length") == 4
@@ -185,7 +191,8 @@ def test_dropping_a_map_file_lists_its_problems(page):
     pg, errors = page
     pg.evaluate("""() => {
         const dt = new DataTransfer();
-        dt.items.add(new File(['name = "m"\\n[[nodes]]\\nname = "A"\\nx = 0\\ny = 0\\n[[edges]]\\nid = "E"\\nstart = "A"\\n'
+        dt.items.add(new File(['name = "m"\\n[[nodes]]\\nname = "A"\\nx = 0\\ny = 0\\n'
+                               + '[[edges]]\\nid = "E"\\nstart = "A"\\n'
                                + 'end = "Q"\\nforward_weight = 1\\none_way = true\\npoints = [[0, 0], [1, 0]]\\n'],
                               'mine.toml'));
         document.body.dispatchEvent(new DragEvent('drop', {dataTransfer: dt, bubbles: true, cancelable: true}));
@@ -211,10 +218,18 @@ def test_view_serves_on_a_free_port_and_prints_its_url(tmp_path):
 
     exe = Path(sys.executable).parent / "topotrack"
     mine = tmp_path / "mine.toml"
-    mine.write_text(Path(__file__).parent.parent.joinpath("src/topotrack/data/maps/factory.toml").read_text()
-                    .replace('name = "factory"', 'name = "my-factory"', 1))
-    proc = subprocess.Popen([str(exe), "view", str(mine), "--port", "0", "--no-browser"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    mine.write_text(
+        Path(__file__)
+        .parent.parent.joinpath("src/topotrack/data/maps/factory.toml")
+        .read_text()
+        .replace('name = "factory"', 'name = "my-factory"', 1)
+    )
+    proc = subprocess.Popen(
+        [str(exe), "view", str(mine), "--port", "0", "--no-browser"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         url = proc.stdout.readline().strip()
         assert url.startswith("http://127.0.0.1:") and url.endswith("/")
@@ -222,7 +237,9 @@ def test_view_serves_on_a_free_port_and_prints_its_url(tmp_path):
         assert status == 200 and {"name": "my-factory", "nodes": 13, "edges": 16} in maps
         with urllib.request.urlopen(url, timeout=30) as r:
             page = r.read().decode()
-        assert '<select id="map">' in page and "<script src=\"/app.js\">" in page and "http" not in page.split("<body>")[1]
+        assert (
+            '<select id="map">' in page and '<script src="/app.js">' in page and "http" not in page.split("<body>")[1]
+        )
     finally:
         proc.terminate()
         proc.communicate(timeout=30)  # reaps it and closes its pipes

@@ -36,15 +36,18 @@ def request(addr, method, path, body=None, headers=None, raw=None):
     return r.status, payload
 
 
-@pytest.mark.parametrize("raw, needle", [
-    (b'{"map": "office", "map": "factory"}', "given twice"),
-    (b"[" * 100_000 + b"]" * 100_000, "nested"),
-    (b'{"map": "office", "start": "M\'", "goal": "B", "k_r": NaN}', "NaN"),
-    (b'{"map": "office", "start": "M\'", "goal": "B", "faults": ["light"]}', "faults"),
-    (b'{"map": "office", "start": "M\'", "goal": "B", "k_r": 1' + b"0" * 400 + b"}", "k_r"),
-    (b'{"map": "office", "start": "M\'", "goal": "B", "seed": 1' + b"0" * 5000 + b"}", "digits"),
-    (b'{"map": ["office"]}', "unknown map"),
-])
+@pytest.mark.parametrize(
+    "raw, needle",
+    [
+        (b'{"map": "office", "map": "factory"}', "given twice"),
+        (b"[" * 100_000 + b"]" * 100_000, "nested"),
+        (b'{"map": "office", "start": "M\'", "goal": "B", "k_r": NaN}', "NaN"),
+        (b'{"map": "office", "start": "M\'", "goal": "B", "faults": ["light"]}', "faults"),
+        (b'{"map": "office", "start": "M\'", "goal": "B", "k_r": 1' + b"0" * 400 + b"}", "k_r"),
+        (b'{"map": "office", "start": "M\'", "goal": "B", "seed": 1' + b"0" * 5000 + b"}", "digits"),
+        (b'{"map": ["office"]}', "unknown map"),
+    ],
+)
 def test_a_hostile_run_body_gets_a_400_with_a_json_error(srv, raw, needle):
     status, payload = request(srv, "POST", "/api/run", raw=raw)
     assert status in (400, 404) and needle in payload["error"]  # 404: a map that is not served
@@ -60,14 +63,17 @@ def test_a_repeated_query_parameter_is_refused(srv):
     assert status == 400 and "twice" in payload["error"]
 
 
-@pytest.mark.parametrize("headers, status", [
-    ({"Host": "evil.example:8765"}, 421),
-    ({"Host": "rebind.attacker.test"}, 421),
-    ({"Origin": "http://evil.example"}, 403),
-    ({"Origin": "null"}, 403),
-    ({"Sec-Fetch-Site": "cross-site"}, 403),
-    ({"Content-Type": "text/plain"}, 415),
-])
+@pytest.mark.parametrize(
+    "headers, status",
+    [
+        ({"Host": "evil.example:8765"}, 421),
+        ({"Host": "rebind.attacker.test"}, 421),
+        ({"Origin": "http://evil.example"}, 403),
+        ({"Origin": "null"}, 403),
+        ({"Sec-Fetch-Site": "cross-site"}, 403),
+        ({"Content-Type": "text/plain"}, 415),
+    ],
+)
 def test_requests_from_other_sites_are_refused(srv, headers, status):
     got, payload = request(srv, "POST", "/api/validate", {"name": "m.toml", "text": ""}, headers=headers)
     assert got == status and "error" in payload
@@ -76,8 +82,13 @@ def test_requests_from_other_sites_are_refused(srv, headers, status):
 def test_the_page_itself_may_write(srv):
     host, port = srv
     for h in (f"127.0.0.1:{port}", f"localhost:{port}"):
-        got, _ = request(srv, "POST", "/api/validate", {"name": "m.toml", "text": ""},
-                         headers={"Host": h, "Origin": f"http://{h}", "Sec-Fetch-Site": "same-origin"})
+        got, _ = request(
+            srv,
+            "POST",
+            "/api/validate",
+            {"name": "m.toml", "text": ""},
+            headers={"Host": h, "Origin": f"http://{h}", "Sec-Fetch-Site": "same-origin"},
+        )
         assert got == 200
 
 

@@ -22,19 +22,23 @@ from topotrack.simulation.engine import World
 def _factory(start: str = "B", goal: str = "K"):
     m = load_map("factory")
     r = plan_route(m, start, goal)
-    return plan_trajectory(route_waypoints(m, r, precision="dense"), start_heading=start_heading(m, r)), \
-        TrackPath.from_route(m, r)
+    return plan_trajectory(
+        route_waypoints(m, r, precision="dense"), start_heading=start_heading(m, r)
+    ), TrackPath.from_route(m, r)
 
 
 #: the batches cut into windows: both modes and schedules, faults, an obstacle, recovery, a time limit
 #: that ends some runs by timeout; recordings of every step in one of them
 CASES = {
-    "kinematic-time": dict(config=SimConfig(record_every_s=0.01, max_time_s=8.0),
-                           faults=["none", "light", "severe", FaultModel(stuck="left", stuck_after_s=2.0)]),
-    "dynamic-odometry": dict(config=dataclasses.replace(MISSION_SIM, mode="dynamic", record_every_s=0.001,
-                                                        max_time_s=6.0),
-                             faults=["light", "severe", FaultModel(slip_left=0.05, bias_left_m_s=0.003), "none"],
-                             obstacles_s=[1.2]),
+    "kinematic-time": dict(
+        config=SimConfig(record_every_s=0.01, max_time_s=8.0),
+        faults=["none", "light", "severe", FaultModel(stuck="left", stuck_after_s=2.0)],
+    ),
+    "dynamic-odometry": dict(
+        config=dataclasses.replace(MISSION_SIM, mode="dynamic", record_every_s=0.001, max_time_s=6.0),
+        faults=["light", "severe", FaultModel(slip_left=0.05, bias_left_m_s=0.003), "none"],
+        obstacles_s=[1.2],
+    ),
 }
 
 

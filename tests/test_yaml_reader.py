@@ -8,15 +8,66 @@ from hypothesis import strategies as st
 from topotrack.errors import MapFileError
 from topotrack.maps import parse
 
-pytestmark = pytest.mark.skipif(parse._FastLoader is None, reason="PyYAML has no libyaml here (pip install "
-                                                                  "pyyaml with libyaml)")
+pytestmark = pytest.mark.skipif(
+    parse._FastLoader is None, reason="PyYAML has no libyaml here (pip install pyyaml with libyaml)"
+)
 
 #: scalars whose reading depends on YAML 1.1's rules: octal, sexagesimal, booleans, null, merge keys,
 #: dates, exponents without a dot, underscores
-TRICKY = ["0_8", "012", "0o12", "0x1F", "1_000", "1:20", "1:20.5", "1e3", "1.0e+3", "1.5e-07", ".5", "-.5", "1.",
-          "-0.0", "+1", "+1.5", ".inf", "-.Inf", ".nan", "yes", "No", "on", "OFF", "y", "n", "true", "False", "~",
-          "null", "NULL", "", "<<", "=", "2001-12-14", "2001-12-14t21:59:43.10-05:00", "E17", "n0_5", "0", "-0",
-          "00", "007", "9" * 30, "1.2.3", "a: b", "#x", "- x", "!x", "&a", "'q'", "\"d\"", "x y", "é"]
+TRICKY = [
+    "0_8",
+    "012",
+    "0o12",
+    "0x1F",
+    "1_000",
+    "1:20",
+    "1:20.5",
+    "1e3",
+    "1.0e+3",
+    "1.5e-07",
+    ".5",
+    "-.5",
+    "1.",
+    "-0.0",
+    "+1",
+    "+1.5",
+    ".inf",
+    "-.Inf",
+    ".nan",
+    "yes",
+    "No",
+    "on",
+    "OFF",
+    "y",
+    "n",
+    "true",
+    "False",
+    "~",
+    "null",
+    "NULL",
+    "",
+    "<<",
+    "=",
+    "2001-12-14",
+    "2001-12-14t21:59:43.10-05:00",
+    "E17",
+    "n0_5",
+    "0",
+    "-0",
+    "00",
+    "007",
+    "9" * 30,
+    "1.2.3",
+    "a: b",
+    "#x",
+    "- x",
+    "!x",
+    "&a",
+    "'q'",
+    '"d"',
+    "x y",
+    "é",
+]
 
 scalar_text = st.sampled_from(TRICKY) | st.text(st.characters(codec="utf-8", exclude_categories=("Cs",)), max_size=6)
 
@@ -25,9 +76,11 @@ scalar_text = st.sampled_from(TRICKY) | st.text(st.characters(codec="utf-8", exc
 def _documents(draw):
     """Texts of a few levels of block and flow maps and lists whose scalars are written plain, quoted or
     tagged, with repeated keys, anchors, complex keys and extra documents now and then."""
+
     def node(depth):
-        kind = draw(st.sampled_from(["scalar", "scalar", "map", "list", "flowmap", "flowlist"] if depth < 3
-                                    else ["scalar"]))
+        kind = draw(
+            st.sampled_from(["scalar", "scalar", "map", "list", "flowmap", "flowlist"] if depth < 3 else ["scalar"])
+        )
         if kind == "scalar":
             s = draw(scalar_text)
             style = draw(st.sampled_from(["plain", "plain", "plain", "single", "double", "tag"]))
@@ -58,6 +111,7 @@ def _documents(draw):
 
 def _read(text, builder: bool):
     """parse_text's answer: its data, or its one-line error."""
+
     def refuse(_text):
         raise parse._NotPlain
 

@@ -32,8 +32,15 @@ from topotrack.robot import load_profile
 from topotrack.vda5050 import route_order
 
 SCHEMAS = Path(__file__).resolve().parents[2] / "shared" / "data" / "interop" / "vda5050"
-TRANSPORTS = (("office", "M'", "B"), ("office", "J", "A5"), ("piping", "L", "C"), ("piping", "I", "T"),
-              ("factory", "B", "K"), ("factory", "B", "H"), ("factory", "B", "E"))
+TRANSPORTS = (
+    ("office", "M'", "B"),
+    ("office", "J", "A5"),
+    ("piping", "L", "C"),
+    ("piping", "I", "T"),
+    ("factory", "B", "K"),
+    ("factory", "B", "H"),
+    ("factory", "B", "E"),
+)
 
 
 def broker() -> int:
@@ -50,8 +57,12 @@ def broker() -> int:
         asyncio.set_event_loop(loop)
 
         async def go():
-            b = Broker({"listeners": {"default": {"type": "tcp", "bind": f"127.0.0.1:{port}"}},
-                        "plugins": {"amqtt.plugins.authentication.AnonymousAuthPlugin": {"allow_anonymous": True}}})
+            b = Broker(
+                {
+                    "listeners": {"default": {"type": "tcp", "bind": f"127.0.0.1:{port}"}},
+                    "plugins": {"amqtt.plugins.authentication.AnonymousAuthPlugin": {"allow_anonymous": True}},
+                }
+            )
             await b.start()
             up.set()
 
@@ -77,7 +88,7 @@ def transports(port: int) -> list[dict]:
     sender = client(port)
     for name, a, b in TRANSPORTS:
         m = load_map(name)
-        v, = make_vehicles(m, [a], mode="dynamic", faults="light")
+        (v,) = make_vehicles(m, [a], mode="dynamic", faults="light")
         link = Link(v, topic_root("uagv", "2.1", v.manufacturer, v.serial))
         link.connect("127.0.0.1", port, load_profile())
         loop = AgvLoop([link], speedup=1.0)
@@ -93,9 +104,14 @@ def transports(port: int) -> list[dict]:
         loop.stop.set()
         runner.join(5)
         link.close()
-        out.append({"case": f"{name} {a}→{b}", "latency_s": loop.latencies_s[0] if loop.latencies_s else None,
-                    "finished": v.node == b and not v.node_states and not v.errors,
-                    "error_m": math.dist(v.pose[:2], m.node(b).xy)})
+        out.append(
+            {
+                "case": f"{name} {a}→{b}",
+                "latency_s": loop.latencies_s[0] if loop.latencies_s else None,
+                "finished": v.node == b and not v.node_states and not v.errors,
+                "error_m": math.dist(v.pose[:2], m.node(b).xy),
+            }
+        )
     sender.loop_stop()
     return out
 
@@ -123,8 +139,9 @@ def messages(port: int, robots: int, seconds: float) -> dict:
                 v = link.vehicle
                 if not v.driving and not v._pending:
                     goal = rng.choice([n for n in names if n != v.node])
-                    order = route_order(m, plan_route(m, v.node, goal), version=version,
-                                        order_id=f"{v.serial}-{time.time():.3f}")
+                    order = route_order(
+                        m, plan_route(m, v.node, goal), version=version, order_id=f"{v.serial}-{time.time():.3f}"
+                    )
                     sender.publish(f"{link.root}/order", json.dumps(order), qos=1)
             time.sleep(0.5)
         loop.stop.set()
@@ -142,8 +159,11 @@ def messages(port: int, robots: int, seconds: float) -> dict:
                     validators[sub] = jsonschema.Draft202012Validator(json.loads((folder / name).read_text()))
                 total += 1
                 bad += any(True for _ in validators[sub].iter_errors(msg))
-        out[version] = {"messages": total, "invalid": bad,
-                        "by_topic": {t: sum(s == t for link in links for s, _ in link.sent) for t in validators}}
+        out[version] = {
+            "messages": total,
+            "invalid": bad,
+            "by_topic": {t: sum(s == t for link in links for s, _ in link.sent) for t in validators},
+        }
     return out
 
 
@@ -157,18 +177,33 @@ def main() -> None:
     rows = transports(port)
     msgs = messages(port, args.robots, args.seconds)
     lat = [r["latency_s"] for r in rows if r["latency_s"] is not None]
-    lines = ["# VDA 5050 vehicles: measured targets (issue #29)", "",
-             f"`tools/agv_targets.py` on a loopback amqtt broker, {time.strftime('%Y-%m-%d')}, this machine.", "",
-             "| transport | order receipt → first window | finished (nodeStates empty, at the goal) | "
-             "distance from the goal |", "| --- | --- | --- | --- |"]
-    lines += [f"| {r['case']} | {r['latency_s'] * 1000:.1f} ms | {'yes' if r['finished'] else 'no'} | "
-              f"{r['error_m'] * 1000:.1f} mm |" for r in rows]
-    lines += ["", f"Latency over the seven: median {statistics.median(lat) * 1000:.1f} ms, max {max(lat) * 1000:.1f} ms "
-                  "(--speedup 1, dynamic mode, light faults; the order's plan is made in that time).", ""]
+    lines = [
+        "# VDA 5050 vehicles: measured targets (issue #29)",
+        "",
+        f"`tools/agv_targets.py` on a loopback amqtt broker, {time.strftime('%Y-%m-%d')}, this machine.",
+        "",
+        "| transport | order receipt → first window | finished (nodeStates empty, at the goal) | "
+        "distance from the goal |",
+        "| --- | --- | --- | --- |",
+    ]
+    lines += [
+        f"| {r['case']} | {r['latency_s'] * 1000:.1f} ms | {'yes' if r['finished'] else 'no'} | "
+        f"{r['error_m'] * 1000:.1f} mm |"
+        for r in rows
+    ]
+    lines += [
+        "",
+        f"Latency over the seven: median {statistics.median(lat) * 1000:.1f} ms, max {max(lat) * 1000:.1f} ms "
+        "(--speedup 1, dynamic mode, light faults; the order's plan is made in that time).",
+        "",
+    ]
     for v, r in msgs.items():
-        lines.append(f"- release {v}: {r['messages']} messages from {args.robots} vehicles taking random orders on the "
-                     f"office for {args.seconds / 2:g} s, {r['invalid']} invalid against the official schema ("
-                     + ", ".join(f"{t} {n}" for t, n in r["by_topic"].items()) + ")")
+        lines.append(
+            f"- release {v}: {r['messages']} messages from {args.robots} vehicles taking random orders on the "
+            f"office for {args.seconds / 2:g} s, {r['invalid']} invalid against the official schema ("
+            + ", ".join(f"{t} {n}" for t, n in r["by_topic"].items())
+            + ")"
+        )
     text = "\n".join(lines) + "\n"
     print(text)
     if args.md:

@@ -36,8 +36,7 @@ def parse_weights(lines: list[str], table: str, nxt: str) -> list[dict]:
         cells = [c.strip() for c in row.split("\t")]
         pair, start, end, wf, wb, tid = cells[:6]
         out.append(
-            {"pair": pair, "start": start, "end": end, "forward": _num(wf),
-             "backward": _num(wb), "printed_id": tid}
+            {"pair": pair, "start": start, "end": end, "forward": _num(wf), "backward": _num(wb), "printed_id": tid}
         )
     return out
 

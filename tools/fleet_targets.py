@@ -69,8 +69,7 @@ def cases(quick: bool) -> list[dict]:
         for k in range(1, 5):
             for name in ("office", "piping"):
                 out.append({"map": name, "robots": k, "seed": s, "group": f"{name} reservations", "hours": long_h})
-            out.append({"map": "factory", "robots": k, "seed": s, "group": "dynamic", "hours": 1.0,
-                        "mode": "dynamic"})
+            out.append({"map": "factory", "robots": k, "seed": s, "group": "dynamic", "hours": 1.0, "mode": "dynamic"})
     return out
 
 
@@ -78,18 +77,22 @@ def summary(rows: list[dict]) -> str:
     groups: dict[tuple, list[dict]] = {}
     for r in rows:
         groups.setdefault((r["group"], r["map"], r["robots"]), []).append(r)
-    lines = ["| runs | map | K | h | jobs/h mean (min–max) | collisions | deadlocks found / resolved / unresolved "
-             "| wait mean / p95 / max [s] | wall s mean (max) | traffic share |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| runs | map | K | h | jobs/h mean (min–max) | collisions | deadlocks found / resolved / unresolved "
+        "| wait mean / p95 / max [s] | wall s mean (max) | traffic share |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for (g, name, k), rs in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1], kv[0][2])):
         jph = np.array([r["jobs_per_hour"] for r in rs])
         lines.append(
-            f"| {g} ×{len(rs)} | {name} | {k} | {rs[0]['hours']:g} | {jph.mean():.1f} ({jph.min():.0f}–{jph.max():.0f}) "
+            f"| {g} ×{len(rs)} | {name} | {k} | {rs[0]['hours']:g} | {jph.mean():.1f} "
+            f"({jph.min():.0f}–{jph.max():.0f}) "
             f"| {sum(r['collisions'] for r in rs)} | {sum(r['deadlocks_detected'] for r in rs)} / "
             f"{sum(r['deadlocks_resolved'] for r in rs)} / {sum(r['deadlocks_unresolved'] for r in rs)} "
             f"| {np.mean([r['wait_s_mean'] for r in rs]):.1f} / {np.mean([r['wait_s_p95'] for r in rs]):.1f} / "
             f"{max(r['wait_s_max'] for r in rs):.0f} | {np.mean([r['wall_s'] for r in rs]):.1f} "
-            f"({max(r['wall_s'] for r in rs):.1f}) | {np.mean([r['traffic_share'] for r in rs]):.2f} |")
+            f"({max(r['wall_s'] for r in rs):.1f}) | {np.mean([r['traffic_share'] for r in rs]):.2f} |"
+        )
     return "\n".join(lines) + "\n" + _nu(rows)
 
 
@@ -102,19 +105,26 @@ def _nu(rows: list[dict]) -> str:
     ks = sorted({k for k, _ in off})
     if not ks:
         return ""
-    out = ["", "ν on against ν off (reservations, factory, the same seeds and jobs; one-sided paired Wilcoxon "
-           "signed-rank over seeds that ν on carries more jobs per hour):", "",
-           "| K | seeds | jobs/h ν on | ν off | p (on > off) | mean wait ν on [s] | ν off | cycles of waits ν on | ν off |",
-           "|---|---|---|---|---|---|---|---|---|"]
+    out = [
+        "",
+        "ν on against ν off (reservations, factory, the same seeds and jobs; one-sided paired Wilcoxon "
+        "signed-rank over seeds that ν on carries more jobs per hour):",
+        "",
+        "| K | seeds | jobs/h ν on | ν off | p (on > off) | mean wait ν on [s] | ν off | cycles of waits ν "
+        "on | ν off |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for k in ks:
         seeds = sorted(s for kk, s in off if kk == k and (kk, s) in on)
         a = [on[(k, s)]["jobs_per_hour"] for s in seeds]
         b = [off[(k, s)]["jobs_per_hour"] for s in seeds]
-        out.append(f"| {k} | {len(seeds)} | {np.mean(a):.1f} | {np.mean(b):.1f} | {better(a, b):.3g} | "
-                   f"{np.mean([on[(k, s)]['wait_s_mean'] for s in seeds]):.1f} | "
-                   f"{np.mean([off[(k, s)]['wait_s_mean'] for s in seeds]):.1f} | "
-                   f"{sum(on[(k, s)]['deadlocks_detected'] for s in seeds)} | "
-                   f"{sum(off[(k, s)]['deadlocks_detected'] for s in seeds)} |")
+        out.append(
+            f"| {k} | {len(seeds)} | {np.mean(a):.1f} | {np.mean(b):.1f} | {better(a, b):.3g} | "
+            f"{np.mean([on[(k, s)]['wait_s_mean'] for s in seeds]):.1f} | "
+            f"{np.mean([off[(k, s)]['wait_s_mean'] for s in seeds]):.1f} | "
+            f"{sum(on[(k, s)]['deadlocks_detected'] for s in seeds)} | "
+            f"{sum(off[(k, s)]['deadlocks_detected'] for s in seeds)} |"
+        )
     return "\n".join(out) + "\n"
 
 
@@ -132,17 +142,23 @@ def markdown(rows: list[dict], command: str, failed: list[dict] = ()) -> str:
     import time
 
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    head = ["# Fleet targets", "",
-            f"Written by `{command}` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, commit {commit}, "
-            f"{platform.machine()} with {os.cpu_count()} CPUs (two runs at a time, each on one core: `wall s` "
-            "is one core's). Jobs drawn at 60 per robot and hour (more than the fleet carries); kinematic mode "
-            "and light faults unless the group says otherwise; seeds 10–19 (the fleet was developed on others). "
-            "Collisions and deadlocks are sums over the group's runs; waits are means over its runs of each "
-            "run's mean and p95 wait, and the largest wait of any.", ""]
+    head = [
+        "# Fleet targets",
+        "",
+        f"Written by `{command}` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, commit {commit}, "
+        f"{platform.machine()} with {os.cpu_count()} CPUs (two runs at a time, each on one core: `wall s` "
+        "is one core's). Jobs drawn at 60 per robot and hour (more than the fleet carries); kinematic mode "
+        "and light faults unless the group says otherwise; seeds 10–19 (the fleet was developed on others). "
+        "Collisions and deadlocks are sums over the group's runs; waits are means over its runs of each "
+        "run's mean and p95 wait, and the largest wait of any.",
+        "",
+    ]
     if failed:
-        head += [f"**{len(failed)} runs failed** (not in the table): "
-                 + "; ".join(f"{r['group']} {r['map']} K={r['robots']} seed {r['seed']}: {r['error']}" for r in failed),
-                 ""]
+        head += [
+            f"**{len(failed)} runs failed** (not in the table): "
+            + "; ".join(f"{r['group']} {r['map']} K={r['robots']} seed {r['seed']}: {r['error']}" for r in failed),
+            "",
+        ]
     return "\n".join(head) + "\n" + summary(rows) + "\n"
 
 
@@ -173,12 +189,18 @@ def main() -> None:
             log.write(json.dumps(d) + "\n")
             log.flush()
             if "error" in d:
-                print(f"{i + 1}/{len(todo)} {d['group']} {d['map']} K={d['robots']} seed={d['seed']}: FAILED "
-                      f"{d['error']}\n{d['trace']}", file=sys.stderr)
+                print(
+                    f"{i + 1}/{len(todo)} {d['group']} {d['map']} K={d['robots']} seed={d['seed']}: FAILED "
+                    f"{d['error']}\n{d['trace']}",
+                    file=sys.stderr,
+                )
                 continue
             rows.append(d)
-            print(f"{i + 1}/{len(todo)} {d['group']} {d['map']} K={d['robots']} seed={d['seed']}: "
-                  f"{d['jobs_per_hour']} jobs/h, {d['collisions']} collisions, {d['wall_s']} s", file=sys.stderr)
+            print(
+                f"{i + 1}/{len(todo)} {d['group']} {d['map']} K={d['robots']} seed={d['seed']}: "
+                f"{d['jobs_per_hour']} jobs/h, {d['collisions']} collisions, {d['wall_s']} s",
+                file=sys.stderr,
+            )
     _write(a.out, partial.read_text())
     partial.unlink()
     failed = [json.loads(line) for line in a.out.read_text().splitlines() if '"error"' in line]

@@ -8,6 +8,7 @@ to the simulator leaves its results bit for bit as they were.
 Both modes, both schedules, the three offset sources, five fault models (slip, a stuck wheel),
 an obstacle; one line per configuration and a total.
 """
+
 import hashlib
 
 import numpy as np
@@ -42,16 +43,45 @@ for mode in ("kinematic", "dynamic"):
 for mode, sched, src, corners in cases:
     w = route_waypoints(m, route, precision="dense", corners=corners)
     plan = plan_trajectory(w, start_heading=h0)
-    cfg = SimConfig(mode=mode, schedule=sched, offset_source=src, reanchor_at_marks=(sched == "odometry"), record_every_s=0.005)
-    faults = ["none", "light", "severe", FaultModel(noise_amp_m_s=0.002, slip_left=0.05, bias_left_m_s=0.003),
-              FaultModel(stuck="left", stuck_after_s=3.0)]
-    res = simulate(plan, path, seeds=[1, 2, 3, 4, 5], k_r=[10, 5, 1, 15, 10],
-                   weights=[SchemaWeights.free_path(0.8, 0.2), SchemaWeights.free_path(0.3, 0.7), OPEN_LOOP,
-                            SchemaWeights.free_path(0.0, 1.0), SchemaWeights()],
-                   faults=faults, config=cfg, obstacles_s=[3.0] if src == "sensors" else [])
+    cfg = SimConfig(
+        mode=mode, schedule=sched, offset_source=src, reanchor_at_marks=(sched == "odometry"), record_every_s=0.005
+    )
+    faults = [
+        "none",
+        "light",
+        "severe",
+        FaultModel(noise_amp_m_s=0.002, slip_left=0.05, bias_left_m_s=0.003),
+        FaultModel(stuck="left", stuck_after_s=3.0),
+    ]
+    res = simulate(
+        plan,
+        path,
+        seeds=[1, 2, 3, 4, 5],
+        k_r=[10, 5, 1, 15, 10],
+        weights=[
+            SchemaWeights.free_path(0.8, 0.2),
+            SchemaWeights.free_path(0.3, 0.7),
+            OPEN_LOOP,
+            SchemaWeights.free_path(0.0, 1.0),
+            SchemaWeights(),
+        ],
+        faults=faults,
+        config=cfg,
+        obstacles_s=[3.0] if src == "sensors" else [],
+    )
     h = hashlib.sha256()
-    for a in (res.max_error_m, res.sum_sq_error_m2, res.time_s, res.distance_m, res.final_pose, res.estimated_final_pose,
-              res.stop_progress_m, res.left_at_m, res.series, res.n_records):
+    for a in (
+        res.max_error_m,
+        res.sum_sq_error_m2,
+        res.time_s,
+        res.distance_m,
+        res.final_pose,
+        res.estimated_final_pose,
+        res.stop_progress_m,
+        res.left_at_m,
+        res.series,
+        res.n_records,
+    ):
         h.update(np.ascontiguousarray(a).tobytes())
     h.update(str(res.outcome.tolist()).encode())
     print(mode, sched, src, corners, h.hexdigest()[:16], res.outcome.tolist())

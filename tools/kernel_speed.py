@@ -5,6 +5,7 @@ and dynamic, N = 1 and 400, best of 5 calls: run it alternately on two checkouts
     NUMBA_NUM_THREADS=1 .venv/bin/python tools/kernel_speed.py
     NUMBA_NUM_THREADS=1 PYTHONPATH=/path/to/older/checkout/src .venv/bin/python tools/kernel_speed.py
 """
+
 import json
 
 from topotrack.maps import load_map
@@ -23,8 +24,9 @@ e0 = route.edges[0]
 h0 = net[e0.id].heading_at(0.0, reversed=e0.reversed)
 path = TrackPath.from_route(m, route)
 # corners by rotation (the missions' default): the run completes in every version compared
-plan = plan_trajectory(route_waypoints(m, route, precision="dense", corners="rotate", max_turn_deg=5.0),
-                       start_heading=h0)
+plan = plan_trajectory(
+    route_waypoints(m, route, precision="dense", corners="rotate", max_turn_deg=5.0), start_heading=h0
+)
 res = {}
 for mode in ("kinematic", "dynamic"):
     cfg = SimConfig(mode=mode, schedule="odometry", reanchor_at_marks=True, record_every_s=None)

@@ -23,13 +23,26 @@ except PackageNotFoundError:  # running from a source tree without installing
 
 #: name → the module that defines it (one home each; imported on first use)
 _EXPORTS = {
-    "load_map": "maps.io", "save_map": "maps.io", "build_map": "maps.io", "TopoMap": "maps.model",
-    "TrackPath": "maps.track", "plan_route": "planning.routes", "start_heading": "planning.routes",
-    "plan_via": "planning.multistop", "route_waypoints": "planning.waypoints",
-    "plan_trajectory": "planning.trajectory", "TrajectoryParams": "planning.trajectory",
-    "simulate": "simulation.engine", "World": "simulation.engine", "SimConfig": "simulation.params",
-    "FaultModel": "simulation.params", "MissionOptions": "missions.options", "run_transport": "missions.transport",
-    "run_inspection": "missions.inspection", "tour_route": "missions.inspection", "load_profile": "robot",
+    "load_map": "maps.io",
+    "save_map": "maps.io",
+    "build_map": "maps.io",
+    "TopoMap": "maps.model",
+    "TrackPath": "maps.track",
+    "plan_route": "planning.routes",
+    "start_heading": "planning.routes",
+    "plan_via": "planning.multistop",
+    "route_waypoints": "planning.waypoints",
+    "plan_trajectory": "planning.trajectory",
+    "TrajectoryParams": "planning.trajectory",
+    "simulate": "simulation.engine",
+    "World": "simulation.engine",
+    "SimConfig": "simulation.params",
+    "FaultModel": "simulation.params",
+    "MissionOptions": "missions.options",
+    "run_transport": "missions.transport",
+    "run_inspection": "missions.inspection",
+    "tour_route": "missions.inspection",
+    "load_profile": "robot",
 }
 
 __all__ = ["__version__", *_EXPORTS]

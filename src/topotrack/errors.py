@@ -7,6 +7,8 @@ built-in one: ``MapError`` is a ``ValueError``, ``NoRouteError`` a
 
 from __future__ import annotations
 
+import difflib
+import math
 import reprlib
 from collections.abc import Iterable, Sequence
 from typing import Any
@@ -63,7 +65,6 @@ class ProfileError(TopotrackError, ValueError):
 
 
 def _suggest(name: str, known: Iterable[str]) -> str:
-    import difflib
 
     by_lower: dict[str, str] = {}
     for k in known:
@@ -172,7 +173,6 @@ def shown(v: Any) -> str:
 
 def _digits(v: int) -> int:
     """The number of decimal digits of ``v`` (exact; ``str`` refuses past 4 300)."""
-    import math
 
     n = abs(v)
     d = max(1, int(n.bit_length() * math.log10(2)))
@@ -181,6 +181,7 @@ def _digits(v: int) -> int:
     while d > 1 and 10 ** (d - 1) > n:
         d -= 1
     return d
+
 
 #: the longest name or value a message or a report quotes in full [characters]
 PRINTABLE_MAX = 80
@@ -202,5 +203,5 @@ def printable(text: str, limit: int = PRINTABLE_MAX) -> str:
         text = "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
     if len(text) > limit:
         half = (limit - 3) // 2
-        text = text[:half] + "..." + text[len(text) - (limit - 3 - half):]
+        text = text[:half] + "..." + text[len(text) - (limit - 3 - half) :]
     return text

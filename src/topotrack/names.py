@@ -22,14 +22,22 @@ def is_bare(name: str | Path) -> bool:
     if isinstance(name, Path):
         return False
     s = str(name)
-    return bool(s) and "/" not in s and os.sep not in s and (os.altsep is None or os.altsep not in s) \
-        and Path(s).suffix == "" and s not in (".", "..")
+    return (
+        bool(s)
+        and "/" not in s
+        and os.sep not in s
+        and (os.altsep is None or os.altsep not in s)
+        and Path(s).suffix == ""
+        and s not in (".", "..")
+    )
 
 
 def not_builtin(kind: str, name: str, known: list[str], hint: str = "") -> str:
     """The message for a bare ``name`` that is no built-in ``kind``: the built-ins, and how to read a
     file or folder of that name if there is one here."""
     here = Path(name).exists()
-    return (f"{name!r} is not a built-in {kind} ({', '.join(known)}){hint}"
-            + (f"; to read the {'folder' if Path(name).is_dir() else 'file'} {name!r} in this folder, give it "
-               f"as ./{name}" if here else ""))
+    return f"{name!r} is not a built-in {kind} ({', '.join(known)}){hint}" + (
+        f"; to read the {'folder' if Path(name).is_dir() else 'file'} {name!r} in this folder, give it as ./{name}"
+        if here
+        else ""
+    )

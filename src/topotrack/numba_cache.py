@@ -19,6 +19,11 @@ import os
 from collections.abc import Iterator
 from pathlib import Path
 
+import platformdirs
+
+# Imported inside the functions that use them: for start-up time, numba and scipy load only when those functions
+# run.
+
 __all__ = ["sources_hash", "cache_dir", "keyed_cache"]
 
 
@@ -38,8 +43,6 @@ def cache_dir(package_dir: Path) -> Path:
         if numba_dir:
             base = os.path.join(numba_dir, "topotrack")
         else:
-            import platformdirs
-
             base = platformdirs.user_cache_dir("topotrack")
     return Path(base) / "numba" / f"{package_dir.name}-{sources_hash(package_dir)}"
 

@@ -29,8 +29,16 @@ from pathlib import Path
 
 from .errors import OutputError, printable
 
-__all__ = ["MARKER", "Output", "atomic_file", "atomic_folder", "atomic_text", "check_outputs", "check_folder",
-           "default_file"]
+__all__ = [
+    "MARKER",
+    "Output",
+    "atomic_file",
+    "atomic_folder",
+    "atomic_text",
+    "check_outputs",
+    "check_folder",
+    "default_file",
+]
 
 #: the marker file topotrack keeps in each output folder it writes: {"kind", "files": {name: [size, mtime_ns]}}
 MARKER = ".topotrack-files.json"
@@ -155,8 +163,11 @@ def _foreign(folder: Path, kind: str, extra: Iterable[str]) -> list[str]:
     if doc is None or doc["kind"] != kind:
         return sorted(listing)
     ours, extra = doc["files"], set(extra)
-    return sorted(n for n, (size, mtime, is_dir) in listing.items()
-                  if n not in extra and (n not in ours or list(ours[n])[:2] != [size, mtime] or is_dir))
+    return sorted(
+        n
+        for n, (size, mtime, is_dir) in listing.items()
+        if n not in extra and (n not in ours or list(ours[n])[:2] != [size, mtime] or is_dir)
+    )
 
 
 def check_folder(out: Output) -> None:
@@ -170,9 +181,10 @@ def check_folder(out: Output) -> None:
     if foreign:
         more = f" and {len(foreign) - 3} more" if len(foreign) > 3 else ""
         names = ", ".join(printable(n) for n in foreign[:3])
-        raise OutputError(f"{out.option} {printable(str(path))}: the folder holds files topotrack did not write "
-                          f"there ({names}{more}); give an empty or new folder"
-                          + (" (or --force)" if out.kind == "firmware" else ""))
+        raise OutputError(
+            f"{out.option} {printable(str(path))}: the folder holds files topotrack did not write "
+            f"there ({names}{more}); give an empty or new folder" + (" (or --force)" if out.kind == "firmware" else "")
+        )
 
 
 def _check_writable(out: Output) -> None:
@@ -212,8 +224,10 @@ def check_outputs(*outputs: Output) -> None:
         for q, other in seen:
             if p == q or q in p.parents or p in q.parents:
                 how = "the same path" if p == q else "one inside the other"
-                raise OutputError(f"{other.option} {printable(str(other.path))} and {o.option} "
-                                  f"{printable(str(o.path))}: two outputs on {how}; give each its own")
+                raise OutputError(
+                    f"{other.option} {printable(str(other.path))} and {o.option} "
+                    f"{printable(str(o.path))}: two outputs on {how}; give each its own"
+                )
         seen.append((p, o))
 
 

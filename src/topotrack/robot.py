@@ -10,6 +10,7 @@ built-in ``asuro`` profile (``topotrack/data/robots/asuro.toml``) and passing it
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -17,11 +18,26 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .errors import ProfileError
 from .names import is_bare, not_builtin
 
-__all__ = ["RobotProfile", "LineSensors", "Encoders", "Bumpers", "Body", "Motors", "SpeedControl", "LineCalibration",
-           "LineCalibrationData", "load_profile", "builtin_profiles", "profile_text", "DEFAULT_PROFILE"]
+__all__ = [
+    "RobotProfile",
+    "LineSensors",
+    "Encoders",
+    "Bumpers",
+    "Body",
+    "Motors",
+    "SpeedControl",
+    "LineCalibration",
+    "LineCalibrationData",
+    "load_profile",
+    "builtin_profiles",
+    "profile_text",
+    "DEFAULT_PROFILE",
+]
 
 
 @dataclass(frozen=True)
@@ -104,7 +120,6 @@ class LineCalibration:
 
     def offset_m(self, dm):
         """ΔS [m] (robot left of the line positive) for a reading difference ΔM (a number or an array)."""
-        import numpy as np  # here: reading a profile needs no numpy
 
         v = np.polyval(self.coefficients, np.clip(dm, self.dm_min, self.dm_max))
         return float(v) if np.ndim(v) == 0 else v
@@ -133,8 +148,14 @@ class Body:
     radius_m: float
 
 
-_SECTIONS = {"line_sensors": LineSensors, "encoders": Encoders, "motors": Motors, "speed_control": SpeedControl,
-             "bumpers": Bumpers, "body": Body}
+_SECTIONS = {
+    "line_sensors": LineSensors,
+    "encoders": Encoders,
+    "motors": Motors,
+    "speed_control": SpeedControl,
+    "bumpers": Bumpers,
+    "body": Body,
+}
 
 
 @dataclass(frozen=True)
@@ -213,8 +234,14 @@ def _read(name_or_path: str | Path) -> tuple[str, dict[str, Any]]:
     else:
         known = builtin_profiles()
         if str(name_or_path) not in known:
-            raise ProfileError(not_builtin("robot profile", str(name_or_path), known,
-                                           "; pass the path of a .toml profile file to use another robot"))
+            raise ProfileError(
+                not_builtin(
+                    "robot profile",
+                    str(name_or_path),
+                    known,
+                    "; pass the path of a .toml profile file to use another robot",
+                )
+            )
         source = f"built-in profile {name_or_path}"
         text = (resources.files("topotrack") / "data" / "robots" / f"{name_or_path}.toml").read_text("utf-8")
     try:
@@ -228,7 +255,6 @@ def _read(name_or_path: str | Path) -> tuple[str, dict[str, Any]]:
 
 
 def _section(source: str, name: str, table: Any, cls: type) -> Any:
-    import dataclasses
 
     fields = {f.name: f.type for f in dataclasses.fields(cls)}
     if not isinstance(table, dict):
@@ -268,8 +294,11 @@ def _calibration(source: str, t: Any) -> LineCalibration:
     degree = t.get("degree")
     if not isinstance(degree, int) or isinstance(degree, bool) or degree < 1:
         raise ProfileError(f"{where} degree must be a whole number ≥ 1 [got {degree!r}]")
-    if not (isinstance(coeffs, list) and len(coeffs) == degree + 1 and all(
-            isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in coeffs)):
+    if not (
+        isinstance(coeffs, list)
+        and len(coeffs) == degree + 1
+        and all(isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in coeffs)
+    ):
         raise ProfileError(f"{where} coefficients must be {degree + 1} finite numbers [got {coeffs!r}]")
     vals = {}
     for key in ("dm_min", "dm_max", "rms_residual_m"):
@@ -279,8 +308,14 @@ def _calibration(source: str, t: Any) -> LineCalibration:
         vals[key] = float(v)
     if vals["dm_min"] >= vals["dm_max"]:
         raise ProfileError(f"{where} dm_min must be below dm_max")
-    return LineCalibration(tuple(float(c) for c in coeffs), degree, vals["dm_min"], vals["dm_max"],
-                           vals["rms_residual_m"], source=str(t.get("source", "")))
+    return LineCalibration(
+        tuple(float(c) for c in coeffs),
+        degree,
+        vals["dm_min"],
+        vals["dm_max"],
+        vals["rms_residual_m"],
+        source=str(t.get("source", "")),
+    )
 
 
 def profile_text(name_or_path: str | Path) -> str:

@@ -47,9 +47,13 @@ class Link:
         self.client.will_set(f"{self.root}/connection", json.dumps(will), qos=1, retain=True)
         ready = threading.Event()
         self.client.on_connect = lambda c, u, flags, rc, props: (
-            c.subscribe([(f"{self.root}/order", 1), (f"{self.root}/instantActions", 1)]), ready.set())
-        self.client.on_message = lambda c, u, m: (self.inbox.put((time.perf_counter(), m.topic.rsplit("/", 1)[-1],
-                                                                  m.payload)), self.wake.set())
+            c.subscribe([(f"{self.root}/order", 1), (f"{self.root}/instantActions", 1)]),
+            ready.set(),
+        )
+        self.client.on_message = lambda c, u, m: (
+            self.inbox.put((time.perf_counter(), m.topic.rsplit("/", 1)[-1], m.payload)),
+            self.wake.set(),
+        )
         self.client.connect(host, port)
         self.client.loop_start()
         if not ready.wait(10.0):
@@ -102,8 +106,10 @@ class AgvLoop:
             send = True
             if sub == "order":
                 ok = v.on_order(msg)
-                self.log(f"{v.serial}: order {msg.get('orderId') if isinstance(msg, dict) else '?'} "
-                         f"{'accepted' if ok else 'refused: ' + v.errors[-1]['errorDescription']}")
+                self.log(
+                    f"{v.serial}: order {msg.get('orderId') if isinstance(msg, dict) else '?'} "
+                    f"{'accepted' if ok else 'refused: ' + v.errors[-1]['errorDescription']}"
+                )
                 if ok:
                     self._first_window(link, t_in)
             elif sub == "instantActions":

@@ -17,12 +17,18 @@ if TYPE_CHECKING:
 
 __all__ = ["header", "state_message", "visualization_message", "connection_message", "factsheet_message"]
 
+
 def header(v: Vehicle, topic: str) -> dict[str, Any]:
     """A message header; ``headerId`` counts per topic from 0."""
     k = v.header_ids.get(topic, 0)
     v.header_ids[topic] = k + 1
-    return {"headerId": k, "timestamp": iso_now(), "version": PROTOCOL_VERSIONS[v.version],
-            "manufacturer": v.manufacturer, "serialNumber": v.serial}
+    return {
+        "headerId": k,
+        "timestamp": iso_now(),
+        "version": PROTOCOL_VERSIONS[v.version],
+        "manufacturer": v.manufacturer,
+        "serialNumber": v.serial,
+    }
 
 
 def _v3(v: Vehicle) -> bool:
@@ -33,8 +39,9 @@ def _position(v: Vehicle) -> dict[str, Any]:
     """The robot's pose: 2.x ``agvPosition``, 3.0 ``mobileRobotPosition`` (theta within ±π)."""
     x, y, th = v.pose
     if _v3(v):
-        return {"mobileRobotPosition": {"x": x, "y": y, "theta": wrap_angle(th), "mapId": v.map.name,
-                                        "localized": True}}
+        return {
+            "mobileRobotPosition": {"x": x, "y": y, "theta": wrap_angle(th), "mapId": v.map.name, "localized": True}
+        }
     return {"agvPosition": {"x": x, "y": y, "theta": th, "mapId": v.map.name, "positionInitialized": True}}
 
 
@@ -45,29 +52,53 @@ def _velocity(v: Vehicle) -> dict[str, Any]:
 def _state_v3(v: Vehicle) -> dict[str, Any]:
     return header(v, "state") | {
         "maps": [{"mapId": v.map.name, "mapVersion": "1", "mapStatus": "ENABLED"}],
-        "orderId": v.order_id, "orderUpdateId": v.update_id, "lastNodeId": v.node, "lastNodeSequenceId": v.node_seq,
-        "nodeStates": [dict(n) for n in v.node_states], "edgeStates": [dict(e) for e in v.edge_states],
-        **_position(v), **_velocity(v), "loads": [], "driving": v.driving, "paused": v.paused,
-        "newBaseRequest": v.new_base_request, "distanceSinceLastNode": round(v.distance_since_node_m, 6),
+        "orderId": v.order_id,
+        "orderUpdateId": v.update_id,
+        "lastNodeId": v.node,
+        "lastNodeSequenceId": v.node_seq,
+        "nodeStates": [dict(n) for n in v.node_states],
+        "edgeStates": [dict(e) for e in v.edge_states],
+        **_position(v),
+        **_velocity(v),
+        "loads": [],
+        "driving": v.driving,
+        "paused": v.paused,
+        "newBaseRequest": v.new_base_request,
+        "distanceSinceLastNode": round(v.distance_since_node_m, 6),
         "actionStates": [dict(a) for a in v.action_states],
         "instantActionStates": [dict(a) for a in v.instant_states],
-        "powerSupply": {"stateOfCharge": 100.0, "charging": False}, "operatingMode": "AUTOMATIC",
-        "errors": [dict(e) for e in v.errors], "information": [],
-        "safetyState": {"activeEmergencyStop": "NONE", "fieldViolation": False}}
+        "powerSupply": {"stateOfCharge": 100.0, "charging": False},
+        "operatingMode": "AUTOMATIC",
+        "errors": [dict(e) for e in v.errors],
+        "information": [],
+        "safetyState": {"activeEmergencyStop": "NONE", "fieldViolation": False},
+    }
 
 
 def state_message(v: Vehicle) -> dict[str, Any]:
     if _v3(v):
         return _state_v3(v)
     msg = header(v, "state") | {
-        "orderId": v.order_id, "orderUpdateId": v.update_id, "lastNodeId": v.node, "lastNodeSequenceId": v.node_seq,
-        "nodeStates": [dict(n) for n in v.node_states], "edgeStates": [dict(e) for e in v.edge_states],
-        "driving": v.driving, "paused": v.paused, "newBaseRequest": v.new_base_request,
-        "distanceSinceLastNode": round(v.distance_since_node_m, 6), "operatingMode": "AUTOMATIC",
-        **_position(v), **_velocity(v),
-        "loads": [], "actionStates": [dict(a) for a in v.action_states + v.instant_states],
-        "batteryState": {"batteryCharge": 100.0, "charging": False}, "errors": [dict(e) for e in v.errors],
-        "information": [], "safetyState": {"eStop": "NONE", "fieldViolation": False}}
+        "orderId": v.order_id,
+        "orderUpdateId": v.update_id,
+        "lastNodeId": v.node,
+        "lastNodeSequenceId": v.node_seq,
+        "nodeStates": [dict(n) for n in v.node_states],
+        "edgeStates": [dict(e) for e in v.edge_states],
+        "driving": v.driving,
+        "paused": v.paused,
+        "newBaseRequest": v.new_base_request,
+        "distanceSinceLastNode": round(v.distance_since_node_m, 6),
+        "operatingMode": "AUTOMATIC",
+        **_position(v),
+        **_velocity(v),
+        "loads": [],
+        "actionStates": [dict(a) for a in v.action_states + v.instant_states],
+        "batteryState": {"batteryCharge": 100.0, "charging": False},
+        "errors": [dict(e) for e in v.errors],
+        "information": [],
+        "safetyState": {"eStop": "NONE", "fieldViolation": False},
+    }
     if v.version == "2.1":
         msg["maps"] = [{"mapId": v.map.name, "mapVersion": "1", "mapStatus": "ENABLED"}]
     return msg
@@ -87,21 +118,44 @@ def connection_message(v: Vehicle, state: str) -> dict[str, Any]:
 
 
 def _factsheet_v3(v: Vehicle, profile: RobotProfile, body: float) -> dict[str, Any]:
-    actions = [{"actionType": a, "actionScopes": ["INSTANT"], "pauseAllowed": False, "cancelAllowed": False}
-               for a in INSTANT_ACTIONS]
+    actions = [
+        {"actionType": a, "actionScopes": ["INSTANT"], "pauseAllowed": False, "cancelAllowed": False}
+        for a in INSTANT_ACTIONS
+    ]
     return header(v, "factsheet") | {
-        "typeSpecification": {"seriesName": profile.name, "seriesDescription": profile.description or profile.name,
-                              "mobileRobotKinematics": "DIFFERENTIAL", "mobileRobotClass": "CARRIER",
-                              "maximumLoadMass": 0.0, "localizationTypes": ["SPOT"],
-                              "navigationTypes": ["PHYSICAL_LINE_GUIDED"]},
-        "physicalParameters": {"minimumSpeed": 0.0, "maximumSpeed": profile.max_speed_m_s, "maximumAcceleration": 1.0,
-                               "maximumDeceleration": 1.0, "minimumHeight": 0.0, "maximumHeight": 0.05,
-                               "width": body, "length": body},
-        "protocolLimits": {"maximumStringLengths": {}, "maximumArrayLengths": {},
-                           "timing": {"minimumOrderInterval": 0.1, "minimumStateInterval": 0.1,
-                                      "defaultStateInterval": 1.0, "visualizationInterval": 0.2}},
+        "typeSpecification": {
+            "seriesName": profile.name,
+            "seriesDescription": profile.description or profile.name,
+            "mobileRobotKinematics": "DIFFERENTIAL",
+            "mobileRobotClass": "CARRIER",
+            "maximumLoadMass": 0.0,
+            "localizationTypes": ["SPOT"],
+            "navigationTypes": ["PHYSICAL_LINE_GUIDED"],
+        },
+        "physicalParameters": {
+            "minimumSpeed": 0.0,
+            "maximumSpeed": profile.max_speed_m_s,
+            "maximumAcceleration": 1.0,
+            "maximumDeceleration": 1.0,
+            "minimumHeight": 0.0,
+            "maximumHeight": 0.05,
+            "width": body,
+            "length": body,
+        },
+        "protocolLimits": {
+            "maximumStringLengths": {},
+            "maximumArrayLengths": {},
+            "timing": {
+                "minimumOrderInterval": 0.1,
+                "minimumStateInterval": 0.1,
+                "defaultStateInterval": 1.0,
+                "visualizationInterval": 0.2,
+            },
+        },
         "protocolFeatures": {"optionalParameters": [], "mobileRobotActions": actions},
-        "mobileRobotGeometry": {}, "loadSpecification": {}}
+        "mobileRobotGeometry": {},
+        "loadSpecification": {},
+    }
 
 
 def factsheet_message(v: Vehicle, profile: RobotProfile) -> dict[str, Any]:
@@ -109,16 +163,38 @@ def factsheet_message(v: Vehicle, profile: RobotProfile) -> dict[str, Any]:
     body = profile.body.radius_m * 2 if profile.body is not None else profile.wheel_base_m
     if _v3(v):
         return _factsheet_v3(v, profile, body)
-    limits = {"maxStringLens": {}, "maxArrayLens": {},
-              "timing": {"minOrderInterval": 0.1, "minStateInterval": 0.1, "defaultStateInterval": 1.0,
-                         "visualizationInterval": 0.2}}
+    limits = {
+        "maxStringLens": {},
+        "maxArrayLens": {},
+        "timing": {
+            "minOrderInterval": 0.1,
+            "minStateInterval": 0.1,
+            "defaultStateInterval": 1.0,
+            "visualizationInterval": 0.2,
+        },
+    }
     actions = [{"actionType": a, "actionScopes": ["INSTANT"]} for a in INSTANT_ACTIONS]
     return header(v, "factsheet") | {
-        "typeSpecification": {"seriesName": profile.name, "seriesDescription": profile.description or profile.name,
-                              "agvKinematic": "DIFF", "agvClass": "CARRIER", "maxLoadMass": 0.0,
-                              "localizationTypes": ["SPOT"], "navigationTypes": ["PHYSICAL_LINE_GUIDED"]},
-        "physicalParameters": {"speedMin": 0.0, "speedMax": profile.max_speed_m_s, "accelerationMax": 1.0,
-                               "decelerationMax": 1.0, "heightMax": 0.05, "width": body, "length": body},
+        "typeSpecification": {
+            "seriesName": profile.name,
+            "seriesDescription": profile.description or profile.name,
+            "agvKinematic": "DIFF",
+            "agvClass": "CARRIER",
+            "maxLoadMass": 0.0,
+            "localizationTypes": ["SPOT"],
+            "navigationTypes": ["PHYSICAL_LINE_GUIDED"],
+        },
+        "physicalParameters": {
+            "speedMin": 0.0,
+            "speedMax": profile.max_speed_m_s,
+            "accelerationMax": 1.0,
+            "decelerationMax": 1.0,
+            "heightMax": 0.05,
+            "width": body,
+            "length": body,
+        },
         "protocolLimits": limits,
         "protocolFeatures": {"optionalParameters": [], "agvActions": actions},
-        "agvGeometry": {}, "loadSpecification": {}}
+        "agvGeometry": {},
+        "loadSpecification": {},
+    }

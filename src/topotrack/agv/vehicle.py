@@ -57,8 +57,9 @@ class _Drive:
 class Vehicle:
     """A VDA 5050 vehicle on map ``m`` standing at node ``home`` (see the module's doc)."""
 
-    def __init__(self, m: TopoMap, driver, home: str, *, serial: str, manufacturer: str, version: str, seed: int,
-                 faults: str) -> None:
+    def __init__(
+        self, m: TopoMap, driver, home: str, *, serial: str, manufacturer: str, version: str, seed: int, faults: str
+    ) -> None:
         self.map, self.driver, self.serial, self.manufacturer, self.version = m, driver, serial, manufacturer, version
         self.seed, self.faults = seed, faults
         node = m.node(home)
@@ -93,10 +94,14 @@ class Vehicle:
 
     # -- messages in --------------------------------------------------------------------------------
     def _error(self, kind: str, text: str, msg: dict[str, Any], level: str = "WARNING") -> None:
-        refs = [{"referenceKey": k, "referenceValue": str(msg[k])} for k in ("headerId", "orderId", "orderUpdateId")
-                if isinstance(msg, dict) and k in msg]
-        self.errors.append({"errorType": kind, "errorLevel": level, "errorDescription": text[:500],
-                            "errorReferences": refs})
+        refs = [
+            {"referenceKey": k, "referenceValue": str(msg[k])}
+            for k in ("headerId", "orderId", "orderUpdateId")
+            if isinstance(msg, dict) and k in msg
+        ]
+        self.errors.append(
+            {"errorType": kind, "errorLevel": level, "errorDescription": text[:500], "errorReferences": refs}
+        )
 
     def on_order(self, msg: Any) -> bool:
         """Take an order (or an update); returns whether it was accepted."""
@@ -112,16 +117,20 @@ class Vehicle:
             self._error("orderError", f"order {msg['orderId']!r} while driving order {self.order_id!r}", msg)
             return False
         if nodes[0]["nodeId"] != self.node:
-            self._error("orderError", f"the order starts at {nodes[0]['nodeId']!r}; the vehicle is at {self.node!r}",
-                        msg)
+            self._error(
+                "orderError", f"the order starts at {nodes[0]['nodeId']!r}; the vehicle is at {self.node!r}", msg
+            )
             return False
         self.order_id, self.update_id = msg["orderId"], msg["orderUpdateId"]
         self.errors = [e for e in self.errors if e["errorLevel"] == "FATAL"]
         self.node_seq = nodes[0]["sequenceId"]
         self.node_states = [self._node_state(n) for n in nodes[1:]]
         self.edge_states = [self._edge_state(e) for e in edges]
-        self.action_states = [{"actionId": a["actionId"], "actionType": a["actionType"], "actionStatus": "WAITING"}
-                              for x in nodes + edges for a in x.get("actions", [])]
+        self.action_states = [
+            {"actionId": a["actionId"], "actionType": a["actionType"], "actionStatus": "WAITING"}
+            for x in nodes + edges
+            for a in x.get("actions", [])
+        ]
         self._queue_base(nodes, edges)
         return True
 
@@ -133,9 +142,13 @@ class Vehicle:
             return False
         base_end = self._base_end()
         if (nodes[0]["nodeId"], nodes[0]["sequenceId"]) != base_end:
-            self._error("orderUpdateError", f"the update starts at {nodes[0]['nodeId']!r} (sequence "
-                                            f"{nodes[0]['sequenceId']}); the base ends at {base_end[0]!r} "
-                                            f"(sequence {base_end[1]})", msg)
+            self._error(
+                "orderUpdateError",
+                f"the update starts at {nodes[0]['nodeId']!r} (sequence "
+                f"{nodes[0]['sequenceId']}); the base ends at {base_end[0]!r} "
+                f"(sequence {base_end[1]})",
+                msg,
+            )
             return False
         self.update_id = msg["orderUpdateId"]
         # the base still ahead stays; the horizon is replaced by the update's nodes and edges
@@ -167,7 +180,7 @@ class Vehicle:
     def _queue_base(self, nodes: list, edges: list) -> None:
         k = next((i for i, n in enumerate(nodes) if not n["released"]), len(nodes))
         if k > 1:
-            self._pending.append((nodes[:k], edges[:k - 1]))
+            self._pending.append((nodes[:k], edges[: k - 1]))
         self.new_base_request = False
 
     def on_instant_actions(self, msg: Any) -> bool:
@@ -175,8 +188,15 @@ class Vehicle:
         checked = msg
         if self.version == "2.0" and isinstance(msg, dict) and isinstance(msg.get("actions"), list):
             # 2.0's schema names it actionName, its text actionType: either is taken
-            checked = dict(msg, actions=[dict(a, actionName=a["actionType"]) if isinstance(a, dict) and "actionType"
-                                         in a and "actionName" not in a else a for a in msg["actions"]])
+            checked = dict(
+                msg,
+                actions=[
+                    dict(a, actionName=a["actionType"])
+                    if isinstance(a, dict) and "actionType" in a and "actionName" not in a
+                    else a
+                    for a in msg["actions"]
+                ],
+            )
         _, _, found = lint(checked, topic="instantActions", version=self.version)
         bad = [f for f in found if f.level == "error"]
         if bad:
@@ -193,9 +213,10 @@ class Vehicle:
                 status = self._cancel()
             elif kind not in INSTANT_ACTIONS:
                 status = "FAILED"
-            self.instant_states.append({"actionId": a["actionId"], "actionType": kind, "actionStatus": status}
-                                       | ({self.result_key: "not an action this vehicle carries out"}
-                                          if status == "FAILED" else {}))
+            self.instant_states.append(
+                {"actionId": a["actionId"], "actionType": kind, "actionStatus": status}
+                | ({self.result_key: "not an action this vehicle carries out"} if status == "FAILED" else {})
+            )
         return True
 
     def _cancel(self) -> str:
@@ -257,8 +278,9 @@ class Vehicle:
         self.edge_states = [e for e in self.edge_states if e["sequenceId"] != edge["sequenceId"]]
         self.distance_since_node_m = 0.0
         for a in self.action_states:
-            if a["actionStatus"] == "WAITING" and any(x["actionId"] == a["actionId"]
-                                                      for x in node.get("actions", []) + edge.get("actions", [])):
+            if a["actionStatus"] == "WAITING" and any(
+                x["actionId"] == a["actionId"] for x in node.get("actions", []) + edge.get("actions", [])
+            ):
                 a.update(actionStatus="FAILED", **{self.result_key: "the simulated vehicle carries out no actions"})
 
     def _finish(self, d: _Drive, outcome: str) -> list[str]:
@@ -271,10 +293,15 @@ class Vehicle:
             return ["done"]
         if outcome != "done" or d.node_s:
             self._pending.clear()
-            self.errors.append({"errorType": "navigationError", "errorLevel": "FATAL",
-                                "errorDescription": f"the run ended {outcome} before node "
-                                                    f"{d.nodes[0]['nodeId'] if d.nodes else self.node!r}",
-                                "errorReferences": [{"referenceKey": "orderId", "referenceValue": self.order_id}]})
+            self.errors.append(
+                {
+                    "errorType": "navigationError",
+                    "errorLevel": "FATAL",
+                    "errorDescription": f"the run ended {outcome} before node "
+                    f"{d.nodes[0]['nodeId'] if d.nodes else self.node!r}",
+                    "errorReferences": [{"referenceKey": "orderId", "referenceValue": self.order_id}],
+                }
+            )
             return ["failed"]
         if not self._pending and any(not n["released"] for n in self.node_states):
             self.new_base_request = True

@@ -5,18 +5,24 @@ from __future__ import annotations
 import time
 from typing import Any
 
+from ..fleet.jobs import generate_jobs
+from ..fleet.options import JOBS_PER_ROBOT_HOUR, FleetOptions
+from ..maps import load_map
+from ..missions.options import MissionOptions
+from ..planning.routes import start_heading
+
+# Imported inside the functions that use them: for start-up time, numba and scipy load only when those functions
+# run.
+
 __all__ = ["fleet_bench"]
 
 
 def _single_robot_rate() -> float:
     """Robot-steps per second of one robot driving the factory tour alone in the kernel (the floor)."""
-    from ..maps import load_map
+    from ..experiments.protocol import FACTORY_TOUR
     from ..missions.inspection import tour_route
     from ..missions.legs import leg_plan
-    from ..missions.options import MissionOptions
-    from ..planning.routes import start_heading
     from ..simulation import simulate
-    from ..experiments.protocol import FACTORY_TOUR
 
     m = load_map("factory")
     r = tour_route(m, FACTORY_TOUR)
@@ -31,10 +37,7 @@ def _single_robot_rate() -> float:
 
 def fleet_bench(quick: bool) -> dict[str, Any]:
     """One reservations shift of 8 robots on the factory (8 h; 0.5 h with ``quick``), kinematic, light faults."""
-    from ..fleet.jobs import generate_jobs
-    from ..fleet.options import JOBS_PER_ROBOT_HOUR, FleetOptions
     from ..fleet.runner import run_fleet
-    from ..maps import load_map
 
     hours = 0.5 if quick else 8.0
     m = load_map("factory")
@@ -43,7 +46,14 @@ def fleet_bench(quick: bool) -> dict[str, Any]:
     steps = 8 * hours * 3600.0 / 0.001
     rate = steps / d["wall_s"]
     floor = _single_robot_rate()
-    return {"fleet_hours": hours, "fleet_wall_s": d["wall_s"], "fleet_8h_wall_s": None if quick else d["wall_s"],
-            "fleet_robot_steps_per_s": rate, "fleet_vs_one_robot_kernel": rate / floor,
-            "fleet_kernel_share": d["kernel_s"] / d["wall_s"], "fleet_traffic_share": d["traffic_share"],
-            "fleet_setup_share": d["setup_s"] / d["wall_s"], "fleet_collisions": d["collisions"]}
+    return {
+        "fleet_hours": hours,
+        "fleet_wall_s": d["wall_s"],
+        "fleet_8h_wall_s": None if quick else d["wall_s"],
+        "fleet_robot_steps_per_s": rate,
+        "fleet_vs_one_robot_kernel": rate / floor,
+        "fleet_kernel_share": d["kernel_s"] / d["wall_s"],
+        "fleet_traffic_share": d["traffic_share"],
+        "fleet_setup_share": d["setup_s"] / d["wall_s"],
+        "fleet_collisions": d["collisions"],
+    }

@@ -16,9 +16,17 @@ import time
 
 from numba import njit
 
+from ..maps import load_map
+from ..maps.track import TrackPath
+from ..planning.routes import plan_route
+from ..planning.trajectory import plan_trajectory
+from ..planning.waypoints import route_waypoints
+from ..simulation import SimConfig
+from ..simulation.engine import World
 from ..simulation.kernel import state
 from ..simulation.kernel.actuation import act
-from ..simulation.kernel.step import Logs, _step, control, params, perceive, scene, score, variant
+from ..simulation.kernel.start import Logs, params, scene, variant
+from ..simulation.kernel.step import _step, control, perceive, score
 
 __all__ = ["PHASES", "phase_costs"]
 
@@ -33,15 +41,49 @@ def _nudged(rb, eps):
     """``rb`` with ``eps`` added to its pose, the axle's place, the readings and the wheel travels."""
     p, q, s, w = rb.pose, rb.place, rb.senses, rb.wheels
     return state.Robot(
-        state.Pose(p.x_m + eps, p.y_m + eps, p.theta_rad + eps, p.cos_theta, p.sin_theta), rb.est,
-        state.Place(q.k_axle, q.progress_m + eps, q.error_m + eps, q.k_sensors, q.sensor_error_m + eps, q.next_mark,
-                    q.junction, q.next_obstacle),
-        state.Senses(s.stream, s.read_left + eps, s.read_right + eps, s.floor, s.off_line_steps, s.on_mark,
-                     s.was_mark, s.switches, s.state),
-        state.Wheels(w.enc_left_m + eps, w.enc_right_m + eps, w.tick_left, w.tick_right, w.still_left,
-                     w.still_right, w.noise_hold, w.noise_left_m_s, w.noise_right_m_s, w.cmd_left_m_s + eps,
-                     w.cmd_right_m_s + eps, w.ground_left_m_s, w.ground_right_m_s, w.distance_m),
-        rb.drive, rb.ctl, rb.run)
+        state.Pose(p.x_m + eps, p.y_m + eps, p.theta_rad + eps, p.cos_theta, p.sin_theta),
+        rb.est,
+        state.Place(
+            q.k_axle,
+            q.progress_m + eps,
+            q.error_m + eps,
+            q.k_sensors,
+            q.sensor_error_m + eps,
+            q.next_mark,
+            q.junction,
+            q.next_obstacle,
+        ),
+        state.Senses(
+            s.stream,
+            s.read_left + eps,
+            s.read_right + eps,
+            s.floor,
+            s.off_line_steps,
+            s.on_mark,
+            s.was_mark,
+            s.switches,
+            s.state,
+        ),
+        state.Wheels(
+            w.enc_left_m + eps,
+            w.enc_right_m + eps,
+            w.tick_left,
+            w.tick_right,
+            w.still_left,
+            w.still_right,
+            w.noise_hold,
+            w.noise_left_m_s,
+            w.noise_right_m_s,
+            w.cmd_left_m_s + eps,
+            w.cmd_right_m_s + eps,
+            w.ground_left_m_s,
+            w.ground_right_m_s,
+            w.distance_m,
+        ),
+        rb.drive,
+        rb.ctl,
+        rb.run,
+    )
 
 
 @njit(nogil=True)
@@ -77,23 +119,28 @@ def _phase_loop(which, sp, rp, path, plan, tables, st, logs, steps):
 def phase_costs(n: int = 1000, steps: int = 500, repeat: int = 5) -> dict[str, float]:
     """ns per robot-step of the step and of each phase (``PHASES``; the best of ``repeat`` timings of ``n``
     robots ``steps`` steps on)."""
-    from ..maps import load_map
-    from ..maps.track import TrackPath
-    from ..planning.routes import plan_route
-    from ..planning.trajectory import plan_trajectory
-    from ..planning.waypoints import route_waypoints
-    from ..simulation import SimConfig
-    from ..simulation.engine import World
 
     m = load_map("straight")
     r = plan_route(m, "S", "E")
     plan = plan_trajectory(route_waypoints(m, r, precision="high"), start_heading=math.pi / 2)
-    world = World(plan, TrackPath.from_route(m, r), seeds=range(n), faults="light",
-                  config=SimConfig(mode="kinematic", schedule="odometry", record_every_s=None))
+    world = World(
+        plan,
+        TrackPath.from_route(m, r),
+        seeds=range(n),
+        faults="light",
+        config=SimConfig(mode="kinematic", schedule="odometry", record_every_s=None),
+    )
     world.advance(1.0)
     p, w = world._p, world
-    args = (p.sp, p.rp, p.path, p.plan, (w._obstacles, p.ds_table, p.cov_table, variant(p.sp)), w._st.copy(),
-            (w._hists.copy(), w._out.copy(), w._rec, w._turns.copy()))
+    args = (
+        p.sp,
+        p.rp,
+        p.path,
+        p.plan,
+        (w._obstacles, p.ds_table, p.cov_table, variant(p.sp)),
+        w._st.copy(),
+        (w._hists.copy(), w._out.copy(), w._rec, w._turns.copy()),
+    )
     best = {}
     for which in range(len(PHASES)):
         _phase_loop(which, *args[:5], args[5].copy(), args[6], 1)

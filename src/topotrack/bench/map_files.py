@@ -38,24 +38,31 @@ def _grid(n: int) -> Iterator[tuple[int, str, str, tuple[int, int], tuple[int, i
 def grid_toml_lines(n: int) -> Iterator[str]:
     """The TOML text of ``save_map(grid_map(n))``, in pieces."""
     yield f'name = "grid{n}x{n}"\nnodes = [\n'
-    yield from (f'    {{ name = "{i}_{j}", x = {float(i)!r}, y = {float(j)!r} }},\n'
-                for i in range(n) for j in range(n))
+    yield from (
+        f'    {{ name = "{i}_{j}", x = {float(i)!r}, y = {float(j)!r} }},\n' for i in range(n) for j in range(n)
+    )
     yield "]\n"
     for k, a, b, (ai, aj), (bi, bj), wf, wb in _grid(n):
-        yield (f'\n[[edges]]\nid = "E{k}"\nstart = "{a}"\nend = "{b}"\nforward_weight = {wf!r}\n'
-               f"backward_weight = {wb!r}\npoints = [\n    [\n        {float(ai)!r},\n        {float(aj)!r},\n    ],\n"
-               f"    [\n        {float(bi)!r},\n        {float(bj)!r},\n    ],\n]\n")
+        yield (
+            f'\n[[edges]]\nid = "E{k}"\nstart = "{a}"\nend = "{b}"\nforward_weight = {wf!r}\n'
+            f"backward_weight = {wb!r}\npoints = [\n    [\n        {float(ai)!r},\n        {float(aj)!r},\n    ],\n"
+            f"    [\n        {float(bi)!r},\n        {float(bj)!r},\n    ],\n]\n"
+        )
 
 
 def grid_geojson_lines(n: int) -> Iterator[str]:
     """The Nav2 GeoJSON text of ``save_map(grid_map(n))``, in pieces."""
     yield f'{{\n "type": "FeatureCollection",\n "name": "grid{n}x{n}",\n "topotrack": {{\n  "format": 1\n }},\n'
     yield ' "features": [\n'
-    point = '  {{"type": "Feature", "geometry": {{"type": "Point", "coordinates": [{}, {}]}}, "properties": ' \
-            '{{"id": {}, "frame": "map", "metadata": {{"name": "{}"}}}}}}'
-    line = '  {{"type": "Feature", "geometry": {{"type": "LineString", "coordinates": [[{}, {}], [{}, {}]]}}, ' \
-           '"properties": {{"id": {}, "startid": {}, "endid": {}, "cost": {!r}, "metadata": {{"name": "E{}", ' \
-           '"direction": "{}", "forward_weight": {!r}, "backward_weight": {!r}}}}}}}'
+    point = (
+        '  {{"type": "Feature", "geometry": {{"type": "Point", "coordinates": [{}, {}]}}, "properties": '
+        '{{"id": {}, "frame": "map", "metadata": {{"name": "{}"}}}}}}'
+    )
+    line = (
+        '  {{"type": "Feature", "geometry": {{"type": "LineString", "coordinates": [[{}, {}], [{}, {}]]}}, '
+        '"properties": {{"id": {}, "startid": {}, "endid": {}, "cost": {!r}, "metadata": {{"name": "E{}", '
+        '"direction": "{}", "forward_weight": {!r}, "backward_weight": {!r}}}}}}}'
+    )
     parts = [point.format(float(i), float(j), i * n + j, f"{i}_{j}") for i in range(n) for j in range(n)]
     yield ",\n".join(parts)
     del parts
@@ -63,8 +70,7 @@ def grid_geojson_lines(n: int) -> Iterator[str]:
     for k, _, _, (ai, aj), (bi, bj), wf, wb in _grid(n):
         a, b = ai * n + aj, bi * n + bj
         yield ",\n" + line.format(float(ai), float(aj), float(bi), float(bj), fid, a, b, wf, k, "forward", wf, wb)
-        yield ",\n" + line.format(float(bi), float(bj), float(ai), float(aj), fid + 1, b, a, wb, k, "backward", wf,
-                                  wb)
+        yield ",\n" + line.format(float(bi), float(bj), float(ai), float(aj), fid + 1, b, a, wb, k, "backward", wf, wb)
         fid += 2
     yield "\n ]\n}\n"
 
@@ -111,8 +117,10 @@ def map_file_commands(quick: bool) -> dict[str, Any]:
         paths = write_grid_files(n, Path(folder))
         for kind, path in paths.items():
             out[f"map_file_big_{kind}_mb"] = path.stat().st_size / 1e6
-            for name, args in (("validate", [exe, "map", "validate", str(path)]),
-                               ("plan", [exe, "plan", str(path), "0_0", f"{n - 1}_{n - 1}", "--no-memory"])):
+            for name, args in (
+                ("validate", [exe, "map", "validate", str(path)]),
+                ("plan", [exe, "plan", str(path), "0_0", f"{n - 1}_{n - 1}", "--no-memory"]),
+            ):
                 _measured(args)
                 runs = [_measured(args) for _ in range(1 if quick else 2)]
                 out[f"map_{name}_{kind}_s"] = min(r[0] for r in runs)

@@ -13,10 +13,17 @@ import sys
 import tempfile
 import time
 import tracemalloc
+import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from ..maps import io, load_map, map_from_dict, save_map
+from ..planning.routes import plan_route
+
+# Imported inside the functions that use them: for start-up time, scipy loads only when those functions run; the
+# optional extras topotrack[bench] (networkx), topotrack[bench] (rustworkx) only where used.
 
 __all__ = ["median_time", "subprocess_json", "grid_map", "map_files", "scanner_vs_parsers", "planner"]
 
@@ -35,8 +42,13 @@ def median_time(fn, repeat: int = 7, number: int = 1) -> float:
 def subprocess_json(code: str, env: dict[str, str] | None = None, args: tuple[str, ...] = ()) -> dict:
     """Run ``python -c code *args`` in a fresh process (``env`` added to this one's) and return the JSON object
     its last line of output holds."""
-    p = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
-                       env={**os.environ, **(env or {})}, timeout=900)
+    p = subprocess.run(
+        [sys.executable, "-c", code, *args],
+        capture_output=True,
+        text=True,
+        env={**os.environ, **(env or {})},
+        timeout=900,
+    )
     if p.returncode != 0:
         raise RuntimeError(f"benchmark subprocess failed: {p.stderr[-2000:]}")
     return json.loads(p.stdout.strip().splitlines()[-1])
@@ -45,9 +57,6 @@ def subprocess_json(code: str, env: dict[str, str] | None = None, args: tuple[st
 def grid_map(n: int):
     """An n × n grid map built from plain data (random weights, seed 0): the map, the seconds
     ``map_from_dict`` took, and its edges as data."""
-    import warnings
-
-    from ..maps import map_from_dict
 
     rng = np.random.default_rng(0)
     nodes = [{"name": f"{i}_{j}", "x": float(i), "y": float(j)} for i in range(n) for j in range(n)]
@@ -58,8 +67,15 @@ def grid_map(n: int):
         for j in range(n):
             for a, b in (((i, j), (i + 1, j)), ((i, j), (i, j + 1))):
                 if b[0] < n and b[1] < n:
-                    edges.append({"id": f"E{k}", "start": f"{a[0]}_{a[1]}", "end": f"{b[0]}_{b[1]}",
-                                  "forward_weight": float(w[2 * k]), "backward_weight": float(w[2 * k + 1])})
+                    edges.append(
+                        {
+                            "id": f"E{k}",
+                            "start": f"{a[0]}_{a[1]}",
+                            "end": f"{b[0]}_{b[1]}",
+                            "forward_weight": float(w[2 * k]),
+                            "backward_weight": float(w[2 * k + 1]),
+                        }
+                    )
                     k += 1
     t = time.perf_counter()
     with warnings.catch_warnings():
@@ -72,9 +88,6 @@ def map_files(quick: bool) -> dict[str, Any]:
     """Loading a grid map's file in each format (40 000 nodes, 200 × 200; 3 600 with ``quick``): the parse,
     the Nav2 conversion for GeoJSON, the checks and the map; and TOML and GeoJSON through the scanner and
     through the full parsers only."""
-    import warnings
-
-    from ..maps import load_map, save_map
 
     n = 60 if quick else 200
     m, _, _ = grid_map(n)
@@ -92,9 +105,6 @@ def map_files(quick: bool) -> dict[str, Any]:
 
 def scanner_vs_parsers(paths: dict[str, Path]) -> dict[str, Any]:
     """Loading the grid files through the scanner and through the full parsers only, side by side."""
-    import warnings
-
-    from ..maps import io, load_map
 
     out: dict[str, Any] = {}
     old = io.FAST_FILE_BYTES
@@ -116,9 +126,6 @@ def planner(quick: bool) -> dict[str, Any]:
     import rustworkx as rx
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import dijkstra
-
-    from ..maps import load_map
-    from ..planning.routes import plan_route
 
     out: dict[str, Any] = {}
     m = load_map("office")
@@ -149,10 +156,17 @@ def planner(quick: bool) -> dict[str, Any]:
 
     t_ours, t_rx, t_nx = (median_time(f) / len(pairs) for f in (ours, rust, netx))
     t_py = median_time(lambda: ours("python")) / len(pairs)
-    out.update({"planner_small_query_s": t_ours, "planner_small_python_query_s": t_py,
-                "planner_compiled_speedup_vs_python": t_py / t_ours,
-                "rustworkx_small_query_s": t_rx, "networkx_small_query_s": t_nx,
-                "planner_small_vs_rustworkx": t_ours / t_rx, "planner_small_vs_networkx": t_ours / t_nx})
+    out.update(
+        {
+            "planner_small_query_s": t_ours,
+            "planner_small_python_query_s": t_py,
+            "planner_compiled_speedup_vs_python": t_py / t_ours,
+            "rustworkx_small_query_s": t_rx,
+            "networkx_small_query_s": t_nx,
+            "planner_small_vs_rustworkx": t_ours / t_rx,
+            "planner_small_vs_networkx": t_ours / t_nx,
+        }
+    )
 
     n = 200 if quick else 1000
     big, load_s, edges = grid_map(n)
@@ -176,9 +190,17 @@ def planner(quick: bool) -> dict[str, Any]:
     _, peak_scipy = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     t_scipy = median_time(lambda: dijkstra(csr, directed=True, indices=index[src], return_predecessors=True), 5)
-    out.update({"graph_nodes": n * n, "graph_directed_edges": 2 * len(edges), "map_load_s": load_s,
-                "planner_large_first_query_s": first, "planner_large_query_s": t_ours,
-                "scipy_csr_build_s": build_scipy, "scipy_query_s": t_scipy,
-                "planner_1m_vs_scipy": t_ours / t_scipy,
-                "planner_memory_vs_scipy": peak_ours / max(peak_scipy, 1)})
+    out.update(
+        {
+            "graph_nodes": n * n,
+            "graph_directed_edges": 2 * len(edges),
+            "map_load_s": load_s,
+            "planner_large_first_query_s": first,
+            "planner_large_query_s": t_ours,
+            "scipy_csr_build_s": build_scipy,
+            "scipy_query_s": t_scipy,
+            "planner_1m_vs_scipy": t_ours / t_scipy,
+            "planner_memory_vs_scipy": peak_ours / max(peak_scipy, 1),
+        }
+    )
     return out

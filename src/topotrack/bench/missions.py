@@ -20,8 +20,22 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ortools_order", "order_instances", "multistop", "jobs_vs_ortools", "multistop_vs_ortools", "tours",
-           "postman_vs_networkx"]
+from ..maps import build_map, load_map
+from ..planning.tours import cover_tour
+from .maps import grid_map
+
+# Imported inside the functions that use them: for start-up time, numba and scipy load only when those functions
+# run; the optional extras topotrack[bench] (networkx), topotrack[bench] (ortools) only where used.
+
+__all__ = [
+    "ortools_order",
+    "order_instances",
+    "multistop",
+    "jobs_vs_ortools",
+    "multistop_vs_ortools",
+    "tours",
+    "postman_vs_networkx",
+]
 
 #: micro-units of cost per unit, for OR-Tools' integer arc costs
 _SCALE = 1e6
@@ -64,7 +78,6 @@ def order_instances(count: int, lo: int, hi: int, seed: int, jobs: bool = False)
     """``count`` cost matrices of lo … hi stops (``jobs``: lo … hi jobs, a pickup and a drop each, the
     route ending at its last drop) between random distinct nodes of the bench's grid map."""
     from ..planning.multistop import stop_costs
-    from .maps import grid_map
 
     m = grid_map(11)[0]
     names = [n.name for n in m.nodes]
@@ -96,15 +109,29 @@ def _side_by_side(instances: list[np.ndarray], time_limit_s: float, jobs: bool) 
         theirs = order_cost(c, ortools_order(c, time_limit_s, pairs))
         ratios.append(cost / theirs)
     r = np.array(ratios)
-    return {"vs_ortools_share": float(np.mean(r <= 1.0 + 1e-9)), "cost_ratio_p05": float(np.quantile(r, 0.05)),
-            "cost_ratio_median": float(np.median(r)), "cost_ratio_max": float(r.max()),
-            "ours_s_median": float(np.median(ours_s)), "proved_share": float(np.mean(proved)), "instances": len(r),
-            "cost_ratios": [round(float(v), 6) for v in r]}
+    return {
+        "vs_ortools_share": float(np.mean(r <= 1.0 + 1e-9)),
+        "cost_ratio_p05": float(np.quantile(r, 0.05)),
+        "cost_ratio_median": float(np.median(r)),
+        "cost_ratio_max": float(r.max()),
+        "ours_s_median": float(np.median(ours_s)),
+        "proved_share": float(np.mean(proved)),
+        "instances": len(r),
+        "cost_ratios": [round(float(v), 6) for v in r],
+    }
 
 
 #: the figures of one side-by-side comparison (the bench's keys: ``{prefix}_{figure}``); None without OR-Tools
-_FIGURES = ("vs_ortools_share", "cost_ratio_p05", "cost_ratio_median", "cost_ratio_max", "ours_s_median",
-            "proved_share", "instances", "time_limit_s")
+_FIGURES = (
+    "vs_ortools_share",
+    "cost_ratio_p05",
+    "cost_ratio_median",
+    "cost_ratio_max",
+    "ours_s_median",
+    "proved_share",
+    "instances",
+    "time_limit_s",
+)
 
 
 def _warm() -> None:
@@ -153,33 +180,45 @@ def multistop() -> dict[str, float]:
         t = time.perf_counter()
         _, cost, _, _ = order_stops(c)
         best = min(best, time.perf_counter() - t)
-    return {"multistop_exact_12_s": best,
-            "multistop_heuristic_vs_exact_12": order_stops(c, exact_stops=0, time_limit_s=0.0)[1] / cost}
+    return {
+        "multistop_exact_12_s": best,
+        "multistop_heuristic_vs_exact_12": order_stops(c, exact_stops=0, time_limit_s=0.0)[1] / cost,
+    }
 
 
 def tours() -> dict[str, float]:
     """Coverage tours of every edge: the slowest of the three built-in maps and a random 11 × 11 grid of
     220 edges with a random weight each way (the issue's "200 edges"), with the gap to the bound."""
-    from ..maps import load_map
-    from ..planning.tours import cover_tour
-    from .maps import grid_map
 
     found = [cover_tour(m, m.nodes[0].name, time_limit_s=10.0) for m in map(load_map, ("factory", "office", "piping"))]
     grid = grid_map(11)[0]
     t = cover_tour(grid, grid.nodes[0].name, time_limit_s=60.0)
-    return {"tour_builtin_max_s": max(x.wall_s for x in found),
-            "tour_builtin_optimal": float(all(x.optimal for x in found)),
-            "tour_grid220_s": t.wall_s, "tour_grid220_gap": (t.cost - t.lower_bound) / t.cost}
+    return {
+        "tour_builtin_max_s": max(x.wall_s for x in found),
+        "tour_builtin_optimal": float(all(x.optimal for x in found)),
+        "tour_grid220_s": t.wall_s,
+        "tour_grid220_gap": (t.cost - t.lower_bound) / t.cost,
+    }
 
 
 def _symmetric(m):
     """``m`` with each edge's backward weight set to its forward weight (one-way edges made two-way)."""
-    from ..maps import build_map
 
-    return build_map(m.name, [(n.name, n.x, n.y) for n in m.nodes],
-                     [(e.id, e.start, e.end, e.forward_weight if e.forward_weight is not None else e.backward_weight,
-                       e.forward_weight if e.forward_weight is not None else e.backward_weight, e.points)
-                      for e in m.edges])
+    return build_map(
+        m.name,
+        [(n.name, n.x, n.y) for n in m.nodes],
+        [
+            (
+                e.id,
+                e.start,
+                e.end,
+                e.forward_weight if e.forward_weight is not None else e.backward_weight,
+                e.forward_weight if e.forward_weight is not None else e.backward_weight,
+                e.points,
+            )
+            for e in m.edges
+        ],
+    )
 
 
 def _networkx_postman(m) -> float:
@@ -204,9 +243,6 @@ def postman_vs_networkx() -> dict[str, float | None]:
         import networkx  # noqa: F401
     except ImportError:
         return {"postman_vs_networkx_max_rel_diff": None, "postman_maps": None}
-    from ..maps import load_map
-    from ..planning.tours import cover_tour
-    from .maps import grid_map
 
     maps = [_symmetric(m) for m in (*map(load_map, ("factory", "office", "piping")), grid_map(11)[0])]
     diff = max(abs(cover_tour(m, m.nodes[0].name).cost / _networkx_postman(m) - 1.0) for m in maps)

@@ -11,22 +11,26 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 
 import numpy as np
+
+from ..maps import load_map
+from ..planning.routes import plan_route
+from ..planning.trajectory import plan_trajectory
+
+# The simulator is imported inside the functions that use it: numba must not load before
+# ``NUMBA_DISABLE_JIT`` is set (the module can be imported without setting it).
 
 __all__ = ["closed_loop_case", "main"]
 
 
 def closed_loop_case(seconds: float, record_every_s: float | None = 0.001):
     """The benchmark's closed-loop run: one robot, the 5 m straight, light faults, line sensors, Table 4.6."""
-    import math
 
-    from ..maps import load_map
     from ..maps.track import TrackPath
-    from ..planning.routes import plan_route
-    from ..planning.trajectory import plan_trajectory
     from ..planning.waypoints import route_waypoints
     from ..simulation import SimConfig, simulate
 
@@ -46,8 +50,14 @@ def main(argv: list[str] | None = None) -> int:
     with np.errstate(over="ignore"):  # the random stream wraps uint64 on purpose
         res = closed_loop_case(args.seconds)
     c = res.columns(0)
-    out = {"steps": int(res.n_samples[0]), "wall_s": res.wall_s, "steps_per_s": res.n_samples[0] / res.wall_s,
-           "x": c["x_m"].tolist(), "y": c["y_m"].tolist(), "theta": c["theta_rad"].tolist()}
+    out = {
+        "steps": int(res.n_samples[0]),
+        "wall_s": res.wall_s,
+        "steps_per_s": res.n_samples[0] / res.wall_s,
+        "x": c["x_m"].tolist(),
+        "y": c["y_m"].tolist(),
+        "theta": c["theta_rad"].tolist(),
+    }
     sys.stdout.write(json.dumps(out) + "\n" if args.json else f"{out['steps_per_s']:.0f} steps/s\n")
     return 0
 

@@ -4,5 +4,13 @@ Ray cluster, resumably, into one Parquet table (``topotrack sweep``)."""
 from .campaign import AXES, Campaign, CampaignError, Mission, load_campaign, parse_campaign
 from .sweep import run_sweep, summary_groups
 
-__all__ = ["AXES", "Campaign", "CampaignError", "Mission", "load_campaign", "parse_campaign", "run_sweep",
-           "summary_groups"]
+__all__ = [
+    "AXES",
+    "Campaign",
+    "CampaignError",
+    "Mission",
+    "load_campaign",
+    "parse_campaign",
+    "run_sweep",
+    "summary_groups",
+]

@@ -12,10 +12,14 @@ import multiprocessing
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from importlib.util import find_spec
 from typing import Any
 
 from ..errors import TopotrackError
 from .runs import run_batch
+
+# Imported inside the functions that use them: for start-up time, numba and scipy load only when those functions
+# run; the optional extra topotrack[ray] (ray) only where used.
 
 __all__ = ["BACKENDS", "check_backend", "execute"]
 
@@ -68,8 +72,9 @@ def _ray(todo: Sequence[Any], fn: Task, workers: int | None, address: str | None
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     started = not ray.is_initialized()
     if started:
-        kw: dict[str, Any] = {"address": address} if address else {"num_cpus": workers or os.cpu_count(),
-                                                                   "include_dashboard": False}
+        kw: dict[str, Any] = (
+            {"address": address} if address else {"num_cpus": workers or os.cpu_count(), "include_dashboard": False}
+        )
         try:
             ray.init(log_to_driver=False, **kw)
         except (ConnectionError, RuntimeError, ValueError) as err:
@@ -102,14 +107,19 @@ def check_backend(backend: str, address: str | None) -> None:
     if address and backend != "ray":
         raise TopotrackError("--address joins a Ray cluster: use it with --backend ray")
     if backend == "ray":
-        from importlib.util import find_spec
-
         if find_spec("ray") is None:
             raise TopotrackError("--backend ray needs the ray extra: pip install 'topotrack[ray]'")
 
 
-def execute(todo: Sequence[Any], backend: str, done: Done, failed: Failed, workers: int | None = None,
-            address: str | None = None, fn: Task = run_batch) -> None:
+def execute(
+    todo: Sequence[Any],
+    backend: str,
+    done: Done,
+    failed: Failed,
+    workers: int | None = None,
+    address: str | None = None,
+    fn: Task = run_batch,
+) -> None:
     """Run ``fn`` on each of ``todo`` on ``backend``; ``done(item, result)`` / ``failed(item, message)`` as
     each finishes. ``fn`` and the items must pickle (a module-level function)."""
     check_backend(backend, address)

@@ -36,7 +36,15 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import TopotrackError, shown
+from ..maps.io import load_map
+from ..missions.options import number_in, one_of, option_problem
+from ..robot import DEFAULT_PROFILE, load_profile
+from ..simulation.params import LINE_LAWS, MODES, OFFSET_SOURCES
 from .cases import case_map, map_label
+from .fleets import fleet_cases, fleet_checks
+
+# Imported inside the functions that use them: for start-up time, numba and scipy load only when those functions
+# run.
 
 __all__ = ["CampaignError", "Mission", "Campaign", "AXES", "load_campaign", "parse_campaign"]
 
@@ -75,19 +83,31 @@ def _robot(v: Any) -> str | None:
 
 
 def _axes() -> dict[str, Callable[[Any], str | None]]:
-    from ..missions.options import number_in, one_of, option_problem
-    from ..simulation.params import LINE_LAWS, MODES, OFFSET_SOURCES
 
     # the mission options' own rules (missions.options.option_problem), as the command line and the web API
     # apply them; the campaign's own axes (fault_scale, robot, obstacles) and SimConfig's choices beside them
     def own(key: str) -> Callable[[Any], str | None]:
         return lambda v: option_problem(key, v)
 
-    return {"k_r": own("k_r"), "weights": own("weights"), "faults": own("faults"), "fault_scale": number_in(0.0, 1e3),
-            "mode": one_of(MODES), "line_law": one_of(LINE_LAWS), "offset": one_of(OFFSET_SOURCES),
-            "recovery": _flag, "close_rotations": _flag, "precision": own("precision"), "corners": own("corners"),
-            "tau_m": own("tau_m"), "spacing_m": own("spacing_m"), "max_turn_deg": own("max_turn_deg"),
-            "obstacles": _obstacles, "robot": _robot, "back_off": own("back_off")}  # in the order of AXES
+    return {
+        "k_r": own("k_r"),
+        "weights": own("weights"),
+        "faults": own("faults"),
+        "fault_scale": number_in(0.0, 1e3),
+        "mode": one_of(MODES),
+        "line_law": one_of(LINE_LAWS),
+        "offset": one_of(OFFSET_SOURCES),
+        "recovery": _flag,
+        "close_rotations": _flag,
+        "precision": own("precision"),
+        "corners": own("corners"),
+        "tau_m": own("tau_m"),
+        "spacing_m": own("spacing_m"),
+        "max_turn_deg": own("max_turn_deg"),
+        "obstacles": _obstacles,
+        "robot": _robot,
+        "back_off": own("back_off"),
+    }  # in the order of AXES
 
 
 #: Grid axes and the check of one value; every other key of ``[grid]`` is an error.
@@ -131,15 +151,20 @@ class Campaign:
 
 def _unknown(where: str, key: str, known: tuple[str, ...]) -> str:
     close = difflib.get_close_matches(key, known, n=3, cutoff=0.6)
-    return f"{where}: unknown key {key!r}" + (f" (did you mean {', '.join(close)}?)" if close else
-                                               f" (known: {', '.join(known)})")
+    return f"{where}: unknown key {key!r}" + (
+        f" (did you mean {', '.join(close)}?)" if close else f" (known: {', '.join(known)})"
+    )
 
 
 def _seeds(v: Any, problems: list[str]) -> tuple[int, ...]:
     if isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 1_000_000:
         return tuple(range(1, v + 1))
-    if (isinstance(v, list) and v and all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < 2**63 for s in v)
-            and len(set(v)) == len(v)):
+    if (
+        isinstance(v, list)
+        and v
+        and all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < 2**63 for s in v)
+        and len(set(v)) == len(v)
+    ):
         return tuple(v)
     problems.append(f"seeds: expected a count from 1 to 1000000 or a list of distinct whole numbers ≥ 0 [got {v!r}]")
     return ()
@@ -180,16 +205,19 @@ def _missions(v: Any, base: Path | None, problems: list[str]) -> tuple[Mission, 
             n = t.get(key)
             if not isinstance(n, str) or n not in nodes:
                 close = difflib.get_close_matches(str(n), sorted(nodes), n=3)
-                problems.append(f"{where}.{key}: node {n!r} is not on map {m.name!r}"
-                                + (f" (close: {', '.join(close)})" if close else ""))
+                problems.append(
+                    f"{where}.{key}: node {n!r} is not on map {m.name!r}"
+                    + (f" (close: {', '.join(close)})" if close else "")
+                )
                 ok = False
         if ok:
             out.append(Mission(ref, t["start"], t["goal"]))
     return tuple(out)
 
 
-def _grid(v: Any, problems: list[str], checks: dict[str, Callable[[Any], str | None]] | None = None
-          ) -> tuple[tuple[str, ...], tuple[dict[str, Any], ...]]:
+def _grid(
+    v: Any, problems: list[str], checks: dict[str, Callable[[Any], str | None]] | None = None
+) -> tuple[tuple[str, ...], tuple[dict[str, Any], ...]]:
     if v is None:
         return (), ({},)
     if not isinstance(v, dict):
@@ -215,8 +243,10 @@ def _grid(v: Any, problems: list[str], checks: dict[str, Callable[[Any], str | N
         values.append(vals)
     size = math.prod(len(v) for v in values)
     if size > MAX_CELLS:
-        problems.append(f"grid: {size:,} cells (the product of the axes' lengths) is over the limit of "
-                        f"{MAX_CELLS:,}; split the campaign")
+        problems.append(
+            f"grid: {size:,} cells (the product of the axes' lengths) is over the limit of "
+            f"{MAX_CELLS:,}; split the campaign"
+        )
         return tuple(axes), ()
     cells = tuple(dict(zip(axes, combo)) for combo in itertools.product(*values))
     return tuple(axes), cells
@@ -234,9 +264,7 @@ def _plain_value(axis: str, v: Any) -> Any:
 def _cross_check(missions: tuple[Mission, ...], grid: dict[str, Any], problems: list[str]) -> dict[str, str]:
     """What only the maps and profiles can tell: obstacle edges on every mission's map, robot profiles.
     Returns the content hash of each map and profile the runs read (``map:REF``, ``robot:NAME``)."""
-    from ..maps.io import load_map
     from ..missions import parse_obstacles
-    from ..robot import DEFAULT_PROFILE, load_profile
 
     inputs = {f"map:{m.map}": load_map(m.map).fingerprint for m in missions}
     for j, specs in enumerate(grid.get("obstacles", [])):
@@ -266,8 +294,6 @@ def parse_campaign(doc: dict[str, Any], source: Path | None = None) -> Campaign:
     base = source.parent if source is not None else None
     fleets: tuple = ()
     if "fleets" in doc:
-        from .fleets import fleet_cases, fleet_checks
-
         if "missions" in doc:
             problems.append("a campaign runs [[missions]] or [[fleets]], not both: split it in two files")
         fleets = fleet_cases(doc.get("fleets"), base, problems)
@@ -278,17 +304,27 @@ def parse_campaign(doc: dict[str, Any], source: Path | None = None) -> Campaign:
         axes, cells = _grid(doc.get("grid"), problems)
     cases = fleets or missions
     if len(cases) * len(cells) * len(seeds) > MAX_RUNS:
-        problems.append(f"{len(cases) * len(cells) * len(seeds):,} runs (missions × cells × seeds) is over the "
-                        f"limit of {MAX_RUNS:,}; split the campaign")
+        problems.append(
+            f"{len(cases) * len(cells) * len(seeds):,} runs (missions × cells × seeds) is over the "
+            f"limit of {MAX_RUNS:,}; split the campaign"
+        )
     inputs: dict[str, str] = {}
     if not problems:
-        inputs = _cross_check(missions, doc.get("grid") or {}, problems) if not fleets else \
-            {f"map:{f.map}": _fingerprint(f.map) for f in fleets}
+        inputs = (
+            _cross_check(missions, doc.get("grid") or {}, problems)
+            if not fleets
+            else {f"map:{f.map}": _fingerprint(f.map) for f in fleets}
+        )
     if problems:
         where = f"campaign {source}" if source else "campaign"
         raise CampaignError(f"{where}: {len(problems)} problem(s):\n  " + "\n  ".join(problems))
-    what = {"missions": [m.__dict__ for m in missions], "axes": list(axes), "cells": list(cells),
-            "seeds": list(seeds), "inputs": inputs}
+    what = {
+        "missions": [m.__dict__ for m in missions],
+        "axes": list(axes),
+        "cells": list(cells),
+        "seeds": list(seeds),
+        "inputs": inputs,
+    }
     if fleets:
         what["fleets"] = [f.__dict__ for f in fleets]
     canonical = json.dumps(what, sort_keys=True, default=list)
@@ -296,7 +332,6 @@ def parse_campaign(doc: dict[str, Any], source: Path | None = None) -> Campaign:
 
 
 def _fingerprint(ref: str) -> str:
-    from ..maps.io import load_map
 
     return load_map(ref).fingerprint
 

@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import TopotrackError
+from ..maps.io import load_map
 
 __all__ = ["case_map", "map_label"]
 
@@ -13,7 +14,6 @@ __all__ = ["case_map", "map_label"]
 def case_map(t: dict[str, Any], where: str, base: Path | None, problems: list[str]) -> tuple[str, Any] | None:
     """The map of table ``t`` (``where`` names it in messages): its reference (a file beside the campaign
     file, or the name as given) and the loaded map; ``None`` with the problem added when it does not load."""
-    from ..maps.io import load_map
 
     name = t.get("map")
     if not isinstance(name, str) or not name:

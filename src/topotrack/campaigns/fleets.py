@@ -30,15 +30,42 @@ from typing import Any
 import numpy as np
 
 from ..errors import TopotrackError
+from ..fleet.jobs import generate_jobs
+from ..fleet.options import JOBS_PER_ROBOT_HOUR, FleetOptions
+from ..fleet.traffic import POLICIES
+from ..missions.options import number_in, one_of
+from ..simulation.params import FAULTS, MODES
 from .cases import case_map, map_label
 
-__all__ = ["FleetCase", "FLEET_AXES", "FLEET_FIGURES", "fleet_cases", "fleet_checks", "run_fleet_batch",
-           "fleet_groups", "fleet_summary_lines"]
+# Imported inside the functions that use them: for start-up time, numba and scipy load only when those functions
+# run.
+
+__all__ = [
+    "FleetCase",
+    "FLEET_AXES",
+    "FLEET_FIGURES",
+    "fleet_cases",
+    "fleet_checks",
+    "run_fleet_batch",
+    "fleet_groups",
+    "fleet_summary_lines",
+]
 
 #: the fleet figures each row carries (the ``topotrack fleet --json`` keys)
-FLEET_FIGURES = ("jobs_released", "jobs_done", "jobs_per_hour", "collisions", "deadlocks_detected",
-                 "deadlocks_resolved", "deadlocks_unresolved", "wait_s_mean", "wait_s_p95", "wait_s_max", "distance_m",
-                 "wall_s")
+FLEET_FIGURES = (
+    "jobs_released",
+    "jobs_done",
+    "jobs_per_hour",
+    "collisions",
+    "deadlocks_detected",
+    "deadlocks_resolved",
+    "deadlocks_unresolved",
+    "wait_s_mean",
+    "wait_s_p95",
+    "wait_s_max",
+    "distance_m",
+    "wall_s",
+)
 _KEYS = ("map", "hours", "homes")
 
 
@@ -60,17 +87,23 @@ class FleetCase:
 
 def fleet_checks():
     """Grid axis → the check of one value (``None`` when it is good)."""
-    from ..fleet.traffic import POLICIES
-    from ..missions.options import number_in, one_of
-    from ..simulation.params import FAULTS, MODES
 
     def robots(v: Any) -> str | None:
-        return None if isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 64 else \
-            "expected a whole number of robots from 1 to 64"
+        return (
+            None
+            if isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 64
+            else "expected a whole number of robots from 1 to 64"
+        )
 
-    return {"robots": robots, "traffic": one_of(POLICIES), "nu": one_of(("on", "off")),
-            "job_rate": number_in(0.0, 1e4, lo_open=True), "faults": one_of(tuple(FAULTS)), "mode": one_of(MODES),
-            "delays": number_in(0.0, 1e4)}
+    return {
+        "robots": robots,
+        "traffic": one_of(POLICIES),
+        "nu": one_of(("on", "off")),
+        "job_rate": number_in(0.0, 1e4, lo_open=True),
+        "faults": one_of(tuple(FAULTS)),
+        "mode": one_of(MODES),
+        "delays": number_in(0.0, 1e4),
+    }
 
 
 #: Fleet grid axes, in the order of the table's columns.
@@ -107,8 +140,6 @@ def fleet_cases(v: Any, base: Path | None, problems: list[str]) -> tuple[FleetCa
 def run_fleet_batch(b: Any, load_map: Any) -> list[dict[str, Any]]:
     """One fleet × one grid cell × every seed: a row per shift, the fleet's figures as columns
     (``load_map``: the worker's map reader, which keeps each map once)."""
-    from ..fleet.jobs import generate_jobs
-    from ..fleet.options import JOBS_PER_ROBOT_HOUR, FleetOptions
     from ..fleet.runner import run_fleet
 
     f, cell = b.mission, b.cell
@@ -119,17 +150,39 @@ def run_fleet_batch(b: Any, load_map: Any) -> list[dict[str, Any]]:
         raise TopotrackError(f"fleet {f.label}: {len(f.homes)} homes for {k} robots")
     rows = []
     for seed in b.seeds:
-        o = FleetOptions(robots=k, hours=f.hours, seed=int(seed), traffic=cell.get("traffic", "reservations"),
-                         nu=cell.get("nu", "on") == "on", mode=cell.get("mode", "kinematic"),
-                         faults=cell.get("faults", "light"), delays_per_h=float(cell.get("delays", 0.0)),
-                         homes=tuple(f.homes[:k]) or None)
+        o = FleetOptions(
+            robots=k,
+            hours=f.hours,
+            seed=int(seed),
+            traffic=cell.get("traffic", "reservations"),
+            nu=cell.get("nu", "on") == "on",
+            mode=cell.get("mode", "kinematic"),
+            faults=cell.get("faults", "light"),
+            delays_per_h=float(cell.get("delays", 0.0)),
+            homes=tuple(f.homes[:k]) or None,
+        )
         d = run_fleet(m, o, generate_jobs(m, rate, f.hours, int(seed))).to_dict()
         # the cell's rate as given, or the default named: a derived number would make each K a cell of its own
         given = float(cell["job_rate"]) if "job_rate" in cell else f"{JOBS_PER_ROBOT_HOUR:g} per robot"
-        rows.append({"fleet": f.label, "map": m.name, "hours": f.hours, "robots": k, "traffic": o.traffic,
-                     "nu": d["nu"], "job_rate": given, "jobs_per_hour_asked": rate, "faults": o.faults, "mode": o.mode,
-                     "delays": o.delays_per_h, "seed": int(seed), **{key: d[key] for key in FLEET_FIGURES},
-                     "mission_index": b.mission_index, "cell_index": b.cell_index})
+        rows.append(
+            {
+                "fleet": f.label,
+                "map": m.name,
+                "hours": f.hours,
+                "robots": k,
+                "traffic": o.traffic,
+                "nu": d["nu"],
+                "job_rate": given,
+                "jobs_per_hour_asked": rate,
+                "faults": o.faults,
+                "mode": o.mode,
+                "delays": o.delays_per_h,
+                "seed": int(seed),
+                **{key: d[key] for key in FLEET_FIGURES},
+                "mission_index": b.mission_index,
+                "cell_index": b.cell_index,
+            }
+        )
     return rows
 
 
@@ -140,9 +193,10 @@ def fleet_groups(t: dict[str, list]) -> list[dict[str, Any]]:
 
     groups: dict[tuple, dict[str, Any]] = {}
     for i in range(len(t["seed"])):
-        g = groups.setdefault((t["mission_index"][i], t["cell_index"][i]),
-                              {**{k: t[k][i] for k in ("fleet", *FLEET_AXES)}, "jph": [], "coll": 0, "unres": 0,
-                               "wait": []})
+        g = groups.setdefault(
+            (t["mission_index"][i], t["cell_index"][i]),
+            {**{k: t[k][i] for k in ("fleet", *FLEET_AXES)}, "jph": [], "coll": 0, "unres": 0, "wait": []},
+        )
         g["jph"].append(float(t["jobs_per_hour"][i]))
         g["coll"] += int(t["collisions"][i])
         g["unres"] += int(t["deadlocks_unresolved"][i])
@@ -150,9 +204,18 @@ def fleet_groups(t: dict[str, list]) -> list[dict[str, Any]]:
     out = []
     for _, g in sorted(groups.items()):
         j = np.asarray(g.pop("jph"))
-        out.append(g | {"runs": len(j), "jobs_per_hour_mean": float(j.mean()), "jobs_per_hour_min": float(j.min()),
-                        "jobs_per_hour_max": float(j.max()), "collisions": g.pop("coll"),
-                        "deadlocks_unresolved": g.pop("unres"), "wait_s_mean": float(np.mean(g.pop("wait")))})
+        out.append(
+            g
+            | {
+                "runs": len(j),
+                "jobs_per_hour_mean": float(j.mean()),
+                "jobs_per_hour_min": float(j.min()),
+                "jobs_per_hour_max": float(j.max()),
+                "collisions": g.pop("coll"),
+                "deadlocks_unresolved": g.pop("unres"),
+                "wait_s_mean": float(np.mean(g.pop("wait"))),
+            }
+        )
     lines: dict[tuple, list[dict[str, Any]]] = {}
     for g in out:
         lines.setdefault(tuple(g[k] for k in ("fleet", *FLEET_AXES) if k != "robots"), []).append(g)
@@ -166,13 +229,31 @@ def fleet_groups(t: dict[str, list]) -> list[dict[str, Any]]:
 
 def fleet_summary_lines(groups: list[dict[str, Any]]) -> list[str]:
     """The summary table of a fleet campaign (Markdown lines)."""
-    head = ["fleet", *FLEET_AXES, "runs", "jobs/h mean", "min", "max", "collisions", "unresolved deadlocks",
-            "wait mean [s]", "knee K"]
+    head = [
+        "fleet",
+        *FLEET_AXES,
+        "runs",
+        "jobs/h mean",
+        "min",
+        "max",
+        "collisions",
+        "unresolved deadlocks",
+        "wait mean [s]",
+        "knee K",
+    ]
     lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
     for g in groups:
-        cells = [g["fleet"], *(f"{g[a]:g}" if isinstance(g[a], float) else str(g[a]) for a in FLEET_AXES),
-                 str(g["runs"]), f"{g['jobs_per_hour_mean']:.1f}", f"{g['jobs_per_hour_min']:.1f}",
-                 f"{g['jobs_per_hour_max']:.1f}", str(g["collisions"]), str(g["deadlocks_unresolved"]),
-                 f"{g['wait_s_mean']:.1f}", "—" if g["knee"] is None else str(g["knee"])]
+        cells = [
+            g["fleet"],
+            *(f"{g[a]:g}" if isinstance(g[a], float) else str(g[a]) for a in FLEET_AXES),
+            str(g["runs"]),
+            f"{g['jobs_per_hour_mean']:.1f}",
+            f"{g['jobs_per_hour_min']:.1f}",
+            f"{g['jobs_per_hour_max']:.1f}",
+            str(g["collisions"]),
+            str(g["deadlocks_unresolved"]),
+            f"{g['wait_s_mean']:.1f}",
+            "—" if g["knee"] is None else str(g["knee"]),
+        ]
         lines.append("| " + " | ".join(cells) + " |")
     return lines

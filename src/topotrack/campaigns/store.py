@@ -18,6 +18,8 @@ from ..outputs import atomic_text
 from .campaign import Campaign, CampaignError
 from .runs import COLUMNS, Batch
 
+# Imported inside the functions that use them: the optional extra topotrack[sweep] (pyarrow) only where used.
+
 __all__ = ["SweepStore", "require_pyarrow"]
 
 
@@ -43,8 +45,9 @@ class SweepStore:
         are reused where this campaign runs the same mission, cell, inputs and seed (``force``: discarded)."""
         stamp = self.out / "campaign.json"
         if not stamp.exists() and self.out.is_dir() and any(self.out.iterdir()):
-            raise CampaignError(f"{self.out}: the folder holds files that are not a sweep's results; give an empty "
-                                "or new --out")
+            raise CampaignError(
+                f"{self.out}: the folder holds files that are not a sweep's results; give an empty or new --out"
+            )
         if stamp.exists():
             try:
                 old = json.loads(stamp.read_text(encoding="utf-8"))
@@ -55,14 +58,18 @@ class SweepStore:
                 (self.out / "runs.parquet").unlink(missing_ok=True)
             elif old.get("canonical") != self.campaign.canonical:
                 if log:
-                    log(f"{self.out}: held {self._what_differs(old)}; the runs this campaign makes again are "
-                        "reused, the others run (--force discards them all)")
+                    log(
+                        f"{self.out}: held {self._what_differs(old)}; the runs this campaign makes again are "
+                        "reused, the others run (--force discards them all)"
+                    )
         self.parts.mkdir(parents=True, exist_ok=True)
         for tmp in self.parts.glob("*.tmp"):  # what a killed run was writing
             tmp.unlink(missing_ok=True)
         c = self.campaign
-        atomic_text(stamp, json.dumps({"name": c.name, "runs": c.runs, "digest": c.digest(),
-                                             "canonical": c.canonical}, indent=1))
+        atomic_text(
+            stamp,
+            json.dumps({"name": c.name, "runs": c.runs, "digest": c.digest(), "canonical": c.canonical}, indent=1),
+        )
         if c.source is not None:
             atomic_text(self.out / "campaign.toml", c.source.read_text(encoding="utf-8"))
 
@@ -73,10 +80,14 @@ class SweepStore:
         except (TypeError, ValueError):
             before, now = {}, {}
         changed = [k for k, v in now.get("inputs", {}).items() if before.get("inputs", {}).get(k, v) != v]
-        same_runs = {k: v for k, v in before.items() if k != "inputs"} == {k: v for k, v in now.items() if k != "inputs"}
+        same_runs = {k: v for k, v in before.items() if k != "inputs"} == {
+            k: v for k, v in now.items() if k != "inputs"
+        }
         if same_runs and changed:
-            return (f"this campaign before {', '.join(changed)} changed (its content hash differs), so they no "
-                    "longer match it")
+            return (
+                f"this campaign before {', '.join(changed)} changed (its content hash differs), so they no "
+                "longer match it"
+            )
         return f"a different campaign ({old.get('name', '?')!r}, {old.get('runs', '?')} runs)"
 
     def covered(self, log=None) -> dict[str, set[int]]:
@@ -119,8 +130,11 @@ class SweepStore:
                 taken.update(s for s, k in zip(t.column("seed").to_pylist(), keep) if k)
                 t = t.filter(pa.array(keep))
                 for name, value in (("mission_index", b.mission_index), ("cell_index", b.cell_index)):
-                    t = t.set_column(t.schema.get_field_index(name), name,
-                                     pc.cast(pa.array([value] * t.num_rows), t.schema.field(name).type))
+                    t = t.set_column(
+                        t.schema.get_field_index(name),
+                        name,
+                        pc.cast(pa.array([value] * t.num_rows), t.schema.field(name).type),
+                    )
                 if t.num_rows:
                     tables.append(t)
         if not tables:
@@ -128,8 +142,9 @@ class SweepStore:
         table = pa.concat_tables(tables, promote_options="default")
         names = [c for c in COLUMNS if c in table.column_names]
         names += [c for c in table.column_names if c not in names]
-        table = table.select(names).sort_by([("mission_index", "ascending"), ("cell_index", "ascending"),
-                                             ("seed", "ascending")])
+        table = table.select(names).sort_by(
+            [("mission_index", "ascending"), ("cell_index", "ascending"), ("seed", "ascending")]
+        )
         path = self.out / "runs.parquet"
         tmp = path.with_name("runs.parquet.tmp")
         pq.write_table(table, tmp)

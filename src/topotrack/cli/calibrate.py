@@ -15,6 +15,9 @@ from ..errors import ProfileError
 from ..robot import DEFAULT_PROFILE
 from .common import check_output, err_console, out_console, print_json, reports_errors
 
+# Imported inside the command functions, for start-up time: `topotrack --help` and the other commands start
+# without loading this command's work.
+
 #: ΔM is the difference of two 8-bit readings; ΔS [mm] beyond this is farther than any line sensor sees
 #: (Table 4.1 spans ±10 mm): larger values are typos or other units, and overflow the fit's powers
 _LIMITS = {"delta_m": 255.0, "delta_s_mm": 1000.0}
@@ -56,8 +59,10 @@ def _warn_not_monotone(file: Path, ds_mm: Any, dm: Any) -> None:
     span = float(np.ptp(dm)) if len(dm) else 0.0
     big = steps[np.abs(steps) > span / 20]
     if span > 0 and (big > 0).any() and (big < 0).any():
-        err_console.print(f"warning: {file}: ΔM is not monotone in ΔS (it turns back by more than 5 % of its "
-                          "range): rows out of order, mistyped, or a zig-zag table")
+        err_console.print(
+            f"warning: {file}: ΔM is not monotone in ΔS (it turns back by more than 5 % of its "
+            "range): rows out of order, mistyped, or a zig-zag table"
+        )
 
 
 def _write_profile(target: Path, text: str) -> None:
@@ -87,9 +92,11 @@ def read_sensor_log(path: Path, offsets: str | None) -> tuple[list[float], list[
     from ..firmware.sensor_check import line_samples, parse_sensor_log
 
     if offsets is None:
-        raise typer.BadParameter(f"{path} is a sensor-check log: give the offset of each switch press, e.g. "
-                                 "--offsets -10,-8,-6,-4,-2,0,2,4,6,8,10 (mm, robot left of the line positive)",
-                                 param_hint="--offsets")
+        raise typer.BadParameter(
+            f"{path} is a sensor-check log: give the offset of each switch press, e.g. "
+            "--offsets -10,-8,-6,-4,-2,0,2,4,6,8,10 (mm, robot left of the line positive)",
+            param_hint="--offsets",
+        )
     try:
         ds = [float(v) for v in offsets.split(",") if v.strip()]
     except ValueError:
@@ -114,21 +121,40 @@ def _odometry_report(log: Any) -> list[str]:
         raw, ticks = log.column(f"odo_{side}"), log.column(f"ticks_{side}")
         lo, hi = int(raw.min()), int(raw.max())
         ok = lo < ODO_LOW and hi > ODO_HIGH
-        lines.append(f"odometry {side}: raw {lo}…{hi}, {int(ticks.max() - ticks.min())} ticks logged"
-                     + ("" if ok else f" — warning: not across the firmware's thresholds {ODO_LOW}/{ODO_HIGH} "
-                        "(turn the wheel a full turn by hand; else the sticker or its LED needs a look)"))
+        lines.append(
+            f"odometry {side}: raw {lo}…{hi}, {int(ticks.max() - ticks.min())} ticks logged"
+            + (
+                ""
+                if ok
+                else f" — warning: not across the firmware's thresholds {ODO_LOW}/{ODO_HIGH} "
+                "(turn the wheel a full turn by hand; else the sticker or its LED needs a look)"
+            )
+        )
     return lines
 
 
 @reports_errors
 def calibrate_command(
-    file: Annotated[Path, typer.Argument(help="CSV with columns delta_s_mm,delta_m (as Table 4.1), or the log of "
-                                              "topotrack firmware --sensor-check (with --offsets).")],
+    file: Annotated[
+        Path,
+        typer.Argument(
+            help="CSV with columns delta_s_mm,delta_m (as Table 4.1), or the log of "
+            "topotrack firmware --sensor-check (with --offsets)."
+        ),
+    ],
     robot: Annotated[str, typer.Option("--robot", help="Profile to start from (name or .toml).")] = DEFAULT_PROFILE,
-    degree: Annotated[int | None, typer.Option("--degree", help="Polynomial degree (default: by cross-validation).")] = None,
-    out: Annotated[Path | None, typer.Option("--out", help="Profile to write (default: ROBOT-calibrated.toml).")] = None,
-    offsets: Annotated[str | None, typer.Option("--offsets", help="A sensor-check log's ΔS [mm] of each bump-switch "
-                                                                  "press, in order, comma separated.")] = None,
+    degree: Annotated[
+        int | None, typer.Option("--degree", help="Polynomial degree (default: by cross-validation).")
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Profile to write (default: ROBOT-calibrated.toml).")
+    ] = None,
+    offsets: Annotated[
+        str | None,
+        typer.Option(
+            "--offsets", help="A sensor-check log's ΔS [mm] of each bump-switch press, in order, comma separated."
+        ),
+    ] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
 ) -> None:
     """Fit ΔS = poly(ΔM) to your own sensor measurements and write it into a robot profile."""
@@ -140,8 +166,9 @@ def calibrate_command(
     if _is_sensor_log(file):
         ds_mm, dm, log = read_sensor_log(file, offsets)
     elif offsets is not None:
-        raise typer.BadParameter(f"{file} is not a sensor-check log; a CSV gives its own delta_s_mm",
-                                 param_hint="--offsets")
+        raise typer.BadParameter(
+            f"{file} is not a sensor-check log; a CSV gives its own delta_s_mm", param_hint="--offsets"
+        )
     else:
         ds_mm, dm = read_calibration_csv(file)
     import numpy as np
@@ -153,23 +180,36 @@ def calibrate_command(
     text = profile_text(robot)
     text = re.sub(r"(?ms)^\[line_calibration\].*?(?=^\[|\Z)", "", text).rstrip() + "\n"
     coeffs = ", ".join(repr(c) for c in cal.coefficients)
-    text += (f"\n[line_calibration]\n# fitted by `topotrack calibrate {file.name}`: ΔS [m] = poly(ΔM), highest power "
-             f"first\ndegree = {cal.degree}\ncoefficients = [{coeffs}]\ndm_min = {cal.dm_min!r}\n"
-             f"dm_max = {cal.dm_max!r}\nrms_residual_m = {cal.rms_residual_m!r}\nsource = \"{file.name}\"\n")
+    text += (
+        f"\n[line_calibration]\n# fitted by `topotrack calibrate {file.name}`: ΔS [m] = poly(ΔM), highest power "
+        f"first\ndegree = {cal.degree}\ncoefficients = [{coeffs}]\ndm_min = {cal.dm_min!r}\n"
+        f'dm_max = {cal.dm_max!r}\nrms_residual_m = {cal.rms_residual_m!r}\nsource = "{file.name}"\n'
+    )
     target = out or Path(f"{base.name}-calibrated.toml")
     _write_profile(target, text)
     residuals = (np.polyval(cal.coefficients, np.array(dm)) - np.array(ds_mm) / 1000.0) * 1000.0
     odometry = _odometry_report(log) if log is not None else []
     if json_out:
-        print_json({"profile": str(target), "degree": cal.degree, "coefficients": list(cal.coefficients),
-                    "rms_residual_mm": cal.rms_residual_m * 1000, "cv_rms_mm": {str(k): v * 1000 for k, v in
-                                                                                cal.cv_rms_m.items()},
-                    "residuals_mm": residuals.tolist()} | ({"samples": [{"delta_s_mm": a, "delta_m": b}
-                                                                        for a, b in zip(ds_mm, dm)],
-                                                            "odometry": odometry} if log is not None else {}))
+        print_json(
+            {
+                "profile": str(target),
+                "degree": cal.degree,
+                "coefficients": list(cal.coefficients),
+                "rms_residual_mm": cal.rms_residual_m * 1000,
+                "cv_rms_mm": {str(k): v * 1000 for k, v in cal.cv_rms_m.items()},
+                "residuals_mm": residuals.tolist(),
+            }
+            | (
+                {"samples": [{"delta_s_mm": a, "delta_m": b} for a, b in zip(ds_mm, dm)], "odometry": odometry}
+                if log is not None
+                else {}
+            )
+        )
         return
     chosen = "given" if degree is not None else "chosen by leave-one-out cross-validation"
-    out_console.print(f"{len(dm)} points, degree {cal.degree} ({chosen}), rms residual {cal.rms_residual_m * 1000:.3f} mm")
+    out_console.print(
+        f"{len(dm)} points, degree {cal.degree} ({chosen}), rms residual {cal.rms_residual_m * 1000:.3f} mm"
+    )
     for k, v in sorted(cal.cv_rms_m.items()):
         out_console.print(f"  degree {k:2d}: cross-validation rms {v * 1000:.3f} mm")
     out_console.print(f"largest residual {np.abs(residuals).max():.3f} mm")

@@ -16,6 +16,9 @@ from rich.markup import escape
 
 from ..errors import TopotrackError, printable
 
+# Imported inside the command functions, for start-up time: `topotrack --help` and the other commands start
+# without loading this command's work.
+
 F = TypeVar("F", bound=Callable[..., Any])
 
 #: Logs, tables meant for people and progress go to stderr; stdout carries results only.
@@ -45,13 +48,22 @@ MESSAGE_LINE_MAX = 2000
 
 
 #: The options that say how to read a map file of another tool (``load_map``'s ``format``, ``level``, ``graph``).
-MapFormat = Annotated[str | None, typer.Option("--format", help="Read the map as toml, yaml, geojson (Nav2), rmf "
-                                                               "(Open-RMF nav graph or .building.yaml), tmap2 or lif "
-                                                               "(default: by suffix and content).")]
-MapLevel = Annotated[str | None, typer.Option("--level", help="The RMF level or LIF layout to read (default the "
-                                                             "first with lanes).")]
-MapGraph = Annotated[int | None, typer.Option("--graph", min=0, help="The RMF building's lane graph (graph_idx) to "
-                                                                    "read (default the lowest).")]
+MapFormat = Annotated[
+    str | None,
+    typer.Option(
+        "--format",
+        help="Read the map as toml, yaml, geojson (Nav2), rmf "
+        "(Open-RMF nav graph or .building.yaml), tmap2 or lif "
+        "(default: by suffix and content).",
+    ),
+]
+MapLevel = Annotated[
+    str | None, typer.Option("--level", help="The RMF level or LIF layout to read (default the first with lanes).")
+]
+MapGraph = Annotated[
+    int | None,
+    typer.Option("--graph", min=0, help="The RMF building's lane graph (graph_idx) to read (default the lowest)."),
+]
 
 
 def map_options(fmt: str | None, level: str | None, graph: int | None) -> dict[str, Any]:
@@ -115,8 +127,14 @@ def leg_progress(title: str) -> Iterator[Callable[[str, float], None]]:
         TimeElapsedColumn,
     )
 
-    with Progress(TextColumn("{task.description}"), BarColumn(), TaskProgressColumn(), TimeElapsedColumn(),
-                  console=err_console, transient=True) as bar:
+    with Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TaskProgressColumn(),
+        TimeElapsedColumn(),
+        console=err_console,
+        transient=True,
+    ) as bar:
         tasks: dict[str, Any] = {}
 
         def update(leg: str, fraction: float) -> None:
@@ -141,9 +159,14 @@ def with_feature_ids(m, d: dict) -> dict:
     return d
 
 
-StartTime = Annotated[str | None, typer.Option(
-    "--start-time", help="The wall time of simulated t = 0 in --mcap/--rosbag files, ISO 8601 "
-    "(2026-05-04T09:00:00+02:00; UTC without an offset); default: when the command starts.")]
+StartTime = Annotated[
+    str | None,
+    typer.Option(
+        "--start-time",
+        help="The wall time of simulated t = 0 in --mcap/--rosbag files, ISO 8601 "
+        "(2026-05-04T09:00:00+02:00; UTC without an offset); default: when the command starts.",
+    ),
+]
 
 
 def start_time_ns(text: str | None) -> int:
@@ -156,8 +179,9 @@ def start_time_ns(text: str | None) -> int:
     try:
         when = datetime.fromisoformat(text)
     except ValueError:
-        raise typer.BadParameter(f"{text!r} is not an ISO 8601 time such as 2026-05-04T09:00:00+02:00",
-                                 param_hint="--start-time") from None
+        raise typer.BadParameter(
+            f"{text!r} is not an ISO 8601 time such as 2026-05-04T09:00:00+02:00", param_hint="--start-time"
+        ) from None
     if when.tzinfo is None:
         when = when.replace(tzinfo=UTC)
     if not 0 <= when.timestamp() < 2**63 / 1e9 - 10**6:

@@ -28,24 +28,45 @@ from .mission_options import (
 )
 from .mission_report import print_mission
 
+# Imported inside the command functions, for start-up time: `topotrack --help` and the other commands start
+# without loading this command's work.
+
 Out = Annotated[Path | None, typer.Option("--out", help="Folder of the firmware project (created); needed.")]
-Build = Annotated[bool, typer.Option("--build", help="Build it with avr-gcc -mmcu=atmega8 -Os; print flash and RAM "
-                                                     "use.")]
-Simulate = Annotated[bool, typer.Option("--simulate", help="Build if needed and drive the mission with the firmware "
-                                                           "on a simulated ATmega8 (simavr) in the loop; print the "
-                                                           "topotrack run object.")]
-CloseRotations = Annotated[bool, typer.Option("--close-rotations", help="End rotations in place on the line "
-                                                                        "(~0.4 KB of flash).")]
+Build = Annotated[
+    bool, typer.Option("--build", help="Build it with avr-gcc -mmcu=atmega8 -Os; print flash and RAM use.")
+]
+Simulate = Annotated[
+    bool,
+    typer.Option(
+        "--simulate",
+        help="Build if needed and drive the mission with the firmware "
+        "on a simulated ATmega8 (simavr) in the loop; print the "
+        "topotrack run object.",
+    ),
+]
+CloseRotations = Annotated[
+    bool, typer.Option("--close-rotations", help="End rotations in place on the line (~0.4 KB of flash).")
+]
 Approach = Annotated[bool, typer.Option("--approach", help="Drive the last centimetres to the goal slowly (~0.3 KB).")]
-Force = Annotated[bool, typer.Option("--force", help="Write into --out even where it holds files topotrack did not "
-                                                     "write there (they are replaced).")]
+Force = Annotated[
+    bool,
+    typer.Option(
+        "--force", help="Write into --out even where it holds files topotrack did not write there (they are replaced)."
+    ),
+]
 Recovery = Annotated[bool, typer.Option("--recovery", help="Search for a lost line before the alert (~1.2 KB).")]
 
 
-SensorCheck = Annotated[bool, typer.Option("--sensor-check", help="Instead of a transport (no MAP START GOAL): a "
-                                                                 "firmware that sends the line, odometry and "
-                                                                 "switch readings over the IR link every 250 ms, "
-                                                                 "for topotrack calibrate.")]
+SensorCheck = Annotated[
+    bool,
+    typer.Option(
+        "--sensor-check",
+        help="Instead of a transport (no MAP START GOAL): a "
+        "firmware that sends the line, odometry and "
+        "switch readings over the IR link every 250 ms, "
+        "for topotrack calibrate.",
+    ),
+]
 
 
 @reports_errors
@@ -53,11 +74,23 @@ def firmware_command(
     map_: Annotated[str | None, typer.Argument(metavar="MAP", help="A built-in map name or a map file path.")] = None,
     start: Annotated[str | None, typer.Argument(help="Start node.")] = None,
     goal: Annotated[str | None, typer.Argument(help="Goal node.")] = None,
-    out: Out = None, build: Build = False, simulate: Simulate = False,
-    faults: Faults = str(DEFAULTS.faults), seed: Seed = 0, mode: Mode = "dynamic", kr: Kr = DEFAULTS.k_r,
-    weights: Weights = DEFAULT_WEIGHTS, obstacle: Obstacle = None, precision: Precision = DEFAULTS.precision,
-    corners: Corners = DEFAULTS.corners, robot: Robot = DEFAULT_PROFILE, close_rotations: CloseRotations = False,
-    approach: Approach = False, recovery: Recovery = False, json_out: Json = False, force: Force = False,
+    out: Out = None,
+    build: Build = False,
+    simulate: Simulate = False,
+    faults: Faults = str(DEFAULTS.faults),
+    seed: Seed = 0,
+    mode: Mode = "dynamic",
+    kr: Kr = DEFAULTS.k_r,
+    weights: Weights = DEFAULT_WEIGHTS,
+    obstacle: Obstacle = None,
+    precision: Precision = DEFAULTS.precision,
+    corners: Corners = DEFAULTS.corners,
+    robot: Robot = DEFAULT_PROFILE,
+    close_rotations: CloseRotations = False,
+    approach: Approach = False,
+    recovery: Recovery = False,
+    json_out: Json = False,
+    force: Force = False,
     sensor_check: SensorCheck = False,
 ) -> None:
     """Write the ASURO firmware that drives START→GOAL (the plan as C tables, the schema controller, a
@@ -67,8 +100,9 @@ def firmware_command(
         raise typer.BadParameter("the project's folder is needed", param_hint="--out")
     if sensor_check:
         if map_ is not None:
-            raise typer.BadParameter("the sensor check drives no transport: give no MAP START GOAL",
-                                     param_hint="--sensor-check")
+            raise typer.BadParameter(
+                "the sensor check drives no transport: give no MAP START GOAL", param_hint="--sensor-check"
+            )
         _sensor_check(out, build, simulate, json_out, force)
         return
     if map_ is None or start is None or goal is None:
@@ -86,15 +120,32 @@ def firmware_command(
 
     m = load_map(map_)
     profile = load_profile(robot)
-    base = mission_options(faults, mode, kr, weights, precision, corners, FIRMWARE_SIM.offset_source, None, recovery,
-                    close_rotations)
+    base = mission_options(
+        faults, mode, kr, weights, precision, corners, FIRMWARE_SIM.offset_source, None, recovery, close_rotations
+    )
     sim = replace(base.sim, approach_speed_m_s=DEFAULTS.sim.approach_speed_m_s if approach else None)
     opts = replace(base, sim=sim)
     obstacles = parse_obstacles(m, obstacle or [])
-    fp = generate(m, start, goal, opts, profile, out,
-                  {"faults": faults, "k_r": kr, "weights": weights, "precision": precision, "corners": corners,
-                   "close_rotations": close_rotations, "approach": approach, "recovery": recovery,
-                   "robot": profile.name}, force=force)
+    fp = generate(
+        m,
+        start,
+        goal,
+        opts,
+        profile,
+        out,
+        {
+            "faults": faults,
+            "k_r": kr,
+            "weights": weights,
+            "precision": precision,
+            "corners": corners,
+            "close_rotations": close_rotations,
+            "approach": approach,
+            "recovery": recovery,
+            "robot": profile.name,
+        },
+        force=force,
+    )
     _build_and_run(m, fp, out, (build, simulate), (seed, obstacles), json_out)
 
 
@@ -111,32 +162,45 @@ def _build_and_run(m, fp, out: Path, what: tuple[bool, bool], run: tuple, json_o
     info = build_project(out)
     if not simulate:
         if json_out:
-            print_json({"hex": info["hex"], "flash_bytes": info["flash_bytes"], "ram_bytes": info["ram_bytes"],
-                        "segments": len(fp.plan.segments)})
+            print_json(
+                {
+                    "hex": info["hex"],
+                    "flash_bytes": info["flash_bytes"],
+                    "ram_bytes": info["ram_bytes"],
+                    "segments": len(fp.plan.segments),
+                }
+            )
         else:
-            out_console.print(f"{info['hex']}: flash {info['flash_bytes']} bytes, RAM {info['ram_bytes']} bytes "
-                              f"(.data + .bss) — {len(fp.plan.segments)} plan segments")
+            out_console.print(
+                f"{info['hex']}: flash {info['flash_bytes']} bytes, RAM {info['ram_bytes']} bytes "
+                f"(.data + .bss) — {len(fp.plan.segments)} plan segments"
+            )
         return
     from ..firmware.hil import run_hil
 
     with leg_progress(f"{printable(m.name)} on the simulated ATmega8") as progress:
         result, chip = run_hil(fp, Path(info["elf"]), seed, obstacles=obstacles, progress=progress)
-    d = result.to_dict() | {"firmware": {"hex": info["hex"], "flash_bytes": info["flash_bytes"],
-                                         "ram_bytes": info["ram_bytes"]} | chip}
+    d = result.to_dict() | {
+        "firmware": {"hex": info["hex"], "flash_bytes": info["flash_bytes"], "ram_bytes": info["ram_bytes"]} | chip
+    }
     if json_out:
         print_json(d)
         return
     print_mission(m.name, d, " (firmware in the loop)")
-    out_console.print(f"chip: {chip['steps']} steps of 1 ms, {chip['overruns']} over it; the longest "
-                      f"{chip['max_step_cycles']} cycles of 8000, mean {chip['mean_step_cycles']}")
+    out_console.print(
+        f"chip: {chip['steps']} steps of 1 ms, {chip['overruns']} over it; the longest "
+        f"{chip['max_step_cycles']} cycles of 8000, mean {chip['mean_step_cycles']}"
+    )
 
 
 def _report_written(out: Path, fp, json_out: bool) -> None:
     if json_out:
         print_json({"out": str(out), "segments": len(fp.plan.segments), "route": list(fp.route.nodes)})
         return
-    out_console.print(f"firmware project -> {out} ({len(fp.plan.segments)} plan segments, route "
-                      f"{' - '.join(map(printable, fp.route.nodes))}); build it with make -C {out} or --build")
+    out_console.print(
+        f"firmware project -> {out} ({len(fp.plan.segments)} plan segments, route "
+        f"{' - '.join(map(printable, fp.route.nodes))}); build it with make -C {out} or --build"
+    )
     err_console.print("flash it with: make -C " + str(out) + " flash PROGRAMMER=... PORT=...")
 
 
@@ -165,8 +229,10 @@ def _sensor_check(out: Path, build: bool, simulate: bool, json_out: bool, force:
         still = [1000, 1000, line_millivolts(128), line_millivolts(128), 0]
         text = simulate_sensor_check(Path(info["elf"]), lambda k: still, 2000, out / "hil")
     if json_out:
-        print_json({"hex": info["hex"], "flash_bytes": info["flash_bytes"], "ram_bytes": info["ram_bytes"]}
-                   | ({"sent": text} if text is not None else {}))
+        print_json(
+            {"hex": info["hex"], "flash_bytes": info["flash_bytes"], "ram_bytes": info["ram_bytes"]}
+            | ({"sent": text} if text is not None else {})
+        )
         return
     out_console.print(f"{info['hex']}: flash {info['flash_bytes']} bytes, RAM {info['ram_bytes']} bytes")
     if text is not None:

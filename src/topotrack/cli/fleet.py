@@ -24,9 +24,17 @@ from .common import (
 )
 from .mission_options import Json, MapArg, Robot
 
-Broker = Annotated[str | None, typer.Option(
-    "--broker", help="HOST:PORT of an MQTT broker: drive the VDA 5050 vehicles there (serials --serial-prefix 1…K) "
-    "with this traffic control, live, for --hours of wall time, instead of simulating (needs topotrack[vda5050]).")]
+# Imported inside the command functions, for start-up time: `topotrack --help` and the other commands start
+# without loading this command's work.
+
+Broker = Annotated[
+    str | None,
+    typer.Option(
+        "--broker",
+        help="HOST:PORT of an MQTT broker: drive the VDA 5050 vehicles there (serials --serial-prefix 1…K) "
+        "with this traffic control, live, for --hours of wall time, instead of simulating (needs topotrack[vda5050]).",
+    ),
+]
 Interface = Annotated[str, typer.Option("--interface-name", help="--broker: the topics' first level.")]
 Manufacturer = Annotated[str, typer.Option("--manufacturer", help="--broker: the vehicles' manufacturer.")]
 SerialPrefix = Annotated[str, typer.Option("--serial-prefix", help="--broker: their serials, this and 1…K.")]
@@ -36,32 +44,67 @@ VdaVersion = Annotated[str, typer.Option("--vda-version", help="--broker: 2.0, 2
 Robots = Annotated[int, typer.Option("--robots", min=1, max=64, help="How many robots share the map.")]
 Hours = Annotated[float, typer.Option("--hours", min=0.001, max=168, help="Length of the shift [h].")]
 ShiftSeed = Annotated[int, typer.Option("--seed", min=0, help="The run's seed (jobs, each robot's noise, delays).")]
-Traffic = Annotated[str, typer.Option("--traffic", help="none, node-locks (one robot per node, the next node taken "
-                                      "before the edge) or reservations (ours).")]
-Nu = Annotated[str, typer.Option("--nu", help="on: routes use the map's two-way weights (preferred directions, ν); "
-                                 "off: each edge's length both ways.")]
-Jobs = Annotated[Path | None, typer.Option("--jobs", help="Jobs file, TOML ([[jobs]] pickup, drop, release_s, id) "
-                                           "or CSV with those columns.")]
-JobRate = Annotated[float | None, typer.Option("--job-rate", min=0.0, help="Jobs per hour, drawn at random "
-                                               "(default 60 per robot: more than the fleet carries).")]
-JobNodes = Annotated[str | None, typer.Option("--job-nodes", help="Nodes jobs are drawn between, comma separated "
-                                              "(default all).")]
-Homes = Annotated[str | None, typer.Option("--homes", help="Each robot's home node, comma separated (default "
-                                           "spread over the map).")]
+Traffic = Annotated[
+    str,
+    typer.Option(
+        "--traffic",
+        help="none, node-locks (one robot per node, the next node taken before the edge) or reservations (ours).",
+    ),
+]
+Nu = Annotated[
+    str,
+    typer.Option(
+        "--nu",
+        help="on: routes use the map's two-way weights (preferred directions, ν); off: each edge's length both ways.",
+    ),
+]
+Jobs = Annotated[
+    Path | None,
+    typer.Option("--jobs", help="Jobs file, TOML ([[jobs]] pickup, drop, release_s, id) or CSV with those columns."),
+]
+JobRate = Annotated[
+    float | None,
+    typer.Option(
+        "--job-rate",
+        min=0.0,
+        help="Jobs per hour, drawn at random (default 60 per robot: more than the fleet carries).",
+    ),
+]
+JobNodes = Annotated[
+    str | None, typer.Option("--job-nodes", help="Nodes jobs are drawn between, comma separated (default all).")
+]
+Homes = Annotated[
+    str | None, typer.Option("--homes", help="Each robot's home node, comma separated (default spread over the map).")
+]
 ShiftMode = Annotated[str, typer.Option("--mode", help="kinematic or dynamic.")]
 ShiftFaults = Annotated[str, typer.Option("--faults", help="none, light or severe, for every robot.")]
-FaultyRobot = Annotated[int | None, typer.Option("--faulty-robot", min=0, help="Robot (0…K-1) given the severe "
-                                                 "fault.")]
-Delays = Annotated[float, typer.Option("--delays", min=0.0, help="Random stops per robot and hour (5–30 s each, "
-                                       "at the robot's next node).")]
-ShiftPng = Annotated[Path | None, typer.Option("--png", help="Draw the robots' paths, waits and collisions over the "
-                                               "map into this PNG file.")]
-ShiftMcap = Annotated[Path | None, typer.Option("--mcap", help="Write the shift for Foxglove: every robot's pose, "
-                                                "state and outline, the reservations, the events (needs "
-                                                "topotrack[mcap]).")]
-Orders = Annotated[Path | None, typer.Option("--vda5050-orders", help="Write every stretch the traffic control "
-                                             "granted as a VDA 5050 order or update (base: the stretch, horizon: "
-                                             "the rest of the trip), one JSON object a line.")]
+FaultyRobot = Annotated[int | None, typer.Option("--faulty-robot", min=0, help="Robot (0…K-1) given the severe fault.")]
+Delays = Annotated[
+    float,
+    typer.Option("--delays", min=0.0, help="Random stops per robot and hour (5–30 s each, at the robot's next node)."),
+]
+ShiftPng = Annotated[
+    Path | None,
+    typer.Option("--png", help="Draw the robots' paths, waits and collisions over the map into this PNG file."),
+]
+ShiftMcap = Annotated[
+    Path | None,
+    typer.Option(
+        "--mcap",
+        help="Write the shift for Foxglove: every robot's pose, "
+        "state and outline, the reservations, the events (needs "
+        "topotrack[mcap]).",
+    ),
+]
+Orders = Annotated[
+    Path | None,
+    typer.Option(
+        "--vda5050-orders",
+        help="Write every stretch the traffic control "
+        "granted as a VDA 5050 order or update (base: the stretch, horizon: "
+        "the rest of the trip), one JSON object a line.",
+    ),
+]
 
 
 @reports_errors
@@ -120,13 +163,30 @@ def fleet_command(
     if broker is not None:
         if png is not None or mcap is not None or homes is not None:
             raise FleetError("--broker drives vehicles that report only their states: no --png, --mcap or --homes")
-        _live(m, profile, broker, (robots, hours, seed, traffic, nu == "on"), (jobs, job_rate, job_nodes),
-              (interface, manufacturer, serial_prefix, vda_version), orders, json_out)
+        _live(
+            m,
+            profile,
+            broker,
+            (robots, hours, seed, traffic, nu == "on"),
+            (jobs, job_rate, job_nodes),
+            (interface, manufacturer, serial_prefix, vda_version),
+            orders,
+            json_out,
+        )
         return
     home_list = split_list(homes)
-    options = FleetOptions(robots=robots, hours=hours, seed=seed, traffic=traffic, nu=nu == "on", mode=mode,
-                           faults=faults, faulty_robot=faulty_robot, delays_per_h=delays,
-                           homes=tuple(home_list) if home_list else None)
+    options = FleetOptions(
+        robots=robots,
+        hours=hours,
+        seed=seed,
+        traffic=traffic,
+        nu=nu == "on",
+        mode=mode,
+        faults=faults,
+        faulty_robot=faulty_robot,
+        delays_per_h=delays,
+        homes=tuple(home_list) if home_list else None,
+    )
     job_list = _job_list(m, (jobs, job_rate, job_nodes), robots, hours, seed)
     log = OrderLog(m) if orders is not None else None
     with leg_progress(f"{printable(m.name)}: {robots} robots, {hours:g} h") as progress:
@@ -157,15 +217,19 @@ def _print_shift(m, d: dict, how: str) -> None:
         f"{printable(m.name)}: {how}: {d['jobs_done']} of "
         f"{d['jobs_released']} jobs done ({d['jobs_per_hour']:g} per hour), {d['collisions']} collisions, "
         f"{d['deadlocks_detected']} deadlocks ({d['deadlocks_resolved']} resolved, {d['deadlocks_unresolved']} "
-        f"unresolved), waits {d['wait_s_mean']:.1f} s mean / {d['wait_s_max']:.1f} s max, {d['wall_s']:.1f} s wall")
+        f"unresolved), waits {d['wait_s_mean']:.1f} s mean / {d['wait_s_max']:.1f} s max, {d['wall_s']:.1f} s wall"
+    )
     for r in d["per_robot"]:
-        out_console.print(f"  robot {r['robot']} (home {printable(r['home'])}): {r['jobs_done']} "
-                          f"job{'' if r['jobs_done'] == 1 else 's'}, "
-                          f"{r['distance_m']:.1f} m, waited {r['wait_s']:.0f} s, {r['outcome']}")
+        out_console.print(
+            f"  robot {r['robot']} (home {printable(r['home'])}): {r['jobs_done']} "
+            f"job{'' if r['jobs_done'] == 1 else 's'}, "
+            f"{r['distance_m']:.1f} m, waited {r['wait_s']:.0f} s, {r['outcome']}"
+        )
 
 
-def _write_files(m, result, log, files: tuple[Path | None, Path | None, Path | None], profile, started_ns: int,
-                 title: str) -> None:
+def _write_files(
+    m, result, log, files: tuple[Path | None, Path | None, Path | None], profile, started_ns: int, title: str
+) -> None:
     """The shift's files (``files``: the --png, --mcap and --vda5050-orders paths): each one asked for."""
     png, mcap, orders = files
     if log is not None:
@@ -185,12 +249,20 @@ def _write_files(m, result, log, files: tuple[Path | None, Path | None, Path | N
         from .. import __version__
         from ..export.fleet_mcap import write_fleet_mcap
 
-        write_fleet_mcap(mcap, m, result, profile.require("body").radius_m,
-                         metadata={"version": __version__, "profile": profile.name}, start_ns=started_ns)
+        write_fleet_mcap(
+            mcap,
+            m,
+            result,
+            profile.require("body").radius_m,
+            metadata={"version": __version__, "profile": profile.name},
+            start_ns=started_ns,
+        )
         err_console.print(f"MCAP -> {mcap}")
 
 
-def _live(m, profile, broker: str, shift: tuple, work: tuple, names: tuple, orders: Path | None, json_out: bool) -> None:
+def _live(
+    m, profile, broker: str, shift: tuple, work: tuple, names: tuple, orders: Path | None, json_out: bool
+) -> None:
     """``--broker``: the traffic control driving VDA 5050 vehicles live (:mod:`topotrack.fleet.live`)."""
     from ..fleet.broker import FleetLink
     from ..fleet.driving import Driver
@@ -209,12 +281,24 @@ def _live(m, profile, broker: str, shift: tuple, work: tuple, names: tuple, orde
     options = FleetOptions(robots=robots, hours=hours, seed=seed, traffic=traffic, nu=nu)
     job_list = _job_list(m, work, robots, hours, seed)
     cfg = options.driving.sim_config()
-    fleet = LiveFleet(m, [f"{serial_prefix}{k + 1}" for k in range(robots)], job_list,
-                      Driver(m, options.driving, profile, cfg, nu), policy=traffic,
-                      body_radius_m=profile.require("body").radius_m, version=version, manufacturer=manufacturer,
-                      serial_prefix=serial_prefix)
-    link = FleetLink(fleet, interface=interface, version=version, manufacturer=manufacturer,
-                     log=lambda s: err_console.print(s, markup=False))
+    fleet = LiveFleet(
+        m,
+        [f"{serial_prefix}{k + 1}" for k in range(robots)],
+        job_list,
+        Driver(m, options.driving, profile, cfg, nu),
+        policy=traffic,
+        body_radius_m=profile.require("body").radius_m,
+        version=version,
+        manufacturer=manufacturer,
+        serial_prefix=serial_prefix,
+    )
+    link = FleetLink(
+        fleet,
+        interface=interface,
+        version=version,
+        manufacturer=manufacturer,
+        log=lambda s: err_console.print(s, markup=False),
+    )
     link.connect(host, int(port))
     try:
         wall = link.run(hours * 3600.0, until_done=jobs is not None)
@@ -232,6 +316,8 @@ def _live(m, profile, broker: str, shift: tuple, work: tuple, names: tuple, orde
     if json_out:
         print_json(d)
         return
-    out_console.print(f"{printable(m.name)}: {robots} vehicles on {broker}, traffic {traffic}: {d['jobs_done']} of "
-                      f"{d['jobs_released']} jobs done in {d['wall_s']:.1f} s, {d['orders_sent']} orders sent, "
-                      f"{d['deadlocks_detected']} cycles of waits")
+    out_console.print(
+        f"{printable(m.name)}: {robots} vehicles on {broker}, traffic {traffic}: {d['jobs_done']} of "
+        f"{d['jobs_released']} jobs done in {d['wall_s']:.1f} s, {d['orders_sent']} orders sent, "
+        f"{d['deadlocks_detected']} cycles of waits"
+    )

@@ -26,6 +26,9 @@ from .trajectory import trajectory_command
 from .vda5050 import vda5050_app
 from .view import view_command
 
+# Imported inside the command functions, for start-up time: `topotrack --help` and the other commands start
+# without loading this command's work.
+
 app = typer.Typer(
     name="topotrack",
     help="Plan and simulate line-following robots on topological maps of painted tracks.",

@@ -22,6 +22,9 @@ from .common import (
     reports_errors,
 )
 
+# Imported inside the command functions, for start-up time: `topotrack --help` and the other commands start
+# without loading this command's work.
+
 map_app = typer.Typer(help="Show, check and convert topological maps.", no_args_is_help=True)
 
 MapArg = Annotated[str, typer.Argument(help="A built-in map (factory, office, piping) or a map file path.")]
@@ -38,17 +41,29 @@ def maps_command(
     rows = []
     for name in builtin_maps():
         m = load_map(name)
-        rows.append({"name": name, "kind": "test track" if name in TEST_TRACKS else "table" if name in TABLE_MAPS
-                     else "environment",
-                     "nodes": len(m.nodes), "edges": len(m.edges), "corrections": len(m.corrections),
-                     "description": m.description})
+        rows.append(
+            {
+                "name": name,
+                "kind": "test track" if name in TEST_TRACKS else "table" if name in TABLE_MAPS else "environment",
+                "nodes": len(m.nodes),
+                "edges": len(m.edges),
+                "corrections": len(m.corrections),
+                "description": m.description,
+            }
+        )
     if json_out:
         print_json({"maps": rows})
         return
     table = Table("map", "kind", "nodes", "edges", "corrections", "description")
     for r in rows:
-        table.add_row(printable(r["name"]), r["kind"], str(r["nodes"]), str(r["edges"]), str(r["corrections"]),
-                      printable(r["description"], 400))
+        table.add_row(
+            printable(r["name"]),
+            r["kind"],
+            str(r["nodes"]),
+            str(r["edges"]),
+            str(r["corrections"]),
+            printable(r["description"], 400),
+        )
     out_console.print(table)
 
 
@@ -56,13 +71,20 @@ def maps_command(
 @reports_errors
 def show(
     map_: MapArg,
-    png: Annotated[Path | None, typer.Option("--png", help="Write the drawing here (default: the map's name.png in this folder).")] = None,
+    png: Annotated[
+        Path | None, typer.Option("--png", help="Write the drawing here (default: the map's name.png in this folder).")
+    ] = None,
     no_weights: Annotated[bool, typer.Option("--no-weights", help="Label edges with their names only.")] = False,
-    print_pdf: Annotated[Path | None, typer.Option("--print", help="Instead, write the track at 1:1 as a PDF tiled "
-                                                                  "over pages (to tape on the floor).")] = None,
+    print_pdf: Annotated[
+        Path | None,
+        typer.Option(
+            "--print", help="Instead, write the track at 1:1 as a PDF tiled over pages (to tape on the floor)."
+        ),
+    ] = None,
     paper: Annotated[str, typer.Option("--paper", help="With --print: a4, a3 or letter.")] = "a4",
-    robot: Annotated[str, typer.Option("--robot", help="With --print: the profile whose line width and node marks "
-                                                       "are printed.")] = "asuro",
+    robot: Annotated[
+        str, typer.Option("--robot", help="With --print: the profile whose line width and node marks are printed.")
+    ] = "asuro",
     map_format: MapFormat = None,
     map_level: MapLevel = None,
     map_graph: MapGraph = None,
@@ -102,8 +124,12 @@ def _print(m, path: Path, paper: str, robot: str) -> None:
 @map_app.command("validate")
 @reports_errors
 def validate(
-    file: Annotated[str, typer.Argument(help="Map file (.toml, .yaml/.yml, .geojson/.json; Open-RMF, tmap2 and LIF "
-                                             "files too) or built-in name.")],
+    file: Annotated[
+        str,
+        typer.Argument(
+            help="Map file (.toml, .yaml/.yml, .geojson/.json; Open-RMF, tmap2 and LIF files too) or built-in name."
+        ),
+    ],
     map_format: MapFormat = None,
     map_level: MapLevel = None,
     map_graph: MapGraph = None,
@@ -143,8 +169,14 @@ def export(
     check_outputs(*(Output(k, v) for k, v in outs.items()))
     from ..maps import dumps_geojson, dumps_lif, dumps_rmf, dumps_tmap2, dumps_toml, dumps_yaml, load_map
 
-    dumps = {"--geojson": dumps_geojson, "--yaml": dumps_yaml, "--toml": dumps_toml, "--rmf": dumps_rmf,
-             "--tmap2": dumps_tmap2, "--lif": dumps_lif}
+    dumps = {
+        "--geojson": dumps_geojson,
+        "--yaml": dumps_yaml,
+        "--toml": dumps_toml,
+        "--rmf": dumps_rmf,
+        "--tmap2": dumps_tmap2,
+        "--lif": dumps_lif,
+    }
     targets = [(p, dumps[k]) for k, p in outs.items() if p]
     if not targets:
         from .common import fail

@@ -24,15 +24,15 @@ from .common import (
 )
 from .mission_options import MapArg
 
-memory_app = typer.Typer(help="Inspect the route memory (the thesis' table of most used routes).",
-                         no_args_is_help=True)
+# Imported inside the command functions, for start-up time: `topotrack --help` and the other commands start
+# without loading this command's work.
+
+memory_app = typer.Typer(help="Inspect the route memory (the thesis' table of most used routes).", no_args_is_help=True)
 
 MemoryOpt = Annotated[
     Path | None,
     typer.Option("--memory", help="Route memory file (default: $TOPOTRACK_MEMORY or the user data folder)."),
 ]
-
-
 
 
 @reports_errors
@@ -46,9 +46,14 @@ def plan_command(
     ] = "default",
     memory: MemoryOpt = None,
     no_memory: Annotated[bool, typer.Option("--no-memory", help="Do not read or update the route memory.")] = False,
-    via: Annotated[str | None, typer.Option(
-        "--via", help="Nodes to pass through on the way, comma separated, in the order of least total cost "
-        "(exact up to 12 stops); the legs are planned with Dijkstra, not read from the route memory.")] = None,
+    via: Annotated[
+        str | None,
+        typer.Option(
+            "--via",
+            help="Nodes to pass through on the way, comma separated, in the order of least total cost "
+            "(exact up to 12 stops); the legs are planned with Dijkstra, not read from the route memory.",
+        ),
+    ] = None,
     keep_order: Annotated[bool, typer.Option("--keep-order", help="Pass the --via nodes in the order given.")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object.")] = False,
     map_format: MapFormat = None,
@@ -83,8 +88,9 @@ def plan_command(
     print_walk(route.nodes, route.edges)
 
 
-def _plan_via(m, start: str, goal: str, via: list[str], keep_order: bool, blocked: list[str], tie_break: str,
-              json_out: bool) -> None:
+def _plan_via(
+    m, start: str, goal: str, via: list[str], keep_order: bool, blocked: list[str], tie_break: str, json_out: bool
+) -> None:
     """``plan --via``: the route through every via node, and the order chosen."""
     from ..planning.multistop import plan_via
 
@@ -92,14 +98,26 @@ def _plan_via(m, start: str, goal: str, via: list[str], keep_order: bool, blocke
         raise typer.BadParameter("give at least one node", param_hint="--via")
     route, order = plan_via(m, start, goal, via, keep_order=keep_order, blocked=blocked, tie_break=tie_break)
     if json_out:
-        print_json(with_feature_ids(m, route.to_dict()) | {"via_order": list(order.via), "lower_bound": order.lower_bound,
-                                      "optimal": order.optimal, "via_method": order.method})
+        print_json(
+            with_feature_ids(m, route.to_dict())
+            | {
+                "via_order": list(order.via),
+                "lower_bound": order.lower_bound,
+                "optimal": order.optimal,
+                "via_method": order.method,
+            }
+        )
         return
-    how = {"held-karp": "optimal order", "integer-programme": "optimal order, proved by integer programme",
-           "given": "order as given",
-           "heuristic": f"best order found, cost ≥ {order.lower_bound:.6g} for any"}[order.method]
-    out_console.print(f"{printable(m.name)}: {printable(start)} -> {printable(goal)} via "
-                      f"{', '.join(map(printable, order.via))}  cost {route.cost:.6g}  ({how})")
+    how = {
+        "held-karp": "optimal order",
+        "integer-programme": "optimal order, proved by integer programme",
+        "given": "order as given",
+        "heuristic": f"best order found, cost ≥ {order.lower_bound:.6g} for any",
+    }[order.method]
+    out_console.print(
+        f"{printable(m.name)}: {printable(start)} -> {printable(goal)} via "
+        f"{', '.join(map(printable, order.via))}  cost {route.cost:.6g}  ({how})"
+    )
     print_walk(route.nodes, route.edges)
 
 
@@ -122,7 +140,13 @@ def memory_show(
     err_console.print(f"route memory: {path}")
     table = Table("map", "trip", "route", "in table", "weekly uses", "this week", "total")
     for r in rows:
-        table.add_row(printable(r["map"]), f"{printable(r['start'])}→{printable(r['goal'])}",
-                      "-".join(map(printable, r["nodes"])), "yes" if r["in_table"] else
-                      "candidate", str(r["weekly_uses"]), str(r["week_uses"]), str(r["total_uses"]))
+        table.add_row(
+            printable(r["map"]),
+            f"{printable(r['start'])}→{printable(r['goal'])}",
+            "-".join(map(printable, r["nodes"])),
+            "yes" if r["in_table"] else "candidate",
+            str(r["weekly_uses"]),
+            str(r["week_uses"]),
+            str(r["total_uses"]),
+        )
     out_console.print(table)

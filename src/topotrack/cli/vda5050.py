@@ -23,11 +23,19 @@ from .common import (
 )
 from .mission_options import MapArg
 
-vda5050_app = typer.Typer(help="VDA 5050 (AGV ↔ fleet manager): make an order for a route, check a message.",
-                          no_args_is_help=True)
+# Imported inside the command functions, for start-up time: `topotrack --help` and the other commands start
+# without loading this command's work.
 
-Version = Annotated[str | None, typer.Option("--vda-version", help="The release: 2.0, 2.1 or 3.0 (order: default 2.1; "
-                                                                  "lint: the message's own, else 2.1).")]
+vda5050_app = typer.Typer(
+    help="VDA 5050 (AGV ↔ fleet manager): make an order for a route, check a message.", no_args_is_help=True
+)
+
+Version = Annotated[
+    str | None,
+    typer.Option(
+        "--vda-version", help="The release: 2.0, 2.1 or 3.0 (order: default 2.1; lint: the message's own, else 2.1)."
+    ),
+]
 
 
 @vda5050_app.command("order")
@@ -36,18 +44,26 @@ def order_command(
     map_: MapArg,
     start: Annotated[str, typer.Argument(help="Start node.")],
     goal: Annotated[str, typer.Argument(help="Goal node.")],
-    via: Annotated[str | None, typer.Option("--via", help="Nodes to pass on the way, comma separated (in the order "
-                                                          "of least total cost unless --keep-order).")] = None,
+    via: Annotated[
+        str | None,
+        typer.Option(
+            "--via",
+            help="Nodes to pass on the way, comma separated (in the order of least total cost unless --keep-order).",
+        ),
+    ] = None,
     keep_order: Annotated[bool, typer.Option("--keep-order", help="Pass the --via nodes in the order given.")] = False,
     avoid: Annotated[str | None, typer.Option("--avoid", help="Blocked edges, comma separated.")] = None,
     version: Version = None,
     manufacturer: Annotated[str, typer.Option("--manufacturer", help="The vehicle's manufacturer.")] = "topotrack",
     serial: Annotated[str, typer.Option("--serial", help="The vehicle's serial number.")] = "asuro-1",
     order_id: Annotated[str | None, typer.Option("--order-id", help="The order's id (default MAP:START-GOAL).")] = None,
-    released: Annotated[int | None, typer.Option("--released", min=1, help="How many nodes form the base (the rest "
-                                                                          "is the horizon); default all.")] = None,
-    json_out: Annotated[bool, typer.Option("--json", help="Print the order (one JSON object; it is printed so "
-                                                          "either way).")] = False,
+    released: Annotated[
+        int | None,
+        typer.Option("--released", min=1, help="How many nodes form the base (the rest is the horizon); default all."),
+    ] = None,
+    json_out: Annotated[
+        bool, typer.Option("--json", help="Print the order (one JSON object; it is printed so either way).")
+    ] = False,
     map_format: MapFormat = None,
     map_level: MapLevel = None,
     map_graph: MapGraph = None,
@@ -69,10 +85,13 @@ def order_command(
         route = plan(m, start, goal, blocked=blocked)
     if released is not None and released > len(route.nodes):
         raise fail(f"--released {released}: the route has {len(route.nodes)} nodes", 2)
-    order = route_order(m, route, version=v, manufacturer=manufacturer, serial=serial, order_id=order_id,
-                        released=released)
-    err_console.print(f"{printable(m.name)}: order {printable(order['orderId'])}, {len(order['nodes'])} nodes, "
-                      f"{len(order['edges'])} edges, VDA 5050 {order['version']}")
+    order = route_order(
+        m, route, version=v, manufacturer=manufacturer, serial=serial, order_id=order_id, released=released
+    )
+    err_console.print(
+        f"{printable(m.name)}: order {printable(order['orderId'])}, {len(order['nodes'])} nodes, "
+        f"{len(order['edges'])} edges, VDA 5050 {order['version']}"
+    )
     print_json(order)
 
 
@@ -103,9 +122,13 @@ def _messages(path: Path) -> list[Any]:
 @reports_errors
 def lint_command(
     file: Annotated[Path, typer.Argument(help="A JSON file: one message, an array of them, or JSON Lines.")],
-    topic: Annotated[str | None, typer.Option("--topic", help="order, instantActions, state, connection, "
-                                                             "visualization or responses (3.0) (default: by the "
-                                                             "fields).")] = None,
+    topic: Annotated[
+        str | None,
+        typer.Option(
+            "--topic",
+            help="order, instantActions, state, connection, visualization or responses (3.0) (default: by the fields).",
+        ),
+    ] = None,
     version: Version = None,
     map_: Annotated[str | None, typer.Option("--map", help="Also check an order against this map.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
@@ -126,8 +149,15 @@ def lint_command(
     rows = []
     for k, msg in enumerate(_messages(file)):
         t, release, found = lint(msg, topic=topic, version=version, m=m)
-        rows.append({"index": k, "topic": t, "release": release, "ok": not any(f.level == "error" for f in found),
-                     "findings": [vars(f) for f in found]})
+        rows.append(
+            {
+                "index": k,
+                "topic": t,
+                "release": release,
+                "ok": not any(f.level == "error" for f in found),
+                "findings": [vars(f) for f in found],
+            }
+        )
     errors = sum(f["level"] == "error" for r in rows for f in r["findings"])
     warnings = sum(f["level"] == "warning" for r in rows for f in r["findings"])
     if json_out:
@@ -135,10 +165,14 @@ def lint_command(
     else:
         for r in rows:
             for f in r["findings"]:
-                out_console.print(f"{f['level']}: {printable(str(file))}: message {r['index']} ({r['topic']} "
-                                  f"{r['release']}): {f['rule']}: {printable(f['path'])}: {printable(f['message'], 2000)}",
-                                  markup=False)
-        err_console.print(f"{printable(str(file))}: {len(rows)} message(s), {errors} error(s), {warnings} warning(s)"
-                          + (" — ok" if not errors else ""))
+                out_console.print(
+                    f"{f['level']}: {printable(str(file))}: message {r['index']} ({r['topic']} "
+                    f"{r['release']}): {f['rule']}: {printable(f['path'])}: {printable(f['message'], 2000)}",
+                    markup=False,
+                )
+        err_console.print(
+            f"{printable(str(file))}: {len(rows)} message(s), {errors} error(s), {warnings} warning(s)"
+            + (" — ok" if not errors else "")
+        )
     if errors:
         raise typer.Exit(1)

@@ -9,11 +9,15 @@ import typer
 
 from .common import err_console, fail, out_console, reports_errors
 
+# Imported inside the command functions, for start-up time: `topotrack --help` and the other commands start
+# without loading this command's work.
+
 
 @reports_errors
 def view_command(
-    maps: Annotated[list[Path] | None, typer.Argument(metavar="[MAP]...", help="Map files to offer besides the "
-                                                                              "built-in maps.")] = None,
+    maps: Annotated[
+        list[Path] | None, typer.Argument(metavar="[MAP]...", help="Map files to offer besides the built-in maps.")
+    ] = None,
     port: Annotated[int, typer.Option("--port", min=0, max=65535, help="Port (0: a free one).")] = 8765,
     host: Annotated[str, typer.Option("--host", help="Address to bind (default this machine only).")] = "127.0.0.1",
     no_browser: Annotated[bool, typer.Option("--no-browser", help="Do not open a browser.")] = False,
@@ -24,11 +28,16 @@ def view_command(
 
     if not host.strip():
         # the socket library reads "" as every interface: say so, do not do it silently
-        raise fail("--host '': an empty address would listen on every interface; give 127.0.0.1 (this machine), "
-                   "or 0.0.0.0 to be reached from the network", 2)
+        raise fail(
+            "--host '': an empty address would listen on every interface; give 127.0.0.1 (this machine), "
+            "or 0.0.0.0 to be reached from the network",
+            2,
+        )
     if not is_loopback(host):
-        err_console.print(f"warning: --host {host}: the app will be reachable from other machines on the network; "
-                          "it has no login (requests naming another host are still refused)")
+        err_console.print(
+            f"warning: --host {host}: the app will be reachable from other machines on the network; "
+            "it has no login (requests naming another host are still refused)"
+        )
     registry = MapRegistry(list(maps or []))
     try:
         server = make_server(registry, host, port)
@@ -48,4 +57,3 @@ def view_command(
         pass
     finally:
         server.server_close()
-

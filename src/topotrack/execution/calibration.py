@@ -19,16 +19,23 @@ import numpy as np
 
 from ..robot import LineCalibration
 
-__all__ = ["TABLE_4_1_DS_M", "TABLE_4_1_DM", "LineCalibration", "fit_line_calibration", "default_calibration",
-           "MAX_POINTS"]
+__all__ = [
+    "TABLE_4_1_DS_M",
+    "TABLE_4_1_DM",
+    "LineCalibration",
+    "fit_line_calibration",
+    "default_calibration",
+    "MAX_POINTS",
+]
 
 #: the most measurements a calibration takes (the leave-one-out choice of degree costs n fits per degree)
 MAX_POINTS = 2000
 
 #: Table 4.1: ΔS [m] from +10 mm to −10 mm, and ΔM (left − right reading) at each.
 TABLE_4_1_DS_M = np.arange(10, -11, -1) * 1e-3
-TABLE_4_1_DM = np.array([49, 48, 47, 44, 37, 35, 27, 19, 7.2, 3.7, 1, -5, -8, -14, -19, -26, -34, -39, -41, -42, -43],
-                        dtype=float)
+TABLE_4_1_DM = np.array(
+    [49, 48, 47, 44, 37, 35, 27, 19, 7.2, 3.7, 1, -5, -8, -14, -19, -26, -34, -39, -41, -42, -43], dtype=float
+)
 
 
 def fit_line_calibration(
@@ -51,8 +58,10 @@ def fit_line_calibration(
         raise ValueError("calibration values must be finite")
     n = len(dm)
     if n > MAX_POINTS:
-        raise ValueError(f"a calibration takes at most {MAX_POINTS} points [got {n}]; Table 4.1 has 21, and the "
-                         "leave-one-out choice of degree costs n fits per degree")
+        raise ValueError(
+            f"a calibration takes at most {MAX_POINTS} points [got {n}]; Table 4.1 has 21, and the "
+            "leave-one-out choice of degree costs n fits per degree"
+        )
     distinct = len(np.unique(dm))
     if distinct < 3 or len(np.unique(ds_m)) < 2:
         raise ValueError(f"ΔM and ΔS must vary over the measurements [got {distinct} distinct ΔM value(s)]")
@@ -82,13 +91,16 @@ def fit_line_calibration(
     chosen = degree if degree is not None else min(candidates, key=cv.get) if candidates else 0
     if not chosen or not monotone(chosen):
         what = f"the fit of degree {chosen} is not" if chosen else f"no fit of degree 1 to {top} is"
-        raise ValueError(f"{what} monotone over the measured ΔM [{dm.min():g}, {dm.max():g}]: a calibration must "
-                         "give one ΔS per ΔM; check the measurements (out of order, zig-zag) or the degree")
+        raise ValueError(
+            f"{what} monotone over the measured ΔM [{dm.min():g}, {dm.max():g}]: a calibration must "
+            "give one ΔS per ΔM; check the measurements (out of order, zig-zag) or the degree"
+        )
     c_scaled = np.polyfit(dm / scale, ds_m, chosen)
     coeffs = c_scaled / scale ** np.arange(chosen, -1, -1)
     res = np.polyval(coeffs, dm) - ds_m
-    return LineCalibration(tuple(float(v) for v in coeffs), chosen, float(dm.min()), float(dm.max()),
-                           float(np.sqrt(np.mean(res**2))), cv)
+    return LineCalibration(
+        tuple(float(v) for v in coeffs), chosen, float(dm.min()), float(dm.max()), float(np.sqrt(np.mean(res**2))), cv
+    )
 
 
 @lru_cache(maxsize=1)

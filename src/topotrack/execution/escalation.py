@@ -86,13 +86,19 @@ def _always(s: EscalationState) -> bool:
 
 #: event → rows of (condition on the state, action): the first row whose condition holds answers
 TABLE: dict[Event, tuple[tuple[Callable[[EscalationState], bool], Action], ...]] = {
-    Event.ARRIVED: ((lambda s: s.legs_left > 1, Action("next_leg", "plan sequencer")),
-                    (_always, Action("finish", _MISSION_PLANNER, "done"))),
-    Event.OBSTRUCTED: ((lambda s: s.replans < s.max_replans, Action("replan", "spatial reasoner")),
-                       (_always, Action("report", _MISSION_PLANNER, "obstructed"))),
-    Event.ROBOT_AHEAD: ((lambda s: s.waited_s < s.max_wait_s, Action("wait", "plan sequencer")),
-                        (lambda s: s.replans < s.max_replans, Action("replan", "spatial reasoner")),
-                        (_always, Action("report", _MISSION_PLANNER, "obstructed"))),
+    Event.ARRIVED: (
+        (lambda s: s.legs_left > 1, Action("next_leg", "plan sequencer")),
+        (_always, Action("finish", _MISSION_PLANNER, "done")),
+    ),
+    Event.OBSTRUCTED: (
+        (lambda s: s.replans < s.max_replans, Action("replan", "spatial reasoner")),
+        (_always, Action("report", _MISSION_PLANNER, "obstructed")),
+    ),
+    Event.ROBOT_AHEAD: (
+        (lambda s: s.waited_s < s.max_wait_s, Action("wait", "plan sequencer")),
+        (lambda s: s.replans < s.max_replans, Action("replan", "spatial reasoner")),
+        (_always, Action("report", _MISSION_PLANNER, "obstructed")),
+    ),
     Event.LOST: ((_always, _REPORT_LOST),),
     Event.STALLED: ((_always, _REPORT_LOST),),
     Event.TIMEOUT: ((_always, _REPORT_LOST),),

@@ -20,8 +20,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["StateWeights", "SchemaWeights", "TABLE_4_6", "OPEN_LOOP", "REACTIVE_ONLY", "MIN_WEIGHT",
-           "free_weights_problem"]
+__all__ = [
+    "StateWeights",
+    "SchemaWeights",
+    "TABLE_4_6",
+    "OPEN_LOOP",
+    "REACTIVE_ONLY",
+    "MIN_WEIGHT",
+    "free_weights_problem",
+]
 
 #: the smallest non-zero free-path weight accepted (the thesis' weights are shares in steps of 0.1;
 #: a share like 1e-320, a subnormal, is a typing slip, not a design)

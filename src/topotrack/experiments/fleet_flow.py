@@ -11,12 +11,18 @@ same jobs and noise: the runs are paired, and the claim is decided by the ``bett
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
+from ..fleet.jobs import generate_jobs
+from ..fleet.options import JOBS_PER_ROBOT_HOUR, FleetOptions
+from ..maps import load_map
 from .protocol import ReproduceConfig, behaviours_text, finding, modes_behaviours
 from .verdicts import ALPHA, better, part, verdict
+
+# Imported inside the functions that use them: for start-up time, numba loads only when those functions run.
 
 __all__ = ["exp_fleet_flow", "knee"]
 
@@ -45,18 +51,31 @@ def _knee_text(k: int | None) -> str:
 
 
 def _shift(k: int, seed: int, nu: bool, hours: float) -> dict[str, Any]:
-    from ..fleet.jobs import generate_jobs
-    from ..fleet.options import JOBS_PER_ROBOT_HOUR, FleetOptions
     from ..fleet.runner import run_fleet
-    from ..maps import load_map
 
     m = load_map("factory")
     o = FleetOptions(robots=k, hours=hours, seed=seed, nu=nu)
     d = run_fleet(m, o, generate_jobs(m, JOBS_PER_ROBOT_HOUR * k, hours, seed)).to_dict()
-    return {"robots": k, "seed": seed, "nu": "on" if nu else "off", "hours": hours,
-            **{key: d[key] for key in ("jobs_released", "jobs_done", "jobs_per_hour", "collisions",
-                                       "deadlocks_detected", "deadlocks_unresolved", "wait_s_mean", "wait_s_p95",
-                                       "distance_m")}}  # no wall time: the table is the same on every run
+    return {
+        "robots": k,
+        "seed": seed,
+        "nu": "on" if nu else "off",
+        "hours": hours,
+        **{
+            key: d[key]
+            for key in (
+                "jobs_released",
+                "jobs_done",
+                "jobs_per_hour",
+                "collisions",
+                "deadlocks_detected",
+                "deadlocks_unresolved",
+                "wait_s_mean",
+                "wait_s_p95",
+                "distance_m",
+            )
+        },
+    }  # no wall time: the table is the same on every run
 
 
 def exp_fleet_flow(cfg: ReproduceConfig) -> dict[str, Any]:
@@ -72,10 +91,22 @@ def exp_fleet_flow(cfg: ReproduceConfig) -> dict[str, Any]:
         w_on = np.array([r["wait_s_mean"] for r in rows if r["robots"] == k and r["nu"] == "on"])
         w_off = np.array([r["wait_s_mean"] for r in rows if r["robots"] == k and r["nu"] == "off"])
         p = better(on, off)
-        per[str(k)] = {"on": on.tolist(), "off": off.tolist(), "wait_on_s": w_on.tolist(),
-                       "wait_off_s": w_off.tolist(), "p": p}
-        parts.append(part(f"K = {k}", p < ALPHA, f"{on.mean():.1f} vs {off.mean():.1f} jobs/h, waits "
-                                                 f"{w_on.mean():.1f} vs {w_off.mean():.1f} s, p = {p:.3g}"))
+        per[str(k)] = {
+            "on": on.tolist(),
+            "off": off.tolist(),
+            "wait_on_s": w_on.tolist(),
+            "wait_off_s": w_off.tolist(),
+            "p": p,
+        }
+        parts.append(
+            part(
+                f"K = {k}",
+                p < ALPHA,
+                f"{on.mean():.1f} vs {off.mean():.1f} jobs/h, waits "
+                f"{w_on.mean():.1f} vs {w_off.mean():.1f} s, p = {p:.3g}",
+            )
+        )
+
     def total(key: str, nu: str) -> float:
         return float(sum(r[key] for r in rows if r["nu"] == nu))
 
@@ -91,29 +122,34 @@ def exp_fleet_flow(cfg: ReproduceConfig) -> dict[str, Any]:
     return {
         "title": "Beyond the thesis: the preferred directions (ν) and a fleet's flow",
         "protocol": f"K = {', '.join(map(str, ks))} robots on the factory for {hours:g} h shifts, reservations "
-                    f"traffic control, kinematic mode, light faults, jobs drawn at 60 per robot and hour (more than "
-                    f"the fleet carries); routes on the map's two-way weights (ν on) or on each edge's length both "
-                    f"ways (ν off); {len(seeds)} seeds, each run twice with the same jobs and noise (paired).",
+        f"traffic control, kinematic mode, light faults, jobs drawn at 60 per robot and hour (more than "
+        f"the fleet carries); routes on the map's two-way weights (ν on) or on each edge's length both "
+        f"ways (ν off); {len(seeds)} seeds, each run twice with the same jobs and noise (paired).",
         "behaviours": modes_behaviours(fleet=_fleet_sim()),
         "modes": "fleet (kinematic, reservations, " + behaviours_text(_fleet_sim()) + "; beyond the thesis)",
         "parameters": {"robots": list(ks), "hours": hours, "seeds": seeds, "traffic": "reservations"},
         "results": {"per_k": per, "knee": knees, "collisions": collisions, "deadlocks_unresolved": unresolved},
-        "findings": [finding(
-            "(section 3, eq. 3.1–3.3) one direction of each two-way edge is preferred (ν = 0.5 against it) "
-            "\"to ease the flow should there be more robots\"",
-            "jobs per hour, ν on vs off: " + "; ".join(
-                f"K = {k}: {a:.1f} vs {b:.1f}" for k, a, b in zip(ks, mean_on, mean_off))
-            + f" (ν on {min(gain):+.0%} to {max(gain):+.0%}); one robot more adds under {KNEE_GAIN:.0%} past "
-              f"{_knee_text(knees['on'])} with ν, {_knee_text(knees['off'])} without; track driven per job "
-              f"{per_job['on']:.1f} m with ν, {per_job['off']:.1f} m without; cycles of waits {cycles['on']:.0f} "
-              f"with ν, {cycles['off']:.0f} without; {collisions} collisions, {unresolved} unresolved deadlocks "
-              f"over all {len(rows)} shifts" if gain else "no throughput to compare",
-            v,
-            "two effects pull apart: with ν each loop is driven one way, so robots follow each other and meet "
-            "head-on (a cycle of waits to break) only where a job pays for the dearer way; but a job against a "
-            "loop's direction goes round the loop, so every job is longer. Without ν the routes are the "
-            "shortest and meet head-on more often. The track per job and the cycles counted above are the "
-            "two sides of that balance")],
+        "findings": [
+            finding(
+                "(section 3, eq. 3.1–3.3) one direction of each two-way edge is preferred (ν = 0.5 against it) "
+                '"to ease the flow should there be more robots"',
+                "jobs per hour, ν on vs off: "
+                + "; ".join(f"K = {k}: {a:.1f} vs {b:.1f}" for k, a, b in zip(ks, mean_on, mean_off))
+                + f" (ν on {min(gain):+.0%} to {max(gain):+.0%}); one robot more adds under {KNEE_GAIN:.0%} past "
+                f"{_knee_text(knees['on'])} with ν, {_knee_text(knees['off'])} without; track driven per job "
+                f"{per_job['on']:.1f} m with ν, {per_job['off']:.1f} m without; cycles of waits {cycles['on']:.0f} "
+                f"with ν, {cycles['off']:.0f} without; {collisions} collisions, {unresolved} unresolved deadlocks "
+                f"over all {len(rows)} shifts"
+                if gain
+                else "no throughput to compare",
+                v,
+                "two effects pull apart: with ν each loop is driven one way, so robots follow each other and meet "
+                "head-on (a cycle of waits to break) only where a job pays for the dearer way; but a job against a "
+                "loop's direction goes round the loop, so every job is longer. Without ν the routes are the "
+                "shortest and meet head-on more often. The track per job and the cycles counted above are the "
+                "two sides of that balance",
+            )
+        ],
         "tables": {"fleet_flow": rows},
         "series": {"fleet_flow": {"ks": list(ks), "per_k": per}},
     }
@@ -121,9 +157,6 @@ def exp_fleet_flow(cfg: ReproduceConfig) -> dict[str, Any]:
 
 def _fleet_sim():
     """The controller every robot of the fleet drives with (the fleet's default driving options)."""
-    from dataclasses import replace
-
-    from ..fleet.options import FleetOptions
 
     o = FleetOptions()
     return replace(o.driving.sim_config(), mode=o.mode)

@@ -38,34 +38,50 @@ def exp_inspection(cfg: ReproduceConfig) -> dict[str, Any]:
     return {
         "title": "Inspection: dense points (Fig. 4.13–4.15)",
         "protocol": f"The transport routes driven on dense points every {INSPECTION_SPACING_M * 100:.2f} cm along "
-                    "the track (the spacing that puts the factory tour in the thesis' 3100 points), turning in "
-                    "place at kinks of the painted track over 5°.",
+        "the track (the spacing that puts the factory tour in the thesis' 3100 points), turning in "
+        "place at kinks of the painted track over 5°.",
         "modes": MODES_TEXT["idealised"] + " — open loop (figures); " + realistic_text(r),
         "behaviours": controller_behaviours(),
-        "parameters": {"spacing_m": INSPECTION_SPACING_M, "corners": "rotate", "max_turn_deg": 5.0,
-                       "realistic_faults": "light"},
+        "parameters": {
+            "spacing_m": INSPECTION_SPACING_M,
+            "corners": "rotate",
+            "max_turn_deg": 5.0,
+            "realistic_faults": "light",
+        },
         "results": out,
         "findings": [
-            finding("inspection used about 1700 / 1200 / 3100 points (office / piping / factory)", counts,
-                    not_compared("the thesis' inspection tours are not given"),
-                    "we drive the transport routes densely"),
-            finding("with dense points the robot follows the track with minimal deviation",
-                    f"idealised max error {mm(min(ideal))}–{mm(max(ideal))}; realistic: on track in "
-                    f"{pct(on)} of route × seed runs, median max error "
-                    + ", ".join(f"{k.split('/')[1]} {mm(h['max_error_m']['median'])}" for k, h in zip(out, real)),
-                    verdict("on-line", [part(f"{k.split('/')[1]} idealised", e <= ON_LINE_M, mm(e))
-                                        for k, e in zip(out, ideal)]
-                            + [part(f"{k.split('/')[1]} realistic", h["on_track"] >= SEED_SHARE, pct(h["on_track"]))
-                               for k, h in zip(out, real)])),
-            finding(f"(ours) the same runs with topotrack's missions ({', '.join(controller_behaviours()['missions'])})",
-                    "on track in " + ", ".join(f"{k.split('/')[1]} {pct(v['dense']['missions']['on_track'])}"
-                                               for k, v in out.items())
-                    + f" (the thesis' controller: {pct(on)} over all)",
-                    not_compared("our behaviours, beyond the thesis"),
-                    outcomes_text({k: v["dense"]["missions"] for k, v in out.items()})),
+            finding(
+                "inspection used about 1700 / 1200 / 3100 points (office / piping / factory)",
+                counts,
+                not_compared("the thesis' inspection tours are not given"),
+                "we drive the transport routes densely",
+            ),
+            finding(
+                "with dense points the robot follows the track with minimal deviation",
+                f"idealised max error {mm(min(ideal))}–{mm(max(ideal))}; realistic: on track in "
+                f"{pct(on)} of route × seed runs, median max error "
+                + ", ".join(f"{k.split('/')[1]} {mm(h['max_error_m']['median'])}" for k, h in zip(out, real)),
+                verdict(
+                    "on-line",
+                    [part(f"{k.split('/')[1]} idealised", e <= ON_LINE_M, mm(e)) for k, e in zip(out, ideal)]
+                    + [
+                        part(f"{k.split('/')[1]} realistic", h["on_track"] >= SEED_SHARE, pct(h["on_track"]))
+                        for k, h in zip(out, real)
+                    ],
+                ),
+            ),
+            finding(
+                f"(ours) the same runs with topotrack's missions ({', '.join(controller_behaviours()['missions'])})",
+                "on track in "
+                + ", ".join(f"{k.split('/')[1]} {pct(v['dense']['missions']['on_track'])}" for k, v in out.items())
+                + f" (the thesis' controller: {pct(on)} over all)",
+                not_compared("our behaviours, beyond the thesis"),
+                outcomes_text({k: v["dense"]["missions"] for k, v in out.items()}),
+            ),
             _slower_finding(cfg, out),
         ],
-        "tables": {"inspection": r["rows"]}, "series": r["series"],
+        "tables": {"inspection": r["rows"]},
+        "series": r["series"],
     }
 
 
@@ -77,17 +93,27 @@ def _slower_finding(cfg: ReproduceConfig, out: dict[str, Any]) -> dict[str, str]
     for key, rec in out.items():
         m = load_map(key.split("/")[0])
         route = route_of(m, *rec["ends"])
-        ideal, _ = ideal_run(m, route, TrackPath.from_route(m, route), route_waypoints(m, route, **kw),
-                             cfg.seeds[0], record=None)
+        ideal, _ = ideal_run(
+            m, route, TrackPath.from_route(m, route), route_waypoints(m, route, **kw), cfg.seeds[0], record=None
+        )
         times[key.split("/")[1]] = (rec["dense"]["idealised"]["time_s"], float(ideal.time_s[0]))
-    v = verdict("compare", [part(f"{k} slower", compare(d, t) > 0, f"{d:.1f} s dense vs {t:.1f} s transport")
-                            for k, (d, t) in times.items()])
-    return finding("inspection's dense points increase the execution time of the path (§4.5, 'aumentando o tempo "
-                   "de execução do percurso')",
-                   "idealised drive time, dense vs the transport's high-precision points (τ = l): "
-                   + ", ".join(f"{k} {d:.1f} / {t:.1f} s" for k, (d, t) in times.items()), v,
-                   "" if v.agree == "yes" else
-                   "dense time ÷ transport time: " + ", ".join(f"{k} {d / t:.2f}" for k, (d, t) in times.items())
-                   + " — the same track at the same speed law, so the dense runs are not slower (the thesis gives "
-                   "no times)")
-
+    v = verdict(
+        "compare",
+        [
+            part(f"{k} slower", compare(d, t) > 0, f"{d:.1f} s dense vs {t:.1f} s transport")
+            for k, (d, t) in times.items()
+        ],
+    )
+    return finding(
+        "inspection's dense points increase the execution time of the path (§4.5, 'aumentando o tempo "
+        "de execução do percurso')",
+        "idealised drive time, dense vs the transport's high-precision points (τ = l): "
+        + ", ".join(f"{k} {d:.1f} / {t:.1f} s" for k, (d, t) in times.items()),
+        v,
+        ""
+        if v.agree == "yes"
+        else "dense time ÷ transport time: "
+        + ", ".join(f"{k} {d / t:.2f}" for k, (d, t) in times.items())
+        + " — the same track at the same speed law, so the dense runs are not slower (the thesis gives "
+        "no times)",
+    )

@@ -64,8 +64,9 @@ def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
             w.writerow({k: ("" if isinstance(x, float) and not math.isfinite(x) else x) for k, x in r.items()})
 
 
-def write_outputs(experiments: list[dict[str, Any]], figures: dict[str, list[tuple[str, str]]], out: Path,
-                  meta: dict[str, Any]) -> dict[str, Path]:
+def write_outputs(
+    experiments: list[dict[str, Any]], figures: dict[str, list[tuple[str, str]]], out: Path, meta: dict[str, Any]
+) -> dict[str, Path]:
     """Write everything into ``out``; ``meta`` holds ``software``, ``config`` and ``timing``.
 
     Returns the paths written, by kind (``report``, ``results``, and one per CSV).
@@ -84,16 +85,31 @@ def write_outputs(experiments: list[dict[str, Any]], figures: dict[str, list[tup
                 csvs.append(p.name)
         tally.update(f["agree"] for f in r["findings"])
         doc["experiments"][r["name"]] = {
-            "title": r["title"], "protocol": r["protocol"], "modes": r["modes"], "behaviours": r["behaviours"],
+            "title": r["title"],
+            "protocol": r["protocol"],
+            "modes": r["modes"],
+            "behaviours": r["behaviours"],
             "parameters": r["parameters"],
-            "results": r["results"], "findings": r["findings"],
-            "figures": [f for f, _ in figures.get(r["name"], [])], "csv": csvs,
+            "results": r["results"],
+            "findings": r["findings"],
+            "figures": [f for f, _ in figures.get(r["name"], [])],
+            "csv": csvs,
         }
     doc["agreement"] = {k: tally.get(k, 0) for k in ("yes", "partly", "no", "n/a")}
-    doc["standard"] = {"text": STANDARD, "rules": RULES, "alpha": ALPHA, "on_line_m": ON_LINE_M,
-                       "seed_share": SEED_SHARE, "exact_m": EXACT_M, "same_rel": SAME_REL, "edge_factor": EDGE_FACTOR,
-                       "good_factor": GOOD_FACTOR, "marked_factor": MARKED_FACTOR, "min_seeds": min_seeds(),
-                       "indicative": bool(meta["config"]["quick"] or len(meta["config"]["seeds"]) < min_seeds())}
+    doc["standard"] = {
+        "text": STANDARD,
+        "rules": RULES,
+        "alpha": ALPHA,
+        "on_line_m": ON_LINE_M,
+        "seed_share": SEED_SHARE,
+        "exact_m": EXACT_M,
+        "same_rel": SAME_REL,
+        "edge_factor": EDGE_FACTOR,
+        "good_factor": GOOD_FACTOR,
+        "marked_factor": MARKED_FACTOR,
+        "min_seeds": min_seeds(),
+        "indicative": bool(meta["config"]["quick"] or len(meta["config"]["seeds"]) < min_seeds()),
+    }
     doc["timing"] = meta["timing"] | {"experiments_s": {r["name"]: r["wall_s"] for r in experiments}}
     p = out / "results.json"
     p.write_text(json.dumps(json_ready(doc), indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
@@ -105,25 +121,33 @@ def write_outputs(experiments: list[dict[str, Any]], figures: dict[str, list[tup
 
 
 #: the report's closing section: the parameters the thesis does not give and what we chose
-_CHOSEN = ["", "## Parameters we chose", "",
-          "- Fault noise: a new uniform value every `noise_hold_s` (default 50 ms; the thesis does not say). "
-          "The sensitivity section shows its effect: in idealised mode it decides whether the composite "
-          "track is held.",
-          "- Motor constants, encoder resolution, sensor geometry and noise: `topotrack/data/robots/asuro.toml` "
-          "(each value with its source or marked as chosen).",
-          "- eq. 3.15's w = 0.02 m (the line width, as the text says; annex F.3's code uses 0.2).",
-          "- K_R: 5 on the straight, 12 on the curve, 10 on the composite (the thesis' choices), in the weight "
-          "sweeps.",
-          "- Speed law: eq. 3.11 of the text (V_m = 0.2|R| + 0.05 m/s) everywhere; annex F.2's code "
-          "(V_m = 0.3|R| + 0.01 m/s) is rerun for the timing claims (aid points, rose).",
-          "- Aid points of the transports: at the tables' 1 cm from the node and at the text's τ = l, both "
-          "reported; a turn is a corner above 45° between the painted track's tangents.",
-          "- Fault size: the thesis' numbers read as m/s at the wheel (1×); the sensitivity section reruns the "
-          "weight sweep at smaller scales.", ""]
+_CHOSEN = [
+    "",
+    "## Parameters we chose",
+    "",
+    "- Fault noise: a new uniform value every `noise_hold_s` (default 50 ms; the thesis does not say). "
+    "The sensitivity section shows its effect: in idealised mode it decides whether the composite "
+    "track is held.",
+    "- Motor constants, encoder resolution, sensor geometry and noise: `topotrack/data/robots/asuro.toml` "
+    "(each value with its source or marked as chosen).",
+    "- eq. 3.15's w = 0.02 m (the line width, as the text says; annex F.3's code uses 0.2).",
+    "- K_R: 5 on the straight, 12 on the curve, 10 on the composite (the thesis' choices), in the weight sweeps.",
+    "- Speed law: eq. 3.11 of the text (V_m = 0.2|R| + 0.05 m/s) everywhere; annex F.2's code "
+    "(V_m = 0.3|R| + 0.01 m/s) is rerun for the timing claims (aid points, rose).",
+    "- Aid points of the transports: at the tables' 1 cm from the node and at the text's τ = l, both "
+    "reported; a turn is a corner above 45° between the painted track's tangents.",
+    "- Fault size: the thesis' numbers read as m/s at the wheel (1×); the sensitivity section reruns the "
+    "weight sweep at smaller scales.",
+    "",
+]
 
 
-def _report(experiments: list[dict[str, Any]], figures: dict[str, list[tuple[str, str]]], meta: dict[str, Any],
-            agreement: dict[str, int]) -> str:
+def _report(
+    experiments: list[dict[str, Any]],
+    figures: dict[str, list[tuple[str, str]]],
+    meta: dict[str, Any],
+    agreement: dict[str, int],
+) -> str:
     cfg = meta["config"]
     seeds = cfg["seeds"]
     lines = [
@@ -134,11 +158,21 @@ def _report(experiments: list[dict[str, Any]], figures: dict[str, list[tuple[str
         f"fault noise held {cfg['noise_hold_s'] * 1000:g} ms; wall time {meta['timing']['total_s']:.0f} s "
         f"with {cfg['workers']} worker(s).",
         "",
-        *(["**A quick run: its verdicts are indicative.** Coarser sweeps and fewer cases than the full run"
-           + (f", and with {len(seeds)} seeds (fewer than the {min_seeds()} a paired test needs to reject at α = "
-              f"{ALPHA:g}) every claim decided by significance is n/a (too few seeds)" if len(seeds) < min_seeds()
-              else "") + ". The full report is `topotrack reproduce` without `--quick`.", ""]
-          if cfg["quick"] or len(seeds) < min_seeds() else []),
+        *(
+            [
+                "**A quick run: its verdicts are indicative.** Coarser sweeps and fewer cases than the full run"
+                + (
+                    f", and with {len(seeds)} seeds (fewer than the {min_seeds()} a paired test needs to reject at α = "
+                    f"{ALPHA:g}) every claim decided by significance is n/a (too few seeds)"
+                    if len(seeds) < min_seeds()
+                    else ""
+                )
+                + ". The full report is `topotrack reproduce` without `--quick`.",
+                "",
+            ]
+            if cfg["quick"] or len(seeds) < min_seeds()
+            else []
+        ),
         "The thesis (Mainardi, UNICAMP 2010) ran each case once in MATLAB-Simulink and judged from plots. "
         "Here every case runs with many seeds; each section gives the protocol, the simulation mode, the "
         "figures redrawn, and a table of what the thesis found beside what we measured. A disagreement is "
@@ -171,8 +205,10 @@ def _report(experiments: list[dict[str, Any]], figures: dict[str, list[tuple[str
     ]
     for r in experiments:
         for f in r["findings"]:
-            lines.append(f"| {r['name']} | {_cell(f['thesis'])} | {_cell(f['measured'])} | {AGREE_MARK[f['agree']]} | "
-                         f"{_cell(f['rule_summary'])} |")
+            lines.append(
+                f"| {r['name']} | {_cell(f['thesis'])} | {_cell(f['measured'])} | {AGREE_MARK[f['agree']]} | "
+                f"{_cell(f['rule_summary'])} |"
+            )
     for r in experiments:
         lines += _section(r, figures.get(r["name"], []))
     lines += _CHOSEN
@@ -181,16 +217,30 @@ def _report(experiments: list[dict[str, Any]], figures: dict[str, list[tuple[str
 
 def _section(r: dict[str, Any], figures: list[tuple[str, str]]) -> list[str]:
     """The report's section of experiment ``r``: protocol, mode, behaviours, ``figures``, the findings' table."""
-    lines = ["", f"## {r['title']}", "", f"`--only {r['name']}` — {r['wall_s']:.1f} s", "",
-              f"**Protocol.** {r['protocol']}", "", f"**Mode.** {r['modes']}", "",
-              f"**Our behaviours on.** {_behaviours_line(r['behaviours'])}", ""]
+    lines = [
+        "",
+        f"## {r['title']}",
+        "",
+        f"`--only {r['name']}` — {r['wall_s']:.1f} s",
+        "",
+        f"**Protocol.** {r['protocol']}",
+        "",
+        f"**Mode.** {r['modes']}",
+        "",
+        f"**Our behaviours on.** {_behaviours_line(r['behaviours'])}",
+        "",
+    ]
     for fname, caption in figures:
         lines += [f"![{caption}]({fname})", "", f"*{caption}*", ""]
-    lines += ["| thesis found | we measured | agree? | rule | likely reason / note |",
-              "| --- | --- | --- | --- | --- |"]
+    lines += [
+        "| thesis found | we measured | agree? | rule | likely reason / note |",
+        "| --- | --- | --- | --- | --- |",
+    ]
     for f in r["findings"]:
-        lines.append(f"| {_cell(f['thesis'])} | {_cell(f['measured'])} | {AGREE_MARK[f['agree']]} | "
-                     f"{_cell(f['rule'])} | {_cell(f['why'])} |")
+        lines.append(
+            f"| {_cell(f['thesis'])} | {_cell(f['measured'])} | {AGREE_MARK[f['agree']]} | "
+            f"{_cell(f['rule'])} | {_cell(f['why'])} |"
+        )
     csvs = [f"`{n}.csv`" for n, rows in r.get("tables", {}).items() if rows]
     if csvs:
         lines += ["", "Data: " + ", ".join(csvs) + " (one row per case or per seed)."]

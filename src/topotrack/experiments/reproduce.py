@@ -2,7 +2,8 @@
 
 Each experiment is one module (``calibration``, ``aid_points``, ``table_4_5``, ``routes``,
 ``transport``, ``gain_sweep``, ``weight_sweep``, ``rose`` with ``rose_paths``, ``sensitivity``, and
-beyond the thesis ``line_laws``, ``tours`` and ``fleet_flow``) over the shared ``protocol``, ``stats``, ``sweeps`` and ``verdicts``;
+beyond the thesis ``line_laws``, ``tours`` and ``fleet_flow``) over the shared ``protocol``,
+``stats``, ``sweeps`` and ``verdicts``;
 each is a function of a :class:`ReproduceConfig` returning a plain dict:
 
 - ``title``, ``protocol`` (what was run, in words), ``modes`` (which simulation mode each part uses),

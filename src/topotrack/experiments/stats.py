@@ -1,5 +1,4 @@
-"""Statistics over seeds and the way numbers are written in the report.
-"""
+"""Statistics over seeds and the way numbers are written in the report."""
 
 from __future__ import annotations
 
@@ -15,11 +14,26 @@ def summary_stats(v: Sequence[float] | np.ndarray) -> dict[str, float]:
     a = np.asarray(v, dtype=float)
     a = a[np.isfinite(a)]
     if a.size == 0:
-        return {"mean": math.nan, "std": math.nan, "p10": math.nan, "median": math.nan, "p90": math.nan,
-                "min": math.nan, "max": math.nan, "n": 0}
-    return {"mean": float(a.mean()), "std": float(a.std(ddof=1)) if a.size > 1 else 0.0,
-            "p10": float(np.percentile(a, 10)), "median": float(np.median(a)), "p90": float(np.percentile(a, 90)),
-            "min": float(a.min()), "max": float(a.max()), "n": int(a.size)}
+        return {
+            "mean": math.nan,
+            "std": math.nan,
+            "p10": math.nan,
+            "median": math.nan,
+            "p90": math.nan,
+            "min": math.nan,
+            "max": math.nan,
+            "n": 0,
+        }
+    return {
+        "mean": float(a.mean()),
+        "std": float(a.std(ddof=1)) if a.size > 1 else 0.0,
+        "p10": float(np.percentile(a, 10)),
+        "median": float(np.median(a)),
+        "p90": float(np.percentile(a, 90)),
+        "min": float(a.min()),
+        "max": float(a.max()),
+        "n": int(a.size),
+    }
 
 
 def mm(x: float) -> str:

@@ -69,9 +69,35 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ALPHA", "ON_LINE_M", "SEED_SHARE", "EXACT_M", "SAME_REL", "EDGE_FACTOR", "GOOD_FACTOR", "MARKED_FACTOR",
-           "PANELS", "RULES", "SIGNIFICANCE_RULES", "Part", "Verdict", "part", "verdict", "not_compared", "not_worse",
-           "better", "compare", "good", "least", "markedly_best", "min_seeds", "on_line_share", "STANDARD"]
+# Imported inside the functions that use them: for start-up time, scipy loads only when those functions run.
+
+__all__ = [
+    "ALPHA",
+    "ON_LINE_M",
+    "SEED_SHARE",
+    "EXACT_M",
+    "SAME_REL",
+    "EDGE_FACTOR",
+    "GOOD_FACTOR",
+    "MARKED_FACTOR",
+    "PANELS",
+    "RULES",
+    "SIGNIFICANCE_RULES",
+    "Part",
+    "Verdict",
+    "part",
+    "verdict",
+    "not_compared",
+    "not_worse",
+    "better",
+    "compare",
+    "good",
+    "least",
+    "markedly_best",
+    "min_seeds",
+    "on_line_share",
+    "STANDARD",
+]
 
 #: Significance level of the paired tests over seeds.
 ALPHA = 0.05
@@ -99,32 +125,34 @@ SIGNIFICANCE_RULES = ("best", "better")
 #: Each rule in words, as the report and ``results.json`` quote it.
 RULES = {
     "best": f"best-value rule: the value named is not significantly worse than the lowest mean (one-sided "
-            f"paired Wilcoxon signed-rank over seeds, α = {ALPHA:g})",
+    f"paired Wilcoxon signed-rank over seeds, α = {ALPHA:g})",
     "top-k": "ranking rule: each item named is among the k lowest means (k = the number named)",
     "on-line": f"precision rule: maximum lateral error ≤ {ON_LINE_M * 1000:g} mm (the thesis' 'left the track'), "
-               f"in ≥ {SEED_SHARE:.0%} of the seeds of a seeded case; 'not exact' = over {EXACT_M * 1000:g} mm",
+    f"in ≥ {SEED_SHARE:.0%} of the seeds of a seeded case; 'not exact' = over {EXACT_M * 1000:g} mm",
     "compare": f"comparison rule (noise-free runs): two numbers differ when they are more than {SAME_REL:.0%} apart",
     "near-edge": f"near-edge rule: median maximum error within ×{EDGE_FACTOR:g} of the {ON_LINE_M * 1000:g} mm "
-                 "half-width",
+    "half-width",
     "shape": "shape rule: each property named holds on Table 4.1 or its fit",
     "exact": "exactness rule: the number equals its exact reference to 1e-9 (a route's cost: scipy's; a wheel that "
-             "stops: zero, relative to the other wheel)",
+    "stops: zero, relative to the other wheel)",
     "better": f"better rule: A's values exceed B's, seed by seed (one-sided paired Wilcoxon signed-rank over "
-              f"seeds, α = {ALPHA:g})",
+    f"seeds, α = {ALPHA:g})",
     "least": f"relative precision rule (noise-free runs): the variant named has the least maximum error of the "
-             f"variants compared (the comparison rule's {SAME_REL:.0%}), the absolute {ON_LINE_M * 1000:g} mm shown "
-             "beside",
+    f"variants compared (the comparison rule's {SAME_REL:.0%}), the absolute {ON_LINE_M * 1000:g} mm shown "
+    "beside",
     "good": f"good rule: the value's mean is within ×{GOOD_FACTOR:g} of the lowest mean ('poor': beyond it)",
     "markedly": f"markedly rule: the value has the lowest mean and every other mean is at least ×{MARKED_FACTOR:g} "
-                "of it",
+    "of it",
 }
 
 #: The standard in one paragraph, for the report.
-STANDARD = ("A claim is split into parts (one per case it speaks of, or per item it names); each part is decided "
-            "by the rule of its kind; the verdict is yes when every part holds, partly when at least half do, no "
-            "when fewer than half do. A sweep's claim is decided on both of the thesis' panels (the eq. 4.1 error "
-            "and the maximum error), one part per panel. Rules: " + "; ".join(RULES.values()) + ". A claim decided "
-            "by a significance rule on fewer seeds than it needs to reject at α is n/a (too few seeds).")
+STANDARD = (
+    "A claim is split into parts (one per case it speaks of, or per item it names); each part is decided "
+    "by the rule of its kind; the verdict is yes when every part holds, partly when at least half do, no "
+    "when fewer than half do. A sweep's claim is decided on both of the thesis' panels (the eq. 4.1 error "
+    "and the maximum error), one part per panel. Rules: " + "; ".join(RULES.values()) + ". A claim decided "
+    "by a significance rule on fewer seeds than it needs to reject at α is n/a (too few seeds)."
+)
 
 
 @dataclass(frozen=True)
@@ -174,15 +202,24 @@ def verdict(kind: str | Sequence[str], parts: Sequence[Part], n_seeds: int | Non
     kinds = [kind] if isinstance(kind, str) else list(kind)
     held = sum(p.held for p in parts)
     agree = "yes" if held == len(parts) else ("partly" if 2 * held >= len(parts) else "no")
-    detail = "; ".join(f"{p.claim}: {'holds' if p.held else 'fails'}{f' ({p.evidence})' if p.evidence else ''}"
-                       for p in parts)
-    rule = (f"{' + '.join(RULES[k] for k in kinds)}. {held} of {len(parts)} parts hold — {detail} "
-            f"→ {agree} (all → yes, ≥ half → partly, < half → no)")
+    detail = "; ".join(
+        f"{p.claim}: {'holds' if p.held else 'fails'}{f' ({p.evidence})' if p.evidence else ''}" for p in parts
+    )
+    rule = (
+        f"{' + '.join(RULES[k] for k in kinds)}. {held} of {len(parts)} parts hold — {detail} "
+        f"→ {agree} (all → yes, ≥ half → partly, < half → no)"
+    )
     summary = f"{' + '.join(kinds)}: {held} of {len(parts)} parts hold"
     panels = tuple(p for p in PANELS if any(q.panel == p for q in parts))
     if n_seeds is not None and n_seeds < min_seeds() and set(kinds) & set(SIGNIFICANCE_RULES):
-        return Verdict("n/a", f"too few seeds: {n_seeds} < {min_seeds()}, the fewest with which the paired test can "
-                              f"reject at α = {ALPHA:g} (indicatively: {rule})", "n/a (too few seeds)", tuple(kinds), panels)
+        return Verdict(
+            "n/a",
+            f"too few seeds: {n_seeds} < {min_seeds()}, the fewest with which the paired test can "
+            f"reject at α = {ALPHA:g} (indicatively: {rule})",
+            "n/a (too few seeds)",
+            tuple(kinds),
+            panels,
+        )
     return Verdict(agree, rule, summary, tuple(kinds), panels)
 
 
@@ -196,7 +233,8 @@ def not_worse(block: np.ndarray, alpha: float = ALPHA) -> list[int]:
     The best is the row of the lowest mean; every other row is compared with it seed by seed
     (one-sided Wilcoxon signed-rank test, H1: the row's errors are higher).
 
-    >>> not_worse(np.array([[1.0, 2.0, 3.0, 4.0, 5.0, 6.0], [2.0, 3.0, 4.0, 5.0, 6.0, 7.0], [1.0, 2.0, 3.1, 4.0, 5.0, 6.0]]))
+    >>> not_worse(np.array([[1.0, 2.0, 3.0, 4.0, 5.0, 6.0], [2.0, 3.0, 4.0, 5.0, 6.0, 7.0],
+    ...                     [1.0, 2.0, 3.1, 4.0, 5.0, 6.0]]))
     [0, 2]
     """
     from scipy.stats import wilcoxon

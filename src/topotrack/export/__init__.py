@@ -14,22 +14,34 @@ from pathlib import Path
 from typing import Any
 
 from ..maps.model import TopoMap
+from ..maps.track import track_network
+from ..robot import load_profile
 from .frames import MapScene, RunFrames, frames_of_mission, frames_of_simulation, map_scene
+from .mcap import _foxglove, write_mcap
+from .rosbag import require_rosbags, write_rosbag
 
-__all__ = ["mission_frames", "write_missions", "write_simulation", "foxglove_layout", "require_mcap", "require_ros", "RunFrames",
-           "MapScene", "frames_of_simulation", "map_scene"]
+__all__ = [
+    "mission_frames",
+    "write_missions",
+    "write_simulation",
+    "foxglove_layout",
+    "require_mcap",
+    "require_ros",
+    "RunFrames",
+    "MapScene",
+    "frames_of_simulation",
+    "map_scene",
+]
 
 
 def require_mcap() -> None:
     """Fail early, naming the extra, when the MCAP writer cannot be imported."""
-    from .mcap import _foxglove
 
     _foxglove()
 
 
 def require_ros() -> None:
     """Fail early, naming the extra, when the rosbag2 writer cannot be imported."""
-    from .rosbag import require_rosbags
 
     require_rosbags()
 
@@ -40,10 +52,17 @@ def mission_frames(results: Sequence[Any]) -> list[RunFrames]:
     return [frames_of_mission(r, f"robot_{r.seed}" if many else "") for r in results]
 
 
-def write_missions(m: TopoMap, results: Sequence[Any], *, mcap: str | Path | None = None,
-                   rosbag: str | Path | None = None, profile: Any = None,
-                   metadata: Mapping[str, Any] | None = None, obstacles: Mapping[str, Sequence[float]] | None = None,
-                   start_ns: int | None = None) -> list[Path]:
+def write_missions(
+    m: TopoMap,
+    results: Sequence[Any],
+    *,
+    mcap: str | Path | None = None,
+    rosbag: str | Path | None = None,
+    profile: Any = None,
+    metadata: Mapping[str, Any] | None = None,
+    obstacles: Mapping[str, Sequence[float]] | None = None,
+    start_ns: int | None = None,
+) -> list[Path]:
     """Write the missions ``results`` on map ``m`` as an MCAP file and/or a rosbag2 directory
     (``profile``: the robot driven, for its outline and the odometry's twist; default the built-in robot;
     ``obstacles``: edge → fractions along it, as the missions take them; ``start_ns``: the files' log time
@@ -52,25 +71,19 @@ def write_missions(m: TopoMap, results: Sequence[Any], *, mcap: str | Path | Non
     meta = dict(metadata or {}) | {"map": m.name, "seeds": [r.seed for r in results]}
     out = []
     if mcap is not None:
-        from ..maps.track import track_network
-        from .mcap import write_mcap
-
         net = track_network(m)
         points = [net[e].point_at(f * net[e].length_m) for e, fracs in (obstacles or {}).items() for f in fracs]
         out.append(write_mcap(mcap, scene, runs, meta, profile=profile, obstacles=points, start_ns=start_ns))
     if rosbag is not None:
-        from ..robot import load_profile
-        from .rosbag import write_rosbag
-
         out.append(write_rosbag(rosbag, scene, runs, (profile or load_profile()).wheel_base_m, meta, start_ns=start_ns))
     return out
 
 
-def write_simulation(path: str | Path, res: Any, m: TopoMap | None = None, plan: Any = None,
-                     metadata: Mapping[str, Any] | None = None) -> Path:
+def write_simulation(
+    path: str | Path, res: Any, m: TopoMap | None = None, plan: Any = None, metadata: Mapping[str, Any] | None = None
+) -> Path:
     """Write a :class:`~topotrack.simulation.SimResult`'s robots into the MCAP file ``path`` (a namespace
     ``robot_<seed>`` each when there are several), over map ``m`` and the ``plan`` they drove if given."""
-    from .mcap import write_mcap
 
     scene = map_scene(m) if m is not None else MapScene("", (), ())
     n = len(res)

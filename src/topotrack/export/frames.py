@@ -19,8 +19,19 @@ from ..maps.model import TopoMap
 from ..maps.track import track_network
 from ..simulation.params import STATES  # the recorded ``state`` column's values, by index
 
-__all__ = ["STATES", "epoch_metadata", "state_name", "joined_columns", "PlanUpdate", "RunFrames", "MapScene",
-           "frames_of_mission", "frames_of_simulation", "map_scene", "yaw_quaternion"]
+__all__ = [
+    "STATES",
+    "epoch_metadata",
+    "state_name",
+    "joined_columns",
+    "PlanUpdate",
+    "RunFrames",
+    "MapScene",
+    "frames_of_mission",
+    "frames_of_simulation",
+    "map_scene",
+    "yaw_quaternion",
+]
 
 
 def epoch_metadata(start_ns: int) -> dict[str, str]:
@@ -34,15 +45,34 @@ def epoch_metadata(start_ns: int) -> dict[str, str]:
 
 
 #: The signals every run carries, beside the poses (recorded column names, SI units in the names).
-SIGNALS = ("lateral_error_m", "v_left_m_s", "v_right_m_s", "v_cmd_left_m_s", "v_cmd_right_m_s", "reading_left",
-           "reading_right", "delta_s_m", "duty_left", "duty_right", "progress_m")
+SIGNALS = (
+    "lateral_error_m",
+    "v_left_m_s",
+    "v_right_m_s",
+    "v_cmd_left_m_s",
+    "v_cmd_right_m_s",
+    "reading_left",
+    "reading_right",
+    "delta_s_m",
+    "duty_left",
+    "duty_right",
+    "progress_m",
+)
 
 #: Spacing of the painted track's points in a scene [m]: smooth at any zoom a viewer is used at.
 SCENE_SPACING_M = 0.05
 
 #: Event → log level (Foxglove's and ROS's names agree).
-_LEVEL = {"obstructed": "WARNING", "blocked": "WARNING", "replanned": "INFO", "no_route": "ERROR", "lost": "ERROR",
-          "stalled": "ERROR", "timeout": "ERROR", "done": "INFO"}
+_LEVEL = {
+    "obstructed": "WARNING",
+    "blocked": "WARNING",
+    "replanned": "INFO",
+    "no_route": "ERROR",
+    "lost": "ERROR",
+    "stalled": "ERROR",
+    "timeout": "ERROR",
+    "done": "INFO",
+}
 
 
 @dataclass(frozen=True)
@@ -153,8 +183,9 @@ def frames_of_mission(result: Any, name: str = "") -> RunFrames:
     for leg in result.legs:
         if leg.get("plan") is not None:
             p = leg["plan"]
-            plans.append(PlanUpdate(t0, tuple(leg["route"]), np.asarray(p.waypoints, dtype=float),
-                                    p.sample(0.2)[:, :2]))
+            plans.append(
+                PlanUpdate(t0, tuple(leg["route"]), np.asarray(p.waypoints, dtype=float), p.sample(0.2)[:, :2])
+            )
         t0 += float(leg["time_s"])
     t, cols = joined_columns(result.legs)
     run = RunFrames(name, int(result.seed), t, cols, plans)
@@ -177,7 +208,9 @@ def frames_of_simulation(res: Any, k: int, name: str = "", plan: Any = None) -> 
     t = c.pop("t_s")
     outcome = str(res.outcome[k])
     seed = int(res.params["seed"][k]) if "seed" in res.params else k
-    plans = [] if plan is None else [PlanUpdate(0.0, (), np.asarray(plan.waypoints, dtype=float), plan.sample(0.2)[:, :2])]
+    plans = (
+        [] if plan is None else [PlanUpdate(0.0, (), np.asarray(plan.waypoints, dtype=float), plan.sample(0.2)[:, :2])]
+    )
     run = RunFrames(name, seed, t, c, plans)
     run.events.append((run.end_s, _LEVEL.get(outcome, "INFO"), "reached the goal" if outcome == "done" else outcome))
     return run

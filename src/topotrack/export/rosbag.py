@@ -28,6 +28,8 @@ from ..errors import TopotrackError
 from ..outputs import Output, atomic_folder
 from .frames import SIGNALS, MapScene, RunFrames, epoch_metadata, state_name, yaw_quaternion
 
+# Imported inside the functions that use them: the optional extra topotrack[ros] (rosbags) only where used.
+
 __all__ = ["ROSBAG_KIND", "write_rosbag", "require_rosbags"]
 
 #: the marker kind of a rosbag2 folder topotrack wrote
@@ -66,35 +68,72 @@ class _Msgs:
     def pose(self, x: float, y: float, theta: float):
         qx, qy, qz, qw = yaw_quaternion(theta)
         T = self.T
-        return T["geometry_msgs/msg/Pose"](position=T["geometry_msgs/msg/Point"](x=x, y=y, z=0.0),
-                                           orientation=T["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw))
+        return T["geometry_msgs/msg/Pose"](
+            position=T["geometry_msgs/msg/Point"](x=x, y=y, z=0.0),
+            orientation=T["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw),
+        )
 
     def cdr(self, msg, msgtype: str) -> bytes:
         return self.ts.serialize_cdr(msg, msgtype)
 
-    def marker(self, t_s: float, ns: str, ident: int, kind: int, points=(), xy=(0.0, 0.0), scale=0.02,
-               rgba=(0.55, 0.55, 0.55, 1.0), text: str = ""):
+    def marker(
+        self,
+        t_s: float,
+        ns: str,
+        ident: int,
+        kind: int,
+        points=(),
+        xy=(0.0, 0.0),
+        scale=0.02,
+        rgba=(0.55, 0.55, 0.55, 1.0),
+        text: str = "",
+    ):
         T = self.T
         return T["visualization_msgs/msg/Marker"](
-            header=self.header(t_s), ns=ns, id=ident, type=kind, action=0, pose=self.pose(xy[0], xy[1], 0.0),
+            header=self.header(t_s),
+            ns=ns,
+            id=ident,
+            type=kind,
+            action=0,
+            pose=self.pose(xy[0], xy[1], 0.0),
             scale=T["geometry_msgs/msg/Vector3"](x=scale, y=scale, z=scale),
             color=T["std_msgs/msg/ColorRGBA"](r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3]),
-            lifetime=T["builtin_interfaces/msg/Duration"](sec=0, nanosec=0), frame_locked=False,
-            points=[T["geometry_msgs/msg/Point"](x=float(x), y=float(y), z=0.0) for x, y in points], colors=[],
-            texture_resource="", texture=T["sensor_msgs/msg/CompressedImage"](header=self.header(t_s), format="",
-                                                                               data=np.zeros(0, np.uint8)),
-            uv_coordinates=[], text=text, mesh_resource="",
+            lifetime=T["builtin_interfaces/msg/Duration"](sec=0, nanosec=0),
+            frame_locked=False,
+            points=[T["geometry_msgs/msg/Point"](x=float(x), y=float(y), z=0.0) for x, y in points],
+            colors=[],
+            texture_resource="",
+            texture=T["sensor_msgs/msg/CompressedImage"](
+                header=self.header(t_s), format="", data=np.zeros(0, np.uint8)
+            ),
+            uv_coordinates=[],
+            text=text,
+            mesh_resource="",
             mesh_file=T["visualization_msgs/msg/MeshFile"](filename="", data=np.zeros(0, np.uint8)),
-            mesh_use_embedded_materials=False)
+            mesh_use_embedded_materials=False,
+        )
 
     def graph(self, scene: MapScene, t_s: float, blocked: set[str]):
         M = self.T["visualization_msgs/msg/Marker"]
-        ms = [self.marker(t_s, "edges", k, M.LINE_STRIP, points=xy, rgba=(0.85, 0.1, 0.1, 1.0) if eid in blocked
-                          else (0.55, 0.55, 0.55, 1.0)) for k, (eid, xy, _) in enumerate(scene.edges)]
-        ms += [self.marker(t_s, "nodes", k, M.SPHERE, xy=(x, y), scale=0.08, rgba=(0.12, 0.47, 0.71, 1.0))
-               for k, (_, x, y) in enumerate(scene.nodes)]
-        ms += [self.marker(t_s, "names", k, M.TEXT_VIEW_FACING, xy=(x + 0.06, y + 0.06), scale=0.12, text=n)
-               for k, (n, x, y) in enumerate(scene.nodes)]
+        ms = [
+            self.marker(
+                t_s,
+                "edges",
+                k,
+                M.LINE_STRIP,
+                points=xy,
+                rgba=(0.85, 0.1, 0.1, 1.0) if eid in blocked else (0.55, 0.55, 0.55, 1.0),
+            )
+            for k, (eid, xy, _) in enumerate(scene.edges)
+        ]
+        ms += [
+            self.marker(t_s, "nodes", k, M.SPHERE, xy=(x, y), scale=0.08, rgba=(0.12, 0.47, 0.71, 1.0))
+            for k, (_, x, y) in enumerate(scene.nodes)
+        ]
+        ms += [
+            self.marker(t_s, "names", k, M.TEXT_VIEW_FACING, xy=(x + 0.06, y + 0.06), scale=0.12, text=n)
+            for k, (n, x, y) in enumerate(scene.nodes)
+        ]
         return self.T["visualization_msgs/msg/MarkerArray"](markers=ms)
 
 
@@ -119,43 +158,69 @@ def _write_run(w, msgs: _Msgs, scene: MapScene, run: RunFrames, wheel_base_m: fl
         w.write(c_graph, msgs.ns(t), msgs.cdr(msgs.graph(scene, t, blocked), "visualization_msgs/msg/MarkerArray"))
     for p in run.plans:
         heading = np.arctan2(np.diff(p.path[:, 1], append=p.path[-1, 1]), np.diff(p.path[:, 0], append=p.path[-1, 0]))
-        poses = [T["geometry_msgs/msg/PoseStamped"](header=msgs.header(p.t_s), pose=msgs.pose(float(x), float(y), float(h)))
-                 for (x, y), h in zip(p.path, heading)]
-        w.write(c_plan, msgs.ns(p.t_s),
-                msgs.cdr(T["nav_msgs/msg/Path"](header=msgs.header(p.t_s), poses=poses), "nav_msgs/msg/Path"))
+        poses = [
+            T["geometry_msgs/msg/PoseStamped"](header=msgs.header(p.t_s), pose=msgs.pose(float(x), float(y), float(h)))
+            for (x, y), h in zip(p.path, heading)
+        ]
+        w.write(
+            c_plan,
+            msgs.ns(p.t_s),
+            msgs.cdr(T["nav_msgs/msg/Path"](header=msgs.header(p.t_s), poses=poses), "nav_msgs/msg/Path"),
+        )
     c = run.columns
     cov = np.zeros(36)
     for i, t in enumerate(run.t_s.tolist()):
         ns = msgs.ns(t)
         qx, qy, qz, qw = yaw_quaternion(float(c["theta_rad"][i]))
         tf = T["geometry_msgs/msg/TransformStamped"](
-            header=msgs.header(t), child_frame_id=base,
+            header=msgs.header(t),
+            child_frame_id=base,
             transform=T["geometry_msgs/msg/Transform"](
                 translation=T["geometry_msgs/msg/Vector3"](x=float(c["x_m"][i]), y=float(c["y_m"][i]), z=0.0),
-                rotation=T["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw)))
+                rotation=T["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw),
+            ),
+        )
         w.write(c_tf, ns, msgs.cdr(T["tf2_msgs/msg/TFMessage"](transforms=[tf]), "tf2_msgs/msg/TFMessage"))
         vl, vr = float(c["v_left_m_s"][i]), float(c["v_right_m_s"][i])
-        twist = T["geometry_msgs/msg/Twist"](linear=T["geometry_msgs/msg/Vector3"](x=(vl + vr) / 2, y=0.0, z=0.0),
-                                             angular=T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=(vr - vl) / wheel_base_m))
+        twist = T["geometry_msgs/msg/Twist"](
+            linear=T["geometry_msgs/msg/Vector3"](x=(vl + vr) / 2, y=0.0, z=0.0),
+            angular=T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=(vr - vl) / wheel_base_m),
+        )
         odom = T["nav_msgs/msg/Odometry"](
-            header=msgs.header(t), child_frame_id=base,
+            header=msgs.header(t),
+            child_frame_id=base,
             pose=T["geometry_msgs/msg/PoseWithCovariance"](
                 pose=msgs.pose(float(c["x_est_m"][i]), float(c["y_est_m"][i]), float(c["theta_est_rad"][i])),
-                covariance=cov),
-            twist=T["geometry_msgs/msg/TwistWithCovariance"](twist=twist, covariance=cov))
+                covariance=cov,
+            ),
+            twist=T["geometry_msgs/msg/TwistWithCovariance"](twist=twist, covariance=cov),
+        )
         w.write(c_odom, ns, msgs.cdr(odom, "nav_msgs/msg/Odometry"))
         for k, ck in c_sig.items():
             w.write(ck, ns, msgs.cdr(T["std_msgs/msg/Float64"](data=float(c[k][i])), "std_msgs/msg/Float64"))
         s = int(c["state"][i])
         w.write(c_state, ns, msgs.cdr(T["std_msgs/msg/String"](data=state_name(s)), "std_msgs/msg/String"))
     for t, lvl, text in run.events:
-        log = T["rcl_interfaces/msg/Log"](stamp=msgs.time(t), level=_LOG_LEVEL[lvl], name=run.name or "topotrack",
-                                          msg=text, file="", function="", line=0)
+        log = T["rcl_interfaces/msg/Log"](
+            stamp=msgs.time(t),
+            level=_LOG_LEVEL[lvl],
+            name=run.name or "topotrack",
+            msg=text,
+            file="",
+            function="",
+            line=0,
+        )
         w.write(c_log, msgs.ns(t), msgs.cdr(log, "rcl_interfaces/msg/Log"))
 
 
-def write_rosbag(path: str | Path, scene: MapScene, runs: Sequence[RunFrames], wheel_base_m: float,
-                 metadata: dict[str, Any] | None = None, start_ns: int | None = None) -> Path:
+def write_rosbag(
+    path: str | Path,
+    scene: MapScene,
+    runs: Sequence[RunFrames],
+    wheel_base_m: float,
+    metadata: dict[str, Any] | None = None,
+    start_ns: int | None = None,
+) -> Path:
     """Write ``runs`` into the rosbag2 directory ``path``, whole or not at all (``start_ns``: the bag time
     of simulated t = 0 [ns since 1970], default now; recorded in the custom data). An existing ``path``
     must be empty or a rosbag2 topotrack wrote (it is then replaced); any other folder is refused

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..missions import MISSION_SIM
+from ..planning.routes import plan_route
 from .project import build, write_project
 from .tables import FirmwarePlan, firmware_plan
 
@@ -38,14 +39,31 @@ __all__ = ["FIRMWARE_SIM", "FirmwarePlan", "firmware_plan", "generate", "build",
 FIRMWARE_SIM = replace(MISSION_SIM, mode="dynamic", close_rotations=False, approach_speed_m_s=None, recovery=False)
 
 
-def generate(m: TopoMap, start: str, goal: str, options: MissionOptions, profile: RobotProfile, out: Path,
-             manifest: dict[str, Any] | None = None, force: bool = False) -> FirmwarePlan:
+def generate(
+    m: TopoMap,
+    start: str,
+    goal: str,
+    options: MissionOptions,
+    profile: RobotProfile,
+    out: Path,
+    manifest: dict[str, Any] | None = None,
+    force: bool = False,
+) -> FirmwarePlan:
     """Plan START → GOAL on ``m`` (the shortest route, as ``topotrack run`` without the route memory)
     and write the firmware project that drives it into ``out`` (``force``: over files that are not ours)."""
-    from ..planning.routes import plan_route
 
     fp = firmware_plan(m, plan_route(m, start, goal, tie_break=options.tie_break), options, profile)
-    write_project(fp, out, (manifest or {}) | {"map": m.name, "start": start, "goal": goal,
-                                               "route": list(fp.route.nodes), "segments": len(fp.plan.segments)},
-                  force=force)
+    write_project(
+        fp,
+        out,
+        (manifest or {})
+        | {
+            "map": m.name,
+            "start": start,
+            "goal": goal,
+            "route": list(fp.route.nodes),
+            "segments": len(fp.plan.segments),
+        },
+        force=force,
+    )
     return fp

@@ -41,8 +41,17 @@ from .tables import DS_UNIT_M
 if TYPE_CHECKING:
     from .tables import FirmwarePlan
 
-__all__ = ["SIMAVR_HINT", "simavr_available", "CLOCK_HZ", "AVCC_MV", "TICK_PHASE_CYCLES", "line_millivolts", "switch_millivolts",
-           "Chip", "run_hil"]
+__all__ = [
+    "SIMAVR_HINT",
+    "simavr_available",
+    "CLOCK_HZ",
+    "AVCC_MV",
+    "TICK_PHASE_CYCLES",
+    "line_millivolts",
+    "switch_millivolts",
+    "Chip",
+    "run_hil",
+]
 
 SIMAVR_HINT = "apt-get install simavr libsimavr-dev libelf-dev"
 CLOCK_HZ = 8_000_000
@@ -90,8 +99,11 @@ def _shim(cache: Path) -> Path:
     if flags.returncode != 0:
         raise FirmwareError(f"libsimavr not found ({SIMAVR_HINT})")
     cache.mkdir(parents=True, exist_ok=True)
-    res = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(lib), str(src), *flags.stdout.split(), "-lelf"],
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [cc, "-O2", "-shared", "-fPIC", "-o", str(lib), str(src), *flags.stdout.split(), "-lelf"],
+        capture_output=True,
+        text=True,
+    )
     if res.returncode != 0:
         raise FirmwareError(f"the simulated chip's harness did not build ({SIMAVR_HINT}):\n{res.stderr[-1500:]}")
     return lib
@@ -126,8 +138,15 @@ class Chip:
         self._lib = ctypes.CDLL(str(_shim(cache)))
         self._lib.hil_open.restype = ctypes.c_void_p
         self._lib.hil_open.argtypes = [ctypes.c_char_p, ctypes.c_uint32, ctypes.c_uint32]
-        self._lib.hil_step.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint32), ctypes.c_uint64,
-                                       ctypes.c_uint16, ctypes.c_char_p, ctypes.c_uint16, ctypes.c_char_p]
+        self._lib.hil_step.argtypes = [
+            ctypes.c_void_p,
+            ctypes.POINTER(ctypes.c_uint32),
+            ctypes.c_uint64,
+            ctypes.c_uint16,
+            ctypes.c_char_p,
+            ctypes.c_uint16,
+            ctypes.c_char_p,
+        ]
         self._lib.hil_run.argtypes = [ctypes.c_void_p, ctypes.c_uint64]
         self._lib.hil_peek.argtypes = [ctypes.c_void_p, ctypes.c_uint16, ctypes.c_char_p, ctypes.c_uint16]
         self._lib.hil_cycle.restype = ctypes.c_uint64
@@ -166,8 +185,9 @@ class Chip:
         """One millisecond with the five ADC inputs (channels 0…4); returns the controller's outputs
         (HEAD_FORMAT) and (OCR1A, OCR1B, PORTB, PORTD)."""
         self._mv[:] = millivolts
-        cpu = self._lib.hil_step(self._h, self._mv, CLOCK_HZ // 1000, self.sym["tt_state"], self._state, _HEAD.size,
-                                 self._io)
+        cpu = self._lib.hil_step(
+            self._h, self._mv, CLOCK_HZ // 1000, self.sym["tt_state"], self._state, _HEAD.size, self._io
+        )
         if cpu in (_CPU_DONE, _CPU_CRASHED):
             raise FirmwareError(f"the simulated chip stopped ({'crashed' if cpu == _CPU_CRASHED else 'done'})")
         return _HEAD.unpack(self._state.raw), self._io.raw
@@ -200,9 +220,16 @@ def _duties(io: bytes) -> tuple[int, int]:
     return left, right
 
 
-def run_hil(fp: FirmwarePlan, elf: Path, seed: int, *, obstacles: dict[str, list[float]] | None = None,
-            record_every_s: float = 0.05, cache: Path | None = None, progress: Progress | None = None
-            ) -> tuple[MissionResult, dict[str, Any]]:
+def run_hil(
+    fp: FirmwarePlan,
+    elf: Path,
+    seed: int,
+    *,
+    obstacles: dict[str, list[float]] | None = None,
+    record_every_s: float = 0.05,
+    cache: Path | None = None,
+    progress: Progress | None = None,
+) -> tuple[MissionResult, dict[str, Any]]:
     """Drive ``fp``'s mission with the firmware ``elf`` in the loop; the robot's faults and noise are
     ``fp.options``' and seed ``seed``'s (the first leg's stream of ``topotrack run`` with that seed).
     ``progress(leg, fraction)`` is called every 0.2 s of simulated time. Returns the mission (as
@@ -211,9 +238,18 @@ def run_hil(fp: FirmwarePlan, elf: Path, seed: int, *, obstacles: dict[str, list
     opts = replace(fp.options, max_replans=0)  # the firmware stops at an obstacle; it does not re-plan
     cfg = replace(opts.sim_config(), record_every_s=record_every_s)
     profile = fp.profile
-    pr = prepare(fp.plan, fp.path, seeds=[leg_seed(seed, 0)], k_r=opts.k_r, weights=[opts.weights],
-                 faults=[opts.faults], config=cfg, profile=profile, start_pose=fp.start_pose,
-                 delta_s_table=fp.delta_s_table)
+    pr = prepare(
+        fp.plan,
+        fp.path,
+        seeds=[leg_seed(seed, 0)],
+        k_r=opts.k_r,
+        weights=[opts.weights],
+        faults=[opts.faults],
+        config=cfg,
+        profile=profile,
+        start_pose=fp.start_pose,
+        delta_s_table=fp.delta_s_table,
+    )
     obs = obstacles_on(fp.path, obstacles or {})
     tables = (obstacle_rows([[s for s, _ in obs]]), pr.ds_table, pr.cov_table)
     st = plant.new_state(pr.rp, pr.streams, tuple(pr.k_init[0]), pr.path)
@@ -241,8 +277,15 @@ def run_hil(fp: FirmwarePlan, elf: Path, seed: int, *, obstacles: dict[str, list
             alert = done == 2
             finishing = done == 1 and robot["motor_left_rad_s"] == 0.0 and robot["motor_right_rad_s"] == 0.0
             if (step % every == 0 or alert or finishing) and k_rec < rec.shape[0]:
-                plant.log(rec, k_rec, st, (vc_l * SPEED_UNIT, vc_r * SPEED_UNIT), ds * DS_UNIT_M, state,
-                          (float(duty_l), float(duty_r)))
+                plant.log(
+                    rec,
+                    k_rec,
+                    st,
+                    (vc_l * SPEED_UNIT, vc_r * SPEED_UNIT),
+                    ds * DS_UNIT_M,
+                    state,
+                    (float(duty_l), float(duty_r)),
+                )
                 k_rec += 1
             if alert:
                 outcome, stop_s = state, float(robot["progress_m"])
@@ -256,8 +299,17 @@ def run_hil(fp: FirmwarePlan, elf: Path, seed: int, *, obstacles: dict[str, list
     finally:
         chip.close()
     plant.end(out, pr.path, st, outcome, stop_s, len(turns))
-    res = result_of(out, rec[None], np.array([k_rec]), np.array(turns, dtype=float).reshape(1, -1), pr.rp, [seed],
-                    pr.krs, profile, 0.0)
+    res = result_of(
+        out,
+        rec[None],
+        np.array([k_rec]),
+        np.array(turns, dtype=float).reshape(1, -1),
+        pr.rp,
+        [seed],
+        pr.krs,
+        profile,
+        0.0,
+    )
     result = MissionResult(seed=seed)
     robot = Robot(seed, fp.route.nodes[0], fp.start_pose, [fp.route], [], result)
     after_leg(fp.map, robot, (res, 0, fp.plan), fp.route, fp.path, obs, opts, profile, lambda r: (fp.route.goal, None))
@@ -267,10 +319,13 @@ def run_hil(fp: FirmwarePlan, elf: Path, seed: int, *, obstacles: dict[str, list
 def _inputs(robot) -> list[float]:
     """The chip's ADC inputs [mV] from the plant's state record: the two odometry phototransistors (a
     tick's stripe light or dark), the two line sensors, the switches' resistor ladder."""
-    return [_ODO_LIGHT_MV if robot["tick_right"] & 1 else _ODO_DARK_MV,
-            _ODO_LIGHT_MV if robot["tick_left"] & 1 else _ODO_DARK_MV,
-            line_millivolts(int(robot["reading_right"])), line_millivolts(int(robot["reading_left"])),
-            switch_millivolts(int(robot["bump_switches"]))]
+    return [
+        _ODO_LIGHT_MV if robot["tick_right"] & 1 else _ODO_DARK_MV,
+        _ODO_LIGHT_MV if robot["tick_left"] & 1 else _ODO_DARK_MV,
+        line_millivolts(int(robot["reading_right"])),
+        line_millivolts(int(robot["reading_left"])),
+        switch_millivolts(int(robot["bump_switches"])),
+    ]
 
 
 def _turn_error(geo: np.ndarray, robot) -> float:
@@ -282,6 +337,9 @@ def _turn_error(geo: np.ndarray, robot) -> float:
 def _chip_figures(chip: Chip) -> dict[str, int]:
     """The firmware's Timer0 stopwatch: steps, overruns, the longest and mean step in cycles (64 a count)."""
     steps = int.from_bytes(chip.peek("tt_steps", 4), "little")
-    return {"steps": steps, "overruns": int.from_bytes(chip.peek("tt_overruns", 2), "little"),
-            "max_step_cycles": 64 * chip.peek("tt_busy_max", 1)[0],
-            "mean_step_cycles": round(64 * int.from_bytes(chip.peek("tt_busy_sum", 4), "little") / max(steps, 1))}
+    return {
+        "steps": steps,
+        "overruns": int.from_bytes(chip.peek("tt_overruns", 2), "little"),
+        "max_step_cycles": 64 * chip.peek("tt_busy_max", 1)[0],
+        "mean_step_cycles": round(64 * int.from_bytes(chip.peek("tt_busy_sum", 4), "little") / max(steps, 1)),
+    }

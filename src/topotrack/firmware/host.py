@@ -37,14 +37,26 @@ def host_compiler() -> str | None:
 
 
 class _Input(ctypes.Structure):
-    _fields_ = [("read_left", ctypes.c_uint8), ("read_right", ctypes.c_uint8), ("switches", ctypes.c_uint8),
-                ("tick_left", ctypes.c_int32), ("tick_right", ctypes.c_int32)]
+    _fields_ = [
+        ("read_left", ctypes.c_uint8),
+        ("read_right", ctypes.c_uint8),
+        ("switches", ctypes.c_uint8),
+        ("tick_left", ctypes.c_int32),
+        ("tick_right", ctypes.c_int32),
+    ]
 
 
 class _Head(ctypes.Structure):
-    _fields_ = [("vc_l", ctypes.c_int32), ("vc_r", ctypes.c_int32), ("ds", ctypes.c_int32), ("seg", ctypes.c_int16),
-                ("duty_l", ctypes.c_int16), ("duty_r", ctypes.c_int16), ("state", ctypes.c_uint8),
-                ("outcome", ctypes.c_uint8)]
+    _fields_ = [
+        ("vc_l", ctypes.c_int32),
+        ("vc_r", ctypes.c_int32),
+        ("ds", ctypes.c_int32),
+        ("seg", ctypes.c_int16),
+        ("duty_l", ctypes.c_int16),
+        ("duty_r", ctypes.c_int16),
+        ("state", ctypes.c_uint8),
+        ("outcome", ctypes.c_uint8),
+    ]
 
 
 class HostController:
@@ -62,8 +74,24 @@ class HostController:
         (d / "tt_plan.h").write_text(plan_header(fp), encoding="utf-8")
         (d / "tt_plan.c").write_text(plan_source(fp), encoding="utf-8")
         lib = d / "libtt.so"
-        res = subprocess.run([cc, "-O2", "-std=c99", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC", "-o", str(lib),
-                              str(d / "tt_controller.c"), str(d / "tt_plan.c")], capture_output=True, text=True)
+        res = subprocess.run(
+            [
+                cc,
+                "-O2",
+                "-std=c99",
+                "-Wall",
+                "-Wextra",
+                "-Werror",
+                "-shared",
+                "-fPIC",
+                "-o",
+                str(lib),
+                str(d / "tt_controller.c"),
+                str(d / "tt_plan.c"),
+            ],
+            capture_output=True,
+            text=True,
+        )
         if res.returncode != 0:
             raise FirmwareError(f"the host build of the firmware failed:\n{res.stderr.strip()[-2000:]}")
         self._lib = ctypes.CDLL(str(lib))
@@ -117,8 +145,9 @@ def crosscheck(fp: FirmwarePlan, res: SimResult, k: int = 0) -> Crosscheck:
     n = len(cols["t_s"])
     if n < 2 or abs(float(cols["t_s"][1] - cols["t_s"][0]) - 0.001) > 1e-9:
         raise ValueError("crosscheck needs a run recorded every step (SimConfig.record_every_s = dt_s)")
-    inputs = np.column_stack([cols["reading_left"], cols["reading_right"], cols["bump_switches"],
-                              cols["ticks_left"], cols["ticks_right"]]).astype(np.int64)
+    inputs = np.column_stack(
+        [cols["reading_left"], cols["reading_right"], cols["bump_switches"], cols["ticks_left"], cols["ticks_right"]]
+    ).astype(np.int64)
     duty = np.zeros((n, 2), dtype=np.int64)
     vc = np.zeros((n, 2))
     state = np.zeros(n, dtype=np.int64)
@@ -132,7 +161,10 @@ def crosscheck(fp: FirmwarePlan, res: SimResult, k: int = 0) -> Crosscheck:
     diff = np.abs(duty[:-1] - ref_duty).max(axis=1) if n > 1 else np.zeros(0)
     bad = np.flatnonzero(diff > 1)
     ref_vc = np.column_stack([cols["v_cmd_left_m_s"], cols["v_cmd_right_m_s"]])
-    return Crosscheck(steps=n, max_duty_diff=int(diff.max(initial=0)),
-                      max_command_diff_m_s=float(np.abs(vc - ref_vc).max(initial=0.0)),
-                      state_mismatches=int((state != cols["state"].astype(np.int64)).sum()),
-                      first_mismatch=int(bad[0]) if len(bad) else -1)
+    return Crosscheck(
+        steps=n,
+        max_duty_diff=int(diff.max(initial=0)),
+        max_command_diff_m_s=float(np.abs(vc - ref_vc).max(initial=0.0)),
+        state_mismatches=int((state != cols["state"].astype(np.int64)).sum()),
+        first_mismatch=int(bad[0]) if len(bad) else -1,
+    )

@@ -13,13 +13,25 @@ from typing import TYPE_CHECKING, Any
 
 from ..errors import FirmwareError
 from ..outputs import Output, atomic_folder
+from .readme import project_readme
 from .sources import plan_header, plan_source
 
 if TYPE_CHECKING:
     from .tables import FirmwarePlan
 
-__all__ = ["FIXED_SOURCES", "FLASH_LIMIT_BYTES", "RAM_LIMIT_BYTES", "TOOLCHAIN_HINT", "source_dir", "write_project",
-           "build", "require_tools", "MANIFEST", "BUILD_OUTPUTS", "project_output"]
+__all__ = [
+    "FIXED_SOURCES",
+    "FLASH_LIMIT_BYTES",
+    "RAM_LIMIT_BYTES",
+    "TOOLCHAIN_HINT",
+    "source_dir",
+    "write_project",
+    "build",
+    "require_tools",
+    "MANIFEST",
+    "BUILD_OUTPUTS",
+    "project_output",
+]
 
 #: the firmware's own sources, copied into every project
 FIXED_SOURCES = ("main.c", "asuro.c", "asuro.h", "tt_controller.c", "tt_controller.h", "Makefile")
@@ -50,10 +62,13 @@ def write_project(fp: FirmwarePlan, out: Path, manifest: dict[str, Any], force: 
     earlier project of ours replaced, those unchanged kept so that make keeps the build). Returns
     the files written. :class:`~topotrack.errors.OutputError` for a folder with other files in it."""
     files = {name: (source_dir() / name).read_bytes() for name in FIXED_SOURCES}
-    from .readme import project_readme
 
-    for name, text in (("tt_plan.h", plan_header(fp)), ("tt_plan.c", plan_source(fp)),
-                       ("README.md", project_readme(fp)), (MANIFEST, json.dumps(manifest, indent=2) + "\n")):
+    for name, text in (
+        ("tt_plan.h", plan_header(fp)),
+        ("tt_plan.c", plan_source(fp)),
+        ("README.md", project_readme(fp)),
+        (MANIFEST, json.dumps(manifest, indent=2) + "\n"),
+    ):
         files[name] = text.encode("utf-8")
     with atomic_folder(project_output(out, force)) as stage:
         for name, data in files.items():
@@ -83,8 +98,9 @@ def build(out: Path) -> dict[str, Any]:
     "elf", "flash_bytes", "ram_bytes"}`` (flash = .text + .data, RAM = .data + .bss); FirmwareError
     when the toolchain is missing, the build fails, or the program is over 7 KB of flash or 1 KB of RAM."""
     require_tools("make", "avr-gcc", "avr-objcopy", "avr-size")
-    res = subprocess.run(["make", "-C", str(out), "--no-print-directory", "topotrack.hex"], capture_output=True,
-                         text=True)
+    res = subprocess.run(
+        ["make", "-C", str(out), "--no-print-directory", "topotrack.hex"], capture_output=True, text=True
+    )
     if res.returncode != 0:
         over = re.search(r"region `text' overflowed by (\d+) bytes", res.stderr)
         if over:
@@ -94,15 +110,23 @@ def build(out: Path) -> dict[str, Any]:
     sec = _sections(out / "topotrack.elf")
     flash = sec.get(".text", 0) + sec.get(".data", 0)
     ram = sec.get(".data", 0) + sec.get(".bss", 0)
-    info = {"hex": str(out / "topotrack.hex"), "elf": str(out / "topotrack.elf"), "flash_bytes": flash,
-            "ram_bytes": ram}
+    info = {
+        "hex": str(out / "topotrack.hex"),
+        "elf": str(out / "topotrack.elf"),
+        "flash_bytes": flash,
+        "ram_bytes": ram,
+    }
     if flash > FLASH_LIMIT_BYTES or ram > RAM_LIMIT_BYTES:
         _too_big(out, flash, ram)
     return info
 
 
 def _too_big(out: Path, flash: int, ram: int | None) -> None:
-    over = [f"flash {flash} of {FLASH_LIMIT_BYTES} bytes" if flash > FLASH_LIMIT_BYTES else "",
-            f"RAM {ram} of {RAM_LIMIT_BYTES} bytes" if ram is not None and ram > RAM_LIMIT_BYTES else ""]
-    raise FirmwareError(f"{out}: the firmware does not fit the ATmega8: {', '.join(o for o in over if o)} (fewer "
-                        "plan segments: --precision high; or leave out --close-rotations, --approach, --recovery)")
+    over = [
+        f"flash {flash} of {FLASH_LIMIT_BYTES} bytes" if flash > FLASH_LIMIT_BYTES else "",
+        f"RAM {ram} of {RAM_LIMIT_BYTES} bytes" if ram is not None and ram > RAM_LIMIT_BYTES else "",
+    ]
+    raise FirmwareError(
+        f"{out}: the firmware does not fit the ATmega8: {', '.join(o for o in over if o)} (fewer "
+        "plan segments: --precision high; or leave out --close-rotations, --approach, --recovery)"
+    )

@@ -14,12 +14,23 @@ import numpy as np
 
 from ..errors import ProfileError
 from ..outputs import atomic_folder
+from .hil import Chip, line_millivolts, switch_millivolts
 from .project import MANIFEST, project_output, source_dir
 from .sources import ODO_HIGH, ODO_LOW
 
-__all__ = ["SENSOR_CHECK_SOURCES", "LOG_COLUMNS", "PERIOD_MS", "BAUD", "SensorLog", "write_sensor_check",
-           "parse_sensor_log", "simulate_sensor_check", "press_samples", "line_samples",
-           "calibration_session"]
+__all__ = [
+    "SENSOR_CHECK_SOURCES",
+    "LOG_COLUMNS",
+    "PERIOD_MS",
+    "BAUD",
+    "SensorLog",
+    "write_sensor_check",
+    "parse_sensor_log",
+    "simulate_sensor_check",
+    "press_samples",
+    "line_samples",
+    "calibration_session",
+]
 
 #: the sensor check's sources, copied from the package data (and a tt_plan.h with the odometry thresholds)
 SENSOR_CHECK_SOURCES = ("sensor_check.c", "asuro.c", "asuro.h")
@@ -28,8 +39,13 @@ LOG_COLUMNS = ("t_ms", "line_left", "line_right", "odo_left", "odo_right", "tick
 #: a line every PERIOD_MS [ms], at BAUD [bit/s] 8N1
 PERIOD_MS, BAUD = 250, 2400
 _LINE = re.compile(r"^S((?: -?\d+){8})\s*$")
-_LIMITS = {"line_left": (0, 255), "line_right": (0, 255), "odo_left": (0, 1023), "odo_right": (0, 1023),
-           "switches": (0, 63)}
+_LIMITS = {
+    "line_left": (0, 255),
+    "line_right": (0, 255),
+    "odo_left": (0, 1023),
+    "odo_right": (0, 1023),
+    "switches": (0, 63),
+}
 
 
 def _makefile() -> str:
@@ -87,12 +103,15 @@ def write_sensor_check(out: Path, force: bool = False) -> list[Path]:
     """Write the sensor-check project into ``out``, whole or not at all (refused over files that are not
     ours, unless ``force``). Returns the files written."""
     files = {name: (source_dir() / name).read_bytes() for name in SENSOR_CHECK_SOURCES}
-    files["tt_plan.h"] = (f"/* the sensor check's settings (topotrack firmware --sensor-check) */\n"
-                          f"#define TT_ODO_LOW {ODO_LOW}\n#define TT_ODO_HIGH {ODO_HIGH}\n").encode()
+    files["tt_plan.h"] = (
+        f"/* the sensor check's settings (topotrack firmware --sensor-check) */\n"
+        f"#define TT_ODO_LOW {ODO_LOW}\n#define TT_ODO_HIGH {ODO_HIGH}\n"
+    ).encode()
     files["Makefile"] = _makefile().encode()
     files["README.md"] = _readme().encode()
-    files[MANIFEST] = (json.dumps({"kind": "sensor-check", "period_ms": PERIOD_MS, "baud": BAUD}, indent=2)
-                       + "\n").encode()
+    files[MANIFEST] = (
+        json.dumps({"kind": "sensor-check", "period_ms": PERIOD_MS, "baud": BAUD}, indent=2) + "\n"
+    ).encode()
     with atomic_folder(project_output(out, force)) as stage:
         for name, data in files.items():
             (stage / name).write_bytes(data)
@@ -126,8 +145,10 @@ def parse_sensor_log(text: str, source: str = "the log") -> SensorLog:
         for name, (lo, hi) in _LIMITS.items():
             v = values[LOG_COLUMNS.index(name)]
             if not lo <= v <= hi:
-                raise ProfileError(f"{source}: line {k}: {name} {v} is outside {lo}…{hi}: not a sensor-check log "
-                                   "line (or garbled by the IR link)")
+                raise ProfileError(
+                    f"{source}: line {k}: {name} {v} is outside {lo}…{hi}: not a sensor-check log "
+                    "line (or garbled by the IR link)"
+                )
         rows.append(values)
     if not rows:
         raise ProfileError(f"{source}: no sensor-check lines ('S <ms> …', from topotrack firmware --sensor-check)")
@@ -146,8 +167,10 @@ def line_samples(log: SensorLog, offsets_mm: list[float], source: str = "the log
     order) and ΔM the mean of left − right over the press."""
     presses = press_samples(log)
     if len(presses) != len(offsets_mm):
-        raise ProfileError(f"{source}: {len(presses)} press(es) of a bump switch in the log, {len(offsets_mm)} "
-                           "offset(s) given: one offset per press, in order")
+        raise ProfileError(
+            f"{source}: {len(presses)} press(es) of a bump switch in the log, {len(offsets_mm)} "
+            "offset(s) given: one offset per press, in order"
+        )
     return list(offsets_mm), [float((p[:, 1] - p[:, 2]).mean()) for p in presses]
 
 
@@ -156,7 +179,6 @@ def calibration_session(delta_m: list[int], second_ms: int = 1000) -> tuple[Call
     second, then the robot at offset k for a second each (line readings 128 ± ΔM/2, so left − right =
     ``delta_m[k]``), switch K3 held for half of it. Returns ``inputs(ms)`` (the five ADC inputs [mV]) and
     the session's length [ms]."""
-    from .hil import line_millivolts, switch_millivolts
 
     def inputs(ms: int) -> list[int]:
         k = ms // second_ms - 1
@@ -173,7 +195,6 @@ def simulate_sensor_check(elf: Path, inputs: Callable[[int], list[int]], ms: int
     """Run the built sensor check ``elf`` on the simulated ATmega8 for ``ms`` milliseconds, the five ADC
     inputs [mV] (channels 0…4) of millisecond k being ``inputs(k)``; returns the lines it sent over the UART
     (a line still being sent at the end left out)."""
-    from .hil import Chip
 
     chip = Chip(elf, cache, required=frozenset({"asuro_ms"}), uart=True)
     sent = bytearray()

@@ -43,8 +43,15 @@ if TYPE_CHECKING:
     from ..planning.trajectory import TrajectoryPlan
     from ..robot import RobotProfile
 
-__all__ = ["SPEED_LSB_M_S", "TRAVEL_PER_TICK", "Q_PER_TICK", "NO_TARGET", "FirmwarePlan", "firmware_plan",
-           "quantise_plan"]
+__all__ = [
+    "SPEED_LSB_M_S",
+    "TRAVEL_PER_TICK",
+    "Q_PER_TICK",
+    "NO_TARGET",
+    "FirmwarePlan",
+    "firmware_plan",
+    "quantise_plan",
+]
 
 #: wheel speed resolution of the plan tables [m/s] (signed 12 bits: up to ±0.41 m/s)
 SPEED_LSB_M_S = 2e-4
@@ -81,8 +88,12 @@ class FirmwarePlan:
 
 def _check_supported(options: MissionOptions) -> None:
     sim = options.sim_config()
-    for what, value, need in (("mode", sim.mode, "dynamic"), ("schedule", sim.schedule, "odometry"),
-                              ("offset source", sim.offset_source, "sensors"), ("line law", sim.line_law, "p")):
+    for what, value, need in (
+        ("mode", sim.mode, "dynamic"),
+        ("schedule", sim.schedule, "odometry"),
+        ("offset source", sim.offset_source, "sensors"),
+        ("line law", sim.line_law, "p"),
+    ):
         if value != need:
             raise FirmwareError(f"the firmware drives the {need} {what} only [got {value!r}]")
 
@@ -96,8 +107,10 @@ def quantise_plan(plan: TrajectoryPlan, tick_m: float) -> tuple[TrajectoryPlan, 
     for s in plan.segments:
         vl, vr = round(s.v_left / SPEED_LSB_M_S), round(s.v_right / SPEED_LSB_M_S)
         if max(abs(vl), abs(vr)) > _MAX_LSB:
-            raise FirmwareError(f"plan segment {len(segs)}: a wheel speed of {max(abs(s.v_left), abs(s.v_right)):g} "
-                                f"m/s does not fit the firmware's table (at most {_MAX_LSB * SPEED_LSB_M_S:g} m/s)")
+            raise FirmwareError(
+                f"plan segment {len(segs)}: a wheel speed of {max(abs(s.v_left), abs(s.v_right)):g} "
+                f"m/s does not fit the firmware's table (at most {_MAX_LSB * SPEED_LSB_M_S:g} m/s)"
+            )
         cum_exact += (abs(s.v_left) + abs(s.v_right)) * s.duration_s
         total = math.floor(cum_exact / tick_m * TRAVEL_PER_TICK) - cum_q
         pieces = max(1, math.ceil(total / _MAX_DQ))
@@ -168,14 +181,16 @@ def _speed_loops(sp: np.ndarray, tick_m: float) -> dict[str, Any]:
     dt_c = int(sp["control_period_steps"]) * float(sp["dt_s"])
     window_s = int(sp["control_window_periods"]) * dt_c
     per_tick = tick_m / window_s  # [m/s] per tick counted over the window
-    kp, ki, kd, ff = (float(sp[k]) for k in ("kp_duty_s_per_m", "ki_duty_per_m", "kd_duty_s2_per_m",
-                                             "feedforward_duty_s_per_m"))
+    kp, ki, kd, ff = (
+        float(sp[k]) for k in ("kp_duty_s_per_m", "ki_duty_per_m", "kd_duty_s2_per_m", "feedforward_duty_s_per_m")
+    )
     if min(kp, ki, kd, ff) < 0:
         raise FirmwareError("the firmware's speed loops take non-negative gains (robot profile [speed_control])")
     q8 = 256.0 * SPEED_UNIT_M_S
     meas, tick_q8 = per_tick / SPEED_UNIT_M_S, (kp + ki * dt_c) * per_tick * 256.0
     return {
-        "TT_PERIOD_STEPS": int(sp["control_period_steps"]), "TT_WINDOW_PERIODS": int(sp["control_window_periods"]),
+        "TT_PERIOD_STEPS": int(sp["control_period_steps"]),
+        "TT_WINDOW_PERIODS": int(sp["control_window_periods"]),
         **_split16("TT_MEAS", meas),
         "TT_C_REF": _coefficient((ff + kp + ki * dt_c) * q8, "speed loop's reference gain"),
         **_split16("TT_C_TICK", tick_q8),
@@ -196,22 +211,29 @@ def _constants(sp: np.ndarray, r: np.ndarray, tick_m: float) -> dict[str, Any]:
     c: dict[str, Any] = {
         "TT_SPEED_PER_LSB": round(SPEED_LSB_M_S / SPEED_UNIT_M_S),
         **_line_gain(k_line),
-        "TT_VMAX_S": _speed(float(sp["max_speed_m_s"])), "TT_DEAD_BAND_S": _speed(float(sp["dead_band_m_s"])),
-        "TT_LOST_STEPS": int(r["lost_steps"]), "TT_STALL_STEPS": int(sp["stall_steps"]),
-        "TT_STOP_ON_ALERT": int(bool(r["stop_on_alert"])), "TT_REANCHOR": int(bool(sp["reanchor_at_marks"])),
+        "TT_VMAX_S": _speed(float(sp["max_speed_m_s"])),
+        "TT_DEAD_BAND_S": _speed(float(sp["dead_band_m_s"])),
+        "TT_LOST_STEPS": int(r["lost_steps"]),
+        "TT_STALL_STEPS": int(sp["stall_steps"]),
+        "TT_STOP_ON_ALERT": int(bool(r["stop_on_alert"])),
+        "TT_REANCHOR": int(bool(sp["reanchor_at_marks"])),
         "TT_CLOSE_ROTATIONS": int(bool(sp["close_rotations"])),
         "TT_ROTATION_WINDOW_Q": math.floor(float(sp["rotation_window_rad"]) * l_q * Q_PER_TICK),
         "TT_ROTATION_ARM_D": math.floor(ROTATION_ARM_M / DS_UNIT_M),
-        "TT_APPROACH_S": _speed(float(sp["approach_speed_m_s"])), "TT_RECOVERY": int(bool(sp["recovery"])),
+        "TT_APPROACH_S": _speed(float(sp["approach_speed_m_s"])),
+        "TT_RECOVERY": int(bool(sp["recovery"])),
         "TT_SEARCH_SPEED_S": _speed(float(sp["search_speed_m_s"])),
         "TT_SEARCH_ANGLE_T": math.ceil(float(sp["search_angle_rad"]) * l_q),
         "TT_SEARCH_BACK_Q": _q(float(sp["search_back_margin_m"]), tick_m),
         "TT_ALIGN_MAX_T": math.floor(recovery.ALIGN_MAX_RAD * l_q),
-        "TT_MARK_WINDOW_Q": _q(MARK_WINDOW_M, tick_m), "TT_MARK_WINDOW_DIV": round(1.0 / MARK_WINDOW_PER_M),
+        "TT_MARK_WINDOW_Q": _q(MARK_WINDOW_M, tick_m),
+        "TT_MARK_WINDOW_DIV": round(1.0 / MARK_WINDOW_PER_M),
     }
     if int(sp["control_window_periods"]) + 1 > 8:
-        raise FirmwareError(f"the speed window of {int(sp['control_window_periods'])} control periods does not fit "
-                            "the firmware's ring of 8 (robot profile [speed_control] window_s / period_s)")
+        raise FirmwareError(
+            f"the speed window of {int(sp['control_window_periods'])} control periods does not fit "
+            "the firmware's ring of 8 (robot profile [speed_control] window_s / period_s)"
+        )
     if abs(float(sp["dt_s"]) - 0.001) > 1e-12:
         raise FirmwareError(f"the firmware steps every 1 ms [the simulation's dt_s is {float(sp['dt_s']):g} s]")
     return c | _weights(r) | _speed_loops(sp, tick_m) | _thresholds(sp)
@@ -240,8 +262,7 @@ def _node_targets(path_arrays: tuple, sp: np.ndarray, tick_m: float) -> tuple[np
     sensors' lead and half a mark) and the line end's at the goal (``localise_at_line_end``), Q12."""
     node_odo, first = path_arrays[6], path_arrays[8]
     lead, half = float(sp["sensor_lead_m"]), float(sp["mark_half_length_m"])
-    targets = np.array([NO_TARGET if v < 0 else _q(v - 2.0 * (lead + half), tick_m) for v in node_odo],
-                       dtype=np.int64)
+    targets = np.array([NO_TARGET if v < 0 else _q(v - 2.0 * (lead + half), tick_m) for v in node_odo], dtype=np.int64)
     goal = float(node_odo[-1]) if len(node_odo) else -1.0
     return targets.astype(np.int32), {
         "TT_LINE_ENDS": int(len(first) >= 2 and first[-1] == first[-2]),
@@ -255,15 +276,18 @@ def _delta_s(sp: np.ndarray, coefficients: np.ndarray) -> tuple[np.ndarray, np.n
     is the end's), and the whole 511-value table those integers give (the reference simulation's)."""
     lo, hi = math.floor(float(sp["calibration_dm_min"])), math.ceil(float(sp["calibration_dm_max"]))
     lo, hi = max(lo, -255), min(hi, 255)
-    full = delta_s_table(coefficients, int(sp["calibration_degree"]), float(sp["calibration_dm_min"]),
-                         float(sp["calibration_dm_max"]))
+    full = delta_s_table(
+        coefficients, int(sp["calibration_degree"]), float(sp["calibration_dm_min"]), float(sp["calibration_dm_max"])
+    )
     q = np.round(full / DS_UNIT_M)
-    if np.abs(q[lo + 255: hi + 256]).max(initial=0) > 32767:
-        raise FirmwareError(f"the line calibration gives |ΔS| up to {np.abs(full).max() * 1000:.1f} mm; the "
-                            f"firmware's table holds ±{32767 * DS_UNIT_M * 1000:.1f} mm")
+    if np.abs(q[lo + 255 : hi + 256]).max(initial=0) > 32767:
+        raise FirmwareError(
+            f"the line calibration gives |ΔS| up to {np.abs(full).max() * 1000:.1f} mm; the "
+            f"firmware's table holds ±{32767 * DS_UNIT_M * 1000:.1f} mm"
+        )
     q = np.clip(q, -32767, 32767)
     idx = np.clip(np.arange(-255, 256), lo, hi) + 255
-    return q[lo + 255: hi + 256].astype(np.int16), q[idx] * DS_UNIT_M, {"TT_DM_LO": lo, "TT_DM_HI": hi}
+    return q[lo + 255 : hi + 256].astype(np.int16), q[idx] * DS_UNIT_M, {"TT_DM_LO": lo, "TT_DM_HI": hi}
 
 
 def firmware_plan(m: TopoMap, route: Route, options: MissionOptions, profile: RobotProfile) -> FirmwarePlan:
@@ -277,18 +301,30 @@ def firmware_plan(m: TopoMap, route: Route, options: MissionOptions, profile: Ro
     cfg = options.sim_config()
     tick_m = packing.tick_length_m(profile)
     qplan, dq, ql, qr = quantise_plan(plan, tick_m)
-    pr = prepare(qplan, path, k_r=options.k_r, weights=options.weights, faults=options.faults, config=cfg,
-                 profile=profile)
+    pr = prepare(
+        qplan, path, k_r=options.k_r, weights=options.weights, faults=options.faults, config=cfg, profile=profile
+    )
     sp, rp, pa, closable = pr.sp, pr.rp, pr.path, pr.plan[4]
     if len(pa[2]) > 255 or len(qplan.segments) > 32767:
-        raise FirmwareError(f"map {m.name!r}: the route has {len(pa[2])} nodes and {len(qplan.segments)} plan "
-                            "segments; the firmware holds at most 255 and 32767")
+        raise FirmwareError(
+            f"map {m.name!r}: the route has {len(pa[2])} nodes and {len(qplan.segments)} plan "
+            "segments; the firmware holds at most 255 and 32767"
+        )
     targets, line_end = _node_targets(pa, sp[0], tick_m)
     ds, ds_full, dm_range = _delta_s(sp[0], np.array(pr.calibration.coefficients, dtype=float))
-    tables = {"tt_seg_dq4": dq, "tt_seg_v": _pack_speeds(ql, qr),
-              "tt_seg_closable": np.packbits(closable.astype(np.uint8), bitorder="little"),
-              "tt_node_target": targets, "tt_delta_s": ds}
-    constants = (_constants(sp[0], rp[0], tick_m) | line_end | dm_range |
-                 {"TT_N_SEG": len(qplan.segments), "TT_N_NODES": len(pa[2]), "TT_NO_TARGET": NO_TARGET})
-    return FirmwarePlan(m, route, path, qplan, tuple(float(v) for v in qplan.start_pose), tables, constants,
-                        options, profile, ds_full)
+    tables = {
+        "tt_seg_dq4": dq,
+        "tt_seg_v": _pack_speeds(ql, qr),
+        "tt_seg_closable": np.packbits(closable.astype(np.uint8), bitorder="little"),
+        "tt_node_target": targets,
+        "tt_delta_s": ds,
+    }
+    constants = (
+        _constants(sp[0], rp[0], tick_m)
+        | line_end
+        | dm_range
+        | {"TT_N_SEG": len(qplan.segments), "TT_N_NODES": len(pa[2]), "TT_NO_TARGET": NO_TARGET}
+    )
+    return FirmwarePlan(
+        m, route, path, qplan, tuple(float(v) for v in qplan.start_pose), tables, constants, options, profile, ds_full
+    )

@@ -14,6 +14,9 @@ from .jobs import Job, generate_jobs, load_jobs
 from .options import FleetOptions, FleetResult
 from .traffic import POLICIES, Traffic
 
+# Imported inside the functions that use them: for start-up time, numba and scipy load only when those functions
+# run.
+
 __all__ = ["run_fleet", "FleetOptions", "FleetResult", "Job", "load_jobs", "generate_jobs", "POLICIES", "Traffic"]
 
 

@@ -93,13 +93,26 @@ def halted(fleet: Fleet, r: FleetRobot, s_stop_m: float, t: float) -> None:
         r.halt = Halt(r.edges[0], behind, st.nodes[-1], offset_m + s_stop_m, t, [], [])
     else:
         i = int(np.clip(np.searchsorted(np.asarray(st.node_s), s_stop_m, side="right") - 1, 0, len(r.edges) - 1))
-        r.halt = Halt(r.edges[i], st.nodes[i], st.nodes[i + 1], s_stop_m - st.node_s[i], t,
-                      list(r.edges[i + 1:]), list(st.nodes[i + 2:]))
+        r.halt = Halt(
+            r.edges[i],
+            st.nodes[i],
+            st.nodes[i + 1],
+            s_stop_m - st.node_s[i],
+            t,
+            list(r.edges[i + 1 :]),
+            list(st.nodes[i + 2 :]),
+        )
     r.record.bumps += 1
     r.node = r.halt.behind
     r.partial = None
-    fleet.result.events.append((t, "WARNING", f"robot {r.index} stopped by a bump switch on {r.halt.edge} "
-                                              f"{r.halt.s_on_edge_m:.2f} m from {r.halt.behind}"))
+    fleet.result.events.append(
+        (
+            t,
+            "WARNING",
+            f"robot {r.index} stopped by a bump switch on {r.halt.edge} "
+            f"{r.halt.s_on_edge_m:.2f} m from {r.halt.behind}",
+        )
+    )
 
 
 def on_halt(fleet: Fleet, r: FleetRobot, t: float) -> None:
@@ -130,8 +143,9 @@ def on_halt(fleet: Fleet, r: FleetRobot, t: float) -> None:
     r.halt, r.after_back = None, h
 
 
-def _drive_partial(fleet: Fleet, r: FleetRobot, sp, start: tuple[str, float], to: str, edge: RouteEdge,
-                   t: float) -> None:
+def _drive_partial(
+    fleet: Fleet, r: FleetRobot, sp, start: tuple[str, float], to: str, edge: RouteEdge, t: float
+) -> None:
     """``r`` drives the rest of ``edge`` to ``to``: ``start`` is the node the edge is driven from and how
     far along it [m] the robot stands."""
     r.plan, r.edges, r.partial = sp, [edge], start

@@ -26,8 +26,15 @@ TICK_S = 0.1
 class FleetLink:
     """``fleet``'s MQTT client. ``sent``: every order published, in order, as ``(serial, message)``."""
 
-    def __init__(self, fleet: LiveFleet, *, interface: str = "uagv", version: str = "2.1",
-                 manufacturer: str = "topotrack", log: Callable[[str], None] | None = None) -> None:
+    def __init__(
+        self,
+        fleet: LiveFleet,
+        *,
+        interface: str = "uagv",
+        version: str = "2.1",
+        manufacturer: str = "topotrack",
+        log: Callable[[str], None] | None = None,
+    ) -> None:
         self.fleet, self.interface, self.version, self.manufacturer = fleet, interface, version, manufacturer
         self.log = log or (lambda s: None)
         self.inbox: queue.Queue = queue.Queue()
@@ -52,8 +59,10 @@ class FleetLink:
             root = topic_root(self.interface, self.version, self.manufacturer, serial)
             self.client.publish(f"{root}/order", json.dumps(msg), qos=1)
             self.sent.append((serial, msg))
-            self.log(f"{serial}: order {msg['orderId']} update {msg['orderUpdateId']}: "
-                     f"{' - '.join(n['nodeId'] for n in msg['nodes'] if n['released'])}")
+            self.log(
+                f"{serial}: order {msg['orderId']} update {msg['orderUpdateId']}: "
+                f"{' - '.join(n['nodeId'] for n in msg['nodes'] if n['released'])}"
+            )
 
     def run(self, duration_s: float, until_done: bool = False) -> float:
         """Control the fleet for ``duration_s`` wall seconds (``until_done``: or until every job is released
@@ -79,9 +88,14 @@ class FleetLink:
 
     def _all_done(self) -> bool:
         f = self.fleet
-        return not f.jobs and not f.pending and all(
-            r.failed or (r.job is None and r.stretch is None and not r.route and r.target in (None, r.node))
-            for r in f.robots)
+        return (
+            not f.jobs
+            and not f.pending
+            and all(
+                r.failed or (r.job is None and r.stretch is None and not r.route and r.target in (None, r.node))
+                for r in f.robots
+            )
+        )
 
     def close(self) -> None:
         self.client.disconnect()

@@ -33,8 +33,12 @@ class Contact:
     y_m: float
 
     def to_dict(self) -> dict:
-        return {"t_s": round(self.t_s, 3), "robots": [self.a, self.b], "x_m": round(self.x_m, 4),
-                "y_m": round(self.y_m, 4)}
+        return {
+            "t_s": round(self.t_s, 3),
+            "robots": [self.a, self.b],
+            "x_m": round(self.x_m, 4),
+            "y_m": round(self.y_m, 4),
+        }
 
 
 def contacts(tracks: Sequence[np.ndarray], radii_m: Sequence[float], end_s: float) -> list[Contact]:
@@ -55,14 +59,15 @@ def contacts(tracks: Sequence[np.ndarray], radii_m: Sequence[float], end_s: floa
     touching = np.zeros(len(pairs), dtype=bool)
     grid_all = np.arange(0.0, end_s + GRID_S / 2, GRID_S)
     for lo in range(0, len(grid_all), _CHUNK):
-        grid = grid_all[lo:lo + _CHUNK]
+        grid = grid_all[lo : lo + _CHUNK]
         xs = np.array([np.interp(grid, tr[:, 0], tr[:, 1]) for tr in tracks])
         ys = np.array([np.interp(grid, tr[:, 0], tr[:, 2]) for tr in tracks])
         for p, (i, j) in enumerate(pairs):
             near = np.hypot(xs[i] - xs[j], ys[i] - ys[j]) < reach[i, j]
             was = np.concatenate([[touching[p]], near[:-1]])
             for q in np.flatnonzero(near & ~was):
-                out.append(Contact(float(grid[q]), i, j, float((xs[i, q] + xs[j, q]) / 2),
-                                   float((ys[i, q] + ys[j, q]) / 2)))
+                out.append(
+                    Contact(float(grid[q]), i, j, float((xs[i, q] + xs[j, q]) / 2), float((ys[i, q] + ys[j, q]) / 2))
+                )
             touching[p] = near[-1]
     return sorted(out, key=lambda c: (c.t_s, c.a, c.b))

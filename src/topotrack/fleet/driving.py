@@ -51,8 +51,7 @@ class Driver:
     ``nu``: routes use the map's two-way weights (the thesis' preferred directions, ν = 0.5 against
     them, eq. 3.1–3.3) or, off, the plain length of each edge both ways."""
 
-    def __init__(self, m: TopoMap, options: MissionOptions, profile: RobotProfile, config: SimConfig,
-                 nu: bool) -> None:
+    def __init__(self, m: TopoMap, options: MissionOptions, profile: RobotProfile, config: SimConfig, nu: bool) -> None:
         self.m, self.options, self.profile, self.config = m, options, profile, config
         self._net = track_network(m)
         self._weight = None if nu else (lambda e, rev: self._net[e.id].length_m)
@@ -109,24 +108,43 @@ class Driver:
         key = ("edge", start, edge)
         if key not in self._plans:
             full = TrackPath.along(self.m, start, [edge])
-            self._plans[key] = StretchPlan(full, None, tuple(float(v) for v in full.node_s),  # type: ignore[arg-type]
-                                           (self._net[edge.id].length_m,))
+            self._plans[key] = StretchPlan(
+                full,
+                None,
+                tuple(float(v) for v in full.node_s),  # type: ignore[arg-type]
+                (self._net[edge.id].length_m,),
+            )
         full = self._plans[key].path
         s0 = float(np.clip(s_from_m, 0.0, max(full.length_m - 0.01, 0.0)))
         k = int(np.searchsorted(full.s, s0, side="right"))
         xy = np.vstack([full.point_at(s0), full.xy[k:]])
         chords, first = full.junctions
-        junctions = (chords[first[1]:first[2]], np.array([0, 0, first[2] - first[1]], dtype=np.int64))
+        junctions = (chords[first[1] : first[2]], np.array([0, 0, first[2] - first[1]], dtype=np.int64))
         rest = float(np.hypot(*np.diff(xy, axis=0).T).sum())
-        path = TrackPath(xy, np.array([0.0, rest]), ("on the edge", full.nodes[-1]),
-                         ((edge.id, edge.reversed, 0.0, rest),), junctions)
+        path = TrackPath(
+            xy,
+            np.array([0.0, rest]),
+            ("on the edge", full.nodes[-1]),
+            ((edge.id, edge.reversed, 0.0, rest),),
+            junctions,
+        )
         n = max(2, int(math.ceil(rest / self.options.spacing_m)) + 1)
         pts = np.array([path.point_at(v) for v in np.linspace(0.0, rest, n)])
         off = abs(wrap_angle(path.heading_at(0.0) - pose[2]))
-        w = Waypoints(pts, ("dense",) * (n - 1) + ("node",), (None,) * (n - 1) + (full.nodes[-1],), (edge.id,) * n,
-                      (math.degrees(off) > self.options.max_turn_deg,) + (False,) * (n - 1), (0.0,) * n)
-        plan = plan_trajectory(w, start_heading=pose[2], profile=self.profile,
-                               params=TrajectoryParams(rotation_speed_m_s=self.options.rotation_speed_m_s))
+        w = Waypoints(
+            pts,
+            ("dense",) * (n - 1) + ("node",),
+            (None,) * (n - 1) + (full.nodes[-1],),
+            (edge.id,) * n,
+            (math.degrees(off) > self.options.max_turn_deg,) + (False,) * (n - 1),
+            (0.0,) * n,
+        )
+        plan = plan_trajectory(
+            w,
+            start_heading=pose[2],
+            profile=self.profile,
+            params=TrajectoryParams(rotation_speed_m_s=self.options.rotation_speed_m_s),
+        )
         return StretchPlan(path, plan, (0.0, rest), (rest,))
 
     def edge_length(self, edge_id: str) -> float:
@@ -141,8 +159,17 @@ class Driver:
     def world(self, sp: StretchPlan, seed: int, pose: tuple[float, float, float], faults: str | FaultModel) -> World:
         """A World of one robot driving ``sp`` from ``pose``."""
         o = self.options
-        return World(sp.plan, sp.path, seeds=[seed], k_r=o.k_r, weights=o.weights, faults=faults, config=self.config,
-                     profile=self.profile, start_pose=pose)
+        return World(
+            sp.plan,
+            sp.path,
+            seeds=[seed],
+            k_r=o.k_r,
+            weights=o.weights,
+            faults=faults,
+            config=self.config,
+            profile=self.profile,
+            start_pose=pose,
+        )
 
 
 def check_homes(m: TopoMap, homes: Sequence[str], robots: int) -> list[str]:
@@ -179,7 +206,6 @@ def spread_homes(m: TopoMap, robots: int) -> list[str]:
         if not chosen:
             pick = pool[0]
         else:
-            pick = max(pool, key=lambda n: min((xy[n][0] - xy[c][0]) ** 2 + (xy[n][1] - xy[c][1]) ** 2
-                                               for c in chosen))
+            pick = max(pool, key=lambda n: min((xy[n][0] - xy[c][0]) ** 2 + (xy[n][1] - xy[c][1]) ** 2 for c in chosen))
         chosen.append(pick)
     return chosen

@@ -94,8 +94,10 @@ def load_jobs(path: str | Path, m: TopoMap) -> list[Job]:
         raise FleetError(f"{source}: cannot read the jobs file: {getattr(err, 'strerror', None) or err}") from None
     if p.suffix.lower() == ".csv":
         reader = csv.DictReader(io.StringIO(text))
-        rows = [({k.strip(): (v or "").strip() for k, v in r.items() if k is not None}, f"row {i + 2}")
-                for i, r in enumerate(reader)]
+        rows = [
+            ({k.strip(): (v or "").strip() for k, v in r.items() if k is not None}, f"row {i + 2}")
+            for i, r in enumerate(reader)
+        ]
     else:
         try:
             doc = tomllib.loads(text)
@@ -116,8 +118,9 @@ def load_jobs(path: str | Path, m: TopoMap) -> list[Job]:
     return sorted(jobs, key=lambda j: j.release_s)
 
 
-def generate_jobs(m: TopoMap, rate_per_h: float, hours: float, seed: int,
-                  nodes: Sequence[str] | None = None) -> list[Job]:
+def generate_jobs(
+    m: TopoMap, rate_per_h: float, hours: float, seed: int, nodes: Sequence[str] | None = None
+) -> list[Job]:
     """Jobs released as a Poisson process at ``rate_per_h`` per hour over ``hours``, pickup and
     drop two different nodes drawn uniformly from ``nodes`` (default all of ``m``'s).
 

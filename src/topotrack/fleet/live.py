@@ -63,9 +63,20 @@ class LiveFleet:
     """K vehicles ``serials`` on ``m`` under ``policy``; ``jobs`` released at their ``release_s`` [s since
     the start]; ``driver`` plans routes (:class:`~.driving.Driver`: with or without ν)."""
 
-    def __init__(self, m: TopoMap, serials: Sequence[str], jobs: Sequence[Job], driver, *, policy: str = "reservations",
-                 body_radius_m: float = 0.08, version: str = "2.1", manufacturer: str = "topotrack",
-                 serial_prefix: str = "asuro-", epoch: datetime | None = None) -> None:
+    def __init__(
+        self,
+        m: TopoMap,
+        serials: Sequence[str],
+        jobs: Sequence[Job],
+        driver,
+        *,
+        policy: str = "reservations",
+        body_radius_m: float = 0.08,
+        version: str = "2.1",
+        manufacturer: str = "topotrack",
+        serial_prefix: str = "asuro-",
+        epoch: datetime | None = None,
+    ) -> None:
         self.m, self.driver = m, driver
         zones = junction_zones(m, 2 * body_radius_m + _CLEARANCE_MARGIN_M) if policy == "reservations" else None
         self.traffic = Traffic(m, policy, zones)
@@ -75,8 +86,9 @@ class LiveFleet:
         self.pending: list[Job] = []
         self.released = self.undeliverable = 0
         self.cycles_seen: set[tuple[int, ...]] = set()
-        self.log = OrderLog(m, version=version, manufacturer=manufacturer, serial_prefix=serial_prefix,
-                            epoch=epoch or datetime.now(UTC))
+        self.log = OrderLog(
+            m, version=version, manufacturer=manufacturer, serial_prefix=serial_prefix, epoch=epoch or datetime.now(UTC)
+        )
         self._net = track_network(m)
 
     # -- what the vehicles say -----------------------------------------------------------------------
@@ -93,8 +105,9 @@ class LiveFleet:
             r.home = r.node
             self.traffic.occupy(r.index, r.node)
         errors = [e for e in msg.get("errors") or [] if isinstance(e, dict)]
-        if any(e.get("errorLevel") == "FATAL" for e in errors) or (r.stretch is not None and any(
-                e.get("errorType") in _REFUSED and self._about_trip(r, e) for e in errors)):
+        if any(e.get("errorLevel") == "FATAL" for e in errors) or (
+            r.stretch is not None and any(e.get("errorType") in _REFUSED and self._about_trip(r, e) for e in errors)
+        ):
             # out of the fleet: a vehicle that failed, or refused its order, keeps only the node it is at
             r.failed, r.stretch, r.route, r.route_nodes = True, None, [], []
             self.traffic.release_all(r.index, keep=[r.node])
@@ -109,8 +122,11 @@ class LiveFleet:
     def _about_trip(self, r: LiveRobot, error: dict[str, Any]) -> bool:
         """Does ``error`` name the order of ``r``'s current trip?"""
         trip = self.log.trip_of(r.index)
-        return trip is not None and any(ref.get("referenceKey") == "orderId" and ref.get("referenceValue") == trip
-                                        for ref in error.get("errorReferences") or [] if isinstance(ref, dict))
+        return trip is not None and any(
+            ref.get("referenceKey") == "orderId" and ref.get("referenceValue") == trip
+            for ref in error.get("errorReferences") or []
+            if isinstance(ref, dict)
+        )
 
     # -- the control ---------------------------------------------------------------------------------
     def step(self, t_s: float) -> list[tuple[str, dict[str, Any]]]:
@@ -135,14 +151,16 @@ class LiveFleet:
 
     def _dispatch(self) -> None:
         while self.pending:
-            idle = [r for r in self.robots if r.node is not None and not r.failed and r.job is None
-                    and r.stretch is None]
+            idle = [
+                r for r in self.robots if r.node is not None and not r.failed and r.job is None and r.stretch is None
+            ]
             if not idle:
                 return
             job = self.pending.pop(0)
             best = min(idle, key=lambda r: (self.driver.cost(r.node, job.pickup), r.index))
-            if math.isinf(self.driver.cost(best.node, job.pickup)) or math.isinf(self.driver.cost(job.pickup,
-                                                                                                 job.drop)):
+            if math.isinf(self.driver.cost(best.node, job.pickup)) or math.isinf(
+                self.driver.cost(job.pickup, job.drop)
+            ):
                 self.undeliverable += 1
                 continue
             best.job = job
@@ -212,11 +230,27 @@ class LiveFleet:
     def summary(self, wall_s: float) -> dict[str, Any]:
         """The live shift's figures (``topotrack fleet --broker --json``)."""
         done = sum(r.jobs_done for r in self.robots)
-        return {"mode": "live", "robots": len(self.robots), "traffic": self.traffic.policy,
-                "jobs_released": self.released, "jobs_done": done, "jobs_undeliverable": self.undeliverable,
-                "jobs_per_hour": round(done / (wall_s / 3600.0), 3) if wall_s > 0 else 0.0,
-                "orders_sent": len(self.log.messages), "deadlocks_detected": len(self.cycles_seen),
-                "wall_s": round(wall_s, 3),
-                "per_robot": [{"robot": r.index, "serial": r.serial, "home": r.home, "node": r.node,
-                               "jobs_done": r.jobs_done, "orders": r.orders, "failed": r.failed}
-                              for r in self.robots]}
+        return {
+            "mode": "live",
+            "robots": len(self.robots),
+            "traffic": self.traffic.policy,
+            "jobs_released": self.released,
+            "jobs_done": done,
+            "jobs_undeliverable": self.undeliverable,
+            "jobs_per_hour": round(done / (wall_s / 3600.0), 3) if wall_s > 0 else 0.0,
+            "orders_sent": len(self.log.messages),
+            "deadlocks_detected": len(self.cycles_seen),
+            "wall_s": round(wall_s, 3),
+            "per_robot": [
+                {
+                    "robot": r.index,
+                    "serial": r.serial,
+                    "home": r.home,
+                    "node": r.node,
+                    "jobs_done": r.jobs_done,
+                    "orders": r.orders,
+                    "failed": r.failed,
+                }
+                for r in self.robots
+            ],
+        }

@@ -78,8 +78,9 @@ class FleetOptions:
             problems.append(f"mode must be one of {', '.join(MODES)} [got {self.mode!r}]")
         if self.faults not in FAULTS:
             problems.append(f"faults must be one of {', '.join(FAULTS)} [got {self.faults!r}]")
-        if self.faulty_robot is not None and not (isinstance(self.faulty_robot, int)
-                                                  and 0 <= self.faulty_robot < self.robots):
+        if self.faulty_robot is not None and not (
+            isinstance(self.faulty_robot, int) and 0 <= self.faulty_robot < self.robots
+        ):
             problems.append(f"faulty robot must be a robot 0…{self.robots - 1} [got {self.faulty_robot!r}]")
         if not (math.isfinite(self.delays_per_h) and self.delays_per_h >= 0):
             problems.append(f"delays must be a rate ≥ 0 per robot and hour [got {self.delays_per_h!r}]")
@@ -114,9 +115,17 @@ class RobotRecord:
     outcome: str = "ok"
 
     def to_dict(self) -> dict[str, Any]:
-        return {"robot": self.robot, "home": self.home, "jobs_done": self.jobs_done,
-                "distance_m": round(self.distance_m, 4), "wait_s": round(self.wait_s, 3), "delays": self.delays,
-                "replans": self.replans, "bumps": self.bumps, "outcome": self.outcome}
+        return {
+            "robot": self.robot,
+            "home": self.home,
+            "jobs_done": self.jobs_done,
+            "distance_m": round(self.distance_m, 4),
+            "wait_s": round(self.wait_s, 3),
+            "delays": self.delays,
+            "replans": self.replans,
+            "bumps": self.bumps,
+            "outcome": self.outcome,
+        }
 
 
 @dataclass
@@ -151,23 +160,39 @@ class FleetResult:
         end = self.options.hours * 3600.0
         t = np.arange(0.0, end + every_s / 2, every_s)
         k = np.minimum((t / self.options.window_s).astype(int), len(self.states) - 1)
-        robots = [{"x": np.interp(t, tr[:, 0], tr[:, 1]).round(4).tolist(),
-                   "y": np.interp(t, tr[:, 0], tr[:, 2]).round(4).tolist(),
-                   "state": self.states[k, i].astype(int).tolist()} for i, tr in enumerate(self.tracks)]
+        robots = [
+            {
+                "x": np.interp(t, tr[:, 0], tr[:, 1]).round(4).tolist(),
+                "y": np.interp(t, tr[:, 0], tr[:, 2]).round(4).tolist(),
+                "state": self.states[k, i].astype(int).tolist(),
+            }
+            for i, tr in enumerate(self.tracks)
+        ]
         return {"t": t.round(3).tolist(), "robots": robots, "states": list(ROBOT_STATES)}
 
     def to_dict(self) -> dict[str, Any]:
         o = self.options
         w = np.array([d for *_, d in self.waits], dtype=float)
         return {
-            "map": self.map, "robots": o.robots, "hours": o.hours, "traffic": o.traffic,
-            "nu": "on" if o.nu else "off", "seed": o.seed, "mode": o.mode, "faults": o.faults,
-            "faulty_robot": o.faulty_robot, "delays_per_h": o.delays_per_h,
-            "jobs_released": self.jobs_released, "jobs_done": self.jobs_done,
-            "jobs_per_hour": round(self.jobs_done / o.hours, 4), "jobs_undeliverable": self.jobs_undeliverable,
+            "map": self.map,
+            "robots": o.robots,
+            "hours": o.hours,
+            "traffic": o.traffic,
+            "nu": "on" if o.nu else "off",
+            "seed": o.seed,
+            "mode": o.mode,
+            "faults": o.faults,
+            "faulty_robot": o.faulty_robot,
+            "delays_per_h": o.delays_per_h,
+            "jobs_released": self.jobs_released,
+            "jobs_done": self.jobs_done,
+            "jobs_per_hour": round(self.jobs_done / o.hours, 4),
+            "jobs_undeliverable": self.jobs_undeliverable,
             "collisions": len(self.collisions),
-            "deadlocks_detected": self.deadlocks_detected, "deadlocks_resolved": self.deadlocks_resolved,
-            "deadlocks_unresolved": self.deadlocks_unresolved, "deadlocks_open_at_end": self.deadlocks_open_at_end,
+            "deadlocks_detected": self.deadlocks_detected,
+            "deadlocks_resolved": self.deadlocks_resolved,
+            "deadlocks_unresolved": self.deadlocks_unresolved,
+            "deadlocks_open_at_end": self.deadlocks_open_at_end,
             "waits": len(w),
             "wait_s_mean": round(float(w.mean()), 3) if len(w) else 0.0,
             "wait_s_p95": round(float(np.percentile(w, 95)), 3) if len(w) else 0.0,
@@ -175,7 +200,9 @@ class FleetResult:
             "distance_m": round(sum(r.distance_m for r in self.per_robot), 4),
             "per_robot": [r.to_dict() for r in self.per_robot],
             "collision_events": [c.to_dict() for c in self.collisions[:100]],
-            "wall_s": round(self.wall_s, 3), "kernel_s": round(self.kernel_s, 3), "setup_s": round(self.setup_s, 3),
+            "wall_s": round(self.wall_s, 3),
+            "kernel_s": round(self.kernel_s, 3),
+            "setup_s": round(self.setup_s, 3),
             "contacts_s": round(self.contacts_s, 3),
             "traffic_share": round(self.traffic_s / self.wall_s, 4) if self.wall_s > 0 else 0.0,
         }

@@ -57,8 +57,17 @@ class OrderLog:
         """The robot reached its trip's target (or was sent elsewhere): its next grant starts a new order."""
         self._trips.pop(robot, None)
 
-    def grant(self, robot: int, t_s: float, start: str, base: list, base_nodes: list[str], horizon: list,
-              horizon_nodes: list[str], purpose: str) -> dict[str, Any]:
+    def grant(
+        self,
+        robot: int,
+        t_s: float,
+        start: str,
+        base: list,
+        base_nodes: list[str],
+        horizon: list,
+        horizon_nodes: list[str],
+        purpose: str,
+    ) -> dict[str, Any]:
         """Record the grant of ``base`` (RouteEdges, reaching ``base_nodes``) from ``start`` with ``horizon`` (the
         rest of the route, reaching ``horizon_nodes``); returns the message."""
         trip = self._trips.get(robot)
@@ -79,11 +88,23 @@ class OrderLog:
         self.messages.append(msg)
         return msg
 
-    def _message(self, robot: int, t_s: float, trip: _Trip, nodes: list[str], edges: list, released: int,
-                 first_seq: int) -> dict[str, Any]:
+    def _message(
+        self, robot: int, t_s: float, trip: _Trip, nodes: list[str], edges: list, released: int, first_seq: int
+    ) -> dict[str, Any]:
         h = self._headers.get(robot, 0)
         self._headers[robot] = h + 1
         stamp = (self.epoch + timedelta(seconds=t_s)).isoformat(timespec="milliseconds").replace("+00:00", "Z")
-        return order_message(self.m, nodes, edges, released, version=self.version, header_id=h, timestamp=stamp,
-                             manufacturer=self.manufacturer, serial=f"{self.serial_prefix}{robot + 1}",
-                             order_id=trip.order_id, update_id=trip.update_id, first_seq=first_seq)
+        return order_message(
+            self.m,
+            nodes,
+            edges,
+            released,
+            version=self.version,
+            header_id=h,
+            timestamp=stamp,
+            manufacturer=self.manufacturer,
+            serial=f"{self.serial_prefix}{robot + 1}",
+            order_id=trip.order_id,
+            update_id=trip.update_id,
+            first_seq=first_seq,
+        )

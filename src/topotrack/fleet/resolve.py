@@ -8,10 +8,10 @@ Run by the fleet's runner every window, after the standing robots have asked for
   form; a cycle that comes apart within ``max_wait_s`` is *resolved*, one that stands longer
   *unresolved* (one that formed less than ``max_wait_s`` before the shift ends is *open at the
   end*). Under ``reservations`` every cycle is broken when found: of the robots in it (or, when
-  none of them can move, of those stuck behind it) the one with the cheapest way out takes it — a route to its target around the node it waits for
-  (the first edge blocked), or a way back over free nodes to the nearest free node (off the
-  junctions where there is one) that is neither another's target nor a node one of them waits for,
-  and from there on;
+  none of them can move, of those stuck behind it) the one with the cheapest way out takes it — a
+  route to its target around the node it waits for (the first edge blocked), or a way back over
+  free nodes to the nearest free node (off the junctions where there is one) that is neither
+  another's target nor a node one of them waits for, and from there on;
 - **bounded waits** (``reservations``): a robot that has waited ``max_wait_s`` for one node (a robot
   out of service holds it, a queue does not move) re-plans around it, if a route around exists.
 """
@@ -48,15 +48,20 @@ def cycles(fleet: Fleet, t: float) -> None:
         if c not in active:
             active[c] = t
             res.deadlocks_detected += 1
-            res.events.append((t, "WARNING", f"cycle of waits {_robots(c)} "
-                                             f"({', '.join(str(tr.waits.get(i)) for i in c)} wanted)"))
+            res.events.append(
+                (t, "WARNING", f"cycle of waits {_robots(c)} ({', '.join(str(tr.waits.get(i)) for i in c)} wanted)")
+            )
     if tr.policy != "reservations":
         return
     for c in found:
         _break(fleet, c, t)
     for r in fleet.robots:
-        if (r.stopped and r.wait_start_s is not None and t - r.wait_start_s >= fleet.o.max_wait_s
-                and r.index in tr.waits):
+        if (
+            r.stopped
+            and r.wait_start_s is not None
+            and t - r.wait_start_s >= fleet.o.max_wait_s
+            and r.index in tr.waits
+        ):
             way = _around(fleet, r)
             if way is not None:
                 _take(fleet, r, way, t)

@@ -97,8 +97,9 @@ class Fleet:
         self.radius_m = body.radius_m
         cfg = replace(options.driving.sim_config(), mode=options.mode, record_every_s=_RECORD_EVERY_S)
         self.driver = Driver(m, options.driving, profile, cfg, options.nu)
-        zones = junction_zones(m, 2 * body.radius_m + _CLEARANCE_MARGIN_M) if options.traffic == "reservations" \
-            else None
+        zones = (
+            junction_zones(m, 2 * body.radius_m + _CLEARANCE_MARGIN_M) if options.traffic == "reservations" else None
+        )
         self.traffic = Traffic(m, options.traffic, zones)
         self.jobs = sorted(jobs, key=lambda j: j.release_s)
         self.pending: list[Job] = []
@@ -147,7 +148,9 @@ class Fleet:
                 return
             job = self.pending[0]
             best = min(idle, key=lambda r: (self.driver.cost(r.node, job.pickup), r.index))
-            if math.isinf(self.driver.cost(best.node, job.pickup)) or math.isinf(self.driver.cost(job.pickup, job.drop)):
+            if math.isinf(self.driver.cost(best.node, job.pickup)) or math.isinf(
+                self.driver.cost(job.pickup, job.drop)
+            ):
                 self.pending.pop(0)
                 self.result.jobs_undeliverable += 1
                 continue
@@ -201,13 +204,15 @@ class Fleet:
         if t >= r.next_delay_s:  # a delay falls due at the robot's next stop
             lo, hi = self.o.delay_s
             r.delay_until_s = t + float(self._delay_rngs[r.index].uniform(lo, hi))
-            r.next_delay_s = r.delay_until_s + float(self._delay_rngs[r.index].exponential(3600.0 / self.o.delays_per_h))
+            r.next_delay_s = r.delay_until_s + float(
+                self._delay_rngs[r.index].exponential(3600.0 / self.o.delays_per_h)
+            )
             r.record.delays += 1
             return
         edges, nodes = r.route, r.route_nodes
         if r.job is None:  # on its way home or aside: a node at a time (past junctions), to be sent on at any
             cut = next((i for i, n in enumerate(nodes) if not self.traffic.junction[n]), len(nodes) - 1)
-            edges, nodes = edges[:cut + 1], nodes[:cut + 1]
+            edges, nodes = edges[: cut + 1], nodes[: cut + 1]
         k = self.traffic.request(r.index, edges, nodes)
         if k == 0:
             if r.wait_start_s is None or r.wait_node != self.traffic.waits.get(r.index):
@@ -228,8 +233,9 @@ class Fleet:
     def start(self, r: FleetRobot, k: int, t: float) -> None:
         edges = r.route[:k]
         if self.orders is not None:
-            self.orders.grant(r.index, t, r.node, edges, r.route_nodes[:k], r.route[k:], r.route_nodes[k:],
-                              r.stage or "aside")
+            self.orders.grant(
+                r.index, t, r.node, edges, r.route_nodes[:k], r.route[k:], r.route_nodes[k:], r.stage or "aside"
+            )
         t1 = time.perf_counter()
         sp = self.driver.stretch(r.node, edges, r.arrival)
         r.plan, r.edges = sp, list(edges)
@@ -259,8 +265,9 @@ class Fleet:
         if w.done:
             self._finish(r, w.result(), s_stop_m=s_now, t=until_s)
 
-    def _finish(self, r: FleetRobot, res, until_local_s: float = math.inf, s_stop_m: float = 0.0,
-                t: float = 0.0) -> None:
+    def _finish(
+        self, r: FleetRobot, res, until_local_s: float = math.inf, s_stop_m: float = 0.0, t: float = 0.0
+    ) -> None:
         c = res.columns(0)
         tr = np.column_stack([c["t_s"], c["x_m"], c["y_m"], c["theta_rad"]])
         tr = tr[tr[:, 0] <= until_local_s]
@@ -350,8 +357,10 @@ class Fleet:
         res.tracks = [_merged(r.track) for r in self.robots]
         t0 = time.perf_counter()
         res.collisions = contacts(res.tracks, [self.radius_m] * len(self.robots), end_s)
-        res.events += [(c.t_s, "WARNING", f"collision: robots {c.a} and {c.b} touch at ({c.x_m:.2f}, {c.y_m:.2f})")
-                       for c in res.collisions]
+        res.events += [
+            (c.t_s, "WARNING", f"collision: robots {c.a} and {c.b} touch at ({c.x_m:.2f}, {c.y_m:.2f})")
+            for c in res.collisions
+        ]
         res.events.sort(key=lambda e: e[0])
         res.contacts_s = time.perf_counter() - t0
         res.per_robot = [r.record for r in self.robots]
@@ -371,8 +380,14 @@ def _merged(pieces: list[np.ndarray]) -> np.ndarray:
     return tr[keep]
 
 
-def run_fleet(m: TopoMap, options: FleetOptions, jobs: Sequence[Job], profile: RobotProfile | None = None,
-              progress: Callable[[float], None] | None = None, orders: OrderLog | None = None) -> FleetResult:
+def run_fleet(
+    m: TopoMap,
+    options: FleetOptions,
+    jobs: Sequence[Job],
+    profile: RobotProfile | None = None,
+    progress: Callable[[float], None] | None = None,
+    orders: OrderLog | None = None,
+) -> FleetResult:
     """Run a shift of ``options.robots`` robots on ``m`` carrying ``jobs`` (:mod:`.jobs`) under
     ``options.traffic``; returns the :class:`~.options.FleetResult`. ``orders``: every grant of the traffic
     control is also recorded there as a VDA 5050 order or update (:mod:`.orders`)."""

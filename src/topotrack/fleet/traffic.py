@@ -37,6 +37,8 @@ import numpy as np
 
 from ..errors import FleetError
 
+# Imported inside the functions that use them: for start-up time, scipy loads only when those functions run.
+
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
     from ..planning.routes import RouteEdge
@@ -91,7 +93,7 @@ def junction_zones(m: TopoMap, clearance_m: float) -> dict[str, float]:
             far = np.hypot(*(p_a - (node.x, node.y)).T) < clearance_m  # still within reach of a robot at the node
             if far.any():
                 zone = max(zone, float(s_a[far].max()) + _ZONE_STEP_M)
-            for s_b, p_b in lines[k + 1:]:
+            for s_b, p_b in lines[k + 1 :]:
                 d = np.hypot(p_a[:, None, 0] - p_b[None, :, 0], p_a[:, None, 1] - p_b[None, :, 1])
                 i, j = np.nonzero(d < clearance_m)
                 if len(i):
@@ -177,7 +179,7 @@ class Traffic:
             if not passed:
                 break
             n = stretch.nodes[i]
-            if self.holder.get(n) == robot and n not in stretch.nodes[i + 1:]:
+            if self.holder.get(n) == robot and n not in stretch.nodes[i + 1 :]:
                 del self.holder[n]
                 freed.append(n)
             stretch.freed += 1
@@ -214,7 +216,7 @@ class Traffic:
                 seen.append(r)
                 r = self.blocker(r)
             if r is not None:
-                cyc = seen[seen.index(r):]
+                cyc = seen[seen.index(r) :]
                 k = cyc.index(min(cyc))
                 cycles.add(tuple(cyc[k:] + cyc[:k]))
         return sorted(cycles)
@@ -222,8 +224,12 @@ class Traffic:
 
 def stretch_of(nodes: Sequence[str], edges: Sequence[str], node_s: Sequence[float]) -> Stretch:
     """A :class:`Stretch` (checked: one more node than edges, arc lengths rising)."""
-    if len(nodes) != len(edges) + 1 or len(node_s) != len(nodes) or any(
-            not math.isfinite(a) or b < a for a, b in zip(node_s, node_s[1:])):
-        raise FleetError(f"a stretch needs one more node than edges and rising arc lengths [got {nodes!r}, "
-                         f"{edges!r}, {node_s!r}]")
+    if (
+        len(nodes) != len(edges) + 1
+        or len(node_s) != len(nodes)
+        or any(not math.isfinite(a) or b < a for a, b in zip(node_s, node_s[1:]))
+    ):
+        raise FleetError(
+            f"a stretch needs one more node than edges and rising arc lengths [got {nodes!r}, {edges!r}, {node_s!r}]"
+        )
     return Stretch(tuple(nodes), tuple(edges), tuple(float(v) for v in node_s))

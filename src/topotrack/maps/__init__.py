@@ -17,10 +17,33 @@ from .io import (
 from .model import Correction, Edge, Node, TopoMap, weight_from_difficulty
 from .validate import Problem, check_map_data
 
+# Imported inside the functions that use them: for start-up time, scipy loads only when those functions run.
+
 __all__ = [
-    "Correction", "Edge", "Node", "TopoMap", "weight_from_difficulty", "EdgeTrack", "TrackNetwork",
-    "track_network", "build_map", "Problem", "check_map_data", "builtin_maps", "check_map_file", "dumps_toml", "dumps_yaml",
-    "dumps_geojson", "map_to_geojson", "dumps_rmf", "dumps_tmap2", "dumps_lif", "load_map", "map_from_dict", "map_to_dict", "save_map",
+    "Correction",
+    "Edge",
+    "Node",
+    "TopoMap",
+    "weight_from_difficulty",
+    "EdgeTrack",
+    "TrackNetwork",
+    "track_network",
+    "build_map",
+    "Problem",
+    "check_map_data",
+    "builtin_maps",
+    "check_map_file",
+    "dumps_toml",
+    "dumps_yaml",
+    "dumps_geojson",
+    "map_to_geojson",
+    "dumps_rmf",
+    "dumps_tmap2",
+    "dumps_lif",
+    "load_map",
+    "map_from_dict",
+    "map_to_dict",
+    "save_map",
 ]
 
 

@@ -20,8 +20,16 @@ import numpy as np
 from .checks import END_TOLERANCE_M, MAX_COORDINATE_M, MAX_WEIGHT, MIN_STEP_M
 from .columns import EdgeColumns, NodeColumns
 
-__all__ = ["BULK_ITEMS", "RUN", "PLAIN_NODE_KEYS", "PLAIN_EDGE_KEYS", "PLAIN_NUMBER_TYPES", "nodes_in_bulk",
-           "edges_in_bulk", "clear_of"]
+__all__ = [
+    "BULK_ITEMS",
+    "RUN",
+    "PLAIN_NODE_KEYS",
+    "PLAIN_EDGE_KEYS",
+    "PLAIN_NUMBER_TYPES",
+    "nodes_in_bulk",
+    "edges_in_bulk",
+    "clear_of",
+]
 
 #: Items checked together: long enough that a pass costs little per item, short enough that the run stays
 #: in the cache through its dozen passes and that one odd item sends only a few thousand others through
@@ -129,8 +137,9 @@ def edges_in_bulk(run: list[Any], nodes: NodeColumns, xy_nodes: np.ndarray, edge
         track = ends_xy
     else:
         track = _two_points(raw)
-        if track is None or not _clear_of(np.hypot(*np.moveaxis(track - ends_xy, 2, 0)).ravel(),
-                                          END_TOLERANCE_M, below=True):
+        if track is None or not _clear_of(
+            np.hypot(*np.moveaxis(track - ends_xy, 2, 0)).ravel(), END_TOLERANCE_M, below=True
+        ):
             return False
     if not _clear_of(np.hypot(*(track[:, 1] - track[:, 0]).T), MIN_STEP_M, below=False):
         return False

@@ -15,9 +15,25 @@ from typing import Any
 from ..errors import printable, shown
 from ..kinematics import wrap_angle
 
-__all__ = ["Problem", "Collector", "Keys", "is_number", "is_table", "finite", "number", "points", "check_track_shape",
-           "extra_table", "fmt_point", "END_TOLERANCE_M", "MAX_TURN_AT_CONTROL_POINT_DEG", "MAX_DIFFICULTY", "MAX_COORDINATE_M",
-           "MAX_WEIGHT", "MIN_STEP_M"]
+__all__ = [
+    "Problem",
+    "Collector",
+    "Keys",
+    "is_number",
+    "is_table",
+    "finite",
+    "number",
+    "points",
+    "check_track_shape",
+    "extra_table",
+    "fmt_point",
+    "END_TOLERANCE_M",
+    "MAX_TURN_AT_CONTROL_POINT_DEG",
+    "MAX_DIFFICULTY",
+    "MAX_COORDINATE_M",
+    "MAX_WEIGHT",
+    "MIN_STEP_M",
+]
 
 #: A track's first/last control point may lie this far from its node [m] (printed-table rounding).
 END_TOLERANCE_M = 1e-3
@@ -47,7 +63,6 @@ class Keys(tuple):
         return self
 
 
-
 @dataclass(frozen=True)
 class Problem:
     """One thing wrong with a map: ``severity`` is ``"error"`` or ``"warning"``."""
@@ -59,8 +74,10 @@ class Problem:
 
     def __str__(self) -> str:
         # names come from the file: escaped (a newline in one would forge a line) and cut short
-        return (f"{self.severity}: {printable(self.source, 240)}: {printable(self.item, 100)}: "
-                f"{printable(self.message, 4000)}")
+        return (
+            f"{self.severity}: {printable(self.source, 240)}: {printable(self.item, 100)}: "
+            f"{printable(self.message, 4000)}"
+        )
 
 
 def is_number(v: Any) -> bool:
@@ -114,8 +131,16 @@ class Collector:
                 self.error(item, f"unknown key {key!r}{hint}")
 
 
-def number(c: Collector, item: str, table: Mapping[str, Any], key: str, *, nonneg: bool = False,
-            limit: float = MAX_COORDINATE_M, unit: str = " m") -> float | None:
+def number(
+    c: Collector,
+    item: str,
+    table: Mapping[str, Any],
+    key: str,
+    *,
+    nonneg: bool = False,
+    limit: float = MAX_COORDINATE_M,
+    unit: str = " m",
+) -> float | None:
     v = table.get(key)
     if (type(v) is float or type(v) is int) and finite(v) and not (nonneg and v < 0) and -limit <= v <= limit:
         return float(v)  # the common case, decided at once
@@ -126,8 +151,12 @@ def number(c: Collector, item: str, table: Mapping[str, Any], key: str, *, nonne
         c.error(item, f"{key} must be a number [got {shown(v)}]")
         return None
     if not finite(v):
-        c.error(item, f"{key} must be finite [got {shown(v)}]" if isinstance(v, float) else
-                f"{key} must be within float range, about ±1.8e308 [got {shown(v)}]")
+        c.error(
+            item,
+            f"{key} must be finite [got {shown(v)}]"
+            if isinstance(v, float)
+            else f"{key} must be within float range, about ±1.8e308 [got {shown(v)}]",
+        )
         return None
     if nonneg and v < 0:
         c.error(item, f"{key} must not be negative [got {shown(v)}]")
@@ -171,8 +200,10 @@ def check_track_shape(c: Collector, item: str, pts: list[tuple[float, float]]) -
     for k in range(len(pts) - 1):
         dx, dy = pts[k + 1][0] - pts[k][0], pts[k + 1][1] - pts[k][1]
         if math.hypot(dx, dy) < MIN_STEP_M:
-            c.error(f"{item} point {k + 2}", f"repeats point {k + 1} {fmt_point(pts[k])} (a step shorter than "
-                                             f"{MIN_STEP_M * 1e6:g} µm)")
+            c.error(
+                f"{item} point {k + 2}",
+                f"repeats point {k + 1} {fmt_point(pts[k])} (a step shorter than {MIN_STEP_M * 1e6:g} µm)",
+            )
             headings.append(None)
         else:
             headings.append(math.atan2(dy, dx))

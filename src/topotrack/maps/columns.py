@@ -35,13 +35,13 @@ class _Columns:
     def put_run(self, columns: tuple[list[Any], ...]) -> None:
         k, n = self.length, len(columns[0])
         for col, part in zip(self.cols, columns):
-            col[k:k + n] = part
+            col[k : k + n] = part
         self.length = k + n
 
     def done(self) -> tuple[list[Any], ...]:
         """The columns, cut to the items written (fewer than the capacity when some were refused)."""
         for col in self.cols:
-            del col[self.length:]
+            del col[self.length :]
         return self.cols
 
 
@@ -93,8 +93,10 @@ class NodeColumns:
         return NodeTable(self.names, self.x, self.y, self.extra)  # type: ignore[arg-type]
 
     def as_dicts(self) -> list[dict[str, Any]]:
-        return [{"name": n, "x": x, "y": y, "extra": self.extra.get(k, {})}
-                for k, (n, x, y) in enumerate(zip(self.names, self.x, self.y))]
+        return [
+            {"name": n, "x": x, "y": y, "extra": self.extra.get(k, {})}
+            for k, (n, x, y) in enumerate(zip(self.names, self.x, self.y))
+        ]
 
 
 class EdgeColumns:
@@ -114,8 +116,17 @@ class EdgeColumns:
     def __len__(self) -> int:
         return self._cols.length
 
-    def add(self, eid: str, start: Any, end: Any, forward: float | None, backward: float | None,
-            points: list[tuple[float, float]] | None, extra: dict[str, Any], nodes: NodeColumns) -> None:
+    def add(
+        self,
+        eid: str,
+        start: Any,
+        end: Any,
+        forward: float | None,
+        backward: float | None,
+        points: list[tuple[float, float]] | None,
+        extra: dict[str, Any],
+        nodes: NodeColumns,
+    ) -> None:
         row = self._cols.length
         pts = points or []
         if isinstance(start, str):
@@ -129,15 +140,23 @@ class EdgeColumns:
         if extra:
             self.extra[row] = extra
 
-    def extend(self, ids: list[str], starts: list[str], ends: list[str], forward: list[float],
-               backward: list[float], xy: np.ndarray, rows: np.ndarray) -> None:
+    def extend(
+        self,
+        ids: list[str],
+        starts: list[str],
+        ends: list[str],
+        forward: list[float],
+        backward: list[float],
+        xy: np.ndarray,
+        rows: np.ndarray,
+    ) -> None:
         """A run of two-point edges without extra tables; ``xy`` holds their points, two rows each, and
         ``rows`` (2, n) their start and end nodes' rows."""
         self._flush()
         k, n = self._cols.length, len(ids)
-        self._rows[:, k:k + n] = rows
-        self._counts[k:k + n] = 2
-        self._hashes[k:k + n] = np.fromiter(map(hash, ids), dtype=np.int64, count=n)  # while they are in cache
+        self._rows[:, k : k + n] = rows
+        self._counts[k : k + n] = 2
+        self._hashes[k : k + n] = np.fromiter(map(hash, ids), dtype=np.int64, count=n)  # while they are in cache
         self._cols.put_run((ids, starts, ends, forward, backward))
         self._blocks.append(xy)
 
@@ -171,7 +190,7 @@ class EdgeColumns:
         if len(self._blocks) > 1:
             self._blocks = [xy]
         offsets = np.zeros(len(self) + 1, dtype=np.int64)
-        np.cumsum(self._counts[:len(self)], out=offsets[1:])
+        np.cumsum(self._counts[: len(self)], out=offsets[1:])
         return xy, offsets
 
     def node_rows(self) -> tuple[np.ndarray, np.ndarray]:
@@ -187,6 +206,15 @@ class EdgeColumns:
         xy, offsets = self.points()
         flat = list(map(tuple, xy.tolist()))
         o = offsets.tolist()
-        return [{"id": self.ids[k], "start": self.starts[k], "end": self.ends[k], "forward_weight": self.forward[k],
-                 "backward_weight": self.backward[k], "points": flat[o[k]:o[k + 1]], "extra": self.extra.get(k, {})}
-                for k in range(len(self))]
+        return [
+            {
+                "id": self.ids[k],
+                "start": self.starts[k],
+                "end": self.ends[k],
+                "forward_weight": self.forward[k],
+                "backward_weight": self.backward[k],
+                "points": flat[o[k] : o[k + 1]],
+                "extra": self.extra.get(k, {}),
+            }
+            for k in range(len(self))
+        ]

@@ -11,28 +11,28 @@ from datetime import UTC, datetime
 
 import yaml
 
+from .lif import map_to_lif
 from .model import TopoMap
+from .rmf import map_to_rmf
+from .tmap2 import map_to_tmap2
 
 __all__ = ["dumps_rmf", "dumps_tmap2", "dumps_lif"]
 
 
 def dumps_rmf(m: TopoMap) -> str:
     """The map as an Open-RMF nav graph (one level, ``L1``)."""
-    from .rmf import map_to_rmf
 
     return yaml.safe_dump(map_to_rmf(m), sort_keys=False, allow_unicode=True, default_flow_style=None)
 
 
 def dumps_tmap2(m: TopoMap) -> str:
     """The map as an L-CAS tmap2 YAML."""
-    from .tmap2 import map_to_tmap2
 
     return yaml.safe_dump(map_to_tmap2(m), sort_keys=False, allow_unicode=True)
 
 
 def dumps_lif(m: TopoMap, timestamp: str | None = None) -> str:
     """The map as a VDMA LIF document of one layout (``timestamp``: its exportTimestamp, default now, UTC)."""
-    from .lif import map_to_lif
 
     stamp = timestamp or datetime.now(UTC).isoformat(timespec="seconds").replace("+00:00", "Z")
     return json.dumps(map_to_lif(m, stamp), indent=1, ensure_ascii=False) + "\n"

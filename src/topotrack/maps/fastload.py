@@ -17,6 +17,8 @@ import numpy as np
 
 from ..errors import MapFileError, MapValidationError
 from . import scan
+from .geojson import geojson_to_dict
+from .parse import parse_text
 
 __all__ = ["Scanned", "read_columns"]
 
@@ -29,33 +31,61 @@ class Scanned:
     GeoJSON, as converted to the human format), then nodes and edges (see the field comments)."""
 
     header: dict[str, Any]
-    names: list[str]        # node names, in file order
-    xy: np.ndarray          # (n, 2) node coordinates [m]
-    ids: list[str]          # edge ids
-    rows: np.ndarray        # (E, 2) start and end node rows (-1: no such node)
-    weights: np.ndarray     # (E, 2) forward and backward weight (backward 0 where one-way)
-    one_way: np.ndarray     # (E,) bool
-    offsets: np.ndarray     # (E + 1,) each edge's first control point
-    points: np.ndarray      # (P, 2) control points [m]
+    names: list[str]  # node names, in file order
+    xy: np.ndarray  # (n, 2) node coordinates [m]
+    ids: list[str]  # edge ids
+    rows: np.ndarray  # (E, 2) start and end node rows (-1: no such node)
+    weights: np.ndarray  # (E, 2) forward and backward weight (backward 0 where one-way)
+    one_way: np.ndarray  # (E,) bool
+    offsets: np.ndarray  # (E + 1,) each edge's first control point
+    points: np.ndarray  # (P, 2) control points [m]
     end_names: list[str] | None = None  # every edge's start and end name, where one is not a node's
 
     def ends_of(self, k: int) -> tuple[str, str]:
         """Edge ``k``'s start and end node names, as written."""
         a, b = self.rows[k].tolist()
-        return (self.names[a] if a >= 0 else self.end_names[2 * k],  # type: ignore[index]
-                self.names[b] if b >= 0 else self.end_names[2 * k + 1])  # type: ignore[index]
+        return (
+            self.names[a] if a >= 0 else self.end_names[2 * k],  # type: ignore[index]
+            self.names[b] if b >= 0 else self.end_names[2 * k + 1],
+        )  # type: ignore[index]
 
 
-_TOML_NODE = scan.lex.literals('    { name = ', ', x = ', ', y = ', ' },\n')
+_TOML_NODE = scan.lex.literals("    { name = ", ", x = ", ", y = ", " },\n")
 _TOML_EDGE = scan.lex.literals(
-    '[[edges]]\nid = ', '\n[[edges]]\nid = ', '\nstart = ', '\nend = ', '\nforward_weight = ', '\nbackward_weight = ',
-    '\npoints = [\n', '\none_way = true\npoints = [\n', '    [\n        ', ',\n        ', ',\n    ],\n')
+    "[[edges]]\nid = ",
+    "\n[[edges]]\nid = ",
+    "\nstart = ",
+    "\nend = ",
+    "\nforward_weight = ",
+    "\nbackward_weight = ",
+    "\npoints = [\n",
+    "\none_way = true\npoints = [\n",
+    "    [\n        ",
+    ",\n        ",
+    ",\n    ],\n",
+)
 _GEOJSON = scan.lex.literals(
-    '  {"type": "Feature", "geometry": {"type": "Point", "coordinates": [', ', ', ']}, "properties": {"id": ',
-    ', "frame": "map"', '}}', ', "metadata": {"name": ', '}}}', ',\n', '\n ]\n}',
-    '  {"type": "Feature", "geometry": {"type": "LineString", "coordinates": [', '[', ']', ', "startid": ',
-    ', "endid": ', ', "cost": ', ', "direction": "forward", "forward_weight": ',
-    ', "direction": "backward", "forward_weight": ', ', "backward_weight": ', 'null', '}}}')
+    '  {"type": "Feature", "geometry": {"type": "Point", "coordinates": [',
+    ", ",
+    ']}, "properties": {"id": ',
+    ', "frame": "map"',
+    "}}",
+    ', "metadata": {"name": ',
+    "}}}",
+    ",\n",
+    "\n ]\n}",
+    '  {"type": "Feature", "geometry": {"type": "LineString", "coordinates": [',
+    "[",
+    "]",
+    ', "startid": ',
+    ', "endid": ',
+    ', "cost": ',
+    ', "direction": "forward", "forward_weight": ',
+    ', "direction": "backward", "forward_weight": ',
+    ', "backward_weight": ',
+    "null",
+    "}}}",
+)
 _NODES_AT = b"nodes = [\n"
 _EDGES_AT = b"[[edges]]\n"
 _FEATURES_AT = b',\n "features": [\n'
@@ -70,7 +100,7 @@ class _Room:
     def grow(self) -> None:
         for name, a in self.arrays.items():
             bigger = np.zeros((2 * len(a), *a.shape[1:]), a.dtype)
-            bigger[:len(a)] = a
+            bigger[: len(a)] = a
             self.arrays[name] = bigger
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -116,7 +146,6 @@ def _exact(b: np.ndarray, values: np.ndarray, at: np.ndarray) -> np.ndarray | No
 
 def _parse_head(text: bytes, kind: str, source: str) -> dict[str, Any] | None:
     """The map's own keys, parsed by the full parser; ``None`` where that fails or they hold nodes or edges."""
-    from .parse import parse_text
 
     try:
         data = parse_text(text.decode("utf-8"), kind, source)
@@ -138,8 +167,11 @@ def _toml(raw: mmap.mmap, b: np.ndarray, source: str) -> Scanned | None:
         return None  # a table header before the nodes: they would not be the map's own
     pow10, toml = scan.lex.POW10, scan.toml
     nodes = _Room(_rows_guess(raw, 600), s=((), np.int64), e=((), np.int64), xy=((2,), float), at=((2,), np.int64))
-    n, p, status = _run(nodes, lambda r: toml.nodes(b, at + len(_NODES_AT), 0, r["s"], r["e"], r["xy"], r["at"],
-                                                    pow10, _TOML_NODE), FULL)
+    n, p, status = _run(
+        nodes,
+        lambda r: toml.nodes(b, at + len(_NODES_AT), 0, r["s"], r["e"], r["xy"], r["at"], pow10, _TOML_NODE),
+        FULL,
+    )
     edges_at = raw.find(_EDGES_AT, p)
     if status != DONE or n == 0 or edges_at < 0 or raw[edges_at - 1] != 10:
         return None
@@ -147,14 +179,35 @@ def _toml(raw: mmap.mmap, b: np.ndarray, source: str) -> Scanned | None:
     if header is None:
         return None
     guess = _rows_guess(raw, 240)
-    edges = _Room(guess, ids=((2,), np.int64), ends=((4,), np.int64), w=((2,), float), w_at=((2,), np.int64),
-                  one_way=((), bool), offsets=((), np.int64))
+    edges = _Room(
+        guess,
+        ids=((2,), np.int64),
+        ends=((4,), np.int64),
+        w=((2,), float),
+        w_at=((2,), np.int64),
+        one_way=((), bool),
+        offsets=((), np.int64),
+    )
     points = _Room(2 * guess, xy=((2,), float), at=((2,), np.int64))
     m, k, p, status = 0, 0, edges_at, FULL
     while status == FULL:
         e, q = edges, points
-        m, k, p, status = toml.edges(b, p, m, k, e["ids"], e["ends"], e["w"], e["w_at"], e["one_way"], e["offsets"],
-                                     q["xy"], q["at"], pow10, _TOML_EDGE)
+        m, k, p, status = toml.edges(
+            b,
+            p,
+            m,
+            k,
+            e["ids"],
+            e["ends"],
+            e["w"],
+            e["w_at"],
+            e["one_way"],
+            e["offsets"],
+            q["xy"],
+            q["at"],
+            pow10,
+            _TOML_EDGE,
+        )
         if status == FULL:
             (edges if m + 1 >= len(e["ids"]) else points).grow()
     if status != DONE or m == 0:
@@ -162,12 +215,25 @@ def _toml(raw: mmap.mmap, b: np.ndarray, source: str) -> Scanned | None:
     node_cols, edge_cols = nodes.cut(n), edges.cut(m + 1)
     table, _ = scan.lex.name_table(b, node_cols["s"], node_cols["e"])  # (a name twice: the checks say which)
     ends = edge_cols["ends"][:m]
-    rows = np.stack([scan.lex.lookup(b, table, node_cols["s"], node_cols["e"], np.ascontiguousarray(ends[:, 2 * j]),
-                                     np.ascontiguousarray(ends[:, 2 * j + 1])) for j in (0, 1)], axis=1)
+    rows = np.stack(
+        [
+            scan.lex.lookup(
+                b,
+                table,
+                node_cols["s"],
+                node_cols["e"],
+                np.ascontiguousarray(ends[:, 2 * j]),
+                np.ascontiguousarray(ends[:, 2 * j + 1]),
+            )
+            for j in (0, 1)
+        ],
+        axis=1,
+    )
     end_names = None
     if (rows < 0).any():  # a node not in the list: the checks name it as written
-        end_names = _texts(b, np.ascontiguousarray(ends[:, 0::2]).reshape(-1),
-                           np.ascontiguousarray(ends[:, 1::2]).reshape(-1))
+        end_names = _texts(
+            b, np.ascontiguousarray(ends[:, 0::2]).reshape(-1), np.ascontiguousarray(ends[:, 1::2]).reshape(-1)
+        )
         if end_names is None:
             return None
     scanned = _scanned(b, header, node_cols, edge_cols["ids"][:m], rows, edge_cols, points.cut(k), m)
@@ -181,7 +247,6 @@ def _geojson(raw: mmap.mmap, b: np.ndarray, source: str) -> Scanned | None:
     head = _parse_head(raw[:at] + b"\n}", "geojson", source)
     if head is None or "features" in head:
         return None
-    from .geojson import geojson_to_dict
 
     notes: list[Any] = []
     try:
@@ -189,39 +254,82 @@ def _geojson(raw: mmap.mmap, b: np.ndarray, source: str) -> Scanned | None:
     except MapValidationError:
         return None
     pow10, gj = scan.lex.POW10, scan.geojson
-    nodes = _Room(_rows_guess(raw, 1500), s=((), np.int64), e=((), np.int64), xy=((2,), float),
-                  at=((2,), np.int64))
-    n, p, last, status = _run(nodes, lambda r: gj.nodes(b, at + len(_FEATURES_AT), 0, r["s"], r["e"], r["xy"],
-                                                        r["at"], pow10, _GEOJSON), FULL)
+    nodes = _Room(_rows_guess(raw, 1500), s=((), np.int64), e=((), np.int64), xy=((2,), float), at=((2,), np.int64))
+    n, p, last, status = _run(
+        nodes, lambda r: gj.nodes(b, at + len(_FEATURES_AT), 0, r["s"], r["e"], r["xy"], r["at"], pow10, _GEOJSON), FULL
+    )
     if status != DONE or n == 0 or notes:
         return None
     guess = _rows_guess(raw, 700)
-    edges = _Room(guess, names=((2,), np.int64), rows=((2,), np.int64), w=((2,), float), w_at=((2,), np.int64),
-                  one_way=((), bool), offsets=((), np.int64))
+    edges = _Room(
+        guess,
+        names=((2,), np.int64),
+        rows=((2,), np.int64),
+        w=((2,), float),
+        w_at=((2,), np.int64),
+        one_way=((), bool),
+        offsets=((), np.int64),
+    )
     points = _Room(2 * guess, xy=((2,), float), at=((2,), np.int64))
     m, k, fid, pending, status = 0, 0, n, False, DONE if last else FULL
     while status == FULL:
         e, q = edges, points
-        m, k, p, fid, pending, status = gj.edges(b, p, n, m, k, fid, pending, e["names"], e["rows"], e["w"], e["w_at"],
-                                                 e["one_way"], e["offsets"], q["xy"], q["at"], pow10, _GEOJSON)
+        m, k, p, fid, pending, status = gj.edges(
+            b,
+            p,
+            n,
+            m,
+            k,
+            fid,
+            pending,
+            e["names"],
+            e["rows"],
+            e["w"],
+            e["w_at"],
+            e["one_way"],
+            e["offsets"],
+            q["xy"],
+            q["at"],
+            pow10,
+            _GEOJSON,
+        )
         if status == FULL:
             (edges if m + 1 >= len(e["names"]) else points).grow()
     if status != DONE or p != len(raw):
         return None
     node_cols, edge_cols = nodes.cut(n), edges.cut(m + 1)
-    return _scanned(b, {k2: v for k2, v in header.items() if k2 not in ("nodes", "edges")}, node_cols,
-                    edge_cols["names"][:m], edge_cols["rows"][:m], edge_cols, points.cut(k), m)
+    return _scanned(
+        b,
+        {k2: v for k2, v in header.items() if k2 not in ("nodes", "edges")},
+        node_cols,
+        edge_cols["names"][:m],
+        edge_cols["rows"][:m],
+        edge_cols,
+        points.cut(k),
+        m,
+    )
 
 
-def _scanned(b: np.ndarray, header: dict[str, Any], nodes: dict[str, np.ndarray], id_spans: np.ndarray,
-             rows: np.ndarray, edges: dict[str, np.ndarray], points: dict[str, np.ndarray], m: int) -> Scanned | None:
+def _scanned(
+    b: np.ndarray,
+    header: dict[str, Any],
+    nodes: dict[str, np.ndarray],
+    id_spans: np.ndarray,
+    rows: np.ndarray,
+    edges: dict[str, np.ndarray],
+    points: dict[str, np.ndarray],
+    m: int,
+) -> Scanned | None:
     names = _texts(b, nodes["s"], nodes["e"])
     ids = _texts(b, np.ascontiguousarray(id_spans[:, 0]), np.ascontiguousarray(id_spans[:, 1]))
-    xy, w, pts = (_exact(b, nodes["xy"], nodes["at"]), _exact(b, edges["w"][:m], edges["w_at"][:m]),
-                  _exact(b, points["xy"], points["at"]))
+    xy, w, pts = (
+        _exact(b, nodes["xy"], nodes["at"]),
+        _exact(b, edges["w"][:m], edges["w_at"][:m]),
+        _exact(b, points["xy"], points["at"]),
+    )
     if names is None or ids is None or xy is None or w is None or pts is None:
         return None
-    return Scanned(header, names, xy, ids, rows, w, edges["one_way"][:m], edges["offsets"][:m + 1], pts)
+    return Scanned(header, names, xy, ids, rows, w, edges["one_way"][:m], edges["offsets"][: m + 1], pts)
 
 
 def read_columns(path: str | Path, source: str) -> Scanned | None:

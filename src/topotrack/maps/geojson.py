@@ -43,8 +43,12 @@ from .validate import Problem
 #: the edge metadata keys that are ours (name, direction, weights), not the file's own
 _OUR_EDGE_META = ("name", "direction", "forward_weight", "backward_weight")
 
-__all__ = ["map_to_geojson", "dumps_geojson", "geojson_to_dict", "feature_ids"]  # the writers: .geojson_write; feature_ids: .nav2_quirks
-
+__all__ = [
+    "map_to_geojson",
+    "dumps_geojson",
+    "geojson_to_dict",
+    "feature_ids",
+]  # the writers: .geojson_write; feature_ids: .nav2_quirks
 
 
 def _coords(geom: dict[str, Any]) -> list[Any] | None:
@@ -84,9 +88,13 @@ def geojson_to_dict(data: Any, source: str, notes: list[Problem] | None = None) 
         raise MapValidationError(source, problems)
     crs = _geographic_crs(data.get("crs"))
     if crs:
-        err("crs", f"{shown(crs)} gives longitude/latitude in degrees; a route graph's coordinates are metres in "
-                   "its frame (Nav2 writes EPSG::3857): convert the file to a metric frame first")
+        err(
+            "crs",
+            f"{shown(crs)} gives longitude/latitude in degrees; a route graph's coordinates are metres in "
+            "its frame (Nav2 writes EPSG::3857): convert the file to a metric frame first",
+        )
         raise MapValidationError(source, problems)
+
     def note(item: str, msg: str) -> None:
         if notes is not None:
             notes.append(Problem("warning", source, item, msg))
@@ -99,14 +107,26 @@ def geojson_to_dict(data: Any, source: str, notes: list[Problem] | None = None) 
 
 
 #: coordinate systems in degrees (GeoJSON's old ``crs`` member): read as metres they would be nonsense
-_GEOGRAPHIC = ("CRS84", "CRS83", "CRS27", "EPSG::4326", "EPSG:4326", "EPSG::4269", "EPSG:4269", "EPSG::4258",
-               "EPSG:4258")
+_GEOGRAPHIC = (
+    "CRS84",
+    "CRS83",
+    "CRS27",
+    "EPSG::4326",
+    "EPSG:4326",
+    "EPSG::4269",
+    "EPSG:4269",
+    "EPSG::4258",
+    "EPSG:4258",
+)
 
 
 def _geographic_crs(crs: Any) -> str | None:
     """The name of a ``crs`` member that is a longitude/latitude system, else None."""
-    name = crs.get("properties", {}).get("name") if isinstance(crs, dict) and isinstance(
-        crs.get("properties"), dict) else None
+    name = (
+        crs.get("properties", {}).get("name")
+        if isinstance(crs, dict) and isinstance(crs.get("properties"), dict)
+        else None
+    )
     if isinstance(name, str) and any(name.upper().replace("/", ":").endswith(g) for g in _GEOGRAPHIC):
         return name
     return None
@@ -123,13 +143,17 @@ def _metadata(props: dict[str, Any], item: str, note: Any) -> dict[str, Any]:
     return dict(meta)
 
 
-def _node_of(fid: int, props: dict[str, Any], geom: dict[str, Any], id_to_name: dict[int, str],
-             n_nodes: int, err: Any, note: Any) -> dict[str, Any] | None:
+def _node_of(
+    fid: int, props: dict[str, Any], geom: dict[str, Any], id_to_name: dict[int, str], n_nodes: int, err: Any, note: Any
+) -> dict[str, Any] | None:
     """A Point feature as a node (name from ``metadata.name``, else the id); ``None`` if it is wrong."""
     c = geom.get("coordinates")
     item = f"node feature id {fid}"
-    if not (isinstance(c, list) and len(c) >= 2 and all(isinstance(v, (int, float)) and
-                                                       not isinstance(v, bool) for v in c[:2])):
+    if not (
+        isinstance(c, list)
+        and len(c) >= 2
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in c[:2])
+    ):
         err(item, f"Point coordinates must be [x, y] numbers [got {c!r}]")
         return None
     if fid in id_to_name:
@@ -151,8 +175,9 @@ def _node_of(fid: int, props: dict[str, Any], geom: dict[str, Any], id_to_name: 
     return {"name": name, "x": c[0], "y": c[1]} | ({"extra": extra} if extra else {})
 
 
-def _read_features(features: list[Any], err: Any, note: Any
-                   ) -> tuple[list[dict[str, Any]], list[tuple[int, dict[str, Any], list[Any] | None]], dict[int, str]]:
+def _read_features(
+    features: list[Any], err: Any, note: Any
+) -> tuple[list[dict[str, Any]], list[tuple[int, dict[str, Any], list[Any] | None]], dict[int, str]]:
     """The node features as nodes, the edge features as they are, and node names by feature id."""
     nodes: list[dict[str, Any]] = []
     raw_edges: list[tuple[int, dict[str, Any], list[Any] | None]] = []
@@ -174,16 +199,20 @@ def _read_features(features: list[Any], err: Any, note: Any
                 nodes.append(node)
         elif gtype in ("LineString", "MultiLineString"):
             if gtype == "LineString" and nested(geom.get("coordinates")):
-                note(f"edge feature id {fid}", "LineString coordinates nested like a MultiLineString; read as one "
-                                               "line")
+                note(f"edge feature id {fid}", "LineString coordinates nested like a MultiLineString; read as one line")
             raw_edges.append((k, props, _coords(geom)))
         else:
             err(f"feature #{k}", f"geometry must be Point, LineString or MultiLineString [got {gtype!r}]")
     return nodes, raw_edges, id_to_name
 
 
-def _directed_edges(raw_edges: list[tuple[int, dict[str, Any], list[Any] | None]], nodes: list[dict[str, Any]],
-                    id_to_name: dict[int, str], err: Any, note: Any) -> list[dict[str, Any]]:
+def _directed_edges(
+    raw_edges: list[tuple[int, dict[str, Any], list[Any] | None]],
+    nodes: list[dict[str, Any]],
+    id_to_name: dict[int, str],
+    err: Any,
+    note: Any,
+) -> list[dict[str, Any]]:
     """Each LineString feature as one directed edge between named nodes (straight where it has no
     coordinates), with its cost and the properties to keep."""
     positions = {n["name"]: (n["x"], n["y"]) for n in nodes}
@@ -218,8 +247,19 @@ def _directed_edges(raw_edges: list[tuple[int, dict[str, Any], list[Any] | None]
         other_meta = {k2: v for k2, v in meta.items() if not ours or k2 not in _OUR_EDGE_META}
         if other_meta:
             kept["metadata"] = other_meta
-        directed.append({"fid": fid, "pos": len(nodes) + pos, "a": a, "b": b, "points": pts, "cost": cost,
-                         "meta": meta if ours else None, "kept": kept, "used": False})
+        directed.append(
+            {
+                "fid": fid,
+                "pos": len(nodes) + pos,
+                "a": a,
+                "b": b,
+                "points": pts,
+                "cost": cost,
+                "meta": meta if ours else None,
+                "kept": kept,
+                "used": False,
+            }
+        )
     return directed
 
 
@@ -245,8 +285,9 @@ def _our_edge(d: dict[str, Any], group: list[dict[str, Any]], note: Any) -> tupl
     return edge, [fwd, bwd]
 
 
-def _nav2_edge(d: dict[str, Any], by_ends: dict[tuple[Any, Any], list[dict[str, Any]]]
-               ) -> tuple[dict[str, Any], list[Any]]:
+def _nav2_edge(
+    d: dict[str, Any], by_ends: dict[tuple[Any, Any], list[dict[str, Any]]]
+) -> tuple[dict[str, Any], list[Any]]:
     """An edge from Nav2's own tools: a→b, paired with the first unused b→a over the reversed geometry
     (``by_ends``: Nav2's features by their (start, end) nodes, in file order)."""
     partner = next(
@@ -282,8 +323,9 @@ def _pair_edges(directed: list[dict[str, Any]], n_nodes: int, note: Any) -> list
         if d["used"]:
             continue
         d["used"] = True
-        edge, parts = (_our_edge(d, by_name[d["meta"]["name"]], note) if d["meta"] is not None
-                       else _nav2_edge(d, by_ends))
+        edge, parts = (
+            _our_edge(d, by_name[d["meta"]["name"]], note) if d["meta"] is not None else _nav2_edge(d, by_ends)
+        )
         unique_name(edge, taken, note)
         extra: dict[str, Any] = {}
         kept = {name: g["kept"] for name, g in zip(("forward", "backward"), parts) if g is not None and g["kept"]}
@@ -300,8 +342,9 @@ def _pair_edges(directed: list[dict[str, Any]], n_nodes: int, note: Any) -> list
     return edges
 
 
-def _map_data(data: dict[str, Any], source: str, nodes: list[dict[str, Any]], edges: list[dict[str, Any]]
-              ) -> dict[str, Any]:
+def _map_data(
+    data: dict[str, Any], source: str, nodes: list[dict[str, Any]], edges: list[dict[str, Any]]
+) -> dict[str, Any]:
     """The human-format map: name, nodes, edges, and what the file carried besides (kept in ``extra``)."""
     info = data.get("topotrack", {}) if isinstance(data.get("topotrack"), dict) else {}
     top = {k: v for k, v in data.items() if k not in ("type", "features", "name", "topotrack")}

@@ -34,11 +34,13 @@ def map_to_geojson(m: TopoMap) -> dict[str, Any]:
     for k, n in enumerate(m.nodes):
         nid = int(n.extra.get("nav2_id", k))
         node_ids[n.name] = nid
-        features.append({
-            "type": "Feature",
-            "geometry": {"type": "Point", "coordinates": [n.x, n.y]},
-            "properties": _node_props(n.name, nid, dict(n.extra.get("nav2", {}))),
-        })
+        features.append(
+            {
+                "type": "Feature",
+                "geometry": {"type": "Point", "coordinates": [n.x, n.y]},
+                "properties": _node_props(n.name, nid, dict(n.extra.get("nav2", {}))),
+            }
+        )
     fids = feature_ids(m)
     for e in m.edges:
         kept = dict(e.extra.get("nav2", {}))
@@ -48,15 +50,29 @@ def map_to_geojson(m: TopoMap) -> dict[str, Any]:
             own = dict(kept.get(direction, {}))
             a, b = (e.end, e.start) if rev else (e.start, e.end)
             meta = dict(own.pop("metadata", {}))
-            meta.update({"name": e.id, "direction": direction, "forward_weight": e.forward_weight,
-                         "backward_weight": e.backward_weight})
-            props = {"id": fid, "startid": node_ids[a], "endid": node_ids[b], "cost": e.weight(rev),
-                     "metadata": meta, **own}
-            features.append({
-                "type": "Feature",
-                "geometry": {"type": "LineString", "coordinates": [list(p) for p in e.directed_points(rev)]},
-                "properties": props,
-            })
+            meta.update(
+                {
+                    "name": e.id,
+                    "direction": direction,
+                    "forward_weight": e.forward_weight,
+                    "backward_weight": e.backward_weight,
+                }
+            )
+            props = {
+                "id": fid,
+                "startid": node_ids[a],
+                "endid": node_ids[b],
+                "cost": e.weight(rev),
+                "metadata": meta,
+                **own,
+            }
+            features.append(
+                {
+                    "type": "Feature",
+                    "geometry": {"type": "LineString", "coordinates": [list(p) for p in e.directed_points(rev)]},
+                    "properties": props,
+                }
+            )
     out: dict[str, Any] = {"type": "FeatureCollection", "name": m.name}
     out.update(dict(m.extra.get("geojson", {})))
     info: dict[str, Any] = {"format": 1}

@@ -107,8 +107,14 @@ def _length(points: list[list[float]] | None, pa: tuple[float, float], pb: tuple
     return sum(math.dist(p, q) for p, q in zip(pts, pts[1:]))
 
 
-def pair_directed(directed: Sequence[Directed], position: dict[str, tuple[float, float]], r: Reader,
-                  what: str = "edge", pair: bool = True, back_name=None) -> list[dict[str, Any]]:
+def pair_directed(
+    directed: Sequence[Directed],
+    position: dict[str, tuple[float, float]],
+    r: Reader,
+    what: str = "edge",
+    pair: bool = True,
+    back_name=None,
+) -> list[dict[str, Any]]:
     """Human-format edges: a directed edge a→b and the first unpaired b→a over the same track (reversed)
     become one two-way edge named by the first; the rest stay one-way. Self-loops are dropped (a robot
     cannot follow a line back onto itself) and a repeat of a direction already read is dropped, each
@@ -125,14 +131,20 @@ def pair_directed(directed: Sequence[Directed], position: dict[str, tuple[float,
             continue
         key = (d.a, d.b, repr(d.points))
         if key in seen and not d.two_way:
-            r.warn(item, f"runs {d.a!r} → {d.b!r} over the same track as {what} {seen[key]}: dropped (one track per "
-                         "way; what it says about vehicles is not kept)")
+            r.warn(
+                item,
+                f"runs {d.a!r} → {d.b!r} over the same track as {what} {seen[key]}: dropped (one track per "
+                "way; what it says about vehicles is not kept)",
+            )
             continue
         seen[key] = d.id
         mine = d.points or [list(position[d.a]), list(position[d.b])]
         w = _length(mine, position[d.a], position[d.b]) if d.weight is None else d.weight
-        partner = None if d.two_way or not pair else next(
-            (k for k in open_ways.get((d.b, d.a), []) if out[k]["points"] == list(reversed(mine))), None)
+        partner = (
+            None
+            if d.two_way or not pair
+            else next((k for k in open_ways.get((d.b, d.a), []) if out[k]["points"] == list(reversed(mine))), None)
+        )
         if partner is not None:
             e = out[partner]
             open_ways[(d.b, d.a)].remove(partner)
@@ -161,8 +173,9 @@ def pair_directed(directed: Sequence[Directed], position: dict[str, tuple[float,
     return out
 
 
-def merge_coincident(directed: list[Directed], nodes: list[dict[str, Any]], r: Reader, what: str = "edge"
-                     ) -> tuple[list[Directed], list[dict[str, Any]]]:
+def merge_coincident(
+    directed: list[Directed], nodes: list[dict[str, Any]], r: Reader, what: str = "edge"
+) -> tuple[list[Directed], list[dict[str, Any]]]:
     """Nodes an edge joins at one point (a turn on the spot, as a LIF rotation station draws it) merged into the
     first of them, the edge dropped — a track has a length — with a warning each; the merged names are kept
     in the node's ``extra.merged``."""
@@ -179,8 +192,11 @@ def merge_coincident(directed: list[Directed], nodes: list[dict[str, Any]], r: R
         a, b = root(d.a), root(d.b)
         if a != b and d.points is None and math.dist(pos[a], pos[b]) <= 1e-6:
             into[b] = a
-            r.warn(f"{what} {d.id}", f"joins {d.a!r} and {d.b!r} at one point (a turn on the spot): {b!r} merged "
-                                     f"into {a!r}, the edge dropped")
+            r.warn(
+                f"{what} {d.id}",
+                f"joins {d.a!r} and {d.b!r} at one point (a turn on the spot): {b!r} merged "
+                f"into {a!r}, the edge dropped",
+            )
             continue
         kept.append(d)
     if not into:

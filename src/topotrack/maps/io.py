@@ -11,6 +11,7 @@ points), plus the corrections made to the printed source. See ``topotrack/data/m
 
 from __future__ import annotations
 
+import difflib
 import gc
 import warnings
 from collections.abc import Iterable, Iterator, Sequence
@@ -24,9 +25,17 @@ import yaml
 
 from ..errors import MapFileError, MapValidationError, MapWarning
 from ..names import is_bare, not_builtin
+from ..outputs import atomic_text
+from .geojson import dumps_geojson, geojson_to_dict
+from .lif import is_lif, lif_to_dict
 from .model import Correction, TopoMap
 from .parse import parse_text as _parse
+from .rmf import is_rmf, rmf_to_dict
+from .tmap2 import is_tmap2, tmap2_to_dict
 from .validate import Problem, check_map_columns
+
+# Imported inside the functions that use them: for start-up time, numba and scipy load only when those functions
+# run.
 
 __all__ = [
     "load_map",
@@ -46,8 +55,14 @@ __all__ = [
 #: under a second, and need not load numba or compile the scanner).
 FAST_FILE_BYTES = 1 << 20
 
-_SUFFIXES = {".toml": "toml", ".yaml": "yaml", ".yml": "yaml", ".tmap2": "yaml", ".geojson": "geojson",
-             ".json": "geojson"}
+_SUFFIXES = {
+    ".toml": "toml",
+    ".yaml": "yaml",
+    ".yml": "yaml",
+    ".tmap2": "yaml",
+    ".geojson": "geojson",
+    ".json": "geojson",
+}
 
 #: The map formats ``format=`` (``--format``) can force: our human TOML/YAML, Nav2 GeoJSON, Open-RMF (nav graph or
 #: building), L-CAS tmap2, VDMA LIF. Unforced, the suffix says how to parse and the content which graph it is.
@@ -67,7 +82,8 @@ def builtin_maps() -> list[str]:
     folder = resources.files("topotrack") / "data" / "maps"
     names = {p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")}
     return [n for n in (*ENVIRONMENTS, *TEST_TRACKS, *TABLE_MAPS) if n in names] + sorted(
-        names - set(ENVIRONMENTS) - set(TEST_TRACKS) - set(TABLE_MAPS))
+        names - set(ENVIRONMENTS) - set(TEST_TRACKS) - set(TABLE_MAPS)
+    )
 
 
 def read_map_file(path: str | Path, format: str | None = None) -> tuple[str, Any, str]:
@@ -94,8 +110,6 @@ def _resolve(name_or_path: str | Path, format: str | None = None) -> tuple[str, 
     if is_bare(name_or_path):  # a bare word is a built-in (topotrack.names: one rule for maps and profiles)
         known = builtin_maps()
         if name_or_path not in known:
-            import difflib
-
             close = difflib.get_close_matches(str(name_or_path), known, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise MapFileError(not_builtin("map", str(name_or_path), known, hint))
@@ -109,15 +123,18 @@ def _format_of(kind: str, data: Any, format: str | None) -> str:
     """Which graph parsed data is: ``format`` when forced (and the content fits it), else by the content — an RMF
     file has ``levels`` with ``vertices``/``lanes``, tmap2 ``nodes`` of ``node`` with ``pose``, LIF
     ``metaInformation`` and ``layouts``; the rest is ours (TOML/YAML) or Nav2 GeoJSON (JSON)."""
-    from .lif import is_lif
-    from .rmf import is_rmf
-    from .tmap2 import is_tmap2
 
-    found = ("rmf" if is_rmf(data) else "tmap2" if is_tmap2(data) else kind) if kind in ("toml", "yaml") else (
-        "lif" if is_lif(data) else "geojson")
+    found = (
+        ("rmf" if is_rmf(data) else "tmap2" if is_tmap2(data) else kind)
+        if kind in ("toml", "yaml")
+        else ("lif" if is_lif(data) else "geojson")
+    )
     if format in ("rmf", "tmap2", "lif") and found != format:
-        looks = {"rmf": "levels holding vertices or lanes", "tmap2": "nodes, each a node with a pose",
-                 "lif": "metaInformation and layouts"}[format]
+        looks = {
+            "rmf": "levels holding vertices or lanes",
+            "tmap2": "nodes, each a node with a pose",
+            "lif": "metaInformation and layouts",
+        }[format]
         raise MapFileError(f"not a {format} file: it has no {looks}")
     return format if format in ("rmf", "tmap2", "lif") else found
 
@@ -132,20 +149,12 @@ def _to_human(kind: str, data: Any, source: str, notes: list[Problem], options: 
     if graph is not None and fmt != "rmf":
         raise MapFileError(f"{source}: --graph picks an RMF lane graph; this is a {fmt} map")
     if fmt == "geojson":
-        from .geojson import geojson_to_dict
-
         return geojson_to_dict(data, source, notes)
     if fmt == "rmf":
-        from .rmf import rmf_to_dict
-
         return rmf_to_dict(data, source, notes, level=level, graph=graph)
     if fmt == "tmap2":
-        from .tmap2 import tmap2_to_dict
-
         return tmap2_to_dict(data, source, notes)
     if fmt == "lif":
-        from .lif import lif_to_dict
-
         return lif_to_dict(data, source, notes, layout=level)
     return data
 
@@ -181,8 +190,15 @@ def check_map_text(text: str, name: str) -> list[Problem]:
     gives for a file; a text that cannot be parsed is one error."""
     kind = _SUFFIXES.get(Path(name).suffix.lower())
     if kind is None:
-        return [Problem("error", name, "file", f"unknown map file type {Path(name).suffix!r} (use .toml, .yaml/.yml, "
-                                               "or .geojson/.json for Nav2 graphs)")]
+        return [
+            Problem(
+                "error",
+                name,
+                "file",
+                f"unknown map file type {Path(name).suffix!r} (use .toml, .yaml/.yml, "
+                "or .geojson/.json for Nav2 graphs)",
+            )
+        ]
     try:
         data = _parse(text, kind, name)
     except MapFileError as err:
@@ -261,8 +277,9 @@ def _checked_map(problems: list[Problem], checked: tuple[dict[str, Any], Any, An
     )
 
 
-def load_map(name_or_path: str | Path, *, format: str | None = None, level: str | None = None,
-             graph: int | None = None) -> TopoMap:
+def load_map(
+    name_or_path: str | Path, *, format: str | None = None, level: str | None = None, graph: int | None = None
+) -> TopoMap:
     """Load a built-in map by name (``factory``, ``office``, ``piping``) or a map file.
 
     The file is parsed by its suffix (``.toml``; ``.yaml``/``.yml``/``.tmap2``; ``.geojson``/``.json``) and
@@ -319,9 +336,7 @@ def map_to_dict(m: TopoMap) -> dict[str, Any]:
     if m.extra:
         out["extra"] = dict(m.extra)
     if m.corrections:
-        out["corrections"] = [
-            {k: v for k, v in vars(c).items() if v != "" or k != "table"} for c in m.corrections
-        ]
+        out["corrections"] = [{k: v for k, v in vars(c).items() if v != "" or k != "table"} for c in m.corrections]
     out["nodes"] = [
         {"name": n.name, "x": n.x, "y": n.y} | ({"extra": dict(n.extra)} if n.extra else {}) for n in m.nodes
     ]
@@ -359,12 +374,9 @@ def save_map(m: TopoMap, path: str | Path) -> Path:
     elif kind == "yaml":
         text = dumps_yaml(m)
     elif kind == "geojson":
-        from .geojson import dumps_geojson
-
         text = dumps_geojson(m)
     else:
         raise MapFileError(f"{path}: unknown map file type {path.suffix!r} (use .toml, .yaml, .yml, .geojson or .json)")
-    from ..outputs import atomic_text
 
     try:
         atomic_text(path, text)

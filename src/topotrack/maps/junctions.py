@@ -41,8 +41,9 @@ JUNCTION_INNER_M = 0.02
 CHORDS_PER_EDGE = 1
 
 
-def junction_lines(topomap: TopoMap, net: Any, nodes: Sequence[str], driven: Sequence[str]
-                   ) -> tuple[np.ndarray, np.ndarray]:
+def junction_lines(
+    topomap: TopoMap, net: Any, nodes: Sequence[str], driven: Sequence[str]
+) -> tuple[np.ndarray, np.ndarray]:
     """Chords (x0, y0, x1, y1) [m] of the lines beside a path at each of its ``nodes``, and where each
     node's chords start (``first[j]`` … ``first[j + 1]``; ``len(nodes) + 1`` entries). ``driven``
     are the path's edge ids in order (``driven[j]`` from ``nodes[j]`` to ``nodes[j + 1]``), ``net``
@@ -50,7 +51,7 @@ def junction_lines(topomap: TopoMap, net: Any, nodes: Sequence[str], driven: Seq
     chords: list[np.ndarray] = []
     first = [0]
     for j, name in enumerate(nodes):
-        own = set(driven[max(j - 1, 0): j + 1])
+        own = set(driven[max(j - 1, 0) : j + 1])
         for e in topomap.edges:
             if e.id in own or name not in (e.start, e.end):
                 continue

@@ -74,8 +74,11 @@ def nurbs_points(degree: int, knots: list[float], ctrl: np.ndarray, weights: np.
 
 def _trajectory(props: Any, item: str, r: Reader) -> list[list[float]] | None:
     """The first vehicle type's trajectory, sampled; ``None`` when none is drawn."""
-    drawn = [p.get("trajectory") for p in props if isinstance(p, dict) and p.get("trajectory")] if isinstance(
-        props, list) else []
+    drawn = (
+        [p.get("trajectory") for p in props if isinstance(p, dict) and p.get("trajectory")]
+        if isinstance(props, list)
+        else []
+    )
     if not drawn:
         return None
     t = drawn[0]
@@ -89,12 +92,21 @@ def _trajectory(props: Any, item: str, r: Reader) -> list[list[float]] | None:
     except (TypeError, KeyError, ValueError, OverflowError, AttributeError):
         r.error(item, f"trajectory needs degree, knotVector and controlPoints with x and y [got {shown(t)}]")
         return None
-    if not (1 <= degree <= MAX_DEGREE and ctrl.ndim == 2 and len(ctrl) >= degree + 1
-            and len(knots) == len(ctrl) + degree + 1 and np.all(np.diff(knots) >= 0)
-            and np.all(np.isfinite(ctrl)) and np.all(weights > 0)):
-        r.error(item, f"trajectory is not a NURBS curve of degree 1 to {MAX_DEGREE}: degree {degree}, {len(ctrl)} "
-                      "control points, "
-                      f"{len(knots)} knots (needs control points + degree + 1, non-decreasing, weights > 0)")
+    if not (
+        1 <= degree <= MAX_DEGREE
+        and ctrl.ndim == 2
+        and len(ctrl) >= degree + 1
+        and len(knots) == len(ctrl) + degree + 1
+        and np.all(np.diff(knots) >= 0)
+        and np.all(np.isfinite(ctrl))
+        and np.all(weights > 0)
+    ):
+        r.error(
+            item,
+            f"trajectory is not a NURBS curve of degree 1 to {MAX_DEGREE}: degree {degree}, {len(ctrl)} "
+            "control points, "
+            f"{len(knots)} knots (needs control points + degree + 1, non-decreasing, weights > 0)",
+        )
         return None
     rough = float(np.sum(np.hypot(*np.diff(ctrl, axis=0).T)))
     if not (math.isfinite(rough) and np.all(np.isfinite(weights)) and all(math.isfinite(x) for x in knots)):
@@ -105,8 +117,9 @@ def _trajectory(props: Any, item: str, r: Reader) -> list[list[float]] | None:
     return pts[keep].tolist()
 
 
-def _fitted(pts: list[list[float]] | None, pa: tuple[float, float], pb: tuple[float, float], item: str,
-            r: Reader) -> list[list[float]] | None:
+def _fitted(
+    pts: list[list[float]] | None, pa: tuple[float, float], pb: tuple[float, float], item: str, r: Reader
+) -> list[list[float]] | None:
     """The drawn track if it runs from the start node to the end node (reversed if drawn the other way, with
     a warning), else the straight line (``None``), with a warning saying how far off it was."""
     if pts is None:
@@ -117,8 +130,11 @@ def _fitted(pts: list[list[float]] | None, pa: tuple[float, float], pb: tuple[fl
     if max(math.dist(pts[-1], pa), math.dist(pts[0], pb)) <= END_TOLERANCE_M:
         r.warn(item, "trajectory drawn from the end node to the start node: reversed")
         return pts[::-1]
-    r.warn(item, f"trajectory does not join its nodes (starts {d0:.3f} m from the start node, ends {d1:.3f} m from "
-                 "the end node): the track is the straight line between them")
+    r.warn(
+        item,
+        f"trajectory does not join its nodes (starts {d0:.3f} m from the start node, ends {d1:.3f} m from "
+        "the end node): the track is the straight line between them",
+    )
     return None
 
 
@@ -148,8 +164,14 @@ def lif_to_dict(data: dict[str, Any], source: str, notes: list, layout: str | No
     names, rows = [], []
     for k, n in enumerate(r.items(lay.get("nodes"), "layout", "nodes")):
         pos = n.get("nodePosition") if isinstance(n, dict) else None
-        if not (isinstance(n, dict) and isinstance(n.get("nodeId"), str) and n["nodeId"] and isinstance(pos, dict)
-                and is_finite_number(pos.get("x")) and is_finite_number(pos.get("y"))):
+        if not (
+            isinstance(n, dict)
+            and isinstance(n.get("nodeId"), str)
+            and n["nodeId"]
+            and isinstance(pos, dict)
+            and is_finite_number(pos.get("x"))
+            and is_finite_number(pos.get("y"))
+        ):
             r.error(f"node #{k}", f"needs a nodeId and nodePosition with finite x and y [got {shown(n)}]")
             continue
         names.append(n["nodeId"])
@@ -159,9 +181,13 @@ def lif_to_dict(data: dict[str, Any], source: str, notes: list, layout: str | No
         rows.append((float(pos["x"]), float(pos["y"]), fields))
     names = r.unique(names, "node")
     position = {nm: (x, y) for nm, (x, y, _) in zip(names, rows)}
-    others = {n.get("nodeId") for x in data["layouts"] if isinstance(x, dict) and x is not lay
-              for n in (x.get("nodes") if isinstance(x.get("nodes"), list) else []) if isinstance(n, dict)
-              and isinstance(n.get("nodeId"), str)}
+    others = {
+        n.get("nodeId")
+        for x in data["layouts"]
+        if isinstance(x, dict) and x is not lay
+        for n in (x.get("nodes") if isinstance(x.get("nodes"), list) else [])
+        if isinstance(n, dict) and isinstance(n.get("nodeId"), str)
+    }
     directed = []
     for k, e in enumerate(r.items(lay.get("edges"), "layout", "edges")):
         eid = e.get("edgeId") if isinstance(e, dict) else None
@@ -186,8 +212,17 @@ def lif_to_dict(data: dict[str, Any], source: str, notes: list, layout: str | No
         fields = {key: v for key, v in e.items() if key not in ("edgeId", "startNodeId", "endNodeId", "topotrack")}
         if fields.get("vehicleTypeEdgeProperties") == _OURS:
             del fields["vehicleTypeEdgeProperties"]  # what our writer gives an edge that had none
-        directed.append(Directed(eid, a, b, weight=None if w is None else float(w), points=pts, extra=fields,
-                                 back=ours.get("way") == "backward"))
+        directed.append(
+            Directed(
+                eid,
+                a,
+                b,
+                weight=None if w is None else float(w),
+                points=pts,
+                extra=fields,
+                back=ours.get("way") == "backward",
+            )
+        )
     r.stop_if_failed()
     nodes = [{"name": nm, "x": x, "y": y} | ({"extra": ex} if ex else {}) for nm, (x, y, ex) in zip(names, rows)]
     directed, nodes = merge_coincident(directed, nodes, r)
@@ -195,15 +230,25 @@ def lif_to_dict(data: dict[str, Any], source: str, notes: list, layout: str | No
     notes.extend(r.problems)
     meta = data.get("metaInformation") if isinstance(data.get("metaInformation"), dict) else {}
     kept = {key: v for key, v in lay.items() if key not in ("nodes", "edges")}
-    return {"name": str(lay.get("layoutName") or lay.get("layoutId") or "lif"), "source": source,
-            "extra": {"format": "lif", "metaInformation": meta, **kept},
-            "nodes": nodes, "edges": edges}
+    return {
+        "name": str(lay.get("layoutName") or lay.get("layoutId") or "lif"),
+        "source": source,
+        "extra": {"format": "lif", "metaInformation": meta, **kept},
+        "nodes": nodes,
+        "edges": edges,
+    }
 
 
 def _lif_edge(eid: str, a: str, b: str, w: float, fields: dict[str, Any], back: bool = False) -> dict[str, Any]:
     props = fields.pop("vehicleTypeEdgeProperties", _OURS)
-    return {"edgeId": eid, "startNodeId": a, "endNodeId": b, "vehicleTypeEdgeProperties": props, **fields,
-            "topotrack": {"weight": w} | ({"way": "backward"} if back else {})}
+    return {
+        "edgeId": eid,
+        "startNodeId": a,
+        "endNodeId": b,
+        "vehicleTypeEdgeProperties": props,
+        **fields,
+        "topotrack": {"weight": w} | ({"way": "backward"} if back else {}),
+    }
 
 
 def map_to_lif(m: TopoMap, timestamp: str) -> dict[str, Any]:
@@ -212,17 +257,31 @@ def map_to_lif(m: TopoMap, timestamp: str) -> dict[str, Any]:
     edges = []
     for e in m.edges:
         extra = dict(e.extra)
-        fwd, bwd = (dict(extra.get("forward") or {}), dict(extra.get("backward") or {})) if "forward" in extra \
-            else (extra, {})
+        fwd, bwd = (
+            (dict(extra.get("forward") or {}), dict(extra.get("backward") or {})) if "forward" in extra else (extra, {})
+        )
         edges.append(_lif_edge(e.id, e.start, e.end, e.forward_weight, fwd))
         if e.backward_weight is not None:
             edges.append(_lif_edge(bwd.pop("id", f"{e.id}-back"), e.end, e.start, e.backward_weight, bwd, back=True))
     kept = {k: v for k, v in m.extra.items() if k not in ("format", "metaInformation")}
-    layout = {"layoutId": kept.pop("layoutId", m.name), "layoutName": kept.pop("layoutName", m.name),
-              "layoutVersion": kept.pop("layoutVersion", "1"), **kept,
-              "nodes": [{"nodeId": n.name, "nodePosition": {"x": n.x, "y": n.y},
-                         "vehicleTypeNodeProperties": _OURS, **n.extra} for n in m.nodes],
-              "edges": edges}
+    layout = {
+        "layoutId": kept.pop("layoutId", m.name),
+        "layoutName": kept.pop("layoutName", m.name),
+        "layoutVersion": kept.pop("layoutVersion", "1"),
+        **kept,
+        "nodes": [
+            {"nodeId": n.name, "nodePosition": {"x": n.x, "y": n.y}, "vehicleTypeNodeProperties": _OURS, **n.extra}
+            for n in m.nodes
+        ],
+        "edges": edges,
+    }
     layout.setdefault("stations", [])
-    return {"metaInformation": {"projectIdentification": m.name, "creator": "topotrack", "exportTimestamp": timestamp,
-                                "lifVersion": LIF_VERSION}, "layouts": [layout]}
+    return {
+        "metaInformation": {
+            "projectIdentification": m.name,
+            "creator": "topotrack",
+            "exportTimestamp": timestamp,
+            "lifVersion": LIF_VERSION,
+        },
+        "layouts": [layout],
+    }

@@ -178,8 +178,12 @@ class NodeTable(_Table):
     def of(cls, nodes: Iterable[Node]) -> NodeTable:
         """The table of given :class:`Node` objects (kept as they are)."""
         items = tuple(nodes)
-        t = cls([n.name for n in items], [n.x for n in items], [n.y for n in items],
-                {k: n.extra for k, n in enumerate(items) if n.extra})
+        t = cls(
+            [n.name for n in items],
+            [n.x for n in items],
+            [n.y for n in items],
+            {k: n.extra for k, n in enumerate(items) if n.extra},
+        )
         t._all = items
         return t
 
@@ -203,9 +207,17 @@ class EdgeTable(_Table):
 
     __slots__ = ("ids", "starts", "ends", "forward", "backward", "xy", "offsets", "extra")
 
-    def __init__(self, ids: list[str], starts: list[str], ends: list[str], forward: list[float | None],
-                 backward: list[float | None], xy: np.ndarray, offsets: np.ndarray,
-                 extra: dict[int, Mapping[str, Any]]):
+    def __init__(
+        self,
+        ids: list[str],
+        starts: list[str],
+        ends: list[str],
+        forward: list[float | None],
+        backward: list[float | None],
+        xy: np.ndarray,
+        offsets: np.ndarray,
+        extra: dict[int, Mapping[str, Any]],
+    ):
         self.ids, self.starts, self.ends, self.forward, self.backward = ids, starts, ends, forward, backward
         self.xy, self.offsets, self.extra, self._all = xy, offsets, extra, None
 
@@ -215,9 +227,16 @@ class EdgeTable(_Table):
         items = tuple(edges)
         xy = np.array([p for e in items for p in e.points], dtype=float).reshape(-1, 2)
         offsets = np.cumsum([0] + [len(e.points) for e in items], dtype=np.int64)
-        t = cls([e.id for e in items], [e.start for e in items], [e.end for e in items],
-                [e.forward_weight for e in items], [e.backward_weight for e in items], xy, offsets,
-                {k: e.extra for k, e in enumerate(items) if e.extra})
+        t = cls(
+            [e.id for e in items],
+            [e.start for e in items],
+            [e.end for e in items],
+            [e.forward_weight for e in items],
+            [e.backward_weight for e in items],
+            xy,
+            offsets,
+            {k: e.extra for k, e in enumerate(items) if e.extra},
+        )
         t._all = items
         return t
 
@@ -226,31 +245,61 @@ class EdgeTable(_Table):
 
     def _make(self, i: int) -> Edge:
         a, b = int(self.offsets[i]), int(self.offsets[i + 1])
-        return Edge(self.ids[i], self.starts[i], self.ends[i], self.forward[i], self.backward[i],
-                    tuple(map(tuple, self.xy[a:b].tolist())), self.extra.get(i) or {})
+        return Edge(
+            self.ids[i],
+            self.starts[i],
+            self.ends[i],
+            self.forward[i],
+            self.backward[i],
+            tuple(map(tuple, self.xy[a:b].tolist())),
+            self.extra.get(i) or {},
+        )
 
     def point_lists(self) -> list[Any]:
         """Each edge's control points (the items' own where they were given as :class:`Edge` objects)."""
         if self._all is not None:
             return [e.points for e in self._all]
         flat, o = self.xy.tolist(), self.offsets.tolist()
-        return [flat[o[k]:o[k + 1]] for k in range(len(self.ids))]
+        return [flat[o[k] : o[k + 1]] for k in range(len(self.ids))]
 
     def _same_columns(self, other: EdgeTable) -> bool:
-        return ((self.ids, self.starts, self.ends, self.forward, self.backward, self.extra)
-                == (other.ids, other.starts, other.ends, other.forward, other.backward, other.extra)
-                and np.array_equal(self.offsets, other.offsets) and np.array_equal(self.xy, other.xy))
+        return (
+            (self.ids, self.starts, self.ends, self.forward, self.backward, self.extra)
+            == (other.ids, other.starts, other.ends, other.forward, other.backward, other.extra)
+            and np.array_equal(self.offsets, other.offsets)
+            and np.array_equal(self.xy, other.xy)
+        )
 
     def _make_all(self) -> tuple:
         flat = list(map(tuple, self.xy.tolist()))  # one conversion of the whole array, then slices
         o = self.offsets.tolist()
         extra = self.extra
-        return tuple([Edge(self.ids[k], self.starts[k], self.ends[k], self.forward[k], self.backward[k],
-                           tuple(flat[o[k]:o[k + 1]]), extra.get(k) or {}) for k in range(len(self.ids))])
+        return tuple(
+            [
+                Edge(
+                    self.ids[k],
+                    self.starts[k],
+                    self.ends[k],
+                    self.forward[k],
+                    self.backward[k],
+                    tuple(flat[o[k] : o[k + 1]]),
+                    extra.get(k) or {},
+                )
+                for k in range(len(self.ids))
+            ]
+        )
 
     def __reduce__(self) -> tuple:
-        return EdgeTable, (self.ids, self.starts, self.ends, self.forward, self.backward, self.xy, self.offsets,
-                           self.extra)
+        return EdgeTable, (
+            self.ids,
+            self.starts,
+            self.ends,
+            self.forward,
+            self.backward,
+            self.xy,
+            self.offsets,
+            self.extra,
+        )
 
 
 @dataclass(frozen=True)
@@ -281,8 +330,7 @@ class TopoMap:
             object.__setattr__(self, "edges", EdgeTable.of(self.edges))
 
     @classmethod
-    def with_indexes(cls, m: TopoMap, node_index: dict[str, int], edge_rows: tuple[np.ndarray, np.ndarray]
-                     ) -> TopoMap:
+    def with_indexes(cls, m: TopoMap, node_index: dict[str, int], edge_rows: tuple[np.ndarray, np.ndarray]) -> TopoMap:
         """``m`` with the name → row index of its nodes and each edge's end rows (:attr:`edge_rows`)
         already known (the map checks compute both): they are not computed again on first use."""
         m.__dict__["_node_index"] = node_index  # the cached properties below, filled in
@@ -302,8 +350,10 @@ class TopoMap:
         """Each edge's start and end node as a node index (int64 arrays, in edge order)."""
         index = self._node_index
         count = len(self.edges)
-        return (np.fromiter(map(index.__getitem__, self.edges.starts), dtype=np.int64, count=count),
-                np.fromiter(map(index.__getitem__, self.edges.ends), dtype=np.int64, count=count))
+        return (
+            np.fromiter(map(index.__getitem__, self.edges.starts), dtype=np.int64, count=count),
+            np.fromiter(map(index.__getitem__, self.edges.ends), dtype=np.int64, count=count),
+        )
 
     def node(self, name: str) -> Node:
         """The node called ``name``; ``UnknownNodeError`` (with close names) if there is none."""

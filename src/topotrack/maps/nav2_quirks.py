@@ -26,8 +26,9 @@ def nested(coords: Any) -> bool:
     return isinstance(first, list) and bool(first) and isinstance(first[0], list)
 
 
-def fit_to_nodes(pts: list[Any], a_xy: tuple[float, float], b_xy: tuple[float, float], item: str, a: str, b: str,
-                  note: Any) -> list[Any]:
+def fit_to_nodes(
+    pts: list[Any], a_xy: tuple[float, float], b_xy: tuple[float, float], item: str, a: str, b: str, note: Any
+) -> list[Any]:
     """A Nav2 edge's geometry as Nav2 reads it: drawn backwards, reversed; not reaching its nodes, the
     straight line between them (Nav2 ignores the geometry, so the graph's costs never depended on it)."""
     try:
@@ -74,8 +75,9 @@ def _same(a: Any, b: Any) -> bool:
         return a == b
 
 
-def our_directions(name: str, group: list[dict[str, Any]], note: Any
-                   ) -> tuple[dict[str, Any] | None, dict[str, Any] | None, Any, Any]:
+def our_directions(
+    name: str, group: list[dict[str, Any]], note: Any
+) -> tuple[dict[str, Any] | None, dict[str, Any] | None, Any, Any]:
     """The forward and backward features of an edge topotrack wrote, and their weights, after Nav2's tools
     edited the file. What wins: the first feature of each direction (a second one with the same name and
     direction is reported and left out); each feature's ``cost`` over our metadata weight (Nav2 plans with the
@@ -85,8 +87,11 @@ def our_directions(name: str, group: list[dict[str, Any]], note: Any
     for way in ("forward", "backward"):
         feats = [g for g in group if g["meta"]["direction"] == way]
         if len(feats) > 1:
-            note(item, f"{len(feats)} {way} features (ids {', '.join(str(g['fid']) for g in feats)}); the first "
-                       f"(id {feats[0]['fid']}) is used")
+            note(
+                item,
+                f"{len(feats)} {way} features (ids {', '.join(str(g['fid']) for g in feats)}); the first "
+                f"(id {feats[0]['fid']}) is used",
+            )
         picked[way] = feats[0] if feats else None
     fwd, bwd = picked["forward"], picked["backward"]
     meta = (fwd or bwd)["meta"]
@@ -95,13 +100,15 @@ def our_directions(name: str, group: list[dict[str, Any]], note: Any
         w = meta.get(key)
         if g is not None and g["cost"] is not None and not _same(g["cost"], w):
             cost = g["cost"] if g["cost"] else track_length(g["points"])  # Nav2's 0: the distance decides
-            note(item, f"{key.split('_')[0]} cost {g['cost']!r:.40} differs from the metadata's {key} {w!r:.40}; "
-                       f"the cost wins ({cost!r:.40}: it is what Nav2 plans with)")
+            note(
+                item,
+                f"{key.split('_')[0]} cost {g['cost']!r:.40} differs from the metadata's {key} {w!r:.40}; "
+                f"the cost wins ({cost!r:.40}: it is what Nav2 plans with)",
+            )
             w = cost  # a cost out of range is then named by the map checks
         weights.append(w)
     if fwd is not None and bwd is not None and bwd["points"] != list(reversed(fwd["points"])):
-        note(item, "the backward feature's geometry is not the forward one reversed; the forward geometry is the "
-                   "track")
+        note(item, "the backward feature's geometry is not the forward one reversed; the forward geometry is the track")
     return fwd, bwd, weights[0], weights[1]
 
 

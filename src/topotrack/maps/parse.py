@@ -15,6 +15,8 @@ import yaml
 
 from ..errors import MapFileError
 
+# Imported inside the functions that use them: the optional extra topotrack[fast] (rtoml) only where used.
+
 __all__ = ["parse_text", "MAX_DEPTH"]
 
 
@@ -47,6 +49,7 @@ def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bo
 
 
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
 
 #: libyaml's parser where PyYAML has it (~10× faster), for documents without an alias (no ``*`` in the
 #: text), which need no alias count; the same duplicate-key rule
@@ -125,8 +128,7 @@ def _yaml_plain(text: str) -> Any:
                 else:
                     value = _plain_scalar(value)
         elif kind is ev.MappingStartEvent or kind is ev.SequenceStartEvent:
-            if e.tag is not None or e.anchor is not None or (stack and type(stack[-1]) is dict
-                                                              and keys[-1] is _NO_KEY):
+            if e.tag is not None or e.anchor is not None or (stack and type(stack[-1]) is dict and keys[-1] is _NO_KEY):
                 # tagged, anchored, or a map or list as a key
                 raise _NotPlain
             value = {} if kind is ev.MappingStartEvent else []
@@ -179,8 +181,9 @@ def _yaml(text: str, source: str) -> Any:
     except (ValueError, IndexError, ArithmeticError) as err:  # PyYAML's scalar constructors let these through
         if "integer string conversion" in str(err):
             raise
-        raise MapFileError(f"{source}: not valid YAML: a value does not read as its tag says: {err or 'empty'}"
-                           ) from None
+        raise MapFileError(
+            f"{source}: not valid YAML: a value does not read as its tag says: {err or 'empty'}"
+        ) from None
     if not fast and loader.aliases:
         _check_shape(data, text, source)
     return data
@@ -209,8 +212,10 @@ def _check_shape(data: Any, text: str, source: str) -> None:
             raise MapFileError(f"{source}: nested more than {MAX_DEPTH} levels deep; a map is a few levels deep")
         budget -= len(children)
         if budget < 0:
-            raise MapFileError(f"{source}: holds far more items than its text spells out (YAML aliases "
-                               "repeating a value?); write the values out")
+            raise MapFileError(
+                f"{source}: holds far more items than its text spells out (YAML aliases "
+                "repeating a value?); write the values out"
+            )
         stack.extend((c, depth + 1) for c in children)
 
 
@@ -224,8 +229,10 @@ def _unique_pairs(pairs: list[tuple[str, Any]], source: str) -> dict[str, Any]:
     seen: dict[str, Any] = {}
     for key, value in pairs:
         if key in seen:
-            raise MapFileError(f"{source}: key {key!r} appears twice in one JSON object (values {seen[key]!r:.60} "
-                               f"and {value!r:.60}); keep one")
+            raise MapFileError(
+                f"{source}: key {key!r} appears twice in one JSON object (values {seen[key]!r:.60} "
+                f"and {value!r:.60}); keep one"
+            )
         seen[key] = value
     return out  # pragma: no cover - a repeated key always raises above
 
@@ -277,6 +284,7 @@ def parse_text(text: str, kind: str, source: str) -> Any:
         if "integer string conversion" not in str(err):
             raise
         # Python reads no integer of over 4 300 digits (a guard against slow conversions)
-        raise MapFileError(f"{source}: holds an integer of over 4 300 digits; a map's numbers are coordinates "
-                           "and weights") from None
+        raise MapFileError(
+            f"{source}: holds an integer of over 4 300 digits; a map's numbers are coordinates and weights"
+        ) from None
     return data

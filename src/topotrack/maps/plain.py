@@ -28,9 +28,15 @@ def plain_node(node: Any, nodes: NodeColumns) -> bool:
     if type(node) is not dict or node.keys() != _PLAIN_NODE:
         return False
     name, x, y = node["name"], node["x"], node["y"]
-    if (type(name) is not str or not name or name in nodes.rows or type(x) not in PLAIN_NUMBER_TYPES
-            or type(y) not in PLAIN_NUMBER_TYPES or not (-MAX_COORDINATE_M <= x <= MAX_COORDINATE_M)
-            or not (-MAX_COORDINATE_M <= y <= MAX_COORDINATE_M)):
+    if (
+        type(name) is not str
+        or not name
+        or name in nodes.rows
+        or type(x) not in PLAIN_NUMBER_TYPES
+        or type(y) not in PLAIN_NUMBER_TYPES
+        or not (-MAX_COORDINATE_M <= x <= MAX_COORDINATE_M)
+        or not (-MAX_COORDINATE_M <= y <= MAX_COORDINATE_M)
+    ):
         return False  # (a NaN fails the range test: comparisons with it are false)
     nodes.add(name, float(x), float(y), {})
     return True
@@ -42,8 +48,15 @@ def plain_edge(edge: Any, nodes: NodeColumns, seen_edges: set[str], edges: EdgeC
     if type(edge) is not dict or (edge.keys() != _PLAIN_EDGE and edge.keys() != _PLAIN_EDGE_POINTS):
         return False
     eid, a, b, wf, wb = edge["id"], edge["start"], edge["end"], edge["forward_weight"], edge["backward_weight"]
-    if (type(eid) is not str or not eid or eid in seen_edges or type(wf) not in PLAIN_NUMBER_TYPES
-            or type(wb) not in PLAIN_NUMBER_TYPES or not (0 <= wf <= MAX_WEIGHT) or not (0 <= wb <= MAX_WEIGHT)):
+    if (
+        type(eid) is not str
+        or not eid
+        or eid in seen_edges
+        or type(wf) not in PLAIN_NUMBER_TYPES
+        or type(wb) not in PLAIN_NUMBER_TYPES
+        or not (0 <= wf <= MAX_WEIGHT)
+        or not (0 <= wb <= MAX_WEIGHT)
+    ):
         return False
     p_a, p_b = nodes.position(a) if type(a) is str else None, nodes.position(b) if type(b) is str else None
     if p_a is None or p_b is None:
@@ -56,16 +69,22 @@ def plain_edge(edge: Any, nodes: NodeColumns, seen_edges: set[str], edges: EdgeC
     return True
 
 
-def _two_points(raw: Any, p_a: tuple[float, float], p_b: tuple[float, float]
-                ) -> tuple[tuple[float, float], tuple[float, float]] | None:
+def _two_points(
+    raw: Any, p_a: tuple[float, float], p_b: tuple[float, float]
+) -> tuple[tuple[float, float], tuple[float, float]] | None:
     """A plain track of two [x, y] points, each within END_TOLERANCE_M of its node; else ``None``."""
     if type(raw) is not list or len(raw) != 2:
         return None
     out = []
     for p, node in zip(raw, (p_a, p_b)):
-        if (type(p) not in (list, tuple) or len(p) != 2 or type(p[0]) not in PLAIN_NUMBER_TYPES
-                or type(p[1]) not in PLAIN_NUMBER_TYPES or not (-MAX_COORDINATE_M <= p[0] <= MAX_COORDINATE_M)
-                or not (-MAX_COORDINATE_M <= p[1] <= MAX_COORDINATE_M)):
+        if (
+            type(p) not in (list, tuple)
+            or len(p) != 2
+            or type(p[0]) not in PLAIN_NUMBER_TYPES
+            or type(p[1]) not in PLAIN_NUMBER_TYPES
+            or not (-MAX_COORDINATE_M <= p[0] <= MAX_COORDINATE_M)
+            or not (-MAX_COORDINATE_M <= p[1] <= MAX_COORDINATE_M)
+        ):
             return None
         q = (float(p[0]), float(p[1]))
         if math.dist(q, node) > END_TOLERANCE_M:

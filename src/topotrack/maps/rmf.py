@@ -40,8 +40,9 @@ _SYSTEMS = ("reference_image", "cartesian_meters", "wgs84")
 def is_rmf(data: Any) -> bool:
     """An RMF nav graph or building: ``levels`` holding ``vertices`` or ``lanes``."""
     levels = data.get("levels") if isinstance(data, dict) else None
-    return isinstance(levels, dict) and any(isinstance(v, dict) and ("vertices" in v or "lanes" in v)
-                                            for v in levels.values())
+    return isinstance(levels, dict) and any(
+        isinstance(v, dict) and ("vertices" in v or "lanes" in v) for v in levels.values()
+    )
 
 
 def _value(p: Any) -> Any:
@@ -70,8 +71,9 @@ def _pick_level(data: dict[str, Any], level: str | None, r: Reader) -> tuple[str
     return level, levels[level]
 
 
-def rmf_to_dict(data: dict[str, Any], source: str, notes: list, level: str | None = None,
-                graph: int | None = None) -> dict[str, Any]:
+def rmf_to_dict(
+    data: dict[str, Any], source: str, notes: list, level: str | None = None, graph: int | None = None
+) -> dict[str, Any]:
     """The human-format data of one level and lane graph of an RMF file; warnings appended to ``notes``,
     refused items raised as ``MapValidationError``."""
     r = Reader(source)
@@ -100,10 +102,18 @@ def rmf_to_dict(data: dict[str, Any], source: str, notes: list, level: str | Non
     base = str(data.get("building_name") or data.get("name") or "rmf")
     single = len([v for v in data["levels"].values() if isinstance(v, dict)]) == 1 and not building
     label = base if single else f"{base} {lname}" + (f" graph {g}" if g is not None else "")
-    return {"name": label, "source": source, "nodes": nodes, "edges": edges,
-            "extra": {"format": "rmf-building" if building else "rmf-nav-graph", "level": lname}
-            | ({"graph": g, "coordinate_system": data.get("coordinate_system") or "reference_image (legacy)"}
-               if building else {})}
+    return {
+        "name": label,
+        "source": source,
+        "nodes": nodes,
+        "edges": edges,
+        "extra": {"format": "rmf-building" if building else "rmf-nav-graph", "level": lname}
+        | (
+            {"graph": g, "coordinate_system": data.get("coordinate_system") or "reference_image (legacy)"}
+            if building
+            else {}
+        ),
+    }
 
 
 def _graph_lanes(lanes: list[Any], graph: int | None, lname: str, r: Reader) -> tuple[list[tuple[int, Any]], int]:
@@ -116,16 +126,19 @@ def _graph_lanes(lanes: list[Any], graph: int | None, lname: str, r: Reader) -> 
     if graph is None:
         graph = graphs[0] if graphs else 0
         if len(graphs) > 1:
-            r.warn(f"level {lname}", f"lane graphs {', '.join(map(str, graphs))}: reading graph {graph} (choose one "
-                                     "with --graph)")
+            r.warn(
+                f"level {lname}",
+                f"lane graphs {', '.join(map(str, graphs))}: reading graph {graph} (choose one with --graph)",
+            )
     if graph not in by_graph:
         r.error(f"level {lname}", f"no lane graph {graph}; the level has {', '.join(map(str, graphs)) or 'none'}")
         return [], graph
     return by_graph[graph], graph
 
 
-def _frame(data: dict[str, Any], lv: dict[str, Any], verts: list[Any], chosen: list[tuple[int, Any]], lname: str,
-           r: Reader):
+def _frame(
+    data: dict[str, Any], lv: dict[str, Any], verts: list[Any], chosen: list[tuple[int, Any]], lname: str, r: Reader
+):
     """The function (x, y) → metres of a building level, by its coordinate system."""
     system = data.get("coordinate_system")
     item = f"level {lname}"
@@ -138,17 +151,31 @@ def _frame(data: dict[str, Any], lv: dict[str, Any], verts: list[Any], chosen: l
     if system == "cartesian_meters":
         return lambda x, y: (float(x), float(y))
     if system == "wgs84":
-        first = next((verts[i] for _, lane in chosen if isinstance(lane, list) for i in lane[:1]
-                      if isinstance(i, int) and 0 <= i < len(verts)), None)
-        if first is None or not (isinstance(first, list) and len(first) >= 2
-                                 and all(is_finite_number(c) for c in first[:2])):
+        first = next(
+            (
+                verts[i]
+                for _, lane in chosen
+                if isinstance(lane, list)
+                for i in lane[:1]
+                if isinstance(i, int) and 0 <= i < len(verts)
+            ),
+            None,
+        )
+        if first is None or not (
+            isinstance(first, list) and len(first) >= 2 and all(is_finite_number(c) for c in first[:2])
+        ):
             return None  # the vertex's own error says what is wrong
         lon0, lat0 = float(first[0]), float(first[1])
         k = math.cos(math.radians(lat0))
-        r.warn("coordinate_system", f"wgs84: longitude and latitude [deg] converted to metres east and north of "
-                                    f"({lon0:.6f}, {lat0:.6f}) by a local equirectangular projection")
-        return lambda x, y: (math.radians(float(x) - lon0) * EARTH_RADIUS_M * k,
-                             math.radians(float(y) - lat0) * EARTH_RADIUS_M)
+        r.warn(
+            "coordinate_system",
+            f"wgs84: longitude and latitude [deg] converted to metres east and north of "
+            f"({lon0:.6f}, {lat0:.6f}) by a local equirectangular projection",
+        )
+        return lambda x, y: (
+            math.radians(float(x) - lon0) * EARTH_RADIUS_M * k,
+            math.radians(float(y) - lat0) * EARTH_RADIUS_M,
+        )
     scales = []
     for k, m in enumerate(r.items(lv.get("measurements"), item, "measurements")):
         try:
@@ -167,8 +194,11 @@ def _frame(data: dict[str, Any], lv: dict[str, Any], verts: list[Any], chosen: l
             r.error(item, "has no measurements: the drawing's scale (metres per pixel) is unknown")
         return None
     s = sum(scales) / len(scales)
-    r.warn(item, f"pixels of the drawing: {s:.6g} m per pixel (the mean of {len(scales)} measurement(s)), y flipped "
-                 "(the image's y points down)")
+    r.warn(
+        item,
+        f"pixels of the drawing: {s:.6g} m per pixel (the mean of {len(scales)} measurement(s)), y flipped "
+        "(the image's y points down)",
+    )
     return lambda x, y: (float(x) * s, -float(y) * s)
 
 
@@ -211,8 +241,9 @@ def _nodes(verts: list[Any], chosen: list[tuple[int, Any]], building: bool, to_m
 def _lanes(chosen: list[tuple[int, Any]], index_name: dict[int, str], building: bool, r: Reader) -> list[Directed]:
     out = []
     for k, lane in chosen:
-        if not (isinstance(lane, list) and len(lane) >= 2 and all(isinstance(i, int) and i in index_name
-                                                                  for i in lane[:2])):
+        if not (
+            isinstance(lane, list) and len(lane) >= 2 and all(isinstance(i, int) and i in index_name for i in lane[:2])
+        ):
             continue  # refused above
         params = _params(lane[2]) if len(lane) > 2 else {}
         two_way = bool(params.get("bidirectional", params.get("is_bidirectional", False)))
@@ -221,8 +252,16 @@ def _lanes(chosen: list[tuple[int, Any]], index_name: dict[int, str], building: 
         if w is not None and not (is_finite_number(w) and w >= 0):
             r.error(f"lane {k}", f"weight must be a number ≥ 0 [got {shown(w)}]")
             continue
-        out.append(Directed(str(eid) if eid else f"lane{k}", index_name[lane[0]], index_name[lane[1]],
-                            weight=None if w is None else float(w), extra=params, two_way=two_way))
+        out.append(
+            Directed(
+                str(eid) if eid else f"lane{k}",
+                index_name[lane[0]],
+                index_name[lane[1]],
+                weight=None if w is None else float(w),
+                extra=params,
+                two_way=two_way,
+            )
+        )
     return out
 
 
@@ -236,8 +275,11 @@ def map_to_rmf(m: TopoMap, level: str = "L1") -> dict[str, Any]:
     lanes = []
     for e in m.edges:
         extra = dict(e.extra)
-        fwd, bwd = (dict(extra.get("forward") or {}), dict(extra.get("backward") or {})) if "forward" in extra \
+        fwd, bwd = (
+            (dict(extra.get("forward") or {}), dict(extra.get("backward") or {}))
+            if "forward" in extra
             else (extra, dict(extra))
+        )
         lanes.append([index[e.start], index[e.end], {**fwd, "edge_id": e.id, "weight": e.forward_weight}])
         if e.backward_weight is not None:
             bid = bwd.pop("id", e.id)

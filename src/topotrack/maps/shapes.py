@@ -20,5 +20,8 @@ def corner_map(turn_deg: float, leg_m: float = 1.0) -> TopoMap:
         return [(x0 + (x1 - x0) * k / (n - 1), y0 + (y1 - y0) * k / (n - 1)) for k in range(n)]
 
     w = leg_m / 0.3  # eq. 3.1-like weight, unused here
-    return build_map(f"corner-{turn_deg:g}", [("A", 0.0, 0.0), ("B", bx, by), ("C", cx, cy)],
-                         [("T1", "A", "B", w, w, line(0.0, 0.0, bx, by)), ("T2", "B", "C", w, w, line(bx, by, cx, cy))])
+    return build_map(
+        f"corner-{turn_deg:g}",
+        [("A", 0.0, 0.0), ("B", bx, by), ("C", cx, cy)],
+        [("T1", "A", "B", w, w, line(0.0, 0.0, bx, by)), ("T2", "B", "C", w, w, line(bx, by, cx, cy))],
+    )

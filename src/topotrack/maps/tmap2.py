@@ -32,8 +32,11 @@ _DEFAULT_ACTION = "NavigateToPose"
 def is_tmap2(data: Any) -> bool:
     """A tmap2 map: ``nodes`` a list of entries that hold a ``node`` with a ``pose``."""
     nodes = data.get("nodes") if isinstance(data, dict) else None
-    return (isinstance(nodes, list) and bool(nodes)
-            and all(isinstance(n, dict) and isinstance(n.get("node"), dict) and "pose" in n["node"] for n in nodes))
+    return (
+        isinstance(nodes, list)
+        and bool(nodes)
+        and all(isinstance(n, dict) and isinstance(n.get("node"), dict) and "pose" in n["node"] for n in nodes)
+    )
 
 
 def _yaw(q: Any) -> float | None:
@@ -66,8 +69,11 @@ def tmap2_to_dict(data: dict[str, Any], source: str, notes: list) -> dict[str, A
         yaw = _yaw(node["pose"].get("orientation"))
         if yaw is not None and abs(yaw) > 1e-12:
             extra["yaw_rad"] = yaw
-        meta = {key: v for key, v in (entry["meta"] if isinstance(entry.get("meta"), dict) else {}).items()
-                if v != {"map": data.get("metric_map"), "node": name, "pointset": data.get("pointset")}.get(key)}
+        meta = {
+            key: v
+            for key, v in (entry["meta"] if isinstance(entry.get("meta"), dict) else {}).items()
+            if v != {"map": data.get("metric_map"), "node": name, "pointset": data.get("pointset")}.get(key)
+        }
         if meta:
             extra["meta"] = meta
         frames.add(str(node.get("parent_frame", "map")))
@@ -96,17 +102,32 @@ def tmap2_to_dict(data: dict[str, Any], source: str, notes: list) -> dict[str, A
         fields = {k: v for k, v in e.items() if k not in ("node", "cost", "edge_id", "topotrack_way")}
         if fields.get("action") == _DEFAULT_ACTION and "action_type" not in fields:
             del fields["action"]  # the action our writer gives an edge that had none
-        directed.append(Directed(str(eid), origin, str(target), weight=None if cost is None else float(cost),
-                                 extra=fields, back=e.get("topotrack_way") == "backward"))
+        directed.append(
+            Directed(
+                str(eid),
+                origin,
+                str(target),
+                weight=None if cost is None else float(cost),
+                extra=fields,
+                back=e.get("topotrack_way") == "backward",
+            )
+        )
     r.stop_if_failed()
     nodes = [{"name": n, "x": x, "y": y} | ({"extra": ex} if ex else {}) for n, (x, y, ex) in zip(names, rows)]
     directed, nodes = merge_coincident(directed, nodes, r)
-    edges = [_plain_ids(e) for e in pair_directed(directed, position, r, "edge",
-                                                  back_name=lambda e: f"{e['end']}_{e['start']}")]
+    edges = [
+        _plain_ids(e)
+        for e in pair_directed(directed, position, r, "edge", back_name=lambda e: f"{e['end']}_{e['start']}")
+    ]
     notes.extend(r.problems)
     extra = {key: data[key] for key in ("pointset", "metric_map", "transformation", "meta") if key in data}
-    return {"name": str(data.get("name") or "tmap2"), "source": source, "extra": {"format": "tmap2", **extra},
-            "nodes": nodes, "edges": edges}
+    return {
+        "name": str(data.get("name") or "tmap2"),
+        "source": source,
+        "extra": {"format": "tmap2", **extra},
+        "nodes": nodes,
+        "edges": edges,
+    }
 
 
 def _plain_ids(e: dict[str, Any]) -> dict[str, Any]:
@@ -117,8 +138,10 @@ def _plain_ids(e: dict[str, Any]) -> dict[str, Any]:
 
 
 def _pose(x: float, y: float, yaw: float) -> dict[str, Any]:
-    return {"position": {"x": x, "y": y, "z": 0.0},
-            "orientation": {"w": math.cos(yaw / 2.0), "x": 0.0, "y": 0.0, "z": math.sin(yaw / 2.0)}}
+    return {
+        "position": {"x": x, "y": y, "z": 0.0},
+        "orientation": {"w": math.cos(yaw / 2.0), "x": 0.0, "y": 0.0, "z": math.sin(yaw / 2.0)},
+    }
 
 
 def map_to_tmap2(m: TopoMap) -> dict[str, Any]:
@@ -127,21 +150,48 @@ def map_to_tmap2(m: TopoMap) -> dict[str, Any]:
     for e in m.edges:
         extra = dict(e.extra)
         fwd, bwd = (extra.get("forward") or {}, extra.get("backward") or {}) if "forward" in extra else (extra, {})
-        out_edges[e.start].append({"edge_id": e.id, "node": e.end, "cost": e.forward_weight,
-                                   "action": _DEFAULT_ACTION, **fwd})
+        out_edges[e.start].append(
+            {"edge_id": e.id, "node": e.end, "cost": e.forward_weight, "action": _DEFAULT_ACTION, **fwd}
+        )
         if e.backward_weight is not None:
             back = dict(bwd)
-            out_edges[e.end].append({"edge_id": back.pop("id", f"{e.end}_{e.start}"), "node": e.start,
-                                     "cost": e.backward_weight, "action": _DEFAULT_ACTION, **back,
-                                     "topotrack_way": "backward"})
+            out_edges[e.end].append(
+                {
+                    "edge_id": back.pop("id", f"{e.end}_{e.start}"),
+                    "node": e.start,
+                    "cost": e.backward_weight,
+                    "action": _DEFAULT_ACTION,
+                    **back,
+                    "topotrack_way": "backward",
+                }
+            )
     nodes = []
     for n in m.nodes:
         extra = dict(n.extra)
-        meta = {"map": m.extra.get("metric_map", "map"), "node": n.name, "pointset": m.extra.get("pointset", m.name),
-                **extra.pop("meta", {})}
+        meta = {
+            "map": m.extra.get("metric_map", "map"),
+            "node": n.name,
+            "pointset": m.extra.get("pointset", m.name),
+            **extra.pop("meta", {}),
+        }
         yaw = float(extra.pop("yaw_rad", 0.0))
-        nodes.append({"meta": meta, "node": {"name": n.name, "parent_frame": extra.pop("parent_frame", "map"),
-                                             "pose": _pose(n.x, n.y, yaw), **extra, "edges": out_edges[n.name]}})
+        nodes.append(
+            {
+                "meta": meta,
+                "node": {
+                    "name": n.name,
+                    "parent_frame": extra.pop("parent_frame", "map"),
+                    "pose": _pose(n.x, n.y, yaw),
+                    **extra,
+                    "edges": out_edges[n.name],
+                },
+            }
+        )
     keep = {k: v for k, v in m.extra.items() if k in ("transformation", "meta")}
-    return {"name": m.name, "pointset": m.extra.get("pointset", m.name), "metric_map": m.extra.get("metric_map", "map"),
-            **keep, "nodes": nodes}
+    return {
+        "name": m.name,
+        "pointset": m.extra.get("pointset", m.name),
+        "metric_map": m.extra.get("metric_map", "map"),
+        **keep,
+        "nodes": nodes,
+    }

@@ -51,7 +51,15 @@ _MAX_EDGE_SAMPLES = 200_000
 #: the most samples a driven path may have (16 bytes each, and the simulator's geometry 64 more)
 MAX_PATH_POINTS = 20_000_000
 
-__all__ = ["EdgeTrack", "TrackNetwork", "track_network", "MAX_PATH_POINTS", "JOIN_MAX_DEG", "JOIN_STRAIGHT_MAX_DEG", "STRAIGHT_TOL_DEG"]
+__all__ = [
+    "EdgeTrack",
+    "TrackNetwork",
+    "track_network",
+    "MAX_PATH_POINTS",
+    "JOIN_MAX_DEG",
+    "JOIN_STRAIGHT_MAX_DEG",
+    "STRAIGHT_TOL_DEG",
+]
 
 #: Largest turn between two curved edge ends at a node for the track to run on through it [deg].
 JOIN_MAX_DEG = 25.0
@@ -212,9 +220,7 @@ class TrackNetwork:
                         tangents[g.edge][-1] = -out
                 names = tuple((topomap.edges[g.edge].id, "start" if g.at_start else "end") for g in group)
                 self.joins.append((node, names))
-        self._tracks = [
-            EdgeTrack(e, tangents[k], straight[k]) for k, e in enumerate(topomap.edges)
-        ]
+        self._tracks = [EdgeTrack(e, tangents[k], straight[k]) for k, e in enumerate(topomap.edges)]
 
     @staticmethod
     def _groups(ends: list[_End]) -> list[list[_End]]:
@@ -275,9 +281,14 @@ class TrackPath:
     driven instead of jumping to the crossing one.
     """
 
-    def __init__(self, xy: np.ndarray, node_s: np.ndarray, nodes: tuple[str, ...],
-                 stretches: tuple[tuple[str, bool, float, float], ...],
-                 junctions: tuple[np.ndarray, np.ndarray] | None = None):
+    def __init__(
+        self,
+        xy: np.ndarray,
+        node_s: np.ndarray,
+        nodes: tuple[str, ...],
+        stretches: tuple[tuple[str, bool, float, float], ...],
+        junctions: tuple[np.ndarray, np.ndarray] | None = None,
+    ):
         self.xy = np.ascontiguousarray(xy, dtype=float)
         self._cache: dict[str, Any] = {}  # what the simulator builds from the path on first use
         seg = np.hypot(*np.diff(self.xy, axis=0).T)
@@ -296,9 +307,11 @@ class TrackPath:
         every ``spacing_m``; ``MapError`` if that is more than ``MAX_PATH_POINTS`` samples."""
         length = sum(track_network(topomap)[re_.id].length_m for re_ in edges)
         if length / spacing_m > MAX_PATH_POINTS:
-            raise MapError(f"map {topomap.name!r}: a path of {length:.6g} m sampled every {spacing_m:g} m would be "
-                           f"{length / spacing_m:.3g} points (at most {MAX_PATH_POINTS:,}: "
-                           f"{MAX_PATH_POINTS * spacing_m / 1000:g} km at that spacing)")
+            raise MapError(
+                f"map {topomap.name!r}: a path of {length:.6g} m sampled every {spacing_m:g} m would be "
+                f"{length / spacing_m:.3g} points (at most {MAX_PATH_POINTS:,}: "
+                f"{MAX_PATH_POINTS * spacing_m / 1000:g} km at that spacing)"
+            )
         parts = []
         node_s = [0.0]
         names = [start]
@@ -309,13 +322,18 @@ class TrackPath:
             e = topomap.edge(re_.id)
             frm, to = (e.end, e.start) if re_.reversed else (e.start, e.end)
             if frm != here:
-                raise ValueError(f"map {topomap.name!r}: edge {'-' if re_.reversed else ''}{re_.id} starts at "
-                                 f"{frm!r}, not at {here!r} where the path has got to")
+                raise ValueError(
+                    f"map {topomap.name!r}: edge {'-' if re_.reversed else ''}{re_.id} starts at "
+                    f"{frm!r}, not at {here!r} where the path has got to"
+                )
             tr = track_network(topomap)[re_.id]
             n = max(2, int(math.ceil(tr.length_m / spacing_m)) + 1)
             s = np.linspace(0.0, tr.length_m, n)
-            pts = np.array([tr.point_at(float(v), reversed=re_.reversed) for v in s]) if n < 64 else \
-                tr._spline(tr._u_at(s, re_.reversed))
+            pts = (
+                np.array([tr.point_at(float(v), reversed=re_.reversed) for v in s])
+                if n < 64
+                else tr._spline(tr._u_at(s, re_.reversed))
+            )
             parts.append(pts if not parts else pts[1:])
             s0_next = s0 + tr.length_m
             stretches.append((re_.id, bool(re_.reversed), s0, s0_next))
@@ -362,7 +380,7 @@ class TrackPath:
             lo = max(0, int(np.searchsorted(self.s, hint_s - window_m)) - 1)
             hi = min(len(self.s) - 1, int(np.searchsorted(self.s, hint_s + window_m)) + 1)
         a = self.xy[lo:hi]
-        d = self.xy[lo + 1:hi + 1] - a
+        d = self.xy[lo + 1 : hi + 1] - a
         L2 = np.einsum("ij,ij->i", d, d)
         p = np.array([x, y])
         t = np.clip(np.einsum("ij,ij->i", p - a, d) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)

@@ -53,8 +53,16 @@ __all__ = [
 _MAP_KEYS = Keys("name", "description", "source", "corrections", "nodes", "edges", "extra")
 _NODE_KEYS = Keys("name", "x", "y", "extra")
 _EDGE_KEYS = Keys(
-    "id", "start", "end", "forward_weight", "backward_weight", "difficulty", "preferred",
-    "one_way", "points", "extra",
+    "id",
+    "start",
+    "end",
+    "forward_weight",
+    "backward_weight",
+    "difficulty",
+    "preferred",
+    "one_way",
+    "points",
+    "extra",
 )
 _CORRECTION_KEYS = Keys("item", "table", "printed", "used", "why")
 _PREFERRED = ("forward", "backward", "none")
@@ -73,8 +81,9 @@ def check_map_data(data: Any, source: str) -> tuple[list[Problem], dict[str, Any
     return problems, out | {"nodes": nodes.as_dicts(), "edges": edges.as_dicts()}
 
 
-def check_map_columns(data: Any, source: str
-                      ) -> tuple[list[Problem], tuple[dict[str, Any], NodeColumns, EdgeColumns] | None]:
+def check_map_columns(
+    data: Any, source: str
+) -> tuple[list[Problem], tuple[dict[str, Any], NodeColumns, EdgeColumns] | None]:
     """:func:`check_map_data` with the normalised items in columns: every problem and, when there is no
     error, (the map's own normalised keys, its nodes, its edges)."""
     c = Collector(source)
@@ -91,8 +100,9 @@ def check_map_columns(data: Any, source: str
     return finish(c, out, nodes, edges)
 
 
-def finish(c: Collector, out: dict[str, Any], nodes: NodeColumns, edges: EdgeColumns
-           ) -> tuple[list[Problem], tuple[dict[str, Any], NodeColumns, EdgeColumns] | None]:
+def finish(
+    c: Collector, out: dict[str, Any], nodes: NodeColumns, edges: EdgeColumns
+) -> tuple[list[Problem], tuple[dict[str, Any], NodeColumns, EdgeColumns] | None]:
     """The checks of the whole map once its items are read: a node no edge reaches is a warning; then
     every problem and, when none is an error, the map's keys, nodes and edges."""
     used = np.zeros(len(nodes.names) + 1, dtype=bool)  # by node row; the last stands for "no such node"
@@ -114,7 +124,7 @@ def check_nodes(c: Collector, nodes_raw: Any) -> NodeColumns:
     while True:
         nodes = NodeColumns(len(nodes_raw))
         for first in range(0, len(nodes_raw), RUN):
-            run = nodes_raw[first:first + RUN]
+            run = nodes_raw[first : first + RUN]
             if bulk and nodes_in_bulk(run, nodes):
                 continue
             for k, node in enumerate(run, start=first + 1):
@@ -130,17 +140,26 @@ def check_edges(c: Collector, edges_raw: list[Any], nodes: NodeColumns) -> EdgeC
     """Every edge, a run of plain ones at once where it can be (:mod:`.bulk`), normalised."""
     if len(edges_raw) > BULK_ITEMS:
         before, xy_nodes = len(c.problems), nodes.coordinates()
-        edges = record_edges(c, len(edges_raw), nodes,
-                             lambda first, last, cols: edges_in_bulk(edges_raw[first:last], nodes, xy_nodes, cols),
-                             edges_raw.__getitem__)
+        edges = record_edges(
+            c,
+            len(edges_raw),
+            nodes,
+            lambda first, last, cols: edges_in_bulk(edges_raw[first:last], nodes, xy_nodes, cols),
+            edges_raw.__getitem__,
+        )
         if edges.distinct_ids():
             return edges
         del c.problems[before:]  # a run repeated an id: read again, item by item
     return record_edges(c, len(edges_raw), nodes, None, edges_raw.__getitem__)
 
 
-def record_edges(c: Collector, n: int, nodes: NodeColumns, at_once: Callable[[int, int, EdgeColumns], bool] | None,
-                 edge: Callable[[int], Any]) -> EdgeColumns:
+def record_edges(
+    c: Collector,
+    n: int,
+    nodes: NodeColumns,
+    at_once: Callable[[int, int, EdgeColumns], bool] | None,
+    edge: Callable[[int], Any],
+) -> EdgeColumns:
     """The ``n`` edges ``edge(0)``, ``edge(1)``, ... checked in runs of :data:`~.bulk.RUN`: a run that
     ``at_once(first, last, edges)`` records whole is taken so; the others edge by edge, the plain ones at
     once and the rest through every check (which alone write messages). Whether the runs taken whole
@@ -150,7 +169,7 @@ def record_edges(c: Collector, n: int, nodes: NodeColumns, at_once: Callable[[in
         last = min(first + RUN, n)
         if at_once is not None and at_once(first, last, edges):
             continue
-        seen_edges.update(edges.ids[known:len(edges)])  # the ids the runs taken at once recorded
+        seen_edges.update(edges.ids[known : len(edges)])  # the ids the runs taken at once recorded
         for k in range(first, last):
             item = edge(k)
             if not plain_edge(item, nodes, seen_edges, edges):  # every check, with its messages
@@ -219,8 +238,9 @@ def _check_node(c: Collector, k: int, node: Any, nodes: NodeColumns) -> None:
     nodes.add(nname, x, y, extra_table(c, item, node))
 
 
-def _edge_ends(c: Collector, item: str, edge: Mapping[str, Any], nodes: NodeColumns
-               ) -> list[tuple[float, float] | None]:
+def _edge_ends(
+    c: Collector, item: str, edge: Mapping[str, Any], nodes: NodeColumns
+) -> list[tuple[float, float] | None]:
     """The positions of an edge's start and end nodes (``None`` where unknown, with close names suggested)."""
     ends: list[tuple[float, float] | None] = []
     for key in ("start", "end"):
@@ -238,8 +258,14 @@ def _edge_ends(c: Collector, item: str, edge: Mapping[str, Any], nodes: NodeColu
     return ends
 
 
-def _edge_weights(c: Collector, item: str, edge: Mapping[str, Any], p_start: tuple[float, float] | None,
-                  p_end: tuple[float, float] | None, one_way: bool) -> tuple[float | None, float | None]:
+def _edge_weights(
+    c: Collector,
+    item: str,
+    edge: Mapping[str, Any],
+    p_start: tuple[float, float] | None,
+    p_end: tuple[float, float] | None,
+    one_way: bool,
+) -> tuple[float | None, float | None]:
     """The directed weights (ψ_if, ψ_fi): given, or from difficulty φ and the preferred direction
     (eq. 3.1–3.3: ψ = d (φ + ν), ν = 0.5 against the preferred direction)."""
     has_w = "forward_weight" in edge or "backward_weight" in edge
@@ -270,8 +296,13 @@ def _edge_weights(c: Collector, item: str, edge: Mapping[str, Any], p_start: tup
     return wf, wb
 
 
-def _edge_points(c: Collector, item: str, edge: Mapping[str, Any], p_start: tuple[float, float] | None,
-                 p_end: tuple[float, float] | None) -> list[tuple[float, float]] | None:
+def _edge_points(
+    c: Collector,
+    item: str,
+    edge: Mapping[str, Any],
+    p_start: tuple[float, float] | None,
+    p_end: tuple[float, float] | None,
+) -> list[tuple[float, float]] | None:
     """The track's control points (the straight line between the nodes if none are given), checked
     for shape and for starting and ending on the edge's nodes."""
     if "points" in edge:
@@ -296,8 +327,7 @@ def _edge_points(c: Collector, item: str, edge: Mapping[str, Any], p_start: tupl
     return pts
 
 
-def check_edge(c: Collector, k: int, edge: Any, nodes: NodeColumns, seen_edges: set[str], edges: EdgeColumns
-                ) -> None:
+def check_edge(c: Collector, k: int, edge: Any, nodes: NodeColumns, seen_edges: set[str], edges: EdgeColumns) -> None:
     """Edge #``k``, every check with its messages; recorded unless it cannot be read at all."""
     if not is_table(edge):
         c.error(f"edge #{k}", f"must be a table [got {shown(edge)}]")

@@ -24,6 +24,7 @@ from .validate import check_header, check_nodes, finish, record_edges
 
 __all__ = ["check_scanned"]
 
+
 def _nodes(s: Scanned) -> NodeColumns | None:
     """Every node, when all are plain and valid (a name, coordinates in range, no name twice); else ``None``."""
     if not len(s.names) or not min(map(len, s.names)) or not (np.abs(s.xy) <= MAX_COORDINATE_M).all():
@@ -44,8 +45,11 @@ def _plain_edges(s: Scanned, xy_nodes: np.ndarray) -> np.ndarray:
         ends = xy_nodes[s.rows]  # the same shape: each edge's start and end node
         gap = np.hypot(*np.moveaxis(track - ends, 2, 0)).max(axis=1)
         step = np.hypot(*(track[:, 1] - track[:, 0]).T)
-        plain &= ((np.abs(track) <= MAX_COORDINATE_M).all(axis=(1, 2)) & clear_of(gap, END_TOLERANCE_M, below=True)
-                  & clear_of(step, MIN_STEP_M, below=False))
+        plain &= (
+            (np.abs(track) <= MAX_COORDINATE_M).all(axis=(1, 2))
+            & clear_of(gap, END_TOLERANCE_M, below=True)
+            & clear_of(step, MIN_STEP_M, below=False)
+        )
     return plain
 
 
@@ -59,7 +63,7 @@ def _edge_dict(s: Scanned, k: int) -> dict[str, Any]:
     start, end = s.ends_of(k)
     edge: dict[str, Any] = {"id": s.ids[k], "start": start, "end": end, "forward_weight": wf}
     edge |= {"one_way": True} if s.one_way[k] else {"backward_weight": wb}
-    edge["points"] = s.points[s.offsets[k]:s.offsets[k + 1]].tolist()
+    edge["points"] = s.points[s.offsets[k] : s.offsets[k + 1]].tolist()
     return edge
 
 
@@ -78,16 +82,24 @@ def _edges(c: Collector, s: Scanned, nodes: NodeColumns, by_row: bool) -> EdgeCo
         rows = s.rows[first:last]
         starts, ends = (list(map(names.__getitem__, rows[:, j].tolist())) for j in (0, 1))
         xy = np.concatenate((s.points[s.offsets[first:last]], s.points[s.offsets[first:last] + 1]), axis=1)
-        edges.extend(s.ids[first:last], starts, ends, s.weights[first:last, 0].tolist(),
-                     s.weights[first:last, 1].tolist(), xy.reshape(-1, 2), np.ascontiguousarray(rows.T))
+        edges.extend(
+            s.ids[first:last],
+            starts,
+            ends,
+            s.weights[first:last, 0].tolist(),
+            s.weights[first:last, 1].tolist(),
+            xy.reshape(-1, 2),
+            np.ascontiguousarray(rows.T),
+        )
         return True
 
     edges = record_edges(c, n_edges, nodes, at_once if by_row else None, lambda k: _edge_dict(s, k))
     return edges if edges.distinct_ids() else None
 
 
-def check_scanned(s: Scanned, source: str
-                  ) -> tuple[list[Problem], tuple[dict[str, Any], NodeColumns, EdgeColumns] | None]:
+def check_scanned(
+    s: Scanned, source: str
+) -> tuple[list[Problem], tuple[dict[str, Any], NodeColumns, EdgeColumns] | None]:
     """Every problem of a map read in columns and, when none is an error, its normalised keys, nodes and
     edges: what :func:`~topotrack.maps.validate.check_map_columns` gives for the parsed file."""
     c = Collector(source)

@@ -16,20 +16,32 @@ separate groups.
 The options load without the simulator; the mission functions load it on first use.
 """
 
+import importlib
+
 from .options import MISSION_SIM, MissionOptions, MissionResult, Progress
 
-__all__ = ["MissionOptions", "MissionResult", "MISSION_SIM", "Progress", "run_transport", "run_inspection",
-           "parse_obstacles", "tour_route"]
+__all__ = [
+    "MissionOptions",
+    "MissionResult",
+    "MISSION_SIM",
+    "Progress",
+    "run_transport",
+    "run_inspection",
+    "parse_obstacles",
+    "tour_route",
+]
 
 
-_LAZY = {"run_transport": "transport", "run_inspection": "inspection", "tour_route": "inspection",
-         "parse_obstacles": "legs"}
+_LAZY = {
+    "run_transport": "transport",
+    "run_inspection": "inspection",
+    "tour_route": "inspection",
+    "parse_obstacles": "legs",
+}
 
 
 def __getattr__(name: str):
     # the mission functions pull in the simulator (numba); the options alone do not
     if name in _LAZY:
-        import importlib
-
         return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

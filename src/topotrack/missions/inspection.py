@@ -63,7 +63,7 @@ def run_inspection(
         nodes = list(rest.nodes)
         i = nodes.index(r.node) if r.node in nodes else 0
         nxt = nodes[min(i + 1, len(nodes) - 1)]
-        tail = Route(m.name, tuple(nodes[i + 1:]), tuple(rest.edges[i + 1:]), 0.0)
+        tail = Route(m.name, tuple(nodes[i + 1 :]), tuple(rest.edges[i + 1 :]), 0.0)
         return nxt, tail if len(tail.nodes) > 1 else None
 
     robots = [Robot(s, tour[0], (n0.x, n0.y, 0.0), [route], [], results[k]) for k, s in enumerate(seeds)]

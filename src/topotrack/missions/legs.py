@@ -93,8 +93,14 @@ def _flip(plan: TrajectoryPlan) -> TrajectoryPlan:
     return TrajectoryPlan(segs, plan.waypoints, (x, y, th - math.pi), plan.wheel_base_m, plan.params)
 
 
-def leg_plan(m: TopoMap, route: Route, options: MissionOptions, profile: RobotProfile | None, heading: float,
-             turn_first: bool = False) -> tuple[TrackPath, TrajectoryPlan]:
+def leg_plan(
+    m: TopoMap,
+    route: Route,
+    options: MissionOptions,
+    profile: RobotProfile | None,
+    heading: float,
+    turn_first: bool = False,
+) -> tuple[TrackPath, TrajectoryPlan]:
     """The track of ``route`` and the trajectory a leg plans on it, starting at ``heading`` [rad].
 
     ``turn_first``: with rotations at corners (``corners="rotate"``), a start ``heading`` more than
@@ -103,35 +109,68 @@ def leg_plan(m: TopoMap, route: Route, options: MissionOptions, profile: RobotPr
     one-arc planner meets a heading off the line with arcs that swing either side of it.
     """
     path = TrackPath.from_route(m, route)
-    w = route_waypoints(m, route, precision=options.precision, corners=options.corners, tau_m=options.tau_m,
-                        spacing_m=options.spacing_m, max_turn_deg=options.max_turn_deg, profile=profile)
+    w = route_waypoints(
+        m,
+        route,
+        precision=options.precision,
+        corners=options.corners,
+        tau_m=options.tau_m,
+        spacing_m=options.spacing_m,
+        max_turn_deg=options.max_turn_deg,
+        profile=profile,
+    )
     if turn_first and options.corners == "rotate" and len(w) > 1:
         off = abs(wrap_angle(path.heading_at(0.0) - heading))
         if math.degrees(off) > options.max_turn_deg:
             w = replace(w, rotate=(True, *w.rotate[1:]))
-    plan = plan_trajectory(w, start_heading=heading, profile=profile,
-                           params=TrajectoryParams(rotation_speed_m_s=options.rotation_speed_m_s))
+    plan = plan_trajectory(
+        w,
+        start_heading=heading,
+        profile=profile,
+        params=TrajectoryParams(rotation_speed_m_s=options.rotation_speed_m_s),
+    )
     return path, plan
 
 
-def drive(m: TopoMap, robots: list[Robot], route: Route, options: MissionOptions, profile: RobotProfile | None,
-          obstacles: dict[str, list[float]], first_heading: float | None, progress: Progress | None = None
-          ) -> tuple[SimResult, TrackPath, list[tuple[float, str]], TrajectoryPlan]:
+def drive(
+    m: TopoMap,
+    robots: list[Robot],
+    route: Route,
+    options: MissionOptions,
+    profile: RobotProfile | None,
+    obstacles: dict[str, list[float]],
+    first_heading: float | None,
+    progress: Progress | None = None,
+) -> tuple[SimResult, TrackPath, list[tuple[float, str]], TrajectoryPlan]:
     """Drive ``route`` with every robot of the group; returns the batch's result, the leg's path, its
     obstacles (arc length along the path, edge) and the plan driven."""
     heading = robots[0].pose[2] if first_heading is None else first_heading
     path, plan = leg_plan(m, route, options, profile, heading)
     obs = obstacles_on(path, obstacles)
-    res = simulate(plan, path, seeds=[leg_seed(r.seed, r.leg) for r in robots], k_r=options.k_r,
-                   weights=options.weights, faults=options.faults, config=options.sim_config(), profile=profile,
-                   start_pose=[r.pose for r in robots], obstacles_s=[s for s, _ in obs],
-                   progress=None if progress is None else
-                   (lambda f: progress(f"{route.nodes[0]} → {route.nodes[-1]}", f)))
+    res = simulate(
+        plan,
+        path,
+        seeds=[leg_seed(r.seed, r.leg) for r in robots],
+        k_r=options.k_r,
+        weights=options.weights,
+        faults=options.faults,
+        config=options.sim_config(),
+        profile=profile,
+        start_pose=[r.pose for r in robots],
+        obstacles_s=[s for s, _ in obs],
+        progress=None if progress is None else (lambda f: progress(f"{route.nodes[0]} → {route.nodes[-1]}", f)),
+    )
     return res, path, obs, plan
 
 
-def back_off(robots: list[Robot], path: TrackPath, stop_s: float, node_s: float, options: MissionOptions,
-             profile: RobotProfile | None) -> SimResult | None:
+def back_off(
+    robots: list[Robot],
+    path: TrackPath,
+    stop_s: float,
+    node_s: float,
+    options: MissionOptions,
+    profile: RobotProfile | None,
+) -> SimResult | None:
     """Drive backwards along the stretch from ``stop_s`` to the node at ``node_s`` [m along ``path``],
     by the plan alone (the plan sequencer's new configuration, annex A.4)."""
     if stop_s - node_s < 0.01:
@@ -139,8 +178,7 @@ def back_off(robots: list[Robot], path: TrackPath, stop_s: float, node_s: float,
     n = max(2, int(math.ceil((stop_s - node_s) / options.spacing_m)) + 1)
     s = np.linspace(stop_s, node_s, n)
     pts = np.array([path.point_at(v) for v in s])
-    back = TrackPath(pts, np.array([0.0, float(np.hypot(*np.diff(pts, axis=0).T).sum())]), ("stop", "node"),
-                     ())
+    back = TrackPath(pts, np.array([0.0, float(np.hypot(*np.diff(pts, axis=0).T).sum())]), ("stop", "node"), ())
     heading = robots[0].pose[2]
     seeds, poses = [leg_seed(r.seed, r.leg) for r in robots], [r.pose for r in robots]
     if options.back_off == "turn":
@@ -149,15 +187,27 @@ def back_off(robots: list[Robot], path: TrackPath, stop_s: float, node_s: float,
         # (The sensors see floor on the way round: the kernel does not count that as lost.)
         params = TrajectoryParams(rotation_speed_m_s=options.rotation_speed_m_s)
         plan = plan_trajectory(pts, start_heading=heading, profile=profile, params=params)
-        return simulate(plan, back, seeds=seeds, k_r=options.k_r, weights=options.weights, faults=options.faults,
-                        config=options.sim_config(), profile=profile, start_pose=poses)
+        return simulate(
+            plan,
+            back,
+            seeds=seeds,
+            k_r=options.k_r,
+            weights=options.weights,
+            faults=options.faults,
+            config=options.sim_config(),
+            profile=profile,
+            start_pose=poses,
+        )
     plan = _flip(plan_trajectory(pts, start_heading=heading + math.pi, profile=profile))
     cfg = replace(options.sim_config(), lost_after_s=1e9)
-    return simulate(plan, back, seeds=seeds, weights=OPEN_LOOP, faults=options.faults, config=cfg, profile=profile,
-                    start_pose=poses)
+    return simulate(
+        plan, back, seeds=seeds, weights=OPEN_LOOP, faults=options.faults, config=cfg, profile=profile, start_pose=poses
+    )
 
 
-def account(r: Robot, res: SimResult, k: int, kind: str, route: Route | None, plan: TrajectoryPlan | None = None) -> None:
+def account(
+    r: Robot, res: SimResult, k: int, kind: str, route: Route | None, plan: TrajectoryPlan | None = None
+) -> None:
     """Add robot ``k`` of a leg's batch result to robot ``r``'s mission (``plan``: what the leg drove)."""
     mr = r.result
     mr.time_s += float(res.time_s[k])
@@ -167,8 +217,15 @@ def account(r: Robot, res: SimResult, k: int, kind: str, route: Route | None, pl
         mr.max_error_m = max(mr.max_error_m, float(res.max_error_m[k]))
         mr.sum_sq_m2 += float(res.sum_sq_error_m2[k])
         mr.n_samples += int(res.n_samples[k])
-    mr.legs.append({"kind": kind, "route": list(route.nodes) if route else [], "time_s": float(res.time_s[k]),
-                    "outcome": str(res.outcome[k]), "columns": res.columns(k) if res.series.shape[1] else
-                    {"t_s": np.zeros(0)}, "plan": plan})
+    mr.legs.append(
+        {
+            "kind": kind,
+            "route": list(route.nodes) if route else [],
+            "time_s": float(res.time_s[k]),
+            "outcome": str(res.outcome[k]),
+            "columns": res.columns(k) if res.series.shape[1] else {"t_s": np.zeros(0)},
+            "plan": plan,
+        }
+    )
     r.pose = tuple(float(v) for v in res.final_pose[k])  # type: ignore[assignment]
     r.leg += 1

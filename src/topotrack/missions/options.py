@@ -10,11 +10,22 @@ from typing import Any
 
 import numpy as np
 
-from ..execution.weights import TABLE_4_6, SchemaWeights
-from ..simulation.params import FaultModel, SimConfig
+from ..execution.weights import TABLE_4_6, SchemaWeights, free_weights_problem
+from ..simulation.params import FAULTS, FaultModel, SimConfig
 
-__all__ = ["BACK_OFFS", "K_R_MAX", "MissionOptions", "MissionResult", "MISSION_SIM", "Progress", "option_problem",
-           "one_of", "number_in"]
+# Imported inside the functions that use them: for start-up time, scipy loads only when those functions run.
+
+__all__ = [
+    "BACK_OFFS",
+    "K_R_MAX",
+    "MissionOptions",
+    "MissionResult",
+    "MISSION_SIM",
+    "Progress",
+    "option_problem",
+    "one_of",
+    "number_in",
+]
 
 #: A progress callback: (leg being driven, e.g. "B → K", fraction of it simulated 0…1).
 Progress = Callable[[str, float], None]
@@ -24,8 +35,15 @@ Progress = Callable[[str, float], None]
 #: rotations in place ended on the line, the goal approached slowly from its mark, a lost line
 #: searched for before the alert, recorded every 20 ms for drawings and animations; an alert ends
 #: the leg (the escalation acts).
-MISSION_SIM = SimConfig(schedule="odometry", record_every_s=0.02, reanchor_at_marks=True, close_rotations=True,
-                        approach_speed_m_s=0.1, recovery=True, stop_on_alert=True)
+MISSION_SIM = SimConfig(
+    schedule="odometry",
+    record_every_s=0.02,
+    reanchor_at_marks=True,
+    close_rotations=True,
+    approach_speed_m_s=0.1,
+    recovery=True,
+    stop_on_alert=True,
+)
 
 
 #: How a robot returns to the last node after an obstruction (``MissionOptions.back_off``).
@@ -38,6 +56,7 @@ K_R_MAX = 100.0
 
 def one_of(choices: tuple[str, ...]) -> Callable[[Any], str | None]:
     """A check: is the value one of ``choices``? (its problem, or None)"""
+
     def check(v: Any) -> str | None:
         return None if isinstance(v, str) and v in choices else f"expected one of {', '.join(choices)}"
 
@@ -46,6 +65,7 @@ def one_of(choices: tuple[str, ...]) -> Callable[[Any], str | None]:
 
 def number_in(lo: float, hi: float, lo_open: bool = False) -> Callable[[Any], str | None]:
     """A check: is the value a finite number in [lo, hi] (``lo_open``: (lo, hi])? (its problem, or None)"""
+
     def check(v: Any) -> str | None:
         if isinstance(v, bool) or not isinstance(v, (int, float)) or (isinstance(v, float) and not math.isfinite(v)):
             return "expected a finite number"
@@ -58,14 +78,19 @@ def number_in(lo: float, hi: float, lo_open: bool = False) -> Callable[[Any], st
 
 @functools.cache  # built once: MissionOptions checks every field with it
 def _rules() -> dict[str, Callable[[Any], str | None]]:
-    from ..execution.weights import free_weights_problem
     from ..planning.waypoints import CORNER_MODES, PRECISIONS
-    from ..simulation.params import FAULTS
 
-    return {"k_r": number_in(0.0, K_R_MAX, lo_open=True), "faults": one_of(tuple(FAULTS)),
-            "weights": free_weights_problem, "precision": one_of(PRECISIONS), "corners": one_of(CORNER_MODES),
-            "tau_m": number_in(0.0, 10.0, lo_open=True), "spacing_m": number_in(0.001, 10.0),
-            "max_turn_deg": number_in(0.0, 180.0, lo_open=True), "back_off": one_of(BACK_OFFS)}
+    return {
+        "k_r": number_in(0.0, K_R_MAX, lo_open=True),
+        "faults": one_of(tuple(FAULTS)),
+        "weights": free_weights_problem,
+        "precision": one_of(PRECISIONS),
+        "corners": one_of(CORNER_MODES),
+        "tau_m": number_in(0.0, 10.0, lo_open=True),
+        "spacing_m": number_in(0.001, 10.0),
+        "max_turn_deg": number_in(0.0, 180.0, lo_open=True),
+        "back_off": one_of(BACK_OFFS),
+    }
 
 
 def option_problem(name: str, value: Any) -> str | None:
@@ -119,9 +144,15 @@ class MissionOptions:
     back_off: str = "turn"
 
     def __post_init__(self) -> None:
-        given = {"k_r": self.k_r, "precision": self.precision, "corners": self.corners, "spacing_m": self.spacing_m,
-                 "max_turn_deg": self.max_turn_deg, "back_off": self.back_off,
-                 "weights": [self.weights.free.goal, self.weights.free.line]}
+        given = {
+            "k_r": self.k_r,
+            "precision": self.precision,
+            "corners": self.corners,
+            "spacing_m": self.spacing_m,
+            "max_turn_deg": self.max_turn_deg,
+            "back_off": self.back_off,
+            "weights": [self.weights.free.goal, self.weights.free.line],
+        }
         if isinstance(self.faults, str):
             given["faults"] = self.faults
         if self.tau_m is not None:
@@ -175,12 +206,19 @@ class MissionResult:
 
     def to_dict(self) -> dict[str, Any]:
         return {
-            "reached": self.reached, "outcome": self.outcome, "route": list(self.route), "replans": self.replans,
-            "blocked": list(self.blocked), "time_s": self.time_s, "distance_m": self.distance_m,
-            "max_error_m": self.max_error_m, "rms_error_m": self.rms_error_m,
+            "reached": self.reached,
+            "outcome": self.outcome,
+            "route": list(self.route),
+            "replans": self.replans,
+            "blocked": list(self.blocked),
+            "time_s": self.time_s,
+            "distance_m": self.distance_m,
+            "max_error_m": self.max_error_m,
+            "rms_error_m": self.rms_error_m,
             "turn_errors_deg": [round(math.degrees(v), 3) for v in self.turn_errors_rad],
             "max_turn_error_deg": round(max((abs(math.degrees(v)) for v in self.turn_errors_rad), default=0.0), 3),
-            "eq41_error_m": self.eq41_error_m, "lateral_rms_m": self.lateral_rms_m,  # added after: the order holds
+            "eq41_error_m": self.eq41_error_m,
+            "lateral_rms_m": self.lateral_rms_m,  # added after: the order holds
             "edges": [dict(e) for e in self.edges],
         }
 

@@ -31,9 +31,15 @@ __all__ = ["run_missions", "after_leg", "GoalOf"]
 GoalOf = Callable[[Robot], tuple[str, Route | None]]
 
 
-def run_missions(m: TopoMap, robots: list[Robot], options: MissionOptions, profile: RobotProfile | None,
-                 obstacles: dict[str, list[float]], goal_of: GoalOf,
-                 progress: Progress | None = None) -> list[MissionResult]:
+def run_missions(
+    m: TopoMap,
+    robots: list[Robot],
+    options: MissionOptions,
+    profile: RobotProfile | None,
+    obstacles: dict[str, list[float]],
+    goal_of: GoalOf,
+    progress: Progress | None = None,
+) -> list[MissionResult]:
     """Run every robot's mission to its end; ``goal_of(robot)``: where a re-plan must lead, and the route
     left after it."""
     first = True
@@ -59,9 +65,17 @@ def run_missions(m: TopoMap, robots: list[Robot], options: MissionOptions, profi
     return [r.result for r in robots]
 
 
-def after_leg(m: TopoMap, r: Robot, leg: tuple[SimResult, int, TrajectoryPlan], route: Route, path: TrackPath,
-               obs: list[tuple[float, str]], options: MissionOptions, profile: RobotProfile | None,
-               goal_of: GoalOf) -> None:
+def after_leg(
+    m: TopoMap,
+    r: Robot,
+    leg: tuple[SimResult, int, TrajectoryPlan],
+    route: Route,
+    path: TrackPath,
+    obs: list[tuple[float, str]],
+    options: MissionOptions,
+    profile: RobotProfile | None,
+    goal_of: GoalOf,
+) -> None:
     """Robot ``r`` is robot ``k`` of the leg's batch ``res``, which drove ``plan``."""
     res, k, plan = leg
     account(r, res, k, "drive", route, plan)
@@ -74,8 +88,16 @@ def after_leg(m: TopoMap, r: Robot, leg: tuple[SimResult, int, TrajectoryPlan], 
     r.result.edges += [{"id": e.id, "reversed": e.reversed} for e in route.edges[:last]]
     if event is Event.OBSTRUCTED:
         hit = next((eid for s, eid in obs if s >= s_stop - 0.2), None)
-        r.result.events.append({"event": "obstructed", "t_s": r.result.time_s, "x_m": r.pose[0], "y_m": r.pose[1],
-                                "edge": hit, "progress_m": s_stop})
+        r.result.events.append(
+            {
+                "event": "obstructed",
+                "t_s": r.result.time_s,
+                "x_m": r.pose[0],
+                "y_m": r.pose[1],
+                "edge": hit,
+                "progress_m": s_stop,
+            }
+        )
         if hit and hit not in r.blocked:
             r.blocked.append(hit)
             r.result.blocked.append(hit)
@@ -90,12 +112,29 @@ def after_leg(m: TopoMap, r: Robot, leg: tuple[SimResult, int, TrajectoryPlan], 
     else:
         r.done, r.result.outcome = True, action.outcome or "lost"
         if event is not Event.OBSTRUCTED:
-            r.result.events.append({"event": event.value, "t_s": r.result.time_s, "x_m": r.pose[0],
-                                    "y_m": r.pose[1], "progress_m": s_stop, "near_node": route.nodes[last]})
+            r.result.events.append(
+                {
+                    "event": event.value,
+                    "t_s": r.result.time_s,
+                    "x_m": r.pose[0],
+                    "y_m": r.pose[1],
+                    "progress_m": s_stop,
+                    "near_node": route.nodes[last],
+                }
+            )
 
 
-def _replan(m: TopoMap, r: Robot, path: TrackPath, s_stop: float, node_s: float, node: str,
-            options: MissionOptions, profile: RobotProfile | None, goal_of: GoalOf) -> None:
+def _replan(
+    m: TopoMap,
+    r: Robot,
+    path: TrackPath,
+    s_stop: float,
+    node_s: float,
+    node: str,
+    options: MissionOptions,
+    profile: RobotProfile | None,
+    goal_of: GoalOf,
+) -> None:
     """Back off to the last node passed, then re-plan from it around every blocked edge."""
     back = back_off([r], path, s_stop, node_s, options, profile)
     if back is not None:
@@ -110,8 +149,9 @@ def _replan(m: TopoMap, r: Robot, path: TrackPath, s_stop: float, node_s: float,
     except NoRouteError:
         action = escalate(EscalationState(r.result.replans, options.max_replans, len(r.targets)), Event.NO_ROUTE)
         r.done, r.result.outcome = True, action.outcome or "no_route"
-        r.result.events.append({"event": "no_route", "t_s": r.result.time_s, "from": r.node, "to": goal,
-                                "blocked": list(r.blocked)})
+        r.result.events.append(
+            {"event": "no_route", "t_s": r.result.time_s, "from": r.node, "to": goal, "blocked": list(r.blocked)}
+        )
         return
     r.targets[0] = new
     r.result.events.append({"event": "replanned", "t_s": r.result.time_s, "from": r.node, "route": list(new.nodes)})

@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
+from ..planning.memory import plan as plan_with_memory
+from ..planning.routes import plan_route
 from .legs import Robot
 from .options import MissionOptions, MissionResult, Progress
 from .runner import run_missions
@@ -35,8 +37,6 @@ def run_transport(
     ``avoid``: edges closed from the start (as ``plan --avoid``): the route and every re-plan go
     around them, and the route memory is not asked. ``progress(leg, fraction)`` is called while
     each leg is simulated (see :func:`~topotrack.simulation.simulate`)."""
-    from ..planning.memory import plan as plan_with_memory
-    from ..planning.routes import plan_route
 
     options = options or MissionOptions()
     avoid = list(dict.fromkeys(avoid))

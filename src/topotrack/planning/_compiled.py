@@ -15,13 +15,21 @@ from . import dijkstra as _engine
 
 __all__ = ["route", "tree"]
 
+
 @overload(_engine._filled)
 def _filled_array(n, value):
     return lambda n, value: np.full(n, value)
 
 
-for _helper in (_engine._less, _engine._swap, _engine._push, _engine._pop, _engine._scan_pop, _engine._improves,
-                _engine.dijkstra):
+for _helper in (
+    _engine._less,
+    _engine._swap,
+    _engine._push,
+    _engine._pop,
+    _engine._scan_pop,
+    _engine._improves,
+    _engine.dijkstra,
+):
     register_jitable(_helper)
 route = njit(cache=True)(_engine.route)
 tree = njit(cache=True)(_engine.tree)

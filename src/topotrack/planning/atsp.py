@@ -30,8 +30,12 @@ def _arcs(c: np.ndarray) -> list[tuple[int, int]]:
     """The arcs a path from 0 to the last row may use: out of 0 … n, into 1 … n + 1, finite cost;
     the direct arc start → goal only when there is no stop between."""
     last = c.shape[0] - 1
-    return [(i, j) for i in range(last) for j in range(1, last + 1)
-            if i != j and math.isfinite(c[i, j]) and not (i == 0 and j == last and last > 1)]
+    return [
+        (i, j)
+        for i in range(last)
+        for j in range(1, last + 1)
+        if i != j and math.isfinite(c[i, j]) and not (i == 0 and j == last and last > 1)
+    ]
 
 
 def _degree_rows(arcs: list[tuple[int, int]], size: int) -> tuple[coo_array, np.ndarray]:
@@ -43,7 +47,7 @@ def _degree_rows(arcs: list[tuple[int, int]], size: int) -> tuple[coo_array, np.
     a = coo_array((np.ones(len(rows)), (rows, cols)), shape=(2 * size, len(arcs)))
     need = np.ones(2 * size)
     need[size - 1] = 0.0  # the goal is left by nobody
-    need[size] = 0.0      # the start is entered by nobody
+    need[size] = 0.0  # the start is entered by nobody
     return a, need
 
 
@@ -125,8 +129,7 @@ def _mtz(arcs: list[tuple[int, int]], size: int, before: Sequence[int]) -> tuple
     return coo_array((vals, (rows, cols)), shape=(r, n_arc + size)), np.array(ub)
 
 
-def exact_order(c: np.ndarray, before: Sequence[int], time_limit_s: float
-                ) -> tuple[list[int] | None, float, bool]:
+def exact_order(c: np.ndarray, before: Sequence[int], time_limit_s: float) -> tuple[list[int] | None, float, bool]:
     """The least-cost order of stops 1 … n between the start (row 0) and the goal (last row) of ``c``,
     each stop k after the stops in the bit mask ``before[k - 1]``: (order or None when the time ran out
     first, the best proved lower bound, proved optimal)."""
@@ -145,19 +148,26 @@ def exact_order(c: np.ndarray, before: Sequence[int], time_limit_s: float
     if precedence:
         m, ub = _mtz(arcs, size, before)
         rows.append(LinearConstraint(m, -np.inf, ub))
-        lo[len(arcs):], hi[len(arcs):] = 0.0, float(size - 1)
-        integral[len(arcs):] = 0
+        lo[len(arcs) :], hi[len(arcs) :] = 0.0, float(size - 1)
+        integral[len(arcs) :] = 0
     else:
         pairs = {(i, j): k for k, (i, j) in enumerate(arcs)}
         two = [(k, pairs[(j, i)]) for (i, j), k in pairs.items() if i < j and (j, i) in pairs]
         if two:  # no stop pair goes to and fro (the cycles of two, cut before any solve)
             r = np.repeat(np.arange(len(two)), 2)
-            rows.append(LinearConstraint(coo_array((np.ones(2 * len(two)), (r, np.ravel(two))),
-                                                   shape=(len(two), n_var)), -np.inf, 1.0))
+            rows.append(
+                LinearConstraint(
+                    coo_array((np.ones(2 * len(two)), (r, np.ravel(two))), shape=(len(two), n_var)), -np.inf, 1.0
+                )
+            )
         # cuts from the linear relaxation first (cheap solves): the integer solves then start tight
         for _ in range(4 * size):
-            lp = milp(obj, constraints=rows, bounds=Bounds(lo, hi),
-                      options={"time_limit": max(time_limit_s - (time.perf_counter() - t0), 1e-3), "disp": False})
+            lp = milp(
+                obj,
+                constraints=rows,
+                bounds=Bounds(lo, hi),
+                options={"time_limit": max(time_limit_s - (time.perf_counter() - t0), 1e-3), "disp": False},
+            )
             pieces = _components(arcs, lp.x, size) if lp.x is not None else []
             if not pieces:
                 break
@@ -167,18 +177,23 @@ def exact_order(c: np.ndarray, before: Sequence[int], time_limit_s: float
         left = time_limit_s - (time.perf_counter() - t0)
         if left <= 0:
             return None, bound, False
-        res = milp(obj, constraints=rows, integrality=integral, bounds=Bounds(lo, hi),
-                   options={"time_limit": left, "disp": False})
+        res = milp(
+            obj,
+            constraints=rows,
+            integrality=integral,
+            bounds=Bounds(lo, hi),
+            options={"time_limit": left, "disp": False},
+        )
         if res.status == 2:  # infeasible: no order keeps every precedence on the finite arcs
             return None, math.inf, True
         if res.status != 0:  # the time limit: the solver's proved bound, and its incumbent if it is one path
             dual = getattr(res, "mip_dual_bound", None)
             bound = max(bound, dual if dual is not None and math.isfinite(dual) else -math.inf)
-            if res.x is None or (not precedence and _cycles(arcs, res.x[:len(arcs)], size)):
+            if res.x is None or (not precedence and _cycles(arcs, res.x[: len(arcs)], size)):
                 return None, bound, False
-            return _order(arcs, res.x[:len(arcs)]), bound, False
+            return _order(arcs, res.x[: len(arcs)]), bound, False
         bound = max(bound, float(res.fun))
-        cycles = [] if precedence else _cycles(arcs, res.x[:len(arcs)], size)
+        cycles = [] if precedence else _cycles(arcs, res.x[: len(arcs)], size)
         if not cycles:
-            return _order(arcs, res.x[:len(arcs)]), float(res.fun), True
+            return _order(arcs, res.x[: len(arcs)]), float(res.fun), True
         rows += [_cut(arcs, cyc, n_var) for cyc in cycles]

@@ -15,6 +15,8 @@ import numpy as np
 
 from ..errors import UnknownEdgeError
 
+# Imported inside the functions that use them: for start-up time, scipy loads only when those functions run.
+
 if TYPE_CHECKING:
     from ..maps.model import Edge, TopoMap
 
@@ -83,8 +85,9 @@ def blocked_set(m: TopoMap, blocked: Iterable[str]) -> frozenset[str]:
     return out
 
 
-def edge_weights(m: TopoMap, weight: WeightFunction | None, blocked: frozenset[str]
-                 ) -> list[tuple[float | None, float | None]]:
+def edge_weights(
+    m: TopoMap, weight: WeightFunction | None, blocked: frozenset[str]
+) -> list[tuple[float | None, float | None]]:
     """Per edge, its (forward, backward) cost for a query: the map's or ``weight``'s, ``None`` for a
     closed, hidden or blocked direction. A direction the map closes stays closed."""
     if weight is None:
@@ -99,8 +102,10 @@ def edge_weights(m: TopoMap, weight: WeightFunction | None, blocked: frozenset[s
             for rev in (False, True):
                 w = weight(e, rev) if e.weight(rev) is not None else None
                 if w is not None and (not math.isfinite(w) or w < 0):
-                    raise ValueError(f"weight function gave {w!r} for edge {e.id} (reversed={rev}); "
-                                     "weights must be finite and non-negative, or None to hide the edge")
+                    raise ValueError(
+                        f"weight function gave {w!r} for edge {e.id} (reversed={rev}); "
+                        "weights must be finite and non-negative, or None to hide the edge"
+                    )
                 pair.append(w)
             out.append((pair[0], pair[1]))
     return out

@@ -15,6 +15,8 @@ import numpy as np
 
 from .graph import WeightFunction, cached_on, edge_weights
 
+# Imported inside the functions that use them: for start-up time, scipy loads only when those functions run.
+
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
 
@@ -24,8 +26,9 @@ __all__ = ["LARGE_MAP_NODES", "SparseMap", "path_large"]
 LARGE_MAP_NODES = 20_000
 
 
-def _by_ends(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, eid: np.ndarray, rev: np.ndarray, n: int
-              ) -> np.ndarray:
+def _by_ends(
+    rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, eid: np.ndarray, rev: np.ndarray, n: int
+) -> np.ndarray:
     """The order of directed edges by (start, end), and among parallel ones by (cost, edge, reversed): the
     first of each (start, end) is the one to keep. One sort of a combined key (a fifth of a five-key
     lexsort's time on a 1 M-node grid), then the parallel edges, if any, sorted among themselves."""
@@ -112,8 +115,9 @@ def _sparse(m: TopoMap) -> SparseMap:
     return cached_on(m, "sparse", lambda mm: SparseMap(mm, None, frozenset()))
 
 
-def path_large(m: TopoMap, s: int, t: int, weight: WeightFunction | None, blocked: frozenset[str]
-               ) -> tuple[list[int], list[int], float] | None:
+def path_large(
+    m: TopoMap, s: int, t: int, weight: WeightFunction | None, blocked: frozenset[str]
+) -> tuple[list[int], list[int], float] | None:
     """The least-cost path from node index ``s`` to ``t``: (node indices, edge codes 2 × edge + reversed,
     cost by the map's weights), or ``None`` when ``t`` cannot be reached."""
     from scipy.sparse.csgraph import dijkstra as csgraph_shortest

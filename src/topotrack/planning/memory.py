@@ -32,6 +32,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import platformdirs
+
 from ..errors import RouteMemoryError, printable
 from .graph import blocked_set
 from .routes import Route, RouteEdge, plan_route, route_cost
@@ -45,8 +47,20 @@ TABLE_SIZE = 10
 CANDIDATES = 3
 #: how long a process waits for another one's lock on the file [s]
 LOCK_TIMEOUT_S = 30.0
-_ROUTE_COLUMNS = {"id", "map", "fingerprint", "start", "goal", "nodes", "edges", "in_table", "weekly_uses",
-                  "week_uses", "total_uses", "last_used"}
+_ROUTE_COLUMNS = {
+    "id",
+    "map",
+    "fingerprint",
+    "start",
+    "goal",
+    "nodes",
+    "edges",
+    "in_table",
+    "weekly_uses",
+    "week_uses",
+    "total_uses",
+    "last_used",
+}
 _APPLICATION_ID = 0x54545231  # "TTR1"
 _SCHEMA_VERSION = 1
 _SCHEMA = """
@@ -75,7 +89,6 @@ def default_memory_path() -> Path:
     env = os.environ.get("TOPOTRACK_MEMORY")
     if env:
         return Path(env)
-    import platformdirs
 
     return platformdirs.user_data_path("topotrack") / "route_memory.sqlite3"
 
@@ -93,15 +106,18 @@ class RouteMemory:
         clock: returns the current time (tests pass a fake clock to cross weeks).
     """
 
-    def __init__(self, path: str | Path | None = None, *, clock: Callable[[], datetime] | None = None,
-                 read_only: bool = False):
+    def __init__(
+        self, path: str | Path | None = None, *, clock: Callable[[], datetime] | None = None, read_only: bool = False
+    ):
         self.path = Path(path) if path is not None else default_memory_path()
         self._clock = clock or (lambda: datetime.now(UTC))
         self.read_only = read_only
         if str(path) == ":memory:" or str(path).startswith("file:"):
             # SQLite's own names: an in-memory database keeps nothing, a URI is not a file path
-            raise RouteMemoryError(f"{printable(str(path))}: SQLite's in-memory database keeps no route; give a "
-                                   "file path for --memory, or --no-memory")
+            raise RouteMemoryError(
+                f"{printable(str(path))}: SQLite's in-memory database keeps no route; give a "
+                "file path for --memory, or --no-memory"
+            )
         self._conn = self._open_read_only() if read_only else self._open()
 
     def _open_read_only(self) -> sqlite3.Connection | None:
@@ -111,8 +127,9 @@ class RouteMemory:
         if self.path.is_dir():
             raise self._fail("is a folder, not a route memory file")
         try:
-            conn = sqlite3.connect(f"{self.path.resolve().as_uri()}?mode=ro", uri=True, timeout=LOCK_TIMEOUT_S,
-                                   isolation_level=None)
+            conn = sqlite3.connect(
+                f"{self.path.resolve().as_uri()}?mode=ro", uri=True, timeout=LOCK_TIMEOUT_S, isolation_level=None
+            )
             app_id = conn.execute("PRAGMA application_id").fetchone()[0]
             if app_id != _APPLICATION_ID:
                 conn.close()
@@ -146,14 +163,18 @@ class RouteMemory:
             if app_id == _APPLICATION_ID:
                 version = conn.execute("PRAGMA user_version").fetchone()[0]
                 if version != _SCHEMA_VERSION:
-                    raise self._fail(f"is a route memory of schema version {version}, this topotrack reads "
-                                     f"version {_SCHEMA_VERSION}")
+                    raise self._fail(
+                        f"is a route memory of schema version {version}, this topotrack reads version {_SCHEMA_VERSION}"
+                    )
                 check = conn.execute("PRAGMA quick_check").fetchone()[0]
                 if check != "ok" or not {"meta", "routes"} <= tables:
                     raise self._fail(f"is a damaged route memory ({check})")
                 self._check_schema(conn)
-            elif (app_id == 0 and conn.execute("PRAGMA user_version").fetchone()[0] == 0
-                  and not conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()[0]):
+            elif (
+                app_id == 0
+                and conn.execute("PRAGMA user_version").fetchone()[0] == 0
+                and not conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()[0]
+            ):
                 # an empty database (a new file): nothing in it, not even a view or a version mark
                 conn.execute("BEGIN IMMEDIATE")
                 if conn.execute("PRAGMA application_id").fetchone()[0] == 0:  # nobody raced us
@@ -170,8 +191,7 @@ class RouteMemory:
         except sqlite3.OperationalError as err:
             conn.close()
             if "locked" in str(err):
-                raise self._fail(f"is locked by another process (waited {LOCK_TIMEOUT_S:g} s); try again",
-                                 err) from err
+                raise self._fail(f"is locked by another process (waited {LOCK_TIMEOUT_S:g} s); try again", err) from err
             raise self._fail("cannot be read or written", err) from err
         except sqlite3.DatabaseError as err:
             conn.close()
@@ -255,11 +275,15 @@ class RouteMemory:
                 (m.name, m.fingerprint, route.start, route.goal, json.dumps(list(route.nodes)), edges, now),
             )
             # one table per map *content*: two different maps that share a name share nothing
-            in_table = c.execute("SELECT COUNT(*) FROM routes WHERE map = ? AND fingerprint = ? AND in_table = 1",
-                                 (m.name, m.fingerprint)).fetchone()[0]
+            in_table = c.execute(
+                "SELECT COUNT(*) FROM routes WHERE map = ? AND fingerprint = ? AND in_table = 1",
+                (m.name, m.fingerprint),
+            ).fetchone()[0]
             if in_table < TABLE_SIZE:
-                c.execute("UPDATE routes SET in_table = 1 WHERE map = ? AND fingerprint = ? AND start = ? AND edges = ?",
-                          (m.name, m.fingerprint, route.start, edges))
+                c.execute(
+                    "UPDATE routes SET in_table = 1 WHERE map = ? AND fingerprint = ? AND start = ? AND edges = ?",
+                    (m.name, m.fingerprint, route.start, edges),
+                )
             extra = c.execute(
                 "SELECT id FROM routes WHERE map = ? AND fingerprint = ? AND in_table = 0"
                 " ORDER BY week_uses DESC, last_used DESC, id LIMIT -1 OFFSET ?",
@@ -282,8 +306,9 @@ class RouteMemory:
             if any(e.id in blocked for e in edges):
                 continue
             cost = route_cost(m, edges)
-            return Route(m.name, tuple(json.loads(nodes_json)), edges, cost, from_memory=True,
-                         blocked=tuple(sorted(blocked)))
+            return Route(
+                m.name, tuple(json.loads(nodes_json)), edges, cost, from_memory=True, blocked=tuple(sorted(blocked))
+            )
         return None
 
     def table(self, map_name: str | None = None) -> list[dict]:
@@ -291,17 +316,29 @@ class RouteMemory:
         counts as stored, a new week's re-ranking is left to the next use)."""
         if self._conn is None:
             return []
-        query = ("""SELECT map, start, goal, nodes, in_table, weekly_uses, week_uses, total_uses, last_used, fingerprint
+        query = (
+            """SELECT map, start, goal, nodes, in_table, weekly_uses, week_uses, total_uses, last_used, fingerprint
                    FROM routes WHERE ? IS NULL OR map = ?
                    ORDER BY map, fingerprint, in_table DESC, weekly_uses DESC, week_uses DESC, last_used DESC, id""",
-                 (map_name, map_name))
+            (map_name, map_name),
+        )
         if self.read_only:
             rows = self._conn.execute(*query).fetchall()
         else:
             with self._transaction() as c:
                 rows = c.execute(*query).fetchall()
-        keys = ("map", "start", "goal", "nodes", "in_table", "weekly_uses", "week_uses", "total_uses", "last_used",
-                "fingerprint")
+        keys = (
+            "map",
+            "start",
+            "goal",
+            "nodes",
+            "in_table",
+            "weekly_uses",
+            "week_uses",
+            "total_uses",
+            "last_used",
+            "fingerprint",
+        )
         out = []
         for r in rows:
             d = dict(zip(keys, r))

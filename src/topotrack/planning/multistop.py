@@ -7,8 +7,8 @@ and the order of the via nodes is chosen to make the sum least: exactly, by Held
 programming over the subsets of stops visited (``EXACT_STOPS`` via nodes or fewer), or, above
 that, by a nearest-neighbour order improved by local search (2-opt and stretch moves, iterated from
 random kicks: :mod:`~topotrack.planning.stop_search`), then proved optimal (or bettered) by an
-integer programme within a time limit (:mod:`~topotrack.planning.atsp`), with its bound or the assignment relaxation's as the proved
-lower bound when the time runs out.
+integer programme within a time limit (:mod:`~topotrack.planning.atsp`), with its bound or the
+assignment relaxation's as the proved lower bound when the time runs out.
 Jobs (a pickup node, then its drop node) are ordered the same way with each drop kept after its
 pickup (:func:`plan_jobs`; exact up to ``EXACT_STOPS`` / 2 jobs).
 
@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 
 from ..errors import NoRouteError
 from .atsp import exact_order
@@ -38,7 +39,17 @@ from .stop_search import search_order
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
 
-__all__ = ["StopOrder", "JobPlan", "EXACT_STOPS", "TIME_LIMIT_S", "order_cost", "stop_costs", "order_stops", "plan_via", "plan_jobs"]
+__all__ = [
+    "StopOrder",
+    "JobPlan",
+    "EXACT_STOPS",
+    "TIME_LIMIT_S",
+    "order_cost",
+    "stop_costs",
+    "order_stops",
+    "plan_via",
+    "plan_jobs",
+]
 
 #: via nodes up to which the order is proved optimal by Held–Karp (2^n · n² work: 0.1 s at 12)
 EXACT_STOPS = 12
@@ -127,7 +138,6 @@ def _nearest_first(c: np.ndarray, before: np.ndarray) -> list[int]:
 def _assignment_bound(c: np.ndarray) -> float:
     """A lower bound on every order's cost: the assignment relaxation of the path closed by a free
     arc from the goal back to the start (each stop left once and entered once, no subtour rule)."""
-    from scipy.optimize import linear_sum_assignment
 
     a = c.copy()
     a[-1, :] = math.inf
@@ -140,9 +150,14 @@ def _assignment_bound(c: np.ndarray) -> float:
     return float(total) if np.isfinite(total) else math.inf
 
 
-def order_stops(c: np.ndarray, *, keep_order: bool = False, exact_stops: int = EXACT_STOPS,
-                before: Sequence[Sequence[int]] | None = None, time_limit_s: float = TIME_LIMIT_S
-                ) -> tuple[list[int], float, float, str]:
+def order_stops(
+    c: np.ndarray,
+    *,
+    keep_order: bool = False,
+    exact_stops: int = EXACT_STOPS,
+    before: Sequence[Sequence[int]] | None = None,
+    time_limit_s: float = TIME_LIMIT_S,
+) -> tuple[list[int], float, float, str]:
     """The order of stops 1 … n (rows of ``c`` between the start, row 0, and the goal, the last row):
     (order, its cost, a lower bound on any order's cost, method). ``before[k - 1]``: the stops that
     must come before stop k (default none). With ``keep_order`` the order is 1 … n as given (its
@@ -185,22 +200,35 @@ def _stop_costs_checked(m: TopoMap, stops: Sequence[str], blocked: tuple[str, ..
     return stop_costs(m, stops, blocked=blocked)
 
 
-def _joined(m: TopoMap, stops: Sequence[str], seq: Sequence[int], c: np.ndarray, blocked: tuple[str, ...],
-            tie_break: str) -> Route:
+def _joined(
+    m: TopoMap, stops: Sequence[str], seq: Sequence[int], c: np.ndarray, blocked: tuple[str, ...], tie_break: str
+) -> Route:
     """The route visiting ``stops[k]`` for k in ``seq``, each leg its least-cost route; ``NoRouteError``
     naming the first two stops no route joins (``c[a, b]`` infinite)."""
     for a, b in itertools.pairwise(seq):
         if math.isinf(c[a, b]):
             raise NoRouteError(m.name, stops[a], stops[b], blocked)
-    legs = [plan_route(m, stops[a], stops[b], blocked=blocked, tie_break=tie_break)
-            for a, b in itertools.pairwise(seq)]
+    legs = [plan_route(m, stops[a], stops[b], blocked=blocked, tie_break=tie_break) for a, b in itertools.pairwise(seq)]
     nodes = [stops[seq[0]]] + [n for leg in legs for n in leg.nodes[1:]]
-    return Route(m.name, tuple(nodes), tuple(e for leg in legs for e in leg.edges),
-                 float(sum(leg.cost for leg in legs)), blocked=tuple(sorted(blocked)))
+    return Route(
+        m.name,
+        tuple(nodes),
+        tuple(e for leg in legs for e in leg.edges),
+        float(sum(leg.cost for leg in legs)),
+        blocked=tuple(sorted(blocked)),
+    )
 
 
-def plan_via(m: TopoMap, start: str, goal: str, via: Sequence[str], *, keep_order: bool = False,
-             blocked: Iterable[str] = (), tie_break: str = "default") -> tuple[Route, StopOrder]:
+def plan_via(
+    m: TopoMap,
+    start: str,
+    goal: str,
+    via: Sequence[str],
+    *,
+    keep_order: bool = False,
+    blocked: Iterable[str] = (),
+    tie_break: str = "default",
+) -> tuple[Route, StopOrder]:
     """The least-cost route from ``start`` through every node of ``via`` to ``goal`` (in ``via``'s order
     with ``keep_order``), and the order chosen. Raises ``UnknownNodeError`` for a stop that is not a
     node, ``NoRouteError`` naming two stops no route joins."""
@@ -209,8 +237,7 @@ def plan_via(m: TopoMap, start: str, goal: str, via: Sequence[str], *, keep_orde
     c = _stop_costs_checked(m, stops, blocked)
     order, cost, bound, method = order_stops(c, keep_order=keep_order)
     route = _joined(m, stops, [0, *order, len(stops) - 1], c, blocked, tie_break)
-    return route, StopOrder(tuple(stops[k] for k in order), cost, bound, method != "heuristic" or cost <= bound,
-                            method)
+    return route, StopOrder(tuple(stops[k] for k in order), cost, bound, method != "heuristic" or cost <= bound, method)
 
 
 @dataclass(frozen=True)
@@ -225,8 +252,15 @@ class JobPlan:
     method: str
 
 
-def plan_jobs(m: TopoMap, start: str, jobs: Sequence[tuple[str, str]], *, goal: str | None = None,
-              blocked: Iterable[str] = (), tie_break: str = "default") -> tuple[Route, JobPlan]:
+def plan_jobs(
+    m: TopoMap,
+    start: str,
+    jobs: Sequence[tuple[str, str]],
+    *,
+    goal: str | None = None,
+    blocked: Iterable[str] = (),
+    tie_break: str = "default",
+) -> tuple[Route, JobPlan]:
     """The cheapest route from ``start`` that does every job (pickup node, drop node) with each drop after
     its pickup, ending at ``goal`` (default: at the last drop). Exact up to ``EXACT_STOPS`` / 2 jobs.
     Raises ``UnknownNodeError`` for a node that is not on the map, ``NoRouteError`` naming two stops no

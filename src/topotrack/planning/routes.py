@@ -48,11 +48,23 @@ from ..errors import NoRouteError
 from . import dijkstra, large
 from .graph import Graph, WeightFunction, blocked_set, cached_on, edge_weights, graph_of
 
+# Imported inside the functions that use them: for start-up time, numba and scipy load only when those functions
+# run.
+
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
 
-__all__ = ["RouteEdge", "Route", "plan_route", "route_cost", "shortest_costs", "start_heading", "TIE_BREAKS",
-           "ENGINES", "WeightFunction"]
+__all__ = [
+    "RouteEdge",
+    "Route",
+    "plan_route",
+    "route_cost",
+    "shortest_costs",
+    "start_heading",
+    "TIE_BREAKS",
+    "ENGINES",
+    "WeightFunction",
+]
 
 TIE_BREAKS = tuple(dijkstra.RULES)
 ENGINES = ("auto", "python", "compiled")
@@ -104,7 +116,9 @@ class Route:
 def _route_edges(m: TopoMap) -> list[RouteEdge]:
     """Every directed edge of the map by its code 2 × edge index + reversed (made once: a frozen
     dataclass costs a microsecond to build, and routes are made of many)."""
-    return cached_on(m, "route_edges", lambda mm: [RouteEdge(eid, rev) for eid in mm.edges.ids for rev in (False, True)])
+    return cached_on(
+        m, "route_edges", lambda mm: [RouteEdge(eid, rev) for eid in mm.edges.ids for rev in (False, True)]
+    )
 
 
 def _rule(tie_break: str) -> int:
@@ -199,7 +213,11 @@ def plan_route(
 
 
 def shortest_costs(
-    m: TopoMap, source: str, *, blocked: Iterable[str] = (), weight: WeightFunction | None = None,
+    m: TopoMap,
+    source: str,
+    *,
+    blocked: Iterable[str] = (),
+    weight: WeightFunction | None = None,
     engine: str = "auto",
 ) -> dict[str, float]:
     """Least cost from ``source`` to every node it reaches (unreachable nodes are left out)."""

@@ -29,8 +29,15 @@ def allocate(total: int, lengths: np.ndarray) -> np.ndarray:
     return k
 
 
-def rose_waypoints(m: TopoMap, route, path: TrackPath, n_points: int, aid_m: float | None,
-                   rotate_centre: bool = False, centre: str = "M") -> Waypoints:
+def rose_waypoints(
+    m: TopoMap,
+    route,
+    path: TrackPath,
+    n_points: int,
+    aid_m: float | None,
+    rotate_centre: bool = False,
+    centre: str = "M",
+) -> Waypoints:
     """Annex G's control points on the tour, ``n_points`` in all: the nodes (at each interior pass
     through ``centre``, two aid points ``aid_m`` along the track before and after it instead, or
     the node itself with a turn in place if ``rotate_centre``), plus points spread evenly over the
@@ -59,8 +66,7 @@ def rose_waypoints(m: TopoMap, route, path: TrackPath, n_points: int, aid_m: flo
     for k, f in enumerate(fixed):
         pts.append(f)
         if k < len(lengths) and interior[k]:
-            pts += [(float(v), "control", None)
-                    for v in np.linspace(starts[k], starts[k + 1], interior[k] + 2)[1:-1]]
+            pts += [(float(v), "control", None) for v in np.linspace(starts[k], starts[k + 1], interior[k] + 2)[1:-1]]
     xy = np.array([path.point_at(v) for v, _, _ in pts])
     xy.setflags(write=False)
     kinds = tuple(k for _, k, _ in pts)
@@ -77,17 +83,25 @@ def spread_waypoints(base: Waypoints, route, path: TrackPath, n_points: int) -> 
     s, j = [], 0
     for k, (x, y) in enumerate(base.xy):
         if base.kind[k] not in ("node", "aid") or base.node[k] != path.nodes[j]:
-            raise ValueError(f"spread_waypoints takes a route's nodes and aid points in order [got {base.kind[k]} "
-                             f"point {k} for {base.node[k]!r}, expected {path.nodes[j]!r}]")
+            raise ValueError(
+                f"spread_waypoints takes a route's nodes and aid points in order [got {base.kind[k]} "
+                f"point {k} for {base.node[k]!r}, expected {path.nodes[j]!r}]"
+            )
         # a node's aid points lie within a few τ of it along the track: located near it, not across a crossing
-        s.append(node_s[j] if base.kind[k] == "node" else path.locate(float(x), float(y), hint_s=node_s[j],
-                                                                      window_m=0.5)[0])
+        s.append(
+            node_s[j] if base.kind[k] == "node" else path.locate(float(x), float(y), hint_s=node_s[j], window_m=0.5)[0]
+        )
         last_aid = base.kind[k] == "aid" and (k + 1 == len(base) or base.node[k + 1] != base.node[k])
         j += base.kind[k] == "node" or last_aid
     starts = np.asarray(s, dtype=float)
     # never between the two aid points of one node: that arc is the corner's
-    open_gap = np.array([not (base.kind[k] == base.kind[k + 1] == "aid" and base.node[k] == base.node[k + 1])
-                         for k in range(len(base) - 1)], dtype=float)
+    open_gap = np.array(
+        [
+            not (base.kind[k] == base.kind[k + 1] == "aid" and base.node[k] == base.node[k + 1])
+            for k in range(len(base) - 1)
+        ],
+        dtype=float,
+    )
     lengths = np.maximum(np.diff(starts), 0.0) * open_gap
     extra = n_points - len(base)
     if extra <= 0 or lengths.sum() <= 0:

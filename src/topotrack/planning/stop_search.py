@@ -53,10 +53,10 @@ def _two_opt(c, seq, fwd, bwd, before, precedence):
             a, b, d, e = seq[i - 1], seq[i], seq[j], seq[j + 1]
             delta = (c[a, d] + c[b, e] - c[a, b] - c[d, e]) + (bwd[j] - bwd[i]) - (fwd[j] - fwd[i])
             if delta < -_EPS:
-                seq[i:j + 1] = seq[i:j + 1][::-1].copy()
+                seq[i : j + 1] = seq[i : j + 1][::-1].copy()
                 if not precedence or _feasible(seq, before):
                     return True
-                seq[i:j + 1] = seq[i:j + 1][::-1].copy()
+                seq[i : j + 1] = seq[i : j + 1][::-1].copy()
     return False
 
 
@@ -118,8 +118,14 @@ def _pair_move(c, seq, before):
             if l == i + 1:
                 removed = c[seq[i - 1], seq[l + 1]] - c[seq[i - 1], j] - c[j, k] - c[k, seq[l + 1]]
             else:
-                removed = (c[seq[i - 1], seq[i + 1]] - c[seq[i - 1], j] - c[j, seq[i + 1]]
-                           + c[seq[l - 1], seq[l + 1]] - c[seq[l - 1], k] - c[k, seq[l + 1]])
+                removed = (
+                    c[seq[i - 1], seq[i + 1]]
+                    - c[seq[i - 1], j]
+                    - c[j, seq[i + 1]]
+                    + c[seq[l - 1], seq[l + 1]]
+                    - c[seq[l - 1], k]
+                    - c[k, seq[l + 1]]
+                )
             w = 0
             for q in range(m):
                 if q != i and q != l:
@@ -181,10 +187,10 @@ def _kick(seq):
     cuts = np.sort(np.random.choice(n - 1, 3, replace=False) + 1)
     p, q, r = cuts[0], cuts[1], cuts[2]
     out = seq.copy()
-    body = seq[1:n + 1]
+    body = seq[1 : n + 1]
     k = 1
     for part in (body[:p], body[q:r], body[p:q], body[r:]):
-        out[k:k + part.shape[0]] = part
+        out[k : k + part.shape[0]] = part
         k += part.shape[0]
     return out
 
@@ -238,7 +244,7 @@ def _ruin_recreate(c, seq, before):
                 d = c[part[p], s] + c[s, part[p + 1]] - c[part[p], part[p + 1]]
                 if d < best_d:
                     best_p, best_d = p, d
-            part[best_p + 2:m + 1] = part[best_p + 1:m].copy()
+            part[best_p + 2 : m + 1] = part[best_p + 1 : m].copy()
             part[best_p + 1] = s
             m += 1
             placed[i] = True
@@ -266,8 +272,7 @@ def _rounds(c, best, before, precedence, rounds, seed):
     return best
 
 
-def search_order(c: np.ndarray, start: list[int], before: np.ndarray, time_limit_s: float, seed: int = 0
-                 ) -> list[int]:
+def search_order(c: np.ndarray, start: list[int], before: np.ndarray, time_limit_s: float, seed: int = 0) -> list[int]:
     """The order of stops 1 … n from ``start`` (a feasible order) improved by descent and, while
     ``time_limit_s`` [s] lasts, by kicks and descents (rounds of 50, each round its own seed), or until
     ``STALE_ROUNDS`` rounds in a row find nothing better."""
@@ -278,8 +283,12 @@ def search_order(c: np.ndarray, start: list[int], before: np.ndarray, time_limit
     seq = np.array([0, *start, c.shape[0] - 1], dtype=np.int64)
     _descend(c, seq, before, precedence)
     k, stale, cost = 0, 0, _cost(c, seq)
-    while (len(start) >= 4 and time_limit_s > 0 and stale < STALE_ROUNDS
-           and (k == 0 or time.perf_counter() - t0 < time_limit_s)):
+    while (
+        len(start) >= 4
+        and time_limit_s > 0
+        and stale < STALE_ROUNDS
+        and (k == 0 or time.perf_counter() - t0 < time_limit_s)
+    ):
         seq = _rounds(c, seq, before, precedence, 50, seed + k)
         k += 1
         new = _cost(c, seq)

@@ -32,6 +32,8 @@ from ..errors import MapError, NoRouteError
 from .graph import blocked_set, components
 from .routes import Route, RouteEdge
 
+# Imported inside the functions that use them: for start-up time, scipy loads only when those functions run.
+
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
 
@@ -60,10 +62,18 @@ class Tour:
 
     def to_dict(self) -> dict:
         """The ``topotrack tour --json`` object."""
-        return {"map": self.map_name, "start": self.start, "nodes": list(self.nodes),
-                "edges": [{"id": e.id, "reversed": e.reversed} for e in self.edges], "cost": self.cost,
-                "lower_bound": self.lower_bound, "optimal": self.optimal, "covered": list(self.covered),
-                "solver": self.solver, "wall_s": self.wall_s}
+        return {
+            "map": self.map_name,
+            "start": self.start,
+            "nodes": list(self.nodes),
+            "edges": [{"id": e.id, "reversed": e.reversed} for e in self.edges],
+            "cost": self.cost,
+            "lower_bound": self.lower_bound,
+            "optimal": self.optimal,
+            "covered": list(self.covered),
+            "solver": self.solver,
+            "wall_s": self.wall_s,
+        }
 
 
 def _arcs(m: TopoMap, blocked: frozenset[str]) -> list[tuple[str, bool, str, str, float]]:
@@ -111,9 +121,13 @@ def _solve(arcs: list, nodes: list[str], required: set[str], cuts: list[set[str]
         rows.append(np.array([[1.0 if (a[2] in s) != (a[3] in s) else 0.0 for a in arcs]]))
         lo.append([2.0])
         hi.append([np.inf])
-    res = milp(np.array([a[4] for a in arcs]), integrality=np.ones(n),
-               constraints=LinearConstraint(np.vstack(rows), np.concatenate(lo), np.concatenate(hi)),
-               bounds=Bounds(0, np.inf), options={"time_limit": max(time_limit_s, 0.1)})
+    res = milp(
+        np.array([a[4] for a in arcs]),
+        integrality=np.ones(n),
+        constraints=LinearConstraint(np.vstack(rows), np.concatenate(lo), np.concatenate(hi)),
+        bounds=Bounds(0, np.inf),
+        options={"time_limit": max(time_limit_s, 0.1)},
+    )
     return res
 
 
@@ -136,8 +150,14 @@ def _euler(arcs: list, x: np.ndarray, start: str) -> tuple[list[str], list[Route
     return [u for u, _ in walk], [RouteEdge(arcs[k][0], arcs[k][1]) for _, k in walk[1:]]
 
 
-def cover_tour(m: TopoMap, start: str, *, cover: Iterable[str] | None = None, blocked: Iterable[str] = (),
-               time_limit_s: float = 60.0) -> Tour:
+def cover_tour(
+    m: TopoMap,
+    start: str,
+    *,
+    cover: Iterable[str] | None = None,
+    blocked: Iterable[str] = (),
+    time_limit_s: float = 60.0,
+) -> Tour:
     """The least-cost closed walk from ``start`` that drives every edge of ``cover`` (default: every edge
     not blocked) at least once, each way costing its weight. Raises ``UnknownNodeError`` /
     ``UnknownEdgeError`` for names not on the map, ``MapError`` for a required edge that is blocked,
@@ -156,11 +176,15 @@ def cover_tour(m: TopoMap, start: str, *, cover: Iterable[str] | None = None, bl
         if res.x is None and res.status == 2:  # infeasible: no closed walk from the start covers them
             raise NoRouteError(m.name, start, start, blocked_ids)
         if res.x is None:
-            raise MapError(f"map {m.name!r}: no tour found within the time limit of {time_limit_s:g} s "
-                           f"({res.message.strip()})")
+            raise MapError(
+                f"map {m.name!r}: no tour found within the time limit of {time_limit_s:g} s ({res.message.strip()})"
+            )
         x = np.round(res.x)
-        pieces = [p for p in _pieces(arcs, x, start)
-                  if any(a[0] in required and a[2] in p for a, k in zip(arcs, x) if k > 0.5)]
+        pieces = [
+            p
+            for p in _pieces(arcs, x, start)
+            if any(a[0] in required and a[2] in p for a, k in zip(arcs, x) if k > 0.5)
+        ]
         if not pieces:
             break
         cuts += pieces  # a required stretch the start's walk does not reach: enter and leave it
@@ -170,5 +194,15 @@ def cover_tour(m: TopoMap, start: str, *, cover: Iterable[str] | None = None, bl
     cost = float(sum(a[4] * k for a, k in zip(arcs, x)))
     bound = float(getattr(res, "mip_dual_bound", cost) if res.status != 0 else cost)
     optimal = res.status == 0 and math.isclose(cost, bound, rel_tol=1e-9, abs_tol=1e-12)
-    return Tour(m.name, start, tuple(walk_nodes), tuple(walk_edges), cost, min(bound, cost), optimal,
-                tuple(sorted(required)), "scipy.milp (HiGHS)", time.perf_counter() - t0)
+    return Tour(
+        m.name,
+        start,
+        tuple(walk_nodes),
+        tuple(walk_edges),
+        cost,
+        min(bound, cost),
+        optimal,
+        tuple(sorted(required)),
+        "scipy.milp (HiGHS)",
+        time.perf_counter() - t0,
+    )

@@ -33,7 +33,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..kinematics import integrate_wheel_speeds, wrap_angle
+from ..kinematics import diff_drive_step, integrate_wheel_speeds, wrap_angle
+from ..robot import load_profile
+
+# Imported inside the functions that use them: for start-up time, scipy loads only when those functions run.
 
 if TYPE_CHECKING:
     from ..robot import RobotProfile
@@ -168,7 +171,6 @@ class TrajectoryPlan:
 
     def sample(self, dt_s: float = 0.05) -> np.ndarray:
         """The planned path of the robot's centre every ``dt_s`` [s], shape (n, 3): x, y, θ."""
-        from ..kinematics import diff_drive_step
 
         out = [self.start_pose]
         for s in self.segments:
@@ -187,8 +189,14 @@ class TrajectoryPlan:
             "start_pose": list(self.start_pose),
             "waypoints": self.waypoints.tolist(),
             "segments": [
-                {"v_left": s.v_left, "v_right": s.v_right, "duration_s": s.duration_s, "radius_m": s.radius_m,
-                 "end_pose": list(s.end_pose), "kind": s.kind}
+                {
+                    "v_left": s.v_left,
+                    "v_right": s.v_right,
+                    "duration_s": s.duration_s,
+                    "radius_m": s.radius_m,
+                    "end_pose": list(s.end_pose),
+                    "kind": s.kind,
+                }
                 for s in self.segments
             ],
             "length_m": self.length_m,
@@ -216,8 +224,9 @@ class _Planner:
         x, y, th = pose
         travel = abs(gamma) * self.l / 2
         s = 1.0 if gamma > 0 else -1.0
-        return self._finish("rotate", pose, (x, y, th + gamma), 0.0, gamma, 0.0, travel,
-                            self.p.rotation_speed_m_s, -s, s, k)
+        return self._finish(
+            "rotate", pose, (x, y, th + gamma), 0.0, gamma, 0.0, travel, self.p.rotation_speed_m_s, -s, s, k
+        )
 
     def to_point(self, pose: Pose, b: tuple[float, float], k: int) -> list[Segment]:
         x, y, th = pose
@@ -238,12 +247,26 @@ class _Planner:
         radius = c / (2.0 * math.sin(phi))
         length = abs(gamma * radius)
         travel = abs(gamma) * (abs(radius) + self.l / 2) if abs(radius) < self.l / 2 else length
-        v_m = min(max(self.p.speed_gain_per_s * abs(radius) + self.p.speed_offset_m_s, self.p.min_speed_m_s),
-                  self.v_max)
+        v_m = min(
+            max(self.p.speed_gain_per_s * abs(radius) + self.p.speed_offset_m_s, self.p.min_speed_m_s), self.v_max
+        )
         # ω = γ/Δt = γ·V_m/Δd; V_R = ω(R + l/2), V_L = ω(R − l/2)
         w_per_v = gamma / travel
-        out.append(self._finish("arc", pose, (b[0], b[1], th + gamma), radius, gamma, length, travel, v_m,
-                                w_per_v * (radius - self.l / 2), w_per_v * (radius + self.l / 2), k))
+        out.append(
+            self._finish(
+                "arc",
+                pose,
+                (b[0], b[1], th + gamma),
+                radius,
+                gamma,
+                length,
+                travel,
+                v_m,
+                w_per_v * (radius - self.l / 2),
+                w_per_v * (radius + self.l / 2),
+                k,
+            )
+        )
         return out
 
 
@@ -271,8 +294,6 @@ def plan_trajectory(
     from .waypoints import Waypoints
 
     if profile is None:
-        from ..robot import load_profile
-
         profile = load_profile()
     params = params or TrajectoryParams()
     if isinstance(waypoints, Waypoints):

@@ -51,6 +51,7 @@ import numpy as np
 from ..errors import WaypointError
 from ..kinematics import wrap_angle
 from ..maps.track import track_network
+from ..robot import load_profile
 
 #: the most waypoints a route may have at dense precision (every point becomes an arc to plan and drive)
 MAX_WAYPOINTS = 1_000_000
@@ -97,8 +98,14 @@ def _wrap_deg(a: float) -> float:
     return wrap_angle(a, 180.0)
 
 
-def _checked_options(precision: str, corners: str, tau_m: float | None, max_turn_deg: float, spacing_m: float,
-                     profile: RobotProfile | None) -> float:
+def _checked_options(
+    precision: str,
+    corners: str,
+    tau_m: float | None,
+    max_turn_deg: float,
+    spacing_m: float,
+    profile: RobotProfile | None,
+) -> float:
     """Check route_waypoints' options; returns τ [m] (default: the robot's wheel base)."""
     if precision not in PRECISIONS:
         raise ValueError(f"unknown precision {precision!r}; choose one of {', '.join(PRECISIONS)}")
@@ -106,8 +113,6 @@ def _checked_options(precision: str, corners: str, tau_m: float | None, max_turn
         raise ValueError(f"unknown corners mode {corners!r}; choose one of {', '.join(CORNER_MODES)}")
     if tau_m is None:
         if profile is None:
-            from ..robot import load_profile
-
             profile = load_profile()
         tau_m = profile.wheel_base_m
     for name, v in (("tau_m", tau_m), ("spacing_m", spacing_m), ("max_turn_deg", max_turn_deg)):
@@ -118,9 +123,11 @@ def _checked_options(precision: str, corners: str, tau_m: float | None, max_turn
 
 def _check_dense_count(map_name: str, length_m: float, spacing_m: float) -> None:
     if length_m / spacing_m > MAX_WAYPOINTS:
-        raise WaypointError(f"map {map_name!r}: dense waypoints every {spacing_m:g} m along {length_m:.6g} m of track "
-                            f"would be {length_m / spacing_m:.3g} points (at most {MAX_WAYPOINTS:,}); use a larger "
-                            "spacing")
+        raise WaypointError(
+            f"map {map_name!r}: dense waypoints every {spacing_m:g} m along {length_m:.6g} m of track "
+            f"would be {length_m / spacing_m:.3g} points (at most {MAX_WAYPOINTS:,}); use a larger "
+            "spacing"
+        )
 
 
 def route_waypoints(

@@ -35,11 +35,20 @@ def draw_fleet(m: TopoMap, result: FleetResult, title: str | None = None) -> Fig
     if waited:
         xy = np.array([m.node(n).xy for n in waited])
         total = np.array(list(waited.values()))
-        ax.scatter(xy[:, 0], xy[:, 1], s=30 + 600 * total / total.max(), facecolors="none", edgecolors="#7a4fb5",
-                   lw=1.2, zorder=5, label=f"waits where robots stood (most: {total.max():.0f} s, all robots, at one node)")
+        ax.scatter(
+            xy[:, 0],
+            xy[:, 1],
+            s=30 + 600 * total / total.max(),
+            facecolors="none",
+            edgecolors="#7a4fb5",
+            lw=1.2,
+            zorder=5,
+            label=f"waits where robots stood (most: {total.max():.0f} s, all robots, at one node)",
+        )
     if result.collisions:
         c = np.array([[k.x_m, k.y_m] for k in result.collisions])
-        ax.scatter(c[:, 0], c[:, 1], marker="x", color="#d62728", s=40, zorder=6,
-                   label=f"{len(result.collisions)} collisions")
+        ax.scatter(
+            c[:, 0], c[:, 1], marker="x", color="#d62728", s=40, zorder=6, label=f"{len(result.collisions)} collisions"
+        )
     ax.legend(loc="upper right", fontsize=7, framealpha=0.85)
     return fig

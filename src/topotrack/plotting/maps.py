@@ -12,10 +12,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..errors import printable
 from ..maps.track import track_network
+from ..outputs import atomic_file
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -52,7 +54,6 @@ class _Labels:
     def declutter(self) -> None:
         """Drop, in the order placed, each label whose drawn box overlaps one kept before it (the estimate of
         :meth:`place` is a font's average width; the drawing knows the text's own)."""
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
 
         fig = self.ax.figure
         canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
@@ -132,10 +133,13 @@ def draw_map(
             arrow_h = None
         if arrow_h is not None and not (directions and route is not None):  # the route's arrows say it then
             d = 0.018 * span
-            ax.annotate("", xy=(x + d * math.cos(arrow_h), y + d * math.sin(arrow_h)),
-                        xytext=(x - d * math.cos(arrow_h), y - d * math.sin(arrow_h)),
-                        arrowprops={"arrowstyle": "-|>", "color": "#1f77b4", "lw": 1.2, "mutation_scale": 9},
-                        zorder=4)
+            ax.annotate(
+                "",
+                xy=(x + d * math.cos(arrow_h), y + d * math.sin(arrow_h)),
+                xytext=(x - d * math.cos(arrow_h), y - d * math.sin(arrow_h)),
+                arrowprops={"arrowstyle": "-|>", "color": "#1f77b4", "lw": 1.2, "mutation_scale": 9},
+                zorder=4,
+            )
         if weights:
             wtxt = "/".join("—" if w is None else f"{w:.3g}" for w in (wf, wb))
             label = f"{printable(e.id, 24)}\n{wtxt}"
@@ -156,8 +160,7 @@ def draw_map(
         aid = np.array([k == "aid" for k in waypoints.kind])
         ax.plot(w[~aid, 0], w[~aid, 1], "o", ms=2.5, color=ROUTE_COLOUR, zorder=6)
         if aid.any():
-            ax.plot(w[aid, 0], w[aid, 1], "s", ms=4.5, mfc="#ff4040", mec="k", mew=0.5, zorder=7,
-                    label="aid points")
+            ax.plot(w[aid, 0], w[aid, 1], "s", ms=4.5, mfc="#ff4040", mec="k", mew=0.5, zorder=7, label="aid points")
     _draw_nodes(m, ax, labels, fs)
     for x, y, label in edge_labels:
         labels.place(x, y, label, fs - 1, color="#444", linespacing=0.9, zorder=5)
@@ -167,9 +170,11 @@ def draw_map(
     ax.grid(True, lw=0.3, alpha=0.5)
     if len(ax.texts) > 1:
         labels.declutter()
-    text = title or (f"{printable(m.name)}: {len(m.nodes)} nodes, {len(m.edges)} edges"
-                     + ("  (label: edge, forward/backward weight; arrow: preferred direction)" if weights else "")
-                     + (f"  ({labels.left_out} labels left out where they would overlap)" if labels.left_out else ""))
+    text = title or (
+        f"{printable(m.name)}: {len(m.nodes)} nodes, {len(m.edges)} edges"
+        + ("  (label: edge, forward/backward weight; arrow: preferred direction)" if weights else "")
+        + (f"  ({labels.left_out} labels left out where they would overlap)" if labels.left_out else "")
+    )
     width_chars = max(40, int(fig.get_size_inches()[0] * 72 / (0.6 * 9)))
     ax.set_title(textwrap.fill(text, width_chars), fontsize=9)
     return fig
@@ -204,12 +209,15 @@ def _traversal_arrows(ax: Axes, m: TopoMap, route: Route, half_m: float) -> None
         s_m = tr.length_m * n / (count[re_.id] + 1)
         x, y = tr.point_at(s_m)
         h = tr.heading_at(s_m) + (math.pi if re_.reversed else 0.0)
-        here, other = ((e.backward_weight, e.forward_weight) if re_.reversed else
-                       (e.forward_weight, e.backward_weight))
+        here, other = (e.backward_weight, e.forward_weight) if re_.reversed else (e.forward_weight, e.backward_weight)
         colour = "#2ca02c" if other is None or here <= other else "#ff7f0e"
-        ax.annotate("", xy=(x + half_m * math.cos(h), y + half_m * math.sin(h)),
-                    xytext=(x - half_m * math.cos(h), y - half_m * math.sin(h)),
-                    arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 1.6, "mutation_scale": 11}, zorder=6)
+        ax.annotate(
+            "",
+            xy=(x + half_m * math.cos(h), y + half_m * math.sin(h)),
+            xytext=(x - half_m * math.cos(h), y - half_m * math.sin(h)),
+            arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 1.6, "mutation_scale": 11},
+            zorder=6,
+        )
 
 
 def save_map_png(fig: Figure, path: str | Path, dpi: int = 150) -> Path:
@@ -217,7 +225,6 @@ def save_map_png(fig: Figure, path: str | Path, dpi: int = 150) -> Path:
     path = Path(path)
     if not path.suffix:
         path = path.with_suffix(".png")
-    from ..outputs import atomic_file
 
     with atomic_file(path) as tmp:
         fig.savefig(tmp, dpi=dpi, format="png")

@@ -19,6 +19,7 @@ from matplotlib.patches import Rectangle
 from matplotlib.transforms import Affine2D
 
 from ..maps.track import track_network
+from ..outputs import atomic_file
 
 if TYPE_CHECKING:
     from ..maps.model import TopoMap
@@ -43,7 +44,6 @@ def _pages(lo: np.ndarray, hi: np.ndarray, tile_m: np.ndarray) -> tuple[int, int
 def print_map(m: TopoMap, profile: RobotProfile, path: str | Path, paper: str = "a4") -> tuple[Path, int]:
     """Write ``m`` at 1:1 as a PDF of ``paper`` pages (the line and marks as ``profile``'s sensors see them);
     returns the path and the number of pages."""
-    from ..outputs import atomic_file
 
     w_mm, h_mm = PAPERS[paper]
     tile = np.array([w_mm - 2 * MARGIN_MM, h_mm - 2 * MARGIN_MM]) / 1000.0
@@ -59,14 +59,28 @@ def print_map(m: TopoMap, profile: RobotProfile, path: str | Path, paper: str = 
         for r in range(rows):
             for c in range(cols):
                 x0, y0 = lo[0] + c * step[0], lo[1] + (rows - 1 - r) * step[1]
-                fig = _page(m, profile, tracks, (x0, y0), tile, (w_mm, h_mm),
-                            f"{m.name} — page {r * cols + c + 1} of {rows * cols} (row {r + 1}, column {c + 1}), 1:1")
+                fig = _page(
+                    m,
+                    profile,
+                    tracks,
+                    (x0, y0),
+                    tile,
+                    (w_mm, h_mm),
+                    f"{m.name} — page {r * cols + c + 1} of {rows * cols} (row {r + 1}, column {c + 1}), 1:1",
+                )
                 pdf.savefig(fig)
     return path, rows * cols
 
 
-def _page(m: TopoMap, profile: RobotProfile, tracks: list[np.ndarray], origin: tuple[float, float],
-          tile: np.ndarray, paper_mm: tuple[float, float], label: str) -> Figure:
+def _page(
+    m: TopoMap,
+    profile: RobotProfile,
+    tracks: list[np.ndarray],
+    origin: tuple[float, float],
+    tile: np.ndarray,
+    paper_mm: tuple[float, float],
+    label: str,
+) -> Figure:
     w_mm, h_mm = paper_mm
     fig = Figure(figsize=(w_mm / 25.4, h_mm / 25.4))
     ax = fig.add_axes((MARGIN_MM / w_mm, MARGIN_MM / h_mm, tile[0] * 1000 / w_mm, tile[1] * 1000 / h_mm))
@@ -85,14 +99,18 @@ def _page(m: TopoMap, profile: RobotProfile, tracks: list[np.ndarray], origin: t
         tr = net[edge.id]
         heading = tr.heading_at(0.0 if edge.start == n.name else tr.length_m)
         grey = 1.0 - sensors.mark_contrast_ratio  # half the line's contrast: half-way to black
-        patch = Rectangle((-sensors.mark_length_m / 2, -sensors.mark_width_m / 2), sensors.mark_length_m,
-                          sensors.mark_width_m, color=(grey, grey, grey), zorder=3)
+        patch = Rectangle(
+            (-sensors.mark_length_m / 2, -sensors.mark_width_m / 2),
+            sensors.mark_length_m,
+            sensors.mark_width_m,
+            color=(grey, grey, grey),
+            zorder=3,
+        )
         patch.set_transform(Affine2D().rotate(heading).translate(n.x, n.y) + ax.transData)
         ax.add_patch(patch)
         ax.text(n.x + sensors.mark_width_m, n.y + sensors.mark_width_m, n.name, fontsize=9, zorder=4)
     # the frame to cut along, the scale bar and the page's place
-    ax.add_patch(Rectangle((origin[0], origin[1]), tile[0], tile[1], fill=False, lw=0.3, ls=(0, (4, 4)),
-                           color="0.5"))
+    ax.add_patch(Rectangle((origin[0], origin[1]), tile[0], tile[1], fill=False, lw=0.3, ls=(0, (4, 4)), color="0.5"))
     bx, by = origin[0] + 0.01, origin[1] + 0.01
     ax.plot([bx, bx + 0.1], [by, by], color="red", lw=1.0)
     ax.text(bx, by + 0.004, "100 mm", fontsize=7, color="red")

@@ -15,11 +15,14 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
+from ..maps.io import load_map
+from ..planning.routes import plan_route
 from .maps import TRACK_COLOUR, draw_map
 from .reproduce_sweeps import draw_gain_sweep, draw_line_laws, draw_weight_sweep
 from .thesis_style import LIGHT, RUN_COLOURS, SEVERE, save
 
 __all__ = ["FIGURES", "draw_figures"]
+
 
 def draw_calibration(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
     s = r["series"]
@@ -27,19 +30,32 @@ def draw_calibration(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
     a, b = fig.subplots(1, 2)
     a.plot(s["dm"], np.array(s["ds"]) * 1000, "o", color="k", ms=4, label="Table 4.1")
     a.plot(s["grid_dm"], np.array(s["grid_ds"]) * 1000, color=SEVERE, label=f"degree {s['degree']} (cross-validated)")
-    a.plot(s["grid_dm"], np.array(s["grid_ds_trend"]) * 1000, ":", color="k", lw=1.4,
-           label=f"degree {s['trend_degree']} (a spreadsheet trend line's limit)")
+    a.plot(
+        s["grid_dm"],
+        np.array(s["grid_ds_trend"]) * 1000,
+        ":",
+        color="k",
+        lw=1.4,
+        label=f"degree {s['trend_degree']} (a spreadsheet trend line's limit)",
+    )
     a.plot(s["grid_dm"], np.array(s["grid_ds_linear"]) * 1000, "--", color=LIGHT, label="straight line")
-    a.set(xlabel="ΔM = left − right reading", ylabel="ΔS [mm] (robot left of the line > 0)",
-          title="ΔS × ΔM (Fig. 4.3)")
+    a.set(xlabel="ΔM = left − right reading", ylabel="ΔS [mm] (robot left of the line > 0)", title="ΔS × ΔM (Fig. 4.3)")
     a.grid(alpha=0.3)
     a.legend(fontsize=8)
     b.bar(s["dm"], np.array(s["residual"]) * 1000, width=1.5, color=SEVERE)
     b.axhline(0, color="k", lw=0.8)
-    b.set(xlabel="ΔM", ylabel="residual [mm]", title=f"fit residuals (rms {r['results']['rms_residual_m'] * 1000:.2f} mm)")
+    b.set(
+        xlabel="ΔM", ylabel="residual [mm]", title=f"fit residuals (rms {r['results']['rms_residual_m'] * 1000:.2f} mm)"
+    )
     b.grid(alpha=0.3)
-    return [save(fig, out, "calibration.png", "Table 4.1 and the fitted calibration curves; residuals of the "
-                                               "cross-validated fit.")]
+    return [
+        save(
+            fig,
+            out,
+            "calibration.png",
+            "Table 4.1 and the fitted calibration curves; residuals of the cross-validated fit.",
+        )
+    ]
 
 
 def draw_aid_points(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
@@ -52,17 +68,27 @@ def draw_aid_points(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
             e = r["results"][f"{turn}deg/{label}"]["idealised"]["max_error_m"]
             ax.plot(run["x"], run["y"], color=c, lw=1.3, label=f"{label.replace('tau', 'τ')}: max {e * 1000:.1f} mm")
         bx = 1.0
-        ax.set(xlim=(bx - 0.45, bx + 0.3), ylim=(-0.15, 0.5), aspect="equal", xlabel="x [m]", ylabel="y [m]",
-               title=f"{turn}° corner (Fig. 4.{7 if turn == '90' else 8}), idealised, open loop")
+        ax.set(
+            xlim=(bx - 0.45, bx + 0.3),
+            ylim=(-0.15, 0.5),
+            aspect="equal",
+            xlabel="x [m]",
+            ylabel="y [m]",
+            title=f"{turn}° corner (Fig. 4.{7 if turn == '90' else 8}), idealised, open loop",
+        )
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper left")
-    return [save(fig, out, "aid_points.png", "Aid points at τ = l, 2l, 3l and rotation in place at a 90° and a 60° "
-                                              "corner (idealised mode, open loop).")]
+    return [
+        save(
+            fig,
+            out,
+            "aid_points.png",
+            "Aid points at τ = l, 2l, 3l and rotation in place at a 90° and a 60° corner (idealised mode, open loop).",
+        )
+    ]
 
 
 def draw_routes(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
-    from ..maps.io import load_map
-    from ..planning.routes import plan_route
 
     m = load_map("piping")
     fig = Figure(figsize=(13, 10), layout="constrained")
@@ -71,8 +97,14 @@ def draw_routes(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
         a, b = key.split("-")
         route = plan_route(m, a, b, tie_break="thesis")
         cost = r["results"]["fig_4_9"][key]["cost"]
-        draw_map(m, ax, weights=False, control_points=False, route=route,
-                 title=f"({letter}) {a} → {b}: {' '.join(edges)}  (cost {cost:.4g})")
+        draw_map(
+            m,
+            ax,
+            weights=False,
+            control_points=False,
+            route=route,
+            title=f"({letter}) {a} → {b}: {' '.join(edges)}  (cost {cost:.4g})",
+        )
     return [save(fig, out, "routes.png", "Fig. 4.9 redrawn: the four routes on the piping map (annex F.1 tie-break).")]
 
 
@@ -101,14 +133,24 @@ def _missions(r: dict[str, Any], out: Path, name: str, caption: str) -> list[tup
 
 
 def draw_transport(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
-    return _missions(r, out, "transport.png", "Transport (Fig. 4.10–4.12): idealised open-loop runs on low "
-                                              "(nodes) and high (control points) precision waypoints (solid), "
-                                              "and the realistic mission of the first seed (dashed).")
+    return _missions(
+        r,
+        out,
+        "transport.png",
+        "Transport (Fig. 4.10–4.12): idealised open-loop runs on low "
+        "(nodes) and high (control points) precision waypoints (solid), "
+        "and the realistic mission of the first seed (dashed).",
+    )
 
 
 def draw_inspection(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
-    return _missions(r, out, "inspection.png", "Inspection (Fig. 4.13–4.15): idealised open-loop runs on dense "
-                                               "points (solid) and the realistic mission of the first seed (dashed).")
+    return _missions(
+        r,
+        out,
+        "inspection.png",
+        "Inspection (Fig. 4.13–4.15): idealised open-loop runs on dense "
+        "points (solid) and the realistic mission of the first seed (dashed).",
+    )
 
 
 def draw_rose(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
@@ -122,28 +164,48 @@ def draw_rose(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
         ax.plot(tr["x"], tr["y"], color=TRACK_COLOUR, lw=4, alpha=0.35, solid_capstyle="round")
         ax.plot(run["x"], run["y"], color=c, lw=1.0)
         ax.plot(pts["x"], pts["y"], ".", color="k", ms=3)
-        ax.set(aspect="equal", title=f"{label}: {r['results'][label]['points']} pts, max {rec['max_error_m'] * 1000:.0f} mm, "
-                                     f"{rec['time_s']:.0f} s")
+        ax.set(
+            aspect="equal",
+            title=f"{label}: {r['results'][label]['points']} pts, max {rec['max_error_m'] * 1000:.0f} mm, "
+            f"{rec['time_s']:.0f} s",
+        )
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
     _rose_centre(axes[6], r)
     sp = r["results"]["second_path"]
-    for ax, labels, title in ((axes[7], ["A→F", "A→E", "A→D", "A→D, rotate at C"], "second path (annex G §6)"),
-                              (axes[8], [k for k in sp if k.startswith("A→F, ")], "A→F, aid 0.2 (Fig. 16)")):
+    for ax, labels, title in (
+        (axes[7], ["A→F", "A→E", "A→D", "A→D, rotate at C"], "second path (annex G §6)"),
+        (axes[8], [k for k in sp if k.startswith("A→F, ")], "A→F, aid 0.2 (Fig. 16)"),
+    ):
         ax.plot(tr["x"], tr["y"], color=TRACK_COLOUR, lw=4, alpha=0.35, solid_capstyle="round")
         for label, c in zip(labels, RUN_COLOURS):
             run = s["second_path"][label]
-            ax.plot(run["x"], run["y"], color=c, lw=1.0,
-                    label=f"{label}: {sp[label]['points']} pts, max {sp[label]['max_error_m'] * 1000:.0f} mm")
+            ax.plot(
+                run["x"],
+                run["y"],
+                color=c,
+                lw=1.0,
+                label=f"{label}: {sp[label]['points']} pts, max {sp[label]['max_error_m'] * 1000:.0f} mm",
+            )
         ax.set(aspect="equal", title=title)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="lower left")
-    fig.suptitle("Annex G: the rose tour (our factory map; the article's A, F, E, D are our B, K, H, E and its C our "
-                 "M), idealised mode, open loop; dots: control points", fontsize=10)
-    return [save(fig, out, "rose.png", "Annex G's rose with 17, 41 and 124 control points and aid points 0.1, 0.2, "
-                                        "0.3 m from the centre, or rotation at the centre; the centre crossing with "
-                                        "the three aid distances; the second path and Fig. 16 (idealised, open loop).")]
+    fig.suptitle(
+        "Annex G: the rose tour (our factory map; the article's A, F, E, D are our B, K, H, E and its C our "
+        "M), idealised mode, open loop; dots: control points",
+        fontsize=10,
+    )
+    return [
+        save(
+            fig,
+            out,
+            "rose.png",
+            "Annex G's rose with 17, 41 and 124 control points and aid points 0.1, 0.2, "
+            "0.3 m from the centre, or rotation at the centre; the centre crossing with "
+            "the three aid distances; the second path and Fig. 16 (idealised, open loop).",
+        )
+    ]
 
 
 def _rose_centre(ax, r: dict[str, Any]) -> None:
@@ -155,13 +217,22 @@ def _rose_centre(ax, r: dict[str, Any]) -> None:
     for d, c in zip(("0.1", "0.2", "0.3"), RUN_COLOURS):
         label = f"124 points, aid {d}"
         run, rec = s["runs"][label], r["results"][label]["idealised"]
-        ax.plot(run["x"], run["y"], color=c, lw=1.2,
-                label=f"aid {d} m: max {rec['max_error_near_centre_m'] * 1000:.0f} mm near C, closest "
-                      f"{rec['closest_to_centre_m'] * 1000:.0f} mm")
+        ax.plot(
+            run["x"],
+            run["y"],
+            color=c,
+            lw=1.2,
+            label=f"aid {d} m: max {rec['max_error_near_centre_m'] * 1000:.0f} mm near C, closest "
+            f"{rec['closest_to_centre_m'] * 1000:.0f} mm",
+        )
     ax.add_patch(Circle((cx, cy), s["near_centre_m"], fill=False, ls=":", color="k", lw=0.8))
     ax.plot([cx], [cy], "k+", ms=10)
-    ax.set(xlim=(cx - half, cx + half), ylim=(cy - half, cy + half), aspect="equal",
-           title=f"the centre C (our M): within {s['near_centre_m']:g} m (dotted)")
+    ax.set(
+        xlim=(cx - half, cx + half),
+        ylim=(cy - half, cy + half),
+        aspect="equal",
+        title=f"the centre C (our M): within {s['near_centre_m']:g} m (dotted)",
+    )
     ax.tick_params(labelsize=7)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="lower left")
@@ -169,17 +240,30 @@ def _rose_centre(ax, r: dict[str, Any]) -> None:
 
 def draw_tours(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
     """Beyond the thesis: each computed coverage tour over its map, and the thesis' factory tour."""
-    from ..maps import load_map
 
     tours = r["series"]["tours"]
     fig = Figure(figsize=(4.6 * len(tours), 5.0), layout="constrained")
     for ax, (label, (name, route)) in zip(np.atleast_1d(fig.subplots(1, len(tours))), tours.items()):
         c = r["results"][label]
-        draw_map(load_map(name), ax, weights=False, control_points=False, route=route, directions=True,
-                 title=f"{label}: cost {c['cost']:.2f}, {c['length_m']:.1f} m")
-    return [save(fig, out, "tours.png", "Beyond the thesis: the computed tour of every edge of each map (from B on "
-                                         "the factory), and the thesis' hand-written factory tour (Fig. 4.12d); an "
-                                         "arrow per traversal, green the edge's cheaper way, orange the dearer.")]
+        draw_map(
+            load_map(name),
+            ax,
+            weights=False,
+            control_points=False,
+            route=route,
+            directions=True,
+            title=f"{label}: cost {c['cost']:.2f}, {c['length_m']:.1f} m",
+        )
+    return [
+        save(
+            fig,
+            out,
+            "tours.png",
+            "Beyond the thesis: the computed tour of every edge of each map (from B on "
+            "the factory), and the thesis' hand-written factory tour (Fig. 4.12d); an "
+            "arrow per traversal, green the edge's cheaper way, orange the dearer.",
+        )
+    ]
 
 
 def draw_fleet_flow(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
@@ -187,8 +271,10 @@ def draw_fleet_flow(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
     ks, per = r["series"]["fleet_flow"]["ks"], r["series"]["fleet_flow"]["per_k"]
     fig = Figure(figsize=(10.0, 4.0), layout="constrained")
     ax_t, ax_w = fig.subplots(1, 2)
-    for key, wkey, colour, label in (("on", "wait_on_s", "#2ca02c", "ν on (preferred directions)"),
-                                     ("off", "wait_off_s", "#d62728", "ν off (length both ways)")):
+    for key, wkey, colour, label in (
+        ("on", "wait_on_s", "#2ca02c", "ν on (preferred directions)"),
+        ("off", "wait_off_s", "#d62728", "ν off (length both ways)"),
+    ):
         for ax, k in ((ax_t, key), (ax_w, wkey)):
             v = np.array([per[str(n)][k] for n in ks])
             ax.fill_between(ks, v.min(axis=1), v.max(axis=1), color=colour, alpha=0.15, lw=0)
@@ -199,16 +285,30 @@ def draw_fleet_flow(r: dict[str, Any], out: Path) -> list[tuple[str, str]]:
     ax_t.set(xlabel="robots K", ylabel="jobs per hour", title="throughput (mean, band: seeds' range)")
     ax_w.set(xlabel="robots K", ylabel="mean wait [s]", title="waits for a node")
     ax_t.legend(fontsize=8)
-    return [save(fig, out, "fleet_flow.png", "Beyond the thesis: jobs per hour and mean waits of K robots on the "
-                                              "factory with and without the preferred directions ν (dotted: the "
-                                              "knee with ν, past which a robot more adds under 10 %).")]
+    return [
+        save(
+            fig,
+            out,
+            "fleet_flow.png",
+            "Beyond the thesis: jobs per hour and mean waits of K robots on the "
+            "factory with and without the preferred directions ν (dotted: the "
+            "knee with ν, past which a robot more adds under 10 %).",
+        )
+    ]
 
 
 FIGURES: dict[str, Callable[[dict[str, Any], Path], list[tuple[str, str]]]] = {
-    "calibration": draw_calibration, "aid-points": draw_aid_points, "routes": draw_routes,
-    "transport": draw_transport, "inspection": draw_inspection, "gain-sweep": draw_gain_sweep,
-    "weight-sweep": draw_weight_sweep, "rose": draw_rose, "line-laws": draw_line_laws,
-    "tours": draw_tours, "fleet-flow": draw_fleet_flow,
+    "calibration": draw_calibration,
+    "aid-points": draw_aid_points,
+    "routes": draw_routes,
+    "transport": draw_transport,
+    "inspection": draw_inspection,
+    "gain-sweep": draw_gain_sweep,
+    "weight-sweep": draw_weight_sweep,
+    "rose": draw_rose,
+    "line-laws": draw_line_laws,
+    "tours": draw_tours,
+    "fleet-flow": draw_fleet_flow,
 }
 
 

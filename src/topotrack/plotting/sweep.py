@@ -9,13 +9,31 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+
+from ..campaigns.campaign import NUMBER_AXES
+from ..campaigns.fleets import FLEET_AXES
+from ..campaigns.sweep import cell_axes
+from ..outputs import atomic_file
 
 __all__ = ["curve_layout", "draw_summary", "draw_fleet_summary"]
 
 #: Curves drawn at most (the table in summary.md has every cell).
 MAX_CURVES = 12
-_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22",
-            "#17becf", "#393b79", "#637939")
+_COLOURS = (
+    "#1f77b4",
+    "#d62728",
+    "#2ca02c",
+    "#ff7f0e",
+    "#9467bd",
+    "#8c564b",
+    "#e377c2",
+    "#7f7f7f",
+    "#bcbd22",
+    "#17becf",
+    "#393b79",
+    "#637939",
+)
 
 
 def _text(v: Any) -> str:
@@ -40,8 +58,6 @@ def curve_layout(groups: list[dict[str, Any]]) -> tuple[str, list[str], dict[tup
     >>> x, others, sorted(curves)
     ('k_r', ['faults'], [('light',), ('severe',)])
     """
-    from ..campaigns.campaign import NUMBER_AXES
-    from ..campaigns.sweep import cell_axes
 
     keys = ["mission", *(k for k in cell_axes(groups) if k not in ("mission", "map", "line_half_width_m"))]
     varying = [k for k in keys if len({_text(g[k]) for g in groups}) > 1]
@@ -58,7 +74,6 @@ def curve_layout(groups: list[dict[str, Any]]) -> tuple[str, list[str], dict[tup
 def draw_summary(name: str, groups: list[dict[str, Any]], path: str | Path) -> Path:
     """A mission campaign: the maximum lateral error (median; band: 10th–90th percentile of the seeds) and
     the share reached on the line, against the swept axis, one curve per value of the other axes."""
-    from ..campaigns.campaign import NUMBER_AXES
 
     x, others, curves = curve_layout(groups)
     numeric = x in NUMBER_AXES
@@ -71,8 +86,14 @@ def draw_summary(name: str, groups: list[dict[str, Any]], path: str | Path) -> P
         xs = [float(g[x]) for g in gs] if numeric else [ticks.index(_text(g[x])) for g in gs]
         colour = _COLOURS[i % len(_COLOURS)]
         label = ", ".join(f"{k} {v}" for k, v in zip(others, key)) or None
-        err.fill_between(xs, [1000 * g["max_error_p10_m"] for g in gs], [1000 * g["max_error_p90_m"] for g in gs],
-                         color=colour, alpha=0.15, lw=0)
+        err.fill_between(
+            xs,
+            [1000 * g["max_error_p10_m"] for g in gs],
+            [1000 * g["max_error_p90_m"] for g in gs],
+            color=colour,
+            alpha=0.15,
+            lw=0,
+        )
         err.plot(xs, [1000 * g["max_error_p50_m"] for g in gs], "-o", ms=3, color=colour, label=label)
         share.plot(xs, [100 * g["on_line_share"] for g in gs], "-o", ms=3, color=colour, label=label)
     half = groups[0].get("line_half_width_m")
@@ -95,10 +116,11 @@ def draw_summary(name: str, groups: list[dict[str, Any]], path: str | Path) -> P
     handles, labels = err.get_legend_handles_labels()
     if labels:
         fig.legend(handles, labels, loc="outside right upper", fontsize=7, frameon=False)
-    more = f" (first {MAX_CURVES} of {len(curves)} curves; summary.md has every cell)" if len(curves) > MAX_CURVES else ""
+    more = (
+        f" (first {MAX_CURVES} of {len(curves)} curves; summary.md has every cell)" if len(curves) > MAX_CURVES else ""
+    )
     runs = sum(g["runs"] for g in groups)
     fig.suptitle(f"sweep {name!r}: {len(groups)} cells, {runs} runs{more}", fontsize=10)
-    from ..outputs import atomic_file
 
     path = Path(path)
     with atomic_file(path) as tmp:
@@ -112,7 +134,6 @@ _POLICY_COLOURS = {"none": "#d62728", "node-locks": "#ff7f0e", "reservations": "
 def draw_fleet_summary(name: str, groups: list[dict[str, Any]], path: str | Path) -> Path:
     """A fleet campaign: jobs per hour against robots, one line per traffic policy and the other axes
     that vary (ν dashed when off), the band the seeds' range, the knee marked."""
-    from ..campaigns.fleets import FLEET_AXES
 
     varying = [k for k in ("fleet", *FLEET_AXES) if k != "robots" and len({str(g[k]) for g in groups}) > 1]
     lines: dict[tuple, list[dict[str, Any]]] = {}
@@ -126,23 +147,32 @@ def draw_fleet_summary(name: str, groups: list[dict[str, Any]], path: str | Path
         k = np.array([g["robots"] for g in gs])
         colour = _POLICY_COLOURS.get(g0["traffic"], "#1f77b4")
         style = "--" if g0["nu"] == "off" else "-"
-        label = ", ".join(f"{a} {g0[a]:g}" if isinstance(g0[a], float) else f"{a} {g0[a]}" for a in varying) or \
-            g0["traffic"]
-        ax.fill_between(k, [g["jobs_per_hour_min"] for g in gs], [g["jobs_per_hour_max"] for g in gs], color=colour,
-                        alpha=0.12, lw=0)
+        label = (
+            ", ".join(f"{a} {g0[a]:g}" if isinstance(g0[a], float) else f"{a} {g0[a]}" for a in varying)
+            or g0["traffic"]
+        )
+        ax.fill_between(
+            k,
+            [g["jobs_per_hour_min"] for g in gs],
+            [g["jobs_per_hour_max"] for g in gs],
+            color=colour,
+            alpha=0.12,
+            lw=0,
+        )
         ax.plot(k, [g["jobs_per_hour_mean"] for g in gs], style, marker="o", ms=3, color=colour, label=label)
         if g0["knee"] is not None:
             at = next(g for g in gs if g["robots"] == g0["knee"])
             ax.plot(at["robots"], at["jobs_per_hour_mean"], "s", ms=9, mfc="none", color=colour)
     ax.plot([], [], "s", ms=9, mfc="none", color="k", label="knee: one robot more adds < 10 %")
-    from matplotlib.ticker import MaxNLocator
 
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-    ax.set(xlabel="robots K", ylabel="jobs per hour (mean; band: the seeds' range)",
-           title=f"sweep {name!r}: throughput against the number of robots")
+    ax.set(
+        xlabel="robots K",
+        ylabel="jobs per hour (mean; band: the seeds' range)",
+        title=f"sweep {name!r}: throughput against the number of robots",
+    )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    from ..outputs import atomic_file
 
     path = Path(path)
     with atomic_file(path) as tmp:

@@ -29,9 +29,17 @@ def draw_trajectory(
     title: str | None = None,
 ) -> Figure:
     """The map, the route, its waypoints and the planned arcs; ``runs`` adds simulated (n, 2) paths."""
-    fig = draw_map(m, route=route, waypoints=waypoints, weights=False, control_points=False,
-                   title=title or f"{printable(m.name)} {printable(route.start, 24)}→{printable(route.goal, 24)}: {len(plan.segments)} segments, "
-                                  f"{plan.length_m:.2f} m, {plan.duration_s:.1f} s")
+    fig = draw_map(
+        m,
+        route=route,
+        waypoints=waypoints,
+        weights=False,
+        control_points=False,
+        title=title
+        or f"{printable(m.name)} {printable(route.start, 24)}→{printable(route.goal, 24)}: "
+        f"{len(plan.segments)} segments, "
+        f"{plan.length_m:.2f} m, {plan.duration_s:.1f} s",
+    )
     ax = fig.axes[0]
     p = plan.sample(0.02)
     ax.plot(p[:, 0], p[:, 1], color="#2ca02c", lw=1.3, zorder=7, label="planned arcs")

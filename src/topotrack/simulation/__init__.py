@@ -6,6 +6,9 @@
 
 from .params import FAULTS, FaultModel, SimConfig, fault_model
 
+# Imported inside the functions that use them: for start-up time, numba and scipy load only when those functions
+# run.
+
 __all__ = ["simulate", "World", "compile_kernel", "SimConfig", "FaultModel", "FAULTS", "fault_model", "SimResult"]
 
 

@@ -39,6 +39,10 @@ import numpy as np
 from ..errors import SimulationError
 from ..execution.calibration import LineCalibration
 from ..execution.weights import TABLE_4_6, SchemaWeights
+from ..maps.io import build_map
+from ..maps.track import TrackPath
+from ..planning.routes import plan_route
+from ..planning.trajectory import plan_trajectory
 from .kernel import layout
 from .kernel.start import at_rest, variant
 from .kernel.step import run_batch
@@ -54,9 +58,19 @@ if TYPE_CHECKING:
 __all__ = ["simulate", "World", "compile_kernel", "seed_states", "line_calibration", "result_of"]
 
 #: the numeric fields of :attr:`World.state`, as the kernel's state record names them
-_STATE_COLUMNS = ("x_m", "y_m", "theta_rad", "t_s", "x_est_m", "y_est_m", "theta_est_rad", "progress_m",
-                  "lateral_error_m", "segment", "distance_m")
-
+_STATE_COLUMNS = (
+    "x_m",
+    "y_m",
+    "theta_rad",
+    "t_s",
+    "x_est_m",
+    "y_est_m",
+    "theta_est_rad",
+    "progress_m",
+    "lateral_error_m",
+    "segment",
+    "distance_m",
+)
 
 
 class World:
@@ -67,16 +81,35 @@ class World:
     for bit as in one :func:`simulate` call (which is one world advanced to its end).
     """
 
-    def __init__(self, plan: TrajectoryPlan, path: TrackPath, *, seeds: Sequence[int] | int = (0,),
-                 k_r: float | Sequence[float] = 10.0, weights: SchemaWeights | Sequence[SchemaWeights] = TABLE_4_6,
-                 faults: str | FaultModel | Sequence[str | FaultModel] = "none", config: SimConfig | None = None,
-                 profile: RobotProfile | None = None,
-                 start_pose: tuple[float, float, float] | Sequence[tuple[float, float, float]] | None = None,
-                 obstacles_s: Sequence[float] = (), calibration: LineCalibration | None = None,
-                 delta_s_table: np.ndarray | None = None) -> None:
-        self._p = p = prepare(plan, path, seeds=seeds, k_r=k_r, weights=weights, faults=faults, config=config,
-                              profile=profile, start_pose=start_pose, calibration=calibration,
-                              delta_s_table=delta_s_table)
+    def __init__(
+        self,
+        plan: TrajectoryPlan,
+        path: TrackPath,
+        *,
+        seeds: Sequence[int] | int = (0,),
+        k_r: float | Sequence[float] = 10.0,
+        weights: SchemaWeights | Sequence[SchemaWeights] = TABLE_4_6,
+        faults: str | FaultModel | Sequence[str | FaultModel] = "none",
+        config: SimConfig | None = None,
+        profile: RobotProfile | None = None,
+        start_pose: tuple[float, float, float] | Sequence[tuple[float, float, float]] | None = None,
+        obstacles_s: Sequence[float] = (),
+        calibration: LineCalibration | None = None,
+        delta_s_table: np.ndarray | None = None,
+    ) -> None:
+        self._p = p = prepare(
+            plan,
+            path,
+            seeds=seeds,
+            k_r=k_r,
+            weights=weights,
+            faults=faults,
+            config=config,
+            profile=profile,
+            start_pose=start_pose,
+            calibration=calibration,
+            delta_s_table=delta_s_table,
+        )
         self._obstacles = obstacle_rows([obstacles_s] * p.n)
         self._st = at_rest(p.rp, p.streams, p.k_init, p.path[0], p.path[1])
         self._out = np.zeros(p.n, dtype=layout.RESULT)
@@ -112,12 +145,20 @@ class World:
         to the end) and stop. ``progress``: as in :func:`simulate`. Returns the world."""
         t = float(t_s)
         if math.isnan(t) or t < self.t_s - 0.5 * self._p.dt_s:
-            raise SimulationError(f"advance(t_s): t_s must be a time [s] not before the world's {self.t_s!r} "
-                                  f"[got {t_s!r}]")
+            raise SimulationError(
+                f"advance(t_s): t_s must be a time [s] not before the world's {self.t_s!r} [got {t_s!r}]"
+            )
         until = self._p.n_steps if t >= self.end_s else max(self._step, int(math.floor(t / self._p.dt_s + 1e-9)))
         p = self._p
-        args = (p.sp, p.rp, p.path, p.plan, (self._obstacles, p.ds_table, p.cov_table, self._parts), self._st,
-                (self._hists, self._out, self._rec, self._turns))
+        args = (
+            p.sp,
+            p.rp,
+            p.path,
+            p.plan,
+            (self._obstacles, p.ds_table, p.cov_table, self._parts),
+            self._st,
+            (self._hists, self._out, self._rec, self._turns),
+        )
         t0 = time.perf_counter()
         if progress is None:
             _run_parts(args, p.n, until)
@@ -145,8 +186,9 @@ class World:
         if name in ("state", "outcome"):
             return self.state[name]
         if name not in _STATE_COLUMNS:
-            raise SimulationError(f"column(name): no state field {name!r} (fields: {', '.join(_STATE_COLUMNS)}, "
-                                  "state, outcome)")
+            raise SimulationError(
+                f"column(name): no state field {name!r} (fields: {', '.join(_STATE_COLUMNS)}, state, outcome)"
+            )
         return self._st[name].copy()
 
     @property
@@ -165,11 +207,22 @@ class World:
         """The :class:`SimResult` of the run, once every robot has stopped (``advance(math.inf)``)."""
         if not self.done:
             running = np.flatnonzero(~self._st["ended"])
-            raise SimulationError(f"the world's robots {running[:5].tolist()} are still running at t = {self.t_s} s: "
-                                  f"advance it to its end (advance(math.inf)) before asking for the result")
+            raise SimulationError(
+                f"the world's robots {running[:5].tolist()} are still running at t = {self.t_s} s: "
+                f"advance it to its end (advance(math.inf)) before asking for the result"
+            )
         p = self._p
-        return result_of(self._out, self._rec, self._st["n_records"].copy(), self._turns, p.rp, p.seeds, p.krs,
-                         p.profile, self._wall_s)
+        return result_of(
+            self._out,
+            self._rec,
+            self._st["n_records"].copy(),
+            self._turns,
+            p.rp,
+            p.seeds,
+            p.krs,
+            p.profile,
+            self._wall_s,
+        )
 
 
 @functools.cache
@@ -191,8 +244,9 @@ def _run_parts(args: tuple, n: int, until: int) -> None:
         part.result()
 
 
-def _run_watched(run: Callable[[], None], out: np.ndarray, duration_s: float,
-                 progress: Callable[[float], None]) -> None:
+def _run_watched(
+    run: Callable[[], None], out: np.ndarray, duration_s: float, progress: Callable[[float], None]
+) -> None:
     """Run the kernel (it releases the GIL) while a helper thread reports its progress."""
     stop = threading.Event()
 
@@ -253,14 +307,34 @@ def simulate(
             (simulated time over the plan's duration, averaged over the batch, 0…1), and with 1.0
             at the end.
     """
-    world = World(plan, path, seeds=seeds, k_r=k_r, weights=weights, faults=faults, config=config, profile=profile,
-                  start_pose=start_pose, obstacles_s=obstacles_s, calibration=calibration,
-                  delta_s_table=delta_s_table)
+    world = World(
+        plan,
+        path,
+        seeds=seeds,
+        k_r=k_r,
+        weights=weights,
+        faults=faults,
+        config=config,
+        profile=profile,
+        start_pose=start_pose,
+        obstacles_s=obstacles_s,
+        calibration=calibration,
+        delta_s_table=delta_s_table,
+    )
     return world.advance(math.inf, progress).result()
 
 
-def result_of(out: np.ndarray, rec: np.ndarray, written: np.ndarray, turns: np.ndarray, rp: np.ndarray, seeds: list,
-            krs: np.ndarray, profile: RobotProfile, wall_s: float) -> SimResult:
+def result_of(
+    out: np.ndarray,
+    rec: np.ndarray,
+    written: np.ndarray,
+    turns: np.ndarray,
+    rp: np.ndarray,
+    seeds: list,
+    krs: np.ndarray,
+    profile: RobotProfile,
+    wall_s: float,
+) -> SimResult:
     """The :class:`SimResult` of a batch from the kernel's records (``layout.RESULT``, ``RECORD``)."""
     n_err = np.maximum(out["n_samples"], 2).astype(float)
     outcome = np.array(layout.OUTCOMES)[out["outcome"]]
@@ -284,9 +358,14 @@ def result_of(out: np.ndarray, rec: np.ndarray, written: np.ndarray, turns: np.n
         series=rec.view(np.float64).reshape(rec.shape + (len(layout.REC_NAMES),)),
         n_records=written,
         turn_error_rad=[turns[i, : min(int(k), turns.shape[1])].copy() for i, k in enumerate(out["turns_done"])],
-        params={"seed": np.array(seeds), "k_r": krs, "noise_amp_m_s": rp["noise_amp_m_s"].copy(),
-                "bias_right_m_s": rp["bias_right_m_s"].copy(), "p_goal": rp["free_goal"].copy(),
-                "p_line": rp["free_line"].copy()},
+        params={
+            "seed": np.array(seeds),
+            "k_r": krs,
+            "noise_amp_m_s": rp["noise_amp_m_s"].copy(),
+            "bias_right_m_s": rp["bias_right_m_s"].copy(),
+            "p_goal": rp["free_goal"].copy(),
+            "p_line": rp["free_line"].copy(),
+        },
         wall_s=wall_s,
     )
 
@@ -294,10 +373,6 @@ def result_of(out: np.ndarray, rec: np.ndarray, written: np.ndarray, turns: np.n
 def compile_kernel() -> float:
     """Compile (or load from the on-disk cache) the kernel; returns the seconds it took."""
     t0 = time.perf_counter()
-    from ..maps.io import build_map
-    from ..maps.track import TrackPath
-    from ..planning.routes import plan_route
-    from ..planning.trajectory import plan_trajectory
 
     m = build_map("warm-up", [("A", 0.0, 0.0), ("B", 0.2, 0.0)], [("T1", "A", "B", 1.0, 1.0, [(0, 0), (0.2, 0)])])
     r = plan_route(m, "A", "B")

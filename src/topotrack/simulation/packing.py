@@ -28,8 +28,15 @@ if TYPE_CHECKING:
     from ..planning.trajectory import TrajectoryPlan
     from ..robot import RobotProfile
 
-__all__ = ["shared_record", "robot_records", "plan_columns", "path_arrays", "start_segments", "sensor_coverage",
-           "tick_length_m"]
+__all__ = [
+    "shared_record",
+    "robot_records",
+    "plan_columns",
+    "path_arrays",
+    "start_segments",
+    "sensor_coverage",
+    "tick_length_m",
+]
 
 
 def sensor_coverage(profile: RobotProfile) -> tuple[np.ndarray, float, float]:
@@ -71,8 +78,11 @@ def _hardware(sp: np.ndarray, profile: RobotProfile, cfg: SimConfig) -> None:
     sp["coulomb_n_m"], sp["torque_n_m_per_a"] = mo.coulomb_n_m, mo.torque_n_m_per_a
     sp["control_period_steps"] = max(1, round(sc.period_s / cfg.dt_s))
     sp["control_window_periods"] = max(1, round(sc.window_s / sc.period_s))
-    sp["kp_duty_s_per_m"], sp["ki_duty_per_m"], sp["kd_duty_s2_per_m"] = (sc.kp_duty_s_per_m, sc.ki_duty_per_m,
-                                                                          sc.kd_duty_s2_per_m)
+    sp["kp_duty_s_per_m"], sp["ki_duty_per_m"], sp["kd_duty_s2_per_m"] = (
+        sc.kp_duty_s_per_m,
+        sc.ki_duty_per_m,
+        sc.kd_duty_s2_per_m,
+    )
     v_noload = mo.supply_v / mo.back_emf_v_s_per_rad * profile.wheel_radius_m / mo.gear_ratio
     sp["feedforward_duty_s_per_m"] = mo.duty_max / v_noload if sc.feedforward else 0.0
 
@@ -97,8 +107,7 @@ def shared_record(profile: RobotProfile, cfg: SimConfig, plan_duration_s: float,
     sp["line_td_s"], sp["line_ti_s"] = cfg.line_td_s, cfg.line_ti_s
     sp["kalman_meas_std_m"], sp["kalman_accel_std_m_s2"] = cfg.kalman_meas_std_m, cfg.kalman_accel_std_m_s2
     sp["search_angle_rad"], sp["search_back_margin_m"] = cfg.search_angle_rad, cfg.search_back_margin_m
-    sp["search_speed_m_s"] = (cfg.search_speed_m_s if cfg.search_speed_m_s is not None
-                              else 2.0 * profile.dead_band_m_s)
+    sp["search_speed_m_s"] = cfg.search_speed_m_s if cfg.search_speed_m_s is not None else 2.0 * profile.dead_band_m_s
     sp["wheel_base_m"] = profile.wheel_base_m
     sp["max_speed_m_s"] = profile.max_speed_m_s
     sp["dead_band_m_s"] = profile.dead_band_m_s
@@ -131,28 +140,46 @@ def _rows_by_identity(items: list, row: Callable[[Any], tuple], width: int) -> n
 
 
 _WEIGHT_FIELDS = ("free_goal", "free_line", "obstructed_goal", "obstructed_line", "lost_goal", "lost_line")
-_FAULT_FIELDS = ("noise_amp_m_s", "noise_hold_steps", "bias_left_m_s", "bias_right_m_s", "slip_left", "slip_right",
-                 "stuck_side", "stuck_step")
+_FAULT_FIELDS = (
+    "noise_amp_m_s",
+    "noise_hold_steps",
+    "bias_left_m_s",
+    "bias_right_m_s",
+    "slip_left",
+    "slip_right",
+    "stuck_side",
+    "stuck_step",
+)
 
 
 def _weight_row(w: SchemaWeights) -> tuple:
     """A weight table's values in ``_WEIGHT_FIELDS`` order, by name."""
-    by_name = {f"{state}_{schema}": getattr(getattr(w, state), schema)
-               for state in ("free", "obstructed", "lost") for schema in ("goal", "line")}
+    by_name = {
+        f"{state}_{schema}": getattr(getattr(w, state), schema)
+        for state in ("free", "obstructed", "lost")
+        for schema in ("goal", "line")
+    }
     return tuple(by_name[name] for name in _WEIGHT_FIELDS)
 
 
 def _fault_row(f: FaultModel, dt_s: float) -> tuple:
     """A fault model's values in ``_FAULT_FIELDS`` order, by name (times in steps)."""
-    by_name = {"noise_amp_m_s": f.noise_amp_m_s, "noise_hold_steps": max(1, round(f.noise_hold_s / dt_s)),
-               "bias_left_m_s": f.bias_left_m_s, "bias_right_m_s": f.bias_right_m_s, "slip_left": f.slip_left,
-               "slip_right": f.slip_right, "stuck_side": ("none", "left", "right").index(f.stuck),
-               "stuck_step": round(f.stuck_after_s / dt_s)}
+    by_name = {
+        "noise_amp_m_s": f.noise_amp_m_s,
+        "noise_hold_steps": max(1, round(f.noise_hold_s / dt_s)),
+        "bias_left_m_s": f.bias_left_m_s,
+        "bias_right_m_s": f.bias_right_m_s,
+        "slip_left": f.slip_left,
+        "slip_right": f.slip_right,
+        "stuck_side": ("none", "left", "right").index(f.stuck),
+        "stuck_step": round(f.stuck_after_s / dt_s),
+    }
     return tuple(by_name[name] for name in _FAULT_FIELDS)
 
 
-def robot_records(poses: np.ndarray, krs: np.ndarray, ws: list[SchemaWeights], fs: list[str | FaultModel],
-                  cfg: SimConfig) -> np.ndarray:
+def robot_records(
+    poses: np.ndarray, krs: np.ndarray, ws: list[SchemaWeights], fs: list[str | FaultModel], cfg: SimConfig
+) -> np.ndarray:
     """One ``layout.ROBOT`` record per robot."""
     rp = np.zeros(len(krs), dtype=layout.ROBOT)
     rp["x0_m"], rp["y0_m"], rp["theta0_rad"] = poses[:, 0], poses[:, 1], poses[:, 2]
@@ -180,11 +207,16 @@ def _kept(obj: Any, name: str, build: Callable[[], Any]) -> Any:
 
 def plan_columns(plan: TrajectoryPlan) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The kernel's plan tuple: segment end times [s], wheel travel at segment ends [m], wheel speeds [m/s]."""
+
     def build() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         a = plan.arrays()
         n = len(a["duration_s"])
-        return (np.cumsum(a["duration_s"]) if n else np.zeros(0), np.cumsum(a["wheel_travel_m"]) if n else np.zeros(0),
-                np.ascontiguousarray(a["v_left"]), np.ascontiguousarray(a["v_right"]))
+        return (
+            np.cumsum(a["duration_s"]) if n else np.zeros(0),
+            np.cumsum(a["wheel_travel_m"]) if n else np.zeros(0),
+            np.ascontiguousarray(a["v_left"]),
+            np.ascontiguousarray(a["v_right"]),
+        )
 
     return _kept(plan, "_kernel_columns", build)
 
@@ -206,8 +238,7 @@ def _node_odometry(plan: TrajectoryPlan, node_xy: np.ndarray) -> np.ndarray:
         for q in range(n + 1):
             f = q / n
             if q:
-                x, y, th = diff_drive_step(*poses[k], sgm.v_left, sgm.v_right, sgm.duration_s * f,
-                                           plan.wheel_base_m)
+                x, y, th = diff_drive_step(*poses[k], sgm.v_left, sgm.v_right, sgm.duration_s * f, plan.wheel_base_m)
             xs.append((x, y))
             ts.append(travel[k] + f * (travel[k + 1] - travel[k]))
     xs_a = np.array(xs)
@@ -222,7 +253,7 @@ def _node_odometry(plan: TrajectoryPlan, node_xy: np.ndarray) -> np.ndarray:
         # the closest sample: the first of a rotation in place there
         gaps = np.flatnonzero(np.diff(near) > 1)
         last = near[gaps[0]] if len(gaps) else near[-1]
-        k = near[0] + int(np.argmin(d[near[0]:last + 1]))
+        k = near[0] + int(np.argmin(d[near[0] : last + 1]))
         out[j] = ts_a[start + k]
         start += k
     return out
@@ -234,6 +265,7 @@ def path_arrays(path: TrackPath, plan: TrajectoryPlan, reanchor: bool) -> tuple:
     odometry at each node [m] (all -1 without re-anchoring) and the other lines at the nodes
     (``TrackPath.junctions``: its chords as ``geometry.chord_geometry`` rows, where each node's start,
     and :func:`junction_windows`)."""
+
     def nodes() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         node_s = np.asarray(path.node_s, dtype=float)
         node_xy = np.array([path.point_at(v) for v in node_s]).reshape(-1, 2)
@@ -241,8 +273,11 @@ def path_arrays(path: TrackPath, plan: TrajectoryPlan, reanchor: bool) -> tuple:
         node_th = np.array([path.heading_at(max(v - 0.005, 0.0)) for v in node_s])
         return node_s, np.ascontiguousarray(node_xy[:, 0]), np.ascontiguousarray(node_xy[:, 1]), node_th
 
-    geo = _kept(path, "_kernel_geometry",
-                lambda: path_geometry(np.asarray(path.xy, dtype=float), np.asarray(path.s, dtype=float)))
+    geo = _kept(
+        path,
+        "_kernel_geometry",
+        lambda: path_geometry(np.asarray(path.xy, dtype=float), np.asarray(path.s, dtype=float)),
+    )
     flags = _kept(path, "_segment_flags", lambda: segment_flags(path.xy))
     node_s, node_x, node_y, node_th = _kept(path, "_kernel_nodes", nodes)
     if reanchor:  # kept on the plan per path: a fleet drives one stretch's plan many times
@@ -262,8 +297,11 @@ def path_arrays(path: TrackPath, plan: TrajectoryPlan, reanchor: bool) -> tuple:
 def junction_windows(node_s: np.ndarray, first: np.ndarray) -> np.ndarray:
     """The stretches of the path within ``JUNCTION_RADIUS_M`` of a node with other lines: (from, to
     [m], node index) rows in path order, so that the kernel looks at a junction's lines only there."""
-    rows = [(s - JUNCTION_RADIUS_M, s + JUNCTION_RADIUS_M, float(j)) for j, s in enumerate(node_s)
-            if first[j + 1] > first[j]]
+    rows = [
+        (s - JUNCTION_RADIUS_M, s + JUNCTION_RADIUS_M, float(j))
+        for j, s in enumerate(node_s)
+        if first[j + 1] > first[j]
+    ]
     return np.array(rows, dtype=float).reshape(-1, 3)
 
 
@@ -276,6 +314,8 @@ def start_segments(path: TrackPath, pose: tuple[float, float, float], forward_m:
         last = len(path.s) - 2
         s0, _ = path.locate(x0, y0)
         s1, _ = path.locate(x0 + forward_m * math.cos(th0), y0 + forward_m * math.sin(th0), hint_s=s0, window_m=0.2)
-        cache[key] = (min(last, max(0, int(np.searchsorted(path.s, s0)) - 1)),
-                      min(last, max(0, int(np.searchsorted(path.s, s1)) - 1)))
+        cache[key] = (
+            min(last, max(0, int(np.searchsorted(path.s, s0)) - 1)),
+            min(last, max(0, int(np.searchsorted(path.s, s1)) - 1)),
+        )
     return cache[key]

@@ -5,8 +5,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-__all__ = ["SimConfig", "FaultModel", "FAULTS", "fault_model", "MODES", "SCHEDULES", "OFFSET_SOURCES", "LINE_LAWS",
-           "STATES"]
+__all__ = [
+    "SimConfig",
+    "FaultModel",
+    "FAULTS",
+    "fault_model",
+    "MODES",
+    "SCHEDULES",
+    "OFFSET_SOURCES",
+    "LINE_LAWS",
+    "STATES",
+]
 
 MODES = ("kinematic", "dynamic")
 SCHEDULES = ("time", "odometry")
@@ -118,10 +127,26 @@ class SimConfig:
         _check_choice("schedule", self.schedule, SCHEDULES)
         _check_choice("offset_source", self.offset_source, OFFSET_SOURCES)
         _check_choice("line_law", self.line_law, LINE_LAWS)
-        _check_nonneg(self, "dt_s", "record_every_s", "max_time_s", "lost_after_s", "stall_after_s", "obstacle_radius_m",
-                      "gain_width_m", "floor_fraction", "rotation_window_rad",
-                      "search_angle_rad", "search_speed_m_s", "search_back_margin_m", "approach_speed_m_s",
-                      "line_td_s", "line_ti_s", "kalman_meas_std_m", "kalman_accel_std_m_s2")
+        _check_nonneg(
+            self,
+            "dt_s",
+            "record_every_s",
+            "max_time_s",
+            "lost_after_s",
+            "stall_after_s",
+            "obstacle_radius_m",
+            "gain_width_m",
+            "floor_fraction",
+            "rotation_window_rad",
+            "search_angle_rad",
+            "search_speed_m_s",
+            "search_back_margin_m",
+            "approach_speed_m_s",
+            "line_td_s",
+            "line_ti_s",
+            "kalman_meas_std_m",
+            "kalman_accel_std_m_s2",
+        )
         if self.dt_s <= 0 or self.dt_s > 0.01:
             raise ValueError(f"dt_s must be in (0, 0.01] s [got {self.dt_s!r}]")
 
@@ -157,8 +182,10 @@ class FaultModel:
         _check_nonneg(self, "noise_amp_m_s", "noise_hold_s", "slip_left", "slip_right", "stuck_after_s")
         for name in ("noise_hold_s", "stuck_after_s"):
             if getattr(self, name) > MAX_FAULT_TIME_S:
-                raise ValueError(f"FaultModel.{name} must be at most {MAX_FAULT_TIME_S:g} s (longer than any run) "
-                                 f"[got {getattr(self, name)!r}]")
+                raise ValueError(
+                    f"FaultModel.{name} must be at most {MAX_FAULT_TIME_S:g} s (longer than any run) "
+                    f"[got {getattr(self, name)!r}]"
+                )
         _check_choice("stuck", self.stuck, ("none", "left", "right"))
         for name in ("bias_left_m_s", "bias_right_m_s"):
             if not math.isfinite(getattr(self, name)):
@@ -175,9 +202,14 @@ class FaultModel:
         """
         if not (math.isfinite(factor) and factor >= 0):
             raise ValueError(f"a fault scale must be a non-negative number [got {factor!r}]")
-        return replace(self, noise_amp_m_s=self.noise_amp_m_s * factor, bias_left_m_s=self.bias_left_m_s * factor,
-                       bias_right_m_s=self.bias_right_m_s * factor, slip_left=self.slip_left * factor,
-                       slip_right=self.slip_right * factor)
+        return replace(
+            self,
+            noise_amp_m_s=self.noise_amp_m_s * factor,
+            bias_left_m_s=self.bias_left_m_s * factor,
+            bias_right_m_s=self.bias_right_m_s * factor,
+            slip_left=self.slip_left * factor,
+            slip_right=self.slip_right * factor,
+        )
 
 
 #: The thesis' faults: light = ±0.001 m/s noise; severe = ±0.01 m/s noise and +0.005 m/s on one wheel (the right).

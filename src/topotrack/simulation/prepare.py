@@ -16,6 +16,7 @@ import numpy as np
 from ..errors import SimulationError
 from ..execution.calibration import LineCalibration, default_calibration
 from ..execution.weights import TABLE_4_6, SchemaWeights
+from ..robot import load_profile
 from . import packing
 from .kernel.perception import delta_s_table as _table_of
 from .kernel.rng import mix_seeds
@@ -43,8 +44,11 @@ def seed_states(seeds: Sequence[int]) -> np.ndarray:
         arr = seeds
     else:  # whole numbers as given: numpy would read [2**63, 1] as floats and lose the low bits
         seeds = list(seeds)
-        arr = np.array(seeds, dtype=object) if any(isinstance(v, int) and v > 2**63 - 1 for v in seeds) \
+        arr = (
+            np.array(seeds, dtype=object)
+            if any(isinstance(v, int) and v > 2**63 - 1 for v in seeds)
             else np.asarray(seeds)
+        )
     if arr.ndim != 1:
         raise SimulationError(f"seeds must be a sequence of whole numbers from 0 to 2**64 - 1 [got {seeds!r}]")
     if arr.size and arr.dtype.kind not in "iuO":
@@ -52,8 +56,9 @@ def seed_states(seeds: Sequence[int]) -> np.ndarray:
     elif arr.dtype.kind == "i":
         bad = int(arr[arr < 0][0]) if (arr < 0).any() else None
     elif arr.dtype.kind == "O":
-        bad = next((v for v in arr.tolist() if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < 2**64),
-                   None)
+        bad = next(
+            (v for v in arr.tolist() if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < 2**64), None
+        )
     else:
         bad = None
     if bad is not None:
@@ -63,7 +68,6 @@ def seed_states(seeds: Sequence[int]) -> np.ndarray:
 
 @functools.cache
 def _default_profile() -> RobotProfile:
-    from ..robot import load_profile
 
     return load_profile()
 
@@ -114,8 +118,12 @@ def line_calibration(profile: RobotProfile, calibration: LineCalibration | None 
 def _delta_s(p: np.ndarray, cal: LineCalibration, table: np.ndarray | None) -> np.ndarray:
     """The kernel's ΔM → ΔS table: ``table`` if given (511 finite values), else the calibration's."""
     if table is None:
-        return _table_of(np.array(cal.coefficients, dtype=float), p["calibration_degree"], p["calibration_dm_min"],
-                         p["calibration_dm_max"])
+        return _table_of(
+            np.array(cal.coefficients, dtype=float),
+            p["calibration_degree"],
+            p["calibration_dm_min"],
+            p["calibration_dm_max"],
+        )
     arr = np.ascontiguousarray(table, dtype=float)
     if arr.shape != (511,) or not np.isfinite(arr).all():
         raise SimulationError(f"delta_s_table must be 511 finite values, ΔM = -255 … 255 [got shape {arr.shape}]")
@@ -147,20 +155,20 @@ def obstacle_rows(per_robot: Sequence[Sequence[float]]) -> np.ndarray:
 class Prepared:
     """The kernel's inputs for a batch (``kernel.step.run_batch``'s arguments) and what the result needs."""
 
-    sp: np.ndarray                 #: one ``layout.SHARED`` record
-    rp: np.ndarray                 #: one ``layout.ROBOT`` record per robot
-    seeds: list                    #: the seeds as given
-    streams: np.ndarray            #: the random streams' states (:func:`seed_states`)
-    krs: np.ndarray                #: the follow-line gains K_R
-    k_init: np.ndarray             #: (N, 2) path segments nearest the axle and the sensors
-    path: tuple                    #: ``packing.path_arrays``
-    plan: tuple                    #: the plan's columns and its rotations that may close on the line
-    ds_table: np.ndarray           #: ΔS [m] for each ΔM = −255 … 255
-    cov_table: np.ndarray          #: the line sensors' coverage tables
+    sp: np.ndarray  #: one ``layout.SHARED`` record
+    rp: np.ndarray  #: one ``layout.ROBOT`` record per robot
+    seeds: list  #: the seeds as given
+    streams: np.ndarray  #: the random streams' states (:func:`seed_states`)
+    krs: np.ndarray  #: the follow-line gains K_R
+    k_init: np.ndarray  #: (N, 2) path segments nearest the axle and the sensors
+    path: tuple  #: ``packing.path_arrays``
+    plan: tuple  #: the plan's columns and its rotations that may close on the line
+    ds_table: np.ndarray  #: ΔS [m] for each ΔM = −255 … 255
+    cov_table: np.ndarray  #: the line sensors' coverage tables
     profile: RobotProfile
-    calibration: LineCalibration   #: the ΔM → ΔS calibration (:func:`line_calibration`)
-    n_records: int                 #: rows of recording per robot (0: none)
-    n_rotations: int               #: rotations in place in the plan (at least 1: the ``turns`` table's width)
+    calibration: LineCalibration  #: the ΔM → ΔS calibration (:func:`line_calibration`)
+    n_records: int  #: rows of recording per robot (0: none)
+    n_rotations: int  #: rotations in place in the plan (at least 1: the ``turns`` table's width)
 
     @property
     def n(self) -> int:
@@ -175,11 +183,20 @@ class Prepared:
         return int(self.sp["n_steps"][0])
 
 
-def prepare(plan: TrajectoryPlan, path: TrackPath, *, seeds: Sequence[int] | int = (0,),
-            k_r: float | Sequence[float] = 10.0, weights: SchemaWeights | Sequence[SchemaWeights] = TABLE_4_6,
-            faults: str | FaultModel | Sequence[str | FaultModel] = "none", config: SimConfig | None = None,
-            profile: RobotProfile | None = None, start_pose: Any = None, calibration: LineCalibration | None = None,
-            delta_s_table: np.ndarray | None = None) -> Prepared:
+def prepare(
+    plan: TrajectoryPlan,
+    path: TrackPath,
+    *,
+    seeds: Sequence[int] | int = (0,),
+    k_r: float | Sequence[float] = 10.0,
+    weights: SchemaWeights | Sequence[SchemaWeights] = TABLE_4_6,
+    faults: str | FaultModel | Sequence[str | FaultModel] = "none",
+    config: SimConfig | None = None,
+    profile: RobotProfile | None = None,
+    start_pose: Any = None,
+    calibration: LineCalibration | None = None,
+    delta_s_table: np.ndarray | None = None,
+) -> Prepared:
     """Check a simulation's arguments (those of ``simulate``) and pack them for the kernel."""
     profile = profile or _default_profile()
     cfg = config or SimConfig()
@@ -197,9 +214,24 @@ def prepare(plan: TrajectoryPlan, path: TrackPath, *, seeds: Sequence[int] | int
     streams = seed_states(seeds_list)
     k_init = _start_segments(path, poses, float(sp["sensor_lead_m"][0]))
     n_rec = 0 if cfg.record_every_s is None else int(sp["n_steps"][0] // sp["record_every_steps"][0]) + 2
-    closable = (closable_rotations(plan, path, profile, cfg.rotation_window_rad) if cfg.close_rotations
-                else np.zeros(len(plan.segments), dtype=np.bool_))
-    return Prepared(sp, rp, seeds_list, streams, krs, k_init, packing.path_arrays(path, plan, cfg.reanchor_at_marks),
-                    (*packing.plan_columns(plan), closable), _delta_s(sp[0], cal, delta_s_table),
-                    packing.sensor_coverage(profile)[0], profile, cal, n_rec,
-                    max(1, sum(sg.kind == "rotate" for sg in plan.segments)))
+    closable = (
+        closable_rotations(plan, path, profile, cfg.rotation_window_rad)
+        if cfg.close_rotations
+        else np.zeros(len(plan.segments), dtype=np.bool_)
+    )
+    return Prepared(
+        sp,
+        rp,
+        seeds_list,
+        streams,
+        krs,
+        k_init,
+        packing.path_arrays(path, plan, cfg.reanchor_at_marks),
+        (*packing.plan_columns(plan), closable),
+        _delta_s(sp[0], cal, delta_s_table),
+        packing.sensor_coverage(profile)[0],
+        profile,
+        cal,
+        n_rec,
+        max(1, sum(sg.kind == "rotate" for sg in plan.segments)),
+    )

@@ -7,7 +7,11 @@ from typing import Any
 
 import numpy as np
 
+from ..export import write_simulation
 from .kernel.layout import REC_NAMES
+
+# Imported inside the functions that use them: the optional extras topotrack[dataframe] (pandas),
+# topotrack[sweep] (pyarrow) only where used.
 
 __all__ = ["SimResult"]
 
@@ -79,7 +83,6 @@ class SimResult:
     def to_mcap(self, path: Any, m: Any = None, plan: Any = None, metadata: dict[str, Any] | None = None) -> Any:
         """Write every robot's recorded run as an MCAP file for Foxglove (``pip install 'topotrack[mcap]'``),
         over map ``m`` and the ``plan`` driven when given. Returns the path written."""
-        from ..export import write_simulation
 
         return write_simulation(path, self, m, plan, metadata)
 
@@ -92,10 +95,16 @@ class SimResult:
     def metrics(self) -> dict[str, np.ndarray]:
         """The per-robot metrics as named arrays."""
         return {
-            "max_error_m": self.max_error_m, "rms_error_m": self.rms_error_m, "left_track": self.left_track,
-            "outcome": self.outcome, "completed": self.completed, "time_s": self.time_s,
-            "distance_m": self.distance_m, "goal_distance_m": self.goal_distance_m,
-            "left_at_m": self.left_at_m, "left_at_s": self.left_at_s,
+            "max_error_m": self.max_error_m,
+            "rms_error_m": self.rms_error_m,
+            "left_track": self.left_track,
+            "outcome": self.outcome,
+            "completed": self.completed,
+            "time_s": self.time_s,
+            "distance_m": self.distance_m,
+            "goal_distance_m": self.goal_distance_m,
+            "left_at_m": self.left_at_m,
+            "left_at_s": self.left_at_s,
         }
 
     def summary(self, i: int = 0) -> dict[str, Any]:

@@ -55,8 +55,7 @@ def _lines_at(path: TrackPath, j: int) -> list[float]:
     return out
 
 
-def closable_rotations(plan: TrajectoryPlan, path: TrackPath, profile: RobotProfile, window_rad: float
-                       ) -> np.ndarray:
+def closable_rotations(plan: TrajectoryPlan, path: TrackPath, profile: RobotProfile, window_rad: float) -> np.ndarray:
     """Per planned segment: a rotation in place whose outgoing line stands clear of every other line
     at its node — by 2α, and by α beyond the window (:func:`line_half_angle`). Rotations away from a
     node, and every other segment, are False."""

@@ -39,15 +39,25 @@ def release_of(msg: Any, version: str | None) -> str:
     return VERSIONS[-1]
 
 
-def lint(msg: Any, *, topic: str | None = None, version: str | None = None, m: TopoMap | None = None
-         ) -> tuple[str, str, list[Finding]]:
+def lint(
+    msg: Any, *, topic: str | None = None, version: str | None = None, m: TopoMap | None = None
+) -> tuple[str, str, list[Finding]]:
     """``(topic, release, findings)`` of one message (``topic`` and ``version`` found from it when not given)."""
     topic = topic or topic_of(msg)
     release = release_of(msg, version)
     if topic is None:
-        return "unknown", release, [Finding("error", "schema", "message", "not a VDA 5050 order, instantActions, state, "
-                                                                         "connection, visualization or responses "
-                                                                         "message")]
+        return (
+            "unknown",
+            release,
+            [
+                Finding(
+                    "error",
+                    "schema",
+                    "message",
+                    "not a VDA 5050 order, instantActions, state, connection, visualization or responses message",
+                )
+            ],
+        )
     try:
         spec = message_spec(topic, release)
     except ValueError as err:  # a topic its release does not have (responses before 3.0)

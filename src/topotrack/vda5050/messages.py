@@ -29,37 +29,86 @@ _HEADER_KEYS = ("headerId", "timestamp", "version", "manufacturer", "serialNumbe
 
 def _action(v: str, type_key: str = "actionType") -> Spec:
     value = anyof("array", "boolean", "number", "string", *(("object",) if v == "2.1" else ()))
-    return obj(["actionId", type_key, "blockingType"], **{type_key: s()}, actionId=s(), actionDescription=s(),
-               blockingType=s(["NONE", "SOFT", "HARD"]),
-               actionParameters=arr(obj(["key", "value"], key=s(), value=value)))
+    return obj(
+        ["actionId", type_key, "blockingType"],
+        **{type_key: s()},
+        actionId=s(),
+        actionDescription=s(),
+        blockingType=s(["NONE", "SOFT", "HARD"]),
+        actionParameters=arr(obj(["key", "value"], key=s(), value=value)),
+    )
 
 
 def _trajectory(v: str, weight_required: bool = False, knot_bounds: tuple[float, float] = (0, 1)) -> Spec:
     lo = 0 if v == "2.1" else None
-    return obj(["degree", "knotVector", "controlPoints"], degree=i(minimum=1 if v == "2.1" else None),
-               knotVector=arr(n(*knot_bounds)),
-               controlPoints=arr(obj(["x", "y", *(["weight"] if weight_required else [])], x=n(), y=n(),
-                                     weight=n(minimum=lo))))
+    return obj(
+        ["degree", "knotVector", "controlPoints"],
+        degree=i(minimum=1 if v == "2.1" else None),
+        knotVector=arr(n(*knot_bounds)),
+        controlPoints=arr(
+            obj(["x", "y", *(["weight"] if weight_required else [])], x=n(), y=n(), weight=n(minimum=lo))
+        ),
+    )
 
 
 def _order(v: str) -> Spec:
     deviation = "allowedDeviationXY" if v == "2.1" else "allowedDeviationXy"
-    node = obj(["nodeId", "sequenceId", "released", "actions"], nodeId=s(), sequenceId=i(minimum=0),
-               nodeDescription=s(), released=b(),
-               nodePosition=obj(["x", "y", "mapId"], x=n(), y=n(), theta=n(-PI, PI), **{deviation: n(minimum=0)},
-                                allowedDeviationTheta=n(-3.141592654, 3.141592654), mapId=s(), mapDescription=s()),
-               actions=arr(_action(v)))
+    node = obj(
+        ["nodeId", "sequenceId", "released", "actions"],
+        nodeId=s(),
+        sequenceId=i(minimum=0),
+        nodeDescription=s(),
+        released=b(),
+        nodePosition=obj(
+            ["x", "y", "mapId"],
+            x=n(),
+            y=n(),
+            theta=n(-PI, PI),
+            **{deviation: n(minimum=0)},
+            allowedDeviationTheta=n(-3.141592654, 3.141592654),
+            mapId=s(),
+            mapDescription=s(),
+        ),
+        actions=arr(_action(v)),
+    )
     edge_fields: dict[str, Spec] = dict(
-        edgeId=s(), sequenceId=i(minimum=0), edgeDescription=s(), released=b(), startNodeId=s(), endNodeId=s(),
-        maxSpeed=n(), maxHeight=n(), minHeight=n(), orientation=n(-PI, PI), direction=s(), rotationAllowed=b(),
-        maxRotationSpeed=n(), length=n(), trajectory=_trajectory(v), actions=arr(_action(v)))
+        edgeId=s(),
+        sequenceId=i(minimum=0),
+        edgeDescription=s(),
+        released=b(),
+        startNodeId=s(),
+        endNodeId=s(),
+        maxSpeed=n(),
+        maxHeight=n(),
+        minHeight=n(),
+        orientation=n(-PI, PI),
+        direction=s(),
+        rotationAllowed=b(),
+        maxRotationSpeed=n(),
+        length=n(),
+        trajectory=_trajectory(v),
+        actions=arr(_action(v)),
+    )
     if v == "2.1":
-        edge_fields |= dict(orientationType=s(), corridor=obj(["leftWidth", "rightWidth"], leftWidth=n(minimum=0),
-                                                              rightWidth=n(minimum=0),
-                                                              corridorRefPoint=s(["KINEMATICCENTER", "CONTOUR"])))
+        edge_fields |= dict(
+            orientationType=s(),
+            corridor=obj(
+                ["leftWidth", "rightWidth"],
+                leftWidth=n(minimum=0),
+                rightWidth=n(minimum=0),
+                corridorRefPoint=s(["KINEMATICCENTER", "CONTOUR"]),
+            ),
+        )
     edge = obj(["edgeId", "sequenceId", "released", "startNodeId", "endNodeId", "actions"], **edge_fields)
-    return obj([*_HEADER_KEYS, "orderId", "orderUpdateId", "nodes", "edges"], **_HEADER, orderId=s(),
-               orderUpdateId=i(minimum=0), zoneSetId=s(), nodes=arr(node), edges=arr(edge))
+    return obj(
+        [*_HEADER_KEYS, "orderId", "orderUpdateId", "nodes", "edges"],
+        **_HEADER,
+        orderId=s(),
+        orderUpdateId=i(minimum=0),
+        zoneSetId=s(),
+        nodes=arr(node),
+        edges=arr(edge),
+    )
 
 
 def _instant_actions(v: str) -> Spec:
@@ -70,9 +119,17 @@ def _instant_actions(v: str) -> Spec:
 
 def _position(described: bool) -> Spec:
     """The vehicle's position; the state's has a ``mapDescription``, the visualization's does not."""
-    return obj(["x", "y", "theta", "mapId", "positionInitialized"], x=n(), y=n(), theta=n(), mapId=s(),
-               **({"mapDescription": s()} if described else {}), positionInitialized=b(),
-               localizationScore=n(0, 1), deviationRange=n())
+    return obj(
+        ["x", "y", "theta", "mapId", "positionInitialized"],
+        x=n(),
+        y=n(),
+        theta=n(),
+        mapId=s(),
+        **({"mapDescription": s()} if described else {}),
+        positionInitialized=b(),
+        localizationScore=n(0, 1),
+        deviationRange=n(),
+    )
 
 
 def _references(key: str) -> Spec:
@@ -82,15 +139,33 @@ def _references(key: str) -> Spec:
 def _state_items(v: str) -> tuple[Spec, Spec, Spec]:
     """A release ``v`` state's node state, edge state and load."""
     new = v == "2.1"
-    node_state = obj(["nodeId", "sequenceId", "released"], nodeId=s(), sequenceId=i(), nodeDescription=s(),
-                     nodePosition=obj(["x", "y", "mapId"] if new else ["x", "y", "theta", "mapId"], x=n(), y=n(),
-                                      theta=n(), mapId=s()), released=b())
-    edge_state = obj(["edgeId", "sequenceId", "released"], edgeId=s(), sequenceId=i(), edgeDescription=s(),
-                     released=b(), trajectory=_trajectory(v, weight_required=not new))
-    load = obj([], loadId=s(), loadType=s(), loadPosition=s(),
-               boundingBoxReference=obj(["x", "y", "z"], x=n(), y=n(), z=n(), theta=n()),
-               loadDimensions=obj(["length", "width"], length=n(), width=n(), height=n()),
-               weight=n(minimum=0 if new else None))
+    node_state = obj(
+        ["nodeId", "sequenceId", "released"],
+        nodeId=s(),
+        sequenceId=i(),
+        nodeDescription=s(),
+        nodePosition=obj(
+            ["x", "y", "mapId"] if new else ["x", "y", "theta", "mapId"], x=n(), y=n(), theta=n(), mapId=s()
+        ),
+        released=b(),
+    )
+    edge_state = obj(
+        ["edgeId", "sequenceId", "released"],
+        edgeId=s(),
+        sequenceId=i(),
+        edgeDescription=s(),
+        released=b(),
+        trajectory=_trajectory(v, weight_required=not new),
+    )
+    load = obj(
+        [],
+        loadId=s(),
+        loadType=s(),
+        loadPosition=s(),
+        boundingBoxReference=obj(["x", "y", "z"], x=n(), y=n(), z=n(), theta=n()),
+        loadDimensions=obj(["length", "width"], length=n(), width=n(), height=n()),
+        weight=n(minimum=0 if new else None),
+    )
     return node_state, edge_state, load
 
 
@@ -98,41 +173,105 @@ def _reports(v: str) -> dict[str, Spec]:
     """A release ``v`` state's reports of the vehicle: actions, battery, errors, information, safety."""
     new = v == "2.1"
     return dict(
-    actionStates=arr(obj(["actionId", "actionStatus"], actionId=s(), actionType=s(), actionDescription=s(),
-                         actionStatus=s(["WAITING", "INITIALIZING", "RUNNING", "FINISHED", "FAILED"]),
-                         resultDescription=s())),
-    batteryState=obj(["batteryCharge", "charging"], batteryCharge=n(), batteryVoltage=n(),
-                     batteryHealth=n(0, 100) if new else i(), charging=b(), reach=n(minimum=0) if new else i()),
-    errors=arr(obj(["errorType", "errorLevel"], errorType=s(), errorReferences=_references("error"),
-                   errorDescription=s(), **({"errorHint": s()} if new else {}),
-                   errorLevel=s(["WARNING", "FATAL"]))),
-    information=arr(obj(["infoType", "infoLevel"], infoType=s(), infoReferences=_references("info"),
-                        infoDescription=s(), infoLevel=s(["INFO", "DEBUG"]))),
-    safetyState=obj(["eStop", "fieldViolation"], eStop=s(["AUTOACK", "MANUAL", "REMOTE", "NONE"]),
-                    fieldViolation=b()))
+        actionStates=arr(
+            obj(
+                ["actionId", "actionStatus"],
+                actionId=s(),
+                actionType=s(),
+                actionDescription=s(),
+                actionStatus=s(["WAITING", "INITIALIZING", "RUNNING", "FINISHED", "FAILED"]),
+                resultDescription=s(),
+            )
+        ),
+        batteryState=obj(
+            ["batteryCharge", "charging"],
+            batteryCharge=n(),
+            batteryVoltage=n(),
+            batteryHealth=n(0, 100) if new else i(),
+            charging=b(),
+            reach=n(minimum=0) if new else i(),
+        ),
+        errors=arr(
+            obj(
+                ["errorType", "errorLevel"],
+                errorType=s(),
+                errorReferences=_references("error"),
+                errorDescription=s(),
+                **({"errorHint": s()} if new else {}),
+                errorLevel=s(["WARNING", "FATAL"]),
+            )
+        ),
+        information=arr(
+            obj(
+                ["infoType", "infoLevel"],
+                infoType=s(),
+                infoReferences=_references("info"),
+                infoDescription=s(),
+                infoLevel=s(["INFO", "DEBUG"]),
+            )
+        ),
+        safetyState=obj(
+            ["eStop", "fieldViolation"], eStop=s(["AUTOACK", "MANUAL", "REMOTE", "NONE"]), fieldViolation=b()
+        ),
+    )
 
 
 def _state(v: str) -> Spec:
     new = v == "2.1"
     node_state, edge_state, load = _state_items(v)
     fields: dict[str, Spec] = dict(
-        **_HEADER, orderId=s(), orderUpdateId=i(), zoneSetId=s(), lastNodeId=s(), lastNodeSequenceId=i(),
-        driving=b(), paused=b(), newBaseRequest=b(), distanceSinceLastNode=n(),
+        **_HEADER,
+        orderId=s(),
+        orderUpdateId=i(),
+        zoneSetId=s(),
+        lastNodeId=s(),
+        lastNodeSequenceId=i(),
+        driving=b(),
+        paused=b(),
+        newBaseRequest=b(),
+        distanceSinceLastNode=n(),
         operatingMode=s(["AUTOMATIC", "SEMIAUTOMATIC", "MANUAL", "SERVICE", "TEACHIN"]),
-        nodeStates=arr(node_state), edgeStates=arr(edge_state), agvPosition=_position(True),
-        velocity=obj([], vx=n(), vy=n(), omega=n()), loads=arr(load),
-        **_reports(v))
+        nodeStates=arr(node_state),
+        edgeStates=arr(edge_state),
+        agvPosition=_position(True),
+        velocity=obj([], vx=n(), vy=n(), omega=n()),
+        loads=arr(load),
+        **_reports(v),
+    )
     if new:
-        fields["maps"] = arr(obj(["mapId", "mapVersion", "mapStatus"], mapId=s(), mapVersion=s(), mapDescription=s(),
-                                 mapStatus=s(["ENABLED", "DISABLED"])))
-    return obj([*_HEADER_KEYS, "orderId", "orderUpdateId", "lastNodeId", "lastNodeSequenceId", "nodeStates",
-                "edgeStates", "driving", "actionStates", "batteryState", "operatingMode", "errors", "safetyState"],
-               **fields)
+        fields["maps"] = arr(
+            obj(
+                ["mapId", "mapVersion", "mapStatus"],
+                mapId=s(),
+                mapVersion=s(),
+                mapDescription=s(),
+                mapStatus=s(["ENABLED", "DISABLED"]),
+            )
+        )
+    return obj(
+        [
+            *_HEADER_KEYS,
+            "orderId",
+            "orderUpdateId",
+            "lastNodeId",
+            "lastNodeSequenceId",
+            "nodeStates",
+            "edgeStates",
+            "driving",
+            "actionStates",
+            "batteryState",
+            "operatingMode",
+            "errors",
+            "safetyState",
+        ],
+        **fields,
+    )
 
 
 def _connection(v: str) -> Spec:
-    return obj([*_HEADER_KEYS, "connectionState"], **_HEADER,
-               connectionState=s(["ONLINE", "OFFLINE", "CONNECTIONBROKEN"]))
+    return obj(
+        [*_HEADER_KEYS, "connectionState"], **_HEADER, connectionState=s(["ONLINE", "OFFLINE", "CONNECTIONBROKEN"])
+    )
 
 
 def _visualization(v: str) -> Spec:
@@ -142,8 +281,14 @@ def _visualization(v: str) -> Spec:
 #: topic → version → the message's shape (``responses`` is 3.0's only)
 MESSAGES: dict[str, dict[str, Spec]] = {
     topic: {v: make(v) for v in ("2.0", "2.1")}
-    for topic, make in (("order", _order), ("instantActions", _instant_actions), ("state", _state),
-                        ("connection", _connection), ("visualization", _visualization))}
+    for topic, make in (
+        ("order", _order),
+        ("instantActions", _instant_actions),
+        ("state", _state),
+        ("connection", _connection),
+        ("visualization", _visualization),
+    )
+}
 for _topic, _spec in MESSAGES_V3.items():
     MESSAGES.setdefault(_topic, {})["3.0"] = _spec
 

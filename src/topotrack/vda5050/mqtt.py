@@ -7,6 +7,8 @@ from typing import Any
 
 from ..errors import TopotrackError
 
+# Imported inside the functions that use them: the optional extra topotrack[vda5050] (paho) only where used.
+
 __all__ = ["paho", "topic_root"]
 
 

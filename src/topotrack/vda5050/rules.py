@@ -83,8 +83,13 @@ def _order(msg: dict[str, Any], version: str) -> list[tuple[str, str, str]]:
     if not nodes:
         return [("error", "nodes", "an order needs at least one node")]
     if len(edges) != len(nodes) - 1:
-        out.append(("error", "edges", f"{len(edges)} edge(s) for {len(nodes)} node(s): an order is a path, one edge "
-                                      "fewer than nodes"))
+        out.append(
+            (
+                "error",
+                "edges",
+                f"{len(edges)} edge(s) for {len(nodes)} node(s): an order is a path, one edge fewer than nodes",
+            )
+        )
     seq = [x for pair in zip(nodes, edges + [None]) for x in pair if x is not None]
     first = nodes[0].get("sequenceId")
     if isinstance(first, int) and first % 2:
@@ -93,24 +98,42 @@ def _order(msg: dict[str, Any], version: str) -> list[tuple[str, str, str]]:
         where = f"{'nodes' if k % 2 == 0 else 'edges'}[{k // 2}].sequenceId"
         want = first + k if isinstance(first, int) else None
         if want is not None and x.get("sequenceId") != want:
-            out.append(("error", where, f"{x.get('sequenceId')!r} breaks the sequence (node, edge, node, … counting up "
-                                        f"by one from {first}): expected {want}"))
+            out.append(
+                (
+                    "error",
+                    where,
+                    f"{x.get('sequenceId')!r} breaks the sequence (node, edge, node, … counting up "
+                    f"by one from {first}): expected {want}",
+                )
+            )
     named = not version.startswith("3.")  # 3.0's edges join their neighbours in the sequence, unnamed
     for k, e in enumerate(edges[: len(nodes) - 1]):
         a, b = nodes[k].get("nodeId"), nodes[k + 1].get("nodeId")
         if (named or "startNodeId" in e or "endNodeId" in e) and (e.get("startNodeId"), e.get("endNodeId")) != (a, b):
-            out.append(("error", f"edges[{k}]", f"runs {e.get('startNodeId')!r} → {e.get('endNodeId')!r}, not between "
-                                                f"its nodes {a!r} → {b!r}"))
+            out.append(
+                (
+                    "error",
+                    f"edges[{k}]",
+                    f"runs {e.get('startNodeId')!r} → {e.get('endNodeId')!r}, not between its nodes {a!r} → {b!r}",
+                )
+            )
     released = [x.get("released") for x in seq]
     if released and released[0] is not True:
         out.append(("error", "nodes[0].released", "the first node must be released (the base starts there)"))
     horizon = next((k for k, r in enumerate(released) if r is not True), len(released))
     if any(r is True for r in released[horizon:]):
         k = next(k for k in range(horizon, len(released)) if released[k] is True)
-        out.append(("error", f"{'nodes' if k % 2 == 0 else 'edges'}[{k // 2}].released",
-                    "released after the horizon began: the base must come first"))
+        out.append(
+            (
+                "error",
+                f"{'nodes' if k % 2 == 0 else 'edges'}[{k // 2}].released",
+                "released after the horizon began: the base must come first",
+            )
+        )
     elif 0 < horizon < len(released) and horizon % 2 == 0:
-        out.append(("error", f"edges[{(horizon - 1) // 2}].released", "the base ends on an edge: it must end on a node"))
+        out.append(
+            ("error", f"edges[{(horizon - 1) // 2}].released", "the base ends on an edge: it must end on a node")
+        )
     return out
 
 
@@ -127,8 +150,14 @@ def protocol_problems(msg: Any, topic: str, version: str) -> list[tuple[str, str
     if topic == "instantActions" and version.startswith("2.0"):
         for k, a in enumerate(msg.get("actions") if isinstance(msg.get("actions"), list) else []):
             if isinstance(a, dict) and "actionType" in a and "actionName" not in a:
-                out.append(("warning", f"actions[{k}]", "2.0's instantActions schema names the field actionName; the "
-                                                        "2.0 text and order schema say actionType (sent as is)"))
+                out.append(
+                    (
+                        "warning",
+                        f"actions[{k}]",
+                        "2.0's instantActions schema names the field actionName; the "
+                        "2.0 text and order schema say actionType (sent as is)",
+                    )
+                )
     return out
 
 
@@ -164,8 +193,13 @@ def map_problems(order: dict[str, Any], m: TopoMap) -> list[tuple[str, str, str]
             dx, dy = float(pos["x"]) - node.x, float(pos["y"]) - node.y
             beyond = _beyond(dx, dy, dev)
             if beyond:
-                out.append(("error", f"nodes[{k}].nodePosition", f"{math.hypot(dx, dy):.3f} m from the map's {nid!r}, "
-                                                                 f"beyond the allowed {beyond}"))
+                out.append(
+                    (
+                        "error",
+                        f"nodes[{k}].nodePosition",
+                        f"{math.hypot(dx, dy):.3f} m from the map's {nid!r}, beyond the allowed {beyond}",
+                    )
+                )
     ids = {e.id for e in m.edges}
     seq = [x.get("nodeId") if isinstance(x, dict) else None for x in order.get("nodes") or []]
     for k, e in enumerate(order.get("edges") or []):

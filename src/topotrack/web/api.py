@@ -27,6 +27,19 @@ from typing import Any
 from urllib.parse import unquote
 
 from ..errors import MapWarning, TopotrackError, shown
+from ..execution.weights import SchemaWeights
+from ..fleet.jobs import generate_jobs
+from ..fleet.options import JOBS_PER_ROBOT_HOUR, FleetOptions
+from ..fleet.traffic import POLICIES
+from ..maps.io import builtin_maps, check_map_text, load_map
+from ..missions import MissionOptions
+from ..missions.options import option_problem
+from ..planning.routes import plan_route
+from ..robot import load_profile
+from ..simulation.params import FAULTS, MODES
+
+# Imported inside the functions that use them: for start-up time, numba and scipy load only when those functions
+# run.
 
 __all__ = ["MapRegistry", "handle", "loads_strict", "MAX_BODY_BYTES", "MAX_JSON_DEPTH"]
 
@@ -103,7 +116,6 @@ class MapRegistry:
     """The maps the app offers: the built-in ones and the files given on the command line, by name."""
 
     def __init__(self, files: list[str | Path] = ()):
-        from ..maps.io import builtin_maps, load_map
 
         self._maps: dict[str, Any] = {}
         with warnings.catch_warnings():
@@ -142,7 +154,6 @@ def _node(m, v: Any, key: str) -> str:
 
 
 def _plan(reg: MapRegistry, q: dict[str, str]) -> dict[str, Any]:
-    from ..planning.routes import plan_route
 
     m = reg.get(q.get("map"))
     avoid = [a for a in q.get("avoid", "").split(",") if a]
@@ -150,24 +161,28 @@ def _plan(reg: MapRegistry, q: dict[str, str]) -> dict[str, Any]:
 
 
 def _run_options(body: dict[str, Any]):
-    from ..execution.weights import SchemaWeights
-    from ..missions import MissionOptions
-    from ..missions.options import option_problem
-    from ..simulation.params import MODES
 
     d = MissionOptions()
     mode = body.get("mode", d.sim.mode)
     if not isinstance(mode, str) or mode not in MODES:  # SimConfig's choices
         raise BadRequest(f"mode: one of {', '.join(MODES)} [got {shown(mode)}]")
-    got = {"faults": body.get("faults", str(d.faults)), "k_r": body.get("k_r", d.k_r),
-           "weights": body.get("weights", [d.weights.free.goal, d.weights.free.line])}
+    got = {
+        "faults": body.get("faults", str(d.faults)),
+        "k_r": body.get("k_r", d.k_r),
+        "weights": body.get("weights", [d.weights.free.goal, d.weights.free.line]),
+    }
     for key, value in got.items():  # the mission options' own rules, as the command line and campaigns apply them
         problem = option_problem(key, value)
         if problem:
             raise BadRequest(f"{key}: {problem} [got {shown(value)}]")
     w = got["weights"]
-    return replace(d, faults=got["faults"], k_r=float(got["k_r"]), weights=SchemaWeights.free_path(float(w[0]), float(w[1])),
-                   sim=replace(d.sim, mode=mode, record_every_s=TRACE_EVERY_S))
+    return replace(
+        d,
+        faults=got["faults"],
+        k_r=float(got["k_r"]),
+        weights=SchemaWeights.free_path(float(w[0]), float(w[1])),
+        sim=replace(d.sim, mode=mode, record_every_s=TRACE_EVERY_S),
+    )
 
 
 def _run(reg: MapRegistry, body: Any) -> dict[str, Any]:
@@ -193,18 +208,31 @@ def _run(reg: MapRegistry, body: Any) -> dict[str, Any]:
     with _SIMULATING:
         (r,) = run_transport(m, start, goal, seeds=[seed], obstacles=obstacle_s, options=opts, avoid=avoid)
     from ..export.frames import joined_columns
-    from ..robot import load_profile
 
     t, c = joined_columns(r.legs)
-    trace = {"t": t.tolist(), "x": c["x_m"].tolist(), "y": c["y_m"].tolist(), "theta": c["theta_rad"].tolist(),
-             "lateral_error_m": c["lateral_error_m"].tolist(), "state": c["state"].astype(int).tolist()} if len(t) else \
-        {k: [] for k in ("t", "x", "y", "theta", "lateral_error_m", "state")}
+    trace = (
+        {
+            "t": t.tolist(),
+            "x": c["x_m"].tolist(),
+            "y": c["y_m"].tolist(),
+            "theta": c["theta_rad"].tolist(),
+            "lateral_error_m": c["lateral_error_m"].tolist(),
+            "state": c["state"].astype(int).tolist(),
+        }
+        if len(t)
+        else {k: [] for k in ("t", "x", "y", "theta", "lateral_error_m", "state")}
+    )
 
     prof = load_profile()
     ls = prof.require("line_sensors")
-    robot = {"name": prof.name, "wheel_base_m": prof.wheel_base_m, "sensor_lead_m": ls.forward_m,
-             "sensor_half_spacing_m": ls.half_spacing_m, "line_half_width_m": prof.line_width_m / 2,
-             "body_radius_m": prof.require("body").radius_m}
+    robot = {
+        "name": prof.name,
+        "wheel_base_m": prof.wheel_base_m,
+        "sensor_lead_m": ls.forward_m,
+        "sensor_half_spacing_m": ls.half_spacing_m,
+        "line_half_width_m": prof.line_width_m / 2,
+        "body_radius_m": prof.require("body").radius_m,
+    }
     return r.to_dict() | {"trace": trace, "events": r.events, "robot": robot}
 
 
@@ -216,11 +244,7 @@ def _whole(body: dict[str, Any], key: str, default: int, lo: int, hi: int) -> in
 
 
 def _fleet(reg: MapRegistry, body: Any) -> dict[str, Any]:
-    from ..fleet.jobs import generate_jobs
-    from ..fleet.options import JOBS_PER_ROBOT_HOUR, FleetOptions
     from ..fleet.runner import run_fleet
-    from ..fleet.traffic import POLICIES
-    from ..simulation.params import FAULTS
 
     if not isinstance(body, dict):
         raise BadRequest("a JSON object is needed")
@@ -239,24 +263,30 @@ def _fleet(reg: MapRegistry, body: Any) -> dict[str, Any]:
         got[key] = body.get(key, default)
         if got[key] not in allowed:
             raise BadRequest(f"{key}: one of {', '.join(allowed)} [got {shown(got[key])}]")
-    o = FleetOptions(robots=robots, hours=minutes / 60.0, seed=seed, traffic=got["traffic"], nu=got["nu"] == "on",
-                     faults=got["faults"])
+    o = FleetOptions(
+        robots=robots,
+        hours=minutes / 60.0,
+        seed=seed,
+        traffic=got["traffic"],
+        nu=got["nu"] == "on",
+        faults=got["faults"],
+    )
     jobs = generate_jobs(m, JOBS_PER_ROBOT_HOUR * robots, o.hours, seed)
     with _SIMULATING:
         r = run_fleet(m, o, jobs)
-    from ..robot import load_profile
 
     return r.to_dict() | {"replay": r.replay(0.5), "body_radius_m": load_profile().require("body").radius_m}
 
 
 def _validate(body: Any) -> dict[str, Any]:
-    from ..maps.io import check_map_text
 
     if not isinstance(body, dict) or not isinstance(body.get("text"), str) or not isinstance(body.get("name"), str):
         raise BadRequest('a JSON object {"name": file name, "text": file contents} is needed')
     problems = check_map_text(body["text"], body["name"])
-    return {"problems": [{"severity": p.severity, "item": p.item, "message": p.message} for p in problems],
-            "ok": not any(p.severity == "error" for p in problems)}
+    return {
+        "problems": [{"severity": p.severity, "item": p.item, "message": p.message} for p in problems],
+        "ok": not any(p.severity == "error" for p in problems),
+    }
 
 
 def handle(reg: MapRegistry, method: str, path: str, query: dict[str, str], body: Any) -> tuple[int, Any]:
@@ -264,7 +294,9 @@ def handle(reg: MapRegistry, method: str, path: str, query: dict[str, str], body
     parts = [unquote(p) for p in path.strip("/").split("/")]
     try:
         if method == "GET" and parts == ["api", "maps"]:
-            return 200, [{"name": n, "nodes": len(reg.get(n).nodes), "edges": len(reg.get(n).edges)} for n in reg.names()]
+            return 200, [
+                {"name": n, "nodes": len(reg.get(n).nodes), "edges": len(reg.get(n).edges)} for n in reg.names()
+            ]
         if method == "GET" and len(parts) == 3 and parts[:2] == ["api", "maps"]:
             from ..maps.geojson import map_to_geojson
 

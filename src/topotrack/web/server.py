@@ -21,6 +21,7 @@ from __future__ import annotations
 import ipaddress
 import json
 import socket
+import sys
 import threading
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -33,8 +34,11 @@ from .api import MAX_BODY_BYTES, MapRegistry, handle, loads_strict
 __all__ = ["make_server", "STATIC", "REQUEST_TIMEOUT_S", "MAX_CONNECTIONS", "is_loopback"]
 
 #: The files of the page, by URL path, with their content types.
-STATIC = {"/": ("index.html", "text/html; charset=utf-8"), "/app.js": ("app.js", "text/javascript; charset=utf-8"),
-          "/style.css": ("style.css", "text/css; charset=utf-8")}
+STATIC = {
+    "/": ("index.html", "text/html; charset=utf-8"),
+    "/app.js": ("app.js", "text/javascript; charset=utf-8"),
+    "/style.css": ("style.css", "text/css; charset=utf-8"),
+}
 #: how long a request may take to arrive, head and body [s]
 REQUEST_TIMEOUT_S = 20.0
 #: connections served at once; more wait their turn up to QUEUE_WAIT_S, then get 503 (simulations
@@ -206,7 +210,6 @@ class _Server(ThreadingHTTPServer):
             self._slots.release()
 
     def handle_error(self, request: Any, client_address: Any) -> None:
-        import sys
 
         err = sys.exc_info()[1]
         if isinstance(err, _GONE):
@@ -216,8 +219,10 @@ class _Server(ThreadingHTTPServer):
 
 def _busy(request: socket.socket) -> None:
     body = json.dumps({"error": f"the server is busy ({MAX_CONNECTIONS} requests at once); try again"}).encode()
-    head = (f"HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\nContent-Length: {len(body)}\r\n"
-            "Retry-After: 1\r\nConnection: close\r\n\r\n").encode()
+    head = (
+        f"HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\nContent-Length: {len(body)}\r\n"
+        "Retry-After: 1\r\nConnection: close\r\n\r\n"
+    ).encode()
     try:
         request.settimeout(1.0)
         _drain(request)  # read what the client sends first: closing on unread bytes would reset it
@@ -235,8 +240,14 @@ def _drain(request: socket.socket, limit: int = 1 << 20) -> None:
             return
         data += chunk
     head, _, rest = data.partition(b"\r\n\r\n")
-    length = next((int(v) for k, _, v in (line.partition(b":") for line in head.split(b"\r\n"))
-                   if k.strip().lower() == b"content-length" and v.strip().isdigit()), 0)
+    length = next(
+        (
+            int(v)
+            for k, _, v in (line.partition(b":") for line in head.split(b"\r\n"))
+            if k.strip().lower() == b"content-length" and v.strip().isdigit()
+        ),
+        0,
+    )
     left = min(length, limit) - len(rest)
     while left > 0:
         chunk = request.recv(min(left, 65536))
@@ -252,10 +263,15 @@ def make_server(registry: MapRegistry, host: str = "127.0.0.1", port: int = 0) -
         server_cls = type("Server6", (_Server,), {"address_family": socket.AF_INET6})
     # the Host names it answers: loopback by name and address, and the address it was given
     names = {"127.0.0.1", "localhost", "[::1]", host.lower() if ":" not in host else f"[{host.lower()}]"}
-    handler = type("Handler", (_Handler,), {"registry": registry, "allowed_hosts": frozenset(), "port": 0,
-                                            "wildcard": host in ("0.0.0.0", "::")})
+    handler = type(
+        "Handler",
+        (_Handler,),
+        {"registry": registry, "allowed_hosts": frozenset(), "port": 0, "wildcard": host in ("0.0.0.0", "::")},
+    )
     server = server_cls((host, port), handler)
     bound = server.server_address[1]
     handler.port = bound
-    handler.allowed_hosts = frozenset(f"{n}:{bound}" for n in names) | (frozenset(names) if bound == 80 else frozenset())
+    handler.allowed_hosts = frozenset(f"{n}:{bound}" for n in names) | (
+        frozenset(names) if bound == 80 else frozenset()
+    )
     return server

@@ -128,14 +128,22 @@ def _way_back(b, j, fid, fid_next, a, z, s, e, c_at, f_at, bw_at, k, k2, names, 
     """The backward feature just read (its points at rows k..k2) is edge ``j``'s way back, all as its
     forward feature said: the next id, the ends swapped, the same name and weights, the cost its backward
     weight, the points reversed."""
-    ok = (fid == fid_next and a == rows[j, 1] and z == rows[j, 0] and w_at[j, 1] >= 0
-          and same_bytes(b, s, e, names[j, 0], names[j, 1]) and same_number(b, f_at, w_at[j, 0])
-          and same_number(b, bw_at, w_at[j, 1]) and same_number(b, c_at, w_at[j, 1])
-          and k2 - k == k - offsets[j])
+    ok = (
+        fid == fid_next
+        and a == rows[j, 1]
+        and z == rows[j, 0]
+        and w_at[j, 1] >= 0
+        and same_bytes(b, s, e, names[j, 0], names[j, 1])
+        and same_number(b, f_at, w_at[j, 0])
+        and same_number(b, bw_at, w_at[j, 1])
+        and same_number(b, c_at, w_at[j, 1])
+        and k2 - k == k - offsets[j]
+    )
     for i in range(k2 - k if ok else 0):
         back = k - 1 - i
-        if not (same_number(b, pts_at[k + i, 0], pts_at[back, 0])
-                and same_number(b, pts_at[k + i, 1], pts_at[back, 1])):
+        if not (
+            same_number(b, pts_at[k + i, 0], pts_at[back, 0]) and same_number(b, pts_at[k + i, 1], pts_at[back, 1])
+        ):
             return False
     return ok
 
@@ -154,15 +162,20 @@ def edges(b, p, n_nodes, m, k, fid_next, pending, names, rows, w, w_at, one_way,
     while not last:
         if m + 1 >= names.shape[0]:
             return m, k, p, fid_next, pending, FULL
-        end, k2, fid, a, z, c_at, s, e, backward, f_at, bw_at, last, fw, bw = _edge_line(b, p, k, pts, pts_at, lits,
-                                                                                      pow10)
+        end, k2, fid, a, z, c_at, s, e, backward, f_at, bw_at, last, fw, bw = _edge_line(
+            b, p, k, pts, pts_at, lits, pow10
+        )
         if k2 < 0:
             return m, k, p, fid_next, pending, FULL
         if end < 0:
             return m, k, p, fid_next, pending, BAD
         if backward:
-            if not (pending and _way_back(b, m - 1, fid, fid_next, a, z, s, e, c_at, f_at, bw_at, k, k2, names,
-                                          rows, w_at, offsets, pts_at)):
+            if not (
+                pending
+                and _way_back(
+                    b, m - 1, fid, fid_next, a, z, s, e, c_at, f_at, bw_at, k, k2, names, rows, w_at, offsets, pts_at
+                )
+            ):
                 return m, k, p, fid_next, pending, BAD
             one_way[m - 1], pending = False, False
         else:

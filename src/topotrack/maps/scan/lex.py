@@ -14,8 +14,28 @@ from numba import njit
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-__all__ = ["DONE", "FULL", "BAD", "POW10", "borrowed", "literals", "match", "string", "number", "number_end", "value_of", "integer",
-           "same_bytes", "same_number", "name_table", "lookup", "gather", "span_ends", "numbers_at"]
+__all__ = [
+    "DONE",
+    "FULL",
+    "BAD",
+    "POW10",
+    "borrowed",
+    "literals",
+    "match",
+    "string",
+    "number",
+    "number_end",
+    "value_of",
+    "integer",
+    "same_bytes",
+    "same_number",
+    "name_table",
+    "lookup",
+    "gather",
+    "span_ends",
+    "numbers_at",
+]
+
 
 @intrinsic
 def borrowed(typingctx, arr):
@@ -41,8 +61,8 @@ def borrowed(typingctx, arr):
 DONE, FULL, BAD = 0, 1, -1
 
 #: 10**0 ... 10**22, each exact in a float (5**22 < 2**53)
-POW10 = np.array([10.0 ** k for k in range(23)])
-_POW5 = np.array([5 ** k for k in range(23)], dtype=np.uint64)
+POW10 = np.array([10.0**k for k in range(23)])
+_POW5 = np.array([5**k for k in range(23)], dtype=np.uint64)
 _LOW32 = np.uint64(0xFFFFFFFF)
 _U32 = np.uint64(32)
 
@@ -55,7 +75,7 @@ def literals(*texts: str) -> np.ndarray:
     for j, r in enumerate(raw):
         if len(r) > 255:
             raise ValueError(f"literal {j} is longer than 255 bytes")
-        out[j, 0], out[j, 1:1 + len(r)] = len(r), np.frombuffer(r, dtype=np.uint8)
+        out[j, 0], out[j, 1 : 1 + len(r)] = len(r), np.frombuffer(r, dtype=np.uint8)
     return out
 
 

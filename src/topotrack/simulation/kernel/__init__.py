@@ -54,7 +54,33 @@ with keyed_cache(Path(__file__).parent) as CACHE_DIR:
     from .rng import mix_seeds, standard_normals
     from .step import run_batch
 
-__all__ = ["run_batch", "coverage_table", "path_geometry", "segment_flags", "locate", "mix_seeds",
-           "standard_normals", "TURN_AHEAD", "STRAIGHT", "FOLD", "CACHE_DIR", "bumpers", "faults", "geometry", "line_sensors",
-           "motion", "motor", "odometry", "perception", "plant", "recording", "rng", "schemas",
-           "speed_control", "start", "state", "step", "actuation"]
+__all__ = [
+    "run_batch",
+    "coverage_table",
+    "path_geometry",
+    "segment_flags",
+    "locate",
+    "mix_seeds",
+    "standard_normals",
+    "TURN_AHEAD",
+    "STRAIGHT",
+    "FOLD",
+    "CACHE_DIR",
+    "bumpers",
+    "faults",
+    "geometry",
+    "line_sensors",
+    "motion",
+    "motor",
+    "odometry",
+    "perception",
+    "plant",
+    "recording",
+    "rng",
+    "schemas",
+    "speed_control",
+    "start",
+    "state",
+    "step",
+    "actuation",
+]

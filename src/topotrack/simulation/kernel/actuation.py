@@ -26,16 +26,43 @@ __all__ = ["act", "roll", "motors", "motor_wheels", "faulted", "encoders", "comm
 @njit(cache=True, forceinline=True, _nrt=False)
 def commanded(w, vc_l, vc_r):
     """``w`` (a ``state.Wheels``) with the commands (V_L, V_R) [m/s]."""
-    return Wheels(w.enc_left_m, w.enc_right_m, w.tick_left, w.tick_right, w.still_left, w.still_right, w.noise_hold,
-                  w.noise_left_m_s, w.noise_right_m_s, vc_l, vc_r, w.ground_left_m_s, w.ground_right_m_s,
-                  w.distance_m)
+    return Wheels(
+        w.enc_left_m,
+        w.enc_right_m,
+        w.tick_left,
+        w.tick_right,
+        w.still_left,
+        w.still_right,
+        w.noise_hold,
+        w.noise_left_m_s,
+        w.noise_right_m_s,
+        vc_l,
+        vc_r,
+        w.ground_left_m_s,
+        w.ground_right_m_s,
+        w.distance_m,
+    )
 
 
 @njit(cache=True, forceinline=True, _nrt=False)
 def rolled(w, enc_l, enc_r, ground, cmd, dist):
     """``w`` with the encoder travels [m], the ground speeds and the commands (left, right) [m/s], the distance [m]."""
-    return Wheels(enc_l, enc_r, w.tick_left, w.tick_right, w.still_left, w.still_right, w.noise_hold,
-                  w.noise_left_m_s, w.noise_right_m_s, cmd[0], cmd[1], ground[0], ground[1], dist)
+    return Wheels(
+        enc_l,
+        enc_r,
+        w.tick_left,
+        w.tick_right,
+        w.still_left,
+        w.still_right,
+        w.noise_hold,
+        w.noise_left_m_s,
+        w.noise_right_m_s,
+        cmd[0],
+        cmd[1],
+        ground[0],
+        ground[1],
+        dist,
+    )
 
 
 @njit(cache=True, forceinline=True, _nrt=False)
@@ -114,8 +141,14 @@ def roll(pr, pose, w, wheel, stuck):
     vr_act = ground_speed(wheel_r, fp.bias_right_m_s, fp.grip_right)
     pose = arc_pose(pose, vl_act, vr_act, rn.dt, rn.l)
     dist = w.distance_m + abs(0.5 * (vl_act + vr_act)) * rn.dt
-    w = rolled(w, w.enc_left_m + wheel_l * rn.dt, w.enc_right_m + wheel_r * rn.dt, (vl_act, vr_act),
-                (w.cmd_left_m_s, w.cmd_right_m_s), dist)
+    w = rolled(
+        w,
+        w.enc_left_m + wheel_l * rn.dt,
+        w.enc_right_m + wheel_r * rn.dt,
+        (vl_act, vr_act),
+        (w.cmd_left_m_s, w.cmd_right_m_s),
+        dist,
+    )
     return pose, w
 
 
@@ -148,12 +181,36 @@ def motor_wheels(mp, drive, w):
 def faulted(pr, senses, w, step):
     """The faults at time step ``step``: the wheel noise, drawn anew from the robot's stream when its hold
     is over, and the stuck wheels. Returns (senses with the stream moved on, wheels, stuck (left, right))."""
-    rs, hold, noise_l, noise_r = faults.wheel_noise(pr.faults, senses.stream, w.noise_hold, w.noise_left_m_s,
-                                                    w.noise_right_m_s)
-    w = Wheels(w.enc_left_m, w.enc_right_m, w.tick_left, w.tick_right, w.still_left, w.still_right, hold, noise_l,
-               noise_r, w.cmd_left_m_s, w.cmd_right_m_s, w.ground_left_m_s, w.ground_right_m_s, w.distance_m)
-    senses = Senses(rs, senses.read_left, senses.read_right, senses.floor, senses.off_line_steps, senses.on_mark,
-                    senses.was_mark, senses.switches, senses.state)
+    rs, hold, noise_l, noise_r = faults.wheel_noise(
+        pr.faults, senses.stream, w.noise_hold, w.noise_left_m_s, w.noise_right_m_s
+    )
+    w = Wheels(
+        w.enc_left_m,
+        w.enc_right_m,
+        w.tick_left,
+        w.tick_right,
+        w.still_left,
+        w.still_right,
+        hold,
+        noise_l,
+        noise_r,
+        w.cmd_left_m_s,
+        w.cmd_right_m_s,
+        w.ground_left_m_s,
+        w.ground_right_m_s,
+        w.distance_m,
+    )
+    senses = Senses(
+        rs,
+        senses.read_left,
+        senses.read_right,
+        senses.floor,
+        senses.off_line_steps,
+        senses.on_mark,
+        senses.was_mark,
+        senses.switches,
+        senses.state,
+    )
     return senses, w, faults.stuck_wheels(pr.faults, step)
 
 
@@ -163,11 +220,25 @@ def encoders(pr, w, est):
     commanded wheel has gone without a tick. Returns (wheels, est)."""
     rn = pr.run
     tick_l, tick_r, est = count_ticks(w, est, rn.tick_m, rn.l)
-    still_l, still_r = wheels_still((w.still_left, w.still_right), w.cmd_left_m_s, w.cmd_right_m_s,
-                                    tick_l == w.tick_left, tick_r == w.tick_right)
-    w = Wheels(w.enc_left_m, w.enc_right_m, tick_l, tick_r, still_l, still_r, w.noise_hold, w.noise_left_m_s,
-               w.noise_right_m_s, w.cmd_left_m_s, w.cmd_right_m_s, w.ground_left_m_s, w.ground_right_m_s,
-               w.distance_m)
+    still_l, still_r = wheels_still(
+        (w.still_left, w.still_right), w.cmd_left_m_s, w.cmd_right_m_s, tick_l == w.tick_left, tick_r == w.tick_right
+    )
+    w = Wheels(
+        w.enc_left_m,
+        w.enc_right_m,
+        tick_l,
+        tick_r,
+        still_l,
+        still_r,
+        w.noise_hold,
+        w.noise_left_m_s,
+        w.noise_right_m_s,
+        w.cmd_left_m_s,
+        w.cmd_right_m_s,
+        w.ground_left_m_s,
+        w.ground_right_m_s,
+        w.distance_m,
+    )
     return w, est
 
 
@@ -178,8 +249,9 @@ def act(pr, sc, lg, rb, law):
     ``law`` = (u [m], (P_goal, P_line)) for a kinematic step that crosses into the next segment."""
     pose, est, place, senses, w, drive, ctl, run = rb
     senses, w, stuck = faulted(pr, senses, w, run.step)
-    pose, w, drive, seg = _wheels(pr.motor, pr.timed, pr, sc, lg.hist, (pose, w, drive, ctl.segment, run.t_s),
-                                  stuck, law)
+    pose, w, drive, seg = _wheels(
+        pr.motor, pr.timed, pr, sc, lg.hist, (pose, w, drive, ctl.segment, run.t_s), stuck, law
+    )
     w, est = encoders(pr, w, est)
     ctl = Control(seg, ctl.delta_s_m, ctl.rotation, ctl.search, ctl.law)
     return Robot(pose, est, place, senses, w, drive, ctl, run)

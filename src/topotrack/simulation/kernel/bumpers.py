@@ -14,15 +14,19 @@ from numba import njit
 
 __all__ = ["BumperParams", "params", "bump_switches"]
 
-BumperParams = namedtuple("BumperParams", ["lead_m", "half_width_m", "switch_width_m", "switches",
-                                           "obstacle_radius_m"])
+BumperParams = namedtuple("BumperParams", ["lead_m", "half_width_m", "switch_width_m", "switches", "obstacle_radius_m"])
 
 
 @njit(cache=True)
 def params(p):
     """The bumper's and the obstacles' fields of the shared record ``p``."""
-    return BumperParams(p["bumper_lead_m"], 0.5 * p["bumper_width_m"], p["bumper_width_m"] / p["bumper_switches"],
-                        p["bumper_switches"], p["obstacle_radius_m"])
+    return BumperParams(
+        p["bumper_lead_m"],
+        0.5 * p["bumper_width_m"],
+        p["bumper_width_m"] / p["bumper_switches"],
+        p["bumper_switches"],
+        p["obstacle_radius_m"],
+    )
 
 
 @njit(cache=True, forceinline=True, _nrt=False)

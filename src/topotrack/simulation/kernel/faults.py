@@ -18,17 +18,34 @@ from .rng import uniform
 
 __all__ = ["FaultParams", "params", "draw_noise", "wheel_noise", "stuck_wheels", "ground_speed"]
 
-FaultParams = namedtuple("FaultParams", ["noise_amp_m_s", "hold_steps", "bias_left_m_s", "bias_right_m_s",
-                                         "grip_left", "grip_right", "stuck_side", "stuck_step"])
+FaultParams = namedtuple(
+    "FaultParams",
+    [
+        "noise_amp_m_s",
+        "hold_steps",
+        "bias_left_m_s",
+        "bias_right_m_s",
+        "grip_left",
+        "grip_right",
+        "stuck_side",
+        "stuck_step",
+    ],
+)
 
 
 @njit(cache=True)
 def params(r):
     """The faults of robot record ``r`` (``layout.ROBOT``)."""
-    return FaultParams(noise_amp_m_s=r["noise_amp_m_s"], hold_steps=max(1, r["noise_hold_steps"]),
-                       bias_left_m_s=r["bias_left_m_s"], bias_right_m_s=r["bias_right_m_s"],
-                       grip_left=1.0 - r["slip_left"], grip_right=1.0 - r["slip_right"], stuck_side=r["stuck_side"],
-                       stuck_step=r["stuck_step"])
+    return FaultParams(
+        noise_amp_m_s=r["noise_amp_m_s"],
+        hold_steps=max(1, r["noise_hold_steps"]),
+        bias_left_m_s=r["bias_left_m_s"],
+        bias_right_m_s=r["bias_right_m_s"],
+        grip_left=1.0 - r["slip_left"],
+        grip_right=1.0 - r["slip_right"],
+        stuck_side=r["stuck_side"],
+        stuck_step=r["stuck_step"],
+    )
 
 
 @njit(cache=True, forceinline=True, _nrt=False)

@@ -15,8 +15,26 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["path_geometry", "chord_geometry", "seg_dist2", "segment_flags", "locate", "TURN_AHEAD", "STRAIGHT",
-           "FOLD", "LOCATE_WINDOW", "FOLD_REACH", "G_X", "G_Y", "G_S", "G_DX", "G_DY", "G_INV_L2", "G_UX", "G_UY"]
+__all__ = [
+    "path_geometry",
+    "chord_geometry",
+    "seg_dist2",
+    "segment_flags",
+    "locate",
+    "TURN_AHEAD",
+    "STRAIGHT",
+    "FOLD",
+    "LOCATE_WINDOW",
+    "FOLD_REACH",
+    "G_X",
+    "G_Y",
+    "G_S",
+    "G_DX",
+    "G_DY",
+    "G_INV_L2",
+    "G_UX",
+    "G_UY",
+]
 
 #: columns of the path geometry ``geo`` (one row of 8 float64 per path point: a cache line);
 #: the segment columns describe segment k = point k → point k + 1 (zero on the last row)
@@ -83,7 +101,7 @@ def _turn_ahead(xy: np.ndarray, lookahead: int = _LOOKAHEAD, min_turn_deg: float
     out = np.zeros(len(h), dtype=np.bool_)
     idx = np.flatnonzero(flag)
     for j in idx:  # mark the segments that have this vertex within their look-ahead
-        out[max(0, j - lookahead - 1): j + 1] = True
+        out[max(0, j - lookahead - 1) : j + 1] = True
     return out
 
 
@@ -102,9 +120,12 @@ def segment_flags(xy: np.ndarray) -> np.ndarray:
     straight[:-1] &= same
     fold = np.zeros(len(d), dtype=bool)
     for j in np.flatnonzero(np.einsum("ij,ij->i", u[:-1], u[1:]) < math.cos(math.radians(FOLD_TURN_DEG))):
-        fold[max(0, j + 1 - FOLD_REACH): j + 1 + FOLD_REACH] = True  # vertex j + 1 joins segments j and j + 1
-    return (np.where(turn, TURN_AHEAD, 0).astype(np.uint8) | np.where(straight & ~turn, STRAIGHT, 0).astype(np.uint8)
-            | np.where(fold, FOLD, 0).astype(np.uint8))
+        fold[max(0, j + 1 - FOLD_REACH) : j + 1 + FOLD_REACH] = True  # vertex j + 1 joins segments j and j + 1
+    return (
+        np.where(turn, TURN_AHEAD, 0).astype(np.uint8)
+        | np.where(straight & ~turn, STRAIGHT, 0).astype(np.uint8)
+        | np.where(fold, FOLD, 0).astype(np.uint8)
+    )
 
 
 @njit(cache=True, forceinline=True, _nrt=False)
@@ -124,6 +145,7 @@ def seg_dist2(geo, k, x, y):
 # (``_nrt=False``: they only read and write elements). Otherwise every call increments and
 # decrements the arrays' shared counters atomically, and with two threads those counters bounce
 # between the cores.
+
 
 @njit(cache=True, _nrt=False)
 def locate(geo, seg_flags, k, x, y, window, hx, hy):

@@ -23,8 +23,18 @@ from collections import namedtuple
 
 from numba import njit
 
-__all__ = ["LawParams", "params", "LAW_P", "LAW_PD", "LAW_PID", "LAW_KALMAN", "FILTER_S", "INTEGRAL_MAX_M_S",
-           "line_law", "INITIAL"]
+__all__ = [
+    "LawParams",
+    "params",
+    "LAW_P",
+    "LAW_PD",
+    "LAW_PID",
+    "LAW_KALMAN",
+    "FILTER_S",
+    "INTEGRAL_MAX_M_S",
+    "line_law",
+    "INITIAL",
+]
 
 LAW_P, LAW_PD, LAW_PID, LAW_KALMAN = 0, 1, 2, 3
 #: the derivative's low-pass time constant [s]
@@ -40,8 +50,9 @@ LawParams = namedtuple("LawParams", ["law", "td_s", "ti_s", "meas_std_m", "accel
 @njit(cache=True)
 def params(p):
     """The follow-line law's fields of the shared record ``p`` (``layout.SHARED``)."""
-    return LawParams(p["line_law"], p["line_td_s"], p["line_ti_s"], p["kalman_meas_std_m"],
-                     p["kalman_accel_std_m_s2"], p["dt_s"])
+    return LawParams(
+        p["line_law"], p["line_td_s"], p["line_ti_s"], p["kalman_meas_std_m"], p["kalman_accel_std_m_s2"], p["dt_s"]
+    )
 
 
 @njit(cache=True, forceinline=True, _nrt=False)

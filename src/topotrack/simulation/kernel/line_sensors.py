@@ -20,23 +20,57 @@ from numba import njit
 from .geometry import seg_dist2
 from .rng import normal
 
-__all__ = ["LineSensorParams", "params", "coverage_table", "coverage", "sensor_point", "lateral_half_spacing",
-           "past_ends", "darkness", "with_junction", "readings", "floor_seen", "COVERAGE_PER_UNIT"]
+__all__ = [
+    "LineSensorParams",
+    "params",
+    "coverage_table",
+    "coverage",
+    "sensor_point",
+    "lateral_half_spacing",
+    "past_ends",
+    "darkness",
+    "with_junction",
+    "readings",
+    "floor_seen",
+    "COVERAGE_PER_UNIT",
+]
 
-LineSensorParams = namedtuple("LineSensorParams", [
-    "lead_m", "half_spacing_m", "floor_left", "floor_right", "contrast_left", "contrast_right", "mark_ratio",
-    "noise_std", "floor_seen_left", "floor_seen_right", "coverage_p0_m", "coverage_points_per_m"])
+LineSensorParams = namedtuple(
+    "LineSensorParams",
+    [
+        "lead_m",
+        "half_spacing_m",
+        "floor_left",
+        "floor_right",
+        "contrast_left",
+        "contrast_right",
+        "mark_ratio",
+        "noise_std",
+        "floor_seen_left",
+        "floor_seen_right",
+        "coverage_p0_m",
+        "coverage_points_per_m",
+    ],
+)
 
 
 @njit(cache=True)
 def params(p):
     """The line sensors' fields of the shared record ``p`` (``layout.SHARED``)."""
     return LineSensorParams(
-        p["sensor_lead_m"], p["sensor_half_spacing_m"], p["floor_left"], p["floor_right"], p["contrast_left"],
-        p["contrast_right"], p["mark_contrast_ratio"], p["reading_noise_std"],
+        p["sensor_lead_m"],
+        p["sensor_half_spacing_m"],
+        p["floor_left"],
+        p["floor_right"],
+        p["contrast_left"],
+        p["contrast_right"],
+        p["mark_contrast_ratio"],
+        p["reading_noise_std"],
         p["floor_left"] - p["floor_fraction"] * p["contrast_left"],
         p["floor_right"] - p["floor_fraction"] * p["contrast_right"],
-        p["coverage_p0_m"], p["coverage_points_per_m"])
+        p["coverage_p0_m"],
+        p["coverage_points_per_m"],
+    )
 
 
 #: coverage-table points per unit of p / (σ √2): cubic Hermite interpolation then errs by < 2e-9
@@ -45,8 +79,9 @@ COVERAGE_PER_UNIT = 64
 
 
 @functools.lru_cache(maxsize=32)
-def coverage_table(line_half_width_m: float, mark_half_width_m: float, sigma_m: float
-                   ) -> tuple[np.ndarray, float, float]:
+def coverage_table(
+    line_half_width_m: float, mark_half_width_m: float, sigma_m: float
+) -> tuple[np.ndarray, float, float]:
     """The fraction of a Gaussian sensor spot (σ = ``sigma_m``) on the line and on a node mark, by
     the spot's lateral position p [m] from the stripe's centre, tabulated for the kernel.
 
@@ -65,8 +100,7 @@ def coverage_table(line_half_width_m: float, mark_half_width_m: float, sigma_m: 
     table = np.zeros((2, n, 2))
     for j, w in enumerate((line_half_width_m, mark_half_width_m)):
         table[j, :, 0] = [0.5 * (math.erf((w - q) * a) - math.erf((-w - q) * a)) for q in p]
-        table[j, :, 1] = (a / math.sqrt(math.pi) * (np.exp(-(((w + p) * a) ** 2)) - np.exp(-(((w - p) * a) ** 2)))
-                          * step)
+        table[j, :, 1] = a / math.sqrt(math.pi) * (np.exp(-(((w + p) * a) ** 2)) - np.exp(-(((w - p) * a) ** 2))) * step
     table.setflags(write=False)
     return table, p0, 1.0 / step
 
@@ -83,8 +117,9 @@ def coverage(table, stripe, p0, inv_step, p):
     y0 = table[stripe, k, 0]
     y1 = table[stripe, k + 1, 0]
     # cubic Hermite basis: (1 + 2t)s², t s², t²(3 − 2t), −t² s
-    return (y0 + t * (2.0 * y0 + table[stripe, k, 1])) * s * s + t * t * (y1 * (3.0 - 2.0 * t)
-                                                                         - table[stripe, k + 1, 1] * s)
+    return (y0 + t * (2.0 * y0 + table[stripe, k, 1])) * s * s + t * t * (
+        y1 * (3.0 - 2.0 * t) - table[stripe, k + 1, 1] * s
+    )
 
 
 @njit(cache=True, forceinline=True, _nrt=False)

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
+from scipy.linalg import expm
 
 if TYPE_CHECKING:
     from ...robot import RobotProfile
@@ -29,13 +30,16 @@ __all__ = ["discretise", "MotorParams", "params", "motor_step"]
 def discretise(profile: RobotProfile, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact zero-order-hold matrices (A_d, B_d) of the motor of ``profile`` for a step ``dt_s`` [s]:
     x[k+1] = A_d x[k] + B_d u[k], x = (i, ω), u = (V, τ)."""
-    from scipy.linalg import expm
 
     mo = profile.require("motors")
     r = profile.wheel_radius_m
     j = mo.rotor_inertia_kg_m2 + 0.5 * mo.robot_mass_kg * r * r / (mo.gear_ratio**2 * mo.gear_efficiency)
-    a = np.array([[-mo.resistance_ohm / mo.inductance_h, -mo.back_emf_v_s_per_rad / mo.inductance_h],
-                  [mo.torque_n_m_per_a / j, -mo.viscous_n_m_s_per_rad / j]])
+    a = np.array(
+        [
+            [-mo.resistance_ohm / mo.inductance_h, -mo.back_emf_v_s_per_rad / mo.inductance_h],
+            [mo.torque_n_m_per_a / j, -mo.viscous_n_m_s_per_rad / j],
+        ]
+    )
     b = np.array([[1.0 / mo.inductance_h, 0.0], [0.0, -1.0 / j]])
     big = np.zeros((4, 4))
     big[:2, :2] = a * dt_s
@@ -44,16 +48,42 @@ def discretise(profile: RobotProfile, dt_s: float) -> tuple[np.ndarray, np.ndarr
     return e[:2, :2], e[:2, 2:]
 
 
-MotorParams = namedtuple("MotorParams", ["a00", "a01", "a10", "a11", "b00", "b01", "b10", "b11", "coulomb_n_m",
-                                         "torque_n_m_per_a", "volt_per_duty", "wheel_per_motor_m_per_rad"])
+MotorParams = namedtuple(
+    "MotorParams",
+    [
+        "a00",
+        "a01",
+        "a10",
+        "a11",
+        "b00",
+        "b01",
+        "b10",
+        "b11",
+        "coulomb_n_m",
+        "torque_n_m_per_a",
+        "volt_per_duty",
+        "wheel_per_motor_m_per_rad",
+    ],
+)
 
 
 @njit(cache=True)
 def params(p):
     """The motor's fields of the shared record ``p`` (its matrices from :func:`discretise`)."""
-    return MotorParams(p["motor_a00"], p["motor_a01"], p["motor_a10"], p["motor_a11"], p["motor_b00"],
-                       p["motor_b01"], p["motor_b10"], p["motor_b11"], p["coulomb_n_m"], p["torque_n_m_per_a"],
-                       p["supply_v"] / p["duty_max"], p["wheel_per_motor_m_per_rad"])
+    return MotorParams(
+        p["motor_a00"],
+        p["motor_a01"],
+        p["motor_a10"],
+        p["motor_a11"],
+        p["motor_b00"],
+        p["motor_b01"],
+        p["motor_b10"],
+        p["motor_b11"],
+        p["coulomb_n_m"],
+        p["torque_n_m_per_a"],
+        p["supply_v"] / p["duty_max"],
+        p["wheel_per_motor_m_per_rad"],
+    )
 
 
 @njit(cache=True, forceinline=True, _nrt=False)

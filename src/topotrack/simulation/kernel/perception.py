@@ -22,10 +22,32 @@ from .layout import OFFSET_SOURCES, STATES
 from .odometry import reanchor_odometry
 from .state import Estimate
 
-__all__ = ["MarkParams", "params", "delta_s_table", "polyval", "mark_under", "junction_at", "mark_seen",
-           "line_offset", "robot_state", "turning_state", "localise", "localise_at_mark", "localise_at_line_end", "LINE_END_STEPS",
-           "FREE", "OBSTRUCTED", "LOST", "STALLED", "SENSORS", "CDRT_AXLE", "CDRT_SENSOR", "MARK_WINDOW_M",
-           "MARK_WINDOW_PER_M", "MARK_SEARCH_M"]
+__all__ = [
+    "MarkParams",
+    "params",
+    "delta_s_table",
+    "polyval",
+    "mark_under",
+    "junction_at",
+    "mark_seen",
+    "line_offset",
+    "robot_state",
+    "turning_state",
+    "localise",
+    "localise_at_mark",
+    "localise_at_line_end",
+    "LINE_END_STEPS",
+    "FREE",
+    "OBSTRUCTED",
+    "LOST",
+    "STALLED",
+    "SENSORS",
+    "CDRT_AXLE",
+    "CDRT_SENSOR",
+    "MARK_WINDOW_M",
+    "MARK_WINDOW_PER_M",
+    "MARK_SEARCH_M",
+]
 
 #: robot states (``RECORD.state``; ``layout.STATES`` names them)
 FREE, OBSTRUCTED, LOST, STALLED = (STATES.index(k) for k in ("free", "obstructed", "lost", "stalled"))
@@ -49,9 +71,13 @@ MarkParams = namedtuple("MarkParams", ["half_length_m", "read_left", "read_right
 def params(p):
     """The node marks' fields of the shared record ``p``: a mark's half length along the track and the
     readings it gives, with the band (a fifth of each sensor's contrast) in which a reading counts as grey."""
-    return MarkParams(p["mark_half_length_m"], p["floor_left"] - p["mark_contrast_ratio"] * p["contrast_left"],
-                      p["floor_right"] - p["mark_contrast_ratio"] * p["contrast_right"], 0.2 * p["contrast_left"],
-                      0.2 * p["contrast_right"])
+    return MarkParams(
+        p["mark_half_length_m"],
+        p["floor_left"] - p["mark_contrast_ratio"] * p["contrast_left"],
+        p["floor_right"] - p["mark_contrast_ratio"] * p["contrast_right"],
+        0.2 * p["contrast_left"],
+        0.2 * p["contrast_right"],
+    )
 
 
 @njit(cache=True)

@@ -38,8 +38,7 @@ _PLANT = (True, None, None, None)
 def new_state(rp: np.ndarray, seed: np.ndarray, k_init: tuple[int, int], path: tuple) -> np.ndarray:
     """The plant at rest at robot record ``rp[0]``'s start pose, with random stream state ``seed[0]``;
     ``k_init`` the path segments nearest the axle and the sensors (``packing.start_segments``)."""
-    return at_rest(rp[:1], np.asarray(seed, dtype=np.uint64)[:1], np.array([k_init], dtype=np.int64), path[0],
-                   path[1])
+    return at_rest(rp[:1], np.asarray(seed, dtype=np.uint64)[:1], np.array([k_init], dtype=np.int64), path[0], path[1])
 
 
 @njit(cache=True, _nrt=False)
@@ -66,8 +65,18 @@ def move(sp, rp, path, plan, tables, st, duty_l, duty_r):
     sc = scene(path, plan, tables[0][0], tables[1], tables[2])
     pose, est, place, senses, w, drive, ctl, run = state.load(st[0])
     senses, w, stuck = faulted(pr, senses, w, run.step)
-    drive = motors(pr, Drive(drive.period_left, drive.window_pos, (duty_l, 0.0, 0.0), (duty_r, 0.0, 0.0),
-                             drive.motor_left, drive.motor_right), stuck)
+    drive = motors(
+        pr,
+        Drive(
+            drive.period_left,
+            drive.window_pos,
+            (duty_l, 0.0, 0.0),
+            (duty_r, 0.0, 0.0),
+            drive.motor_left,
+            drive.motor_right,
+        ),
+        stuck,
+    )
     pose, w = roll(pr, pose, w, motor_wheels(pr.motor, drive, w), stuck)
     w, est = encoders(pr, w, est)
     place, run = score(pr, sc, pose, place, run)
@@ -83,18 +92,52 @@ def _as_controlled(rb, cmd, ds, st_code, duties, outcome_stop):
     w, c, s, run = rb.wheels, rb.ctl, rb.senses, rb.run
     outcome, stop_s, turns_done = outcome_stop
     rot = c.rotation
-    return Robot(rb.pose, Estimate(nan, nan, nan, rb.est.odometry_m, rb.est.anchor_m, rb.est.next_node), rb.place,
-                 Senses(s.stream, s.read_left, s.read_right, s.floor, s.off_line_steps, s.on_mark, s.was_mark,
-                        s.switches, st_code),
-                 Wheels(w.enc_left_m, w.enc_right_m, w.tick_left, w.tick_right, w.still_left, w.still_right,
-                        w.noise_hold, w.noise_left_m_s, w.noise_right_m_s, cmd[0], cmd[1], w.ground_left_m_s,
-                        w.ground_right_m_s, w.distance_m),
-                 Drive(rb.drive.period_left, rb.drive.window_pos, (duties[0], 0.0, 0.0), (duties[1], 0.0, 0.0),
-                       rb.drive.motor_left, rb.drive.motor_right),
-                 Control(c.segment, ds, (rot[0], rot[1], rot[2], rot[3], rot[4], turns_done, rot[6]), c.search,
-                         c.law),
-                 Run(run.step, run.t_s, run.max_error_m, run.sum_sq_m2, run.n_samples, run.left_s_m, run.left_t_s,
-                     run.n_records, outcome, stop_s, True))
+    return Robot(
+        rb.pose,
+        Estimate(nan, nan, nan, rb.est.odometry_m, rb.est.anchor_m, rb.est.next_node),
+        rb.place,
+        Senses(
+            s.stream, s.read_left, s.read_right, s.floor, s.off_line_steps, s.on_mark, s.was_mark, s.switches, st_code
+        ),
+        Wheels(
+            w.enc_left_m,
+            w.enc_right_m,
+            w.tick_left,
+            w.tick_right,
+            w.still_left,
+            w.still_right,
+            w.noise_hold,
+            w.noise_left_m_s,
+            w.noise_right_m_s,
+            cmd[0],
+            cmd[1],
+            w.ground_left_m_s,
+            w.ground_right_m_s,
+            w.distance_m,
+        ),
+        Drive(
+            rb.drive.period_left,
+            rb.drive.window_pos,
+            (duties[0], 0.0, 0.0),
+            (duties[1], 0.0, 0.0),
+            rb.drive.motor_left,
+            rb.drive.motor_right,
+        ),
+        Control(c.segment, ds, (rot[0], rot[1], rot[2], rot[3], rot[4], turns_done, rot[6]), c.search, c.law),
+        Run(
+            run.step,
+            run.t_s,
+            run.max_error_m,
+            run.sum_sq_m2,
+            run.n_samples,
+            run.left_s_m,
+            run.left_t_s,
+            run.n_records,
+            outcome,
+            stop_s,
+            True,
+        ),
+    )
 
 
 @njit(cache=True, _nrt=False)
@@ -108,6 +151,15 @@ def log(rec, k, st, cmd, ds, st_code, duties):
 def end(out, path, st, outcome, stop_s, turns_done):
     """Write the run's ``layout.RESULT`` record ``out[0]`` (``step.finish``; no dead-reckoned pose: NaN)."""
     rb = state.load(st[0])
-    finish(out[0], path[0], _as_controlled(rb, (rb.wheels.cmd_left_m_s, rb.wheels.cmd_right_m_s), rb.ctl.delta_s_m,
-                                           rb.senses.state, (rb.drive.pi_left[0], rb.drive.pi_right[0]),
-                                           (outcome, stop_s, turns_done)))
+    finish(
+        out[0],
+        path[0],
+        _as_controlled(
+            rb,
+            (rb.wheels.cmd_left_m_s, rb.wheels.cmd_right_m_s),
+            rb.ctl.delta_s_m,
+            rb.senses.state,
+            (rb.drive.pi_left[0], rb.drive.pi_right[0]),
+            (outcome, stop_s, turns_done),
+        ),
+    )

@@ -25,8 +25,19 @@ from numba import njit
 from .odometry import is_rotation
 from .perception import FREE, LOST, OBSTRUCTED
 
-__all__ = ["SearchParams", "params", "search", "recover", "IDLE", "LEFT", "FAILED", "ALIGN_LEFT", "ALIGN_RIGHT",
-           "MAX_SEARCHES", "ALIGN_MAX_RAD"]
+__all__ = [
+    "SearchParams",
+    "params",
+    "search",
+    "recover",
+    "IDLE",
+    "LEFT",
+    "FAILED",
+    "ALIGN_LEFT",
+    "ALIGN_RIGHT",
+    "MAX_SEARCHES",
+    "ALIGN_MAX_RAD",
+]
 
 #: search phases: idle, sweep left, sweep right, back to the heading, drive back, failed, turning onto
 #: the line found to its left, to its right
@@ -108,8 +119,9 @@ def recover(sr, rn, plan, ctl, wheels, odo, senses, done):
     elif state == OBSTRUCTED:
         return state, vc_l, vc_r, odo, (IDLE, tl0, tr0, odo_start, back_m, n_search, odo_seen, 0.0)
     was = phase
-    phase, v_l, v_r, backed, turned = search(sr, rn, (phase, tl0, tr0, odo_start, back_m, n_search, odo_seen,
-                                                      turned_found), wheels, line_seen, ctl.delta_s_m)
+    phase, v_l, v_r, backed, turned = search(
+        sr, rn, (phase, tl0, tr0, odo_start, back_m, n_search, odo_seen, turned_found), wheels, line_seen, ctl.delta_s_m
+    )
     if (phase == ALIGN_LEFT or phase == ALIGN_RIGHT) and was != phase:
         turned_found = turned
     if phase == IDLE:

@@ -29,22 +29,34 @@ from .odometry import is_rotation
 from .perception import FREE, OBSTRUCTED
 from .state import Control, Estimate
 
-__all__ = ["WeightTable", "weights", "state_weights", "current_segment", "close_rotation", "next_segment",
-           "follow_line", "keep_turning", "command", "approach"]
+__all__ = [
+    "WeightTable",
+    "weights",
+    "state_weights",
+    "current_segment",
+    "close_rotation",
+    "next_segment",
+    "follow_line",
+    "keep_turning",
+    "command",
+    "approach",
+]
 
 #: |ΔS| [m] on the side a rotation turns to that arms its closing on the line (:func:`close_rotation`)
 ROTATION_ARM_M = 0.001
 
 #: the robot's weights (``layout.ROBOT``): (P_goal, P_line) per state
-WeightTable = namedtuple("WeightTable", ["free_goal", "free_line", "obstructed_goal", "obstructed_line",
-                                         "lost_goal", "lost_line"])
+WeightTable = namedtuple(
+    "WeightTable", ["free_goal", "free_line", "obstructed_goal", "obstructed_line", "lost_goal", "lost_line"]
+)
 
 
 @njit(cache=True)
 def weights(r):
     """The weight table of robot record ``r``."""
-    return WeightTable(r["free_goal"], r["free_line"], r["obstructed_goal"], r["obstructed_line"], r["lost_goal"],
-                       r["lost_line"])
+    return WeightTable(
+        r["free_goal"], r["free_line"], r["obstructed_goal"], r["obstructed_line"], r["lost_goal"], r["lost_line"]
+    )
 
 
 @njit(cache=True, forceinline=True, _nrt=False)
@@ -124,8 +136,9 @@ def next_segment(rn, plan, ctl, wheels, est, t, line_seen, turn):
     odo = est.odometry_m
     seg = current_segment(ctl.segment, rn.by_odometry, t, odo, seg_t_end, seg_travel_end)
     if rn.close_rotations and rn.by_odometry and (rot_state > 0 or seg != last):
-        seg, odo, (rot_k, rot_state, tl0, tr0) = close_rotation(rn, plan, seg, (rot_k, rot_state, tl0, tr0), wheels,
-                                                                line_seen, ctl.delta_s_m, odo)
+        seg, odo, (rot_k, rot_state, tl0, tr0) = close_rotation(
+            rn, plan, seg, (rot_k, rot_state, tl0, tr0), wheels, line_seen, ctl.delta_s_m, odo
+        )
     if seg != last:
         turns_i, th, ux, uy = turn
         if in_rot >= 0:

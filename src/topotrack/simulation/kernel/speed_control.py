@@ -19,9 +19,21 @@ from numba import njit
 
 __all__ = ["SpeedControlParams", "params", "window_speeds", "pi_duty"]
 
-SpeedControlParams = namedtuple("SpeedControlParams", [
-    "period_steps", "window_periods", "window_s", "control_dt_s", "kp", "ki", "kd", "feedforward", "duty_max",
-    "dead_band_m_s"])
+SpeedControlParams = namedtuple(
+    "SpeedControlParams",
+    [
+        "period_steps",
+        "window_periods",
+        "window_s",
+        "control_dt_s",
+        "kp",
+        "ki",
+        "kd",
+        "feedforward",
+        "duty_max",
+        "dead_band_m_s",
+    ],
+)
 
 
 @njit(cache=True)
@@ -29,9 +41,18 @@ def params(p):
     """The speed loops' fields of the shared record ``p``."""
     period = p["control_period_steps"]
     n_win = p["control_window_periods"]
-    return SpeedControlParams(period, n_win, n_win * period * p["dt_s"], period * p["dt_s"], p["kp_duty_s_per_m"],
-                              p["ki_duty_per_m"], p["kd_duty_s2_per_m"], p["feedforward_duty_s_per_m"], p["duty_max"],
-                              p["dead_band_m_s"])
+    return SpeedControlParams(
+        period,
+        n_win,
+        n_win * period * p["dt_s"],
+        period * p["dt_s"],
+        p["kp_duty_s_per_m"],
+        p["ki_duty_per_m"],
+        p["kd_duty_s2_per_m"],
+        p["feedforward_duty_s_per_m"],
+        p["duty_max"],
+        p["dead_band_m_s"],
+    )
 
 
 @njit(cache=True, _nrt=False)

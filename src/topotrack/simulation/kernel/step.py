@@ -45,6 +45,7 @@ _DONE, _TIMEOUT, _STALLED = (OUTCOMES.index(k) for k in ("done", "timeout", "sta
 #: this many steps (a power of two), so that their rounding error never exceeds 1e-13
 _REFRESH_MASK = 1023
 
+
 @njit(cache=True, forceinline=True, _nrt=False)
 def _follow(lp, st, ds, seen):
     """``line_laws.line_law``, or the P law (ΔS itself) when the run has no law of its own (``lp`` None)."""
@@ -68,24 +69,36 @@ def perceive(pr, sc, pose, place, senses):
     ls, mk, geo = pr.sensors, pr.marks, sc.geo
     chords, first, windows = sc.junctions
     sx, sy = line_sensors.sensor_point(ls, pose.x_m, pose.y_m, pose.cos_theta, pose.sin_theta)
-    ks, s_s, e_s = locate(geo, sc.seg_flags, place.k_sensors, sx, sy, LOCATE_WINDOW, pose.cos_theta,
-                         pose.sin_theta)
+    ks, s_s, e_s = locate(geo, sc.seg_flags, place.k_sensors, sx, sy, LOCATE_WINDOW, pose.cos_theta, pose.sin_theta)
     lat = line_sensors.lateral_half_spacing(ls, pose.cos_theta, pose.sin_theta, geo[ks, G_UX], geo[ks, G_UY])
     jm, on_mark = perception.mark_under(sc.node_s, place.next_mark, s_s, mk.half_length_m)
     e_line = line_sensors.past_ends(e_s, s_s, geo[geo.shape[0] - 1, G_S])
     dark_l, dark_r = line_sensors.darkness(ls, sc.cov_table, e_line, lat, on_mark)
     jw, jn = perception.junction_at(windows, place.junction, s_s)
     if jn >= 0:
-        dark_l, dark_r = line_sensors.with_junction(ls, sc.cov_table, chords, (first[jn], first[jn + 1]), (sx, sy),
-                                                    pose, (dark_l, dark_r))
+        dark_l, dark_r = line_sensors.with_junction(
+            ls, sc.cov_table, chords, (first[jn], first[jn + 1]), (sx, sy), pose, (dark_l, dark_r)
+        )
     rs, read_l, read_r = line_sensors.readings(ls, senses.stream, dark_l, dark_r)
     floor = line_sensors.floor_seen(ls, read_l, read_r)
     n_lost = senses.off_line_steps + 1 if floor else 0
-    jo, bump, switches = bumpers.bump_switches(pr.bumpers, sc.obstacles, place.next_obstacle, place.progress_m,
-                                               place.error_m)
-    return (Place(place.k_axle, place.progress_m, place.error_m, ks, e_s, jm, jw, jo),
-            Senses(rs, read_l, read_r, floor, n_lost, on_mark, senses.was_mark, switches,
-                   perception.robot_state(bump, n_lost, pr.run.lost_steps)))
+    jo, bump, switches = bumpers.bump_switches(
+        pr.bumpers, sc.obstacles, place.next_obstacle, place.progress_m, place.error_m
+    )
+    return (
+        Place(place.k_axle, place.progress_m, place.error_m, ks, e_s, jm, jw, jo),
+        Senses(
+            rs,
+            read_l,
+            read_r,
+            floor,
+            n_lost,
+            on_mark,
+            senses.was_mark,
+            switches,
+            perception.robot_state(bump, n_lost, pr.run.lost_steps),
+        ),
+    )
 
 
 @njit(cache=True, forceinline=True, _nrt=False)
@@ -97,33 +110,55 @@ def control(pr, sc, lg, rb):
     rn, mk, plan = pr.run, pr.marks, sc.plan
     floor, read_l, read_r = senses.floor, senses.read_left, senses.read_right
     seen_mark = perception.mark_seen(mk, read_l, read_r)
-    ds = perception.line_offset(rn.source, sc.ds_table, read_l, read_r, floor, seen_mark, place.error_m,
-                                place.sensor_error_m)
+    ds = perception.line_offset(
+        rn.source, sc.ds_table, read_l, read_r, floor, seen_mark, place.error_m, place.sensor_error_m
+    )
     u, law = _follow(pr.law, ctl.law, ds, not (floor or seen_mark))
     ks = place.k_sensors
-    ctl, est = schemas.next_segment(rn, plan, Control(ctl.segment, ds, ctl.rotation, ctl.search, law), wheels, est,
-                                    run.t_s, not (floor or seen_mark),
-                                    (lg.turns, pose.theta_rad, sc.geo[ks, G_UX], sc.geo[ks, G_UY]))
+    ctl, est = schemas.next_segment(
+        rn,
+        plan,
+        Control(ctl.segment, ds, ctl.rotation, ctl.search, law),
+        wheels,
+        est,
+        run.t_s,
+        not (floor or seen_mark),
+        (lg.turns, pose.theta_rad, sc.geo[ks, G_UX], sc.geo[ks, G_UY]),
+    )
     seg, rot = ctl.segment, ctl.rotation
     done = seg >= plan[2].shape[0]
-    senses = Senses(senses.stream, read_l, read_r, floor, senses.off_line_steps, senses.on_mark, senses.was_mark,
-                    senses.switches, perception.turning_state(senses.state,
-                                                              not done and is_rotation(seg, plan[2], plan[3])))
+    senses = Senses(
+        senses.stream,
+        read_l,
+        read_r,
+        floor,
+        senses.off_line_steps,
+        senses.on_mark,
+        senses.was_mark,
+        senses.switches,
+        perception.turning_state(senses.state, not done and is_rotation(seg, plan[2], plan[3])),
+    )
     new_mark = seen_mark and not senses.was_mark
     line_end = sc.line_ends and senses.off_line_steps == perception.LINE_END_STEPS
     if rn.reanchor and (new_mark or line_end) and not (rot[1] > 0 and seg == rot[0]):  # not in a held rotation
         est = perception.localise(mk, pr.sensors.lead_m, new_mark, line_end, est, seg, sc.nodes, plan)
     weights = schemas.state_weights(pr.weights, senses.state)
-    vc_l, vc_r = schemas.approach(schemas.command(rn, plan[2], plan[3], seg, u, weights), rn.approach,
-                                  est.next_node >= sc.nodes[0].shape[0])
+    vc_l, vc_r = schemas.approach(
+        schemas.command(rn, plan[2], plan[3], seg, u, weights), rn.approach, est.next_node >= sc.nodes[0].shape[0]
+    )
     wheels = commanded(wheels, vc_l, vc_r)
     st, vc_l, vc_r, odo, srch = _recover(pr.search, rn, plan, ctl, wheels, est.odometry_m, senses, done)
     wheels = commanded(wheels, vc_l, vc_r)
-    if (rn.stall_steps > 0 and not done and st == perception.FREE
-            and max(wheels.still_left, wheels.still_right) >= rn.stall_steps):
+    if (
+        rn.stall_steps > 0
+        and not done
+        and st == perception.FREE
+        and max(wheels.still_left, wheels.still_right) >= rn.stall_steps
+    ):
         st = perception.STALLED  # a wheel commanded to turn that the encoder says does not
-    senses = Senses(senses.stream, read_l, read_r, floor, senses.off_line_steps, senses.on_mark, seen_mark,
-                    senses.switches, st)
+    senses = Senses(
+        senses.stream, read_l, read_r, floor, senses.off_line_steps, senses.on_mark, seen_mark, senses.switches, st
+    )
     est = Estimate(est.x_m, est.y_m, est.theta_rad, odo, est.anchor_m, est.next_node)
     ctl = Control(seg, ds, rot, srch, law)
     return Robot(pose, est, place, senses, wheels, drive, ctl, run), u, weights, done
@@ -136,26 +171,50 @@ def score(pr, sc, pose, place, run):
     (place, run)."""
     rn = pr.run
     t = run.t_s + rn.dt
-    ka, s_a, e_a = locate(sc.geo, sc.seg_flags, place.k_axle, pose.x_m, pose.y_m, LOCATE_WINDOW, pose.cos_theta,
-                          pose.sin_theta)
+    ka, s_a, e_a = locate(
+        sc.geo, sc.seg_flags, place.k_axle, pose.x_m, pose.y_m, LOCATE_WINDOW, pose.cos_theta, pose.sin_theta
+    )
     max_err, left_s, left_t = run.max_error_m, run.left_s_m, run.left_t_s
     ae = abs(e_a)
     if ae > max_err:
         max_err = ae
         if left_s < 0.0 and ae > rn.line_half_width:
             left_s, left_t = s_a, t
-    place = Place(ka, s_a, e_a, place.k_sensors, place.sensor_error_m, place.next_mark, place.junction,
-                  place.next_obstacle)
-    return place, Run(run.step + 1, t, max_err, run.sum_sq_m2 + e_a * e_a, run.n_samples + 1, left_s, left_t,
-                      run.n_records, run.outcome, run.stop_s_m, run.ended)
+    place = Place(
+        ka, s_a, e_a, place.k_sensors, place.sensor_error_m, place.next_mark, place.junction, place.next_obstacle
+    )
+    return place, Run(
+        run.step + 1,
+        t,
+        max_err,
+        run.sum_sq_m2 + e_a * e_a,
+        run.n_samples + 1,
+        left_s,
+        left_t,
+        run.n_records,
+        run.outcome,
+        run.stop_s_m,
+        run.ended,
+    )
 
 
 @njit(cache=True, forceinline=True, _nrt=False)
 def _ended(run, n_records, outcome, stop_s):
     """``run`` with ``n_records`` rows recorded and ``outcome``: ended unless it is the timeout (the
     outcome a run has until it stops), stopped at progress ``stop_s`` [m]."""
-    return Run(run.step, run.t_s, run.max_error_m, run.sum_sq_m2, run.n_samples, run.left_s_m, run.left_t_s,
-               n_records, outcome, stop_s, outcome != _TIMEOUT)
+    return Run(
+        run.step,
+        run.t_s,
+        run.max_error_m,
+        run.sum_sq_m2,
+        run.n_samples,
+        run.left_s_m,
+        run.left_t_s,
+        n_records,
+        outcome,
+        stop_s,
+        outcome != _TIMEOUT,
+    )
 
 
 @njit(cache=True, forceinline=True, _nrt=False)
@@ -177,13 +236,36 @@ def _step(pr, sc, lg, rb):
         n_rec += 1
     if stopping:
         outcome = _STALLED if state_now == perception.STALLED else state_now
-        return Robot(rb.pose, rb.est, rb.place, rb.senses, rb.wheels, rb.drive, rb.ctl,
-                     _ended(run, n_rec, outcome, place.progress_m))
+        return Robot(
+            rb.pose,
+            rb.est,
+            rb.place,
+            rb.senses,
+            rb.wheels,
+            rb.drive,
+            rb.ctl,
+            _ended(run, n_rec, outcome, place.progress_m),
+        )
     if finishing:
-        return Robot(rb.pose, rb.est, rb.place, rb.senses, rb.wheels, rb.drive, rb.ctl,
-                     _ended(run, n_rec, _DONE, run.stop_s_m))
-    rb = act(pr, sc, lg, Robot(rb.pose, rb.est, rb.place, rb.senses, rb.wheels, rb.drive, rb.ctl,
-                               _ended(run, n_rec, _TIMEOUT, run.stop_s_m)), (u, weights))
+        return Robot(
+            rb.pose, rb.est, rb.place, rb.senses, rb.wheels, rb.drive, rb.ctl, _ended(run, n_rec, _DONE, run.stop_s_m)
+        )
+    rb = act(
+        pr,
+        sc,
+        lg,
+        Robot(
+            rb.pose,
+            rb.est,
+            rb.place,
+            rb.senses,
+            rb.wheels,
+            rb.drive,
+            rb.ctl,
+            _ended(run, n_rec, _TIMEOUT, run.stop_s_m),
+        ),
+        (u, weights),
+    )
     place, run = score(pr, sc, rb.pose, rb.place, rb.run)
     return Robot(rb.pose, rb.est, place, rb.senses, rb.wheels, rb.drive, rb.ctl, run)
 
@@ -193,8 +275,12 @@ def finish(o, geo, rb):
     """Write a robot's ``layout.RESULT`` record ``o`` from its state ``rb`` (a ``state.Robot``)."""
     pose, est, run = rb.pose, rb.est, rb.run
     o["turns_done"] = rb.ctl.rotation[5]
-    o["max_error_m"], o["sum_sq_error_m2"], o["n_samples"], o["t_end_s"] = (run.max_error_m, run.sum_sq_m2,
-                                                                            run.n_samples, run.t_s)
+    o["max_error_m"], o["sum_sq_error_m2"], o["n_samples"], o["t_end_s"] = (
+        run.max_error_m,
+        run.sum_sq_m2,
+        run.n_samples,
+        run.t_s,
+    )
     o["distance_m"], o["outcome"], o["final_progress_m"] = rb.wheels.distance_m, run.outcome, rb.place.progress_m
     o["goal_distance_m"] = math.hypot(pose.x_m - geo[geo.shape[0] - 1, G_X], pose.y_m - geo[geo.shape[0] - 1, G_Y])
     o["x_end_m"], o["y_end_m"], o["theta_end_rad"] = pose.x_m, pose.y_m, pose.theta_rad
@@ -221,9 +307,28 @@ def _advance(pr, sc, lg, s, until):
         run = rb.run
         if run.n_records < lg.rec.shape[0]:
             record(lg.rec[run.n_records], rb)  # so that a recording always ends where the run did
-        rb = Robot(rb.pose, rb.est, rb.place, rb.senses, rb.wheels, rb.drive, rb.ctl,
-                   Run(run.step, run.t_s, run.max_error_m, run.sum_sq_m2, run.n_samples, run.left_s_m, run.left_t_s,
-                       min(run.n_records + 1, lg.rec.shape[0]), _TIMEOUT, run.stop_s_m, True))
+        rb = Robot(
+            rb.pose,
+            rb.est,
+            rb.place,
+            rb.senses,
+            rb.wheels,
+            rb.drive,
+            rb.ctl,
+            Run(
+                run.step,
+                run.t_s,
+                run.max_error_m,
+                run.sum_sq_m2,
+                run.n_samples,
+                run.left_s_m,
+                run.left_t_s,
+                min(run.n_records + 1, lg.rec.shape[0]),
+                _TIMEOUT,
+                run.stop_s_m,
+                True,
+            ),
+        )
     if rb.run.ended:
         finish(lg.out, sc.geo, rb)
     state.store(s, rb)
@@ -255,5 +360,10 @@ def run_batch(sp, rp, path, plan, tables, st, logs, window):
     ds_table = ds_values.copy()
     lo, hi, until = window
     for i in range(lo, hi):
-        _advance(params(sp[0], rp[i], parts), scene(path, plan, obstacles[i], ds_table, cov_table),
-                 Logs(out[i], rec[i], turns[i], hists[i]), st[i], until)
+        _advance(
+            params(sp[0], rp[i], parts),
+            scene(path, plan, obstacles[i], ds_table, cov_table),
+            Logs(out[i], rec[i], turns[i], hists[i]),
+            st[i],
+            until,
+        )
