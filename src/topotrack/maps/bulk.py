@@ -28,6 +28,7 @@ __all__ = [
     "PLAIN_NUMBER_TYPES",
     "nodes_in_bulk",
     "edges_in_bulk",
+    "fresh",
     "clear_of",
 ]
 
@@ -71,16 +72,21 @@ def _numbers(values: list[Any], low: float, high: float) -> list[float] | None:
     return values if kinds == {float} else [float(v) for v in values]
 
 
+def fresh(keys: list[str], known: Any) -> bool:
+    """No key of ``keys`` twice, none of them in ``known`` (a set or a dict's keys): a run that repeats a
+    name or an id is left to the per-item checks, which say where (so nothing is read twice)."""
+    return len(set(keys)) == len(keys) and known.isdisjoint(keys)
+
+
 def nodes_in_bulk(run: list[Any], nodes: NodeColumns) -> bool:
-    """Record ``run`` if it is all plain, valid nodes (True); else False, untouched. Whether their names are
-    new and distinct is the caller's to check, once for all runs (``nodes.rows`` holds each name once)."""
+    """Record ``run`` if it is all plain, valid nodes with new, distinct names (True); else False, untouched."""
     if not _of_type(run, dict) or set(map(len, run)) != {len(PLAIN_NODE_KEYS)}:
         return False
     try:
         names, xs, ys = (list(map(get, run)) for get in _NODE)
     except KeyError:  # as many keys, not these
         return False
-    if not _of_type(names, str) or not all(names):
+    if not _of_type(names, str) or not all(names) or not fresh(names, nodes.rows.keys()):
         return False
     x = _numbers(xs, -MAX_COORDINATE_M, MAX_COORDINATE_M)
     y = _numbers(ys, -MAX_COORDINATE_M, MAX_COORDINATE_M)
@@ -111,10 +117,10 @@ def _two_points(raw: list[Any]) -> np.ndarray | None:
     return None if vals is None else np.array(vals, dtype=float).reshape(-1, 2, 2)
 
 
-def edges_in_bulk(run: list[Any], nodes: NodeColumns, xy_nodes: np.ndarray, edges: EdgeColumns) -> bool:
-    """Record ``run`` if it is all plain, valid edges between known nodes (True); else False, untouched.
-    ``xy_nodes`` (n, 2) are the nodes' coordinates by row [m] (NaN where wrong). Whether the ids are
-    new and distinct is the caller's to check, once for all runs."""
+def edges_in_bulk(run: list[Any], nodes: NodeColumns, xy_nodes: np.ndarray, edges: EdgeColumns, seen: set[str]) -> bool:
+    """Record ``run`` if it is all plain, valid edges between known nodes, with ids new (not in ``seen``,
+    which then takes them) and distinct (True); else False, untouched. ``xy_nodes`` (n, 2) are the nodes'
+    coordinates by row [m] (NaN where wrong)."""
     if not _of_type(run, dict):
         return False
     sizes, plain = set(map(len, run)), len(PLAIN_EDGE_KEYS)
@@ -126,6 +132,8 @@ def edges_in_bulk(run: list[Any], nodes: NodeColumns, xy_nodes: np.ndarray, edge
     except KeyError:
         return False
     if not _of_type(ids, str) or not all(ids) or not _of_type(starts, str) or not _of_type(ends, str):
+        return False
+    if not fresh(ids, seen):
         return False
     forward, backward = _numbers(wf, 0.0, MAX_WEIGHT), _numbers(wb, 0.0, MAX_WEIGHT)
     rows_a, rows_b = list(map(nodes.rows.get, starts)), list(map(nodes.rows.get, ends))
@@ -144,4 +152,5 @@ def edges_in_bulk(run: list[Any], nodes: NodeColumns, xy_nodes: np.ndarray, edge
     if not _clear_of(np.hypot(*(track[:, 1] - track[:, 0]).T), MIN_STEP_M, below=False):
         return False
     edges.extend(ids, starts, ends, forward, backward, track.reshape(-1, 2), rows)
+    seen.update(ids)
     return True

@@ -109,7 +109,6 @@ class EdgeColumns:
         self.ids, self.starts, self.ends, self.forward, self.backward = self._cols.cols
         self._rows = np.full((2, capacity), -1, dtype=np.int64)  # start and end node rows
         self._counts = np.zeros(capacity, dtype=np.int64)  # points per edge
-        self._hashes = np.zeros(capacity, dtype=np.int64)  # hash(id): the ids' distinctness, checked at once
         self._blocks: list[np.ndarray] = []
         self._pending: list[tuple[float, float]] = []  # points of single edges, not yet in a block
 
@@ -134,7 +133,6 @@ class EdgeColumns:
         if isinstance(end, str):
             self._rows[1, row] = nodes.rows.get(end, -1)
         self._counts[row] = len(pts)
-        self._hashes[row] = hash(eid)
         self._cols.put((eid, start, end, forward, backward))
         self._pending.extend(pts)
         if extra:
@@ -156,7 +154,6 @@ class EdgeColumns:
         k, n = self._cols.length, len(ids)
         self._rows[:, k : k + n] = rows
         self._counts[k : k + n] = 2
-        self._hashes[k : k + n] = np.fromiter(map(hash, ids), dtype=np.int64, count=n)  # while they are in cache
         self._cols.put_run((ids, starts, ends, forward, backward))
         self._blocks.append(xy)
 
@@ -164,19 +161,8 @@ class EdgeColumns:
         """Every edge recorded: the columns cut to their length."""
         self._cols.done()
         n = len(self)
-        self._rows, self._counts, self._hashes = self._rows[:, :n], self._counts[:n], self._hashes[:n]
+        self._rows, self._counts = self._rows[:, :n], self._counts[:n]
         return self
-
-    def distinct_ids(self) -> bool:
-        """No id recorded twice (after :meth:`done`). Compares the ids' hashes, sorted; the ids themselves
-        only where two hashes are equal (a repeated id, or a rare collision)."""
-        h = np.sort(self._hashes)
-        same = h[1:] == h[:-1]
-        if not same.any():
-            return True
-        shared = set(h[1:][same].tolist())
-        suspects = [eid for eid, hv in zip(self.ids, self._hashes.tolist()) if hv in shared]
-        return len(set(suspects)) == len(suspects)
 
     def _flush(self) -> None:
         if self._pending:

@@ -120,61 +120,49 @@ def check_nodes(c: Collector, nodes_raw: Any) -> NodeColumns:
     if not isinstance(nodes_raw, list) or not nodes_raw:
         c.error("map", "needs a non-empty list 'nodes'")
         nodes_raw = []
-    bulk, before = len(nodes_raw) > BULK_ITEMS, len(c.problems)
-    while True:
-        nodes = NodeColumns(len(nodes_raw))
-        for first in range(0, len(nodes_raw), RUN):
-            run = nodes_raw[first : first + RUN]
-            if bulk and nodes_in_bulk(run, nodes):
-                continue
-            for k, node in enumerate(run, start=first + 1):
-                if not plain_node(node, nodes):
-                    _check_node(c, k, node, nodes)
-        if len(nodes.rows) == len(nodes):  # no name twice: every run taken at once was plain
-            return nodes.done()
-        del c.problems[before:]  # a run repeated a name: read again, item by item
-        bulk = False
+    bulk, nodes = len(nodes_raw) > BULK_ITEMS, NodeColumns(len(nodes_raw))
+    for first in range(0, len(nodes_raw), RUN):
+        run = nodes_raw[first : first + RUN]
+        if bulk and nodes_in_bulk(run, nodes):
+            continue
+        for k, node in enumerate(run, start=first + 1):
+            if not plain_node(node, nodes):
+                _check_node(c, k, node, nodes)
+    return nodes.done()
 
 
 def check_edges(c: Collector, edges_raw: list[Any], nodes: NodeColumns) -> EdgeColumns:
     """Every edge, a run of plain ones at once where it can be (:mod:`.bulk`), normalised."""
+    at_once = None
     if len(edges_raw) > BULK_ITEMS:
-        before, xy_nodes = len(c.problems), nodes.coordinates()
-        edges = record_edges(
-            c,
-            len(edges_raw),
-            nodes,
-            lambda first, last, cols: edges_in_bulk(edges_raw[first:last], nodes, xy_nodes, cols),
-            edges_raw.__getitem__,
-        )
-        if edges.distinct_ids():
-            return edges
-        del c.problems[before:]  # a run repeated an id: read again, item by item
-    return record_edges(c, len(edges_raw), nodes, None, edges_raw.__getitem__)
+        xy_nodes = nodes.coordinates()
+
+        def at_once(first: int, last: int, cols: EdgeColumns, seen: set[str]) -> bool:
+            return edges_in_bulk(edges_raw[first:last], nodes, xy_nodes, cols, seen)
+
+    return record_edges(c, len(edges_raw), nodes, at_once, edges_raw.__getitem__)
 
 
 def record_edges(
     c: Collector,
     n: int,
     nodes: NodeColumns,
-    at_once: Callable[[int, int, EdgeColumns], bool] | None,
+    at_once: Callable[[int, int, EdgeColumns, set[str]], bool] | None,
     edge: Callable[[int], Any],
 ) -> EdgeColumns:
     """The ``n`` edges ``edge(0)``, ``edge(1)``, ... checked in runs of :data:`~.bulk.RUN`: a run that
-    ``at_once(first, last, edges)`` records whole is taken so; the others edge by edge, the plain ones at
-    once and the rest through every check (which alone write messages). Whether the runs taken whole
-    repeated an id is the caller's to check (:meth:`EdgeColumns.distinct_ids`)."""
-    edges, seen_edges, known = EdgeColumns(n), set(), 0
+    ``at_once(first, last, edges, seen)`` records whole is taken so (its ids new — not in ``seen``, the
+    ids recorded so far, which it adds them to — and distinct: :func:`~.bulk.fresh`); the others edge by
+    edge, the plain ones at once and the rest through every check (which alone write messages)."""
+    edges, seen_edges = EdgeColumns(n), set()
     for first in range(0, n, RUN):
         last = min(first + RUN, n)
-        if at_once is not None and at_once(first, last, edges):
+        if at_once is not None and at_once(first, last, edges, seen_edges):
             continue
-        seen_edges.update(edges.ids[known : len(edges)])  # the ids the runs taken at once recorded
         for k in range(first, last):
             item = edge(k)
             if not plain_edge(item, nodes, seen_edges, edges):  # every check, with its messages
                 check_edge(c, k + 1, item, nodes, seen_edges, edges)
-        known = len(edges)
     return edges.done()
 
 

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .bulk import clear_of
+from .bulk import clear_of, fresh
 from .checks import END_TOLERANCE_M, MAX_COORDINATE_M, MAX_WEIGHT, MIN_STEP_M, Collector, Problem, is_table
 from .columns import EdgeColumns, NodeColumns
 from .fastload import Scanned
@@ -67,17 +67,16 @@ def _edge_dict(s: Scanned, k: int) -> dict[str, Any]:
     return edge
 
 
-def _edges(c: Collector, s: Scanned, nodes: NodeColumns, by_row: bool) -> EdgeColumns | None:
-    """Every edge, runs of plain ones as columns (where the nodes' rows are the file's, ``by_row``) and the
-    others through the per-item checks; ``None`` where an id is given twice (the per-item checks of every
-    edge name which)."""
+def _edges(c: Collector, s: Scanned, nodes: NodeColumns, by_row: bool) -> EdgeColumns:
+    """Every edge, runs of plain ones with new ids as columns (where the nodes' rows are the file's,
+    ``by_row``) and the others through the per-item checks (which name an id given twice)."""
     n_edges, names = len(s.ids), nodes.names
     if by_row:
         named = np.fromiter(map(len, s.ids), dtype=np.int64, count=n_edges) > 0
         plain = _plain_edges(s, nodes.coordinates()) & (s.rows >= 0).all(axis=1) & named
 
-    def at_once(first: int, last: int, edges: EdgeColumns) -> bool:
-        if not plain[first:last].all():
+    def at_once(first: int, last: int, edges: EdgeColumns, seen: set[str]) -> bool:
+        if not plain[first:last].all() or not fresh(s.ids[first:last], seen):
             return False
         rows = s.rows[first:last]
         starts, ends = (list(map(names.__getitem__, rows[:, j].tolist())) for j in (0, 1))
@@ -91,10 +90,10 @@ def _edges(c: Collector, s: Scanned, nodes: NodeColumns, by_row: bool) -> EdgeCo
             xy.reshape(-1, 2),
             np.ascontiguousarray(rows.T),
         )
+        seen.update(s.ids[first:last])
         return True
 
-    edges = record_edges(c, n_edges, nodes, at_once if by_row else None, lambda k: _edge_dict(s, k))
-    return edges if edges.distinct_ids() else None
+    return record_edges(c, n_edges, nodes, at_once if by_row else None, lambda k: _edge_dict(s, k))
 
 
 def check_scanned(
@@ -108,9 +107,4 @@ def check_scanned(
     by_row = nodes is not None
     if nodes is None:  # a node to check closely, or a name twice: the list checks, rows as they record them
         nodes = check_nodes(c, _node_dicts(s))
-    before = len(c.problems)
-    edges = _edges(c, s, nodes, by_row)
-    if edges is None:  # an id given twice: every edge through the per-item checks, as check_edges does then
-        del c.problems[before:]
-        edges = record_edges(c, len(s.ids), nodes, None, lambda k: _edge_dict(s, k))
-    return finish(c, out, nodes, edges)
+    return finish(c, out, nodes, _edges(c, s, nodes, by_row))
