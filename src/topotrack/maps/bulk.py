@@ -17,15 +17,20 @@ from typing import Any
 
 import numpy as np
 
-from .checks import END_TOLERANCE_M, MAX_COORDINATE_M, MAX_WEIGHT, MIN_STEP_M
+from .checks import (
+    END_TOLERANCE_M,
+    MAX_COORDINATE_M,
+    MAX_WEIGHT,
+    MIN_STEP_M,
+    PLAIN_EDGE_KEYS,
+    PLAIN_NODE_KEYS,
+    PLAIN_NUMBER_TYPES,
+)
 from .columns import EdgeColumns, NodeColumns
 
 __all__ = [
     "BULK_ITEMS",
     "RUN",
-    "PLAIN_NODE_KEYS",
-    "PLAIN_EDGE_KEYS",
-    "PLAIN_NUMBER_TYPES",
     "nodes_in_bulk",
     "edges_in_bulk",
     "fresh",
@@ -39,12 +44,6 @@ __all__ = [
 RUN = 8192
 #: Lists this short are checked item by item only (the runs would save nothing).
 BULK_ITEMS = 4096
-
-#: What a plain item is, here and in the per-item checks' plain path: exactly these keys (an edge may add
-#: ``points``), numbers of exactly these types (bool and other int subclasses take the full checks).
-PLAIN_NODE_KEYS = ("name", "x", "y")
-PLAIN_EDGE_KEYS = ("id", "start", "end", "forward_weight", "backward_weight")
-PLAIN_NUMBER_TYPES = frozenset((float, int))
 
 _NODE = tuple(map(itemgetter, PLAIN_NODE_KEYS))
 _EDGE = tuple(map(itemgetter, PLAIN_EDGE_KEYS))

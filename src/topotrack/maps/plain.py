@@ -12,8 +12,15 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from .bulk import PLAIN_EDGE_KEYS, PLAIN_NODE_KEYS, PLAIN_NUMBER_TYPES
-from .checks import END_TOLERANCE_M, MAX_COORDINATE_M, MAX_WEIGHT, MIN_STEP_M
+from .checks import (
+    END_TOLERANCE_M,
+    MAX_COORDINATE_M,
+    MAX_WEIGHT,
+    MIN_STEP_M,
+    PLAIN_EDGE_KEYS,
+    PLAIN_NODE_KEYS,
+    PLAIN_NUMBER_TYPES,
+)
 from .columns import EdgeColumns, NodeColumns
 
 __all__ = ["plain_node", "plain_edge"]
