@@ -203,7 +203,7 @@ def test_toml_duplicate_node_table_key_is_a_parse_error(tmp_path):
         load_map(f)
 
 
-# --- the plain-item fast path (maps/validate.py) gives exactly what the full checks give -------------
+# --- the runs checked at once (maps/bulk.py, halved down to runs of one) give exactly what the per-item checks give ---
 
 _ODD = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True, width=64),
@@ -259,29 +259,28 @@ def _plain_looking_maps(draw):
     }
 )
 @given(_plain_looking_maps())
-def test_plain_fast_path_is_the_full_checks(data):
-    """The plain-item path and the runs checked at once (here in runs of 1 to 3 items, from any length
-    on) give exactly the problems and the normalised map of the full per-item checks."""
+def test_runs_checked_at_once_are_the_full_checks(data):
+    """The runs checked at once (here in runs of 1 to 3 items and of the usual length, halved around an
+    odd item down to runs of one) give exactly the problems and the normalised map of the full
+    per-item checks."""
     from topotrack.maps import bulk, validate
 
-    full = _checked(data, plain=False, run=None)
-    for run in (1, 2, 3):
-        fast = _checked(data, plain=True, run=run)
+    full = _checked(data, run=None)
+    for run in (1, 2, 3, bulk.RUN):
+        fast = _checked(data, run=run)
         assert [str(p) for p in fast[0]] == [str(p) for p in full[0]]
         assert repr(fast[1]) == repr(full[1])  # the same values, of the same types
     assert validate.RUN == bulk.RUN  # restored
 
 
-def _checked(data, plain: bool, run: int | None):
+def _checked(data, run: int | None):
+    """The checks in runs of ``run`` items (``None``: every item through the per-item checks alone)."""
     from topotrack.maps import validate
 
     with pytest.MonkeyPatch.context() as mp:
-        if not plain:
-            mp.setattr(validate, "plain_node", lambda *a: False)
-            mp.setattr(validate, "plain_edge", lambda *a: False)
         if run is None:
-            mp.setattr(validate, "BULK_ITEMS", 10**9)
+            mp.setattr(validate, "nodes_in_bulk", lambda *a: False)
+            mp.setattr(validate, "edges_in_bulk", lambda *a: False)
         else:
             mp.setattr(validate, "RUN", run)
-            mp.setattr(validate, "BULK_ITEMS", 0)
         return validate.check_map_data(data, "f.toml")

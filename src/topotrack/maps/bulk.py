@@ -5,8 +5,9 @@ A run of nodes ``{name, x, y}`` or of edges ``{id, start, end, forward_weight, b
 edge) is checked with a few passes at C speed and numpy: types, ranges, distinct names, known
 nodes, ends within tolerance. A run that passes is exactly a run of items each of which the
 per-item checks of :mod:`.validate` would accept without a word, so it is recorded at once; a run
-with anything else in it — one odd item is enough — is left untouched, to be checked item by item,
-which alone writes messages. So the messages, and the map, are the same either way.
+with anything else in it — one odd item is enough — is left untouched, and :func:`.validate.in_runs`
+halves it, down to single items (a run of one), the odd ones of which go through the per-item checks,
+which alone write messages. So the messages, and the map, are the same either way.
 """
 
 from __future__ import annotations
@@ -29,8 +30,9 @@ from .checks import (
 from .columns import EdgeColumns, NodeColumns
 
 __all__ = [
-    "BULK_ITEMS",
     "RUN",
+    "node_shapes",
+    "edge_shapes",
     "nodes_in_bulk",
     "edges_in_bulk",
     "fresh",
@@ -42,12 +44,15 @@ __all__ = [
 #: the per-item checks (a 1 M-node grid with its points, as data, best of three: 4.71 s in runs of 4 096, 4.63 s in
 #: runs of 8 192, 4.77 s in runs of 16 384).
 RUN = 8192
-#: Lists this short are checked item by item only (the runs would save nothing).
-BULK_ITEMS = 4096
 
+_NODE_KEYS = frozenset(PLAIN_NODE_KEYS)
+_EDGE_KEYS = frozenset(PLAIN_EDGE_KEYS)
+_EDGE_POINTS_KEYS = _EDGE_KEYS | {"points"}
 _NODE = tuple(map(itemgetter, PLAIN_NODE_KEYS))
 _EDGE = tuple(map(itemgetter, PLAIN_EDGE_KEYS))
 _POINTS = itemgetter("points")
+#: Runs this short have their numbers compared one by one, not in an array.
+_SHORT = 8
 #: A distance this close to a limit is decided by the per-item checks' own arithmetic (math.dist),
 #: not numpy's: relative to the limit, far above both's rounding error.
 _MARGIN = 1e-9
@@ -62,13 +67,31 @@ def _numbers(values: list[Any], low: float, high: float) -> list[float] | None:
     kinds = set(map(type, values))
     if not kinds <= PLAIN_NUMBER_TYPES:
         return None
-    try:
-        a = np.array(values, dtype=float)
-    except OverflowError:  # an integer beyond float range
-        return None
-    if not ((a >= low) & (a <= high)).all():
-        return None
+    if len(values) <= _SHORT:  # a comparison each costs less than numpy's set-up (a NaN compares false)
+        if not all(low <= v <= high for v in values):
+            return None
+    else:
+        try:
+            a = np.array(values, dtype=float)
+        except OverflowError:  # an integer beyond float range
+            return None
+        if not ((a >= low) & (a <= high)).all():
+            return None
     return values if kinds == {float} else [float(v) for v in values]
+
+
+def node_shapes(run: list[Any]) -> list[bool]:
+    """By item of ``run``: a table of exactly a plain node's keys (what :func:`nodes_in_bulk` may take)."""
+    return [type(e) is dict and e.keys() == _NODE_KEYS for e in run]
+
+
+def edge_shapes(run: list[Any]) -> list[bool]:
+    """By item of ``run``: a table of exactly a plain edge's keys, or those and a list of two ``points``."""
+    return [type(e) is dict and (e.keys() == _EDGE_KEYS or _two_point_keys(e)) for e in run]
+
+
+def _two_point_keys(e: dict[str, Any]) -> bool:
+    return e.keys() == _EDGE_POINTS_KEYS and type(e["points"]) is list and len(e["points"]) == 2
 
 
 def fresh(keys: list[str], known: Any) -> bool:

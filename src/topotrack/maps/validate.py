@@ -11,12 +11,13 @@ from __future__ import annotations
 import difflib
 import math
 from collections.abc import Callable, Mapping
+from itertools import groupby
 from typing import Any
 
 import numpy as np
 
 from ..errors import shown
-from .bulk import BULK_ITEMS, RUN, edges_in_bulk, nodes_in_bulk
+from .bulk import RUN, edge_shapes, edges_in_bulk, node_shapes, nodes_in_bulk
 from .checks import (
     END_TOLERANCE_M,
     MAX_COORDINATE_M,
@@ -36,7 +37,6 @@ from .checks import (
 )
 from .columns import EdgeColumns, NodeColumns
 from .model import weight_from_difficulty
-from .plain import plain_edge, plain_node
 
 __all__ = [
     "Problem",
@@ -120,49 +120,84 @@ def check_nodes(c: Collector, nodes_raw: Any) -> NodeColumns:
     if not isinstance(nodes_raw, list) or not nodes_raw:
         c.error("map", "needs a non-empty list 'nodes'")
         nodes_raw = []
-    bulk, nodes = len(nodes_raw) > BULK_ITEMS, NodeColumns(len(nodes_raw))
-    for first in range(0, len(nodes_raw), RUN):
-        run = nodes_raw[first : first + RUN]
-        if bulk and nodes_in_bulk(run, nodes):
-            continue
-        for k, node in enumerate(run, start=first + 1):
-            if not plain_node(node, nodes):
-                _check_node(c, k, node, nodes)
+    nodes = NodeColumns(len(nodes_raw))
+    in_runs(
+        len(nodes_raw),
+        lambda first, last: node_shapes(nodes_raw[first:last]),
+        lambda first, last: nodes_in_bulk(nodes_raw[first:last], nodes),
+        lambda k: _check_node(c, k + 1, nodes_raw[k], nodes),
+    )
     return nodes.done()
 
 
 def check_edges(c: Collector, edges_raw: list[Any], nodes: NodeColumns) -> EdgeColumns:
-    """Every edge, a run of plain ones at once where it can be (:mod:`.bulk`), normalised."""
-    at_once = None
-    if len(edges_raw) > BULK_ITEMS:
-        xy_nodes = nodes.coordinates()
+    """Every edge, runs of plain ones at once (:mod:`.bulk`), normalised."""
+    xy_nodes = nodes.coordinates()
+    return record_edges(
+        c,
+        len(edges_raw),
+        nodes,
+        (
+            lambda first, last: edge_shapes(edges_raw[first:last]),
+            lambda first, last, cols, seen: edges_in_bulk(edges_raw[first:last], nodes, xy_nodes, cols, seen),
+        ),
+        edges_raw.__getitem__,
+    )
 
-        def at_once(first: int, last: int, cols: EdgeColumns, seen: set[str]) -> bool:
-            return edges_in_bulk(edges_raw[first:last], nodes, xy_nodes, cols, seen)
 
-    return record_edges(c, len(edges_raw), nodes, at_once, edges_raw.__getitem__)
+def in_runs(
+    n: int,
+    shaped: Callable[[int, int], list[bool]],
+    take: Callable[[int, int], bool],
+    check_one: Callable[[int], None],
+) -> None:
+    """Items 0 … n−1 in order, in runs of :data:`~.bulk.RUN`. ``shaped(first, last)`` says per item whether
+    it has a plain item's keys (:func:`~.bulk.node_shapes`); each stretch of those is offered to
+    ``take(first, last)``, which records it whole or refuses it, and a refused stretch is halved, down to
+    single items (a run of one item is a run: one fast path). Every other item, and a single one ``take``
+    refuses, goes to ``check_one(k)``: every check, which alone writes messages."""
+
+    def run(first: int, last: int) -> None:
+        if take(first, last):
+            return
+        if last - first == 1:
+            check_one(first)
+            return
+        mid = (first + last) // 2
+        run(first, mid)
+        run(mid, last)
+
+    for first in range(0, n, RUN):
+        k = first
+        for plain, group in groupby(shaped(first, min(first + RUN, n))):
+            size = sum(1 for _ in group)
+            if plain:
+                run(k, k + size)
+            else:
+                for j in range(k, k + size):
+                    check_one(j)
+            k += size
 
 
 def record_edges(
     c: Collector,
     n: int,
     nodes: NodeColumns,
-    at_once: Callable[[int, int, EdgeColumns, set[str]], bool] | None,
+    runs: tuple[Callable[[int, int], list[bool]], Callable[[int, int, EdgeColumns, set[str]], bool]],
     edge: Callable[[int], Any],
 ) -> EdgeColumns:
-    """The ``n`` edges ``edge(0)``, ``edge(1)``, ... checked in runs of :data:`~.bulk.RUN`: a run that
-    ``at_once(first, last, edges, seen)`` records whole is taken so (its ids new — not in ``seen``, the
-    ids recorded so far, which it adds them to — and distinct: :func:`~.bulk.fresh`); the others edge by
-    edge, the plain ones at once and the rest through every check (which alone write messages)."""
+    """The ``n`` edges ``edge(0)``, ``edge(1)``, ... checked by :func:`in_runs`; ``runs`` = (``shaped``,
+    ``at_once``): a run that ``at_once(first, last, edges, seen)`` records whole is taken so (its ids new
+    — not in ``seen``, the ids recorded so far, which it adds them to — and distinct:
+    :func:`~.bulk.fresh`); every other edge goes through every check."""
     edges, seen_edges = EdgeColumns(n), set()
-    for first in range(0, n, RUN):
-        last = min(first + RUN, n)
-        if at_once is not None and at_once(first, last, edges, seen_edges):
-            continue
-        for k in range(first, last):
-            item = edge(k)
-            if not plain_edge(item, nodes, seen_edges, edges):  # every check, with its messages
-                check_edge(c, k + 1, item, nodes, seen_edges, edges)
+    shaped, at_once = runs
+    in_runs(
+        n,
+        shaped,
+        lambda first, last: at_once(first, last, edges, seen_edges),
+        lambda k: check_edge(c, k + 1, edge(k), nodes, seen_edges, edges),
+    )
     return edges.done()
 
 

@@ -1,12 +1,12 @@
 """The map checks for a file read in columns (:mod:`.fastload`): the same checks, at numpy speed.
 
 A map file as topotrack writes it is almost all plain items: nodes ``{name, x, y}`` and straight
-two-way edges of two points. Those are checked here as whole columns; a run of edges with anything
-else in it (a curved track, a one-way edge, an unknown node, a value to look at closely) is handed,
-edge by edge, as the very dicts the full parser would have made, to the per-item checks of
-:mod:`.validate`, which alone write messages. Where the columns cannot be taken at once — a node
-that is not plain or a name given twice, an edge id given twice — the whole list goes through
-:mod:`.validate`'s own list checks, as dicts, as it does from the full parser. So a map file gives
+two-way edges of two points. Those are checked here as whole columns, in :func:`.validate.in_runs`'
+runs; an edge that is not (a curved track, a one-way edge, an unknown node, a value to look at
+closely, an id given twice) is handed, as the very dict the full parser would have made, to the
+per-item checks of :mod:`.validate`, which alone write messages. Where the nodes cannot be taken
+at once — a node that is not plain or a name given twice — both lists go through :mod:`.validate`'s
+own list checks, as dicts, as they do from the full parser. So a map file gives
 the same map and the same problems on either path, a million-node file with a typo included.
 """
 
@@ -20,7 +20,7 @@ from .bulk import clear_of, fresh
 from .checks import END_TOLERANCE_M, MAX_COORDINATE_M, MAX_WEIGHT, MIN_STEP_M, Collector, Problem, is_table
 from .columns import EdgeColumns, NodeColumns
 from .fastload import Scanned
-from .validate import check_header, check_nodes, finish, record_edges
+from .validate import check_edges, check_header, check_nodes, finish, record_edges
 
 __all__ = ["check_scanned"]
 
@@ -93,7 +93,11 @@ def _edges(c: Collector, s: Scanned, nodes: NodeColumns, by_row: bool) -> EdgeCo
         seen.update(s.ids[first:last])
         return True
 
-    return record_edges(c, n_edges, nodes, at_once if by_row else None, lambda k: _edge_dict(s, k))
+    if not by_row:  # the nodes' rows are the list checks': the edges as the full parser gives them
+        return check_edges(c, [_edge_dict(s, k) for k in range(n_edges)], nodes)
+    return record_edges(
+        c, n_edges, nodes, (lambda first, last: plain[first:last].tolist(), at_once), lambda k: _edge_dict(s, k)
+    )
 
 
 def check_scanned(
