@@ -53,8 +53,9 @@ MAX_WEIGHT = 1e9
 #: Consecutive control points (and an edge's two nodes, when it has no points) are at least this
 #: far apart [m]; closer is a repeated point.
 MIN_STEP_M = 1e-6
-#: What a plain item is, for the checks of runs at once (:mod:`.bulk`): exactly these keys (an edge may add ``points``: two [x, y]), numbers of exactly these types (bool and
-#: other int subclasses take the full checks).
+#: What a plain item is, for the checks of runs at once (:mod:`.bulk`): exactly these keys (an edge
+#: may add ``points``: two [x, y]), numbers of exactly these types (bool and other int subclasses take
+#: the full checks).
 PLAIN_NODE_KEYS = ("name", "x", "y")
 PLAIN_EDGE_KEYS = ("id", "start", "end", "forward_weight", "backward_weight")
 PLAIN_NUMBER_TYPES = frozenset((float, int))
