@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from topotrack.execution.controller import ControllerConfig
 from topotrack.execution.weights import OPEN_LOOP
 from topotrack.maps import load_map
 from topotrack.maps.track import TrackPath, track_network
@@ -36,7 +37,7 @@ def main() -> None:
     path = TrackPath.from_route(m, route)
     e0 = route.edges[0]
     heading = track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)
-    cfg = SimConfig(mode="kinematic", stop_on_alert=False, record_every_s=None)
+    cfg = SimConfig(mode="kinematic", record_every_s=None, controller=ControllerConfig(stop_on_alert=False))
     print(f"factory tour, {path.length_m:.2f} m of track, open loop, kinematic mode")
     print(f"{'precision':10s} {'waypoints':>9s} {'plan s':>7s} {'max error, no faults':>20s}   severe faults, 20 seeds")
     for precision in ("low", "high", "dense"):

@@ -44,12 +44,8 @@ def main() -> None:
     ap.add_argument("--fault-scale", type=float, default=1.0, help="the faults this many times as large")
     args = ap.parse_args()
     opts = MissionOptions(
-        sim=replace(
-            MISSION_SIM,
-            mode=args.mode,
-            record_every_s=None,
-            reanchor_at_marks=args.reanchor,
-            close_rotations=not args.open_rotations,
+        sim=replace(MISSION_SIM, mode=args.mode, record_every_s=None).with_controller(
+            reanchor_at_marks=args.reanchor, close_rotations=not args.open_rotations
         ),
         faults=fault_model(args.faults).scaled(args.fault_scale),
         corners=args.corners,

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from topotrack.execution.calibration import default_calibration
+from topotrack.execution.controller import ControllerConfig
 from topotrack.execution.weights import SchemaWeights
 from topotrack.robot import load_profile
 from topotrack.simulation import packing
@@ -58,12 +59,27 @@ def _differs(a: np.ndarray, b: np.ndarray) -> list[str]:
     return [n for n in a.dtype.names if not np.array_equal(a[n], b[n], equal_nan=True)]
 
 
-@pytest.mark.parametrize("field", [f.name for f in dataclasses.fields(SimConfig)])
+@pytest.mark.parametrize("field", [f.name for f in dataclasses.fields(SimConfig) if f.name != "controller"])
 def test_every_sim_config_field_reaches_the_kernel_records(field):
     base = SimConfig()
     changed = dataclasses.replace(base, **{field: _other(base, field)})
     (sp0, rp0), (sp1, rp1) = _records(base, FaultModel()), _records(changed, FaultModel())
     assert _differs(sp0, sp1) + _differs(rp0, rp1), f"SimConfig.{field} changes nothing the kernel reads"
+
+
+@pytest.mark.parametrize("field", [f.name for f in dataclasses.fields(ControllerConfig)])
+def test_every_controller_field_reaches_the_kernel_records(field):
+    base = SimConfig()
+    changed = base.with_controller(**{field: _other(base.controller, field)})
+    (sp0, rp0), (sp1, rp1) = _records(base, FaultModel()), _records(changed, FaultModel())
+    assert _differs(sp0, sp1) + _differs(rp0, rp1), f"ControllerConfig.{field} changes nothing the kernel reads"
+
+
+def test_a_sim_config_is_its_own_settings_and_the_controllers():
+    """The controller's settings are declared once, in ControllerConfig; SimConfig holds them as one field."""
+    sim = {f.name for f in dataclasses.fields(SimConfig)}
+    ctl = {f.name for f in dataclasses.fields(ControllerConfig)}
+    assert "controller" in sim and not sim & ctl
 
 
 @pytest.mark.parametrize("field", [f.name for f in dataclasses.fields(FaultModel)])
@@ -91,6 +107,7 @@ def test_every_record_field_is_written_by_the_packing_and_read_by_the_kernel(rec
     packed = Path(packing.__file__).read_text()
     kernel = _reader_sources()
     written = set(re.findall(r'\[\s*"(\w+)"\s*\]', packed)) | set(packing._WEIGHT_FIELDS) | set(packing._FAULT_FIELDS)
+    written |= set(packing._CONTROLLER_AS_IS)
     written |= {f"motor_{m}" for m in re.findall(r'"(a\d\d|b\d\d)"', packed)}
     read = set(re.findall(r'"(\w+)"', kernel))
     assert not [n for n in dtype.names if n not in written], "written by no packing code"

@@ -54,7 +54,7 @@ TRANSPORTS = [
     ("factory", "tour", ""),
 ]
 TOUR = "B,C,M,J,K,L,M,G,H,I,M,D,E,F,M,A,B".split(",")
-FULL = replace(FIRMWARE_SIM, close_rotations=True, approach_speed_m_s=0.1, recovery=True)
+FULL = FIRMWARE_SIM.with_controller(close_rotations=True, approach_speed_m_s=0.1, recovery=True)
 
 
 def _plan(map_name: str, a: str, b: str, sim=FIRMWARE_SIM):
@@ -107,7 +107,7 @@ def test_firmware_refuses_what_it_cannot_drive():
     route = plan_route(m, "L", "C")
     for sim, what in (
         (replace(FIRMWARE_SIM, mode="kinematic"), "dynamic mode"),
-        (replace(FIRMWARE_SIM, line_law="pid"), "p line law"),
+        (FIRMWARE_SIM.with_controller(line_law="pid"), "p line law"),
         (replace(FIRMWARE_SIM, schedule="time"), "odometry schedule"),
     ):
         with pytest.raises(FirmwareError, match=what):

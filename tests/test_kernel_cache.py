@@ -87,7 +87,7 @@ _DRIVE = textwrap.dedent("""
     import topotrack.simulation.kernel as K
     m = build_map("line", [("A", 0.0, 0.0), ("B", 1.0, 0.0)], [("T1", "A", "B", 1.0, 1.0, [(0, 0), (1, 0)])])
     r = simulate(plan_trajectory([(0.0, 0.0), (1.0, 0.0)]), TrackPath.from_route(m, plan_route(m, "A", "B")),
-                 config=SimConfig(max_time_s=1.0, record_every_s=None, stall_after_s=None), k_r=0.0)
+                 config=SimConfig(max_time_s=1.0, record_every_s=None).with_controller(stall_after_s=None), k_r=0.0)
     print(json.dumps({"distance_m": float(r.distance_m[0]),
                       "cache": str(K.CACHE_DIR), "file": K.__file__}))
 """)

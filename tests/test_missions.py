@@ -118,7 +118,8 @@ def test_marks_put_the_rotation_at_the_node():
 
     def worst_gap(reanchor):
         opts = MissionOptions(
-            faults="light", sim=replace(MISSION_SIM, mode="dynamic", record_every_s=0.005, reanchor_at_marks=reanchor)
+            faults="light",
+            sim=replace(MISSION_SIM, mode="dynamic", record_every_s=0.005).with_controller(reanchor_at_marks=reanchor),
         )
         gaps = []
         for r in run_transport(m, "L", "C", seeds=range(20), options=opts):

@@ -56,8 +56,9 @@ def test_rotations_close_on_the_line_only_where_the_sensors_can_tell_the_lines_a
     assert not closable_rotations(plan, path, load_profile("asuro"), math.radians(20))[rot].any()
 
 
-def _severe(mode="dynamic", **sim):
-    return MissionOptions(faults="severe", sim=replace(MISSION_SIM, mode=mode, record_every_s=None, **sim))
+def _severe(mode="dynamic", **controller):
+    sim = replace(MISSION_SIM, mode=mode, record_every_s=None).with_controller(**controller)
+    return MissionOptions(faults="severe", sim=sim)
 
 
 def test_closed_rotations_end_nearer_the_line_than_the_encoders_alone():
@@ -101,7 +102,7 @@ def test_the_robot_stops_on_the_goal_mark_even_when_its_wheels_run_fast():
     m, g = PIPING, np.array(PIPING.node("C").xy)
     fast = FaultModel(noise_amp_m_s=0.001, bias_left_m_s=0.01, bias_right_m_s=0.01)
     for reanchor, limit in ((True, 0.01), (False, None)):
-        opts = MissionOptions(faults=fast, sim=replace(MISSION_SIM, reanchor_at_marks=reanchor))
+        opts = MissionOptions(faults=fast, sim=MISSION_SIM.with_controller(reanchor_at_marks=reanchor))
         res = run_transport(m, "L", "C", seeds=SEEDS[:3], options=opts)
         ends = [
             np.hypot(
@@ -120,7 +121,8 @@ def test_dynamic_robots_stop_on_the_goal_mark_not_past_it():
     g = np.array(PIPING.node("C").xy)
     for slow, limit in ((0.1, 0.007), (None, 0.02)):
         opts = replace(
-            _severe(approach_speed_m_s=slow), sim=replace(_severe().sim, record_every_s=1.0, approach_speed_m_s=slow)
+            _severe(approach_speed_m_s=slow),
+            sim=replace(_severe().sim, record_every_s=1.0).with_controller(approach_speed_m_s=slow),
         )
         ends = [
             np.hypot(r.legs[-1]["columns"]["x_m"][-1] - g[0], r.legs[-1]["columns"]["y_m"][-1] - g[1])
@@ -165,7 +167,7 @@ def test_a_robot_set_down_askew_finds_the_line_again_with_the_search_and_is_lost
             seeds=SEEDS[:3],
             faults="light",
             start_pose=(x0, y0, th0 + 0.6),
-            config=replace(MISSION_SIM, mode="dynamic", record_every_s=None, recovery=rec),
+            config=replace(MISSION_SIM, mode="dynamic", record_every_s=None).with_controller(recovery=rec),
         )
         out[rec] = res
     assert (out[False].outcome == "lost").all()

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from topotrack.execution.calibration import TABLE_4_1_DM, TABLE_4_1_DS_M
+from topotrack.execution.controller import ControllerConfig
 from topotrack.execution.weights import OPEN_LOOP, REACTIVE_ONLY, TABLE_4_6
 from topotrack.maps import build_map, load_map
 from topotrack.maps.track import TrackPath, track_network
@@ -16,7 +17,7 @@ from topotrack.planning.trajectory import plan_trajectory
 from topotrack.planning.waypoints import route_waypoints
 from topotrack.simulation import FaultModel, SimConfig, simulate
 
-OPEN = SimConfig(stop_on_alert=False)
+OPEN = SimConfig(controller=ControllerConfig(stop_on_alert=False))
 
 
 def straight():
@@ -48,7 +49,12 @@ def test_kinematic_run_lands_where_the_plan_does_at_any_time_step(pts, dt):
     plan = plan_trajectory(pts, start_heading=0.3)
     m = build_map("p", [("A", 0.0, 0.0), ("B", 5.0, 0.0)], [("T1", "A", "B", 1.0, 1.0, [(0, 0), (5, 0)])])
     path = TrackPath.from_route(m, plan_route(m, "A", "B"))
-    res = simulate(plan, path, weights=OPEN_LOOP, config=SimConfig(dt_s=dt, stop_on_alert=False, record_every_s=None))
+    res = simulate(
+        plan,
+        path,
+        weights=OPEN_LOOP,
+        config=SimConfig(dt_s=dt, record_every_s=None, controller=ControllerConfig(stop_on_alert=False)),
+    )
     end = plan.integrate()[-1]
     # Exact: the step is split where segments end, and each piece is an exact arc.
     assert np.hypot(*(res.final_pose[0, :2] - end[:2])) < 1e-9 * max(1.0, plan.length_m)
@@ -76,7 +82,12 @@ def test_the_dead_band_stops_slow_wheels_only_in_dynamic_mode():
         plan.wheel_base_m,
     )
     kin = simulate(slow, path, weights=OPEN_LOOP, config=OPEN)
-    dyn = simulate(slow, path, weights=OPEN_LOOP, config=SimConfig(mode="dynamic", stop_on_alert=False))
+    dyn = simulate(
+        slow,
+        path,
+        weights=OPEN_LOOP,
+        config=SimConfig(mode="dynamic", controller=ControllerConfig(stop_on_alert=False)),
+    )
     assert kin.distance_m[0] == pytest.approx(0.08)
     assert dyn.distance_m[0] == 0.0
 
@@ -98,7 +109,12 @@ def test_dense_points_keep_the_open_loop_tour_on_the_track_without_faults():
     e0 = route.edges[0]
     h0 = track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)
     plan = plan_trajectory(route_waypoints(m, route, precision="dense"), start_heading=h0)
-    res = simulate(plan, path, weights=OPEN_LOOP, config=SimConfig(stop_on_alert=False, record_every_s=None))
+    res = simulate(
+        plan,
+        path,
+        weights=OPEN_LOOP,
+        config=SimConfig(record_every_s=None, controller=ControllerConfig(stop_on_alert=False)),
+    )
     assert res.max_error_m[0] < 0.01
     assert res.completed[0]
     severe = simulate(
@@ -107,14 +123,14 @@ def test_dense_points_keep_the_open_loop_tour_on_the_track_without_faults():
         seeds=range(5),
         faults="severe",
         weights=OPEN_LOOP,
-        config=SimConfig(stop_on_alert=False, record_every_s=None),
+        config=SimConfig(record_every_s=None, controller=ControllerConfig(stop_on_alert=False)),
     )
     assert severe.left_track.all()  # why the thesis adds line following
 
 
 def test_follow_line_alone_keeps_the_straight_with_severe_faults_follow_goal_alone_does_not():
     m, path, plan = straight()
-    cfg = SimConfig(stop_on_alert=False, record_every_s=None, mode="dynamic")
+    cfg = SimConfig(record_every_s=None, mode="dynamic", controller=ControllerConfig(stop_on_alert=False))
     line = simulate(plan, path, seeds=range(10), faults="severe", weights=REACTIVE_ONLY, config=cfg)
     goal = simulate(plan, path, seeds=range(10), faults="severe", weights=OPEN_LOOP, config=cfg)
     assert not line.left_track.any()
@@ -146,7 +162,11 @@ def test_line_sensor_readings_follow_table_4_1():
 def test_node_marks_are_seen_and_a_robot_off_the_line_is_lost():
     m, path, plan = straight()
     res = simulate(
-        plan, path, seeds=[1], weights=OPEN_LOOP, config=SimConfig(stop_on_alert=False, record_every_s=0.001)
+        plan,
+        path,
+        seeds=[1],
+        weights=OPEN_LOOP,
+        config=SimConfig(record_every_s=0.001, controller=ControllerConfig(stop_on_alert=False)),
     )
     c = res.columns(0)
     on = c["on_mark"] == 1.0
@@ -155,7 +175,7 @@ def test_node_marks_are_seen_and_a_robot_off_the_line_is_lost():
     assert np.all(c["reading_left"][on] > 150) and np.all(c["reading_left"][on] < 175)
     off = simulate(plan, path, start_pose=(0.05, 0.5, math.pi / 2), seeds=[1], weights=TABLE_4_6)
     assert off.outcome[0] == "lost"
-    assert off.time_s[0] == pytest.approx(2.0, abs=0.01)  # SimConfig.lost_after_s
+    assert off.time_s[0] == pytest.approx(2.0, abs=0.01)  # ControllerConfig.lost_after_s
 
 
 def test_a_half_turn_at_a_dead_end_is_not_lost_and_a_turn_that_ends_off_the_line_is():
@@ -166,7 +186,7 @@ def test_a_half_turn_at_a_dead_end_is_not_lost_and_a_turn_that_ends_off_the_line
     path = TrackPath.from_route(m, r)
     plan = plan_trajectory(route_waypoints(m, r), start_heading=math.pi / 2)
     turn_s = plan.segments[0].duration_s
-    assert plan.segments[0].kind == "rotate" and turn_s > SimConfig().lost_after_s
+    assert plan.segments[0].kind == "rotate" and turn_s > SimConfig().controller.lost_after_s
     for mode in ("kinematic", "dynamic"):
         res = simulate(
             plan, path, seeds=[1, 2], weights=TABLE_4_6, config=SimConfig(mode=mode), start_pose=(0.0, 1.0, math.pi / 2)
@@ -192,7 +212,12 @@ def test_the_kernel_stays_on_the_stretch_driven_at_the_rose_crossing():
     e0 = route.edges[0]
     h0 = track_network(m)[e0.id].heading_at(0.0, reversed=e0.reversed)
     plan = plan_trajectory(route_waypoints(m, route, precision="dense"), start_heading=h0)
-    res = simulate(plan, path, weights=OPEN_LOOP, config=SimConfig(stop_on_alert=False, record_every_s=0.01))
+    res = simulate(
+        plan,
+        path,
+        weights=OPEN_LOOP,
+        config=SimConfig(record_every_s=0.01, controller=ControllerConfig(stop_on_alert=False)),
+    )
     s = res.columns(0)["progress_m"]
     assert np.all(np.diff(s) > -0.01)  # progress never jumps back to an earlier pass through M
     assert s[-1] == pytest.approx(path.length_m, abs=0.02)
@@ -217,7 +242,12 @@ def test_faults_stuck_wheel_and_slip():
 
 def test_dynamic_speed_loop_reaches_the_planned_speed():
     m, path, plan = straight()
-    res = simulate(plan, path, weights=OPEN_LOOP, config=SimConfig(mode="dynamic", stop_on_alert=False))
+    res = simulate(
+        plan,
+        path,
+        weights=OPEN_LOOP,
+        config=SimConfig(mode="dynamic", controller=ControllerConfig(stop_on_alert=False)),
+    )
     c = res.columns(0)
     v = 0.5 * (c["v_left_m_s"] + c["v_right_m_s"])
     t = c["t_s"]

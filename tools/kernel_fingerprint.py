@@ -25,6 +25,19 @@ from topotrack.planning.waypoints import route_waypoints
 from topotrack.simulation import simulate
 from topotrack.simulation.params import FaultModel, SimConfig
 
+try:
+    from topotrack.execution.controller import ControllerConfig
+except ImportError:  # checkouts before the controller's settings left SimConfig
+    ControllerConfig = None
+
+
+def config(reanchor_at_marks: bool, **sim) -> SimConfig:
+    """A SimConfig of either layout: the controller's setting in its ControllerConfig where there is one."""
+    if ControllerConfig is None:
+        return SimConfig(reanchor_at_marks=reanchor_at_marks, **sim)
+    return SimConfig(controller=ControllerConfig(reanchor_at_marks=reanchor_at_marks), **sim)
+
+
 m = load_map("factory")
 route = plan_route(m, "B", "K")
 from topotrack.maps import track as T  # noqa: E402 -- after the names older checkouts also have
@@ -43,7 +56,7 @@ for mode in ("kinematic", "dynamic"):
 for mode, sched, src, corners in cases:
     w = route_waypoints(m, route, precision="dense", corners=corners)
     plan = plan_trajectory(w, start_heading=h0)
-    cfg = SimConfig(
+    cfg = config(
         mode=mode, schedule=sched, offset_source=src, reanchor_at_marks=(sched == "odometry"), record_every_s=0.005
     )
     faults = [

@@ -8,6 +8,7 @@ and dynamic, N = 1 and 400, best of 5 calls: run it alternately on two checkouts
 
 import json
 
+from topotrack.execution.controller import ControllerConfig
 from topotrack.maps import load_map
 from topotrack.maps import track as T
 from topotrack.maps.track import TrackPath
@@ -29,7 +30,9 @@ plan = plan_trajectory(
 )
 res = {}
 for mode in ("kinematic", "dynamic"):
-    cfg = SimConfig(mode=mode, schedule="odometry", reanchor_at_marks=True, record_every_s=None)
+    cfg = SimConfig(
+        mode=mode, schedule="odometry", record_every_s=None, controller=ControllerConfig(reanchor_at_marks=True)
+    )
     for n in (1, 400):
         simulate(plan, path, seeds=range(n), faults="light", config=cfg)
         best = 1e9

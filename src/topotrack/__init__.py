@@ -37,6 +37,7 @@ _EXPORTS = {
     "simulate": "simulation.engine",
     "World": "simulation.engine",
     "SimConfig": "simulation.params",
+    "ControllerConfig": "execution.controller",
     "FaultModel": "simulation.params",
     "MissionOptions": "missions.options",
     "run_transport": "missions.transport",

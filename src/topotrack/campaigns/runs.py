@@ -117,18 +117,8 @@ def mission_options(cell: dict[str, Any]):
     sim = replace(
         MISSION_SIM,
         record_every_s=None,  # the table needs no time series
-        **{
-            k: cell[a]
-            for a, k in (
-                ("mode", "mode"),
-                ("line_law", "line_law"),
-                ("offset", "offset_source"),
-                ("recovery", "recovery"),
-                ("close_rotations", "close_rotations"),
-            )
-            if a in cell
-        },
-    )
+        **{k: cell[a] for a, k in (("mode", "mode"), ("offset", "offset_source")) if a in cell},
+    ).with_controller(**{k: cell[k] for k in ("line_law", "recovery", "close_rotations") if k in cell})
     kw = {k: cell[k] for k in ("precision", "corners", "tau_m", "spacing_m", "max_turn_deg", "back_off") if k in cell}
     if "k_r" in cell:
         kw["k_r"] = float(cell["k_r"])

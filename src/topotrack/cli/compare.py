@@ -82,7 +82,7 @@ def compare_command(
     ] = DEFAULTS.sim.mode,
     line_law: Annotated[
         str, typer.Option("--line-law", help="Follow-line laws, comma separated: p,pd,pid,kalman.")
-    ] = DEFAULTS.sim.line_law,
+    ] = DEFAULTS.sim.controller.line_law,
     precision: Annotated[
         str, typer.Option("--precision", help="Waypoints, comma separated: low,high,dense.")
     ] = DEFAULTS.precision,

@@ -123,7 +123,7 @@ def firmware_command(
     base = mission_options(
         faults, mode, kr, weights, precision, corners, FIRMWARE_SIM.offset_source, None, recovery, close_rotations
     )
-    sim = replace(base.sim, approach_speed_m_s=DEFAULTS.sim.approach_speed_m_s if approach else None)
+    sim = base.sim.with_controller(approach_speed_m_s=DEFAULTS.sim.controller.approach_speed_m_s if approach else None)
     opts = replace(base, sim=sim)
     obstacles = parse_obstacles(m, obstacle or [])
     fp = generate(

@@ -90,7 +90,7 @@ def mission_options(
     line_law=None,
     back_off=None,
 ):
-    line_law = line_law or MISSION_SIM.line_law
+    line_law = line_law or MISSION_SIM.controller.line_law
     back_off = back_off or DEFAULTS.back_off
     for name, value, choices in (
         ("--mode", mode, MODES),
@@ -122,13 +122,9 @@ def mission_options(
         k_r=kr,
         back_off=back_off,
         weights=SchemaWeights.free_path(pg, pl),
-        sim=replace(
-            MISSION_SIM,
-            mode=mode,
-            offset_source=offset,
-            record_every_s=record,
-            recovery=recovery and MISSION_SIM.recovery,
-            close_rotations=close_rotations and MISSION_SIM.close_rotations,
+        sim=replace(MISSION_SIM, mode=mode, offset_source=offset, record_every_s=record).with_controller(
+            recovery=recovery and MISSION_SIM.controller.recovery,
+            close_rotations=close_rotations and MISSION_SIM.controller.close_rotations,
             line_law=line_law,
         ),
     )
@@ -145,9 +141,9 @@ def options_meta(opts: MissionOptions, obstacle: list[str] | None) -> dict:
         "precision": opts.precision,
         "corners": opts.corners,
         "offset": sim.offset_source,
-        "line_law": sim.line_law,
-        "recovery": sim.recovery,
-        "close_rotations": sim.close_rotations,
+        "line_law": sim.controller.line_law,
+        "recovery": sim.controller.recovery,
+        "close_rotations": sim.controller.close_rotations,
         "back_off": opts.back_off,
         "obstacles": list(obstacle or []),
         "record_every_s": sim.record_every_s,

@@ -72,7 +72,7 @@ def _track_rows(
         for fault in ("light", "severe"):
             for law, law_settings in (settings or _settings(cfg)).items():
                 for label, kw in law_settings:
-                    conf = replace(realistic_config(), line_law=law, **kw)
+                    conf = realistic_config().with_controller(line_law=law, **kw)
                     grid = [(k, s) for k in k_rs for s in seeds]
                     r = simulate(
                         plan,
@@ -112,7 +112,7 @@ def _missions(
     ``thesis``: the thesis' controller (:func:`~topotrack.experiments.protocol.thesis_controller`)."""
 
     faults = cfg.fault(fault).scaled(scale)
-    sim = replace(missions_sim(), line_law=law, **kw)
+    sim = missions_sim().with_controller(line_law=law, **kw)
     if thesis:
         sim = thesis_controller(sim)
     opts = MissionOptions(faults=faults, sim=sim)

@@ -17,7 +17,7 @@ from ..planning.routes import plan_route, start_heading
 from ..planning.trajectory import TrajectoryPlan, plan_trajectory
 from ..planning.waypoints import route_waypoints
 from ..robot import load_profile
-from ..simulation.params import FAULTS, FaultModel, SimConfig
+from ..simulation.params import FAULTS, ControllerConfig, FaultModel, SimConfig
 from .verdicts import ON_LINE_M, Verdict
 
 __all__ = [
@@ -94,9 +94,7 @@ def idealised_config(record_every_s: float | None = None) -> SimConfig:
         schedule="time",
         offset_source="cdrt-axle",
         record_every_s=record_every_s,
-        stop_on_alert=False,
-        lost_after_s=1e6,
-        stall_after_s=None,
+        controller=ControllerConfig(stop_on_alert=False, lost_after_s=1e6, stall_after_s=None),
     )
 
 
@@ -107,14 +105,14 @@ def realistic_config(record_every_s: float | None = None) -> SimConfig:
         schedule="odometry",
         offset_source="sensors",
         record_every_s=record_every_s,
-        reanchor_at_marks=True,
+        controller=ControllerConfig(reanchor_at_marks=True),
     )
 
 
 #: Our behaviours beyond the thesis' controller, by the name ``results.json`` lists them under
 #: ``experiments[NAME]["behaviours"]``: rotations in place ended on the line (``close_rotations``), the
 #: goal-mark stop — the last centimetres slowed once the goal's mark is matched, so the run-down ends
-#: on it (``approach``, ``SimConfig.approach_speed_m_s``) —, the lost-line search (``recovery``), and a
+#: on it (``approach``, ``ControllerConfig.approach_speed_m_s``) —, the lost-line search (``recovery``), and a
 #: follow-line law other than eq. 3.15–3.16 (``line_law:NAME``). Node-mark localisation (thesis 3.2)
 #: is the thesis' own and not listed.
 BEHAVIOURS = {
@@ -134,13 +132,13 @@ def behaviours(sim: SimConfig) -> list[str]:
     on = [
         k
         for k, flag in (
-            ("close_rotations", sim.close_rotations),
-            ("approach", bool(sim.approach_speed_m_s)),
-            ("recovery", sim.recovery),
+            ("close_rotations", sim.controller.close_rotations),
+            ("approach", bool(sim.controller.approach_speed_m_s)),
+            ("recovery", sim.controller.recovery),
         )
         if flag
     ]
-    return on + ([f"line_law:{sim.line_law}"] if sim.line_law != "p" else [])
+    return on + ([f"line_law:{sim.controller.line_law}"] if sim.controller.line_law != "p" else [])
 
 
 def behaviours_text(sim: SimConfig) -> str:
@@ -175,7 +173,7 @@ def thesis_controller(sim: SimConfig) -> SimConfig:
     """``sim`` with our behaviours switched off: the thesis' controller (open rotations by the encoders,
     no goal-mark stop, no lost-line search, eq. 3.15–3.16) — what every experiment reproducing a thesis
     result runs; node-mark localisation (thesis 3.2) stays as ``sim`` has it."""
-    return replace(sim, close_rotations=False, approach_speed_m_s=None, recovery=False, line_law="p")
+    return sim.with_controller(close_rotations=False, approach_speed_m_s=None, recovery=False, line_law="p")
 
 
 MODES_TEXT = {

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -45,7 +44,9 @@ def sweep(
     else:
         krs = [k_r] * len(grid)
         ws = [SchemaWeights.free_path(round(v, 10), round(1 - v, 10)) for _, v, _ in grid]
-    conf = replace(idealised_config() if mode == "idealised" else realistic_config(), gain_width_m=gain_width_m)
+    conf = (idealised_config() if mode == "idealised" else realistic_config()).with_controller(
+        gain_width_m=gain_width_m
+    )
     res = simulate(
         plan,
         path,

@@ -119,8 +119,8 @@ def _transport_findings(out: dict[str, Any], tau: float) -> list[dict[str, str]]
             )
             + (
                 "The zig-zag of the sparse one-arc plan swings the sensors off the line for longer than the "
-                f"{realistic_config().lost_after_s:g} s that count as lost, and this controller does not search "
-                f"for it; P_line = {TABLE_4_6.free.line:g} cannot pull the robot back in time"
+                f"{realistic_config().controller.lost_after_s:g} s that count as lost, and this controller does "
+                f"not search for it; P_line = {TABLE_4_6.free.line:g} cannot pull the robot back in time"
                 if events.get("lost")
                 else ""
             ),

@@ -36,7 +36,9 @@ __all__ = ["FIRMWARE_SIM", "FirmwarePlan", "firmware_plan", "generate", "build",
 #: and no lost-line search (the thesis' lost-line stop). Each of the three is an option of the
 #: firmware (about 0.4 KB of flash each); without them the 7 KB hold a 350-segment plan (factory
 #: B → K on dense points) with room to spare.
-FIRMWARE_SIM = replace(MISSION_SIM, mode="dynamic", close_rotations=False, approach_speed_m_s=None, recovery=False)
+FIRMWARE_SIM = replace(MISSION_SIM, mode="dynamic").with_controller(
+    close_rotations=False, approach_speed_m_s=None, recovery=False
+)
 
 
 def generate(

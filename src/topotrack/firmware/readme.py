@@ -72,9 +72,9 @@ The build fails if the program is over 7 KB of flash (the ATmega8's 8 KB less th
 `topotrack run` drives with topotrack's mission behaviours on; this firmware, by default, with the
 thesis' controller, each behaviour an option of `topotrack firmware` (about 0.4 KB of flash each):
 
-- rotations in place ended on the line (`--close-rotations`): {_on(sim.close_rotations)};
-- the slow approach to the goal once its mark is seen (`--approach`): {_on(bool(sim.approach_speed_m_s))};
-- the search for a lost line before the alert (`--recovery`): {_on(sim.recovery)}.
+- rotations in place ended on the line (`--close-rotations`): {_on(sim.controller.close_rotations)};
+- the slow approach to the goal once its mark is seen (`--approach`): {_on(bool(sim.controller.approach_speed_m_s))};
+- the search for a lost line before the alert (`--recovery`): {_on(sim.controller.recovery)}.
 
 It has no route memory, re-plans nothing and drives one transport: an obstacle or a lost line stops it
 with the red LED.

@@ -92,7 +92,7 @@ def _check_supported(options: MissionOptions) -> None:
         ("mode", sim.mode, "dynamic"),
         ("schedule", sim.schedule, "odometry"),
         ("offset source", sim.offset_source, "sensors"),
-        ("line law", sim.line_law, "p"),
+        ("line law", sim.controller.line_law, "p"),
     ):
         if value != need:
             raise FirmwareError(f"the firmware drives the {need} {what} only [got {value!r}]")

@@ -199,7 +199,7 @@ def back_off(
             start_pose=poses,
         )
     plan = _flip(plan_trajectory(pts, start_heading=heading + math.pi, profile=profile))
-    cfg = replace(options.sim_config(), lost_after_s=1e9)
+    cfg = options.sim_config().with_controller(lost_after_s=1e9)
     return simulate(
         plan, back, seeds=seeds, weights=OPEN_LOOP, faults=options.faults, config=cfg, profile=profile, start_pose=poses
     )

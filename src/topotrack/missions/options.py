@@ -5,13 +5,13 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from ..execution.weights import TABLE_4_6, SchemaWeights, free_weights_problem
-from ..simulation.params import FAULTS, FaultModel, SimConfig
+from ..simulation.params import FAULTS, ControllerConfig, FaultModel, SimConfig
 
 # Imported inside the functions that use them: for start-up time, scipy loads only when those functions run.
 
@@ -38,11 +38,9 @@ Progress = Callable[[str, float], None]
 MISSION_SIM = SimConfig(
     schedule="odometry",
     record_every_s=0.02,
-    reanchor_at_marks=True,
-    close_rotations=True,
-    approach_speed_m_s=0.1,
-    recovery=True,
-    stop_on_alert=True,
+    controller=ControllerConfig(
+        reanchor_at_marks=True, close_rotations=True, approach_speed_m_s=0.1, recovery=True, stop_on_alert=True
+    ),
 )
 
 
@@ -163,7 +161,7 @@ class MissionOptions:
 
     def sim_config(self) -> SimConfig:
         """The simulation configuration of a leg (``sim``, stopping on an alert)."""
-        return self.sim if self.sim.stop_on_alert else replace(self.sim, stop_on_alert=True)
+        return self.sim if self.sim.controller.stop_on_alert else self.sim.with_controller(stop_on_alert=True)
 
 
 @dataclass

@@ -19,7 +19,7 @@ from .kernel import layout
 from .kernel.geometry import chord_geometry, path_geometry, segment_flags
 from .kernel.line_sensors import coverage_table
 from .kernel.motor import discretise
-from .params import FaultModel, SimConfig, fault_model
+from .params import ControllerConfig, FaultModel, SimConfig, fault_model
 
 if TYPE_CHECKING:
     from ..execution.calibration import LineCalibration
@@ -97,28 +97,44 @@ def shared_record(profile: RobotProfile, cfg: SimConfig, plan_duration_s: float,
     sp["mode"] = layout.MODES.index(cfg.mode)
     sp["schedule"] = layout.SCHEDULES.index(cfg.schedule)
     sp["offset_source"] = layout.OFFSET_SOURCES.index(cfg.offset_source)
-    sp["stall_steps"] = 0 if cfg.stall_after_s is None else max(1, round(cfg.stall_after_s / cfg.dt_s))
-    sp["reanchor_at_marks"] = cfg.reanchor_at_marks
-    sp["close_rotations"] = cfg.close_rotations
-    sp["rotation_window_rad"] = cfg.rotation_window_rad
-    sp["recovery"] = cfg.recovery
-    sp["approach_speed_m_s"] = cfg.approach_speed_m_s or 0.0
-    sp["line_law"] = layout.LINE_LAWS.index(cfg.line_law)
-    sp["line_td_s"], sp["line_ti_s"] = cfg.line_td_s, cfg.line_ti_s
-    sp["kalman_meas_std_m"], sp["kalman_accel_std_m_s2"] = cfg.kalman_meas_std_m, cfg.kalman_accel_std_m_s2
-    sp["search_angle_rad"], sp["search_back_margin_m"] = cfg.search_angle_rad, cfg.search_back_margin_m
-    sp["search_speed_m_s"] = cfg.search_speed_m_s if cfg.search_speed_m_s is not None else 2.0 * profile.dead_band_m_s
+    _controller(sp, cfg.controller, profile, cfg.dt_s)
     sp["wheel_base_m"] = profile.wheel_base_m
     sp["max_speed_m_s"] = profile.max_speed_m_s
     sp["dead_band_m_s"] = profile.dead_band_m_s
     sp["line_half_width_m"] = profile.line_width_m / 2
-    sp["gain_width_m"] = cfg.gain_width_m if cfg.gain_width_m is not None else profile.line_width_m
-    sp["floor_fraction"] = cfg.floor_fraction
     sp["calibration_degree"] = cal.degree
     sp["calibration_dm_min"], sp["calibration_dm_max"] = cal.dm_min, cal.dm_max
     sp["obstacle_radius_m"] = cfg.obstacle_radius_m
     _hardware(sp, profile, cfg)
     return sp
+
+
+#: the controller's settings the kernel reads as they are, by the same name in ``layout.SHARED``
+_CONTROLLER_AS_IS = (
+    "reanchor_at_marks",
+    "close_rotations",
+    "rotation_window_rad",
+    "recovery",
+    "line_td_s",
+    "line_ti_s",
+    "kalman_meas_std_m",
+    "kalman_accel_std_m_s2",
+    "search_angle_rad",
+    "search_back_margin_m",
+    "floor_fraction",
+)
+
+
+def _controller(sp: np.ndarray, ctl: ControllerConfig, profile: RobotProfile, dt_s: float) -> None:
+    """The controller's part of the ``layout.SHARED`` record ``sp``: the settings kept as they are, by name;
+    the others in the kernel's units (steps, codes) or with the profile's value where the setting is None."""
+    for name in _CONTROLLER_AS_IS:
+        sp[name] = getattr(ctl, name)
+    sp["stall_steps"] = 0 if ctl.stall_after_s is None else max(1, round(ctl.stall_after_s / dt_s))
+    sp["approach_speed_m_s"] = ctl.approach_speed_m_s or 0.0
+    sp["line_law"] = layout.LINE_LAWS.index(ctl.line_law)
+    sp["search_speed_m_s"] = ctl.search_speed_m_s if ctl.search_speed_m_s is not None else 2.0 * profile.dead_band_m_s
+    sp["gain_width_m"] = ctl.gain_width_m if ctl.gain_width_m is not None else profile.line_width_m
 
 
 def _rows_by_identity(items: list, row: Callable[[Any], tuple], width: int) -> np.ndarray:
@@ -192,8 +208,8 @@ def robot_records(
         values = _rows_by_identity(items, row, len(names))
         for k, name in enumerate(names):
             rp[name] = values[:, k]
-    rp["lost_steps"] = max(1, round(cfg.lost_after_s / cfg.dt_s))
-    rp["stop_on_alert"] = cfg.stop_on_alert
+    rp["lost_steps"] = max(1, round(cfg.controller.lost_after_s / cfg.dt_s))
+    rp["stop_on_alert"] = cfg.controller.stop_on_alert  # per robot: a mission's legs differ
     return rp
 
 

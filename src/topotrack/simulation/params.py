@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import Any
+
+from ..execution.controller import LINE_LAWS, ControllerConfig, check_choice, check_nonneg
 
 __all__ = [
     "SimConfig",
+    "ControllerConfig",
     "FaultModel",
     "FAULTS",
     "fault_model",
@@ -20,27 +24,13 @@ __all__ = [
 MODES = ("kinematic", "dynamic")
 SCHEDULES = ("time", "odometry")
 OFFSET_SOURCES = ("sensors", "cdrt-axle", "cdrt-sensor")
-#: follow-line laws (``simulation.kernel.line_laws``): the thesis' P law and three of its future work
-LINE_LAWS = ("p", "pd", "pid", "kalman")
 #: the robot's states by code (``kernel.perception``'s FREE … STALLED, the recorded ``state`` column)
 STATES = ("free", "obstructed", "lost", "stalled")
 
 
-def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
-    if value not in choices:
-        raise ValueError(f"{name} must be one of {', '.join(choices)} [got {value!r}]")
-
-
-def _check_nonneg(obj: object, *names: str) -> None:
-    for name in names:
-        v = getattr(obj, name)
-        if v is not None and not (math.isfinite(v) and v >= 0):
-            raise ValueError(f"{type(obj).__name__}.{name} must be a non-negative number [got {v!r}]")
-
-
 @dataclass(frozen=True)
 class SimConfig:
-    """How a run is simulated.
+    """How a run is simulated: the simulation's own settings, and the robot's ``controller``.
 
     Attributes:
         dt_s: fixed time step [s]. 1 ms: the motors' mechanical time constant is ~25 ms and
@@ -58,42 +48,10 @@ class SimConfig:
             offset at the sensors' position).
         record_every_s: period of the recorded time series [s]; ``None`` records metrics only.
         max_time_s: time limit [s]; default 1.5 × the plan's duration + 10 s.
-        lost_after_s: line out of sight of both sensors this long [s] → robot lost. 2 s: an
-            aid-point arc cuts a 90° corner by ~3 cm and slowly, and must not count as lost.
-        stall_after_s: commanded to move but not moving this long [s] → stalled (``None``: never).
-        stop_on_alert: end the run when the robot is obstructed or lost.
         obstacle_radius_m: half the length of an obstacle along the track [m].
-        gain_width_m: w in eq. 3.15–3.16 [m]; ``None``: the profile's line width.
-        floor_fraction: a reading above floor − this × contrast counts as "floor".
-        reanchor_at_marks: localise at node marks, the thesis' section 3.2 (off here, on in
-            missions). When the sensors meet a node's mark (both readings in its grey band), the
-            estimated pose is set to the node less the sensors' lead plus half a mark, and the
-            odometry to the planned travel at that point — forwards or backwards, but never across a
-            rotation in place and never by more than 10 cm of wheel travel. It removes the
-            along-track dead-reckoning error before each corner, which a 90° rotation would
-            otherwise turn into lateral error (1 cm short over 2 m puts the robot 1 cm beside
-            the outgoing line).
-        close_rotations: end each rotation in place on the line (off here, as in the thesis; on in
-            missions): with the odometry schedule, the rotation ends when the sensors find the line
-            centred within ``rotation_window_rad`` of the planned angle (as the encoders measure it
-            from the rotation's start), or gives up past that window — where the map shows the
-            sensors can tell the outgoing line from the others (``simulation.turns``; not at the
-            factory's M, whose lines are 27° apart); elsewhere it stays on the encoders. An unseen
-            wheel bias turns an open-loop 90° rotation by several degrees too much or too little;
-            the window keeps the robot off the other lines of a junction.
-        rotation_window_rad: see ``close_rotations`` [rad].
-        approach_speed_m_s: once the goal's mark is matched (``reanchor_at_marks``), drive the last
-            centimetres at most this fast [m/s] (``None``: as planned, the thesis; missions: 0.1), so
-            that the motors' run-down (~7 mm from 0.3 m/s) ends on the mark.
-        recovery: search for a lost line before the lost alert (off here, as in the thesis; on in
-            missions): sweep ``search_angle_rad`` either side at ``search_speed_m_s`` (default twice
-            the profile's dead band: at its edge a dynamic robot barely backs), then back the distance
-            driven since the line was last seen plus ``search_back_margin_m`` (the sensors' lead and
-            some; see ``simulation.kernel.recovery``).
-        line_law: what follow-line makes of ΔS: ``"p"`` (eq. 3.15–3.16, the thesis), ``"pd"``,
-            ``"pid"`` or ``"kalman"`` (``simulation.kernel.line_laws``), with the derivative time
-            ``line_td_s`` [s], the integral time ``line_ti_s`` [s], and the Kalman filter's ΔS noise
-            ``kalman_meas_std_m`` [m] and offset acceleration ``kalman_accel_std_m_s2`` [m/s²].
+        controller: the robot's controller, the execution layer's settings
+            (:class:`~topotrack.execution.controller.ControllerConfig`: alerts, the follow-line law,
+            localisation, closed rotations, the approach, the lost-line search); the thesis' by default.
     """
 
     dt_s: float = 0.001
@@ -102,53 +60,26 @@ class SimConfig:
     offset_source: str = "sensors"
     record_every_s: float | None = 0.01
     max_time_s: float | None = None
-    lost_after_s: float = 2.0
-    stall_after_s: float | None = 2.0
-    stop_on_alert: bool = True
     obstacle_radius_m: float = 0.02
-    gain_width_m: float | None = None
-    floor_fraction: float = 0.15
-    reanchor_at_marks: bool = False
-    close_rotations: bool = False
-    rotation_window_rad: float = math.radians(20.0)
-    approach_speed_m_s: float | None = None
-    recovery: bool = False
-    search_angle_rad: float = math.radians(30.0)
-    search_speed_m_s: float | None = None
-    search_back_margin_m: float = 0.08
-    line_law: str = "p"
-    line_td_s: float = 0.05
-    line_ti_s: float = 1.0
-    kalman_meas_std_m: float = 0.0005
-    kalman_accel_std_m_s2: float = 0.5
+    controller: ControllerConfig = ControllerConfig()
 
     def __post_init__(self) -> None:
-        _check_choice("mode", self.mode, MODES)
-        _check_choice("schedule", self.schedule, SCHEDULES)
-        _check_choice("offset_source", self.offset_source, OFFSET_SOURCES)
-        _check_choice("line_law", self.line_law, LINE_LAWS)
-        _check_nonneg(
-            self,
-            "dt_s",
-            "record_every_s",
-            "max_time_s",
-            "lost_after_s",
-            "stall_after_s",
-            "obstacle_radius_m",
-            "gain_width_m",
-            "floor_fraction",
-            "rotation_window_rad",
-            "search_angle_rad",
-            "search_speed_m_s",
-            "search_back_margin_m",
-            "approach_speed_m_s",
-            "line_td_s",
-            "line_ti_s",
-            "kalman_meas_std_m",
-            "kalman_accel_std_m_s2",
-        )
+        check_choice("mode", self.mode, MODES)
+        check_choice("schedule", self.schedule, SCHEDULES)
+        check_choice("offset_source", self.offset_source, OFFSET_SOURCES)
+        check_nonneg(self, "dt_s", "record_every_s", "max_time_s", "obstacle_radius_m")
         if self.dt_s <= 0 or self.dt_s > 0.01:
             raise ValueError(f"dt_s must be in (0, 0.01] s [got {self.dt_s!r}]")
+        if not isinstance(self.controller, ControllerConfig):
+            raise TypeError(f"SimConfig.controller must be a ControllerConfig [got {type(self.controller).__name__}]")
+
+    def with_controller(self, **changes: Any) -> SimConfig:
+        """The same configuration with these controller settings changed.
+
+        >>> SimConfig().with_controller(line_law="pid").controller.line_law
+        'pid'
+        """
+        return replace(self, controller=replace(self.controller, **changes))
 
 
 #: the longest noise hold or time to a stuck wheel [s]: a day, longer than any run (and countable in steps)
@@ -179,14 +110,14 @@ class FaultModel:
     stuck_after_s: float = 0.0
 
     def __post_init__(self) -> None:
-        _check_nonneg(self, "noise_amp_m_s", "noise_hold_s", "slip_left", "slip_right", "stuck_after_s")
+        check_nonneg(self, "noise_amp_m_s", "noise_hold_s", "slip_left", "slip_right", "stuck_after_s")
         for name in ("noise_hold_s", "stuck_after_s"):
             if getattr(self, name) > MAX_FAULT_TIME_S:
                 raise ValueError(
                     f"FaultModel.{name} must be at most {MAX_FAULT_TIME_S:g} s (longer than any run) "
                     f"[got {getattr(self, name)!r}]"
                 )
-        _check_choice("stuck", self.stuck, ("none", "left", "right"))
+        check_choice("stuck", self.stuck, ("none", "left", "right"))
         for name in ("bias_left_m_s", "bias_right_m_s"):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"FaultModel.{name} must be finite")

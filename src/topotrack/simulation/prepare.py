@@ -215,8 +215,8 @@ def prepare(
     k_init = _start_segments(path, poses, float(sp["sensor_lead_m"][0]))
     n_rec = 0 if cfg.record_every_s is None else int(sp["n_steps"][0] // sp["record_every_steps"][0]) + 2
     closable = (
-        closable_rotations(plan, path, profile, cfg.rotation_window_rad)
-        if cfg.close_rotations
+        closable_rotations(plan, path, profile, cfg.controller.rotation_window_rad)
+        if cfg.controller.close_rotations
         else np.zeros(len(plan.segments), dtype=np.bool_)
     )
     return Prepared(
@@ -226,7 +226,7 @@ def prepare(
         streams,
         krs,
         k_init,
-        packing.path_arrays(path, plan, cfg.reanchor_at_marks),
+        packing.path_arrays(path, plan, cfg.controller.reanchor_at_marks),
         (*packing.plan_columns(plan), closable),
         _delta_s(sp[0], cal, delta_s_table),
         packing.sensor_coverage(profile)[0],

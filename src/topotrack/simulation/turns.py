@@ -7,7 +7,7 @@ closer than 2α merge into one dark patch there — the factory's M has lines 27
 reading of the two sensors says which is which; nor can a line be told from one that lies
 within the rotation's window beyond it. The map says where every line at the node lies, so the
 robot knows in advance where closing on the line cannot work, and there it rotates by its
-encoders alone, as the thesis' robot does everywhere (``SimConfig.close_rotations``).
+encoders alone, as the thesis' robot does everywhere (``ControllerConfig.close_rotations``).
 """
 
 from __future__ import annotations

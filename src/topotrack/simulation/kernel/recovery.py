@@ -1,7 +1,7 @@
 """Lost-line recovery: a bounded search for the line before the alert (an AuRA behaviour beside the thesis').
 
 The thesis' robot stops and alerts when its sensors have seen bare floor for ``lost_after_s``
-(the "lost" state, Table 4.6). With recovery on (missions, ``SimConfig.recovery``), that moment
+(the "lost" state, Table 4.6). With recovery on (missions, ``ControllerConfig.recovery``), that moment
 starts a search first, measured on the encoders alone:
 
 1. sweep: turn on the spot to ``search_angle_rad`` left, then to the same angle right, then back
