@@ -75,8 +75,8 @@ def _grid(n: int, **spoil) -> dict:
 def _problems(data, bulk: bool):
     with pytest.MonkeyPatch.context() as mp:
         if not bulk:  # every item through the per-item checks alone
-            mp.setattr(validate, "nodes_in_bulk", lambda *a: False)
-            mp.setattr(validate, "edges_in_bulk", lambda *a: False)
+            mp.setattr(validate, "node_run", lambda run, *a: ([False] * len(run), None))
+            mp.setattr(validate, "edge_run", lambda run, *a: ([False] * len(run), None))
         problems, checked = validate.check_map_columns(data, "g.toml")
         norm = validate.check_map_data(data, "g.toml")[1]
     return [str(p) for p in problems], checked is not None, norm

@@ -203,7 +203,7 @@ def test_toml_duplicate_node_table_key_is_a_parse_error(tmp_path):
         load_map(f)
 
 
-# --- the runs checked at once (maps/bulk.py, halved down to runs of one) give exactly what the per-item checks give ---
+# --- the runs checked at once (maps/bulk.py) give exactly what the per-item checks give ---
 
 _ODD = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True, width=64),
@@ -260,8 +260,8 @@ def _plain_looking_maps(draw):
 )
 @given(_plain_looking_maps())
 def test_runs_checked_at_once_are_the_full_checks(data):
-    """The runs checked at once (here in runs of 1 to 3 items and of the usual length, halved around an
-    odd item down to runs of one) give exactly the problems and the normalised map of the full
+    """The runs checked at once (here in runs of 1 to 3 items and of the usual length, each stretch of
+    plain, valid items recorded together) give exactly the problems and the normalised map of the full
     per-item checks."""
     from topotrack.maps import bulk, validate
 
@@ -279,8 +279,8 @@ def _checked(data, run: int | None):
 
     with pytest.MonkeyPatch.context() as mp:
         if run is None:
-            mp.setattr(validate, "nodes_in_bulk", lambda *a: False)
-            mp.setattr(validate, "edges_in_bulk", lambda *a: False)
+            mp.setattr(validate, "node_run", lambda run, *a: ([False] * len(run), None))
+            mp.setattr(validate, "edge_run", lambda run, *a: ([False] * len(run), None))
         else:
             mp.setattr(validate, "RUN", run)
         return validate.check_map_data(data, "f.toml")

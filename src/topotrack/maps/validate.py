@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import shown
-from .bulk import RUN, edge_shapes, edges_in_bulk, node_shapes, nodes_in_bulk
+from .bulk import RUN, edge_run, node_run
 from .checks import (
     END_TOLERANCE_M,
     MAX_COORDINATE_M,
@@ -123,58 +123,43 @@ def check_nodes(c: Collector, nodes_raw: Any) -> NodeColumns:
     nodes = NodeColumns(len(nodes_raw))
     in_runs(
         len(nodes_raw),
-        lambda first, last: node_shapes(nodes_raw[first:last]),
-        lambda first, last: nodes_in_bulk(nodes_raw[first:last], nodes),
+        lambda first, last: node_run(nodes_raw[first:last], nodes),
         lambda k: _check_node(c, k + 1, nodes_raw[k], nodes),
     )
     return nodes.done()
 
 
 def check_edges(c: Collector, edges_raw: list[Any], nodes: NodeColumns) -> EdgeColumns:
-    """Every edge, runs of plain ones at once (:mod:`.bulk`), normalised."""
+    """Every edge, stretches of plain ones at once (:mod:`.bulk`), normalised."""
     xy_nodes = nodes.coordinates()
     return record_edges(
         c,
         len(edges_raw),
         nodes,
-        (
-            lambda first, last: edge_shapes(edges_raw[first:last]),
-            lambda first, last, cols, seen: edges_in_bulk(edges_raw[first:last], nodes, xy_nodes, cols, seen),
-        ),
+        lambda first, last, cols, seen: edge_run(edges_raw[first:last], nodes, xy_nodes, cols, seen),
         edges_raw.__getitem__,
     )
 
 
-def in_runs(
-    n: int,
-    shaped: Callable[[int, int], list[bool]],
-    take: Callable[[int, int], bool],
-    check_one: Callable[[int], None],
-) -> None:
-    """Items 0 … n−1 in order, in runs of :data:`~.bulk.RUN`. ``shaped(first, last)`` says per item whether
-    it has a plain item's keys (:func:`~.bulk.node_shapes`); each stretch of those is offered to
-    ``take(first, last)``, which records it whole or refuses it, and a refused stretch is halved, down to
-    single items (a run of one item is a run: one fast path). Every other item, and a single one ``take``
-    refuses, goes to ``check_one(k)``: every check, which alone writes messages."""
+#: what a run's check gives (:func:`~.bulk.node_run`): by item, plain and valid; and the recorder of a
+#: stretch of those, by its bounds within the run
+RunCheck = Callable[[int, int], tuple[list[bool], Callable[[int, int], None]]]
 
-    def run(first: int, last: int) -> None:
-        if take(first, last):
-            return
-        if last - first == 1:
-            check_one(first)
-            return
-        mid = (first + last) // 2
-        run(first, mid)
-        run(mid, last)
 
+def in_runs(n: int, check_run: RunCheck, check_one: Callable[[int], None]) -> None:
+    """Items 0 … n−1 in order, in runs of :data:`~.bulk.RUN`: ``check_run(first, last)`` says which items of
+    the run are plain and valid and records each stretch of those at once; every other item goes, in its
+    place, to ``check_one(k)``: every check, which alone writes messages. (A run of one item is a run:
+    one path for every list.)"""
     for first in range(0, n, RUN):
-        k = first
-        for plain, group in groupby(shaped(first, min(first + RUN, n))):
+        ok, record = check_run(first, min(first + RUN, n))
+        k = 0
+        for plain, group in groupby(ok):
             size = sum(1 for _ in group)
             if plain:
-                run(k, k + size)
+                record(k, k + size)
             else:
-                for j in range(k, k + size):
+                for j in range(first + k, first + k + size):
                     check_one(j)
             k += size
 
@@ -183,19 +168,16 @@ def record_edges(
     c: Collector,
     n: int,
     nodes: NodeColumns,
-    runs: tuple[Callable[[int, int], list[bool]], Callable[[int, int, EdgeColumns, set[str]], bool]],
+    check_run: Callable[[int, int, EdgeColumns, set[str]], tuple[list[bool], Callable[[int, int], None]]],
     edge: Callable[[int], Any],
 ) -> EdgeColumns:
-    """The ``n`` edges ``edge(0)``, ``edge(1)``, ... checked by :func:`in_runs`; ``runs`` = (``shaped``,
-    ``at_once``): a run that ``at_once(first, last, edges, seen)`` records whole is taken so (its ids new
-    — not in ``seen``, the ids recorded so far, which it adds them to — and distinct:
-    :func:`~.bulk.fresh`); every other edge goes through every check."""
+    """The ``n`` edges ``edge(0)``, ``edge(1)``, ... checked by :func:`in_runs`, ``check_run(first, last,
+    edges, seen)`` finding the plain, valid ones with new ids (not in ``seen``, the ids recorded so far,
+    which its recorder adds them to: :func:`~.bulk.edge_run`); every other edge goes through every check."""
     edges, seen_edges = EdgeColumns(n), set()
-    shaped, at_once = runs
     in_runs(
         n,
-        shaped,
-        lambda first, last: at_once(first, last, edges, seen_edges),
+        lambda first, last: check_run(first, last, edges, seen_edges),
         lambda k: check_edge(c, k + 1, edge(k), nodes, seen_edges, edges),
     )
     return edges.done()

@@ -75,29 +75,31 @@ def _edges(c: Collector, s: Scanned, nodes: NodeColumns, by_row: bool) -> EdgeCo
         named = np.fromiter(map(len, s.ids), dtype=np.int64, count=n_edges) > 0
         plain = _plain_edges(s, nodes.coordinates()) & (s.rows >= 0).all(axis=1) & named
 
-    def at_once(first: int, last: int, edges: EdgeColumns, seen: set[str]) -> bool:
-        if not plain[first:last].all() or not fresh(s.ids[first:last], seen):
-            return False
-        rows = s.rows[first:last]
-        starts, ends = (list(map(names.__getitem__, rows[:, j].tolist())) for j in (0, 1))
-        xy = np.concatenate((s.points[s.offsets[first:last]], s.points[s.offsets[first:last] + 1]), axis=1)
-        edges.extend(
-            s.ids[first:last],
-            starts,
-            ends,
-            s.weights[first:last, 0].tolist(),
-            s.weights[first:last, 1].tolist(),
-            xy.reshape(-1, 2),
-            np.ascontiguousarray(rows.T),
-        )
-        seen.update(s.ids[first:last])
-        return True
+    def check_run(first: int, last: int, edges: EdgeColumns, seen: set[str]):
+        ids = s.ids[first:last]
+        ok = (plain[first:last] & np.array(fresh(ids, seen), dtype=bool)).tolist()
+
+        def record(a: int, b: int) -> None:
+            lo, hi = first + a, first + b
+            rows = s.rows[lo:hi]
+            starts, ends = (list(map(names.__getitem__, rows[:, j].tolist())) for j in (0, 1))
+            xy = np.concatenate((s.points[s.offsets[lo:hi]], s.points[s.offsets[lo:hi] + 1]), axis=1)
+            edges.extend(
+                ids[a:b],
+                starts,
+                ends,
+                s.weights[lo:hi, 0].tolist(),
+                s.weights[lo:hi, 1].tolist(),
+                xy.reshape(-1, 2),
+                np.ascontiguousarray(rows.T),
+            )
+            seen.update(ids[a:b])
+
+        return ok, record
 
     if not by_row:  # the nodes' rows are the list checks': the edges as the full parser gives them
         return check_edges(c, [_edge_dict(s, k) for k in range(n_edges)], nodes)
-    return record_edges(
-        c, n_edges, nodes, (lambda first, last: plain[first:last].tolist(), at_once), lambda k: _edge_dict(s, k)
-    )
+    return record_edges(c, n_edges, nodes, check_run, lambda k: _edge_dict(s, k))
 
 
 def check_scanned(
