@@ -31,10 +31,10 @@ from .columns import EdgeColumns, NodeColumns
 
 __all__ = ["RUN", "node_run", "edge_run", "fresh", "clear_of"]
 
-#: Items checked together: long enough that a pass costs little per item, short enough that the run stays
-#: in the cache through its dozen passes and that one odd item sends only a few thousand others through
-#: the per-item checks (a 1 M-node grid with its points, as data, best of three: 4.71 s in runs of 4 096, 4.63 s in
-#: runs of 8 192, 4.77 s in runs of 16 384).
+#: Items checked together: long enough that numpy's part costs little per item, short enough that the
+#: run's columns stay in the cache through the passes (a 1 M-node grid with its points, as data, best of
+#: three: 4.71 s in runs of 4 096, 4.63 s in runs of 8 192, 4.77 s in runs of 16 384; measured when a run
+#: was taken all or nothing).
 RUN = 8192
 
 _NODE_KEYS = frozenset(PLAIN_NODE_KEYS)
