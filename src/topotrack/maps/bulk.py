@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from itertools import chain
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -42,7 +44,12 @@ _EDGE_KEYS = frozenset(PLAIN_EDGE_KEYS)
 _EDGE_POINTS_KEYS = _EDGE_KEYS | {"points"}
 _NUMBERS = PLAIN_NUMBER_TYPES
 _M = MAX_COORDINATE_M
-_NO_POINTS = ((math.nan, math.nan), (math.nan, math.nan))  # an edge without points: its nodes' positions
+_NO_POINTS = ((math.nan, math.nan), (math.nan, math.nan))
+_NODE = tuple(map(itemgetter, PLAIN_NODE_KEYS))
+_EDGE = tuple(map(itemgetter, PLAIN_EDGE_KEYS))
+_POINTS = itemgetter("points")
+#: Runs this short have their numbers compared one by one, not in an array.
+_SHORT = 8  # an edge without points: its nodes' positions
 #: A distance this close to a limit is decided by the per-item checks' own arithmetic (math.dist),
 #: not numpy's: relative to the limit, far above both's rounding error.
 _MARGIN = 1e-9
@@ -79,9 +86,116 @@ def _point(p: Any) -> bool:
     )
 
 
+def _all_fresh(keys: list[str], known: Any) -> bool:
+    """No key of ``keys`` twice, none of them in ``known``."""
+    return len(set(keys)) == len(keys) and known.isdisjoint(keys)
+
+
+def _of_type(values: list[Any], kind: type) -> bool:
+    return set(map(type, values)) == {kind}
+
+
+def _numbers(values: list[Any], low: float, high: float) -> list[float] | None:
+    """``values`` as floats if each is a float or int in [low, high] (NaN is not); else ``None``."""
+    kinds = set(map(type, values))
+    if not kinds <= PLAIN_NUMBER_TYPES:
+        return None
+    if len(values) <= _SHORT:  # a comparison each costs less than numpy's set-up (a NaN compares false)
+        if not all(low <= v <= high for v in values):
+            return None
+    else:
+        try:
+            a = np.array(values, dtype=float)
+        except OverflowError:  # an integer beyond float range
+            return None
+        if not ((a >= low) & (a <= high)).all():
+            return None
+    return values if kinds == {float} else [float(v) for v in values]
+
+
+def _clear_of(d: np.ndarray, limit: float, below: bool) -> bool:
+    return bool(clear_of(d, limit, below).all())
+
+
+def _two_points(raw: list[Any]) -> np.ndarray | None:
+    """Tracks of two [x, y] points each, as an (E, 2, 2) array [m]; ``None`` unless every one is that."""
+    if not _of_type(raw, list) or set(map(len, raw)) != {2}:
+        return None
+    pts = list(chain.from_iterable(raw))
+    if not set(map(type, pts)) <= {list, tuple} or set(map(len, pts)) != {2}:
+        return None
+    vals = _numbers(list(chain.from_iterable(pts)), -MAX_COORDINATE_M, MAX_COORDINATE_M)
+    return None if vals is None else np.array(vals, dtype=float).reshape(-1, 2, 2)
+
+
+def _whole_nodes(run: list[Any], nodes: NodeColumns) -> bool:
+    """Record ``run`` if it is all plain, valid nodes with new, distinct names (True); else False, untouched:
+    the whole run at once, in passes at C speed (a large map's runs are all plain)."""
+    if not _of_type(run, dict) or set(map(len, run)) != {len(PLAIN_NODE_KEYS)}:
+        return False
+    try:
+        names, xs, ys = (list(map(get, run)) for get in _NODE)
+    except KeyError:  # as many keys, not these
+        return False
+    if not _of_type(names, str) or not all(names) or not _all_fresh(names, nodes.rows.keys()):
+        return False
+    x = _numbers(xs, -MAX_COORDINATE_M, MAX_COORDINATE_M)
+    y = _numbers(ys, -MAX_COORDINATE_M, MAX_COORDINATE_M)
+    if x is None or y is None:
+        return False
+    nodes.extend(names, x, y)
+    return True
+
+
+def _whole_edges(run: list[Any], nodes: NodeColumns, xy_nodes: np.ndarray, edges: EdgeColumns, seen: set[str]) -> bool:
+    """Record ``run`` if it is all plain, valid edges between known nodes, with ids new (not in ``seen``,
+    which then takes them) and distinct (True); else False, untouched: the whole run at once, in passes at
+    C speed (a large map's runs are all plain). ``xy_nodes`` (n, 2) are the nodes' coordinates by row [m]
+    (NaN where wrong)."""
+    if not _of_type(run, dict):
+        return False
+    sizes, plain = set(map(len, run)), len(PLAIN_EDGE_KEYS)
+    if sizes != {plain} and sizes != {plain + 1}:  # without or with points
+        return False
+    try:
+        ids, starts, ends, wf, wb = (list(map(get, run)) for get in _EDGE)
+        raw = list(map(_POINTS, run)) if sizes == {plain + 1} else None
+    except KeyError:
+        return False
+    if not _of_type(ids, str) or not all(ids) or not _of_type(starts, str) or not _of_type(ends, str):
+        return False
+    if not _all_fresh(ids, seen):
+        return False
+    forward, backward = _numbers(wf, 0.0, MAX_WEIGHT), _numbers(wb, 0.0, MAX_WEIGHT)
+    rows_a, rows_b = list(map(nodes.rows.get, starts)), list(map(nodes.rows.get, ends))
+    if forward is None or backward is None or None in rows_a or None in rows_b:
+        return False
+    rows = np.array((rows_a, rows_b), dtype=np.int64)
+    ends_xy = np.stack((xy_nodes[rows[0]], xy_nodes[rows[1]]), axis=1)  # (E, 2 ends, 2 coordinates)
+    if raw is None:
+        track = ends_xy
+    else:
+        track = _two_points(raw)
+        if track is None or not _clear_of(
+            np.hypot(*np.moveaxis(track - ends_xy, 2, 0)).ravel(), END_TOLERANCE_M, below=True
+        ):
+            return False
+    if not _clear_of(np.hypot(*(track[:, 1] - track[:, 0]).T), MIN_STEP_M, below=False):
+        return False
+    edges.extend(ids, starts, ends, forward, backward, track.reshape(-1, 2), rows)
+    seen.update(ids)
+    return True
+
+
+def _recorded(a: int, b: int) -> None:
+    """The recorder of a run recorded whole already."""
+
+
 def node_run(run: list[Any], nodes: NodeColumns) -> tuple[list[bool], Callable[[int, int], None]]:
     """By item of ``run``: a plain, valid node with a new name (``ok``); and ``record(a, b)``, which records
-    the stretch ``run[a:b]`` of ok items at once."""
+    the stretch ``run[a:b]`` of ok items at once. A run that is all plain is recorded whole at once."""
+    if _whole_nodes(run, nodes):
+        return [True] * len(run), _recorded
     names = [e.get("name") if type(e) is dict else None for e in run]
     ok = [  # (a NaN fails the range: comparisons with it are false)
         new
@@ -128,7 +242,9 @@ def edge_run(
     """By item of ``run``: a plain, valid edge between known nodes with a new id (``ok``: not in ``seen``,
     not earlier in the run); and ``record(a, b)``, which records the stretch ``run[a:b]`` of ok items at
     once and adds their ids to ``seen``. ``xy_nodes`` (n, 2) are the nodes' coordinates by row [m] (NaN
-    where wrong)."""
+    where wrong). A run that is all plain is recorded whole at once."""
+    if _whole_edges(run, nodes, xy_nodes, edges, seen):
+        return [True] * len(run), _recorded
     ids = [e.get("id") if type(e) is dict else None for e in run]
     keyed = [new and _edge_keys(e) for e, new in zip(run, fresh(ids, seen))]
     known = nodes.rows
