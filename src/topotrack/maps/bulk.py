@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from itertools import chain
 from operator import itemgetter
 from typing import Any
 
@@ -44,12 +43,12 @@ _EDGE_KEYS = frozenset(PLAIN_EDGE_KEYS)
 _EDGE_POINTS_KEYS = _EDGE_KEYS | {"points"}
 _NUMBERS = PLAIN_NUMBER_TYPES
 _M = MAX_COORDINATE_M
-_NO_POINTS = ((math.nan, math.nan), (math.nan, math.nan))
+_NO_POINTS = ((math.nan, math.nan), (math.nan, math.nan))  # an edge without points: its nodes' positions
 _NODE = tuple(map(itemgetter, PLAIN_NODE_KEYS))
 _EDGE = tuple(map(itemgetter, PLAIN_EDGE_KEYS))
 _POINTS = itemgetter("points")
 #: Runs this short have their numbers compared one by one, not in an array.
-_SHORT = 8  # an edge without points: its nodes' positions
+_SHORT = 8
 #: A distance this close to a limit is decided by the per-item checks' own arithmetic (math.dist),
 #: not numpy's: relative to the limit, far above both's rounding error.
 _MARGIN = 1e-9
@@ -59,11 +58,11 @@ def fresh(keys: list[Any], known: Any) -> list[bool]:
     """By key of ``keys``: a non-empty string in neither ``known`` (a set or a dict's keys) nor earlier in
     ``keys`` — a name or id given again is the per-item checks' to report, where it repeats."""
     try:
-        distinct = set(keys)
+        every_new = _all_fresh(keys, known)
     except TypeError:  # a key that is no string (a list, a table): item by item below
-        distinct = None
-    if distinct is not None and len(distinct) == len(keys) and known.isdisjoint(distinct):
-        return [type(key) is str and key != "" for key in keys]  # the usual run: every key new
+        every_new = False
+    if every_new:  # the usual run
+        return [type(key) is str and key != "" for key in keys]
     earlier: set[str] = set()
     out = []
     for key in keys:
@@ -117,17 +116,6 @@ def _clear_of(d: np.ndarray, limit: float, below: bool) -> bool:
     return bool(clear_of(d, limit, below).all())
 
 
-def _two_points(raw: list[Any]) -> np.ndarray | None:
-    """Tracks of two [x, y] points each, as an (E, 2, 2) array [m]; ``None`` unless every one is that."""
-    if not _of_type(raw, list) or set(map(len, raw)) != {2}:
-        return None
-    pts = list(chain.from_iterable(raw))
-    if not set(map(type, pts)) <= {list, tuple} or set(map(len, pts)) != {2}:
-        return None
-    vals = _numbers(list(chain.from_iterable(pts)), -MAX_COORDINATE_M, MAX_COORDINATE_M)
-    return None if vals is None else np.array(vals, dtype=float).reshape(-1, 2, 2)
-
-
 def _whole_nodes(run: list[Any], nodes: NodeColumns) -> bool:
     """Record ``run`` if it is all plain, valid nodes with new, distinct names (True); else False, untouched:
     the whole run at once, in passes at C speed (a large map's runs are all plain)."""
@@ -175,9 +163,11 @@ def _whole_edges(run: list[Any], nodes: NodeColumns, xy_nodes: np.ndarray, edges
     if raw is None:
         track = ends_xy
     else:
-        track = _two_points(raw)
-        if track is None or not _clear_of(
-            np.hypot(*np.moveaxis(track - ends_xy, 2, 0)).ravel(), END_TOLERANCE_M, below=True
+        track = _tracks(raw) if _of_type(raw, list) and set(map(len, raw)) == {2} else None
+        if (
+            track is None
+            or not (np.abs(track) <= _M).all()
+            or not _clear_of(np.hypot(*np.moveaxis(track - ends_xy, 2, 0)).ravel(), END_TOLERANCE_M, below=True)
         ):
             return False
     if not _clear_of(np.hypot(*(track[:, 1] - track[:, 0]).T), MIN_STEP_M, below=False):

@@ -143,7 +143,8 @@ def check_edges(c: Collector, edges_raw: list[Any], nodes: NodeColumns) -> EdgeC
 
 #: what a run's check gives (:func:`~.bulk.node_run`): by item, plain and valid; and the recorder of a
 #: stretch of those, by its bounds within the run
-RunCheck = Callable[[int, int], tuple[list[bool], Callable[[int, int], None]]]
+Recorder = Callable[[int, int], None]
+RunCheck = Callable[[int, int], tuple[list[bool], Recorder]]
 
 
 def in_runs(n: int, check_run: RunCheck, check_one: Callable[[int], None]) -> None:
@@ -168,7 +169,7 @@ def record_edges(
     c: Collector,
     n: int,
     nodes: NodeColumns,
-    check_run: Callable[[int, int, EdgeColumns, set[str]], tuple[list[bool], Callable[[int, int], None]]],
+    check_run: Callable[[int, int, EdgeColumns, set[str]], tuple[list[bool], Recorder]],
     edge: Callable[[int], Any],
 ) -> EdgeColumns:
     """The ``n`` edges ``edge(0)``, ``edge(1)``, ... checked by :func:`in_runs`, ``check_run(first, last,

@@ -20,7 +20,7 @@ from .bulk import clear_of, fresh
 from .checks import END_TOLERANCE_M, MAX_COORDINATE_M, MAX_WEIGHT, MIN_STEP_M, Collector, Problem, is_table
 from .columns import EdgeColumns, NodeColumns
 from .fastload import Scanned
-from .validate import check_edges, check_header, check_nodes, finish, record_edges
+from .validate import Recorder, check_edges, check_header, check_nodes, finish, record_edges
 
 __all__ = ["check_scanned"]
 
@@ -71,11 +71,12 @@ def _edges(c: Collector, s: Scanned, nodes: NodeColumns, by_row: bool) -> EdgeCo
     """Every edge, runs of plain ones with new ids as columns (where the nodes' rows are the file's,
     ``by_row``) and the others through the per-item checks (which name an id given twice)."""
     n_edges, names = len(s.ids), nodes.names
-    if by_row:
-        named = np.fromiter(map(len, s.ids), dtype=np.int64, count=n_edges) > 0
-        plain = _plain_edges(s, nodes.coordinates()) & (s.rows >= 0).all(axis=1) & named
+    if not by_row:  # the nodes' rows are the list checks': the edges as the full parser gives them
+        return check_edges(c, [_edge_dict(s, k) for k in range(n_edges)], nodes)
+    named = np.fromiter(map(len, s.ids), dtype=np.int64, count=n_edges) > 0
+    plain = _plain_edges(s, nodes.coordinates()) & (s.rows >= 0).all(axis=1) & named
 
-    def check_run(first: int, last: int, edges: EdgeColumns, seen: set[str]):
+    def check_run(first: int, last: int, edges: EdgeColumns, seen: set[str]) -> tuple[list[bool], Recorder]:
         ids = s.ids[first:last]
         ok = (plain[first:last] & np.array(fresh(ids, seen), dtype=bool)).tolist()
 
@@ -97,8 +98,6 @@ def _edges(c: Collector, s: Scanned, nodes: NodeColumns, by_row: bool) -> EdgeCo
 
         return ok, record
 
-    if not by_row:  # the nodes' rows are the list checks': the edges as the full parser gives them
-        return check_edges(c, [_edge_dict(s, k) for k in range(n_edges)], nodes)
     return record_edges(c, n_edges, nodes, check_run, lambda k: _edge_dict(s, k))
 
 
